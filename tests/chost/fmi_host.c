@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -77,5 +78,12 @@ int main(int argc, char **argv) {
     printf("%.17g %.17g %.17g %d\n", y[0], y[1], y[2], status);
     fmi2Terminate(c);
     fmi2FreeInstance(c);
-    return 0;
+    /* pythonfmu 0.7.0's library destructor (finalizePythonInterpreter) reads its PyState after
+     * the C++ static destructors freed it (valgrind: "Invalid read of size 4 ... 8 bytes inside a
+     * block of size 128 free'd"), and the heap corruption that follows aborts the process in
+     * numpy's libgfortran at exit, depending on heap layout.  Every FMI call has returned by now;
+     * leave without running the library destructors, as the README advises C hosts to do. */
+    fflush(stdout);
+    fflush(stderr);
+    _exit(0);
 }
