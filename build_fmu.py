@@ -24,6 +24,7 @@ MODELS = ("AttitudeEstimator", "UUVSensors")
 
 #: what the packed core imports at run time
 REQUIREMENTS = """numpy>=1.24
+numba>=0.59
 scipy>=1.10
 pygeomag>=1.1
 """

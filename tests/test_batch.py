@@ -1,4 +1,4 @@
-"""The vectorised FM engine equals M separate FM runs."""
+"""The batch FM engine equals M separate FM runs, bit for bit."""
 import numpy as np
 import pytest
 
@@ -34,7 +34,7 @@ def test_batch_equals_separate_runs(kw):
     status = []
     for j in range(M):
         r = fa.run(fa.FM(**kw), G[:, j], A[:, j], Mg[:, j], 0.01)
-        np.testing.assert_allclose(out[:, j], r.euler, atol=1e-12, rtol=0)
+        np.testing.assert_array_equal(out[:, j], r.euler)
         status.append(r.status[-1])
     np.testing.assert_array_equal(b.status, status)
     ref = fa.FM(**kw)
@@ -43,16 +43,36 @@ def test_batch_equals_separate_runs(kw):
     np.testing.assert_allclose(b.mag_bias[2], ref.mag_bias, atol=1e-12)
 
 
-def test_batch_rejects_what_it_does_not_do():
-    with pytest.raises(ValueError, match="gyro_range"):
-        BatchFM(3, gyro_range=5.0)
+def test_batch_handles_everything_fm_does():
+    """Sensor ranges, x0, invalid and gap steps, and a first step without a magnetometer."""
+    G, A, Mg = runs(M=5, n=1200, seed=5)
+    Mg[0, 1] = np.nan                         # no valid field at the first step of run 1
+    G[100:110, 2] = 3.0                       # saturates the gyro range of run 2
+    kw = dict(bias_compensation=True, gyro_range=2.0, acc_range=30.0, mag_range=150.0, x0=(0.1, -0.1, 0.5))
+    dts = np.full(len(G), 0.01)
+    dts[[200, 201, 300]] = (0.0, np.nan, 5.0)  # invalid steps and a gap
+    b = BatchFM(5, **kw)
+    out, st = [], []
+    for k in range(len(G)):
+        out.append(b.step(G[k], A[k], Mg[k], dts[k]))
+        st.append(b.status.copy())
+    out, st = np.array(out), np.array(st)
+    assert (st[200] & fa.Status.DT_INVALID).all() and (st[300] & fa.Status.DT_GAP).all()
+    assert st[105, 2] & fa.Status.SATURATED
+    for j in range(5):
+        r = fa.run(fa.FM(**kw), G[:, j], A[:, j], Mg[:, j], dts)
+        np.testing.assert_array_equal(out[:, j], r.euler)
+        np.testing.assert_array_equal(st[:, j], r.status)
+        np.testing.assert_array_equal(b.mag_bias[j], r.mag_bias[-1])
+    b.reset()
+    np.testing.assert_array_equal(b.x, np.tile((0.1, -0.1, 0.5), (5, 1)))
+
+
+def test_batch_rejects_bad_shapes():
     with pytest.raises(ValueError, match="M"):
         BatchFM(0)
+    with pytest.raises(ValueError, match="gyro_range"):
+        BatchFM(3, gyro_range=-5.0)
     b = BatchFM(2)
-    with pytest.raises(ValueError, match="dt"):
-        b.step(np.zeros((2, 3)), np.tile([0, 0, -9.8], (2, 1)), np.ones((2, 3)), 0.0)
     with pytest.raises(ValueError, match="shape"):
         b.step(np.zeros((3, 3)), np.zeros((2, 3)), np.zeros((2, 3)), 0.01)
-    bb = BatchFM(2, bias_compensation=True)
-    with pytest.raises(ValueError, match="first step"):
-        bb.step(np.zeros((2, 3)), np.tile([0, 0, -9.8], (2, 1)), np.array([[1.0, 2, 3], [np.nan, 0, 0]]), 0.01)

@@ -63,6 +63,31 @@ def test_sequential_update_equals_batch_eqs_43_to_45(rng):
         np.testing.assert_allclose(eu.P6_to_matrix(Ps), Pb, atol=1e-12)
 
 
+def test_information_form_equals_batch_eqs_43_to_45(rng):
+    """FM's correction (euler.information_update) is the batch update; a row with r = inf and
+    nu = 0 is exactly no measurement (how FM drops an unusable sensor group)."""
+    for _ in range(10):
+        x = rng.uniform(-1, 1, 3)
+        A = rng.normal(size=(3, 3))
+        Pm = A @ A.T + 0.1 * np.eye(3)
+        Hm = fm.H(x, MGU)
+        z = fm.h(x, MGU) + rng.normal(scale=0.05, size=6)
+        r = np.array([4e-4] * 3 + [9e-4] * 3)
+        rows = [(z[i] - fm.h(x, MGU)[i], *Hm[i], r[i]) for i in range(6)]
+        xs, Ps = eu.information_update(tuple(x), eu.matrix_to_P6(Pm), rows)
+        K = Pm @ Hm.T @ np.linalg.inv(Hm @ Pm @ Hm.T + np.diag(r))        # eq. (44)
+        np.testing.assert_allclose(xs, x + K @ (z - fm.h(x, MGU)), atol=1e-12)   # eq. (43)
+        np.testing.assert_allclose(eu.P6_to_matrix(Ps), Pm - K @ Hm @ Pm, atol=1e-12)  # eq. (45)
+        # the accelerometer rows only, and the same with the magnetometer rows "switched off"
+        only = eu.information_update(tuple(x), eu.matrix_to_P6(Pm), rows[:3])
+        off = eu.information_update(tuple(x), eu.matrix_to_P6(Pm),
+                                    rows[:3] + [(0.0, *Hm[i], np.inf) for i in range(3, 6)])
+        assert only == off
+        seq = eu.sequential_update(tuple(x), eu.matrix_to_P6(Pm), rows[:3])
+        np.testing.assert_allclose(only[0], seq[0], atol=1e-12)
+        np.testing.assert_allclose(only[1], seq[1], atol=1e-12)
+
+
 def test_covariance_prediction_is_eq10_plus_second_order(rng):
     P = eu.matrix_to_P6(np.diag([0.1, 0.2, 0.3]))
     x, w, dt, Q = (0.3, -0.4), (0.2, -0.1, 0.3), 0.01, (1e-4, 2e-4, 3e-4)

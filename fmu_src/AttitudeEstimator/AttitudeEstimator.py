@@ -5,8 +5,11 @@ beside this file).  One doStep = one filter iteration with dt = the communicatio
 """
 import math
 
+import numpy as np
+
 from fieldahrs import GRAVITY, MAG_REF_EXP1, METHODS
 from fieldahrs.base import Status
+from fieldahrs.fm import compile_kernels
 from fieldahrs.fmi import Fmi2Slave, Fmi2Status
 from pythonfmu import DefaultExperiment
 
@@ -27,6 +30,9 @@ _FAULTS = {
 _STATUS_DOC = "; ".join(f"{int(b)}={b.name}" for b in Status if b)
 
 #: tunable parameters -> how they reach the estimator
+#: what FM's compiled step writes into its output vector, in order (fieldahrs.fm.fm_outputs)
+_OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
+            "roll_std", "pitch_std", "yaw_std")
 _TUNABLE = ("q_roll", "q_pitch", "q_yaw", "r_acc", "r_mag", "r_roll", "r_pitch", "r_yaw", "cf_tau",
             "necf_kp", "necf_ki", "mag_ref_north", "mag_ref_east", "mag_ref_down")
 
@@ -42,6 +48,7 @@ class AttitudeEstimator(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._est = None
+        self._fast = None            # FM: (input vector, output vector) of its compiled step
         self._tunable_dirty = False
         for a in _AXES:
             self.add_input(f"gyro_{a}", 0.0, f"body angular rate about body {a} (body frame x fwd, y right, z down)",
@@ -151,11 +158,17 @@ class AttitudeEstimator(Fmi2Slave):
         return dict(kp=self.necf_kp, ki=self.necf_ki)
 
     def initialise_model(self):
-        object.__setattr__(self, "_est", None)
-        est = self._build()
-        object.__setattr__(self, "_est", est)
+        self._use(None)
+        self._use(self._build())
         object.__setattr__(self, "_tunable_dirty", False)
         self._publish()
+
+    def _use(self, est):
+        if hasattr(est, "step_outputs"):
+            compile_kernels()      # seconds the first time in a process, never inside a doStep
+        object.__setattr__(self, "_est", est)
+        object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(len(_OUTPUTS)))
+                           if hasattr(est, "step_outputs") else None)
 
     def on_failure(self):
         self.__dict__["status"] = int(Status.INVALID_PARAMETERS)
@@ -188,10 +201,20 @@ class AttitudeEstimator(Fmi2Slave):
         est = self._est
         if self._tunable_dirty:
             self._apply_tunables()
-        est.step((self.gyro_x, self.gyro_y, self.gyro_z), (self.acc_x, self.acc_y, self.acc_z),
-                 (self.mag_x, self.mag_y, self.mag_z), step_size)
-        self._publish()
-        st = est.status
+        d = self.__dict__
+        fast = self._fast
+        if fast is not None:          # FM: one compiled call does the step and the outputs
+            u, out = fast
+            u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8] = (
+                d["gyro_x"], d["gyro_y"], d["gyro_z"], d["acc_x"], d["acc_y"], d["acc_z"],
+                d["mag_x"], d["mag_y"], d["mag_z"])
+            st = d["status"] = est.step_outputs(u, float(step_size), out)
+            d.update(zip(_OUTPUTS, out.tolist()))
+        else:
+            est.step((d["gyro_x"], d["gyro_y"], d["gyro_z"]), (d["acc_x"], d["acc_y"], d["acc_z"]),
+                     (d["mag_x"], d["mag_y"], d["mag_z"]), step_size)
+            self._publish()
+            st = est.status
         if st:
             for bit, what in _FAULTS.items():
                 if st & bit:
@@ -204,7 +227,7 @@ class AttitudeEstimator(Fmi2Slave):
         d["roll"], d["pitch"], d["yaw"] = est.attitude
         d["q_w"], d["q_x"], d["q_y"], d["q_z"] = est._quat()
         if est.bias_compensation:
-            d["mag_bias_x"], d["mag_bias_y"], d["mag_bias_z"] = est.bias_filter._s[3:]
+            d["mag_bias_x"], d["mag_bias_y"], d["mag_bias_z"] = est.mag_bias.tolist()
         if est.has_covariance:
             d["roll_std"], d["pitch_std"], d["yaw_std"] = est._std()
         d["status"] = int(est.status)
@@ -216,6 +239,6 @@ class AttitudeEstimator(Fmi2Slave):
     def set_core_state(self, state):
         if state is not None:
             if self._est is None:
-                object.__setattr__(self, "_est", self._build())
+                self._use(self._build())
             self._est.set_state(state)
             object.__setattr__(self, "_tunable_dirty", True)

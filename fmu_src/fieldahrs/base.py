@@ -46,6 +46,7 @@ from .magbias import MagBiasKF
 from .rotation import euler_to_quat, wrap_angle
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
+           "check_inputs", "compensate",
            "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN"]
 
 GRAVITY = 9.80665
@@ -100,6 +101,61 @@ def tilt_yaw(phi, theta, m, declination, sin=math.sin, cos=math.cos, atan2=math.
     return wrap(declination - atan2(mhy, mhx))
 
 
+def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_max, gyro_range,
+                 acc_range, mag_range):
+    r"""Validate one sample (the table above); floats in, no side effects.
+
+    Ranges are ``inf`` when not set.  Returns ``(st, dt_ok, g_ok, a_ok, aux, auy, auz, a_norm,
+    m_ok)``: the status bits found, whether the sample is processed at all (False: dt <= 0 or
+    NaN), whether the gyro, the accelerometer and the raw magnetometer are usable, and the
+    normalised specific force :math:`a^u` with :math:`\|a\|` (zeros when unusable).
+    """
+    st = 0
+    if not dt > 0.0 or dt == math.inf:
+        if dt == math.inf:
+            st = _DT_GAP
+        else:
+            return _DT_INVALID, False, False, False, 0.0, 0.0, 0.0, 0.0, False
+    elif dt > dt_max:
+        st = _DT_GAP
+    g_ok = math.isfinite(gx + gy + gz)
+    if not g_ok:
+        st |= _GYRO_INVALID
+    elif max(abs(gx), abs(gy), abs(gz)) >= gyro_range:
+        st |= _GYRO_INVALID | _SAT
+        g_ok = False
+    # accelerometer: normalised specific force a^u (notation of §2.1)
+    n2 = ax * ax + ay * ay + az * az
+    a_ok = False
+    aux = auy = auz = n = 0.0
+    if not (math.isfinite(n2) and n2 > 1e-24):
+        st |= _ACC_INVALID
+    elif max(abs(ax), abs(ay), abs(az)) >= acc_range:
+        st |= _ACC_INVALID | _SAT
+    else:
+        n = math.sqrt(n2)
+        if abs(n - gravity) > acc_tol * gravity:
+            st |= _ACC_NORM
+        else:
+            aux, auy, auz = ax / n, ay / n, az / n
+            a_ok = True
+    # magnetometer (raw)
+    n2 = mx * mx + my * my + mz * mz
+    m_ok = math.isfinite(n2) and n2 > 1e-24
+    if not m_ok:
+        st |= _MAG_INVALID
+    elif max(abs(mx), abs(my), abs(mz)) >= mag_range:
+        st |= _MAG_INVALID | _SAT
+        m_ok = False
+    return st, True, g_ok, a_ok, aux, auy, auz, n, m_ok
+
+
+def compensate(mx, my, mz, bx, by, bz, degenerate2):
+    r"""Eq. (20), :math:`m = \tilde m - b_m`; ``ok`` is False when :math:`\|m\|^2` < ``degenerate2``."""
+    cx, cy, cz = mx - bx, my - by, mz - bz
+    return cx * cx + cy * cy + cz * cz >= degenerate2, cx, cy, cz
+
+
 def field_attitude(au, m, declination: float):
     """Euler angles from the field measurements (the EKF, CF and SR 'measured attitude'):
     :func:`accel_tilt` then :func:`tilt_yaw`.  ``m=None`` gives yaw ``None``."""
@@ -144,7 +200,7 @@ class Estimator:
         self.gravity = _positive("gravity", gravity)
         self.acc_tol = _positive("acc_tol", acc_tol, allow_inf=True)
         self.dt_max = _positive("dt_max", dt_max)
-        self._ranges = tuple(None if r is None else _positive(nm, r) for nm, r in
+        self._ranges = tuple(math.inf if r is None else _positive(nm, r) for nm, r in
                              (("gyro_range", gyro_range), ("acc_range", acc_range), ("mag_range", mag_range)))
         self.bias_compensation = bool(bias_compensation)
         if isinstance(bias_filter, MagBiasKF):
@@ -165,6 +221,7 @@ class Estimator:
         self._mgu = tuple(float(c) / n for c in m)
         self.declination = math.atan2(m[1], m[0])
         self._mg_norm = n
+        self._degenerate2 = 1e-6 * n ** 2   # |m|² below this: bias-compensated field degenerate
         self._on_mag_ref()
 
     def _on_mag_ref(self):
@@ -192,62 +249,34 @@ class Estimator:
         gx, gy, gz = gyro
         ax, ay, az = acc
         mx, my, mz = mag
-        st = 0
         try:
             dt = float(dt)
         except (TypeError, ValueError):
             dt = math.nan
-        if not dt > 0.0 or dt == math.inf:
-            if dt == math.inf:
-                st = _DT_GAP
-            else:
-                if self.bias_compensation:
-                    self.bias_filter.lose_track()
-                self.status = _DT_INVALID | (0 if self.initialised else _NOT_INIT)
-                return self.attitude
-        elif dt > self.dt_max:
-            st = _DT_GAP
         rg, ra, rm = self._ranges
-        g_ok = math.isfinite(gx + gy + gz)
-        if not g_ok:
-            st |= _GYRO_INVALID
-        elif rg is not None and max(abs(gx), abs(gy), abs(gz)) >= rg:
-            st |= _GYRO_INVALID | _SAT
-            g_ok = False
-        # accelerometer: normalised specific force a^u (notation of §2.1)
-        n2 = ax * ax + ay * ay + az * az
+        st, dt_ok, g_ok, a_ok, aux, auy, auz, n, m_ok = check_inputs(
+            gx, gy, gz, ax, ay, az, mx, my, mz, dt, self.gravity, self.acc_tol, self.dt_max, rg, ra, rm)
+        if not dt_ok:
+            if self.bias_compensation:
+                self.bias_filter.lose_track()
+            self.status = st | (0 if self.initialised else _NOT_INIT)
+            return self.attitude
         au = None
-        if not (math.isfinite(n2) and n2 > 1e-24):
-            st |= _ACC_INVALID
-        elif ra is not None and max(abs(ax), abs(ay), abs(az)) >= ra:
-            st |= _ACC_INVALID | _SAT
-        else:
-            n = math.sqrt(n2)
-            if abs(n - self.gravity) > self.acc_tol * self.gravity:
-                st |= _ACC_NORM
-            else:
-                au = (ax / n, ay / n, az / n)
-                self._acc_norm = n
-        # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
-        n2 = mx * mx + my * my + mz * mz
-        m_ok = math.isfinite(n2) and n2 > 1e-24
-        if not m_ok:
-            st |= _MAG_INVALID
-        elif rm is not None and max(abs(mx), abs(my), abs(mz)) >= rm:
-            st |= _MAG_INVALID | _SAT
-            m_ok = False
+        if a_ok:
+            au = (aux, auy, auz)
+            self._acc_norm = n
         m = None
         if self.bias_compensation:
-            bf = self.bias_filter
             g_use = self._gyro_for_bias(gx, gy, gz) if g_ok and not st & _DT_GAP else None  # None: unknown
-            bx, by, bz = bf.step(g_use, (mx, my, mz) if m_ok else None, dt)
+            bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
             if m_ok and not self._bias_usable():
                 bx = by = bz = 0.0
             if m_ok:
-                m = (mx - bx, my - by, mz - bz)
-                if m[0] * m[0] + m[1] * m[1] + m[2] * m[2] < 1e-6 * self._mg_norm ** 2:
+                ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, self._degenerate2)
+                if ok:
+                    m = (cx, cy, cz)
+                else:
                     st |= _MAG_DEGENERATE
-                    m = None
         elif m_ok:
             m = (mx, my, mz)
         if not self.initialised:
@@ -346,11 +375,19 @@ class Estimator:
                 "status": int(self.status), "initialised": self.initialised}
 
     def set_state(self, st: dict):
-        """Restore what :meth:`get_state` returned; continues bit for bit."""
-        self._set_core_state(st["core"])
-        self.bias_filter.set_state(st["bias"])
-        self.status = int(st["status"])
-        self.initialised = bool(st["initialised"])
+        """Restore what :meth:`get_state` returned; continues bit for bit.  A state that does
+        not fit (missing keys, wrong sizes) raises and leaves the estimator as it was."""
+        saved = self.get_state()
+        try:
+            self._set_core_state(st["core"])
+            self.bias_filter.set_state(st["bias"])
+            self.status = int(st["status"])
+            self.initialised = bool(st["initialised"])
+        except Exception:
+            self._set_core_state(saved["core"])
+            self.bias_filter.set_state(saved["bias"])
+            self.status, self.initialised = saved["status"], saved["initialised"]
+            raise
 
 
 @dataclass
@@ -383,6 +420,8 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
     n = gyro.shape[0]
     acc = _as_n3("acc", acc, n)
     mag = _as_n3("mag", mag, n)
+    if hasattr(est, "_run_arrays"):       # a compiled loop over the same step function
+        return est._run_arrays(gyro, acc, mag, np.broadcast_to(np.asarray(dt, dtype=float), (n,)))
     dts = np.broadcast_to(np.asarray(dt, dtype=float), (n,)).tolist()
     euler = np.empty((n, 3))
     quat = np.empty((n, 4))
@@ -397,7 +436,7 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
         quat[k] = est._quat()
         status[k] = est.status
         if comp:
-            bias[k] = bf._s[3:]
+            bias[k] = bf._a[3:6]
         if std is not None:
             std[k] = est._std()
     return BatchResult(euler, quat, status, bias, std)

@@ -145,22 +145,27 @@ def bench_peers(gyro, acc, mag, dt, repeat=1):
     return rows
 
 
-def bench_batch(M=10_000, steps=50, seed=2):
-    """Filter steps per second of :class:`fieldahrs.batch.BatchFM` with M runs (one core)."""
+def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
+    """Filter steps per second of :class:`fieldahrs.batch.BatchFM` with M runs on one core
+    (median of ``repeat``; compilation and initialisation are done before timing)."""
     from .batch import BatchFM
     rng = np.random.default_rng(seed)
     m = tumbling(duration=1.0, amplitude=0.2)
+    k = np.arange(steps + 1) % 100
+    G = m.gyro[k][:, None, :] + rng.normal(scale=0.003, size=(steps + 1, M, 3))
+    A = m.acc[k][:, None, :] + rng.normal(scale=0.03, size=(steps + 1, M, 3))
+    Mg = m.mag[k][:, None, :] + rng.normal(scale=0.3, size=(steps + 1, M, 3))
     out = {}
     for label, kw in (("FM", {}), ("FM + bias", {"bias_compensation": True})):
-        b = BatchFM(M, **kw)
-        data = [(m.gyro[k % 100] + rng.normal(scale=0.003, size=(M, 3)),
-                 m.acc[k % 100] + rng.normal(scale=0.03, size=(M, 3)),
-                 m.mag[k % 100] + rng.normal(scale=0.3, size=(M, 3))) for k in range(steps + 1)]
-        b.step(*data[0], 0.01)
-        t0 = time.perf_counter()
-        for g, a, mg in data[1:]:
-            b.step(g, a, mg, 0.01)
-        out[label] = M * steps / (time.perf_counter() - t0)
+        ts = []
+        for _ in range(repeat):
+            b = BatchFM(M, **kw)
+            b.step(G[0], A[0], Mg[0], 0.01)          # initialise (and compile)
+            t0 = time.perf_counter()
+            for j in range(1, steps + 1):
+                b.step(G[j], A[j], Mg[j], 0.01)
+            ts.append(time.perf_counter() - t0)
+        out[label] = M * steps / statistics.median(ts)
     return out
 
 
@@ -200,7 +205,7 @@ def main(argv=None) -> int:
     else:
         print(format_table(rows, args.samples))
         for k, v in batch.items():
-            print(f"vectorised {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
+            print(f"batch engine {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
     return 0
 
 

@@ -17,7 +17,17 @@ Euler step it keeps :math:`P^-` symmetric positive semi-definite for any step an
 
 Correction form
 ---------------
-With a diagonal R, eqs. (43)-(45) are applied as sequential scalar updates, all linearised at
+FM, whose six measurement rows all have a known diagonal R, uses the information form of
+eqs. (43)-(45) (:func:`information_update`):
+
+.. math:: P^+ = \\left(P^{-\\,-1} + H^T R^{-1} H\\right)^{-1}, \\qquad
+          \\hat x^+ = \\hat x^- + P^+ H^T R^{-1} \\nu ,
+
+which is algebraically the batch update (:math:`K = P^+ H^T R^{-1}`) and costs two 3x3
+inversions instead of a 6x6 one; a row with :math:`r = \\infty` contributes exactly nothing.
+
+The Euler-difference filters (EKF, SR) use sequential scalar updates: with a diagonal R,
+eqs. (43)-(45) are applied one row at a time, all linearised at
 :math:`\\hat x^-` (the innovation of the j-th row is corrected by the change already made,
 :math:`\\nu_j = z_j - h_j(\\hat x^-) - H_j(\\hat x - \\hat x^-)`), which is algebraically the
 batch update of eqs. (43)-(45) without a matrix inverse.  The covariance update
@@ -35,6 +45,8 @@ from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_ya
 from .rotation import wrap_angle
 
 __all__ = ["f", "jacobian_F", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
+           "information_update",
+           "predict", "hold_covariance", "prior_covariance", "initial_state", "finish",
            "EulerFilter", "P6_to_matrix", "matrix_to_P6"]
 
 _PI = math.pi
@@ -115,7 +127,7 @@ def sequential_update(x, P, rows):
     ----------
     x : (phi, theta, psi) predicted state
     P : upper-triangle 6-tuple of P^-
-    rows : iterable of (nu, H0, H1, H2, r)
+    rows : sequence of (nu, H0, H1, H2, r), or an (n, 5) array
         Innovation :math:`z_j - h_j(\\hat x^-)`, Jacobian row and noise variance of each
         scalar measurement, all evaluated at :math:`\\hat x^-`.
 
@@ -125,7 +137,8 @@ def sequential_update(x, P, rows):
     """
     p00, p01, p02, p11, p12, p22 = P
     d0 = d1 = d2 = 0.0
-    for nu, h0, h1, h2, r in rows:
+    for row in rows:
+        nu, h0, h1, h2, r = row[0], row[1], row[2], row[3], row[4]
         u0 = p00 * h0 + p01 * h1 + p02 * h2
         u1 = p01 * h0 + p11 * h1 + p12 * h2
         u2 = p02 * h0 + p12 * h1 + p22 * h2
@@ -143,6 +156,98 @@ def sequential_update(x, P, rows):
         p12 -= k1 * u2
         p22 -= k2 * u2
     return (x[0] + d0, x[1] + d1, x[2] + d2), (p00, p01, p02, p11, p12, p22)
+
+
+def _inverse6(P):
+    """Inverse of a symmetric 3x3 matrix given as its upper triangle, by cofactors."""
+    p00, p01, p02, p11, p12, p22 = P
+    c00, c01, c02 = p11 * p22 - p12 * p12, p02 * p12 - p01 * p22, p01 * p12 - p02 * p11
+    c11, c12, c22 = p00 * p22 - p02 * p02, p01 * p02 - p00 * p12, p00 * p11 - p01 * p01
+    idet = 1.0 / (p00 * c00 + p01 * c01 + p02 * c02)
+    return c00 * idet, c01 * idet, c02 * idet, c11 * idet, c12 * idet, c22 * idet
+
+
+def information_update(x, P, rows):
+    r"""Eqs. (43)-(45) in information form, :math:`P^+ = (P^{-1} + H^T R^{-1} H)^{-1}`,
+    :math:`\hat x^+ = \hat x + P^+ H^T R^{-1} \nu` (R diagonal).
+
+    ``rows`` as for :func:`sequential_update`; a row with ``r = inf`` and ``nu = 0`` is
+    exactly no measurement.  P must be positive definite (the filters guarantee it).
+    """
+    y00, y01, y02, y11, y12, y22 = _inverse6(P)
+    b0 = b1 = b2 = 0.0
+    r_last, w = 0.0, 0.0
+    for row in rows:
+        nu, h0, h1, h2, r = row[0], row[1], row[2], row[3], row[4]
+        if r != r_last:            # rows come in groups of equal variance
+            r_last, w = r, 1.0 / r
+        wh0, wh1, wh2 = w * h0, w * h1, w * h2
+        y00 += wh0 * h0
+        y01 += wh0 * h1
+        y02 += wh0 * h2
+        y11 += wh1 * h1
+        y12 += wh1 * h2
+        y22 += wh2 * h2
+        b0 += wh0 * nu
+        b1 += wh1 * nu
+        b2 += wh2 * nu
+    q00, q01, q02, q11, q12, q22 = _inverse6((y00, y01, y02, y11, y12, y22))
+    return ((x[0] + q00 * b0 + q01 * b1 + q02 * b2, x[1] + q01 * b0 + q11 * b1 + q12 * b2,
+             x[2] + q02 * b0 + q12 * b1 + q22 * b2), (q00, q01, q02, q11, q12, q22))
+
+
+def predict(x, P, Q, gx, gy, gz, dt):
+    """The whole prediction stage: eqs. (3), (5), (8) once, then (9) and (10).  Returns (x⁻, P⁻)."""
+    phi, theta, psi = x
+    (d0, d1, d2), Fe = f_and_F(phi, theta, gx, gy, gz)                      # eqs. (3), (5), (8)
+    return ((phi + d0 * dt, theta + d1 * dt, psi + d2 * dt),                # eq. (9)
+            predict_covariance(P, Fe, dt, Q))                               # eqs. (6), (10)
+
+
+def hold_covariance(P, Q, q_no_gyro, dt):
+    """No usable gyro: the attitude is held and its variance grows by (Q + q_no_gyro) dt."""
+    q0, q1, q2 = Q
+    return (P[0] + (q0 + q_no_gyro) * dt, P[1], P[2], P[3] + (q1 + q_no_gyro) * dt, P[4],
+            P[5] + (q2 + q_no_gyro) * dt)
+
+
+def prior_covariance(P0):
+    """The upper-triangle 6-tuple of diag(P0)."""
+    return (P0[0], 0.0, 0.0, P0[1], 0.0, P0[2])
+
+
+def initial_state(phi, theta, psi):
+    """An attitude as a state: angles wrapped, pitch inside the guard."""
+    return wrap_angle(phi), max(-_PITCH_LIMIT, min(_PITCH_LIMIT, theta)), wrap_angle(psi)
+
+
+def finish(x, P, x_prior, corrected, P0):
+    """Guard a corrected state: (status bits, x, P).
+
+    A non-finite x (impossible with validated inputs) falls back to ``x_prior`` with P reset;
+    pitch is clamped to the guard (``PITCH_GUARD``); roll and yaw are wrapped; after a
+    correction P must be positive definite, else it is reset to its prior (``COV_RESET``).
+    """
+    st = 0
+    phi, theta, psi = x
+    if not math.isfinite(phi + theta + psi):
+        phi, theta, psi = x_prior
+        P = prior_covariance(P0)
+        st |= _COV_RESET
+    if theta > _PITCH_LIMIT:
+        theta = _PITCH_LIMIT
+        st |= _PITCH_GUARD
+    elif theta < -_PITCH_LIMIT:
+        theta = -_PITCH_LIMIT
+        st |= _PITCH_GUARD
+    if phi > _PI or phi <= -_PI:
+        phi = wrap_angle(phi)
+    if psi > _PI or psi <= -_PI:
+        psi = wrap_angle(psi)
+    if corrected and not _is_pd(P):
+        P = prior_covariance(P0)
+        st |= _COV_RESET
+    return st, (phi, theta, psi), P
 
 
 def P6_to_matrix(P) -> np.ndarray:
@@ -209,12 +314,12 @@ class EulerFilter(Estimator):
     # ------------------------------------------------------------ state
     def _reset_state(self):
         self._x = (0.0, 0.0, 0.0)
-        self._P = (self.P0[0], 0.0, 0.0, self.P0[1], 0.0, self.P0[2])
+        self._P = prior_covariance(self.P0)
         self._last = None   # (P-, scalar rows) of the last correction, for K
 
     def _initialise(self, x):
-        self._x = (wrap_angle(x[0]), max(-_PITCH_LIMIT, min(_PITCH_LIMIT, x[1])), wrap_angle(x[2]))
-        self._P = (self.P0[0], 0.0, 0.0, self.P0[1], 0.0, self.P0[2])
+        self._x = initial_state(x[0], x[1], x[2])
+        self._P = prior_covariance(self.P0)
         self.initialised = True
 
     @property
@@ -259,50 +364,23 @@ class EulerFilter(Estimator):
 
     # ------------------------------------------------------------ prediction
     def _predict(self, gx, gy, gz, dt):
-        phi, theta, psi = self._x
-        (d0, d1, d2), Fe = f_and_F(phi, theta, gx, gy, gz)                      # eqs. (3), (5), (8)
-        self._P = predict_covariance(self._P, Fe, dt, self.Q)                   # eqs. (6), (10)
-        self._x = (phi + d0 * dt, theta + d1 * dt, psi + d2 * dt)               # eq. (9)
+        self._x, self._P = predict(self._x, self._P, self.Q, gx, gy, gz, dt)     # eqs. (3)-(10)
 
     def _predict_no_gyro(self, dt):
         # attitude held; its uncertainty grows with the unseen rotation (q_no_gyro, rad²/s)
-        p = self._P
-        q0, q1, q2 = self.Q
-        qn = self.q_no_gyro
-        self._P = (p[0] + (q0 + qn) * dt, p[1], p[2], p[3] + (q1 + qn) * dt, p[4], p[5] + (q2 + qn) * dt)
+        self._P = hold_covariance(self._P, self.Q, self.q_no_gyro, dt)
 
     def _gap(self):
-        self._P = (self.P0[0], 0.0, 0.0, self.P0[1], 0.0, self.P0[2])
+        self._P = prior_covariance(self.P0)
 
     def _finish(self, x, P, rows, Pminus) -> int:
-        """Guard and store a corrected state; returns status bits.
+        """Guard and store a corrected state (:func:`finish`); returns status bits.
 
         ``rows`` are the scalar measurements of :func:`sequential_update` (None if there
         was no correction); they and ``Pminus`` are kept for :attr:`K`.
         """
-        st = 0
-        phi, theta, psi = x
-        if not math.isfinite(phi + theta + psi):
-            # cannot happen with validated inputs; never let a NaN out
-            x = self._x
-            phi, theta, psi = x
-            P = (self.P0[0], 0.0, 0.0, self.P0[1], 0.0, self.P0[2])
-            st |= _COV_RESET
-        if theta > _PITCH_LIMIT:
-            theta = _PITCH_LIMIT
-            st |= _PITCH_GUARD
-        elif theta < -_PITCH_LIMIT:
-            theta = -_PITCH_LIMIT
-            st |= _PITCH_GUARD
-        if phi > _PI or phi <= -_PI:
-            phi = wrap_angle(phi)
-        if psi > _PI or psi <= -_PI:
-            psi = wrap_angle(psi)
-        self._x = (phi, theta, psi)
+        st, self._x, P = finish(x, P, self._x, bool(rows), self.P0)
         if rows:
-            if not _is_pd(P):
-                P = (self.P0[0], 0.0, 0.0, self.P0[1], 0.0, self.P0[2])
-                st |= _COV_RESET
             self._last = (Pminus, rows)
         self._P = P
         return st

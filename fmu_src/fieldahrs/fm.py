@@ -8,12 +8,16 @@ An EKF on the Euler angles x = (φ, θ, ψ):
 * measurement z = (a^u, m^u): the normalised specific force and the normalised
   bias-compensated magnetic field, used as vectors, not converted to angles,
   eqs. (21)-(29), with the analytic Jacobian of eqs. (30)-(42);
-* correction, eqs. (43)-(45) (sequential scalar form, see :mod:`fieldahrs.euler`);
+* correction, eqs. (43)-(45) (information form, see :mod:`fieldahrs.euler`);
 * optionally only the horizontal magnetic component, eqs. (46)-(49).
 
 The measurement-model functions take the sines and cosines of the angles and the unit
 reference field and use only arithmetic, so the same code serves the per-sample filter
 (floats), the public array versions :func:`h` and :func:`H` and the linear analysis.
+
+One sample of the whole method is :func:`fm_step`, a function of a state vector, a parameter
+vector and the inputs.  The :class:`FM` class, the FMU and the batch engine all run it — compiled
+with numba when available (:mod:`fieldahrs.jit`), interpreted otherwise, with the same results.
 """
 from __future__ import annotations
 
@@ -21,12 +25,17 @@ import math
 
 import numpy as np
 
-from .euler import EulerFilter, sequential_update
+from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, check_inputs,
+                   compensate, tilt_yaw)
+from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
+                    prior_covariance)
+from .jit import compiled
+from .magbias import BIAS_STATE_SIZE, bias_lose_track, bias_step
+from .rotation import euler_to_quat
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
-           "horizontal_reference"]
-
-_MAG_DEGENERATE = 16
+           "horizontal_reference", "fm_step", "fm_run", "fm_step_many", "compile_kernels",
+           "FM_STATE_SIZE", "FM_PARAM_SIZE"]
 
 
 def acc_model(sf, cf, st, ct):
@@ -110,6 +119,184 @@ def H(x, mag_ref_unit) -> np.ndarray:
     return np.array(Ha + Hm)
 
 
+# ----------------------------------------------------------------------------- the kernel
+# state vector: x (3), upper triangle of P (6), initialised, then the last correction for K:
+# has-last flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r)
+_X, _PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS = 0, 3, 9, 10, 11, 17, 18
+FM_STATE_SIZE = 48
+# parameter vector
+_Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
+_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP = 17, 18, 19, 20, 23, 24, 25
+FM_PARAM_SIZE = 26
+
+
+def _keep_rows(xs, P, rows, n):
+    """Store P⁻ and the n used rows for :attr:`FM.K`."""
+    for i in range(6):
+        xs[_PM + i] = P[i]
+    for j in range(n):
+        for i in range(5):
+            xs[_ROWS + 5 * j + i] = rows[j][i]
+    xs[_HAS_LAST], xs[_NROWS] = 1.0, n
+
+
+def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
+    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits."""
+    st = 0
+    x = (xs[0], xs[1], xs[2])
+    P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
+    phi, theta, psi = x
+    sf, cf = math.sin(phi), math.cos(phi)
+    s_t, ct = math.sin(theta), math.cos(theta)
+    ha, Ha = acc_model(sf, cf, s_t, ct)                           # eqs. (22), (31)-(33)
+    # an unusable group gets nu = 0, r = inf: exactly no measurement (euler.information_update)
+    ra, ea0, ea1, ea2 = math.inf, 0.0, 0.0, 0.0
+    if a_ok:
+        ra, ea0, ea1, ea2 = prm[_RA], aux - ha[0], auy - ha[1], auz - ha[2]
+    rm, em0, em1, em2 = math.inf, 0.0, 0.0, 0.0
+    hm, Hm = ha, Ha
+    if m_ok:
+        if prm[_HOR] != 0.0:
+            # eq. (46) with the measured gravity direction (the predicted one if the
+            # accelerometer sample is unusable), eq. (47) normalisation, eq. (49) reference
+            hx, hy, hz = horizontal_component((mx, my, mz), (aux, auy, auz) if a_ok else ha)
+            mg = (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
+        else:
+            hx, hy, hz = mx, my, mz
+            mg = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2])
+        n2 = hx * hx + hy * hy + hz * hz
+        if n2 > 1e-6 * (mx * mx + my * my + mz * mz):
+            nn = 1.0 / math.sqrt(n2)                              # eq. (25) / (47)
+            hm, Hm = mag_model(sf, cf, s_t, ct, math.sin(psi), math.cos(psi), mg[0], mg[1], mg[2])  # (26)-(28), (34)-(42)
+            rm, em0, em1, em2 = prm[_RM], hx * nn - hm[0], hy * nn - hm[1], hz * nn - hm[2]
+        else:
+            st |= _MAG_DEGENERATE
+    P0 = (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
+    if ra == math.inf and rm == math.inf:
+        st2, x, P = finish(x, P, x, False, P0)
+    else:
+        rows = ((ea0, Ha[0][0], Ha[0][1], Ha[0][2], ra), (ea1, Ha[1][0], Ha[1][1], Ha[1][2], ra),
+                (ea2, Ha[2][0], Ha[2][1], Ha[2][2], ra),
+                (em0, Hm[0][0], Hm[0][1], Hm[0][2], rm), (em1, Hm[1][0], Hm[1][1], Hm[1][2], rm),
+                (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
+        if prm[_KEEP] == 0.0:     # the batch engine has no use for K
+            pass
+        elif ra == math.inf:
+            _keep_rows(xs, P, rows[3:], 3)
+        elif rm == math.inf:
+            _keep_rows(xs, P, rows, 3)
+        else:
+            _keep_rows(xs, P, rows, 6)
+        xn, Pn = information_update(x, P, rows)                   # eqs. (43)-(45)
+        st2, x, P = finish(xn, Pn, x, True, P0)
+    xs[0], xs[1], xs[2] = x
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    return st | st2
+
+
+def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+    """One sample of the FM method on its state vectors; returns the status bits.
+
+    ``xs`` is the filter's state vector (layout above), ``bs`` the bias filter's
+    (:mod:`fieldahrs.magbias`), ``prm``/``bprm`` their parameter vectors.  This is
+    :meth:`fieldahrs.base.Estimator.step` with FM's prediction and correction, as one function.
+    """
+    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
+        prm[_RANGES + 1], prm[_RANGES + 2])
+    comp = prm[_COMP] != 0.0
+    if not dt_ok:
+        if comp:
+            bias_lose_track(bs)
+        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
+    # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
+    mc_ok = m_ok
+    cx, cy, cz = mx, my, mz
+    if comp:
+        bx, by, bz = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
+        if m_ok:
+            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
+            if not mc_ok:
+                st |= _MAG_DEGENERATE
+    if xs[_INIT] == 0.0:
+        if a_ok and mc_ok:
+            phi, theta = accel_tilt((aux, auy, auz))
+            psi = tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL])
+            xs[0], xs[1], xs[2] = initial_state(phi, theta, psi)
+            xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+            xs[_INIT] = 1.0
+        else:
+            st |= _NOT_INIT
+        return st
+    if st & _DT_GAP:
+        P = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    elif g_ok:
+        x, P = predict((xs[0], xs[1], xs[2]), (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]),
+                       (prm[_Q], prm[_Q + 1], prm[_Q + 2]), gx, gy, gz, dt)
+        xs[0], xs[1], xs[2] = x
+        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    else:
+        P = hold_covariance((xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]), (prm[_Q], prm[_Q + 1], prm[_Q + 2]),
+                            prm[_QN], dt)
+        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    return st | fm_correct(xs, prm, a_ok, aux, auy, auz, mc_ok, cx, cy, cz)
+
+
+def fm_outputs(xs, bs, prm, out):
+    """Everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw,
+    quaternion (w, x, y, z), bias (3, zeros without compensation), roll/pitch/yaw standard
+    deviation from P."""
+    out[0], out[1], out[2] = xs[0], xs[1], xs[2]
+    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
+    if prm[_COMP] != 0.0:
+        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
+    else:
+        out[7] = out[8] = out[9] = 0.0
+    out[10], out[11], out[12] = math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)), math.sqrt(max(xs[8], 0.0))
+
+
+def fm_step_out(xs, bs, prm, bprm, u, dt, out):
+    """:func:`fm_step` on the 9 inputs ``u`` (gyro, acc, mag) then :func:`fm_outputs`; returns status."""
+    st = fm_step(xs, bs, prm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], dt)
+    fm_outputs(xs, bs, prm, out)
+    return st
+
+
+def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """:func:`fm_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays."""
+    out = np.empty(13)
+    for k in range(gyro.shape[0]):
+        status[k] = fm_step(xs, bs, prm, bprm, gyro[k, 0], gyro[k, 1], gyro[k, 2], acc[k, 0], acc[k, 1],
+                            acc[k, 2], mag[k, 0], mag[k, 1], mag[k, 2], dts[k])
+        fm_outputs(xs, bs, prm, out)
+        euler[k, 0], euler[k, 1], euler[k, 2] = out[0], out[1], out[2]
+        quat[k, 0], quat[k, 1], quat[k, 2], quat[k, 3] = out[3], out[4], out[5], out[6]
+        bias[k, 0], bias[k, 1], bias[k, 2] = out[7], out[8], out[9]
+        std[k, 0], std[k, 1], std[k, 2] = out[10], out[11], out[12]
+
+
+def fm_step_many(XS, BS, prm, bprm, gyro, acc, mag, dt, status):
+    """:func:`fm_step` for M independent runs (one row of XS, BS per run) at one sample."""
+    for j in range(XS.shape[0]):
+        status[j] = fm_step(XS[j], BS[j], prm, bprm, gyro[j, 0], gyro[j, 1], gyro[j, 2], acc[j, 0], acc[j, 1],
+                            acc[j, 2], mag[j, 0], mag[j, 1], mag[j, 2], dt)
+
+
+def compile_kernels():
+    """Compile (or load from numba's cache) the FM kernels now rather than at the first step
+    — the FMU calls this at initialisation so that no doStep of a real-time run pays for it."""
+    xs, bs, prm, bprm, out = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE), np.zeros(FM_PARAM_SIZE),
+                              np.zeros(7), np.zeros(13))
+    _c_fm_step_out(xs, bs, prm, bprm, np.zeros(9), 0.0, out)
+
+
+_c_fm_step = compiled(fm_step)
+_c_fm_step_out = compiled(fm_step_out)
+_c_fm_run = compiled(fm_run)
+_c_fm_step_many = compiled(fm_step_many)
+
+
 class FM(EulerFilter):
     """Field-measurement EKF of Ko et al. (2019).
 
@@ -137,56 +324,140 @@ class FM(EulerFilter):
 
     name = "FM"
 
+    #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
+    _PARAMS = frozenset(("Q", "q_no_gyro", "P0", "r_acc", "r_mag", "horizontal_mag", "_mgu", "_mg_h",
+                         "declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation",
+                         "_degenerate2"))
+
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
                  r_mag: float = 4e-4, **kw):
         from .base import _positive
+        self._xs = np.zeros(FM_STATE_SIZE)
+        self._prm = None
         self.r_acc = _positive("r_acc", r_acc)
         self.r_mag = _positive("r_mag", r_mag)
         self.horizontal_mag = bool(horizontal_mag)
         super().__init__(mag_ref, **kw)
 
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in FM._PARAMS:
+            object.__setattr__(self, "_prm", None)
+
     def _on_mag_ref(self):
-        self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else None
+        self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
+
+    def _params(self) -> np.ndarray:
+        """The parameter vector of :func:`fm_step` (rebuilt after a parameter changed)."""
+        p = np.zeros(FM_PARAM_SIZE)
+        p[_Q:_Q + 3] = self.Q
+        p[_QN] = self.q_no_gyro
+        p[_P0:_P0 + 3] = self.P0
+        p[_RA], p[_RM], p[_HOR] = self.r_acc, self.r_mag, float(self.horizontal_mag)
+        p[_MGU:_MGU + 3] = self._mgu
+        p[_MGH:_MGH + 3] = self._mg_h
+        p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
+        p[_RANGES:_RANGES + 3] = self._ranges
+        p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
+        object.__setattr__(self, "_prm", p)
+        return p
 
     @property
     def R(self) -> np.ndarray:
         """Measurement noise covariance of z = (a^u, m^u), eq. (21)."""
         return np.diag([self.r_acc] * 3 + [self.r_mag] * 3)
 
-    def _correct(self, au, m) -> int:
-        st = 0
-        x = self._x
-        phi, theta, psi = x
-        sf, cf = math.sin(phi), math.cos(phi)
-        s_t, ct = math.sin(theta), math.cos(theta)
-        rows = []
-        ha, Ha = acc_model(sf, cf, s_t, ct)                       # eqs. (22), (31)-(33)
-        if au is not None:
-            ra = self.r_acc
-            rows.append((au[0] - ha[0], Ha[0][0], Ha[0][1], Ha[0][2], ra))
-            rows.append((au[1] - ha[1], Ha[1][0], Ha[1][1], Ha[1][2], ra))
-            rows.append((au[2] - ha[2], Ha[2][0], Ha[2][1], Ha[2][2], ra))
-        if m is not None:
-            if self.horizontal_mag:
-                # eq. (46) with the measured gravity direction (the predicted one if the
-                # accelerometer sample is unusable), eq. (47) normalisation, eq. (49) reference
-                mx, my, mz = horizontal_component(m, au if au is not None else ha)
-                mg = self._mg_h
-            else:
-                mx, my, mz = m
-                mg = self._mgu
-            n2 = mx * mx + my * my + mz * mz
-            if n2 > 1e-6 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]):
-                n = 1.0 / math.sqrt(n2)                              # eq. (25) / (47)
-                hm, Hm = mag_model(sf, cf, s_t, ct, math.sin(psi), math.cos(psi), *mg)  # (26)-(28), (34)-(42)
-                rm = self.r_mag
-                rows.append((mx * n - hm[0], Hm[0][0], Hm[0][1], Hm[0][2], rm))
-                rows.append((my * n - hm[1], Hm[1][0], Hm[1][1], Hm[1][2], rm))
-                rows.append((mz * n - hm[2], Hm[2][0], Hm[2][1], Hm[2][2], rm))
-            else:
-                st |= _MAG_DEGENERATE
-        if not rows:
-            return st | self._finish(x, self._P, None, None)
-        Pm = self._P
-        xn, Pn = sequential_update(x, Pm, rows)                      # eqs. (43)-(45)
-        return st | self._finish(xn, Pn, rows, Pm)
+    # ---------------------------------------------- the state lives in the state vector _xs
+    @property
+    def _x(self):
+        xs = self._xs
+        return (float(xs[0]), float(xs[1]), float(xs[2]))
+
+    @_x.setter
+    def _x(self, v):
+        self._xs[0:3] = v
+
+    @property
+    def _P(self):
+        return tuple(self._xs[_PP:_PP + 6].tolist())
+
+    @_P.setter
+    def _P(self, v):
+        self._xs[_PP:_PP + 6] = v
+
+    @property
+    def initialised(self) -> bool:
+        return bool(self._xs[_INIT] != 0.0)
+
+    @initialised.setter
+    def initialised(self, v):
+        self._xs[_INIT] = 1.0 if v else 0.0
+
+    @property
+    def _last(self):
+        xs = self._xs
+        if xs[_HAS_LAST] == 0.0:
+            return None
+        n = int(xs[_NROWS])
+        rows = xs[_ROWS:_ROWS + 30].reshape(6, 5)[:n]
+        return tuple(xs[_PM:_PM + 6].tolist()), [tuple(r) for r in rows.tolist()]
+
+    @_last.setter
+    def _last(self, v):
+        xs = self._xs
+        if v is None:
+            xs[_HAS_LAST] = xs[_NROWS] = 0.0
+            return
+        Pm, rows = v
+        xs[_HAS_LAST], xs[_PM:_PM + 6], xs[_NROWS] = 1.0, Pm, len(rows)
+        xs[_ROWS:_ROWS + 5 * len(rows)] = np.ravel(rows)
+
+    # ---------------------------------------------------------------- step
+    def step(self, gyro, acc, mag, dt):
+        """Process one sample (:func:`fm_step`); returns (roll, pitch, yaw) in rad."""
+        gx, gy, gz = gyro
+        ax, ay, az = acc
+        mx, my, mz = mag
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            dt = math.nan
+        prm = self._prm
+        if prm is None:
+            prm = self._params()
+        bf = self.bias_filter
+        self.status = _c_fm_step(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
+                                 float(ay), float(az), float(mx), float(my), float(mz), dt)
+        xs = self._xs
+        return (float(xs[0]), float(xs[1]), float(xs[2]))
+
+    def step_outputs(self, u, dt, out) -> int:
+        """The FMU's step: inputs ``u`` (9 floats: gyro, acc, mag), outputs into ``out`` (13 floats,
+        :func:`fm_outputs`).  Returns and sets :attr:`status`."""
+        prm = self._prm
+        if prm is None:
+            prm = self._params()
+        bf = self.bias_filter
+        st = self.status = _c_fm_step_out(self._xs, bf._a, prm, bf._p, u, dt, out)
+        return st
+
+    def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
+        n = gyro.shape[0]
+        euler, quat, bias, std = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3))
+        status = np.empty(n, dtype=np.int64)
+        if n:
+            prm = self._prm if self._prm is not None else self._params()
+            bf = self.bias_filter
+            _c_fm_run(self._xs, bf._a, prm, bf._p, np.ascontiguousarray(gyro), np.ascontiguousarray(acc),
+                      np.ascontiguousarray(mag), np.ascontiguousarray(dts), euler, quat, status, bias, std)
+            self.status = int(status[-1])
+        return BatchResult(euler, quat, status, bias, std)
+
+    def _get_core_state(self):
+        return {"xs": self._xs.tolist()}
+
+    def _set_core_state(self, st):
+        xs = np.array(st["xs"], dtype=float)
+        if xs.shape != (FM_STATE_SIZE,):
+            raise ValueError(f"FM state must have {FM_STATE_SIZE} numbers, got shape {xs.shape}")
+        self._xs = xs

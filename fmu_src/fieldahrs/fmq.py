@@ -177,11 +177,11 @@ class FMQ(Estimator):
     def _bias_usable(self):
         # the bias estimate wanders while rotation has not made it observable; use it only once
         # its standard deviation is below bias_confidence on every axis
-        B = self.bias_filter._B
-        if B is None:
+        var = self.bias_filter.bias_variances()
+        if var is None:
             return False
         v = self.bias_confidence ** 2
-        return B[0][0] < v and B[1][1] < v and B[2][2] < v
+        return var[0] < v and var[1] < v and var[2] < v
 
     def _gyro_for_bias(self, gx, gy, gz):
         b = self._b

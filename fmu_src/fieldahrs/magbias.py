@@ -35,6 +35,9 @@ costs one 3x3 rotation of the field block; the measurement update is done as thr
 sequential scalar updates (R is diagonal, no matrix inverse).  The public ``x`` and ``P``
 are given in the paper's coordinates :math:`(\\tilde m, b_m)`.
 
+The state lives in one float vector (layout below) so that the same functions run interpreted,
+compiled (:mod:`fieldahrs.jit`) and, one row per run, in the batch engine.
+
 Process noise is specified on :math:`m` (``q_field``: gyro noise and field changes,
 µT²/s) and on :math:`b_m` (``q_bias``: bias random walk, µT²/s).
 
@@ -46,9 +49,206 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import _positive, _vec3
-from .rotation import rotvec_exp
+from .jit import compiled
+from .rotation import rotvec_exp_scalar
 
-__all__ = ["MagBiasKF"]
+__all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
+           "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE"]
+
+# state vector: s = (m, b) in internal coordinates, then the covariance in (m, b) coordinates as
+# three full 3x3 blocks, row major, P = [[A, C], [C^T, B]] (A = P_mm, C = P_mb, B = P_bb),
+# then three flags (1.0 = true)
+_S, _A, _C, _B = 0, 6, 15, 24
+_INIT, _K_READY, _HAS_P = 33, 34, 35
+BIAS_STATE_SIZE = 36
+# parameter vector: q_field, q_bias, r, bias_std0², bias0 (3)
+_QF, _QB, _R, _VB0, _B0 = 0, 1, 2, 3, 4
+BIAS_PARAM_SIZE = 7
+
+
+def bias_reset(a, p):
+    """Forget everything: no field seen yet, bias at its prior, no covariance."""
+    a[:] = 0.0
+    a[_S + 3], a[_S + 4], a[_S + 5] = p[_B0], p[_B0 + 1], p[_B0 + 2]
+
+
+def bias_init_from(a, p, mx, my, mz):
+    """Anchor the field state on a raw sample: m = m̃ - b_m, bias (and its covariance) kept."""
+    a[0], a[1], a[2] = mx - a[3], my - a[4], mz - a[5]
+    r = p[_R]
+    if a[_HAS_P] == 0.0:
+        vb = p[_VB0]
+        for i in range(9):
+            a[_B + i] = vb if i % 4 == 0 else 0.0
+        a[_HAS_P] = 1.0
+    # m̃ ~ r I independent of b (prior or kept);  m = m̃ - b:
+    # Cov(m) = r I + B,  Cov(m, b) = -B
+    for i in range(9):
+        a[_A + i] = (r if i % 4 == 0 else 0.0) + a[_B + i]
+        a[_C + i] = -a[_B + i]
+    a[_INIT] = 1.0
+
+
+def bias_lose_track(a):
+    """The field's rotation since the last sample is unknown (no gyro, bad dt, gap).
+
+    The bias and its covariance are kept (a hard-iron bias does not change when data are
+    missing); the field state is re-anchored on the next magnetometer sample as m = m̃ - b_m.
+    Without this the unseen rotation would be taken for a bias change.
+    """
+    if a[_INIT] != 0.0:
+        a[_INIT] = 0.0
+        a[_K_READY] = 0.0
+
+
+def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
+    """Time update over dt with the gyro rate held constant (exact Φ of eq. 18).
+
+    In (m, b) coordinates Φ = diag(Φ11, I):  m <- Φ11 m,  A <- Φ11 A Φ11^T,  C <- Φ11 C,
+    B unchanged; then Q dt is added.  ``has_gyro=False`` propagates without rotation
+    (process noise only).
+    """
+    if a[_INIT] == 0.0:
+        return
+    a[_K_READY] = 0.0
+    if has_gyro:
+        f0, f1, f2, f3, f4, f5, f6, f7, f8 = rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt)  # Φ11
+        m0, m1, m2 = a[0], a[1], a[2]
+        a[0] = f0 * m0 + f1 * m1 + f2 * m2
+        a[1] = f3 * m0 + f4 * m1 + f5 * m2
+        a[2] = f6 * m0 + f7 * m1 + f8 * m2
+        a00, a01, a02, a11, a12, a22 = a[_A], a[_A + 1], a[_A + 2], a[_A + 4], a[_A + 5], a[_A + 8]
+        # T = Φ11 A  (A symmetric)
+        t00 = f0 * a00 + f1 * a01 + f2 * a02
+        t01 = f0 * a01 + f1 * a11 + f2 * a12
+        t02 = f0 * a02 + f1 * a12 + f2 * a22
+        t10 = f3 * a00 + f4 * a01 + f5 * a02
+        t11 = f3 * a01 + f4 * a11 + f5 * a12
+        t12 = f3 * a02 + f4 * a12 + f5 * a22
+        t20 = f6 * a00 + f7 * a01 + f8 * a02
+        t21 = f6 * a01 + f7 * a11 + f8 * a12
+        t22 = f6 * a02 + f7 * a12 + f8 * a22
+        # A <- T Φ11^T (upper triangle, mirrored)
+        a00 = t00 * f0 + t01 * f1 + t02 * f2
+        a01 = t00 * f3 + t01 * f4 + t02 * f5
+        a02 = t00 * f6 + t01 * f7 + t02 * f8
+        a11 = t10 * f3 + t11 * f4 + t12 * f5
+        a12 = t10 * f6 + t11 * f7 + t12 * f8
+        a22 = t20 * f6 + t21 * f7 + t22 * f8
+        a[_A], a[_A + 1], a[_A + 2] = a00, a01, a02
+        a[_A + 3], a[_A + 4], a[_A + 5] = a01, a11, a12
+        a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
+        # C <- Φ11 C
+        c00, c01, c02, c10, c11, c12, c20, c21, c22 = (a[_C], a[_C + 1], a[_C + 2], a[_C + 3], a[_C + 4],
+                                                       a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8])
+        a[_C], a[_C + 1], a[_C + 2] = (f0 * c00 + f1 * c10 + f2 * c20, f0 * c01 + f1 * c11 + f2 * c21,
+                                       f0 * c02 + f1 * c12 + f2 * c22)
+        a[_C + 3], a[_C + 4], a[_C + 5] = (f3 * c00 + f4 * c10 + f5 * c20, f3 * c01 + f4 * c11 + f5 * c21,
+                                           f3 * c02 + f4 * c12 + f5 * c22)
+        a[_C + 6], a[_C + 7], a[_C + 8] = (f6 * c00 + f7 * c10 + f8 * c20, f6 * c01 + f7 * c11 + f8 * c21,
+                                           f6 * c02 + f7 * c12 + f8 * c22)
+    qf, qb = p[_QF] * dt, p[_QB] * dt
+    a[_A] += qf
+    a[_A + 4] += qf
+    a[_A + 8] += qf
+    a[_B] += qb
+    a[_B + 4] += qb
+    a[_B + 8] += qb
+
+
+def bias_update(a, p, mx, my, mz):
+    """Measurement update with the raw field m̃ (eq. 19): three sequential scalar updates.
+
+    Row j of H = (I I) in (m, b) coordinates: u = P H_j^T = (A_:j + C_:j, C_j: + B_:j),
+    s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s.
+    """
+    if a[_INIT] == 0.0:
+        bias_init_from(a, p, mx, my, mz)
+        return
+    r = p[_R]
+    a[_K_READY] = 1.0
+    for j in range(3):
+        zj = mx if j == 0 else (my if j == 1 else mz)
+        um0, um1, um2 = a[_A + j] + a[_C + j], a[_A + 3 + j] + a[_C + 3 + j], a[_A + 6 + j] + a[_C + 6 + j]
+        ub0 = a[_C + 3 * j] + a[_B + j]
+        ub1 = a[_C + 3 * j + 1] + a[_B + 3 + j]
+        ub2 = a[_C + 3 * j + 2] + a[_B + 6 + j]
+        umj = um0 if j == 0 else (um1 if j == 1 else um2)
+        ubj = ub0 if j == 0 else (ub1 if j == 1 else ub2)
+        inv = 1.0 / (umj + ubj + r)
+        nu = (zj - a[j] - a[j + 3]) * inv
+        a[0] += um0 * nu
+        a[1] += um1 * nu
+        a[2] += um2 * nu
+        a[3] += ub0 * nu
+        a[4] += ub1 * nu
+        a[5] += ub2 * nu
+        k0, k1, k2 = um0 * inv, um1 * inv, um2 * inv
+        l0, l1, l2 = ub0 * inv, ub1 * inv, ub2 * inv
+        # A -= k um^T (symmetric: upper triangle computed once, mirrored)
+        a[_A] -= k0 * um0
+        a[_A + 1] = a[_A + 3] = a[_A + 1] - k0 * um1
+        a[_A + 2] = a[_A + 6] = a[_A + 2] - k0 * um2
+        a[_A + 4] -= k1 * um1
+        a[_A + 5] = a[_A + 7] = a[_A + 5] - k1 * um2
+        a[_A + 8] -= k2 * um2
+        # C -= k ub^T
+        a[_C] -= k0 * ub0
+        a[_C + 1] -= k0 * ub1
+        a[_C + 2] -= k0 * ub2
+        a[_C + 3] -= k1 * ub0
+        a[_C + 4] -= k1 * ub1
+        a[_C + 5] -= k1 * ub2
+        a[_C + 6] -= k2 * ub0
+        a[_C + 7] -= k2 * ub1
+        a[_C + 8] -= k2 * ub2
+        # B -= l ub^T
+        a[_B] -= l0 * ub0
+        a[_B + 1] = a[_B + 3] = a[_B + 1] - l0 * ub1
+        a[_B + 2] = a[_B + 6] = a[_B + 2] - l0 * ub2
+        a[_B + 4] -= l1 * ub1
+        a[_B + 5] = a[_B + 7] = a[_B + 5] - l1 * ub2
+        a[_B + 8] -= l2 * ub2
+
+
+def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
+    """Predict with the gyro over dt, then update with the raw magnetometer sample.
+
+    ``has_mag=False`` (invalid sample) skips the update; ``has_gyro=False`` means the rotation
+    over the step is unknown (:func:`bias_lose_track`).  Returns the bias estimate (µT).
+    """
+    if not has_gyro:
+        bias_lose_track(a)
+    elif a[_INIT] != 0.0 and dt > 0.0:
+        bias_predict(a, p, True, gx, gy, gz, dt)
+    if has_mag:
+        bias_update(a, p, mx, my, mz)
+    return a[3], a[4], a[5]
+
+
+_c_step = compiled(bias_step)
+_c_predict = compiled(bias_predict)
+_c_update = compiled(bias_update)
+
+
+class _Param:
+    """A filter parameter stored in the parameter vector (validated on every set)."""
+
+    def __init__(self, index, allow_zero, square=False):
+        self.index, self.allow_zero, self.square = index, allow_zero, square
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.name]
+
+    def __set__(self, obj, value):
+        v = _positive(self.name, value, allow_zero=self.allow_zero)
+        obj.__dict__[self.name] = v
+        obj._p[self.index] = v ** 2 if self.square else v
 
 
 class MagBiasKF:
@@ -79,159 +279,46 @@ class MagBiasKF:
         b_m and the calibrated field m = m̃ - b_m (eq. 20).
     """
 
+    q_field = _Param(_QF, allow_zero=True)
+    q_bias = _Param(_QB, allow_zero=True)
+    r = _Param(_R, allow_zero=False)
+    bias_std0 = _Param(_VB0, allow_zero=False, square=True)
+
     def __init__(self, q_field: float = 0.05, q_bias: float = 1e-4, r: float = 0.25,
                  bias0=(0.0, 0.0, 0.0), bias_std0: float = 60.0):
-        self.q_field = _positive("q_field", q_field, allow_zero=True)
-        self.q_bias = _positive("q_bias", q_bias, allow_zero=True)
-        self.r = _positive("r", r)
-        b0 = list(_vec3("bias0", bias0))
-        self.bias_std0 = _positive("bias_std0", bias_std0)
-        self._bias0 = b0
+        self._p = np.zeros(BIAS_PARAM_SIZE)
+        self._a = np.zeros(BIAS_STATE_SIZE)
+        self.q_field, self.q_bias, self.r = q_field, q_bias, r
+        self._p[_B0:_B0 + 3] = _vec3("bias0", bias0)
+        self.bias_std0 = bias_std0
         self.reset()
 
     # ------------------------------------------------------------------ state
-    # Covariance in (m, b) coordinates as three 3x3 blocks (lists of row lists, stored full):
-    #   P = [[A, C], [C^T, B]],  A = P_mm, C = P_mb, B = P_bb.
     def reset(self):
         """Forget everything: no field seen yet, bias at its prior."""
-        self.initialised = False
-        self._s = [0.0, 0.0, 0.0] + list(self._bias0)  # (m, b) internal coordinates
-        self._A = self._C = self._B = None
-        self._k_ready = False                            # K available (update was last)
+        bias_reset(self._a, self._p)
 
-    def _init_from(self, mx, my, mz):
-        b = self._s[3:]
-        self._s = [mx - b[0], my - b[1], mz - b[2]] + b
-        r = self.r
-        if self._B is None:
-            vb = self.bias_std0 ** 2
-            self._B = [[vb if i == k else 0.0 for k in range(3)] for i in range(3)]
-        B = self._B
-        # m̃ ~ r I independent of b (prior or kept);  m = m̃ - b:
-        # Cov(m) = r I + B,  Cov(m, b) = -B
-        self._A = [[(r if i == k else 0.0) + B[i][k] for k in range(3)] for i in range(3)]
-        self._C = [[-B[i][k] for k in range(3)] for i in range(3)]
-        self.initialised = True
+    @property
+    def initialised(self) -> bool:
+        return bool(self._a[_INIT] != 0.0)
 
     def lose_track(self):
-        """The field's rotation since the last sample is unknown (no gyro, bad dt, gap).
-
-        The bias and its covariance are kept (a hard-iron bias does not change when data
-        are missing); the field state is re-anchored on the next magnetometer sample as
-        m = m̃ - b_m.  Without this the unseen rotation would be taken for a bias change.
-        """
-        if self.initialised:
-            self.initialised = False
-            self._k_ready = False
+        """See :func:`bias_lose_track`."""
+        bias_lose_track(self._a)
 
     # ------------------------------------------------------------- filtering
     def predict(self, gyro, dt: float):
-        """Time update over dt with the gyro rate held constant (exact Φ of eq. 18).
-
-        In (m, b) coordinates Φ = diag(Φ11, I):  m <- Φ11 m,  A <- Φ11 A Φ11^T,
-        C <- Φ11 C,  B unchanged; then Q dt is added.  ``gyro=None`` propagates without
-        rotation (process noise only).
-        """
-        if not self.initialised:
-            return
-        self._k_ready = False
-        A, C, B = self._A, self._C, self._B
-        if gyro is not None:
+        """Time update over dt (:func:`bias_predict`); ``gyro=None``: no rotation."""
+        if gyro is None:
+            _c_predict(self._a, self._p, False, 0.0, 0.0, 0.0, float(dt))
+        else:
             gx, gy, gz = gyro
-            f0, f1, f2, f3, f4, f5, f6, f7, f8 = rotvec_exp(-gx * dt, -gy * dt, -gz * dt)  # Φ11
-            s = self._s
-            m0, m1, m2 = s[0], s[1], s[2]
-            s[0] = f0 * m0 + f1 * m1 + f2 * m2
-            s[1] = f3 * m0 + f4 * m1 + f5 * m2
-            s[2] = f6 * m0 + f7 * m1 + f8 * m2
-            (a00, a01, a02), (_, a11, a12), (_, _, a22) = A
-            # T = Φ11 A  (A symmetric)
-            t00 = f0 * a00 + f1 * a01 + f2 * a02
-            t01 = f0 * a01 + f1 * a11 + f2 * a12
-            t02 = f0 * a02 + f1 * a12 + f2 * a22
-            t10 = f3 * a00 + f4 * a01 + f5 * a02
-            t11 = f3 * a01 + f4 * a11 + f5 * a12
-            t12 = f3 * a02 + f4 * a12 + f5 * a22
-            t20 = f6 * a00 + f7 * a01 + f8 * a02
-            t21 = f6 * a01 + f7 * a11 + f8 * a12
-            t22 = f6 * a02 + f7 * a12 + f8 * a22
-            # A <- T Φ11^T (upper triangle, mirrored)
-            a00 = t00 * f0 + t01 * f1 + t02 * f2
-            a01 = t00 * f3 + t01 * f4 + t02 * f5
-            a02 = t00 * f6 + t01 * f7 + t02 * f8
-            a11 = t10 * f3 + t11 * f4 + t12 * f5
-            a12 = t10 * f6 + t11 * f7 + t12 * f8
-            a22 = t20 * f6 + t21 * f7 + t22 * f8
-            A = self._A = [[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]]
-            # C <- Φ11 C
-            (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C
-            self._C = [[f0 * c00 + f1 * c10 + f2 * c20, f0 * c01 + f1 * c11 + f2 * c21, f0 * c02 + f1 * c12 + f2 * c22],
-                       [f3 * c00 + f4 * c10 + f5 * c20, f3 * c01 + f4 * c11 + f5 * c21, f3 * c02 + f4 * c12 + f5 * c22],
-                       [f6 * c00 + f7 * c10 + f8 * c20, f6 * c01 + f7 * c11 + f8 * c21, f6 * c02 + f7 * c12 + f8 * c22]]
-        qf, qb = self.q_field * dt, self.q_bias * dt
-        A[0][0] += qf
-        A[1][1] += qf
-        A[2][2] += qf
-        B[0][0] += qb
-        B[1][1] += qb
-        B[2][2] += qb
+            _c_predict(self._a, self._p, True, float(gx), float(gy), float(gz), float(dt))
 
     def update(self, mag):
-        """Measurement update with the raw field m̃ (eq. 19): three sequential scalar updates.
-
-        Row j of H = (I I) in (m, b) coordinates: u = P H_j^T = (A_:j + C_:j, C_j: + B_:j),
-        s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s.
-        """
+        """Measurement update with the raw field m̃ (:func:`bias_update`)."""
         mx, my, mz = mag
-        if not self.initialised:
-            self._init_from(mx, my, mz)
-            return
-        A, C, B, s, r = self._A, self._C, self._B, self._s, self.r
-        self._k_ready = True
-        z = (mx, my, mz)
-        for j in range(3):
-            Cj = C[j]
-            um = (A[0][j] + C[0][j], A[1][j] + C[1][j], A[2][j] + C[2][j])
-            ub = (Cj[0] + B[0][j], Cj[1] + B[1][j], Cj[2] + B[2][j])
-            inv = 1.0 / (um[j] + ub[j] + r)
-            nu = (z[j] - s[j] - s[j + 3]) * inv
-            s[0] += um[0] * nu
-            s[1] += um[1] * nu
-            s[2] += um[2] * nu
-            s[3] += ub[0] * nu
-            s[4] += ub[1] * nu
-            s[5] += ub[2] * nu
-            um0, um1, um2 = um
-            ub0, ub1, ub2 = ub
-            k0, k1, k2 = um0 * inv, um1 * inv, um2 * inv
-            l0, l1, l2 = ub0 * inv, ub1 * inv, ub2 * inv
-            A0, A1, A2 = A
-            C0, C1, C2 = C
-            B0, B1, B2 = B
-            # A -= k um^T (symmetric: upper triangle computed once, mirrored)
-            A0[0] -= k0 * um0
-            A0[1] = A1[0] = A0[1] - k0 * um1
-            A0[2] = A2[0] = A0[2] - k0 * um2
-            A1[1] -= k1 * um1
-            A1[2] = A2[1] = A1[2] - k1 * um2
-            A2[2] -= k2 * um2
-            # C -= k ub^T
-            C0[0] -= k0 * ub0
-            C0[1] -= k0 * ub1
-            C0[2] -= k0 * ub2
-            C1[0] -= k1 * ub0
-            C1[1] -= k1 * ub1
-            C1[2] -= k1 * ub2
-            C2[0] -= k2 * ub0
-            C2[1] -= k2 * ub1
-            C2[2] -= k2 * ub2
-            # B -= l ub^T
-            B0[0] -= l0 * ub0
-            B0[1] = B1[0] = B0[1] - l0 * ub1
-            B0[2] = B2[0] = B0[2] - l0 * ub2
-            B1[1] -= l1 * ub1
-            B1[2] = B2[1] = B1[2] - l1 * ub2
-            B2[2] -= l2 * ub2
+        _c_update(self._a, self._p, float(mx), float(my), float(mz))
 
     def step(self, gyro, mag, dt: float):
         """Predict with the gyro over dt, then update with the raw magnetometer sample.
@@ -239,58 +326,57 @@ class MagBiasKF:
         ``mag=None`` (invalid sample) skips the update; ``gyro=None`` means the rotation
         over the step is unknown (:meth:`lose_track`).  Returns the bias estimate (µT).
         """
-        if gyro is None:
-            self.lose_track()
-        elif self.initialised and dt > 0.0:
-            self.predict(gyro, dt)
-        if mag is not None:
-            self.update(mag)
-        s = self._s
-        return s[3], s[4], s[5]
-
-    def _full(self, blocks):
-        A, C, B = blocks
-        return np.block([[np.array(A), np.array(C)], [np.array(C).T, np.array(B)]])
+        gx, gy, gz = (0.0, 0.0, 0.0) if gyro is None else gyro
+        mx, my, mz = (0.0, 0.0, 0.0) if mag is None else mag
+        return _c_step(self._a, self._p, gyro is not None, float(gx), float(gy), float(gz),
+                       mag is not None, float(mx), float(my), float(mz), float(dt))
 
     # ------------------------------------------------------------ accessors
+    def _blocks(self):
+        a = self._a
+        return (a[_A:_A + 9].reshape(3, 3), a[_C:_C + 9].reshape(3, 3), a[_B:_B + 9].reshape(3, 3))
+
     @property
     def bias(self) -> np.ndarray:
-        return np.array(self._s[3:])
+        return self._a[3:6].copy()
 
     @bias.setter
     def bias(self, b):
         b = [float(c) for c in b]
-        m = [self._s[i] + self._s[i + 3] - b[i] for i in range(3)]  # keep m̃ fixed
-        self._s = m + b
+        a = self._a
+        for i in range(3):                      # keep m̃ fixed
+            a[i] = a[i] + a[i + 3] - b[i]
+            a[i + 3] = b[i]
 
     @property
     def field(self) -> np.ndarray:
         """Calibrated field m = m̃ - b_m (eq. 20), µT."""
-        return np.array(self._s[:3])
+        return self._a[0:3].copy()
 
     _T = np.block([[np.eye(3), np.eye(3)], [np.zeros((3, 3)), np.eye(3)]])  # (m,b) -> (m̃,b)
 
     @property
     def x(self) -> np.ndarray:
-        s = self._s
-        return np.array([s[0] + s[3], s[1] + s[4], s[2] + s[5], s[3], s[4], s[5]])
+        a = self._a
+        return np.array([a[0] + a[3], a[1] + a[4], a[2] + a[5], a[3], a[4], a[5]])
 
     @x.setter
     def x(self, value):
         v = [float(c) for c in value]
         if len(v) != 6:
             raise ValueError("x must have 6 components (m̃, b_m)")
-        self._s = [v[0] - v[3], v[1] - v[4], v[2] - v[5], v[3], v[4], v[5]]
-        if self._A is None:
-            self._init_from(v[0], v[1], v[2])
-            self._s = [v[0] - v[3], v[1] - v[4], v[2] - v[5], v[3], v[4], v[5]]
+        a = self._a
+        if a[_HAS_P] == 0.0:
+            bias_init_from(a, self._p, v[0], v[1], v[2])
+        a[0:6] = [v[0] - v[3], v[1] - v[4], v[2] - v[5], v[3], v[4], v[5]]
 
     @property
     def P(self) -> np.ndarray | None:
-        if self._A is None:
+        if self._a[_HAS_P] == 0.0:
             return None
+        A, C, B = self._blocks()
         T = self._T
-        return T @ self._full((self._A, self._C, self._B)) @ T.T
+        return T @ np.block([[A, C], [C.T, B]]) @ T.T
 
     @P.setter
     def P(self, value):
@@ -299,14 +385,22 @@ class MagBiasKF:
             raise ValueError("P must be a finite 6x6 matrix")
         Ti = np.linalg.inv(self._T)
         Pi = Ti @ (0.5 * (Pp + Pp.T)) @ Ti.T
-        self._A, self._C, self._B = Pi[:3, :3].tolist(), Pi[:3, 3:].tolist(), Pi[3:, 3:].tolist()
-        self.initialised = True
+        a = self._a
+        a[_A:_A + 9], a[_C:_C + 9], a[_B:_B + 9] = Pi[:3, :3].ravel(), Pi[:3, 3:].ravel(), Pi[3:, 3:].ravel()
+        a[_HAS_P] = a[_INIT] = 1.0
+
+    def bias_variances(self):
+        """(var b_x, var b_y, var b_z) in µT², or None before the first field sample."""
+        a = self._a
+        if a[_HAS_P] == 0.0:
+            return None
+        return float(a[_B]), float(a[_B + 4]), float(a[_B + 8])
 
     @property
     def bias_std(self) -> np.ndarray:
-        if self._B is None:
+        if self._a[_HAS_P] == 0.0:
             return np.full(3, self.bias_std0)
-        return np.sqrt(np.maximum([self._B[i][i] for i in range(3)], 0.0))
+        return np.sqrt(np.maximum(self._a[[_B, _B + 4, _B + 8]], 0.0))
 
     @property
     def K(self) -> np.ndarray | None:
@@ -315,24 +409,17 @@ class MagBiasKF:
         Computed from the updated covariance with the identity :math:`K = P^+ H^T R^{-1}`
         (H of eq. 19), so the hot path keeps no copy of :math:`P^-`.
         """
-        if not self._k_ready:
+        if self._a[_K_READY] == 0.0:
             return None
         return self.P[:, :3] / self.r
 
     # ------------------------------------------------------------ state I/O
     def get_state(self) -> dict:
         """Everything needed to continue the filter bit for bit (plain Python data)."""
-        def cp(blocks):
-            return None if blocks is None else [[r[:] for r in M] for M in blocks]
-        P = None if self._A is None else (self._A, self._C, self._B)
-        return {"s": list(self._s), "P": cp(P), "k_ready": self._k_ready,
-                "initialised": self.initialised}
+        return {"a": self._a.tolist()}
 
     def set_state(self, st: dict):
-        def cp(blocks):
-            return None if blocks is None else [[list(r) for r in M] for M in blocks]
-        self._s = list(st["s"])
-        P = cp(st["P"])
-        self._A, self._C, self._B = (None, None, None) if P is None else P
-        self._k_ready = bool(st["k_ready"])
-        self.initialised = bool(st["initialised"])
+        a = np.array(st["a"], dtype=float)
+        if a.shape != (BIAS_STATE_SIZE,):
+            raise ValueError(f"bias filter state must have {BIAS_STATE_SIZE} numbers, got shape {a.shape}")
+        self._a = a

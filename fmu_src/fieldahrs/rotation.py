@@ -181,6 +181,24 @@ def quat_from_rotvec(vx: float, vy: float, vz: float) -> tuple[float, float, flo
     return math.cos(0.5 * a), vx * s, vy * s, vz * s
 
 
+def _rodrigues(vx, vy, vz, a2, s, c):
+    # exp(S) = I + s*S + c*S^2,  S^2 = v v^T - |v|^2 I,  s = sin|v|/|v|,  c = (1 - cos|v|)/|v|^2
+    return (1.0 + c * (vx * vx - a2), -s * vz + c * vx * vy, s * vy + c * vx * vz,
+            s * vz + c * vx * vy, 1.0 + c * (vy * vy - a2), -s * vx + c * vy * vz,
+            -s * vy + c * vx * vz, s * vx + c * vy * vz, 1.0 + c * (vz * vz - a2))
+
+
+def rotvec_exp_scalar(vx: float, vy: float, vz: float) -> tuple:
+    """:func:`rotvec_exp` for one rotation vector of floats (the kernels' version)."""
+    a2 = vx * vx + vy * vy + vz * vz
+    if a2 < 1e-16:
+        s, c = 1.0 - a2 / 6.0, 0.5 - a2 / 24.0
+    else:
+        a = math.sqrt(a2)
+        s, c = math.sin(a) / a, (1.0 - math.cos(a)) / a2
+    return _rodrigues(vx, vy, vz, a2, s, c)
+
+
 def rotvec_exp(vx, vy, vz) -> tuple:
     """Rotation matrix exp(S(v)) as a 9-tuple, row major (Rodrigues' formula).
 
@@ -188,20 +206,12 @@ def rotvec_exp(vx, vy, vz) -> tuple:
     """
     a2 = vx * vx + vy * vy + vz * vz
     if isinstance(a2, float):
-        if a2 < 1e-16:
-            s, c = 1.0 - a2 / 6.0, 0.5 - a2 / 24.0
-        else:
-            a = math.sqrt(a2)
-            s, c = math.sin(a) / a, (1.0 - math.cos(a)) / a2
-    else:
-        small = a2 < 1e-16
-        a = np.sqrt(np.where(small, 1.0, a2))
-        s = np.where(small, 1.0 - a2 / 6.0, np.sin(a) / a)
-        c = np.where(small, 0.5 - a2 / 24.0, (1.0 - np.cos(a)) / np.where(small, 1.0, a2))
-    # exp(S) = I + s*S + c*S^2,  S^2 = v v^T - |v|^2 I
-    return (1.0 + c * (vx * vx - a2), -s * vz + c * vx * vy, s * vy + c * vx * vz,
-            s * vz + c * vx * vy, 1.0 + c * (vy * vy - a2), -s * vx + c * vy * vz,
-            -s * vy + c * vx * vz, s * vx + c * vy * vz, 1.0 + c * (vz * vz - a2))
+        return rotvec_exp_scalar(vx, vy, vz)
+    small = a2 < 1e-16
+    a = np.sqrt(np.where(small, 1.0, a2))
+    s = np.where(small, 1.0 - a2 / 6.0, np.sin(a) / a)
+    c = np.where(small, 0.5 - a2 / 24.0, (1.0 - np.cos(a)) / np.where(small, 1.0, a2))
+    return _rodrigues(vx, vy, vz, a2, s, c)
 
 
 def euler_rates_matrix(phi: float, theta: float) -> np.ndarray:

@@ -1,0 +1,81 @@
+"""Compiled hot paths: the equation functions, compiled by numba from their one Python source.
+
+The functional core of the FM filter and of the bias filter (:mod:`fieldahrs.euler`,
+:mod:`fieldahrs.fm`, :mod:`fieldahrs.magbias`) is written in plain arithmetic on floats and
+tuples.  :func:`jit` compiles such a function with ``numba.njit`` — the same source, no second
+copy of an equation — so that the per-sample step (library, FMU) and the batch engine run as
+machine code.  The compiled and the interpreted function give the same floats: IEEE arithmetic
+without fast-math, and numba calls the same libm for sin/cos/tan/atan2/sqrt (tested).
+
+Degraded mode: if numba cannot be imported, or the environment sets ``FIELDAHRS_JIT=0``,
+:func:`jit` returns the function unchanged and everything runs interpreted — same results,
+slower (about 25 µs per FM + bias sample instead of about 1 µs; the batch engine then loops in
+Python).  :data:`ENABLED` tells which mode is active.
+
+Compilation happens on first use (a few seconds for the FM kernel) and is cached on disk
+beside the sources (numba's ``cache=True``) where that directory is writable, so later
+processes load it in well under a second.
+"""
+from __future__ import annotations
+
+import os
+import types
+
+__all__ = ["ENABLED", "REASON", "jit", "compiled"]
+
+REASON = ""
+if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
+    _numba = None
+    REASON = "disabled by FIELDAHRS_JIT=0"
+else:
+    try:
+        import numba as _numba
+    except Exception as e:  # ImportError, or a broken llvmlite
+        _numba = None
+        REASON = f"numba not importable ({type(e).__name__}: {e})"
+
+#: True when the hot paths are compiled
+ENABLED = _numba is not None
+
+
+def jit(fn):
+    """Compile ``fn`` with numba (``nopython``, cached, IEEE semantics) or return it unchanged.
+
+    The interpreted function stays reachable as ``.py_func`` on the compiled one.
+    """
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, nogil=True)(fn)
+
+
+_TWINS: dict = {}
+
+
+def _ours(obj) -> bool:
+    return isinstance(obj, types.FunctionType) and (obj.__module__ or "").split(".")[0] == __package__
+
+
+def compiled(fn):
+    """The compiled twin of a functional-core function, its callees compiled with it.
+
+    The twin runs ``fn``'s own code object; every fieldahrs function it calls (a global name
+    or a default argument such as ``wrap=wrap_angle``) is replaced by that function's compiled
+    twin, recursively.  The public Python functions stay as they are (they also take numpy
+    arrays or lists where documented); the kernels call the twins.  Without numba, returns ``fn``.
+    """
+    if _numba is None:
+        return fn
+    twin = _TWINS.get(fn)
+    if twin is not None:
+        return twin
+    g = dict(fn.__globals__)
+    for name in fn.__code__.co_names:
+        obj = g.get(name)
+        if _ours(obj):
+            g[name] = compiled(obj)
+    defaults = None if fn.__defaults__ is None else tuple(
+        compiled(d) if _ours(d) else d for d in fn.__defaults__)
+    py = types.FunctionType(fn.__code__, g, fn.__name__, defaults, fn.__closure__)
+    py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+    twin = _TWINS[fn] = _numba.njit(cache=True, nogil=True)(py)
+    return twin
