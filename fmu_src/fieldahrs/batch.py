@@ -52,8 +52,8 @@ class BatchFM:
         """Every run back to the state right after construction."""
         p = self.proto
         p.reset()
-        self._XS = np.tile(p._xs, (self.M, 1))
-        self._BS = np.tile(p.bias_filter._a, (self.M, 1))
+        self._XS = np.tile(np.asarray(p._xs, dtype=float), (self.M, 1))
+        self._BS = np.tile(np.asarray(p.bias_filter._a, dtype=float), (self.M, 1))
         self.status = np.full(self.M, p.status, dtype=np.int64)
 
     # ------------------------------------------------------------------ outputs
@@ -76,9 +76,9 @@ class BatchFM:
     # ------------------------------------------------------------------ step
     def _prm(self):
         p = self.proto
-        prm = (p._prm if p._prm is not None else p._params()).copy()
+        prm = np.array(p._prm if p._prm is not None else p._params(), dtype=float)
         prm[_KEEP] = 0.0             # no K bookkeeping: the runs' states are otherwise FM's, bit for bit
-        return prm, p.bias_filter._p
+        return prm, np.asarray(p.bias_filter._p, dtype=float)
 
     def step(self, gyro, acc, mag, dt) -> np.ndarray:
         """One sample of every run: arrays (M, 3); dt a float (the same step for all runs).

@@ -7,6 +7,10 @@ hard-iron bias) and is timed per sample, one Python call per sample, as a user's
 or the FMU calls it.  The peers are ``ahrs`` 0.4 (EKF, Mahony, Madgwick), ``imufusion`` and
 ``vqf`` (per-sample ``update``; ``vqf`` also through its compiled batch loop).  A peer that
 is not installed is reported as such.  Timings are wall-clock medians of ``--repeat`` runs.
+
+FM runs on its compiled kernel (:mod:`fieldahrs.jit`); the rows "(interpreted)" run the same
+step function interpreted, as every other method of the package runs, so that method-to-method
+ratios (the paper's Table 5) compare algorithms.  ``--batch M`` also times the batch engine.
 """
 from __future__ import annotations
 
@@ -20,9 +24,10 @@ import time
 import numpy as np
 
 from . import CF, EKF, FM, NECF, SR
+from .fm import fm_step
 from .synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_peers", "main"]
+__all__ = ["make_input", "bench_ours", "bench_peers", "bench_batch", "InterpretedFM", "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -35,9 +40,29 @@ def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
     return gyro, acc, mag, m.dt
 
 
+class InterpretedFM(FM):
+    """FM on the interpreted :func:`fieldahrs.fm.fm_step` with list state vectors, as it runs
+    without numba (the other methods are interpreted too), so that the per-method timings compare
+    the algorithms, not the compiler."""
+    _kernel = staticmethod(fm_step)
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._xs = [float(v) for v in self._xs]
+        bf = self.bias_filter
+        bf._a, bf._p = [float(v) for v in bf._a], [float(v) for v in bf._p]
+
+    def _params(self):
+        p = [float(v) for v in super()._params()]
+        object.__setattr__(self, "_prm", p)
+        return p
+
+
 OURS = [
     ("FM", FM, {}),
     ("FM + bias", FM, {"bias_compensation": True}),
+    ("FM (interpreted)", InterpretedFM, {}),
+    ("FM + bias (interpreted)", InterpretedFM, {"bias_compensation": True}),
     ("FM horizontal + bias", FM, {"bias_compensation": True, "horizontal_mag": True}),
     ("SR", SR, {}),
     ("SR + bias", SR, {"bias_compensation": True}),

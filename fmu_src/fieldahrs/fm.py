@@ -29,7 +29,7 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
                    compensate, tilt_yaw)
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
-from .jit import compiled
+from .jit import compiled, vector
 from .magbias import BIAS_STATE_SIZE, bias_lose_track, bias_step
 from .rotation import euler_to_quat
 
@@ -137,7 +137,7 @@ def _keep_rows(xs, P, rows, n):
     for j in range(n):
         for i in range(5):
             xs[_ROWS + 5 * j + i] = rows[j][i]
-    xs[_HAS_LAST], xs[_NROWS] = 1.0, n
+    xs[_HAS_LAST], xs[_NROWS] = 1.0, float(n)
 
 
 def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
@@ -324,6 +324,10 @@ class FM(EulerFilter):
 
     name = "FM"
 
+    #: the step function (the compiled twin of :func:`fm_step`; a subclass may set the
+    #: interpreted one, as the Table 5 timing does to compare like with like)
+    _kernel = staticmethod(_c_fm_step)
+
     #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
     _PARAMS = frozenset(("Q", "q_no_gyro", "P0", "r_acc", "r_mag", "horizontal_mag", "_mgu", "_mg_h",
                          "declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation",
@@ -332,7 +336,7 @@ class FM(EulerFilter):
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
                  r_mag: float = 4e-4, **kw):
         from .base import _positive
-        self._xs = np.zeros(FM_STATE_SIZE)
+        self._xs = vector([0.0] * FM_STATE_SIZE)
         self._prm = None
         self.r_acc = _positive("r_acc", r_acc)
         self.r_mag = _positive("r_mag", r_mag)
@@ -349,7 +353,7 @@ class FM(EulerFilter):
 
     def _params(self) -> np.ndarray:
         """The parameter vector of :func:`fm_step` (rebuilt after a parameter changed)."""
-        p = np.zeros(FM_PARAM_SIZE)
+        p = [0.0] * FM_PARAM_SIZE
         p[_Q:_Q + 3] = self.Q
         p[_QN] = self.q_no_gyro
         p[_P0:_P0 + 3] = self.P0
@@ -359,6 +363,7 @@ class FM(EulerFilter):
         p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
         p[_RANGES:_RANGES + 3] = self._ranges
         p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
+        p = vector(p)
         object.__setattr__(self, "_prm", p)
         return p
 
@@ -379,7 +384,7 @@ class FM(EulerFilter):
 
     @property
     def _P(self):
-        return tuple(self._xs[_PP:_PP + 6].tolist())
+        return tuple(float(v) for v in self._xs[_PP:_PP + 6])
 
     @_P.setter
     def _P(self, v):
@@ -399,8 +404,8 @@ class FM(EulerFilter):
         if xs[_HAS_LAST] == 0.0:
             return None
         n = int(xs[_NROWS])
-        rows = xs[_ROWS:_ROWS + 30].reshape(6, 5)[:n]
-        return tuple(xs[_PM:_PM + 6].tolist()), [tuple(r) for r in rows.tolist()]
+        rows = [tuple(float(v) for v in xs[_ROWS + 5 * j:_ROWS + 5 * j + 5]) for j in range(n)]
+        return tuple(float(v) for v in xs[_PM:_PM + 6]), rows
 
     @_last.setter
     def _last(self, v):
@@ -409,8 +414,9 @@ class FM(EulerFilter):
             xs[_HAS_LAST] = xs[_NROWS] = 0.0
             return
         Pm, rows = v
-        xs[_HAS_LAST], xs[_PM:_PM + 6], xs[_NROWS] = 1.0, Pm, len(rows)
-        xs[_ROWS:_ROWS + 5 * len(rows)] = np.ravel(rows)
+        xs[_HAS_LAST], xs[_NROWS] = 1.0, float(len(rows))
+        xs[_PM:_PM + 6] = [float(v) for v in Pm]
+        xs[_ROWS:_ROWS + 5 * len(rows)] = [float(v) for r in rows for v in r]
 
     # ---------------------------------------------------------------- step
     def step(self, gyro, acc, mag, dt):
@@ -426,7 +432,7 @@ class FM(EulerFilter):
         if prm is None:
             prm = self._params()
         bf = self.bias_filter
-        self.status = _c_fm_step(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
+        self.status = self._kernel(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
                                  float(ay), float(az), float(mx), float(my), float(mz), dt)
         xs = self._xs
         return (float(xs[0]), float(xs[1]), float(xs[2]))
@@ -454,10 +460,10 @@ class FM(EulerFilter):
         return BatchResult(euler, quat, status, bias, std)
 
     def _get_core_state(self):
-        return {"xs": self._xs.tolist()}
+        return {"xs": [float(v) for v in self._xs]}
 
     def _set_core_state(self, st):
         xs = np.array(st["xs"], dtype=float)
         if xs.shape != (FM_STATE_SIZE,):
             raise ValueError(f"FM state must have {FM_STATE_SIZE} numbers, got shape {xs.shape}")
-        self._xs = xs
+        self._xs = vector(xs)

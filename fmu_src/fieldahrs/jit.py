@@ -8,9 +8,9 @@ machine code.  The compiled and the interpreted function give the same floats: I
 without fast-math, and numba calls the same libm for sin/cos/tan/atan2/sqrt (tested).
 
 Degraded mode: if numba cannot be imported, or the environment sets ``FIELDAHRS_JIT=0``,
-:func:`jit` returns the function unchanged and everything runs interpreted — same results,
-slower (about 25 µs per FM + bias sample instead of about 1 µs; the batch engine then loops in
-Python).  :data:`ENABLED` tells which mode is active.
+:func:`compiled` returns the function unchanged, the state vectors are lists of floats
+(:func:`vector`) and everything runs interpreted — same results, slower (see ``python -m
+fieldahrs.bench``: the "(interpreted)" rows).  :data:`ENABLED` tells which mode is active.
 
 Compilation happens on first use (a few seconds for the FM kernel) and is cached on disk
 beside the sources (numba's ``cache=True``) where that directory is writable, so later
@@ -21,7 +21,9 @@ from __future__ import annotations
 import os
 import types
 
-__all__ = ["ENABLED", "REASON", "jit", "compiled"]
+import numpy as np
+
+__all__ = ["ENABLED", "REASON", "jit", "compiled", "vector"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -79,3 +81,11 @@ def compiled(fn):
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
     twin = _TWINS[fn] = _numba.njit(cache=True, nogil=True)(py)
     return twin
+
+
+def vector(values):
+    """A state or parameter vector of the kernels: a float64 array when they are compiled, a
+    list of floats when they run interpreted (Python floats: about 3x faster than numpy scalars)."""
+    if _numba is None:
+        return [float(v) for v in values]
+    return np.array(values, dtype=float)

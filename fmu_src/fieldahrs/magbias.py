@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import _positive, _vec3
-from .jit import compiled
+from .jit import compiled, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
@@ -68,7 +68,8 @@ BIAS_PARAM_SIZE = 7
 
 def bias_reset(a, p):
     """Forget everything: no field seen yet, bias at its prior, no covariance."""
-    a[:] = 0.0
+    for i in range(BIAS_STATE_SIZE):
+        a[i] = 0.0
     a[_S + 3], a[_S + 4], a[_S + 5] = p[_B0], p[_B0 + 1], p[_B0 + 2]
 
 
@@ -286,8 +287,8 @@ class MagBiasKF:
 
     def __init__(self, q_field: float = 0.05, q_bias: float = 1e-4, r: float = 0.25,
                  bias0=(0.0, 0.0, 0.0), bias_std0: float = 60.0):
-        self._p = np.zeros(BIAS_PARAM_SIZE)
-        self._a = np.zeros(BIAS_STATE_SIZE)
+        self._p = vector([0.0] * BIAS_PARAM_SIZE)
+        self._a = vector([0.0] * BIAS_STATE_SIZE)
         self.q_field, self.q_bias, self.r = q_field, q_bias, r
         self._p[_B0:_B0 + 3] = _vec3("bias0", bias0)
         self.bias_std0 = bias_std0
@@ -334,11 +335,11 @@ class MagBiasKF:
     # ------------------------------------------------------------ accessors
     def _blocks(self):
         a = self._a
-        return (a[_A:_A + 9].reshape(3, 3), a[_C:_C + 9].reshape(3, 3), a[_B:_B + 9].reshape(3, 3))
+        return tuple(np.array(a[i:i + 9], dtype=float).reshape(3, 3) for i in (_A, _C, _B))
 
     @property
     def bias(self) -> np.ndarray:
-        return self._a[3:6].copy()
+        return np.array(self._a[3:6], dtype=float)
 
     @bias.setter
     def bias(self, b):
@@ -351,7 +352,7 @@ class MagBiasKF:
     @property
     def field(self) -> np.ndarray:
         """Calibrated field m = m̃ - b_m (eq. 20), µT."""
-        return self._a[0:3].copy()
+        return np.array(self._a[0:3], dtype=float)
 
     _T = np.block([[np.eye(3), np.eye(3)], [np.zeros((3, 3)), np.eye(3)]])  # (m,b) -> (m̃,b)
 
@@ -386,7 +387,9 @@ class MagBiasKF:
         Ti = np.linalg.inv(self._T)
         Pi = Ti @ (0.5 * (Pp + Pp.T)) @ Ti.T
         a = self._a
-        a[_A:_A + 9], a[_C:_C + 9], a[_B:_B + 9] = Pi[:3, :3].ravel(), Pi[:3, 3:].ravel(), Pi[3:, 3:].ravel()
+        a[_A:_A + 9] = Pi[:3, :3].ravel().tolist()
+        a[_C:_C + 9] = Pi[:3, 3:].ravel().tolist()
+        a[_B:_B + 9] = Pi[3:, 3:].ravel().tolist()
         a[_HAS_P] = a[_INIT] = 1.0
 
     def bias_variances(self):
@@ -400,7 +403,8 @@ class MagBiasKF:
     def bias_std(self) -> np.ndarray:
         if self._a[_HAS_P] == 0.0:
             return np.full(3, self.bias_std0)
-        return np.sqrt(np.maximum(self._a[[_B, _B + 4, _B + 8]], 0.0))
+        a = self._a
+        return np.sqrt(np.maximum([a[_B], a[_B + 4], a[_B + 8]], 0.0))
 
     @property
     def K(self) -> np.ndarray | None:
@@ -416,10 +420,10 @@ class MagBiasKF:
     # ------------------------------------------------------------ state I/O
     def get_state(self) -> dict:
         """Everything needed to continue the filter bit for bit (plain Python data)."""
-        return {"a": self._a.tolist()}
+        return {"a": [float(v) for v in self._a]}
 
     def set_state(self, st: dict):
         a = np.array(st["a"], dtype=float)
         if a.shape != (BIAS_STATE_SIZE,):
             raise ValueError(f"bias filter state must have {BIAS_STATE_SIZE} numbers, got shape {a.shape}")
-        self._a = a
+        self._a = vector(a)
