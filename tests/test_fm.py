@@ -46,17 +46,23 @@ def test_h_is_rotated_reference_fields(rng):
         np.testing.assert_allclose(fm.h(x, MGU), np.concatenate([R.T @ [0, 0, -1], R.T @ MGU]), atol=1e-14)
 
 
+def _update_problem(rng):
+    """A random prior, the six FM measurement rows at it, and the batch gain of eq. (44)."""
+    x = rng.uniform(-1, 1, 3)
+    A = rng.normal(size=(3, 3))
+    Pm = A @ A.T + 0.1 * np.eye(3)
+    Hm = fm.H(x, MGU)
+    z = fm.h(x, MGU) + rng.normal(scale=0.05, size=6)
+    r = np.array([4e-4] * 3 + [9e-4] * 3)
+    rows = [(z[i] - fm.h(x, MGU)[i], *Hm[i], r[i]) for i in range(6)]
+    K = Pm @ Hm.T @ np.linalg.inv(Hm @ Pm @ Hm.T + np.diag(r))        # eq. (44)
+    return x, Pm, Hm, z, rows, K
+
+
 def test_sequential_update_equals_batch_eqs_43_to_45(rng):
     for _ in range(10):
-        x = rng.uniform(-1, 1, 3)
-        A = rng.normal(size=(3, 3))
-        Pm = A @ A.T + 0.1 * np.eye(3)
-        Hm = fm.H(x, MGU)
-        z = fm.h(x, MGU) + rng.normal(scale=0.05, size=6)
-        r = np.array([4e-4] * 3 + [9e-4] * 3)
-        rows = [(z[i] - fm.h(x, MGU)[i], *Hm[i], r[i]) for i in range(6)]
+        x, Pm, Hm, z, rows, K = _update_problem(rng)
         xs, Ps = eu.sequential_update(tuple(x), eu.matrix_to_P6(Pm), rows)
-        K = Pm @ Hm.T @ np.linalg.inv(Hm @ Pm @ Hm.T + np.diag(r))        # eq. (44)
         xb = x + K @ (z - fm.h(x, MGU))                                  # eq. (43)
         Pb = Pm - K @ Hm @ Pm                                            # eq. (45)
         np.testing.assert_allclose(xs, xb, atol=1e-12)
@@ -67,15 +73,8 @@ def test_information_form_equals_batch_eqs_43_to_45(rng):
     """FM's correction (euler.information_update) is the batch update; a row with r = inf and
     nu = 0 is exactly no measurement (how FM drops an unusable sensor group)."""
     for _ in range(10):
-        x = rng.uniform(-1, 1, 3)
-        A = rng.normal(size=(3, 3))
-        Pm = A @ A.T + 0.1 * np.eye(3)
-        Hm = fm.H(x, MGU)
-        z = fm.h(x, MGU) + rng.normal(scale=0.05, size=6)
-        r = np.array([4e-4] * 3 + [9e-4] * 3)
-        rows = [(z[i] - fm.h(x, MGU)[i], *Hm[i], r[i]) for i in range(6)]
+        x, Pm, Hm, z, rows, K = _update_problem(rng)
         xs, Ps = eu.information_update(tuple(x), eu.matrix_to_P6(Pm), rows)
-        K = Pm @ Hm.T @ np.linalg.inv(Hm @ Pm @ Hm.T + np.diag(r))        # eq. (44)
         np.testing.assert_allclose(xs, x + K @ (z - fm.h(x, MGU)), atol=1e-12)   # eq. (43)
         np.testing.assert_allclose(eu.P6_to_matrix(Ps), Pm - K @ Hm @ Pm, atol=1e-12)  # eq. (45)
         # the accelerometer rows only, and the same with the magnetometer rows "switched off"

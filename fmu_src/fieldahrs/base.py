@@ -150,6 +150,14 @@ def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_ma
     return st, True, g_ok, a_ok, aux, auy, auz, n, m_ok
 
 
+def as_dt(dt) -> float:
+    """The step as a float; anything that is not a number becomes NaN (then ``DT_INVALID``)."""
+    try:
+        return float(dt)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def compensate(mx, my, mz, bx, by, bz, degenerate2):
     r"""Eq. (20), :math:`m = \tilde m - b_m`; ``ok`` is False when :math:`\|m\|^2` < ``degenerate2``."""
     cx, cy, cz = mx - bx, my - by, mz - bz
@@ -249,10 +257,7 @@ class Estimator:
         gx, gy, gz = gyro
         ax, ay, az = acc
         mx, my, mz = mag
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            dt = math.nan
+        dt = as_dt(dt)
         rg, ra, rm = self._ranges
         st, dt_ok, g_ok, a_ok, aux, auy, auz, n, m_ok = check_inputs(
             gx, gy, gz, ax, ay, az, mx, my, mz, dt, self.gravity, self.acc_tol, self.dt_max, rg, ra, rm)

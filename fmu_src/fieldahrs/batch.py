@@ -12,11 +12,9 @@ results, about 25 µs per run and step instead of well under 1 µs.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .base import MAG_REF_EXP1
+from .base import MAG_REF_EXP1, as_dt
 from .fm import _KEEP, _PP, FM, _c_fm_step_many
 
 __all__ = ["BatchFM"]
@@ -90,10 +88,7 @@ class BatchFM:
             if arr.shape != (M, 3):
                 raise ValueError(f"{name} must have shape ({M}, 3), got {arr.shape}")
             arrs.append(arr)
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            dt = math.nan
+        dt = as_dt(dt)
         prm, bprm = self._prm()
         _c_fm_step_many(self._XS, self._BS, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status)
         return self.x

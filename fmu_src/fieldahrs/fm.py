@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, check_inputs,
+from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, as_dt, check_inputs,
                    compensate, tilt_yaw)
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
@@ -421,19 +421,11 @@ class FM(EulerFilter):
     # ---------------------------------------------------------------- step
     def step(self, gyro, acc, mag, dt):
         """Process one sample (:func:`fm_step`); returns (roll, pitch, yaw) in rad."""
-        gx, gy, gz = gyro
-        ax, ay, az = acc
-        mx, my, mz = mag
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            dt = math.nan
-        prm = self._prm
-        if prm is None:
-            prm = self._params()
+        (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
+        prm = self._prm if self._prm is not None else self._params()
         bf = self.bias_filter
         self.status = self._kernel(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
-                                 float(ay), float(az), float(mx), float(my), float(mz), dt)
+                                   float(ay), float(az), float(mx), float(my), float(mz), as_dt(dt))
         xs = self._xs
         return (float(xs[0]), float(xs[1]), float(xs[2]))
 

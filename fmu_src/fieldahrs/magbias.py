@@ -157,6 +157,16 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     a[_B + 8] += qb
 
 
+def _sym_downdate(a, o, k0, k1, k2, u0, u1, u2):
+    """The symmetric 3x3 block at a[o:o+9] minus k u^T (k ∥ u): upper triangle computed once, mirrored."""
+    a[o] -= k0 * u0
+    a[o + 1] = a[o + 3] = a[o + 1] - k0 * u1
+    a[o + 2] = a[o + 6] = a[o + 2] - k0 * u2
+    a[o + 4] -= k1 * u1
+    a[o + 5] = a[o + 7] = a[o + 5] - k1 * u2
+    a[o + 8] -= k2 * u2
+
+
 def bias_update(a, p, mx, my, mz):
     """Measurement update with the raw field m̃ (eq. 19): three sequential scalar updates.
 
@@ -186,13 +196,7 @@ def bias_update(a, p, mx, my, mz):
         a[5] += ub2 * nu
         k0, k1, k2 = um0 * inv, um1 * inv, um2 * inv
         l0, l1, l2 = ub0 * inv, ub1 * inv, ub2 * inv
-        # A -= k um^T (symmetric: upper triangle computed once, mirrored)
-        a[_A] -= k0 * um0
-        a[_A + 1] = a[_A + 3] = a[_A + 1] - k0 * um1
-        a[_A + 2] = a[_A + 6] = a[_A + 2] - k0 * um2
-        a[_A + 4] -= k1 * um1
-        a[_A + 5] = a[_A + 7] = a[_A + 5] - k1 * um2
-        a[_A + 8] -= k2 * um2
+        _sym_downdate(a, _A, k0, k1, k2, um0, um1, um2)       # A -= k um^T
         # C -= k ub^T
         a[_C] -= k0 * ub0
         a[_C + 1] -= k0 * ub1
@@ -203,13 +207,7 @@ def bias_update(a, p, mx, my, mz):
         a[_C + 6] -= k2 * ub0
         a[_C + 7] -= k2 * ub1
         a[_C + 8] -= k2 * ub2
-        # B -= l ub^T
-        a[_B] -= l0 * ub0
-        a[_B + 1] = a[_B + 3] = a[_B + 1] - l0 * ub1
-        a[_B + 2] = a[_B + 6] = a[_B + 2] - l0 * ub2
-        a[_B + 4] -= l1 * ub1
-        a[_B + 5] = a[_B + 7] = a[_B + 5] - l1 * ub2
-        a[_B + 8] -= l2 * ub2
+        _sym_downdate(a, _B, l0, l1, l2, ub0, ub1, ub2)       # B -= l ub^T
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
