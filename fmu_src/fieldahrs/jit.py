@@ -2,8 +2,8 @@
 
 The functional core of the FM filter and of the bias filter (:mod:`fieldahrs.euler`,
 :mod:`fieldahrs.fm`, :mod:`fieldahrs.magbias`) is written in plain arithmetic on floats and
-tuples.  :func:`jit` compiles such a function with ``numba.njit`` — the same source, no second
-copy of an equation — so that the per-sample step (library, FMU) and the batch engine run as
+tuples.  :func:`compiled` compiles such a function with ``numba.njit`` — the same source, no
+second copy of an equation — so that the per-sample step (library, FMU) and the batch engine run as
 machine code.  The compiled and the interpreted function give the same floats: IEEE arithmetic
 without fast-math, and numba calls the same libm for sin/cos/tan/atan2/sqrt (tested).
 
@@ -12,9 +12,9 @@ Degraded mode: if numba cannot be imported, or the environment sets ``FIELDAHRS_
 (:func:`vector`) and everything runs interpreted — same results, slower (see ``python -m
 fieldahrs.bench``: the "(interpreted)" rows).  :data:`ENABLED` tells which mode is active.
 
-Compilation happens on first use (a few seconds for the FM kernel) and is cached on disk
-beside the sources (numba's ``cache=True``) where that directory is writable, so later
-processes load it in well under a second.
+Compilation happens on first use (about 6 s for the FM kernel) and is cached on disk beside
+the sources, or in numba's user cache folder, so later processes load it in well under a second;
+where no cache folder is writable (:data:`CACHE` false) every process compiles again.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import types
 
 import numpy as np
 
-__all__ = ["ENABLED", "REASON", "jit", "compiled", "vector"]
+__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "vector"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -40,14 +40,19 @@ else:
 ENABLED = _numba is not None
 
 
-def jit(fn):
-    """Compile ``fn`` with numba (``nopython``, cached, IEEE semantics) or return it unchanged.
+def _cache_possible() -> bool:
+    # numba caches beside the sources, or under NUMBA_CACHE_DIR, or in the user's cache folder;
+    # with none of them writable, cache=True would fail at the first call (e.g. a read-only FMU
+    # resources folder and no home directory), so compile without a cache instead
+    for d in (os.environ.get("NUMBA_CACHE_DIR"), os.path.dirname(os.path.abspath(__file__)),
+              os.path.expanduser("~/.cache")):
+        if d and os.path.isdir(d) and os.access(d, os.W_OK):
+            return True
+    return False
 
-    The interpreted function stays reachable as ``.py_func`` on the compiled one.
-    """
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, nogil=True)(fn)
+
+#: whether compiled code is cached on disk
+CACHE = ENABLED and _cache_possible()
 
 
 _TWINS: dict = {}
@@ -79,7 +84,7 @@ def compiled(fn):
         compiled(d) if _ours(d) else d for d in fn.__defaults__)
     py = types.FunctionType(fn.__code__, g, fn.__name__, defaults, fn.__closure__)
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    twin = _TWINS[fn] = _numba.njit(cache=True, nogil=True)(py)
+    twin = _TWINS[fn] = _numba.njit(cache=CACHE, nogil=True)(py)
     return twin
 
 
