@@ -19,7 +19,8 @@ flag                 meaning and what the estimator does
 ===================  ================================================================
 GYRO_INVALID         gyro non-finite or saturated: attitude not propagated (P grows)
 ACC_INVALID          accelerometer non-finite, zero or saturated: not used
-ACC_NORM             \\|acc\\| differs from g by more than ``acc_tol``·g: not used
+ACC_NORM             \\|acc\\| differs from g by more than ``acc_tol``·g: not used (FMQ:
+                     beyond ``acc_gate``·g, averaged in its low-pass only)
 MAG_INVALID          magnetometer non-finite, zero or saturated: not used
 MAG_DEGENERATE       bias-compensated (or horizontal) field ~ 0: not used
 DT_INVALID           dt <= 0 or not finite: the whole sample is ignored

@@ -45,7 +45,7 @@ from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotat
 
 __all__ = ["FMQ", "measurement_rows"]
 
-_MAG_DISTURBED, _ACC_DISTURBED, _MAG_DEGENERATE, _COV_RESET = 4096, 8192, 16, 512
+_MAG_DISTURBED, _ACC_DISTURBED, _MAG_DEGENERATE, _COV_RESET, _ACC_NORM = 4096, 8192, 16, 512, 4
 
 
 def measurement_rows(q, r):
@@ -77,14 +77,18 @@ class FMQ(Estimator):
         a steady-state time constant of about τ whatever the sampling rate (a random walk of
         density σ_g observed with noise r: τ = sqrt(r Δt)/σ_g).
     acc_gate, acc_soft : float
-        Accelerometer gate and inflation scale (fractions of g).
+        Accelerometer gate and inflation scale (fractions of g), applied to the norm of the
+        low-passed specific force (to the raw sample when ``acc_lowpass`` is 0).
     mag_norm_gate, mag_dip_gate : float
         Magnetometer gates: relative norm departure and dip departure (rad).
     acc_lowpass : float
         Time constant (s) of a low-pass of the specific force held fixed in the inertial frame
         (its state is turned with the body by the gyro each step), where gravity is constant and
         oscillating accelerations average out — the idea vqf uses; its direction is the
-        accelerometer measurement.  0 uses the raw sample.
+        accelerometer measurement.  Every valid sample enters it (the front end's ``acc_tol``
+        norm test is then off): dropping the strongly accelerated samples first would bias the
+        average.  0 uses the raw sample, gated by ``acc_gate``.  With the average free of
+        vehicle acceleration, the accelerometer correction can be faster: ``tau_acc`` 5 s.
     bias_lock : float
         A scalar innovation larger than this (a unit-vector component, ~ rad) does not update the
         gyro bias: far from convergence the error is attitude, not bias.
@@ -98,7 +102,7 @@ class FMQ(Estimator):
     has_covariance = True
 
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
-                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=10.0, tau_mag=9.0, acc_gate=0.3, acc_soft=0.05,
+                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=5.0, tau_mag=9.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
                  mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=3.0,
                  acc_lowpass=1.0, bias_lock=0.05, **kw):
@@ -120,7 +124,7 @@ class FMQ(Estimator):
         self.bias_confidence = _positive("bias_confidence", bias_confidence)
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
         self.bias_lock = _positive("bias_lock", bias_lock)
-        kw.setdefault("acc_tol", self.acc_gate)
+        kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
             super().__init__(**kw)
@@ -219,22 +223,27 @@ class FMQ(Estimator):
         rows = []                      # (innovation, H row (3,), r)
         g2 = self.gyro_noise ** 2 / self._dt
         va, Ha = measurement_rows(q, (0.0, 0.0, -1.0))
+        n = self._acc_norm
         if au is not None and self.acc_lowpass > 0:
             # low-pass of the specific force in a frame that turns with the body by the gyro
             # (held fixed in the inertial frame, see _predict): gravity passes, oscillating
-            # vehicle accelerations average out; its direction is the measurement
-            n = self._acc_norm
+            # vehicle accelerations average out; its direction is the measurement.  Every
+            # valid sample enters (the front end's norm test is off for FMQ): gating single
+            # samples first would keep only the low-acceleration part of a motion and bias the
+            # average; the gate below tests the low-passed vector instead
             fb = (au[0] * n, au[1] * n, au[2] * n)
+            if abs(n - self.gravity) > self.acc_gate * self.gravity:
+                st |= _ACC_NORM           # reported; the sample is only averaged, not used alone
             if self._fn is None:
                 self._fn = fb
             else:
                 a = self._dt / (self.acc_lowpass + self._dt)
                 self._fn = tuple(o + a * (v - o) for o, v in zip(self._fn, fb))
             lp = self._fn
-            ln = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
-            au = (lp[0] / ln, lp[1] / ln, lp[2] / ln)
+            n = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
+            au = (lp[0] / n, lp[1] / n, lp[2] / n)
         if au is not None:
-            e = (self._acc_norm - self.gravity) / self.gravity
+            e = (n - self.gravity) / self.gravity
             if abs(e) > self.acc_gate:
                 st |= _ACC_DISTURBED
             else:
