@@ -122,7 +122,7 @@ def H(x, mag_ref_unit) -> np.ndarray:
 # ----------------------------------------------------------------------------- the kernel
 # state vector: x (3), upper triangle of P (6), initialised, then the last correction for K:
 # has-last flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r)
-_X, _PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS = 0, 3, 9, 10, 11, 17, 18
+_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS = 3, 9, 10, 11, 17, 18   # x is at 0
 FM_STATE_SIZE = 48
 # parameter vector
 _Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
@@ -154,7 +154,7 @@ def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
     if a_ok:
         ra, ea0, ea1, ea2 = prm[_RA], aux - ha[0], auy - ha[1], auz - ha[2]
     rm, em0, em1, em2 = math.inf, 0.0, 0.0, 0.0
-    hm, Hm = ha, Ha
+    hm, Hm = ha, Ha                  # placeholders of the right type, unused while rm = inf
     if m_ok:
         if prm[_HOR] != 0.0:
             # eq. (46) with the measured gravity direction (the predicted one if the
@@ -179,14 +179,11 @@ def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
                 (ea2, Ha[2][0], Ha[2][1], Ha[2][2], ra),
                 (em0, Hm[0][0], Hm[0][1], Hm[0][2], rm), (em1, Hm[1][0], Hm[1][1], Hm[1][2], rm),
                 (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
-        if prm[_KEEP] == 0.0:     # the batch engine has no use for K
-            pass
-        elif ra == math.inf:
-            _keep_rows(xs, P, rows[3:], 3)
-        elif rm == math.inf:
-            _keep_rows(xs, P, rows, 3)
-        else:
-            _keep_rows(xs, P, rows, 6)
+        if prm[_KEEP] != 0.0:     # K bookkeeping (the batch engine has no use for it)
+            if ra == math.inf:
+                _keep_rows(xs, P, rows[3:], 3)
+            else:
+                _keep_rows(xs, P, rows, 3 if rm == math.inf else 6)
         xn, Pn = information_update(x, P, rows)                   # eqs. (43)-(45)
         st2, x, P = finish(xn, Pn, x, True, P0)
     xs[0], xs[1], xs[2] = x

@@ -223,7 +223,7 @@ class FMQ(Estimator):
         rows = []                      # (innovation, H row (3,), r)
         g2 = self.gyro_noise ** 2 / self._dt
         va, Ha = measurement_rows(q, (0.0, 0.0, -1.0))
-        n = self._acc_norm
+        an = self._acc_norm
         if au is not None and self.acc_lowpass > 0:
             # low-pass of the specific force in a frame that turns with the body by the gyro
             # (held fixed in the inertial frame, see _predict): gravity passes, oscillating
@@ -231,8 +231,8 @@ class FMQ(Estimator):
             # valid sample enters (the front end's norm test is off for FMQ): gating single
             # samples first would keep only the low-acceleration part of a motion and bias the
             # average; the gate below tests the low-passed vector instead
-            fb = (au[0] * n, au[1] * n, au[2] * n)
-            if abs(n - self.gravity) > self.acc_gate * self.gravity:
+            fb = (au[0] * an, au[1] * an, au[2] * an)
+            if abs(an - self.gravity) > self.acc_gate * self.gravity:
                 st |= _ACC_NORM           # reported; the sample is only averaged, not used alone
             if self._fn is None:
                 self._fn = fb
@@ -240,10 +240,10 @@ class FMQ(Estimator):
                 a = self._dt / (self.acc_lowpass + self._dt)
                 self._fn = tuple(o + a * (v - o) for o, v in zip(self._fn, fb))
             lp = self._fn
-            n = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
-            au = (lp[0] / n, lp[1] / n, lp[2] / n)
+            an = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
+            au = (lp[0] / an, lp[1] / an, lp[2] / an)
         if au is not None:
-            e = (n - self.gravity) / self.gravity
+            e = (an - self.gravity) / self.gravity
             if abs(e) > self.acc_gate:
                 st |= _ACC_DISTURBED
             else:
