@@ -29,10 +29,10 @@ _FAULTS = {
 }
 _STATUS_DOC = "; ".join(f"{int(b)}={b.name}" for b in Status if b)
 
-#: tunable parameters -> how they reach the estimator
 #: what FM's compiled step writes into its output vector, in order (fieldahrs.fm.fm_outputs)
 _OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
             "roll_std", "pitch_std", "yaw_std")
+#: tunable parameters -> how they reach the estimator
 _TUNABLE = ("q_roll", "q_pitch", "q_yaw", "r_acc", "r_mag", "r_roll", "r_pitch", "r_yaw", "cf_tau",
             "necf_kp", "necf_ki", "mag_ref_north", "mag_ref_east", "mag_ref_down")
 
@@ -164,11 +164,11 @@ class AttitudeEstimator(Fmi2Slave):
         self._publish()
 
     def _use(self, est):
-        if hasattr(est, "step_outputs"):
+        fast = hasattr(est, "step_outputs")
+        if fast:
             compile_kernels()      # seconds the first time in a process, never inside a doStep
         object.__setattr__(self, "_est", est)
-        object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(len(_OUTPUTS)))
-                           if hasattr(est, "step_outputs") else None)
+        object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(len(_OUTPUTS))) if fast else None)
 
     def on_failure(self):
         self.__dict__["status"] = int(Status.INVALID_PARAMETERS)
