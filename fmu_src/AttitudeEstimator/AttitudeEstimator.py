@@ -9,7 +9,7 @@ import numpy as np
 
 from fieldahrs import GRAVITY, MAG_REF_EXP1, METHODS
 from fieldahrs.base import Status
-from fieldahrs.fm import compile_kernels
+from fieldahrs.fm import FM_OUTPUT_SIZE, compile_kernels
 from fieldahrs.fmi import Fmi2Slave, Fmi2Status
 from pythonfmu import DefaultExperiment
 
@@ -32,6 +32,7 @@ _STATUS_DOC = "; ".join(f"{int(b)}={b.name}" for b in Status if b)
 #: what FM's compiled step writes into its output vector, in order (fieldahrs.fm.fm_outputs)
 _OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
             "roll_std", "pitch_std", "yaw_std")
+assert len(_OUTPUTS) == FM_OUTPUT_SIZE
 #: tunable parameters -> how they reach the estimator
 _TUNABLE = ("q_roll", "q_pitch", "q_yaw", "r_acc", "r_mag", "r_roll", "r_pitch", "r_yaw", "cf_tau",
             "necf_kp", "necf_ki", "mag_ref_north", "mag_ref_east", "mag_ref_down")
@@ -168,7 +169,7 @@ class AttitudeEstimator(Fmi2Slave):
         if fast:
             compile_kernels()      # seconds the first time in a process, never inside a doStep
         object.__setattr__(self, "_est", est)
-        object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(len(_OUTPUTS))) if fast else None)
+        object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(FM_OUTPUT_SIZE)) if fast else None)
 
     def on_failure(self):
         self.__dict__["status"] = int(Status.INVALID_PARAMETERS)

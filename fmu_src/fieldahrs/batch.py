@@ -8,7 +8,7 @@ gives exactly the numbers of a separate ``FM`` run (tested bit for bit), includi
 of bad samples, data gaps and sensor ranges.  Memory: 672 bytes of state per run.
 
 Without numba (``FIELDAHRS_JIT=0``, or numba missing) the same loop runs interpreted: identical
-results, about 25 µs per run and step instead of well under 1 µs.
+results, at interpreted speed (tens of µs per run and step instead of about 0.3 µs).
 """
 from __future__ import annotations
 
@@ -73,10 +73,15 @@ class BatchFM:
 
     # ------------------------------------------------------------------ step
     def _prm(self):
+        """The proto's parameter vectors, without K bookkeeping (the runs' states are otherwise
+        FM's, bit for bit); rebuilt only when a parameter of the proto changed."""
         p = self.proto
-        prm = np.array(p._prm if p._prm is not None else p._params(), dtype=float)
-        prm[_KEEP] = 0.0             # no K bookkeeping: the runs' states are otherwise FM's, bit for bit
-        return prm, np.asarray(p.bias_filter._p, dtype=float)
+        src = p._prm if p._prm is not None else p._params()
+        if getattr(self, "_prm_src", None) is not src:
+            prm = np.array(src, dtype=float)
+            prm[_KEEP] = 0.0
+            self._prm_src, self._prm_vec = src, prm
+        return self._prm_vec, np.asarray(p.bias_filter._p, dtype=float)
 
     def step(self, gyro, acc, mag, dt) -> np.ndarray:
         """One sample of every run: arrays (M, 3); dt a float (the same step for all runs).

@@ -30,12 +30,12 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
 from .jit import compiled, vector
-from .magbias import BIAS_STATE_SIZE, bias_lose_track, bias_step
+from .magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, bias_lose_track, bias_step
 from .rotation import euler_to_quat
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
            "horizontal_reference", "fm_step", "fm_run", "fm_step_many", "compile_kernels",
-           "FM_STATE_SIZE", "FM_PARAM_SIZE"]
+           "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 
 def acc_model(sf, cf, st, ct):
@@ -128,6 +128,8 @@ FM_STATE_SIZE = 48
 _Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
 _GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP = 17, 18, 19, 20, 23, 24, 25
 FM_PARAM_SIZE = 26
+#: outputs written by fm_outputs: roll, pitch, yaw, quaternion (4), bias (3), std (3)
+FM_OUTPUT_SIZE = 13
 
 
 def _keep_rows(xs, P, rows, n):
@@ -262,7 +264,7 @@ def fm_step_out(xs, bs, prm, bprm, u, dt, out):
 
 def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
     """:func:`fm_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays."""
-    out = np.empty(13)
+    out = np.empty(FM_OUTPUT_SIZE)
     for k in range(gyro.shape[0]):
         status[k] = fm_step(xs, bs, prm, bprm, gyro[k, 0], gyro[k, 1], gyro[k, 2], acc[k, 0], acc[k, 1],
                             acc[k, 2], mag[k, 0], mag[k, 1], mag[k, 2], dts[k])
@@ -284,7 +286,7 @@ def compile_kernels():
     """Compile (or load from numba's cache) the FM kernels now rather than at the first step
     — the FMU calls this at initialisation so that no doStep of a real-time run pays for it."""
     xs, bs, prm, bprm, out = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE), np.zeros(FM_PARAM_SIZE),
-                              np.zeros(7), np.zeros(13))
+                              np.zeros(BIAS_PARAM_SIZE), np.zeros(FM_OUTPUT_SIZE))
     _c_fm_step_out(xs, bs, prm, bprm, np.zeros(9), 0.0, out)
 
 
