@@ -10,6 +10,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import fm, jit, magbias
+from fieldahrs.jit import borrowed
 from fieldahrs.synthetic import from_rates
 
 SCRIPT = r"""
@@ -95,3 +96,24 @@ def test_state_vectors_of_the_wrong_size_are_refused():
     with pytest.raises(ValueError, match="bias filter state"):
         est.set_state(st)
     assert est.get_state() == before            # nothing half-applied
+
+
+def _write_rows(A, v):
+    A = borrowed(A)
+    for j in range(A.shape[0]):
+        row = A[j]
+        row[1] = v * j + row[0]
+    return A.shape[0] * 10 + A.shape[1]
+
+
+def test_borrowed_arrays_are_the_same_memory():
+    # the compiled borrowed() drops only the reference-count handle: same data, shape and
+    # strides, writes land in the caller's array (also through row views of a strided array)
+    f = jit.compiled(_write_rows)
+    base = np.arange(24.0).reshape(4, 6)
+    A = base[:, ::2]                        # non-contiguous rows
+    expect = A.copy()
+    expect[:, 1] = 0.5 * np.arange(4) + expect[:, 0]
+    assert f(A, 0.5) == 43
+    assert np.array_equal(A, expect)
+    assert np.array_equal(base[:, 1::2], np.arange(24.0).reshape(4, 6)[:, 1::2])   # untouched

@@ -8,7 +8,8 @@ gives exactly the numbers of a separate ``FM`` run (tested bit for bit), includi
 of bad samples, data gaps and sensor ranges.  Memory: 672 bytes of state per run.
 
 Without numba (``FIELDAHRS_JIT=0``, or numba missing) the same loop runs interpreted: identical
-results, at interpreted speed (tens of µs per run and step instead of about 0.3 µs).
+results, at interpreted speed (tens of µs per run and step instead of 0.2-0.3 µs;
+``python -m fieldahrs.bench --batch 10000`` measures it).
 """
 from __future__ import annotations
 

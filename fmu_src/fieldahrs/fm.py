@@ -29,7 +29,7 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
                    compensate, tilt_yaw)
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
-from .jit import compiled, vector
+from .jit import borrowed, compiled, vector
 from .magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, bias_lose_track, bias_step
 from .rotation import euler_to_quat
 
@@ -200,6 +200,7 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     (:mod:`fieldahrs.magbias`), ``prm``/``bprm`` their parameter vectors.  This is
     :meth:`fieldahrs.base.Estimator.step` with FM's prediction and correction, as one function.
     """
+    xs, bs, prm, bprm = borrowed(xs), borrowed(bs), borrowed(prm), borrowed(bprm)
     st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
         gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
         prm[_RANGES + 1], prm[_RANGES + 2])
@@ -277,6 +278,7 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
 
 def fm_step_many(XS, BS, prm, bprm, gyro, acc, mag, dt, status):
     """:func:`fm_step` for M independent runs (one row of XS, BS per run) at one sample."""
+    XS, BS = borrowed(XS), borrowed(BS)     # the row views then cost no reference counting
     for j in range(XS.shape[0]):
         status[j] = fm_step(XS[j], BS[j], prm, bprm, gyro[j, 0], gyro[j, 1], gyro[j, 2], acc[j, 0], acc[j, 1],
                             acc[j, 2], mag[j, 0], mag[j, 1], mag[j, 2], dt)

@@ -12,6 +12,11 @@ Degraded mode: if numba cannot be imported, or the environment sets ``FIELDAHRS_
 (:func:`vector`) and everything runs interpreted — same results, slower (see ``python -m
 fieldahrs.bench``: the "(interpreted)" rows).  :data:`ENABLED` tells which mode is active.
 
+Array arguments: numba counts references to every array passed to a compiled function, with
+atomic operations (about 10 ns per array and call).  The kernels therefore take their state
+and parameter vectors through :func:`borrowed` once at the top, so that the functions they call
+and the row views of the batch engine cost nothing of the kind.
+
 Compilation happens on first use (about 6 s for the FM kernel) and is cached on disk beside
 the sources, or in numba's user cache folder, so later processes load it in well under a second;
 where no cache folder is writable (:data:`CACHE` false) every process compiles again.
@@ -23,7 +28,7 @@ import types
 
 import numpy as np
 
-__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "vector"]
+__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "vector", "borrowed"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -86,6 +91,39 @@ def compiled(fn):
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
     twin = _TWINS[fn] = _numba.njit(cache=CACHE, nogil=True)(py)
     return twin
+
+
+def borrowed(a):
+    """``a`` itself, as a borrowed reference inside compiled code.
+
+    Interpreted, this is the identity.  Compiled, it returns the same array (same data, shape
+    and strides) without its reference-count handle, so that passing it on to other compiled
+    functions costs no atomic reference counting — about 10 ns for each array argument of
+    each call otherwise, the largest single cost of a filter step.  Only for arrays that the
+    caller keeps alive for the whole call (the state and parameter vectors); the result must not
+    be returned or stored.
+    """
+    return a
+
+
+if _numba is not None:
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _borrowed(typingctx, a):
+        if not isinstance(a, _numba.types.Array):
+            return None
+
+        def codegen(context, builder, sig, args):
+            ary = context.make_array(sig.args[0])(context, builder, value=args[0])
+            ary.meminfo = _cgutils.get_null_value(ary.meminfo.type)   # no NRT handle
+            ary.parent = _cgutils.get_null_value(ary.parent.type)     # no Python object
+            return ary._getvalue()
+
+        return a(a), codegen
+
+    _TWINS[borrowed] = _borrowed
 
 
 def vector(values):

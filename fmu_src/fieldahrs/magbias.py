@@ -157,57 +157,63 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     a[_B + 8] += qb
 
 
-def _sym_downdate(a, o, k0, k1, k2, u0, u1, u2):
-    """The symmetric 3x3 block at a[o:o+9] minus k u^T (k ∥ u): upper triangle computed once, mirrored."""
-    a[o] -= k0 * u0
-    a[o + 1] = a[o + 3] = a[o + 1] - k0 * u1
-    a[o + 2] = a[o + 6] = a[o + 2] - k0 * u2
-    a[o + 4] -= k1 * u1
-    a[o + 5] = a[o + 7] = a[o + 5] - k1 * u2
-    a[o + 8] -= k2 * u2
+def _bias_row(t, j, z, r):
+    """One scalar update of :func:`bias_update` (row j of H, measurement z) on the state as a
+    27-tuple: s (6), A and B as upper triangles (6 each), C (9, row major)."""
+    (s0, s1, s2, s3, s4, s5, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+     b00, b01, b02, b11, b12, b22) = t
+    # u = P H_j^T: u_m = A[:, j] + C[:, j], u_b = C[j, :] + B[:, j]
+    if j == 0:
+        um0, um1, um2 = a00 + c00, a01 + c10, a02 + c20
+        ub0, ub1, ub2 = c00 + b00, c01 + b01, c02 + b02
+        umj, ubj, sj, bj = um0, ub0, s0, s3
+    elif j == 1:
+        um0, um1, um2 = a01 + c01, a11 + c11, a12 + c21
+        ub0, ub1, ub2 = c10 + b01, c11 + b11, c12 + b12
+        umj, ubj, sj, bj = um1, ub1, s1, s4
+    else:
+        um0, um1, um2 = a02 + c02, a12 + c12, a22 + c22
+        ub0, ub1, ub2 = c20 + b02, c21 + b12, c22 + b22
+        umj, ubj, sj, bj = um2, ub2, s2, s5
+    inv = 1.0 / (umj + ubj + r)
+    nu = (z - sj - bj) * inv
+    k0, k1, k2 = um0 * inv, um1 * inv, um2 * inv
+    l0, l1, l2 = ub0 * inv, ub1 * inv, ub2 * inv
+    return (s0 + um0 * nu, s1 + um1 * nu, s2 + um2 * nu, s3 + ub0 * nu, s4 + ub1 * nu, s5 + ub2 * nu,
+            # A -= k um^T (symmetric: upper triangle)
+            a00 - k0 * um0, a01 - k0 * um1, a02 - k0 * um2, a11 - k1 * um1, a12 - k1 * um2, a22 - k2 * um2,
+            # C -= k ub^T
+            c00 - k0 * ub0, c01 - k0 * ub1, c02 - k0 * ub2, c10 - k1 * ub0, c11 - k1 * ub1, c12 - k1 * ub2,
+            c20 - k2 * ub0, c21 - k2 * ub1, c22 - k2 * ub2,
+            # B -= l ub^T (symmetric)
+            b00 - l0 * ub0, b01 - l0 * ub1, b02 - l0 * ub2, b11 - l1 * ub1, b12 - l1 * ub2, b22 - l2 * ub2)
 
 
 def bias_update(a, p, mx, my, mz):
     """Measurement update with the raw field m̃ (eq. 19): three sequential scalar updates.
 
     Row j of H = (I I) in (m, b) coordinates: u = P H_j^T = (A_:j + C_:j, C_j: + B_:j),
-    s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s.
+    s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s (:func:`_bias_row`).  The state is
+    read once and written once (the three rows run on locals).
     """
     if a[_INIT] == 0.0:
         bias_init_from(a, p, mx, my, mz)
         return
     r = p[_R]
+    t = (a[0], a[1], a[2], a[3], a[4], a[5],
+         a[_A], a[_A + 1], a[_A + 2], a[_A + 4], a[_A + 5], a[_A + 8],
+         a[_C], a[_C + 1], a[_C + 2], a[_C + 3], a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8],
+         a[_B], a[_B + 1], a[_B + 2], a[_B + 4], a[_B + 5], a[_B + 8])
+    t = _bias_row(t, 0, mx, r)
+    t = _bias_row(t, 1, my, r)
+    t = _bias_row(t, 2, mz, r)
+    (a[0], a[1], a[2], a[3], a[4], a[5], a00, a01, a02, a11, a12, a22, a[_C], a[_C + 1], a[_C + 2], a[_C + 3],
+     a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8], b00, b01, b02, b11, b12, b22) = t
+    a[_A], a[_A + 1], a[_A + 2], a[_A + 3], a[_A + 4], a[_A + 5] = a00, a01, a02, a01, a11, a12
+    a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
+    a[_B], a[_B + 1], a[_B + 2], a[_B + 3], a[_B + 4], a[_B + 5] = b00, b01, b02, b01, b11, b12
+    a[_B + 6], a[_B + 7], a[_B + 8] = b02, b12, b22
     a[_K_READY] = 1.0
-    for j in range(3):
-        zj = mx if j == 0 else (my if j == 1 else mz)
-        um0, um1, um2 = a[_A + j] + a[_C + j], a[_A + 3 + j] + a[_C + 3 + j], a[_A + 6 + j] + a[_C + 6 + j]
-        ub0 = a[_C + 3 * j] + a[_B + j]
-        ub1 = a[_C + 3 * j + 1] + a[_B + 3 + j]
-        ub2 = a[_C + 3 * j + 2] + a[_B + 6 + j]
-        umj = um0 if j == 0 else (um1 if j == 1 else um2)
-        ubj = ub0 if j == 0 else (ub1 if j == 1 else ub2)
-        inv = 1.0 / (umj + ubj + r)
-        nu = (zj - a[j] - a[j + 3]) * inv
-        a[0] += um0 * nu
-        a[1] += um1 * nu
-        a[2] += um2 * nu
-        a[3] += ub0 * nu
-        a[4] += ub1 * nu
-        a[5] += ub2 * nu
-        k0, k1, k2 = um0 * inv, um1 * inv, um2 * inv
-        l0, l1, l2 = ub0 * inv, ub1 * inv, ub2 * inv
-        _sym_downdate(a, _A, k0, k1, k2, um0, um1, um2)       # A -= k um^T
-        # C -= k ub^T
-        a[_C] -= k0 * ub0
-        a[_C + 1] -= k0 * ub1
-        a[_C + 2] -= k0 * ub2
-        a[_C + 3] -= k1 * ub0
-        a[_C + 4] -= k1 * ub1
-        a[_C + 5] -= k1 * ub2
-        a[_C + 6] -= k2 * ub0
-        a[_C + 7] -= k2 * ub1
-        a[_C + 8] -= k2 * ub2
-        _sym_downdate(a, _B, l0, l1, l2, ub0, ub1, ub2)       # B -= l ub^T
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
