@@ -80,6 +80,37 @@ def test_through_pitch_90_and_tumbling():
 
 def test_bad_parameters_are_named():
     for kw, name in (({"tau_acc": 0}, "tau_acc"), ({"gyro_noise": -1}, "gyro_noise"),
-                     ({"mag_dip_gate": float("nan")}, "mag_dip_gate"), ({"P0": (1, 0, 1)}, r"P0\[1\]")):
+                     ({"mag_dip_gate": float("nan")}, "mag_dip_gate"), ({"P0": (1, 0, 1)}, r"P0\[1\]"),
+                     ({"bias_floor": -0.1}, "bias_floor")):
         with pytest.raises(ValueError, match=name):
             fa.FMQ(**kw)
+
+
+def _hard_iron_run(bias, **kw):
+    m = tumbling(duration=120.0, amplitude=0.3, x0=(0.2, -0.1, 0.8), mag_bias=bias)
+    rng = np.random.default_rng(5)
+    mag = m.mag + rng.normal(scale=0.5, size=m.mag.shape)
+    r = fa.run(fa.FMQ(x0=(0.2, -0.1, 0.8), **kw), m.gyro, m.acc, mag, m.dt)
+    return r, np.degrees(quat_errors(r.quat, m.quat)[1])
+
+
+def test_a_large_hard_iron_bias_is_removed_whole():
+    """A 30 µT hard-iron bias (a magnet on the vehicle) is far above the floor: FMQ removes it
+    and its heading settles; without the bias filter the heading stays wrong."""
+    bias = (20.0, -15.0, 15.0)
+    r, head = _hard_iron_run(bias)
+    _, head_raw = _hard_iron_run(bias, bias_compensation=False)
+    np.testing.assert_allclose(r.mag_bias[-1], bias, atol=0.5)
+    assert head[-3000:].max() < 0.5 and head_raw[-3000:].max() > 5.0
+
+
+def test_a_bias_below_the_floor_is_not_applied():
+    """A 0.8 µT bias (under bias_floor |m_g|, about 2.5 µT here) is left alone: the run is the
+    uncompensated run bit for bit; with bias_floor=0 the estimate is applied and the run differs."""
+    bias = (0.5, -0.4, 0.5)
+    r, _ = _hard_iron_run(bias)
+    r0, _ = _hard_iron_run(bias, bias_compensation=False)
+    r1, _ = _hard_iron_run(bias, bias_floor=0.0)
+    assert np.linalg.norm(r.mag_bias[-1]) > 0.3            # the filter did estimate it
+    assert np.array_equal(r.quat, r0.quat)
+    assert not np.array_equal(r1.quat, r0.quat)

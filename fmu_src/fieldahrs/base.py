@@ -275,8 +275,8 @@ class Estimator:
         if self.bias_compensation:
             g_use = self._gyro_for_bias(gx, gy, gz) if g_ok and not st & _DT_GAP else None  # None: unknown
             bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
-            if m_ok and not self._bias_usable():
-                bx = by = bz = 0.0
+            if m_ok:
+                bx, by, bz = self._bias_applied(bx, by, bz)
             if m_ok:
                 ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, self._degenerate2)
                 if ok:
@@ -303,9 +303,10 @@ class Estimator:
         return self.attitude
 
     # hooks of the concrete filters
-    def _bias_usable(self) -> bool:
-        """Whether the bias filter's estimate is used yet (FMQ waits until it is confident)."""
-        return True
+    def _bias_applied(self, bx, by, bz):
+        """The part of the bias filter's estimate that is subtracted (all of it; FMQ waits until
+        it is confident and leaves out what the hard-iron model cannot resolve)."""
+        return bx, by, bz
 
     def _gyro_for_bias(self, gx, gy, gz):
         """The rate the bias filter rotates its field with (filters with a gyro-bias estimate

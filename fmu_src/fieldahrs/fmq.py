@@ -96,16 +96,25 @@ class FMQ(Estimator):
         The magnetometer-bias estimate is applied only once its standard deviation is below this
         on every axis (µT); before, the raw field is used (the bias is unobservable without rotation
         and its estimate wanders with any gyro error).
+    bias_floor : float
+        f, a fraction of the reference field's norm: a bias estimate shorter than
+        :math:`f|m_g|` is not applied, one longer than :math:`2f|m_g|` is applied whole, and
+        between the two the applied part ramps up linearly, :math:`\hat b\,(|\hat b|/(f|m_g|) - 1)`.
+        A hard-iron-only model fitted to a real sensor absorbs its unmodelled errors: a few per
+        cent of soft iron and the factory calibration's residue make the estimate wander by
+        1-2 µT (|m_g| ≈ 43 µT) on an undisturbed sensor, and 1 µT across a horizontal field of
+        15 µT is 4° of heading.  A magnet near the sensor gives tens of µT and is removed whole.
+        0 applies the whole estimate.
     """
 
     name = "FMQ"
     has_covariance = True
 
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
-                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=5.0, tau_mag=9.0, acc_gate=0.3, acc_soft=0.05,
+                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=5.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
-                 mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=3.0,
-                 acc_lowpass=1.0, bias_lock=0.05, **kw):
+                 mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
+                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, **kw):
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
@@ -124,6 +133,7 @@ class FMQ(Estimator):
         self.bias_confidence = _positive("bias_confidence", bias_confidence)
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
         self.bias_lock = _positive("bias_lock", bias_lock)
+        self.bias_floor = _positive("bias_floor", bias_floor, allow_zero=True)
         kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
@@ -186,6 +196,21 @@ class FMQ(Estimator):
             return False
         v = self.bias_confidence ** 2
         return var[0] < v and var[1] < v and var[2] < v
+
+    def _bias_applied(self, bx, by, bz):
+        # nothing until the estimate is confident; then nothing below the floor that a
+        # hard-iron-only model cannot resolve (soft iron, calibration residue), all of it above
+        # twice the floor, a linear ramp between (continuous in b)
+        if not self._bias_usable():
+            return 0.0, 0.0, 0.0
+        fl = self.bias_floor * self._mg_norm
+        n = math.sqrt(bx * bx + by * by + bz * bz)
+        if n >= 2.0 * fl:
+            return bx, by, bz
+        if n <= fl:
+            return 0.0, 0.0, 0.0
+        k = n / fl - 1.0
+        return bx * k, by * k, bz * k
 
     def _gyro_for_bias(self, gx, gy, gz):
         b = self._b
