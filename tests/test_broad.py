@@ -70,3 +70,28 @@ def test_score_uses_the_movement_samples_only():
     mv[:] = True
     s = broad.score(q, t)
     assert s["heading"] == pytest.approx(np.degrees(0.1) / np.sqrt(2), rel=1e-6) and s["inclination"] < 1e-6
+
+
+def _trial(prefix):
+    path = next((p for p in broad.trials() if p.name.startswith(prefix)), None)
+    if path is None:
+        pytest.skip(f"BROAD trial {prefix}* not in {DATA}")
+    return broad.load(path)
+
+
+@needs_data
+def test_fmq_beats_vqf_with_a_magnet_on_the_imu():
+    """Trial 32 (a magnet 1 cm from the IMU): the online hard-iron estimate is what vqf lacks."""
+    pytest.importorskip("vqf")
+    t = _trial("32_")
+    fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
+    assert fmq["total"] < 0.5 * vqf["total"] and fmq["heading"] < 2.0
+
+
+@needs_data
+def test_fmq_close_to_vqf_undisturbed():
+    """Trial 01 (slow rotation, undisturbed field): within 1.2x of vqf (the issue's target)."""
+    pytest.importorskip("vqf")
+    t = _trial("01_")
+    fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
+    assert fmq["total"] <= 1.2 * vqf["total"]
