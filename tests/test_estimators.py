@@ -126,7 +126,9 @@ def test_bad_input_is_flagged_never_nan_and_recovers(cls, bc, case):
         assert np.all(np.isfinite(est.quaternion))
         if k in n_bad:
             assert est.status & flag == flag, (k, Status(est.status))
-        elif k > 1200:
+        elif k > (1500 if cls is fa.FMQ else 1200):
+            # FMQ keeps the accelerometer out for acc_hold x acc_lowpass (2 s) after its
+            # low-pass recovered from the disturbance
             assert est.status == 0
     err = np.degrees(quat_errors(est.quaternion[None], m.quat[-1][None])[0][0])
     assert err < 0.5, err

@@ -114,3 +114,18 @@ def test_a_bias_below_the_floor_is_not_applied():
     assert np.linalg.norm(r.mag_bias[-1]) > 0.3            # the filter did estimate it
     assert np.array_equal(r.quat, r0.quat)
     assert not np.array_equal(r1.quat, r0.quat)
+
+
+def test_a_burst_of_acceleration_does_not_pull_the_attitude():
+    """1 s of 3 g along the body z axis: the low-passed specific force is gated, and held out
+    until its direction has recovered too (acc_hold); without the hold it tilts the estimate."""
+    m = tumbling(duration=25.0, amplitude=0.2)
+    acc = m.acc.copy()
+    acc[1000:1100] = (0.0, 0.0, -30.0)
+    worst = {}
+    for hold in (2.0, 0.0):
+        r = fa.run(fa.FMQ(bias_compensation=False, acc_hold=hold), m.gyro, acc, m.mag, m.dt)
+        worst[hold] = np.degrees(quat_errors(r.quat, m.quat)[0])[1000:].max()
+        held = r.status[1200:1300] & fa.Status.ACC_DISTURBED     # the low-pass's norm is back by 1200
+        assert np.all(held) if hold > 0 else not np.any(held)
+    assert worst[2.0] < 5.0 and worst[0.0] > 10.0

@@ -88,10 +88,16 @@ class FMQ(Estimator):
         accelerometer measurement.  Every valid sample enters it (the front end's ``acc_tol``
         norm test is then off): dropping the strongly accelerated samples first would bias the
         average.  0 uses the raw sample, gated by ``acc_gate``.  With the average free of
-        vehicle acceleration, the accelerometer correction can be faster: ``tau_acc`` 5 s.
+        vehicle acceleration, the accelerometer correction can be fast: ``tau_acc`` 3 s (vqf's
+        value).
+    acc_hold : float
+        After the low-passed specific force failed the gate, the accelerometer stays out for
+        ``acc_hold`` × ``acc_lowpass`` seconds more: the low-pass still holds the disturbance
+        (its norm returns to g before its direction does; after 2 time constants 14 % of it is
+        left).  A 1 s burst of 3 g then costs 4° of attitude instead of 18°.
     bias_lock : float
-        A scalar innovation larger than this (a unit-vector component, ~ rad) does not update the
-        gyro bias: far from convergence the error is attitude, not bias.
+        A sample with any scalar innovation larger than this (a unit-vector component, ~ rad)
+        does not update the gyro bias: far from convergence the error is attitude, not bias.
     bias_confidence : float
         The magnetometer-bias estimate is applied only once its standard deviation is below this
         on every axis (µT); before, the raw field is used (the bias is unobservable without rotation
@@ -111,10 +117,10 @@ class FMQ(Estimator):
     has_covariance = True
 
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
-                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=5.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
+                 gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
                  mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
-                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, **kw):
+                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, **kw):
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
@@ -134,6 +140,7 @@ class FMQ(Estimator):
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
         self.bias_lock = _positive("bias_lock", bias_lock)
         self.bias_floor = _positive("bias_floor", bias_floor, allow_zero=True)
+        self.acc_hold = _positive("acc_hold", acc_hold, allow_zero=True)
         kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
@@ -161,6 +168,7 @@ class FMQ(Estimator):
         self._P = self._prior()
         self._acc_norm = self.gravity
         self._fn = None          # low-passed specific force, body frame (acc_lowpass > 0)
+        self._hold = 0.0         # s the accelerometer stays out after its low-pass was gated
 
     def _initialise(self, x):
         self._q = euler_to_quat(*x)
@@ -271,6 +279,13 @@ class FMQ(Estimator):
             e = (an - self.gravity) / self.gravity
             if abs(e) > self.acc_gate:
                 st |= _ACC_DISTURBED
+                if self._fn is not None:
+                    self._hold = self.acc_hold * self.acc_lowpass
+            elif self._hold > 0.0:
+                # the low-pass still holds the disturbance: its norm returns to g before its
+                # direction does, so it stays out a while longer
+                self._hold -= self._dt
+                st |= _ACC_DISTURBED
             else:
                 r = self.tau_acc ** 2 * g2 * (1.0 + (e / self.acc_soft) ** 2)
                 rows += [(au[i] - va[i], Ha[i], r) for i in range(3)]
@@ -301,6 +316,11 @@ class FMQ(Estimator):
             n = self._n
             P = self._P
             dx = np.zeros(n)
+            # far from converged, a large innovation is attitude error, not gyro bias: if any
+            # row's innovation exceeds bias_lock, the whole sample leaves the bias out (one
+            # attitude error makes every row's innovation; deciding row by row would let the
+            # rows after the first large correction feed it into the bias)
+            lock = n > 3 and max(abs(row[0]) for row in rows) > self.bias_lock
             for nu, h3, r in rows:
                 h = np.zeros(n)
                 h[:3] = h3
@@ -308,9 +328,8 @@ class FMQ(Estimator):
                 s = float(h @ u) + r
                 k = u / s
                 v = nu - float(h @ dx)
-                if n > 3 and abs(v) > self.bias_lock:
-                    # far from converged: a large innovation is attitude error, not gyro bias;
-                    # leave the bias out of this row (suboptimal gain -> Joseph form)
+                if lock:
+                    # suboptimal gain (bias rows zero) -> Joseph form
                     k[3:] = 0.0
                     A = np.eye(n) - np.outer(k, h)
                     P = A @ P @ A.T + r * np.outer(k, k)
@@ -335,7 +354,7 @@ class FMQ(Estimator):
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):
         return {"q": list(self._q), "b": list(self._b), "P": self._P.tolist(), "acc_norm": self._acc_norm,
-                "dt": self._dt, "fn": None if self._fn is None else list(self._fn)}
+                "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold}
 
     def _set_core_state(self, st):
         self._q = tuple(st["q"])
@@ -345,3 +364,4 @@ class FMQ(Estimator):
         self._acc_norm = float(st["acc_norm"])
         self._dt = float(st["dt"])
         self._fn = None if st["fn"] is None else tuple(st["fn"])
+        self._hold = float(st.get("hold", 0.0))
