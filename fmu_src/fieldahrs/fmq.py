@@ -28,10 +28,12 @@ Robustness (what FM lacks)
 * accelerometer: low-passed in an inertially fixed frame (``acc_lowpass``), used while
   :math:`||a| - g| \\le` ``acc_gate``·g, with its variance inflated by
   :math:`1 + (e/\\text{acc\\_soft})^2`, :math:`e = (|a|-g)/g`; beyond the gate it is skipped
-  (``ACC_DISTURBED``);
+  (``ACC_DISTURBED``), and for ``acc_hold`` low-pass time constants after;
 * magnetometer: the compensated field's norm relative to the reference and its dip (against the
   estimated vertical) are checked; beyond ``mag_norm_gate`` or ``mag_dip_gate`` it is skipped
-  (``MAG_DISTURBED``), below them its variance is inflated by the squared relative departures.
+  (``MAG_DISTURBED``), below them its variance is inflated by the squared relative departures;
+* magnetometer bias: the §3.2 estimate is subtracted only once confident and large enough
+  (``bias_confidence``, ``bias_floor``).
 """
 from __future__ import annotations
 
