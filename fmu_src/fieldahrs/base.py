@@ -277,7 +277,6 @@ class Estimator:
             bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
             if m_ok:
                 bx, by, bz = self._bias_applied(bx, by, bz)
-            if m_ok:
                 ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, self._degenerate2)
                 if ok:
                     m = (cx, cy, cz)
