@@ -99,7 +99,7 @@ def borrowed(a):
     Interpreted, this is the identity.  Compiled, it returns the same array (same data, shape
     and strides) without its reference-count handle, so that passing it on to other compiled
     functions costs no atomic reference counting — about 10 ns for each array argument of
-    each call otherwise (taking it out raised the batch engine from 3.6-3.9 to 5.2-6.4 million
+    each call otherwise (taking it out raised the batch engine from 3.6-3.9 to 5.1-6.4 million
     FM steps per second).  Only for arrays that the
     caller keeps alive for the whole call (the state and parameter vectors); the result must not
     be returned or stored.
