@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
+from .jit import inline
 from .magbias import MagBiasKF
 from .rotation import euler_to_quat, wrap_angle
 
@@ -102,6 +103,7 @@ def tilt_yaw(phi, theta, m, declination, sin=math.sin, cos=math.cos, atan2=math.
     return wrap(declination - atan2(mhy, mhx))
 
 
+@inline
 def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_max, gyro_range,
                  acc_range, mag_range):
     r"""Validate one sample (the table above); floats in, no side effects.
@@ -159,6 +161,7 @@ def as_dt(dt) -> float:
         return math.nan
 
 
+@inline
 def compensate(mx, my, mz, bx, by, bz, degenerate2):
     r"""Eq. (20), :math:`m = \tilde m - b_m`; ``ok`` is False when :math:`\|m\|^2` < ``degenerate2``."""
     cx, cy, cz = mx - bx, my - by, mz - bz

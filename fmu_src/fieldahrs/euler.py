@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_yaw
+from .jit import inline
 from .rotation import wrap_angle
 
 __all__ = ["f", "jacobian_F", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
@@ -54,6 +55,7 @@ _PITCH_LIMIT = 0.5 * math.pi - PITCH_MARGIN
 _PITCH_GUARD, _COV_RESET = 128, 512
 
 
+@inline
 def f_and_F(phi, theta, p, q, r, sin=math.sin, cos=math.cos, tan=math.tan):
     """Eq. (3) and the non-zero entries of its Jacobian, eq. (8), from one evaluation of the
     trigonometric terms (the prediction needs both).
@@ -90,6 +92,7 @@ def predict_state(phi, theta, psi, p, q, r, dt):
     return phi + d0 * dt, theta + d1 * dt, psi + d2 * dt
 
 
+@inline
 def predict_covariance(P, Fe, dt, Q):
     """Eq. (10) in the form :math:`\\Phi P \\Phi^T + Q\\Delta t`, :math:`\\Phi = I + F\\Delta t`.
 
@@ -158,6 +161,7 @@ def sequential_update(x, P, rows):
     return (x[0] + d0, x[1] + d1, x[2] + d2), (p00, p01, p02, p11, p12, p22)
 
 
+@inline
 def _inverse6(P):
     """Inverse of a symmetric 3x3 matrix given as its upper triangle, by cofactors."""
     p00, p01, p02, p11, p12, p22 = P
@@ -167,6 +171,7 @@ def _inverse6(P):
     return c00 * idet, c01 * idet, c02 * idet, c11 * idet, c12 * idet, c22 * idet
 
 
+@inline
 def information_update(x, P, rows):
     r"""Eqs. (43)-(45) in information form, :math:`P^+ = (P^{-1} + H^T R^{-1} H)^{-1}`,
     :math:`\hat x^+ = \hat x + P^+ H^T R^{-1} \nu` (R diagonal).
@@ -196,6 +201,7 @@ def information_update(x, P, rows):
              x[2] + q02 * b0 + q12 * b1 + q22 * b2), (q00, q01, q02, q11, q12, q22))
 
 
+@inline
 def predict(x, P, Q, gx, gy, gz, dt):
     """The whole prediction stage: eqs. (3), (5), (8) once, then (9) and (10).  Returns (x⁻, P⁻)."""
     phi, theta, psi = x
@@ -221,6 +227,7 @@ def initial_state(phi, theta, psi):
     return wrap_angle(phi), max(-_PITCH_LIMIT, min(_PITCH_LIMIT, theta)), wrap_angle(psi)
 
 
+@inline
 def finish(x, P, x_prior, corrected, P0):
     """Guard a corrected state: (status bits, x, P).
 
@@ -263,6 +270,7 @@ def matrix_to_P6(M):
     return (M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2])
 
 
+@inline
 def _is_pd(P) -> bool:
     p00, p01, p02, p11, p12, p22 = P
     # Sylvester's criterion on the leading minors

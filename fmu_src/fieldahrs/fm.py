@@ -29,7 +29,7 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
                    compensate, tilt_yaw)
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
-from .jit import borrowed, compiled, vector
+from .jit import borrowed, compiled, inline, vector
 from .magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, bias_lose_track, bias_step
 from .rotation import euler_to_quat
 
@@ -38,6 +38,7 @@ __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 
+@inline
 def acc_model(sf, cf, st, ct):
     """Accelerometer part of the measurement model and its Jacobian rows.
 
@@ -52,6 +53,7 @@ def acc_model(sf, cf, st, ct):
              (sf * ct, cf * st, 0.0)))       # eq. (33)
 
 
+@inline
 def mag_model(sf, cf, st, ct, sp, cp, mgx, mgy, mgz):
     """Magnetometer part of the measurement model and its Jacobian rows.
 

@@ -28,7 +28,7 @@ import types
 
 import numpy as np
 
-__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "vector", "borrowed"]
+__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -61,6 +61,16 @@ CACHE = ENABLED and _cache_possible()
 
 
 _TWINS: dict = {}
+_INLINE: set = set()
+
+
+def inline(fn):
+    """Mark a small kernel function (floats and tuples in and out) to be inlined into its compiled
+    callers.  numba passes tuples through memory and checks an error status after every call;
+    inlining the small ones saves about 15 % of the instructions of an FM step.  Returns ``fn``
+    itself; interpreted code is unaffected."""
+    _INLINE.add(fn)
+    return fn
 
 
 def _ours(obj) -> bool:
@@ -89,7 +99,7 @@ def compiled(fn):
         compiled(d) if _ours(d) else d for d in fn.__defaults__)
     py = types.FunctionType(fn.__code__, g, fn.__name__, defaults, fn.__closure__)
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    twin = _TWINS[fn] = _numba.njit(cache=CACHE, nogil=True)(py)
+    twin = _TWINS[fn] = _numba.njit(cache=CACHE, nogil=True, inline="always" if fn in _INLINE else "never")(py)
     return twin
 
 

@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import _positive, _vec3
-from .jit import compiled, vector
+from .jit import compiled, inline, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
@@ -157,6 +157,7 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     a[_B + 8] += qb
 
 
+@inline
 def _bias_row(t, j, z, r):
     """One scalar update of :func:`bias_update` (row j of H, measurement z) on the state as a
     27-tuple: s (6), A and B as upper triangles (6 each), C (9, row major)."""

@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from .jit import inline
+
 __all__ = [
     "wrap_angle", "skew", "dcm_entries", "euler_to_dcm", "euler_to_dcm_array", "dcm_to_euler", "euler_to_quat",
     "quat_to_euler", "quat_to_dcm", "dcm_to_quat", "quat_multiply", "quat_conj", "quat_rotate_inv",
@@ -181,6 +183,7 @@ def quat_from_rotvec(vx: float, vy: float, vz: float) -> tuple[float, float, flo
     return math.cos(0.5 * a), vx * s, vy * s, vz * s
 
 
+@inline
 def _rodrigues(vx, vy, vz, a2, s, c):
     # exp(S) = I + s*S + c*S^2,  S^2 = v v^T - |v|^2 I,  s = sin|v|/|v|,  c = (1 - cos|v|)/|v|^2
     return (1.0 + c * (vx * vx - a2), -s * vz + c * vx * vy, s * vy + c * vx * vz,
@@ -188,6 +191,7 @@ def _rodrigues(vx, vy, vz, a2, s, c):
             -s * vy + c * vx * vz, s * vx + c * vy * vz, 1.0 + c * (vz * vz - a2))
 
 
+@inline
 def rotvec_exp_scalar(vx: float, vy: float, vz: float) -> tuple:
     """:func:`rotvec_exp` for one rotation vector of floats (the kernels' version)."""
     a2 = vx * vx + vy * vy + vz * vz
