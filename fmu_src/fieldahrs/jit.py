@@ -67,8 +67,8 @@ _INLINE: set = set()
 def inline(fn):
     """Mark a small kernel function (floats and tuples in and out) to be inlined into its compiled
     callers.  numba passes tuples through memory and checks an error status after every call;
-    inlining the small ones saves about 15 % of the instructions of an FM step.  Returns ``fn``
-    itself; interpreted code is unaffected."""
+    inlining the small ones saves 8 % of the instructions of an FM step, 18 % with the bias
+    filter (callgrind).  Returns ``fn`` itself; interpreted code is unaffected."""
     _INLINE.add(fn)
     return fn
 
