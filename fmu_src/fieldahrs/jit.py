@@ -15,9 +15,10 @@ fieldahrs.bench``: the "(interpreted)" rows).  :data:`ENABLED` tells which mode 
 Array arguments: numba counts references to every array passed to a compiled function, with
 atomic operations (about 10 ns per array and call).  The kernels therefore take their state
 and parameter vectors through :func:`borrowed` once at the top, so that the functions they call
-and the row views of the batch engine cost nothing of the kind.
+and the row views of the batch engine cost nothing of the kind.  Small float/tuple functions
+marked with :func:`inline` are inlined into their compiled callers.
 
-Compilation happens on first use (about 6 s for the FM kernel) and is cached on disk beside
+Compilation happens on first use (about 7 s for the FM kernels) and is cached on disk beside
 the sources, or in numba's user cache folder, so later processes load it in well under a second;
 where no cache folder is writable (:data:`CACHE` false) every process compiles again.
 """
@@ -110,9 +111,8 @@ def borrowed(a):
     and strides) without its reference-count handle, so that passing it on to other compiled
     functions costs no atomic reference counting — about 10 ns for each array argument of
     each call otherwise (taking it out raised the batch engine from 3.6-3.9 to 5.1-6.4 million
-    FM steps per second).  Only for arrays that the
-    caller keeps alive for the whole call (the state and parameter vectors); the result must not
-    be returned or stored.
+    FM steps per second).  Only for arrays that the caller keeps alive for the whole call (the
+    state and parameter vectors); the result must not be returned or stored.
     """
     return a
 
