@@ -14,6 +14,7 @@ from __future__ import annotations
 from .base import _positive
 from .euler import EulerFilter, f
 from .rotation import wrap_angle
+from .trig import sincos_libm
 
 __all__ = ["CF"]
 
@@ -31,7 +32,7 @@ class CF(EulerFilter):
 
     def _predict(self, gx, gy, gz, dt):
         phi, theta, psi = self._x
-        d0, d1, d2 = f(phi, theta, gx, gy, gz)                     # eq. (3)
+        d0, d1, d2 = f(phi, theta, gx, gy, gz, sincos_libm)        # eq. (3) (CF runs interpreted)
         self._x = (phi + d0 * dt, theta + d1 * dt, psi + d2 * dt)  # eq. (9)
         self._alpha = dt / (self.tau + dt)
 

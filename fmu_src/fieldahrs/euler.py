@@ -44,10 +44,11 @@ import numpy as np
 from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_yaw
 from .jit import inline
 from .rotation import wrap_angle
+from .trig import sincos, sincos_libm
 
-__all__ = ["f", "jacobian_F", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
+__all__ = ["f", "jacobian_F", "kinematics", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
            "information_update",
-           "predict", "hold_covariance", "prior_covariance", "initial_state", "finish",
+           "predict", "predict_trig", "hold_covariance", "prior_covariance", "initial_state", "finish",
            "EulerFilter", "P6_to_matrix", "matrix_to_P6"]
 
 _PI = math.pi
@@ -56,28 +57,36 @@ _PITCH_GUARD, _COV_RESET = 128, 512
 
 
 @inline
-def f_and_F(phi, theta, p, q, r, sin=math.sin, cos=math.cos, tan=math.tan):
-    """Eq. (3) and the non-zero entries of its Jacobian, eq. (8), from one evaluation of the
-    trigonometric terms (the prediction needs both).
+def kinematics(sf, cf, st, ct, p, q, r):
+    """Eq. (3) and the non-zero entries of its Jacobian, eq. (8), from the sines and cosines of
+    roll and pitch (one evaluation serves both; the prediction needs both).
 
     Returns ``((φ̇, θ̇, ψ̇), (F00, F01, F10, F20, F21))``; F has a zero third column and F11 = 0.
     """
-    sf, cf = sin(phi), cos(phi)
-    t, sec = tan(theta), 1.0 / cos(theta)
+    t, sec = st / ct, 1.0 / ct    # tan θ, sec θ
     a = q * sf + r * cf           # qS(φ) + rC(φ)
     b = q * cf - r * sf           # qC(φ) - rS(φ)
     return ((p + a * t, b, a * sec),                         # eq. (3)
             (b * t, a * sec * sec, -a, b * sec, a * sec * t))  # eq. (8)
 
 
-def f(phi, theta, p, q, r, sin=math.sin, cos=math.cos, tan=math.tan):
+@inline
+def f_and_F(phi, theta, p, q, r, sincos=sincos):
+    """:func:`kinematics` at the angles φ, θ (``sincos``: :func:`fieldahrs.trig.sincos`, or
+    :func:`~fieldahrs.trig.sincos_libm` for the filters that are never compiled)."""
+    sf, cf = sincos(phi)
+    st, ct = sincos(theta)
+    return kinematics(sf, cf, st, ct, p, q, r)
+
+
+def f(phi, theta, p, q, r, sincos=sincos):
     """Euler-angle kinematics :math:`\\dot x = f(x, \\omega)`, eq. (3) without noise."""
-    return f_and_F(phi, theta, p, q, r, sin, cos, tan)[0]
+    return f_and_F(phi, theta, p, q, r, sincos)[0]
 
 
-def jacobian_F(phi, theta, p, q, r, sin=math.sin, cos=math.cos, tan=math.tan):
+def jacobian_F(phi, theta, p, q, r, sincos=sincos):
     """Non-zero entries (F00, F01, F10, F20, F21) of the Jacobian F, eq. (8)."""
-    return f_and_F(phi, theta, p, q, r, sin, cos, tan)[1]
+    return f_and_F(phi, theta, p, q, r, sincos)[1]
 
 
 def F_matrix(phi, theta, p, q, r) -> np.ndarray:
@@ -202,12 +211,23 @@ def information_update(x, P, rows):
 
 
 @inline
-def predict(x, P, Q, gx, gy, gz, dt):
-    """The whole prediction stage: eqs. (3), (5), (8) once, then (9) and (10).  Returns (x⁻, P⁻)."""
+def predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct):
+    """:func:`predict` with the sines and cosines of x's roll and pitch given (the batch lanes
+    compute them themselves)."""
     phi, theta, psi = x
-    (d0, d1, d2), Fe = f_and_F(phi, theta, gx, gy, gz)                      # eqs. (3), (5), (8)
+    (d0, d1, d2), Fe = kinematics(sf, cf, st, ct, gx, gy, gz)               # eqs. (3), (5), (8)
     return ((phi + d0 * dt, theta + d1 * dt, psi + d2 * dt),                # eq. (9)
             predict_covariance(P, Fe, dt, Q))                               # eqs. (6), (10)
+
+
+@inline
+def predict(x, P, Q, gx, gy, gz, dt, sincos=sincos):
+    """The whole prediction stage: eqs. (3), (5), (8) once, then (9) and (10).  Returns (x⁻, P⁻).
+
+    ``sincos`` as for :func:`f_and_F`."""
+    sf, cf = sincos(x[0])
+    st, ct = sincos(x[1])
+    return predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct)
 
 
 def hold_covariance(P, Q, q_no_gyro, dt):
@@ -372,7 +392,8 @@ class EulerFilter(Estimator):
 
     # ------------------------------------------------------------ prediction
     def _predict(self, gx, gy, gz, dt):
-        self._x, self._P = predict(self._x, self._P, self.Q, gx, gy, gz, dt)     # eqs. (3)-(10)
+        # (the Euler-difference filters run interpreted: libm's sine and cosine are faster there)
+        self._x, self._P = predict(self._x, self._P, self.Q, gx, gy, gz, dt, sincos_libm)  # eqs. (3)-(10)
 
     def _predict_no_gyro(self, dt):
         # attitude held; its uncertainty grows with the unseen rotation (q_no_gyro, rad²/s)

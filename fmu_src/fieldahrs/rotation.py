@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from .jit import inline
+from .trig import sincos
 
 __all__ = [
     "wrap_angle", "skew", "dcm_entries", "euler_to_dcm", "euler_to_dcm_array", "dcm_to_euler", "euler_to_quat",
@@ -192,14 +193,27 @@ def _rodrigues(vx, vy, vz, a2, s, c):
 
 
 @inline
+def rodrigues_coefficients(a2, sa, ca):
+    """``(sin a / a, (1 - cos a) / a²)`` of Rodrigues' formula from a² = |v|² and sin, cos of
+    a = |v| (series below a² = 1e-16, where the quotients lose their digits)."""
+    if a2 < 1e-16:
+        return 1.0 - a2 / 6.0, 0.5 - a2 / 24.0
+    a = math.sqrt(a2)
+    return sa / a, (1.0 - ca) / a2
+
+
+@inline
 def rotvec_exp_scalar(vx: float, vy: float, vz: float) -> tuple:
     """:func:`rotvec_exp` for one rotation vector of floats (the kernels' version)."""
     a2 = vx * vx + vy * vy + vz * vz
-    if a2 < 1e-16:
-        s, c = 1.0 - a2 / 6.0, 0.5 - a2 / 24.0
-    else:
-        a = math.sqrt(a2)
-        s, c = math.sin(a) / a, (1.0 - math.cos(a)) / a2
+    sa, ca = sincos(math.sqrt(a2))
+    return rotvec_exp_trig(vx, vy, vz, a2, sa, ca)
+
+
+@inline
+def rotvec_exp_trig(vx, vy, vz, a2, sa, ca):
+    """:func:`rotvec_exp_scalar` from a² = |v|² and the sine and cosine of |v|."""
+    s, c = rodrigues_coefficients(a2, sa, ca)
     return _rodrigues(vx, vy, vz, a2, s, c)
 
 
