@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
+from fieldahrs import fm, jit
 from fieldahrs.batch import BatchFM
 from fieldahrs.synthetic import from_rates
 
@@ -41,6 +42,33 @@ def test_batch_equals_separate_runs(kw):
     fa.run(ref, G[:, 2], A[:, 2], Mg[:, 2], 0.01)
     np.testing.assert_allclose(b.P[2], ref.P, atol=1e-15)
     np.testing.assert_allclose(b.mag_bias[2], ref.mag_bias, atol=1e-12)
+
+
+def lane_flags(b):
+    """Which runs the last step did in the vectorised lanes (M,)."""
+    return b._W.reshape(-1, fm.BLOCK_ROWS, fm.LANES)[:, fm._WOK, :].reshape(-1)[:b.M] != 0.0
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason=jit.REASON or "numba not available")
+@pytest.mark.parametrize("kw", [{}, {"bias_compensation": True}, {"bias_compensation": True, "horizontal_mag": True}],
+                         ids=["FM", "FM+bias", "FM+horizontal+bias"])
+def test_lanes_take_the_common_path(kw):
+    """13 runs (two blocks, three empty lanes): the clean samples are done in the lanes, the bad
+    ones by fm_step, and every run still equals its own FM run bit for bit."""
+    G, A, Mg = runs(M=13, n=600, seed=3)
+    G[200:205, 7] = np.nan
+    b = BatchFM(13, **kw)
+    flags, out = [], []
+    for k in range(len(G)):
+        out.append(b.step(G[k], A[k], Mg[k], 0.01))
+        flags.append(lane_flags(b))
+    flags = np.array(flags)
+    assert not flags[0].any()                        # the first sample initialises: fm_step
+    assert flags[1:, [0, 5, 6, 8, 12]].all()         # clean runs: every later sample in the lanes
+    assert not flags[200:205, 7].any() and flags[210:, 7].all()
+    for j in (0, 7, 12):
+        r = fa.run(fa.FM(**kw), G[:, j], A[:, j], Mg[:, j], 0.01)
+        np.testing.assert_array_equal(np.array(out)[:, j], r.euler)
 
 
 def test_batch_handles_everything_fm_does():

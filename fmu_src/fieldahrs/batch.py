@@ -1,22 +1,26 @@
 """Batch engine: M independent FM filters (with the bias filter) advanced at once.
 
-:class:`BatchFM` keeps the state vectors of M runs as the rows of two arrays, ``(M, 48)`` for
-the FM filter and ``(M, 36)`` for the bias filter, and applies to every row the one FM step
-function, :func:`fieldahrs.fm.fm_step` — the function :class:`fieldahrs.fm.FM` and the FMU
-run, compiled by numba (:mod:`fieldahrs.jit`) into a loop over the runs.  Each run therefore
-gives exactly the numbers of a separate ``FM`` run (tested bit for bit), including the handling
-of bad samples, data gaps and sensor ranges.  Memory: 672 bytes of state per run.
+:class:`BatchFM` keeps the state vectors of M runs in one float array, in blocks of
+:data:`~fieldahrs.fm.LANES` runs (``W[block, row, lane]``, rows: the FM state, the bias-filter state,
+the sample's inputs), and advances them with :func:`fieldahrs.fm.fm_lanes`: a loop over the runs,
+compiled by numba (:mod:`fieldahrs.jit`), whose body is the common path of the one FM step
+function, :func:`fieldahrs.fm.fm_step`, written without branches so that it runs on 4 or 8 runs
+per vector instruction.  A run whose sample leaves that path (an invalid or saturated sensor, a
+gap, an uninitialised filter, a guard) is stepped by ``fm_step`` itself.  Each run therefore gives
+exactly the numbers of a separate :class:`fieldahrs.fm.FM` run (tested bit for bit), including
+the handling of bad samples, data gaps and sensor ranges.  Memory: 94 floats (752 bytes) per run.
 
-Without numba (``FIELDAHRS_JIT=0``, or numba missing) the same loop runs interpreted: identical
-results, at interpreted speed (tens of µs per run and step instead of 0.2-0.3 µs;
-``python -m fieldahrs.bench --batch 10000`` measures it).
+Without numba (``FIELDAHRS_JIT=0``, or numba missing) every run goes through ``fm_step``,
+interpreted: identical results, at interpreted speed (tens of µs per run and step instead of
+0.1-0.2 µs; ``python -m fieldahrs.bench --batch 10000`` measures it).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .base import MAG_REF_EXP1, as_dt
-from .fm import _KEEP, _PP, FM, _c_fm_step_many
+from .fm import _KEEP, _PP, BLOCK_ROWS, FM, FM_STATE_SIZE, LANES, _c_fm_lanes
+from .magbias import BIAS_STATE_SIZE
 
 __all__ = ["BatchFM"]
 
@@ -51,18 +55,27 @@ class BatchFM:
         """Every run back to the state right after construction."""
         p = self.proto
         p.reset()
-        self._XS = np.tile(np.asarray(p._xs, dtype=float), (self.M, 1))
-        self._BS = np.tile(np.asarray(p.bias_filter._a, dtype=float), (self.M, 1))
+        nb = -(-self.M // LANES)
+        W = np.zeros((nb, BLOCK_ROWS, LANES))
+        W[:, :FM_STATE_SIZE, :] = np.asarray(p._xs, dtype=float)[None, :, None]
+        W[:, FM_STATE_SIZE:FM_STATE_SIZE + BIAS_STATE_SIZE, :] = np.asarray(p.bias_filter._a, dtype=float)[None, :, None]
+        self._W = W.reshape(-1)
+        self._scratch = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE))
         self.status = np.full(self.M, p.status, dtype=np.int64)
+
+    def _rows(self, a, b) -> np.ndarray:
+        """Rows a:b of every run's block, as an (M, b - a) array (a copy)."""
+        W = self._W.reshape(-1, BLOCK_ROWS, LANES)
+        return W[:, a:b, :].transpose(0, 2, 1).reshape(-1, b - a)[:self.M].copy()
 
     # ------------------------------------------------------------------ outputs
     @property
     def x(self) -> np.ndarray:
-        return self._XS[:, 0:3].copy()
+        return self._rows(0, 3)
 
     @property
     def P(self) -> np.ndarray:
-        p00, p01, p02, p11, p12, p22 = self._XS[:, _PP:_PP + 6].T
+        p00, p01, p02, p11, p12, p22 = self._rows(_PP, _PP + 6).T
         return np.stack([np.stack([p00, p01, p02], -1), np.stack([p01, p11, p12], -1),
                          np.stack([p02, p12, p22], -1)], 1)
 
@@ -70,7 +83,7 @@ class BatchFM:
     def mag_bias(self) -> np.ndarray:
         if not self.proto.bias_compensation:
             return np.zeros((self.M, 3))
-        return self._BS[:, 3:6].copy()
+        return self._rows(FM_STATE_SIZE + 3, FM_STATE_SIZE + 6)
 
     # ------------------------------------------------------------------ step
     def _prm(self):
@@ -96,5 +109,5 @@ class BatchFM:
             arrs.append(arr)
         dt = as_dt(dt)
         prm, bprm = self._prm()
-        _c_fm_step_many(self._XS, self._BS, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status)
+        _c_fm_lanes(self._W, M, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status, *self._scratch)
         return self.x

@@ -16,8 +16,11 @@ reference field and use only arithmetic, so the same code serves the per-sample 
 (floats), the public array versions :func:`h` and :func:`H` and the linear analysis.
 
 One sample of the whole method is :func:`fm_step`, a function of a state vector, a parameter
-vector and the inputs.  The :class:`FM` class, the FMU and the batch engine all run it — compiled
-with numba when available (:mod:`fieldahrs.jit`), interpreted otherwise, with the same results.
+vector and the inputs.  The :class:`FM` class and the FMU run it — compiled with numba when
+available (:mod:`fieldahrs.jit`), interpreted otherwise, with the same results.  The batch
+engine runs :func:`fm_lanes`: the common path of :func:`fm_step` on the same equation functions,
+without branches so that it is vectorised over the runs, and :func:`fm_step` itself for the
+samples off that path.
 """
 from __future__ import annotations
 
@@ -27,14 +30,17 @@ import numpy as np
 
 from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, as_dt, check_inputs,
                    compensate, tilt_yaw)
-from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
+from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
                     prior_covariance)
-from .jit import borrowed, compiled, inline, vector
-from .magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, bias_lose_track, bias_step
-from .rotation import euler_to_quat
+from .jit import ENABLED as JIT_ENABLED
+from .jit import borrowed, compiled, inline, store_if, vector
+from .magbias import (BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
+                      bias_noise, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
+from .rotation import euler_to_quat, rotvec_exp_trig
+from .trig import SINCOS_LIMIT, sincos, sincos_reduced
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
-           "horizontal_reference", "fm_step", "fm_run", "fm_step_many", "compile_kernels",
+           "horizontal_reference", "fm_step", "fm_run", "fm_lanes", "compile_kernels", "LANES", "BLOCK_ROWS",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 
@@ -144,45 +150,67 @@ def _keep_rows(xs, P, rows, n):
     xs[_HAS_LAST], xs[_NROWS] = 1.0, float(n)
 
 
-def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
-    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits."""
+@inline
+def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, ra, rm, hor, mgu, mgh):
+    """The six scalar measurement rows (ν, H_j, r) of eqs. (21)-(42), or (46)-(49) with ``hor``,
+    at the predicted state given by the sines and cosines of its angles.
+
+    ``(aux, auy, auz)`` is a^u, ``(mx, my, mz)`` the bias-compensated field m; ``mgu``/``mgh``
+    the unit reference and unit horizontal reference.  An unusable group gets ν = 0 and r = inf
+    (exactly no measurement for :func:`~fieldahrs.euler.information_update`).  Returns
+    ``(st, ra, rm, rows)``: ``MAG_DEGENERATE`` if the field has no usable direction, the variances
+    used (inf: group unused) and the rows.
+    """
     st = 0
-    x = (xs[0], xs[1], xs[2])
-    P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
-    phi, theta, psi = x
-    sf, cf = math.sin(phi), math.cos(phi)
-    s_t, ct = math.sin(theta), math.cos(theta)
     ha, Ha = acc_model(sf, cf, s_t, ct)                           # eqs. (22), (31)-(33)
-    # an unusable group gets nu = 0, r = inf: exactly no measurement (euler.information_update)
-    ra, ea0, ea1, ea2 = math.inf, 0.0, 0.0, 0.0
+    ea0, ea1, ea2 = 0.0, 0.0, 0.0
     if a_ok:
-        ra, ea0, ea1, ea2 = prm[_RA], aux - ha[0], auy - ha[1], auz - ha[2]
-    rm, em0, em1, em2 = math.inf, 0.0, 0.0, 0.0
+        ea0, ea1, ea2 = aux - ha[0], auy - ha[1], auz - ha[2]
+    else:
+        ra = math.inf
+    em0, em1, em2 = 0.0, 0.0, 0.0
     hm, Hm = ha, Ha                  # placeholders of the right type, unused while rm = inf
+    m_used = False
     if m_ok:
-        if prm[_HOR] != 0.0:
+        if hor:
             # eq. (46) with the measured gravity direction (the predicted one if the
             # accelerometer sample is unusable), eq. (47) normalisation, eq. (49) reference
             hx, hy, hz = horizontal_component((mx, my, mz), (aux, auy, auz) if a_ok else ha)
-            mg = (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
+            mg = mgh
         else:
             hx, hy, hz = mx, my, mz
-            mg = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2])
+            mg = mgu
         n2 = hx * hx + hy * hy + hz * hz
         if n2 > 1e-6 * (mx * mx + my * my + mz * mz):
             nn = 1.0 / math.sqrt(n2)                              # eq. (25) / (47)
-            hm, Hm = mag_model(sf, cf, s_t, ct, math.sin(psi), math.cos(psi), mg[0], mg[1], mg[2])  # (26)-(28), (34)-(42)
-            rm, em0, em1, em2 = prm[_RM], hx * nn - hm[0], hy * nn - hm[1], hz * nn - hm[2]
+            hm, Hm = mag_model(sf, cf, s_t, ct, sp, cp, mg[0], mg[1], mg[2])  # (26)-(28), (34)-(42)
+            em0, em1, em2 = hx * nn - hm[0], hy * nn - hm[1], hz * nn - hm[2]
+            m_used = True
         else:
             st |= _MAG_DEGENERATE
+    if not m_used:
+        rm = math.inf
+    return st, ra, rm, ((ea0, Ha[0][0], Ha[0][1], Ha[0][2], ra), (ea1, Ha[1][0], Ha[1][1], Ha[1][2], ra),
+                        (ea2, Ha[2][0], Ha[2][1], Ha[2][2], ra),
+                        (em0, Hm[0][0], Hm[0][1], Hm[0][2], rm), (em1, Hm[1][0], Hm[1][1], Hm[1][2], rm),
+                        (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
+
+
+def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
+    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits."""
+    x = (xs[0], xs[1], xs[2])
+    P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
+    sf, cf = sincos(x[0])
+    s_t, ct = sincos(x[1])
+    sp, cp = sincos(x[2])
+    st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
+                                       prm[_RA], prm[_RM], prm[_HOR] != 0.0,
+                                       (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]),
+                                       (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2]))
     P0 = (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
     if ra == math.inf and rm == math.inf:
         st2, x, P = finish(x, P, x, False, P0)
     else:
-        rows = ((ea0, Ha[0][0], Ha[0][1], Ha[0][2], ra), (ea1, Ha[1][0], Ha[1][1], Ha[1][2], ra),
-                (ea2, Ha[2][0], Ha[2][1], Ha[2][2], ra),
-                (em0, Hm[0][0], Hm[0][1], Hm[0][2], rm), (em1, Hm[1][0], Hm[1][1], Hm[1][2], rm),
-                (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
         if prm[_KEEP] != 0.0:     # K bookkeeping (the batch engine has no use for it)
             if ra == math.inf:
                 _keep_rows(xs, P, rows[3:], 3)
@@ -278,12 +306,129 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
         std[k, 0], std[k, 1], std[k, 2] = out[10], out[11], out[12]
 
 
-def fm_step_many(XS, BS, prm, bprm, gyro, acc, mag, dt, status):
-    """:func:`fm_step` for M independent runs (one row of XS, BS per run) at one sample."""
-    XS, BS = borrowed(XS), borrowed(BS)     # the row views then cost no reference counting
-    for j in range(XS.shape[0]):
-        status[j] = fm_step(XS[j], BS[j], prm, bprm, gyro[j, 0], gyro[j, 1], gyro[j, 2], acc[j, 0], acc[j, 1],
+# ----------------------------------------------------------------------------- batch lanes
+#: runs per block of the batch engine's layout; the lane loop is vectorised over them
+LANES = 8
+# rows of a block (each LANES floats, one per run): FM state, bias state, the sample's inputs
+# (gyro, acc, mag), and the lane's flag (1.0: the step was done in the lane)
+_WB = FM_STATE_SIZE
+_WU = _WB + BIAS_STATE_SIZE
+_WOK = _WU + 9
+BLOCK_ROWS = _WOK + 1
+
+
+@inline
+def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, comp):
+    """:func:`fm_step` of the run whose rows start at ``W[o]`` (stride LANES), on its common path
+    only: every sensor usable, no gap, both filters initialised, no guard triggered.
+
+    Everything is computed without a branch or a call, with the same functions and in the same
+    order as :func:`fm_step`, so the floats are the same; the results are stored only where that
+    path holds (flag row ``_WOK``), and :func:`fm_lanes` runs :func:`fm_step` itself on the others.
+    """
+    L = LANES
+    u = o + _WU * L
+    gx, gy, gz = W[u], W[u + L], W[u + 2 * L]
+    ax, ay, az = W[u + 3 * L], W[u + 4 * L], W[u + 5 * L]
+    mx, my, mz = W[u + 6 * L], W[u + 7 * L], W[u + 8 * L]
+    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt, grav, atol, dtmax, rng[0], rng[1], rng[2])
+    ok = st == 0 and dt_ok and g_ok and a_ok and m_ok and W[o + _INIT * L] != 0.0
+    cx, cy, cz = mx, my, mz
+    if comp:                                          # bias_step: predict, update (eqs. 11-20)
+        t, b_init = bias_load_strided(W, o + _WB * L, L)
+        vx, vy, vz = -gx * dt, -gy * dt, -gz * dt
+        a2 = vx * vx + vy * vy + vz * vz
+        ang = math.sqrt(a2)
+        sa, ca = sincos_reduced(ang)
+        t = bias_noise(bias_rotate(t, rotvec_exp_trig(vx, vy, vz, a2, sa, ca)), qf * dt, qb * dt)
+        t = _bias_row(_bias_row(_bias_row(t, 0, mx, r), 1, my, r), 2, mz, r)
+        mc_ok, cx, cy, cz = compensate(mx, my, mz, t[3], t[4], t[5], degen)      # eq. (20)
+        ok = ok and b_init and ang < SINCOS_LIMIT and mc_ok
+    x = (W[o], W[o + L], W[o + 2 * L])
+    P = (W[o + 3 * L], W[o + 4 * L], W[o + 5 * L], W[o + 6 * L], W[o + 7 * L], W[o + 8 * L])
+    sf, cf = sincos_reduced(x[0])
+    s_t, ct = sincos_reduced(x[1])
+    ok = ok and abs(x[0]) < SINCOS_LIMIT and abs(x[1]) < SINCOS_LIMIT
+    x, P = predict_trig(x, P, q, gx, gy, gz, dt, sf, cf, s_t, ct)              # eqs. (3)-(10)
+    sf, cf = sincos_reduced(x[0])
+    s_t, ct = sincos_reduced(x[1])
+    sp, cp = sincos_reduced(x[2])
+    ok = ok and abs(x[0]) < SINCOS_LIMIT and abs(x[1]) < SINCOS_LIMIT and abs(x[2]) < SINCOS_LIMIT
+    stc, _, _, rows = correction_rows(sf, cf, s_t, ct, sp, cp, True, aux, auy, auz, True, cx, cy, cz,
+                                      ra, rm, hor, mgu, mgh)                     # eqs. (21)-(42)
+    xn, Pn = information_update(x, P, rows)                                       # eqs. (43)-(45)
+    ok = ok and abs(xn[0]) < SINCOS_LIMIT and abs(xn[2]) < SINCOS_LIMIT      # (wrapped below)
+    st2, x, P = finish(xn, Pn, x, True, P0)
+    ok = ok and stc == 0 and st2 == 0
+    store_if(W, o, ok, x[0])
+    store_if(W, o + L, ok, x[1])
+    store_if(W, o + 2 * L, ok, x[2])
+    store_if(W, o + 3 * L, ok, P[0])
+    store_if(W, o + 4 * L, ok, P[1])
+    store_if(W, o + 5 * L, ok, P[2])
+    store_if(W, o + 6 * L, ok, P[3])
+    store_if(W, o + 7 * L, ok, P[4])
+    store_if(W, o + 8 * L, ok, P[5])
+    if comp:
+        bias_store_strided(W, o + _WB * L, L, t, ok)
+    W[o + _WOK * L] = 1.0 if ok else 0.0
+
+
+def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
+    """:func:`fm_step` for M independent runs at one sample, the runs' states in the block layout.
+
+    ``W`` holds the runs in blocks of ``LANES``: block b, row k, lane l at
+    ``W[(b * BLOCK_ROWS + k) * LANES + l]`` (rows: FM state, bias state, inputs, flag), so that
+    the lane loop reads and writes every number of LANES runs with one vector instruction.
+    ``gyro``, ``acc``, ``mag`` are (M, 3); ``status`` (M,) receives the status bits; ``xs``, ``bs``
+    are scratch state vectors.  A run off the common path (a bad or saturated sample, a gap, an
+    uninitialised filter, a guard: see :func:`_lane`) is stepped by :func:`fm_step` on a copy of
+    its state.  Every run gets exactly the numbers of its own :func:`fm_step`.
+    """
+    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
+    L, R = LANES, BLOCK_ROWS
+    for j in range(M):
+        u = (j // L) * R * L + j % L + _WU * L
+        W[u], W[u + L], W[u + 2 * L] = gyro[j, 0], gyro[j, 1], gyro[j, 2]
+        W[u + 3 * L], W[u + 4 * L], W[u + 5 * L] = acc[j, 0], acc[j, 1], acc[j, 2]
+        W[u + 6 * L], W[u + 7 * L], W[u + 8 * L] = mag[j, 0], mag[j, 1], mag[j, 2]
+    # the parameters as scalars: the compiler then knows that the lanes' stores cannot change them
+    q, P0 = (prm[_Q], prm[_Q + 1], prm[_Q + 2]), (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
+    mgu, mgh = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]), (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
+    rng = (prm[_RANGES], prm[_RANGES + 1], prm[_RANGES + 2])
+    ra, rm, hor, grav, atol, dtmax, degen = (prm[_RA], prm[_RM], prm[_HOR] != 0.0, prm[_GRAV], prm[_ATOL],
+                                             prm[_DTMAX], prm[_DEGEN])
+    qf, qb, r = bias_noise_densities(bprm)
+    # the lanes keep no K bookkeeping, and run compiled only (interpreted, the discarded
+    # arithmetic of a run off the common path could raise: a division by zero)
+    lanes = JIT_ENABLED and prm[_KEEP] == 0.0
+    nb = W.shape[0] // (R * L)
+    if lanes and prm[_COMP] != 0.0:
+        for b in range(nb):
+            for l in range(L):
+                _lane(W, b * R * L + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
+                      qf, qb, r, True)
+    elif lanes:
+        for b in range(nb):
+            for l in range(L):
+                _lane(W, b * R * L + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
+                      qf, qb, r, False)
+    for j in range(M):
+        o = (j // L) * R * L + j % L
+        if lanes and W[o + _WOK * L] != 0.0:
+            status[j] = 0
+            continue
+        for i in range(FM_STATE_SIZE):
+            xs[i] = W[o + i * L]
+        for i in range(BIAS_STATE_SIZE):
+            bs[i] = W[o + (_WB + i) * L]
+        status[j] = fm_step(xs, bs, prm, bprm, gyro[j, 0], gyro[j, 1], gyro[j, 2], acc[j, 0], acc[j, 1],
                             acc[j, 2], mag[j, 0], mag[j, 1], mag[j, 2], dt)
+        for i in range(FM_STATE_SIZE):
+            W[o + i * L] = xs[i]
+        for i in range(BIAS_STATE_SIZE):
+            W[o + (_WB + i) * L] = bs[i]
 
 
 def compile_kernels():
@@ -297,7 +442,7 @@ def compile_kernels():
 _c_fm_step = compiled(fm_step)
 _c_fm_step_out = compiled(fm_step_out)
 _c_fm_run = compiled(fm_run)
-_c_fm_step_many = compiled(fm_step_many)
+_c_fm_lanes = compiled(fm_lanes, error_model="numpy")
 
 
 class FM(EulerFilter):

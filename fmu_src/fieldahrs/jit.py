@@ -5,7 +5,8 @@ The functional core of the FM filter and of the bias filter (:mod:`fieldahrs.eul
 tuples.  :func:`compiled` compiles such a function with ``numba.njit`` — the same source, no
 second copy of an equation — so that the per-sample step (library, FMU) and the batch engine run as
 machine code.  The compiled and the interpreted function give the same floats: IEEE arithmetic
-without fast-math, and numba calls the same libm for sin/cos/tan/atan2/sqrt (tested).
+without fast-math, the kernels' sines and cosines from :func:`fieldahrs.trig.sincos` (plain
+arithmetic), and numba calls the same libm for atan2 and sqrt (tested).
 
 Degraded mode: if numba cannot be imported, or the environment sets ``FIELDAHRS_JIT=0``,
 :func:`compiled` returns the function unchanged, the state vectors are lists of floats
@@ -18,6 +19,11 @@ and parameter vectors through :func:`borrowed` once at the top, so that the func
 and the row views of the batch engine cost nothing of the kind.  Small float/tuple functions
 marked with :func:`inline` are inlined into their compiled callers.
 
+Vectorised lanes: a loop whose body is branch-free arithmetic on one array, indexed at constant
+offsets from the loop counter (the batch engine's :func:`fieldahrs.fm.fm_lanes`, with
+:func:`store_if` for its stores), is vectorised by LLVM across iterations — 4 runs per AVX2
+instruction.  It is compiled with ``error_model="numpy"`` (see :func:`compiled`).
+
 Compilation happens on first use (about 7 s for the FM kernels) and is cached on disk beside
 the sources, or in numba's user cache folder, so later processes load it in well under a second;
 where no cache folder is writable (:data:`CACHE` false) every process compiles again.
@@ -29,7 +35,7 @@ import types
 
 import numpy as np
 
-__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed"]
+__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed", "store_if"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -78,17 +84,23 @@ def _ours(obj) -> bool:
     return isinstance(obj, types.FunctionType) and (obj.__module__ or "").split(".")[0] == __package__
 
 
-def compiled(fn):
+def compiled(fn, error_model="python"):
     """The compiled twin of a functional-core function, its callees compiled with it.
 
     The twin runs ``fn``'s own code object; every fieldahrs function it calls (a global name
     or a default argument such as ``wrap=wrap_angle``) is replaced by that function's compiled
     twin, recursively.  The public Python functions stay as they are (they also take numpy
     arrays or lists where documented); the kernels call the twins.  Without numba, returns ``fn``.
+
+    ``error_model="numpy"`` (for a loop that numba should vectorise: the batch lanes) lets a
+    division by zero give inf or NaN instead of raising, in ``fn`` and the functions inlined
+    into it; the interpreted function would raise instead, so it is only for code whose results
+    are discarded where that can happen.
     """
     if _numba is None:
         return fn
-    twin = _TWINS.get(fn)
+    key = fn if error_model == "python" else (fn, error_model)
+    twin = _TWINS.get(key)
     if twin is not None:
         return twin
     g = dict(fn.__globals__)
@@ -100,7 +112,8 @@ def compiled(fn):
         compiled(d) if _ours(d) else d for d in fn.__defaults__)
     py = types.FunctionType(fn.__code__, g, fn.__name__, defaults, fn.__closure__)
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    twin = _TWINS[fn] = _numba.njit(cache=CACHE, nogil=True, inline="always" if fn in _INLINE else "never")(py)
+    twin = _TWINS[key] = _numba.njit(cache=CACHE, nogil=True, error_model=error_model,
+                                     inline="always" if fn in _INLINE else "never")(py)
     return twin
 
 
@@ -135,6 +148,15 @@ if _numba is not None:
         return a(a), codegen
 
     _TWINS[borrowed] = _borrowed
+
+
+def store_if(W, i, ok, value):
+    """``W[i] = value`` where ``ok``, else ``W[i]`` written back unchanged: a store without a
+    branch, so that a loop of them can be vectorised (the batch engine's lanes)."""
+    W[i] = value if ok else W[i]
+
+
+_INLINE.add(store_if)
 
 
 def vector(values):

@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import _positive, _vec3
-from .jit import compiled, inline, vector
+from .jit import compiled, inline, store_if, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
@@ -102,59 +102,143 @@ def bias_lose_track(a):
         a[_K_READY] = 0.0
 
 
-def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
-    """Time update over dt with the gyro rate held constant (exact Φ of eq. 18).
+@inline
+def bias_load(a):
+    """The state vector's numbers as a 27-tuple: s (6), A and B as upper triangles (6 each),
+    C (9, row major) — the form :func:`bias_rotate`, :func:`bias_noise` and :func:`_bias_row` work on."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5],
+            a[_A], a[_A + 1], a[_A + 2], a[_A + 4], a[_A + 5], a[_A + 8],
+            a[_C], a[_C + 1], a[_C + 2], a[_C + 3], a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8],
+            a[_B], a[_B + 1], a[_B + 2], a[_B + 4], a[_B + 5], a[_B + 8])
 
-    In (m, b) coordinates Φ = diag(Φ11, I):  m <- Φ11 m,  A <- Φ11 A Φ11^T,  C <- Φ11 C,
-    B unchanged; then Q dt is added.  ``has_gyro=False`` propagates without rotation
-    (process noise only).
+
+@inline
+def bias_store(a, t):
+    """Write a :func:`bias_load` tuple back (A and B mirrored to full blocks)."""
+    (a[0], a[1], a[2], a[3], a[4], a[5], a00, a01, a02, a11, a12, a22, a[_C], a[_C + 1], a[_C + 2], a[_C + 3],
+     a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8], b00, b01, b02, b11, b12, b22) = t
+    a[_A], a[_A + 1], a[_A + 2], a[_A + 3], a[_A + 4], a[_A + 5] = a00, a01, a02, a01, a11, a12
+    a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
+    a[_B], a[_B + 1], a[_B + 2], a[_B + 3], a[_B + 4], a[_B + 5] = b00, b01, b02, b01, b11, b12
+    a[_B + 6], a[_B + 7], a[_B + 8] = b02, b12, b22
+
+
+@inline
+def bias_load_strided(W, o, L):
+    """:func:`bias_load` of a state vector stored with stride ``L`` from ``W[o]`` (the batch
+    engine's block layout, :func:`fieldahrs.fm.fm_lanes`); also whether it is initialised."""
+    return (W[o], W[o + L], W[o + 2 * L], W[o + 3 * L], W[o + 4 * L], W[o + 5 * L],
+            W[o + _A * L], W[o + (_A + 1) * L], W[o + (_A + 2) * L], W[o + (_A + 4) * L],
+            W[o + (_A + 5) * L], W[o + (_A + 8) * L],
+            W[o + _C * L], W[o + (_C + 1) * L], W[o + (_C + 2) * L], W[o + (_C + 3) * L], W[o + (_C + 4) * L],
+            W[o + (_C + 5) * L], W[o + (_C + 6) * L], W[o + (_C + 7) * L], W[o + (_C + 8) * L],
+            W[o + _B * L], W[o + (_B + 1) * L], W[o + (_B + 2) * L], W[o + (_B + 4) * L],
+            W[o + (_B + 5) * L], W[o + (_B + 8) * L]), W[o + _INIT * L] != 0.0
+
+
+@inline
+def bias_store_strided(W, o, L, t, ok):
+    """Where ``ok``: :func:`bias_store` into the strided state vector, with the flags of a
+    prediction followed by an update (gain ready); elsewhere every number is left as it was."""
+    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+     b00, b01, b02, b11, b12, b22) = t
+    store_if(W, o, ok, m0)
+    store_if(W, o + L, ok, m1)
+    store_if(W, o + 2 * L, ok, m2)
+    store_if(W, o + 3 * L, ok, b0)
+    store_if(W, o + 4 * L, ok, b1)
+    store_if(W, o + 5 * L, ok, b2)
+    q = o + _A * L
+    store_if(W, q, ok, a00)
+    store_if(W, q + L, ok, a01)
+    store_if(W, q + 2 * L, ok, a02)
+    store_if(W, q + 3 * L, ok, a01)
+    store_if(W, q + 4 * L, ok, a11)
+    store_if(W, q + 5 * L, ok, a12)
+    store_if(W, q + 6 * L, ok, a02)
+    store_if(W, q + 7 * L, ok, a12)
+    store_if(W, q + 8 * L, ok, a22)
+    q = o + _C * L
+    store_if(W, q, ok, c00)
+    store_if(W, q + L, ok, c01)
+    store_if(W, q + 2 * L, ok, c02)
+    store_if(W, q + 3 * L, ok, c10)
+    store_if(W, q + 4 * L, ok, c11)
+    store_if(W, q + 5 * L, ok, c12)
+    store_if(W, q + 6 * L, ok, c20)
+    store_if(W, q + 7 * L, ok, c21)
+    store_if(W, q + 8 * L, ok, c22)
+    q = o + _B * L
+    store_if(W, q, ok, b00)
+    store_if(W, q + L, ok, b01)
+    store_if(W, q + 2 * L, ok, b02)
+    store_if(W, q + 3 * L, ok, b01)
+    store_if(W, q + 4 * L, ok, b11)
+    store_if(W, q + 5 * L, ok, b12)
+    store_if(W, q + 6 * L, ok, b02)
+    store_if(W, q + 7 * L, ok, b12)
+    store_if(W, q + 8 * L, ok, b22)
+    store_if(W, o + _K_READY * L, ok, 1.0)
+
+
+@inline
+def bias_rotate(t, f):
+    """The rotation part of the time update, Φ = diag(Φ11, I) in (m, b) coordinates:
+    m <- Φ11 m,  A <- Φ11 A Φ11^T,  C <- Φ11 C,  B unchanged (eq. 18, exact).
+
+    ``t`` is a :func:`bias_load` tuple, ``f`` = Φ11 as a row-major 9-tuple."""
+    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+     b00, b01, b02, b11, b12, b22) = t
+    f0, f1, f2, f3, f4, f5, f6, f7, f8 = f
+    # T = Φ11 A  (A symmetric)
+    t00 = f0 * a00 + f1 * a01 + f2 * a02
+    t01 = f0 * a01 + f1 * a11 + f2 * a12
+    t02 = f0 * a02 + f1 * a12 + f2 * a22
+    t10 = f3 * a00 + f4 * a01 + f5 * a02
+    t11 = f3 * a01 + f4 * a11 + f5 * a12
+    t12 = f3 * a02 + f4 * a12 + f5 * a22
+    t20 = f6 * a00 + f7 * a01 + f8 * a02
+    t21 = f6 * a01 + f7 * a11 + f8 * a12
+    t22 = f6 * a02 + f7 * a12 + f8 * a22
+    return (f0 * m0 + f1 * m1 + f2 * m2, f3 * m0 + f4 * m1 + f5 * m2, f6 * m0 + f7 * m1 + f8 * m2,
+            b0, b1, b2,
+            # A <- T Φ11^T (upper triangle)
+            t00 * f0 + t01 * f1 + t02 * f2, t00 * f3 + t01 * f4 + t02 * f5, t00 * f6 + t01 * f7 + t02 * f8,
+            t10 * f3 + t11 * f4 + t12 * f5, t10 * f6 + t11 * f7 + t12 * f8, t20 * f6 + t21 * f7 + t22 * f8,
+            # C <- Φ11 C
+            f0 * c00 + f1 * c10 + f2 * c20, f0 * c01 + f1 * c11 + f2 * c21, f0 * c02 + f1 * c12 + f2 * c22,
+            f3 * c00 + f4 * c10 + f5 * c20, f3 * c01 + f4 * c11 + f5 * c21, f3 * c02 + f4 * c12 + f5 * c22,
+            f6 * c00 + f7 * c10 + f8 * c20, f6 * c01 + f7 * c11 + f8 * c21, f6 * c02 + f7 * c12 + f8 * c22,
+            b00, b01, b02, b11, b12, b22)
+
+
+@inline
+def bias_noise(t, qf, qb):
+    """The process noise of the time update: A += q_field Δt I, B += q_bias Δt I."""
+    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+     b00, b01, b02, b11, b12, b22) = t
+    return (m0, m1, m2, b0, b1, b2, a00 + qf, a01, a02, a11 + qf, a12, a22 + qf,
+            c00, c01, c02, c10, c11, c12, c20, c21, c22, b00 + qb, b01, b02, b11 + qb, b12, b22 + qb)
+
+
+def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
+    """Time update over dt with the gyro rate held constant (exact Φ of eq. 18):
+    :func:`bias_rotate` with Φ11 = exp(-S(ω)Δt), then :func:`bias_noise` (Q Δt).
+    ``has_gyro=False`` propagates without rotation (process noise only).
     """
     if a[_INIT] == 0.0:
         return
     a[_K_READY] = 0.0
+    t = bias_load(a)
     if has_gyro:
-        f0, f1, f2, f3, f4, f5, f6, f7, f8 = rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt)  # Φ11
-        m0, m1, m2 = a[0], a[1], a[2]
-        a[0] = f0 * m0 + f1 * m1 + f2 * m2
-        a[1] = f3 * m0 + f4 * m1 + f5 * m2
-        a[2] = f6 * m0 + f7 * m1 + f8 * m2
-        a00, a01, a02, a11, a12, a22 = a[_A], a[_A + 1], a[_A + 2], a[_A + 4], a[_A + 5], a[_A + 8]
-        # T = Φ11 A  (A symmetric)
-        t00 = f0 * a00 + f1 * a01 + f2 * a02
-        t01 = f0 * a01 + f1 * a11 + f2 * a12
-        t02 = f0 * a02 + f1 * a12 + f2 * a22
-        t10 = f3 * a00 + f4 * a01 + f5 * a02
-        t11 = f3 * a01 + f4 * a11 + f5 * a12
-        t12 = f3 * a02 + f4 * a12 + f5 * a22
-        t20 = f6 * a00 + f7 * a01 + f8 * a02
-        t21 = f6 * a01 + f7 * a11 + f8 * a12
-        t22 = f6 * a02 + f7 * a12 + f8 * a22
-        # A <- T Φ11^T (upper triangle, mirrored)
-        a00 = t00 * f0 + t01 * f1 + t02 * f2
-        a01 = t00 * f3 + t01 * f4 + t02 * f5
-        a02 = t00 * f6 + t01 * f7 + t02 * f8
-        a11 = t10 * f3 + t11 * f4 + t12 * f5
-        a12 = t10 * f6 + t11 * f7 + t12 * f8
-        a22 = t20 * f6 + t21 * f7 + t22 * f8
-        a[_A], a[_A + 1], a[_A + 2] = a00, a01, a02
-        a[_A + 3], a[_A + 4], a[_A + 5] = a01, a11, a12
-        a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
-        # C <- Φ11 C
-        c00, c01, c02, c10, c11, c12, c20, c21, c22 = (a[_C], a[_C + 1], a[_C + 2], a[_C + 3], a[_C + 4],
-                                                       a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8])
-        a[_C], a[_C + 1], a[_C + 2] = (f0 * c00 + f1 * c10 + f2 * c20, f0 * c01 + f1 * c11 + f2 * c21,
-                                       f0 * c02 + f1 * c12 + f2 * c22)
-        a[_C + 3], a[_C + 4], a[_C + 5] = (f3 * c00 + f4 * c10 + f5 * c20, f3 * c01 + f4 * c11 + f5 * c21,
-                                           f3 * c02 + f4 * c12 + f5 * c22)
-        a[_C + 6], a[_C + 7], a[_C + 8] = (f6 * c00 + f7 * c10 + f8 * c20, f6 * c01 + f7 * c11 + f8 * c21,
-                                           f6 * c02 + f7 * c12 + f8 * c22)
-    qf, qb = p[_QF] * dt, p[_QB] * dt
-    a[_A] += qf
-    a[_A + 4] += qf
-    a[_A + 8] += qf
-    a[_B] += qb
-    a[_B + 4] += qb
-    a[_B + 8] += qb
+        t = bias_rotate(t, rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt))     # Φ11
+    bias_store(a, bias_noise(t, p[_QF] * dt, p[_QB] * dt))
+
+
+@inline
+def bias_noise_densities(p):
+    """``(q_field, q_bias, r)`` of the parameter vector."""
+    return p[_QF], p[_QB], p[_R]
 
 
 @inline
@@ -201,19 +285,11 @@ def bias_update(a, p, mx, my, mz):
         bias_init_from(a, p, mx, my, mz)
         return
     r = p[_R]
-    t = (a[0], a[1], a[2], a[3], a[4], a[5],
-         a[_A], a[_A + 1], a[_A + 2], a[_A + 4], a[_A + 5], a[_A + 8],
-         a[_C], a[_C + 1], a[_C + 2], a[_C + 3], a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8],
-         a[_B], a[_B + 1], a[_B + 2], a[_B + 4], a[_B + 5], a[_B + 8])
+    t = bias_load(a)
     t = _bias_row(t, 0, mx, r)
     t = _bias_row(t, 1, my, r)
     t = _bias_row(t, 2, mz, r)
-    (a[0], a[1], a[2], a[3], a[4], a[5], a00, a01, a02, a11, a12, a22, a[_C], a[_C + 1], a[_C + 2], a[_C + 3],
-     a[_C + 4], a[_C + 5], a[_C + 6], a[_C + 7], a[_C + 8], b00, b01, b02, b11, b12, b22) = t
-    a[_A], a[_A + 1], a[_A + 2], a[_A + 3], a[_A + 4], a[_A + 5] = a00, a01, a02, a01, a11, a12
-    a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
-    a[_B], a[_B + 1], a[_B + 2], a[_B + 3], a[_B + 4], a[_B + 5] = b00, b01, b02, b01, b11, b12
-    a[_B + 6], a[_B + 7], a[_B + 8] = b02, b12, b22
+    bias_store(a, t)
     a[_K_READY] = 1.0
 
 
