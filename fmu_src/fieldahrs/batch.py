@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import MAG_REF_EXP1, as_dt
-from .fm import _KEEP, _PP, BLOCK_ROWS, FM, FM_STATE_SIZE, LANES, _c_fm_lanes
+from .fm import _KEEP, _PP, BLOCK_ROWS, FM, FM_STATE_SIZE, LANES, fm_lanes
 from .magbias import BIAS_STATE_SIZE
 
 __all__ = ["BatchFM"]
@@ -109,5 +109,5 @@ class BatchFM:
             arrs.append(arr)
         dt = as_dt(dt)
         prm, bprm = self._prm()
-        _c_fm_lanes(self._W, M, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status, *self._scratch)
+        fm_lanes(self._W, M, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status, *self._scratch)
         return self.x

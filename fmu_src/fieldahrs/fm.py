@@ -375,45 +375,31 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     W[o + _WOK * L] = 1.0 if ok else 0.0
 
 
-def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
-    """:func:`fm_step` for M independent runs at one sample, the runs' states in the block layout.
-
-    ``W`` holds the runs in blocks of ``LANES``: block b, row k, lane l at
-    ``W[(b * BLOCK_ROWS + k) * LANES + l]`` (rows: FM state, bias state, inputs, flag), so that
-    the lane loop reads and writes every number of LANES runs with one vector instruction.
-    ``gyro``, ``acc``, ``mag`` are (M, 3); ``status`` (M,) receives the status bits; ``xs``, ``bs``
-    are scratch state vectors.  A run off the common path (a bad or saturated sample, a gap, an
-    uninitialised filter, a guard: see :func:`_lane`) is stepped by :func:`fm_step` on a copy of
-    its state.  Every run gets exactly the numbers of its own :func:`fm_step`.
-    """
-    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
+@inline
+def _lanes_setup(W, M, prm, bprm, gyro, acc, mag):
+    """Copy the inputs into the blocks; the parameters as scalars (the compiler then knows that
+    the lanes' stores cannot change them) and whether the lanes are used."""
     L, R = LANES, BLOCK_ROWS
     for j in range(M):
         u = (j // L) * R * L + j % L + _WU * L
         W[u], W[u + L], W[u + 2 * L] = gyro[j, 0], gyro[j, 1], gyro[j, 2]
         W[u + 3 * L], W[u + 4 * L], W[u + 5 * L] = acc[j, 0], acc[j, 1], acc[j, 2]
         W[u + 6 * L], W[u + 7 * L], W[u + 8 * L] = mag[j, 0], mag[j, 1], mag[j, 2]
-    # the parameters as scalars: the compiler then knows that the lanes' stores cannot change them
     q, P0 = (prm[_Q], prm[_Q + 1], prm[_Q + 2]), (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
     mgu, mgh = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]), (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
     rng = (prm[_RANGES], prm[_RANGES + 1], prm[_RANGES + 2])
-    ra, rm, hor, grav, atol, dtmax, degen = (prm[_RA], prm[_RM], prm[_HOR] != 0.0, prm[_GRAV], prm[_ATOL],
-                                             prm[_DTMAX], prm[_DEGEN])
     qf, qb, r = bias_noise_densities(bprm)
     # the lanes keep no K bookkeeping, and run compiled only (interpreted, the discarded
     # arithmetic of a run off the common path could raise: a division by zero)
     lanes = JIT_ENABLED and prm[_KEEP] == 0.0
-    nb = W.shape[0] // (R * L)
-    if lanes and prm[_COMP] != 0.0:
-        for b in range(nb):
-            for l in range(L):
-                _lane(W, b * R * L + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
-                      qf, qb, r, True)
-    elif lanes:
-        for b in range(nb):
-            for l in range(L):
-                _lane(W, b * R * L + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
-                      qf, qb, r, False)
+    return lanes, (q, prm[_RA], prm[_RM], prm[_HOR] != 0.0, mgu, mgh, P0, prm[_GRAV], prm[_ATOL], prm[_DTMAX],
+                   rng, prm[_DEGEN], qf, qb, r)
+
+
+@inline
+def _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes):
+    """:func:`fm_step` on a copy of each run the lanes did not do."""
+    L, R = LANES, BLOCK_ROWS
     for j in range(M):
         o = (j // L) * R * L + j % L
         if lanes and W[o + _WOK * L] != 0.0:
@@ -431,6 +417,48 @@ def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
             W[o + (_WB + i) * L] = bs[i]
 
 
+def fm_lanes_bias(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
+    """:func:`fm_lanes` for a parameter vector with bias compensation.  Compiled on its own: the
+    lane loop takes numba and LLVM about 17 s to compile, and a study needs only one of the two."""
+    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
+    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r) = _lanes_setup(
+        W, M, prm, bprm, gyro, acc, mag)
+    if lanes:
+        for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
+            for l in range(LANES):
+                _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
+                      degen, qf, qb, r, True)
+    _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
+
+
+def fm_lanes_plain(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
+    """:func:`fm_lanes` for a parameter vector without bias compensation."""
+    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
+    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r) = _lanes_setup(
+        W, M, prm, bprm, gyro, acc, mag)
+    if lanes:
+        for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
+            for l in range(LANES):
+                _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
+                      degen, qf, qb, r, False)
+    _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
+
+
+def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
+    """:func:`fm_step` for M independent runs at one sample, the runs' states in the block layout.
+
+    ``W`` holds the runs in blocks of ``LANES``: block b, row k, lane l at
+    ``W[(b * BLOCK_ROWS + k) * LANES + l]`` (rows: FM state, bias state, inputs, flag), so that
+    the lane loop reads and writes every number of LANES runs with one vector instruction.
+    ``gyro``, ``acc``, ``mag`` are (M, 3); ``status`` (M,) receives the status bits; ``xs``, ``bs``
+    are scratch state vectors.  A run off the common path (a bad or saturated sample, a gap, an
+    uninitialised filter, a guard: see :func:`_lane`) is stepped by :func:`fm_step` on a copy of
+    its state.  Every run gets exactly the numbers of its own :func:`fm_step`.
+    """
+    kernel = _c_fm_lanes_bias if prm[_COMP] != 0.0 else _c_fm_lanes_plain
+    kernel(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs)
+
+
 def compile_kernels():
     """Compile (or load from numba's cache) the FM kernels now rather than at the first step
     — the FMU calls this at initialisation so that no doStep of a real-time run pays for it."""
@@ -442,7 +470,8 @@ def compile_kernels():
 _c_fm_step = compiled(fm_step)
 _c_fm_step_out = compiled(fm_step_out)
 _c_fm_run = compiled(fm_run)
-_c_fm_lanes = compiled(fm_lanes, error_model="numpy")
+_c_fm_lanes_bias = compiled(fm_lanes_bias, error_model="numpy")
+_c_fm_lanes_plain = compiled(fm_lanes_plain, error_model="numpy")
 
 
 class FM(EulerFilter):

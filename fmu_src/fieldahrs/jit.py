@@ -22,7 +22,7 @@ marked with :func:`inline` are inlined into their compiled callers.
 Vectorised lanes: a loop whose body is branch-free arithmetic on one array, indexed at constant
 offsets from the loop counter (the batch engine's :func:`fieldahrs.fm.fm_lanes`, with
 :func:`store_if` for its stores), is vectorised by LLVM across iterations — 4 runs per AVX2
-instruction.  It is compiled with ``error_model="numpy"`` (see :func:`compiled`).
+instruction.  It is compiled with ``error_model="numpy"`` (see :func:`compiled`), in about 17 s.
 
 Compilation happens on first use (about 7 s for the FM kernels) and is cached on disk beside
 the sources, or in numba's user cache folder, so later processes load it in well under a second;
