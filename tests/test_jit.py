@@ -117,3 +117,39 @@ def test_borrowed_arrays_are_the_same_memory():
     assert f(A, 0.5) == 43
     assert np.array_equal(A, expect)
     assert np.array_equal(base[:, 1::2], np.arange(24.0).reshape(4, 6)[:, 1::2])   # untouched
+
+
+STALE = r"""
+import sys
+sys.path.insert(0, sys.argv[1])
+import fieldahrs
+from fieldahrs import jit, rotation
+assert fieldahrs.__file__.startswith(sys.argv[1]), fieldahrs.__file__
+k = jit.compiled(rotation.rotvec_exp_scalar)          # inlines trig.sincos from another file
+print(repr(k(0.3, 0.2, 0.1)[1]), jit.CACHE, sum(k.stats.cache_hits.values()))
+"""
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason=jit.REASON or "numba not available")
+def test_cached_kernels_follow_every_source_file(tmp_path):
+    """A kernel cached on disk is recompiled when a file it only inlines from changes (numba alone
+    would check the kernel's own file and load the stale code)."""
+    import shutil
+    pkg = tmp_path / "src" / "fieldahrs"
+    shutil.copytree(os.path.dirname(fa.__file__), pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+
+    def value():
+        out = subprocess.run([sys.executable, "-c", STALE, str(tmp_path / "src")], env=env, check=True,
+                             capture_output=True, text=True).stdout.split()
+        assert out[1] == "True"                        # cached on disk
+        return float(out[0]), int(out[2])
+
+    first, hits = value()
+    assert hits == 0
+    assert value() == (first, 1)                       # loaded from the cache
+    trig = pkg / "trig.py"
+    src = trig.read_text()
+    assert "_S1, _S2, _S3 = -1.66666666666666324348e-01" in src
+    trig.write_text(src.replace("_S1, _S2, _S3 = -1.66666666666666324348e-01", "_S1, _S2, _S3 = -1.5e-01"))
+    assert value()[0] != first                         # recompiled, not the stale code

@@ -26,7 +26,9 @@ instruction.  It is compiled with ``error_model="numpy"`` (see :func:`compiled`)
 
 Compilation happens on first use (about 7 s for the FM kernels) and is cached on disk beside
 the sources, or in numba's user cache folder, so later processes load it in well under a second;
-where no cache folder is writable (:data:`CACHE` false) every process compiles again.
+where no cache folder is writable (:data:`CACHE` false) every process compiles again.  A cached
+kernel is valid only for the exact sources it was compiled from (:func:`package_stamp`, a hash of
+every file of the package: a kernel inlines functions of other files).
 """
 from __future__ import annotations
 
@@ -63,8 +65,68 @@ def _cache_possible() -> bool:
     return False
 
 
+def package_stamp() -> str:
+    """A hash of every source file of the package: the freshness stamp of its cached kernels.
+
+    numba stamps a cached function with its own file's time and size only, so a kernel inlining a
+    function from another file (every FM kernel inlines :func:`fieldahrs.trig.sincos`) would be
+    loaded stale after that file changed — different floats from the interpreted code, silently.
+    """
+    import hashlib
+    h = hashlib.sha256()
+    root = os.path.dirname(os.path.abspath(__file__))
+    for name in sorted(os.listdir(root)):
+        if name.endswith(".py"):
+            with open(os.path.join(root, name), "rb") as f:
+                h.update(name.encode() + b"\0" + f.read())
+    return h.hexdigest()
+
+
+def _install_locator() -> bool:
+    """Make numba stamp fieldahrs' cached kernels with :func:`package_stamp` (a locator in front
+    of numba's own, for this package's functions only).  False if numba's caching machinery is
+    not as expected: then nothing is cached rather than risk a stale kernel."""
+    try:
+        from numba.core import caching
+        base, chain = caching._CacheLocator, caching.CacheImpl._locator_classes
+    except (ImportError, AttributeError):
+        return False
+    stamp = package_stamp()
+
+    class PackageStampLocator(base):
+        def __init__(self, inner):
+            self._inner = inner
+
+        def ensure_cache_path(self):
+            return self._inner.ensure_cache_path()
+
+        def get_cache_path(self):
+            return self._inner.get_cache_path()
+
+        def get_source_stamp(self):
+            return stamp
+
+        def get_disambiguator(self):
+            return self._inner.get_disambiguator()
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if (getattr(py_func, "__module__", "") or "").split(".")[0] != __package__:
+                return None
+            for other in chain:
+                if other is not cls:
+                    inner = other.from_function(py_func, py_file)
+                    if inner is not None:
+                        return cls(inner)
+            return None
+
+    if not any(c.__name__ == "PackageStampLocator" for c in chain):
+        chain.insert(0, PackageStampLocator)
+    return True
+
+
 #: whether compiled code is cached on disk
-CACHE = ENABLED and _cache_possible()
+CACHE = ENABLED and _cache_possible() and _install_locator()
 
 
 _TWINS: dict = {}
