@@ -137,47 +137,34 @@ def bias_load_strided(W, o, L):
 
 
 @inline
+def _store3_strided(W, q, L, ok, u0, u1, u2):
+    """Three numbers into consecutive strided rows (where ``ok``)."""
+    store_if(W, q, ok, u0)
+    store_if(W, q + L, ok, u1)
+    store_if(W, q + 2 * L, ok, u2)
+
+
+@inline
+def _store_sym_strided(W, q, L, ok, u0, u1, u2, u3, u4, u5):
+    """A symmetric 3x3 block, given as its upper triangle, into 9 strided rows (where ``ok``)."""
+    _store3_strided(W, q, L, ok, u0, u1, u2)
+    _store3_strided(W, q + 3 * L, L, ok, u1, u3, u4)
+    _store3_strided(W, q + 6 * L, L, ok, u2, u4, u5)
+
+
+@inline
 def bias_store_strided(W, o, L, t, ok):
     """Where ``ok``: :func:`bias_store` into the strided state vector, with the flags of a
     prediction followed by an update (gain ready); elsewhere every number is left as it was."""
     (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
      b00, b01, b02, b11, b12, b22) = t
-    store_if(W, o, ok, m0)
-    store_if(W, o + L, ok, m1)
-    store_if(W, o + 2 * L, ok, m2)
-    store_if(W, o + 3 * L, ok, b0)
-    store_if(W, o + 4 * L, ok, b1)
-    store_if(W, o + 5 * L, ok, b2)
-    q = o + _A * L
-    store_if(W, q, ok, a00)
-    store_if(W, q + L, ok, a01)
-    store_if(W, q + 2 * L, ok, a02)
-    store_if(W, q + 3 * L, ok, a01)
-    store_if(W, q + 4 * L, ok, a11)
-    store_if(W, q + 5 * L, ok, a12)
-    store_if(W, q + 6 * L, ok, a02)
-    store_if(W, q + 7 * L, ok, a12)
-    store_if(W, q + 8 * L, ok, a22)
-    q = o + _C * L
-    store_if(W, q, ok, c00)
-    store_if(W, q + L, ok, c01)
-    store_if(W, q + 2 * L, ok, c02)
-    store_if(W, q + 3 * L, ok, c10)
-    store_if(W, q + 4 * L, ok, c11)
-    store_if(W, q + 5 * L, ok, c12)
-    store_if(W, q + 6 * L, ok, c20)
-    store_if(W, q + 7 * L, ok, c21)
-    store_if(W, q + 8 * L, ok, c22)
-    q = o + _B * L
-    store_if(W, q, ok, b00)
-    store_if(W, q + L, ok, b01)
-    store_if(W, q + 2 * L, ok, b02)
-    store_if(W, q + 3 * L, ok, b01)
-    store_if(W, q + 4 * L, ok, b11)
-    store_if(W, q + 5 * L, ok, b12)
-    store_if(W, q + 6 * L, ok, b02)
-    store_if(W, q + 7 * L, ok, b12)
-    store_if(W, q + 8 * L, ok, b22)
+    _store3_strided(W, o, L, ok, m0, m1, m2)
+    _store3_strided(W, o + 3 * L, L, ok, b0, b1, b2)
+    _store_sym_strided(W, o + _A * L, L, ok, a00, a01, a02, a11, a12, a22)
+    _store3_strided(W, o + _C * L, L, ok, c00, c01, c02)
+    _store3_strided(W, o + (_C + 3) * L, L, ok, c10, c11, c12)
+    _store3_strided(W, o + (_C + 6) * L, L, ok, c20, c21, c22)
+    _store_sym_strided(W, o + _B * L, L, ok, b00, b01, b02, b11, b12, b22)
     store_if(W, o + _K_READY * L, ok, 1.0)
 
 
