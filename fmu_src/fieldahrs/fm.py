@@ -322,9 +322,10 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     """:func:`fm_step` of the run whose rows start at ``W[o]`` (stride LANES), on its common path
     only: every sensor usable, no gap, both filters initialised, no guard triggered.
 
-    Everything is computed without a branch or a call, with the same functions and in the same
-    order as :func:`fm_step`, so the floats are the same; the results are stored only where that
-    path holds (flag row ``_WOK``), and :func:`fm_lanes` runs :func:`fm_step` itself on the others.
+    Everything is computed, without a call and with only branches that the compiler turns into
+    selects, by the same functions and in the same order as :func:`fm_step`, so the floats are the
+    same; the results are stored only where that path holds (flag row ``_WOK``), and
+    :func:`fm_lanes` runs :func:`fm_step` itself on the others.
     """
     L = LANES
     u = o + _WU * L
