@@ -33,7 +33,7 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
                     prior_covariance)
 from .jit import ENABLED as JIT_ENABLED
-from .jit import borrowed, compiled, inline, store_if, vector
+from .jit import borrowed, compiled, inline, store3_if, vector
 from .magbias import (BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
                       bias_noise, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
 from .rotation import euler_to_quat, rotvec_exp_trig
@@ -362,15 +362,9 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     ok = ok and abs(xn[0]) < SINCOS_LIMIT and abs(xn[2]) < SINCOS_LIMIT      # (wrapped below)
     st2, x, P = finish(xn, Pn, x, True, P0)
     ok = ok and stc == 0 and st2 == 0
-    store_if(W, o, ok, x[0])
-    store_if(W, o + L, ok, x[1])
-    store_if(W, o + 2 * L, ok, x[2])
-    store_if(W, o + 3 * L, ok, P[0])
-    store_if(W, o + 4 * L, ok, P[1])
-    store_if(W, o + 5 * L, ok, P[2])
-    store_if(W, o + 6 * L, ok, P[3])
-    store_if(W, o + 7 * L, ok, P[4])
-    store_if(W, o + 8 * L, ok, P[5])
+    store3_if(W, o, L, ok, x[0], x[1], x[2])
+    store3_if(W, o + 3 * L, L, ok, P[0], P[1], P[2])
+    store3_if(W, o + 6 * L, L, ok, P[3], P[4], P[5])
     if comp:
         bias_store_strided(W, o + _WB * L, L, t, ok)
     W[o + _WOK * L] = 1.0 if ok else 0.0

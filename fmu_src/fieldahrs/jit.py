@@ -37,7 +37,7 @@ import types
 
 import numpy as np
 
-__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed", "store_if"]
+__all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed", "store_if", "store3_if"]
 
 REASON = ""
 if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
@@ -111,7 +111,7 @@ def _install_locator() -> bool:
 
         @classmethod
         def from_function(cls, py_func, py_file):
-            if (getattr(py_func, "__module__", "") or "").split(".")[0] != __package__:
+            if not _ours(py_func):
                 return None
             for other in chain:
                 if other is not cls:
@@ -218,7 +218,14 @@ def store_if(W, i, ok, value):
     W[i] = value if ok else W[i]
 
 
-_INLINE.add(store_if)
+def store3_if(W, i, L, ok, u0, u1, u2):
+    """:func:`store_if` of three numbers into ``W[i]``, ``W[i + L]``, ``W[i + 2L]``."""
+    store_if(W, i, ok, u0)
+    store_if(W, i + L, ok, u1)
+    store_if(W, i + 2 * L, ok, u2)
+
+
+_INLINE.update((store_if, store3_if))
 
 
 def vector(values):

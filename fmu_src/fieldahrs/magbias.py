@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import _positive, _vec3
-from .jit import compiled, inline, store_if, vector
+from .jit import compiled, inline, store3_if, store_if, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
@@ -137,19 +137,11 @@ def bias_load_strided(W, o, L):
 
 
 @inline
-def _store3_strided(W, q, L, ok, u0, u1, u2):
-    """Three numbers into consecutive strided rows (where ``ok``)."""
-    store_if(W, q, ok, u0)
-    store_if(W, q + L, ok, u1)
-    store_if(W, q + 2 * L, ok, u2)
-
-
-@inline
 def _store_sym_strided(W, q, L, ok, u0, u1, u2, u3, u4, u5):
     """A symmetric 3x3 block, given as its upper triangle, into 9 strided rows (where ``ok``)."""
-    _store3_strided(W, q, L, ok, u0, u1, u2)
-    _store3_strided(W, q + 3 * L, L, ok, u1, u3, u4)
-    _store3_strided(W, q + 6 * L, L, ok, u2, u4, u5)
+    store3_if(W, q, L, ok, u0, u1, u2)
+    store3_if(W, q + 3 * L, L, ok, u1, u3, u4)
+    store3_if(W, q + 6 * L, L, ok, u2, u4, u5)
 
 
 @inline
@@ -158,12 +150,12 @@ def bias_store_strided(W, o, L, t, ok):
     prediction followed by an update (gain ready); elsewhere every number is left as it was."""
     (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
      b00, b01, b02, b11, b12, b22) = t
-    _store3_strided(W, o, L, ok, m0, m1, m2)
-    _store3_strided(W, o + 3 * L, L, ok, b0, b1, b2)
+    store3_if(W, o, L, ok, m0, m1, m2)
+    store3_if(W, o + 3 * L, L, ok, b0, b1, b2)
     _store_sym_strided(W, o + _A * L, L, ok, a00, a01, a02, a11, a12, a22)
-    _store3_strided(W, o + _C * L, L, ok, c00, c01, c02)
-    _store3_strided(W, o + (_C + 3) * L, L, ok, c10, c11, c12)
-    _store3_strided(W, o + (_C + 6) * L, L, ok, c20, c21, c22)
+    store3_if(W, o + _C * L, L, ok, c00, c01, c02)
+    store3_if(W, o + (_C + 3) * L, L, ok, c10, c11, c12)
+    store3_if(W, o + (_C + 6) * L, L, ok, c20, c21, c22)
     _store_sym_strided(W, o + _B * L, L, ok, b00, b01, b02, b11, b12, b22)
     store_if(W, o + _K_READY * L, ok, 1.0)
 
