@@ -105,15 +105,30 @@ def test_a_large_hard_iron_bias_is_removed_whole():
 
 
 def test_a_bias_below_the_floor_is_not_applied():
-    """A 0.8 µT bias (under bias_floor |m_g|, about 2.5 µT here) is left alone: the run is the
-    uncompensated run bit for bit; with bias_floor=0 the estimate is applied and the run differs."""
+    """A 0.8 µT bias (under bias_floor |m_g|, about 2.5 µT here) is left alone by the gyro-based
+    estimate: without the ellipsoid fit the run is the uncompensated run bit for bit; with
+    bias_floor=0 the estimate is applied and the run differs."""
     bias = (0.5, -0.4, 0.5)
-    r, _ = _hard_iron_run(bias)
+    r, _ = _hard_iron_run(bias, ellipsoid=False)
     r0, _ = _hard_iron_run(bias, bias_compensation=False)
-    r1, _ = _hard_iron_run(bias, bias_floor=0.0)
+    r1, _ = _hard_iron_run(bias, bias_floor=0.0, ellipsoid=False)
     assert np.linalg.norm(r.mag_bias[-1]) > 0.3            # the filter did estimate it
     assert np.array_equal(r.quat, r0.quat)
     assert not np.array_equal(r1.quat, r0.quat)
+
+
+def test_the_ellipsoid_fit_removes_a_bias_below_the_floor():
+    """The same 0.8 µT bias, with the default ellipsoid fit: its centre is the bias within
+    0.05 µT (0.5 µT noise) and the heading error of the last minute drops to a fifth."""
+    bias = (0.5, -0.4, 0.5)
+    m = tumbling(duration=120.0, amplitude=0.3, x0=(0.2, -0.1, 0.8), mag_bias=bias)
+    mag = m.mag + np.random.default_rng(5).normal(scale=0.5, size=m.mag.shape)
+    est = fa.FMQ(x0=(0.2, -0.1, 0.8))
+    r = fa.run(est, m.gyro, m.acc, mag, m.dt)
+    np.testing.assert_allclose(est.ellipsoid.centre, bias, atol=0.05)
+    _, head0 = _hard_iron_run(bias, ellipsoid=False)
+    head = np.degrees(quat_errors(r.quat, m.quat)[1])
+    assert head[6000:].mean() < 0.2 * head0[6000:].mean()
 
 
 def test_a_burst_of_acceleration_does_not_pull_the_attitude():

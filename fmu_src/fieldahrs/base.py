@@ -277,6 +277,8 @@ class Estimator:
         m = None
         if self.bias_compensation:
             g_use = self._gyro_for_bias(gx, gy, gz) if g_ok and not st & _DT_GAP else None  # None: unknown
+            if m_ok and g_use is not None:
+                self._mag_sample(gx, gy, gz, mx, my, mz, dt)
             bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
             if m_ok:
                 bx, by, bz = self._bias_applied(bx, by, bz)
@@ -309,6 +311,10 @@ class Estimator:
         """The part of the bias filter's estimate that is subtracted (all of it; FMQ waits until
         it is confident and leaves out what the hard-iron model cannot resolve)."""
         return bx, by, bz
+
+    def _mag_sample(self, gx, gy, gz, mx, my, mz, dt):
+        """A valid raw magnetometer sample with a valid rate, before compensation (FMQ feeds its
+        ellipsoid fit; by default nothing)."""
 
     def _gyro_for_bias(self, gx, gy, gz):
         """The rate the bias filter rotates its field with (filters with a gyro-bias estimate

@@ -32,7 +32,9 @@ Robustness (what FM lacks)
 * magnetometer: the compensated field's norm relative to the reference and its dip (against the
   estimated vertical) are checked; beyond ``mag_norm_gate`` or ``mag_dip_gate`` it is skipped
   (``MAG_DISTURBED``), below them its variance is inflated by the squared relative departures;
-* magnetometer bias: the §3.2 estimate is subtracted only once confident and large enough
+* magnetometer bias: the centre of an online ellipsoid fit of the raw field
+  (:mod:`fieldahrs.magcal`, needs only the field's norm to be constant) once it is accepted,
+  plus the §3.2 estimate's departure from it, subtracted only once confident and large enough
   (``bias_confidence``, ``bias_floor``).
 """
 from __future__ import annotations
@@ -43,6 +45,7 @@ import numpy as np
 
 from .base import Estimator, _positive
 from .fm import horizontal_component, horizontal_reference
+from .magcal import EllipsoidFit
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler, rotvec_exp
 
 __all__ = ["FMQ", "measurement_rows"]
@@ -113,6 +116,13 @@ class FMQ(Estimator):
         1-2 µT (|m_g| ≈ 43 µT) on an undisturbed sensor, and 1 µT across a horizontal field of
         15 µT is 4° of heading.  A magnet near the sensor gives tens of µT and is removed whole.
         0 applies the whole estimate.
+    ellipsoid : bool, dict or EllipsoidFit
+        The hard iron below that floor comes from the field's norm instead: an online ellipsoid
+        fit of the raw magnetometer (:class:`~fieldahrs.magcal.EllipsoidFit`, default on; a dict
+        gives its arguments).  Once it is accepted its centre c is subtracted, and the floor rule
+        above applies to the §3.2 estimate's departure from c.  Its centre does not depend on
+        the soft iron, so it resolves the sub-µT hard iron that the gyro-based filter cannot.
+        Used only with ``bias_compensation``.
     """
 
     name = "FMQ"
@@ -122,7 +132,7 @@ class FMQ(Estimator):
                  gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
                  mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
-                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, **kw):
+                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True, **kw):
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
@@ -143,6 +153,15 @@ class FMQ(Estimator):
         self.bias_lock = _positive("bias_lock", bias_lock)
         self.bias_floor = _positive("bias_floor", bias_floor, allow_zero=True)
         self.acc_hold = _positive("acc_hold", acc_hold, allow_zero=True)
+        if isinstance(ellipsoid, EllipsoidFit):
+            self.ellipsoid = ellipsoid
+        elif isinstance(ellipsoid, dict):
+            self.ellipsoid = EllipsoidFit(**ellipsoid)
+        elif ellipsoid is True or ellipsoid is False or ellipsoid is None:
+            self.ellipsoid = EllipsoidFit() if ellipsoid else None
+        else:
+            raise ValueError(f"ellipsoid must be a bool, a dict of EllipsoidFit arguments or an EllipsoidFit, "
+                             f"got {ellipsoid!r}")
         kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
@@ -171,6 +190,8 @@ class FMQ(Estimator):
         self._acc_norm = self.gravity
         self._fn = None          # low-passed specific force, body frame (acc_lowpass > 0)
         self._hold = 0.0         # s the accelerometer stays out after its low-pass was gated
+        if self.ellipsoid is not None:
+            self.ellipsoid.reset()
 
     def _initialise(self, x):
         self._q = euler_to_quat(*x)
@@ -207,7 +228,20 @@ class FMQ(Estimator):
         v = self.bias_confidence ** 2
         return var[0] < v and var[1] < v and var[2] < v
 
+    def _mag_sample(self, gx, gy, gz, mx, my, mz, dt):
+        if self.ellipsoid is not None:
+            self.ellipsoid.update((gx, gy, gz), (mx, my, mz), dt)
+
     def _bias_applied(self, bx, by, bz):
+        # the ellipsoid fit's centre c, once accepted, is the hard iron; the §3.2 estimate adds
+        # to it what departs from c by more than the floor (a magnet brought onto the vehicle)
+        c = None if self.ellipsoid is None else self.ellipsoid._c
+        if c is None:
+            return self._floor_ramp(bx, by, bz)
+        dx, dy, dz = self._floor_ramp(bx - c[0], by - c[1], bz - c[2])
+        return c[0] + dx, c[1] + dy, c[2] + dz
+
+    def _floor_ramp(self, bx, by, bz):
         # nothing until the estimate is confident; then nothing below the floor that a
         # hard-iron-only model cannot resolve (soft iron, calibration residue), all of it above
         # twice the floor, a linear ramp between (continuous in b)
@@ -356,7 +390,8 @@ class FMQ(Estimator):
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):
         return {"q": list(self._q), "b": list(self._b), "P": self._P.tolist(), "acc_norm": self._acc_norm,
-                "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold}
+                "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold,
+                "ellipsoid": None if self.ellipsoid is None else self.ellipsoid.get_state()}
 
     def _set_core_state(self, st):
         self._q = tuple(st["q"])
@@ -367,3 +402,8 @@ class FMQ(Estimator):
         self._dt = float(st["dt"])
         self._fn = None if st["fn"] is None else tuple(st["fn"])
         self._hold = float(st.get("hold", 0.0))
+        if self.ellipsoid is not None:
+            if st.get("ellipsoid") is None:       # a state saved without the fit: start it afresh
+                self.ellipsoid.reset()
+            else:
+                self.ellipsoid.set_state(st["ellipsoid"])

@@ -1,0 +1,140 @@
+"""magcal: the online ellipsoid fit of the raw magnetometer (hard iron from the field's norm)."""
+import math
+
+import numpy as np
+import pytest
+
+from fieldahrs import magcal
+from fieldahrs.magcal import EllipsoidFit
+from fieldahrs.rotation import euler_to_dcm
+from fieldahrs.synthetic import constant_rotation, tumbling
+
+BIAS = np.array([3.0, -2.0, 1.5])                    # µT
+_U = euler_to_dcm(0.3, -0.5, 1.1)                    # soft-iron axes, not the body axes
+SOFT = _U @ np.diag([0.97, 1.0, 1.03]) @ _U.T        # a few per cent, as on a real sensor
+
+
+def _tumbling_field(noise=0.3, soft=SOFT, bias=BIAS, seed=1, **kw):
+    m = tumbling(duration=kw.pop("duration", 120.0), amplitude=kw.pop("amplitude", 0.5), **kw)
+    h = m.mag                                       # R^T m_g, no bias
+    mag = h @ soft.T + bias + np.random.default_rng(seed).normal(scale=noise, size=h.shape)
+    return m, mag
+
+
+def _fit(m, mag, **kw):
+    f = EllipsoidFit(**kw)
+    for g, b in zip(m.gyro, mag):
+        f.update(g, b, m.dt)
+    return f
+
+
+def test_rls_equals_the_regularised_batch_solution(rng):
+    H = rng.normal(size=(40, 9))
+    y = rng.normal(size=40)
+    x0 = rng.normal(size=9)
+    P0 = np.diag(rng.uniform(0.5, 2.0, size=9))
+    x, P = x0, P0
+    for h, yk in zip(H, y):
+        x, P = magcal.rls_update(x, P, h, yk)
+    A = H.T @ H + np.linalg.inv(P0)
+    np.testing.assert_allclose(x, np.linalg.solve(A, H.T @ y + np.linalg.inv(P0) @ x0), rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(P, np.linalg.inv(A), rtol=1e-9, atol=1e-12)
+
+
+def test_centre_is_the_hard_iron_whatever_the_soft_iron():
+    m, mag = _tumbling_field()
+    f = _fit(m, mag)
+    np.testing.assert_allclose(f.centre, BIAS, atol=0.1)      # 3 % of the bias (the prior's pull)
+    # the quadric's matrix is proportional to SOFT^-2
+    x = f.x
+    Q = np.array([[x[0], x[3], x[4]], [x[3], x[1], x[5]], [x[4], x[5], x[2]]])
+    want = np.linalg.inv(SOFT @ SOFT)
+    np.testing.assert_allclose(Q / np.trace(Q), want / np.trace(want), atol=2e-3)
+    # a sphere fit (no soft iron) of the same data misses the centre by more
+    A = np.column_stack([2 * mag, np.ones(len(mag))])
+    c_sphere = np.linalg.lstsq(A, (mag ** 2).sum(1), rcond=None)[0][:3]
+    assert np.linalg.norm(c_sphere - BIAS) > 2 * np.linalg.norm(f.centre - BIAS)
+
+
+def test_no_centre_before_warm_time():
+    m, mag = _tumbling_field(duration=30.0)
+    f = EllipsoidFit(warm_time=10.0, min_excitation=0.0)
+    seen = []
+    for g, b in zip(m.gyro, mag):
+        seen.append((f.update(g, b, m.dt) is not None, f.time))
+    first = next(t for ok, t in seen if ok)
+    assert first == pytest.approx(10.0, abs=2 * m.dt)
+    assert not any(ok for ok, t in seen if t < 10.0 - 1e-9)
+
+
+@pytest.mark.parametrize("gyro, mag, dt", [
+    ((0.5, 0.2, 0.1), (math.nan, 1.0, 2.0), 0.01),
+    ((0.5, 0.2, 0.1), (math.inf, 1.0, 2.0), 0.01),
+    ((0.5, 0.2, 0.1), (0.0, 0.0, 0.0), 0.01),
+    ((math.nan, 0.2, 0.1), (20.0, 1.0, 40.0), 0.01),
+    ((0.1, 0.1, 0.1), (20.0, 1.0, 40.0), 0.01),          # not turning (below min_rate)
+    ((0.5, 0.2, 0.1), (20.0, 1.0, 40.0), 0.0),
+    ((0.5, 0.2, 0.1), (20.0, 1.0, 40.0), math.nan),
+])
+def test_bad_samples_are_left_out(gyro, mag, dt):
+    m, good = _tumbling_field(duration=15.0)
+    f = _fit(m, good)
+    before = f.get_state()
+    assert f.update(gyro, mag, dt) == (None if before["c"] is None else tuple(before["c"]))
+    assert f.get_state() == before
+
+
+def test_data_that_are_not_a_near_sphere_give_no_centre():
+    # a strongly elongated ellipsoid (axes 1 : 1 : 1.5) is refused at the default max_ratio and
+    # accepted, with the right centre, when the ratio allows it
+    long = np.diag([1.0, 1.0, 1.5])
+    m, mag = _tumbling_field(soft=long, noise=0.1)
+    assert _fit(m, mag).centre is None
+    c = _fit(m, mag, max_ratio=2.0).centre          # accepted, though the sphere prior pulls it
+    assert np.linalg.norm(c - BIAS) < 0.25 * np.linalg.norm(BIAS)
+    # a field that is not uniform (a magnet a centimetre away: the "bias" grows with the field
+    # along one axis) is not an ellipsoid at all
+    m, mag = _tumbling_field(noise=0.1)
+    bent = mag + np.outer(0.02 * mag[:, 0] ** 2, (0.0, 0.0, 1.0))
+    assert _fit(m, bent).centre is None
+
+
+@pytest.mark.parametrize("noise", [0.3, 2.0])
+def test_rotation_about_one_axis_gives_no_centre(noise):
+    """Turning about body z only: the samples lie on a circle, which many quadrics fit, and the
+    prior-decided centre is wrong by more than a µT.  The excitation test refuses it, at a
+    realistic and at a large noise; with the test switched off the centre is that wrong one."""
+    m = constant_rotation((0.0, 0.0, 0.6), duration=120.0, x0=(0.0, 0.0, 0.0))
+    mag = m.mag + BIAS + np.random.default_rng(2).normal(scale=noise, size=m.mag.shape)
+    f = _fit(m, mag)
+    assert f.time > 100 and not f.excited and f.centre is None
+    bad = _fit(m, mag, min_excitation=0.0).centre
+    assert bad is not None and np.linalg.norm(bad - BIAS) > 1.0
+
+
+def test_excitation_is_reached_by_tumbling():
+    m, mag = _tumbling_field(duration=60.0)
+    f = _fit(m, mag)
+    assert f.excited and np.linalg.eigvalsh(f.S / f.n)[0] >= f.min_excitation
+
+
+def test_state_round_trip_is_bit_exact():
+    m, mag = _tumbling_field(duration=40.0)
+    a = EllipsoidFit()
+    for g, b in zip(m.gyro[:2000], mag[:2000]):
+        a.update(g, b, m.dt)
+    b_ = EllipsoidFit()
+    b_.set_state(a.get_state())
+    for g, b in zip(m.gyro[2000:], mag[2000:]):
+        assert a.update(g, b, m.dt) == b_.update(g, b, m.dt)
+    assert a.get_state() == b_.get_state()
+    with pytest.raises(ValueError):
+        b_.set_state({**a.get_state(), "x": [1.0, 2.0]})
+    assert b_.get_state() == a.get_state()
+
+
+@pytest.mark.parametrize("kw", [{"prior": 0.0}, {"prior": math.nan}, {"min_rate": -1.0},
+                                {"warm_time": math.inf}, {"max_ratio": 0.5}, {"min_excitation": -1.0}])
+def test_bad_parameters_are_refused(kw):
+    with pytest.raises(ValueError):
+        EllipsoidFit(**kw)
