@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from . import CF, EKF, FM, NECF, SR
+from . import CF, EKF, FM, FMQ, NECF, SR
 from .fm import fm_step
 from .synthetic import tumbling
 
@@ -72,6 +72,9 @@ OURS = [
     ("EKF + bias", EKF, {"bias_compensation": True}),
     ("CF", CF, {}),
     ("CF + bias", CF, {"bias_compensation": True}),
+    ("FMQ", FMQ, {}),
+    ("FMQ, no ellipsoid fit", FMQ, {"ellipsoid": False}),
+    ("FMQ, no mag. bias", FMQ, {"bias_compensation": False}),
 ]
 
 

@@ -106,7 +106,7 @@ class EllipsoidFit:
     scale : float or None
         Norm of the first sample (µT); None before it.
     S, n : ndarray (9, 9), int
-        Sum of :math:`hh^T` over the n samples taken.
+        Sum of :math:`hh^T` over the n samples taken until ``excited``.
     excited : bool
         Whether the information has covered every direction (latched).
     """
@@ -152,11 +152,12 @@ class EllipsoidFit:
         s = self.scale
         h = quadric_row(mx / s, my / s, mz / s)
         self.x, self.P = rls_update(self.x, self.P, h)
-        self.S += np.outer(h, h)
-        self.n += 1
         self.time += dt
-        if self.time >= self.warm_time and not self.excited:
-            self.excited = bool(np.linalg.eigvalsh(self.S / self.n)[0] >= self.min_excitation)
+        if not self.excited:             # S is needed only until the test first holds
+            self.S += np.outer(h, h)
+            self.n += 1
+            if self.time >= self.warm_time:
+                self.excited = bool(np.linalg.eigvalsh(self.S / self.n)[0] >= self.min_excitation)
         if self.excited:
             c = quadric_centre(self.x, self.max_ratio)
             self._c = None if c is None or not np.all(np.isfinite(c)) else tuple((c * s).tolist())
