@@ -90,7 +90,9 @@ def test_data_that_are_not_a_near_sphere_give_no_centre():
     long = np.diag([1.0, 1.0, 1.5])
     m, mag = _tumbling_field(soft=long, noise=0.1)
     assert _fit(m, mag).centre is None
-    c = _fit(m, mag, max_ratio=2.0).centre          # accepted, though the sphere prior pulls it
+    # accepted, though the sphere prior pulls it (the residual gate, made for near-spheres, off:
+    # it would refuse the data the early, prior-pulled fit does not explain)
+    c = _fit(m, mag, max_ratio=2.0, residual_gate=math.inf).centre
     assert np.linalg.norm(c - BIAS) < 0.25 * np.linalg.norm(BIAS)
     # a field that is not uniform (a magnet a centimetre away: the "bias" grows with the field
     # along one axis) is not an ellipsoid at all
@@ -118,6 +120,25 @@ def test_excitation_is_reached_by_tumbling():
     assert f.excited and np.linalg.eigvalsh(f.S / f.n)[0] >= f.min_excitation
 
 
+def test_a_magnet_passing_by_does_not_move_the_centre():
+    """10 s of a 40 µT world-frame disturbance after the fit was accepted: the residual gate
+    leaves those samples out and the centre stays within 0.1 µT of the undisturbed fit's; without
+    the gate it moves by more than 1 µT and stays there."""
+    m, mag = _tumbling_field(duration=150.0, noise=0.3)
+    clean = _fit(m, mag).centre
+    t = np.arange(len(mag)) * m.dt
+    on = (t > 60) & (t < 70)
+    R = np.array([euler_to_dcm(*e) for e in m.euler[on]])
+    d = 40.0 * np.sin(np.pi * (t[on] - 60) / 10)[:, None] * np.array([0.0, 1.0, 0.3])
+    mag = mag.copy()
+    mag[on] += np.einsum("nji,nj->ni", R, d)
+    f = _fit(m, mag)
+    assert f.rejected > 0
+    np.testing.assert_allclose(f.centre, clean, atol=0.1)
+    g = _fit(m, mag, residual_gate=math.inf)
+    assert np.linalg.norm(g.centre - BIAS) > 1.0
+
+
 def test_state_round_trip_is_bit_exact():
     m, mag = _tumbling_field(duration=40.0)
     a = EllipsoidFit()
@@ -134,7 +155,8 @@ def test_state_round_trip_is_bit_exact():
 
 
 @pytest.mark.parametrize("kw", [{"prior": 0.0}, {"prior": math.nan}, {"min_rate": -1.0},
-                                {"warm_time": math.inf}, {"max_ratio": 0.5}, {"min_excitation": -1.0}])
+                                {"warm_time": math.inf}, {"max_ratio": 0.5}, {"min_excitation": -1.0},
+                                {"residual_gate": 0.0}])
 def test_bad_parameters_are_refused(kw):
     with pytest.raises(ValueError):
         EllipsoidFit(**kw)

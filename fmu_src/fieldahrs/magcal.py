@@ -36,7 +36,11 @@ prior then decides the centre, and it is wrong by a good part of the bias.  Ther
 eigenvalue stays at the noise's level, about :math:`\sigma^2/4` for a noise σ relative to the
 field's norm (1e-5 at 0.3 µT in 44 µT); the default 1e-3 refuses such data up to 2.8 µT of noise.
 Data that do not fit an ellipsoid (a magnet so close that the field is not uniform over the
-sensor) fail the last test.  In every such case the fit reports no centre (the degraded mode:
+sensor) fail the last test.  Once a centre is accepted, samples far off its ellipsoid
+(``residual_gate``; the residual :math:`1 - h^Tx` is about twice the relative departure of the
+norm) are left out, so a magnet passing by does not move the centre for good; a hard iron that
+changes for good (a magnet fixed to the vehicle later) is then left to the §3.2 filter, which FMQ
+lets override the centre.  In every such case the fit reports no centre (the degraded mode:
 FMQ then relies on the §3.2 filter alone).
 """
 from __future__ import annotations
@@ -96,6 +100,11 @@ class EllipsoidFit:
         Largest accepted ratio of the ellipsoid's longest to shortest axis.
     min_excitation : float
         Smallest accepted eigenvalue of the samples' mean information :math:`\frac1N\sum hh^T`.
+    residual_gate : float
+        Once a centre is accepted, a sample whose residual :math:`|1 - h^Tx|` exceeds this is left
+        out (0.1: the field's norm about 5 % off the ellipsoid, as a magnet passing by makes it).
+        It assumes a near-sphere: with ``max_ratio`` raised for a sensor far from one, the early,
+        prior-pulled fit would refuse good data; ``math.inf`` switches it off.
 
     Attributes
     ----------
@@ -109,15 +118,18 @@ class EllipsoidFit:
         Sum of :math:`hh^T` over the n samples taken until ``excited``.
     excited : bool
         Whether the information has covered every direction (latched).
+    rejected : int
+        Samples left out by ``residual_gate``.
     """
 
     def __init__(self, prior: float = 0.1, min_rate: float = 0.3, warm_time: float = 10.0,
-                 max_ratio: float = 1.2, min_excitation: float = 1e-3):
+                 max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1):
         self.prior = _positive("prior", prior)
         self.min_rate = _positive("min_rate", min_rate, allow_zero=True)
         self.warm_time = _positive("warm_time", warm_time, allow_zero=True)
         self.max_ratio = _positive("max_ratio", max_ratio)
         self.min_excitation = _positive("min_excitation", min_excitation, allow_zero=True)
+        self.residual_gate = _positive("residual_gate", residual_gate, allow_inf=True)
         if self.max_ratio < 1.0:
             raise ValueError(f"max_ratio must be >= 1, got {max_ratio!r}")
         self.reset()
@@ -131,6 +143,7 @@ class EllipsoidFit:
         self.S = np.zeros((9, 9))   # sum of h h^T (the data's information)
         self.n = 0
         self.excited = False     # latched once the data's information covers every direction
+        self.rejected = 0        # samples left out by the residual gate
 
     @property
     def centre(self):
@@ -151,6 +164,9 @@ class EllipsoidFit:
             self.scale = n
         s = self.scale
         h = quadric_row(mx / s, my / s, mz / s)
+        if self._c is not None and abs(1.0 - float(h @ self.x)) > self.residual_gate:
+            self.rejected += 1           # off the accepted ellipsoid: a disturbance, not shape
+            return self._c
         self.x, self.P = rls_update(self.x, self.P, h)
         self.time += dt
         if not self.excited:             # S is needed only until the test first holds
@@ -167,7 +183,7 @@ class EllipsoidFit:
     def get_state(self) -> dict:
         return {"x": self.x.tolist(), "P": self.P.tolist(), "scale": self.scale, "time": self.time,
                 "c": None if self._c is None else list(self._c), "S": self.S.tolist(), "n": self.n,
-                "excited": self.excited}
+                "excited": self.excited, "rejected": self.rejected}
 
     def set_state(self, st: dict):
         x = np.array(st["x"], dtype=float)
@@ -181,6 +197,7 @@ class EllipsoidFit:
         self.x, self.P, self.S = x, P, S
         self.n = int(st["n"])
         self.excited = bool(st["excited"])
+        self.rejected = int(st["rejected"])
         self.scale = None if st["scale"] is None else float(st["scale"])
         self.time = float(st["time"])
         self._c = c
