@@ -126,6 +126,7 @@ def test_the_ellipsoid_fit_removes_a_bias_below_the_floor():
     est = fa.FMQ(x0=(0.2, -0.1, 0.8))
     r = fa.run(est, m.gyro, m.acc, mag, m.dt)
     np.testing.assert_allclose(est.ellipsoid.centre, bias, atol=0.05)
+    np.testing.assert_allclose(est.applied_mag_bias, est.ellipsoid.centre, atol=1e-12)   # under the floor
     _, head0 = _hard_iron_run(bias, ellipsoid=False)
     head = np.degrees(quat_errors(r.quat, m.quat)[1])
     assert head[6000:].mean() < 0.2 * head0[6000:].mean()

@@ -190,6 +190,7 @@ class FMQ(Estimator):
         self._acc_norm = self.gravity
         self._fn = None          # low-passed specific force, body frame (acc_lowpass > 0)
         self._hold = 0.0         # s the accelerometer stays out after its low-pass was gated
+        self._applied = (0.0, 0.0, 0.0)
         if self.ellipsoid is not None:
             self.ellipsoid.reset()
 
@@ -218,6 +219,13 @@ class FMQ(Estimator):
     def gyro_bias_estimate(self) -> np.ndarray:
         return np.array(self._b)
 
+    @property
+    def applied_mag_bias(self) -> np.ndarray:
+        """The hard iron subtracted at the last sample (µT): the ellipsoid fit's centre plus the
+        part of the §3.2 estimate that passes the floor rule (:attr:`mag_bias` is the §3.2
+        estimate itself)."""
+        return np.array(self._applied)
+
     # ------------------------------------------------------------ prediction
     def _bias_usable(self):
         # the bias estimate wanders while rotation has not made it observable; use it only once
@@ -237,9 +245,11 @@ class FMQ(Estimator):
         # to it what departs from c by more than the floor (a magnet brought onto the vehicle)
         c = None if self.ellipsoid is None else self.ellipsoid._c
         if c is None:
-            return self._floor_ramp(bx, by, bz)
-        dx, dy, dz = self._floor_ramp(bx - c[0], by - c[1], bz - c[2])
-        return c[0] + dx, c[1] + dy, c[2] + dz
+            self._applied = self._floor_ramp(bx, by, bz)
+        else:
+            dx, dy, dz = self._floor_ramp(bx - c[0], by - c[1], bz - c[2])
+            self._applied = (c[0] + dx, c[1] + dy, c[2] + dz)
+        return self._applied
 
     def _floor_ramp(self, bx, by, bz):
         # nothing until the estimate is confident; then nothing below the floor that a
@@ -391,7 +401,8 @@ class FMQ(Estimator):
     def _get_core_state(self):
         return {"q": list(self._q), "b": list(self._b), "P": self._P.tolist(), "acc_norm": self._acc_norm,
                 "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold,
-                "ellipsoid": None if self.ellipsoid is None else self.ellipsoid.get_state()}
+                "ellipsoid": None if self.ellipsoid is None else self.ellipsoid.get_state(),
+                "applied": list(self._applied)}
 
     def _set_core_state(self, st):
         self._q = tuple(st["q"])
@@ -402,6 +413,7 @@ class FMQ(Estimator):
         self._dt = float(st["dt"])
         self._fn = None if st["fn"] is None else tuple(st["fn"])
         self._hold = float(st.get("hold", 0.0))
+        self._applied = tuple(float(v) for v in st.get("applied", (0.0, 0.0, 0.0)))
         if self.ellipsoid is not None:
             if st.get("ellipsoid") is None:       # a state saved without the fit: start it afresh
                 self.ellipsoid.reset()
