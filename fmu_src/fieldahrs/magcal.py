@@ -25,8 +25,8 @@ from the prior "a sphere of radius s at the origin", :math:`x_0 = (1,1,1,0,0,0,0
 :math:`c = -s\,Q^{-1} (x_7, x_8, x_9)` with Q the symmetric 3x3 matrix of the quadratic
 coefficients.
 
-Only samples taken while the sensor turns (|ω| above ``min_rate``) enter: at rest every sample is
-the same point and adds no shape.  The centre is used only after ``warm_time`` seconds of such
+Only samples taken while the sensor turns (|ω| above ``min_rate``, 0.05 rad/s = 3°/s, below a
+vehicle's slow turn) enter: at rest every sample is the same point and adds no shape.  The centre is used only after ``warm_time`` seconds of such
 samples, once the samples cover every direction of the coefficients — the smallest eigenvalue
 of their mean information :math:`\frac1N\sum h h^T` at least ``min_excitation`` (checked until
 it first holds; information only grows) — and only while the quadric is an ellipsoid that is
@@ -122,7 +122,7 @@ class EllipsoidFit:
         Samples left out by ``residual_gate``.
     """
 
-    def __init__(self, prior: float = 0.1, min_rate: float = 0.3, warm_time: float = 10.0,
+    def __init__(self, prior: float = 0.1, min_rate: float = 0.05, warm_time: float = 10.0,
                  max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1):
         self.prior = _positive("prior", prior)
         self.min_rate = _positive("min_rate", min_rate, allow_zero=True)
