@@ -26,22 +26,26 @@ from the prior "a sphere of radius s at the origin", :math:`x_0 = (1,1,1,0,0,0,0
 coefficients.
 
 Only samples taken while the sensor turns (|ω| above ``min_rate``, 0.05 rad/s = 3°/s, below a
-vehicle's slow turn) enter: at rest every sample is the same point and adds no shape.  The centre is used only after ``warm_time`` seconds of such
-samples, once the samples cover every direction of the coefficients — the smallest eigenvalue
-of their mean information :math:`\frac1N\sum h h^T` at least ``min_excitation`` (checked until
-it first holds; information only grows) — and only while the quadric is an ellipsoid that is
-nearly a sphere (Q positive definite, its largest over its smallest eigenvalue below
-``max_ratio``²).  Turning about one body axis only traces a circle, which many quadrics fit: the
-prior then decides the centre, and it is wrong by a good part of the bias.  There the smallest
-eigenvalue stays at the noise's level, about :math:`\sigma^2/4` for a noise σ relative to the
-field's norm (1e-5 at 0.3 µT in 44 µT); the default 1e-3 refuses such data up to 2.8 µT of noise.
-Data that do not fit an ellipsoid (a magnet so close that the field is not uniform over the
-sensor) fail the last test.  Once a centre is accepted, samples far off its ellipsoid
-(``residual_gate``; the residual :math:`1 - h^Tx` is about twice the relative departure of the
-norm) are left out, so a magnet passing by does not move the centre for good; a hard iron that
-changes for good (a magnet fixed to the vehicle later) is then left to the §3.2 filter, which FMQ
-lets override the centre.  In every such case the fit reports no centre (the degraded mode:
-FMQ then relies on the §3.2 filter alone).
+vehicle's slow turn) enter: at rest every sample is the same point and adds no shape.  The
+centre is used only after ``warm_time`` seconds of such samples, once the samples cover every
+direction of the coefficients — the smallest eigenvalue of their mean information
+:math:`\frac1N\sum h h^T` at least ``min_excitation`` (checked until it first holds; information
+only grows) — and only while the quadric is an ellipsoid that is nearly a sphere (Q positive
+definite, its largest over its smallest eigenvalue below ``max_ratio``²).
+
+* Turning about one body axis only traces a circle, which many quadrics fit: the prior then
+  decides the centre, and it is wrong by a good part of the bias.  There the smallest eigenvalue
+  stays at the noise's level, about :math:`\sigma^2/4` for a noise σ relative to the field's
+  norm (1e-5 at 0.3 µT in 44 µT); the default 1e-3 refuses such data up to 2.8 µT of noise.
+* Data that do not fit an ellipsoid (a magnet so close that the field is not uniform over the
+  sensor) fail the near-sphere test.
+
+In both cases the fit reports no centre (the degraded mode: FMQ then relies on the §3.2 filter
+alone).  Once a centre is accepted, samples far off its ellipsoid (``residual_gate``; the
+residual :math:`1 - h^Tx` is about twice the relative departure of the norm) are left out, so a
+magnet passing by does not move the centre for good; a hard iron that changes for good (a
+magnet fixed to the vehicle later) is then left to the §3.2 filter, which FMQ lets override the
+centre.
 """
 from __future__ import annotations
 
