@@ -429,7 +429,9 @@ def fm_lanes_bias(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
 def fm_lanes_plain(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
     """:func:`fm_lanes` for a parameter vector without bias compensation.  (The same lines as
     :func:`fm_lanes_bias` but for the constant: passed as an argument, or made a literal, the
-    constant leaves both paths of the lane to numba, and compiling takes 31-45 s instead of 17.)"""
+    constant leaves both paths of the lane to numba, and compiling takes 31-45 s instead of 17.
+    Moved into one inlined body that both call with their constant, the first batch step took
+    36-39 s instead of 23-26 s.)"""
     W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
     lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r) = _lanes_setup(
         W, M, prm, bprm, gyro, acc, mag)
