@@ -8,7 +8,8 @@ import math
 import numpy as np
 
 from fieldahrs import GRAVITY, MAG_REF_EXP1, METHODS
-from fieldahrs.base import Status
+from fieldahrs.base import ACC_RANGE, GYRO_RANGE, MAG_RANGE, Status
+from fieldahrs.gating import GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
 from fieldahrs.fm import FM_OUTPUT_SIZE, compile_kernels
 from fieldahrs.fmi import Fmi2Slave, Fmi2Status
 from pythonfmu import DefaultExperiment
@@ -26,6 +27,13 @@ _FAULTS = {
     Status.PITCH_GUARD: "pitch reached the +-90 deg guard of the Euler state: clamped",
     Status.NOT_INITIALISED: "waiting for a valid accelerometer and magnetometer sample to initialise",
     Status.COV_RESET: "covariance lost positive definiteness and was reset",
+    Status.SATURATED: "a sensor component reached its range (gyro_range, acc_range, mag_range): that sensor "
+                      "not used",
+    Status.MAG_DISTURBED: "magnetic field norm or dip far from the reference: magnetometer not used",
+    Status.ACC_DISTURBED: "|acc| far from g in the low-pass: accelerometer not used",
+    Status.ACC_GATED: "accelerometer innovation beyond the chi-square gate: not used",
+    Status.MAG_GATED: "magnetometer innovation beyond the chi-square gate: not used",
+    Status.GATE_REANCHOR: "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it",
 }
 _STATUS_DOC = "; ".join(f"{int(b)}={b.name}" for b in Status if b)
 
@@ -99,6 +107,20 @@ class AttitudeEstimator(Fmi2Slave):
         self.add_parameter("acc_tol", 0.5, "accelerometer used only while ||acc| - g| <= acc_tol * g")
         self.add_parameter("dt_max", 1.0, "longest step propagated; longer ones are a data gap", "s")
         self.add_parameter("gravity", GRAVITY, "local gravity", "m/s2")
+        self.add_parameter("gyro_range", GYRO_RANGE, "gyro full scale: a component at or beyond it is saturated "
+                           "and the gyro sample not used (default 2000 deg/s)", "rad/s")
+        self.add_parameter("acc_range", ACC_RANGE, "accelerometer full scale: a component at or beyond it is "
+                           "saturated and the sample not used (default 16 g)", "m/s2")
+        self.add_parameter("mag_range", MAG_RANGE, "magnetometer full scale: a component at or beyond it is "
+                           "saturated and the sample not used (default 800 uT)", "uT")
+        self.add_parameter("gate", True, "chi-square innovation gates on the measurements (FM) and in the "
+                           "magnetometer-bias filter (every method); false: the paper's filters", kind="Boolean")
+        self.add_parameter("gate_alpha", GATE_ALPHA, "false-alarm probability per sample of the gates (bound: "
+                           "chi-square quantile with 3 degrees of freedom)")
+        self.add_parameter("gate_timeout", GATE_TIMEOUT, "a gate rejecting one sensor for longer than this "
+                           "re-anchors the filter on it", "s")
+        self.add_parameter("gate_sync", GATE_SYNC, "uncertainty of the magnetometer's sample time against the "
+                           "gyro's, allowed for by the gates", "s")
         self.add_parameter("init_from_fields", True, "initialise from the first valid accelerometer and "
                            "magnetometer sample (else from init_roll/pitch/yaw)", kind="Boolean")
         for n in ("roll", "pitch", "yaw"):
@@ -120,10 +142,14 @@ class AttitudeEstimator(Fmi2Slave):
         for n in ("q_roll", "q_pitch", "q_yaw", "bias_q_field", "bias_q_bias"):
             self.check_finite(n, nonneg=True)
         for n in ("r_acc", "r_mag", "r_roll", "r_pitch", "r_yaw", "cf_tau", "bias_r", "bias_std0", "dt_max",
-                  "gravity", "acc_tol"):
+                  "gravity", "acc_tol", "gyro_range", "acc_range", "mag_range", "gate_timeout"):
             self.check_finite(n, positive=True)
+        alpha = self.check_finite("gate_alpha", positive=True)
+        if self.gate and not alpha < 1.0:
+            self.fail("gate_alpha", f"must be a probability in (0, 1), got {alpha!r}")
         for n in ("necf_kp", "necf_ki"):
             self.check_finite(n, nonneg=True)
+        self.check_finite("gate_sync", nonneg=True)
         mref = tuple(self.check_finite(f"mag_ref_{n}") for n in ("north", "east", "down"))
         if math.hypot(*mref) < 1e-6:
             self.fail("mag_ref_north", "the reference field (mag_ref_north, mag_ref_east, mag_ref_down) is zero")
@@ -134,6 +160,8 @@ class AttitudeEstimator(Fmi2Slave):
             x0 = tuple(self.check_finite(f"init_{n}") for n in ("roll", "pitch", "yaw"))
         kw = dict(mag_ref=mref, bias_compensation=bool(self.bias_compensation), x0=x0,
                   gravity=self.gravity, acc_tol=self.acc_tol, dt_max=self.dt_max,
+                  gyro_range=self.gyro_range, acc_range=self.acc_range, mag_range=self.mag_range,
+                  gate=alpha if self.gate else False, gate_timeout=self.gate_timeout, gate_sync=self.gate_sync,
                   bias_filter=dict(q_field=self.bias_q_field, q_bias=self.bias_q_bias, r=self.bias_r,
                                    bias_std0=self.bias_std0))
         kw.update(self._method_kwargs(cls))

@@ -17,7 +17,7 @@ and the estimate is held or predicted; outputs are never NaN.
 ===================  ================================================================
 flag                 meaning and what the estimator does
 ===================  ================================================================
-GYRO_INVALID         gyro non-finite or saturated: attitude not propagated (P grows)
+GYRO_INVALID         gyro non-finite or at its range: attitude not propagated (P grows)
 ACC_INVALID          accelerometer non-finite, zero or saturated: not used
 ACC_NORM             \\|acc\\| differs from g by more than ``acc_tol``·g: not used (FMQ:
                      beyond ``acc_gate``·g, averaged in its low-pass only)
@@ -32,7 +32,23 @@ SATURATED            at least one component reached its sensor range
 INVALID_PARAMETERS   (FMU only) the parameters were refused at initialisation
 MAG_DISTURBED        (FMQ) the field's norm or dip departs from the reference: not used
 ACC_DISTURBED        (FMQ) \|acc\| departs from g beyond FMQ's gate: not used
+ACC_GATED            (FM) the accelerometer's innovation is beyond the chi-square gate: not used
+MAG_GATED            (FM, and every filter's §3.2 bias filter) the magnetometer's innovation is
+                     beyond the chi-square gate: not used, by the bias filter nor the attitude
+GATE_REANCHOR        a gate rejected one sensor for longer than ``gate_timeout``: the filter
+                     re-anchored on the measurement (P to its prior; bias filter: field state)
 ===================  ================================================================
+
+Sensor ranges
+-------------
+On by default, so that a finite but absurd value (1e30, -1e12) is refused like a NaN.  The
+defaults are the largest full scales of the MEMS parts used in AHRS units, so that no real
+reading of such a unit reaches them: :data:`GYRO_RANGE` ±2000 °/s (Bosch BMI088 datasheet, table
+"gyroscope measurement range": ±125 ... ±2000 °/s; TDK ICM-42688-P: ±2000 dps), :data:`ACC_RANGE`
+±16 g (ICM-42688-P: ±2/4/8/16 g; Xsens MTi-600 series: ±10 g), :data:`MAG_RANGE` ±800 µT (PNI
+RM3100: ±800 µT; Xsens MTi-600 series magnetometer: ±8 G).  Set them to your sensor's full scale:
+a component *at* its range is a saturated reading and is refused too.  Innovation gates: see
+:mod:`fieldahrs.gating`.
 """
 from __future__ import annotations
 
@@ -43,15 +59,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
+from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
 from .jit import inline
 from .magbias import MagBiasKF
 from .rotation import euler_to_quat, wrap_angle
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
            "check_inputs", "compensate",
-           "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN"]
+           "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN", "GYRO_RANGE", "ACC_RANGE", "MAG_RANGE"]
 
 GRAVITY = 9.80665
+#: default gyro range, rad/s: ±2000 °/s (see "Sensor ranges" above)
+GYRO_RANGE = math.radians(2000.0)
+#: default accelerometer range, m/s²: ±16 g
+ACC_RANGE = 16.0 * GRAVITY
+#: default magnetometer range, µT: ±800 µT
+MAG_RANGE = 800.0
 #: experiment-1 pool (Gwangju), paper §4: (0.307198, -0.041355, 0.390659) G in µT
 MAG_REF_EXP1 = (30.7198, -4.1355, 39.0659)
 #: experiment-2 pool (Daejeon), paper §4: (0.300684, -0.042526, 0.401987) G in µT
@@ -77,6 +100,9 @@ class Status(enum.IntFlag):
     INVALID_PARAMETERS = 2048   #: FMU only: parameters refused at initialisation, nothing computed
     MAG_DISTURBED = 4096        #: FMQ: field norm or dip departs from the reference, magnetometer not used
     ACC_DISTURBED = 8192        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
+    ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
+    MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
+    GATE_REANCHOR = 65536       #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
 
 
 _GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
@@ -121,7 +147,9 @@ def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_ma
             return _DT_INVALID, False, False, False, 0.0, 0.0, 0.0, 0.0, False
     elif dt > dt_max:
         st = _DT_GAP
-    g_ok = math.isfinite(gx + gy + gz)
+    # the squared norm, not the sum: (1e300, -1e300, 0) is no rate either, and |ω|² is what the
+    # kernels compute from it
+    g_ok = math.isfinite(gx * gx + gy * gy + gz * gz)
     if not g_ok:
         st |= _GYRO_INVALID
     elif max(abs(gx), abs(gy), abs(gz)) >= gyro_range:
@@ -197,8 +225,19 @@ class Estimator:
         The accelerometer is used only while | \\|a\\| - g | <= acc_tol * g.
     dt_max : float
         Largest step (s) that is propagated; longer steps are treated as a data gap.
-    gyro_range, acc_range, mag_range : float, optional
-        Sensor full-scale ranges; a component at or beyond it marks the vector invalid.
+    gyro_range, acc_range, mag_range : float
+        Sensor full-scale ranges (rad/s, m/s², µT); a component at or beyond it marks the vector
+        invalid and ``SATURATED``.  Defaults :data:`GYRO_RANGE`, :data:`ACC_RANGE`,
+        :data:`MAG_RANGE` (module docstring); ``None`` or ``inf``: no range.
+    gate : float or False
+        Level α of the chi-square innovation gates (:mod:`fieldahrs.gating`; default 1e-6) of the
+        filter's measurements (FM) and of its §3.2 bias filter; False gives the paper's filters,
+        which take every valid sample.
+    gate_timeout : float
+        Seconds a gate may keep rejecting one sensor before the filter re-anchors on it.
+    gate_sync : float
+        Uncertainty (s) of the magnetometer's sample time against the gyro's, allowed for by the
+        gates (:data:`~fieldahrs.gating.GATE_SYNC`, 20 ms).
     """
 
     #: short name used in tables and the FMU's ``method`` parameter
@@ -207,18 +246,22 @@ class Estimator:
 
     def __init__(self, mag_ref=MAG_REF_EXP1, *, bias_compensation: bool = False,
                  bias_filter=None, x0=None, gravity: float = GRAVITY, acc_tol: float = 0.5,
-                 dt_max: float = 1.0, gyro_range=None, acc_range=None, mag_range=None):
+                 dt_max: float = 1.0, gyro_range=GYRO_RANGE, acc_range=ACC_RANGE, mag_range=MAG_RANGE,
+                 gate=GATE_ALPHA, gate_timeout=GATE_TIMEOUT, gate_sync=GATE_SYNC):
         self.set_mag_ref(mag_ref)
         self.gravity = _positive("gravity", gravity)
         self.acc_tol = _positive("acc_tol", acc_tol, allow_inf=True)
         self.dt_max = _positive("dt_max", dt_max)
-        self._ranges = tuple(math.inf if r is None else _positive(nm, r) for nm, r in
+        self._ranges = tuple(math.inf if r is None else _positive(nm, r, allow_inf=True) for nm, r in
                              (("gyro_range", gyro_range), ("acc_range", acc_range), ("mag_range", mag_range)))
         self.bias_compensation = bool(bias_compensation)
         if isinstance(bias_filter, MagBiasKF):
             self.bias_filter = bias_filter
         else:
-            self.bias_filter = MagBiasKF(**(bias_filter or {}))
+            self.bias_filter = MagBiasKF(**{"gate": gate, "gate_timeout": gate_timeout, "gate_sync": gate_sync,
+                                            **(bias_filter or {})})
+        self._set_gate(gate, gate_timeout)
+        self.gate_sync = _positive("gate_sync", gate_sync, allow_zero=True)
         self._x0 = None if x0 is None else _vec3("x0", x0)
         self.reset()
 
@@ -238,6 +281,12 @@ class Estimator:
 
     def _on_mag_ref(self):
         """Hook for filters that derive more from m_g."""
+
+    def _set_gate(self, gate, gate_timeout):
+        """The attitude filter's own gates (FM has them; by default nothing)."""
+        from .gating import gate_bound
+        self.gate_chi2 = gate_bound(gate, 3)
+        self.gate_timeout = _positive("gate_timeout", gate_timeout)
 
     # ------------------------------------------------------------ life cycle
     def reset(self):
@@ -268,6 +317,7 @@ class Estimator:
         if not dt_ok:
             if self.bias_compensation:
                 self.bias_filter.lose_track()
+            self._lost_sample()
             self.status = st | (0 if self.initialised else _NOT_INIT)
             return self.attitude
         au = None
@@ -280,6 +330,9 @@ class Estimator:
             if m_ok and g_use is not None:
                 self._mag_sample(gx, gy, gz, mx, my, mz, dt)
             bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
+            st |= self.bias_filter.gate_status
+            if st & _MAG_GATED:
+                m_ok = False
             if m_ok:
                 bx, by, bz = self._bias_applied(bx, by, bz)
                 ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, self._degenerate2)
@@ -296,6 +349,8 @@ class Estimator:
                 st |= _NOT_INIT
             self.status = st
             return self.attitude
+        self._dt_step = dt
+        self._w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
         if st & _DT_GAP:
             self._gap()
         elif g_ok:
@@ -307,6 +362,10 @@ class Estimator:
         return self.attitude
 
     # hooks of the concrete filters
+    def _lost_sample(self):
+        """A sample was ignored (bad dt): the motion since is unknown (filters with gates arm them
+        to re-anchor at the next rejection)."""
+
     def _bias_applied(self, bx, by, bz):
         """The part of the bias filter's estimate that is subtracted (all of it; FMQ waits until
         it is confident and leaves out what the hard-iron model cannot resolve)."""

@@ -36,14 +36,14 @@ class EKF(EulerFilter):
         x = self._x
         phi_m, theta_m, psi_m = self._measured_attitude(au, m)
         r0, r1, r2 = self.r
-        rows = []
+        tilt, yaw = [], []
         if phi_m is not None:
-            rows.append((wrap_angle(phi_m - x[0]), 1.0, 0.0, 0.0, r0))
-            rows.append((theta_m - x[1], 0.0, 1.0, 0.0, r1))
+            tilt = [(wrap_angle(phi_m - x[0]), 1.0, 0.0, 0.0, r0), (theta_m - x[1], 0.0, 1.0, 0.0, r1)]
         if psi_m is not None:
-            rows.append((wrap_angle(psi_m - x[2]), 0.0, 0.0, 1.0, r2))
+            yaw = [(wrap_angle(psi_m - x[2]), 0.0, 0.0, 1.0, r2)]
+        rows, st = self._gated_rows(tilt, yaw)
         if not rows:
-            return self._finish(x, self._P, None, None)
+            return st | self._finish(x, self._P, None, None)
         Pm = self._P
         xn, Pn = sequential_update(x, Pm, rows)
-        return self._finish(xn, Pn, rows, Pm)
+        return st | self._finish(xn, Pn, rows, Pm)

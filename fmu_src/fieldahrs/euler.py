@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_yaw
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3
 from .jit import inline
 from .rotation import wrap_angle
 from .trig import sincos, sincos_libm
@@ -171,16 +172,6 @@ def sequential_update(x, P, rows):
 
 
 @inline
-def _inverse6(P):
-    """Inverse of a symmetric 3x3 matrix given as its upper triangle, by cofactors."""
-    p00, p01, p02, p11, p12, p22 = P
-    c00, c01, c02 = p11 * p22 - p12 * p12, p02 * p12 - p01 * p22, p01 * p12 - p02 * p11
-    c11, c12, c22 = p00 * p22 - p02 * p02, p01 * p02 - p00 * p12, p00 * p11 - p01 * p01
-    idet = 1.0 / (p00 * c00 + p01 * c01 + p02 * c02)
-    return c00 * idet, c01 * idet, c02 * idet, c11 * idet, c12 * idet, c22 * idet
-
-
-@inline
 def information_update(x, P, rows):
     r"""Eqs. (43)-(45) in information form, :math:`P^+ = (P^{-1} + H^T R^{-1} H)^{-1}`,
     :math:`\hat x^+ = \hat x + P^+ H^T R^{-1} \nu` (R diagonal).
@@ -188,7 +179,7 @@ def information_update(x, P, rows):
     ``rows`` as for :func:`sequential_update`; a row with ``r = inf`` and ``nu = 0`` is
     exactly no measurement.  P must be positive definite (the filters guarantee it).
     """
-    y00, y01, y02, y11, y12, y22 = _inverse6(P)
+    y00, y01, y02, y11, y12, y22 = inverse_sym3(P)
     b0 = b1 = b2 = 0.0
     r_last, w = 0.0, 0.0
     for row in rows:
@@ -205,7 +196,7 @@ def information_update(x, P, rows):
         b0 += wh0 * nu
         b1 += wh1 * nu
         b2 += wh2 * nu
-    q00, q01, q02, q11, q12, q22 = _inverse6((y00, y01, y02, y11, y12, y22))
+    q00, q01, q02, q11, q12, q22 = inverse_sym3((y00, y01, y02, y11, y12, y22))
     return ((x[0] + q00 * b0 + q01 * b1 + q02 * b2, x[1] + q01 * b0 + q11 * b1 + q12 * b2,
              x[2] + q02 * b0 + q12 * b1 + q22 * b2), (q00, q01, q02, q11, q12, q22))
 
@@ -341,6 +332,9 @@ class EulerFilter(Estimator):
 
     # ------------------------------------------------------------ state
     def _reset_state(self):
+        self._gate_clock = [0.0, 0.0]      # s each gate (tilt, yaw) has been rejecting
+        self._dt_step = 0.0
+        self._w2 = 0.0
         self._x = (0.0, 0.0, 0.0)
         self._P = prior_covariance(self.P0)
         self._last = None   # (P-, scalar rows) of the last correction, for K
@@ -401,6 +395,50 @@ class EulerFilter(Estimator):
 
     def _gap(self):
         self._P = prior_covariance(self.P0)
+        self._gate_clock = [0.0, 0.0]
+
+    def _lost_sample(self):
+        self._gate_clock = [1e300, 1e300]     # past any timeout: the next rejection re-anchors
+
+    def _set_gate(self, gate, gate_timeout):
+        super()._set_gate(gate, gate_timeout)
+        self._gate_bounds = (math.inf,) + tuple(gate_bound(gate, d) for d in (1, 2, 3))
+
+    def _gated_rows(self, tilt_rows, yaw_rows):
+        """The chi-square gates of the Euler-difference filters (EKF, SR): the tilt rows (roll,
+        pitch) and the yaw row are each tested as a group, ν^T S^-1 ν with S = H P H^T + R, R's
+        variances plus tr(B)/|m_g|² of the bias filter (and, for yaw, the timing term
+        (|ω| gate_sync)², :mod:`fieldahrs.gating`), against the bound for their number of
+        rows (:mod:`fieldahrs.gating`); after ``gate_timeout`` of rejection P goes back to its
+        prior and the rows are taken.  Returns ``(rows, status bits)``."""
+        if self._gate_bounds[1] == math.inf:
+            return tilt_rows + yaw_rows, 0
+        P = P6_to_matrix(self._P)
+        vbm = 0.0
+        if self.bias_compensation:
+            v = self.bias_filter.bias_variances()
+            vbm = 0.0 if v is None else (v[0] + v[1] + v[2]) / self._mg_norm ** 2
+        st, keep, expired = 0, [], False
+        clock = self._gate_clock
+        vsync = self.gate_sync ** 2 * self._w2       # the field's turn over the timing uncertainty
+        for i, (rows, bit, extra) in enumerate(((tilt_rows, _ACC_GATED, vbm), (yaw_rows, _MAG_GATED, vbm + vsync))):
+            if not rows:
+                continue
+            H = np.array([r[1:4] for r in rows])
+            S = H @ P @ H.T + np.diag([r[4] + extra for r in rows])
+            nu = np.array([r[0] for r in rows])
+            if float(nu @ np.linalg.solve(S, nu)) <= self._gate_bounds[len(rows)]:
+                keep += rows
+                clock[i] = 0.0
+            else:
+                st |= bit
+                clock[i] += self._dt_step
+                expired = expired or clock[i] > self.gate_timeout
+        if expired:
+            self._P = prior_covariance(self.P0)
+            clock[0] = clock[1] = 0.0
+            return tilt_rows + yaw_rows, _REANCHOR
+        return keep, st
 
     def _finish(self, x, P, rows, Pminus) -> int:
         """Guard and store a corrected state (:func:`finish`); returns status bits.
@@ -431,10 +469,11 @@ class EulerFilter(Estimator):
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):
         last = None if self._last is None else [list(self._last[0]), [list(r) for r in self._last[1]]]
-        return {"x": list(self._x), "P": list(self._P), "last": last}
+        return {"x": list(self._x), "P": list(self._P), "last": last, "gate_clock": list(self._gate_clock)}
 
     def _set_core_state(self, st):
         self._x = tuple(st["x"])
         self._P = tuple(st["P"])
+        self._gate_clock = [float(v) for v in st.get("gate_clock", (0.0, 0.0))]
         last = st["last"]
         self._last = None if last is None else (tuple(last[0]), [tuple(r) for r in last[1]])

@@ -9,7 +9,10 @@ An EKF on the Euler angles x = (φ, θ, ψ):
   bias-compensated magnetic field, used as vectors, not converted to angles,
   eqs. (21)-(29), with the analytic Jacobian of eqs. (30)-(42);
 * correction, eqs. (43)-(45) (information form, see :mod:`fieldahrs.euler`);
-* optionally only the horizontal magnetic component, eqs. (46)-(49).
+* optionally only the horizontal magnetic component, eqs. (46)-(49);
+* beyond the paper (``gate``, on by default): each vector measurement's normalised innovation
+  squared with the filter's own :math:`S = HP^-H^T + R` is tested against a chi-square bound and a
+  sample beyond it is not used (:mod:`fieldahrs.gating`; ``gate=False`` is the paper's filter).
 
 The measurement-model functions take the sines and cosines of the angles and the unit
 reference field and use only arithmetic, so the same code serves the per-sample filter
@@ -32,10 +35,11 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
                    compensate, tilt_yaw)
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
                     prior_covariance)
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3, sync_variance
 from .jit import ENABLED as JIT_ENABLED
-from .jit import borrowed, compiled, inline, store3_if, vector
-from .magbias import (BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
-                      bias_noise, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
+from .jit import borrowed, compiled, inline, store3_if, store_if, vector
+from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
+                      bias_nis, bias_noise, bias_variance, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
 from .rotation import euler_to_quat, rotvec_exp_trig
 from .trig import SINCOS_LIMIT, sincos, sincos_reduced
 
@@ -129,13 +133,16 @@ def H(x, mag_ref_unit) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- the kernel
 # state vector: x (3), upper triangle of P (6), initialised, then the last correction for K:
-# has-last flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r)
-_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS = 3, 9, 10, 11, 17, 18   # x is at 0
-FM_STATE_SIZE = 48
+# has-last flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
+# accelerometer's and the magnetometer's gates have been rejecting
+_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG = 3, 9, 10, 11, 17, 18, 48, 49   # x is at 0
+FM_STATE_SIZE = 50
+#: a gate clock past any timeout (after an ignored sample)
+LOST = 1e300
 # parameter vector
 _Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
-_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP = 17, 18, 19, 20, 23, 24, 25
-FM_PARAM_SIZE = 26
+_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP, _GCHI, _GTO, _MG2, _GSY = 17, 18, 19, 20, 23, 24, 25, 26, 27, 28, 29
+FM_PARAM_SIZE = 30
 #: outputs written by fm_outputs: roll, pitch, yaw, quaternion (4), bias (3), std (3)
 FM_OUTPUT_SIZE = 13
 
@@ -151,21 +158,34 @@ def _keep_rows(xs, P, rows, n):
 
 
 @inline
-def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, ra, rm, hor, mgu, mgh):
+def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, ra, rm, hor, mgu, mgh, P, gate,
+                    vbm, vsync):
     """The six scalar measurement rows (ν, H_j, r) of eqs. (21)-(42), or (46)-(49) with ``hor``,
     at the predicted state given by the sines and cosines of its angles.
 
     ``(aux, auy, auz)`` is a^u, ``(mx, my, mz)`` the bias-compensated field m; ``mgu``/``mgh``
     the unit reference and unit horizontal reference.  An unusable group gets ν = 0 and r = inf
-    (exactly no measurement for :func:`~fieldahrs.euler.information_update`).  Returns
-    ``(st, ra, rm, rows)``: ``MAG_DEGENERATE`` if the field has no usable direction, the variances
-    used (inf: group unused) and the rows.
+    (exactly no measurement for :func:`~fieldahrs.euler.information_update`).  With a finite
+    ``gate``, a group whose normalised innovation squared ν^T S^-1 ν, S = H P H^T + r I (P the
+    predicted covariance), exceeds it is unusable too (``ACC_GATED``, ``MAG_GATED``).  Both
+    groups' S add ``vbm`` = tr(B)/|m_g|² to r, B the bias filter's covariance of b_m (µT²; 0
+    without it): the compensated field's direction is uncertain by about that variance (rad²),
+    and the state, corrected with it, carries an error of that size that P does not know of; so
+    the gate does not take the bias filter's convergence for a fault; the magnetometer's adds
+    ``vsync`` = (|ω| gate_sync)², the direction change over the timing uncertainty
+    (:mod:`fieldahrs.gating`).  (The update itself uses r, as the paper.)  Returns
+    ``(st, ra, rm, rows)``: those bits and ``MAG_DEGENERATE`` if the field has no usable direction,
+    the variances used (inf: group unused) and the rows.
     """
     st = 0
     ha, Ha = acc_model(sf, cf, s_t, ct)                           # eqs. (22), (31)-(33)
     ea0, ea1, ea2 = 0.0, 0.0, 0.0
     if a_ok:
         ea0, ea1, ea2 = aux - ha[0], auy - ha[1], auz - ha[2]
+        if gate < math.inf and not nis3(innovation_cov3(P, Ha, ra + vbm), ea0, ea1, ea2) <= gate:
+            st |= _ACC_GATED
+            ea0, ea1, ea2 = 0.0, 0.0, 0.0
+            ra = math.inf
     else:
         ra = math.inf
     em0, em1, em2 = 0.0, 0.0, 0.0
@@ -186,6 +206,10 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
             hm, Hm = mag_model(sf, cf, s_t, ct, sp, cp, mg[0], mg[1], mg[2])  # (26)-(28), (34)-(42)
             em0, em1, em2 = hx * nn - hm[0], hy * nn - hm[1], hz * nn - hm[2]
             m_used = True
+            if gate < math.inf and not nis3(innovation_cov3(P, Hm, rm + vbm + vsync), em0, em1, em2) <= gate:
+                st |= _MAG_GATED
+                em0, em1, em2 = 0.0, 0.0, 0.0
+                m_used = False
         else:
             st |= _MAG_DEGENERATE
     if not m_used:
@@ -196,18 +220,41 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
                         (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
 
 
-def fm_correct(xs, prm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
-    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits."""
+@inline
+def gate_clock(t, gated, used, dt, timeout):
+    """A gate's clock: the time it has been rejecting one sensor (unchanged while the sensor gives
+    nothing).  Returns ``(t, expired)``."""
+    if gated:
+        t += dt
+        return t, t > timeout
+    return (0.0 if used else t), False
+
+
+def fm_correct(xs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, vbm, vsync):
+    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits.
+
+    A gate that has rejected its sensor for longer than ``gate_timeout`` re-anchors the filter:
+    P back to its prior, and the sample is taken (``GATE_REANCHOR``)."""
     x = (xs[0], xs[1], xs[2])
     P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
     sf, cf = sincos(x[0])
     s_t, ct = sincos(x[1])
     sp, cp = sincos(x[2])
+    mgu, mgh = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]), (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
+    hor = prm[_HOR] != 0.0
     st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
-                                       prm[_RA], prm[_RM], prm[_HOR] != 0.0,
-                                       (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]),
-                                       (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2]))
+                                       prm[_RA], prm[_RM], hor, mgu, mgh, P, prm[_GCHI], vbm, vsync)
     P0 = (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
+    xs[_TACC], ea = gate_clock(xs[_TACC], st & _ACC_GATED != 0, ra != math.inf, dt, prm[_GTO])
+    xs[_TMAG], em = gate_clock(xs[_TMAG], st & _MAG_GATED != 0, rm != math.inf, dt, prm[_GTO])
+    if ea or em:
+        # the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
+        # the prior covariance and take the sample
+        P = prior_covariance(P0)
+        xs[_TACC] = xs[_TMAG] = 0.0
+        st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
+                                           prm[_RA], prm[_RM], hor, mgu, mgh, P, math.inf, vbm, vsync)
+        st |= _REANCHOR
     if ra == math.inf and rm == math.inf:
         st2, x, P = finish(x, P, x, False, P0)
     else:
@@ -238,12 +285,18 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     if not dt_ok:
         if comp:
             bias_lose_track(bs)
+        # the motion during an ignored sample is unknown: until a measurement is accepted again,
+        # a rejection means the prediction is off, and re-anchors at once (a clock past any timeout)
+        xs[_TACC] = xs[_TMAG] = LOST
         return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
     # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
     mc_ok = m_ok
     cx, cy, cz = mx, my, mz
     if comp:
-        bx, by, bz = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
+        bx, by, bz, gst = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
+        st |= gst
+        if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
+            mc_ok = m_ok = False
         if m_ok:
             mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
             if not mc_ok:
@@ -258,9 +311,11 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
         else:
             st |= _NOT_INIT
         return st
+    dtc = dt
     if st & _DT_GAP:
         P = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
         xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+        xs[_TACC] = xs[_TMAG] = dtc = 0.0       # after a gap the gates start afresh
     elif g_ok:
         x, P = predict((xs[0], xs[1], xs[2]), (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]),
                        (prm[_Q], prm[_Q + 1], prm[_Q + 2]), gx, gy, gz, dt)
@@ -270,7 +325,9 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
         P = hold_covariance((xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]), (prm[_Q], prm[_Q + 1], prm[_Q + 2]),
                             prm[_QN], dt)
         xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
-    return st | fm_correct(xs, prm, a_ok, aux, auy, auz, mc_ok, cx, cy, cz)
+    vbm = bias_variance(bs) / prm[_MG2] if comp else 0.0
+    vsync = prm[_GSY] * (gx * gx + gy * gy + gz * gz) if g_ok else 0.0
+    return st | fm_correct(xs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, vbm, vsync)
 
 
 def fm_outputs(xs, bs, prm, out):
@@ -318,7 +375,8 @@ BLOCK_ROWS = _WOK + 1
 
 
 @inline
-def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, comp):
+def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2,
+          gsy, bgsy, comp):
     """:func:`fm_step` of the run whose rows start at ``W[o]`` (stride LANES), on its common path
     only: every sensor usable, no gap, both filters initialised, no guard triggered.
 
@@ -334,8 +392,10 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     mx, my, mz = W[u + 6 * L], W[u + 7 * L], W[u + 8 * L]
     st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
         gx, gy, gz, ax, ay, az, mx, my, mz, dt, grav, atol, dtmax, rng[0], rng[1], rng[2])
-    ok = st == 0 and dt_ok and g_ok and a_ok and m_ok and W[o + _INIT * L] != 0.0
+    ok = (st == 0 and dt_ok and g_ok and a_ok and m_ok and W[o + _INIT * L] != 0.0
+          and W[o + _TACC * L] == 0.0 and W[o + _TMAG * L] == 0.0)
     cx, cy, cz = mx, my, mz
+    vbm = 0.0
     if comp:                                          # bias_step: predict, update (eqs. 11-20)
         t, b_init = bias_load_strided(W, o + _WB * L, L)
         vx, vy, vz = -gx * dt, -gy * dt, -gz * dt
@@ -343,7 +403,14 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
         ang = math.sqrt(a2)
         sa, ca = sincos_reduced(ang)
         t = bias_noise(bias_rotate(t, rotvec_exp_trig(vx, vy, vz, a2, sa, ca)), qf * dt, qb * dt)
+        q0 = o + (_WB + _MP) * L                        # field_change2 on the strided state
+        dx, dy, dz = mx - W[q0], my - W[q0 + L], mz - W[q0 + 2 * L]
+        dm2 = dx * dx + dy * dy + dz * dz if W[o + (_WB + _HAS_MP) * L] != 0.0 else 0.0
+        ok = ok and W[o + (_WB + _GTIME) * L] == 0.0 and (
+            bgate == math.inf or bias_nis(t, mx, my, mz, r + sync_variance(bgsy, gx, gy, gz, mx, my, mz, dm2, dt))
+            <= bgate)
         t = _bias_row(_bias_row(_bias_row(t, 0, mx, r), 1, my, r), 2, mz, r)
+        vbm = (t[21] + t[24] + t[26]) / mg2           # bias_variance of the updated state / |m_g|²
         mc_ok, cx, cy, cz = compensate(mx, my, mz, t[3], t[4], t[5], degen)      # eq. (20)
         ok = ok and b_init and ang < SINCOS_LIMIT and mc_ok
     x = (W[o], W[o + L], W[o + 2 * L])
@@ -357,7 +424,8 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     sp, cp = sincos_reduced(x[2])
     ok = ok and abs(x[0]) < SINCOS_LIMIT and abs(x[1]) < SINCOS_LIMIT and abs(x[2]) < SINCOS_LIMIT
     stc, _, _, rows = correction_rows(sf, cf, s_t, ct, sp, cp, True, aux, auy, auz, True, cx, cy, cz,
-                                      ra, rm, hor, mgu, mgh)                     # eqs. (21)-(42)
+                                      ra, rm, hor, mgu, mgh, P, gate, vbm,
+                                      gsy * (gx * gx + gy * gy + gz * gz))      # eqs. (21)-(42)
     xn, Pn = information_update(x, P, rows)                                       # eqs. (43)-(45)
     ok = ok and abs(xn[0]) < SINCOS_LIMIT and abs(xn[2]) < SINCOS_LIMIT      # (wrapped below)
     st2, x, P = finish(xn, Pn, x, True, P0)
@@ -367,6 +435,8 @@ def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen,
     store3_if(W, o + 6 * L, L, ok, P[3], P[4], P[5])
     if comp:
         bias_store_strided(W, o + _WB * L, L, t, ok)
+        store3_if(W, o + (_WB + _MP) * L, L, ok, mx, my, mz)
+        store_if(W, o + (_WB + _HAS_MP) * L, ok, 1.0)
     W[o + _WOK * L] = 1.0 if ok else 0.0
 
 
@@ -388,7 +458,7 @@ def _lanes_setup(W, M, prm, bprm, gyro, acc, mag):
     # arithmetic of a run off the common path could raise: a division by zero)
     lanes = JIT_ENABLED and prm[_KEEP] == 0.0
     return lanes, (q, prm[_RA], prm[_RM], prm[_HOR] != 0.0, mgu, mgh, P0, prm[_GRAV], prm[_ATOL], prm[_DTMAX],
-                   rng, prm[_DEGEN], qf, qb, r)
+                   rng, prm[_DEGEN], qf, qb, r, prm[_GCHI], bprm[_BGATE], prm[_MG2], prm[_GSY], bprm[_BGSY])
 
 
 @inline
@@ -416,13 +486,14 @@ def fm_lanes_bias(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
     """:func:`fm_lanes` for a parameter vector with bias compensation.  Compiled on its own: the
     lane loop takes numba and LLVM about 17 s to compile, and a study needs only one of the two."""
     W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
-    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r) = _lanes_setup(
+    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2, gsy,
+            bgsy) = _lanes_setup(
         W, M, prm, bprm, gyro, acc, mag)
     if lanes:
         for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
             for l in range(LANES):
                 _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
-                      degen, qf, qb, r, True)
+                      degen, qf, qb, r, gate, bgate, mg2, gsy, bgsy, True)
     _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
 
 
@@ -433,13 +504,14 @@ def fm_lanes_plain(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
     Moved into one inlined body that both call with their constant, the first batch step took
     36-39 s instead of 23-26 s.)"""
     W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
-    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r) = _lanes_setup(
+    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2, gsy,
+            bgsy) = _lanes_setup(
         W, M, prm, bprm, gyro, acc, mag)
     if lanes:
         for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
             for l in range(LANES):
                 _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
-                      degen, qf, qb, r, False)
+                      degen, qf, qb, r, gate, bgate, mg2, gsy, bgsy, False)
     _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
 
 
@@ -507,6 +579,7 @@ class FM(EulerFilter):
     #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
     _PARAMS = frozenset(("Q", "q_no_gyro", "P0", "r_acc", "r_mag", "horizontal_mag", "_mgu", "_mg_h",
                          "declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation",
+                         "gate_chi2", "gate_timeout", "_mg_norm", "gate_sync",
                          "_degenerate2"))
 
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
@@ -527,6 +600,10 @@ class FM(EulerFilter):
     def _on_mag_ref(self):
         self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
 
+    def _reset_state(self):
+        super()._reset_state()
+        self._xs[_TACC] = self._xs[_TMAG] = 0.0
+
     def _params(self) -> np.ndarray:
         """The parameter vector of :func:`fm_step` (rebuilt after a parameter changed)."""
         p = [0.0] * FM_PARAM_SIZE
@@ -539,6 +616,7 @@ class FM(EulerFilter):
         p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
         p[_RANGES:_RANGES + 3] = self._ranges
         p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
+        p[_GCHI], p[_GTO], p[_MG2], p[_GSY] = self.gate_chi2, self.gate_timeout, self._mg_norm ** 2, self.gate_sync ** 2
         p = vector(p)
         object.__setattr__(self, "_prm", p)
         return p

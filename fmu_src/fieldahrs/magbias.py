@@ -41,6 +41,14 @@ compiled (:mod:`fieldahrs.jit`) and, one row per run, in the batch engine.
 Process noise is specified on :math:`m` (``q_field``: gyro noise and field changes,
 µT²/s) and on :math:`b_m` (``q_bias``: bias random walk, µT²/s).
 
+Gating (beyond the paper): before the update, the raw sample's normalised innovation squared
+:math:`\nu^T S^{-1}\nu`, :math:`\nu = \tilde m - (m + b_m)`, :math:`S = HPH^T + rI`, is tested against
+the chi-square bound of :mod:`fieldahrs.gating` (3 degrees of freedom).  A sample beyond it (a spike,
+a field far off the predicted one, a stuck sensor whose value the rotation leaves behind, or a
+prediction a gyro glitch has turned away) is not used, so it cannot teach the filter a bias that is
+not there; once the gate has rejected for longer than ``gate_timeout`` the field state is re-anchored
+on the sample, m = m̃ - b_m, keeping the bias and its covariance (as after a data gap).
+
 Observability: the bias is observable only along directions the rotation excites.  A rotation
 about one fixed axis n leaves :math:`n^T b_m` unobservable (its variance stays at its prior).
 """
@@ -48,22 +56,27 @@ from __future__ import annotations
 
 import numpy as np
 
+import math
+
 from .checks import _positive, _vec3
+from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, nis3, sync_variance
 from .jit import compiled, inline, store3_if, store_if, vector
 from .rotation import rotvec_exp_scalar
 
-__all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_lose_track", "bias_reset",
+__all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", "bias_lose_track", "bias_reset",
            "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE"]
 
 # state vector: s = (m, b) in internal coordinates, then the covariance in (m, b) coordinates as
 # three full 3x3 blocks, row major, P = [[A, C], [C^T, B]] (A = P_mm, C = P_mb, B = P_bb),
-# then three flags (1.0 = true)
+# then three flags (1.0 = true), then the time (s) the gate has been rejecting, the previous raw
+# sample (3) and whether it is the sample just before (1.0)
 _S, _A, _C, _B = 0, 6, 15, 24
-_INIT, _K_READY, _HAS_P = 33, 34, 35
-BIAS_STATE_SIZE = 36
-# parameter vector: q_field, q_bias, r, bias_std0², bias0 (3)
-_QF, _QB, _R, _VB0, _B0 = 0, 1, 2, 3, 4
-BIAS_PARAM_SIZE = 7
+_INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
+BIAS_STATE_SIZE = 41
+# parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
+# gate_sync² (s²)
+_QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9
+BIAS_PARAM_SIZE = 10
 
 
 def bias_reset(a, p):
@@ -100,6 +113,8 @@ def bias_lose_track(a):
     if a[_INIT] != 0.0:
         a[_INIT] = 0.0
         a[_K_READY] = 0.0
+    a[_GTIME] = 0.0
+    a[_HAS_MP] = 0.0
 
 
 @inline
@@ -253,38 +268,87 @@ def _bias_row(t, j, z, r):
             b00 - l0 * ub0, b01 - l0 * ub1, b02 - l0 * ub2, b11 - l1 * ub1, b12 - l1 * ub2, b22 - l2 * ub2)
 
 
-def bias_update(a, p, mx, my, mz):
+@inline
+def field_change2(a, mx, my, mz):
+    """Squared change of the raw field since the previous sample (0 if there is none just before)."""
+    if a[_HAS_MP] == 0.0:
+        return 0.0
+    dx, dy, dz = mx - a[_MP], my - a[_MP + 1], mz - a[_MP + 2]
+    return dx * dx + dy * dy + dz * dz
+
+
+@inline
+def bias_variance(a):
+    """Trace of the bias covariance B (µT²)."""
+    return a[_B] + a[_B + 4] + a[_B + 8]
+
+
+@inline
+def bias_nis(t, mx, my, mz, r):
+    """Normalised innovation squared of the raw sample m̃ on a :func:`bias_load` tuple:
+    ν = m̃ - (m + b_m), S = A + C + C^T + B + r I (H = (I I) in (m, b) coordinates)."""
+    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+     b00, b01, b02, b11, b12, b22) = t
+    return nis3((a00 + c00 + c00 + b00 + r, a01 + c01 + c10 + b01, a02 + c02 + c20 + b02,
+                 a11 + c11 + c11 + b11 + r, a12 + c12 + c21 + b12, a22 + c22 + c22 + b22 + r),
+                mx - (m0 + b0), my - (m1 + b1), mz - (m2 + b2))
+
+
+def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
     """Measurement update with the raw field m̃ (eq. 19): three sequential scalar updates.
 
     Row j of H = (I I) in (m, b) coordinates: u = P H_j^T = (A_:j + C_:j, C_j: + B_:j),
     s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s (:func:`_bias_row`).  The state is
     read once and written once (the three rows run on locals).
+
+    Gated first (:func:`bias_nis` against the bound ``p[_GATE]``, with the timing variance
+    :func:`~fieldahrs.gating.sync_variance` of the rate ω added to r): a rejected sample is not used
+    and its ``dt`` is added to the gate's clock; past ``gate_timeout`` the field state is
+    re-anchored on the sample instead (:func:`bias_init_from`).  Returns the status bits
+    (``MAG_GATED``: rejected; ``GATE_REANCHOR``: re-anchored; 0: used).
     """
+    dm2 = field_change2(a, mx, my, mz)
+    a[_MP], a[_MP + 1], a[_MP + 2], a[_HAS_MP] = mx, my, mz, 1.0
     if a[_INIT] == 0.0:
         bias_init_from(a, p, mx, my, mz)
-        return
+        a[_GTIME] = 0.0
+        return 0
     r = p[_R]
     t = bias_load(a)
+    if p[_GATE] < math.inf and not bias_nis(
+            t, mx, my, mz, r + sync_variance(p[_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt)) <= p[_GATE]:
+        a[_GTIME] += dt
+        if a[_GTIME] <= p[_GTO]:
+            return _MAG_GATED
+        bias_init_from(a, p, mx, my, mz)
+        a[_GTIME] = 0.0
+        return _REANCHOR
     t = _bias_row(t, 0, mx, r)
     t = _bias_row(t, 1, my, r)
     t = _bias_row(t, 2, mz, r)
     bias_store(a, t)
     a[_K_READY] = 1.0
+    a[_GTIME] = 0.0
+    return 0
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
     """Predict with the gyro over dt, then update with the raw magnetometer sample.
 
     ``has_mag=False`` (invalid sample) skips the update; ``has_gyro=False`` means the rotation
-    over the step is unknown (:func:`bias_lose_track`).  Returns the bias estimate (µT).
+    over the step is unknown (:func:`bias_lose_track`).  Returns the bias estimate (µT) and the
+    gate's status bits (:func:`bias_update`).
     """
     if not has_gyro:
         bias_lose_track(a)
     elif a[_INIT] != 0.0 and dt > 0.0:
         bias_predict(a, p, True, gx, gy, gz, dt)
+    gst = 0
     if has_mag:
-        bias_update(a, p, mx, my, mz)
-    return a[3], a[4], a[5]
+        gst = bias_update(a, p, mx, my, mz, dt, gx, gy, gz)
+    else:
+        a[_HAS_MP] = 0.0
+    return a[3], a[4], a[5], gst
 
 
 _c_step = compiled(bias_step)
@@ -327,6 +391,14 @@ class MagBiasKF:
         Initial bias estimate (µT), default zero.
     bias_std0 : float
         Prior standard deviation of each bias component, µT.
+    gate : float or False
+        Level α of the chi-square innovation gate (:mod:`fieldahrs.gating`, 3 degrees of freedom;
+        default 1e-6, bound 30.66); False (or 0) gives the paper's filter, which takes every sample.
+    gate_timeout : float
+        Seconds the gate may keep rejecting before the field state is re-anchored on the sample.
+    gate_sync : float
+        Uncertainty (s) of the magnetometer's sample time against the gyro's, for the gate
+        (:mod:`fieldahrs.gating`; default 0.02 s).
 
     Attributes
     ----------
@@ -346,13 +418,51 @@ class MagBiasKF:
     bias_std0 = _Param(_VB0, allow_zero=False, square=True)
 
     def __init__(self, q_field: float = 0.05, q_bias: float = 1e-4, r: float = 0.25,
-                 bias0=(0.0, 0.0, 0.0), bias_std0: float = 60.0):
+                 bias0=(0.0, 0.0, 0.0), bias_std0: float = 60.0, gate=GATE_ALPHA, gate_timeout=GATE_TIMEOUT,
+                 gate_sync=GATE_SYNC):
         self._p = vector([0.0] * BIAS_PARAM_SIZE)
         self._a = vector([0.0] * BIAS_STATE_SIZE)
         self.q_field, self.q_bias, self.r = q_field, q_bias, r
         self._p[_B0:_B0 + 3] = _vec3("bias0", bias0)
         self.bias_std0 = bias_std0
+        self.gate = gate
+        self.gate_timeout = gate_timeout
+        self.gate_sync = gate_sync
+        #: status bits of the last step's update (MAG_GATED, GATE_REANCHOR or 0)
+        self.gate_status = 0
         self.reset()
+
+    @property
+    def gate(self):
+        """Level α of the innovation gate (False: no gate)."""
+        return self._gate
+
+    @gate.setter
+    def gate(self, alpha):
+        self._p[_GATE] = gate_bound(alpha, 3)
+        self._gate = False if self._p[_GATE] == math.inf else float(alpha)
+
+    @property
+    def gate_bound(self) -> float:
+        """The bound on the normalised innovation squared (inf: no gate)."""
+        return float(self._p[_GATE])
+
+    @property
+    def gate_sync(self) -> float:
+        return self._gate_sync
+
+    @gate_sync.setter
+    def gate_sync(self, v):
+        self._gate_sync = _positive("gate_sync", v, allow_zero=True)
+        self._p[_GSYNC] = self._gate_sync ** 2
+
+    @property
+    def gate_timeout(self) -> float:
+        return float(self._p[_GTO])
+
+    @gate_timeout.setter
+    def gate_timeout(self, v):
+        self._p[_GTO] = _positive("gate_timeout", v)
 
     # ------------------------------------------------------------------ state
     def reset(self):
@@ -376,10 +486,14 @@ class MagBiasKF:
             gx, gy, gz = gyro
             _c_predict(self._a, self._p, True, float(gx), float(gy), float(gz), float(dt))
 
-    def update(self, mag):
-        """Measurement update with the raw field m̃ (:func:`bias_update`)."""
+    def update(self, mag, dt: float = 0.0, gyro=(0.0, 0.0, 0.0)):
+        """Measurement update with the raw field m̃ (:func:`bias_update`; ``dt`` advances the
+        gate's clock, ``gyro`` the rate for its timing term).  Returns the gate's status bits."""
         mx, my, mz = mag
-        _c_update(self._a, self._p, float(mx), float(my), float(mz))
+        gx, gy, gz = gyro
+        self.gate_status = _c_update(self._a, self._p, float(mx), float(my), float(mz), float(dt), float(gx),
+                                     float(gy), float(gz))
+        return self.gate_status
 
     def step(self, gyro, mag, dt: float):
         """Predict with the gyro over dt, then update with the raw magnetometer sample.
@@ -389,8 +503,10 @@ class MagBiasKF:
         """
         gx, gy, gz = (0.0, 0.0, 0.0) if gyro is None else gyro
         mx, my, mz = (0.0, 0.0, 0.0) if mag is None else mag
-        return _c_step(self._a, self._p, gyro is not None, float(gx), float(gy), float(gz),
-                       mag is not None, float(mx), float(my), float(mz), float(dt))
+        bx, by, bz, self.gate_status = _c_step(self._a, self._p, gyro is not None, float(gx), float(gy),
+                                               float(gz), mag is not None, float(mx), float(my), float(mz),
+                                               float(dt))
+        return bx, by, bz
 
     # ------------------------------------------------------------ accessors
     def _blocks(self):

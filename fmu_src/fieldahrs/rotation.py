@@ -37,8 +37,14 @@ _TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(a: float) -> float:
-    """Wrap an angle into (-pi, pi]."""
-    return a - _TWO_PI * math.ceil((a - math.pi) / _TWO_PI)
+    """Wrap an angle into (-pi, pi] (NaN and ±inf give NaN).
+
+    From 1e15 rad on, where a float's spacing is 0.125 rad and no phase is left to keep, but the
+    formula's integer would overflow a compiled int64 or put the result outside the interval, it
+    is 0 (only a corrupted state gets there; the filters flag and reset it)."""
+    if abs(a) < 1e15:
+        return a - _TWO_PI * math.ceil((a - math.pi) / _TWO_PI)
+    return a * 0.0
 
 
 def wrap_angle_array(a):

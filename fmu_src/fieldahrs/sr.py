@@ -82,12 +82,11 @@ class SR(EKF):
         t, sec = math.tan(x[1]), 1.0 / math.cos(x[1])
         nu = (s0 + (sf * s1 + cf * s2) * t, cf * s1 - sf * s2, (sf * s1 + cf * s2) * sec)
         r0, r1, r2 = self.r
-        rows = []
-        if use_tilt:
-            rows.append((nu[0], 1.0, 0.0, 0.0, r0))
-            rows.append((nu[1], 0.0, 1.0, 0.0, r1))
-        if use_yaw:
-            rows.append((nu[2], 0.0, 0.0, 1.0, r2))
+        tilt = [(nu[0], 1.0, 0.0, 0.0, r0), (nu[1], 0.0, 1.0, 0.0, r1)] if use_tilt else []
+        yaw = [(nu[2], 0.0, 0.0, 1.0, r2)] if use_yaw else []
+        rows, st = self._gated_rows(tilt, yaw)
+        if not rows:
+            return st | self._finish(x, self._P, None, None)
         Pm = self._P
         xn, Pn = sequential_update(x, Pm, rows)
-        return self._finish(xn, Pn, rows, Pm)
+        return st | self._finish(xn, Pn, rows, Pm)

@@ -44,7 +44,8 @@ DEFAULT_ESTIMATORS = ("FM+bias", "FM", "SR+bias", "SR", "NECF+bias", "NECF", "EK
 def parse_estimator(spec):
     """``"FM"``, ``"FM+bias"``, ``"FM+horizontal+bias"``, ... or ``(label, cls, kwargs)``.
 
-    Returns ``(label, cls, kwargs)``.
+    The studies reproduce the paper, so its filters run as the paper has them: without the
+    innovation gates (``gate=False``) unless the spec says ``+gate``.  Returns ``(label, cls, kwargs)``.
     """
     if isinstance(spec, tuple):
         if len(spec) != 3:
@@ -55,14 +56,16 @@ def parse_estimator(spec):
     name, *opts = spec.split("+")
     if name not in _BY_NAME:
         raise ValueError(f"unknown estimator {name!r} in {spec!r}; choose one of {', '.join(_BY_NAME)}")
-    kw = {}
+    kw = {"gate": False}
     for o in opts:
         if o == "bias":
             kw["bias_compensation"] = True
         elif o == "horizontal" and name == "FM":
             kw["horizontal_mag"] = True
+        elif o == "gate":
+            kw.pop("gate")
         else:
-            raise ValueError(f"unknown option {o!r} in estimator {spec!r} (known: bias, horizontal for FM)")
+            raise ValueError(f"unknown option {o!r} in estimator {spec!r} (known: bias, gate, horizontal for FM)")
     return spec, _BY_NAME[name], kw
 
 

@@ -1,0 +1,180 @@
+r"""Innovation gating: the chi-square test of a measurement against the filter's own prediction.
+
+A Kalman filter predicts not only a measurement but how far from it the measurement may fall:
+with the innovation :math:`\nu = z - h(\hat x^-)` and its covariance :math:`S = HP^-H^T + R`,
+the normalised innovation squared
+
+.. math:: \epsilon = \nu^T S^{-1} \nu
+
+of a consistent filter is :math:`\chi^2` distributed with as many degrees of freedom as z has
+components (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
+Navigation*, 2001, §5.4).  A sample with :math:`\epsilon` above the quantile of probability
+:math:`1 - \alpha` is one the filter finds implausible at level α: a spike, a magnetometer far off
+its field, the field of a stuck sensor drifting away from the rotating prediction, or — after a
+gyro glitch — a filter that is itself wrong.  Such a sample is not used (``ACC_GATED``,
+``MAG_GATED``).  Because the last case is the filter's fault and not the sensor's, a gate that
+keeps rejecting one sensor for longer than ``gate_timeout`` seconds re-anchors the filter on the
+measurement (``GATE_REANCHOR``): the Euler filters reset P to its prior and take the sample, the
+§3.2 bias filter re-anchors its field state on it, keeping the bias.
+
+The default level is :data:`GATE_ALPHA` = 1e-6 per sample for the 3-component vector
+measurements, :math:`\chi^2_3(1 - 10^{-6}) = 30.66`: at 100 Hz a consistent filter would reject one
+clean sample in about three hours, while a gyro glitch of 0.2 rad against an attitude known to
+0.01 rad gives :math:`\epsilon \approx 400`.  The filters' R are design values, not the sensors' true
+noise (larger, for margin), so on clean data :math:`\epsilon` stays far below the bound: on the
+paper's simulated missions the gate never fires (``tests/test_gating.py``).
+
+Two errors the filters' models leave out are added to the gates' S (not to the updates, which
+stay the paper's): the §3.2 bias filter's own uncertainty, tr(B)/|m_g|² (rad²), in the Euler filters'
+gates — the compensated field is that uncertain, and a state corrected with it carries such an
+error, while the bias filter converges — and the magnetometer's timing: a field sample taken
+``gate_sync`` seconds (:data:`GATE_SYNC`, 20 ms: one period of a 50 Hz magnetometer, whose sample is
+up to that old against the gyro's) before or after the gyro's has turned by |ω|·τ, a variance
+(|ω|τ)² of its direction and (|ω|τ|m̃|)² µT² of the raw field, counted only as far as the raw field
+did change since the previous sample (:func:`sync_variance`).  Without it, real recordings with
+fast rotation (BROAD trial 06, up to 16 rad/s; its magnetometer lags the gyro by 10-14 ms) had 18 %
+of their samples rejected.
+"""
+from __future__ import annotations
+
+import math
+
+from .jit import inline
+
+__all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
+           "gate_bound"]
+
+# status bits (fieldahrs.base.Status)
+_ACC_GATED, _MAG_GATED, _REANCHOR = 16384, 32768, 65536
+
+#: default false-alarm probability per sample of the chi-square gates
+GATE_ALPHA = 1e-6
+#: default time (s) a gate may keep rejecting one sensor before the filter re-anchors on it
+GATE_TIMEOUT = 2.0
+#: default uncertainty (s) of the magnetometer's sample time against the gyro's
+GATE_SYNC = 0.02
+
+
+def chi2_cdf(x: float, dof: int) -> float:
+    r"""The :math:`\chi^2` distribution function for 1, 2 or 3 degrees of freedom (closed forms:
+    :math:`\mathrm{erf}\sqrt{x/2}`, :math:`1 - e^{-x/2}`,
+    :math:`\mathrm{erf}\sqrt{x/2} - \sqrt{2x/\pi}\,e^{-x/2}`)."""
+    if x <= 0.0:
+        return 0.0
+    if dof == 1:
+        return math.erf(math.sqrt(0.5 * x))
+    if dof == 2:
+        return -math.expm1(-0.5 * x)
+    if dof == 3:
+        return math.erf(math.sqrt(0.5 * x)) - math.sqrt(2.0 * x / math.pi) * math.exp(-0.5 * x)
+    raise ValueError(f"chi2_cdf: dof must be 1, 2 or 3, got {dof}")
+
+
+def chi2_sf(x: float, dof: int) -> float:
+    """1 - :func:`chi2_cdf`, computed directly (accurate far in the tail)."""
+    if x <= 0.0:
+        return 1.0
+    if dof == 1:
+        return math.erfc(math.sqrt(0.5 * x))
+    if dof == 2:
+        return math.exp(-0.5 * x)
+    if dof == 3:
+        return math.erfc(math.sqrt(0.5 * x)) + math.sqrt(2.0 * x / math.pi) * math.exp(-0.5 * x)
+    raise ValueError(f"chi2_sf: dof must be 1, 2 or 3, got {dof}")
+
+
+def chi2_quantile(p: float, dof: int) -> float:
+    """The x with :func:`chi2_cdf` (x, dof) = p (bisection to the last bit on the distribution
+    function, or on :func:`chi2_sf` in the upper tail; 0 < p < 1)."""
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"chi2_quantile: p must be in (0, 1), got {p}")
+    tail = p > 0.5
+    q = 1.0 - p
+
+    def below(x):        # is x below the quantile?
+        return chi2_sf(x, dof) > q if tail else chi2_cdf(x, dof) < p
+    lo, hi = 0.0, 1.0
+    while below(hi):
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if below(mid):
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def _upper_quantile(alpha: float, dof: int) -> float:
+    """The x with :func:`chi2_sf` (x, dof) = alpha, without forming 1 - alpha."""
+    lo, hi = 0.0, 1.0
+    while chi2_sf(hi, dof) > alpha:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if chi2_sf(mid, dof) > alpha:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def gate_bound(alpha, dof: int = 3) -> float:
+    """The gate's bound on the normalised innovation squared for level ``alpha`` (False, None or
+    0: no gate, ``inf``)."""
+    if alpha is None or alpha is False or alpha == 0:
+        return math.inf
+    a = float(alpha)
+    if not 0.0 < a < 1.0:
+        raise ValueError(f"gate level must be a probability in (0, 1) (or 0 / False for no gate), got {alpha!r}")
+    return _upper_quantile(a, dof)
+
+
+@inline
+def inverse_sym3(P):
+    """Inverse of a symmetric 3x3 matrix given as its upper triangle, by cofactors."""
+    p00, p01, p02, p11, p12, p22 = P
+    c00, c01, c02 = p11 * p22 - p12 * p12, p02 * p12 - p01 * p22, p01 * p12 - p02 * p11
+    c11, c12, c22 = p00 * p22 - p02 * p02, p01 * p02 - p00 * p12, p00 * p11 - p01 * p01
+    det = p00 * c00 + p01 * c01 + p02 * c02
+    idet = 1.0 / det if det != 0.0 else math.inf     # singular: inf/NaN, which the callers' guards catch
+    return c00 * idet, c01 * idet, c02 * idet, c11 * idet, c12 * idet, c22 * idet
+
+
+@inline
+def nis3(S, v0, v1, v2):
+    r"""Normalised innovation squared :math:`\nu^T S^{-1}\nu` of a 3-vector innovation, S given as
+    its upper triangle (symmetric positive definite)."""
+    i00, i01, i02, i11, i12, i22 = inverse_sym3(S)
+    return (v0 * (i00 * v0 + i01 * v1 + i02 * v2) + v1 * (i01 * v0 + i11 * v1 + i12 * v2)
+            + v2 * (i02 * v0 + i12 * v1 + i22 * v2))
+
+
+@inline
+def innovation_cov3(P, H, r):
+    r"""Upper triangle of :math:`S = H P H^T + r I` for three measurement rows ``H`` (3-tuples)
+    and P given as its upper triangle."""
+    p00, p01, p02, p11, p12, p22 = P
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = H
+    u00, u01, u02 = p00 * h00 + p01 * h01 + p02 * h02, p01 * h00 + p11 * h01 + p12 * h02, p02 * h00 + p12 * h01 + p22 * h02
+    u10, u11, u12 = p00 * h10 + p01 * h11 + p02 * h12, p01 * h10 + p11 * h11 + p12 * h12, p02 * h10 + p12 * h11 + p22 * h12
+    u20, u21, u22 = p00 * h20 + p01 * h21 + p02 * h22, p01 * h20 + p11 * h21 + p12 * h22, p02 * h20 + p12 * h21 + p22 * h22
+    return (h00 * u00 + h01 * u01 + h02 * u02 + r, h00 * u10 + h01 * u11 + h02 * u12, h00 * u20 + h01 * u21 + h02 * u22,
+            h10 * u10 + h11 * u11 + h12 * u12 + r, h10 * u20 + h11 * u21 + h12 * u22,
+            h20 * u20 + h21 * u21 + h22 * u22 + r)
+
+
+@inline
+def sync_variance(sync2, gx, gy, gz, mx, my, mz, dm2, dt):
+    """(|ω| τ |m|)²: the variance (µT² per axis) a timing uncertainty τ (``sync2`` = τ²) between a
+    field sample m and the rate ω gives the field's prediction — counting only the turn that the
+    magnetometer saw as well: |ω|²|m|² is capped by the squared change of the raw field since the
+    previous sample over dt, ``dm2``/dt² (so a gyro glitch, which the field does not follow, and a
+    field spike, which the gyro does not, get no allowance)."""
+    if not dt > 0.0:
+        return 0.0
+    return sync2 * min((gx * gx + gy * gy + gz * gz) * (mx * mx + my * my + mz * mz), dm2 / (dt * dt))
