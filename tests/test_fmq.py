@@ -106,12 +106,13 @@ def test_a_large_hard_iron_bias_is_removed_whole():
 
 def test_a_bias_below_the_floor_is_not_applied():
     """A 0.8 µT bias (under bias_floor |m_g|, about 2.5 µT here) is left alone by the gyro-based
-    estimate: without the ellipsoid fit the run is the uncompensated run bit for bit; with
-    bias_floor=0 the estimate is applied and the run differs."""
+    estimate: without the ellipsoid fit (and with the full field throughout: no horizontal-only
+    start) the run is the uncompensated run bit for bit; with bias_floor=0 the estimate is
+    applied and the run differs."""
     bias = (0.5, -0.4, 0.5)
-    r, _ = _hard_iron_run(bias, ellipsoid=False)
+    r, _ = _hard_iron_run(bias, ellipsoid=False, horizontal_until_confident=False)
     r0, _ = _hard_iron_run(bias, bias_compensation=False)
-    r1, _ = _hard_iron_run(bias, bias_floor=0.0, ellipsoid=False)
+    r1, _ = _hard_iron_run(bias, bias_floor=0.0, ellipsoid=False, horizontal_until_confident=False)
     assert np.linalg.norm(r.mag_bias[-1]) > 0.3            # the filter did estimate it
     assert np.array_equal(r.quat, r0.quat)
     assert not np.array_equal(r1.quat, r0.quat)

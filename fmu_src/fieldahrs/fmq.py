@@ -104,9 +104,19 @@ class FMQ(Estimator):
         A sample with any scalar innovation larger than this (a unit-vector component, ~ rad)
         does not update the gyro bias: far from convergence the error is attitude, not bias.
     bias_confidence : float
-        The magnetometer-bias estimate is applied only once its standard deviation is below this
-        on every axis (µT); before, the raw field is used (the bias is unobservable without rotation
-        and its estimate wanders with any gyro error).
+        The magnetometer-bias estimate is applied only in the directions in which its standard
+        deviation is below this (µT; the eigenvectors of its covariance), whole once it is below on
+        every axis; before, the raw field is used (the bias is unobservable along the axis of
+        rotation and its estimate wanders with any gyro error).
+    bias_directions : bool
+        Apply the confident directions before all of them are (default); False waits for all.
+    horizontal_until_confident : bool
+        Until the bias estimate is confident on every axis, use only the horizontal part of the
+        compensated field (eqs. 46-49), gated and weighted by its intensity against the
+        reference's horizontal intensity (``mag_norm_gate``, ``mag_norm_soft``): a vehicle turning
+        on a level course observes the hard iron across its vertical axis long before along it,
+        and the unresolved vertical part tilts the field's direction; its horizontal part, which
+        gives the heading, is clean.
     bias_floor : float
         f, a fraction of the reference field's norm: a bias estimate shorter than
         :math:`f|m_g|` is not applied, one longer than :math:`2f|m_g|` is applied whole, and
@@ -132,7 +142,8 @@ class FMQ(Estimator):
                  gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
                  mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
-                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True, **kw):
+                 acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True,
+                 bias_directions=True, horizontal_until_confident=True, **kw):
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
@@ -153,6 +164,8 @@ class FMQ(Estimator):
         self.bias_lock = _positive("bias_lock", bias_lock)
         self.bias_floor = _positive("bias_floor", bias_floor, allow_zero=True)
         self.acc_hold = _positive("acc_hold", acc_hold, allow_zero=True)
+        self.bias_directions = bool(bias_directions)
+        self.horizontal_until_confident = bool(horizontal_until_confident)
         if isinstance(ellipsoid, EllipsoidFit):
             self.ellipsoid = ellipsoid
         elif isinstance(ellipsoid, dict):
@@ -170,8 +183,10 @@ class FMQ(Estimator):
             super().__init__(mag_ref, **kw)
 
     def _on_mag_ref(self):
-        self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else None
+        self._mg_h = horizontal_reference(self.mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
+            else None
         self._dip_ref = math.asin(max(-1.0, min(1.0, self._mgu[2])))
+        self._mgh_norm = math.hypot(self.mag_ref[0], self.mag_ref[1])
 
     # ------------------------------------------------------------ state
     @property
@@ -251,12 +266,31 @@ class FMQ(Estimator):
             self._applied = (c[0] + dx, c[1] + dy, c[2] + dz)
         return self._applied
 
-    def _floor_ramp(self, bx, by, bz):
-        # nothing until the estimate is confident; then nothing below the floor that a
-        # hard-iron-only model cannot resolve (soft iron, calibration residue), all of it above
-        # twice the floor, a linear ramp between (continuous in b)
-        if not self._bias_usable():
+    def _confident_part(self, bx, by, bz):
+        # the estimate along the directions in which it is confident: the eigenvectors of its
+        # covariance B whose standard deviation is below bias_confidence.  Rotation about one
+        # axis (a vehicle turning on a level course) observes the bias across that axis long
+        # before along it; the across part is what heading needs
+        bf = self.bias_filter
+        if bf.bias_variances() is None:
             return 0.0, 0.0, 0.0
+        if self._bias_usable():
+            return bx, by, bz
+        if not self.bias_directions:
+            return 0.0, 0.0, 0.0
+        w, V = np.linalg.eigh(bf._blocks()[2])
+        keep = w < self.bias_confidence ** 2
+        if not keep.any():
+            return 0.0, 0.0, 0.0
+        Vk = V[:, keep]
+        p = Vk @ (Vk.T @ np.array((bx, by, bz)))
+        return float(p[0]), float(p[1]), float(p[2])
+
+    def _floor_ramp(self, bx, by, bz):
+        # only the part of the estimate that is confident (_confident_part); then nothing below
+        # the floor that a hard-iron-only model cannot resolve (soft iron, calibration residue),
+        # all of it above twice the floor, a linear ramp between (continuous in b)
+        bx, by, bz = self._confident_part(bx, by, bz)
         fl = self.bias_floor * self._mg_norm
         n = math.sqrt(bx * bx + by * by + bz * bz)
         if n >= 2.0 * fl:
@@ -345,14 +379,21 @@ class FMQ(Estimator):
                 st |= _MAG_DISTURBED
             else:
                 r = self.tau_mag ** 2 * g2 * (1.0 + (en / self.mag_norm_soft) ** 2 + (ed / self.mag_dip_soft) ** 2)
-                if self.horizontal_mag:
+                hor = self.horizontal_mag or (self.horizontal_until_confident and self.bias_compensation
+                                              and not self._bias_usable())
+                if hor:
                     hx, hy, hz = horizontal_component(m, au if au is not None else va)
                     ref = self._mg_h
                 else:
                     hx, hy, hz = m
                     ref = self._mgu
                 hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-                if hn > 1e-3 * mn:
+                eh = hn / self._mgh_norm - 1.0 if hor else 0.0
+                if abs(eh) > self.mag_norm_gate:
+                    # in horizontal mode the horizontal intensity is what must match the reference
+                    st |= _MAG_DISTURBED
+                elif hn > 1e-3 * mn:
+                    r *= 1.0 + (eh / self.mag_norm_soft) ** 2
                     vm, Hm = measurement_rows(q, ref)
                     z = (hx / hn, hy / hn, hz / hn)
                     rows += [(z[i] - vm[i], Hm[i], r) for i in range(3)]
