@@ -33,12 +33,54 @@ def test_accelerometer_alone_leaves_yaw_unobservable():
     np.testing.assert_allclose(np.abs(o.unobservable[:, 0]), [0, 0, 1], atol=1e-9)
 
 
-def test_horizontal_magnetometer_alone_observes_yaw_only():
+def _filter_rows(x, mag_ref, horizontal):
+    """H as FM's own correction builds it (fm.correction_rows at the attitude x)."""
+    from fieldahrs.fm import acc_model, correction_rows, horizontal_reference, mag_model
+    m = np.asarray(mag_ref, float)
+    mgu = tuple(m / np.linalg.norm(m))
+    mgh = horizontal_reference(m)
+    sc = [math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]), math.sin(x[2]), math.cos(x[2])]
+    au = acc_model(*sc[:4])[0]
+    mb = mag_model(*sc, *mgu)[0]          # the noise-free body field, unit
+    _, _, _, rows = correction_rows(*sc, True, *au, True, *mb, 4e-4, 4e-4, horizontal, mgu, mgh,
+                                    (1.0, 0.0, 0.0, 1.0, 0.0, 1.0), math.inf, 0.0, 0.0)
+    return np.array([r[1:4] for r in rows])
+
+
+@pytest.mark.parametrize("x", [(0.0, 0.0, 0.7), (0.3, -0.2, 1.2)])
+@pytest.mark.parametrize("horizontal", [False, True])
+def test_the_analysis_linearises_the_filters_own_rows(x, horizontal):
+    H = an.measurement_jacobian(x, horizontal_mag=horizontal)
+    np.testing.assert_allclose(H, _filter_rows(x, fa.MAG_REF_EXP1, horizontal), atol=1e-12)
+
+
+def test_observability_of_the_magnetometer_alone():
+    # the filter's horizontal-mode rows depend on tilt too (the horizontal field is a body vector):
+    # rank 2, like the full field; what they say about tilt is the accelerometer's (next test)
+    o = an.attitude_observability((0.0, 0.0, 0.7), use_acc=False)
+    assert o.rank == 2 and not any(o.observes(i) for i in range(3))  # the turn about the field is not seen
     o = an.attitude_observability((0.0, 0.0, 0.7), use_acc=False, horizontal_mag=True)
-    assert o.rank == 1 and o.observes(2) and not o.observes(0) and not o.observes(1)
-    full = an.attitude_observability((0.0, 0.0, 0.7), use_acc=False)
-    assert full.rank == 2          # the full field vector also carries tilt information,
-    assert not any(full.observes(i) for i in range(3))   # but the rotation about it is unobservable
+    # the turn about the horizontal field (a tilt) is not seen; yaw is
+    assert o.rank == 2 and o.observes(2) and not o.observes(0) and not o.observes(1)
+
+
+@pytest.mark.parametrize("x", [(0.0, 0.0, 0.7), (0.3, -0.2, 1.2)])
+def test_horizontal_mode_carries_the_accelerometer_noise(x):
+    """The measured horizontal component is formed with the measured gravity, so R has the blocks
+    r_a J^T and r_m I + r_a J J^T; with FM's diagonal R the steady roll/pitch/yaw are overconfident."""
+    R = an.measurement_noise(x, horizontal_mag=True)
+    assert np.all(np.linalg.eigvalsh(R) > 0) and np.abs(R[:3, 3:]).max() > 1e-5
+    np.testing.assert_allclose(R, R.T, atol=1e-18)
+    # J = d(hm^u)/d(a^u): a perturbation along a changes nothing (a^u is normalised); the
+    # horizontal unit vector stays perpendicular to a to first order: a^T J = -(hm^u)^T
+    J = R[3:, :3] / 4e-4
+    a = np.array(fa.fm.acc_model(math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]))[0])
+    np.testing.assert_allclose(J @ a, 0.0, atol=1e-6)
+    assert np.array_equal(an.measurement_noise(x), np.diag([4e-4] * 6))
+    corr = an.steady_state(x, horizontal_mag=True)
+    diag = an.steady_state(x, horizontal_mag=True, R=np.diag([4e-4] * 6))
+    assert np.trace(diag.P[:2, :2]) < 0.95 * np.trace(corr.P[:2, :2])
+    assert diag.P[2, 2] < 0.8 * corr.P[2, 2]
 
 
 def test_observability_degrades_towards_pitch_90():
@@ -148,6 +190,7 @@ def test_cf_crossover_is_one_over_tau_and_fm_equivalent():
 def test_report_and_plots(tmp_path):
     from fieldahrs.vehicle import exp2_rectangle
     text = an.report({"exp2_rectangle": exp2_rectangle().omega[:20000]})
-    assert "horizontal magnetometer only" in text and "rank 1" in text and "crossover" in text
+    assert "horizontal magnetometer only" in text and "rank 2" in text and "crossover" in text
+    assert "overconfident" in text
     paths = an.plots(tmp_path, {"exp2_rectangle": exp2_rectangle().omega[:12000]})
     assert len(paths) == 3 and all(p.stat().st_size > 5000 for p in paths)

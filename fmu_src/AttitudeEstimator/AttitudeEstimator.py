@@ -107,12 +107,11 @@ class AttitudeEstimator(Fmi2Slave):
         self.add_parameter("acc_tol", 0.5, "accelerometer used only while ||acc| - g| <= acc_tol * g")
         self.add_parameter("dt_max", 1.0, "longest step propagated; longer ones are a data gap", "s")
         self.add_parameter("gravity", GRAVITY, "local gravity", "m/s2")
-        self.add_parameter("gyro_range", GYRO_RANGE, "gyro full scale: a component at or beyond it is saturated "
-                           "and the gyro sample not used (default 2000 deg/s)", "rad/s")
-        self.add_parameter("acc_range", ACC_RANGE, "accelerometer full scale: a component at or beyond it is "
-                           "saturated and the sample not used (default 16 g)", "m/s2")
-        self.add_parameter("mag_range", MAG_RANGE, "magnetometer full scale: a component at or beyond it is "
-                           "saturated and the sample not used (default 800 uT)", "uT")
+        for n, v, what, dflt, unit in (("gyro", GYRO_RANGE, "gyro", "2000 deg/s", "rad/s"),
+                                       ("acc", ACC_RANGE, "accelerometer", "16 g", "m/s2"),
+                                       ("mag", MAG_RANGE, "magnetometer", "800 uT", "uT")):
+            self.add_parameter(f"{n}_range", v, f"{what} full scale: a component at or beyond it is saturated and "
+                               f"that sample not used (default {dflt})", unit)
         self.add_parameter("gate", True, "chi-square innovation gates on the measurements (FM) and in the "
                            "magnetometer-bias filter (every method); false: the paper's filters", kind="Boolean")
         self.add_parameter("gate_alpha", GATE_ALPHA, "false-alarm probability per sample of the gates (bound: "

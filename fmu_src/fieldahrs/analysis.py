@@ -1,4 +1,4 @@
-"""Linearised stability and observability of the filters, with python-control.
+r"""Linearised stability and observability of the filters, with python-control.
 
 Everything here linearises with the estimator's own code: the prediction Jacobian F of eq. (8)
 (:func:`fieldahrs.euler.F_matrix`), the measurement Jacobian H of eqs. (30)-(42)
@@ -6,24 +6,31 @@ Everything here linearises with the estimator's own code: the prediction Jacobia
 transition (:func:`fieldahrs.rotation.rotvec_exp`, as in :class:`fieldahrs.magbias.MagBiasKF`).
 
 1. **Attitude observability** (:func:`attitude_system`, :func:`attitude_observability`): the
-   discrete pair :math:`(\\Phi, H)`, :math:`\\Phi = I + F\\Delta t` (the filter's eq. 10 form) as a
+   discrete pair :math:`(\Phi, H)`, :math:`\Phi = I + F\Delta t` (the filter's eq. 10 form) as a
    ``control.StateSpace``, the rank, singular values and condition number of
    ``control.obsv(Φ, H)``.
 2. **Bias-filter observability** (:func:`bias_gramian`): the 6-state time-varying system of
    eqs. (18)-(19) over a window of a rate history: the discrete observability Gramian
-   :math:`W = \\sum_k \\Phi(k,0)^T H^T H \\Phi(k,0)` (python-control has no time-varying Gramian;
+   :math:`W = \sum_k \Phi(k,0)^T H^T H \Phi(k,0)` (python-control has no time-varying Gramian;
    the sum is evaluated in closed form, see the function), its singular values and weakest direction.
 3. **Stability and tuning** (:func:`steady_state`, :func:`complementary_equivalent`): the
    steady-state Kalman gain from ``control.dlqe``, the error-dynamics poles
-   :math:`|\\mathrm{eig}((I-KH)\\Phi)| < 1` and their time constants, and the frequency responses of
+   :math:`|\mathrm{eig}((I-KH)\Phi)| < 1` and their time constants, and the frequency responses of
    the equivalent complementary filter (field channel vs gyro channel, ``control.frequency_response``)
    with their crossover frequency per axis.
 
-Horizontal magnetometer (§3.5): the horizontal component of eq. (46) is perpendicular to the
-measured gravity by construction, so its component along gravity carries no magnetometer
-information (it only repeats the accelerometer).  The analysis therefore uses the magnetometer
-rows projected on the plane perpendicular to the predicted gravity, :math:`(I - a a^T) H_m`; with
-them the magnetometer alone observes yaw only.
+Horizontal magnetometer (§3.5, eqs. 46-49): the analysis uses the filter's own rows — the
+Jacobian of :math:`R^T\,{}^h m_g^u` (eqs. 34-42 with the horizontal reference), as
+:func:`fieldahrs.fm.correction_rows` builds them — and so, like the filter, it sees the rows depend
+on roll and pitch: at (0, 0, 0.7) rad the magnetometer alone gives observability rank 2.  What they
+say about tilt is partly the accelerometer's, repeated: the measured horizontal component
+:math:`{}^h m = m - (m\cdot a)a` is formed with the *measured* gravity direction, so the
+accelerometer's noise enters the magnetometer rows.  :func:`measurement_noise` gives the joint R of
+:math:`z = (a^u, {}^h m^u)` with that correlation, :math:`J = \partial\,{}^h m^u / \partial a^u`
+(the filter's own :func:`~fieldahrs.fm.horizontal_component`, differentiated numerically):
+:math:`R = \begin{pmatrix} r_a I & r_a J^T\\ r_a J & r_m I + r_a J J^T\end{pmatrix}`.  Against it,
+the filter's diagonal R is overconfident: at (0.3, -0.2, 1.2) rad its steady roll + pitch variance
+is 8 % and its yaw variance 32 % below the correlated R's (``tests/test_analysis.py``).
 """
 from __future__ import annotations
 
@@ -34,10 +41,10 @@ import numpy as np
 
 from .base import MAG_REF_EXP1, PITCH_MARGIN
 from .euler import F_matrix
-from .fm import acc_model, horizontal_reference, mag_model
+from .fm import acc_model, horizontal_component, horizontal_reference, mag_model
 from .rotation import rotvec_exp
 
-__all__ = ["measurement_jacobian", "attitude_system", "attitude_observability", "pitch_sweep",
+__all__ = ["measurement_jacobian", "measurement_noise", "attitude_system", "attitude_observability", "pitch_sweep",
            "bias_gramian", "bias_observability", "bias_observability_history", "steady_state",
            "complementary_equivalent", "SingularOperatingPoint", "report", "plots", "main_cli"]
 
@@ -68,24 +75,62 @@ def _unit_ref(mag_ref, horizontal):
 
 
 def measurement_jacobian(x, mag_ref=MAG_REF_EXP1, use_acc=True, use_mag=True, horizontal_mag=False):
-    """Rows of H (eqs. 30-42) for the chosen measurements; see the module note on horizontal_mag."""
+    """Rows of H (eqs. 30-42, with the horizontal reference of eq. 49 for ``horizontal_mag``) for
+    the chosen measurements: the rows the filter itself uses (see the module note)."""
     x = _check_x(x)
     sf, cf, st, ct = math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1])
     rows = []
-    ha, Ha = acc_model(sf, cf, st, ct)
+    _, Ha = acc_model(sf, cf, st, ct)
     if use_acc:
         rows += [list(r) for r in Ha]
     if use_mag:
         mg = _unit_ref(mag_ref, horizontal_mag)
         _, Hm = mag_model(sf, cf, st, ct, math.sin(x[2]), math.cos(x[2]), *mg)
-        Hm = np.array(Hm)
-        if horizontal_mag:
-            a = np.array(ha)
-            Hm = (np.eye(3) - np.outer(a, a)) @ Hm
-        rows += Hm.tolist()
+        rows += [list(r) for r in Hm]
     if not rows:
         raise ValueError("use_acc and use_mag are both False: there is no measurement")
     return np.array(rows)
+
+
+def _horizontal_unit(m, a):
+    """Eqs. (46)-(47): the normalised horizontal component of m with the gravity direction a
+    (normalised first, as the filter's a^u is)."""
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    h = np.array(horizontal_component(tuple(m), tuple(a)))
+    return h / np.linalg.norm(h)
+
+
+def measurement_noise(x, mag_ref=MAG_REF_EXP1, r_acc=4e-4, r_mag=4e-4, use_acc=True, use_mag=True,
+                      horizontal_mag=False, eps=1e-6) -> np.ndarray:
+    """R of the measurements of :func:`measurement_jacobian` at attitude x.
+
+    Diagonal for the full field; with ``horizontal_mag``, the accelerometer noise that the
+    horizontal component carries (module note): the blocks r_a J^T, r_m I + r_a J J^T with
+    J = ∂(ʰm^u)/∂(a^u) at the predicted measurements, by central differences (step ``eps``) of the
+    filter's own :func:`~fieldahrs.fm.horizontal_component`.
+    """
+    x = _check_x(x)
+    sf, cf, st, ct = math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1])
+    n = 3 * (int(use_acc) + int(use_mag))
+    if n == 0:
+        raise ValueError("use_acc and use_mag are both False: there is no measurement")
+    R = np.diag([r_acc] * (3 if use_acc else 0) + [r_mag] * (3 if use_mag else 0))
+    if not (use_mag and horizontal_mag):
+        return R
+    a = np.array(acc_model(sf, cf, st, ct)[0])
+    mg = _unit_ref(mag_ref, False)
+    m = np.array(mag_model(sf, cf, st, ct, math.sin(x[2]), math.cos(x[2]), *mg)[0])    # R^T m_g^u
+    J = np.empty((3, 3))
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = eps
+        J[:, j] = (_horizontal_unit(m, a + d) - _horizontal_unit(m, a - d)) / (2 * eps)
+    k = 3 if use_acc else 0
+    R[k:, k:] += r_acc * J @ J.T
+    if use_acc:
+        R[:3, 3:] = r_acc * J.T
+        R[3:, :3] = r_acc * J
+    return R
 
 
 def attitude_system(x, omega=(0.0, 0.0, 0.0), dt=0.01, mag_ref=MAG_REF_EXP1, use_acc=True, use_mag=True,
@@ -224,24 +269,26 @@ def steady_state(x=(0.0, 0.0, 0.3), omega=(0.0, 0.0, 0.0), dt=0.01, Q=1e-6, R=No
                  r_acc=4e-4, r_mag=4e-4, H=None, **kw) -> SteadyState:
     """Steady-state Kalman gain (``control.dlqe``) and error-dynamics poles at an operating point.
 
-    ``Q`` is the process-noise density (rad²/s, scalar or 3); R defaults to FM's diagonal
-    (``r_acc``, ``r_mag``); pass ``H`` (m, 3) and ``R`` to analyse another measurement (e.g. H = I
-    for the EKF baseline).
+    ``Q`` is the process-noise density (rad²/s, scalar or 3); R defaults to
+    :func:`measurement_noise` (FM's ``r_acc``, ``r_mag``, with the horizontal component's
+    accelerometer noise when ``horizontal_mag``); pass ``H`` (m, 3) and ``R`` to analyse another
+    measurement (e.g. H = I for the EKF baseline, or FM's own diagonal R).
     """
     import control
     if H is None:
         sys = attitude_system(x, omega, dt, mag_ref, **kw)
         Phi, H = sys.A, sys.C
         if R is None:
-            R = np.diag([r_acc] * 3 + [r_mag] * (H.shape[0] - 3)) if H.shape[0] > 3 else np.diag([r_acc] * 3)
+            R = measurement_noise(x, mag_ref, r_acc, r_mag, kw.get("use_acc", True), kw.get("use_mag", True),
+                                  kw.get("horizontal_mag", False))
     else:
         x = _check_x(x)
         Phi = np.eye(3) + F_matrix(x[0], x[1], *np.asarray(omega, float)) * dt
         H = np.asarray(H, float)
     R = np.atleast_2d(np.asarray(R, float))
     Qd = np.diag(np.broadcast_to(np.asarray(Q, float), (3,))) * dt
-    if np.any(np.diag(Qd) < 0) or np.any(np.diag(R) <= 0):
-        raise ValueError("Q must be non-negative and R positive")
+    if np.any(np.diag(Qd) < 0) or np.any(np.linalg.eigvalsh(0.5 * (R + R.T)) <= 0):
+        raise ValueError("Q must be non-negative and R positive definite")
     obs = _obs_summary(control.obsv(Phi, H), 3)
     if obs.rank < 3:
         raise SingularOperatingPoint(f"the pair (Φ, H) is not observable (rank {obs.rank}): no steady-state gain")
@@ -308,6 +355,12 @@ def report(scenario_gyro=None, dt=0.01, pitches=(0, 30, 60, 80, 85, 88, 89, 89.9
                  ", ".join(f"{t:.2f} s" for t in ss.time_constants))
     lines.append("Equivalent complementary filter crossover (rad/s): roll {:.3f}, pitch {:.3f}, yaw {:.3f}"
                  " (CF with tau = 1/crossover)".format(*cross))
+    hc = steady_state(horizontal_mag=True)
+    hd = steady_state(horizontal_mag=True, R=np.diag([4e-4] * 6))
+    lines.append("Horizontal magnetometer, steady std (deg) with the accelerometer noise it carries: " +
+                 ", ".join(f"{math.degrees(math.sqrt(v)):.3f}" for v in np.diag(hc.P)) +
+                 "; with FM's diagonal R (overconfident): " +
+                 ", ".join(f"{math.degrees(math.sqrt(v)):.3f}" for v in np.diag(hd.P)))
     if scenario_gyro is not None:
         for name, g in scenario_gyro.items():
             r = bias_observability(g, dt)

@@ -44,20 +44,12 @@ def _shock(g, seconds):
     return f
 
 
-def _frozen(arr, seconds):
+def _hold(arr, seconds, zero=False):
+    """The sensor stuck at its value at the fault's start (or at zero)."""
     def f(gyro, acc, mag, k, rate, rng):
         a = {"gyro": gyro, "acc": acc, "mag": mag}[arr]
         n = _span(seconds, rate)
-        a[k:k + n] = a[k]
-        return n
-    return f
-
-
-def _zero(arr, seconds):
-    def f(gyro, acc, mag, k, rate, rng):
-        a = {"gyro": gyro, "acc": acc, "mag": mag}[arr]
-        n = _span(seconds, rate)
-        a[k:k + n] = 0.0
+        a[k:k + n] = 0.0 if zero else a[k]
         return n
     return f
 
@@ -76,13 +68,13 @@ FAULTS = {
     "mag_10x_0.5s": _mag_scaled(10.0, 0.5),
     "acc_shock_5g_50ms": _shock(5.0, 0.05),
     "gyro_glitch_20rads": _set("gyro", 2, 20.0, 0.0),
-    "mag_frozen_5s": _frozen("mag", 5.0),
+    "mag_frozen_5s": _hold("mag", 5.0),
     # beyond the issue's list
     "gyro_glitch_x_20rads": _set("gyro", 0, 20.0, 0.0),
     "gyro_glitch_3rads_0.2s": _set("gyro", 2, 3.0, 0.2),
     "mag_3x_2s": _mag_scaled(3.0, 2.0),
-    "mag_zero_2s": _zero("mag", 2.0),
-    "acc_frozen_5s": _frozen("acc", 5.0),
+    "mag_zero_2s": _hold("mag", 2.0, zero=True),
+    "acc_frozen_5s": _hold("acc", 5.0),
     "all_nan_1s": lambda g, a, m, k, rate, rng: max(_nan("gyro", 1.0)(g, a, m, k, rate, rng),
                                                     _nan("acc", 1.0)(g, a, m, k, rate, rng),
                                                     _nan("mag", 1.0)(g, a, m, k, rate, rng)),
