@@ -78,3 +78,13 @@ def test_bad_arguments():
         ex.monte_carlo("exp2_rectangle", runs=0)
     with pytest.raises(ValueError, match="unknown estimator"):
         ex.monte_carlo("exp2_rectangle", runs=1, methods=["FMX"])
+
+
+def test_fm_with_bias_compensation_has_the_smallest_yaw_peak_to_peak_in_experiment_1():
+    """The paper's headline claim (Table 3): among the bias-compensated methods, FM's yaw error has
+    the smallest peak-to-peak — here on the simulated experiment 1 (seed 0, 2060 s)."""
+    from fieldahrs.study import score_methods
+    methods = ("FM+bias", "SR+bias", "NECF+bias", "EKF+bias", "CF+bias")
+    _, _, _, rows = score_methods("exp1_circle", 0, methods)
+    ptp = {r["method"]: r["stats"]["PtP"][2] for r in rows}
+    assert min(ptp, key=ptp.get) == "FM+bias", ptp
