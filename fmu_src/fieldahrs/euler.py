@@ -47,7 +47,7 @@ from .jit import inline
 from .rotation import wrap_angle
 from .trig import sincos, sincos_libm
 
-__all__ = ["f", "jacobian_F", "kinematics", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
+__all__ = ["f", "jacobian_F", "kinematics", "euler_rates_matrix", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
            "information_update",
            "predict", "predict_trig", "hold_covariance", "prior_covariance", "initial_state", "finish",
            "EulerFilter", "P6_to_matrix", "matrix_to_P6"]
@@ -88,6 +88,14 @@ def f(phi, theta, p, q, r, sincos=sincos):
 def jacobian_F(phi, theta, p, q, r, sincos=sincos):
     """Non-zero entries (F00, F01, F10, F20, F21) of the Jacobian F, eq. (8)."""
     return f_and_F(phi, theta, p, q, r, sincos)[1]
+
+
+def euler_rates_matrix(phi, theta) -> np.ndarray:
+    """W(x), Euler rates = W(x) @ body rates: the columns of eq. (3) (:func:`kinematics` of the unit
+    rates)."""
+    sf, cf = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    return np.array([kinematics(sf, cf, st, ct, *e)[0] for e in np.eye(3)]).T
 
 
 def F_matrix(phi, theta, p, q, r) -> np.ndarray:

@@ -239,10 +239,10 @@ def rotvec_exp(vx, vy, vz) -> tuple:
 
 
 def euler_rates_matrix(phi: float, theta: float) -> np.ndarray:
-    """W(x) with Euler rates = W(x) @ body rates; the matrix of eq. (3)."""
-    sf, cf = math.sin(phi), math.cos(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    return np.array([[1.0, sf * tt, cf * tt], [0.0, cf, -sf], [0.0, sf / ct, cf / ct]])
+    """W(x) with Euler rates = W(x) @ body rates; the matrix of eq. (3) (from
+    :func:`fieldahrs.euler.kinematics`, where eq. 3 is written)."""
+    from .euler import euler_rates_matrix as W
+    return W(phi, theta)
 
 
 def body_rates_matrix(phi: float, theta: float) -> np.ndarray:

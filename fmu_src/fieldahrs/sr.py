@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 
 from .ekf import EKF
-from .euler import sequential_update
+from .euler import kinematics, sequential_update
 from .rotation import dcm_entries
 
 __all__ = ["SR", "sine_rotation_vector"]
@@ -77,10 +77,8 @@ class SR(EKF):
         use_tilt, use_yaw = phi_m is not None, psi_m is not None
         xm = (phi_m if use_tilt else x[0], theta_m if use_tilt else x[1], psi_m if use_yaw else x[2])
         s0, s1, s2 = sine_rotation_vector(x, xm)
-        # ν = W(x⁻) s  (W of eq. 3)
-        sf, cf = math.sin(x[0]), math.cos(x[0])
-        t, sec = math.tan(x[1]), 1.0 / math.cos(x[1])
-        nu = (s0 + (sf * s1 + cf * s2) * t, cf * s1 - sf * s2, (sf * s1 + cf * s2) * sec)
+        # ν = W(x⁻) s  (W of eq. 3: the kinematics applied to s)
+        nu = kinematics(math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]), s0, s1, s2)[0]
         r0, r1, r2 = self.r
         tilt = [(nu[0], 1.0, 0.0, 0.0, r0), (nu[1], 0.0, 1.0, 0.0, r1)] if use_tilt else []
         yaw = [(nu[2], 0.0, 0.0, 1.0, r2)] if use_yaw else []
