@@ -109,24 +109,43 @@ def write_ssp(dest=ROOT / "models", name="UUVSystem") -> pathlib.Path:
 REFERENCE_STEPS = 200
 
 
+def reference_inputs(model: str):
+    """The inputs of the reference run, ``fmu_src/<model>/input.csv`` (time, then the FMU's input
+    names; the value at time t is set before the step from t), or None for a model without
+    inputs.  Written by :func:`write_reference` so that any FMI tool can replay the run."""
+    import csv
+    path = SRC / model / "input.csv"
+    if not path.exists():
+        return None
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    return list(rows[0])[1:], [[float(r[n]) for n in list(rows[0])[1:]] for r in rows]
+
+
+def _tumbling_inputs(steps, h):
+    sys.path.insert(0, str(SRC))
+    import numpy as np
+    from fieldahrs.synthetic import tumbling
+    m = tumbling(duration=steps * h, mag_bias=(6.0, -4.0, 9.0))
+    return np.hstack([m.gyro, m.acc, m.mag]).tolist()
+
+
 def reference_run(model: str, fmu_path) -> "list[dict]":
     """Outputs of a fixed run of the built FMU (the content of ``fmu_src/<model>/reference.csv``)."""
     sys.path.insert(0, str(SRC))
-    import numpy as np
-    from fieldahrs.cosim import CONNECTED, Fmu
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.cosim import Fmu
     f = Fmu(fmu_path, "reference", {"scenario": "exp2_rectangle", "seed": 0} if model == "UUVSensors" else {})
     outs = [v.name for v in f.md.modelVariables if v.causality == "output" and v.type == "Real"]
     rows = []
+    ins = reference_inputs(model)
     try:
         f.initialise()
         h = 0.01
-        if model == "AttitudeEstimator":
-            m = tumbling(duration=REFERENCE_STEPS * h, mag_bias=(6.0, -4.0, 9.0))
-            inputs = np.hstack([m.gyro, m.acc, m.mag])
+        if ins is not None:
+            names, inputs = ins
         for k in range(REFERENCE_STEPS):
-            if model == "AttitudeEstimator":
-                f.fmu.setReal(f.vr(CONNECTED), inputs[k].tolist())
+            if ins is not None:
+                f.fmu.setReal(f.vr(names), inputs[k])
             f.fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
             vals = f.fmu.getReal(f.vr(outs))
             rows.append({"time": (k + 1) * h, **dict(zip(outs, vals))})
@@ -137,6 +156,14 @@ def reference_run(model: str, fmu_path) -> "list[dict]":
 
 def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
     import csv
+    if model == "AttitudeEstimator":
+        from fieldahrs.cosim import CONNECTED
+        h = 0.01
+        with open(SRC / model / "input.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(("time",) + CONNECTED)
+            for k, u in enumerate(_tumbling_inputs(REFERENCE_STEPS, h)):
+                w.writerow([repr(round(k * h, 10))] + [repr(v) for v in u])
     rows = reference_run(model, pathlib.Path(dest) / f"{model}.fmu")
     path = SRC / model / "reference.csv"
     with open(path, "w", newline="") as fh:

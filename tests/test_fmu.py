@@ -121,6 +121,18 @@ def test_reference_output(fmus, model):
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
+def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus):
+    """Any FMI tool can reproduce reference.csv from input.csv alone: fmpy's own simulate_fmu, no
+    fieldahrs code in the loop."""
+    from fmpy import simulate_fmu
+    names, ref = _read_reference("AttitudeEstimator")
+    inp = np.genfromtxt(ROOT / "fmu_src" / "AttitudeEstimator" / "input.csv", delimiter=",", names=True)
+    res = simulate_fmu(str(fmus["AttitudeEstimator"]), input=inp, output=names[1:], stop_time=2.0,
+                       output_interval=H)
+    got = np.array([[r[n] for n in names] for r in res[1:]])
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
+
+
 # ------------------------------------------------------------------ FMU state
 @pytest.mark.parametrize("params", [{}, {"method": 4}, {"method": 5, "bias_compensation": False}, {"method": 6}])
 def test_state_save_restore_and_serialize_are_bit_exact(fmus, motion, params):
