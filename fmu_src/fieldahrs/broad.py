@@ -153,6 +153,27 @@ def format_table(res: dict, metric="total") -> str:
     return "\n".join(lines)
 
 
+def markdown_tables(res: dict) -> str:
+    """The three tables as Markdown (best value of each trial in bold)."""
+    trials_ = list(res)
+    methods = [m for m in METHOD_KEYS if any(m in res[t] for t in trials_)]
+    out = []
+    for metric in ("total", "heading", "inclination"):
+        out += [f"## {metric} RMSE (deg)", "", "| method | " + " | ".join(t.split("_")[0] for t in trials_) + " | mean |",
+                "|---" * (len(trials_) + 2) + "|"]
+        best = {t: min(res[t][m][metric] for m in methods if m in res[t]) for t in trials_}
+        for m in methods:
+            vals = [res[t][m][metric] if m in res[t] else None for t in trials_]
+            cells = ["-" if v is None else (f"**{v:.2f}**" if v == best[t] else f"{v:.2f}")
+                     for v, t in zip(vals, trials_)]
+            mean = f"{np.mean(vals):.2f}" if all(v is not None for v in vals) else "-"
+            out.append(f"| {m} | " + " | ".join(cells) + f" | {mean} |")
+        out.append("")
+    out.append("Trials: " + ", ".join(trials_) + ". Data: D. Laidig, M. Caruso, A. Cereatti, T. Seel, BROAD — "
+               "A Benchmark for Robust Inertial Orientation Estimation, Data 6(7):72, 2021 (CC BY 4.0).")
+    return "\n".join(out)
+
+
 def main_cli(args) -> int:
     import json
     import sys
@@ -162,6 +183,11 @@ def main_cli(args) -> int:
     except (FileNotFoundError, ValueError) as e:
         print(f"fieldahrs broad: error: {e}", file=sys.stderr)
         return 2
+    if getattr(args, "out", None):
+        from .provenance import write_markdown
+        path = write_markdown(args.out, "BROAD: FM, FMQ and the peers on real recordings",
+                              "fieldahrs broad --out " + str(args.out), markdown_tables(res))
+        print(f"wrote {path}", file=sys.stderr)
     if args.json:
         print(json.dumps(res))
     else:

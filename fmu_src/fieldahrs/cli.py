@@ -46,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_reproduce)
     b = sub.add_parser("broad", help="FM, FMQ and the peers on the BROAD recordings (real data, optical truth)")
     b.add_argument("--data", default=None, help="folder with the BROAD .mat trials (default ../shared/data/broad)")
+    b.add_argument("--out", default=None, help="also write the tables as Markdown, with the commit and machine, "
+                   "to this file (e.g. docs/results/broad.md)")
     b.add_argument("--json", action="store_true", help="print {trial: {method: {total, heading, inclination}}}")
     b.set_defaults(func=_broad)
     return p
