@@ -486,9 +486,32 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
 
     Parameters
     ----------
+    est : Estimator
+        Any estimator of the package (its state continues from where it is).
     gyro, acc, mag : array_like (N, 3)
+        Body rates (rad/s), specific force (m/s²), raw field (µT).
     dt : float or array_like (N,)
         Step before each sample (the first one is used like any other).
+
+    Returns
+    -------
+    BatchResult
+        ``euler`` (N, 3), ``quat`` (N, 4), ``status`` (N,), ``mag_bias`` (N, 3), ``std`` (N, 3) or None.
+
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, which FM's bias filter removes:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.FM(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
+    >>> r.euler.shape, int(r.status[-1])
+    ((6000, 3), 0)
+    >>> np.round(r.mag_bias[-1], 1).tolist()
+    [6.0, -4.0, 9.0]
+    >>> bool(np.abs(np.degrees(fa.rotation.wrap_angle_array(r.euler[-1] - m.euler[-1]))).max() < 0.1)
+    True
     """
     gyro = _as_n3("gyro", gyro)
     n = gyro.shape[0]

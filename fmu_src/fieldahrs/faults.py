@@ -82,7 +82,15 @@ FAULTS = {
 
 
 def inject(name, gyro, acc, mag, k, rate, rng=None) -> int:
-    """Apply fault ``name`` at sample ``k`` (in place); returns the number of faulty samples."""
+    """Apply fault ``name`` at sample ``k`` (in place); returns the number of faulty samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g, a, m = np.zeros((500, 3)), np.zeros((500, 3)), np.ones((500, 3))
+    >>> inject("mag_10x_0.5s", g, a, m, 100, rate=100.0), m[99:101, 0].tolist()
+    (50, [1.0, 10.0])
+    """
     if name not in FAULTS:
         raise ValueError(f"unknown fault {name!r}; choose one of {', '.join(FAULTS)}")
     return FAULTS[name](gyro, acc, mag, k, rate, np.random.default_rng(0) if rng is None else rng)

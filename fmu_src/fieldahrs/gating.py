@@ -125,7 +125,15 @@ def _upper_quantile(alpha: float, dof: int) -> float:
 
 def gate_bound(alpha, dof: int = 3) -> float:
     """The gate's bound on the normalised innovation squared for level ``alpha`` (False, None or
-    0: no gate, ``inf``)."""
+    0: no gate, ``inf``).
+
+    Examples
+    --------
+    >>> round(gate_bound(1e-6), 3), gate_bound(False)
+    (30.665, inf)
+    >>> round(gate_bound(0.01, dof=1), 4)        # the familiar 2.576 sigma, squared
+    6.6349
+    """
     if alpha is None or alpha is False or alpha == 0:
         return math.inf
     a = float(alpha)

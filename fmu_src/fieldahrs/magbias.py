@@ -410,6 +410,18 @@ class MagBiasKF:
         Kalman gain of the last measurement update (batch-equivalent form).
     bias, field : ndarray (3,)
         b_m and the calibrated field m = m̃ - b_m (eq. 20).
+
+    Examples
+    --------
+    The gyro and the raw field of a tumbling motion are all it needs:
+
+    >>> from fieldahrs.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> kf = MagBiasKF()
+    >>> for g, f in zip(m.gyro, m.mag):
+    ...     b = kf.step(g, f, m.dt)
+    >>> [round(v, 1) for v in b], bool(kf.bias_std.max() < 0.2), kf.gate_status
+    ([6.0, -4.0, 9.0], True, 0)
     """
 
     q_field = _Param(_QF, allow_zero=True)

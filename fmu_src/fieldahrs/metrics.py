@@ -48,6 +48,13 @@ def paper_stats(err) -> dict:
 
     Returns ``{"Mn": (3,), "MnA": (3,), "Std": (3,), "PtP": (3,)}`` in the unit of ``err``
     (NaN rows are ignored; Std is the population standard deviation).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = paper_stats(np.array([[1.0, -2.0, 0.5], [3.0, 2.0, -0.5]]))
+    >>> s["Mn"].tolist(), s["MnA"].tolist(), s["PtP"].tolist()
+    ([2.0, 0.0, 0.0], [2.0, 2.0, 0.5], [2.0, 4.0, 1.0])
     """
     e = np.asarray(err, float)
     if e.ndim != 2 or e.shape[1] != 3:
