@@ -73,3 +73,17 @@ def test_ssp_package_simulates_with_fmpy(fmus):
     err = np.degrees(np.abs(euler_errors(est, true)))[100:]
     assert err[:, :2].max() < 3.0          # roll/pitch right from the start
     assert np.all(np.isfinite(err))
+
+
+def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
+    """The fmpy quick start of the README, as written (with the FMUs this session built)."""
+    import re
+    from conftest import ROOT
+    text = (ROOT / "README.md").read_text()
+    code = re.search(r"\*\*From an fmpy script\.\*\*\s*```python\n(.*?)```", text, re.S).group(1)
+    code = code.replace('"models/UUVSensors.fmu"', repr(str(fmus["UUVSensors"])))
+    code = code.replace('"models/AttitudeEstimator.fmu"', repr(str(fmus["AttitudeEstimator"])))
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out").mkdir()
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "out" / "run.csv").stat().st_size > 10000
