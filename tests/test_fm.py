@@ -130,3 +130,25 @@ def test_horizontal_mag_protects_roll_pitch_from_vertical_field_error():
 def test_horizontal_reference_needs_horizontal_field():
     with pytest.raises(ValueError, match="horizontal"):
         fa.FM(mag_ref=(0.0, 0.0, 40.0), horizontal_mag=True)
+
+
+def test_innovation_and_its_covariance_are_exposed():
+    """y, S and H of the last correction (filterpy's names): y = z - h(x⁻) with FM's own model,
+    S = H P⁻ Hᵀ + R, and K = P⁻ Hᵀ S⁻¹ moves x⁻ by K y."""
+    from fieldahrs.synthetic import tumbling
+    m = tumbling(duration=5.0)
+    est = fa.FM(bias_compensation=False)
+    fa.run(est, m.gyro[:400], m.acc[:400], m.mag[:400], m.dt)
+    x_before = est.x.copy()
+    g, a, mg = m.gyro[400] + 0.0, m.acc[400], m.mag[400]
+    est.step(g, a, mg, m.dt)
+    y, S, H, K = est.y, est.S, est.H, est.K
+    assert y.shape == (6,) and S.shape == (6, 6) and H.shape == (6, 3)
+    # y is the measurement minus the model at the predicted state
+    xp = fa.euler.predict(tuple(x_before), tuple(fa.euler.matrix_to_P6(np.eye(3))), est.Q, *g, m.dt)[0]
+    z = np.concatenate([a / np.linalg.norm(a), mg / np.linalg.norm(mg)])
+    np.testing.assert_allclose(y, z - fm.h(xp, est._mgu), atol=1e-12)
+    np.testing.assert_allclose(S, S.T, atol=1e-18)
+    assert np.all(np.linalg.eigvalsh(S) > 0)
+    np.testing.assert_allclose(est.x, np.array(xp) + K @ y, atol=1e-12)
+    np.testing.assert_allclose(H, fm.H(xp, est._mgu), atol=1e-12)

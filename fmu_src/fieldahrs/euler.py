@@ -381,16 +381,41 @@ class EulerFilter(Estimator):
             raise ValueError("P must be symmetric positive definite")
         self._P = P
 
+    def _last_HS(self):
+        Pm, rows = self._last
+        Pm = P6_to_matrix(Pm)
+        H = np.array([r[1:4] for r in rows], dtype=float)
+        return Pm, H, H @ Pm @ H.T + np.diag([r[4] for r in rows])
+
     @property
     def K(self):
         """Kalman gain of the last correction, eq. (44), in batch form (3 x m), or None."""
         if self._last is None:
             return None
-        Pm, rows = self._last
-        Pm = P6_to_matrix(Pm)
-        H = np.array([r[1:4] for r in rows], dtype=float)
-        S = H @ Pm @ H.T + np.diag([r[4] for r in rows])
+        Pm, H, S = self._last_HS()
         return Pm @ H.T @ np.linalg.inv(S)
+
+    @property
+    def y(self):
+        """Innovation z - h(x⁻) of the measurement rows the last correction used (m,), or None
+        (filterpy's ``y``; for FM the rows are a^u then m^u, three each, those in use)."""
+        if self._last is None:
+            return None
+        return np.array([r[0] for r in self._last[1]], dtype=float)
+
+    @property
+    def S(self):
+        """Innovation covariance H P⁻ Hᵀ + R of the last correction (m, m), or None."""
+        if self._last is None:
+            return None
+        return self._last_HS()[2]
+
+    @property
+    def H(self):
+        """Measurement Jacobian rows of the last correction (m, 3), or None."""
+        if self._last is None:
+            return None
+        return self._last_HS()[1]
 
     # ------------------------------------------------------------ prediction
     def _predict(self, gx, gy, gz, dt):
