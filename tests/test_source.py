@@ -13,3 +13,23 @@ def test_compiles_cleanly(path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         compile(path.read_text(), str(path), "exec")
+
+
+def test_the_estimators_import_nothing_but_numpy():
+    """The core (`import fieldahrs` and a run of every estimator, interpreted: numba itself
+    imports scipy where it is installed) loads none of the extras' packages, so `pip install
+    fieldahrs` with numpy alone is enough for it."""
+    import os
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np, fieldahrs as fa\n"
+            "from fieldahrs.synthetic import tumbling\n"
+            "m = tumbling(duration=1.0)\n"
+            "[fa.run(c(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt) for c in fa.METHODS.values()]\n"
+            "bad = [k for k in ('scipy', 'matplotlib', 'fmpy', 'pythonfmu', 'control', 'dask', 'distributed',"
+            " 'pygeomag') if k in sys.modules]\n"
+            "print(','.join(bad))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "FIELDAHRS_JIT": "0"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "", f"the core imported {out.stdout.strip()}"
