@@ -1,0 +1,201 @@
+"""The C kernel (``fmu_src/native/``): FM's whole sample and the §3.2 bias filter, loaded with ctypes.
+
+The C functions are one-to-one ports of the Python kernel functions (:func:`fieldahrs.fm.fm_step`,
+:func:`fieldahrs.magbias.bias_step`, ... with the prefix ``fa_``) and give the interpreted
+Python's floats bit for bit (``tests/test_native.py``).  They work on the very state and
+parameter vectors the Python kernels take: ``FM._xs`` (``FM_STATE_SIZE`` float64),
+``FM.bias_filter._a`` (``BIAS_STATE_SIZE``), ``FM._params()`` (``FM_PARAM_SIZE``) and
+``FM.bias_filter._p`` (``BIAS_PARAM_SIZE``), as C-contiguous float64 numpy arrays.
+
+The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (an optional
+setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
+tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.
+
+Wrappers:
+
+* :func:`fm_step`, :func:`bias_step`, :func:`fm_run`: the Python functions' signatures, every
+  array argument checked on every call (dtype, contiguity, size, writeable): a wrong array raises
+  ``TypeError``/``ValueError``, it never reaches C;
+* :func:`bind`: the four state and parameter vectors checked once, returning a :class:`Bound`
+  whose ``step``/``bias_step`` pass the remembered addresses (the per-sample path; it keeps the
+  arrays alive, and is stale if the owner replaces an array, e.g. ``FM.set_state``).
+"""
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import os
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "fm_step", "fm_run", "bias_step", "fm_outputs", "bind", "Bound",
+           "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
+
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 48, 26, 36, 7, 13
+KERNEL_VERSION = 1
+
+_F8 = np.dtype(np.float64)
+_I8 = np.dtype(np.int64)
+_d, _i, _p, _i64 = ctypes.c_double, ctypes.c_int, ctypes.c_void_p, ctypes.c_int64
+
+REASON = ""
+LIBRARY = None        #: path of the loaded shared object
+_lib = None
+
+
+def _load():
+    global REASON, LIBRARY
+    if os.environ.get("FIELDAHRS_NATIVE", "1").strip().lower() in ("0", "false", "no", "off"):
+        REASON = "disabled by FIELDAHRS_NATIVE=0"
+        return None
+    try:
+        spec = importlib.util.find_spec(__package__ + "._kernel")
+    except (ImportError, ValueError) as e:
+        spec, REASON = None, f"{type(e).__name__}: {e}"
+    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
+        REASON = REASON or "the C kernel was not built (fieldahrs/_kernel.* missing: no C compiler at install?)"
+        return None
+    try:
+        lib = ctypes.CDLL(spec.origin)
+        sizes = (ctypes.c_int * 5)()
+        lib.fa_kernel_abi.argtypes, lib.fa_kernel_abi.restype = [ctypes.c_void_p], ctypes.c_int
+        version = lib.fa_kernel_abi(sizes)
+    except (OSError, AttributeError) as e:
+        REASON = f"the C kernel {spec.origin} could not be loaded ({type(e).__name__}: {e})"
+        return None
+    expect = (FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE)
+    if version != KERNEL_VERSION or tuple(sizes) != expect:
+        REASON = (f"the C kernel {spec.origin} is stale (version {version}, layout {tuple(sizes)}; "
+                  f"expected {KERNEL_VERSION}, {expect}): reinstall the package")
+        return None
+    sig = {
+        "fa_fm_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_fm_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_fm_outputs": (None, [_p, _p, _p, _p]),
+        "fa_fm_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_bias_step": (None, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d, _p]),
+        "fa_sincos": (None, [_d, _p, _p]),
+    }
+    for name, (res, args) in sig.items():
+        f = getattr(lib, name)
+        f.restype, f.argtypes = res, args
+    LIBRARY = spec.origin
+    return lib
+
+
+_lib = _load()
+#: True when the C kernel is loaded
+AVAILABLE = _lib is not None
+
+
+def _need():
+    if _lib is None:
+        raise RuntimeError(f"fieldahrs C kernel not available: {REASON}")
+
+
+def _vec(name, a, size, writeable):
+    """The address of a C-contiguous float64 vector of ``size`` numbers, or raise."""
+    if type(a) is not np.ndarray:
+        raise TypeError(f"{name} must be a numpy float64 array, got {type(a).__name__}")
+    if a.dtype != _F8:
+        raise TypeError(f"{name} must have dtype float64, got {a.dtype}")
+    if a.size != size or a.ndim != 1:
+        raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
+    fl = a.flags
+    if not fl.c_contiguous or not fl.aligned:
+        raise ValueError(f"{name} must be C-contiguous and aligned")
+    if writeable and not fl.writeable:
+        raise ValueError(f"{name} must be writeable")
+    return a.ctypes.data
+
+
+def _arr(name, a, shape, dtype, writeable):
+    if type(a) is not np.ndarray:
+        raise TypeError(f"{name} must be a numpy array, got {type(a).__name__}")
+    if a.dtype != dtype:
+        raise TypeError(f"{name} must have dtype {dtype}, got {a.dtype}")
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    fl = a.flags
+    if not fl.c_contiguous or not fl.aligned:
+        raise ValueError(f"{name} must be C-contiguous and aligned")
+    if writeable and not fl.writeable:
+        raise ValueError(f"{name} must be writeable")
+    return a.ctypes.data
+
+
+def _states(xs, bs, prm, bprm):
+    return (_vec("xs", xs, FM_STATE_SIZE, True), _vec("bs", bs, BIAS_STATE_SIZE, True),
+            _vec("prm", prm, FM_PARAM_SIZE, False), _vec("bprm", bprm, BIAS_PARAM_SIZE, False))
+
+
+def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fieldahrs.fm.fm_step` in C (``fa_fm_step``); returns the status bits."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    return _lib.fa_fm_step(a, b, c, d, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+
+
+def fm_outputs(xs, bs, prm, out):
+    """:func:`fieldahrs.fm.fm_outputs` in C: the 13 published numbers into ``out``."""
+    _need()
+    _lib.fa_fm_outputs(_vec("xs", xs, FM_STATE_SIZE, False), _vec("bs", bs, BIAS_STATE_SIZE, False),
+                       _vec("prm", prm, FM_PARAM_SIZE, False), _vec("out", out, FM_OUTPUT_SIZE, True))
+
+
+def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
+    """:func:`fieldahrs.magbias.bias_step` in C; returns the bias estimate (3 floats)."""
+    _need()
+    pa = _vec("a", a, BIAS_STATE_SIZE, True)
+    _lib.fa_bias_step(pa, _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro), gx, gy, gz, bool(has_mag), mx,
+                      my, mz, dt, None)
+    return float(a[3]), float(a[4]), float(a[5])
+
+
+def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """:func:`fieldahrs.fm.fm_run` in C (``fa_fm_run``): fm_step over N samples, one call.
+
+    ``gyro``, ``acc``, ``mag`` (N, 3) and ``dts`` (N,) float64; ``euler``, ``bias``, ``std`` (N, 3),
+    ``quat`` (N, 4) float64 and ``status`` (N,) int64 are filled; all C-contiguous."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    if type(gyro) is not np.ndarray or gyro.ndim != 2:
+        raise ValueError("gyro must be an (N, 3) float64 array")
+    n = gyro.shape[0]
+    ptrs = [_arr(name, v, shape, dt, w) for name, v, shape, dt, w in (
+        ("gyro", gyro, (n, 3), _F8, False), ("acc", acc, (n, 3), _F8, False), ("mag", mag, (n, 3), _F8, False),
+        ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
+        ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
+    _lib.fa_fm_run(a, b, c, d, n, *ptrs)
+
+
+class Bound:
+    """The C step bound to one filter's four vectors (checked once by :func:`bind`).
+
+    ``step(gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status`` is :func:`fm_step` on them without
+    the per-call checks; the arrays are kept alive by this object.  Replacing an array in its
+    owner (``FM.set_state`` makes a new ``_xs``) leaves this object on the old one: bind again.
+    """
+
+    __slots__ = ("xs", "bs", "prm", "bprm", "step", "run")
+
+    def __init__(self, xs, bs, prm, bprm):
+        pa, pb, pc, pd = _states(xs, bs, prm, bprm)
+        self.xs, self.bs, self.prm, self.bprm = xs, bs, prm, bprm
+        f = _lib.fa_fm_step
+
+        def step(gx, gy, gz, ax, ay, az, mx, my, mz, dt, _f=f, _a=pa, _b=pb, _c=pc, _d=pd):
+            return _f(_a, _b, _c, _d, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+
+        self.step = step
+
+        def run(gyro, acc, mag, dts, euler, quat, status, bias, std):
+            fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std)
+
+        self.run = run
+
+
+def bind(xs, bs, prm, bprm) -> Bound:
+    """:class:`Bound` for these state and parameter vectors (checked here, once)."""
+    _need()
+    return Bound(xs, bs, prm, bprm)

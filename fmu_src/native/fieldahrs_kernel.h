@@ -1,0 +1,214 @@
+/*
+ * fieldahrs_kernel.h - the FM method (Ko, Jeong, Hwang & Pyun, Sensors 19(2):330, 2019) and its
+ * §3.2 magnetometer-bias filter, one sample at a time, in C99.
+ *
+ * This is a port of the Python reference in fmu_src/fieldahrs/ (fm.py, base.py, euler.py,
+ * magbias.py, rotation.py, trig.py), which stays the executable specification.  Every Python
+ * kernel function has exactly one C function here, named like it with the prefix "fa_" (a
+ * leading underscore kept: _bias_row -> fa__bias_row), with the same arguments in the same
+ * order; where the Python returns a tuple, the C function returns the first integer of it (a
+ * status) and/or writes the rest through output pointers appended after the Python arguments.
+ * Every expression is evaluated in Python's order (left to right: a*b + c*d + e is
+ * ((a*b)+(c*d))+e), so that, compiled with
+ *
+ *     -O2 -std=c99 -ffp-contract=off -fno-fast-math     (no fused multiply-add, no reassociation)
+ *
+ * the results are the interpreted Python's floats bit for bit (tests/test_native.py).  A change of
+ * a Python kernel function must be made in its C twin too, or that test fails.
+ *
+ * Rules of the kernel: no allocation, no global or static mutable data, no I/O; all state lives
+ * in the caller's arrays (reentrant: independent instances may run in different threads).  The
+ * only libm functions called are those the Python calls through `math`: sqrt, atan2, sin, cos
+ * (tilt_yaw, euler_to_quat, and sincos beyond SINCOS_LIMIT), floor, ceil, fabs.
+ *
+ * Where the interpreted Python raises (math.sin(inf) -> ValueError, a float division by an exact
+ * zero -> ZeroDivisionError; only reachable with absurd inputs such as a gyro rate of 1e300 rad/s
+ * and no range set), the C code carries on with IEEE inf/NaN, as the numba-compiled Python does.
+ */
+#ifndef FIELDAHRS_KERNEL_H
+#define FIELDAHRS_KERNEL_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FA_KERNEL_VERSION 1
+
+/* ---------------------------------------------------------------- status bits (base.Status) */
+#define FA_GYRO_INVALID 1
+#define FA_ACC_INVALID 2
+#define FA_ACC_NORM 4
+#define FA_MAG_INVALID 8
+#define FA_MAG_DEGENERATE 16
+#define FA_DT_INVALID 32
+#define FA_DT_GAP 64
+#define FA_PITCH_GUARD 128
+#define FA_NOT_INITIALISED 256
+#define FA_COV_RESET 512
+#define FA_SATURATED 1024
+
+/* ------------------------------------------------------- FM state vector (fm.py, 48 doubles)
+ * [0..2]   x = (roll, pitch, yaw), rad
+ * [3..8]   P, upper triangle (P00, P01, P02, P11, P12, P22)
+ * [9]      initialised (1.0 / 0.0)
+ * [10]     has-last flag (K bookkeeping)
+ * [11..16] P- of the last correction (upper triangle)
+ * [17]     number n of rows of the last correction
+ * [18..47] the rows (6 x 5: nu, H0, H1, H2, r)                                              */
+#define FM_STATE_SIZE 48
+#define FA_FM_PP 3
+#define FA_FM_INIT 9
+#define FA_FM_HAS_LAST 10
+#define FA_FM_PM 11
+#define FA_FM_NROWS 17
+#define FA_FM_ROWS 18
+
+/* -------------------------------------------------- FM parameter vector (fm.py, 26 doubles)
+ * [0..2] Q (rad²/s)  [3] q_no_gyro  [4..6] P0  [7] r_acc  [8] r_mag  [9] horizontal (1/0)
+ * [10..12] unit reference field  [13..15] unit horizontal reference  [16] declination
+ * [17] gravity  [18] acc_tol  [19] dt_max  [20..22] gyro/acc/mag range (inf: none)
+ * [23] bias compensation (1/0)  [24] degenerate |m|² threshold  [25] keep K rows (1/0)      */
+#define FM_PARAM_SIZE 26
+#define FA_FM_Q 0
+#define FA_FM_QN 3
+#define FA_FM_P0 4
+#define FA_FM_RA 7
+#define FA_FM_RM 8
+#define FA_FM_HOR 9
+#define FA_FM_MGU 10
+#define FA_FM_MGH 13
+#define FA_FM_DECL 16
+#define FA_FM_GRAV 17
+#define FA_FM_ATOL 18
+#define FA_FM_DTMAX 19
+#define FA_FM_RANGES 20
+#define FA_FM_COMP 23
+#define FA_FM_DEGEN 24
+#define FA_FM_KEEP 25
+
+/* fm_outputs: roll, pitch, yaw, quaternion (w, x, y, z), bias (3), std of roll/pitch/yaw */
+#define FM_OUTPUT_SIZE 13
+
+/* --------------------------------------------- bias-filter state vector (magbias.py, 36)
+ * [0..5] s = (m, b) in internal coordinates (m = m~ - b)
+ * [6..14] A = P_mm, [15..23] C = P_mb, [24..32] B = P_bb, each 3x3 row major
+ * [33] initialised, [34] gain ready, [35] has covariance                                   */
+#define BIAS_STATE_SIZE 36
+#define FA_B_S 0
+#define FA_B_A 6
+#define FA_B_C 15
+#define FA_B_B 24
+#define FA_B_INIT 33
+#define FA_B_K_READY 34
+#define FA_B_HAS_P 35
+
+/* ------------------------------------------ bias-filter parameter vector (magbias.py, 7)
+ * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0                              */
+#define BIAS_PARAM_SIZE 7
+#define FA_B_QF 0
+#define FA_B_QB 1
+#define FA_B_R 2
+#define FA_B_VB0 3
+#define FA_B_B0 4
+
+/* the bias filter's working tuple (bias_load): s (6), A upper (6), C (9, row major), B upper (6) */
+#define FA_BIAS_TUPLE 27
+
+/* ================================================================== trig.py */
+#define FA_SINCOS_LIMIT 1.0e4
+/* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
+void fa_sincos_reduced(double x, double *s, double *c);
+/* sincos: sincos_reduced below SINCOS_LIMIT, libm sin/cos otherwise */
+void fa_sincos(double x, double *s, double *c);
+
+/* ================================================================== rotation.py */
+double fa_wrap_angle(double a);
+/* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (libm sin/cos as Python) */
+void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
+void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
+void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
+void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);
+void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9]);
+
+/* ================================================================== base.py */
+/* accel_tilt: roll, pitch from a^u (inverse of eq. 22) */
+void fa_accel_tilt(const double au[3], double *phi, double *theta);
+/* tilt_yaw: tilt-compensated yaw from the field m */
+double fa_tilt_yaw(double phi, double theta, const double m[3], double declination);
+/* check_inputs: returns st; outputs dt_ok, g_ok, a_ok, a^u, |a|, m_ok */
+int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
+                    double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
+                    double acc_range, double mag_range, int *dt_ok, int *g_ok, int *a_ok, double au[3],
+                    double *a_norm, int *m_ok);
+/* compensate: eq. (20), m = m~ - b; returns ok (|m|² >= degenerate2) */
+int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
+                  double c[3]);
+
+/* ================================================================== euler.py */
+void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
+                   double Fe[5]);
+void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6]);
+void fa__inverse6(const double P[6], double Y[6]);
+void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
+                           double xn[3], double Pn[6]);
+void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+                     double dt, double sf, double cf, double st, double ct, double xo[3], double Po[6]);
+void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+                double dt, double xo[3], double Po[6]);
+void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6]);
+void fa_prior_covariance(const double P0[3], double P[6]);
+void fa_initial_state(double phi, double theta, double psi, double x[3]);
+int fa_finish(const double x[3], const double P[6], const double x_prior[3], int corrected, const double P0[3],
+              double xo[3], double Po[6]);
+int fa__is_pd(const double P[6]);
+
+/* ================================================================== magbias.py */
+void fa_bias_reset(double *a, const double *p);
+void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz);
+void fa_bias_lose_track(double *a);
+void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE]);
+void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE]);
+void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE]);
+void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE]);
+void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
+void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE]);
+void fa_bias_update(double *a, const double *p, double mx, double my, double mz);
+/* bias_step: predict with the gyro, update with the raw field; the bias estimate into b[3] (or NULL) */
+void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+                  double mx, double my, double mz, double dt, double b[3]);
+
+/* ================================================================== fm.py */
+void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3]);
+void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
+                  double mgz, double hm[3], double Hm[3][3]);
+void fa_horizontal_component(const double m[3], const double au[3], double h[3]);
+void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
+/* correction_rows: returns st (MAG_DEGENERATE or 0); outputs the variances used and the rows */
+int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
+                       double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
+                       int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
+                       double rows[6][5]);
+int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
+                  double mx, double my, double mz);
+/* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE); returns the status */
+int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+               double ax, double ay, double az, double mx, double my, double mz, double dt);
+void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out);
+int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                   double *out);
+/* fm_run: fm_step over n samples; gyro/acc/mag (n,3), dts (n), euler (n,3), quat (n,4), status (n),
+ * bias (n,3), std (n,3), all C-contiguous */
+void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+               const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+               int64_t *status, double *bias, double *std);
+
+/* the kernel's version (returned) and layout, for a loader to check: sizes[0..4] = FM_STATE_SIZE,
+ * FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE */
+int fa_kernel_abi(int sizes[5]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,355 @@
+/* fm.py: the FM (field measurement) method, Ko et al. 2019 §3: measurement model eqs. (21)-(42),
+ * horizontal option eqs. (46)-(49), correction eqs. (43)-(45), one whole sample (fm_step). */
+#include <math.h>
+
+#include "fieldahrs_kernel.h"
+
+/* fm.acc_model: eq. (22) a^u = R^T (0, 0, -1)^T and its Jacobian rows, eqs. (31)-(33) */
+void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3])
+{
+    ha[0] = st;
+    ha[1] = -sf * ct;
+    ha[2] = -cf * ct;
+    Ha[0][0] = 0.0; /* eq. (31) */
+    Ha[0][1] = ct;
+    Ha[0][2] = 0.0;
+    Ha[1][0] = -cf * ct; /* eq. (32) */
+    Ha[1][1] = sf * st;
+    Ha[1][2] = 0.0;
+    Ha[2][0] = sf * ct; /* eq. (33) */
+    Ha[2][1] = cf * st;
+    Ha[2][2] = 0.0;
+}
+
+/* fm.mag_model: eqs. (26)-(28) m^u = R^T m_g^u for a unit reference (eq. 25, or eq. 49's
+ * horizontal one) and its Jacobian, eqs. (34)-(42) */
+void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
+                  double mgz, double hm[3], double Hm[3][3])
+{
+    double ss = sf * st;
+    double cs = cf * st;
+    double r1x = ss * cp - cf * sp, r1y = ss * sp + cf * cp;
+    double r2x = cs * cp + sf * sp, r2y = cs * sp - sf * cp;
+    hm[0] = ct * cp * mgx + ct * sp * mgy - st * mgz;  /* eq. (26) */
+    hm[1] = r1x * mgx + r1y * mgy + sf * ct * mgz;     /* eq. (27) */
+    hm[2] = r2x * mgx + r2y * mgy + cf * ct * mgz;     /* eq. (28) */
+    Hm[0][0] = 0.0;                                                  /* eq. (34) */
+    Hm[0][1] = -st * cp * mgx - st * sp * mgy - ct * mgz;            /* eq. (35) */
+    Hm[0][2] = -ct * sp * mgx + ct * cp * mgy;                       /* eq. (36) */
+    Hm[1][0] = r2x * mgx + r2y * mgy + cf * ct * mgz;                /* eq. (37) */
+    Hm[1][1] = sf * ct * cp * mgx + sf * ct * sp * mgy - ss * mgz;   /* eq. (38) */
+    Hm[1][2] = -r1y * mgx + r1x * mgy;                               /* eq. (39) */
+    Hm[2][0] = -r1x * mgx - r1y * mgy - sf * ct * mgz;               /* eq. (40) */
+    Hm[2][1] = cf * ct * cp * mgx + cf * ct * sp * mgy - cs * mgz;   /* eq. (41) */
+    Hm[2][2] = -r2y * mgx + r2x * mgy;                               /* eq. (42) */
+}
+
+/* fm.horizontal_component: eq. (46), hm = m - (m . a) a with a unit a^u */
+void fa_horizontal_component(const double m[3], const double au[3], double h[3])
+{
+    double mx = m[0], my = m[1], mz = m[2];
+    double ax = au[0], ay = au[1], az = au[2];
+    double d = mx * ax + my * ay + mz * az;
+    h[0] = mx - d * ax;
+    h[1] = my - d * ay;
+    h[2] = mz - d * az;
+}
+
+/* fm._keep_rows: store P- and the n used rows for FM.K */
+void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n)
+{
+    int i, j;
+    for (i = 0; i < 6; i++)
+        xs[FA_FM_PM + i] = P[i];
+    for (j = 0; j < n; j++)
+        for (i = 0; i < 5; i++)
+            xs[FA_FM_ROWS + 5 * j + i] = rows[j][i];
+    xs[FA_FM_HAS_LAST] = 1.0;
+    xs[FA_FM_NROWS] = (double)n;
+}
+
+/* fm.correction_rows: the six scalar measurement rows (nu, H_j, r) of eqs. (21)-(42), or
+ * (46)-(49) with hor; an unusable group gets nu = 0 and r = inf.  Returns MAG_DEGENERATE or 0;
+ * the variances used into *ra_out, *rm_out (inf: group unused) */
+int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
+                       double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
+                       int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
+                       double rows[6][5])
+{
+    int st = 0, m_used = 0, i;
+    double ha[3], Ha[3][3], hm[3], Hm[3][3];
+    double ea0 = 0.0, ea1 = 0.0, ea2 = 0.0, em0 = 0.0, em1 = 0.0, em2 = 0.0;
+    fa_acc_model(sf, cf, s_t, ct, ha, Ha); /* eqs. (22), (31)-(33) */
+    if (a_ok) {
+        ea0 = aux - ha[0];
+        ea1 = auy - ha[1];
+        ea2 = auz - ha[2];
+    } else {
+        ra = INFINITY;
+    }
+    /* placeholders (Python: hm, Hm = ha, Ha), unused while rm = inf */
+    for (i = 0; i < 3; i++) {
+        hm[i] = ha[i];
+        Hm[i][0] = Ha[i][0];
+        Hm[i][1] = Ha[i][1];
+        Hm[i][2] = Ha[i][2];
+    }
+    if (m_ok) {
+        double hx, hy, hz, n2;
+        const double *mg;
+        if (hor) {
+            /* eq. (46) with the measured gravity direction (the predicted one if the accelerometer
+             * sample is unusable), eq. (47) normalisation, eq. (49) reference */
+            double m[3], au[3], h[3];
+            m[0] = mx;
+            m[1] = my;
+            m[2] = mz;
+            if (a_ok) {
+                au[0] = aux;
+                au[1] = auy;
+                au[2] = auz;
+            } else {
+                au[0] = ha[0];
+                au[1] = ha[1];
+                au[2] = ha[2];
+            }
+            fa_horizontal_component(m, au, h);
+            hx = h[0];
+            hy = h[1];
+            hz = h[2];
+            mg = mgh;
+        } else {
+            hx = mx;
+            hy = my;
+            hz = mz;
+            mg = mgu;
+        }
+        n2 = hx * hx + hy * hy + hz * hz;
+        if (n2 > 1e-6 * (mx * mx + my * my + mz * mz)) {
+            double nn = 1.0 / sqrt(n2);                                       /* eq. (25) / (47) */
+            fa_mag_model(sf, cf, s_t, ct, sp, cp, mg[0], mg[1], mg[2], hm, Hm); /* (26)-(28), (34)-(42) */
+            em0 = hx * nn - hm[0];
+            em1 = hy * nn - hm[1];
+            em2 = hz * nn - hm[2];
+            m_used = 1;
+        } else {
+            st |= FA_MAG_DEGENERATE;
+        }
+    }
+    if (!m_used)
+        rm = INFINITY;
+    rows[0][0] = ea0;
+    rows[1][0] = ea1;
+    rows[2][0] = ea2;
+    rows[3][0] = em0;
+    rows[4][0] = em1;
+    rows[5][0] = em2;
+    for (i = 0; i < 3; i++) {
+        rows[i][1] = Ha[i][0];
+        rows[i][2] = Ha[i][1];
+        rows[i][3] = Ha[i][2];
+        rows[i][4] = ra;
+        rows[3 + i][1] = Hm[i][0];
+        rows[3 + i][2] = Hm[i][1];
+        rows[3 + i][3] = Hm[i][2];
+        rows[3 + i][4] = rm;
+    }
+    *ra_out = ra;
+    *rm_out = rm;
+    return st;
+}
+
+/* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49) */
+int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
+                  double mx, double my, double mz)
+{
+    double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
+    int st, st2, i;
+    x[0] = xs[0];
+    x[1] = xs[1];
+    x[2] = xs[2];
+    for (i = 0; i < 6; i++)
+        P[i] = xs[3 + i];
+    fa_sincos(x[0], &sf, &cf);
+    fa_sincos(x[1], &s_t, &ct);
+    fa_sincos(x[2], &sp, &cp);
+    st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
+                            prm[FA_FM_RM], prm[FA_FM_HOR] != 0.0, prm + FA_FM_MGU, prm + FA_FM_MGH, &ra, &rm,
+                            rows);
+    P0[0] = prm[FA_FM_P0];
+    P0[1] = prm[FA_FM_P0 + 1];
+    P0[2] = prm[FA_FM_P0 + 2];
+    if (ra == INFINITY && rm == INFINITY) {
+        st2 = fa_finish(x, P, x, 0, P0, xo, Po);
+    } else {
+        double xn[3], Pn[6];
+        if (prm[FA_FM_KEEP] != 0.0) { /* K bookkeeping */
+            if (ra == INFINITY)
+                fa__keep_rows(xs, P, (const double (*)[5])(rows + 3), 3);
+            else
+                fa__keep_rows(xs, P, (const double (*)[5])rows, rm == INFINITY ? 3 : 6);
+        }
+        fa_information_update(x, P, (const double (*)[5])rows, 6, xn, Pn); /* eqs. (43)-(45) */
+        st2 = fa_finish(xn, Pn, x, 1, P0, xo, Po);
+    }
+    xs[0] = xo[0];
+    xs[1] = xo[1];
+    xs[2] = xo[2];
+    for (i = 0; i < 6; i++)
+        xs[3 + i] = Po[i];
+    return st | st2;
+}
+
+/* fm.fm_step: one sample of the FM method on its state vectors; returns the status bits */
+int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+               double ax, double ay, double az, double mx, double my, double mz, double dt)
+{
+    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, i;
+    double au[3], a_norm, cx, cy, cz;
+    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_FM_GRAV], prm[FA_FM_ATOL],
+                         prm[FA_FM_DTMAX], prm[FA_FM_RANGES], prm[FA_FM_RANGES + 1], prm[FA_FM_RANGES + 2],
+                         &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
+    comp = prm[FA_FM_COMP] != 0.0;
+    if (!dt_ok) {
+        if (comp)
+            fa_bias_lose_track(bs);
+        return st | (xs[FA_FM_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
+    }
+    /* magnetometer, bias compensated m = m~ - b_m (eq. 20) */
+    mc_ok = m_ok;
+    cx = mx;
+    cy = my;
+    cz = mz;
+    if (comp) {
+        double b[3];
+        fa_bias_step(bs, bprm, g_ok && !(st & FA_DT_GAP), gx, gy, gz, m_ok, mx, my, mz, dt, b);
+        if (m_ok) {
+            double c[3];
+            mc_ok = fa_compensate(mx, my, mz, b[0], b[1], b[2], prm[FA_FM_DEGEN], c);
+            cx = c[0];
+            cy = c[1];
+            cz = c[2];
+            if (!mc_ok)
+                st |= FA_MAG_DEGENERATE;
+        }
+    }
+    if (xs[FA_FM_INIT] == 0.0) {
+        if (a_ok && mc_ok) {
+            double phi, theta, psi, m[3], x[3], P[6];
+            fa_accel_tilt(au, &phi, &theta);
+            m[0] = cx;
+            m[1] = cy;
+            m[2] = cz;
+            psi = fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]);
+            fa_initial_state(phi, theta, psi, x);
+            xs[0] = x[0];
+            xs[1] = x[1];
+            xs[2] = x[2];
+            fa_prior_covariance(prm + FA_FM_P0, P);
+            for (i = 0; i < 6; i++)
+                xs[3 + i] = P[i];
+            xs[FA_FM_INIT] = 1.0;
+        } else {
+            st |= FA_NOT_INITIALISED;
+        }
+        return st;
+    }
+    if (st & FA_DT_GAP) {
+        double P[6];
+        fa_prior_covariance(prm + FA_FM_P0, P);
+        for (i = 0; i < 6; i++)
+            xs[3 + i] = P[i];
+    } else if (g_ok) {
+        double x[3], P[6], xo[3], Po[6];
+        x[0] = xs[0];
+        x[1] = xs[1];
+        x[2] = xs[2];
+        for (i = 0; i < 6; i++)
+            P[i] = xs[3 + i];
+        fa_predict(x, P, prm + FA_FM_Q, gx, gy, gz, dt, xo, Po);
+        xs[0] = xo[0];
+        xs[1] = xo[1];
+        xs[2] = xo[2];
+        for (i = 0; i < 6; i++)
+            xs[3 + i] = Po[i];
+    } else {
+        double P[6], Po[6];
+        for (i = 0; i < 6; i++)
+            P[i] = xs[3 + i];
+        fa_hold_covariance(P, prm + FA_FM_Q, prm[FA_FM_QN], dt, Po);
+        for (i = 0; i < 6; i++)
+            xs[3 + i] = Po[i];
+    }
+    return st | fa_fm_correct(xs, prm, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz);
+}
+
+/* fm.fm_outputs: roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */
+void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out)
+{
+    double q[4];
+    out[0] = xs[0];
+    out[1] = xs[1];
+    out[2] = xs[2];
+    fa_euler_to_quat(xs[0], xs[1], xs[2], q);
+    out[3] = q[0];
+    out[4] = q[1];
+    out[5] = q[2];
+    out[6] = q[3];
+    if (prm[FA_FM_COMP] != 0.0) {
+        out[7] = bs[3];
+        out[8] = bs[4];
+        out[9] = bs[5];
+    } else {
+        out[7] = out[8] = out[9] = 0.0;
+    }
+    /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
+    out[10] = sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
+    out[11] = sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
+    out[12] = sqrt(0.0 > xs[8] ? 0.0 : xs[8]);
+}
+
+/* fm.fm_step_out: fm_step on the 9 inputs u (gyro, acc, mag), then fm_outputs */
+int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                   double *out)
+{
+    int st = fa_fm_step(xs, bs, prm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], dt);
+    fa_fm_outputs(xs, bs, prm, out);
+    return st;
+}
+
+/* fm.fm_run: fm_step over n samples, filling the output arrays */
+void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+               const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+               int64_t *status, double *bias, double *std)
+{
+    double out[FM_OUTPUT_SIZE];
+    int64_t k;
+    for (k = 0; k < n; k++) {
+        const double *g = gyro + 3 * k, *a = acc + 3 * k, *m = mag + 3 * k;
+        status[k] = fa_fm_step(xs, bs, prm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dts[k]);
+        fa_fm_outputs(xs, bs, prm, out);
+        euler[3 * k] = out[0];
+        euler[3 * k + 1] = out[1];
+        euler[3 * k + 2] = out[2];
+        quat[4 * k] = out[3];
+        quat[4 * k + 1] = out[4];
+        quat[4 * k + 2] = out[5];
+        quat[4 * k + 3] = out[6];
+        bias[3 * k] = out[7];
+        bias[3 * k + 1] = out[8];
+        bias[3 * k + 2] = out[9];
+        std[3 * k] = out[10];
+        std[3 * k + 1] = out[11];
+        std[3 * k + 2] = out[12];
+    }
+}
+
+int fa_kernel_abi(int sizes[5])
+{
+    sizes[0] = FM_STATE_SIZE;
+    sizes[1] = FM_PARAM_SIZE;
+    sizes[2] = BIAS_STATE_SIZE;
+    sizes[3] = BIAS_PARAM_SIZE;
+    sizes[4] = FM_OUTPUT_SIZE;
+    return FA_KERNEL_VERSION;
+}

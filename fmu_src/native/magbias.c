@@ -1,0 +1,302 @@
+/* magbias.py: the magnetometer hard-iron bias Kalman filter, Ko et al. 2019 §3.2 (eqs. 11-20),
+ * exact discretisation of eq. (18), state (m, b_m) with m = m~ - b_m (see magbias.py).
+ * The working tuple t (bias_load): s (6), A upper (a00 a01 a02 a11 a12 a22), C (9, row major),
+ * B upper (b00 b01 b02 b11 b12 b22). */
+#include "fieldahrs_kernel.h"
+
+/* magbias.bias_reset: no field seen yet, bias at its prior, no covariance */
+void fa_bias_reset(double *a, const double *p)
+{
+    int i;
+    for (i = 0; i < BIAS_STATE_SIZE; i++)
+        a[i] = 0.0;
+    a[FA_B_S + 3] = p[FA_B_B0];
+    a[FA_B_S + 4] = p[FA_B_B0 + 1];
+    a[FA_B_S + 5] = p[FA_B_B0 + 2];
+}
+
+/* magbias.bias_init_from: anchor the field state on a raw sample, m = m~ - b_m, bias kept;
+ * Cov(m) = r I + B, Cov(m, b) = -B */
+void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz)
+{
+    int i;
+    double r;
+    a[0] = mx - a[3];
+    a[1] = my - a[4];
+    a[2] = mz - a[5];
+    r = p[FA_B_R];
+    if (a[FA_B_HAS_P] == 0.0) {
+        double vb = p[FA_B_VB0];
+        for (i = 0; i < 9; i++)
+            a[FA_B_B + i] = (i % 4 == 0) ? vb : 0.0;
+        a[FA_B_HAS_P] = 1.0;
+    }
+    for (i = 0; i < 9; i++) {
+        a[FA_B_A + i] = ((i % 4 == 0) ? r : 0.0) + a[FA_B_B + i];
+        a[FA_B_C + i] = -a[FA_B_B + i];
+    }
+    a[FA_B_INIT] = 1.0;
+}
+
+/* magbias.bias_lose_track: the field's rotation since the last sample is unknown */
+void fa_bias_lose_track(double *a)
+{
+    if (a[FA_B_INIT] != 0.0) {
+        a[FA_B_INIT] = 0.0;
+        a[FA_B_K_READY] = 0.0;
+    }
+}
+
+/* magbias.bias_load: the state vector as the 27-number working tuple */
+void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE])
+{
+    int i;
+    for (i = 0; i < 6; i++)
+        t[i] = a[i];
+    t[6] = a[FA_B_A];
+    t[7] = a[FA_B_A + 1];
+    t[8] = a[FA_B_A + 2];
+    t[9] = a[FA_B_A + 4];
+    t[10] = a[FA_B_A + 5];
+    t[11] = a[FA_B_A + 8];
+    for (i = 0; i < 9; i++)
+        t[12 + i] = a[FA_B_C + i];
+    t[21] = a[FA_B_B];
+    t[22] = a[FA_B_B + 1];
+    t[23] = a[FA_B_B + 2];
+    t[24] = a[FA_B_B + 4];
+    t[25] = a[FA_B_B + 5];
+    t[26] = a[FA_B_B + 8];
+}
+
+/* magbias.bias_store: write a working tuple back (A and B mirrored to full blocks) */
+void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
+{
+    int i;
+    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
+    double b00 = t[21], b01 = t[22], b02 = t[23], b11 = t[24], b12 = t[25], b22 = t[26];
+    for (i = 0; i < 6; i++)
+        a[i] = t[i];
+    for (i = 0; i < 9; i++)
+        a[FA_B_C + i] = t[12 + i];
+    a[FA_B_A] = a00;
+    a[FA_B_A + 1] = a01;
+    a[FA_B_A + 2] = a02;
+    a[FA_B_A + 3] = a01;
+    a[FA_B_A + 4] = a11;
+    a[FA_B_A + 5] = a12;
+    a[FA_B_A + 6] = a02;
+    a[FA_B_A + 7] = a12;
+    a[FA_B_A + 8] = a22;
+    a[FA_B_B] = b00;
+    a[FA_B_B + 1] = b01;
+    a[FA_B_B + 2] = b02;
+    a[FA_B_B + 3] = b01;
+    a[FA_B_B + 4] = b11;
+    a[FA_B_B + 5] = b12;
+    a[FA_B_B + 6] = b02;
+    a[FA_B_B + 7] = b12;
+    a[FA_B_B + 8] = b22;
+}
+
+/* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
+ * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major */
+void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
+{
+    double m0 = t[0], m1 = t[1], m2 = t[2];
+    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
+    double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
+           c22 = t[20];
+    double f0 = f[0], f1 = f[1], f2 = f[2], f3 = f[3], f4 = f[4], f5 = f[5], f6 = f[6], f7 = f[7], f8 = f[8];
+    int i;
+    /* T = Phi11 A (A symmetric) */
+    double t00 = f0 * a00 + f1 * a01 + f2 * a02;
+    double t01 = f0 * a01 + f1 * a11 + f2 * a12;
+    double t02 = f0 * a02 + f1 * a12 + f2 * a22;
+    double t10 = f3 * a00 + f4 * a01 + f5 * a02;
+    double t11 = f3 * a01 + f4 * a11 + f5 * a12;
+    double t12 = f3 * a02 + f4 * a12 + f5 * a22;
+    double t20 = f6 * a00 + f7 * a01 + f8 * a02;
+    double t21 = f6 * a01 + f7 * a11 + f8 * a12;
+    double t22 = f6 * a02 + f7 * a12 + f8 * a22;
+    out[0] = f0 * m0 + f1 * m1 + f2 * m2;
+    out[1] = f3 * m0 + f4 * m1 + f5 * m2;
+    out[2] = f6 * m0 + f7 * m1 + f8 * m2;
+    out[3] = t[3];
+    out[4] = t[4];
+    out[5] = t[5];
+    /* A <- T Phi11^T (upper triangle) */
+    out[6] = t00 * f0 + t01 * f1 + t02 * f2;
+    out[7] = t00 * f3 + t01 * f4 + t02 * f5;
+    out[8] = t00 * f6 + t01 * f7 + t02 * f8;
+    out[9] = t10 * f3 + t11 * f4 + t12 * f5;
+    out[10] = t10 * f6 + t11 * f7 + t12 * f8;
+    out[11] = t20 * f6 + t21 * f7 + t22 * f8;
+    /* C <- Phi11 C */
+    out[12] = f0 * c00 + f1 * c10 + f2 * c20;
+    out[13] = f0 * c01 + f1 * c11 + f2 * c21;
+    out[14] = f0 * c02 + f1 * c12 + f2 * c22;
+    out[15] = f3 * c00 + f4 * c10 + f5 * c20;
+    out[16] = f3 * c01 + f4 * c11 + f5 * c21;
+    out[17] = f3 * c02 + f4 * c12 + f5 * c22;
+    out[18] = f6 * c00 + f7 * c10 + f8 * c20;
+    out[19] = f6 * c01 + f7 * c11 + f8 * c21;
+    out[20] = f6 * c02 + f7 * c12 + f8 * c22;
+    for (i = 21; i < 27; i++)
+        out[i] = t[i];
+}
+
+/* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
+ * (qf, qb already multiplied by dt) */
+void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
+{
+    int i;
+    for (i = 0; i < 27; i++)
+        out[i] = t[i];
+    out[6] = t[6] + qf;
+    out[9] = t[9] + qf;
+    out[11] = t[11] + qf;
+    out[21] = t[21] + qb;
+    out[24] = t[24] + qb;
+    out[26] = t[26] + qb;
+}
+
+/* magbias.bias_predict: time update over dt with the rate held (exact Phi of eq. 18):
+ * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only */
+void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
+{
+    double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], f[9];
+    if (a[FA_B_INIT] == 0.0)
+        return;
+    a[FA_B_K_READY] = 0.0;
+    fa_bias_load(a, t);
+    if (has_gyro) {
+        fa_rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt, f); /* Phi11 */
+        fa_bias_rotate(t, f, u);
+        fa_bias_noise(u, p[FA_B_QF] * dt, p[FA_B_QB] * dt, t);
+    } else {
+        fa_bias_noise(t, p[FA_B_QF] * dt, p[FA_B_QB] * dt, u);
+        for (int i = 0; i < 27; i++)
+            t[i] = u[i];
+    }
+    fa_bias_store(a, t);
+}
+
+/* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */
+void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE])
+{
+    double s0 = t[0], s1 = t[1], s2 = t[2], s3 = t[3], s4 = t[4], s5 = t[5];
+    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
+    double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
+           c22 = t[20];
+    double b00 = t[21], b01 = t[22], b02 = t[23], b11 = t[24], b12 = t[25], b22 = t[26];
+    double um0, um1, um2, ub0, ub1, ub2, umj, ubj, sj, bj, inv, nu, k0, k1, k2, l0, l1, l2;
+    /* u = P H_j^T: u_m = A[:, j] + C[:, j], u_b = C[j, :] + B[:, j] */
+    if (j == 0) {
+        um0 = a00 + c00;
+        um1 = a01 + c10;
+        um2 = a02 + c20;
+        ub0 = c00 + b00;
+        ub1 = c01 + b01;
+        ub2 = c02 + b02;
+        umj = um0;
+        ubj = ub0;
+        sj = s0;
+        bj = s3;
+    } else if (j == 1) {
+        um0 = a01 + c01;
+        um1 = a11 + c11;
+        um2 = a12 + c21;
+        ub0 = c10 + b01;
+        ub1 = c11 + b11;
+        ub2 = c12 + b12;
+        umj = um1;
+        ubj = ub1;
+        sj = s1;
+        bj = s4;
+    } else {
+        um0 = a02 + c02;
+        um1 = a12 + c12;
+        um2 = a22 + c22;
+        ub0 = c20 + b02;
+        ub1 = c21 + b12;
+        ub2 = c22 + b22;
+        umj = um2;
+        ubj = ub2;
+        sj = s2;
+        bj = s5;
+    }
+    inv = 1.0 / (umj + ubj + r);
+    nu = (z - sj - bj) * inv;
+    k0 = um0 * inv;
+    k1 = um1 * inv;
+    k2 = um2 * inv;
+    l0 = ub0 * inv;
+    l1 = ub1 * inv;
+    l2 = ub2 * inv;
+    out[0] = s0 + um0 * nu;
+    out[1] = s1 + um1 * nu;
+    out[2] = s2 + um2 * nu;
+    out[3] = s3 + ub0 * nu;
+    out[4] = s4 + ub1 * nu;
+    out[5] = s5 + ub2 * nu;
+    /* A -= k um^T (upper triangle) */
+    out[6] = a00 - k0 * um0;
+    out[7] = a01 - k0 * um1;
+    out[8] = a02 - k0 * um2;
+    out[9] = a11 - k1 * um1;
+    out[10] = a12 - k1 * um2;
+    out[11] = a22 - k2 * um2;
+    /* C -= k ub^T */
+    out[12] = c00 - k0 * ub0;
+    out[13] = c01 - k0 * ub1;
+    out[14] = c02 - k0 * ub2;
+    out[15] = c10 - k1 * ub0;
+    out[16] = c11 - k1 * ub1;
+    out[17] = c12 - k1 * ub2;
+    out[18] = c20 - k2 * ub0;
+    out[19] = c21 - k2 * ub1;
+    out[20] = c22 - k2 * ub2;
+    /* B -= l ub^T (upper triangle) */
+    out[21] = b00 - l0 * ub0;
+    out[22] = b01 - l0 * ub1;
+    out[23] = b02 - l0 * ub2;
+    out[24] = b11 - l1 * ub1;
+    out[25] = b12 - l1 * ub2;
+    out[26] = b22 - l2 * ub2;
+}
+
+/* magbias.bias_update: measurement update with the raw field m~ (eq. 19), three scalar rows */
+void fa_bias_update(double *a, const double *p, double mx, double my, double mz)
+{
+    double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], r;
+    if (a[FA_B_INIT] == 0.0) {
+        fa_bias_init_from(a, p, mx, my, mz);
+        return;
+    }
+    r = p[FA_B_R];
+    fa_bias_load(a, t);
+    fa__bias_row(t, 0, mx, r, u);
+    fa__bias_row(u, 1, my, r, t);
+    fa__bias_row(t, 2, mz, r, u);
+    fa_bias_store(a, u);
+    a[FA_B_K_READY] = 1.0;
+}
+
+/* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
+ * (b may be NULL: it is a[3..5]) */
+void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+                  double mx, double my, double mz, double dt, double b[3])
+{
+    if (!has_gyro)
+        fa_bias_lose_track(a);
+    else if (a[FA_B_INIT] != 0.0 && dt > 0.0)
+        fa_bias_predict(a, p, 1, gx, gy, gz, dt);
+    if (has_mag)
+        fa_bias_update(a, p, mx, my, mz);
+    if (!b)
+        return;
+    b[0] = a[3];
+    b[1] = a[4];
+    b[2] = a[5];
+}

@@ -1,0 +1,71 @@
+/* trig.py: sine and cosine in plain arithmetic (fdlibm k_sin.c, k_cos.c, e_rem_pio2.c). */
+#include <math.h>
+
+#include "fieldahrs_kernel.h"
+
+#define FA_INVPIO2 6.36619772367581382433e-01 /* 2/pi */
+#define FA_PIO2_1 1.57079632673412561417e+00  /* first 33 bits of pi/2 */
+#define FA_PIO2_2 6.07710050630396597660e-11  /* next 33 bits */
+#define FA_PIO2_3 2.02226624871116645580e-21  /* next 33 bits */
+#define FA_S1 -1.66666666666666324348e-01
+#define FA_S2 8.33333333332248946124e-03
+#define FA_S3 -1.98412698298579493134e-04
+#define FA_S4 2.75573137070700676789e-06
+#define FA_S5 -2.50507602534068634195e-08
+#define FA_S6 1.58969099521155010221e-10
+#define FA_C1 4.16666666666666019037e-02
+#define FA_C2 -1.38888888888741095749e-03
+#define FA_C3 2.48015872894767294178e-05
+#define FA_C4 -2.75573143513906633035e-07
+#define FA_C5 2.08757232129817482790e-09
+#define FA_C6 -1.13596475577881948265e-11
+
+/* trig.sincos_reduced: (sin x, cos x), reduction x = n pi/2 + r + e and fdlibm's polynomials;
+ * valid for |x| < SINCOS_LIMIT (meaningless beyond, callers check) */
+void fa_sincos_reduced(double x, double *s_out, double *c_out)
+{
+    double y = x * FA_INVPIO2 + 0.5;
+    double fn = floor(fabs(y) < 1.0e6 ? y : 0.0);
+    double r1 = x - fn * FA_PIO2_1;
+    double w = fn * FA_PIO2_2;
+    double r2 = r1 - w;
+    double bb = r2 - r1;
+    double e = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
+    double r = r2 + e;
+    double z, v, sr, s, w2, cr, hz, c, q;
+    e = (r2 - r) + e;
+    z = r * r;
+    v = z * r;
+    sr = FA_S2 + z * (FA_S3 + z * (FA_S4 + z * (FA_S5 + z * FA_S6)));
+    s = r - ((z * (0.5 * e - v * sr) - e) - v * FA_S1);
+    w2 = z * z;
+    cr = z * (FA_C1 + z * (FA_C2 + z * FA_C3)) + w2 * w2 * (FA_C4 + z * (FA_C5 + z * FA_C6));
+    hz = 0.5 * z;
+    w = 1.0 - hz;
+    c = w + (((1.0 - w) - hz) + (z * cr - r * e));
+    q = fn - 4.0 * floor(fn * 0.25); /* n mod 4 */
+    if (q == 0.0) {
+        *s_out = s;
+        *c_out = c;
+    } else if (q == 1.0) {
+        *s_out = c;
+        *c_out = -s;
+    } else if (q == 2.0) {
+        *s_out = -s;
+        *c_out = -c;
+    } else {
+        *s_out = -c;
+        *c_out = s;
+    }
+}
+
+/* trig.sincos: sincos_reduced for |x| < SINCOS_LIMIT, libm otherwise (NaN, inf, huge) */
+void fa_sincos(double x, double *s, double *c)
+{
+    if (fabs(x) < FA_SINCOS_LIMIT) {
+        fa_sincos_reduced(x, s, c);
+        return;
+    }
+    *s = sin(x);
+    *c = cos(x);
+}
