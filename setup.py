@@ -1,0 +1,37 @@
+"""Build configuration beyond pyproject.toml: the optional C kernel (fmu_src/native/).
+
+``pip install .`` or ``pip install -e .`` compiles ``fmu_src/native/fieldahrs_kernel.c`` (the whole
+kernel as one translation unit) into ``fieldahrs/_kernel.<abi>.so``, which
+:mod:`fieldahrs.native` loads with ctypes.  The extension is optional: without a working C
+compiler the build step only warns and the package installs and runs without it.
+
+The kernel must round exactly like the Python reference, so it is compiled without fused
+multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``; MSVC:
+``/fp:precise``, which does not contract unless ``/fp:contract`` is given).
+"""
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+GCC_FLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math"]
+MSVC_FLAGS = ["/O2", "/fp:precise"]
+
+
+class BuildKernel(build_ext):
+    def build_extensions(self):
+        flags = MSVC_FLAGS if self.compiler.compiler_type == "msvc" else GCC_FLAGS
+        for ext in self.extensions:
+            ext.extra_compile_args = list(flags)
+        super().build_extensions()
+
+
+setup(
+    ext_modules=[Extension("fieldahrs._kernel",
+                           sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
+                           depends=["fmu_src/native/fieldahrs_kernel.h", "fmu_src/native/trig.c",
+                                    "fmu_src/native/rotation.c", "fmu_src/native/base.c",
+                                    "fmu_src/native/euler.c", "fmu_src/native/magbias.c",
+                                    "fmu_src/native/fm.c"],
+                           libraries=[] if __import__("sys").platform == "win32" else ["m"],
+                           optional=True)],
+    cmdclass={"build_ext": BuildKernel},
+)
