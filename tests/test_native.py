@@ -300,6 +300,17 @@ def test_bias_step_bit_identical():
         assert np.array_equal(bits(a_c), bits(a_py)), k
 
 
+def test_fastcall_and_ctypes_entries_agree():
+    g, a, m, dts = faulty(n=3000, seed=8)
+    (xs1, bs1, prm, bprm), _ = vectors(fa.FM(bias_compensation=True, horizontal_mag=True))
+    xs2, bs2 = xs1.copy(), bs1.copy()
+    step = native.bind(xs2, bs2, prm, bprm).step
+    for k in range(len(g)):
+        u = (*g[k].tolist(), *a[k].tolist(), *m[k].tolist(), float(dts[k]))
+        assert native.fm_step_ctypes(xs1, bs1, prm, bprm, *u) == step(*u)
+        assert np.array_equal(bits(xs1), bits(xs2)) and np.array_equal(bits(bs1), bits(bs2))
+
+
 def test_fm_step_wrapper_on_the_fm_instance_vectors():
     """native.fm_step takes the very arrays an FM instance holds (numba mode: numpy vectors)."""
     est = fa.FM(bias_compensation=True)
@@ -369,7 +380,8 @@ def test_two_threads_equal_two_sequential_runs():
 
 
 # --------------------------------------------------------------------- argument checks
-def test_wrong_arrays_raise_and_never_reach_c():
+@pytest.mark.parametrize("fm_step", [native.fm_step, native.fm_step_ctypes], ids=["fastcall", "ctypes"])
+def test_wrong_arrays_raise_and_never_reach_c(fm_step):
     arrays, _ = vectors(fa.FM(bias_compensation=True))
     xs, bs, prm, bprm = arrays
     u = (0.0, 0.0, 0.0, 0.0, 0.0, -9.8, 30.0, -4.0, 39.0, DT)
@@ -386,17 +398,19 @@ def test_wrong_arrays_raise_and_never_reach_c():
     }
     for name, (v, exc) in bad.items():
         with pytest.raises(exc):
-            native.fm_step(v, bs, prm, bprm, *u)
+            fm_step(v, bs, prm, bprm, *u)
         with pytest.raises(exc):
             native.bind(v, bs, prm, bprm)
     with pytest.raises(ValueError):
-        native.fm_step(xs, xs, prm, bprm, *u)              # bs of the FM state's size
+        fm_step(xs, xs, prm, bprm, *u)              # bs of the FM state's size
     with pytest.raises(ValueError):
-        native.fm_step(xs, bs, bprm, prm, *u)              # parameters swapped
+        fm_step(xs, bs, bprm, prm, *u)              # parameters swapped
     with pytest.raises(ValueError):
         native.bias_step(bs[:10].copy(), bprm, True, 0.0, 0.0, 0.0, True, 1.0, 2.0, 3.0, DT)
-    with pytest.raises(ctypes.ArgumentError):
-        native.fm_step(xs, bs, prm, bprm, "a", *u[1:])     # ctypes refuses a non-number
+    with pytest.raises((TypeError, ctypes.ArgumentError)):
+        fm_step(xs, bs, prm, bprm, "a", *u[1:])            # not a number
+    bs2 = bs.copy()
+    assert fm_step(xs.copy(), bs2, prm, bprm, *u) == native.fm_step_ctypes(xs.copy(), bs.copy(), prm, bprm, *u)
     n = 10
     good = dict(gyro=np.zeros((n, 3)), acc=np.zeros((n, 3)), mag=np.zeros((n, 3)), dts=np.zeros(n),
                 euler=np.empty((n, 3)), quat=np.empty((n, 4)), status=np.empty(n, np.int64), bias=np.empty((n, 3)),

@@ -17,18 +17,26 @@ Wrappers:
   array argument checked on every call (dtype, contiguity, size, writeable): a wrong array raises
   ``TypeError``/``ValueError``, it never reaches C;
 * :func:`bind`: the four state and parameter vectors checked once, returning a :class:`Bound`
-  whose ``step``/``bias_step`` pass the remembered addresses (the per-sample path; it keeps the
-  arrays alive, and is stale if the owner replaces an array, e.g. ``FM.set_state``).
+  whose ``step`` passes the remembered addresses (the per-sample path; it keeps the arrays alive,
+  and is stale if the owner replaces an array, e.g. ``FM.set_state``).
+
+Per-call cost: a ctypes call with 14 arguments costs about 1.5 µs here whatever the argtypes
+(``python -m fieldahrs.native`` measures the variants), more than the step itself (~0.1 µs), so
+the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension module's own
+``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
+buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
+:func:`bias_step`) and is the fallback (:data:`FASTCALL` false) if that module cannot be imported.
 """
 from __future__ import annotations
 
 import ctypes
+import functools
 import importlib.util
 import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "REASON", "LIBRARY", "fm_step", "fm_run", "bias_step", "fm_outputs", "bind", "Bound",
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_run", "bias_step", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 48, 26, 36, 7, 13
@@ -87,6 +95,15 @@ _lib = _load()
 #: True when the C kernel is loaded
 AVAILABLE = _lib is not None
 
+_ext = None
+if AVAILABLE:
+    try:
+        from . import _kernel as _ext
+    except ImportError:      # pragma: no cover - the shared object loads with ctypes but not as a module
+        _ext = None
+#: True when the per-sample calls go through the extension module's METH_FASTCALL entries
+FASTCALL = _ext is not None
+
 
 def _need():
     if _lib is None:
@@ -129,11 +146,20 @@ def _states(xs, bs, prm, bprm):
             _vec("prm", prm, FM_PARAM_SIZE, False), _vec("bprm", bprm, BIAS_PARAM_SIZE, False))
 
 
-def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
-    """:func:`fieldahrs.fm.fm_step` in C (``fa_fm_step``); returns the status bits."""
+def fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fm_step` through ctypes (the arrays checked here in Python)."""
     _need()
     a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
     return _lib.fa_fm_step(a, b, c, d, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+
+
+def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fieldahrs.fm.fm_step` in C (``fa_fm_step``); returns the status bits."""
+    if _ext is None:
+        return fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+    return _ext.fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
 
 
 def fm_outputs(xs, bs, prm, out):
@@ -159,6 +185,8 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
     ``quat`` (N, 4) float64 and ``status`` (N,) int64 are filled; all C-contiguous."""
     _need()
     a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
     if type(gyro) is not np.ndarray or gyro.ndim != 2:
         raise ValueError("gyro must be an (N, 3) float64 array")
     n = gyro.shape[0]
@@ -173,7 +201,8 @@ class Bound:
     """The C step bound to one filter's four vectors (checked once by :func:`bind`).
 
     ``step(gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status`` is :func:`fm_step` on them without
-    the per-call checks; the arrays are kept alive by this object.  Replacing an array in its
+    the per-call checks; ``run(gyro, acc, mag, dts, euler, quat, status, bias, std)`` is
+    :func:`fm_run` on them.  The arrays are kept alive by this object.  Replacing an array in its
     owner (``FM.set_state`` makes a new ``_xs``) leaves this object on the old one: bind again.
     """
 
@@ -181,13 +210,11 @@ class Bound:
 
     def __init__(self, xs, bs, prm, bprm):
         pa, pb, pc, pd = _states(xs, bs, prm, bprm)
+        if pa == pb:
+            raise ValueError("xs and bs must be different arrays")
         self.xs, self.bs, self.prm, self.bprm = xs, bs, prm, bprm
-        f = _lib.fa_fm_step
-
-        def step(gx, gy, gz, ax, ay, az, mx, my, mz, dt, _f=f, _a=pa, _b=pb, _c=pc, _d=pd):
-            return _f(_a, _b, _c, _d, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
-
-        self.step = step
+        f = _lib.fa_fm_step if _ext is None else _ext._fm_step_at
+        self.step = functools.partial(f, pa, pb, pc, pd)
 
         def run(gyro, acc, mag, dts, euler, quat, status, bias, std):
             fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std)
@@ -199,3 +226,87 @@ def bind(xs, bs, prm, bprm) -> Bound:
     """:class:`Bound` for these state and parameter vectors (checked here, once)."""
     _need()
     return Bound(xs, bs, prm, bprm)
+
+
+def benchmark(n_run=100_000, n_step=20_000, repeat=7):
+    """Per-call cost of one C step from Python by each calling convention, and of fm_run per
+    sample, next to the numba path (``FM.step``, ``fieldahrs.run``) when numba is enabled.
+    Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
+    import timeit
+
+    import fieldahrs as fa
+    from fieldahrs import jit
+    from fieldahrs.synthetic import tumbling
+
+    _need()
+    mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
+    rng = np.random.default_rng(0)
+    g, a, m = (v + rng.normal(scale=s, size=v.shape) for v, s in ((mo.gyro, 0.003), (mo.acc, 0.03), (mo.mag, 0.3)))
+    dts = np.full(len(g), 0.01)
+    rows = {}
+
+    def best(fn, number):
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+    for label, kw in (("FM", {}), ("FM+bias", {"bias_compensation": True})):
+        est = fa.FM(**kw)
+        fa.run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised, numba compiled
+        xs, bs = np.array(est._xs, dtype=float), np.array(est.bias_filter._a, dtype=float)
+        prm, bprm = np.array(est._params(), dtype=float), np.array(est.bias_filter._p, dtype=float)
+        u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt = u
+        pa, pb, pc, pd = xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data
+        f = _lib.fa_fm_step
+        step = bind(xs, bs, prm, bprm).step
+        cases = {}
+        if jit.ENABLED:
+            cases["numba: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
+            k = est._kernel
+            ea, eb, ep, eq = est._xs, est.bias_filter._a, est._params(), est.bias_filter._p
+            cases["numba: fm_step twin, 14 args"] = lambda: k(ea, eb, ep, eq, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
+                                                                          my, mz, dt)
+        cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        if _ext is not None:
+            s_at = _ext._fm_step_at
+            cases["C _fm_step_at direct (fastcall)"] = lambda: s_at(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz,
+                                                                    dt)
+        cases["C ctypes, argtypes, int addresses"] = lambda: f(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        cases["C ctypes, arrays checked in Python"] = lambda: fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az,
+                                                                             mx, my, mz, dt)
+        lib2 = ctypes.CDLL(LIBRARY)
+        f2, D, vp = lib2.fa_fm_step, ctypes.c_double, ctypes.c_void_p
+        f2.restype = ctypes.c_int
+        cases["C ctypes, no argtypes, c_double()"] = lambda: f2(vp(pa), vp(pb), vp(pc), vp(pd), D(gx), D(gy), D(gz),
+                                                                D(ax), D(ay), D(az), D(mx), D(my), D(mz), D(dt))
+        lib3 = ctypes.CDLL(LIBRARY)
+        f3 = lib3.fa_fm_step
+        nd = np.ctypeslib.ndpointer(dtype=np.float64, ndim=1, flags="C_CONTIGUOUS")
+        f3.argtypes, f3.restype = [nd] * 4 + [ctypes.c_double] * 10, ctypes.c_int
+        cases["C ctypes, ndpointer argtypes"] = lambda: f3(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        for name, fn in cases.items():
+            # each call steps the filter on (the same sample again): the cost of a normal step
+            rows.setdefault(name, {})[label] = best(fn, n_step)
+        n = len(g)
+        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+        if jit.ENABLED:
+            rows.setdefault(f"numba: fieldahrs.run, per sample (N={n})", {})[label] = best(
+                lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
+
+        def c_run():
+            e = fa.FM(**kw)
+            fm_run(np.array(e._xs, dtype=float), np.array(e.bias_filter._a, dtype=float),
+                   np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts, *outs)
+        rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
+    return rows
+
+
+if __name__ == "__main__":       # python -m fieldahrs.native
+    if not AVAILABLE:
+        raise SystemExit(f"C kernel not available: {REASON}")
+    print(f"C kernel {LIBRARY} (fastcall entries: {FASTCALL})")
+    res = benchmark()
+    w = max(len(k) for k in res)
+    print(f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)")
+    for k, v in res.items():
+        print(f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}")

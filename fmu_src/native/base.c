@@ -4,7 +4,7 @@
 #include "fieldahrs_kernel.h"
 
 /* base.accel_tilt: roll and pitch from the normalised specific force, inverting eq. (22) */
-void fa_accel_tilt(const double au[3], double *phi, double *theta)
+FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta)
 {
     double ax = au[0], ay = au[1], az = au[2];
     *phi = atan2(-ay, -az);
@@ -12,7 +12,7 @@ void fa_accel_tilt(const double au[3], double *phi, double *theta)
 }
 
 /* base.tilt_yaw: level the field, m_h = Ry(theta) Rx(phi) m, psi = delta - atan2(m_hy, m_hx) */
-double fa_tilt_yaw(double phi, double theta, const double m[3], double declination)
+FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination)
 {
     double mx = m[0], my = m[1], mz = m[2];
     double sf = sin(phi), cf = cos(phi);
@@ -34,7 +34,7 @@ static double fa_max3(double a, double b, double c)
 }
 
 /* base.check_inputs: validate one sample (status table of base.py); no side effects */
-int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
+FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
                     double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
                     double acc_range, double mag_range, int *dt_ok, int *g_ok_out, int *a_ok_out, double au[3],
                     double *a_norm, int *m_ok_out)
@@ -103,7 +103,7 @@ int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, doubl
 }
 
 /* base.compensate: eq. (20), m = m~ - b_m; ok when |m|² >= degenerate2 */
-int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
+FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
                   double c[3])
 {
     double cx = mx - bx, cy = my - by, cz = mz - bz;

@@ -9,7 +9,7 @@
 
 /* euler.kinematics: eq. (3) (d = Euler rates) and the non-zero entries of eq. (8)
  * (Fe = F00, F01, F10, F20, F21) */
-void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
+FA_FUNC void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
                    double Fe[5])
 {
     double t = st / ct, sec = 1.0 / ct;
@@ -26,7 +26,7 @@ void fa_kinematics(double sf, double cf, double st, double ct, double p, double 
 }
 
 /* euler.predict_covariance: eq. (10) as Phi P Phi^T + Q dt, Phi = I + F dt */
-void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6])
+FA_FUNC void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6])
 {
     double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
     double F00 = Fe[0], F01 = Fe[1], F10 = Fe[2], F20 = Fe[3], F21 = Fe[4];
@@ -52,7 +52,7 @@ void fa_predict_covariance(const double P[6], const double Fe[5], double dt, con
 }
 
 /* euler._inverse6: inverse of a symmetric 3x3 matrix (upper triangle) by cofactors */
-void fa__inverse6(const double P[6], double Y[6])
+FA_FUNC void fa__inverse6(const double P[6], double Y[6])
 {
     double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
     double c00 = p11 * p22 - p12 * p12, c01 = p02 * p12 - p01 * p22, c02 = p01 * p12 - p02 * p11;
@@ -68,7 +68,7 @@ void fa__inverse6(const double P[6], double Y[6])
 
 /* euler.information_update: eqs. (43)-(45) in information form, P+ = (P^-1 + H^T R^-1 H)^-1,
  * x+ = x + P+ H^T R^-1 nu (R diagonal); rows (nu, H0, H1, H2, r), r = inf: no measurement */
-void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
+FA_FUNC void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
                            double xn[3], double Pn[6])
 {
     double Y[6], q[6];
@@ -123,7 +123,7 @@ void fa_information_update(const double x[3], const double P[6], const double (*
 
 /* euler.predict_trig: predict with the sines and cosines of roll and pitch given:
  * eqs. (3), (5), (8), then (9) and (10) */
-void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+FA_FUNC void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
                      double dt, double sf, double cf, double st, double ct, double xo[3], double Po[6])
 {
     double phi = x[0], theta = x[1], psi = x[2];
@@ -136,7 +136,7 @@ void fa_predict_trig(const double x[3], const double P[6], const double Q[3], do
 }
 
 /* euler.predict: the whole prediction stage, eqs. (3)-(10) */
-void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+FA_FUNC void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
                 double dt, double xo[3], double Po[6])
 {
     double sf, cf, st, ct;
@@ -146,7 +146,7 @@ void fa_predict(const double x[3], const double P[6], const double Q[3], double 
 }
 
 /* euler.hold_covariance: no usable gyro, attitude held, variance grows by (Q + q_no_gyro) dt */
-void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6])
+FA_FUNC void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6])
 {
     double q0 = Q[0], q1 = Q[1], q2 = Q[2];
     double r0 = P[0] + (q0 + q_no_gyro) * dt, r1 = P[1], r2 = P[2];
@@ -161,7 +161,7 @@ void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, 
 }
 
 /* euler.prior_covariance: the upper triangle of diag(P0) */
-void fa_prior_covariance(const double P0[3], double P[6])
+FA_FUNC void fa_prior_covariance(const double P0[3], double P[6])
 {
     P[0] = P0[0];
     P[1] = 0.0;
@@ -172,7 +172,7 @@ void fa_prior_covariance(const double P0[3], double P[6])
 }
 
 /* euler.initial_state: angles wrapped, pitch inside the guard (Python's max(-L, min(L, theta))) */
-void fa_initial_state(double phi, double theta, double psi, double x[3])
+FA_FUNC void fa_initial_state(double phi, double theta, double psi, double x[3])
 {
     double m = FA_PITCH_LIMIT;   /* min(L, theta): L unless theta < L */
     if (theta < m)
@@ -183,7 +183,7 @@ void fa_initial_state(double phi, double theta, double psi, double x[3])
 }
 
 /* euler.finish: guard a corrected state; returns the status bits (COV_RESET, PITCH_GUARD) */
-int fa_finish(const double x[3], const double P[6], const double x_prior[3], int corrected, const double P0[3],
+FA_FUNC int fa_finish(const double x[3], const double P[6], const double x_prior[3], int corrected, const double P0[3],
               double xo[3], double Po[6])
 {
     int st = 0, i;
@@ -222,7 +222,7 @@ int fa_finish(const double x[3], const double P[6], const double x_prior[3], int
 }
 
 /* euler._is_pd: Sylvester's criterion on the leading minors */
-int fa__is_pd(const double P[6])
+FA_FUNC int fa__is_pd(const double P[6])
 {
     double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
     double m2, det;

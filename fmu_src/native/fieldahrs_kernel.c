@@ -1,5 +1,7 @@
 /* The whole kernel as one translation unit (so that the compiler may inline across the files):
- * compile either this file alone, or each of the files it includes, never both. */
+ * compile either this file alone, or each of the files it includes, never both.  Here the
+ * internal functions (FA_FUNC) are static, so only the entry points (FA_API) are exported. */
+#define FA_UNITY 1
 #include "trig.c"
 #include "rotation.c"
 #include "base.c"

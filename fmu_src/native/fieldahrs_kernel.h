@@ -36,6 +36,21 @@ extern "C" {
 
 #define FA_KERNEL_VERSION 1
 
+/* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
+ * external too when each .c file is compiled on its own, static in the one-translation-unit build
+ * (fieldahrs_kernel.c defines FA_UNITY), so that the compiler inlines them into the entry points
+ * (a third fewer instructions per sample).  Either way the floats are the same. */
+#ifndef FA_API
+#define FA_API
+#endif
+#if defined(FA_UNITY) && defined(__GNUC__)
+#define FA_FUNC static inline __attribute__((always_inline))
+#elif defined(FA_UNITY)
+#define FA_FUNC static
+#else
+#define FA_FUNC
+#endif
+
 /* ---------------------------------------------------------------- status bits (base.Status) */
 #define FA_GYRO_INVALID 1
 #define FA_ACC_INVALID 2
@@ -119,94 +134,94 @@ extern "C" {
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4
 /* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
-void fa_sincos_reduced(double x, double *s, double *c);
+FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
 /* sincos: sincos_reduced below SINCOS_LIMIT, libm sin/cos otherwise */
-void fa_sincos(double x, double *s, double *c);
+FA_API void fa_sincos(double x, double *s, double *c);
 
 /* ================================================================== rotation.py */
-double fa_wrap_angle(double a);
+FA_FUNC double fa_wrap_angle(double a);
 /* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (libm sin/cos as Python) */
-void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
-void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
-void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
-void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);
-void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9]);
+FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
+FA_FUNC void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
+FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
+FA_FUNC void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);
+FA_FUNC void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9]);
 
 /* ================================================================== base.py */
 /* accel_tilt: roll, pitch from a^u (inverse of eq. 22) */
-void fa_accel_tilt(const double au[3], double *phi, double *theta);
+FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta);
 /* tilt_yaw: tilt-compensated yaw from the field m */
-double fa_tilt_yaw(double phi, double theta, const double m[3], double declination);
+FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination);
 /* check_inputs: returns st; outputs dt_ok, g_ok, a_ok, a^u, |a|, m_ok */
-int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
+FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
                     double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
                     double acc_range, double mag_range, int *dt_ok, int *g_ok, int *a_ok, double au[3],
                     double *a_norm, int *m_ok);
 /* compensate: eq. (20), m = m~ - b; returns ok (|m|² >= degenerate2) */
-int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
+FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
                   double c[3]);
 
 /* ================================================================== euler.py */
-void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
+FA_FUNC void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
                    double Fe[5]);
-void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6]);
-void fa__inverse6(const double P[6], double Y[6]);
-void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
+FA_FUNC void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6]);
+FA_FUNC void fa__inverse6(const double P[6], double Y[6]);
+FA_FUNC void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
                            double xn[3], double Pn[6]);
-void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+FA_FUNC void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
                      double dt, double sf, double cf, double st, double ct, double xo[3], double Po[6]);
-void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
+FA_FUNC void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
                 double dt, double xo[3], double Po[6]);
-void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6]);
-void fa_prior_covariance(const double P0[3], double P[6]);
-void fa_initial_state(double phi, double theta, double psi, double x[3]);
-int fa_finish(const double x[3], const double P[6], const double x_prior[3], int corrected, const double P0[3],
+FA_FUNC void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6]);
+FA_FUNC void fa_prior_covariance(const double P0[3], double P[6]);
+FA_FUNC void fa_initial_state(double phi, double theta, double psi, double x[3]);
+FA_FUNC int fa_finish(const double x[3], const double P[6], const double x_prior[3], int corrected, const double P0[3],
               double xo[3], double Po[6]);
-int fa__is_pd(const double P[6]);
+FA_FUNC int fa__is_pd(const double P[6]);
 
 /* ================================================================== magbias.py */
-void fa_bias_reset(double *a, const double *p);
-void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz);
-void fa_bias_lose_track(double *a);
-void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE]);
-void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE]);
-void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE]);
-void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE]);
-void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
-void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE]);
-void fa_bias_update(double *a, const double *p, double mx, double my, double mz);
+FA_API void fa_bias_reset(double *a, const double *p);
+FA_API void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz);
+FA_API void fa_bias_lose_track(double *a);
+FA_FUNC void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE]);
+FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE]);
+FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE]);
+FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE]);
+FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
+FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE]);
+FA_API void fa_bias_update(double *a, const double *p, double mx, double my, double mz);
 /* bias_step: predict with the gyro, update with the raw field; the bias estimate into b[3] (or NULL) */
-void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+FA_API void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
                   double mx, double my, double mz, double dt, double b[3]);
 
 /* ================================================================== fm.py */
-void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3]);
-void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
+FA_FUNC void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3]);
+FA_FUNC void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
                   double mgz, double hm[3], double Hm[3][3]);
-void fa_horizontal_component(const double m[3], const double au[3], double h[3]);
-void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
+FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], double h[3]);
+FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
 /* correction_rows: returns st (MAG_DEGENERATE or 0); outputs the variances used and the rows */
-int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
+FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
                        double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
                        int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
                        double rows[6][5]);
-int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
+FA_FUNC int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
                   double mx, double my, double mz);
 /* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE); returns the status */
-int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt);
-void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out);
-int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+FA_API void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
                    double *out);
 /* fm_run: fm_step over n samples; gyro/acc/mag (n,3), dts (n), euler (n,3), quat (n,4), status (n),
  * bias (n,3), std (n,3), all C-contiguous */
-void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
                const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                int64_t *status, double *bias, double *std);
 
 /* the kernel's version (returned) and layout, for a loader to check: sizes[0..4] = FM_STATE_SIZE,
  * FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE */
-int fa_kernel_abi(int sizes[5]);
+FA_API int fa_kernel_abi(int sizes[5]);
 
 #ifdef __cplusplus
 }

@@ -5,7 +5,7 @@
 #include "fieldahrs_kernel.h"
 
 /* fm.acc_model: eq. (22) a^u = R^T (0, 0, -1)^T and its Jacobian rows, eqs. (31)-(33) */
-void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3])
+FA_FUNC void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], double Ha[3][3])
 {
     ha[0] = st;
     ha[1] = -sf * ct;
@@ -23,7 +23,7 @@ void fa_acc_model(double sf, double cf, double st, double ct, double ha[3], doub
 
 /* fm.mag_model: eqs. (26)-(28) m^u = R^T m_g^u for a unit reference (eq. 25, or eq. 49's
  * horizontal one) and its Jacobian, eqs. (34)-(42) */
-void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
+FA_FUNC void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
                   double mgz, double hm[3], double Hm[3][3])
 {
     double ss = sf * st;
@@ -45,7 +45,7 @@ void fa_mag_model(double sf, double cf, double st, double ct, double sp, double 
 }
 
 /* fm.horizontal_component: eq. (46), hm = m - (m . a) a with a unit a^u */
-void fa_horizontal_component(const double m[3], const double au[3], double h[3])
+FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], double h[3])
 {
     double mx = m[0], my = m[1], mz = m[2];
     double ax = au[0], ay = au[1], az = au[2];
@@ -56,14 +56,14 @@ void fa_horizontal_component(const double m[3], const double au[3], double h[3])
 }
 
 /* fm._keep_rows: store P- and the n used rows for FM.K */
-void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n)
+FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n)
 {
-    int i, j;
+    int i;
+    const double *r = rows[0]; /* the n rows are contiguous: 5 n numbers */
     for (i = 0; i < 6; i++)
         xs[FA_FM_PM + i] = P[i];
-    for (j = 0; j < n; j++)
-        for (i = 0; i < 5; i++)
-            xs[FA_FM_ROWS + 5 * j + i] = rows[j][i];
+    for (i = 0; i < 5 * n; i++)
+        xs[FA_FM_ROWS + i] = r[i];
     xs[FA_FM_HAS_LAST] = 1.0;
     xs[FA_FM_NROWS] = (double)n;
 }
@@ -71,7 +71,7 @@ void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n
 /* fm.correction_rows: the six scalar measurement rows (nu, H_j, r) of eqs. (21)-(42), or
  * (46)-(49) with hor; an unusable group gets nu = 0 and r = inf.  Returns MAG_DEGENERATE or 0;
  * the variances used into *ra_out, *rm_out (inf: group unused) */
-int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
+FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
                        double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
                        int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
                        double rows[6][5])
@@ -160,7 +160,7 @@ int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, d
 }
 
 /* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49) */
-int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
+FA_FUNC int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
                   double mx, double my, double mz)
 {
     double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
@@ -201,7 +201,7 @@ int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double au
 }
 
 /* fm.fm_step: one sample of the FM method on its state vectors; returns the status bits */
-int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, i;
@@ -284,7 +284,7 @@ int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, do
 }
 
 /* fm.fm_outputs: roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */
-void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out)
+FA_API void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
     double q[4];
     out[0] = xs[0];
@@ -309,7 +309,7 @@ void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double
 }
 
 /* fm.fm_step_out: fm_step on the 9 inputs u (gyro, acc, mag), then fm_outputs */
-int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+FA_API int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
                    double *out)
 {
     int st = fa_fm_step(xs, bs, prm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], dt);
@@ -318,7 +318,7 @@ int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm
 }
 
 /* fm.fm_run: fm_step over n samples, filling the output arrays */
-void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
                const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                int64_t *status, double *bias, double *std)
 {
@@ -344,7 +344,7 @@ void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, in
     }
 }
 
-int fa_kernel_abi(int sizes[5])
+FA_API int fa_kernel_abi(int sizes[5])
 {
     sizes[0] = FM_STATE_SIZE;
     sizes[1] = FM_PARAM_SIZE;

@@ -5,7 +5,7 @@
 #include "fieldahrs_kernel.h"
 
 /* magbias.bias_reset: no field seen yet, bias at its prior, no covariance */
-void fa_bias_reset(double *a, const double *p)
+FA_API void fa_bias_reset(double *a, const double *p)
 {
     int i;
     for (i = 0; i < BIAS_STATE_SIZE; i++)
@@ -17,7 +17,7 @@ void fa_bias_reset(double *a, const double *p)
 
 /* magbias.bias_init_from: anchor the field state on a raw sample, m = m~ - b_m, bias kept;
  * Cov(m) = r I + B, Cov(m, b) = -B */
-void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz)
+FA_API void fa_bias_init_from(double *a, const double *p, double mx, double my, double mz)
 {
     int i;
     double r;
@@ -39,7 +39,7 @@ void fa_bias_init_from(double *a, const double *p, double mx, double my, double 
 }
 
 /* magbias.bias_lose_track: the field's rotation since the last sample is unknown */
-void fa_bias_lose_track(double *a)
+FA_API void fa_bias_lose_track(double *a)
 {
     if (a[FA_B_INIT] != 0.0) {
         a[FA_B_INIT] = 0.0;
@@ -48,7 +48,7 @@ void fa_bias_lose_track(double *a)
 }
 
 /* magbias.bias_load: the state vector as the 27-number working tuple */
-void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE])
+FA_FUNC void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE])
 {
     int i;
     for (i = 0; i < 6; i++)
@@ -70,7 +70,7 @@ void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE])
 }
 
 /* magbias.bias_store: write a working tuple back (A and B mirrored to full blocks) */
-void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
+FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
 {
     int i;
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
@@ -101,7 +101,7 @@ void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
 
 /* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
  * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major */
-void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
+FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
 {
     double m0 = t[0], m1 = t[1], m2 = t[2];
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
@@ -148,7 +148,7 @@ void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out
 
 /* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
  * (qf, qb already multiplied by dt) */
-void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
+FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
 {
     int i;
     for (i = 0; i < 27; i++)
@@ -163,7 +163,7 @@ void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double o
 
 /* magbias.bias_predict: time update over dt with the rate held (exact Phi of eq. 18):
  * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only */
-void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
+FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
 {
     double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], f[9];
     if (a[FA_B_INIT] == 0.0)
@@ -183,7 +183,7 @@ void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double
 }
 
 /* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */
-void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE])
+FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE])
 {
     double s0 = t[0], s1 = t[1], s2 = t[2], s3 = t[3], s4 = t[4], s5 = t[5];
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
@@ -267,7 +267,7 @@ void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, doub
 }
 
 /* magbias.bias_update: measurement update with the raw field m~ (eq. 19), three scalar rows */
-void fa_bias_update(double *a, const double *p, double mx, double my, double mz)
+FA_API void fa_bias_update(double *a, const double *p, double mx, double my, double mz)
 {
     double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], r;
     if (a[FA_B_INIT] == 0.0) {
@@ -285,7 +285,7 @@ void fa_bias_update(double *a, const double *p, double mx, double my, double mz)
 
 /* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
  * (b may be NULL: it is a[3..5]) */
-void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+FA_API void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
                   double mx, double my, double mz, double dt, double b[3])
 {
     if (!has_gyro)

@@ -7,13 +7,13 @@
 #define FA_TWO_PI (2.0 * FA_PI)
 
 /* rotation.wrap_angle: into (-pi, pi] */
-double fa_wrap_angle(double a)
+FA_FUNC double fa_wrap_angle(double a)
 {
     return a - FA_TWO_PI * ceil((a - FA_PI) / FA_TWO_PI);
 }
 
 /* rotation.euler_to_quat: quaternion (w, x, y, z) of the ZYX Euler angles, w >= 0 (libm, as Python) */
-void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
+FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
 {
     double cr = cos(0.5 * phi), sr = sin(0.5 * phi);
     double cp = cos(0.5 * theta), sp = sin(0.5 * theta);
@@ -36,7 +36,7 @@ void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
 }
 
 /* rotation._rodrigues: exp(S(v)) = I + s S + c S^2, row major (eq. 18's Phi11 with v = -w dt) */
-void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9])
+FA_FUNC void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9])
 {
     f[0] = 1.0 + c * (vx * vx - a2);
     f[1] = -s * vz + c * vx * vy;
@@ -50,7 +50,7 @@ void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double 
 }
 
 /* rotation.rodrigues_coefficients: (sin a / a, (1 - cos a) / a²), series below a² = 1e-16 */
-void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c)
+FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c)
 {
     double a;
     if (a2 < 1e-16) {
@@ -64,7 +64,7 @@ void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, doubl
 }
 
 /* rotation.rotvec_exp_scalar: exp(S(v)) for one rotation vector */
-void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9])
+FA_FUNC void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9])
 {
     double a2 = vx * vx + vy * vy + vz * vz;
     double sa, ca;
@@ -73,7 +73,7 @@ void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9])
 }
 
 /* rotation.rotvec_exp_trig: rotvec_exp_scalar from a² and the sine and cosine of |v| */
-void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9])
+FA_FUNC void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9])
 {
     double s, c;
     fa_rodrigues_coefficients(a2, sa, ca, &s, &c);

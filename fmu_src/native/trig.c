@@ -22,7 +22,7 @@
 
 /* trig.sincos_reduced: (sin x, cos x), reduction x = n pi/2 + r + e and fdlibm's polynomials;
  * valid for |x| < SINCOS_LIMIT (meaningless beyond, callers check) */
-void fa_sincos_reduced(double x, double *s_out, double *c_out)
+FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
 {
     double y = x * FA_INVPIO2 + 0.5;
     double fn = floor(fabs(y) < 1.0e6 ? y : 0.0);
@@ -60,7 +60,7 @@ void fa_sincos_reduced(double x, double *s_out, double *c_out)
 }
 
 /* trig.sincos: sincos_reduced for |x| < SINCOS_LIMIT, libm otherwise (NaN, inf, huge) */
-void fa_sincos(double x, double *s, double *c)
+FA_API void fa_sincos(double x, double *s, double *c)
 {
     if (fabs(x) < FA_SINCOS_LIMIT) {
         fa_sincos_reduced(x, s, c);
