@@ -39,7 +39,7 @@ extern "C" {
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
  * (fieldahrs_kernel.c defines FA_UNITY), so that the compiler inlines them into the entry points
- * (a third fewer instructions per sample).  Either way the floats are the same. */
+ * (about a quarter fewer instructions per sample).  Either way the floats are the same. */
 #ifndef FA_API
 #define FA_API
 #endif
