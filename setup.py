@@ -6,13 +6,16 @@ kernel as one translation unit) into ``fieldahrs/_kernel.<abi>.so``, which
 compiler the build step only warns and the package installs and runs without it.
 
 The kernel must round exactly like the Python reference, so it is compiled without fused
-multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``; MSVC:
+multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``, and
+``-fno-builtin-sin -fno-builtin-cos`` so that libm's sin and cos are called as in Python; MSVC:
 ``/fp:precise``, which does not contract unless ``/fp:contract`` is given).
 """
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-GCC_FLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math"]
+# -fno-builtin-sin/-cos: gcc would merge sin(x) and cos(x) of one argument into glibc's sincos(),
+# a libm function the Python reference never calls (same bits on glibc >= 2.28, not promised elsewhere)
+GCC_FLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos"]
 MSVC_FLAGS = ["/O2", "/fp:precise"]
 
 
@@ -28,7 +31,7 @@ setup(
     ext_modules=[Extension("fieldahrs._kernel",
                            sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
                            depends=["fmu_src/native/fieldahrs_kernel.h", "fmu_src/native/trig.c",
-                                    "fmu_src/native/rotation.c", "fmu_src/native/base.c",
+                                    "fmu_src/native/rotation.c", "fmu_src/native/base.c", "fmu_src/native/gating.c",
                                     "fmu_src/native/euler.c", "fmu_src/native/magbias.c",
                                     "fmu_src/native/fm.c"],
                            libraries=[] if __import__("sys").platform == "win32" else ["m"],

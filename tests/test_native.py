@@ -2,7 +2,7 @@
 reference's floats bit for bit: every element of the FM and bias-filter state vectors, the status
 and the published outputs after every sample, over a regression set (bias on/off x horizontal
 on/off, a simulated mission, injected faults, gaps, sensor ranges that saturate, pitch through
-±90°, K bookkeeping on and off).
+±90°, K bookkeeping on and off, the chi-square gates firing and re-anchoring, gate=False).
 
 The reference is the plain Python functions (``fm.fm_step``, ``magbias.bias_step``, ... are the
 interpreted functions; ``fieldahrs.jit.compiled`` makes separate numba twins), run on lists of
@@ -133,8 +133,8 @@ def faulty(n=4000, seed=7):
     g[500:520, 1] = np.nan
     g[530:533] = (np.inf, 0.0, 0.0)
     g[540, 2] = -np.inf
-    g[545] = (1e30, -1e30, 0.0)              # huge, but usable (no range set)
-    g[550] = (1e308, 1e308, 0.0)             # the sum overflows: invalid
+    g[545] = (1e30, -1e30, 0.0)              # huge: saturated (usable with ranges=None)
+    g[550] = (1e308, 1e308, 0.0)             # |w|² overflows: invalid
     a[700:710] = 0.0
     a[720] = (np.nan, 0.0, -9.8)
     a[721] = (1e200, 0.0, 0.0)               # |a|² overflows -> invalid
@@ -292,11 +292,36 @@ def test_bias_step_bit_identical():
     rng = np.random.default_rng(9)
     has_g, has_m = rng.random(len(g)) > 0.05, rng.random(len(g)) > 0.1
     dts = np.where(rng.random(len(g)) > 0.02, DT, rng.choice([0.0, -1.0, 5.0, 1e-9], len(g)))
+    m = m.copy()
+    m[400:450] *= 10.0                         # the gate rejects, then re-anchors
+    m[1200:1500] = m[1200]
+    gst = 0
     for k in range(len(g)):
         args = (bool(has_g[k]), *map(float, g[k]), bool(has_m[k]), *map(float, m[k]), float(dts[k]))
         b_c = native.bias_step(a_c, p, *args)
         b_py = magbias.bias_step(a_py, p_py, *args)
-        assert np.array_equal(bits(b_c), bits(b_py)), k
+        assert b_c[3] == b_py[3], k
+        gst |= b_py[3]
+        assert np.array_equal(bits(b_c[:3]), bits(b_py[:3])), k
+        assert np.array_equal(bits(a_c), bits(a_py)), k
+    assert gst == fa.Status.MAG_GATED | fa.Status.GATE_REANCHOR
+
+
+def test_bias_predict_and_update_bit_identical():
+    """bias_predict and bias_update on their own (MagBiasKF.predict/update), the gate included."""
+    mo = tumbling(duration=20.0, mag_bias=(-6.0, 5.0, 2.0))
+    g, _, m = noisy(mo, 2)
+    m[600:640] *= 8.0
+    kf = magbias.MagBiasKF(gate_timeout=0.2)
+    a_c, p = np.array(kf._a, dtype=float), np.array(kf._p, dtype=float)
+    a_py, p_py = [float(v) for v in a_c], [float(v) for v in p]
+    rng = np.random.default_rng(4)
+    for k in range(len(g)):
+        gk, mk = g[k].tolist(), m[k].tolist()
+        has_g = bool(rng.random() > 0.05)
+        native.bias_predict(a_c, p, has_g, *gk, DT)
+        magbias.bias_predict(a_py, p_py, has_g, *gk, DT)
+        assert native.bias_update(a_c, p, *mk, DT, *gk) == magbias.bias_update(a_py, p_py, *mk, DT, *gk), k
         assert np.array_equal(bits(a_c), bits(a_py)), k
 
 
@@ -328,25 +353,88 @@ def test_fm_step_wrapper_on_the_fm_instance_vectors():
     assert np.array_equal(bits(est.bias_filter._a), bits(twin.bias_filter._a))
 
 
-def test_huge_gyro_where_python_raises():
-    """A gyro of 1e300 rad/s with no range set: the interpreted Python raises (math.sin(inf) in the
-    bias filter's Rodrigues step); C carries on with IEEE arithmetic (like numba, whose status it
-    gives; their states differ there: numba's wrap_angle overflows an int64) and nothing is NaN
-    but the bias filter, which stays NaN (as in numba)."""
-    est = fa.FM(bias_compensation=True, x0=(0.0, 0.0, 0.0))
-    arrays, lists = vectors(est)
-    args = (1e300, 1e300, 0.5, 0.0, 0.0, -9.8, 30.0, -4.0, 39.0, DT)
-    first = (0.0, 0.0, 0.0) + args[3:]               # initialises the bias filter
-    assert fm.fm_step(*lists, *first) == native.fm_step(*arrays, *first)
-    with pytest.raises(ValueError, match="math domain error"):
-        fm.fm_step(*lists, *args)
-    st = native.fm_step(*arrays, *args)
-    assert np.all(np.isfinite(arrays[0][:9])) and np.all(np.isnan(arrays[1][:6]))
-    if jit.ENABLED:
-        twin = fa.FM(bias_compensation=True, x0=(0.0, 0.0, 0.0))
-        twin.step(first[0:3], first[3:6], first[6:9], DT)
-        twin.step(args[0:3], args[3:6], args[6:9], DT)
-        assert twin.status == st
+def test_huge_gyro_without_ranges_bit_identical():
+    """ranges=None and gyro rates of 1e150 rad/s (|w|² finite: used; the angles pass 1e15 rad, where
+    wrap_angle gives 0) and 1e300 (|w|² overflows: GYRO_INVALID), with and without the bias filter."""
+    g, a, m, dts = faulty(n=3000, seed=13)
+    g[1200] = (1e150, -1e150, 1e150)
+    g[1300:1303] = (1e150, 0.0, 0.0)
+    g[1400] = (1e300, 1e300, 0.5)
+    g[1500] = (1e154, 1e154, 0.0)
+    for name in ("FM", "FM+bias", "FM+horizontal+bias"):
+        ref = assert_identical(dict(CONFIGS[name], gyro_range=None, acc_range=None, mag_range=None), g, a, m, dts)
+        assert ref[0][1400] & fa.Status.GYRO_INVALID and not ref[0][1200] & fa.Status.GYRO_INVALID
+
+
+# ---------------------------------------------------------------- the innovation gates
+def gate_faults(kind, n=3000, seed=31):
+    """A tumbling run (hard iron) with a fault that the chi-square gates catch: ``glitch`` a 20 rad/s
+    one-sample gyro spike (the prediction turned away: the gates reject until they re-anchor),
+    ``mag10`` the magnetometer at 10x for 0.5 s, ``frozen`` the magnetometer stuck for 4 s while the
+    body turns, ``lost`` ignored samples (dt 0, NaN, negative) each followed by a rejected sample
+    (the LOST clocks: re-anchoring at once)."""
+    t = np.arange(n) * DT
+    w = np.column_stack([0.5 * np.sin(0.4 * t), 0.35 * np.cos(0.25 * t), 0.3 + 0.2 * np.sin(0.15 * t)])
+    g, a, m = noisy(from_rates(w, DT, x0=(0.1, -0.05, 0.4), mag_bias=(4.0, -6.0, 5.0)), seed)
+    dts = np.full(n, DT)
+    if kind == "glitch":
+        g[800] = (20.0, 0.0, 0.0)
+        g[1900] = (0.0, -20.0, 20.0)
+    elif kind == "mag10":
+        m[900:950] *= 10.0
+        m[2000:2050] *= 10.0
+    elif kind == "frozen":
+        m[1000:1400] = m[1000]
+        m[2100:2500] = m[2100]
+    elif kind == "lost":
+        for k, d in ((700, 0.0), (1200, np.nan), (1700, -1.0), (2200, 0.0)):
+            dts[k] = d
+            dts[k + 1: k + 3] = d          # a sequence of ignored samples
+            g[k + 3] = (0.0, 15.0, 0.0)     # then a glitch: the next rejection re-anchors at once
+            m[k + 20] *= 10.0
+    return g, a, m, dts
+
+
+GATE_KINDS = ("glitch", "mag10", "frozen", "lost")
+
+
+@pytest.mark.parametrize("kind", GATE_KINDS)
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_gates_bit_identical(name, kind):
+    g, a, m, dts = gate_faults(kind)
+    ref = assert_identical(CONFIGS[name], g, a, m, dts)
+    st = np.bitwise_or.reduce(ref[0])
+    assert st & (fa.Status.ACC_GATED | fa.Status.MAG_GATED), fa.Status(st)
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_gates_fire_and_reanchor(name):
+    """Over the gate fault set every gate bit occurs, GATE_REANCHOR included (the test above would
+    otherwise compare filters whose gates never fire)."""
+    seen = 0
+    for kind in GATE_KINDS:
+        ref = assert_identical(CONFIGS[name], *gate_faults(kind, n=2600), with_arrays=False)
+        seen |= int(np.bitwise_or.reduce(ref[0]))
+    want = fa.Status.MAG_GATED | fa.Status.GATE_REANCHOR
+    assert seen & want == want, fa.Status(seen)
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_gate_off_bit_identical(name):
+    """gate=False (the paper's filters, no gate bit ever) on the gate faults and the fault set."""
+    for g, a, m, dts in (gate_faults("glitch"), gate_faults("frozen"), faulty(n=3000, seed=17)):
+        ref = assert_identical(dict(CONFIGS[name], gate=False), g, a, m, dts)
+        assert not np.bitwise_or.reduce(ref[0]) & (fa.Status.ACC_GATED | fa.Status.MAG_GATED
+                                                    | fa.Status.GATE_REANCHOR)
+
+
+def test_gate_parameters_bit_identical():
+    """A tight gate (level 0.01), a short timeout and no timing term: the gates fire on clean data."""
+    g, a, m, dts = gate_faults("mag10", n=2500, seed=5)
+    for name in ("FM", "FM+horizontal+bias"):
+        kw = dict(CONFIGS[name], gate=0.01, gate_timeout=0.05, gate_sync=0.0)
+        ref = assert_identical(kw, g, a, m, dts)
+        assert np.bitwise_or.reduce(ref[0]) & fa.Status.GATE_REANCHOR
 
 
 # ------------------------------------------------------------------ instances and threads
@@ -391,7 +479,7 @@ def test_wrong_arrays_raise_and_never_reach_c(fm_step):
         "int64": (xs.astype(np.int64), TypeError),
         "short": (xs[:-1].copy(), ValueError),
         "long": (np.zeros(fm.FM_STATE_SIZE + 1), ValueError),
-        "2-D": (xs.reshape(6, 8), ValueError),
+        "2-D": (xs.reshape(5, 10), ValueError),
         "strided": (np.zeros(2 * fm.FM_STATE_SIZE)[::2], ValueError),
         "read-only": (np.frombuffer(xs.tobytes(), dtype=float), ValueError),
         "big-endian": (xs.astype(">f8"), TypeError),

@@ -177,4 +177,8 @@ def sync_variance(sync2, gx, gy, gz, mx, my, mz, dm2, dt):
     field spike, which the gyro does not, get no allowance)."""
     if not dt > 0.0:
         return 0.0
-    return sync2 * min((gx * gx + gy * gy + gz * gz) * (mx * mx + my * my + mz * mz), dm2 / (dt * dt))
+    w2m2 = (gx * gx + gy * gy + gz * gz) * (mx * mx + my * my + mz * mz)
+    dt2 = dt * dt
+    if dt2 == 0.0:         # dt below 1.5e-162: the cap is beyond every float (in IEEE arithmetic inf, or NaN
+        return sync2 * w2m2    # for dm2 = 0, either way min gives w2m2; Python would raise ZeroDivisionError)
+    return sync2 * min(w2m2, dm2 / dt2)

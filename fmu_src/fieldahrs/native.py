@@ -36,11 +36,11 @@ import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_run", "bias_step", "fm_outputs", "bind", "Bound",
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
-FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 48, 26, 36, 7, 13
-KERNEL_VERSION = 1
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
+KERNEL_VERSION = 2
 
 _F8 = np.dtype(np.float64)
 _I8 = np.dtype(np.int64)
@@ -81,7 +81,9 @@ def _load():
         "fa_fm_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
         "fa_fm_outputs": (None, [_p, _p, _p, _p]),
         "fa_fm_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        "fa_bias_step": (None, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d, _p]),
+        "fa_bias_step": (_i, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d, _p]),
+        "fa_bias_predict": (None, [_p, _p, _i, _d, _d, _d, _d]),
+        "fa_bias_update": (_i, [_p, _p, _d, _d, _d, _d, _d, _d, _d]),
         "fa_sincos": (None, [_d, _p, _p]),
     }
     for name, (res, args) in sig.items():
@@ -170,12 +172,27 @@ def fm_outputs(xs, bs, prm, out):
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
-    """:func:`fieldahrs.magbias.bias_step` in C; returns the bias estimate (3 floats)."""
+    """:func:`fieldahrs.magbias.bias_step` in C; returns the bias estimate (3 floats) and the gate's
+    status bits."""
     _need()
     pa = _vec("a", a, BIAS_STATE_SIZE, True)
-    _lib.fa_bias_step(pa, _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro), gx, gy, gz, bool(has_mag), mx,
-                      my, mz, dt, None)
-    return float(a[3]), float(a[4]), float(a[5])
+    gst = _lib.fa_bias_step(pa, _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro), gx, gy, gz, bool(has_mag),
+                            mx, my, mz, dt, None)
+    return float(a[3]), float(a[4]), float(a[5]), gst
+
+
+def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
+    """:func:`fieldahrs.magbias.bias_predict` in C."""
+    _need()
+    _lib.fa_bias_predict(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro),
+                         gx, gy, gz, dt)
+
+
+def bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> int:
+    """:func:`fieldahrs.magbias.bias_update` in C; returns the gate's status bits."""
+    _need()
+    return _lib.fa_bias_update(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), mx, my, mz,
+                               dt, gx, gy, gz)
 
 
 def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):

@@ -56,7 +56,8 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     } else if (dt > dt_max) {
         st = FA_DT_GAP;
     }
-    g_ok = isfinite(gx + gy + gz) != 0;
+    /* the squared norm, not the sum: (1e300, -1e300, 0) is no rate either */
+    g_ok = isfinite(gx * gx + gy * gy + gz * gz) != 0;
     if (!g_ok) {
         st |= FA_GYRO_INVALID;
     } else if (fa_max3(fabs(gx), fabs(gy), fabs(gz)) >= gyro_range) {

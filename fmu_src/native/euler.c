@@ -51,21 +51,6 @@ FA_FUNC void fa_predict_covariance(const double P[6], const double Fe[5], double
     Pout[5] = b22 + b20 * e0 + b21 * e1 + q2 * dt;
 }
 
-/* euler._inverse6: inverse of a symmetric 3x3 matrix (upper triangle) by cofactors */
-FA_FUNC void fa__inverse6(const double P[6], double Y[6])
-{
-    double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
-    double c00 = p11 * p22 - p12 * p12, c01 = p02 * p12 - p01 * p22, c02 = p01 * p12 - p02 * p11;
-    double c11 = p00 * p22 - p02 * p02, c12 = p01 * p02 - p00 * p12, c22 = p00 * p11 - p01 * p01;
-    double idet = 1.0 / (p00 * c00 + p01 * c01 + p02 * c02);
-    Y[0] = c00 * idet;
-    Y[1] = c01 * idet;
-    Y[2] = c02 * idet;
-    Y[3] = c11 * idet;
-    Y[4] = c12 * idet;
-    Y[5] = c22 * idet;
-}
-
 /* euler.information_update: eqs. (43)-(45) in information form, P+ = (P^-1 + H^T R^-1 H)^-1,
  * x+ = x + P+ H^T R^-1 nu (R diagonal); rows (nu, H0, H1, H2, r), r = inf: no measurement */
 FA_FUNC void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
@@ -76,7 +61,7 @@ FA_FUNC void fa_information_update(const double x[3], const double P[6], const d
     double b0 = 0.0, b1 = 0.0, b2 = 0.0;
     double r_last = 0.0, w = 0.0;
     int j;
-    fa__inverse6(P, Y);
+    fa_inverse_sym3(P, Y);
     y00 = Y[0];
     y01 = Y[1];
     y02 = Y[2];
@@ -109,7 +94,7 @@ FA_FUNC void fa_information_update(const double x[3], const double P[6], const d
     Y[3] = y11;
     Y[4] = y12;
     Y[5] = y22;
-    fa__inverse6(Y, q);
+    fa_inverse_sym3(Y, q);
     xn[0] = x[0] + q[0] * b0 + q[1] * b1 + q[2] * b2;
     xn[1] = x[1] + q[1] * b0 + q[3] * b1 + q[4] * b2;
     xn[2] = x[2] + q[2] * b0 + q[4] * b1 + q[5] * b2;

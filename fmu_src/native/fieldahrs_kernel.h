@@ -3,7 +3,7 @@
  * §3.2 magnetometer-bias filter, one sample at a time, in C99.
  *
  * This is a port of the Python reference in fmu_src/fieldahrs/ (fm.py, base.py, euler.py,
- * magbias.py, rotation.py, trig.py), which stays the executable specification.  Every Python
+ * magbias.py, gating.py, rotation.py, trig.py), which stays the executable specification.  Every Python
  * kernel function has exactly one C function here, named like it with the prefix "fa_" (a
  * leading underscore kept: _bias_row -> fa__bias_row), with the same arguments in the same
  * order; where the Python returns a tuple, the C function returns the first integer of it (a
@@ -12,6 +12,7 @@
  * ((a*b)+(c*d))+e), so that, compiled with
  *
  *     -O2 -std=c99 -ffp-contract=off -fno-fast-math     (no fused multiply-add, no reassociation)
+ *     -fno-builtin-sin -fno-builtin-cos                  (no merging into glibc's sincos)
  *
  * the results are the interpreted Python's floats bit for bit (tests/test_native.py).  A change of
  * a Python kernel function must be made in its C twin too, or that test fails.
@@ -21,9 +22,10 @@
  * only libm functions called are those the Python calls through `math`: sqrt, atan2, sin, cos
  * (tilt_yaw, euler_to_quat, and sincos beyond SINCOS_LIMIT), floor, ceil, fabs.
  *
- * Where the interpreted Python raises (math.sin(inf) -> ValueError, a float division by an exact
- * zero -> ZeroDivisionError; only reachable with absurd inputs such as a gyro rate of 1e300 rad/s
- * and no range set), the C code carries on with IEEE inf/NaN, as the numba-compiled Python does.
+ * Where the interpreted Python would raise (math.sin(inf) -> ValueError, a float division by an
+ * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; since issue 14 the
+ * reference guards those cases itself (|w|² finite for a usable gyro, inverse_sym3 of a singular
+ * matrix, sync_variance for dt² = 0), so the regression set reaches none.
  */
 #ifndef FIELDAHRS_KERNEL_H
 #define FIELDAHRS_KERNEL_H
@@ -34,7 +36,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 1
+#define FA_KERNEL_VERSION 2
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -63,29 +65,40 @@ extern "C" {
 #define FA_NOT_INITIALISED 256
 #define FA_COV_RESET 512
 #define FA_SATURATED 1024
+#define FA_ACC_GATED 16384
+#define FA_MAG_GATED 32768
+#define FA_GATE_REANCHOR 65536
 
-/* ------------------------------------------------------- FM state vector (fm.py, 48 doubles)
+/* ------------------------------------------------------- FM state vector (fm.py, 50 doubles)
  * [0..2]   x = (roll, pitch, yaw), rad
  * [3..8]   P, upper triangle (P00, P01, P02, P11, P12, P22)
  * [9]      initialised (1.0 / 0.0)
  * [10]     has-last flag (K bookkeeping)
  * [11..16] P- of the last correction (upper triangle)
  * [17]     number n of rows of the last correction
- * [18..47] the rows (6 x 5: nu, H0, H1, H2, r)                                              */
-#define FM_STATE_SIZE 48
+ * [18..47] the rows (6 x 5: nu, H0, H1, H2, r)
+ * [48] [49] time (s) the accelerometer's / magnetometer's gate has been rejecting (FA_LOST:
+ *          after an ignored sample, past any timeout)                                       */
+#define FM_STATE_SIZE 50
 #define FA_FM_PP 3
 #define FA_FM_INIT 9
 #define FA_FM_HAS_LAST 10
 #define FA_FM_PM 11
 #define FA_FM_NROWS 17
 #define FA_FM_ROWS 18
+#define FA_FM_TACC 48
+#define FA_FM_TMAG 49
+/* fm.LOST: a gate clock past any timeout */
+#define FA_LOST 1e300
 
-/* -------------------------------------------------- FM parameter vector (fm.py, 26 doubles)
+/* -------------------------------------------------- FM parameter vector (fm.py, 30 doubles)
  * [0..2] Q (rad²/s)  [3] q_no_gyro  [4..6] P0  [7] r_acc  [8] r_mag  [9] horizontal (1/0)
  * [10..12] unit reference field  [13..15] unit horizontal reference  [16] declination
  * [17] gravity  [18] acc_tol  [19] dt_max  [20..22] gyro/acc/mag range (inf: none)
- * [23] bias compensation (1/0)  [24] degenerate |m|² threshold  [25] keep K rows (1/0)      */
-#define FM_PARAM_SIZE 26
+ * [23] bias compensation (1/0)  [24] degenerate |m|² threshold  [25] keep K rows (1/0)
+ * [26] chi-square gate bound (inf: no gate)  [27] gate_timeout (s)  [28] |m_g|²
+ * [29] gate_sync² (s²)                                                                        */
+#define FM_PARAM_SIZE 30
 #define FA_FM_Q 0
 #define FA_FM_QN 3
 #define FA_FM_P0 4
@@ -102,15 +115,21 @@ extern "C" {
 #define FA_FM_COMP 23
 #define FA_FM_DEGEN 24
 #define FA_FM_KEEP 25
+#define FA_FM_GCHI 26
+#define FA_FM_GTO 27
+#define FA_FM_MG2 28
+#define FA_FM_GSY 29
 
 /* fm_outputs: roll, pitch, yaw, quaternion (w, x, y, z), bias (3), std of roll/pitch/yaw */
 #define FM_OUTPUT_SIZE 13
 
-/* --------------------------------------------- bias-filter state vector (magbias.py, 36)
+/* --------------------------------------------- bias-filter state vector (magbias.py, 41)
  * [0..5] s = (m, b) in internal coordinates (m = m~ - b)
  * [6..14] A = P_mm, [15..23] C = P_mb, [24..32] B = P_bb, each 3x3 row major
- * [33] initialised, [34] gain ready, [35] has covariance                                   */
-#define BIAS_STATE_SIZE 36
+ * [33] initialised, [34] gain ready, [35] has covariance
+ * [36] time (s) the gate has been rejecting, [37..39] previous raw sample, [40] it is the
+ * sample just before (1/0)                                                                  */
+#define BIAS_STATE_SIZE 41
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -118,15 +137,22 @@ extern "C" {
 #define FA_B_INIT 33
 #define FA_B_K_READY 34
 #define FA_B_HAS_P 35
+#define FA_B_GTIME 36
+#define FA_B_MP 37
+#define FA_B_HAS_MP 40
 
-/* ------------------------------------------ bias-filter parameter vector (magbias.py, 7)
- * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0                              */
-#define BIAS_PARAM_SIZE 7
+/* ------------------------------------------ bias-filter parameter vector (magbias.py, 10)
+ * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0  [7] gate bound (inf: none)
+ * [8] gate_timeout (s)  [9] gate_sync² (s²)                                                 */
+#define BIAS_PARAM_SIZE 10
 #define FA_B_QF 0
 #define FA_B_QB 1
 #define FA_B_R 2
 #define FA_B_VB0 3
 #define FA_B_B0 4
+#define FA_B_GATE 7
+#define FA_B_GTO 8
+#define FA_B_GSYNC 9
 
 /* the bias filter's working tuple (bias_load): s (6), A upper (6), C (9, row major), B upper (6) */
 #define FA_BIAS_TUPLE 27
@@ -161,11 +187,17 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
 FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
                   double c[3]);
 
+/* ================================================================== gating.py */
+FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6]);
+FA_FUNC double fa_nis3(const double S[6], double v0, double v1, double v2);
+FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double r, double S[6]);
+FA_FUNC double fa_sync_variance(double sync2, double gx, double gy, double gz, double mx, double my, double mz,
+                                double dm2, double dt);
+
 /* ================================================================== euler.py */
 FA_FUNC void fa_kinematics(double sf, double cf, double st, double ct, double p, double q, double r, double d[3],
                    double Fe[5]);
 FA_FUNC void fa_predict_covariance(const double P[6], const double Fe[5], double dt, const double Q[3], double Pout[6]);
-FA_FUNC void fa__inverse6(const double P[6], double Y[6]);
 FA_FUNC void fa_information_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
                            double xn[3], double Pn[6]);
 FA_FUNC void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
@@ -189,9 +221,15 @@ FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], do
 FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE]);
 FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
 FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE]);
-FA_API void fa_bias_update(double *a, const double *p, double mx, double my, double mz);
-/* bias_step: predict with the gyro, update with the raw field; the bias estimate into b[3] (or NULL) */
-FA_API void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+FA_FUNC double fa_field_change2(const double *a, double mx, double my, double mz);
+FA_FUNC double fa_bias_variance(const double *a);
+FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double r);
+/* bias_update: gated update; returns the gate's status bits (MAG_GATED, GATE_REANCHOR or 0) */
+FA_API int fa_bias_update(double *a, const double *p, double mx, double my, double mz, double dt, double gx,
+                          double gy, double gz);
+/* bias_step: predict with the gyro, update with the raw field; the bias estimate into b[3] (or
+ * NULL); returns the gate's status bits */
+FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
                   double mx, double my, double mz, double dt, double b[3]);
 
 /* ================================================================== fm.py */
@@ -200,13 +238,16 @@ FA_FUNC void fa_mag_model(double sf, double cf, double st, double ct, double sp,
                   double mgz, double hm[3], double Hm[3][3]);
 FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], double h[3]);
 FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
-/* correction_rows: returns st (MAG_DEGENERATE or 0); outputs the variances used and the rows */
+/* correction_rows: returns st (ACC_GATED, MAG_GATED, MAG_DEGENERATE); outputs the variances used
+ * and the rows */
 FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
                        double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
-                       int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
-                       double rows[6][5]);
-FA_FUNC int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
-                  double mx, double my, double mz);
+                       int hor, const double mgu[3], const double mgh[3], const double P[6], double gate,
+                       double vbm, double vsync, double *ra_out, double *rm_out, double rows[6][5]);
+/* gate_clock: returns the new clock; *expired set */
+FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double timeout, int *expired);
+FA_FUNC int fa_fm_correct(double *xs, const double *prm, double dt, int a_ok, double aux, double auy, double auz,
+                  int m_ok, double mx, double my, double mz, double vbm, double vsync);
 /* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE); returns the status */
 FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt);

@@ -69,12 +69,14 @@ FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5
 }
 
 /* fm.correction_rows: the six scalar measurement rows (nu, H_j, r) of eqs. (21)-(42), or
- * (46)-(49) with hor; an unusable group gets nu = 0 and r = inf.  Returns MAG_DEGENERATE or 0;
- * the variances used into *ra_out, *rm_out (inf: group unused) */
+ * (46)-(49) with hor; an unusable group gets nu = 0 and r = inf.  With a finite gate, a group
+ * whose nu^T S^-1 nu, S = H P- H^T + (r + vbm [+ vsync]) I, is not <= gate is unusable too
+ * (ACC_GATED, MAG_GATED; gating.py).  Returns those bits and MAG_DEGENERATE; the variances used
+ * into *ra_out, *rm_out (inf: group unused) */
 FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
                        double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
-                       int hor, const double mgu[3], const double mgh[3], double *ra_out, double *rm_out,
-                       double rows[6][5])
+                       int hor, const double mgu[3], const double mgh[3], const double P[6], double gate,
+                       double vbm, double vsync, double *ra_out, double *rm_out, double rows[6][5])
 {
     int st = 0, m_used = 0, i;
     double ha[3], Ha[3][3], hm[3], Hm[3][3];
@@ -84,6 +86,15 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
         ea0 = aux - ha[0];
         ea1 = auy - ha[1];
         ea2 = auz - ha[2];
+        if (gate < INFINITY) {
+            double S[6];
+            fa_innovation_cov3(P, (const double (*)[3])Ha, ra + vbm, S);
+            if (!(fa_nis3(S, ea0, ea1, ea2) <= gate)) {
+                st |= FA_ACC_GATED;
+                ea0 = ea1 = ea2 = 0.0;
+                ra = INFINITY;
+            }
+        }
     } else {
         ra = INFINITY;
     }
@@ -132,6 +143,15 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
             em1 = hy * nn - hm[1];
             em2 = hz * nn - hm[2];
             m_used = 1;
+            if (gate < INFINITY) {
+                double S[6];
+                fa_innovation_cov3(P, (const double (*)[3])Hm, rm + vbm + vsync, S);
+                if (!(fa_nis3(S, em0, em1, em2) <= gate)) {
+                    st |= FA_MAG_GATED;
+                    em0 = em1 = em2 = 0.0;
+                    m_used = 0;
+                }
+            }
         } else {
             st |= FA_MAG_DEGENERATE;
         }
@@ -159,12 +179,27 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
     return st;
 }
 
-/* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49) */
-FA_FUNC int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, int m_ok,
-                  double mx, double my, double mz)
+/* fm.gate_clock: a gate's clock, the time it has been rejecting one sensor (unchanged while the
+ * sensor gives nothing); returns the clock, *expired: past the timeout */
+FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double timeout, int *expired)
+{
+    if (gated) {
+        t += dt;
+        *expired = t > timeout;
+        return t;
+    }
+    *expired = 0;
+    return used ? 0.0 : t;
+}
+
+/* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49), gated; a
+ * gate rejecting longer than gate_timeout re-anchors (P to its prior, the sample taken) */
+FA_FUNC int fa_fm_correct(double *xs, const double *prm, double dt, int a_ok, double aux, double auy, double auz,
+                  int m_ok, double mx, double my, double mz, double vbm, double vsync)
 {
     double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
-    int st, st2, i;
+    int st, st2, i, hor, ea, em;
+    const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
     x[0] = xs[0];
     x[1] = xs[1];
     x[2] = xs[2];
@@ -173,12 +208,23 @@ FA_FUNC int fa_fm_correct(double *xs, const double *prm, int a_ok, double aux, d
     fa_sincos(x[0], &sf, &cf);
     fa_sincos(x[1], &s_t, &ct);
     fa_sincos(x[2], &sp, &cp);
+    hor = prm[FA_FM_HOR] != 0.0;
     st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
-                            prm[FA_FM_RM], prm[FA_FM_HOR] != 0.0, prm + FA_FM_MGU, prm + FA_FM_MGH, &ra, &rm,
-                            rows);
+                            prm[FA_FM_RM], hor, mgu, mgh, P, prm[FA_FM_GCHI], vbm, vsync, &ra, &rm, rows);
     P0[0] = prm[FA_FM_P0];
     P0[1] = prm[FA_FM_P0 + 1];
     P0[2] = prm[FA_FM_P0 + 2];
+    xs[FA_FM_TACC] = fa_gate_clock(xs[FA_FM_TACC], (st & FA_ACC_GATED) != 0, ra != INFINITY, dt, prm[FA_FM_GTO], &ea);
+    xs[FA_FM_TMAG] = fa_gate_clock(xs[FA_FM_TMAG], (st & FA_MAG_GATED) != 0, rm != INFINITY, dt, prm[FA_FM_GTO], &em);
+    if (ea || em) {
+        /* the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
+         * the prior covariance and take the sample */
+        fa_prior_covariance(P0, P);
+        xs[FA_FM_TACC] = xs[FA_FM_TMAG] = 0.0;
+        st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
+                                prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
+        st |= FA_GATE_REANCHOR;
+    }
     if (ra == INFINITY && rm == INFINITY) {
         st2 = fa_finish(x, P, x, 0, P0, xo, Po);
     } else {
@@ -205,7 +251,7 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, i;
-    double au[3], a_norm, cx, cy, cz;
+    double au[3], a_norm, cx, cy, cz, dtc, vbm, vsync;
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_FM_GRAV], prm[FA_FM_ATOL],
                          prm[FA_FM_DTMAX], prm[FA_FM_RANGES], prm[FA_FM_RANGES + 1], prm[FA_FM_RANGES + 2],
                          &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
@@ -213,6 +259,9 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
     if (!dt_ok) {
         if (comp)
             fa_bias_lose_track(bs);
+        /* the motion during an ignored sample is unknown: until a measurement is accepted again, a
+         * rejection means the prediction is off, and re-anchors at once (a clock past any timeout) */
+        xs[FA_FM_TACC] = xs[FA_FM_TMAG] = FA_LOST;
         return st | (xs[FA_FM_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
     }
     /* magnetometer, bias compensated m = m~ - b_m (eq. 20) */
@@ -222,7 +271,10 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
     cz = mz;
     if (comp) {
         double b[3];
-        fa_bias_step(bs, bprm, g_ok && !(st & FA_DT_GAP), gx, gy, gz, m_ok, mx, my, mz, dt, b);
+        int gst = fa_bias_step(bs, bprm, g_ok && !(st & FA_DT_GAP), gx, gy, gz, m_ok, mx, my, mz, dt, b);
+        st |= gst;
+        if (gst & FA_MAG_GATED) /* the bias filter found the sample implausible: not used at all */
+            mc_ok = m_ok = 0;
         if (m_ok) {
             double c[3];
             mc_ok = fa_compensate(mx, my, mz, b[0], b[1], b[2], prm[FA_FM_DEGEN], c);
@@ -254,11 +306,13 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
         }
         return st;
     }
+    dtc = dt;
     if (st & FA_DT_GAP) {
         double P[6];
         fa_prior_covariance(prm + FA_FM_P0, P);
         for (i = 0; i < 6; i++)
             xs[3 + i] = P[i];
+        xs[FA_FM_TACC] = xs[FA_FM_TMAG] = dtc = 0.0; /* after a gap the gates start afresh */
     } else if (g_ok) {
         double x[3], P[6], xo[3], Po[6];
         x[0] = xs[0];
@@ -280,7 +334,9 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
         for (i = 0; i < 6; i++)
             xs[3 + i] = Po[i];
     }
-    return st | fa_fm_correct(xs, prm, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz);
+    vbm = comp ? fa_bias_variance(bs) / prm[FA_FM_MG2] : 0.0;
+    vsync = g_ok ? prm[FA_FM_GSY] * (gx * gx + gy * gy + gz * gz) : 0.0;
+    return st | fa_fm_correct(xs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, vbm, vsync);
 }
 
 /* fm.fm_outputs: roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */

@@ -2,6 +2,8 @@
  * exact discretisation of eq. (18), state (m, b_m) with m = m~ - b_m (see magbias.py).
  * The working tuple t (bias_load): s (6), A upper (a00 a01 a02 a11 a12 a22), C (9, row major),
  * B upper (b00 b01 b02 b11 b12 b22). */
+#include <math.h>
+
 #include "fieldahrs_kernel.h"
 
 /* magbias.bias_reset: no field seen yet, bias at its prior, no covariance */
@@ -38,13 +40,16 @@ FA_API void fa_bias_init_from(double *a, const double *p, double mx, double my, 
     a[FA_B_INIT] = 1.0;
 }
 
-/* magbias.bias_lose_track: the field's rotation since the last sample is unknown */
+/* magbias.bias_lose_track: the field's rotation since the last sample is unknown (the gate's
+ * clock and the previous sample forgotten too) */
 FA_API void fa_bias_lose_track(double *a)
 {
     if (a[FA_B_INIT] != 0.0) {
         a[FA_B_INIT] = 0.0;
         a[FA_B_K_READY] = 0.0;
     }
+    a[FA_B_GTIME] = 0.0;
+    a[FA_B_HAS_MP] = 0.0;
 }
 
 /* magbias.bias_load: the state vector as the 27-number working tuple */
@@ -266,37 +271,101 @@ FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double
     out[26] = b22 - l2 * ub2;
 }
 
-/* magbias.bias_update: measurement update with the raw field m~ (eq. 19), three scalar rows */
-FA_API void fa_bias_update(double *a, const double *p, double mx, double my, double mz)
+/* magbias.field_change2: squared change of the raw field since the previous sample (0 if there is
+ * none just before) */
+FA_FUNC double fa_field_change2(const double *a, double mx, double my, double mz)
+{
+    double dx, dy, dz;
+    if (a[FA_B_HAS_MP] == 0.0)
+        return 0.0;
+    dx = mx - a[FA_B_MP];
+    dy = my - a[FA_B_MP + 1];
+    dz = mz - a[FA_B_MP + 2];
+    return dx * dx + dy * dy + dz * dz;
+}
+
+/* magbias.bias_variance: trace of the bias covariance B (µT²) */
+FA_FUNC double fa_bias_variance(const double *a)
+{
+    return a[FA_B_B] + a[FA_B_B + 4] + a[FA_B_B + 8];
+}
+
+/* magbias.bias_nis: normalised innovation squared of the raw sample m~ (the gate before eq. 19):
+ * nu = m~ - (m + b_m), S = A + C + C^T + B + r I (H = (I I) in (m, b) coordinates) */
+FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double r)
+{
+    double m0 = t[0], m1 = t[1], m2 = t[2], b0 = t[3], b1 = t[4], b2 = t[5];
+    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
+    double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
+           c22 = t[20];
+    double b00 = t[21], b01 = t[22], b02 = t[23], b11 = t[24], b12 = t[25], b22 = t[26];
+    double S[6];
+    S[0] = a00 + c00 + c00 + b00 + r;
+    S[1] = a01 + c01 + c10 + b01;
+    S[2] = a02 + c02 + c20 + b02;
+    S[3] = a11 + c11 + c11 + b11 + r;
+    S[4] = a12 + c12 + c21 + b12;
+    S[5] = a22 + c22 + c22 + b22 + r;
+    return fa_nis3(S, mx - (m0 + b0), my - (m1 + b1), mz - (m2 + b2));
+}
+
+/* magbias.bias_update: measurement update with the raw field m~ (eq. 19), three scalar rows,
+ * gated first (bias_nis against p[GATE], the timing variance sync_variance added to r): a rejected
+ * sample is not used and dt is added to the gate's clock; past gate_timeout the field state is
+ * re-anchored on the sample (bias_init_from).  Returns MAG_GATED, GATE_REANCHOR or 0. */
+FA_API int fa_bias_update(double *a, const double *p, double mx, double my, double mz, double dt, double gx,
+                          double gy, double gz)
 {
     double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], r;
+    double dm2 = fa_field_change2(a, mx, my, mz);
+    a[FA_B_MP] = mx;
+    a[FA_B_MP + 1] = my;
+    a[FA_B_MP + 2] = mz;
+    a[FA_B_HAS_MP] = 1.0;
     if (a[FA_B_INIT] == 0.0) {
         fa_bias_init_from(a, p, mx, my, mz);
-        return;
+        a[FA_B_GTIME] = 0.0;
+        return 0;
     }
     r = p[FA_B_R];
     fa_bias_load(a, t);
+    if (p[FA_B_GATE] < INFINITY &&
+        !(fa_bias_nis(t, mx, my, mz, r + fa_sync_variance(p[FA_B_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt)) <=
+          p[FA_B_GATE])) {
+        a[FA_B_GTIME] += dt;
+        if (a[FA_B_GTIME] <= p[FA_B_GTO])
+            return FA_MAG_GATED;
+        fa_bias_init_from(a, p, mx, my, mz);
+        a[FA_B_GTIME] = 0.0;
+        return FA_GATE_REANCHOR;
+    }
     fa__bias_row(t, 0, mx, r, u);
     fa__bias_row(u, 1, my, r, t);
     fa__bias_row(t, 2, mz, r, u);
     fa_bias_store(a, u);
     a[FA_B_K_READY] = 1.0;
+    a[FA_B_GTIME] = 0.0;
+    return 0;
 }
 
 /* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
- * (b may be NULL: it is a[3..5]) */
-FA_API void fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+ * (b may be NULL: it is a[3..5]); returns the gate's status bits (bias_update) */
+FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
                   double mx, double my, double mz, double dt, double b[3])
 {
+    int gst = 0;
     if (!has_gyro)
         fa_bias_lose_track(a);
     else if (a[FA_B_INIT] != 0.0 && dt > 0.0)
         fa_bias_predict(a, p, 1, gx, gy, gz, dt);
     if (has_mag)
-        fa_bias_update(a, p, mx, my, mz);
-    if (!b)
-        return;
-    b[0] = a[3];
-    b[1] = a[4];
-    b[2] = a[5];
+        gst = fa_bias_update(a, p, mx, my, mz, dt, gx, gy, gz);
+    else
+        a[FA_B_HAS_MP] = 0.0;
+    if (b) {
+        b[0] = a[3];
+        b[1] = a[4];
+        b[2] = a[5];
+    }
+    return gst;
 }

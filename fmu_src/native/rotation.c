@@ -6,10 +6,12 @@
 #define FA_PI 3.141592653589793
 #define FA_TWO_PI (2.0 * FA_PI)
 
-/* rotation.wrap_angle: into (-pi, pi] */
+/* rotation.wrap_angle: into (-pi, pi] (NaN, inf: NaN); from 1e15 rad on a * 0.0 (no phase is left) */
 FA_FUNC double fa_wrap_angle(double a)
 {
-    return a - FA_TWO_PI * ceil((a - FA_PI) / FA_TWO_PI);
+    if (fabs(a) < 1e15)
+        return a - FA_TWO_PI * ceil((a - FA_PI) / FA_TWO_PI);
+    return a * 0.0;
 }
 
 /* rotation.euler_to_quat: quaternion (w, x, y, z) of the ZYX Euler angles, w >= 0 (libm, as Python) */
