@@ -8,7 +8,10 @@ or the FMU calls it.  The peers are ``ahrs`` 0.4 (EKF, Mahony, Madgwick), ``imuf
 ``vqf`` (per-sample ``update``; ``vqf`` also through its compiled batch loop).  A peer that
 is not installed is reported as such.  Timings are wall-clock medians of ``--repeat`` runs.
 
-FM runs on its compiled kernel (:mod:`fieldahrs.jit`); the rows "(interpreted)" run the same
+FM runs on its compiled kernel: the C kernel (:mod:`fieldahrs.native`) where it is built, numba
+(:mod:`fieldahrs.jit`) otherwise; with both, the rows "(numba)" run numba's twin next to it, and the
+rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
+samples, as vqf's compiled batch call).  The rows "(interpreted)" run the same
 step function interpreted, as every other method of the package runs, so that method-to-method
 ratios (the paper's Table 5) compare algorithms.  ``--batch M`` also times the batch engine.
 """
@@ -24,10 +27,13 @@ import time
 import numpy as np
 
 from . import CF, EKF, FM, FMQ, NECF, SR
+from . import fm as _fm
+from . import jit
 from .fm import fm_step
 from .synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_peers", "bench_batch", "InterpretedFM", "main"]
+__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "NumbaFM",
+           "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -58,9 +64,26 @@ class InterpretedFM(FM):
         return p
 
 
+class NumbaFM(FM):
+    """FM on numba's twins of :func:`fieldahrs.fm.fm_step` / :func:`~fieldahrs.fm.fm_run` (what FM
+    runs on where the C kernel is not built), for the side-by-side rows."""
+    _kernel = staticmethod(_fm._nb_fm_step)
+    _kernel_out = staticmethod(_fm._nb_fm_step_out)
+    _kernel_run = staticmethod(_fm._nb_fm_run)
+
+
+#: the backend FM's own rows run on
+FM_BACKEND = "C" if _fm.NATIVE else ("numba" if jit.ENABLED else "interpreted")
+#: numba rows next to the C ones
+SIDE_BY_SIDE = _fm.NATIVE and jit.ENABLED
+
 OURS = [
     ("FM", FM, {}),
     ("FM + bias", FM, {"bias_compensation": True}),
+] + ([
+    ("FM (numba)", NumbaFM, {}),
+    ("FM + bias (numba)", NumbaFM, {"bias_compensation": True}),
+] if SIDE_BY_SIDE else []) + [
     ("FM (interpreted)", InterpretedFM, {}),
     ("FM + bias (interpreted)", InterpretedFM, {"bias_compensation": True}),
     ("FM horizontal + bias", FM, {"bias_compensation": True, "horizontal_mag": True}),
@@ -92,12 +115,30 @@ def bench_ours(gyro, acc, mag, dt, repeat=3):
     n = len(g)
     rows = []
     for label, cls, kw in OURS:
+        cls(**kw).step(g[0], a[0], m[0], dt)          # compiled (numba) before timing
+
         def loop():
             est = cls(**kw)
             step = est.step
             for k in range(n):
                 step(g[k], a[k], m[k], dt)
-        rows.append((label, "fieldahrs", _time(loop, repeat) / n * 1e6))
+        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else "fieldahrs"
+        rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
+    return rows
+
+
+def bench_run(gyro, acc, mag, dt, repeat=3):
+    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend
+    (and on numba next to the C kernel)."""
+    from .base import run
+    n = gyro.shape[0]
+    rows = []
+    classes = [(FM, FM_BACKEND)] + ([(NumbaFM, "numba")] if SIDE_BY_SIDE else [])
+    for cls, backend in classes:
+        for label, kw in (("FM run()", {}), ("FM + bias run()", {"bias_compensation": True})):
+            run(cls(**kw), gyro[:200], acc[:200], mag[:200], dt)      # compiled (numba) before timing
+            t = _time(lambda: run(cls(**kw), gyro, acc, mag, dt), repeat)
+            rows.append((label + ("" if cls is FM else " (numba)"), f"fieldahrs ({backend})", t / n * 1e6))
     return rows
 
 
@@ -201,11 +242,11 @@ def format_table(rows, n) -> str:
     ref = next((us for label, _, us in rows if label == "FM"), None)
     out = [f"µs per sample, {n} samples at 100 Hz, one call per sample "
            f"(Python {platform.python_version()}, {platform.machine()})",
-           f"{'method':<24} {'package':<18} {'µs/sample':>10} {'samples/s':>12} {'× FM':>7}"]
+           f"{'method':<24} {'package':<23} {'µs/sample':>10} {'samples/s':>12} {'× FM':>7}"]
     for label, pkg, us in rows:
         sps = 1e6 / us if us == us and us > 0 else float("nan")
         rel = us / ref if ref and us == us else float("nan")
-        out.append(f"{label:<24} {pkg:<18} {us:>10.2f} {sps:>12,.0f} {rel:>7.2f}")
+        out.append(f"{label:<24} {pkg:<23} {us:>10.2f} {sps:>12,.0f} {rel:>7.2f}")
     return "\n".join(out)
 
 
@@ -222,6 +263,7 @@ def main(argv=None) -> int:
         p.error("--samples must be at least 100")
     gyro, acc, mag, dt = make_input(args.samples)
     rows = bench_ours(gyro, acc, mag, dt, args.repeat)
+    rows += bench_run(gyro, acc, mag, dt, args.repeat)
     if not args.no_peers:
         rows += bench_peers(gyro, acc, mag, dt)
     batch = bench_batch(args.batch) if args.batch else {}

@@ -532,15 +532,29 @@ def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
 
 def compile_kernels():
     """Compile (or load from numba's cache) the FM kernels now rather than at the first step
-    — the FMU calls this at initialisation so that no doStep of a real-time run pays for it."""
+    — the FMU calls this at initialisation so that no doStep of a real-time run pays for it.
+    Nothing to do on the C kernel (:data:`NATIVE`)."""
+    if NATIVE:
+        return
     xs, bs, prm, bprm, out = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE), np.zeros(FM_PARAM_SIZE),
                               np.zeros(BIAS_PARAM_SIZE), np.zeros(FM_OUTPUT_SIZE))
     _c_fm_step_out(xs, bs, prm, bprm, np.zeros(9), 0.0, out)
 
 
-_c_fm_step = compiled(fm_step)
-_c_fm_step_out = compiled(fm_step_out)
-_c_fm_run = compiled(fm_run)
+# the compiled path of FM.step, FM.step_outputs and FM._run_arrays: the C kernel where it is built
+# (fieldahrs.native, the same floats), numba otherwise, else the interpreted functions
+from . import native as _native  # noqa: E402
+
+#: whether FM steps on the C kernel (:mod:`fieldahrs.native`)
+NATIVE = _native.AVAILABLE
+# the numba twins (compiled at their first call only; the interpreted functions without numba)
+_nb_fm_step = compiled(fm_step)
+_nb_fm_step_out = compiled(fm_step_out)
+_nb_fm_run = compiled(fm_run)
+if NATIVE:
+    _c_fm_step, _c_fm_step_out, _c_fm_run = _native.fm_step_fast, _native.fm_step_out_fast, _native.fm_run_fast
+else:
+    _c_fm_step, _c_fm_step_out, _c_fm_run = _nb_fm_step, _nb_fm_step_out, _nb_fm_run
 _c_fm_lanes_bias = compiled(fm_lanes_bias, error_model="numpy")
 _c_fm_lanes_plain = compiled(fm_lanes_plain, error_model="numpy")
 
@@ -575,6 +589,9 @@ class FM(EulerFilter):
     #: the step function (the compiled twin of :func:`fm_step`; a subclass may set the
     #: interpreted one, as the Table 5 timing does to compare like with like)
     _kernel = staticmethod(_c_fm_step)
+    #: the same for :meth:`step_outputs` (:func:`fm_step_out`) and ``run()`` (:func:`fm_run`)
+    _kernel_out = staticmethod(_c_fm_step_out)
+    _kernel_run = staticmethod(_c_fm_run)
 
     #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
     _PARAMS = frozenset(("Q", "q_no_gyro", "P0", "r_acc", "r_mag", "horizontal_mag", "_mgu", "_mg_h",
@@ -690,7 +707,7 @@ class FM(EulerFilter):
         if prm is None:
             prm = self._params()
         bf = self.bias_filter
-        st = self.status = _c_fm_step_out(self._xs, bf._a, prm, bf._p, u, dt, out)
+        st = self.status = self._kernel_out(self._xs, bf._a, prm, bf._p, u, dt, out)
         return st
 
     def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
@@ -700,8 +717,9 @@ class FM(EulerFilter):
         if n:
             prm = self._prm if self._prm is not None else self._params()
             bf = self.bias_filter
-            _c_fm_run(self._xs, bf._a, prm, bf._p, np.ascontiguousarray(gyro), np.ascontiguousarray(acc),
-                      np.ascontiguousarray(mag), np.ascontiguousarray(dts), euler, quat, status, bias, std)
+            f8 = np.float64
+            self._kernel_run(self._xs, bf._a, prm, bf._p, np.ascontiguousarray(gyro, f8), np.ascontiguousarray(acc, f8),
+                      np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias, std)
             self.status = int(status[-1])
         return BatchResult(euler, quat, status, bias, std)
 

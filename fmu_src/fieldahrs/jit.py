@@ -229,8 +229,21 @@ _INLINE.update((store_if, store3_if))
 
 
 def vector(values):
-    """A state or parameter vector of the kernels: a float64 array when they are compiled, a
-    list of floats when they run interpreted (Python floats: about 3x faster than numpy scalars)."""
-    if _numba is None:
+    """A state or parameter vector of the kernels: a float64 array when they are compiled (the C
+    kernel or numba), a list of floats when they run interpreted (Python floats: about 3x faster
+    than numpy scalars)."""
+    if _numba is None and not _native_available():
         return [float(v) for v in values]
     return np.array(values, dtype=float)
+
+
+def _native_available() -> bool:
+    """Whether the C kernel (:mod:`fieldahrs.native`) is loaded: its vectors are float64 arrays."""
+    global _NATIVE
+    if _NATIVE is None:
+        from . import native
+        _NATIVE = native.AVAILABLE
+    return _NATIVE
+
+
+_NATIVE = None

@@ -351,9 +351,16 @@ def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
     return a[3], a[4], a[5], gst
 
 
-_c_step = compiled(bias_step)
-_c_predict = compiled(bias_predict)
-_c_update = compiled(bias_update)
+# the compiled path: the C kernel where it is built (fieldahrs.native), numba otherwise, else
+# the interpreted functions (fieldahrs.jit.compiled returns them unchanged)
+from . import native as _native  # noqa: E402
+
+if _native.AVAILABLE:
+    _c_step, _c_predict, _c_update = _native.bias_step_fast, _native.bias_predict_fast, _native.bias_update_fast
+else:
+    _c_step = compiled(bias_step)
+    _c_predict = compiled(bias_predict)
+    _c_update = compiled(bias_update)
 
 
 class _Param:

@@ -11,7 +11,9 @@ The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (a
 setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
 tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.
 
-Wrappers:
+Wrappers (``*_fast``: the same, the extension module's entry itself when there is one; the
+library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outputs``,
+``FM._run_arrays``, ``MagBiasKF.step/predict/update``):
 
 * :func:`fm_step`, :func:`bias_step`, :func:`fm_run`: the Python functions' signatures, every
   array argument checked on every call (dtype, contiguity, size, writeable): a wrong array raises
@@ -36,7 +38,7 @@ import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
@@ -105,6 +107,9 @@ if AVAILABLE:
         _ext = None
 #: True when the per-sample calls go through the extension module's METH_FASTCALL entries
 FASTCALL = _ext is not None
+if FASTCALL:        # the per-sample entries the library's classes call, without a Python frame between
+    fm_step_fast, fm_step_out_fast = _ext.fm_step, _ext.fm_step_out
+    bias_step_fast, bias_predict_fast, bias_update_fast = _ext.bias_step, _ext.bias_predict, _ext.bias_update
 
 
 def _need():
@@ -171,9 +176,28 @@ def fm_outputs(xs, bs, prm, out):
                        _vec("prm", prm, FM_PARAM_SIZE, False), _vec("out", out, FM_OUTPUT_SIZE, True))
 
 
+def fm_step_out_ctypes(xs, bs, prm, bprm, u, dt, out) -> int:
+    """:func:`fm_step_out` through ctypes."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    return _lib.fa_fm_step_out(a, b, c, d, _vec("u", u, 9, False), dt, _vec("out", out, FM_OUTPUT_SIZE, True))
+
+
+def fm_step_out(xs, bs, prm, bprm, u, dt, out) -> int:
+    """:func:`fieldahrs.fm.fm_step_out` in C: the step on the 9 inputs ``u`` (float64 vector), the 13
+    outputs into ``out``; returns the status (the FMU's per-step call)."""
+    if _ext is None:
+        return fm_step_out_ctypes(xs, bs, prm, bprm, u, dt, out)
+    return _ext.fm_step_out(xs, bs, prm, bprm, u, dt, out)
+
+
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
     """:func:`fieldahrs.magbias.bias_step` in C; returns the bias estimate (3 floats) and the gate's
     status bits."""
+    if _ext is not None:
+        return _ext.bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt)
     _need()
     pa = _vec("a", a, BIAS_STATE_SIZE, True)
     gst = _lib.fa_bias_step(pa, _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro), gx, gy, gz, bool(has_mag),
@@ -183,6 +207,8 @@ def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
 
 def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     """:func:`fieldahrs.magbias.bias_predict` in C."""
+    if _ext is not None:
+        return _ext.bias_predict(a, p, has_gyro, gx, gy, gz, dt)
     _need()
     _lib.fa_bias_predict(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro),
                          gx, gy, gz, dt)
@@ -190,6 +216,8 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
 
 def bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> int:
     """:func:`fieldahrs.magbias.bias_update` in C; returns the gate's status bits."""
+    if _ext is not None:
+        return _ext.bias_update(a, p, mx, my, mz, dt, gx, gy, gz)
     _need()
     return _lib.fa_bias_update(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), mx, my, mz,
                                dt, gx, gy, gz)
@@ -212,6 +240,9 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
         ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
         ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
     _lib.fa_fm_run(a, b, c, d, n, *ptrs)
+
+
+fm_run_fast = fm_run
 
 
 class Bound:
@@ -246,13 +277,16 @@ def bind(xs, bs, prm, bprm) -> Bound:
 
 
 def benchmark(n_run=100_000, n_step=20_000, repeat=7):
-    """Per-call cost of one C step from Python by each calling convention, and of fm_run per
-    sample, next to the numba path (``FM.step``, ``fieldahrs.run``) when numba is enabled.
+    """Per-call cost of one C step from Python by each calling convention (``FM.step`` on it
+    included), and of fm_run per sample, next to numba's twins (``NumbaFM.step``, ``fieldahrs.run``
+    on it) when numba is enabled.
     Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
     import timeit
 
     import fieldahrs as fa
+    from fieldahrs import fm as fmm
     from fieldahrs import jit
+    from fieldahrs.bench import NumbaFM
     from fieldahrs.synthetic import tumbling
 
     _need()
@@ -276,9 +310,13 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
         f = _lib.fa_fm_step
         step = bind(xs, bs, prm, bprm).step
         cases = {}
+        cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
         if jit.ENABLED:
-            cases["numba: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
-            k = est._kernel
+            nest = NumbaFM(**kw)
+            fa.run(nest, g[:2000], a[:2000], m[:2000], 0.01)
+            cases["numba: FM.step(gyro, acc, mag, dt)"] = lambda: nest.step((gx, gy, gz), (ax, ay, az), (mx, my, mz),
+                                                                            dt)
+            k = fmm._nb_fm_step
             ea, eb, ep, eq = est._xs, est.bias_filter._a, est._params(), est.bias_filter._p
             cases["numba: fm_step twin, 14 args"] = lambda: k(ea, eb, ep, eq, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
         cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
@@ -308,7 +346,9 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
         outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
         if jit.ENABLED:
             rows.setdefault(f"numba: fieldahrs.run, per sample (N={n})", {})[label] = best(
-                lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
+                lambda: fa.run(NumbaFM(**kw), g, a, m, dts), 1) / n
+        rows.setdefault(f"C: fieldahrs.run, per sample (N={n})", {})[label] = best(
+            lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
 
         def c_run():
             e = fa.FM(**kw)
@@ -316,6 +356,11 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
                    np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts, *outs)
         rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
     return rows
+
+
+if not FASTCALL:
+    fm_step_fast, fm_step_out_fast = fm_step, fm_step_out
+    bias_step_fast, bias_predict_fast, bias_update_fast = bias_step, bias_predict, bias_update
 
 
 if __name__ == "__main__":       # python -m fieldahrs.native

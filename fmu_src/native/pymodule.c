@@ -8,7 +8,14 @@
  *     kernel's size, aligned, the states writeable (TypeError or ValueError otherwise).
  * _fm_step_at(pxs, pbs, pprm, pbprm, gx, ..., dt) -> int
  *     the same on four addresses (ints) that the caller has checked and keeps alive
- *     (fieldahrs.native.Bound).  Neither releases the GIL (a step takes about 0.1 µs). */
+ *     (fieldahrs.native.Bound).
+ * fm_step_out(xs, bs, prm, bprm, u, dt, out) -> int
+ *     fa_fm_step_out (u: 9 inputs, out: FM_OUTPUT_SIZE, both float64 vectors), checked.
+ * bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt) -> (bx, by, bz, gate status)
+ * bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None
+ * bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status
+ *     the bias filter's entries (MagBiasKF), a and p checked.
+ * None releases the GIL (a step takes about 0.1 µs). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdint.h>
@@ -121,11 +128,153 @@ static PyObject *fa_py_fm_step_at(PyObject *self, PyObject *const *args, Py_ssiz
                                       d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]));
 }
 
+static int fa_get_n_doubles(PyObject *const *args, int n, double *d)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        d[i] = PyFloat_AsDouble(args[i]);
+        if (d[i] == -1.0 && PyErr_Occurred())
+            return -1;
+    }
+    return 0;
+}
+
+static int fa_get_flag(PyObject *o, int *flag)
+{
+    int v = PyObject_IsTrue(o);
+    if (v < 0)
+        return -1;
+    *flag = v;
+    return 0;
+}
+
+static PyObject *fa_py_fm_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const Py_ssize_t sizes[6] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, 9,
+                                        FM_OUTPUT_SIZE};
+    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
+    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
+    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
+    Py_buffer b[6];
+    double dt;
+    int i, st;
+    (void)self;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "fm_step_out takes 7 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[5]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    for (i = 0; i < 6; i++) {
+        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
+        for (i = 0; i < 6; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
+        return NULL;
+    }
+    st = fa_fm_step_out((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf,
+                        (const double *)b[3].buf, (const double *)b[4].buf, dt, (double *)b[5].buf);
+    for (i = 0; i < 6; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+/* a and p of the bias filter, checked; 0 or -1 (buffers released on failure) */
+static int fa_get_bias(PyObject *const *args, Py_buffer b[2])
+{
+    if (fa_get_vector(args[0], &b[0], BIAS_STATE_SIZE, 1, "a") < 0)
+        return -1;
+    if (fa_get_vector(args[1], &b[1], BIAS_PARAM_SIZE, 0, "p") < 0) {
+        PyBuffer_Release(&b[0]);
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *fa_py_bias_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    Py_buffer b[2];
+    double g[3], m[3], dt;
+    int has_g, has_m, gst;
+    double *a;
+    (void)self;
+    if (nargs != 11) {
+        PyErr_Format(PyExc_TypeError, "bias_step takes 11 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (fa_get_flag(args[2], &has_g) < 0 || fa_get_n_doubles(args + 3, 3, g) < 0 || fa_get_flag(args[6], &has_m) < 0 ||
+        fa_get_n_doubles(args + 7, 3, m) < 0 || fa_get_n_doubles(args + 10, 1, &dt) < 0)
+        return NULL;
+    if (fa_get_bias(args, b) < 0)
+        return NULL;
+    a = (double *)b[0].buf;
+    gst = fa_bias_step(a, (const double *)b[1].buf, has_g, g[0], g[1], g[2], has_m, m[0], m[1], m[2], dt, NULL);
+    PyBuffer_Release(&b[0]);
+    PyBuffer_Release(&b[1]);
+    return Py_BuildValue("(dddi)", a[3], a[4], a[5], gst);
+}
+
+static PyObject *fa_py_bias_predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    Py_buffer b[2];
+    double g[3], dt;
+    int has_g;
+    (void)self;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "bias_predict takes 7 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (fa_get_flag(args[2], &has_g) < 0 || fa_get_n_doubles(args + 3, 3, g) < 0 ||
+        fa_get_n_doubles(args + 6, 1, &dt) < 0)
+        return NULL;
+    if (fa_get_bias(args, b) < 0)
+        return NULL;
+    fa_bias_predict((double *)b[0].buf, (const double *)b[1].buf, has_g, g[0], g[1], g[2], dt);
+    PyBuffer_Release(&b[0]);
+    PyBuffer_Release(&b[1]);
+    Py_RETURN_NONE;
+}
+
+static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    Py_buffer b[2];
+    double d[7];
+    int gst;
+    (void)self;
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError, "bias_update takes 9 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (fa_get_n_doubles(args + 2, 7, d) < 0)
+        return NULL;
+    if (fa_get_bias(args, b) < 0)
+        return NULL;
+    gst = fa_bias_update((double *)b[0].buf, (const double *)b[1].buf, d[0], d[1], d[2], d[3], d[4], d[5], d[6]);
+    PyBuffer_Release(&b[0]);
+    PyBuffer_Release(&b[1]);
+    return PyLong_FromLong(gst);
+}
+
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
     {"_fm_step_at", (PyCFunction)(void (*)(void))fa_py_fm_step_at, METH_FASTCALL,
      "_fm_step_at(pxs, pbs, pprm, pbprm, gx, ..., dt) -> status: fa_fm_step on checked addresses"},
+    {"fm_step_out", (PyCFunction)(void (*)(void))fa_py_fm_step_out, METH_FASTCALL,
+     "fm_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_fm_step_out, arrays checked"},
+    {"bias_step", (PyCFunction)(void (*)(void))fa_py_bias_step, METH_FASTCALL,
+     "bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt) -> (bx, by, bz, gate status)"},
+    {"bias_predict", (PyCFunction)(void (*)(void))fa_py_bias_predict, METH_FASTCALL,
+     "bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None"},
+    {"bias_update", (PyCFunction)(void (*)(void))fa_py_bias_update, METH_FASTCALL,
+     "bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef fa_module = {
