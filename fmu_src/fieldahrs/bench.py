@@ -122,7 +122,7 @@ def bench_ours(gyro, acc, mag, dt, repeat=3):
             step = est.step
             for k in range(n):
                 step(g[k], a[k], m[k], dt)
-        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else "fieldahrs"
+        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else ("fieldahrs (numba)" if cls is NumbaFM else "fieldahrs")
         rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
     return rows
 
