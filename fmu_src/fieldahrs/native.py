@@ -1,0 +1,374 @@
+"""The C kernel (``fmu_src/native/``): FM's whole sample and the §3.2 bias filter, loaded with ctypes.
+
+The C functions are one-to-one ports of the Python kernel functions (:func:`fieldahrs.fm.fm_step`,
+:func:`fieldahrs.magbias.bias_step`, ... with the prefix ``fa_``) and give the interpreted
+Python's floats bit for bit (``tests/test_native.py``).  They work on the very state and
+parameter vectors the Python kernels take: ``FM._xs`` (``FM_STATE_SIZE`` float64),
+``FM.bias_filter._a`` (``BIAS_STATE_SIZE``), ``FM._params()`` (``FM_PARAM_SIZE``) and
+``FM.bias_filter._p`` (``BIAS_PARAM_SIZE``), as C-contiguous float64 numpy arrays.
+
+The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (an optional
+setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
+tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.
+
+Wrappers (``*_fast``: the same, the extension module's entry itself when there is one; the
+library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outputs``,
+``FM._run_arrays``, ``MagBiasKF.step/predict/update``):
+
+* :func:`fm_step`, :func:`bias_step`, :func:`fm_run`: the Python functions' signatures, every
+  array argument checked on every call (dtype, contiguity, size, writeable): a wrong array raises
+  ``TypeError``/``ValueError``, it never reaches C;
+* :func:`bind`: the four state and parameter vectors checked once, returning a :class:`Bound`
+  whose ``step`` passes the remembered addresses (the per-sample path; it keeps the arrays alive,
+  and is stale if the owner replaces an array, e.g. ``FM.set_state``).
+
+Per-call cost: a ctypes call with 14 arguments costs about 1.5 µs here whatever the argtypes
+(``python -m fieldahrs.native`` measures the variants), more than the step itself (~0.1 µs), so
+the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension module's own
+``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
+buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
+:func:`bias_step`) and is the fallback (:data:`FASTCALL` false) if that module cannot be imported.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import importlib.util
+import os
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
+           "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
+
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
+KERNEL_VERSION = 2
+
+_F8 = np.dtype(np.float64)
+_I8 = np.dtype(np.int64)
+_d, _i, _p, _i64 = ctypes.c_double, ctypes.c_int, ctypes.c_void_p, ctypes.c_int64
+
+REASON = ""
+LIBRARY = None        #: path of the loaded shared object
+_lib = None
+
+
+def _load():
+    global REASON, LIBRARY
+    if os.environ.get("FIELDAHRS_NATIVE", "1").strip().lower() in ("0", "false", "no", "off"):
+        REASON = "disabled by FIELDAHRS_NATIVE=0"
+        return None
+    try:
+        spec = importlib.util.find_spec(__package__ + "._kernel")
+    except (ImportError, ValueError) as e:
+        spec, REASON = None, f"{type(e).__name__}: {e}"
+    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
+        REASON = REASON or "the C kernel was not built (fieldahrs/_kernel.* missing: no C compiler at install?)"
+        return None
+    try:
+        lib = ctypes.CDLL(spec.origin)
+        sizes = (ctypes.c_int * 5)()
+        lib.fa_kernel_abi.argtypes, lib.fa_kernel_abi.restype = [ctypes.c_void_p], ctypes.c_int
+        version = lib.fa_kernel_abi(sizes)
+    except (OSError, AttributeError) as e:
+        REASON = f"the C kernel {spec.origin} could not be loaded ({type(e).__name__}: {e})"
+        return None
+    expect = (FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE)
+    if version != KERNEL_VERSION or tuple(sizes) != expect:
+        REASON = (f"the C kernel {spec.origin} is stale (version {version}, layout {tuple(sizes)}; "
+                  f"expected {KERNEL_VERSION}, {expect}): reinstall the package")
+        return None
+    sig = {
+        "fa_fm_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_fm_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_fm_outputs": (None, [_p, _p, _p, _p]),
+        "fa_fm_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_bias_step": (_i, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d, _p]),
+        "fa_bias_predict": (None, [_p, _p, _i, _d, _d, _d, _d]),
+        "fa_bias_update": (_i, [_p, _p, _d, _d, _d, _d, _d, _d, _d]),
+        "fa_sincos": (None, [_d, _p, _p]),
+    }
+    for name, (res, args) in sig.items():
+        f = getattr(lib, name)
+        f.restype, f.argtypes = res, args
+    LIBRARY = spec.origin
+    return lib
+
+
+_lib = _load()
+#: True when the C kernel is loaded
+AVAILABLE = _lib is not None
+
+_ext = None
+if AVAILABLE:
+    try:
+        from . import _kernel as _ext
+    except ImportError:      # pragma: no cover - the shared object loads with ctypes but not as a module
+        _ext = None
+#: True when the per-sample calls go through the extension module's METH_FASTCALL entries
+FASTCALL = _ext is not None
+if FASTCALL:        # the per-sample entries the library's classes call, without a Python frame between
+    fm_step_fast, fm_step_out_fast = _ext.fm_step, _ext.fm_step_out
+    bias_step_fast, bias_predict_fast, bias_update_fast = _ext.bias_step, _ext.bias_predict, _ext.bias_update
+
+
+def _need():
+    if _lib is None:
+        raise RuntimeError(f"fieldahrs C kernel not available: {REASON}")
+
+
+def _vec(name, a, size, writeable):
+    """The address of a C-contiguous float64 vector of ``size`` numbers, or raise."""
+    if type(a) is not np.ndarray:
+        raise TypeError(f"{name} must be a numpy float64 array, got {type(a).__name__}")
+    if a.dtype != _F8:
+        raise TypeError(f"{name} must have dtype float64, got {a.dtype}")
+    if a.size != size or a.ndim != 1:
+        raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
+    fl = a.flags
+    if not fl.c_contiguous or not fl.aligned:
+        raise ValueError(f"{name} must be C-contiguous and aligned")
+    if writeable and not fl.writeable:
+        raise ValueError(f"{name} must be writeable")
+    return a.ctypes.data
+
+
+def _arr(name, a, shape, dtype, writeable):
+    if type(a) is not np.ndarray:
+        raise TypeError(f"{name} must be a numpy array, got {type(a).__name__}")
+    if a.dtype != dtype:
+        raise TypeError(f"{name} must have dtype {dtype}, got {a.dtype}")
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    fl = a.flags
+    if not fl.c_contiguous or not fl.aligned:
+        raise ValueError(f"{name} must be C-contiguous and aligned")
+    if writeable and not fl.writeable:
+        raise ValueError(f"{name} must be writeable")
+    return a.ctypes.data
+
+
+def _states(xs, bs, prm, bprm):
+    return (_vec("xs", xs, FM_STATE_SIZE, True), _vec("bs", bs, BIAS_STATE_SIZE, True),
+            _vec("prm", prm, FM_PARAM_SIZE, False), _vec("bprm", bprm, BIAS_PARAM_SIZE, False))
+
+
+def fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fm_step` through ctypes (the arrays checked here in Python)."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    return _lib.fa_fm_step(a, b, c, d, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+
+
+def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fieldahrs.fm.fm_step` in C (``fa_fm_step``); returns the status bits."""
+    if _ext is None:
+        return fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+    return _ext.fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+
+
+def fm_outputs(xs, bs, prm, out):
+    """:func:`fieldahrs.fm.fm_outputs` in C: the 13 published numbers into ``out``."""
+    _need()
+    _lib.fa_fm_outputs(_vec("xs", xs, FM_STATE_SIZE, False), _vec("bs", bs, BIAS_STATE_SIZE, False),
+                       _vec("prm", prm, FM_PARAM_SIZE, False), _vec("out", out, FM_OUTPUT_SIZE, True))
+
+
+def fm_step_out_ctypes(xs, bs, prm, bprm, u, dt, out) -> int:
+    """:func:`fm_step_out` through ctypes."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    return _lib.fa_fm_step_out(a, b, c, d, _vec("u", u, 9, False), dt, _vec("out", out, FM_OUTPUT_SIZE, True))
+
+
+def fm_step_out(xs, bs, prm, bprm, u, dt, out) -> int:
+    """:func:`fieldahrs.fm.fm_step_out` in C: the step on the 9 inputs ``u`` (float64 vector), the 13
+    outputs into ``out``; returns the status (the FMU's per-step call)."""
+    if _ext is None:
+        return fm_step_out_ctypes(xs, bs, prm, bprm, u, dt, out)
+    return _ext.fm_step_out(xs, bs, prm, bprm, u, dt, out)
+
+
+def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
+    """:func:`fieldahrs.magbias.bias_step` in C; returns the bias estimate (3 floats) and the gate's
+    status bits."""
+    if _ext is not None:
+        return _ext.bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt)
+    _need()
+    pa = _vec("a", a, BIAS_STATE_SIZE, True)
+    gst = _lib.fa_bias_step(pa, _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro), gx, gy, gz, bool(has_mag),
+                            mx, my, mz, dt, None)
+    return float(a[3]), float(a[4]), float(a[5]), gst
+
+
+def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
+    """:func:`fieldahrs.magbias.bias_predict` in C."""
+    if _ext is not None:
+        return _ext.bias_predict(a, p, has_gyro, gx, gy, gz, dt)
+    _need()
+    _lib.fa_bias_predict(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), bool(has_gyro),
+                         gx, gy, gz, dt)
+
+
+def bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> int:
+    """:func:`fieldahrs.magbias.bias_update` in C; returns the gate's status bits."""
+    if _ext is not None:
+        return _ext.bias_update(a, p, mx, my, mz, dt, gx, gy, gz)
+    _need()
+    return _lib.fa_bias_update(_vec("a", a, BIAS_STATE_SIZE, True), _vec("p", p, BIAS_PARAM_SIZE, False), mx, my, mz,
+                               dt, gx, gy, gz)
+
+
+def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """:func:`fieldahrs.fm.fm_run` in C (``fa_fm_run``): fm_step over N samples, one call.
+
+    ``gyro``, ``acc``, ``mag`` (N, 3) and ``dts`` (N,) float64; ``euler``, ``bias``, ``std`` (N, 3),
+    ``quat`` (N, 4) float64 and ``status`` (N,) int64 are filled; all C-contiguous."""
+    _need()
+    a, b, c, d = _states(xs, bs, prm, bprm)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    if type(gyro) is not np.ndarray or gyro.ndim != 2:
+        raise ValueError("gyro must be an (N, 3) float64 array")
+    n = gyro.shape[0]
+    ptrs = [_arr(name, v, shape, dt, w) for name, v, shape, dt, w in (
+        ("gyro", gyro, (n, 3), _F8, False), ("acc", acc, (n, 3), _F8, False), ("mag", mag, (n, 3), _F8, False),
+        ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
+        ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
+    _lib.fa_fm_run(a, b, c, d, n, *ptrs)
+
+
+fm_run_fast = fm_run
+
+
+class Bound:
+    """The C step bound to one filter's four vectors (checked once by :func:`bind`).
+
+    ``step(gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status`` is :func:`fm_step` on them without
+    the per-call checks; ``run(gyro, acc, mag, dts, euler, quat, status, bias, std)`` is
+    :func:`fm_run` on them.  The arrays are kept alive by this object.  Replacing an array in its
+    owner (``FM.set_state`` makes a new ``_xs``) leaves this object on the old one: bind again.
+    """
+
+    __slots__ = ("xs", "bs", "prm", "bprm", "step", "run")
+
+    def __init__(self, xs, bs, prm, bprm):
+        pa, pb, pc, pd = _states(xs, bs, prm, bprm)
+        if pa == pb:
+            raise ValueError("xs and bs must be different arrays")
+        self.xs, self.bs, self.prm, self.bprm = xs, bs, prm, bprm
+        f = _lib.fa_fm_step if _ext is None else _ext._fm_step_at
+        self.step = functools.partial(f, pa, pb, pc, pd)
+
+        def run(gyro, acc, mag, dts, euler, quat, status, bias, std):
+            fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std)
+
+        self.run = run
+
+
+def bind(xs, bs, prm, bprm) -> Bound:
+    """:class:`Bound` for these state and parameter vectors (checked here, once)."""
+    _need()
+    return Bound(xs, bs, prm, bprm)
+
+
+def benchmark(n_run=100_000, n_step=20_000, repeat=7):
+    """Per-call cost of one C step from Python by each calling convention (``FM.step`` on it
+    included), and of fm_run per sample, next to numba's twins (``NumbaFM.step``, ``fieldahrs.run``
+    on it) when numba is enabled.
+    Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
+    import timeit
+
+    import fieldahrs as fa
+    from fieldahrs import fm as fmm
+    from fieldahrs import jit
+    from fieldahrs.bench import NumbaFM
+    from fieldahrs.synthetic import tumbling
+
+    _need()
+    mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
+    rng = np.random.default_rng(0)
+    g, a, m = (v + rng.normal(scale=s, size=v.shape) for v, s in ((mo.gyro, 0.003), (mo.acc, 0.03), (mo.mag, 0.3)))
+    dts = np.full(len(g), 0.01)
+    rows = {}
+
+    def best(fn, number):
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+    for label, kw in (("FM", {}), ("FM+bias", {"bias_compensation": True})):
+        est = fa.FM(**kw)
+        fa.run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised, numba compiled
+        xs, bs = np.array(est._xs, dtype=float), np.array(est.bias_filter._a, dtype=float)
+        prm, bprm = np.array(est._params(), dtype=float), np.array(est.bias_filter._p, dtype=float)
+        u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt = u
+        pa, pb, pc, pd = xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data
+        f = _lib.fa_fm_step
+        step = bind(xs, bs, prm, bprm).step
+        cases = {}
+        cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
+        if jit.ENABLED:
+            nest = NumbaFM(**kw)
+            fa.run(nest, g[:2000], a[:2000], m[:2000], 0.01)
+            cases["numba: FM.step(gyro, acc, mag, dt)"] = lambda: nest.step((gx, gy, gz), (ax, ay, az), (mx, my, mz),
+                                                                            dt)
+            k = fmm._nb_fm_step
+            ea, eb, ep, eq = est._xs, est.bias_filter._a, est._params(), est.bias_filter._p
+            cases["numba: fm_step twin, 14 args"] = lambda: k(ea, eb, ep, eq, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
+                                                                          my, mz, dt)
+        cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        if _ext is not None:
+            s_at = _ext._fm_step_at
+            cases["C _fm_step_at direct (fastcall)"] = lambda: s_at(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz,
+                                                                    dt)
+        cases["C ctypes, argtypes, int addresses"] = lambda: f(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        cases["C ctypes, arrays checked in Python"] = lambda: fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az,
+                                                                             mx, my, mz, dt)
+        lib2 = ctypes.CDLL(LIBRARY)
+        f2, D, vp = lib2.fa_fm_step, ctypes.c_double, ctypes.c_void_p
+        f2.restype = ctypes.c_int
+        cases["C ctypes, no argtypes, c_double()"] = lambda: f2(vp(pa), vp(pb), vp(pc), vp(pd), D(gx), D(gy), D(gz),
+                                                                D(ax), D(ay), D(az), D(mx), D(my), D(mz), D(dt))
+        lib3 = ctypes.CDLL(LIBRARY)
+        f3 = lib3.fa_fm_step
+        nd = np.ctypeslib.ndpointer(dtype=np.float64, ndim=1, flags="C_CONTIGUOUS")
+        f3.argtypes, f3.restype = [nd] * 4 + [ctypes.c_double] * 10, ctypes.c_int
+        cases["C ctypes, ndpointer argtypes"] = lambda: f3(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        for name, fn in cases.items():
+            # each call steps the filter on (the same sample again): the cost of a normal step
+            rows.setdefault(name, {})[label] = best(fn, n_step)
+        n = len(g)
+        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+        if jit.ENABLED:
+            rows.setdefault(f"numba: fieldahrs.run, per sample (N={n})", {})[label] = best(
+                lambda: fa.run(NumbaFM(**kw), g, a, m, dts), 1) / n
+        rows.setdefault(f"C: fieldahrs.run, per sample (N={n})", {})[label] = best(
+            lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
+
+        def c_run():
+            e = fa.FM(**kw)
+            fm_run(np.array(e._xs, dtype=float), np.array(e.bias_filter._a, dtype=float),
+                   np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts, *outs)
+        rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
+    return rows
+
+
+if not FASTCALL:
+    fm_step_fast, fm_step_out_fast = fm_step, fm_step_out
+    bias_step_fast, bias_predict_fast, bias_update_fast = bias_step, bias_predict, bias_update
+
+
+if __name__ == "__main__":       # python -m fieldahrs.native
+    if not AVAILABLE:
+        raise SystemExit(f"C kernel not available: {REASON}")
+    print(f"C kernel {LIBRARY} (fastcall entries: {FASTCALL})")
+    res = benchmark()
+    w = max(len(k) for k in res)
+    print(f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)")
+    for k, v in res.items():
+        print(f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}")
