@@ -177,6 +177,8 @@ def markdown_tables(res: dict) -> str:
 def main_cli(args) -> int:
     import json
     import sys
+    from .provenance import provenance
+    prov = provenance()
     try:
         res = benchmark(args.data, progress=None if args.json else
                         (lambda t, m, r: print(f"  {t} {m}: {r['total']:.2f}°", file=sys.stderr)))
@@ -186,7 +188,7 @@ def main_cli(args) -> int:
     if getattr(args, "out", None):
         from .provenance import write_markdown
         path = write_markdown(args.out, "BROAD: FM, FMQ and the peers on real recordings",
-                              "fieldahrs broad --out " + str(args.out), markdown_tables(res))
+                              "fieldahrs broad --out " + str(args.out), markdown_tables(res), prov)
         print(f"wrote {path}", file=sys.stderr)
     if args.json:
         print(json.dumps(res))

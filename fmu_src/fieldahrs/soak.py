@@ -151,9 +151,18 @@ def main(argv=None) -> int:
     p.add_argument("--period", type=float, default=3600.0, help="seconds per printed row")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="FM+bias,FMQ")
+    p.add_argument("--out", default=None, help="also write the table, with the commit and machine, to this "
+                   "Markdown file (e.g. docs/results/soak.md)")
     a = p.parse_args(argv)
+    from .provenance import provenance
+    prov = provenance()            # of the code that runs, taken before the hours it takes
     print(HEADER, flush=True)
-    soak(a.hours, a.period, a.seed, tuple(a.methods.split(",")), out=sys.stdout)
+    rows = soak(a.hours, a.period, a.seed, tuple(a.methods.split(",")), out=sys.stdout)
+    if a.out:
+        from .provenance import write_markdown
+        cmd = "python -m fieldahrs.soak " + " ".join(argv if argv is not None else sys.argv[1:])
+        write_markdown(a.out, f"Soak: {a.hours:g} simulated hours at 100 Hz", cmd,
+                       "```\n" + format_rows(rows) + "\n```\n\n" + (__doc__ or "").split("\n\n", 1)[1], prov)
     return 0
 
 
