@@ -86,6 +86,9 @@ def test_fmq_beats_vqf_with_a_magnet_on_the_imu():
     t = _trial("32_")
     fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
     assert fmq["total"] < 0.5 * vqf["total"] and fmq["heading"] < 2.0
+    # the magnet is on the board for the first half of the motion only (hard iron -58 µT in z,
+    # then about 0): the hard-iron step test re-opens the bias (1.87° without it, 1.60° with)
+    assert fmq["total"] < 1.75
 
 
 @needs_data

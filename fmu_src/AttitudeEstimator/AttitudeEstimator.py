@@ -121,6 +121,13 @@ class AttitudeEstimator(Fmi2Slave):
                            "re-anchors the filter on it", "s")
         self.add_parameter("gate_sync", GATE_SYNC, "uncertainty of the magnetometer's sample time against the "
                            "gyro's, allowed for by the gates", "s")
+        self.add_parameter("rest_detection", False, "FMQ: detect rest (gyro and accelerometer steady, vqf's "
+                           "thresholds) and measure the gyro bias from the resting gyro", kind="Boolean")
+        self.add_parameter("mag_delay", 0.0, "FMQ: latency of the magnetometer against the gyro, modelled in "
+                           "the magnetometer-bias filter", "s")
+        self.add_parameter("hard_iron_step", True, "FMQ: a field whose norm, less the bias, departs from the "
+                           "reference after the bias filter's gate timed out is a changed hard iron: the "
+                           "bias estimate is re-opened", kind="Boolean")
         self.add_parameter("init_from_fields", True, "initialise from the first valid accelerometer and "
                            "magnetometer sample (else from init_roll/pitch/yaw)", kind="Boolean")
         for n in ("roll", "pitch", "yaw"):
@@ -150,6 +157,7 @@ class AttitudeEstimator(Fmi2Slave):
         for n in ("necf_kp", "necf_ki"):
             self.check_finite(n, nonneg=True)
         self.check_finite("gate_sync", nonneg=True)
+        self.check_finite("mag_delay", nonneg=True)
         mref = tuple(self.check_finite(f"mag_ref_{n}") for n in ("north", "east", "down"))
         if math.hypot(*mref) < 1e-6:
             self.fail("mag_ref_north", "the reference field (mag_ref_north, mag_ref_east, mag_ref_down) is zero")
@@ -183,7 +191,9 @@ class AttitudeEstimator(Fmi2Slave):
         if name == "CF":
             return dict(tau=self.cf_tau)
         if name == "FMQ":
-            return dict(horizontal_mag=bool(self.horizontal_mag))     # FMQ's own defaults otherwise
+            # FMQ's own defaults otherwise
+            return dict(horizontal_mag=bool(self.horizontal_mag), rest=bool(self.rest_detection),
+                        mag_delay=self.mag_delay, hard_iron_step=bool(self.hard_iron_step))
         return dict(kp=self.necf_kp, ki=self.necf_ki)
 
     def initialise_model(self):

@@ -46,6 +46,8 @@ import numpy as np
 from .base import Estimator, _positive
 from .fm import horizontal_component, horizontal_reference
 from .magcal import EllipsoidFit
+from .gating import _REANCHOR
+from .rest import RestDetector
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler, rotvec_exp
 
 __all__ = ["FMQ", "measurement_rows"]
@@ -75,7 +77,9 @@ class FMQ(Estimator):
     gyro_noise : float
         Gyro noise density σ_g, rad/s/√Hz (attitude random walk).
     gyro_bias_noise : float
-        Bias random-walk density σ_b, rad/s²/√Hz.
+        Bias random-walk density σ_b, rad/s²/√Hz.  (vqf's ``biasForgettingTime``, 0.1 °/s in
+        100 s, would be 1.75e-4; tried with ``rest``: BROAD 32 1.82 -> 1.28° but 04/15/21 worse,
+        2.00/2.97/4.33°, and a magnet passing by in simulation 4.6 -> 5.7° of heading; kept 5e-5.)
     tau_acc, tau_mag : float
         Correction time constants (s) of the accelerometer and magnetometer.  The per-sample
         variance of each normalised component is :math:`r = \tau^2\sigma_g^2/\Delta t`, which gives
@@ -133,6 +137,24 @@ class FMQ(Estimator):
         above applies to the §3.2 estimate's departure from c.  Its centre does not depend on
         the soft iron, so it resolves the sub-µT hard iron that the gyro-based filter cannot.
         Used only with ``bias_compensation``.
+    rest : bool, dict or RestDetector
+        Rest detection (:class:`~fieldahrs.rest.RestDetector`, vqf's thresholds; default on, a dict
+        gives its arguments).  While at rest the true rate is zero, so each raw gyro sample is a
+        direct measurement of the gyro bias, :math:`z = \omega = b + n`, :math:`H = (0\;\; I)`,
+        with the white-noise variance of one sample, ``rest_gyro_noise``²/Δt (after T s at rest
+        the bias std is about rest_gyro_noise/√T: 0.003 °/s after 10 s).  The hard iron applied stays what it was when the rest
+        began (a resting sensor gives no information on it; the §3.2 estimate wanders meanwhile).
+        Needs ``gyro_bias``.
+    rest_gyro_noise : float
+        White-noise density of the gyro at rest, rad/s/√Hz: the sensor's own rate noise, not
+        ``gyro_noise`` (which also stands for the scale-factor, misalignment and vibration errors
+        of a moving sensor).  Default 1.75e-4 = 0.01 °/s/√Hz, a consumer MEMS datasheet figure
+        (InvenSense MPU-9250's rate noise spectral density); BROAD's IMU measures about 1e-4 at rest.
+    mag_delay : float
+        Latency of the magnetometer against the gyro, s (0: none).  The magnetometer then sees
+        the field as it was ``mag_delay`` ago, so the §3.2 bias filter rotates its field state
+        with the gyro rate of that many samples earlier (``round(mag_delay/dt)``), which is
+        its exact model for a pure delay.
     """
 
     name = "FMQ"
@@ -143,7 +165,8 @@ class FMQ(Estimator):
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
                  mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
                  acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True,
-                 bias_directions=True, horizontal_until_confident=True, **kw):
+                 bias_directions=True, horizontal_until_confident=True, rest=False, rest_gyro_noise=1.75e-4,
+                 mag_delay=0.0, hard_iron_step=True, rest_bias_std=math.radians(0.03), rest_hold=True, **kw):
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
@@ -175,6 +198,19 @@ class FMQ(Estimator):
         else:
             raise ValueError(f"ellipsoid must be a bool, a dict of EllipsoidFit arguments or an EllipsoidFit, "
                              f"got {ellipsoid!r}")
+        if isinstance(rest, RestDetector):
+            self.rest = rest
+        elif isinstance(rest, dict):
+            self.rest = RestDetector(**rest)
+        elif rest is True or rest is False or rest is None:
+            self.rest = RestDetector() if rest and self.gyro_bias else None
+        else:
+            raise ValueError(f"rest must be a bool, a dict of RestDetector arguments or a RestDetector, got {rest!r}")
+        self.mag_delay = _positive("mag_delay", mag_delay, allow_zero=True)
+        self.hard_iron_step = bool(hard_iron_step)
+        self.rest_hold = bool(rest_hold)
+        self.rest_bias_std = _positive("rest_bias_std", rest_bias_std, allow_zero=True)
+        self.rest_gyro_noise = _positive("rest_gyro_noise", rest_gyro_noise)
         kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
@@ -206,8 +242,15 @@ class FMQ(Estimator):
         self._fn = None          # low-passed specific force, body frame (acc_lowpass > 0)
         self._hold = 0.0         # s the accelerometer stays out after its low-pass was gated
         self._applied = (0.0, 0.0, 0.0)
+        self._g_raw = None       # last gyro sample (rest detection)
+        self._at_rest = False
+        self._m_raw = None       # last raw field sample (hard-iron step test)
+        self.hard_iron_steps = 0 # times the hard-iron step test re-opened the bias
+        self._g_hist = []        # bias-corrected rates of the last samples (mag_delay)
         if self.ellipsoid is not None:
             self.ellipsoid.reset()
+        if self.rest is not None:
+            self.rest.reset()
 
     def _initialise(self, x):
         self._q = euler_to_quat(*x)
@@ -252,10 +295,32 @@ class FMQ(Estimator):
         return var[0] < v and var[1] < v and var[2] < v
 
     def _mag_sample(self, gx, gy, gz, mx, my, mz, dt):
+        self._m_raw = (mx, my, mz)
         if self.ellipsoid is not None:
             self.ellipsoid.update((gx, gy, gz), (mx, my, mz), dt)
 
+    def _hard_iron_step(self, bx, by, bz):
+        # the §3.2 gate rejected every sample for gate_timeout and re-anchored the field state,
+        # keeping the bias.  Right after a gyro glitch (the field state turned away) the raw
+        # field less the bias still has the geomagnetic norm; if it has not, the bias itself
+        # changed (a magnet attached or removed): the bias covariance goes back to its prior and
+        # the ellipsoid fit, whose samples are of the old hard iron, starts afresh
+        if not (self.hard_iron_step and self.bias_filter.gate_status & _REANCHOR) or self._m_raw is None:
+            return False
+        mx, my, mz = self._m_raw
+        en = math.sqrt((mx - bx) ** 2 + (my - by) ** 2 + (mz - bz) ** 2) / self._mg_norm - 1.0
+        if abs(en) <= self.mag_norm_gate:
+            return False
+        self.bias_filter.reopen(self._m_raw)
+        if self.ellipsoid is not None:
+            self.ellipsoid.reset()
+        self.hard_iron_steps += 1
+        return True
+
     def _bias_applied(self, bx, by, bz):
+        self._hard_iron_step(bx, by, bz)
+        if self._at_rest and self.initialised and self.rest_hold:
+            return self._applied          # at rest: no information on the hard iron, keep it
         # the ellipsoid fit's centre c, once accepted, is the hard iron; the §3.2 estimate adds
         # to it what departs from c by more than the floor (a magnet brought onto the vehicle)
         c = None if self.ellipsoid is None else self.ellipsoid._c
@@ -302,10 +367,21 @@ class FMQ(Estimator):
 
     def _gyro_for_bias(self, gx, gy, gz):
         b = self._b
-        return gx - b[0], gy - b[1], gz - b[2]
+        w = (gx - b[0], gy - b[1], gz - b[2])
+        if self.mag_delay <= 0.0:
+            return w
+        # the magnetometer sees the field of mag_delay ago: the field it measures turned, over
+        # this step, with the rate of that many samples earlier
+        lag = int(round(self.mag_delay / self._dt))
+        h = self._g_hist
+        h.append(w)
+        if len(h) > lag + 1:
+            del h[0]
+        return h[0]
 
     def _predict(self, gx, gy, gz, dt):
         b = self._b
+        self._g_raw = (gx, gy, gz)
         wx, wy, wz = gx - b[0], gy - b[1], gz - b[2]
         q = quat_multiply(self._q, quat_from_rotvec(wx * dt, wy * dt, wz * dt))
         n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -332,6 +408,8 @@ class FMQ(Estimator):
     # ------------------------------------------------------------ correction
     def _correct(self, au, m) -> int:
         st = 0
+        if self.rest is not None:
+            self._rest_update(au, self._acc_norm)
         q = self._q
         rows = []                      # (innovation, H row (3,), r)
         g2 = self.gyro_noise ** 2 / self._dt
@@ -438,12 +516,49 @@ class FMQ(Estimator):
         self._e = quat_to_euler(self._q)
         return st
 
+    def _rest_update(self, au, an):
+        g = self._g_raw
+        self._g_raw = None
+        acc = None if au is None else (au[0] * an, au[1] * an, au[2] * an)
+        was = self._at_rest
+        self._at_rest = self.rest.update(g, acc, self._dt)
+        if not self._at_rest:
+            if was and self.rest_bias_std > 0.0:
+                # leaving rest: the bias at rest stands for the bias in motion only to within
+                # rest_bias_std (scale-factor and g-sensitivity errors of a moving gyro act as a
+                # bias that rest does not see); the pinned covariance is opened to it
+                v = self.rest_bias_std ** 2
+                for j in range(3, 6):
+                    if self._P[j, j] < v:
+                        self._P[j, j] = v
+            return
+        # at rest the true rate is zero: the raw gyro sample measures the bias directly,
+        # z = b + n, H = (0 I), r = σ_g²/Δt (one sample's white noise); sequential scalar rows
+        r = self.rest_gyro_noise ** 2 / self._dt
+        P = self._P
+        b = list(self._b)
+        dx = np.zeros(self._n)
+        for i in range(3):
+            j = 3 + i
+            u = P[:, j].copy()
+            s = u[j] + r
+            k = u / s
+            dx += k * (g[i] - (b[i] + dx[j]))
+            P = P - np.outer(k, u)
+        self._P = 0.5 * (P + P.T)
+        q = quat_multiply(self._q, quat_from_rotvec(*dx[:3]))
+        nq = 1.0 / math.sqrt(sum(c * c for c in q))
+        self._q = tuple(c * nq for c in q)
+        self._b = (b[0] + dx[3], b[1] + dx[4], b[2] + dx[5])
+
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):
         return {"q": list(self._q), "b": list(self._b), "P": self._P.tolist(), "acc_norm": self._acc_norm,
                 "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold,
                 "ellipsoid": None if self.ellipsoid is None else self.ellipsoid.get_state(),
-                "applied": list(self._applied)}
+                "applied": list(self._applied),
+                "rest": None if self.rest is None else self.rest.get_state(), "at_rest": self._at_rest,
+                "g_raw": None if self._g_raw is None else list(self._g_raw), "g_hist": [list(w) for w in self._g_hist]}
 
     def _set_core_state(self, st):
         self._q = tuple(st["q"])
@@ -455,6 +570,14 @@ class FMQ(Estimator):
         self._fn = None if st["fn"] is None else tuple(st["fn"])
         self._hold = float(st.get("hold", 0.0))
         self._applied = tuple(float(v) for v in st.get("applied", (0.0, 0.0, 0.0)))
+        self._at_rest = bool(st.get("at_rest", False))
+        self._g_raw = None if st.get("g_raw") is None else tuple(st["g_raw"])
+        self._g_hist = [tuple(w) for w in st.get("g_hist", [])]
+        if self.rest is not None:
+            if st.get("rest") is None:
+                self.rest.reset()
+            else:
+                self.rest.set_state(st["rest"])
         if self.ellipsoid is not None:
             if st.get("ellipsoid") is None:       # a state saved without the fit: start it afresh
                 self.ellipsoid.reset()

@@ -568,6 +568,15 @@ class MagBiasKF:
         a[_B:_B + 9] = Pi[3:, 3:].ravel().tolist()
         a[_HAS_P] = a[_INIT] = 1.0
 
+    def reopen(self, mag):
+        """The bias has changed (a magnet attached to or removed from the sensor): its covariance
+        goes back to the prior ``bias_std0``², the estimate is kept as the prior mean, and the
+        field state is re-anchored on the raw sample ``mag`` (µT), m = m̃ - b_m."""
+        a = self._a
+        a[_HAS_P] = 0.0
+        bias_init_from(a, self._p, float(mag[0]), float(mag[1]), float(mag[2]))
+        a[_GTIME] = 0.0
+
     def bias_variances(self):
         """(var b_x, var b_y, var b_z) in µT², or None before the first field sample."""
         a = self._a
