@@ -1,0 +1,221 @@
+/* fieldahrs_params.c - see fieldahrs_params.h.  This file is a translation unit of its own that
+ * contains the whole one-unit kernel: compile it instead of fieldahrs_kernel.c, never both. */
+#include "fieldahrs_kernel.c"
+
+#include <float.h>
+#include <stddef.h>
+#include <math.h>
+
+#include "fieldahrs_params.h"
+
+FA_API void fa_fm_settings_default(fa_fm_settings *s)
+{
+    int i;
+    s->mag_ref[0] = 30.7198;
+    s->mag_ref[1] = -4.1355;
+    s->mag_ref[2] = 39.0659;
+    s->bias_compensation = 1;
+    s->horizontal_mag = 0;
+    for (i = 0; i < 3; i++) {
+        s->Q[i] = 1e-6;
+        s->ranges[i] = 0.0;
+        s->bias0[i] = 0.0;
+    }
+    s->q_no_gyro = FA_FM_DEFAULT_Q_NO_GYRO;
+    s->P0[0] = FA_FM_DEFAULT_P0_ROLL;
+    s->P0[1] = FA_FM_DEFAULT_P0_PITCH;
+    s->P0[2] = FA_FM_DEFAULT_P0_YAW;
+    s->r_acc = 4e-4;
+    s->r_mag = 4e-4;
+    s->gravity = 9.80665;
+    s->acc_tol = 0.5;
+    s->dt_max = 1.0;
+    s->bias_q_field = 0.05;
+    s->bias_q_bias = 1e-4;
+    s->bias_r = 0.25;
+    s->bias_std0 = 60.0;
+}
+
+/* Python's float ** 2: libm pow at run time (CPython's float_pow calls pow(x, 2.0), which is
+ * not always x*x); the volatile exponent keeps the compiler from folding it into x*x. */
+static double fa__py_square(double x)
+{
+    volatile double two = 2.0;
+    return pow(x, two);
+}
+
+/* np.linalg.norm of a 3-vector as numpy computes it: sqrt(x.dot(x)), and the dot product of
+ * OpenBLAS's x86-64 kernels accumulates with fused multiply-adds, ((x0*x0) + x1*x1) + x2*x2 each
+ * fused (checked against numpy on 200 000 random vectors: identical; the plain sum differs in
+ * 9 % of them).  numpy on a BLAS without FMA would differ in the last bit there. */
+static double fa__np_norm3(const double m[3])
+{
+    return sqrt(fma(m[2], m[2], fma(m[1], m[1], m[0] * m[0])));
+}
+
+/* the exact product x*y as hi + lo (Dekker, with the fused multiply-add) */
+static void fa__two_prod(double x, double y, double *hi, double *lo)
+{
+    *hi = x * y;
+    *lo = fma(x, y, -*hi);
+}
+
+/* Fast2Sum: a + b = hi + lo exactly when |a| >= |b| */
+static void fa__fast_two_sum(double a, double b, double *hi, double *lo)
+{
+    double s = a + b;
+    *lo = (a - s) + b;
+    *hi = s;
+}
+
+FA_API double fa_py_hypot2(double x, double y)
+{
+    double v[2], mx, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, h, t, phi, plo, shi, slo;
+    int e, i;
+    v[0] = fabs(x);
+    v[1] = fabs(y);
+    if (isinf(v[0]) || isinf(v[1]))
+        return HUGE_VAL;
+    if (isnan(v[0]) || isnan(v[1]))
+        return NAN;
+    mx = v[0] > v[1] ? v[0] : v[1];
+    if (mx == 0.0)
+        return 0.0;
+    frexp(mx, &e);
+    if (e < -1023) { /* subnormal maximum: scale up first (as CPython) */
+        return DBL_MIN * fa_py_hypot2(v[0] / DBL_MIN, v[1] / DBL_MIN);
+    }
+    scale = ldexp(1.0, -e);
+    for (i = 0; i < 2; i++) {
+        t = v[i] * scale;
+        fa__two_prod(t, t, &phi, &plo);
+        fa__fast_two_sum(csum, phi, &shi, &slo);
+        csum = shi;
+        frac1 += plo;
+        frac2 += slo;
+    }
+    h = sqrt(csum - 1.0 + (frac1 + frac2));
+    fa__two_prod(-h, h, &phi, &plo);
+    fa__fast_two_sum(csum, phi, &shi, &slo);
+    csum = shi;
+    frac1 += plo;
+    frac2 += slo;
+    t = csum - 1.0 + (frac1 + frac2);
+    h += t / (2.0 * h);
+    return h / scale;
+}
+
+static int fa__finite(double v) { return isfinite(v); }
+
+FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
+{
+    double n, hn;
+    int i;
+    static const char *const qn[3] = {"Q[0]", "Q[1]", "Q[2]"};
+    static const char *const pn[3] = {"P0[0]", "P0[1]", "P0[2]"};
+    static const char *const rn[3] = {"gyro_range", "acc_range", "mag_range"};
+    *which = "";
+    for (i = 0; i < FM_PARAM_SIZE; i++)
+        prm[i] = 0.0;
+    for (i = 0; i < BIAS_PARAM_SIZE; i++)
+        bprm[i] = 0.0;
+    /* the checks of the Python constructors (checks._positive, _vec3) */
+#define FA__CHECK(v, name, zero_ok, inf_ok)                                                                      \
+    do {                                                                                                        \
+        if (isnan(v) || (!(inf_ok) && isinf(v))) {                                                              \
+            *which = (name);                                                                                    \
+            return FA_PRM_NOT_FINITE;                                                                           \
+        }                                                                                                       \
+        if ((v) < 0.0 || ((v) == 0.0 && !(zero_ok))) {                                                          \
+            *which = (name);                                                                                    \
+            return FA_PRM_NOT_POSITIVE;                                                                         \
+        }                                                                                                       \
+    } while (0)
+    for (i = 0; i < 3; i++) {
+        FA__CHECK(s->Q[i], qn[i], 1, 0);
+        FA__CHECK(s->P0[i], pn[i], 0, 0);
+        if (!fa__finite(s->mag_ref[i])) {
+            *which = "mag_ref";
+            return FA_PRM_NOT_FINITE;
+        }
+        if (!fa__finite(s->bias0[i])) {
+            *which = "bias0";
+            return FA_PRM_NOT_FINITE;
+        }
+        if (isnan(s->ranges[i]) || s->ranges[i] < 0.0) {
+            *which = rn[i];
+            return isnan(s->ranges[i]) ? FA_PRM_NOT_FINITE : FA_PRM_NOT_POSITIVE;
+        }
+    }
+    FA__CHECK(s->q_no_gyro, "q_no_gyro", 1, 0);
+    FA__CHECK(s->r_acc, "r_acc", 0, 0);
+    FA__CHECK(s->r_mag, "r_mag", 0, 0);
+    FA__CHECK(s->gravity, "gravity", 0, 0);
+    FA__CHECK(s->acc_tol, "acc_tol", 0, 1);
+    FA__CHECK(s->dt_max, "dt_max", 0, 0);
+    FA__CHECK(s->bias_q_field, "q_field", 1, 0);
+    FA__CHECK(s->bias_q_bias, "q_bias", 1, 0);
+    FA__CHECK(s->bias_r, "r", 0, 0);
+    FA__CHECK(s->bias_std0, "bias_std0", 0, 0);
+#undef FA__CHECK
+    /* Estimator.set_mag_ref: unit reference, declination, degenerate threshold */
+    n = fa__np_norm3(s->mag_ref);
+    if (n < 1e-9) {
+        *which = "mag_ref";
+        return FA_PRM_MAG_REF_ZERO;
+    }
+    /* FM._on_mag_ref / fm.horizontal_reference */
+    if (s->horizontal_mag) {
+        hn = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+        if (hn < 1e-9) {
+            *which = "horizontal_mag";
+            return FA_PRM_NO_HORIZONTAL;
+        }
+        prm[FA_FM_MGH] = s->mag_ref[0] / hn;
+        prm[FA_FM_MGH + 1] = s->mag_ref[1] / hn;
+        prm[FA_FM_MGH + 2] = 0.0;
+    }
+    /* FM._params() */
+    for (i = 0; i < 3; i++) {
+        prm[FA_FM_Q + i] = s->Q[i];
+        prm[FA_FM_P0 + i] = s->P0[i];
+        prm[FA_FM_MGU + i] = s->mag_ref[i] / n;
+        prm[FA_FM_RANGES + i] = (s->ranges[i] > 0.0) ? s->ranges[i] : HUGE_VAL; /* None -> inf */
+    }
+    prm[FA_FM_QN] = s->q_no_gyro;
+    prm[FA_FM_RA] = s->r_acc;
+    prm[FA_FM_RM] = s->r_mag;
+    prm[FA_FM_HOR] = s->horizontal_mag ? 1.0 : 0.0;
+    prm[FA_FM_DECL] = atan2(s->mag_ref[1], s->mag_ref[0]);
+    prm[FA_FM_GRAV] = s->gravity;
+    prm[FA_FM_ATOL] = s->acc_tol;
+    prm[FA_FM_DTMAX] = s->dt_max;
+    prm[FA_FM_COMP] = s->bias_compensation ? 1.0 : 0.0;
+    prm[FA_FM_DEGEN] = 1e-6 * fa__py_square(n);
+    prm[FA_FM_KEEP] = 1.0;
+    /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0): bias_std0 stored squared */
+    bprm[FA_B_QF] = s->bias_q_field;
+    bprm[FA_B_QB] = s->bias_q_bias;
+    bprm[FA_B_R] = s->bias_r;
+    bprm[FA_B_VB0] = fa__py_square(s->bias_std0);
+    for (i = 0; i < 3; i++)
+        bprm[FA_B_B0 + i] = s->bias0[i];
+    return FA_PRM_OK;
+}
+
+FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+{
+    int i;
+    double P0[3];
+    fa_bias_reset(bs, bprm);
+    for (i = 0; i < FM_STATE_SIZE; i++)
+        xs[i] = 0.0;
+    for (i = 0; i < 3; i++)
+        P0[i] = prm[FA_FM_P0 + i];
+    fa_prior_covariance(P0, xs + FA_FM_PP);
+    if (x0 != NULL) {
+        fa_initial_state(x0[0], x0[1], x0[2], xs);
+        xs[FA_FM_INIT] = 1.0;
+    }
+    return FA_NOT_INITIALISED;
+}

@@ -1,0 +1,79 @@
+/*
+ * fieldahrs_params.h - the FM method's parameter vectors built from plain settings, in C99:
+ * the C twin of fieldahrs.fm.FM._params() (with fieldahrs.base.Estimator.set_mag_ref and
+ * FM._on_mag_ref) and of the fieldahrs.magbias.MagBiasKF constructor, plus the reset of an FM
+ * estimator (fieldahrs.base.Estimator.reset for FM).  For hosts of the kernel that have no
+ * Python (the native FMU, fmu_src/AttitudeEstimatorNative/).
+ *
+ * Only the kernel's layout macros (FA_FM_*, FA_B_*, FM_PARAM_SIZE ...) are used, so that a
+ * kernel with longer vectors keeps working: the vectors passed in must have the kernel's sizes.
+ *
+ * Build: compile fieldahrs_params.c INSTEAD of fieldahrs_kernel.c (it includes the one-unit
+ * kernel, so that the kernel's internal helpers stay static and inlined).
+ */
+#ifndef FIELDAHRS_PARAMS_H
+#define FIELDAHRS_PARAMS_H
+
+#include "fieldahrs_kernel.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* defaults of the Python classes that the FMU does not expose (euler.EulerFilter, magbias.MagBiasKF) */
+#define FA_FM_DEFAULT_P0_ROLL 0.05
+#define FA_FM_DEFAULT_P0_PITCH 0.05
+#define FA_FM_DEFAULT_P0_YAW 0.5
+#define FA_FM_DEFAULT_Q_NO_GYRO 1e-2
+
+/* The settings of an FM estimator, in the units of the Python constructor
+ * FM(mag_ref, bias_compensation=, horizontal_mag=, Q=, r_acc=, r_mag=, P0=, q_no_gyro=,
+ *    gravity=, acc_tol=, dt_max=, gyro_range=, acc_range=, mag_range=,
+ *    bias_filter=dict(q_field=, q_bias=, r=, bias_std0=, bias0=)).
+ * A range <= 0 or infinite means "none" (Python: None). */
+typedef struct fa_fm_settings {
+    double mag_ref[3];        /* geomagnetic reference field, NED, uT */
+    int bias_compensation;    /* 1: run the §3.2 bias filter */
+    int horizontal_mag;       /* 1: horizontal magnetic component only (eqs. 46-49) */
+    double Q[3];              /* process noise density of roll, pitch, yaw, rad²/s */
+    double q_no_gyro;         /* extra process noise while the gyro is invalid, rad²/s */
+    double P0[3];             /* prior variances, rad² */
+    double r_acc, r_mag;      /* variances of each component of a^u and m^u */
+    double gravity;           /* m/s² */
+    double acc_tol;           /* accelerometer used while ||a| - g| <= acc_tol g */
+    double dt_max;            /* longest step propagated, s */
+    double ranges[3];         /* gyro (rad/s), accelerometer (m/s²), magnetometer (uT) ranges */
+    double bias_q_field, bias_q_bias, bias_r, bias_std0; /* MagBiasKF: uT²/s, uT²/s, uT², uT */
+    double bias0[3];          /* initial bias estimate, uT */
+} fa_fm_settings;
+
+/* the Python constructor's defaults (mag_ref = base.MAG_REF_EXP1, bias compensation on as in the FMU) */
+FA_API void fa_fm_settings_default(fa_fm_settings *s);
+
+/* error codes of fa_fm_params (which setting the Python constructor would refuse) */
+#define FA_PRM_OK 0
+#define FA_PRM_MAG_REF_ZERO 1     /* |mag_ref| < 1e-9 (Estimator.set_mag_ref) */
+#define FA_PRM_NO_HORIZONTAL 2    /* horizontal_mag and hypot(north, east) < 1e-9 (fm.horizontal_reference) */
+#define FA_PRM_NOT_FINITE 3       /* a NaN or an infinity where a finite number is needed */
+#define FA_PRM_NOT_POSITIVE 4     /* a negative value, or zero where a positive one is needed */
+
+/* fa_fm_params: FM._params() into prm (FM_PARAM_SIZE) and MagBiasKF._p into bprm
+ * (BIAS_PARAM_SIZE), bit for bit as the Python builds them (same libm calls: atan2, pow, sqrt
+ * and fma; see fieldahrs_params.c for the two norms).  Returns FA_PRM_OK, or an FA_PRM_ code
+ * with *which set to the name of the offending setting (prm/bprm then unspecified). */
+FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which);
+
+/* fa_fm_reset: fieldahrs.base.Estimator.reset of an FM estimator on its state vectors xs
+ * (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE): bias filter reset, attitude zero, P = prior, not
+ * initialised, no last correction; with x0 (roll, pitch, yaw, rad; or NULL) initialised there
+ * (euler.initial_state).  Returns the status after a reset, FA_NOT_INITIALISED (as Python). */
+FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+
+/* Python's math.hypot(x, y) (CPython >= 3.11's vector_norm: a correctly rounded result in
+ * almost every case; libm's hypot differs in about 1 of 600 random pairs) */
+FA_API double fa_py_hypot2(double x, double y);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
