@@ -1,0 +1,582 @@
+/* model.c - the AttitudeEstimator model (see model.h and README.md).  Method 1 (FM) runs on the
+ * C kernel: one doStep is one fa_fm_step_out call with dt = the communication step size. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+
+/* ------------------------------------------------------------------ the variable table */
+typedef struct {
+    const char *name;
+    int type, kind;
+    double start;
+} fa_var;
+
+#define FA__ROW(name, type, kind, unit, start, desc) {#name, FA_TYPE_##type, FA_KIND_##kind, (double)(start)},
+static const fa_var FA_VARS[FA_NV] = {FA_VARIABLES(FA__ROW)};
+#undef FA__ROW
+
+const char *fa_var_name(unsigned int vr) { return vr < FA_NV ? FA_VARS[vr].name : "?"; }
+int fa_var_type(unsigned int vr) { return vr < FA_NV ? FA_VARS[vr].type : -1; }
+int fa_var_kind(unsigned int vr) { return vr < FA_NV ? FA_VARS[vr].kind : -1; }
+
+static const char *const FA_TYPE_NAMES[3] = {"Real", "Integer", "Boolean"};
+
+/* the input faults logged once per kind, in the order of the Python FMU's _FAULTS */
+static const struct {
+    int bit;
+    const char *kind, *what;
+} FA_FAULTS[FA_NFAULT] = {
+    {FA_GYRO_INVALID, "GYRO_INVALID", "gyro input NaN/Inf or saturated: attitude held, uncertainty grows"},
+    {FA_ACC_INVALID, "ACC_INVALID", "accelerometer input NaN/Inf, zero or saturated: not used"},
+    {FA_ACC_NORM, "ACC_NORM", "|acc| far from g (vehicle accelerating): accelerometer not used"},
+    {FA_MAG_INVALID, "MAG_INVALID", "magnetometer input NaN/Inf, zero or saturated: not used"},
+    {FA_MAG_DEGENERATE, "MAG_DEGENERATE", "bias-compensated or horizontal magnetic field ~ 0: not used"},
+    {FA_DT_INVALID, "DT_INVALID", "communication step <= 0: sample ignored"},
+    {FA_DT_GAP, "DT_GAP", "communication step > dt_max: treated as a data gap, covariance reset"},
+    {FA_PITCH_GUARD, "PITCH_GUARD", "pitch reached the +-90 deg guard of the Euler state: clamped"},
+    {FA_NOT_INITIALISED, "NOT_INITIALISED", "waiting for a valid accelerometer and magnetometer sample to initialise"},
+    {FA_COV_RESET, "COV_RESET", "covariance lost positive definiteness and was reset"},
+};
+/* their indices in alphabetical order of the kind (the order of the counts at terminate) */
+static const int FA_FAULTS_SORTED[FA_NFAULT] = {1, 2, 9, 6, 5, 0, 4, 3, 8, 7};
+
+#define FA_INVALID_PARAMETERS 2048
+static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
+
+/* ------------------------------------------------------------------ logging */
+void fa_model_log(fa_model *m, fa_status status, const char *category, const char *fmt, ...)
+{
+    char buf[512];
+    va_list ap;
+    if (m->log == NULL || (!m->logging_on && status < FA_ERROR))
+        return;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    m->log(m->log_env, status, category, buf);
+}
+
+#define LOG_ERROR(m, ...) fa_model_log((m), FA_ERROR, "logStatusError", __VA_ARGS__)
+#define LOG_WARNING(m, ...) fa_model_log((m), FA_WARNING, "logStatusWarning", __VA_ARGS__)
+
+/* ------------------------------------------------------------------ life cycle */
+static void fa__start_values(fa_model_state *s)
+{
+    int i;
+    memset(s, 0, sizeof *s);
+    for (i = 0; i < FA_NV; i++)
+        s->v[i] = FA_VARS[i].start;
+    s->mode = FA_MODE_INSTANTIATED;
+}
+
+void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *log_env, int logging_on)
+{
+    int i;
+    m->log = log;
+    m->log_env = log_env;
+    m->logging_on = logging_on;
+    m->name[0] = '\0';
+    if (instance_name != NULL) {
+        strncpy(m->name, instance_name, sizeof m->name - 1);
+        m->name[sizeof m->name - 1] = '\0';
+    }
+    for (i = 0; i < FA_STATE_SLOTS; i++)
+        m->slot_used[i] = 0;
+    fa__start_values(&m->s);
+}
+
+void fa_model_reset(fa_model *m) { fa__start_values(&m->s); }
+
+fa_status fa_model_enter_init(fa_model *m, double start_time)
+{
+    if (m->s.mode != FA_MODE_INSTANTIATED) {
+        LOG_ERROR(m, "EnterInitializationMode is only allowed right after instantiation or reset");
+        return FA_ERROR;
+    }
+    m->s.time = start_time;
+    m->s.mode = FA_MODE_INIT;
+    return FA_OK;
+}
+
+/* the settings of the kernel from the variables (mag_ref: the one given) */
+static void fa__settings(const fa_model_state *s, const double mag_ref[3], fa_fm_settings *st)
+{
+    const double *v = s->v;
+    fa_fm_settings_default(st);
+    st->mag_ref[0] = mag_ref[0];
+    st->mag_ref[1] = mag_ref[1];
+    st->mag_ref[2] = mag_ref[2];
+    st->bias_compensation = v[FA_V_bias_compensation] != 0.0;
+    st->horizontal_mag = v[FA_V_horizontal_mag] != 0.0;
+    st->Q[0] = v[FA_V_q_roll];
+    st->Q[1] = v[FA_V_q_pitch];
+    st->Q[2] = v[FA_V_q_yaw];
+    st->r_acc = v[FA_V_r_acc];
+    st->r_mag = v[FA_V_r_mag];
+    st->gravity = v[FA_V_gravity];
+    st->acc_tol = v[FA_V_acc_tol];
+    st->dt_max = v[FA_V_dt_max];
+    st->ranges[0] = v[FA_V_gyro_range];
+    st->ranges[1] = v[FA_V_acc_range];
+    st->ranges[2] = v[FA_V_mag_range];
+    st->bias_q_field = v[FA_V_bias_q_field];
+    st->bias_q_bias = v[FA_V_bias_q_bias];
+    st->bias_r = v[FA_V_bias_r];
+    st->bias_std0 = v[FA_V_bias_std0];
+}
+
+/* refuse: the message (naming the parameter) is logged and kept */
+static fa_status fa__refuse(fa_model *m, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m->s.failed, sizeof m->s.failed, fmt, ap);
+    va_end(ap);
+    LOG_ERROR(m, "%s", m->s.failed);
+    m->s.mode = FA_MODE_FAILED;
+    m->s.v[FA_V_status] = FA_INVALID_PARAMETERS;
+    return FA_ERROR;
+}
+
+/* checks.check_finite of the Python FMU: 0 = ok, else refused */
+static int fa__check(fa_model *m, int vr, int positive, int nonneg)
+{
+    double x = m->s.v[vr];
+    if (!isfinite(x)) {
+        fa__refuse(m, "parameter %s: must be a finite number, got %.17g", FA_VARS[vr].name, x);
+        return 1;
+    }
+    if (positive && !(x > 0.0)) {
+        fa__refuse(m, "parameter %s: must be positive, got %.17g", FA_VARS[vr].name, x);
+        return 1;
+    }
+    if (nonneg && x < 0.0) {
+        fa__refuse(m, "parameter %s: must not be negative, got %.17g", FA_VARS[vr].name, x);
+        return 1;
+    }
+    return 0;
+}
+
+static const int FA_NONNEG[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_bias_q_field, FA_V_bias_q_bias,
+                                FA_V_necf_kp, FA_V_necf_ki, FA_V_gyro_range, FA_V_acc_range, FA_V_mag_range};
+static const int FA_POSITIVE[] = {FA_V_r_acc, FA_V_r_mag, FA_V_r_roll, FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau,
+                                  FA_V_bias_r, FA_V_bias_std0, FA_V_dt_max, FA_V_gravity, FA_V_acc_tol};
+
+static void fa__publish(fa_model_state *s)
+{
+    double out[FM_OUTPUT_SIZE];
+    int i;
+    fa_fm_outputs(s->xs, s->bs, s->prm, out);
+    for (i = 0; i < FM_OUTPUT_SIZE; i++)
+        s->v[FA_V_roll + i] = out[i];
+}
+
+fa_status fa_model_exit_init(fa_model *m)
+{
+    fa_model_state *s = &m->s;
+    double *v = s->v, mref[3], x0[3], method = v[FA_V_method];
+    fa_fm_settings st;
+    const char *which;
+    int i, rc;
+    if (s->mode != FA_MODE_INIT) {
+        LOG_ERROR(m, "ExitInitializationMode is only allowed in initialisation mode");
+        return FA_ERROR;
+    }
+    /* the checks of the Python FMU's _build, in its order */
+    if (!(method >= 1 && method <= 6 && method == floor(method)))
+        return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
+                             "5=SR, 6=FMQ), got %.17g", method);
+    if (method != 1)
+        return fa__refuse(m, "parameter method: %d (%s) is not in the native FMU yet (only 1 = FM so far); "
+                             "use the pythonfmu AttitudeEstimator FMU for it", (int)method,
+                          FA_METHOD_NAMES[(int)method]);
+    for (i = 0; i < (int)(sizeof FA_NONNEG / sizeof FA_NONNEG[0]); i++)
+        if (fa__check(m, FA_NONNEG[i], 0, 1))
+            return FA_ERROR;
+    for (i = 0; i < (int)(sizeof FA_POSITIVE / sizeof FA_POSITIVE[0]); i++)
+        if (fa__check(m, FA_POSITIVE[i], 1, 0))
+            return FA_ERROR;
+    for (i = 0; i < 3; i++) {
+        if (fa__check(m, FA_V_mag_ref_north + i, 0, 0))
+            return FA_ERROR;
+        mref[i] = v[FA_V_mag_ref_north + i];
+    }
+    if (fa_py_hypot2(fa_py_hypot2(mref[0], mref[1]), mref[2]) < 1e-6)
+        return fa__refuse(m, "parameter mag_ref_north: the reference field (mag_ref_north, mag_ref_east, "
+                             "mag_ref_down) is zero");
+    if (v[FA_V_horizontal_mag] != 0.0 && fa_py_hypot2(mref[0], mref[1]) < 1e-6)
+        return fa__refuse(m, "parameter horizontal_mag: needs a reference field with a horizontal component");
+    if (v[FA_V_init_from_fields] == 0.0)
+        for (i = 0; i < 3; i++) {
+            if (fa__check(m, FA_V_init_roll + i, 0, 0))
+                return FA_ERROR;
+            x0[i] = v[FA_V_init_roll + i];
+        }
+    fa__settings(s, mref, &st);
+    rc = fa_fm_params(&st, s->prm, s->bprm, &which);
+    if (rc != FA_PRM_OK)
+        return fa__refuse(m, "parameter (estimator): the kernel refused %s (code %d)", which, rc);
+    for (i = 0; i < 3; i++)
+        s->applied_mag_ref[i] = mref[i];
+    v[FA_V_status] = fa_fm_reset(s->xs, s->bs, s->prm, s->bprm, v[FA_V_init_from_fields] == 0.0 ? x0 : NULL);
+    fa__publish(s);
+    s->failed[0] = '\0';
+    s->tunable_dirty = 0;
+    s->mode = FA_MODE_STEP;
+    return FA_OK;
+}
+
+/* the Python FMU's _apply_tunables: all-or-nothing for invalid numbers, the reference field
+ * refused on its own (then the old one stays), then the parameter vector rebuilt */
+static const int FA_TUNABLES[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_r_acc, FA_V_r_mag, FA_V_r_roll,
+                                  FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau, FA_V_necf_kp, FA_V_necf_ki,
+                                  FA_V_mag_ref_north, FA_V_mag_ref_east, FA_V_mag_ref_down};
+
+static void fa__apply_tunables(fa_model *m)
+{
+    fa_model_state *s = &m->s;
+    double prm[FM_PARAM_SIZE], bprm[BIAS_PARAM_SIZE], mref[3];
+    fa_fm_settings st;
+    const char *which;
+    int i, ok = 1, vr, mag;
+    s->tunable_dirty = 0;
+    for (i = 0; i < (int)(sizeof FA_TUNABLES / sizeof FA_TUNABLES[0]); i++) {
+        vr = FA_TUNABLES[i];
+        mag = vr >= FA_V_mag_ref_north && vr <= FA_V_mag_ref_down;
+        if (!isfinite(s->v[vr]) || (!mag && s->v[vr] < 0.0)) {
+            LOG_ERROR(m, "parameter %s: refused new value %.17g (must be finite%s); keeping the old one",
+                      FA_VARS[vr].name, s->v[vr], mag ? "" : " and non-negative");
+            ok = 0;
+        }
+    }
+    if (!ok)
+        return;
+    for (i = 0; i < 3; i++)
+        mref[i] = s->v[FA_V_mag_ref_north + i];
+    fa__settings(s, mref, &st);
+    if (fa_fm_params(&st, prm, bprm, &which) == FA_PRM_MAG_REF_ZERO ||
+        (st.horizontal_mag && fa_py_hypot2(mref[0], mref[1]) < 1e-9)) {
+        LOG_ERROR(m, "parameter mag_ref_*: refused (the reference field is zero%s); keeping the old one",
+                  st.horizontal_mag ? " or has no horizontal component" : "");
+        for (i = 0; i < 3; i++)
+            mref[i] = s->applied_mag_ref[i];
+        fa__settings(s, mref, &st);
+    }
+    if (fa_fm_params(&st, prm, bprm, &which) != FA_PRM_OK) {
+        LOG_ERROR(m, "parameter %s: refused the new tunable values; keeping the old ones", which);
+        return;
+    }
+    for (i = 0; i < 3; i++)
+        s->applied_mag_ref[i] = mref[i];
+    memcpy(s->prm, prm, sizeof prm);   /* the bias filter's parameters are fixed: bprm unchanged */
+}
+
+fa_status fa_model_do_step(fa_model *m, double t, double h)
+{
+    fa_model_state *s = &m->s;
+    double u[9], out[FM_OUTPUT_SIZE];
+    int st, i, k;
+    if (s->mode == FA_MODE_FAILED) {
+        if (!s->faults_logged) {
+            s->faults_logged = 1;
+            LOG_ERROR(m, "not computing: %s (logged once)", s->failed);
+        }
+        return FA_ERROR;
+    }
+    if (s->mode != FA_MODE_STEP) {
+        LOG_ERROR(m, "DoStep is only allowed after ExitInitializationMode");
+        return FA_ERROR;
+    }
+    if (s->tunable_dirty)
+        fa__apply_tunables(m);
+    for (i = 0; i < 9; i++)
+        u[i] = s->v[FA_V_gyro_x + i];
+    st = fa_fm_step_out(s->xs, s->bs, s->prm, s->bprm, u, h, out);
+    for (i = 0; i < FM_OUTPUT_SIZE; i++)
+        s->v[FA_V_roll + i] = out[i];
+    s->v[FA_V_status] = st;
+    s->time = t + h;
+    if (st)
+        for (k = 0; k < FA_NFAULT; k++)
+            if (st & FA_FAULTS[k].bit && s->fault_count[k]++ == 0)
+                LOG_WARNING(m, "t=%.6g s: %s (logged once; further occurrences are counted)", t, FA_FAULTS[k].what);
+    return FA_OK;
+}
+
+fa_status fa_model_terminate(fa_model *m)
+{
+    int j, k;
+    for (j = 0; j < FA_NFAULT; j++) {
+        k = FA_FAULTS_SORTED[j];
+        if (m->s.fault_count[k] > 1)
+            fa_model_log(m, FA_OK, "logEvents", "%s: %u occurrences in total", FA_FAULTS[k].kind,
+                         m->s.fault_count[k]);
+    }
+    m->s.mode = FA_MODE_TERMINATED;
+    return FA_OK;
+}
+
+/* ------------------------------------------------------------------ values */
+static fa_status fa__check_vr(fa_model *m, fa_type type, unsigned int vr)
+{
+    if (vr >= FA_NV) {
+        LOG_ERROR(m, "unknown value reference %u", vr);
+        return FA_ERROR;
+    }
+    if (FA_VARS[vr].type != (int)type) {
+        LOG_ERROR(m, "value reference %u (%s) is a %s variable, not %s", vr, FA_VARS[vr].name,
+                  FA_TYPE_NAMES[FA_VARS[vr].type], FA_TYPE_NAMES[type]);
+        return FA_ERROR;
+    }
+    return FA_OK;
+}
+
+fa_status fa_model_get(fa_model *m, fa_type type, unsigned int vr, double *value)
+{
+    if (fa__check_vr(m, type, vr) != FA_OK)
+        return FA_ERROR;
+    *value = m->s.v[vr];
+    return FA_OK;
+}
+
+fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
+{
+    fa_model_state *s = &m->s;
+    int kind;
+    if (fa__check_vr(m, type, vr) != FA_OK)
+        return FA_ERROR;
+    kind = FA_VARS[vr].kind;
+    if (kind == FA_KIND_OUT) {
+        LOG_ERROR(m, "variable %s is an output: it cannot be set", FA_VARS[vr].name);
+        return FA_ERROR;
+    }
+    if (kind == FA_KIND_FIX && s->mode != FA_MODE_INSTANTIATED && s->mode != FA_MODE_INIT) {
+        LOG_ERROR(m, "parameter %s is fixed: it can only be set before ExitInitializationMode", FA_VARS[vr].name);
+        return FA_ERROR;
+    }
+    if (type == FA_TYPE_B)
+        value = value != 0.0 ? 1.0 : 0.0;
+    s->v[vr] = value;
+    if (kind == FA_KIND_TUN && s->mode == FA_MODE_STEP)
+        s->tunable_dirty = 1;
+    return FA_OK;
+}
+
+/* ------------------------------------------------------------------ FMU states */
+static int fa__slot(fa_model *m, const void *state)
+{
+    int i;
+    for (i = 0; i < FA_STATE_SLOTS; i++)
+        if (state == (const void *)&m->slots[i] && m->slot_used[i])
+            return i;
+    return -1;
+}
+
+static int fa__free_slot(fa_model *m)
+{
+    int i;
+    for (i = 0; i < FA_STATE_SLOTS; i++)
+        if (!m->slot_used[i])
+            return i;
+    LOG_ERROR(m, "no free FMU state slot: an instance holds at most %d FMU states (free one first)",
+              FA_STATE_SLOTS);
+    return -1;
+}
+
+fa_status fa_model_get_state(fa_model *m, void **state)
+{
+    int i = *state == NULL ? fa__free_slot(m) : fa__slot(m, *state);
+    if (i < 0) {
+        if (*state != NULL)
+            LOG_ERROR(m, "GetFMUstate: not an FMU state of this instance");
+        return FA_ERROR;
+    }
+    m->slots[i] = m->s;
+    m->slot_used[i] = 1;
+    *state = &m->slots[i];
+    return FA_OK;
+}
+
+fa_status fa_model_set_state(fa_model *m, const void *state)
+{
+    int i = fa__slot(m, state);
+    if (i < 0) {
+        LOG_ERROR(m, "refused an invalid FMU state (not an FMU state of this instance); the current state is kept");
+        return FA_ERROR;
+    }
+    m->s = m->slots[i];
+    return FA_OK;
+}
+
+fa_status fa_model_free_state(fa_model *m, void *state)
+{
+    int i;
+    if (state == NULL)
+        return FA_OK;
+    i = fa__slot(m, state);
+    if (i < 0) {
+        LOG_ERROR(m, "FreeFMUstate: not an FMU state of this instance");
+        return FA_ERROR;
+    }
+    m->slot_used[i] = 0;
+    return FA_OK;
+}
+
+/* The image: magic "FAHRSFMU", then little-endian u32: image version, kernel version,
+ * FA_NV, FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, FA_NFAULT, mode,
+ * tunable_dirty, faults_logged, fault counts; f64 (IEEE bits): time, v, applied_mag_ref,
+ * xs, bs, prm, bprm; the failure message (FA_MSG_LEN bytes); then the u64 FNV-1a hash of
+ * everything before it. */
+#define FA_IMAGE_VERSION 1
+#define FA_IMAGE_U32 (11 + FA_NFAULT)
+#define FA_IMAGE_F64 (1 + FA_NV + 3 + FM_STATE_SIZE + BIAS_STATE_SIZE + FM_PARAM_SIZE + BIAS_PARAM_SIZE)
+#define FA_IMAGE_SIZE (8 + 4 * FA_IMAGE_U32 + 8 * FA_IMAGE_F64 + FA_MSG_LEN + 8)
+static const unsigned char FA_MAGIC[8] = {'F', 'A', 'H', 'R', 'S', 'F', 'M', 'U'};
+
+size_t fa_model_state_image_size(void) { return FA_IMAGE_SIZE; }
+
+static unsigned long long fa__fnv1a(const unsigned char *p, size_t n)
+{
+    unsigned long long h = 14695981039346656037ULL;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+static void fa__put(unsigned char **p, unsigned long long x, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        *(*p)++ = (unsigned char)(x >> (8 * i));
+}
+
+static unsigned long long fa__take(const unsigned char **p, int n)
+{
+    unsigned long long x = 0;
+    int i;
+    for (i = 0; i < n; i++)
+        x |= (unsigned long long)*(*p)++ << (8 * i);
+    return x;
+}
+
+static void fa__put_f64(unsigned char **p, const double *a, int n)
+{
+    unsigned long long bits;
+    int i;
+    for (i = 0; i < n; i++) {
+        memcpy(&bits, &a[i], 8);
+        fa__put(p, bits, 8);
+    }
+}
+
+static void fa__take_f64(const unsigned char **p, double *a, int n)
+{
+    unsigned long long bits;
+    int i;
+    for (i = 0; i < n; i++) {
+        bits = fa__take(p, 8);
+        memcpy(&a[i], &bits, 8);
+    }
+}
+
+fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *bytes, size_t size)
+{
+    const fa_model_state *s;
+    unsigned char *p = bytes;
+    int i = fa__slot(m, state);
+    if (i < 0) {
+        LOG_ERROR(m, "SerializeFMUstate: not an FMU state of this instance");
+        return FA_ERROR;
+    }
+    if (size < FA_IMAGE_SIZE) {
+        LOG_ERROR(m, "SerializeFMUstate: %u bytes given, the image needs %u", (unsigned)size, (unsigned)FA_IMAGE_SIZE);
+        return FA_ERROR;
+    }
+    s = &m->slots[i];
+    memcpy(p, FA_MAGIC, 8);
+    p += 8;
+    fa__put(&p, FA_IMAGE_VERSION, 4);
+    fa__put(&p, FA_KERNEL_VERSION, 4);
+    fa__put(&p, FA_NV, 4);
+    fa__put(&p, FM_STATE_SIZE, 4);
+    fa__put(&p, BIAS_STATE_SIZE, 4);
+    fa__put(&p, FM_PARAM_SIZE, 4);
+    fa__put(&p, BIAS_PARAM_SIZE, 4);
+    fa__put(&p, FA_NFAULT, 4);
+    fa__put(&p, (unsigned)s->mode, 4);
+    fa__put(&p, (unsigned)s->tunable_dirty, 4);
+    fa__put(&p, (unsigned)s->faults_logged, 4);
+    for (i = 0; i < FA_NFAULT; i++)
+        fa__put(&p, s->fault_count[i], 4);
+    fa__put_f64(&p, &s->time, 1);
+    fa__put_f64(&p, s->v, FA_NV);
+    fa__put_f64(&p, s->applied_mag_ref, 3);
+    fa__put_f64(&p, s->xs, FM_STATE_SIZE);
+    fa__put_f64(&p, s->bs, BIAS_STATE_SIZE);
+    fa__put_f64(&p, s->prm, FM_PARAM_SIZE);
+    fa__put_f64(&p, s->bprm, BIAS_PARAM_SIZE);
+    memcpy(p, s->failed, FA_MSG_LEN);
+    p += FA_MSG_LEN;
+    fa__put(&p, fa__fnv1a(bytes, (size_t)(p - bytes)), 8);
+    return FA_OK;
+}
+
+fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state)
+{
+    static const unsigned long long layout[8] = {FA_IMAGE_VERSION, FA_KERNEL_VERSION, FA_NV, FM_STATE_SIZE,
+                                                 BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, FA_NFAULT};
+    const unsigned char *p = bytes;
+    fa_model_state s;
+    unsigned long long x;
+    int i, slot;
+    const char *why = NULL;
+    if (bytes == NULL || size != FA_IMAGE_SIZE)
+        why = "wrong size";
+    else if (memcmp(bytes, FA_MAGIC, 8) != 0)
+        why = "not an AttitudeEstimator state image";
+    else if (fa__fnv1a(bytes, FA_IMAGE_SIZE - 8) != (p = bytes + FA_IMAGE_SIZE - 8, fa__take(&p, 8)))
+        why = "checksum mismatch (corrupted)";
+    if (why == NULL) {
+        p = bytes + 8;
+        for (i = 0; i < 8 && why == NULL; i++)
+            if (fa__take(&p, 4) != layout[i])
+                why = "made by another version of the FMU (image version or kernel layout)";
+    }
+    if (why == NULL) {
+        memset(&s, 0, sizeof s);
+        x = fa__take(&p, 4);
+        s.mode = (int)x;
+        s.tunable_dirty = (int)fa__take(&p, 4);
+        s.faults_logged = (int)fa__take(&p, 4);
+        for (i = 0; i < FA_NFAULT; i++)
+            s.fault_count[i] = (unsigned int)fa__take(&p, 4);
+        fa__take_f64(&p, &s.time, 1);
+        fa__take_f64(&p, s.v, FA_NV);
+        fa__take_f64(&p, s.applied_mag_ref, 3);
+        fa__take_f64(&p, s.xs, FM_STATE_SIZE);
+        fa__take_f64(&p, s.bs, BIAS_STATE_SIZE);
+        fa__take_f64(&p, s.prm, FM_PARAM_SIZE);
+        fa__take_f64(&p, s.bprm, BIAS_PARAM_SIZE);
+        memcpy(s.failed, p, FA_MSG_LEN);
+        s.failed[FA_MSG_LEN - 1] = '\0';
+        if (x > FA_MODE_FAILED || (x == FA_MODE_STEP && s.v[FA_V_method] != 1.0))
+            why = "inconsistent content";
+    }
+    if (why != NULL) {
+        LOG_ERROR(m, "refused an invalid FMU state (%s); the current state is kept", why);
+        return FA_ERROR;
+    }
+    slot = (*state != NULL) ? fa__slot(m, *state) : fa__free_slot(m);   /* an existing one is overwritten */
+    if (slot < 0)
+        return FA_ERROR;
+    m->slots[slot] = s;
+    m->slot_used[slot] = 1;
+    *state = &m->slots[slot];
+    return FA_OK;
+}

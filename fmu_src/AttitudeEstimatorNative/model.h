@@ -1,0 +1,156 @@
+/*
+ * model.h - the AttitudeEstimator model behind the native FMUs (FMI 2.0 glue: fmi2.c, FMI 3.0
+ * glue: fmi3.c).  The model knows nothing of FMI: its variables (value reference = position
+ * in FA_VARIABLES), parameter checks, life cycle, doStep on the C kernel (fmu_src/native/) and
+ * its state image are here; the glue only maps FMI calls and types onto these functions.
+ *
+ * Rules: no allocation (the glue allocates the fa_model struct once, at instantiation, and
+ * frees it), no global mutable data, no I/O but the logger callback.  FMU states are kept in
+ * FA_STATE_SLOTS slots inside the instance, so getting one allocates nothing either.
+ */
+#ifndef FA_MODEL_H
+#define FA_MODEL_H
+
+#include <stddef.h>
+
+#include "fieldahrs_params.h"
+
+#define FA_MODEL_IDENTIFIER "AttitudeEstimator"
+/* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000002}"
+
+/* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
+ * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
+ * parameter).  The builder (fieldahrs.native_fmu) writes modelDescription.xml from this list. */
+#define FA_VARIABLES(X)                                                                                          \
+    X(gyro_x, R, IN, "rad/s", 0.0, "body angular rate about body x (body frame x fwd, y right, z down)")        \
+    X(gyro_y, R, IN, "rad/s", 0.0, "body angular rate about body y (body frame x fwd, y right, z down)")        \
+    X(gyro_z, R, IN, "rad/s", 0.0, "body angular rate about body z (body frame x fwd, y right, z down)")        \
+    X(acc_x, R, IN, "m/s2", 0.0, "specific force along body x (level at rest: (0, 0, -g))")                     \
+    X(acc_y, R, IN, "m/s2", 0.0, "specific force along body y (level at rest: (0, 0, -g))")                     \
+    X(acc_z, R, IN, "m/s2", -9.80665, "specific force along body z (level at rest: (0, 0, -g))")                \
+    X(mag_x, R, IN, "uT", 30.7198, "raw magnetic field along body x")                                           \
+    X(mag_y, R, IN, "uT", -4.1355, "raw magnetic field along body y")                                           \
+    X(mag_z, R, IN, "uT", 39.0659, "raw magnetic field along body z")                                           \
+    X(roll, R, OUT, "rad", 0.0, "roll (ZYX Euler, body to NED)")                                                \
+    X(pitch, R, OUT, "rad", 0.0, "pitch (ZYX Euler)")                                                           \
+    X(yaw, R, OUT, "rad", 0.0, "yaw (ZYX Euler), in (-pi, pi]")                                                 \
+    X(q_w, R, OUT, "", 1.0, "attitude quaternion (Hamilton, body to NED, w >= 0), scalar part")                 \
+    X(q_x, R, OUT, "", 0.0, "attitude quaternion (Hamilton, body to NED, w >= 0), x part")                      \
+    X(q_y, R, OUT, "", 0.0, "attitude quaternion (Hamilton, body to NED, w >= 0), y part")                      \
+    X(q_z, R, OUT, "", 0.0, "attitude quaternion (Hamilton, body to NED, w >= 0), z part")                      \
+    X(mag_bias_x, R, OUT, "uT", 0.0, "estimated magnetometer bias along body x (0 without bias compensation)")  \
+    X(mag_bias_y, R, OUT, "uT", 0.0, "estimated magnetometer bias along body y (0 without bias compensation)")  \
+    X(mag_bias_z, R, OUT, "uT", 0.0, "estimated magnetometer bias along body z (0 without bias compensation)")  \
+    X(roll_std, R, OUT, "rad", 0.0, "standard deviation of roll from the covariance P (0 for CF/NECF, which have none)") \
+    X(pitch_std, R, OUT, "rad", 0.0, "standard deviation of pitch from the covariance P (0 for CF/NECF, which have none)") \
+    X(yaw_std, R, OUT, "rad", 0.0, "standard deviation of yaw from the covariance P (0 for CF/NECF, which have none)") \
+    X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED") \
+    X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating); this native FMU runs 1=FM only so far") \
+    X(bias_compensation, B, FIX, "", 1, "estimate and remove the magnetometer bias (paper sec. 3.2)")           \
+    X(horizontal_mag, B, FIX, "", 0, "FM: use only the horizontal magnetic component (paper eqs. 46-49)")       \
+    X(mag_ref_north, R, TUN, "uT", 30.7198, "geomagnetic reference field, north component (NED)")              \
+    X(mag_ref_east, R, TUN, "uT", -4.1355, "geomagnetic reference field, east component (NED)")                \
+    X(mag_ref_down, R, TUN, "uT", 39.0659, "geomagnetic reference field, down component (NED)")                \
+    X(q_roll, R, TUN, "rad2/s", 1e-6, "process noise density of roll (FM, EKF, SR)")                            \
+    X(q_pitch, R, TUN, "rad2/s", 1e-6, "process noise density of pitch (FM, EKF, SR)")                          \
+    X(q_yaw, R, TUN, "rad2/s", 1e-6, "process noise density of yaw (FM, EKF, SR)")                              \
+    X(r_acc, R, TUN, "", 4e-4, "FM: variance of each normalised accelerometer component")                      \
+    X(r_mag, R, TUN, "", 4e-4, "FM: variance of each normalised magnetometer component")                       \
+    X(r_roll, R, TUN, "rad2", 4e-4, "EKF/SR: variance of the measured roll")                                    \
+    X(r_pitch, R, TUN, "rad2", 4e-4, "EKF/SR: variance of the measured pitch")                                  \
+    X(r_yaw, R, TUN, "rad2", 1e-3, "EKF/SR: variance of the measured yaw")                                      \
+    X(cf_tau, R, TUN, "s", 2.0, "CF: time constant")                                                            \
+    X(necf_kp, R, TUN, "rad/s", 0.5, "NECF: proportional gain")                                                 \
+    X(necf_ki, R, TUN, "1/s2", 0.02, "NECF: integral (gyro-bias) gain")                                         \
+    X(bias_q_field, R, FIX, "uT2/s", 0.05, "bias filter: process noise on the calibrated field")               \
+    X(bias_q_bias, R, FIX, "uT2/s", 1e-4, "bias filter: random-walk density of the bias")                      \
+    X(bias_r, R, FIX, "uT2", 0.25, "bias filter: magnetometer noise variance per axis")                        \
+    X(bias_std0, R, FIX, "uT", 60.0, "bias filter: prior standard deviation of each bias component")           \
+    X(acc_tol, R, FIX, "", 0.5, "accelerometer used only while ||acc| - g| <= acc_tol * g")                    \
+    X(dt_max, R, FIX, "s", 1.0, "longest step propagated; longer ones are a data gap")                         \
+    X(gravity, R, FIX, "m/s2", 9.80665, "local gravity")                                                        \
+    X(init_from_fields, B, FIX, "", 1, "initialise from the first valid accelerometer and magnetometer sample (else from init_roll/pitch/yaw)") \
+    X(init_roll, R, FIX, "rad", 0.0, "initial roll when init_from_fields is false")                             \
+    X(init_pitch, R, FIX, "rad", 0.0, "initial pitch when init_from_fields is false")                           \
+    X(init_yaw, R, FIX, "rad", 0.0, "initial yaw when init_from_fields is false")                               \
+    X(gyro_range, R, FIX, "rad/s", 0.0, "gyro full-scale range: a component at or beyond it marks the sample invalid and SATURATED (0 = no range)") \
+    X(acc_range, R, FIX, "m/s2", 0.0, "accelerometer full-scale range (0 = no range)")                          \
+    X(mag_range, R, FIX, "uT", 0.0, "magnetometer full-scale range (0 = no range)")
+
+/* FA_V_<name>: the value reference of each variable */
+#define FA__ENUM(name, type, kind, unit, start, desc) FA_V_##name,
+enum { FA_VARIABLES(FA__ENUM) FA_NV };
+#undef FA__ENUM
+
+typedef enum { FA_TYPE_R = 0, FA_TYPE_I = 1, FA_TYPE_B = 2 } fa_type;
+typedef enum { FA_KIND_IN = 0, FA_KIND_OUT = 1, FA_KIND_FIX = 2, FA_KIND_TUN = 3 } fa_kind;
+
+/* status codes: the numbers of fmi2Status and fmi3Status */
+typedef enum { FA_OK = 0, FA_WARNING = 1, FA_DISCARD = 2, FA_ERROR = 3, FA_FATAL = 4 } fa_status;
+
+typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_MODE_TERMINATED = 3,
+               FA_MODE_FAILED = 4 } fa_mode;
+
+/* the logger the glue gives the model: one finished message (no format string) */
+typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
+
+#define FA_NFAULT 10        /* kinds of input fault logged once each (status bits 1..512) */
+#define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
+#define FA_MSG_LEN 240
+
+/* everything an FMU state holds: what a doStep depends on */
+typedef struct fa_model_state {
+    int mode;                           /* fa_mode */
+    int tunable_dirty;                  /* a tunable parameter changed since the last step */
+    int faults_logged;                  /* "not computing" logged after a refusal */
+    double time;                        /* current communication point */
+    double v[FA_NV];                    /* every variable's value, by value reference */
+    double applied_mag_ref[3];          /* the reference field in use (a refused one is not) */
+    double xs[FM_STATE_SIZE];           /* FM state vector (kernel layout) */
+    double bs[BIAS_STATE_SIZE];         /* bias-filter state vector */
+    double prm[FM_PARAM_SIZE];          /* FM parameter vector (fa_fm_params) */
+    double bprm[BIAS_PARAM_SIZE];       /* bias-filter parameter vector */
+    unsigned int fault_count[FA_NFAULT];
+    char failed[FA_MSG_LEN];            /* why initialisation was refused ("" if not) */
+} fa_model_state;
+
+typedef struct fa_model {
+    fa_log_fn log;
+    void *log_env;
+    int logging_on;
+    char name[64];
+    fa_model_state s;
+    fa_model_state slots[FA_STATE_SLOTS];
+    int slot_used[FA_STATE_SLOTS];
+} fa_model;
+
+/* the variable table (static const data) */
+const char *fa_var_name(unsigned int vr);
+int fa_var_type(unsigned int vr);       /* fa_type, or -1 for an unknown value reference */
+int fa_var_kind(unsigned int vr);
+
+/* life cycle */
+void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *log_env, int logging_on);
+void fa_model_reset(fa_model *m);       /* back to the state right after fa_model_init */
+fa_status fa_model_enter_init(fa_model *m, double start_time);
+fa_status fa_model_exit_init(fa_model *m);
+fa_status fa_model_do_step(fa_model *m, double t, double h);
+fa_status fa_model_terminate(fa_model *m);
+
+/* values; 'type' is the FMI type the host uses (FA_TYPE_R/I/B) */
+fa_status fa_model_get(fa_model *m, fa_type type, unsigned int vr, double *value);
+fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value);
+
+/* FMU states: a handle is a slot of the instance */
+fa_status fa_model_get_state(fa_model *m, void **state);       /* *state NULL: a new slot */
+fa_status fa_model_set_state(fa_model *m, const void *state);
+fa_status fa_model_free_state(fa_model *m, void *state);
+size_t fa_model_state_image_size(void);
+fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *bytes, size_t size);
+fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state);
+
+/* logging helper for the glue (formats into a bounded buffer) */
+void fa_model_log(fa_model *m, fa_status status, const char *category, const char *fmt, ...);
+
+#endif
