@@ -178,6 +178,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--dest", default=str(ROOT / "models"))
     p.add_argument("--model", action="append", choices=MODELS, help="model to build (default: all)")
+    p.add_argument("--native", action="store_true",
+                   help="also build the native (C) estimator FMUs, AttitudeEstimatorNative/ (fieldahrs.native_fmu), "
+                        "into <dest>/native/ (opt-in: the default build is unchanged)")
     p.add_argument("--write-references", action="store_true",
                    help="rewrite fmu_src/<Model>/reference.csv from the built FMUs (checked-in references)")
     args = p.parse_args(argv)
@@ -185,6 +188,11 @@ def main(argv=None) -> int:
         print(f"built {build(m, args.dest)}")
     if all((pathlib.Path(args.dest) / f"{m}.fmu").exists() for m in MODELS):
         print(f"built {write_ssp(args.dest)}")
+    if args.native:
+        sys.path.insert(0, str(SRC))
+        from fieldahrs import native_fmu
+        for v in (2, 3):
+            print(f"built {native_fmu.build(pathlib.Path(args.dest) / 'native', v)}")
     if args.write_references:
         for m in args.model or MODELS:
             print(f"wrote {write_reference(m, args.dest)}")
