@@ -39,9 +39,14 @@ static const struct {
     {FA_PITCH_GUARD, "PITCH_GUARD", "pitch reached the +-90 deg guard of the Euler state: clamped"},
     {FA_NOT_INITIALISED, "NOT_INITIALISED", "waiting for a valid accelerometer and magnetometer sample to initialise"},
     {FA_COV_RESET, "COV_RESET", "covariance lost positive definiteness and was reset"},
+    {FA_SATURATED, "SATURATED", "a sensor component reached its range (gyro_range, acc_range, mag_range): that "
+                                "sensor not used"},
+    {4096, "MAG_DISTURBED", "magnetic field norm or dip far from the reference: magnetometer not used"},
+    {8192, "ACC_DISTURBED", "|acc| far from g in the low-pass: accelerometer not used"},
+    {FA_ACC_GATED, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
+    {FA_MAG_GATED, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
+    {FA_GATE_REANCHOR, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
 };
-/* their indices in alphabetical order of the kind (the order of the counts at terminate) */
-static const int FA_FAULTS_SORTED[FA_NFAULT] = {1, 2, 9, 6, 5, 0, 4, 3, 8, 7};
 
 #define FA_INVALID_PARAMETERS 2048
 static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
@@ -126,6 +131,9 @@ static void fa__settings(const fa_model_state *s, const double mag_ref[3], fa_fm
     st->bias_q_bias = v[FA_V_bias_q_bias];
     st->bias_r = v[FA_V_bias_r];
     st->bias_std0 = v[FA_V_bias_std0];
+    st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: FM(gate=False) */
+    st->gate_timeout = v[FA_V_gate_timeout];
+    st->gate_sync = v[FA_V_gate_sync];
 }
 
 /* refuse: the message (naming the parameter) is logged and kept */
@@ -160,10 +168,12 @@ static int fa__check(fa_model *m, int vr, int positive, int nonneg)
     return 0;
 }
 
-static const int FA_NONNEG[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_bias_q_field, FA_V_bias_q_bias,
-                                FA_V_necf_kp, FA_V_necf_ki, FA_V_gyro_range, FA_V_acc_range, FA_V_mag_range};
+/* the checks of the Python FMU's _build, in its order */
+static const int FA_NONNEG[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_bias_q_field, FA_V_bias_q_bias};
 static const int FA_POSITIVE[] = {FA_V_r_acc, FA_V_r_mag, FA_V_r_roll, FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau,
-                                  FA_V_bias_r, FA_V_bias_std0, FA_V_dt_max, FA_V_gravity, FA_V_acc_tol};
+                                  FA_V_bias_r, FA_V_bias_std0, FA_V_dt_max, FA_V_gravity, FA_V_acc_tol,
+                                  FA_V_gyro_range, FA_V_acc_range, FA_V_mag_range, FA_V_gate_timeout};
+static const int FA_NONNEG2[] = {FA_V_necf_kp, FA_V_necf_ki, FA_V_gate_sync};
 
 static void fa__publish(fa_model_state *s)
 {
@@ -198,6 +208,13 @@ fa_status fa_model_exit_init(fa_model *m)
             return FA_ERROR;
     for (i = 0; i < (int)(sizeof FA_POSITIVE / sizeof FA_POSITIVE[0]); i++)
         if (fa__check(m, FA_POSITIVE[i], 1, 0))
+            return FA_ERROR;
+    if (fa__check(m, FA_V_gate_alpha, 1, 0))
+        return FA_ERROR;
+    if (v[FA_V_gate] != 0.0 && !(v[FA_V_gate_alpha] < 1.0))
+        return fa__refuse(m, "parameter gate_alpha: must be a probability in (0, 1), got %.17g", v[FA_V_gate_alpha]);
+    for (i = 0; i < (int)(sizeof FA_NONNEG2 / sizeof FA_NONNEG2[0]); i++)
+        if (fa__check(m, FA_NONNEG2[i], 0, 1))
             return FA_ERROR;
     for (i = 0; i < 3; i++) {
         if (fa__check(m, FA_V_mag_ref_north + i, 0, 0))
@@ -308,9 +325,13 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
 
 fa_status fa_model_terminate(fa_model *m)
 {
-    int j, k;
-    for (j = 0; j < FA_NFAULT; j++) {
-        k = FA_FAULTS_SORTED[j];
+    int i, j, k, done[FA_NFAULT] = {0};
+    for (j = 0; j < FA_NFAULT; j++) {       /* in alphabetical order of the kind, as the Python FMU */
+        k = -1;
+        for (i = 0; i < FA_NFAULT; i++)
+            if (!done[i] && (k < 0 || strcmp(FA_FAULTS[i].kind, FA_FAULTS[k].kind) < 0))
+                k = i;
+        done[k] = 1;
         if (m->s.fault_count[k] > 1)
             fa_model_log(m, FA_OK, "logEvents", "%s: %u occurrences in total", FA_FAULTS[k].kind,
                          m->s.fault_count[k]);
@@ -430,7 +451,7 @@ fa_status fa_model_free_state(fa_model *m, void *state)
  * tunable_dirty, faults_logged, fault counts; f64 (IEEE bits): time, v, applied_mag_ref,
  * xs, bs, prm, bprm; the failure message (FA_MSG_LEN bytes); then the u64 FNV-1a hash of
  * everything before it. */
-#define FA_IMAGE_VERSION 1
+#define FA_IMAGE_VERSION 2
 #define FA_IMAGE_U32 (11 + FA_NFAULT)
 #define FA_IMAGE_F64 (1 + FA_NV + 3 + FM_STATE_SIZE + BIAS_STATE_SIZE + FM_PARAM_SIZE + BIAS_PARAM_SIZE)
 #define FA_IMAGE_SIZE (8 + 4 * FA_IMAGE_U32 + 8 * FA_IMAGE_F64 + FA_MSG_LEN + 8)

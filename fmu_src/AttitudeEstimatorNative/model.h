@@ -15,9 +15,9 @@
 
 #include "fieldahrs_params.h"
 
-#define FA_MODEL_IDENTIFIER "AttitudeEstimator"
+#define FA_MODEL_IDENTIFIER "AttitudeEstimatorC"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
-#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000002}"
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000003}"
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
@@ -45,7 +45,7 @@
     X(roll_std, R, OUT, "rad", 0.0, "standard deviation of roll from the covariance P (0 for CF/NECF, which have none)") \
     X(pitch_std, R, OUT, "rad", 0.0, "standard deviation of pitch from the covariance P (0 for CF/NECF, which have none)") \
     X(yaw_std, R, OUT, "rad", 0.0, "standard deviation of yaw from the covariance P (0 for CF/NECF, which have none)") \
-    X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED") \
+    X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED; 16384=ACC_GATED; 32768=MAG_GATED; 65536=GATE_REANCHOR") \
     X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating); this native FMU runs 1=FM only so far") \
     X(bias_compensation, B, FIX, "", 1, "estimate and remove the magnetometer bias (paper sec. 3.2)")           \
     X(horizontal_mag, B, FIX, "", 0, "FM: use only the horizontal magnetic component (paper eqs. 46-49)")       \
@@ -70,13 +70,17 @@
     X(acc_tol, R, FIX, "", 0.5, "accelerometer used only while ||acc| - g| <= acc_tol * g")                    \
     X(dt_max, R, FIX, "s", 1.0, "longest step propagated; longer ones are a data gap")                         \
     X(gravity, R, FIX, "m/s2", 9.80665, "local gravity")                                                        \
+    X(gyro_range, R, FIX, "rad/s", 34.90658503988659, "gyro full scale: a component at or beyond it is saturated and that sample not used (default 2000 deg/s)") \
+    X(acc_range, R, FIX, "m/s2", 156.9064, "accelerometer full scale: a component at or beyond it is saturated and that sample not used (default 16 g)") \
+    X(mag_range, R, FIX, "uT", 800.0, "magnetometer full scale: a component at or beyond it is saturated and that sample not used (default 800 uT)") \
+    X(gate, B, FIX, "", 1, "chi-square innovation gates on the measurements (FM) and in the magnetometer-bias filter (every method); false: the paper's filters") \
+    X(gate_alpha, R, FIX, "", 1e-6, "false-alarm probability per sample of the gates (bound: chi-square quantile with 3 degrees of freedom)") \
+    X(gate_timeout, R, FIX, "s", 2.0, "a gate rejecting one sensor for longer than this re-anchors the filter on it") \
+    X(gate_sync, R, FIX, "s", 0.02, "uncertainty of the magnetometer's sample time against the gyro's, allowed for by the gates") \
     X(init_from_fields, B, FIX, "", 1, "initialise from the first valid accelerometer and magnetometer sample (else from init_roll/pitch/yaw)") \
     X(init_roll, R, FIX, "rad", 0.0, "initial roll when init_from_fields is false")                             \
     X(init_pitch, R, FIX, "rad", 0.0, "initial pitch when init_from_fields is false")                           \
-    X(init_yaw, R, FIX, "rad", 0.0, "initial yaw when init_from_fields is false")                               \
-    X(gyro_range, R, FIX, "rad/s", 0.0, "gyro full-scale range: a component at or beyond it marks the sample invalid and SATURATED (0 = no range)") \
-    X(acc_range, R, FIX, "m/s2", 0.0, "accelerometer full-scale range (0 = no range)")                          \
-    X(mag_range, R, FIX, "uT", 0.0, "magnetometer full-scale range (0 = no range)")
+    X(init_yaw, R, FIX, "rad", 0.0, "initial yaw when init_from_fields is false")
 
 /* FA_V_<name>: the value reference of each variable */
 #define FA__ENUM(name, type, kind, unit, start, desc) FA_V_##name,
@@ -95,7 +99,7 @@ typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_
 /* the logger the glue gives the model: one finished message (no format string) */
 typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
 
-#define FA_NFAULT 10        /* kinds of input fault logged once each (status bits 1..512) */
+#define FA_NFAULT 16        /* kinds of input fault logged once each (the Python FMU's _FAULTS) */
 #define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
 #define FA_MSG_LEN 240
 

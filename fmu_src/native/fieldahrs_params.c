@@ -18,9 +18,14 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s)
     s->horizontal_mag = 0;
     for (i = 0; i < 3; i++) {
         s->Q[i] = 1e-6;
-        s->ranges[i] = 0.0;
         s->bias0[i] = 0.0;
     }
+    s->ranges[0] = FA_FM_DEFAULT_GYRO_RANGE;
+    s->ranges[1] = FA_FM_DEFAULT_ACC_RANGE;
+    s->ranges[2] = FA_FM_DEFAULT_MAG_RANGE;
+    s->gate_alpha = FA_FM_DEFAULT_GATE_ALPHA;
+    s->gate_timeout = FA_FM_DEFAULT_GATE_TIMEOUT;
+    s->gate_sync = FA_FM_DEFAULT_GATE_SYNC;
     s->q_no_gyro = FA_FM_DEFAULT_Q_NO_GYRO;
     s->P0[0] = FA_FM_DEFAULT_P0_ROLL;
     s->P0[1] = FA_FM_DEFAULT_P0_PITCH;
@@ -107,9 +112,45 @@ FA_API double fa_py_hypot2(double x, double y)
 
 static int fa__finite(double v) { return isfinite(v); }
 
+FA_API double fa_chi2_sf(double x, int dof)
+{
+    if (x <= 0.0)
+        return 1.0;
+    if (dof == 1)
+        return erfc(sqrt(0.5 * x));
+    if (dof == 2)
+        return exp(-0.5 * x);
+    if (dof == 3)
+        return erfc(sqrt(0.5 * x)) + sqrt(2.0 * x / 3.141592653589793) * exp(-0.5 * x);
+    return NAN;
+}
+
+FA_API double fa_gate_bound(double alpha, int dof)
+{
+    double lo = 0.0, hi = 1.0, mid;
+    int k;
+    if (alpha == 0.0)
+        return HUGE_VAL;
+    if (!(alpha > 0.0 && alpha < 1.0) || dof < 1 || dof > 3)
+        return NAN;
+    /* gating._upper_quantile */
+    while (fa_chi2_sf(hi, dof) > alpha)
+        hi *= 2.0;
+    for (k = 0; k < 200; k++) {
+        mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi)
+            break;
+        if (fa_chi2_sf(mid, dof) > alpha)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return hi;
+}
+
 FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
 {
-    double n, hn;
+    double n, hn, gb;
     int i;
     static const char *const qn[3] = {"Q[0]", "Q[1]", "Q[2]"};
     static const char *const pn[3] = {"P0[0]", "P0[1]", "P0[2]"};
@@ -142,10 +183,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
             *which = "bias0";
             return FA_PRM_NOT_FINITE;
         }
-        if (isnan(s->ranges[i]) || s->ranges[i] < 0.0) {
-            *which = rn[i];
-            return isnan(s->ranges[i]) ? FA_PRM_NOT_FINITE : FA_PRM_NOT_POSITIVE;
-        }
+        FA__CHECK(s->ranges[i], rn[i], 0, 1);
     }
     FA__CHECK(s->q_no_gyro, "q_no_gyro", 1, 0);
     FA__CHECK(s->r_acc, "r_acc", 0, 0);
@@ -157,7 +195,14 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     FA__CHECK(s->bias_q_bias, "q_bias", 1, 0);
     FA__CHECK(s->bias_r, "r", 0, 0);
     FA__CHECK(s->bias_std0, "bias_std0", 0, 0);
+    FA__CHECK(s->gate_timeout, "gate_timeout", 0, 0);
+    FA__CHECK(s->gate_sync, "gate_sync", 1, 0);
 #undef FA__CHECK
+    gb = fa_gate_bound(s->gate_alpha, 3);
+    if (isnan(gb)) {
+        *which = "gate";
+        return FA_PRM_NOT_PROBABILITY;
+    }
     /* Estimator.set_mag_ref: unit reference, declination, degenerate threshold */
     n = fa__np_norm3(s->mag_ref);
     if (n < 1e-9) {
@@ -180,7 +225,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
         prm[FA_FM_Q + i] = s->Q[i];
         prm[FA_FM_P0 + i] = s->P0[i];
         prm[FA_FM_MGU + i] = s->mag_ref[i] / n;
-        prm[FA_FM_RANGES + i] = (s->ranges[i] > 0.0) ? s->ranges[i] : HUGE_VAL; /* None -> inf */
+        prm[FA_FM_RANGES + i] = s->ranges[i];
     }
     prm[FA_FM_QN] = s->q_no_gyro;
     prm[FA_FM_RA] = s->r_acc;
@@ -193,6 +238,10 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     prm[FA_FM_COMP] = s->bias_compensation ? 1.0 : 0.0;
     prm[FA_FM_DEGEN] = 1e-6 * fa__py_square(n);
     prm[FA_FM_KEEP] = 1.0;
+    prm[FA_FM_GCHI] = gb;                            /* Estimator._set_gate: gate_bound(gate, 3) */
+    prm[FA_FM_GTO] = s->gate_timeout;
+    prm[FA_FM_MG2] = fa__py_square(n);               /* self._mg_norm ** 2 */
+    prm[FA_FM_GSY] = fa__py_square(s->gate_sync);    /* self.gate_sync ** 2 */
     /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0): bias_std0 stored squared */
     bprm[FA_B_QF] = s->bias_q_field;
     bprm[FA_B_QB] = s->bias_q_bias;
@@ -200,6 +249,10 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     bprm[FA_B_VB0] = fa__py_square(s->bias_std0);
     for (i = 0; i < 3; i++)
         bprm[FA_B_B0 + i] = s->bias0[i];
+    /* MagBiasKF.gate, gate_timeout, gate_sync setters */
+    bprm[FA_B_GATE] = gb;
+    bprm[FA_B_GTO] = s->gate_timeout;
+    bprm[FA_B_GSYNC] = fa__py_square(s->gate_sync);
     return FA_PRM_OK;
 }
 

@@ -28,9 +28,10 @@ extern "C" {
 
 /* The settings of an FM estimator, in the units of the Python constructor
  * FM(mag_ref, bias_compensation=, horizontal_mag=, Q=, r_acc=, r_mag=, P0=, q_no_gyro=,
- *    gravity=, acc_tol=, dt_max=, gyro_range=, acc_range=, mag_range=,
- *    bias_filter=dict(q_field=, q_bias=, r=, bias_std0=, bias0=)).
- * A range <= 0 or infinite means "none" (Python: None). */
+ *    gravity=, acc_tol=, dt_max=, gyro_range=, acc_range=, mag_range=, gate=, gate_timeout=,
+ *    gate_sync=, bias_filter=dict(q_field=, q_bias=, r=, bias_std0=, bias0=)).
+ * A range must be positive; infinite means "none" (Python: None or inf).  gate_alpha 0 means no
+ * gate (Python: gate=False); the same gate settings go to the bias filter (as FM passes them). */
 typedef struct fa_fm_settings {
     double mag_ref[3];        /* geomagnetic reference field, NED, uT */
     int bias_compensation;    /* 1: run the §3.2 bias filter */
@@ -45,7 +46,19 @@ typedef struct fa_fm_settings {
     double ranges[3];         /* gyro (rad/s), accelerometer (m/s²), magnetometer (uT) ranges */
     double bias_q_field, bias_q_bias, bias_r, bias_std0; /* MagBiasKF: uT²/s, uT²/s, uT², uT */
     double bias0[3];          /* initial bias estimate, uT */
+    double gate_alpha;        /* level of the chi-square gates, in (0, 1); 0: no gate */
+    double gate_timeout;      /* s a gate may keep rejecting before the filter re-anchors (> 0) */
+    double gate_sync;         /* s, timing uncertainty of the magnetometer against the gyro (>= 0) */
 } fa_fm_settings;
+
+/* the Python defaults that have no FM keyword of their own here (base.GYRO_RANGE = radians(2000),
+ * ACC_RANGE = 16 g, MAG_RANGE; gating.GATE_ALPHA, GATE_TIMEOUT, GATE_SYNC) */
+#define FA_FM_DEFAULT_GYRO_RANGE (2000.0 * (3.141592653589793 / 180.0))
+#define FA_FM_DEFAULT_ACC_RANGE (16.0 * 9.80665)
+#define FA_FM_DEFAULT_MAG_RANGE 800.0
+#define FA_FM_DEFAULT_GATE_ALPHA 1e-6
+#define FA_FM_DEFAULT_GATE_TIMEOUT 2.0
+#define FA_FM_DEFAULT_GATE_SYNC 0.02
 
 /* the Python constructor's defaults (mag_ref = base.MAG_REF_EXP1, bias compensation on as in the FMU) */
 FA_API void fa_fm_settings_default(fa_fm_settings *s);
@@ -56,6 +69,7 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s);
 #define FA_PRM_NO_HORIZONTAL 2    /* horizontal_mag and hypot(north, east) < 1e-9 (fm.horizontal_reference) */
 #define FA_PRM_NOT_FINITE 3       /* a NaN or an infinity where a finite number is needed */
 #define FA_PRM_NOT_POSITIVE 4     /* a negative value, or zero where a positive one is needed */
+#define FA_PRM_NOT_PROBABILITY 5  /* gate_alpha not 0 and not in (0, 1) (gating.gate_bound) */
 
 /* fa_fm_params: FM._params() into prm (FM_PARAM_SIZE) and MagBiasKF._p into bprm
  * (BIAS_PARAM_SIZE), bit for bit as the Python builds them (same libm calls: atan2, pow, sqrt
@@ -68,6 +82,14 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
  * initialised, no last correction; with x0 (roll, pitch, yaw, rad; or NULL) initialised there
  * (euler.initial_state).  Returns the status after a reset, FA_NOT_INITIALISED (as Python). */
 FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+
+/* gating.chi2_sf: the chi-square survival function for 1, 2 or 3 degrees of freedom (closed
+ * forms with libm erfc, exp, sqrt, as Python's math calls them); NaN for another dof */
+FA_API double fa_chi2_sf(double x, int dof);
+
+/* gating.gate_bound(alpha, dof): the x with chi2_sf(x, dof) = alpha by the same bisection
+ * (gating._upper_quantile), bit for bit; alpha 0: no gate, inf; NaN when alpha is not in [0, 1) */
+FA_API double fa_gate_bound(double alpha, int dof);
 
 /* Python's math.hypot(x, y) (CPython >= 3.11's vector_norm: a correctly rounded result in
  * almost every case; libm's hypot differs in about 1 of 600 random pairs) */
