@@ -1,6 +1,12 @@
-"""Build the project's FMUs into models/ with pythonfmu.
+"""Build the project's FMUs into models/: pythonfmu's, and the native (C) estimator.
 
-    python build_fmu.py [--dest models] [--model AttitudeEstimator ...] [--write-references]
+    python build_fmu.py [--dest models] [--model AttitudeEstimator ...] [--no-native] [--write-references]
+
+``AttitudeEstimator.fmu`` and ``UUVSensors.fmu`` are pythonfmu FMUs (the estimator one runs all
+six methods).  ``AttitudeEstimatorC.fmu`` (FMI 2.0) and ``AttitudeEstimatorC_fmi3.fmu`` (FMI 3.0)
+are the native estimator, method 1 (FM), compiled from ``fmu_src/AttitudeEstimatorNative/`` and the
+C kernel with the system C compiler (:mod:`fieldahrs.native_fmu`); they need no Python on the host.
+Without a C compiler they are skipped with a message.
 
 Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> AttitudeEstimator,
 name-to-name connections) as an SSP 1.0 package, the standard way to hand it to another tool.
@@ -21,6 +27,8 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parent
 SRC = ROOT / "fmu_src"
 MODELS = ("AttitudeEstimator", "UUVSensors")
+#: the native estimator FMUs: name (the key in the tests' ``fmus`` fixture) -> FMI version
+NATIVE = {"AttitudeEstimatorC": 2, "AttitudeEstimatorC_fmi3": 3}
 
 #: what the packed core imports at run time
 REQUIREMENTS = """numpy>=1.24
@@ -55,6 +63,19 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                    canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
     return pathlib.Path(out)
+
+
+def build_native(dest=ROOT / "models", log=print) -> "dict[str, pathlib.Path]":
+    """Build the native estimator FMUs (:data:`NATIVE`) into ``dest``; returns name -> path, empty
+    (after a message through ``log``) when no C compiler is found."""
+    if str(SRC) not in sys.path:
+        sys.path.insert(0, str(SRC))
+    from fieldahrs import native_fmu
+    if native_fmu.find_cc() is None:
+        log("skipped the native FMUs (" + ", ".join(f"{n}.fmu" for n in NATIVE) + "): no C compiler found "
+            "(set CC or install cc/gcc)")
+        return {}
+    return {name: native_fmu.build(dest, fmi) for name, fmi in NATIVE.items()}
 
 
 SSD_NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -177,24 +198,26 @@ def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--dest", default=str(ROOT / "models"))
-    p.add_argument("--model", action="append", choices=MODELS, help="model to build (default: all)")
-    p.add_argument("--native", action="store_true",
-                   help="also build the native (C) estimator FMUs, AttitudeEstimatorNative/ (fieldahrs.native_fmu), "
-                        "into <dest>/native/ (opt-in: the default build is unchanged)")
+    p.add_argument("--model", action="append", choices=MODELS + ("native",),
+                   help="model to build (default: all; native: the C estimator FMUs)")
+    p.add_argument("--no-native", action="store_true",
+                   help="do not build the native (C) estimator FMUs " + ", ".join(f"{n}.fmu" for n in NATIVE))
     p.add_argument("--write-references", action="store_true",
                    help="rewrite fmu_src/<Model>/reference.csv from the built FMUs (checked-in references)")
     args = p.parse_args(argv)
-    for m in args.model or MODELS:
-        print(f"built {build(m, args.dest)}")
+    chosen = args.model or MODELS + ("native",)
+    for m in chosen:
+        if m in MODELS:
+            print(f"built {build(m, args.dest)}")
     if all((pathlib.Path(args.dest) / f"{m}.fmu").exists() for m in MODELS):
         print(f"built {write_ssp(args.dest)}")
-    if args.native:
-        sys.path.insert(0, str(SRC))
-        from fieldahrs import native_fmu
-        for v in (2, 3):
-            print(f"built {native_fmu.build(pathlib.Path(args.dest) / 'native', v)}")
+    if "native" in chosen and not args.no_native:
+        for path in build_native(args.dest).values():
+            print(f"built {path}")
     if args.write_references:
-        for m in args.model or MODELS:
+        for m in chosen:
+            if m not in MODELS:
+                continue
             print(f"wrote {write_reference(m, args.dest)}")
     return 0
 

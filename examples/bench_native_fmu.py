@@ -1,4 +1,4 @@
-"""Benchmark of the native AttitudeEstimator FMU through fmpy (FMI 2.0):
+"""Benchmark of the native AttitudeEstimatorC FMU through fmpy (FMI 2.0):
 
     python examples/bench_native_fmu.py [--steps 20000]
 
@@ -30,7 +30,7 @@ def main():
                             "mag_bias_z", "roll_std", "pitch_std", "yaw_std")]
     u = [0.0, 0.0, 0.0, 0.0, 0.0, -9.80665, 30.7198, -4.1355, 39.0659]
     t0 = time.perf_counter()
-    f = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier="AttitudeEstimator", instanceName="b")
+    f = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="b")
     f.instantiate()
     f.setupExperiment(startTime=0.0)
     f.enterInitializationMode()

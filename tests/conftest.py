@@ -19,10 +19,13 @@ def make(cls, **kw):
 
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
-    """The FMUs and the SSP, built once per test session into a temporary folder."""
+    """The FMUs and the SSP, built once per test session into a temporary folder; the native
+    estimator FMUs under the keys of ``build_fmu.NATIVE`` (absent without a C compiler: their
+    tests skip)."""
     d = tmp_path_factory.mktemp("models")
     paths = {m: build_fmu.build(m, d) for m in build_fmu.MODELS}
     paths["ssp"] = build_fmu.write_ssp(d)
+    paths.update(build_fmu.build_native(d, log=lambda msg: print(f"\nconftest: {msg}")))
     return paths
 
 

@@ -1,6 +1,10 @@
-"""The native (C) AttitudeEstimator FMUs, FMI 2.0 and 3.0 (fieldahrs.native_fmu): valid, equal to
-the interpreted Python library bit for bit, refusing bad parameters and corrupted states with an
-error, bit-exact state, independent instances, no Python, rebuildable from their sources/."""
+"""The native (C) estimator FMUs AttitudeEstimatorC.fmu (FMI 2.0) and AttitudeEstimatorC_fmi3.fmu
+(FMI 3.0), built by build_fmu.py (the session fixture ``fmus``): valid, equal to the interpreted
+Python library bit for bit (gates on and off, gates firing), the pythonfmu FMU's parameters,
+refusing bad parameters and corrupted states with an error, bit-exact state, independent
+instances, no Python, rebuildable from their sources/; fa_fm_params and fa_gate_bound equal to
+FM._params(), MagBiasKF and gating.gate_bound."""
+import ctypes
 import json
 import math
 import os
@@ -13,6 +17,7 @@ import zipfile
 import numpy as np
 import pytest
 
+import build_fmu
 from fieldahrs import native_fmu
 
 H = 0.01
@@ -20,18 +25,37 @@ N = 400
 INPUTS = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"]
 OUTPUTS = ["roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
            "roll_std", "pitch_std", "yaw_std"]
-CC = shutil.which("cc") or shutil.which("gcc")
-pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler: the native FMU cannot be built")
+CC = native_fmu.find_cc()
+SO = native_fmu.MODEL + ".so"
+ACC_GATED, MAG_GATED, GATE_REANCHOR = 16384, 32768, 65536
 
-#: the library runs of the equality test: FMU parameters -> FM(...) keywords
+#: the library runs of the equality test: FMU parameters -> FM(...) keywords, input set
+#: ("clean": noise and a few invalid samples; "glitch": also a 20 rad/s one-sample gyro glitch and a
+#: magnetometer reading 10 times the field for 0.5 s, which make the gates fire)
 CASES = {
-    "bias": ({}, {"bias_compensation": True}),
-    "plain": ({"bias_compensation": False}, {"bias_compensation": False}),
-    "horizontal": ({"horizontal_mag": True}, {"bias_compensation": True, "horizontal_mag": True}),
+    "bias": ({}, {"bias_compensation": True}, "clean"),
+    "plain": ({"bias_compensation": False}, {"bias_compensation": False}, "clean"),
+    "horizontal": ({"horizontal_mag": True}, {"bias_compensation": True, "horizontal_mag": True}, "clean"),
     "tuned": ({"q_yaw": 3e-5, "r_mag": 1e-3, "bias_std0": 20.0, "dt_max": 0.5, "gyro_range": 4.0},
               {"bias_compensation": True, "Q": (1e-6, 1e-6, 3e-5), "r_mag": 1e-3, "dt_max": 0.5,
-               "gyro_range": 4.0, "bias_filter": {"bias_std0": 20.0}}),
+               "gyro_range": 4.0, "bias_filter": {"bias_std0": 20.0}}, "clean"),
+    "nogate": ({"gate": False}, {"bias_compensation": True, "gate": False}, "clean"),
+    "glitch": ({}, {"bias_compensation": True}, "glitch"),
+    "glitch_nogate": ({"gate": False}, {"bias_compensation": True, "gate": False}, "glitch"),
+    "glitch_plain": ({"bias_compensation": False}, {"bias_compensation": False}, "glitch"),
+    "glitch_tuned": ({"gate_alpha": 1e-3, "gate_timeout": 0.3, "gate_sync": 0.0, "horizontal_mag": True},
+                     {"bias_compensation": True, "gate": 1e-3, "gate_timeout": 0.3, "gate_sync": 0.0,
+                      "horizontal_mag": True}, "glitch"),
 }
+
+
+@pytest.fixture(scope="module")
+def native(fmus):
+    """The native FMUs of the session fixture, by FMI version (skipped where they were not built)."""
+    got = {fmi: fmus.get(name) for name, fmi in build_fmu.NATIVE.items()}
+    if any(p is None for p in got.values()):
+        pytest.skip("the native FMUs were not built (build_fmu.build_native: no C compiler found)")
+    return got
 
 REFERENCE = r"""
 import json, sys
@@ -48,19 +72,19 @@ u = np.hstack([m.gyro + rng.normal(scale=0.003, size=m.gyro.shape), m.acc + rng.
 u[50, 0] = np.nan          # faults: a bad gyro, an accelerometer at zero, a saturated gyro
 u[60, 3:6] = 0.0
 u[70, 2] = 5.0
+g = u.copy()
+g[100, 0] += 20.0           # a one-sample gyro glitch of 20 rad/s (0.2 rad in one step)
+g[320:370, 6:] *= 10.0      # the magnetometer at 10 times the field for 0.5 s
+inputs = {"clean": u, "glitch": g}
 np.save(sys.argv[1] + "/inputs.npy", u)
-for name, kw in json.loads(sys.argv[2]).items():
+np.save(sys.argv[1] + "/inputs_glitch.npy", g)
+for name, (kw, which) in json.loads(sys.argv[2]).items():
     if "Q" in kw:
         kw["Q"] = tuple(kw["Q"])
-    r = fa.run(fa.FM(**kw), u[:, :3], u[:, 3:6], u[:, 6:], %r)
+    x = inputs[which]
+    r = fa.run(fa.FM(**kw), x[:, :3], x[:, 3:6], x[:, 6:], %r)
     np.save(sys.argv[1] + "/" + name + ".npy", np.hstack([r.euler, r.quat, r.mag_bias, r.std, r.status[:, None]]))
 """ % (N, H)
-
-
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    d = tmp_path_factory.mktemp("native")
-    return {2: native_fmu.build(d, 2), 3: native_fmu.build(d, 3)}
 
 
 @pytest.fixture(scope="module")
@@ -68,10 +92,13 @@ def reference(tmp_path_factory):
     """Inputs and the interpreted library's outputs (FIELDAHRS_JIT=0, in a fresh process)."""
     d = tmp_path_factory.mktemp("reference")
     env = dict(os.environ, FIELDAHRS_JIT="0", FIELDAHRS_NATIVE="0")
-    out = subprocess.run([sys.executable, "-c", REFERENCE, str(d), json.dumps({k: v[1] for k, v in CASES.items()})],
+    out = subprocess.run([sys.executable, "-c", REFERENCE, str(d),
+                          json.dumps({k: (v[1], v[2]) for k, v in CASES.items()})],
                          capture_output=True, text=True, env=env, timeout=600)
     assert out.returncode == 0, out.stderr
-    return np.load(d / "inputs.npy"), {k: np.load(d / f"{k}.npy") for k in CASES}
+    refs = {k: np.load(d / f"{k}.npy") for k in CASES}
+    refs["_inputs"] = {"clean": np.load(d / "inputs.npy"), "glitch": np.load(d / "inputs_glitch.npy")}
+    return refs["_inputs"]["clean"], refs
 
 
 class Inst:
@@ -161,10 +188,10 @@ def run(inst, u, k0=0, k1=None):
 
 # ------------------------------------------------------------------ packaging
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_validates_and_follows_the_contract(fmus, fmi):
+def test_validates_and_follows_the_contract(native, fmi):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
-    path = fmus[fmi]
+    path = native[fmi]
     assert validate_fmu(str(path)) == []
     md = read_model_description(str(path))
     by = {v.name: v for v in md.modelVariables}
@@ -187,7 +214,7 @@ def test_validates_and_follows_the_contract(fmus, fmi):
         names = z.namelist()
     assert not any(n.endswith(".py") for n in names)
     plat = "linux64" if fmi == 2 else "x86_64-linux"
-    assert f"binaries/{plat}/AttitudeEstimator.so" in names
+    assert f"binaries/{plat}/" + SO in names
     listed = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
     assert set(listed) == set(native_fmu.UNITS[fmi]) and all(f"sources/{f}" in names for f in listed)
     if fmi == 3:
@@ -196,14 +223,14 @@ def test_validates_and_follows_the_contract(fmus, fmi):
     assert path.stat().st_size <= 200_000
 
 
-def test_no_python_in_the_binary(fmus, tmp_path):
+def test_no_python_in_the_binary(native, tmp_path):
     if shutil.which("ldd") is None:
         pytest.skip("no ldd on this machine")
-    for fmi, path in fmus.items():
+    for fmi, path in native.items():
         plat = "linux64" if fmi == 2 else "x86_64-linux"
         with zipfile.ZipFile(path) as z:
-            z.extract(f"binaries/{plat}/AttitudeEstimator.so", tmp_path / str(fmi))
-        out = subprocess.run(["ldd", str(tmp_path / str(fmi) / "binaries" / plat / "AttitudeEstimator.so")],
+            z.extract(f"binaries/{plat}/" + SO, tmp_path / str(fmi))
+        out = subprocess.run(["ldd", str(tmp_path / str(fmi) / "binaries" / plat / SO)],
                              capture_output=True, text=True, check=True).stdout
         libs = [line.split()[0] for line in out.strip().splitlines()]
         for lib in libs:
@@ -213,9 +240,11 @@ def test_no_python_in_the_binary(fmus, tmp_path):
 # ------------------------------------------------------------------ equality with the library
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("case", list(CASES))
-def test_outputs_equal_the_interpreted_library_bit_for_bit(fmus, reference, fmi, case):
-    u, ref = reference
-    inst = Inst(fmus[fmi], params=CASES[case][0]).initialise()
+def test_outputs_equal_the_interpreted_library_bit_for_bit(native, reference, fmi, case):
+    _, ref = reference
+    params, kw, which = CASES[case]
+    u = ref["_inputs"][which]
+    inst = Inst(native[fmi], params=params).initialise()
     try:
         got = run(inst, u)
     finally:
@@ -223,7 +252,18 @@ def test_outputs_equal_the_interpreted_library_bit_for_bit(fmus, reference, fmi,
     exp = ref[case]
     assert np.array_equal(got[:, 13], exp[:, 13])                     # status bits
     assert got[:, :13].tobytes() == exp[:, :13].tobytes()             # every float, bit for bit
-    assert (exp[:, 13].astype(int) & 1).any()                          # the faults were exercised
+    st = exp[:, 13].astype(int)
+    assert (st & 1).any()                                              # the faults were exercised
+    gated = st & (ACC_GATED | MAG_GATED | GATE_REANCHOR)
+    if params.get("gate", True) is False:
+        assert not gated.any()
+    elif which == "glitch":                                            # the gates fired
+        assert (st[100:140] & (ACC_GATED | MAG_GATED)).any(), np.unique(gated)      # after the gyro glitch
+        assert (st & GATE_REANCHOR).any(), np.unique(gated)                          # and re-anchored
+        if kw["bias_compensation"]:      # the 10x field (invisible to FM alone, which normalises it)
+            assert (st[320:370] & MAG_GATED).any(), np.unique(gated)
+    elif case == "bias":                 # clean data, bias compensated: never (uncompensated, the
+        assert not gated.any()           # biased field is rightly rejected: case "plain")
 
 
 # ------------------------------------------------------------------ refused parameters
@@ -232,14 +272,18 @@ REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6},
            ({"q_yaw": float("nan")}, "q_yaw"), ({"dt_max": 0.0}, "dt_max"), ({"bias_std0": 0.0}, "bias_std0"),
            ({"gravity": float("inf")}, "gravity"), ({"gyro_range": -1.0}, "gyro_range"),
            ({"init_from_fields": False, "init_yaw": float("nan")}, "init_yaw"),
-           ({"horizontal_mag": True, "mag_ref_north": 0.0, "mag_ref_east": 0.0}, "horizontal_mag")]
+           ({"horizontal_mag": True, "mag_ref_north": 0.0, "mag_ref_east": 0.0}, "horizontal_mag"),
+           ({"gyro_range": 0.0}, "gyro_range"), ({"mag_range": float("inf")}, "mag_range"),
+           ({"gate_alpha": 1.0}, "gate_alpha"), ({"gate_alpha": 0.0}, "gate_alpha"),
+           ({"gate": False, "gate_alpha": float("nan")}, "gate_alpha"), ({"gate_timeout": 0.0}, "gate_timeout"),
+           ({"gate_sync": -0.01}, "gate_sync")]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("params,name", REFUSED, ids=[f"{n}-{i}" for i, (_, n) in enumerate(REFUSED)])
-def test_refused_parameter_gives_error_at_exit_initialisation(fmus, fmi, params, name):
+def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, params, name):
     from fmpy.fmi1 import FMICallException
-    inst = Inst(fmus[fmi], "bad", params)
+    inst = Inst(native[fmi], "bad", params)
     try:
         if fmi == 2:
             inst.fmu.setupExperiment(startTime=0.0)
@@ -258,6 +302,131 @@ def test_refused_parameter_gives_error_at_exit_initialisation(fmus, fmi, params,
             inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
     finally:
         inst.fmu.freeInstance()                                        # always safe
+
+
+def test_gate_alpha_1_is_accepted_without_gates(native, reference):
+    """gate = false: gate_alpha is only checked to be positive (as the pythonfmu FMU does)."""
+    _, ref = reference
+    inst = Inst(native[2], params={"gate": False, "gate_alpha": 5.0}).initialise()
+    try:
+        assert run(inst, ref["_inputs"]["clean"]).tobytes() == ref["nogate"].tobytes()
+    finally:
+        inst.close()
+
+
+def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
+    """Every variable of the pythonfmu AttitudeEstimator.fmu is in the native FMUs, with the same
+    causality, type, unit and start value (range and gate parameters included: main's defaults)."""
+    from fmpy import read_model_description
+    py = {v.name: v for v in read_model_description(str(fmus["AttitudeEstimator"])).modelVariables}
+    for fmi, path in native.items():
+        nat = {v.name: v for v in read_model_description(str(path)).modelVariables}
+        for name, v in py.items():
+            assert name in nat, name
+            w = nat[name]
+            assert w.causality == v.causality, name
+            assert {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type) == v.type, name
+            assert (w.unit or None) == (v.unit or None) or v.causality == "output", name
+            if v.causality in ("parameter", "input"):
+                conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}[v.type]
+                assert conv(w.start) == conv(v.start), (name, w.start, v.start)
+        assert set(nat) - set(py) <= {"time"}
+
+
+def test_gates_logged_once_per_kind(native, reference):
+    _, ref = reference
+    inst = Inst(native[2]).initialise()
+    try:
+        run(inst, ref["_inputs"]["glitch"])
+        for what in ("magnetometer innovation beyond the chi-square gate", "filter re-anchored on it"):
+            assert sum(what in m for _, m in inst.messages) == 1, inst.messages
+        inst.fmu.terminate()
+        assert any("MAG_GATED" in m and "occurrences in total" in m for _, m in inst.messages)
+    finally:
+        inst.fmu.freeInstance()
+
+
+# ------------------------------------------------------------------ fa_fm_params, fa_gate_bound
+class _Settings(ctypes.Structure):
+    _fields_ = [("mag_ref", ctypes.c_double * 3), ("bias_compensation", ctypes.c_int),
+                ("horizontal_mag", ctypes.c_int), ("Q", ctypes.c_double * 3), ("q_no_gyro", ctypes.c_double),
+                ("P0", ctypes.c_double * 3), ("r_acc", ctypes.c_double), ("r_mag", ctypes.c_double),
+                ("gravity", ctypes.c_double), ("acc_tol", ctypes.c_double), ("dt_max", ctypes.c_double),
+                ("ranges", ctypes.c_double * 3), ("bias_q_field", ctypes.c_double), ("bias_q_bias", ctypes.c_double),
+                ("bias_r", ctypes.c_double), ("bias_std0", ctypes.c_double), ("bias0", ctypes.c_double * 3),
+                ("gate_alpha", ctypes.c_double), ("gate_timeout", ctypes.c_double), ("gate_sync", ctypes.c_double)]
+
+
+@pytest.fixture(scope="module")
+def params_lib(tmp_path_factory):
+    if CC is None:
+        pytest.skip("no C compiler")
+    so = tmp_path_factory.mktemp("prm") / "libfaparams.so"
+    subprocess.run([CC, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
+                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
+    lib = ctypes.CDLL(str(so))
+    lib.fa_gate_bound.restype = lib.fa_chi2_sf.restype = ctypes.c_double
+    lib.fa_gate_bound.argtypes = lib.fa_chi2_sf.argtypes = [ctypes.c_double, ctypes.c_int]
+    lib.fa_fm_settings_default.argtypes = [ctypes.POINTER(_Settings)]
+    lib.fa_fm_params.argtypes = [ctypes.POINTER(_Settings), ctypes.POINTER(ctypes.c_double),
+                                 ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_char_p)]
+    return lib
+
+
+def test_gate_bound_and_chi2_sf_equal_python_bit_for_bit(params_lib):
+    from fieldahrs import gating
+    rng = np.random.default_rng(7)
+    alphas = np.concatenate([10.0 ** rng.uniform(-300, -1e-9, 1500), rng.uniform(0, 1, 500),
+                             [1e-6, 1e-3, 0.05, 0.5, 0.999999, 1e-300, 5e-324]])
+    for a in alphas[(alphas > 0) & (alphas < 1)]:
+        for dof in (1, 2, 3):
+            assert params_lib.fa_gate_bound(float(a), dof) == gating.gate_bound(float(a), dof), (a, dof)
+    for x in rng.uniform(0, 300, 2000):
+        for dof in (1, 2, 3):
+            assert params_lib.fa_chi2_sf(float(x), dof) == gating.chi2_sf(float(x), dof)
+    assert params_lib.fa_gate_bound(0.0, 3) == math.inf and math.isnan(params_lib.fa_gate_bound(1.0, 3))
+
+
+def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
+    """fa_fm_params = FM._params() and FM.bias_filter._p (30 and 10 doubles) on random settings,
+    gates on and off, bit for bit."""
+    import fieldahrs as fa
+    from fieldahrs.fm import FM_PARAM_SIZE
+    from fieldahrs.magbias import BIAS_PARAM_SIZE
+    assert (FM_PARAM_SIZE, BIAS_PARAM_SIZE) == (30, 10)
+    rng = np.random.default_rng(3)
+    s = _Settings()
+    params_lib.fa_fm_settings_default(ctypes.byref(s))
+    default = fa.FM(bias_compensation=True)
+    prm, bprm = (ctypes.c_double * FM_PARAM_SIZE)(), (ctypes.c_double * BIAS_PARAM_SIZE)()
+    which = ctypes.c_char_p()
+    assert params_lib.fa_fm_params(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0
+    assert list(prm) == default._params().tolist() and list(bprm) == list(default.bias_filter._p)
+    for k in range(1500):
+        mref = rng.normal(scale=40.0, size=3)
+        kw = dict(mag_ref=tuple(mref), bias_compensation=bool(k % 2), horizontal_mag=bool(k % 3 == 0),
+                  Q=tuple(10.0 ** rng.uniform(-9, -2, 3)), r_acc=10.0 ** rng.uniform(-6, -1),
+                  r_mag=10.0 ** rng.uniform(-6, -1), gravity=rng.uniform(9.7, 9.9), acc_tol=rng.uniform(0.05, 1),
+                  dt_max=rng.uniform(0.05, 2), gyro_range=rng.uniform(1, 40), acc_range=rng.uniform(20, 200),
+                  mag_range=math.inf if k % 5 == 0 else rng.uniform(100, 2000),
+                  gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
+                  gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
+                  bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
+                                   bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))))
+        f = fa.FM(**kw)
+        s.mag_ref[:] = mref
+        s.bias_compensation, s.horizontal_mag = kw["bias_compensation"], kw["horizontal_mag"]
+        s.Q[:] = kw["Q"]
+        s.r_acc, s.r_mag, s.gravity, s.acc_tol, s.dt_max = kw["r_acc"], kw["r_mag"], kw["gravity"], kw["acc_tol"], kw["dt_max"]
+        s.ranges[:] = (kw["gyro_range"], kw["acc_range"], kw["mag_range"])
+        b = kw["bias_filter"]
+        s.bias_q_field, s.bias_q_bias, s.bias_r, s.bias_std0 = b["q_field"], b["q_bias"], b["r"], b["bias_std0"]
+        s.bias0[:] = b["bias0"]
+        s.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
+        s.gate_timeout, s.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+        assert params_lib.fa_fm_params(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0, which.value
+        assert np.array(prm).tobytes() == f._params().tobytes(), k
+        assert np.array(bprm).tobytes() == np.asarray(f.bias_filter._p, dtype=float).tobytes(), k
 
 
 # ------------------------------------------------------------------ FMU state
@@ -283,9 +452,9 @@ def _deserialize(inst, b):
 
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("params", [{}, {"bias_compensation": False}])
-def test_state_get_set_serialize_round_trip_bit_exact(fmus, reference, fmi, params):
+def test_state_get_set_serialize_round_trip_bit_exact(native, reference, fmi, params):
     u, _ = reference
-    inst = Inst(fmus[fmi], params=params).initialise()
+    inst = Inst(native[fmi], params=params).initialise()
     try:
         run(inst, u, 0, 150)
         s = _get_state(inst)
@@ -307,10 +476,10 @@ def test_state_get_set_serialize_round_trip_bit_exact(fmus, reference, fmi, para
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_corrupted_serialized_state_is_refused_and_the_instance_is_unchanged(fmus, reference, fmi):
+def test_corrupted_serialized_state_is_refused_and_the_instance_is_unchanged(native, reference, fmi):
     from fmpy.fmi1 import FMICallException
     u, _ = reference
-    inst = Inst(fmus[fmi]).initialise()
+    inst = Inst(native[fmi]).initialise()
     try:
         run(inst, u, 0, 80)
         s = _get_state(inst)
@@ -333,9 +502,9 @@ def test_corrupted_serialized_state_is_refused_and_the_instance_is_unchanged(fmu
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_instances_are_independent_and_reset_works(fmus, reference, fmi):
+def test_instances_are_independent_and_reset_works(native, reference, fmi):
     u, ref = reference
-    a, b = Inst(fmus[fmi], "a").initialise(), Inst(fmus[fmi], "b", {"bias_compensation": False}).initialise()
+    a, b = Inst(native[fmi], "a").initialise(), Inst(native[fmi], "b", {"bias_compensation": False}).initialise()
     try:
         out_a = []
         for k in range(N):
@@ -353,11 +522,11 @@ def test_instances_are_independent_and_reset_works(fmus, reference, fmi):
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_tunable_change_and_refusal(fmus, reference, fmi):
+def test_tunable_change_and_refusal(native, reference, fmi):
     """A tunable parameter set between steps applies from the next step; an invalid one is refused
     with an error message and the old value kept (the pythonfmu FMU's behaviour)."""
     u, ref = reference
-    inst = Inst(fmus[fmi]).initialise()
+    inst = Inst(native[fmi]).initialise()
     try:
         first = run(inst, u, 0, 100)
         assert first.tobytes() == ref["bias"][:100].tobytes()
@@ -371,9 +540,9 @@ def test_tunable_change_and_refusal(fmus, reference, fmi):
         inst.close()
 
 
-def test_bad_inputs_logged_once_per_kind_and_counted(fmus, reference):
+def test_bad_inputs_logged_once_per_kind_and_counted(native, reference):
     u, _ = reference
-    inst = Inst(fmus[2]).initialise()
+    inst = Inst(native[2]).initialise()
     bad = u.copy()
     bad[100:130, 0] = np.nan
     try:
@@ -388,14 +557,14 @@ def test_bad_inputs_logged_once_per_kind_and_counted(fmus, reference):
 
 # ------------------------------------------------------------------ rebuilt from sources/
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_rebuilt_from_sources_gives_the_same_outputs(fmus, reference, fmi, tmp_path):
+def test_rebuilt_from_sources_gives_the_same_outputs(native, reference, fmi, tmp_path):
     if shutil.which("cmake") is None and not (pathlib.Path(sys.executable).parent / "cmake").exists():
         pytest.skip("no cmake: fmpy's builder needs it")
     from fmpy.build import build_platform_binary
     from fmpy.util import create_zip_archive
     u, ref = reference
     unzip = tmp_path / "unzip"
-    with zipfile.ZipFile(fmus[fmi]) as z:
+    with zipfile.ZipFile(native[fmi]) as z:
         z.extractall(unzip)
     shutil.rmtree(unzip / "binaries")
     env_path = os.environ.get("PATH", "")
@@ -405,7 +574,7 @@ def test_rebuilt_from_sources_gives_the_same_outputs(fmus, reference, fmi, tmp_p
         build_platform_binary(unzip, tmp_path / "build")
     finally:
         os.environ["PATH"] = env_path
-    rebuilt = tmp_path / fmus[fmi].name
+    rebuilt = tmp_path / native[fmi].name
     create_zip_archive(str(rebuilt), str(unzip))
     inst = Inst(rebuilt).initialise()
     try:
@@ -419,19 +588,19 @@ def test_rebuilt_from_sources_gives_the_same_outputs(fmus, reference, fmi, tmp_p
 HOST = pathlib.Path(__file__).parent / "chost" / "fmi_host.c"
 
 
-def test_c_host_under_valgrind(fmus, tmp_path):
+def test_c_host_under_valgrind(native, tmp_path):
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind is not installed")
     from fmpy import read_model_description
     exe = tmp_path / "fmi_host"
     subprocess.run([CC, "-O1", "-g", "-Wall", "-o", str(exe), str(HOST), "-ldl"], check=True)
     unzip = tmp_path / "fmu"
-    with zipfile.ZipFile(fmus[2]) as z:
+    with zipfile.ZipFile(native[2]) as z:
         z.extractall(unzip)
-    md = read_model_description(str(fmus[2]))
+    md = read_model_description(str(native[2]))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     names = INPUTS + ["roll", "pitch", "yaw", "status"]
-    so = unzip / "binaries" / "linux64" / "AttitudeEstimator.so"
+    so = unzip / "binaries" / "linux64" / SO
     out = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite",
                           str(exe), str(so), str(unzip), md.guid, "300", *[str(vr[n]) for n in names]],
                          capture_output=True, text=True, timeout=600)

@@ -2,8 +2,9 @@
 
     python -m fieldahrs.native_fmu [--dest DIR] [--fmi 2|3]
 
-:func:`build` writes ``AttitudeEstimator.fmu`` (FMI 2.0) or ``AttitudeEstimator_fmi3.fmu``
-(FMI 3.0) into a folder: the model of ``fmu_src/AttitudeEstimatorNative/`` (``model.c``, the
+:func:`build` writes ``AttitudeEstimatorC.fmu`` (FMI 2.0) or ``AttitudeEstimatorC_fmi3.fmu``
+(FMI 3.0) into a folder (model identifier ``AttitudeEstimatorC``, so that it can sit next to the
+pythonfmu ``AttitudeEstimator.fmu``, which runs methods 2-6): the model of ``fmu_src/AttitudeEstimatorNative/`` (``model.c``, the
 glue ``fmi2.c``/``fmi3.c``) over the C kernel of ``fmu_src/native/``, compiled with the system
 ``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math``: no fused multiply-add, no
 reassociation, so that the floats are the Python reference's), its ``sources/`` (listed in the
@@ -25,13 +26,15 @@ import tempfile
 import zipfile
 from xml.sax.saxutils import escape, quoteattr
 
-__all__ = ["build", "variables", "guid", "MODEL", "CFLAGS"]
+__all__ = ["build", "variables", "guid", "MODEL", "FILES", "CFLAGS", "find_cc"]
 
 HERE = pathlib.Path(__file__).resolve().parent
 SRC = HERE.parent                       # fmu_src
 MODEL_DIR = SRC / "AttitudeEstimatorNative"
 KERNEL_DIR = SRC / "native"
-MODEL = "AttitudeEstimator"
+MODEL = "AttitudeEstimatorC"
+#: the FMU files, by FMI version
+FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
 CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
@@ -39,7 +42,8 @@ HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
 DESCRIPTION = ("Attitude of an underwater vehicle from gyro, accelerometer and magnetometer: the FM "
                "field-measurement EKF of Ko et al. (Sensors 2019) with online magnetometer bias estimation, "
-               "in C (no Python needed); method 1 (FM) so far")
+               "and chi-square innovation gates, in C (no Python needed); method 1 (FM) only (the pythonfmu "
+               "AttitudeEstimator.fmu runs methods 2-6)")
 _KINDS = {"IN": "input", "OUT": "output", "FIX": "parameter", "TUN": "parameter"}
 _ROW = re.compile(r'X\((\w+),\s*([RIB]),\s*(IN|OUT|FIX|TUN),\s*"([^"]*)",\s*([^,]+),\s*"((?:[^"\\]|\\.)*)"\)')
 
@@ -221,6 +225,14 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
     return out
 
 
+def find_cc():
+    """The C compiler the builder uses: ``$CC``, else ``cc`` or ``gcc`` on the PATH (None: none found)."""
+    env = os.environ.get("CC")
+    if env and shutil.which(env.split()[0]):
+        return env
+    return shutil.which("cc") or shutil.which("gcc")
+
+
 def build(out_dir, fmi_version: int = 2, cc: str | None = None, win64: bool | None = None) -> pathlib.Path:
     """Build the native FMU for ``fmi_version`` (2 or 3) into ``out_dir``; returns its path.
 
@@ -229,7 +241,7 @@ def build(out_dir, fmi_version: int = 2, cc: str | None = None, win64: bool | No
     fmi = int(fmi_version)
     if fmi not in (2, 3):
         raise ValueError("fmi_version must be 2 or 3")
-    cc = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    cc = cc or find_cc()
     if not cc:
         raise RuntimeError("no C compiler (cc) found: the native FMU needs one to build")
     mingw = shutil.which("x86_64-w64-mingw32-gcc")
@@ -237,7 +249,7 @@ def build(out_dir, fmi_version: int = 2, cc: str | None = None, win64: bool | No
         win64 = mingw is not None
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    name = f"{MODEL}.fmu" if fmi == 2 else f"{MODEL}_fmi3.fmu"
+    name = FILES[fmi]
     with tempfile.TemporaryDirectory(prefix="fieldahrs_native_") as tmp:
         root = pathlib.Path(tmp)
         (root / "modelDescription.xml").write_text(model_description(fmi))
