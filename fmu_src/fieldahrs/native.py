@@ -119,21 +119,11 @@ def _need():
 
 def _vec(name, a, size, writeable):
     """The address of a C-contiguous float64 vector of ``size`` numbers, or raise."""
-    if type(a) is not np.ndarray:
-        raise TypeError(f"{name} must be a numpy float64 array, got {type(a).__name__}")
-    if a.dtype != _F8:
-        raise TypeError(f"{name} must have dtype float64, got {a.dtype}")
-    if a.size != size or a.ndim != 1:
-        raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
-    fl = a.flags
-    if not fl.c_contiguous or not fl.aligned:
-        raise ValueError(f"{name} must be C-contiguous and aligned")
-    if writeable and not fl.writeable:
-        raise ValueError(f"{name} must be writeable")
-    return a.ctypes.data
+    return _arr(name, a, (size,), _F8, writeable)
 
 
 def _arr(name, a, shape, dtype, writeable):
+    """The address of a C-contiguous, aligned array of ``shape`` and ``dtype``, or raise."""
     if type(a) is not np.ndarray:
         raise TypeError(f"{name} must be a numpy array, got {type(a).__name__}")
     if a.dtype != dtype:
