@@ -40,7 +40,7 @@ from .jit import ENABLED as JIT_ENABLED
 from .jit import borrowed, compiled, inline, store3_if, store_if, vector
 from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
                       bias_nis, bias_noise, bias_variance, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
-from .rotation import euler_to_quat, rotvec_exp_trig
+from .rotation import dcm_entries, euler_to_quat, rotvec_exp_trig
 from .trig import SINCOS_LIMIT, sincos, sincos_reduced
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
@@ -73,12 +73,10 @@ def mag_model(sf, cf, st, ct, sp, cp, mgx, mgy, mgz):
     """
     ss = sf * st          # S(φ)S(θ)
     cs = cf * st          # C(φ)S(θ)
-    # columns of R (eq. 13)
-    r1x, r1y = ss * cp - cf * sp, ss * sp + cf * cp     # R_y column: (R01, R11)
-    r2x, r2y = cs * cp + sf * sp, cs * sp - sf * cp     # R_z column: (R02, R12)
-    hmx = ct * cp * mgx + ct * sp * mgy - st * mgz                        # eq. (26)
-    hmy = r1x * mgx + r1y * mgy + sf * ct * mgz                           # eq. (27)
-    hmz = r2x * mgx + r2y * mgy + cf * ct * mgz                           # eq. (28)
+    R00, r1x, r2x, R10, r1y, r2y, R20, R21, R22 = dcm_entries(sf, cf, st, ct, sp, cp)   # R, eq. (13)
+    hmx = R00 * mgx + R10 * mgy + R20 * mgz                               # eq. (26): m^u = R^T m_g^u
+    hmy = r1x * mgx + r1y * mgy + R21 * mgz                               # eq. (27)
+    hmz = r2x * mgx + r2y * mgy + R22 * mgz                               # eq. (28)
     return ((hmx, hmy, hmz),
             ((0.0,                                                          # eq. (34)
               -st * cp * mgx - st * sp * mgy - ct * mgz,                    # eq. (35)

@@ -62,6 +62,7 @@ def skew(w) -> np.ndarray:
     return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
 
 
+@inline
 def dcm_entries(sf, cf, st, ct, sp, cp):
     """The nine entries (row major) of R = Rz(ψ)Ry(θ)Rx(φ), eq. (13), from the sines and
     cosines of φ, θ, ψ.  Works on floats and, element-wise, on numpy arrays."""
