@@ -316,9 +316,12 @@ def test_gate_alpha_1_is_accepted_without_gates(native, reference):
 
 def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
     """Every variable of the pythonfmu AttitudeEstimator.fmu is in the native FMUs, with the same
-    causality, type, unit and start value (range and gate parameters included: main's defaults)."""
+    causality, type, unit and start value (range and gate parameters included: main's defaults) —
+    but FMQ's own parameters: method 6 is not in the native FMU yet."""
     from fmpy import read_model_description
-    py = {v.name: v for v in read_model_description(str(fmus["AttitudeEstimator"])).modelVariables}
+    fmq_only = {"rest_detection", "mag_delay", "hard_iron_step"}
+    py = {v.name: v for v in read_model_description(str(fmus["AttitudeEstimator"])).modelVariables
+          if v.name not in fmq_only}
     for fmi, path in native.items():
         nat = {v.name: v for v in read_model_description(str(path)).modelVariables}
         for name, v in py.items():

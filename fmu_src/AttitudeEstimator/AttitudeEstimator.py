@@ -41,6 +41,8 @@ _STATUS_DOC = "; ".join(f"{int(b)}={b.name}" for b in Status if b)
 _OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
             "roll_std", "pitch_std", "yaw_std")
 assert len(_OUTPUTS) == FM_OUTPUT_SIZE
+#: estimator arguments fixed at initialisation (not re-applied with the tunables)
+_STRUCTURAL = frozenset(("horizontal_mag", "rest", "mag_delay", "hard_iron_step"))
 #: tunable parameters -> how they reach the estimator
 _TUNABLE = ("q_roll", "q_pitch", "q_yaw", "r_acc", "r_mag", "r_roll", "r_pitch", "r_yaw", "cf_tau",
             "necf_kp", "necf_ki", "mag_ref_north", "mag_ref_east", "mag_ref_down")
@@ -230,7 +232,7 @@ class AttitudeEstimator(Fmi2Slave):
         except ValueError as e:
             self.log(f"parameter mag_ref_*: refused ({e})", Fmi2Status.error)
         for k, v in self._method_kwargs(type(est)).items():
-            if k == "horizontal_mag":
+            if k in _STRUCTURAL:         # fixed at initialisation (a boolean here would become a float)
                 continue
             setattr(est, k, tuple(float(c) for c in v) if isinstance(v, tuple) else float(v))
 
