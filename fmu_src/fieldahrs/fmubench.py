@@ -1,6 +1,18 @@
 """Speed of the FMUs: estimator doStep cost and the two-FMU co-simulation rate.
 
-``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--json]``
+``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
+
+The targets of issue 16, side by side in one run (printed, not asserted):
+
+* C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
+  ``AttitudeEstimatorC.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
+  the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 outputs, one ``fmi2GetInteger`` of
+  ``status``) over ``--c-steps`` (default 1 million) steps, FM + bias and FM without bias, next
+  to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
+  (``model.c``: variables, sets, gets) with a no-op ``fa_model_do_step`` (:func:`build_empty_c`);
+* the same macro step from an fmpy ``FMU2Slave`` loop (estimator vs the empty C FMU, same run);
+* instantiation to the first completed doStep (C host: dlopen included; fmpy: extract and
+  modelDescription parse included; the pythonfmu estimator in a fresh interpreter) and FMU sizes;
 
 * µs per estimator macro step *including* the 9 input sets and the output gets (one
   ``fmi2SetReal`` of the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 Real outputs and
@@ -27,7 +39,21 @@ import numpy as np
 from .cosim import CONNECTED, ESTIMATOR_OUTPUTS, CoSimulation, Fmu, _RealPort
 from .synthetic import tumbling
 
-__all__ = ["build_empty", "time_estimator", "main"]
+__all__ = ["build_empty", "build_empty_c", "build_c_host", "time_c_host", "time_estimator", "startup_fmpy",
+           "main"]
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+C_HOST = ROOT / "tests" / "chost" / "fmi_bench.c"
+
+#: the empty C model: model.c compiled with its fa_model_do_step renamed away, this one linked instead
+_EMPTY_STEP_C = """/* the benchmark's empty model step: model.c's variables, sets and gets, no computation */
+#include "model.h"
+fa_status fa_model_do_step(fa_model *m, double t, double h)
+{
+    m->s.time = t + h;
+    return FA_OK;
+}
+"""
 
 _EMPTY = '''
 from {base} import Fmi2Slave
@@ -80,6 +106,104 @@ def build_empty(dest, glue: bool) -> pathlib.Path:
         return pathlib.Path(FmuBuilder.build_FMU(script, dest=dest, project_files=project))
 
 
+def build_empty_c(dest, cc=None) -> pathlib.Path:
+    """An FMI 2.0 FMU with AttitudeEstimatorC's modelDescription and glue whose doStep does nothing.
+
+    Compiled from the same ``fmi2.c`` and ``model.c`` as the native FMU (so sets, gets and the
+    life cycle are the real ones), with ``-Dfa_model_do_step=...`` on ``model.c`` only and a stub
+    ``fa_model_do_step`` in its place: the cost of the FMI interface alone.
+    """
+    import subprocess
+    import zipfile
+    from . import native_fmu as nf
+    cc = cc or nf.find_cc()
+    if not cc:
+        raise RuntimeError("no C compiler found")
+    dest = pathlib.Path(dest)
+    with tempfile.TemporaryDirectory(prefix="fieldahrs_empty_") as tmp:
+        tmp = pathlib.Path(tmp)
+        src = tmp / "sources"
+        nf._sources(src, 2)
+        (src / "empty_step.c").write_text(_EMPTY_STEP_C)
+        objs = []
+        for unit, extra in (("fieldahrs_params.c", []), ("model.c", ["-Dfa_model_do_step=fa__unused_do_step"]),
+                            ("fmi2.c", []), ("empty_step.c", [])):
+            o = tmp / (unit[:-2] + ".o")
+            subprocess.run([cc, *nf.CFLAGS, *extra, "-I", str(src), "-c", "-o", str(o), str(src / unit)],
+                           check=True, capture_output=True, text=True)
+            objs.append(str(o))
+        so = tmp / "binaries" / "linux64" / f"{nf.MODEL}.so"
+        so.parent.mkdir(parents=True)
+        subprocess.run([cc, "-shared", "-o", str(so), *objs, "-lm"], check=True, capture_output=True, text=True)
+        (tmp / "modelDescription.xml").write_text(nf.model_description(2))
+        out = dest / "EmptyC.fmu"
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(tmp / "modelDescription.xml", "modelDescription.xml")
+            z.write(so, f"binaries/linux64/{nf.MODEL}.so")
+    return out
+
+
+def build_c_host(dest, cc=None) -> pathlib.Path:
+    """Compile ``tests/chost/fmi_bench.c`` into ``dest``; returns the executable."""
+    import subprocess
+    from . import native_fmu as nf
+    cc = cc or nf.find_cc()
+    if not cc or not C_HOST.exists():
+        raise RuntimeError("no C compiler or no tests/chost/fmi_bench.c (a source checkout is needed)")
+    exe = pathlib.Path(dest) / "fmi_bench"
+    subprocess.run([cc, "-O2", "-std=c99", "-o", str(exe), str(C_HOST), "-ldl", "-lm"], check=True,
+                   capture_output=True, text=True)
+    return exe
+
+
+def time_c_host(exe, fmu, steps=1_000_000, bias=None) -> dict:
+    """Run the C host on a native FMI 2.0 FMU; returns its key=value line as a dict (times in µs).
+
+    ``bias``: set ``bias_compensation`` (None: leave the FMU's default)."""
+    import subprocess
+    import zipfile
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    with tempfile.TemporaryDirectory(prefix="fieldahrs_chost_") as tmp:
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(tmp)
+        so = pathlib.Path(tmp) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+        args = [str(exe), str(so), tmp, md.guid, str(steps), str(-1 if bias is None else int(bias)),
+                str(vr["bias_compensation"]), *[str(vr[n]) for n in CONNECTED + ESTIMATOR_OUTPUTS],
+                str(vr["status"])]
+        out = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    if out.returncode:
+        raise RuntimeError(f"fmi_bench failed ({out.returncode}): {out.stderr}")
+    d = dict(kv.split("=", 1) for kv in out.stdout.split())
+    res = {k[:-3] + "_us": float(d[k]) / 1e3 for k in ("p50_ns", "p999_ns", "max_ns", "mean_ns", "clock_ns")}
+    res["startup_us"] = float(d["startup_us"])
+    res["status"] = int(d["status"])
+    return res
+
+
+def startup_fmpy(path, params=None, fresh=False) -> float:
+    """Seconds from nothing to the first completed doStep through fmpy (extract, parse,
+    instantiate, initialise, one step); ``fresh``: in a new interpreter (what a host pays for a
+    pythonfmu FMU, whose Python is started then)."""
+    if fresh:
+        import subprocess
+        code = ("import time,sys; t=time.perf_counter(); from fieldahrs.cosim import Fmu; "
+                f"f=Fmu({str(path)!r}, 'start', {params or {}!r}); f.initialise(); "
+                "f.fmu.doStep(0.0, 0.01); print(time.perf_counter()-t); f.close()")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+        if out.returncode:
+            raise RuntimeError(out.stderr)
+        return float(out.stdout.split()[-1])
+    t = time.perf_counter()
+    f = Fmu(path, "start", params)
+    f.initialise()
+    f.fmu.doStep(0.0, 0.01)
+    dt = time.perf_counter() - t
+    f.close()
+    return dt
+
+
 def time_estimator(path, params=None, steps=20000, repeat=3) -> float:
     """Median µs per macro step: set 9 inputs, doStep, get 13 Reals and the status."""
     from fmpy.fmi2 import fmi2Integer, fmi2ValueReference
@@ -109,40 +233,92 @@ def time_estimator(path, params=None, steps=20000, repeat=3) -> float:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m fieldahrs.fmubench", description=__doc__.split("\n")[0])
     p.add_argument("--models", default="models")
-    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat")
+    p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case")
     p.add_argument("--cosim-seconds", type=float, default=600.0)
+    p.add_argument("--no-fresh-startup", action="store_true",
+                   help="skip the pythonfmu estimator's start-up in a fresh interpreter (several s)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     models = pathlib.Path(args.models)
     est, sens = models / "AttitudeEstimator.fmu", models / "UUVSensors.fmu"
+    native = models / "AttitudeEstimatorC.fmu"
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
     if not (est.exists() and sens.exists()):
-        sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2]))
-        import build_fmu
         for mdl in build_fmu.MODELS:
             build_fmu.build(mdl, models)
-    rows = {}
+    if not native.exists():
+        build_fmu.build_native(models, log=lambda m: print(m, file=sys.stderr))
+    have_native = native.exists()
+    rows, chost, startup, sizes = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         empty = build_empty(tmp, glue=False)
         empty_glue = build_empty(tmp, glue=True)
         rows["empty pythonfmu FMU"] = time_estimator(empty, steps=args.steps)
         rows["empty FMU on fieldahrs glue"] = time_estimator(empty_glue, steps=args.steps)
-    cases = [("FM + bias (default)", {}), ("FM", {"bias_compensation": False}),
-             ("FM horizontal + bias", {"horizontal_mag": True}), ("EKF + bias", {"method": 2}),
-             ("CF + bias", {"method": 3}), ("NECF + bias", {"method": 4}), ("SR + bias", {"method": 5})]
-    for label, params in cases:
-        rows[label] = time_estimator(est, params, steps=args.steps)
+        if have_native:
+            empty_c = build_empty_c(tmp)
+            rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
+            rows["C FM + bias (AttitudeEstimatorC)"] = time_estimator(native, steps=args.steps)
+            rows["C FM (AttitudeEstimatorC)"] = time_estimator(native, {"bias_compensation": False},
+                                                               steps=args.steps)
+            try:
+                exe = build_c_host(tmp)
+            except (RuntimeError, OSError) as e:
+                print(f"C host skipped: {e}", file=sys.stderr)
+            else:
+                chost["empty C FMU"] = time_c_host(exe, empty_c, args.c_steps)
+                chost["C FM + bias"] = time_c_host(exe, native, args.c_steps, bias=True)
+                chost["C FM"] = time_c_host(exe, native, args.c_steps, bias=False)
+            sizes["EmptyC.fmu"] = empty_c.stat().st_size
+        else:
+            print("native FMU rows skipped: models/AttitudeEstimatorC.fmu could not be built", file=sys.stderr)
+        cases = [("FM + bias (default)", {}), ("FM", {"bias_compensation": False}),
+                 ("FM horizontal + bias", {"horizontal_mag": True}), ("EKF + bias", {"method": 2}),
+                 ("CF + bias", {"method": 3}), ("NECF + bias", {"method": 4}), ("SR + bias", {"method": 5})]
+        for label, params in cases:
+            rows[label] = time_estimator(est, params, steps=args.steps)
+        if have_native:
+            startup["AttitudeEstimatorC.fmu, fmpy"] = startup_fmpy(native)
+            if chost:
+                startup["AttitudeEstimatorC.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
+        startup["AttitudeEstimator.fmu (pythonfmu), fmpy, this (warm) process"] = startup_fmpy(est)
+        if not args.no_fresh_startup:
+            startup["AttitudeEstimator.fmu (pythonfmu), fmpy, fresh interpreter"] = startup_fmpy(est, fresh=True)
+    for f in ("AttitudeEstimatorC.fmu", "AttitudeEstimatorC_fmi3.fmu", "AttitudeEstimator.fmu", "UUVSensors.fmu"):
+        if (models / f).exists():
+            sizes[f] = (models / f).stat().st_size
     cs = CoSimulation(sens, est)
     r = cs.run(stop_time=args.cosim_seconds)
     cos = {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
            "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
     if args.json:
-        print(json.dumps({"estimator_us_per_step": rows, "cosimulation": cos}))
+        print(json.dumps({"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup,
+                          "sizes_bytes": sizes, "cosimulation": cos}))
         return 0
     base = rows["empty pythonfmu FMU"]
-    print(f"AttitudeEstimator macro step (9 sets + doStep + gets), {args.steps} steps, median of 3")
-    print(f"{'FMU':<30} {'µs/step':>9} {'× empty pythonfmu':>18}")
+    base_c = rows.get("empty C FMU (fmi2.c, no-op doStep)")
+    print(f"fmpy FMU2Slave loop: macro step (setReal 9 + doStep + getReal 13 + getInteger status), "
+          f"{args.steps} steps, median of 3")
+    print(f"{'FMU':<36} {'µs/step':>9} {'× empty pythonfmu':>18} {'× empty C':>10}")
     for k, v in rows.items():
-        print(f"{k:<30} {v:>9.2f} {v / base:>18.2f}")
+        rc = f"{v / base_c:>10.2f}" if base_c else f"{'-':>10}"
+        print(f"{k:<36} {v:>9.2f} {v / base:>18.2f} {rc}")
+    print("  (target: C FM + bias ≤ 1.3× the empty C FMU)")
+    if chost:
+        print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimatorC.fmu FMI 2.0, {args.c_steps:,} "
+              f"macro steps each (same four calls, clock read of ~{chost['C FM']['clock_us'] * 1e3:.0f} ns included)")
+        print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
+        for k, v in chost.items():
+            print(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
+        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs: FMQ is not in the native FMU yet)")
+    print("\nInstantiation to the first completed doStep (target ≤ 10 ms)")
+    for k, v in startup.items():
+        print(f"{k:<60} {v * 1e3:>10.2f} ms")
+    print("\nFMU sizes (target ≤ 200 kB)")
+    for k, v in sizes.items():
+        print(f"{k:<36} {v / 1024:>8.1f} kB")
     print(f"\nUUVSensors -> AttitudeEstimator co-simulation, exp1_circle, 100 Hz, {args.cosim_seconds:g} s simulated:")
     print(f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
           f"{cos['real_time_factor']:.0f}x faster than real time")
