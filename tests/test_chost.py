@@ -1,4 +1,7 @@
-"""The AttitudeEstimator FMU loaded by a C host (no Python in the host), as the README says."""
+"""The estimator FMUs loaded by a C host (no Python in the host), as the README says: the pythonfmu
+AttitudeEstimator.fmu (libpython preloaded) and the native AttitudeEstimatorC FMUs (FMI 2.0 and 3.0;
+no LD_PRELOAD, no Python environment), whose outputs equal the interpreted library's bit for bit; the
+native FMI 2.0 host under valgrind, after a refused parameter too."""
 import os
 import shutil
 import site
@@ -39,8 +42,141 @@ def test_c_host_runs_the_fmu_and_matches_the_library(fmus, tmp_path):
                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr
     roll, pitch, yaw, status = out.stdout.split()
+    roll, pitch, yaw = (float.fromhex(v) for v in (roll, pitch, yaw))
     n = 300
     r = fa.run(fa.FM(bias_compensation=True), np.zeros((n, 3)), np.tile([0, 0, -9.80665], (n, 1)),
                np.tile(fa.MAG_REF_EXP1, (n, 1)), 0.01)
-    np.testing.assert_allclose([float(roll), float(pitch), float(yaw)], r.euler[-1], atol=1e-12)
+    np.testing.assert_allclose([roll, pitch, yaw], r.euler[-1], atol=1e-12)
     assert int(status) == 0
+
+
+# ------------------------------------------------------------------ the native FMUs
+NAMES = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"] + ["roll", "pitch", "yaw", "status"]
+N = 600
+REFERENCE = r"""
+import sys
+import numpy as np
+import fieldahrs as fa
+import fieldahrs.fm
+from fieldahrs.jit import ENABLED
+from fieldahrs.synthetic import tumbling
+assert not ENABLED and fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
+m = tumbling(duration=%r, mag_bias=(6.0, -4.0, 9.0))
+rng = np.random.default_rng(1)
+u = np.hstack([m.gyro + rng.normal(scale=0.003, size=m.gyro.shape), m.acc + rng.normal(scale=0.03, size=m.acc.shape),
+               m.mag + rng.normal(scale=0.3, size=m.mag.shape)])[:%d]
+u[100, 0] += 20.0           # a gyro glitch and a disturbed magnetometer: the gates fire
+u[320:370, 6:] *= 10.0
+u = np.ascontiguousarray(u)
+u.tofile(sys.argv[1] + "/inputs.bin")
+for name, bias in (("bias", True), ("nobias", False)):
+    r = fa.run(fa.FM(bias_compensation=bias), u[:, :3], u[:, 3:6], u[:, 6:], 0.01)
+    np.save(sys.argv[1] + "/" + name + ".npy", np.hstack([r.euler, r.status[:, None]]))
+""" % (N * 0.01 + 1.0, N)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """inputs.bin and the interpreted library's roll, pitch, yaw, status (fresh process, no JIT, no C)."""
+    d = tmp_path_factory.mktemp("chost_ref")
+    env = dict(os.environ, FIELDAHRS_JIT="0", FIELDAHRS_NATIVE="0")
+    out = subprocess.run([sys.executable, "-c", REFERENCE, str(d)], capture_output=True, text=True, env=env,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    return d, {k: np.load(d / f"{k}.npy") for k in ("bias", "nobias")}
+
+
+def _native(fmus, fmi):
+    key = "AttitudeEstimatorC" if fmi == 2 else "AttitudeEstimatorC_fmi3"
+    if fmus.get(key) is None:
+        pytest.skip("the native FMUs were not built (no C compiler)")
+    return fmus[key]
+
+
+def _host(fmi, tmp_path):
+    exe = tmp_path / f"fmi{fmi}_host"
+    if fmi == 2:
+        cmd = [CC, "-O1", "-g", "-Wall", "-Werror", "-o", str(exe), os.path.join(HERE, "chost", "fmi_host.c"), "-ldl"]
+    else:
+        from fieldahrs.native_fmu import _fmi_headers
+        cmd = [CC, "-O1", "-g", "-Wall", "-Werror", "-I", str(_fmi_headers()), "-o", str(exe),
+               os.path.join(HERE, "chost", "fmi3_host.c"), "-ldl"]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def _args(fmu, fmi, tmp_path):
+    from fmpy import read_model_description
+    unzip = tmp_path / "fmu"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unzip)
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    so = unzip / "binaries" / ("linux64" if fmi == 2 else "x86_64-linux") / "AttitudeEstimatorC.so"
+    token = md.guid if fmi == 2 else md.instantiationToken
+    return [str(so), str(unzip), token], vr
+
+
+def _clean_env():
+    """No Python for the host: no LD_PRELOAD, no PYTHON*, no venv on PATH."""
+    return {"PATH": "/usr/bin:/bin", "LANG": "C"}
+
+
+def _parse(stdout):
+    rows = [line.split() for line in stdout.splitlines()]
+    return np.array([[float.fromhex(a), float.fromhex(b), float.fromhex(c), float(int(s))] for a, b, c, s in rows])
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("bias", [True, False], ids=["bias", "nobias"])
+def test_c_host_runs_the_native_fmu_bit_for_bit(fmus, reference, fmi, bias, tmp_path):
+    d, ref = reference
+    exe = _host(fmi, tmp_path)
+    head, vr = _args(_native(fmus, fmi), fmi, tmp_path)
+    opts = ["--inputs", str(d / "inputs.bin")]
+    if not bias:
+        opts += ["--boolean", str(vr["bias_compensation"]), "0"]
+    out = subprocess.run([str(exe), *head, str(N), *[str(vr[n]) for n in NAMES], *opts],
+                         capture_output=True, text=True, env=_clean_env(), cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr
+    got = _parse(out.stdout)
+    exp = ref["bias" if bias else "nobias"]
+    assert got.shape == exp.shape
+    assert got.tobytes() == exp.tobytes()
+    assert (exp[:, 3] != 0).any()           # the gates fired: the comparison covers them
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_c_host_sees_a_refused_parameter_as_an_error(fmus, fmi, tmp_path):
+    exe = _host(fmi, tmp_path)
+    head, vr = _args(_native(fmus, fmi), fmi, tmp_path)
+    out = subprocess.run([str(exe), *head, "10", *[str(vr[n]) for n in NAMES], "--real", str(vr["r_acc"]), "-1",
+                          "--expect-refused"], capture_output=True, text=True, env=_clean_env(), timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "refused"
+    assert "r_acc" in out.stderr            # the log message names the parameter
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
+@pytest.mark.parametrize("case", ["run", "refused"])
+def test_native_fmu_in_the_c_host_under_valgrind(fmus, reference, case, tmp_path):
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed: the C host's memory check did not run")
+    d, ref = reference
+    exe = _host(2, tmp_path)
+    head, vr = _args(_native(fmus, 2), 2, tmp_path)
+    opts = (["--inputs", str(d / "inputs.bin"), "--clean-exit"] if case == "run"
+            else ["--real", str(vr["r_acc"]), "-1", "--expect-refused"])
+    steps = "200" if case == "run" else "10"
+    out = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "--show-leak-kinds=all",
+                          "--errors-for-leak-kinds=all", str(exe), *head, steps, *[str(vr[n]) for n in NAMES], *opts],
+                         capture_output=True, text=True, env=_clean_env(), timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in out.stderr
+    assert "All heap blocks were freed -- no leaks are possible" in out.stderr, out.stderr[-3000:]
+    if case == "run":
+        assert _parse(out.stdout).tobytes() == ref["bias"][:200].tobytes()
+    else:
+        assert out.stdout.strip() == "refused" and "r_acc" in out.stderr

@@ -606,5 +606,5 @@ def test_c_host_under_valgrind(native, tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     roll, pitch, yaw, status = out.stdout.split()
-    assert int(status) == 0 and all(math.isfinite(float(v)) for v in (roll, pitch, yaw))
+    assert int(status) == 0 and all(math.isfinite(float.fromhex(v)) for v in (roll, pitch, yaw))
     assert "ERROR SUMMARY: 0 errors" in out.stderr
