@@ -8,8 +8,10 @@ are the native estimator, method 1 (FM), compiled from ``fmu_src/AttitudeEstimat
 C kernel with the system C compiler (:mod:`fieldahrs.native_fmu`); they need no Python on the host.
 Without a C compiler they are skipped with a message.
 
-Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> AttitudeEstimator,
-name-to-name connections) as an SSP 1.0 package, the standard way to hand it to another tool.
+Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> the estimator,
+name-to-name connections, the estimator's ``status`` to a system output) as an SSP 1.0 package,
+the standard way to hand it to another tool; the estimator in it is the native
+``AttitudeEstimatorC.fmu`` (method 1, the default) when it was built, else the pythonfmu one.
 
 Each model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md, which
 goes into the FMU's documentation folder).  The whole ``fieldahrs`` core is packed into every
@@ -82,33 +84,46 @@ SSD_NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
           'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"')
 
 
-def write_ssp(dest=ROOT / "models", name="UUVSystem") -> pathlib.Path:
-    """Package the two built FMUs and their connections as ``<dest>/<name>.ssp``."""
+def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> pathlib.Path:
+    """Package the built FMUs and their connections as ``<dest>/<name>.ssp``.
+
+    The estimator is the one :func:`fieldahrs.cosim.estimator_fmu` picks for ``estimator_params``:
+    the native ``AttitudeEstimatorC.fmu`` for method 1 (the default) when it was built into
+    ``dest``, else the pythonfmu ``AttitudeEstimator.fmu``.  Its ``status`` output is connected
+    to the system's ``status`` output connector."""
     import zipfile
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
-    from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS
+    from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS, estimator_fmu
     dest = pathlib.Path(dest)
+    est = estimator_fmu(dest, estimator_params).name
 
-    def connectors(ins, outs):
+    def connectors(ins, outs, status=False):
         rows = [f'<ssd:Connector name={quoteattr(n)} kind="input"><ssc:Real/></ssd:Connector>' for n in ins]
         rows += [f'<ssd:Connector name={quoteattr(n)} kind="output"><ssc:Real/></ssd:Connector>' for n in outs]
+        if status:
+            rows.append('<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>')
         return "\n          ".join(rows)
 
-    conns = "\n      ".join(f'<ssd:Connection startElement="sensors" startConnector="{n}" '
-                             f'endElement="estimator" endConnector="{n}"/>' for n in CONNECTED)
+    conns = "\n      ".join([f'<ssd:Connection startElement="sensors" startConnector="{n}" '
+                              f'endElement="estimator" endConnector="{n}"/>' for n in CONNECTED]
+                             + ['<ssd:Connection startElement="estimator" startConnector="status" '
+                                'endConnector="status"/>'])
     ssd = f"""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription {SSD_NS} version="1.0" name="{name}">
   <ssd:System name="{name}" description="UUVSensors feeding AttitudeEstimator (fieldahrs)">
+    <ssd:Connectors>
+      <ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>
+    </ssd:Connectors>
     <ssd:Elements>
       <ssd:Component name="sensors" type="application/x-fmu-sharedlibrary" source="resources/UUVSensors.fmu">
         <ssd:Connectors>
           {connectors((), SENSOR_OUTPUTS)}
         </ssd:Connectors>
       </ssd:Component>
-      <ssd:Component name="estimator" type="application/x-fmu-sharedlibrary" source="resources/AttitudeEstimator.fmu">
+      <ssd:Component name="estimator" type="application/x-fmu-sharedlibrary" source="resources/{est}">
         <ssd:Connectors>
-          {connectors(CONNECTED, ESTIMATOR_OUTPUTS)}
+          {connectors(CONNECTED, ESTIMATOR_OUTPUTS, status=True)}
         </ssd:Connectors>
       </ssd:Component>
     </ssd:Elements>
@@ -121,8 +136,8 @@ def write_ssp(dest=ROOT / "models", name="UUVSystem") -> pathlib.Path:
     out = dest / f"{name}.ssp"
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ssd)
-        for m in MODELS:
-            z.write(dest / f"{m}.fmu", f"resources/{m}.fmu")
+        for f in ("UUVSensors.fmu", est):
+            z.write(dest / f, f"resources/{f}")
     return out
 
 
@@ -209,11 +224,11 @@ def main(argv=None) -> int:
     for m in chosen:
         if m in MODELS:
             print(f"built {build(m, args.dest)}")
-    if all((pathlib.Path(args.dest) / f"{m}.fmu").exists() for m in MODELS):
-        print(f"built {write_ssp(args.dest)}")
     if "native" in chosen and not args.no_native:
         for path in build_native(args.dest).values():
             print(f"built {path}")
+    if all((pathlib.Path(args.dest) / f"{m}.fmu").exists() for m in MODELS):
+        print(f"built {write_ssp(args.dest)}")      # on the native estimator when it is there
     if args.write_references:
         for m in chosen:
             if m not in MODELS:

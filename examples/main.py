@@ -33,14 +33,18 @@ def main(argv=None):
     models = ROOT / "models"
     for m in build_fmu.MODELS:
         print(f"built {build_fmu.build(m, models)}")
-    print(f"built {build_fmu.write_ssp(models)}")
+    for p_ in build_fmu.build_native(models).values():
+        print(f"built {p_}")
     imu, dvl, pool = SCENARIO_DEFAULTS[args.scenario]
     field = POOL_FIELDS[pool]
     sensors = {"scenario": args.scenario, "sensor_preset": imu, "dvl_preset": dvl, "seed": args.seed,
                **{f"mag_field_{n}": v for n, v in zip(("north", "east", "down"), field)}}
     estimator = {"method": args.method, "bias_compensation": not args.no_bias,
                  **{f"mag_ref_{n}": v for n, v in zip(("north", "east", "down"), field)}}
-    cs = CoSimulation(models / "UUVSensors.fmu", models / "AttitudeEstimator.fmu", sensors, estimator)
+    print(f"built {build_fmu.write_ssp(models, estimator_params=estimator)}")
+    # method 1: the native AttitudeEstimatorC.fmu (no Python inside); methods 2-6: the pythonfmu one
+    cs = CoSimulation(models / "UUVSensors.fmu", models, sensors, estimator)
+    print(f"estimator FMU: {cs.estimator_path.name}")
     if args.stop_time is None:
         from fieldahrs.vehicle import scenario
         args.stop_time = scenario(args.scenario).duration

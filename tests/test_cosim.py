@@ -87,3 +87,41 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
     (tmp_path / "out").mkdir()
     exec(compile(code, "README.md", "exec"), {})
     assert (tmp_path / "out" / "run.csv").stat().st_size > 10000
+
+
+def _native_or_skip(fmus):
+    if fmus.get("AttitudeEstimatorC") is None:
+        pytest.skip("the native FMUs were not built (no C compiler)")
+
+
+def test_cosim_takes_the_native_estimator_for_method_1(fmus):
+    """Given the models folder, CoSimulation runs method 1 on AttitudeEstimatorC.fmu, methods 2-6 on
+    the pythonfmu FMU; the native run agrees with the pythonfmu FMU's FM."""
+    from fieldahrs.cosim import estimator_fmu
+    _native_or_skip(fmus)
+    models = fmus["AttitudeEstimator"].parent
+    assert estimator_fmu(models).name == "AttitudeEstimatorC.fmu"
+    assert estimator_fmu(models, {"method": 1, "bias_compensation": False}).name == "AttitudeEstimatorC.fmu"
+    assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"mag_delay": 0.0}).name == "AttitudeEstimator.fmu"   # not in the C FMU
+    cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT)
+    assert cs.estimator_path.name == "AttitudeEstimatorC.fmu"
+    r = cs.run(stop_time=20.0)
+    ref = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], sensor_params=RECT).run(stop_time=20.0)
+    for n in ("roll", "pitch", "yaw", "mag_bias_x"):
+        np.testing.assert_allclose(r.data[n], ref.data[n], rtol=0, atol=1e-9)
+    assert np.array_equal(r.data["status"], ref.data["status"])
+    cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT, estimator_params={"method": 3})
+    assert cs.estimator_path.name == "AttitudeEstimator.fmu"
+    cs.close()
+
+
+def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
+    import zipfile
+    _native_or_skip(fmus)
+    with zipfile.ZipFile(fmus["ssp"]) as z:
+        names = set(z.namelist())
+        ssd = z.read("SystemStructure.ssd").decode()
+    assert "resources/AttitudeEstimatorC.fmu" in names and "resources/AttitudeEstimator.fmu" not in names
+    assert 'startElement="estimator" startConnector="status"' in ssd
+    assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd

@@ -24,4 +24,4 @@ def test_fmubench_prints_every_table(fmus, capsys):
     assert re.search(r"^AttitudeEstimatorC.fmu, C host \(dlopen included\)\s+\d+\.\d+ ms$", out, re.M)
     assert re.search(r"^AttitudeEstimatorC.fmu, fmpy\s+\d+\.\d+ ms$", out, re.M)
     assert re.search(r"^AttitudeEstimatorC.fmu\s+\d+\.\d+ kB$", out, re.M)
-    assert "macro steps/s" in out
+    assert out.count("macro steps/s") == 2

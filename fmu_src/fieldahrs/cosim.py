@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Fmu", "CoSimulation", "CoSimResult", "CONNECTED", "ESTIMATOR_OUTPUTS", "SENSOR_OUTPUTS"]
+__all__ = ["Fmu", "CoSimulation", "CoSimResult", "CONNECTED", "ESTIMATOR_OUTPUTS", "SENSOR_OUTPUTS",
+           "estimator_fmu", "NATIVE_ESTIMATOR", "PYTHON_ESTIMATOR"]
 
 _AX = "xyz"
 #: names connected sensor output -> estimator input
@@ -34,6 +35,25 @@ SENSOR_OUTPUTS = CONNECTED + ("dvl_u", "dvl_v", "dvl_w", "true_roll", "true_pitc
                               "pos_north", "pos_east", "pos_down")
 ESTIMATOR_OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y",
                      "mag_bias_z", "roll_std", "pitch_std", "yaw_std")
+
+#: the native (C) estimator FMU, method 1 (FM) only, and the pythonfmu one (methods 1-6)
+NATIVE_ESTIMATOR = "AttitudeEstimatorC.fmu"
+PYTHON_ESTIMATOR = "AttitudeEstimator.fmu"
+
+
+def estimator_fmu(models="models", params=None) -> pathlib.Path:
+    """The estimator FMU of folder ``models`` for ``params``: the native ``AttitudeEstimatorC.fmu``
+    when they ask for method 1 (the default) and it is there and has every parameter named,
+    else the pythonfmu ``AttitudeEstimator.fmu`` (methods 2-6 are not in C yet)."""
+    models = pathlib.Path(models)
+    params = params or {}
+    native = models / NATIVE_ESTIMATOR
+    if int(params.get("method", 1)) == 1 and native.exists():
+        from fmpy import read_model_description
+        names = {v.name for v in read_model_description(str(native)).modelVariables}
+        if set(params) <= names:
+            return native
+    return models / PYTHON_ESTIMATOR
 
 
 class Fmu:
@@ -225,21 +245,28 @@ class CoSimulation:
 
     Parameters
     ----------
-    sensors, estimator : path
-        The two FMUs (default ``models/UUVSensors.fmu``, ``models/AttitudeEstimator.fmu``).
+    sensors : path
+        The sensor FMU (default ``models/UUVSensors.fmu``).
+    estimator : path
+        The estimator FMU, or a folder (default ``models``) from which :func:`estimator_fmu`
+        takes the native ``AttitudeEstimatorC.fmu`` for method 1 and the pythonfmu
+        ``AttitudeEstimator.fmu`` for methods 2-6 (the one used: :attr:`estimator_path`).
     sensor_params, estimator_params : dict
         Parameter values by name.
     step : float
         Macro step, s (one filter iteration per step).
     """
 
-    def __init__(self, sensors="models/UUVSensors.fmu", estimator="models/AttitudeEstimator.fmu",
+    def __init__(self, sensors="models/UUVSensors.fmu", estimator="models",
                  sensor_params=None, estimator_params=None, step=0.01):
         step = float(step)
         if not step > 0 or step != step:
             raise ValueError(f"step must be positive, got {step}")
         self.step = step
         self.messages = []
+        if pathlib.Path(estimator).is_dir():
+            estimator = estimator_fmu(estimator, estimator_params)
+        self.estimator_path = pathlib.Path(estimator)
         self.sensors = Fmu(sensors, "sensors", sensor_params, self.messages)
         try:
             self.estimator = Fmu(estimator, "estimator", estimator_params, self.messages)

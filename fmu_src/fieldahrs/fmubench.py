@@ -19,8 +19,9 @@ The targets of issue 16, side by side in one run (printed, not asserted):
   one ``fmi2GetInteger`` of ``status``), for each method, next to two empty FMUs with the same
   interface built in the same run: one on plain pythonfmu (the baseline any pythonfmu FMU pays)
   and one on the project's glue (``fieldahrs.fmi``);
-* macro steps per second of the UUVSensors -> AttitudeEstimator co-simulation at 100 Hz
-  (:class:`fieldahrs.cosim.CoSimulation`) and the real-time factor.
+* macro steps per second of the UUVSensors -> estimator co-simulation at 100 Hz
+  (:class:`fieldahrs.cosim.CoSimulation`) and the real-time factor, with the pythonfmu estimator
+  and with the native one (what the main job uses for method 1).
 
 FMUs are taken from ``--models`` (default ``models/``) and built there first if missing.
 """
@@ -289,13 +290,15 @@ def main(argv=None) -> int:
     for f in ("AttitudeEstimatorC.fmu", "AttitudeEstimatorC_fmi3.fmu", "AttitudeEstimator.fmu", "UUVSensors.fmu"):
         if (models / f).exists():
             sizes[f] = (models / f).stat().st_size
-    cs = CoSimulation(sens, est)
-    r = cs.run(stop_time=args.cosim_seconds)
-    cos = {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
-           "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
+    def cosim(estimator):
+        r = CoSimulation(sens, estimator).run(stop_time=args.cosim_seconds)
+        return {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
+                "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
+    cos = cosim(est)
+    cos_native = cosim(native) if have_native else None
     if args.json:
         print(json.dumps({"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup,
-                          "sizes_bytes": sizes, "cosimulation": cos}))
+                          "sizes_bytes": sizes, "cosimulation": cos, "cosimulation_native": cos_native}))
         return 0
     base = rows["empty pythonfmu FMU"]
     base_c = rows.get("empty C FMU (fmi2.c, no-op doStep)")
@@ -319,9 +322,12 @@ def main(argv=None) -> int:
     print("\nFMU sizes (target ≤ 200 kB)")
     for k, v in sizes.items():
         print(f"{k:<36} {v / 1024:>8.1f} kB")
-    print(f"\nUUVSensors -> AttitudeEstimator co-simulation, exp1_circle, 100 Hz, {args.cosim_seconds:g} s simulated:")
-    print(f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
-          f"{cos['real_time_factor']:.0f}x faster than real time")
+    for label, c in (("AttitudeEstimator", cos), ("AttitudeEstimatorC (native, the main job's)", cos_native)):
+        if c is None:
+            continue
+        print(f"\nUUVSensors -> {label} co-simulation, exp1_circle, 100 Hz, {args.cosim_seconds:g} s simulated:")
+        print(f"{c['macro_steps_per_s']:,.0f} macro steps/s, {c['us_per_macro_step']:.1f} µs per macro step, "
+              f"{c['real_time_factor']:.0f}x faster than real time")
     return 0
 
 
