@@ -82,7 +82,9 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
     text = (ROOT / "README.md").read_text()
     code = re.search(r"\*\*From an fmpy script\.\*\*\s*```python\n(.*?)```", text, re.S).group(1)
     code = code.replace('"models/UUVSensors.fmu"', repr(str(fmus["UUVSensors"])))
-    code = code.replace('"models/AttitudeEstimator.fmu"', repr(str(fmus["AttitudeEstimator"])))
+    folder = str(fmus["AttitudeEstimator"].parent)          # every FMU of the session is there
+    code = code.replace('"models",', repr(folder) + ",")
+    assert folder in code
     monkeypatch.chdir(tmp_path)
     (tmp_path / "out").mkdir()
     exec(compile(code, "README.md", "exec"), {})
