@@ -25,14 +25,22 @@
 FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
 {
     double y = x * FA_INVPIO2 + 0.5;
-    double fn = floor(fabs(y) < 1.0e6 ? y : 0.0);
+    /* floor(), exactly, without the libm call: |y| < 1e6 (else 0) is far inside int64, the
+     * truncation is exact and one less for a negative non-integer; y is never -0.0 (y = x 2/pi + 0.5) */
+    double yy = fabs(y) < 1.0e6 ? y : 0.0;
+    int64_t ni = (int64_t)yy;
+    double fn;
+    int q;
+    if ((double)ni > yy)
+        ni -= 1;
+    fn = (double)ni;
     double r1 = x - fn * FA_PIO2_1;
     double w = fn * FA_PIO2_2;
     double r2 = r1 - w;
     double bb = r2 - r1;
     double e = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
     double r = r2 + e;
-    double z, v, sr, s, w2, cr, hz, c, q;
+    double z, v, sr, s, w2, cr, hz, c;
     e = (r2 - r) + e;
     z = r * r;
     v = z * r;
@@ -43,14 +51,14 @@ FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
     hz = 0.5 * z;
     w = 1.0 - hz;
     c = w + (((1.0 - w) - hz) + (z * cr - r * e));
-    q = fn - 4.0 * floor(fn * 0.25); /* n mod 4 */
-    if (q == 0.0) {
+    q = (int)(ni & 3); /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
+    if (q == 0) {
         *s_out = s;
         *c_out = c;
-    } else if (q == 1.0) {
+    } else if (q == 1) {
         *s_out = c;
         *c_out = -s;
-    } else if (q == 2.0) {
+    } else if (q == 2) {
         *s_out = -s;
         *c_out = -c;
     } else {
