@@ -36,7 +36,6 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt,
 from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
                     prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3, sync_variance
-from .jit import ENABLED as JIT_ENABLED
 from .jit import borrowed, compiled, inline, store3_if, store_if, vector
 from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
                       bias_nis, bias_noise, bias_variance, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
@@ -526,7 +525,7 @@ def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
     uninitialised filter, a guard: see :func:`_lane`) is stepped by :func:`fm_step` on a copy of
     its state.  Every run gets exactly the numbers of its own :func:`fm_step`.
     """
-    kernel = _c_fm_lanes_bias if prm[_COMP] != 0.0 else _c_fm_lanes_plain
+    kernel = _lanes_kernel("_c_fm_lanes_bias" if prm[_COMP] != 0.0 else "_c_fm_lanes_plain")
     kernel(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs)
 
 
@@ -547,16 +546,38 @@ from . import native as _native  # noqa: E402
 
 #: whether FM steps on the C kernel (:mod:`fieldahrs.native`)
 NATIVE = _native.AVAILABLE
-# the numba twins (compiled at their first call only; the interpreted functions without numba)
-_nb_fm_step = compiled(fm_step)
-_nb_fm_step_out = compiled(fm_step_out)
-_nb_fm_run = compiled(fm_run)
+# the numba twins (the interpreted functions without numba): made at the first look (module
+# __getattr__ below), so that with the C kernel numba is never imported; compiled at their first call
+_TWIN_OF = {"_nb_fm_step": (fm_step, "python"), "_nb_fm_step_out": (fm_step_out, "python"),
+            "_nb_fm_run": (fm_run, "python"), "_c_fm_lanes_bias": (fm_lanes_bias, "numpy"),
+            "_c_fm_lanes_plain": (fm_lanes_plain, "numpy")}
+#: whether the batch lanes run compiled (set before their first compiled call, :func:`_lanes_kernel`)
+JIT_ENABLED = False
+
+
+def __getattr__(name):
+    global JIT_ENABLED
+    if name in _TWIN_OF:
+        fn, error_model = _TWIN_OF[name]
+        if error_model == "numpy":       # the lanes: the twin copies the globals when it is made
+            from . import jit
+            JIT_ENABLED = jit.ENABLED
+        twin = globals()[name] = compiled(fn, error_model=error_model)
+        return twin
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _lanes_kernel(name):
+    """The compiled lane loop ``name`` (made at the first batch step: the lanes need numba)."""
+    k = globals().get(name)
+    return k if k is not None else __getattr__(name)
+
+
 if NATIVE:
     _c_fm_step, _c_fm_step_out, _c_fm_run = _native.fm_step_fast, _native.fm_step_out_fast, _native.fm_run_fast
 else:
-    _c_fm_step, _c_fm_step_out, _c_fm_run = _nb_fm_step, _nb_fm_step_out, _nb_fm_run
-_c_fm_lanes_bias = compiled(fm_lanes_bias, error_model="numpy")
-_c_fm_lanes_plain = compiled(fm_lanes_plain, error_model="numpy")
+    _c_fm_step, _c_fm_step_out, _c_fm_run = (__getattr__("_nb_fm_step"), __getattr__("_nb_fm_step_out"),
+                                             __getattr__("_nb_fm_run"))
 
 
 class FM(EulerFilter):

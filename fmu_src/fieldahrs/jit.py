@@ -39,19 +39,43 @@ import numpy as np
 
 __all__ = ["ENABLED", "REASON", "CACHE", "compiled", "inline", "vector", "borrowed", "store_if", "store3_if"]
 
-REASON = ""
-if os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
-    _numba = None
-    REASON = "disabled by FIELDAHRS_JIT=0"
-else:
-    try:
-        import numba as _numba
-    except Exception as e:  # ImportError, or a broken llvmlite
-        _numba = None
-        REASON = f"numba not importable ({type(e).__name__}: {e})"
+_DISABLED = os.environ.get("FIELDAHRS_JIT", "1").strip().lower() in ("0", "false", "no", "off")
+_numba = None
+_loaded = False      # numba is imported at the first need only (``import fieldahrs`` does not import it)
+_STATE = {}          # ENABLED, REASON, CACHE once numba was tried
 
-#: True when the hot paths are compiled
-ENABLED = _numba is not None
+
+def _load_numba():
+    """Import numba (once) and set :data:`ENABLED`, :data:`REASON`, :data:`CACHE`; the numba module
+    or None.  Called at the first compiled twin or the first look at those names."""
+    global _numba, _loaded
+    if _loaded:
+        return _numba
+    _loaded = True
+    reason = ""
+    if _DISABLED:
+        reason = "disabled by FIELDAHRS_JIT=0"
+    else:
+        try:
+            import numba
+            _numba = numba
+        except Exception as e:  # ImportError, or a broken llvmlite
+            reason = f"numba not importable ({type(e).__name__}: {e})"
+    _STATE["ENABLED"] = _numba is not None
+    _STATE["REASON"] = reason
+    _STATE["CACHE"] = _numba is not None and _cache_possible() and _install_locator()
+    if _numba is not None:
+        _register_borrowed(_numba)
+    return _numba
+
+
+def __getattr__(name):
+    # PEP 562: ENABLED (True when the hot paths are compiled by numba), REASON (why not), CACHE
+    # (whether compiled code is cached on disk) import numba when first looked at
+    if name in ("ENABLED", "REASON", "CACHE"):
+        _load_numba()
+        return _STATE[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _cache_possible() -> bool:
@@ -125,10 +149,6 @@ def _install_locator() -> bool:
     return True
 
 
-#: whether compiled code is cached on disk
-CACHE = ENABLED and _cache_possible() and _install_locator()
-
-
 _TWINS: dict = {}
 _INLINE: set = set()
 
@@ -159,7 +179,7 @@ def compiled(fn, error_model="python"):
     into it; the interpreted function would raise instead, so it is only for code whose results
     are discarded where that can happen.
     """
-    if _numba is None:
+    if _load_numba() is None:
         return fn
     key = fn if error_model == "python" else (fn, error_model)
     twin = _TWINS.get(key)
@@ -174,7 +194,7 @@ def compiled(fn, error_model="python"):
         compiled(d) if _ours(d) else d for d in fn.__defaults__)
     py = types.FunctionType(fn.__code__, g, fn.__name__, defaults, fn.__closure__)
     py.__qualname__, py.__module__, py.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    twin = _TWINS[key] = _numba.njit(cache=CACHE, nogil=True, error_model=error_model,
+    twin = _TWINS[key] = _numba.njit(cache=_STATE["CACHE"], nogil=True, error_model=error_model,
                                      inline="always" if fn in _INLINE else "never")(py)
     return twin
 
@@ -192,13 +212,14 @@ def borrowed(a):
     return a
 
 
-if _numba is not None:
+def _register_borrowed(numba):
+    """The compiled twin of :func:`borrowed` (an intrinsic), registered when numba is imported."""
     from numba.core import cgutils as _cgutils
     from numba.extending import intrinsic as _intrinsic
 
     @_intrinsic
     def _borrowed(typingctx, a):
-        if not isinstance(a, _numba.types.Array):
+        if not isinstance(a, numba.types.Array):
             return None
 
         def codegen(context, builder, sig, args):
@@ -232,7 +253,7 @@ def vector(values):
     """A state or parameter vector of the kernels: a float64 array when they are compiled (the C
     kernel or numba), a list of floats when they run interpreted (Python floats: about 3x faster
     than numpy scalars)."""
-    if _numba is None and not _native_available():
+    if not _native_available() and _load_numba() is None:
         return [float(v) for v in values]
     return np.array(values, dtype=float)
 
