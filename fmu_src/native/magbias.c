@@ -170,21 +170,70 @@ FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, 
  * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only */
 FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
 {
-    double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], f[9];
+    /* bias_load, bias_rotate, bias_noise, bias_store fused on the state vector itself (the same
+     * operations in the same order, without the three copies of the 27-number tuple) */
+    double qf, qb, a00, a01, a02, a11, a12, a22;
     if (a[FA_B_INIT] == 0.0)
         return;
     a[FA_B_K_READY] = 0.0;
-    fa_bias_load(a, t);
+    a00 = a[FA_B_A];
+    a01 = a[FA_B_A + 1];
+    a02 = a[FA_B_A + 2];
+    a11 = a[FA_B_A + 4];
+    a12 = a[FA_B_A + 5];
+    a22 = a[FA_B_A + 8];
     if (has_gyro) {
+        double f[9], f0, f1, f2, f3, f4, f5, f6, f7, f8, m0, m1, m2, t00, t01, t02, t10, t11, t12, t20, t21, t22;
+        int j;
         fa_rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt, f); /* Phi11 */
-        fa_bias_rotate(t, f, u);
-        fa_bias_noise(u, p[FA_B_QF] * dt, p[FA_B_QB] * dt, t);
-    } else {
-        fa_bias_noise(t, p[FA_B_QF] * dt, p[FA_B_QB] * dt, u);
-        for (int i = 0; i < 27; i++)
-            t[i] = u[i];
+        f0 = f[0], f1 = f[1], f2 = f[2], f3 = f[3], f4 = f[4], f5 = f[5], f6 = f[6], f7 = f[7], f8 = f[8];
+        m0 = a[0], m1 = a[1], m2 = a[2];
+        /* T = Phi11 A (A symmetric) */
+        t00 = f0 * a00 + f1 * a01 + f2 * a02;
+        t01 = f0 * a01 + f1 * a11 + f2 * a12;
+        t02 = f0 * a02 + f1 * a12 + f2 * a22;
+        t10 = f3 * a00 + f4 * a01 + f5 * a02;
+        t11 = f3 * a01 + f4 * a11 + f5 * a12;
+        t12 = f3 * a02 + f4 * a12 + f5 * a22;
+        t20 = f6 * a00 + f7 * a01 + f8 * a02;
+        t21 = f6 * a01 + f7 * a11 + f8 * a12;
+        t22 = f6 * a02 + f7 * a12 + f8 * a22;
+        a[0] = f0 * m0 + f1 * m1 + f2 * m2;
+        a[1] = f3 * m0 + f4 * m1 + f5 * m2;
+        a[2] = f6 * m0 + f7 * m1 + f8 * m2;
+        /* A <- T Phi11^T (upper triangle) */
+        a00 = t00 * f0 + t01 * f1 + t02 * f2;
+        a01 = t00 * f3 + t01 * f4 + t02 * f5;
+        a02 = t00 * f6 + t01 * f7 + t02 * f8;
+        a11 = t10 * f3 + t11 * f4 + t12 * f5;
+        a12 = t10 * f6 + t11 * f7 + t12 * f8;
+        a22 = t20 * f6 + t21 * f7 + t22 * f8;
+        /* C <- Phi11 C, column by column */
+        for (j = 0; j < 3; j++) {
+            double c0 = a[FA_B_C + j], c1 = a[FA_B_C + 3 + j], c2 = a[FA_B_C + 6 + j];
+            a[FA_B_C + j] = f0 * c0 + f1 * c1 + f2 * c2;
+            a[FA_B_C + 3 + j] = f3 * c0 + f4 * c1 + f5 * c2;
+            a[FA_B_C + 6 + j] = f6 * c0 + f7 * c1 + f8 * c2;
+        }
     }
-    fa_bias_store(a, t);
+    /* bias_noise (Q dt), then bias_store's mirrored blocks */
+    qf = p[FA_B_QF] * dt;
+    qb = p[FA_B_QB] * dt;
+    a00 = a00 + qf;
+    a11 = a11 + qf;
+    a22 = a22 + qf;
+    a[FA_B_A] = a00;
+    a[FA_B_A + 1] = a[FA_B_A + 3] = a01;
+    a[FA_B_A + 2] = a[FA_B_A + 6] = a02;
+    a[FA_B_A + 4] = a11;
+    a[FA_B_A + 5] = a[FA_B_A + 7] = a12;
+    a[FA_B_A + 8] = a22;
+    a[FA_B_B] = a[FA_B_B] + qb;
+    a[FA_B_B + 3] = a[FA_B_B + 1];
+    a[FA_B_B + 6] = a[FA_B_B + 2];
+    a[FA_B_B + 4] = a[FA_B_B + 4] + qb;
+    a[FA_B_B + 7] = a[FA_B_B + 5];
+    a[FA_B_B + 8] = a[FA_B_B + 8] + qb;
 }
 
 /* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */
@@ -316,7 +365,7 @@ FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, 
 FA_API int fa_bias_update(double *a, const double *p, double mx, double my, double mz, double dt, double gx,
                           double gy, double gz)
 {
-    double t[FA_BIAS_TUPLE], u[FA_BIAS_TUPLE], r;
+    double t[FA_BIAS_TUPLE], r;
     double dm2 = fa_field_change2(a, mx, my, mz);
     a[FA_B_MP] = mx;
     a[FA_B_MP + 1] = my;
@@ -339,10 +388,11 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
         a[FA_B_GTIME] = 0.0;
         return FA_GATE_REANCHOR;
     }
-    fa__bias_row(t, 0, mx, r, u);
-    fa__bias_row(u, 1, my, r, t);
-    fa__bias_row(t, 2, mz, r, u);
-    fa_bias_store(a, u);
+    /* the three rows in place (each reads all of t before it writes) */
+    fa__bias_row(t, 0, mx, r, t);
+    fa__bias_row(t, 1, my, r, t);
+    fa__bias_row(t, 2, mz, r, t);
+    fa_bias_store(a, t);
     a[FA_B_K_READY] = 1.0;
     a[FA_B_GTIME] = 0.0;
     return 0;
