@@ -139,6 +139,15 @@ def bench_run(gyro, acc, mag, dt, repeat=3):
             run(cls(**kw), gyro[:200], acc[:200], mag[:200], dt)      # compiled (numba) before timing
             t = _time(lambda: run(cls(**kw), gyro, acc, mag, dt), repeat)
             rows.append((label + ("" if cls is FM else " (numba)"), f"fieldahrs ({backend})", t / n * 1e6))
+    if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
+        from . import native
+        dts = np.full(n, float(dt))
+        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+        for label, kw in (("FM fa_fm_run", {}), ("FM + bias fa_fm_run", {"bias_compensation": True})):
+            def c_run():
+                e = FM(**kw)
+                native.fm_run(e._xs, e.bias_filter._a, e._params(), e.bias_filter._p, gyro, acc, mag, dts, *outs)
+            rows.append((label, "fieldahrs (C)", _time(c_run, repeat) / n * 1e6))
     return rows
 
 
