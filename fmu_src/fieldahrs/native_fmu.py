@@ -92,6 +92,11 @@ def model_description(fmi: int) -> str:
         ("logStatusError", "errors: refused parameters, states and calls"),
         ("logStatusWarning", "input faults, once per kind"),
         ("logEvents", "fault counts at terminate")))
+    def common(rows):       # the same in both versions
+        return (f"  <UnitDefinitions>\n{units}\n  </UnitDefinitions>\n  <LogCategories>\n{cats}\n  </LogCategories>\n"
+                f'  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.01"/>\n'
+                f"  <ModelVariables>\n" + "\n".join(rows) + "\n  </ModelVariables>")
+
     rows = []
     if fmi == 2:
         for v in vs:
@@ -122,16 +127,7 @@ def model_description(fmi: int) -> str:
 {files}
     </SourceFiles>
   </CoSimulation>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-{cats}
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.01"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
+{common(rows)}
   <ModelStructure>
     <Outputs>
 {unknowns}
@@ -168,16 +164,7 @@ def model_description(fmi: int) -> str:
   <CoSimulation modelIdentifier="{MODEL}" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"
     providesIntermediateUpdate="false"/>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-{cats}
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.01"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
+{common(rows)}
   <ModelStructure>
 {outputs}
 {initial}
