@@ -87,3 +87,18 @@ def test_a_gyro_glitch_is_gated_then_reanchored():
             err = np.degrees(np.abs(fa.rotation.wrap_angle_array(r.euler - m.euler)))
             assert err[2300:].max() < 0.5
     assert res[1e-6] < 0.1 < 1.0 < res[False]
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_rows_nis_against_numpy(rng, n):
+    """The Euler-difference filters' group NIS (plain arithmetic) equals ν^T S^-1 ν by numpy."""
+    from fieldahrs.gating import rows_nis
+    for _ in range(100):
+        A = rng.normal(size=(3, 3))
+        P = A @ A.T + 0.1 * np.eye(3)
+        rows = [tuple(rng.normal(size=4)) + (float(rng.uniform(0.01, 1.0)),) for _ in range(n)]
+        H = np.array([r[1:4] for r in rows])
+        S = H @ P @ H.T + np.diag([r[4] + 0.05 for r in rows])
+        nu = np.array([r[0] for r in rows])
+        P6 = (P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2])
+        assert rows_nis(P6, rows, 0.05) == pytest.approx(nu @ np.linalg.solve(S, nu), rel=1e-9)

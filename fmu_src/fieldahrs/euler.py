@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_yaw
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
 from .jit import inline
 from .rotation import wrap_angle
 from .trig import sincos, sincos_libm
@@ -446,7 +446,6 @@ class EulerFilter(Estimator):
         prior and the rows are taken.  Returns ``(rows, status bits)``."""
         if self._gate_bounds[1] == math.inf:
             return tilt_rows + yaw_rows, 0
-        P = P6_to_matrix(self._P)
         vbm = 0.0
         if self.bias_compensation:
             v = self.bias_filter.bias_variances()
@@ -457,10 +456,7 @@ class EulerFilter(Estimator):
         for i, (rows, bit, extra) in enumerate(((tilt_rows, _ACC_GATED, vbm), (yaw_rows, _MAG_GATED, vbm + vsync))):
             if not rows:
                 continue
-            H = np.array([r[1:4] for r in rows])
-            S = H @ P @ H.T + np.diag([r[4] + extra for r in rows])
-            nu = np.array([r[0] for r in rows])
-            if float(nu @ np.linalg.solve(S, nu)) <= self._gate_bounds[len(rows)]:
+            if rows_nis(self._P, rows, extra) <= self._gate_bounds[len(rows)]:
                 keep += rows
                 clock[i] = 0.0
             else:

@@ -41,7 +41,7 @@ import math
 
 from .jit import inline
 
-__all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
+__all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
            "gate_bound"]
 
 # status bits (fieldahrs.base.Status)
@@ -160,6 +160,33 @@ def nis3(S, v0, v1, v2):
     i00, i01, i02, i11, i12, i22 = inverse_sym3(S)
     return (v0 * (i00 * v0 + i01 * v1 + i02 * v2) + v1 * (i01 * v0 + i11 * v1 + i12 * v2)
             + v2 * (i02 * v0 + i12 * v1 + i22 * v2))
+
+
+def rows_nis(P, rows, extra):
+    r"""Normalised innovation squared of a group of 1-3 scalar measurement rows ``(ν, H0, H1, H2, r)``
+    (the rows of :func:`fieldahrs.euler.sequential_update`), :math:`\nu^T S^{-1}\nu` with
+    :math:`S = H P H^T + \mathrm{diag}(r_j + \text{extra})`, P as its upper triangle; plain
+    arithmetic (the Euler-difference filters call it every sample)."""
+    p00, p01, p02, p11, p12, p22 = P
+
+    def pu(h0, h1, h2):                      # P h
+        return p00 * h0 + p01 * h1 + p02 * h2, p01 * h0 + p11 * h1 + p12 * h2, p02 * h0 + p12 * h1 + p22 * h2
+
+    n0, a0, a1, a2, r0 = rows[0]
+    u0, u1, u2 = pu(a0, a1, a2)
+    s00 = a0 * u0 + a1 * u1 + a2 * u2 + r0 + extra
+    if len(rows) == 1:
+        return n0 * n0 / s00
+    n1, b0, b1, b2, r1 = rows[1]
+    v0, v1, v2 = pu(b0, b1, b2)
+    s01 = a0 * v0 + a1 * v1 + a2 * v2
+    s11 = b0 * v0 + b1 * v1 + b2 * v2 + r1 + extra
+    if len(rows) == 2:
+        return (s11 * n0 * n0 - 2.0 * s01 * n0 * n1 + s00 * n1 * n1) / (s00 * s11 - s01 * s01)
+    n2, c0, c1, c2, r2 = rows[2]
+    w0, w1, w2 = pu(c0, c1, c2)
+    return nis3((s00, s01, a0 * w0 + a1 * w1 + a2 * w2, s11, b0 * w0 + b1 * w1 + b2 * w2,
+                 c0 * w0 + c1 * w1 + c2 * w2 + r2 + extra), n0, n1, n2)
 
 
 @inline
