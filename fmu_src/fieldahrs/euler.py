@@ -435,7 +435,8 @@ class EulerFilter(Estimator):
 
     def _set_gate(self, gate, gate_timeout):
         super()._set_gate(gate, gate_timeout)
-        self._gate_bounds = (math.inf,) + tuple(gate_bound(gate, d) for d in (1, 2, 3))
+        # by number of rows in a group (3: the Estimator's gate_chi2)
+        self._gate_bounds = (math.inf, gate_bound(gate, 1), gate_bound(gate, 2), self.gate_chi2)
 
     def _gated_rows(self, tilt_rows, yaw_rows):
         """The chi-square gates of the Euler-difference filters (EKF, SR): the tilt rows (roll,

@@ -83,16 +83,9 @@ def chi2_sf(x: float, dof: int) -> float:
     raise ValueError(f"chi2_sf: dof must be 1, 2 or 3, got {dof}")
 
 
-def chi2_quantile(p: float, dof: int) -> float:
-    """The x with :func:`chi2_cdf` (x, dof) = p (bisection to the last bit on the distribution
-    function, or on :func:`chi2_sf` in the upper tail; 0 < p < 1)."""
-    if not 0.0 < p < 1.0:
-        raise ValueError(f"chi2_quantile: p must be in (0, 1), got {p}")
-    tail = p > 0.5
-    q = 1.0 - p
-
-    def below(x):        # is x below the quantile?
-        return chi2_sf(x, dof) > q if tail else chi2_cdf(x, dof) < p
+def _bisect(below) -> float:
+    """The smallest x > 0 that is not ``below(x)`` (a monotone predicate), to the last bit:
+    doubling up from 1, then halving the bracket."""
     lo, hi = 0.0, 1.0
     while below(hi):
         hi *= 2.0
@@ -107,20 +100,20 @@ def chi2_quantile(p: float, dof: int) -> float:
     return hi
 
 
+def chi2_quantile(p: float, dof: int) -> float:
+    """The x with :func:`chi2_cdf` (x, dof) = p (bisection to the last bit on the distribution
+    function, or on :func:`chi2_sf` in the upper tail; 0 < p < 1)."""
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"chi2_quantile: p must be in (0, 1), got {p}")
+    if p > 0.5:
+        return _upper_quantile(1.0 - p, dof)
+    return _bisect(lambda x: chi2_cdf(x, dof) < p)
+
+
 def _upper_quantile(alpha: float, dof: int) -> float:
-    """The x with :func:`chi2_sf` (x, dof) = alpha, without forming 1 - alpha."""
-    lo, hi = 0.0, 1.0
-    while chi2_sf(hi, dof) > alpha:
-        hi *= 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mid <= lo or mid >= hi:
-            break
-        if chi2_sf(mid, dof) > alpha:
-            lo = mid
-        else:
-            hi = mid
-    return hi
+    """The x with :func:`chi2_sf` (x, dof) = alpha, without forming 1 - alpha (the C twin is
+    ``fa_gate_bound`` in fmu_src/native/fieldahrs_params.c)."""
+    return _bisect(lambda x: chi2_sf(x, dof) > alpha)
 
 
 def gate_bound(alpha, dof: int = 3) -> float:
