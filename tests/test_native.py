@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import fm, jit, magbias, native, trig
+from fieldahrs import fm, magbias, native, trig
 from fieldahrs.base import PITCH_MARGIN
 from fieldahrs.synthetic import from_rates, tumbling
 

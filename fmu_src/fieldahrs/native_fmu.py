@@ -24,7 +24,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import quoteattr
 
 __all__ = ["build", "variables", "guid", "MODEL", "FILES", "CFLAGS", "find_cc"]
 
