@@ -30,10 +30,7 @@ class BuildKernel(build_ext):
 setup(
     ext_modules=[Extension("fieldahrs._kernel",
                            sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
-                           depends=["fmu_src/native/fieldahrs_kernel.h", "fmu_src/native/trig.c",
-                                    "fmu_src/native/rotation.c", "fmu_src/native/base.c", "fmu_src/native/gating.c",
-                                    "fmu_src/native/euler.c", "fmu_src/native/magbias.c",
-                                    "fmu_src/native/fm.c"],
+                           depends=sorted(__import__("glob").glob("fmu_src/native/*.[ch]")),
                            libraries=[] if __import__("sys").platform == "win32" else ["m"],
                            optional=True)],
     cmdclass={"build_ext": BuildKernel},

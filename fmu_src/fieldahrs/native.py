@@ -87,6 +87,12 @@ def _load():
         "fa_bias_predict": (None, [_p, _p, _i, _d, _d, _d, _d]),
         "fa_bias_update": (_i, [_p, _p, _d, _d, _d, _d, _d, _d, _d]),
         "fa_sincos": (None, [_d, _p, _p]),
+        # the other estimators (issue 15), one block per method
+        # (filters)
+        # (necf)
+        # (fmq)
+        # (image)
+        # (lanes)
     }
     for name, (res, args) in sig.items():
         f = getattr(lib, name)

@@ -9,3 +9,9 @@
 #include "euler.c"
 #include "magbias.c"
 #include "fm.c"
+/* the other estimators (issue 15); each file may be empty while its method is not ported */
+#include "filters.c"
+#include "necf.c"
+#include "fmq.c"
+#include "image.c"
+#include "lanes.c"

@@ -260,6 +260,21 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
                const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                int64_t *status, double *bias, double *std);
 
+/* ================================================================== the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py) */
+/* (end of the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py)) */
+
+/* ================================================================== necf.py */
+/* (end of necf.py) */
+
+/* ================================================================== fmq.py, magcal.py, rest.py */
+/* (end of fmq.py, magcal.py, rest.py) */
+
+/* ================================================================== state images (image.c) */
+/* (end of state images (image.c)) */
+
+/* ================================================================== BatchFM lanes (lanes.c) */
+/* (end of BatchFM lanes (lanes.c)) */
+
 /* the kernel's version (returned) and layout, for a loader to check: sizes[0..4] = FM_STATE_SIZE,
  * FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE */
 FA_API int fa_kernel_abi(int sizes[5]);

@@ -275,6 +275,12 @@ static PyMethodDef fa_methods[] = {
      "bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None"},
     {"bias_update", (PyCFunction)(void (*)(void))fa_py_bias_update, METH_FASTCALL,
      "bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status"},
+    /* the other estimators' entries (issue 15) below, one block per method */
+    /* (filters) */
+    /* (necf) */
+    /* (fmq) */
+    /* (image) */
+    /* (lanes) */
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef fa_module = {

@@ -1,0 +1,2 @@
+/* necf.c - NECF (necf.py); part of the one-unit kernel (fieldahrs_kernel.c). */
+#include "fieldahrs_kernel.h"
