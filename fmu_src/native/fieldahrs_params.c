@@ -272,3 +272,7 @@ FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *
     }
     return FA_NOT_INITIALISED;
 }
+
+/* the other methods' parameter vectors (issue 15/16), one file per method family */
+#include "params_filters.c"
+#include "params_fmq.c"

@@ -95,6 +95,12 @@ FA_API double fa_gate_bound(double alpha, int dof);
  * almost every case; libm's hypot differs in about 1 of 600 random pairs) */
 FA_API double fa_py_hypot2(double x, double y);
 
+/* ---- EKF, SR, CF, NECF (params_filters.c) */
+/* (end of params_filters.c) */
+
+/* ---- FMQ (params_fmq.c) */
+/* (end of params_fmq.c) */
+
 #ifdef __cplusplus
 }
 #endif
