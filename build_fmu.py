@@ -34,7 +34,6 @@ NATIVE = {"AttitudeEstimatorC": 2, "AttitudeEstimatorC_fmi3": 3}
 
 #: what the packed core imports at run time
 REQUIREMENTS = """numpy>=1.24
-numba>=0.59
 scipy>=1.10
 pygeomag>=1.1
 """

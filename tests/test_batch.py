@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import fm, jit
+from fieldahrs import native
 from fieldahrs.batch import BatchFM
 from fieldahrs.synthetic import from_rates
 
@@ -44,31 +44,38 @@ def test_batch_equals_separate_runs(kw):
     np.testing.assert_allclose(b.mag_bias[2], ref.mag_bias, atol=1e-12)
 
 
-def lane_flags(b):
-    """Which runs the last step did in the vectorised lanes (M,)."""
-    return b._W.reshape(-1, fm.BLOCK_ROWS, fm.LANES)[:, fm._WOK, :].reshape(-1)[:b.M] != 0.0
-
-
-@pytest.mark.skipif(not jit.ENABLED, reason=jit.REASON or "numba not available")
+@pytest.mark.skipif(not native.AVAILABLE, reason=native.REASON or "C kernel not built")
 @pytest.mark.parametrize("kw", [{}, {"bias_compensation": True}, {"bias_compensation": True, "horizontal_mag": True}],
                          ids=["FM", "FM+bias", "FM+horizontal+bias"])
-def test_lanes_take_the_common_path(kw):
-    """13 runs (two blocks, three empty lanes): the clean samples are done in the lanes, the bad
-    ones by fm_step, and every run still equals its own FM run bit for bit."""
-    G, A, Mg = runs(M=13, n=600, seed=3)
+def test_c_lanes_equal_the_interpreted_batch(kw):
+    """13 runs with bad samples: the C lanes (fa_fm_lanes) and the interpreted fallback
+    (fm_step on list vectors, as without the kernel) leave every state number and status equal,
+    bit for bit, after every sample."""
+    G, A, Mg = runs(M=13, n=400, seed=3)
     G[200:205, 7] = np.nan
-    b = BatchFM(13, **kw)
-    flags, out = [], []
+    b, ref = BatchFM(13, **kw), BatchFM(13, **kw)
     for k in range(len(G)):
-        out.append(b.step(G[k], A[k], Mg[k], 0.01))
-        flags.append(lane_flags(b))
-    flags = np.array(flags)
-    assert not flags[0].any()                        # the first sample initialises: fm_step
-    assert flags[1:, [0, 5, 6, 8, 12]].all()         # clean runs: every later sample in the lanes
-    assert not flags[200:205, 7].any() and flags[210:, 7].all()
-    for j in (0, 7, 12):
-        r = fa.run(fa.FM(**kw), G[:, j], A[:, j], Mg[:, j], 0.01)
-        np.testing.assert_array_equal(np.array(out)[:, j], r.euler)
+        b.step(G[k], A[k], Mg[k], 0.01)
+        prm, bprm = ref._prm()
+        ref._step_interpreted(prm.tolist(), bprm.tolist(), [G[k], A[k], Mg[k]], 0.01)
+        assert np.array_equal(b._W.view(np.int64), ref._W.view(np.int64)), k
+        np.testing.assert_array_equal(b.status, ref.status)
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason=native.REASON or "C kernel not built")
+def test_c_lanes_check_their_arrays():
+    b = BatchFM(3)
+    prm, bprm = b._prm()
+    z = np.zeros((3, 3))
+    st = np.zeros(3, dtype=np.int64)
+    with pytest.raises(ValueError, match="W"):
+        native.fm_lanes(np.zeros((2, native.LANE_ROW)), prm, bprm, z, z, z, 0.01, st)
+    with pytest.raises(TypeError, match="status"):
+        native.fm_lanes(b._W, prm, bprm, z, z, z, 0.01, np.zeros(3))
+    with pytest.raises(ValueError, match="gyro"):
+        native.fm_lanes(b._W, prm, bprm, np.zeros((3, 3))[:, ::2], z, z, 0.01, st)
+    with pytest.raises(ValueError, match="W"):
+        native.fm_lanes(b._W[::-1], prm, bprm, z, z, z, 0.01, st)
 
 
 def test_batch_handles_everything_fm_does():

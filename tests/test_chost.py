@@ -58,9 +58,8 @@ import sys
 import numpy as np
 import fieldahrs as fa
 import fieldahrs.fm
-from fieldahrs.jit import ENABLED
 from fieldahrs.synthetic import tumbling
-assert not ENABLED and fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
+assert fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
 m = tumbling(duration=%r, mag_bias=(6.0, -4.0, 9.0))
 rng = np.random.default_rng(1)
 u = np.hstack([m.gyro + rng.normal(scale=0.003, size=m.gyro.shape), m.acc + rng.normal(scale=0.03, size=m.acc.shape),
@@ -77,9 +76,9 @@ for name, bias in (("bias", True), ("nobias", False)):
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """inputs.bin and the interpreted library's roll, pitch, yaw, status (fresh process, no JIT, no C)."""
+    """inputs.bin and the interpreted library's roll, pitch, yaw, status (fresh process, no C kernel)."""
     d = tmp_path_factory.mktemp("chost_ref")
-    env = dict(os.environ, FIELDAHRS_JIT="0", FIELDAHRS_NATIVE="0")
+    env = dict(os.environ, FIELDAHRS_NATIVE="0")
     out = subprocess.run([sys.executable, "-c", REFERENCE, str(d)], capture_output=True, text=True, env=env,
                          timeout=600)
     assert out.returncode == 0, out.stderr

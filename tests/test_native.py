@@ -5,8 +5,8 @@ on/off, a simulated mission, injected faults, gaps, sensor ranges that saturate,
 ±90°, K bookkeeping on and off, the chi-square gates firing and re-anchoring, gate=False).
 
 The reference is the plain Python functions (``fm.fm_step``, ``magbias.bias_step``, ... are the
-interpreted functions; ``fieldahrs.jit.compiled`` makes separate numba twins), run on lists of
-Python floats exactly as with ``FIELDAHRS_JIT=0``."""
+interpreted functions), run on lists of Python floats exactly as with ``FIELDAHRS_NATIVE=0``
+(``tests/test_interpreted.py`` runs that mode itself in a fresh process)."""
 import ctypes
 import math
 import threading
@@ -245,14 +245,9 @@ def test_long_run_outputs_bit_identical():
         assert np.array_equal(bits(arrays[0]), bits(xs)) and np.array_equal(bits(arrays[1]), bits(bs))
 
 
-def test_numba_path_agrees_with_c():
-    """The library's compiled path (``fieldahrs.run`` on FM, numba when available) and the C kernel.
-
-    Without the 1e30 rad/s gyro sample of the fault set: there numba's wrap_angle differs from the
-    interpreted one (numba's math.ceil returns an int64, which overflows for |a| > 5.8e19), and the
-    C kernel follows the interpreted Python."""
+def test_library_run_agrees_with_c():
+    """The library's compiled path (``fieldahrs.run`` on FM) and the C kernel called directly."""
     g, a, m, dts = faulty(n=3000, seed=2)
-    g[545] = g[544]
     for kw in CONFIGS.values():
         est = fa.FM(**kw)
         arrays, _ = vectors(est)
@@ -337,13 +332,12 @@ def test_fastcall_and_ctypes_entries_agree():
 
 
 def test_fm_step_wrapper_on_the_fm_instance_vectors():
-    """native.fm_step takes the very arrays an FM instance holds (numba mode: numpy vectors)."""
+    """native.fm_step takes the very arrays an FM instance holds (numpy vectors with the kernel)."""
     est = fa.FM(bias_compensation=True)
     if not isinstance(est._xs, np.ndarray):
         pytest.skip("interpreted mode: the instance holds lists")
     twin = fa.FM(bias_compensation=True)
     g, a, m, dts = faulty(n=3000, seed=4)
-    g[545] = g[544]                             # (numba differs there: test_numba_path_agrees_with_c)
     for k in range(len(g)):
         s = native.fm_step(est._xs, est.bias_filter._a, est._params(), est.bias_filter._p, *g[k], *a[k], *m[k],
                            dts[k])

@@ -62,8 +62,7 @@ import json, sys
 import numpy as np
 import fieldahrs as fa
 import fieldahrs.fm
-from fieldahrs.jit import ENABLED
-assert not ENABLED and fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
+assert fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
 from fieldahrs.synthetic import tumbling
 m = tumbling(duration=8.0, mag_bias=(6.0, -4.0, 9.0))
 rng = np.random.default_rng(0)
@@ -89,9 +88,9 @@ for name, (kw, which) in json.loads(sys.argv[2]).items():
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """Inputs and the interpreted library's outputs (FIELDAHRS_JIT=0, in a fresh process)."""
+    """Inputs and the interpreted library's outputs (FIELDAHRS_NATIVE=0, in a fresh process)."""
     d = tmp_path_factory.mktemp("reference")
-    env = dict(os.environ, FIELDAHRS_JIT="0", FIELDAHRS_NATIVE="0")
+    env = dict(os.environ, FIELDAHRS_NATIVE="0")
     out = subprocess.run([sys.executable, "-c", REFERENCE, str(d),
                           json.dumps({k: (v[1], v[2]) for k, v in CASES.items()})],
                          capture_output=True, text=True, env=env, timeout=600)

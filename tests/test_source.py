@@ -16,8 +16,8 @@ def test_compiles_cleanly(path):
 
 
 def test_the_estimators_import_nothing_but_numpy():
-    """The core (`import fieldahrs` and a run of every estimator, interpreted: numba itself
-    imports scipy where it is installed) loads none of the extras' packages, so `pip install
+    """The core (`import fieldahrs` and a run of every estimator, interpreted, as without the C
+    kernel) loads none of the extras' packages, so `pip install
     fieldahrs` with numpy alone is enough for it."""
     import os
     import subprocess
@@ -30,6 +30,6 @@ def test_the_estimators_import_nothing_but_numpy():
             " 'pygeomag') if k in sys.modules]\n"
             "print(','.join(bad))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                         env={**os.environ, "FIELDAHRS_JIT": "0"})
+                         env={**os.environ, "FIELDAHRS_NATIVE": "0"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "", f"the core imported {out.stdout.strip()}"

@@ -4,7 +4,6 @@ import math
 import numpy as np
 import pytest
 
-from fieldahrs import jit
 from fieldahrs.trig import SINCOS_LIMIT, sincos, sincos_reduced
 
 LONG = np.finfo(np.longdouble).nmant >= 63        # an 80- or 128-bit long double to compare with
@@ -53,21 +52,3 @@ def test_sincos_quadrants_consistent():
     s2, c2 = np.array([sincos(v + math.pi / 2) for v in x]).T
     np.testing.assert_allclose(s2, c, atol=2e-15)
     np.testing.assert_allclose(c2, -s, atol=2e-15)
-
-
-@pytest.mark.skipif(not jit.ENABLED, reason=jit.REASON or "numba not available")
-def test_compiled_equals_interpreted():
-    import numba
-
-    f = jit.compiled(sincos)
-
-    @numba.njit
-    def many(x, out):
-        for i in range(x.shape[0]):
-            out[i, 0], out[i, 1] = f(x[i])
-
-    x = np.concatenate([angles(2), [math.nan, math.inf, -math.inf, 3e4]])
-    out = np.empty((x.size, 2))
-    many(x, out)
-    ref = np.array([sincos(v) if math.isfinite(v) else (math.nan, math.nan) for v in x])
-    np.testing.assert_array_equal(out, ref)

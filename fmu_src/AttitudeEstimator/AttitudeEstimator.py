@@ -10,7 +10,7 @@ import numpy as np
 from fieldahrs import GRAVITY, MAG_REF_EXP1, METHODS
 from fieldahrs.base import ACC_RANGE, GYRO_RANGE, MAG_RANGE, Status
 from fieldahrs.gating import GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
-from fieldahrs.fm import FM_OUTPUT_SIZE, compile_kernels
+from fieldahrs.fm import FM_OUTPUT_SIZE
 from fieldahrs.fmi import Fmi2Slave, Fmi2Status
 from pythonfmu import DefaultExperiment
 
@@ -205,8 +205,6 @@ class AttitudeEstimator(Fmi2Slave):
 
     def _use(self, est):
         fast = hasattr(est, "step_outputs")
-        if fast:
-            compile_kernels()      # seconds the first time in a process, never inside a doStep
         object.__setattr__(self, "_est", est)
         object.__setattr__(self, "_fast", (np.zeros(9), np.zeros(FM_OUTPUT_SIZE)) if fast else None)
 

@@ -1,28 +1,31 @@
 """Batch engine: M independent FM filters (with the bias filter) advanced at once.
 
-:class:`BatchFM` keeps the state vectors of M runs in one float array, in blocks of
-:data:`~fieldahrs.fm.LANES` runs (``W[block, row, lane]``, rows: the FM state, the bias-filter state,
-the sample's inputs), and advances them with :func:`fieldahrs.fm.fm_lanes`: a loop over the runs,
-compiled by numba (:mod:`fieldahrs.jit`), whose body is the common path of the one FM step
-function, :func:`fieldahrs.fm.fm_step`, written without branches so that it runs on 4 or 8 runs
-per vector instruction.  A run whose sample leaves that path (an invalid or saturated sensor, a
-gap, an uninitialised filter, a guard) is stepped by ``fm_step`` itself.  Each run therefore gives
-exactly the numbers of a separate :class:`fieldahrs.fm.FM` run (tested bit for bit), including
-the handling of bad samples, data gaps and sensor ranges.  Memory: 94 floats (752 bytes) per run.
+:class:`BatchFM` keeps the state vectors of M runs in one float64 array ``W`` of shape
+(M, :data:`~fieldahrs.native.LANE_ROW`): row j is run j's FM state vector then its bias-filter
+state vector, the very vectors an :class:`fieldahrs.fm.FM` holds.  One :meth:`BatchFM.step`
+advances every run by one sample with the C kernel's lanes (``fa_fm_lanes``,
+``fmu_src/native/lanes.c``: :func:`fieldahrs.fm.fm_step`'s C twin on each row, one call for all
+runs, the GIL released), so each run gives exactly the numbers of a separate FM run (tested bit
+for bit), including the handling of bad samples, data gaps and sensor ranges.  Memory: 91 floats
+(728 bytes) per run.
 
-Without numba (``FIELDAHRS_JIT=0``, or numba missing) every run goes through ``fm_step``,
-interpreted: identical results, at interpreted speed (tens of µs per run and step instead of
+Without the C kernel every run goes through the interpreted :func:`~fieldahrs.fm.fm_step` on its
+own list vectors: identical results, at interpreted speed (tens of µs per run and step instead of
 0.1-0.2 µs; ``python -m fieldahrs.bench --batch 10000`` measures it).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import native
 from .base import MAG_REF_EXP1, as_dt
-from .fm import _KEEP, _PP, BLOCK_ROWS, FM, FM_STATE_SIZE, LANES, fm_lanes
+from .fm import _KEEP, _PP, FM, FM_STATE_SIZE, fm_step
 from .magbias import BIAS_STATE_SIZE
 
-__all__ = ["BatchFM"]
+__all__ = ["BatchFM", "ROW"]
+
+#: doubles per run: the FM state vector, then the bias filter's
+ROW = FM_STATE_SIZE + BIAS_STATE_SIZE
 
 
 class BatchFM:
@@ -55,18 +58,13 @@ class BatchFM:
         """Every run back to the state right after construction."""
         p = self.proto
         p.reset()
-        nb = -(-self.M // LANES)
-        W = np.zeros((nb, BLOCK_ROWS, LANES))
-        W[:, :FM_STATE_SIZE, :] = np.asarray(p._xs, dtype=float)[None, :, None]
-        W[:, FM_STATE_SIZE:FM_STATE_SIZE + BIAS_STATE_SIZE, :] = np.asarray(p.bias_filter._a, dtype=float)[None, :, None]
-        self._W = W.reshape(-1)
-        self._scratch = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE))
+        row = np.concatenate([np.asarray(p._xs, dtype=float), np.asarray(p.bias_filter._a, dtype=float)])
+        self._W = np.tile(row, (self.M, 1))
         self.status = np.full(self.M, p.status, dtype=np.int64)
 
     def _rows(self, a, b) -> np.ndarray:
-        """Rows a:b of every run's block, as an (M, b - a) array (a copy)."""
-        W = self._W.reshape(-1, BLOCK_ROWS, LANES)
-        return W[:, a:b, :].transpose(0, 2, 1).reshape(-1, b - a)[:self.M].copy()
+        """Numbers a:b of every run's row, as an (M, b - a) array (a copy)."""
+        return self._W[:, a:b].copy()
 
     # ------------------------------------------------------------------ outputs
     @property
@@ -109,5 +107,19 @@ class BatchFM:
             arrs.append(arr)
         dt = as_dt(dt)
         prm, bprm = self._prm()
-        fm_lanes(self._W, M, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status, *self._scratch)
+        if native.AVAILABLE:
+            native.fm_lanes(self._W, prm, bprm, arrs[0], arrs[1], arrs[2], dt, self.status)
+        else:
+            self._step_interpreted(prm.tolist(), bprm.tolist(), arrs, dt)
         return self.x
+
+    def _step_interpreted(self, prm, bprm, arrs, dt):
+        """:func:`~fieldahrs.fm.fm_step` on each run's state, as lists of Python floats."""
+        W, status = self._W, self.status
+        g, a, m = (x.tolist() for x in arrs)
+        for j in range(self.M):
+            row = W[j].tolist()
+            xs, bs = row[:FM_STATE_SIZE], row[FM_STATE_SIZE:]
+            (gx, gy, gz), (ax, ay, az), (mx, my, mz) = g[j], a[j], m[j]
+            status[j] = fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+            W[j, :FM_STATE_SIZE], W[j, FM_STATE_SIZE:] = xs, bs

@@ -8,9 +8,8 @@ or the FMU calls it.  The peers are ``ahrs`` 0.4 (EKF, Mahony, Madgwick), ``imuf
 ``vqf`` (per-sample ``update``; ``vqf`` also through its compiled batch loop).  A peer that
 is not installed is reported as such.  Timings are wall-clock medians of ``--repeat`` runs.
 
-FM runs on its compiled kernel: the C kernel (:mod:`fieldahrs.native`) where it is built, numba
-(:mod:`fieldahrs.jit`) otherwise; with both, the rows "(numba)" run numba's twin next to it, and the
-rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
+FM runs on the C kernel (:mod:`fieldahrs.native`) where it is built ("fieldahrs (C)"), interpreted
+otherwise; the rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
 samples, as vqf's compiled batch call).  The rows "(interpreted)" run the same
 step function interpreted, as every other method of the package runs, so that method-to-method
 ratios (the paper's Table 5) compare algorithms.  ``--batch M`` also times the batch engine.
@@ -28,12 +27,10 @@ import numpy as np
 
 from . import CF, EKF, FM, FMQ, NECF, SR
 from . import fm as _fm
-from . import jit
 from .fm import fm_step
 from .synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "NumbaFM",
-           "main"]
+__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -48,7 +45,7 @@ def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
 
 class InterpretedFM(FM):
     """FM on the interpreted :func:`fieldahrs.fm.fm_step` with list state vectors, as it runs
-    without numba (the other methods are interpreted too), so that the per-method timings compare
+    without the C kernel (the other methods are interpreted too), so that the per-method timings compare
     the algorithms, not the compiler."""
     _kernel = staticmethod(fm_step)
 
@@ -64,26 +61,13 @@ class InterpretedFM(FM):
         return p
 
 
-class NumbaFM(FM):
-    """FM on numba's twins of :func:`fieldahrs.fm.fm_step` / :func:`~fieldahrs.fm.fm_run` (what FM
-    runs on where the C kernel is not built), for the side-by-side rows."""
-    _kernel = staticmethod(_fm._nb_fm_step)
-    _kernel_out = staticmethod(_fm._nb_fm_step_out)
-    _kernel_run = staticmethod(_fm._nb_fm_run)
-
-
 #: the backend FM's own rows run on
-FM_BACKEND = "C" if _fm.NATIVE else ("numba" if jit.ENABLED else "interpreted")
-#: numba rows next to the C ones
-SIDE_BY_SIDE = _fm.NATIVE and jit.ENABLED
+FM_BACKEND = "C" if _fm.NATIVE else "interpreted"
 
 OURS = [
     ("FM", FM, {}),
     ("FM + bias", FM, {"bias_compensation": True}),
-] + ([
-    ("FM (numba)", NumbaFM, {}),
-    ("FM + bias (numba)", NumbaFM, {"bias_compensation": True}),
-] if SIDE_BY_SIDE else []) + [
+
     ("FM (interpreted)", InterpretedFM, {}),
     ("FM + bias (interpreted)", InterpretedFM, {"bias_compensation": True}),
     ("FM horizontal + bias", FM, {"bias_compensation": True, "horizontal_mag": True}),
@@ -115,30 +99,27 @@ def bench_ours(gyro, acc, mag, dt, repeat=3):
     n = len(g)
     rows = []
     for label, cls, kw in OURS:
-        cls(**kw).step(g[0], a[0], m[0], dt)          # compiled (numba) before timing
+        cls(**kw).step(g[0], a[0], m[0], dt)          # first use (imports, parameter vectors) before timing
 
         def loop():
             est = cls(**kw)
             step = est.step
             for k in range(n):
                 step(g[k], a[k], m[k], dt)
-        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else ("fieldahrs (numba)" if cls is NumbaFM else "fieldahrs")
+        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else "fieldahrs"
         rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
     return rows
 
 
 def bench_run(gyro, acc, mag, dt, repeat=3):
-    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend
-    (and on numba next to the C kernel)."""
+    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend."""
     from .base import run
     n = gyro.shape[0]
     rows = []
-    classes = [(FM, FM_BACKEND)] + ([(NumbaFM, "numba")] if SIDE_BY_SIDE else [])
-    for cls, backend in classes:
-        for label, kw in (("FM run()", {}), ("FM + bias run()", {"bias_compensation": True})):
-            run(cls(**kw), gyro[:200], acc[:200], mag[:200], dt)      # compiled (numba) before timing
-            t = _time(lambda: run(cls(**kw), gyro, acc, mag, dt), repeat)
-            rows.append((label + ("" if cls is FM else " (numba)"), f"fieldahrs ({backend})", t / n * 1e6))
+    for label, kw in (("FM run()", {}), ("FM + bias run()", {"bias_compensation": True})):
+        run(FM(**kw), gyro[:200], acc[:200], mag[:200], dt)
+        t = _time(lambda: run(FM(**kw), gyro, acc, mag, dt), repeat)
+        rows.append((label, f"fieldahrs ({FM_BACKEND})", t / n * 1e6))
     if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
         from . import native
         dts = np.full(n, float(dt))
@@ -225,7 +206,7 @@ def bench_peers(gyro, acc, mag, dt, repeat=1):
 
 def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
     """Filter steps per second of :class:`fieldahrs.batch.BatchFM` with M runs on one core
-    (median of ``repeat``; compilation and initialisation are done before timing)."""
+    (median of ``repeat``; initialisation is done before timing)."""
     from .batch import BatchFM
     rng = np.random.default_rng(seed)
     m = tumbling(duration=1.0, amplitude=0.2)
@@ -238,7 +219,7 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
         ts = []
         for _ in range(repeat):
             b = BatchFM(M, **kw)
-            b.step(G[0], A[0], Mg[0], 0.01)          # initialise (and compile)
+            b.step(G[0], A[0], Mg[0], 0.01)          # initialise
             t0 = time.perf_counter()
             for j in range(1, steps + 1):
                 b.step(G[j], A[j], Mg[j], 0.01)

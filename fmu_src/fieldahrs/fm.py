@@ -19,11 +19,9 @@ reference field and use only arithmetic, so the same code serves the per-sample 
 (floats), the public array versions :func:`h` and :func:`H` and the linear analysis.
 
 One sample of the whole method is :func:`fm_step`, a function of a state vector, a parameter
-vector and the inputs.  The :class:`FM` class and the FMU run it — compiled with numba when
-available (:mod:`fieldahrs.jit`), interpreted otherwise, with the same results.  The batch
-engine runs :func:`fm_lanes`: the common path of :func:`fm_step` on the same equation functions,
-without branches so that it is vectorised over the runs, and :func:`fm_step` itself for the
-samples off that path.
+vector and the inputs.  The :class:`FM` class and the FMU run its C twin (:mod:`fieldahrs.native`)
+where the kernel is built, the interpreted function otherwise, with the same results; the batch
+engine (:mod:`fieldahrs.batch`) runs the kernel's lanes over many runs.
 """
 from __future__ import annotations
 
@@ -33,18 +31,16 @@ import numpy as np
 
 from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, as_dt, check_inputs,
                    compensate, tilt_yaw)
-from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
+from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict,
                     prior_covariance)
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3, sync_variance
-from .jit import borrowed, compiled, inline, store3_if, store_if, vector
-from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
-                      bias_nis, bias_noise, bias_variance, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
-from .rotation import dcm_entries, euler_to_quat, rotvec_exp_trig
-from .trig import SINCOS_LIMIT, sincos, sincos_reduced
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3
+from .jit import borrowed, inline, vector
+from .magbias import bias_lose_track, bias_step, bias_variance
+from .rotation import dcm_entries, euler_to_quat
+from .trig import sincos
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
-           "horizontal_reference", "fm_step", "fm_run", "fm_lanes", "compile_kernels", "LANES", "BLOCK_ROWS",
-           "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
+           "horizontal_reference", "fm_step", "fm_run", "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 
 @inline
@@ -360,222 +356,18 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
         std[k, 0], std[k, 1], std[k, 2] = out[10], out[11], out[12]
 
 
-# ----------------------------------------------------------------------------- batch lanes
-#: runs per block of the batch engine's layout; the lane loop is vectorised over them
-LANES = 8
-# rows of a block (each LANES floats, one per run): FM state, bias state, the sample's inputs
-# (gyro, acc, mag), and the lane's flag (1.0: the step was done in the lane)
-_WB = FM_STATE_SIZE
-_WU = _WB + BIAS_STATE_SIZE
-_WOK = _WU + 9
-BLOCK_ROWS = _WOK + 1
-
-
-@inline
-def _lane(W, o, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2,
-          gsy, bgsy, comp):
-    """:func:`fm_step` of the run whose rows start at ``W[o]`` (stride LANES), on its common path
-    only: every sensor usable, no gap, both filters initialised, no guard triggered.
-
-    Everything is computed, without a call and with only branches that the compiler turns into
-    selects, by the same functions and in the same order as :func:`fm_step`, so the floats are the
-    same; the results are stored only where that path holds (flag row ``_WOK``), and
-    :func:`fm_lanes` runs :func:`fm_step` itself on the others.
-    """
-    L = LANES
-    u = o + _WU * L
-    gx, gy, gz = W[u], W[u + L], W[u + 2 * L]
-    ax, ay, az = W[u + 3 * L], W[u + 4 * L], W[u + 5 * L]
-    mx, my, mz = W[u + 6 * L], W[u + 7 * L], W[u + 8 * L]
-    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt, grav, atol, dtmax, rng[0], rng[1], rng[2])
-    ok = (st == 0 and dt_ok and g_ok and a_ok and m_ok and W[o + _INIT * L] != 0.0
-          and W[o + _TACC * L] == 0.0 and W[o + _TMAG * L] == 0.0)
-    cx, cy, cz = mx, my, mz
-    vbm = 0.0
-    if comp:                                          # bias_step: predict, update (eqs. 11-20)
-        t, b_init = bias_load_strided(W, o + _WB * L, L)
-        vx, vy, vz = -gx * dt, -gy * dt, -gz * dt
-        a2 = vx * vx + vy * vy + vz * vz
-        ang = math.sqrt(a2)
-        sa, ca = sincos_reduced(ang)
-        t = bias_noise(bias_rotate(t, rotvec_exp_trig(vx, vy, vz, a2, sa, ca)), qf * dt, qb * dt)
-        q0 = o + (_WB + _MP) * L                        # field_change2 on the strided state
-        dx, dy, dz = mx - W[q0], my - W[q0 + L], mz - W[q0 + 2 * L]
-        dm2 = dx * dx + dy * dy + dz * dz if W[o + (_WB + _HAS_MP) * L] != 0.0 else 0.0
-        ok = ok and W[o + (_WB + _GTIME) * L] == 0.0 and (
-            bgate == math.inf or bias_nis(t, mx, my, mz, r + sync_variance(bgsy, gx, gy, gz, mx, my, mz, dm2, dt))
-            <= bgate)
-        t = _bias_row(_bias_row(_bias_row(t, 0, mx, r), 1, my, r), 2, mz, r)
-        vbm = (t[21] + t[24] + t[26]) / mg2           # bias_variance of the updated state / |m_g|²
-        mc_ok, cx, cy, cz = compensate(mx, my, mz, t[3], t[4], t[5], degen)      # eq. (20)
-        ok = ok and b_init and ang < SINCOS_LIMIT and mc_ok
-    x = (W[o], W[o + L], W[o + 2 * L])
-    P = (W[o + 3 * L], W[o + 4 * L], W[o + 5 * L], W[o + 6 * L], W[o + 7 * L], W[o + 8 * L])
-    sf, cf = sincos_reduced(x[0])
-    s_t, ct = sincos_reduced(x[1])
-    ok = ok and abs(x[0]) < SINCOS_LIMIT and abs(x[1]) < SINCOS_LIMIT
-    x, P = predict_trig(x, P, q, gx, gy, gz, dt, sf, cf, s_t, ct)              # eqs. (3)-(10)
-    sf, cf = sincos_reduced(x[0])
-    s_t, ct = sincos_reduced(x[1])
-    sp, cp = sincos_reduced(x[2])
-    ok = ok and abs(x[0]) < SINCOS_LIMIT and abs(x[1]) < SINCOS_LIMIT and abs(x[2]) < SINCOS_LIMIT
-    stc, _, _, rows = correction_rows(sf, cf, s_t, ct, sp, cp, True, aux, auy, auz, True, cx, cy, cz,
-                                      ra, rm, hor, mgu, mgh, P, gate, vbm,
-                                      gsy * (gx * gx + gy * gy + gz * gz))      # eqs. (21)-(42)
-    xn, Pn = information_update(x, P, rows)                                       # eqs. (43)-(45)
-    ok = ok and abs(xn[0]) < SINCOS_LIMIT and abs(xn[2]) < SINCOS_LIMIT      # (wrapped below)
-    st2, x, P = finish(xn, Pn, x, True, P0)
-    ok = ok and stc == 0 and st2 == 0
-    store3_if(W, o, L, ok, x[0], x[1], x[2])
-    store3_if(W, o + 3 * L, L, ok, P[0], P[1], P[2])
-    store3_if(W, o + 6 * L, L, ok, P[3], P[4], P[5])
-    if comp:
-        bias_store_strided(W, o + _WB * L, L, t, ok)
-        store3_if(W, o + (_WB + _MP) * L, L, ok, mx, my, mz)
-        store_if(W, o + (_WB + _HAS_MP) * L, ok, 1.0)
-    W[o + _WOK * L] = 1.0 if ok else 0.0
-
-
-@inline
-def _lanes_setup(W, M, prm, bprm, gyro, acc, mag):
-    """Copy the inputs into the blocks; the parameters as scalars (the compiler then knows that
-    the lanes' stores cannot change them) and whether the lanes are used."""
-    L, R = LANES, BLOCK_ROWS
-    for j in range(M):
-        u = (j // L) * R * L + j % L + _WU * L
-        W[u], W[u + L], W[u + 2 * L] = gyro[j, 0], gyro[j, 1], gyro[j, 2]
-        W[u + 3 * L], W[u + 4 * L], W[u + 5 * L] = acc[j, 0], acc[j, 1], acc[j, 2]
-        W[u + 6 * L], W[u + 7 * L], W[u + 8 * L] = mag[j, 0], mag[j, 1], mag[j, 2]
-    q, P0 = (prm[_Q], prm[_Q + 1], prm[_Q + 2]), (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
-    mgu, mgh = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2]), (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
-    rng = (prm[_RANGES], prm[_RANGES + 1], prm[_RANGES + 2])
-    qf, qb, r = bias_noise_densities(bprm)
-    # the lanes keep no K bookkeeping, and run compiled only (interpreted, the discarded
-    # arithmetic of a run off the common path could raise: a division by zero)
-    lanes = JIT_ENABLED and prm[_KEEP] == 0.0
-    return lanes, (q, prm[_RA], prm[_RM], prm[_HOR] != 0.0, mgu, mgh, P0, prm[_GRAV], prm[_ATOL], prm[_DTMAX],
-                   rng, prm[_DEGEN], qf, qb, r, prm[_GCHI], bprm[_BGATE], prm[_MG2], prm[_GSY], bprm[_BGSY])
-
-
-@inline
-def _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes):
-    """:func:`fm_step` on a copy of each run the lanes did not do."""
-    L, R = LANES, BLOCK_ROWS
-    for j in range(M):
-        o = (j // L) * R * L + j % L
-        if lanes and W[o + _WOK * L] != 0.0:
-            status[j] = 0
-            continue
-        for i in range(FM_STATE_SIZE):
-            xs[i] = W[o + i * L]
-        for i in range(BIAS_STATE_SIZE):
-            bs[i] = W[o + (_WB + i) * L]
-        status[j] = fm_step(xs, bs, prm, bprm, gyro[j, 0], gyro[j, 1], gyro[j, 2], acc[j, 0], acc[j, 1],
-                            acc[j, 2], mag[j, 0], mag[j, 1], mag[j, 2], dt)
-        for i in range(FM_STATE_SIZE):
-            W[o + i * L] = xs[i]
-        for i in range(BIAS_STATE_SIZE):
-            W[o + (_WB + i) * L] = bs[i]
-
-
-def fm_lanes_bias(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
-    """:func:`fm_lanes` for a parameter vector with bias compensation.  Compiled on its own: the
-    lane loop takes numba and LLVM about 17 s to compile, and a study needs only one of the two."""
-    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
-    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2, gsy,
-            bgsy) = _lanes_setup(
-        W, M, prm, bprm, gyro, acc, mag)
-    if lanes:
-        for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
-            for l in range(LANES):
-                _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
-                      degen, qf, qb, r, gate, bgate, mg2, gsy, bgsy, True)
-    _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
-
-
-def fm_lanes_plain(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
-    """:func:`fm_lanes` for a parameter vector without bias compensation.  (The same lines as
-    :func:`fm_lanes_bias` but for the constant: passed as an argument, or made a literal, the
-    constant leaves both paths of the lane to numba, and compiling takes 31-45 s instead of 17.
-    Moved into one inlined body that both call with their constant, the first batch step took
-    36-39 s instead of 23-26 s.)"""
-    W, prm, bprm, xs, bs = borrowed(W), borrowed(prm), borrowed(bprm), borrowed(xs), borrowed(bs)
-    lanes, (q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng, degen, qf, qb, r, gate, bgate, mg2, gsy,
-            bgsy) = _lanes_setup(
-        W, M, prm, bprm, gyro, acc, mag)
-    if lanes:
-        for b in range(W.shape[0] // (BLOCK_ROWS * LANES)):
-            for l in range(LANES):
-                _lane(W, b * BLOCK_ROWS * LANES + l, dt, q, ra, rm, hor, mgu, mgh, P0, grav, atol, dtmax, rng,
-                      degen, qf, qb, r, gate, bgate, mg2, gsy, bgsy, False)
-    _lanes_rest(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs, lanes)
-
-
-def fm_lanes(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs):
-    """:func:`fm_step` for M independent runs at one sample, the runs' states in the block layout.
-
-    ``W`` holds the runs in blocks of ``LANES``: block b, row k, lane l at
-    ``W[(b * BLOCK_ROWS + k) * LANES + l]`` (rows: FM state, bias state, inputs, flag), so that
-    the lane loop reads and writes every number of LANES runs with one vector instruction.
-    ``gyro``, ``acc``, ``mag`` are (M, 3); ``status`` (M,) receives the status bits; ``xs``, ``bs``
-    are scratch state vectors.  A run off the common path (a bad or saturated sample, a gap, an
-    uninitialised filter, a guard: see :func:`_lane`) is stepped by :func:`fm_step` on a copy of
-    its state.  Every run gets exactly the numbers of its own :func:`fm_step`.
-    """
-    kernel = _lanes_kernel("_c_fm_lanes_bias" if prm[_COMP] != 0.0 else "_c_fm_lanes_plain")
-    kernel(W, M, prm, bprm, gyro, acc, mag, dt, status, xs, bs)
-
-
-def compile_kernels():
-    """Compile (or load from numba's cache) the FM kernels now rather than at the first step
-    — the FMU calls this at initialisation so that no doStep of a real-time run pays for it.
-    Nothing to do on the C kernel (:data:`NATIVE`)."""
-    if NATIVE:
-        return
-    xs, bs, prm, bprm, out = (np.zeros(FM_STATE_SIZE), np.zeros(BIAS_STATE_SIZE), np.zeros(FM_PARAM_SIZE),
-                              np.zeros(BIAS_PARAM_SIZE), np.zeros(FM_OUTPUT_SIZE))
-    _c_fm_step_out(xs, bs, prm, bprm, np.zeros(9), 0.0, out)
-
-
 # the compiled path of FM.step, FM.step_outputs and FM._run_arrays: the C kernel where it is built
-# (fieldahrs.native, the same floats), numba otherwise, else the interpreted functions
+# (fieldahrs.native, the same floats), else the interpreted functions.  (The batch engine's lanes
+# are in fieldahrs.batch and the C kernel's lanes.c.)
 from . import native as _native  # noqa: E402
 
 #: whether FM steps on the C kernel (:mod:`fieldahrs.native`)
 NATIVE = _native.AVAILABLE
-# the numba twins (the interpreted functions without numba): made at the first look (module
-# __getattr__ below), so that with the C kernel numba is never imported; compiled at their first call
-_TWIN_OF = {"_nb_fm_step": (fm_step, "python"), "_nb_fm_step_out": (fm_step_out, "python"),
-            "_nb_fm_run": (fm_run, "python"), "_c_fm_lanes_bias": (fm_lanes_bias, "numpy"),
-            "_c_fm_lanes_plain": (fm_lanes_plain, "numpy")}
-#: whether the batch lanes run compiled (set before their first compiled call, :func:`_lanes_kernel`)
-JIT_ENABLED = False
-
-
-def __getattr__(name):
-    global JIT_ENABLED
-    if name in _TWIN_OF:
-        fn, error_model = _TWIN_OF[name]
-        if error_model == "numpy":       # the lanes: the twin copies the globals when it is made
-            from . import jit
-            JIT_ENABLED = jit.ENABLED
-        twin = globals()[name] = compiled(fn, error_model=error_model)
-        return twin
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def _lanes_kernel(name):
-    """The compiled lane loop ``name`` (made at the first batch step: the lanes need numba)."""
-    k = globals().get(name)
-    return k if k is not None else __getattr__(name)
-
 
 if NATIVE:
     _c_fm_step, _c_fm_step_out, _c_fm_run = _native.fm_step_fast, _native.fm_step_out_fast, _native.fm_run_fast
 else:
-    _c_fm_step, _c_fm_step_out, _c_fm_run = (__getattr__("_nb_fm_step"), __getattr__("_nb_fm_step_out"),
-                                             __getattr__("_nb_fm_run"))
+    _c_fm_step, _c_fm_step_out, _c_fm_run = fm_step, fm_step_out, fm_run
 
 
 class FM(EulerFilter):
@@ -750,3 +542,20 @@ class FM(EulerFilter):
         if xs.shape != (FM_STATE_SIZE,):
             raise ValueError(f"FM state must have {FM_STATE_SIZE} numbers, got shape {xs.shape}")
         self._xs = vector(xs)
+
+    # ------------------------------------------------------------ state images (fieldahrs.image)
+    _IMAGE_METHOD = 1
+
+    def _image_vectors(self):
+        """The state vectors of a state image, in its order: FM's, then the bias filter's."""
+        return [self._xs, self.bias_filter._a]
+
+    def get_image(self) -> bytes:
+        """The whole state as a flat, versioned byte image with a checksum (:mod:`fieldahrs.image`)."""
+        from .image import get_image
+        return get_image(self)
+
+    def set_image(self, data):
+        """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
+        from .image import set_image
+        set_image(self, data)

@@ -35,8 +35,8 @@ costs one 3x3 rotation of the field block; the measurement update is done as thr
 sequential scalar updates (R is diagonal, no matrix inverse).  The public ``x`` and ``P``
 are given in the paper's coordinates :math:`(\\tilde m, b_m)`.
 
-The state lives in one float vector (layout below) so that the same functions run interpreted,
-compiled (:mod:`fieldahrs.jit`) and, one row per run, in the batch engine.
+The state lives in one float vector (layout below) so that the same functions run interpreted
+and as their C twins (:mod:`fieldahrs.native`).
 
 Process noise is specified on :math:`m` (``q_field``: gyro noise and field changes,
 µT²/s) and on :math:`b_m` (``q_bias``: bias random walk, µT²/s).
@@ -60,7 +60,7 @@ import math
 
 from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, nis3, sync_variance
-from .jit import compiled, inline, store3_if, store_if, vector
+from .jit import inline, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", "bias_lose_track", "bias_reset",
@@ -136,43 +136,6 @@ def bias_store(a, t):
     a[_A + 6], a[_A + 7], a[_A + 8] = a02, a12, a22
     a[_B], a[_B + 1], a[_B + 2], a[_B + 3], a[_B + 4], a[_B + 5] = b00, b01, b02, b01, b11, b12
     a[_B + 6], a[_B + 7], a[_B + 8] = b02, b12, b22
-
-
-@inline
-def bias_load_strided(W, o, L):
-    """:func:`bias_load` of a state vector stored with stride ``L`` from ``W[o]`` (the batch
-    engine's block layout, :func:`fieldahrs.fm.fm_lanes`); also whether it is initialised."""
-    return (W[o], W[o + L], W[o + 2 * L], W[o + 3 * L], W[o + 4 * L], W[o + 5 * L],
-            W[o + _A * L], W[o + (_A + 1) * L], W[o + (_A + 2) * L], W[o + (_A + 4) * L],
-            W[o + (_A + 5) * L], W[o + (_A + 8) * L],
-            W[o + _C * L], W[o + (_C + 1) * L], W[o + (_C + 2) * L], W[o + (_C + 3) * L], W[o + (_C + 4) * L],
-            W[o + (_C + 5) * L], W[o + (_C + 6) * L], W[o + (_C + 7) * L], W[o + (_C + 8) * L],
-            W[o + _B * L], W[o + (_B + 1) * L], W[o + (_B + 2) * L], W[o + (_B + 4) * L],
-            W[o + (_B + 5) * L], W[o + (_B + 8) * L]), W[o + _INIT * L] != 0.0
-
-
-@inline
-def _store_sym_strided(W, q, L, ok, u0, u1, u2, u3, u4, u5):
-    """A symmetric 3x3 block, given as its upper triangle, into 9 strided rows (where ``ok``)."""
-    store3_if(W, q, L, ok, u0, u1, u2)
-    store3_if(W, q + 3 * L, L, ok, u1, u3, u4)
-    store3_if(W, q + 6 * L, L, ok, u2, u4, u5)
-
-
-@inline
-def bias_store_strided(W, o, L, t, ok):
-    """Where ``ok``: :func:`bias_store` into the strided state vector, with the flags of a
-    prediction followed by an update (gain ready); elsewhere every number is left as it was."""
-    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
-     b00, b01, b02, b11, b12, b22) = t
-    store3_if(W, o, L, ok, m0, m1, m2)
-    store3_if(W, o + 3 * L, L, ok, b0, b1, b2)
-    _store_sym_strided(W, o + _A * L, L, ok, a00, a01, a02, a11, a12, a22)
-    store3_if(W, o + _C * L, L, ok, c00, c01, c02)
-    store3_if(W, o + (_C + 3) * L, L, ok, c10, c11, c12)
-    store3_if(W, o + (_C + 6) * L, L, ok, c20, c21, c22)
-    _store_sym_strided(W, o + _B * L, L, ok, b00, b01, b02, b11, b12, b22)
-    store_if(W, o + _K_READY * L, ok, 1.0)
 
 
 @inline
@@ -351,16 +314,13 @@ def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
     return a[3], a[4], a[5], gst
 
 
-# the compiled path: the C kernel where it is built (fieldahrs.native), numba otherwise, else
-# the interpreted functions (fieldahrs.jit.compiled returns them unchanged)
+# the compiled path: the C kernel where it is built (fieldahrs.native), else the interpreted functions
 from . import native as _native  # noqa: E402
 
 if _native.AVAILABLE:
     _c_step, _c_predict, _c_update = _native.bias_step_fast, _native.bias_predict_fast, _native.bias_update_fast
 else:
-    _c_step = compiled(bias_step)
-    _c_predict = compiled(bias_predict)
-    _c_update = compiled(bias_update)
+    _c_step, _c_predict, _c_update = bias_step, bias_predict, bias_update
 
 
 class _Param:

@@ -9,7 +9,9 @@ parameter vectors the Python kernels take: ``FM._xs`` (``FM_STATE_SIZE`` float64
 
 The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (an optional
 setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
-tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.
+tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.  Without
+it everything runs interpreted (the same floats, slower), and the package says so once per
+process with an :class:`InterpretedWarning`.
 
 Wrappers (``*_fast``: the same, the extension module's entry itself when there is one; the
 library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outputs``,
@@ -38,7 +40,7 @@ import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "fm_lanes", "LANE_ROW", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
@@ -92,7 +94,11 @@ def _load():
         # (necf)
         # (fmq)
         # (image)
+        "fa_image_size": (_i64, [_i, _p]),
+        "fa_image_pack": (_i64, [_i, _i, _i, _p, _p, _p, _i64]),
+        "fa_image_unpack": (_i, [_i, _i, _p, _p, _p, ctypes.c_char_p, _i64]),
         # (lanes)
+        "fa_fm_lanes": (None, [_p, _i64, _p, _p, _p, _p, _p, _d, _p]),
     }
     for name, (res, args) in sig.items():
         f = getattr(lib, name)
@@ -104,6 +110,18 @@ def _load():
 _lib = _load()
 #: True when the C kernel is loaded
 AVAILABLE = _lib is not None
+
+
+class InterpretedWarning(RuntimeWarning):
+    """Issued once per process, at the first import of fieldahrs' estimators, when the C kernel
+    is not loaded (:data:`REASON` says why): everything runs interpreted, same numbers, slower.
+    Silence it with ``warnings.simplefilter("ignore", fieldahrs.native.InterpretedWarning)``."""
+
+
+if not AVAILABLE:
+    import warnings
+    warnings.warn(f"fieldahrs runs interpreted, without its C kernel (same numbers, slower): {REASON}",
+                  InterpretedWarning, stacklevel=2)
 
 _ext = None
 if AVAILABLE:
@@ -241,6 +259,65 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
 fm_run_fast = fm_run
 
 
+# (image)
+def _image_layout(vectors, writeable):
+    n = len(vectors)
+    sizes = (ctypes.c_int * n)(*[len(v) for v in vectors])
+    ptrs = (ctypes.c_void_p * n)(*[_vec(f"state vector {i}", v, len(v), writeable) for i, v in enumerate(vectors)])
+    return n, sizes, ptrs
+
+
+def image_pack(method, status, vectors) -> bytes:
+    """``fa_image_pack``: the state image (:mod:`fieldahrs.image`) of these float64 vectors."""
+    _need()
+    n, sizes, ptrs = _image_layout(vectors, False)
+    cap = _lib.fa_image_size(n, sizes)
+    buf = ctypes.create_string_buffer(cap)
+    if _lib.fa_image_pack(int(method), int(status) & 0xFFFFFFFF, n, sizes, ptrs, buf, cap) != cap:
+        raise RuntimeError("fa_image_pack failed")    # pragma: no cover - cap is the size
+    return buf.raw
+
+
+def image_unpack(method, vectors, data) -> int:
+    """``fa_image_unpack``: the image's numbers into ``vectors`` (float64, in place) once every
+    check passed; returns its status.  ``ValueError`` (vectors untouched) otherwise."""
+    from .image import ERRORS
+    _need()
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise TypeError(f"a state image is bytes, got {type(data).__name__}")
+    data = bytes(data)
+    n, sizes, ptrs = _image_layout(vectors, True)
+    st = ctypes.c_int(0)
+    code = _lib.fa_image_unpack(int(method), n, sizes, ptrs, ctypes.byref(st), data, len(data))
+    if code:
+        raise ValueError(f"refused state image: {ERRORS.get(code, code)}")
+    return st.value
+
+
+# (lanes)
+#: doubles per run of :func:`fm_lanes`'s state array: FM's state vector, then the bias filter's
+LANE_ROW = FM_STATE_SIZE + BIAS_STATE_SIZE
+
+
+def fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status):
+    """``fa_fm_lanes``: :func:`fieldahrs.fm.fm_step` on each of M runs at one sample, in place.
+
+    ``W`` (M, LANE_ROW) float64 holds run j's FM state then its bias-filter state in row j;
+    ``gyro``, ``acc``, ``mag`` (M, 3) float64; ``status`` (M,) int64 receives the status bits;
+    all C-contiguous (checked: ``TypeError``/``ValueError``).  The GIL is released."""
+    _need()
+    if _ext is not None:
+        return _ext.fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status)
+    if type(status) is not np.ndarray or status.ndim != 1:
+        raise ValueError("status must be an (M,) int64 array")
+    M = status.shape[0]
+    ptrs = [_arr(name, v, shape, t, w) for name, v, shape, t, w in (
+        ("W", W, (M, LANE_ROW), _F8, True), ("prm", prm, (FM_PARAM_SIZE,), _F8, False),
+        ("bprm", bprm, (BIAS_PARAM_SIZE,), _F8, False), ("gyro", gyro, (M, 3), _F8, False),
+        ("acc", acc, (M, 3), _F8, False), ("mag", mag, (M, 3), _F8, False), ("status", status, (M,), _I8, True))]
+    _lib.fa_fm_lanes(ptrs[0], M, *ptrs[1:6], float(dt), ptrs[6])
+
+
 class Bound:
     """The C step bound to one filter's four vectors (checked once by :func:`bind`).
 
@@ -274,15 +351,11 @@ def bind(xs, bs, prm, bprm) -> Bound:
 
 def benchmark(n_run=100_000, n_step=20_000, repeat=7):
     """Per-call cost of one C step from Python by each calling convention (``FM.step`` on it
-    included), and of fm_run per sample, next to numba's twins (``NumbaFM.step``, ``fieldahrs.run``
-    on it) when numba is enabled.
+    included), and of fm_run per sample.
     Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
     import timeit
 
     import fieldahrs as fa
-    from fieldahrs import fm as fmm
-    from fieldahrs import jit
-    from fieldahrs.bench import NumbaFM
     from fieldahrs.synthetic import tumbling
 
     _need()
@@ -297,7 +370,7 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
 
     for label, kw in (("FM", {}), ("FM+bias", {"bias_compensation": True})):
         est = fa.FM(**kw)
-        fa.run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised, numba compiled
+        fa.run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised
         xs, bs = np.array(est._xs, dtype=float), np.array(est.bias_filter._a, dtype=float)
         prm, bprm = np.array(est._params(), dtype=float), np.array(est.bias_filter._p, dtype=float)
         u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
@@ -307,14 +380,6 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
         step = bind(xs, bs, prm, bprm).step
         cases = {}
         cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
-        if jit.ENABLED:
-            nest = NumbaFM(**kw)
-            fa.run(nest, g[:2000], a[:2000], m[:2000], 0.01)
-            cases["numba: FM.step(gyro, acc, mag, dt)"] = lambda: nest.step((gx, gy, gz), (ax, ay, az), (mx, my, mz),
-                                                                            dt)
-            k = fmm._nb_fm_step
-            ea, eb, ep, eq = est._xs, est.bias_filter._a, est._params(), est.bias_filter._p
-            cases["numba: fm_step twin, 14 args"] = lambda: k(ea, eb, ep, eq, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
         cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
                                                                           my, mz, dt)
         cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
@@ -340,9 +405,6 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
             rows.setdefault(name, {})[label] = best(fn, n_step)
         n = len(g)
         outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
-        if jit.ENABLED:
-            rows.setdefault(f"numba: fieldahrs.run, per sample (N={n})", {})[label] = best(
-                lambda: fa.run(NumbaFM(**kw), g, a, m, dts), 1) / n
         rows.setdefault(f"C: fieldahrs.run, per sample (N={n})", {})[label] = best(
             lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
 

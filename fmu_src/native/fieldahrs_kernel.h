@@ -270,9 +270,37 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
 /* (end of fmq.py, magcal.py, rest.py) */
 
 /* ================================================================== state images (image.c) */
+/* the library's state image of an estimator (layout in image.c; fieldahrs/image.py makes the same
+ * bytes): magic "FAHRSLIB", format version, method id, status, the state vectors' sizes, their
+ * numbers as IEEE bits, FNV-1a 64 of it all; every integer little-endian */
+#define FA_IMAGE_FORMAT 1
+/* method ids (the native FMU's `method` parameter numbers) */
+#define FA_METHOD_FM 1
+/* fa_image_unpack's refusals */
+#define FA_IMAGE_E_SIZE 1     /* not the size of an image of this layout (truncated, extended) */
+#define FA_IMAGE_E_MAGIC 2    /* not a fieldahrs state image */
+#define FA_IMAGE_E_CHECKSUM 3 /* checksum mismatch (corrupted) */
+#define FA_IMAGE_E_VERSION 4  /* another image format version */
+#define FA_IMAGE_E_METHOD 5   /* the image of another method */
+#define FA_IMAGE_E_LAYOUT 6   /* another kernel layout (number or sizes of the state vectors) */
+/* image_size: bytes of the image of nvec vectors of these sizes */
+FA_API int64_t fa_image_size(int nvec, const int *sizes);
+/* image_pack: the image into out (cap bytes); returns its size, or -1 if cap is too small */
+FA_API int64_t fa_image_pack(int method, int status, int nvec, const int *sizes, const double *const *vecs,
+                             unsigned char *out, int64_t cap);
+/* image_unpack: checks the n bytes at in against method and layout, then (only then) writes the
+ * vectors and *status; returns 0 or an FA_IMAGE_E_* code (nothing written) */
+FA_API int fa_image_unpack(int method, int nvec, const int *sizes, double *const *vecs, int *status,
+                           const unsigned char *in, int64_t n);
 /* (end of state images (image.c)) */
 
 /* ================================================================== BatchFM lanes (lanes.c) */
+/* one run of BatchFM: its FM state vector, then its bias-filter state vector */
+#define FA_LANE_ROW (FM_STATE_SIZE + BIAS_STATE_SIZE)
+/* fm_lanes: fa_fm_step on each of M runs, run j's state the row W[j * FA_LANE_ROW ...] and its
+ * sample gyro/acc/mag[3 j ..] ((M, 3), C-contiguous), one dt for all; status (M) receives the bits */
+FA_API void fa_fm_lanes(double *W, int64_t M, const double *prm, const double *bprm, const double *gyro,
+                        const double *acc, const double *mag, double dt, int64_t *status);
 /* (end of BatchFM lanes (lanes.c)) */
 
 /* the kernel's version (returned) and layout, for a loader to check: sizes[0..4] = FM_STATE_SIZE,

@@ -262,6 +262,85 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
     return PyLong_FromLong(gst);
 }
 
+/* ------------------------------------------------------------------ (lanes) BatchFM */
+/* a C-contiguous buffer of n items of 8 bytes ('d': float64, 'q': int64), any shape */
+static int fa_get_items(PyObject *o, Py_buffer *b, Py_ssize_t n, int writeable, char kind, const char *name)
+{
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writeable ? PyBUF_WRITABLE : 0);
+    const char *f;
+    int ok;
+    if (PyObject_GetBuffer(o, b, flags) < 0) {
+        if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_ValueError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s must be a C-contiguous%s array", name, writeable ? ", writeable" : "");
+        }
+        return -1;
+    }
+    f = b->format ? b->format : "?";
+    if (*f == '@' || *f == '=' || *f == '<')
+        f++;
+    ok = b->itemsize == 8 && (kind == 'd' ? (f[0] == 'd') : (f[0] == 'q' || f[0] == 'l')) && f[1] == '\0' &&
+         (kind != 'd' || fa_native_double(b->format));
+    if (!ok) {
+        PyErr_Format(PyExc_TypeError, "%s must have dtype %s, got format %s", name, kind == 'd' ? "float64" : "int64",
+                     b->format ? b->format : "?");
+    } else if (b->len != n * 8) {
+        PyErr_Format(PyExc_ValueError, "%s must hold %zd numbers, got %zd", name, n, b->len / 8);
+    } else if (((uintptr_t)b->buf) % 8 != 0) {
+        PyErr_Format(PyExc_ValueError, "%s must be aligned", name);
+    } else {
+        return 0;
+    }
+    PyBuffer_Release(b);
+    return -1;
+}
+
+/* fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status) -> None: fa_fm_lanes, M = len(status) */
+static PyObject *fa_py_fm_lanes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[7] = {"W", "prm", "bprm", "gyro", "acc", "mag", "status"};
+    static const int argpos[7] = {0, 1, 2, 3, 4, 5, 7};
+    static const int writeable[7] = {1, 0, 0, 0, 0, 0, 1};
+    static const char kinds[7] = {'d', 'd', 'd', 'd', 'd', 'd', 'q'};
+    Py_buffer b[7], sb;
+    Py_ssize_t M, n[7];
+    double dt;
+    int i;
+    (void)self;
+    if (nargs != 8) {
+        PyErr_Format(PyExc_TypeError, "fm_lanes takes 8 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[6]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    if (PyObject_GetBuffer(args[7], &sb, PyBUF_ND) < 0)
+        return NULL;
+    M = sb.len / 8;
+    PyBuffer_Release(&sb);
+    n[0] = FA_LANE_ROW * M;
+    n[1] = FM_PARAM_SIZE;
+    n[2] = BIAS_PARAM_SIZE;
+    n[3] = n[4] = n[5] = 3 * M;
+    n[6] = M;
+    for (i = 0; i < 7; i++) {
+        if (fa_get_items(args[argpos[i]], &b[i], n[i], writeable[i], kinds[i], names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    fa_fm_lanes((double *)b[0].buf, (int64_t)M, (const double *)b[1].buf, (const double *)b[2].buf,
+                (const double *)b[3].buf, (const double *)b[4].buf, (const double *)b[5].buf, dt,
+                (int64_t *)b[6].buf);
+    Py_END_ALLOW_THREADS
+    for (i = 0; i < 7; i++)
+        PyBuffer_Release(&b[i]);
+    Py_RETURN_NONE;
+}
+/* (end of lanes) */
+
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
@@ -281,6 +360,8 @@ static PyMethodDef fa_methods[] = {
     /* (fmq) */
     /* (image) */
     /* (lanes) */
+    {"fm_lanes", (PyCFunction)(void (*)(void))fa_py_fm_lanes, METH_FASTCALL,
+     "fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status) -> None: fa_fm_lanes on M = len(status) runs, checked"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef fa_module = {
