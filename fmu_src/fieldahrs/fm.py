@@ -424,6 +424,9 @@ class FM(EulerFilter):
         object.__setattr__(self, name, value)
         if name in FM._PARAMS:
             object.__setattr__(self, "_prm", None)
+            object.__setattr__(self, "_stepper", None)
+        elif name in FM._BOUND:
+            object.__setattr__(self, "_stepper", None)
 
     def _on_mag_ref(self):
         self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
@@ -501,8 +504,32 @@ class FM(EulerFilter):
         xs[_ROWS:_ROWS + 5 * len(rows)] = [float(v) for r in rows for v in r]
 
     # ---------------------------------------------------------------- step
+    #: attributes whose replacement leaves :attr:`_stepper` on stale vectors
+    _BOUND = frozenset(("_xs", "bias_filter", "_prm"))
+    #: the per-sample call :meth:`step` makes (:meth:`_bind_stepper`; None: bind at the next step)
+    _stepper = None
+
     def step(self, gyro, acc, mag, dt):
         """Process one sample (:func:`fm_step`); returns (roll, pitch, yaw) in rad."""
+        s = self._stepper
+        if s is None:
+            s = self._bind_stepper()
+        return s(gyro, acc, mag, dt)
+
+    def _bind_stepper(self):
+        """The C kernel's ``Stepper`` bound to this filter's four vectors (it sets :attr:`status`
+        itself), or :meth:`_step_kernel` (a subclass's own ``_kernel``, or no C kernel)."""
+        prm = self._prm if self._prm is not None else self._params()
+        bf = self.bias_filter
+        if _native.Stepper is not None and type(self)._kernel is FM._kernel and type(self._xs) is not list:
+            s = _native.Stepper(self._xs, bf._a, prm, bf._p, self.__dict__)
+        else:
+            s = self._step_kernel
+        object.__setattr__(self, "_stepper", s)
+        return s
+
+    def _step_kernel(self, gyro, acc, mag, dt):
+        """:meth:`step` on :attr:`_kernel` (:func:`fm_step` or its C twin)."""
         (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
         prm = self._prm if self._prm is not None else self._params()
         bf = self.bias_filter

@@ -590,4 +590,4 @@ class MagBiasKF:
         a = np.array(st["a"], dtype=float)
         if a.shape != (BIAS_STATE_SIZE,):
             raise ValueError(f"bias filter state must have {BIAS_STATE_SIZE} numbers, got shape {a.shape}")
-        self._a = vector(a)
+        self._a[:] = a.tolist()        # in place: an FM's bound C step keeps stepping this vector

@@ -40,7 +40,7 @@ import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "fm_lanes", "LANE_ROW", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
+__all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
@@ -131,6 +131,8 @@ if AVAILABLE:
         _ext = None
 #: True when the per-sample calls go through the extension module's METH_FASTCALL entries
 FASTCALL = _ext is not None
+#: ``_kernel.Stepper`` (FM.step's per-sample call: fa_fm_step bound to four vectors), or None
+Stepper = _ext.Stepper if FASTCALL else None
 if FASTCALL:        # the per-sample entries the library's classes call, without a Python frame between
     fm_step_fast, fm_step_out_fast = _ext.fm_step, _ext.fm_step_out
     bias_step_fast, bias_predict_fast, bias_update_fast = _ext.bias_step, _ext.bias_predict, _ext.bias_update

@@ -18,6 +18,7 @@
  * None releases the GIL (a step takes about 0.1 µs). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -262,6 +263,200 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
     return PyLong_FromLong(gst);
 }
 
+/* ------------------------------------------------------------------ (stepper) FM.step */
+/* Stepper(xs, bs, prm, bprm, owner_dict): fa_fm_step bound to four checked buffers (held while
+ * the Stepper lives).  stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw) unpacks the three
+ * 3-sequences (any sequence of numbers, as FM.step's tuple unpacking and float()), takes dt as
+ * base.as_dt (NaN if it is not a number), steps, and stores the status as owner_dict["status"]
+ * (FM.step's self.status, without a Python frame) and in the attribute .status. */
+typedef struct {
+    PyObject_HEAD
+    vectorcallfunc vectorcall;
+    Py_buffer b[4];
+    int nbuf;
+    PyObject *dict;
+    int status;
+} fa_Stepper;
+
+static PyObject *fa_status_key = NULL;
+
+static int fa_get_xyz(PyObject *o, double d[3], const char *name)
+{
+    PyObject *seq = PySequence_Fast(o, name);
+    Py_ssize_t i;
+    if (seq == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(seq) != 3) {
+        PyErr_Format(PyExc_ValueError, "%s must have 3 components, got %zd", name, PySequence_Fast_GET_SIZE(seq));
+        Py_DECREF(seq);
+        return -1;
+    }
+    for (i = 0; i < 3; i++) {
+        PyObject *v = PySequence_Fast_GET_ITEM(seq, i);
+        if (PyFloat_CheckExact(v)) {
+            d[i] = PyFloat_AS_DOUBLE(v);
+        } else {
+            PyObject *f = PyNumber_Float(v); /* float(v), as FM.step */
+            if (f == NULL) {
+                Py_DECREF(seq);
+                return -1;
+            }
+            d[i] = PyFloat_AS_DOUBLE(f);
+            Py_DECREF(f);
+        }
+    }
+    Py_DECREF(seq);
+    return 0;
+}
+
+static double fa_as_dt(PyObject *o)
+{
+    PyObject *f;
+    double dt;
+    if (PyFloat_CheckExact(o))
+        return PyFloat_AS_DOUBLE(o);
+    f = PyNumber_Float(o);
+    if (f == NULL) {
+        if (PyErr_ExceptionMatches(PyExc_TypeError) || PyErr_ExceptionMatches(PyExc_ValueError)) {
+            PyErr_Clear();
+            return Py_NAN;
+        }
+        return -1.0; /* another error: propagated (PyErr_Occurred) */
+    }
+    dt = PyFloat_AS_DOUBLE(f);
+    Py_DECREF(f);
+    return dt;
+}
+
+static PyObject *fa_stepper_call(PyObject *self_, PyObject *const *args, size_t nargsf, PyObject *kwnames)
+{
+    fa_Stepper *self = (fa_Stepper *)self_;
+    double g[3], a[3], m[3], dt;
+    double *xs;
+    PyObject *st;
+    Py_ssize_t nargs = PyVectorcall_NARGS(nargsf);
+    if (nargs != 4 || (kwnames && PyTuple_GET_SIZE(kwnames))) {
+        PyErr_SetString(PyExc_TypeError, "step takes 4 positional arguments (gyro, acc, mag, dt)");
+        return NULL;
+    }
+    if (fa_get_xyz(args[0], g, "gyro") < 0 || fa_get_xyz(args[1], a, "acc") < 0 || fa_get_xyz(args[2], m, "mag") < 0)
+        return NULL;
+    dt = fa_as_dt(args[3]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    xs = (double *)self->b[0].buf;
+    self->status = fa_fm_step(xs, (double *)self->b[1].buf, (const double *)self->b[2].buf,
+                              (const double *)self->b[3].buf, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dt);
+    if (self->dict != NULL) {
+        st = PyLong_FromLong(self->status);
+        if (st == NULL || PyDict_SetItem(self->dict, fa_status_key, st) < 0) {
+            Py_XDECREF(st);
+            return NULL;
+        }
+        Py_DECREF(st);
+    }
+    return Py_BuildValue("(ddd)", xs[0], xs[1], xs[2]);
+}
+
+static int fa_stepper_clear(fa_Stepper *self)
+{
+    Py_CLEAR(self->dict);
+    return 0;
+}
+
+static int fa_stepper_traverse(fa_Stepper *self, visitproc visit, void *arg)
+{
+    int i;
+    Py_VISIT(self->dict);
+    for (i = 0; i < self->nbuf; i++)
+        Py_VISIT(self->b[i].obj);
+    return 0;
+}
+
+static void fa_stepper_dealloc(fa_Stepper *self)
+{
+    int i;
+    PyObject_GC_UnTrack(self);
+    for (i = 0; i < self->nbuf; i++)
+        PyBuffer_Release(&self->b[i]);
+    self->nbuf = 0;
+    fa_stepper_clear(self);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyObject *fa_stepper_new(PyTypeObject *type, PyObject *args, PyObject *kw)
+{
+    static const Py_ssize_t sizes[4] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE};
+    static const char *names[4] = {"xs", "bs", "prm", "bprm"};
+    PyObject *o[4], *dict = Py_None;
+    fa_Stepper *self;
+    int i;
+    if (kw && PyDict_GET_SIZE(kw)) {
+        PyErr_SetString(PyExc_TypeError, "Stepper takes positional arguments only");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "OOOO|O:Stepper", &o[0], &o[1], &o[2], &o[3], &dict))
+        return NULL;
+    if (dict != Py_None && !PyDict_Check(dict)) {
+        PyErr_SetString(PyExc_TypeError, "owner_dict must be a dict or None");
+        return NULL;
+    }
+    self = (fa_Stepper *)type->tp_alloc(type, 0);
+    if (self == NULL)
+        return NULL;
+    self->vectorcall = fa_stepper_call;
+    for (i = 0; i < 4; i++) {
+        if (fa_get_vector(o[i], &self->b[i], sizes[i], i < 2, names[i]) < 0) {
+            Py_DECREF(self);
+            return NULL;
+        }
+        self->nbuf = i + 1;
+    }
+    if (self->b[0].buf == self->b[1].buf) {
+        Py_DECREF(self);
+        PyErr_SetString(PyExc_ValueError, "xs and bs must be different arrays");
+        return NULL;
+    }
+    if (dict != Py_None) {
+        Py_INCREF(dict);
+        self->dict = dict;
+    }
+    return (PyObject *)self;
+}
+
+static PyObject *fa_stepper_get(fa_Stepper *self, void *which)
+{
+    int i = (int)(intptr_t)which;
+    if (i == 4)
+        return PyLong_FromLong(self->status);
+    Py_INCREF(self->b[i].obj);
+    return self->b[i].obj;
+}
+
+static PyGetSetDef fa_stepper_getset[] = {
+    {"xs", (getter)fa_stepper_get, NULL, "the FM state vector it steps", (void *)0},
+    {"bs", (getter)fa_stepper_get, NULL, "the bias-filter state vector", (void *)1},
+    {"prm", (getter)fa_stepper_get, NULL, "the FM parameter vector", (void *)2},
+    {"bprm", (getter)fa_stepper_get, NULL, "the bias-filter parameter vector", (void *)3},
+    {"status", (getter)fa_stepper_get, NULL, "status bits of the last step", (void *)4},
+    {NULL, NULL, NULL, NULL, NULL}};
+
+static PyTypeObject fa_StepperType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "fieldahrs._kernel.Stepper",
+    .tp_basicsize = sizeof(fa_Stepper),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC | Py_TPFLAGS_HAVE_VECTORCALL,
+    .tp_doc = "Stepper(xs, bs, prm, bprm, owner_dict=None): fa_fm_step bound to four checked vectors; "
+              "stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw), the status into owner_dict['status']",
+    .tp_new = fa_stepper_new,
+    .tp_dealloc = (destructor)fa_stepper_dealloc,
+    .tp_traverse = (traverseproc)fa_stepper_traverse,
+    .tp_clear = (inquiry)fa_stepper_clear,
+    .tp_vectorcall_offset = offsetof(fa_Stepper, vectorcall),
+    .tp_call = PyVectorcall_Call,
+    .tp_getset = fa_stepper_getset,
+};
+/* (end of stepper) */
+
 /* ------------------------------------------------------------------ (lanes) BatchFM */
 /* a C-contiguous buffer of n items of 8 bytes ('d': float64, 'q': int64), any shape */
 static int fa_get_items(PyObject *o, Py_buffer *b, Py_ssize_t n, int writeable, char kind, const char *name)
@@ -371,5 +566,20 @@ static struct PyModuleDef fa_module = {
 
 PyMODINIT_FUNC PyInit__kernel(void)
 {
-    return PyModule_Create(&fa_module);
+    PyObject *m;
+    if (PyType_Ready(&fa_StepperType) < 0)
+        return NULL;
+    fa_status_key = PyUnicode_InternFromString("status");
+    if (fa_status_key == NULL)
+        return NULL;
+    m = PyModule_Create(&fa_module);
+    if (m == NULL)
+        return NULL;
+    Py_INCREF(&fa_StepperType);
+    if (PyModule_AddObject(m, "Stepper", (PyObject *)&fa_StepperType) < 0) {
+        Py_DECREF(&fa_StepperType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
 }
