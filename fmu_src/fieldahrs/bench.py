@@ -10,9 +10,11 @@ is not installed is reported as such.  Timings are wall-clock medians of ``--rep
 
 FM runs on the C kernel (:mod:`fieldahrs.native`) where it is built ("fieldahrs (C)"), interpreted
 otherwise; the rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
-samples, as vqf's compiled batch call).  The rows "(interpreted)" run the same
-step function interpreted, as every other method of the package runs, so that method-to-method
-ratios (the paper's Table 5) compare algorithms.  ``--batch M`` also times the batch engine.
+samples, as vqf's compiled batch call), the rows "fa_fm_run" the C loop alone, and the rows
+"BatchFM" :class:`fieldahrs.batch.BatchFM` with ``--batch`` M runs (µs per run and sample; the
+steps/s are printed below the table).  The rows "(interpreted)" run the same step function
+interpreted, as every other method of the package runs, so that method-to-method ratios (the
+paper's Table 5) compare algorithms.
 """
 from __future__ import annotations
 
@@ -232,11 +234,11 @@ def format_table(rows, n) -> str:
     ref = next((us for label, _, us in rows if label == "FM"), None)
     out = [f"µs per sample, {n} samples at 100 Hz, one call per sample "
            f"(Python {platform.python_version()}, {platform.machine()})",
-           f"{'method':<24} {'package':<23} {'µs/sample':>10} {'samples/s':>12} {'× FM':>7}"]
+           f"{'method':<28} {'package':<23} {'µs/sample':>10} {'samples/s':>12} {'× FM':>7}"]
     for label, pkg, us in rows:
         sps = 1e6 / us if us == us and us > 0 else float("nan")
         rel = us / ref if ref and us == us else float("nan")
-        out.append(f"{label:<24} {pkg:<23} {us:>10.2f} {sps:>12,.0f} {rel:>7.2f}")
+        out.append(f"{label:<28} {pkg:<23} {us:>10.3f} {sps:>12,.0f} {rel:>7.2f}")
     return "\n".join(out)
 
 
@@ -246,8 +248,8 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=3, help="runs of each of our methods (median)")
     p.add_argument("--no-peers", action="store_true")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--batch", type=int, default=0, metavar="M",
-                   help="also time the vectorised engine with M runs (e.g. 10000)")
+    p.add_argument("--batch", type=int, default=10_000, metavar="M",
+                   help="BatchFM's rows with M runs (default 10000; 0: leave them out)")
     args = p.parse_args(argv)
     if args.samples < 100:
         p.error("--samples must be at least 100")
@@ -257,6 +259,8 @@ def main(argv=None) -> int:
     if not args.no_peers:
         rows += bench_peers(gyro, acc, mag, dt)
     batch = bench_batch(args.batch) if args.batch else {}
+    for k, v in batch.items():           # per run and sample, beside the one-run rows
+        rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
     if args.json:
         d = {label: {"package": pkg, "us_per_sample": us} for label, pkg, us in rows}
         if batch:
@@ -265,7 +269,7 @@ def main(argv=None) -> int:
     else:
         print(format_table(rows, args.samples))
         for k, v in batch.items():
-            print(f"batch engine {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
+            print(f"BatchFM {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
     return 0
 
 

@@ -30,6 +30,11 @@ the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension m
 ``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
 buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
 :func:`bias_step`) and is the fallback (:data:`FASTCALL` false) if that module cannot be imported.
+``FM.step`` itself calls a :data:`Stepper` (the extension type ``_kernel.Stepper``: ``fa_fm_step``
+bound to the filter's four vectors, called with the sample's three 3-sequences and dt, writing
+the status into the instance), about 0.4 µs per call for FM + bias instead of 1.6-2.0 µs.
+:func:`fm_lanes` steps M runs in one call (``fieldahrs.batch.BatchFM``), and
+:func:`image_pack`/:func:`image_unpack` make and read state images (:mod:`fieldahrs.image`).
 """
 from __future__ import annotations
 
@@ -382,6 +387,10 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
         step = bind(xs, bs, prm, bprm).step
         cases = {}
         cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
+        if Stepper is not None:
+            stp = Stepper(xs, bs, prm, bprm)
+            gt, at, mt = (gx, gy, gz), (ax, ay, az), (mx, my, mz)
+            cases["C Stepper(gyro, acc, mag, dt) direct"] = lambda: stp(gt, at, mt, dt)
         cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
                                                                           my, mz, dt)
         cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
