@@ -71,3 +71,18 @@ def test_stepper_checks_its_vectors_and_is_collected():
     del e
     gc.collect()
     assert w() is None            # the Stepper's reference to the instance dict does not leak it
+
+
+def test_copies_and_pickles_step_their_own_state():
+    import copy
+    import pickle
+    g, a, m, dts = faulty(n=3000, seed=2)
+    est = fa.FM(bias_compensation=True)
+    for k in range(800):
+        est.step(g[k], a[k], m[k], dts[k])
+    twins = [copy.deepcopy(est), pickle.loads(pickle.dumps(est))]
+    for k in range(800, 2200):
+        r = est.step(g[k], a[k], m[k], dts[k])
+        for t in twins:
+            assert t.step(g[k], a[k], m[k], dts[k]) == r and t.status == est.status
+    assert all(t._xs is not est._xs and t._stepper.xs is t._xs for t in twins)

@@ -516,6 +516,12 @@ class FM(EulerFilter):
             s = self._bind_stepper()
         return s(gyro, acc, mag, dt)
 
+    def __getstate__(self):
+        # copy, deepcopy and pickle without the Stepper (bound to this instance's vectors)
+        d = dict(self.__dict__)
+        d.pop("_stepper", None)
+        return d
+
     def _bind_stepper(self):
         """The C kernel's ``Stepper`` bound to this filter's four vectors (it sets :attr:`status`
         itself), or :meth:`_step_kernel` (a subclass's own ``_kernel``, or no C kernel)."""
