@@ -1,9 +1,9 @@
 r"""Sine and cosine of one angle, in plain arithmetic, for the kernels.
 
 The filter kernels (:mod:`fieldahrs.euler`, :mod:`fieldahrs.fm`, :mod:`fieldahrs.magbias`) take
-their sines and cosines from :func:`sincos` instead of libm, so that the batch engine's lanes —
-the loop over runs, compiled and vectorised over 4 or 8 runs at a time (:func:`fieldahrs.fm.fm_lanes`)
-— compute exactly the floats of the per-run step: a call to libm cannot be vectorised, these
+their sines and cosines from :func:`sincos` instead of libm, so that a loop over runs vectorised
+over several runs at a time (numba's batch lanes did so until issue 15; the C kernel's lanes.c may
+again) computes exactly the floats of the per-run step: a call to libm cannot be vectorised, these
 multiplications and additions can, and they round the same way in a vector register as in a
 scalar one (IEEE arithmetic, no fast-math, no fused multiply-add).
 
