@@ -106,7 +106,10 @@ def _load():
         "fa_fm_lanes": (None, [_p, _i64, _p, _p, _p, _p, _p, _d, _p]),
     }
     for name, (res, args) in sig.items():
-        f = getattr(lib, name)
+        f = getattr(lib, name, None)
+        if f is None:     # built from older sources with the same version number
+            REASON = f"the C kernel {spec.origin} is stale (no {name}): reinstall the package"
+            return None
         f.restype, f.argtypes = res, args
     LIBRARY = spec.origin
     return lib
