@@ -49,6 +49,10 @@ CASES = {
 }
 
 
+#: the session fixture's key of the pythonfmu estimator (methods 2-6 until they are native)
+PY = "AttitudeEstimatorPy" if "AttitudeEstimatorPy" in build_fmu.MODELS else "AttitudeEstimator"
+
+
 @pytest.fixture(scope="module")
 def native(fmus):
     """The native FMUs of the session fixture, by FMI version (skipped where they were not built)."""
@@ -315,25 +319,70 @@ def test_gate_alpha_1_is_accepted_without_gates(native, reference):
 
 
 def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
-    """Every variable of the pythonfmu AttitudeEstimator.fmu is in the native FMUs, with the same
-    causality, type, unit and start value (range and gate parameters included: main's defaults) —
-    but FMQ's own parameters: method 6 is not in the native FMU yet."""
+    """The native FMUs' interface is a superset of the pythonfmu AttitudeEstimator's: every variable
+    with the same value reference, causality, variability, type, unit, start value and description
+    (FMQ's rest_detection, mag_delay, hard_iron_step included); only FMI 3.0's ``time`` is extra.
+    Every difference is listed in the failure."""
     from fmpy import read_model_description
-    fmq_only = {"rest_detection", "mag_delay", "hard_iron_step"}
-    py = {v.name: v for v in read_model_description(str(fmus["AttitudeEstimator"])).modelVariables
-          if v.name not in fmq_only}
+    py = {v.name: v for v in read_model_description(str(fmus[PY])).modelVariables}
+    conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
+    diffs = []
     for fmi, path in native.items():
         nat = {v.name: v for v in read_model_description(str(path)).modelVariables}
         for name, v in py.items():
-            assert name in nat, name
+            if name not in nat:
+                diffs.append(f"FMI {fmi}: {name} missing")
+                continue
             w = nat[name]
-            assert w.causality == v.causality, name
-            assert {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type) == v.type, name
-            assert (w.unit or None) == (v.unit or None) or v.causality == "output", name
+            got = {"valueReference": w.valueReference, "causality": w.causality, "variability": w.variability,
+                   "type": {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type),
+                   "unit": w.unit or None, "description": w.description}
+            exp = {"valueReference": v.valueReference, "causality": v.causality, "variability": v.variability,
+                   "type": v.type, "unit": v.unit or None, "description": v.description}
             if v.causality in ("parameter", "input"):
-                conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}[v.type]
-                assert conv(w.start) == conv(v.start), (name, w.start, v.start)
-        assert set(nat) - set(py) <= {"time"}
+                got["start"], exp["start"] = conv[v.type](w.start), conv[v.type](v.start)
+            for k in exp:
+                if got[k] != exp[k]:
+                    diffs.append(f"FMI {fmi}: {name}.{k} = {got[k]!r}, pythonfmu {exp[k]!r}")
+        extra = set(nat) - set(py) - {"time"}
+        if extra:
+            diffs.append(f"FMI {fmi}: variables not in the pythonfmu FMU: {sorted(extra)}")
+    assert not diffs, "\n".join(diffs)
+
+
+def test_method_table_is_in_the_model_description(native):
+    """The builder writes the table of model.c (FA_METHODS) into both model descriptions; every
+    method that is not in it is refused by name (test_refused_parameter...)."""
+    reg = native_fmu.registered_methods()
+    assert reg[1] == "FM" and set(reg) <= set(native_fmu.METHOD_NAMES)
+    for path in native.values():
+        assert native_fmu.fmu_methods(path) == frozenset(reg)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_image_of_another_method_is_refused(native, reference, fmi):
+    """An FMU state image carries its method and vector sizes: an instance configured for another
+    method refuses it (Error, named), and an instance of the same method takes it."""
+    from fmpy.fmi1 import FMICallException
+    u, _ = reference
+    a = Inst(native[fmi], "a").initialise()
+    other = next(m for m in range(2, 7) if m not in native_fmu.registered_methods())
+    b = Inst(native[fmi], "b", {"method": other})
+    c = Inst(native[fmi], "c")
+    try:
+        run(a, u, 0, 50)
+        blob = _serialize(a, _get_state(a))
+        with pytest.raises(FMICallException) as e:
+            _deserialize(b, blob)
+        assert e.value.status == 3
+        assert any(st == 3 and "an image of method 1 (FM)" in m and f"configured for method {other}" in m
+                   for st, m in b.messages), b.messages
+        _set_state(c, _deserialize(c, blob))
+        assert run(c, u, 50, 100).tobytes() == run(a, u, 50, 100).tobytes()
+    finally:
+        a.close()
+        b.fmu.freeInstance()
+        c.close()
 
 
 def test_gates_logged_once_per_kind(native, reference):

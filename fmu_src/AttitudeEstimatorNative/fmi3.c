@@ -320,10 +320,8 @@ fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState)
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size)
 {
-    (void)FMUState;
     CHECK(c);
-    *size = fa_model_state_image_size();
-    return fmi3OK;
+    return (fmi3Status)fa_model_state_image_size(M(c), FMUState, size);
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size)

@@ -1,5 +1,6 @@
-/* model.c - the AttitudeEstimator model (see model.h and README.md).  Method 1 (FM) runs on the
- * C kernel: one doStep is one fa_fm_step_out call with dt = the communication step size. */
+/* model.c - the AttitudeEstimator model (see model.h and README.md).  The methods are the entries
+ * of the table FA_METHODS below; one doStep is one call of the running method's step (kernel
+ * fa_<m>_step and fa_<m>_outputs) with dt = the communication step size. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -106,10 +107,14 @@ fa_status fa_model_enter_init(fa_model *m, double start_time)
     return FA_OK;
 }
 
-/* the settings of the kernel from the variables (mag_ref: the one given) */
-static void fa__settings(const fa_model_state *s, const double mag_ref[3], fa_fm_settings *st)
+/* ------------------------------------------------------------------ the methods
+ * One adapter per method: its settings struct (fieldahrs_params.h) from the FMU variables, then
+ * the kernel's fa_<m>_params.  FA_FIT(n) is n, and does not compile when n > FA_MAX_VECTOR. */
+#define FA_FIT(n) ((int)(sizeof(char[(n) <= FA_MAX_VECTOR ? 1 : -1]) - 1 + (n)))
+
+/* FM (fa_fm_settings): the keywords the pythonfmu FMU's _build and _method_kwargs give FM(...) */
+static void fa__fm_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
 {
-    const double *v = s->v;
     fa_fm_settings_default(st);
     st->mag_ref[0] = mag_ref[0];
     st->mag_ref[1] = mag_ref[1];
@@ -134,6 +139,34 @@ static void fa__settings(const fa_model_state *s, const double mag_ref[3], fa_fm
     st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: FM(gate=False) */
     st->gate_timeout = v[FA_V_gate_timeout];
     st->gate_sync = v[FA_V_gate_sync];
+}
+
+static int fa__fm_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_fm_settings st;
+    fa__fm_settings(v, mag_ref, &st);
+    return fa_fm_params(&st, prm, bprm, which);
+}
+
+/* THE TABLE: a method is registered by its line here (and its adapter above); until then its id
+ * is refused at ExitInitializationMode, naming the parameter `method`.  The builder
+ * (fieldahrs.native_fmu.registered_methods) reads the ids and names of this table. */
+static const fa_method FA_METHODS[] = {
+    {1, "FM", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
+     fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},
+};
+#define FA_NREGISTERED ((int)(sizeof FA_METHODS / sizeof FA_METHODS[0]))
+
+/* the 13 outputs of every method are those of FM (roll .. yaw_std) */
+typedef char fa__outputs_are_13[(FM_OUTPUT_SIZE == FA_V_status - FA_V_roll) ? 1 : -1];
+
+const fa_method *fa_method_find(int id)
+{
+    int i;
+    for (i = 0; i < FA_NREGISTERED; i++)
+        if (FA_METHODS[i].id == id)
+            return &FA_METHODS[i];
+    return NULL;
 }
 
 /* refuse: the message (naming the parameter) is logged and kept */
@@ -179,17 +212,28 @@ static void fa__publish(fa_model_state *s)
 {
     double out[FM_OUTPUT_SIZE];
     int i;
-    fa_fm_outputs(s->xs, s->bs, s->prm, out);
+    s->method->outputs(s->xs, s->bs, s->prm, out);
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
+}
+
+/* the registered methods, for the refusal message: "1 = FM, ..." */
+static void fa__registered(char *buf, size_t n)
+{
+    size_t k = 0;
+    int i;
+    buf[0] = '\0';
+    for (i = 0; i < FA_NREGISTERED && k < n; i++)
+        k += (size_t)snprintf(buf + k, n - k, "%s%d = %s", i ? ", " : "", FA_METHODS[i].id, FA_METHODS[i].name);
 }
 
 fa_status fa_model_exit_init(fa_model *m)
 {
     fa_model_state *s = &m->s;
     double *v = s->v, mref[3], x0[3], method = v[FA_V_method];
-    fa_fm_settings st;
+    const fa_method *me;
     const char *which;
+    char reg[128];
     int i, rc;
     if (s->mode != FA_MODE_INIT) {
         LOG_ERROR(m, "ExitInitializationMode is only allowed in initialisation mode");
@@ -199,10 +243,13 @@ fa_status fa_model_exit_init(fa_model *m)
     if (!(method >= 1 && method <= 6 && method == floor(method)))
         return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
                              "5=SR, 6=FMQ), got %.17g", method);
-    if (method != 1)
-        return fa__refuse(m, "parameter method: %d (%s) is not in the native FMU yet (only 1 = FM so far); "
-                             "use the pythonfmu AttitudeEstimator FMU for it", (int)method,
-                          FA_METHOD_NAMES[(int)method]);
+    me = fa_method_find((int)method);
+    if (me == NULL) {
+        fa__registered(reg, sizeof reg);
+        return fa__refuse(m, "parameter method: %d (%s) is not in the native FMU yet (registered: %s); "
+                             "use the pythonfmu AttitudeEstimatorPy FMU for it", (int)method,
+                          FA_METHOD_NAMES[(int)method], reg);
+    }
     for (i = 0; i < (int)(sizeof FA_NONNEG / sizeof FA_NONNEG[0]); i++)
         if (fa__check(m, FA_NONNEG[i], 0, 1))
             return FA_ERROR;
@@ -216,6 +263,8 @@ fa_status fa_model_exit_init(fa_model *m)
     for (i = 0; i < (int)(sizeof FA_NONNEG2 / sizeof FA_NONNEG2[0]); i++)
         if (fa__check(m, FA_NONNEG2[i], 0, 1))
             return FA_ERROR;
+    if (fa__check(m, FA_V_mag_delay, 0, 1))
+        return FA_ERROR;
     for (i = 0; i < 3; i++) {
         if (fa__check(m, FA_V_mag_ref_north + i, 0, 0))
             return FA_ERROR;
@@ -232,13 +281,19 @@ fa_status fa_model_exit_init(fa_model *m)
                 return FA_ERROR;
             x0[i] = v[FA_V_init_roll + i];
         }
-    fa__settings(s, mref, &st);
-    rc = fa_fm_params(&st, s->prm, s->bprm, &which);
+    if (v[FA_V_horizontal_mag] != 0.0 && me->id != 1 && me->id != 6)
+        LOG_WARNING(m, "horizontal_mag applies to FM only; ignored for %s", me->name);
+    memset(s->xs, 0, sizeof s->xs);
+    memset(s->bs, 0, sizeof s->bs);
+    memset(s->prm, 0, sizeof s->prm);
+    memset(s->bprm, 0, sizeof s->bprm);
+    rc = me->params(v, mref, s->prm, s->bprm, &which);
     if (rc != FA_PRM_OK)
         return fa__refuse(m, "parameter (estimator): the kernel refused %s (code %d)", which, rc);
     for (i = 0; i < 3; i++)
         s->applied_mag_ref[i] = mref[i];
-    v[FA_V_status] = fa_fm_reset(s->xs, s->bs, s->prm, s->bprm, v[FA_V_init_from_fields] == 0.0 ? x0 : NULL);
+    s->method = me;
+    v[FA_V_status] = me->reset(s->xs, s->bs, s->prm, s->bprm, v[FA_V_init_from_fields] == 0.0 ? x0 : NULL);
     fa__publish(s);
     s->failed[0] = '\0';
     s->tunable_dirty = 0;
@@ -255,10 +310,10 @@ static const int FA_TUNABLES[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_r_
 static void fa__apply_tunables(fa_model *m)
 {
     fa_model_state *s = &m->s;
-    double prm[FM_PARAM_SIZE], bprm[BIAS_PARAM_SIZE], mref[3];
-    fa_fm_settings st;
+    const fa_method *me = s->method;
+    double prm[FA_MAX_VECTOR], bprm[FA_MAX_VECTOR], mref[3];
     const char *which;
-    int i, ok = 1, vr, mag;
+    int i, ok = 1, vr, mag, rc, horizontal = s->v[FA_V_horizontal_mag] != 0.0;
     s->tunable_dirty = 0;
     for (i = 0; i < (int)(sizeof FA_TUNABLES / sizeof FA_TUNABLES[0]); i++) {
         vr = FA_TUNABLES[i];
@@ -273,22 +328,23 @@ static void fa__apply_tunables(fa_model *m)
         return;
     for (i = 0; i < 3; i++)
         mref[i] = s->v[FA_V_mag_ref_north + i];
-    fa__settings(s, mref, &st);
-    if (fa_fm_params(&st, prm, bprm, &which) == FA_PRM_MAG_REF_ZERO ||
-        (st.horizontal_mag && fa_py_hypot2(mref[0], mref[1]) < 1e-9)) {
+    memcpy(prm, s->prm, sizeof prm);
+    rc = me->params(s->v, mref, prm, bprm, &which);
+    if (rc == FA_PRM_MAG_REF_ZERO || rc == FA_PRM_NO_HORIZONTAL) {
         LOG_ERROR(m, "parameter mag_ref_*: refused (the reference field is zero%s); keeping the old one",
-                  st.horizontal_mag ? " or has no horizontal component" : "");
+                  horizontal ? " or has no horizontal component" : "");
         for (i = 0; i < 3; i++)
             mref[i] = s->applied_mag_ref[i];
-        fa__settings(s, mref, &st);
+        rc = me->params(s->v, mref, prm, bprm, &which);
     }
-    if (fa_fm_params(&st, prm, bprm, &which) != FA_PRM_OK) {
+    if (rc != FA_PRM_OK) {
         LOG_ERROR(m, "parameter %s: refused the new tunable values; keeping the old ones", which);
         return;
     }
     for (i = 0; i < 3; i++)
         s->applied_mag_ref[i] = mref[i];
-    memcpy(s->prm, prm, sizeof prm);   /* the bias filter's parameters are fixed: bprm unchanged */
+    /* the bias filter's parameters are fixed: bprm unchanged */
+    memcpy(s->prm, prm, (size_t)me->prm_size * sizeof prm[0]);
 }
 
 fa_status fa_model_do_step(fa_model *m, double t, double h)
@@ -311,7 +367,7 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
         fa__apply_tunables(m);
     for (i = 0; i < 9; i++)
         u[i] = s->v[FA_V_gyro_x + i];
-    st = fa_fm_step_out(s->xs, s->bs, s->prm, s->bprm, u, h, out);
+    st = s->method->step(s->xs, s->bs, s->prm, s->bprm, u, h, out);
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
     s->v[FA_V_status] = st;
@@ -446,18 +502,42 @@ fa_status fa_model_free_state(fa_model *m, void *state)
     return FA_OK;
 }
 
-/* The image: magic "FAHRSFMU", then little-endian u32: image version, kernel version,
- * FA_NV, FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, FA_NFAULT, mode,
- * tunable_dirty, faults_logged, fault counts; f64 (IEEE bits): time, v, applied_mag_ref,
- * xs, bs, prm, bprm; the failure message (FA_MSG_LEN bytes); then the u64 FNV-1a hash of
- * everything before it. */
-#define FA_IMAGE_VERSION 2
-#define FA_IMAGE_U32 (11 + FA_NFAULT)
-#define FA_IMAGE_F64 (1 + FA_NV + 3 + FM_STATE_SIZE + BIAS_STATE_SIZE + FM_PARAM_SIZE + BIAS_PARAM_SIZE)
-#define FA_IMAGE_SIZE (8 + 4 * FA_IMAGE_U32 + 8 * FA_IMAGE_F64 + FA_MSG_LEN + 8)
+/* The image: magic "FAHRSFMU", then little-endian u32: image version, kernel version, FA_NV,
+ * FA_NFAULT, the method id (0: none running yet) and the sizes of its four vectors (xs, bs, prm,
+ * bprm; 0 with no method), mode, tunable_dirty, faults_logged, fault counts; f64 (IEEE bits):
+ * time, v, applied_mag_ref, xs, bs, prm, bprm (each of its method's size); the failure message
+ * (FA_MSG_LEN bytes); then the u64 FNV-1a hash of everything before it.  An image is accepted only
+ * by an instance whose parameter `method` is the image's method, with the same sizes. */
+#define FA_IMAGE_VERSION 3
+#define FA_IMAGE_U32 (12 + FA_NFAULT)
+#define FA_IMAGE_HEAD (8 + 4 * 9)          /* magic and the u32 up to the vector sizes */
+#define FA_IMAGE_SIZE(nvec) ((size_t)(8 + 4 * FA_IMAGE_U32 + 8 * (1 + FA_NV + 3 + (nvec)) + FA_MSG_LEN + 8))
 static const unsigned char FA_MAGIC[8] = {'F', 'A', 'H', 'R', 'S', 'F', 'M', 'U'};
 
-size_t fa_model_state_image_size(void) { return FA_IMAGE_SIZE; }
+/* the four vector sizes of a state (zeros before a method runs) */
+static void fa__sizes(const fa_model_state *s, unsigned int n[4])
+{
+    const fa_method *me = s->method;
+    n[0] = me ? (unsigned)me->xs_size : 0;
+    n[1] = me ? (unsigned)me->bs_size : 0;
+    n[2] = me ? (unsigned)me->prm_size : 0;
+    n[3] = me ? (unsigned)me->bprm_size : 0;
+}
+
+static int fa__slot(fa_model *m, const void *state);
+
+fa_status fa_model_state_image_size(fa_model *m, const void *state, size_t *size)
+{
+    unsigned int n[4];
+    int i = fa__slot(m, state);
+    if (i < 0) {
+        LOG_ERROR(m, "SerializedFMUstateSize: not an FMU state of this instance");
+        return FA_ERROR;
+    }
+    fa__sizes(&m->slots[i], n);
+    *size = FA_IMAGE_SIZE(n[0] + n[1] + n[2] + n[3]);
+    return FA_OK;
+}
 
 static unsigned long long fa__fnv1a(const unsigned char *p, size_t n)
 {
@@ -510,26 +590,29 @@ fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *byte
 {
     const fa_model_state *s;
     unsigned char *p = bytes;
+    unsigned int n[4];
+    size_t need;
     int i = fa__slot(m, state);
     if (i < 0) {
         LOG_ERROR(m, "SerializeFMUstate: not an FMU state of this instance");
         return FA_ERROR;
     }
-    if (size < FA_IMAGE_SIZE) {
-        LOG_ERROR(m, "SerializeFMUstate: %u bytes given, the image needs %u", (unsigned)size, (unsigned)FA_IMAGE_SIZE);
+    s = &m->slots[i];
+    fa__sizes(s, n);
+    need = FA_IMAGE_SIZE(n[0] + n[1] + n[2] + n[3]);
+    if (bytes == NULL || size < need) {
+        LOG_ERROR(m, "SerializeFMUstate: %u bytes given, the image needs %u", (unsigned)size, (unsigned)need);
         return FA_ERROR;
     }
-    s = &m->slots[i];
     memcpy(p, FA_MAGIC, 8);
     p += 8;
     fa__put(&p, FA_IMAGE_VERSION, 4);
     fa__put(&p, FA_KERNEL_VERSION, 4);
     fa__put(&p, FA_NV, 4);
-    fa__put(&p, FM_STATE_SIZE, 4);
-    fa__put(&p, BIAS_STATE_SIZE, 4);
-    fa__put(&p, FM_PARAM_SIZE, 4);
-    fa__put(&p, BIAS_PARAM_SIZE, 4);
     fa__put(&p, FA_NFAULT, 4);
+    fa__put(&p, s->method ? (unsigned)s->method->id : 0u, 4);
+    for (i = 0; i < 4; i++)
+        fa__put(&p, n[i], 4);
     fa__put(&p, (unsigned)s->mode, 4);
     fa__put(&p, (unsigned)s->tunable_dirty, 4);
     fa__put(&p, (unsigned)s->faults_logged, 4);
@@ -538,10 +621,10 @@ fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *byte
     fa__put_f64(&p, &s->time, 1);
     fa__put_f64(&p, s->v, FA_NV);
     fa__put_f64(&p, s->applied_mag_ref, 3);
-    fa__put_f64(&p, s->xs, FM_STATE_SIZE);
-    fa__put_f64(&p, s->bs, BIAS_STATE_SIZE);
-    fa__put_f64(&p, s->prm, FM_PARAM_SIZE);
-    fa__put_f64(&p, s->bprm, BIAS_PARAM_SIZE);
+    fa__put_f64(&p, s->xs, (int)n[0]);
+    fa__put_f64(&p, s->bs, (int)n[1]);
+    fa__put_f64(&p, s->prm, (int)n[2]);
+    fa__put_f64(&p, s->bprm, (int)n[3]);
     memcpy(p, s->failed, FA_MSG_LEN);
     p += FA_MSG_LEN;
     fa__put(&p, fa__fnv1a(bytes, (size_t)(p - bytes)), 8);
@@ -550,29 +633,55 @@ fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *byte
 
 fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state)
 {
-    static const unsigned long long layout[8] = {FA_IMAGE_VERSION, FA_KERNEL_VERSION, FA_NV, FM_STATE_SIZE,
-                                                 BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, FA_NFAULT};
+    static const unsigned long long layout[4] = {FA_IMAGE_VERSION, FA_KERNEL_VERSION, FA_NV, FA_NFAULT};
     const unsigned char *p = bytes;
     fa_model_state s;
-    unsigned long long x;
+    const fa_method *me = NULL;
+    unsigned long long x, id = 0, n[4] = {0, 0, 0, 0};
     int i, slot;
     const char *why = NULL;
-    if (bytes == NULL || size != FA_IMAGE_SIZE)
+    char detail[160];
+    detail[0] = '\0';
+    if (bytes == NULL || size < FA_IMAGE_HEAD)
         why = "wrong size";
     else if (memcmp(bytes, FA_MAGIC, 8) != 0)
         why = "not an AttitudeEstimator state image";
-    else if (fa__fnv1a(bytes, FA_IMAGE_SIZE - 8) != (p = bytes + FA_IMAGE_SIZE - 8, fa__take(&p, 8)))
-        why = "checksum mismatch (corrupted)";
     if (why == NULL) {
         p = bytes + 8;
-        for (i = 0; i < 8 && why == NULL; i++)
+        for (i = 0; i < 4 && why == NULL; i++)
             if (fa__take(&p, 4) != layout[i])
                 why = "made by another version of the FMU (image version or kernel layout)";
     }
     if (why == NULL) {
+        id = fa__take(&p, 4);
+        for (i = 0; i < 4; i++)
+            if ((n[i] = fa__take(&p, 4)) > FA_MAX_VECTOR)
+                why = "made by another version of the FMU (vector sizes)";
+    }
+    if (why == NULL && size != FA_IMAGE_SIZE(n[0] + n[1] + n[2] + n[3]))
+        why = "wrong size";
+    else if (why == NULL && fa__fnv1a(bytes, size - 8) != (p = bytes + size - 8, fa__take(&p, 8)))
+        why = "checksum mismatch (corrupted)";
+    if (why == NULL && id != 0) {      /* the image's method: registered, same sizes, the instance's */
+        me = fa_method_find((int)id);
+        if (me == NULL || (unsigned long long)me->xs_size != n[0] || (unsigned long long)me->bs_size != n[1] ||
+            (unsigned long long)me->prm_size != n[2] || (unsigned long long)me->bprm_size != n[3]) {
+            why = detail;
+            snprintf(detail, sizeof detail, "an image of method %u, which this FMU %s", (unsigned)id,
+                     me == NULL ? "does not run" : "runs with other vector sizes");
+        } else if (m->s.v[FA_V_method] != (double)id) {
+            why = detail;
+            snprintf(detail, sizeof detail, "an image of method %u (%s); this instance is configured for method %.17g",
+                     (unsigned)id, me->name, m->s.v[FA_V_method]);
+        }
+    } else if (why == NULL && (n[0] | n[1] | n[2] | n[3]) != 0)
+        why = "inconsistent content (vectors without a method)";
+    if (why == NULL) {
         memset(&s, 0, sizeof s);
+        p = bytes + FA_IMAGE_HEAD;
         x = fa__take(&p, 4);
         s.mode = (int)x;
+        s.method = me;
         s.tunable_dirty = (int)fa__take(&p, 4);
         s.faults_logged = (int)fa__take(&p, 4);
         for (i = 0; i < FA_NFAULT; i++)
@@ -580,13 +689,15 @@ fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t s
         fa__take_f64(&p, &s.time, 1);
         fa__take_f64(&p, s.v, FA_NV);
         fa__take_f64(&p, s.applied_mag_ref, 3);
-        fa__take_f64(&p, s.xs, FM_STATE_SIZE);
-        fa__take_f64(&p, s.bs, BIAS_STATE_SIZE);
-        fa__take_f64(&p, s.prm, FM_PARAM_SIZE);
-        fa__take_f64(&p, s.bprm, BIAS_PARAM_SIZE);
+        fa__take_f64(&p, s.xs, (int)n[0]);
+        fa__take_f64(&p, s.bs, (int)n[1]);
+        fa__take_f64(&p, s.prm, (int)n[2]);
+        fa__take_f64(&p, s.bprm, (int)n[3]);
         memcpy(s.failed, p, FA_MSG_LEN);
         s.failed[FA_MSG_LEN - 1] = '\0';
-        if (x > FA_MODE_FAILED || (x == FA_MODE_STEP && s.v[FA_V_method] != 1.0))
+        if (x > FA_MODE_FAILED || (x == FA_MODE_STEP && me == NULL) ||
+            (me != NULL && x != FA_MODE_STEP && x != FA_MODE_TERMINATED) ||
+            (me != NULL && s.v[FA_V_method] != (double)me->id))
             why = "inconsistent content";
     }
     if (why != NULL) {

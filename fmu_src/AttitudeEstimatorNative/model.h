@@ -17,7 +17,7 @@
 
 #define FA_MODEL_IDENTIFIER "AttitudeEstimatorC"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
-#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000003}"
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000004}"
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
@@ -46,7 +46,7 @@
     X(pitch_std, R, OUT, "rad", 0.0, "standard deviation of pitch from the covariance P (0 for CF/NECF, which have none)") \
     X(yaw_std, R, OUT, "rad", 0.0, "standard deviation of yaw from the covariance P (0 for CF/NECF, which have none)") \
     X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED; 16384=ACC_GATED; 32768=MAG_GATED; 65536=GATE_REANCHOR") \
-    X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating); this native FMU runs 1=FM only so far") \
+    X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating)") \
     X(bias_compensation, B, FIX, "", 1, "estimate and remove the magnetometer bias (paper sec. 3.2)")           \
     X(horizontal_mag, B, FIX, "", 0, "FM: use only the horizontal magnetic component (paper eqs. 46-49)")       \
     X(mag_ref_north, R, TUN, "uT", 30.7198, "geomagnetic reference field, north component (NED)")              \
@@ -77,6 +77,9 @@
     X(gate_alpha, R, FIX, "", 1e-6, "false-alarm probability per sample of the gates (bound: chi-square quantile with 3 degrees of freedom)") \
     X(gate_timeout, R, FIX, "s", 2.0, "a gate rejecting one sensor for longer than this re-anchors the filter on it") \
     X(gate_sync, R, FIX, "s", 0.02, "uncertainty of the magnetometer's sample time against the gyro's, allowed for by the gates") \
+    X(rest_detection, B, FIX, "", 0, "FMQ: detect rest (gyro and accelerometer steady, vqf's thresholds) and measure the gyro bias from the resting gyro") \
+    X(mag_delay, R, FIX, "s", 0.0, "FMQ: latency of the magnetometer against the gyro, modelled in the magnetometer-bias filter") \
+    X(hard_iron_step, B, FIX, "", 1, "FMQ: a field whose norm, less the bias, departs from the reference after the bias filter's gate timed out is a changed hard iron: the bias estimate is re-opened") \
     X(init_from_fields, B, FIX, "", 1, "initialise from the first valid accelerometer and magnetometer sample (else from init_roll/pitch/yaw)") \
     X(init_roll, R, FIX, "rad", 0.0, "initial roll when init_from_fields is false")                             \
     X(init_pitch, R, FIX, "rad", 0.0, "initial pitch when init_from_fields is false")                           \
@@ -103,18 +106,48 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
 #define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
 #define FA_MSG_LEN 240
 
+/* ------------------------------------------------------------------ the method table
+ * A method (FMU parameter `method`) is one entry of the static const table FA_METHODS in model.c:
+ * its id, name, the sizes of its four kernel vectors and four functions over them.  The instance
+ * keeps every vector in a buffer of FA_MAX_VECTOR doubles (each entry's sizes are checked against
+ * it at compile time, FA_FIT in model.c), so adding a method allocates nothing and changes no
+ * struct here.  See README.md, "Adding a method". */
+#define FA_MAX_VECTOR 256   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method */
+#define FA_NMETHODS 6       /* the ids 1..6 of the parameter `method` */
+
+typedef struct fa_method {
+    int id;                             /* the value of the parameter `method` */
+    const char *name;                   /* "FM", "EKF", ... */
+    int xs_size, bs_size;               /* state vector, bias-filter state vector */
+    int prm_size, bprm_size;            /* parameter vector, bias-filter parameter vector */
+    /* the method's settings from the FMU variables v (by value reference) with the reference field
+     * mag_ref, then its parameter vectors: the kernel's FA_PRM_ code, *which the refused setting */
+    int (*params)(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which);
+    /* base.Estimator.reset on the state vectors; x0 (roll, pitch, yaw) or NULL; returns the status */
+    int (*reset)(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+    /* one sample u (gyro, acc, mag) over dt, then the 13 outputs (roll .. yaw_std); returns the status */
+    int (*step)(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                double *out);
+    /* the 13 outputs of the current state (after a reset) */
+    void (*outputs)(const double *xs, const double *bs, const double *prm, double *out);
+} fa_method;
+
+/* the table entry of a method id, NULL when it is not registered */
+const fa_method *fa_method_find(int id);
+
 /* everything an FMU state holds: what a doStep depends on */
 typedef struct fa_model_state {
     int mode;                           /* fa_mode */
     int tunable_dirty;                  /* a tunable parameter changed since the last step */
     int faults_logged;                  /* "not computing" logged after a refusal */
+    const fa_method *method;            /* the running method (NULL before ExitInitializationMode) */
     double time;                        /* current communication point */
     double v[FA_NV];                    /* every variable's value, by value reference */
     double applied_mag_ref[3];          /* the reference field in use (a refused one is not) */
-    double xs[FM_STATE_SIZE];           /* FM state vector (kernel layout) */
-    double bs[BIAS_STATE_SIZE];         /* bias-filter state vector */
-    double prm[FM_PARAM_SIZE];          /* FM parameter vector (fa_fm_params) */
-    double bprm[BIAS_PARAM_SIZE];       /* bias-filter parameter vector */
+    double xs[FA_MAX_VECTOR];           /* the method's state vector (kernel layout, method->xs_size used) */
+    double bs[FA_MAX_VECTOR];           /* bias-filter state vector (bs_size) */
+    double prm[FA_MAX_VECTOR];          /* parameter vector (prm_size) */
+    double bprm[FA_MAX_VECTOR];         /* bias-filter parameter vector (bprm_size) */
     unsigned int fault_count[FA_NFAULT];
     char failed[FA_MSG_LEN];            /* why initialisation was refused ("" if not) */
 } fa_model_state;
@@ -150,7 +183,7 @@ fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
 fa_status fa_model_get_state(fa_model *m, void **state);       /* *state NULL: a new slot */
 fa_status fa_model_set_state(fa_model *m, const void *state);
 fa_status fa_model_free_state(fa_model *m, void *state);
-size_t fa_model_state_image_size(void);
+fa_status fa_model_state_image_size(fa_model *m, const void *state, size_t *size);
 fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *bytes, size_t size);
 fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state);
 

@@ -26,7 +26,8 @@ import tempfile
 import zipfile
 from xml.sax.saxutils import quoteattr
 
-__all__ = ["build", "variables", "guid", "MODEL", "FILES", "CFLAGS", "find_cc"]
+__all__ = ["build", "variables", "guid", "registered_methods", "fmu_methods", "MODEL", "FILES", "CFLAGS",
+           "find_cc", "METHOD_NAMES"]
 
 HERE = pathlib.Path(__file__).resolve().parent
 SRC = HERE.parent                       # fmu_src
@@ -40,10 +41,9 @@ CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-f
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
-DESCRIPTION = ("Attitude of an underwater vehicle from gyro, accelerometer and magnetometer: the FM "
-               "field-measurement EKF of Ko et al. (Sensors 2019) with online magnetometer bias estimation, "
-               "and chi-square innovation gates, in C (no Python needed); method 1 (FM) only (the pythonfmu "
-               "AttitudeEstimator.fmu runs methods 2-6)")
+#: every value of the parameter ``method``; the native FMU runs those of :func:`registered_methods`
+METHOD_NAMES = {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}
+_METHOD_ROW = re.compile(r'^\s*\{(\d+),\s*"(\w+)",', re.M)
 _KINDS = {"IN": "input", "OUT": "output", "FIX": "parameter", "TUN": "parameter"}
 _ROW = re.compile(r'X\((\w+),\s*([RIB]),\s*(IN|OUT|FIX|TUN),\s*"([^"]*)",\s*([^,]+),\s*"((?:[^"\\]|\\.)*)"\)')
 
@@ -65,6 +65,43 @@ def variables():
     if not out:
         raise RuntimeError("no variables found in model.h")
     return out
+
+
+def registered_methods() -> "dict[int, str]":
+    """The methods of the table ``FA_METHODS`` in ``model.c``: id -> name (the ones the native
+    FMU runs; the others are refused at ExitInitializationMode, naming the parameter ``method``)."""
+    text = (MODEL_DIR / "model.c").read_text()
+    block = text[text.index("static const fa_method FA_METHODS[] = {"):]
+    block = block[:block.index("\n};")]
+    got = {int(i): n for i, n in _METHOD_ROW.findall(block)}
+    if not got or any(METHOD_NAMES.get(i) != n for i, n in got.items()):
+        raise RuntimeError(f"unexpected method table in model.c: {got}")
+    return got
+
+
+def fmu_methods(fmu) -> "frozenset[int]":
+    """The method ids a built native FMU runs, from its model description's annotation (written by
+    :func:`model_description`); empty for an FMU without it (e.g. the pythonfmu one)."""
+    import xml.etree.ElementTree as ET
+    with zipfile.ZipFile(fmu) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    return frozenset(int(e.get("id")) for e in root.iter("Method") if e.get("registered") == "true")
+
+
+def description() -> str:
+    reg = registered_methods()
+    runs = ", ".join(f"{i}={n}" for i, n in reg.items())
+    return ("Attitude of an underwater vehicle from gyro, accelerometer and magnetometer: the FM "
+            "field-measurement EKF of Ko et al. (Sensors 2019) with online magnetometer bias estimation, "
+            "the EKF, CF, NECF, SR and FMQ methods it is compared with, and chi-square innovation gates, "
+            f"in C (no Python needed); this build runs method {runs}")
+
+
+def _methods_xml(indent: str) -> str:
+    reg = registered_methods()
+    rows = "\n".join(f'{indent}  <Method id="{i}" name="{n}" registered="{str(i in reg).lower()}"/>'
+                     for i, n in METHOD_NAMES.items())
+    return f"{indent}<Methods>\n{rows}\n{indent}</Methods>"
 
 
 def guid() -> str:
@@ -92,9 +129,9 @@ def model_description(fmi: int) -> str:
         ("logStatusError", "errors: refused parameters, states and calls"),
         ("logStatusWarning", "input faults, once per kind"),
         ("logEvents", "fault counts at terminate")))
-    def common(rows):       # the same in both versions
+    def common(rows, vendor=""):       # the same in both versions
         return (f"  <UnitDefinitions>\n{units}\n  </UnitDefinitions>\n  <LogCategories>\n{cats}\n  </LogCategories>\n"
-                f'  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.01"/>\n'
+                f'  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.01"/>\n{vendor}'
                 f"  <ModelVariables>\n" + "\n".join(rows) + "\n  </ModelVariables>")
 
     rows = []
@@ -117,9 +154,10 @@ def model_description(fmi: int) -> str:
         index = {v["name"]: i + 1 for i, v in enumerate(vs)}
         unknowns = "\n".join(f'      <Unknown index="{index[v["name"]]}"/>' for v in outs)
         files = "\n".join(f'        <File name="{f}"/>' for f in UNITS[2])
+        vendor = f'  <VendorAnnotations>\n    <Tool name="fieldahrs">\n{_methods_xml("      ")}\n    </Tool>\n  </VendorAnnotations>\n'
         return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{MODEL}" guid="{guid()}"
-  description={quoteattr(DESCRIPTION)} author="fieldahrs" version="0.1.0"
+  description={quoteattr(description())} author="fieldahrs" version="0.1.0"
   generationTool="fieldahrs.native_fmu" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="{MODEL}" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="false">
@@ -127,7 +165,7 @@ def model_description(fmi: int) -> str:
 {files}
     </SourceFiles>
   </CoSimulation>
-{common(rows)}
+{common(rows, vendor)}
   <ModelStructure>
     <Outputs>
 {unknowns}
@@ -159,7 +197,7 @@ def model_description(fmi: int) -> str:
     initial = "\n".join(f'    <InitialUnknown valueReference="{v["vr"]}"/>' for v in outs)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="{MODEL}" instantiationToken="{guid()}"
-  description={quoteattr(DESCRIPTION)} author="fieldahrs" version="0.1.0"
+  description={quoteattr(description())} author="fieldahrs" version="0.1.0"
   generationTool="fieldahrs.native_fmu" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="{MODEL}" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"
@@ -169,6 +207,11 @@ def model_description(fmi: int) -> str:
 {outputs}
 {initial}
   </ModelStructure>
+  <Annotations>
+    <Annotation type="fieldahrs">
+{_methods_xml("      ")}
+    </Annotation>
+  </Annotations>
 </fmiModelDescription>
 """
 
@@ -205,7 +248,7 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
     out.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, *CFLAGS, "-shared", "-I", str(sources), "-o", str(out), *[str(sources / u) for u in UNITS[fmi]]]
     if windows:
-        cmd = [c for c in cmd if c not in ("-fPIC", "-fvisibility=hidden")] + ["-static-libgcc"]
+        cmd = [c for c in cmd if c not in ("-fPIC", "-fvisibility=hidden")] + ["-static-libgcc", "-s"]
     else:
         cmd += ["-lm", "-Wl,--no-undefined"] if sys.platform.startswith("linux") else ["-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
