@@ -1,22 +1,28 @@
-"""Build the project's FMUs into models/: pythonfmu's, and the native (C) estimator.
+"""Build the project's FMUs into models/: the estimator (native C), and the pythonfmu ones.
 
-    python build_fmu.py [--dest models] [--model AttitudeEstimator ...] [--no-native] [--write-references]
+    python build_fmu.py [--dest models] [--model native|UUVSensors|AttitudeEstimatorPy ...] [--no-native]
+                        [--write-references]
 
-``AttitudeEstimator.fmu`` and ``UUVSensors.fmu`` are pythonfmu FMUs (the estimator one runs all
-six methods).  ``AttitudeEstimatorC.fmu`` (FMI 2.0) and ``AttitudeEstimatorC_fmi3.fmu`` (FMI 3.0)
-are the native estimator, method 1 (FM), compiled from ``fmu_src/AttitudeEstimatorNative/`` and the
-C kernel with the system C compiler (:mod:`fieldahrs.native_fmu`); they need no Python on the host.
-Without a C compiler they are skipped with a message.
+``AttitudeEstimator.fmu`` (FMI 2.0) and ``AttitudeEstimator_fmi3.fmu`` (FMI 3.0) are the
+estimator: the model of ``fmu_src/AttitudeEstimatorNative/`` over the C kernel, compiled with the
+system C compiler (:mod:`fieldahrs.native_fmu`), no Python inside; a ``win64`` binary too where
+``x86_64-w64-mingw32-gcc`` is installed.  Without a C compiler they are skipped with a message.
+They run the methods registered in the table of ``model.c`` (:func:`fieldahrs.native_fmu.registered_methods`)
+and refuse the others by name.
+
+``UUVSensors.fmu`` is a pythonfmu FMU.  ``AttitudeEstimatorPy.fmu`` is the pythonfmu estimator,
+which runs all six methods; it is built only as long as methods 2-6 are not all native (their
+tests and :func:`fieldahrs.cosim.estimator_fmu` fall back on it), then it goes.
 
 Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> the estimator,
 name-to-name connections, the estimator's ``status`` to a system output) as an SSP 1.0 package,
 the standard way to hand it to another tool; the estimator in it is the native
-``AttitudeEstimatorC.fmu`` (method 1, the default) when it was built, else the pythonfmu one.
+``AttitudeEstimator.fmu`` when it runs the method asked for, else the pythonfmu one.
 
-Each model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md, which
-goes into the FMU's documentation folder).  The whole ``fieldahrs`` core is packed into every
-FMU's resources, together with ``requirements.txt`` (the Python packages it needs; install
-them on another machine with ``pythonfmu deploy -f models/<Model>.fmu``).
+Each pythonfmu model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md,
+which goes into the FMU's documentation folder).  The whole ``fieldahrs`` core is packed into
+every pythonfmu FMU's resources, together with ``requirements.txt`` (the Python packages it needs;
+install them on another machine with ``pythonfmu deploy -f models/<Model>.fmu``).
 """
 from __future__ import annotations
 
@@ -28,9 +34,14 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent
 SRC = ROOT / "fmu_src"
-MODELS = ("AttitudeEstimator", "UUVSensors")
+#: the pythonfmu FMUs (AttitudeEstimatorPy: only until methods 2-6 are native)
+MODELS = ("AttitudeEstimatorPy", "UUVSensors")
 #: the native estimator FMUs: name (the key in the tests' ``fmus`` fixture) -> FMI version
-NATIVE = {"AttitudeEstimatorC": 2, "AttitudeEstimatorC_fmi3": 3}
+NATIVE = {"AttitudeEstimator": 2, "AttitudeEstimator_fmi3": 3}
+#: where each model's reference.csv (and input.csv) lives: one folder per model; the pythonfmu
+#: estimator is checked against the native one's reference
+REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "AttitudeEstimatorPy": "AttitudeEstimatorNative",
+                 "UUVSensors": "UUVSensors"}
 
 #: what the packed core imports at run time
 REQUIREMENTS = """numpy>=1.24
@@ -88,9 +99,9 @@ def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> 
     """Package the built FMUs and their connections as ``<dest>/<name>.ssp``.
 
     The estimator is the one :func:`fieldahrs.cosim.estimator_fmu` picks for ``estimator_params``:
-    the native ``AttitudeEstimatorC.fmu`` for method 1 (the default) when it was built into
-    ``dest``, else the pythonfmu ``AttitudeEstimator.fmu``.  Its ``status`` output is connected
-    to the system's ``status`` output connector."""
+    the native ``AttitudeEstimator.fmu`` when it was built into ``dest`` and runs the method
+    asked for, else the pythonfmu ``AttitudeEstimatorPy.fmu``.  Its ``status`` output is
+    connected to the system's ``status`` output connector."""
     import zipfile
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
@@ -146,11 +157,11 @@ REFERENCE_STEPS = 200
 
 
 def reference_inputs(model: str):
-    """The inputs of the reference run, ``fmu_src/<model>/input.csv`` (time, then the FMU's input
-    names; the value at time t is set before the step from t), or None for a model without
+    """The inputs of the reference run, ``input.csv`` in the model's folder (time, then the FMU's
+    input names; the value at time t is set before the step from t), or None for a model without
     inputs.  Written by :func:`write_reference` so that any FMI tool can replay the run."""
     import csv
-    path = SRC / model / "input.csv"
+    path = SRC / REFERENCE_DIR[model] / "input.csv"
     if not path.exists():
         return None
     with open(path) as fh:
@@ -167,7 +178,7 @@ def _tumbling_inputs(steps, h):
 
 
 def reference_run(model: str, fmu_path) -> "list[dict]":
-    """Outputs of a fixed run of the built FMU (the content of ``fmu_src/<model>/reference.csv``)."""
+    """Outputs of a fixed run of the built FMU (the content of the model folder's ``reference.csv``)."""
     sys.path.insert(0, str(SRC))
     from fieldahrs.cosim import Fmu
     f = Fmu(fmu_path, "reference", {"scenario": "exp2_rectangle", "seed": 0} if model == "UUVSensors" else {})
@@ -192,16 +203,17 @@ def reference_run(model: str, fmu_path) -> "list[dict]":
 
 def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
     import csv
+    folder = SRC / REFERENCE_DIR[model]
     if model == "AttitudeEstimator":
         from fieldahrs.cosim import CONNECTED
         h = 0.01
-        with open(SRC / model / "input.csv", "w", newline="") as fh:
+        with open(folder / "input.csv", "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(("time",) + CONNECTED)
             for k, u in enumerate(_tumbling_inputs(REFERENCE_STEPS, h)):
                 w.writerow([repr(round(k * h, 10))] + [repr(v) for v in u])
     rows = reference_run(model, pathlib.Path(dest) / f"{model}.fmu")
-    path = SRC / model / "reference.csv"
+    path = folder / "reference.csv"
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -214,11 +226,12 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--dest", default=str(ROOT / "models"))
     p.add_argument("--model", action="append", choices=MODELS + ("native",),
-                   help="model to build (default: all; native: the C estimator FMUs)")
+                   help="model to build (default: all; native: the estimator FMUs, C)")
     p.add_argument("--no-native", action="store_true",
                    help="do not build the native (C) estimator FMUs " + ", ".join(f"{n}.fmu" for n in NATIVE))
     p.add_argument("--write-references", action="store_true",
-                   help="rewrite fmu_src/<Model>/reference.csv from the built FMUs (checked-in references)")
+                   help="rewrite the reference.csv of UUVSensors and of the estimator (fmu_src/AttitudeEstimatorNative/, "
+                        "from the native AttitudeEstimator.fmu) from the built FMUs (checked-in references)")
     args = p.parse_args(argv)
     chosen = args.model or MODELS + ("native",)
     for m in chosen:
@@ -227,13 +240,14 @@ def main(argv=None) -> int:
     if "native" in chosen and not args.no_native:
         for path in build_native(args.dest).values():
             print(f"built {path}")
-    if all((pathlib.Path(args.dest) / f"{m}.fmu").exists() for m in MODELS):
+    dest = pathlib.Path(args.dest)
+    if (dest / "UUVSensors.fmu").exists() and any((dest / f"{m}.fmu").exists() for m in ("AttitudeEstimator",
+                                                                                          "AttitudeEstimatorPy")):
         print(f"built {write_ssp(args.dest)}")      # on the native estimator when it is there
     if args.write_references:
-        for m in chosen:
-            if m not in MODELS:
-                continue
-            print(f"wrote {write_reference(m, args.dest)}")
+        for m in ("UUVSensors", "AttitudeEstimator"):
+            if (dest / f"{m}.fmu").exists():
+                print(f"wrote {write_reference(m, args.dest)}")
     return 0
 
 

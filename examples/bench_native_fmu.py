@@ -1,4 +1,4 @@
-"""Benchmark of the native AttitudeEstimatorC FMU through fmpy (FMI 2.0):
+"""Benchmark of the native AttitudeEstimator FMU (models/AttitudeEstimator.fmu) through fmpy (FMI 2.0):
 
     python examples/bench_native_fmu.py [--steps 20000]
 

@@ -42,7 +42,7 @@ def main(argv=None):
     estimator = {"method": args.method, "bias_compensation": not args.no_bias,
                  **{f"mag_ref_{n}": v for n, v in zip(("north", "east", "down"), field)}}
     print(f"built {build_fmu.write_ssp(models, estimator_params=estimator)}")
-    # method 1: the native AttitudeEstimatorC.fmu (no Python inside); methods 2-6: the pythonfmu one
+    # the native AttitudeEstimator.fmu (no Python inside) for every method it runs; else AttitudeEstimatorPy.fmu
     cs = CoSimulation(models / "UUVSensors.fmu", models, sensors, estimator)
     print(f"estimator FMU: {cs.estimator_path.name}")
     if args.stop_time is None:

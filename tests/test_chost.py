@@ -1,5 +1,5 @@
 """The estimator FMUs loaded by a C host (no Python in the host), as the README says: the pythonfmu
-AttitudeEstimator.fmu (libpython preloaded) and the native AttitudeEstimatorC FMUs (FMI 2.0 and 3.0;
+AttitudeEstimatorPy.fmu (libpython preloaded) and the native AttitudeEstimator FMUs (FMI 2.0 and 3.0;
 no LD_PRELOAD, no Python environment), whose outputs equal the interpreted library's bit for bit; the
 native FMI 2.0 host under valgrind, after a refused parameter too."""
 import os
@@ -28,16 +28,16 @@ def test_c_host_runs_the_fmu_and_matches_the_library(fmus, tmp_path):
     exe = tmp_path / "fmi_host"
     subprocess.run([CC, "-O1", "-Wall", "-Werror", "-o", str(exe), os.path.join(HERE, "chost", "fmi_host.c"), "-ldl"], check=True)
     unzip = tmp_path / "fmu"
-    with zipfile.ZipFile(fmus["AttitudeEstimator"]) as z:
+    with zipfile.ZipFile(fmus["AttitudeEstimatorPy"]) as z:
         z.extractall(unzip)
-    md = read_model_description(str(fmus["AttitudeEstimator"]))
+    md = read_model_description(str(fmus["AttitudeEstimatorPy"]))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     names = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"] + ["roll", "pitch", "yaw", "status"]
     env = dict(os.environ)
     env.update(LD_PRELOAD=LIBPY, PYTHONHOME=sys.base_prefix,
                PYTHONPATH=os.pathsep.join(site.getsitepackages()),
                PATH=os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", ""))
-    so = unzip / "binaries" / "linux64" / "AttitudeEstimator.so"
+    so = unzip / "binaries" / "linux64" / "AttitudeEstimatorPy.so"
     out = subprocess.run([str(exe), str(so), str(unzip), md.guid, "300", *[str(vr[n]) for n in names]],
                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -87,7 +87,7 @@ def reference(tmp_path_factory):
 
 
 def _native(fmus, fmi):
-    key = "AttitudeEstimatorC" if fmi == 2 else "AttitudeEstimatorC_fmi3"
+    key = "AttitudeEstimator" if fmi == 2 else "AttitudeEstimator_fmi3"
     if fmus.get(key) is None:
         pytest.skip("the native FMUs were not built (no C compiler)")
     return fmus[key]
@@ -112,7 +112,7 @@ def _args(fmu, fmi, tmp_path):
         z.extractall(unzip)
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    so = unzip / "binaries" / ("linux64" if fmi == 2 else "x86_64-linux") / "AttitudeEstimatorC.so"
+    so = unzip / "binaries" / ("linux64" if fmi == 2 else "x86_64-linux") / "AttitudeEstimator.so"
     token = md.guid if fmi == 2 else md.instantiationToken
     return [str(so), str(unzip), token], vr
 

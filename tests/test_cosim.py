@@ -10,11 +10,17 @@ from fieldahrs import vehicle as vh
 from fieldahrs.cosim import CoSimulation
 from fieldahrs.metrics import euler_errors
 
+def _estimator(fmus):
+    """The estimator of the main job: the native AttitudeEstimator.fmu (the pythonfmu one where no C
+    compiler built it)."""
+    return fmus.get("AttitudeEstimator") or fmus["AttitudeEstimatorPy"]
+
+
 RECT = {"scenario": "exp2_rectangle", "sensor_preset": "3dm_gx3_25", "dvl_preset": "navquest600_micro", "seed": 3}
 
 
 def test_cosimulation_matches_the_library_pipeline(fmus):
-    cs = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], sensor_params=RECT)
+    cs = CoSimulation(fmus["UUVSensors"], _estimator(fmus), sensor_params=RECT)
     r = cs.run(stop_time=60.0)
     d = r.data
     assert len(d) == 6000 and d["time"][1] == pytest.approx(0.01)
@@ -30,7 +36,7 @@ def test_cosimulation_matches_the_library_pipeline(fmus):
 
 
 def test_result_tables_csv_and_plot(fmus, tmp_path):
-    cs = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], sensor_params=RECT)
+    cs = CoSimulation(fmus["UUVSensors"], _estimator(fmus), sensor_params=RECT)
     r = cs.run(stop_time=120.0)
     s = r.stats()
     assert s["MnA"][2] < 10.0 and s["PtP"].shape == (3,)
@@ -47,7 +53,7 @@ def test_result_tables_csv_and_plot(fmus, tmp_path):
 
 
 def test_realtime_mode_paces_to_the_wall_clock(fmus):
-    cs = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], sensor_params=RECT)
+    cs = CoSimulation(fmus["UUVSensors"], _estimator(fmus), sensor_params=RECT)
     r = cs.run(stop_time=0.5, realtime=True, speed=1.0)
     assert r.wall_time >= 0.49
     rt = r.realtime
@@ -57,10 +63,10 @@ def test_realtime_mode_paces_to_the_wall_clock(fmus):
 
 def test_bad_arguments_and_failed_initialisation(fmus):
     with pytest.raises(FileNotFoundError, match="build_fmu"):
-        CoSimulation("/nonexistent/UUVSensors.fmu", fmus["AttitudeEstimator"])
+        CoSimulation("/nonexistent/UUVSensors.fmu", _estimator(fmus))
     with pytest.raises(ValueError, match="step"):
-        CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], step=0.0)
-    cs = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], estimator_params={"method": 42})
+        CoSimulation(fmus["UUVSensors"], _estimator(fmus), step=0.0)
+    cs = CoSimulation(fmus["UUVSensors"], _estimator(fmus), estimator_params={"method": 42})
     with pytest.raises(RuntimeError, match="method"):
         cs.run(stop_time=1.0)
 
@@ -82,7 +88,7 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
     text = (ROOT / "README.md").read_text()
     code = re.search(r"\*\*From an fmpy script\.\*\*\s*```python\n(.*?)```", text, re.S).group(1)
     code = code.replace('"models/UUVSensors.fmu"', repr(str(fmus["UUVSensors"])))
-    folder = str(fmus["AttitudeEstimator"].parent)          # every FMU of the session is there
+    folder = str(fmus["AttitudeEstimatorPy"].parent)          # every FMU of the session is there
     code = code.replace('"models",', repr(folder) + ",")
     assert folder in code
     monkeypatch.chdir(tmp_path)
@@ -92,29 +98,31 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
 
 
 def _native_or_skip(fmus):
-    if fmus.get("AttitudeEstimatorC") is None:
+    if fmus.get("AttitudeEstimator") is None:
         pytest.skip("the native FMUs were not built (no C compiler)")
 
 
 def test_cosim_takes_the_native_estimator_for_method_1(fmus):
-    """Given the models folder, CoSimulation runs method 1 on AttitudeEstimatorC.fmu, methods 2-6 on
-    the pythonfmu FMU; the native run agrees with the pythonfmu FMU's FM."""
+    """Given the models folder, CoSimulation runs every registered method on AttitudeEstimator.fmu,
+    the others on the pythonfmu AttitudeEstimatorPy.fmu; the native run agrees with the pythonfmu FMU's FM."""
     from fieldahrs.cosim import estimator_fmu
+    from fieldahrs.native_fmu import registered_methods
     _native_or_skip(fmus)
-    models = fmus["AttitudeEstimator"].parent
-    assert estimator_fmu(models).name == "AttitudeEstimatorC.fmu"
-    assert estimator_fmu(models, {"method": 1, "bias_compensation": False}).name == "AttitudeEstimatorC.fmu"
-    assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimator.fmu"
-    assert estimator_fmu(models, {"mag_delay": 0.0}).name == "AttitudeEstimator.fmu"   # not in the C FMU
+    models = fmus["AttitudeEstimatorPy"].parent
+    assert estimator_fmu(models).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"method": 1, "bias_compensation": False}).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"method": 1, "mag_delay": 0.0}).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"method": 1, "no_such": 0.0}).name == "AttitudeEstimatorPy.fmu"
+    for m in range(1, 7):
+        want = "AttitudeEstimator.fmu" if m in registered_methods() else "AttitudeEstimatorPy.fmu"
+        assert estimator_fmu(models, {"method": m}).name == want, m
     cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT)
-    assert cs.estimator_path.name == "AttitudeEstimatorC.fmu"
+    assert cs.estimator_path.name == "AttitudeEstimator.fmu"
     r = cs.run(stop_time=20.0)
-    ref = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimator"], sensor_params=RECT).run(stop_time=20.0)
+    ref = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimatorPy"], sensor_params=RECT).run(stop_time=20.0)
     for n in ("roll", "pitch", "yaw", "mag_bias_x"):
         np.testing.assert_allclose(r.data[n], ref.data[n], rtol=0, atol=1e-9)
     assert np.array_equal(r.data["status"], ref.data["status"])
-    cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT, estimator_params={"method": 3})
-    assert cs.estimator_path.name == "AttitudeEstimator.fmu"
     cs.close()
 
 
@@ -124,6 +132,6 @@ def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
     with zipfile.ZipFile(fmus["ssp"]) as z:
         names = set(z.namelist())
         ssd = z.read("SystemStructure.ssd").decode()
-    assert "resources/AttitudeEstimatorC.fmu" in names and "resources/AttitudeEstimator.fmu" not in names
+    assert "resources/AttitudeEstimator.fmu" in names and "resources/AttitudeEstimatorPy.fmu" not in names
     assert 'startElement="estimator" startConnector="status"' in ssd
     assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd

@@ -8,7 +8,7 @@ within 3 µT of the truth from 60 s on — for FM + bias (method 1) and FMQ (met
 import numpy as np
 import pytest
 
-from fieldahrs.cosim import CONNECTED, Fmu
+from fieldahrs.cosim import CONNECTED, Fmu, estimator_fmu
 from fieldahrs.faults import FAULTS, inject
 from fieldahrs.metrics import euler_errors
 from fieldahrs.sensors import SensorConfig, simulate
@@ -29,8 +29,10 @@ def circle():
 
 
 def run_fmu(fmus, method, data, gyro, acc, mag):
-    f = Fmu(fmus["AttitudeEstimator"], "est", {"method": method, "mag_ref_north": data.mag_ref[0],
-                                               "mag_ref_east": data.mag_ref[1], "mag_ref_down": data.mag_ref[2]})
+    params = {"method": method, "mag_ref_north": data.mag_ref[0], "mag_ref_east": data.mag_ref[1],
+              "mag_ref_down": data.mag_ref[2]}
+    # the native AttitudeEstimator.fmu for the methods it runs, else the pythonfmu one
+    f = Fmu(estimator_fmu(fmus["UUVSensors"].parent, params), "est", params)
     try:
         f.initialise()
         u = np.hstack([gyro, acc, mag])

@@ -18,7 +18,7 @@ H = 0.01
 
 
 def estimator(fmus, params=None, name="est"):
-    f = Fmu(fmus["AttitudeEstimator"], name, params)
+    f = Fmu(fmus["AttitudeEstimatorPy"], name, params)
     f.initialise()
     return f
 
@@ -54,7 +54,7 @@ SENSOR_CONTRACT = {
 UNITS = {"gyro_x": "rad/s", "acc_y": "m/s2", "mag_z": "uT", "roll": "rad", "mag_bias_x": "uT", "yaw_std": "rad"}
 
 
-@pytest.mark.parametrize("model,contract", [("AttitudeEstimator", ESTIMATOR_CONTRACT), ("UUVSensors", SENSOR_CONTRACT)])
+@pytest.mark.parametrize("model,contract", [("AttitudeEstimatorPy", ESTIMATOR_CONTRACT), ("UUVSensors", SENSOR_CONTRACT)])
 def test_model_description_is_valid_and_follows_the_contract(fmus, model, contract):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
@@ -71,7 +71,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     assert len(md.initialUnknowns) == len(outputs)
-    if model == "AttitudeEstimator":
+    if model == "AttitudeEstimatorPy":
         for n, u in UNITS.items():
             assert by_name[n].unit == u
         assert by_name["status"].type == "Integer"
@@ -107,12 +107,12 @@ def test_fmu_outputs_equal_the_library(fmus, motion, method, bias):
 
 
 def _read_reference(model):
-    with open(ROOT / "fmu_src" / model / "reference.csv") as fh:
+    with open(ROOT / "fmu_src" / build_fmu.REFERENCE_DIR[model] / "reference.csv") as fh:
         rows = list(csv.DictReader(fh))
     return list(rows[0]), np.array([[float(v) for v in r.values()] for r in rows])
 
 
-@pytest.mark.parametrize("model", ["AttitudeEstimator", "UUVSensors"])
+@pytest.mark.parametrize("model", ["AttitudeEstimatorPy", "UUVSensors"])
 def test_reference_output(fmus, model):
     """The built FMU reproduces the checked-in reference output of fmu_src/<model>/reference.csv."""
     names, ref = _read_reference(model)
@@ -125,9 +125,9 @@ def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus):
     """Any FMI tool can reproduce reference.csv from input.csv alone: fmpy's own simulate_fmu, no
     fieldahrs code in the loop."""
     from fmpy import simulate_fmu
-    names, ref = _read_reference("AttitudeEstimator")
-    inp = np.genfromtxt(ROOT / "fmu_src" / "AttitudeEstimator" / "input.csv", delimiter=",", names=True)
-    res = simulate_fmu(str(fmus["AttitudeEstimator"]), input=inp, output=names[1:], stop_time=2.0,
+    names, ref = _read_reference("AttitudeEstimatorPy")
+    inp = np.genfromtxt(ROOT / "fmu_src" / build_fmu.REFERENCE_DIR["AttitudeEstimator"] / "input.csv", delimiter=",", names=True)
+    res = simulate_fmu(str(fmus["AttitudeEstimatorPy"]), input=inp, output=names[1:], stop_time=2.0,
                        output_interval=H)
     got = np.array([[r[n] for n in names] for r in res[1:]])
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
@@ -261,7 +261,7 @@ def _check_refused(f, name, status_bit=True):
                                           "mag_ref"), ({"q_yaw": float("nan")}, "q_yaw"),
                                          ({"dt_max": 0.0}, "dt_max")])
 def test_invalid_estimator_parameters_are_rejected_at_initialisation(fmus, params, name):
-    _check_refused(Fmu(fmus["AttitudeEstimator"], "bad", params), name)
+    _check_refused(Fmu(fmus["AttitudeEstimatorPy"], "bad", params), name)
 
 
 @pytest.mark.parametrize("params,name", [({"scenario": "exp3"}, "scenario"), ({"seed": -4}, "seed"),
@@ -322,7 +322,7 @@ sys.path = [p for p in sys.path if 'fmu_src' not in p]
 sys.meta_path = [f for f in sys.meta_path if 'editable' not in repr(f).lower() and '__editable__' not in repr(f)]
 assert importlib.util.find_spec('fieldahrs') is None, 'fieldahrs still importable'
 from fmpy import simulate_fmu
-r = simulate_fmu({str(fmus['AttitudeEstimator'])!r}, stop_time=0.5, output_interval=0.01, output=['yaw', 'status'])
+r = simulate_fmu({str(fmus['AttitudeEstimatorPy'])!r}, stop_time=0.5, output_interval=0.01, output=['yaw', 'status'])
 import fieldahrs
 print(fieldahrs.__file__)
 print(r['status'][-1])

@@ -15,7 +15,7 @@
 
 #include "fieldahrs_params.h"
 
-#define FA_MODEL_IDENTIFIER "AttitudeEstimatorC"
+#define FA_MODEL_IDENTIFIER "AttitudeEstimator"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
 #define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000004}"
 

@@ -36,24 +36,29 @@ SENSOR_OUTPUTS = CONNECTED + ("dvl_u", "dvl_v", "dvl_w", "true_roll", "true_pitc
 ESTIMATOR_OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y",
                      "mag_bias_z", "roll_std", "pitch_std", "yaw_std")
 
-#: the native (C) estimator FMU, method 1 (FM) only, and the pythonfmu one (methods 1-6)
-NATIVE_ESTIMATOR = "AttitudeEstimatorC.fmu"
-PYTHON_ESTIMATOR = "AttitudeEstimator.fmu"
+#: the estimator FMU (native C, FMI 2.0; its FMI 3.0 twin ``AttitudeEstimator_fmi3.fmu``), and the
+#: pythonfmu one (methods 1-6), built only until every method is native
+NATIVE_ESTIMATOR = "AttitudeEstimator.fmu"
+PYTHON_ESTIMATOR = "AttitudeEstimatorPy.fmu"
 
 
 def estimator_fmu(models="models", params=None) -> pathlib.Path:
-    """The estimator FMU of folder ``models`` for ``params``: the native ``AttitudeEstimatorC.fmu``
-    when they ask for method 1 (the default) and it is there and has every parameter named,
-    else the pythonfmu ``AttitudeEstimator.fmu`` (methods 2-6 are not in C yet)."""
+    """The estimator FMU of folder ``models`` for ``params``: the native ``AttitudeEstimator.fmu``
+    when it is there and runs the method asked for (default 1; the registered methods are listed
+    in its model description, :func:`fieldahrs.native_fmu.fmu_methods`) and has every parameter
+    named, else the pythonfmu ``AttitudeEstimatorPy.fmu`` (for the methods not native yet)."""
     models = pathlib.Path(models)
     params = params or {}
     native = models / NATIVE_ESTIMATOR
-    if int(params.get("method", 1)) == 1 and native.exists():
+    if native.exists():
         from fmpy import read_model_description
+
+        from .native_fmu import fmu_methods
         names = {v.name for v in read_model_description(str(native)).modelVariables}
-        if set(params) <= names:
+        if int(params.get("method", 1)) in fmu_methods(native) and set(params) <= names:
             return native
-    return models / PYTHON_ESTIMATOR
+    py = models / PYTHON_ESTIMATOR
+    return py if py.exists() or not native.exists() else native
 
 
 class Fmu:
@@ -249,8 +254,8 @@ class CoSimulation:
         The sensor FMU (default ``models/UUVSensors.fmu``).
     estimator : path
         The estimator FMU, or a folder (default ``models``) from which :func:`estimator_fmu`
-        takes the native ``AttitudeEstimatorC.fmu`` for method 1 and the pythonfmu
-        ``AttitudeEstimator.fmu`` for methods 2-6 (the one used: :attr:`estimator_path`).
+        takes the native ``AttitudeEstimator.fmu`` for every method it runs and the pythonfmu
+        ``AttitudeEstimatorPy.fmu`` for the others (the one used: :attr:`estimator_path`).
     sensor_params, estimator_params : dict
         Parameter values by name.
     step : float

@@ -5,7 +5,7 @@
 The targets of issue 16, side by side in one run (printed, not asserted):
 
 * C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
-  ``AttitudeEstimatorC.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
+  ``AttitudeEstimator.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
   the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 outputs, one ``fmi2GetInteger`` of
   ``status``) over ``--c-steps`` (default 1 million) steps, FM + bias and FM without bias, next
   to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
@@ -21,7 +21,10 @@ The targets of issue 16, side by side in one run (printed, not asserted):
   and one on the project's glue (``fieldahrs.fmi``);
 * macro steps per second of the UUVSensors -> estimator co-simulation at 100 Hz
   (:class:`fieldahrs.cosim.CoSimulation`) and the real-time factor, with the pythonfmu estimator
-  and with the native one (what the main job uses for method 1).
+  ``AttitudeEstimatorPy.fmu`` and with the native ``AttitudeEstimator.fmu`` (what the main job uses).
+
+The native rows cover every method registered in the native FMU's table
+(:func:`fieldahrs.native_fmu.registered_methods`); the pythonfmu rows all six.
 
 FMUs are taken from ``--models`` (default ``models/``) and built there first if missing.
 """
@@ -108,7 +111,7 @@ def build_empty(dest, glue: bool) -> pathlib.Path:
 
 
 def build_empty_c(dest, cc=None) -> pathlib.Path:
-    """An FMI 2.0 FMU with AttitudeEstimatorC's modelDescription and glue whose doStep does nothing.
+    """An FMI 2.0 FMU with AttitudeEstimator's modelDescription and glue whose doStep does nothing.
 
     Compiled from the same ``fmi2.c`` and ``model.c`` as the native FMU (so sets, gets and the
     life cycle are the real ones), with ``-Dfa_model_do_step=...`` on ``model.c`` only and a stub
@@ -242,8 +245,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     models = pathlib.Path(args.models)
-    est, sens = models / "AttitudeEstimator.fmu", models / "UUVSensors.fmu"
-    native = models / "AttitudeEstimatorC.fmu"
+    est, sens = models / "AttitudeEstimatorPy.fmu", models / "UUVSensors.fmu"
+    native = models / "AttitudeEstimator.fmu"
     sys.path.insert(0, str(ROOT))
     import build_fmu
     if not (est.exists() and sens.exists()):
@@ -261,9 +264,13 @@ def main(argv=None) -> int:
         if have_native:
             empty_c = build_empty_c(tmp)
             rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
-            rows["C FM + bias (AttitudeEstimatorC)"] = time_estimator(native, steps=args.steps)
-            rows["C FM (AttitudeEstimatorC)"] = time_estimator(native, {"bias_compensation": False},
-                                                               steps=args.steps)
+            rows["C FM + bias (AttitudeEstimator)"] = time_estimator(native, steps=args.steps)
+            rows["C FM (AttitudeEstimator)"] = time_estimator(native, {"bias_compensation": False},
+                                                              steps=args.steps)
+            from .native_fmu import fmu_methods, METHOD_NAMES
+            for m in sorted(fmu_methods(native) - {1}):       # the other native methods, as registered
+                rows[f"C {METHOD_NAMES[m]} + bias (AttitudeEstimator)"] = time_estimator(native, {"method": m},
+                                                                                          steps=args.steps)
             try:
                 exe = build_c_host(tmp)
             except (RuntimeError, OSError) as e:
@@ -274,20 +281,20 @@ def main(argv=None) -> int:
                 chost["C FM"] = time_c_host(exe, native, args.c_steps, bias=False)
             sizes["EmptyC.fmu"] = empty_c.stat().st_size
         else:
-            print("native FMU rows skipped: models/AttitudeEstimatorC.fmu could not be built", file=sys.stderr)
+            print("native FMU rows skipped: models/AttitudeEstimator.fmu could not be built", file=sys.stderr)
         cases = [("FM + bias (default)", {}), ("FM", {"bias_compensation": False}),
                  ("FM horizontal + bias", {"horizontal_mag": True}), ("EKF + bias", {"method": 2}),
                  ("CF + bias", {"method": 3}), ("NECF + bias", {"method": 4}), ("SR + bias", {"method": 5})]
         for label, params in cases:
             rows[label] = time_estimator(est, params, steps=args.steps)
         if have_native:
-            startup["AttitudeEstimatorC.fmu, fmpy"] = startup_fmpy(native)
+            startup["AttitudeEstimator.fmu, fmpy"] = startup_fmpy(native)
             if chost:
-                startup["AttitudeEstimatorC.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
-        startup["AttitudeEstimator.fmu (pythonfmu), fmpy, this (warm) process"] = startup_fmpy(est)
+                startup["AttitudeEstimator.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
+        startup["AttitudeEstimatorPy.fmu (pythonfmu), fmpy, this (warm) process"] = startup_fmpy(est)
         if not args.no_fresh_startup:
-            startup["AttitudeEstimator.fmu (pythonfmu), fmpy, fresh interpreter"] = startup_fmpy(est, fresh=True)
-    for f in ("AttitudeEstimatorC.fmu", "AttitudeEstimatorC_fmi3.fmu", "AttitudeEstimator.fmu", "UUVSensors.fmu"):
+            startup["AttitudeEstimatorPy.fmu (pythonfmu), fmpy, fresh interpreter"] = startup_fmpy(est, fresh=True)
+    for f in ("AttitudeEstimator.fmu", "AttitudeEstimator_fmi3.fmu", "AttitudeEstimatorPy.fmu", "UUVSensors.fmu"):
         if (models / f).exists():
             sizes[f] = (models / f).stat().st_size
     def cosim(estimator):
@@ -310,7 +317,7 @@ def main(argv=None) -> int:
         print(f"{k:<36} {v:>9.2f} {v / base:>18.2f} {rc}")
     print("  (target: C FM + bias ≤ 1.3× the empty C FMU)")
     if chost:
-        print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimatorC.fmu FMI 2.0, {args.c_steps:,} "
+        print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimator.fmu FMI 2.0, {args.c_steps:,} "
               f"macro steps each (same four calls, clock read of ~{chost['C FM']['clock_us'] * 1e3:.0f} ns included)")
         print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
         for k, v in chost.items():
@@ -322,7 +329,8 @@ def main(argv=None) -> int:
     print("\nFMU sizes (target ≤ 200 kB)")
     for k, v in sizes.items():
         print(f"{k:<36} {v / 1024:>8.1f} kB")
-    for label, c in (("AttitudeEstimator", cos), ("AttitudeEstimatorC (native, the main job's)", cos_native)):
+    for label, c in (("AttitudeEstimatorPy (pythonfmu)", cos), ("AttitudeEstimator (native, the main job's)",
+                                                                 cos_native)):
         if c is None:
             continue
         print(f"\nUUVSensors -> {label} co-simulation, exp1_circle, 100 Hz, {args.cosim_seconds:g} s simulated:")

@@ -2,9 +2,9 @@
 
     python -m fieldahrs.native_fmu [--dest DIR] [--fmi 2|3]
 
-:func:`build` writes ``AttitudeEstimatorC.fmu`` (FMI 2.0) or ``AttitudeEstimatorC_fmi3.fmu``
-(FMI 3.0) into a folder (model identifier ``AttitudeEstimatorC``, so that it can sit next to the
-pythonfmu ``AttitudeEstimator.fmu``, which runs methods 2-6): the model of ``fmu_src/AttitudeEstimatorNative/`` (``model.c``, the
+:func:`build` writes ``AttitudeEstimator.fmu`` (FMI 2.0) or ``AttitudeEstimator_fmi3.fmu``
+(FMI 3.0) into a folder (model identifier ``AttitudeEstimator`` for both): the model of
+``fmu_src/AttitudeEstimatorNative/`` (``model.c``, its method table, the
 glue ``fmi2.c``/``fmi3.c``) over the C kernel of ``fmu_src/native/``, compiled with the system
 ``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math``: no fused multiply-add, no
 reassociation, so that the floats are the Python reference's), its ``sources/`` (listed in the
@@ -33,7 +33,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 SRC = HERE.parent                       # fmu_src
 MODEL_DIR = SRC / "AttitudeEstimatorNative"
 KERNEL_DIR = SRC / "native"
-MODEL = "AttitudeEstimatorC"
+MODEL = "AttitudeEstimator"
 #: the FMU files, by FMI version
 FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
 CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden"]

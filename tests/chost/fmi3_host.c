@@ -1,5 +1,5 @@
 /* A minimal FMI 3.0 co-simulation host (no Python), used by tests/test_chost.py for the native
- * AttitudeEstimatorC_fmi3.fmu.  Compile with -I <fmpy>/c-code (the FMI 3.0 headers fmpy ships).
+ * AttitudeEstimator_fmi3.fmu.  Compile with -I <fmpy>/c-code (the FMI 3.0 headers fmpy ships).
  *
  *   fmi3_host <binary.so> <unzip dir> <token> <steps> <vr of 9 inputs...> <vr roll> <vr pitch> <vr yaw> <vr status>
  *             [--inputs FILE] [--real VR VALUE]... [--boolean VR 0|1]... [--expect-refused]

@@ -1,4 +1,4 @@
-"""AttitudeEstimator FMU: the fieldahrs estimators behind the FMI 2.0 co-simulation interface.
+"""AttitudeEstimatorPy FMU (pythonfmu): the fieldahrs estimators behind the FMI 2.0 co-simulation interface.
 
 Only maps FMI variables onto :mod:`fieldahrs`; the equations live in the core (see README.md
 beside this file).  One doStep = one filter iteration with dt = the communication step.
@@ -48,7 +48,7 @@ _TUNABLE = ("q_roll", "q_pitch", "q_yaw", "r_acc", "r_mag", "r_roll", "r_pitch",
             "necf_kp", "necf_ki", "mag_ref_north", "mag_ref_east", "mag_ref_down")
 
 
-class AttitudeEstimator(Fmi2Slave):
+class AttitudeEstimatorPy(Fmi2Slave):
     watched = frozenset(_TUNABLE)
     author = "fieldahrs"
     description = ("Attitude of an underwater vehicle from gyro, accelerometer and magnetometer: the FM "
