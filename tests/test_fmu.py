@@ -1,4 +1,10 @@
-"""The FMUs: modelDescription contract, bit-exact state, robustness, library equivalence."""
+"""The FMUs: modelDescription contract, bit-exact state, robustness, library equivalence.
+
+The estimator tests run on each estimator FMU of the session (the fixture ``est_fmu``): the native
+``AttitudeEstimator.fmu`` (C, FMI 2.0) and, while it is still built, the pythonfmu
+``AttitudeEstimatorPy.fmu``.  On the native FMU a case that needs a method not registered in its
+table (``FA_METHODS`` in fmu_src/AttitudeEstimatorNative/model.c) skips, naming the method; it runs
+as soon as the method is registered."""
 import csv
 import math
 import subprocess
@@ -10,15 +16,38 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, Fmu
+from fieldahrs.native_fmu import METHOD_NAMES, fmu_methods
 from fieldahrs.synthetic import tumbling
 
 from conftest import ROOT, build_fmu
 
 H = 0.01
+#: the estimator FMUs, by kind: the native one (FMI 2.0) and the interim pythonfmu one
+ESTIMATORS = {"native": "AttitudeEstimator", "pythonfmu": "AttitudeEstimatorPy"}
 
 
-def estimator(fmus, params=None, name="est"):
-    f = Fmu(fmus["AttitudeEstimatorPy"], name, params)
+@pytest.fixture(params=[k for k, m in ESTIMATORS.items() if m in build_fmu.NATIVE or m in build_fmu.MODELS])
+def est_fmu(request, fmus):
+    """(kind, path) of one estimator FMU of the session."""
+    path = fmus.get(ESTIMATORS[request.param])
+    if path is None:
+        pytest.skip(f"{ESTIMATORS[request.param]}.fmu was not built (the native one needs a C compiler)")
+    return request.param, path
+
+
+def need(est_fmu, *methods):
+    """Skip unless the FMU runs every method named (the pythonfmu one runs all six)."""
+    kind, path = est_fmu
+    if kind == "native":
+        missing = [m for m in methods if m not in fmu_methods(path)]
+        if missing:
+            pytest.skip("not in the native FMU yet: " + ", ".join(f"method {m} ({METHOD_NAMES[m]})" for m in missing)
+                        + " (register it in FA_METHODS, fmu_src/AttitudeEstimatorNative/model.c)")
+
+
+def estimator(est_fmu, params=None, name="est"):
+    need(est_fmu, int((params or {}).get("method", 1)))
+    f = Fmu(est_fmu[1], name, params)
     f.initialise()
     return f
 
@@ -54,10 +83,14 @@ SENSOR_CONTRACT = {
 UNITS = {"gyro_x": "rad/s", "acc_y": "m/s2", "mag_z": "uT", "roll": "rad", "mag_bias_x": "uT", "yaw_std": "rad"}
 
 
-@pytest.mark.parametrize("model,contract", [("AttitudeEstimatorPy", ESTIMATOR_CONTRACT), ("UUVSensors", SENSOR_CONTRACT)])
+@pytest.mark.parametrize("model,contract", [("AttitudeEstimator", ESTIMATOR_CONTRACT),
+                                            ("AttitudeEstimatorPy", ESTIMATOR_CONTRACT),
+                                            ("UUVSensors", SENSOR_CONTRACT)])
 def test_model_description_is_valid_and_follows_the_contract(fmus, model, contract):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
+    if fmus.get(model) is None:
+        pytest.skip(f"{model}.fmu was not built (no C compiler)")
     assert validate_fmu(str(fmus[model])) == []
     md = read_model_description(str(fmus[model]))
     by_name = {v.name: v for v in md.modelVariables}
@@ -71,7 +104,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     assert len(md.initialUnknowns) == len(outputs)
-    if model == "AttitudeEstimatorPy":
+    if model.startswith("AttitudeEstimator"):
         for n, u in UNITS.items():
             assert by_name[n].unit == u
         assert by_name["status"].type == "Integer"
@@ -80,17 +113,20 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
         assert by_name["q_yaw"].variability == "tunable"
     with zipfile.ZipFile(fmus[model]) as z:
         names = z.namelist()
-        assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
-        assert "numpy" in z.read("resources/requirements.txt").decode()
+        if model in build_fmu.NATIVE:            # C: its sources, no Python
+            assert "sources/model.c" in names and not any(n.endswith(".py") for n in names)
+        else:
+            assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
+            assert "numpy" in z.read("resources/requirements.txt").decode()
         assert "documentation/index.md" in names
 
 
 # ------------------------------------------------------------------ equivalence with the library
 @pytest.mark.parametrize("method", [1, 2, 3, 4, 5, 6])
 @pytest.mark.parametrize("bias", [True, False])
-def test_fmu_outputs_equal_the_library(fmus, motion, method, bias):
+def test_fmu_outputs_equal_the_library(est_fmu, motion, method, bias):
     inputs, m = motion
-    f = estimator(fmus, {"method": method, "bias_compensation": bias})
+    f = estimator(est_fmu, {"method": method, "bias_compensation": bias})
     try:
         got = np.array([step(f, inputs[k], k) for k in range(400)])
     finally:
@@ -112,32 +148,38 @@ def _read_reference(model):
     return list(rows[0]), np.array([[float(v) for v in r.values()] for r in rows])
 
 
-@pytest.mark.parametrize("model", ["AttitudeEstimatorPy", "UUVSensors"])
+@pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimatorPy", "UUVSensors"])
 def test_reference_output(fmus, model):
-    """The built FMU reproduces the checked-in reference output of fmu_src/<model>/reference.csv."""
+    """The built FMU reproduces the checked-in reference output of its folder's reference.csv
+    (the estimator's: fmu_src/AttitudeEstimatorNative/, for both estimator FMUs)."""
+    if fmus.get(model) is None:
+        pytest.skip(f"{model}.fmu was not built (no C compiler)")
     names, ref = _read_reference(model)
     rows = build_fmu.reference_run(model, fmus[model])
     got = np.array([[r[n] for n in names] for r in rows])
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
-def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus):
+@pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimator_fmi3", "AttitudeEstimatorPy"])
+def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus, model):
     """Any FMI tool can reproduce reference.csv from input.csv alone: fmpy's own simulate_fmu, no
-    fieldahrs code in the loop."""
+    fieldahrs code in the loop (FMI 2.0 and 3.0)."""
     from fmpy import simulate_fmu
-    names, ref = _read_reference("AttitudeEstimatorPy")
-    inp = np.genfromtxt(ROOT / "fmu_src" / build_fmu.REFERENCE_DIR["AttitudeEstimator"] / "input.csv", delimiter=",", names=True)
-    res = simulate_fmu(str(fmus["AttitudeEstimatorPy"]), input=inp, output=names[1:], stop_time=2.0,
-                       output_interval=H)
+    if fmus.get(model) is None:
+        pytest.skip(f"{model}.fmu was not built (no C compiler)")
+    names, ref = _read_reference("AttitudeEstimator")
+    inp = np.genfromtxt(ROOT / "fmu_src" / build_fmu.REFERENCE_DIR["AttitudeEstimator"] / "input.csv",
+                        delimiter=",", names=True)
+    res = simulate_fmu(str(fmus[model]), input=inp, output=names[1:], stop_time=2.0, output_interval=H)
     got = np.array([[r[n] for n in names] for r in res[1:]])
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
 # ------------------------------------------------------------------ FMU state
 @pytest.mark.parametrize("params", [{}, {"method": 4}, {"method": 5, "bias_compensation": False}, {"method": 6}])
-def test_state_save_restore_and_serialize_are_bit_exact(fmus, motion, params):
+def test_state_save_restore_and_serialize_are_bit_exact(est_fmu, motion, params):
     inputs, _ = motion
-    f = estimator(fmus, params)
+    f = estimator(est_fmu, params)
     try:
         for k in range(200):
             step(f, inputs[k], k)
@@ -181,12 +223,14 @@ def test_sensor_fmu_state_round_trip(fmus):
         f.close()
 
 
-def test_instances_are_independent_and_reset_works(fmus, motion):
+@pytest.mark.parametrize("other", [{"method": 3}, {"method": 1, "bias_compensation": False}],
+                         ids=["CF", "FM-nobias"])
+def test_instances_are_independent_and_reset_works(est_fmu, motion, other):
     inputs, _ = motion
-    alone = estimator(fmus, {"method": 1}, "alone")
+    alone = estimator(est_fmu, {"method": 1}, "alone")
     ref = [step(alone, inputs[k], k) for k in range(300)]
     alone.close()
-    a, b = estimator(fmus, {"method": 1}, "a"), estimator(fmus, {"method": 3}, "b")
+    a, b = estimator(est_fmu, {"method": 1}, "a"), estimator(est_fmu, other, "b")
     try:
         out_a = []
         for k in range(300):
@@ -211,9 +255,9 @@ BAD_INPUTS = {
 }
 
 
-def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(fmus, motion):
+def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(est_fmu, motion):
     inputs, _ = motion
-    f = estimator(fmus)
+    f = estimator(est_fmu)
     status_vr = f.vr(["status"])
     try:
         for k in range(100):
@@ -240,17 +284,23 @@ def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(fmus, motio
     assert any("occurrences in total" in msg for _, msg in f.messages)
 
 
-def _check_refused(f, name, status_bit=True):
+def _check_refused(f, name, status_bit=True, native=False):
     """Initialisation returns without crashing the host, the parameter is named in an error
-    message, no step is computed (fmi2Discard), and the instance can still be freed."""
+    message, no step is computed, and the instance can still be freed.  The native FMU returns
+    fmi2Error from ExitInitializationMode and every doStep; the pythonfmu ones cannot (pythonfmu
+    turns a Python exception into fmi2Fatal): fmi2OK there, and fmi2Discard from doStep."""
     from fmpy.fmi1 import FMICallException
     try:
-        f.initialise()
+        if native:
+            with pytest.raises(FMICallException, match="status 3"):
+                f.initialise()
+        else:
+            f.initialise()
         errors = [m for st, m in f.messages if st >= 3]
         assert any(name in m and "parameter" in m for m in errors), f.messages
         if status_bit:
             assert f.get("status") & fa.Status.INVALID_PARAMETERS
-        with pytest.raises(FMICallException, match="status 2"):
+        with pytest.raises(FMICallException, match="status 3" if native else "status 2"):
             f.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
     finally:
         f.close()
@@ -260,8 +310,9 @@ def _check_refused(f, name, status_bit=True):
                                          ({"mag_ref_north": 0.0, "mag_ref_east": 0.0, "mag_ref_down": 0.0},
                                           "mag_ref"), ({"q_yaw": float("nan")}, "q_yaw"),
                                          ({"dt_max": 0.0}, "dt_max")])
-def test_invalid_estimator_parameters_are_rejected_at_initialisation(fmus, params, name):
-    _check_refused(Fmu(fmus["AttitudeEstimatorPy"], "bad", params), name)
+def test_invalid_estimator_parameters_are_rejected_at_initialisation(est_fmu, params, name):
+    kind, path = est_fmu
+    _check_refused(Fmu(path, "bad", params), name, native=kind == "native")
 
 
 @pytest.mark.parametrize("params,name", [({"scenario": "exp3"}, "scenario"), ({"seed": -4}, "seed"),
@@ -273,9 +324,10 @@ def test_invalid_sensor_parameters_are_rejected(fmus, params, name):
     _check_refused(Fmu(fmus["UUVSensors"], "bad", params), name, status_bit=False)
 
 
-def test_corrupted_serialized_state_is_refused_not_fatal(fmus, motion):
+def test_corrupted_serialized_state_is_refused_not_fatal(est_fmu, motion):
+    from fmpy.fmi1 import FMICallException
     inputs, _ = motion
-    f = estimator(fmus)
+    f = estimator(est_fmu)
     try:
         for k in range(50):
             step(f, inputs[k], k)
@@ -283,31 +335,42 @@ def test_corrupted_serialized_state_is_refused_not_fatal(fmus, motion):
         blob = bytes(f.fmu.serializeFMUstate(s))
         ref = [step(f, inputs[k], k) for k in range(50, 60)]
         f.fmu.setFMUstate(s)
-        bad = f.fmu.deSerializeFMUstate(blob[: len(blob) // 2])      # truncated bytes
-        f.fmu.setFMUstate(bad)                                      # refused, state kept
+        try:                                 # truncated bytes: refused (native: Error right here,
+            bad = f.fmu.deSerializeFMUstate(blob[: len(blob) // 2])  # pythonfmu: at the set)
+        except FMICallException as e:
+            assert est_fmu[0] == "native" and e.status == 3
+        else:
+            f.fmu.setFMUstate(bad)                                  # refused, state kept
         assert any("invalid FMU state" in m for _, m in f.messages)
         assert [step(f, inputs[k], k) for k in range(50, 60)] == ref
     finally:
         f.close()
 
 
-def test_tunable_parameters_change_between_steps(fmus, motion):
+#: (method, FMU parameter, the library attribute, the new value)
+TUNABLE_CASES = {"CF": (3, "cf_tau", "tau", 0.2), "FM": (1, "r_mag", "r_mag", 1e-3),
+                 "FM-yaw": (1, "q_yaw", "Q", 3e-5)}
+
+
+@pytest.mark.parametrize("case", list(TUNABLE_CASES))
+def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
+    method, name, attr, value = TUNABLE_CASES[case]
     inputs, _ = motion
-    f = estimator(fmus, {"method": 3})
+    f = estimator(est_fmu, {"method": method})
     try:
         for k in range(100):
             step(f, inputs[k], k)
-        f.set({"cf_tau": 0.2})
-        est = fa.CF(tau=2.0, bias_compensation=True)
+        f.set({name: value})
+        est = fa.METHODS[method](bias_compensation=True)
         fa.run(est, inputs[:100, :3], inputs[:100, 3:6], inputs[:100, 6:], H)
-        est.tau = 0.2
+        setattr(est, attr, (est.Q[0], est.Q[1], value) if attr == "Q" else value)
         lib = fa.run(est, inputs[100:250, :3], inputs[100:250, 3:6], inputs[100:250, 6:], H)
         got = np.array([step(f, inputs[k], k) for k in range(100, 200)])
         np.testing.assert_allclose(got[:, :3], lib.euler[:100], atol=1e-12, rtol=0)
-        f.set({"cf_tau": -1.0})                              # refused: the estimator keeps 0.2
+        f.set({name: -1.0})                                  # refused: the estimator keeps the value
         got = np.array([step(f, inputs[k], k) for k in range(200, 250)])
         np.testing.assert_allclose(got[:, :3], lib.euler[100:], atol=1e-12, rtol=0)
-        assert any("cf_tau" in m and "refused" in m for _, m in f.messages)
+        assert any(name in m and "refused" in m for _, m in f.messages)
     finally:
         f.close()
 
