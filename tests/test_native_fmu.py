@@ -660,3 +660,85 @@ def test_c_host_under_valgrind(native, tmp_path):
     roll, pitch, yaw, status = out.stdout.split()
     assert int(status) == 0 and all(math.isfinite(float.fromhex(v)) for v in (roll, pitch, yaw))
     assert "ERROR SUMMARY: 0 errors" in out.stderr
+
+
+# ------------------------------------------------------------------ the win64 binary
+def _pe(data: bytes):
+    """(machine, PE32+?, exported names, imported DLL names) of a PE image, from its headers."""
+    import struct
+    off = struct.unpack_from("<I", data, 0x3C)[0]
+    assert data[:2] == b"MZ" and data[off:off + 4] == b"PE\0\0", "not a PE image"
+    machine, nsec = struct.unpack_from("<HH", data, off + 4)
+    opt_size = struct.unpack_from("<H", data, off + 20)[0]
+    opt = off + 24
+    magic = struct.unpack_from("<H", data, opt)[0]
+    dirs = opt + (112 if magic == 0x20B else 96)
+    sections = []
+    for k in range(nsec):
+        s = opt + opt_size + 40 * k
+        vsize, va, rsize, raw = struct.unpack_from("<IIII", data, s + 8)
+        sections.append((va, max(vsize, rsize), raw))
+
+    def at(rva):
+        for va, size, raw in sections:
+            if va <= rva < va + size:
+                return raw + rva - va
+        raise ValueError(f"RVA {rva:#x} in no section")
+
+    def cstr(rva):
+        p = at(rva)
+        return data[p:data.index(b"\0", p)].decode()
+
+    exp_rva, imp_rva = struct.unpack_from("<I", data, dirs)[0], struct.unpack_from("<I", data, dirs + 8)[0]
+    exports = []
+    if exp_rva:
+        e = at(exp_rva)
+        n, names = struct.unpack_from("<I", data, e + 24)[0], struct.unpack_from("<I", data, e + 32)[0]
+        exports = [cstr(struct.unpack_from("<I", data, at(names) + 4 * i)[0]) for i in range(n)]
+    imports = []
+    p = at(imp_rva) if imp_rva else None
+    while p is not None:
+        desc = struct.unpack_from("<IIIII", data, p)
+        if not any(desc):
+            break
+        imports.append(cstr(desc[3]))
+        p += 20
+    return machine, magic == 0x20B, exports, imports
+
+
+FMI2_FUNCTIONS = ["fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+                  "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+                  "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+                  "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+                  "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+                  "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+                  "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+                  "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+                  "fmi2GetBooleanStatus", "fmi2GetStringStatus"]
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_win64_binary_is_pe32plus_exporting_fmi_and_importing_only_the_c_runtime(native, fmi):
+    """binaries/win64/AttitudeEstimator.dll (FMI 3.0: x86_64-windows), cross-compiled where
+    Debian's mingw-w64 is installed: a PE32+ x86-64 DLL that exports the FMI functions (only
+    those) and imports nothing but KERNEL32, msvcrt or api-ms-win-crt (no Python)."""
+    plat = "win64" if fmi == 2 else "x86_64-windows"
+    with zipfile.ZipFile(native[fmi]) as z:
+        name = f"binaries/{plat}/{native_fmu.MODEL}.dll"
+        if name not in z.namelist():
+            assert shutil.which("x86_64-w64-mingw32-gcc") is None, "mingw-w64 is installed but no win64 binary"
+            pytest.skip("x86_64-w64-mingw32-gcc is not installed (Debian: apt-get install mingw-w64): "
+                        "no win64 binary was built")
+        data = z.read(name)
+    machine, pe32plus, exports, imports = _pe(data)
+    assert machine == 0x8664 and pe32plus
+    if fmi == 2:
+        assert sorted(exports) == sorted(FMI2_FUNCTIONS)
+    else:
+        for f in ("fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3FreeInstance", "fmi3GetFloat64",
+                  "fmi3SetFloat64", "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3Reset"):
+            assert f in exports, f
+        assert all(e.startswith("fmi3") for e in exports), exports
+    for dll in imports:
+        assert dll.lower() in ("kernel32.dll", "msvcrt.dll") or dll.lower().startswith("api-ms-win-crt-"), imports
+    assert not any("python" in d.lower() for d in imports)
