@@ -124,25 +124,14 @@ fmi2Status fmi2Reset(fmi2Component c)
 /* ------------------------------------------------------------------ values */
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    size_t i;
     CHECK(c);
-    for (i = 0; i < nvr; i++)
-        if (fa_model_get(M(c), FA_TYPE_R, vr[i], &value[i]) != FA_OK)
-            return fmi2Error;
-    return fmi2OK;
+    return (fmi2Status)fa_model_get_reals(M(c), vr, nvr, value, -1);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
-    size_t i;
-    double v;
     CHECK(c);
-    for (i = 0; i < nvr; i++) {
-        if (fa_model_get(M(c), FA_TYPE_I, vr[i], &v) != FA_OK)
-            return fmi2Error;
-        value[i] = (fmi2Integer)v;
-    }
-    return fmi2OK;
+    return (fmi2Status)fa_model_get_ints(M(c), vr, nvr, value);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
@@ -171,22 +160,14 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    size_t i;
     CHECK(c);
-    for (i = 0; i < nvr; i++)
-        if (fa_model_set(M(c), FA_TYPE_R, vr[i], value[i]) != FA_OK)
-            return fmi2Error;
-    return fmi2OK;
+    return (fmi2Status)fa_model_set_reals(M(c), vr, nvr, value);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
-    size_t i;
     CHECK(c);
-    for (i = 0; i < nvr; i++)
-        if (fa_model_set(M(c), FA_TYPE_I, vr[i], (double)value[i]) != FA_OK)
-            return fmi2Error;
-    return fmi2OK;
+    return (fmi2Status)fa_model_set_ints(M(c), vr, nvr, value);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
@@ -225,14 +206,8 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    fa_status st;
     CHECK(c);
-    if (FMUstate == NULL)
-        return fmi2OK;
-    st = fa_model_free_state(M(c), *FMUstate);
-    if (st == FA_OK)
-        *FMUstate = NULL;
-    return (fmi2Status)st;
+    return (fmi2Status)fa_model_free_state(M(c), FMUstate);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)

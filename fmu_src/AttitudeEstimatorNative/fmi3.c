@@ -133,32 +133,18 @@ fmi3Status fmi3Reset(fmi3Instance c)
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues)
 {
-    size_t i;
     CHECK(c);
     if (nValues != nvr)
         UNSUPPORTED(c, "GetFloat64: this model has no arrays (nValues must equal nValueReferences)");
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] == FA3_VR_TIME)
-            values[i] = M(c)->s.time;
-        else if (fa_model_get(M(c), FA_TYPE_R, vr[i], &values[i]) != FA_OK)
-            return fmi3Error;
-    }
-    return fmi3OK;
+    return (fmi3Status)fa_model_get_reals(M(c), vr, nvr, values, FA3_VR_TIME);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[], size_t nValues)
 {
-    size_t i;
-    double v;
     CHECK(c);
     if (nValues != nvr)
         UNSUPPORTED(c, "GetInt32: this model has no arrays (nValues must equal nValueReferences)");
-    for (i = 0; i < nvr; i++) {
-        if (fa_model_get(M(c), FA_TYPE_I, vr[i], &v) != FA_OK)
-            return fmi3Error;
-        values[i] = (fmi3Int32)v;
-    }
-    return fmi3OK;
+    return (fmi3Status)fa_model_get_ints(M(c), vr, nvr, values);
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
@@ -180,27 +166,19 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t nValues)
 {
-    size_t i;
     CHECK(c);
     if (nValues != nvr)
         UNSUPPORTED(c, "SetFloat64: this model has no arrays (nValues must equal nValueReferences)");
-    for (i = 0; i < nvr; i++)
-        if (fa_model_set(M(c), FA_TYPE_R, vr[i], values[i]) != FA_OK)
-            return fmi3Error;
-    return fmi3OK;
+    return (fmi3Status)fa_model_set_reals(M(c), vr, nvr, values);
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 values[],
                         size_t nValues)
 {
-    size_t i;
     CHECK(c);
     if (nValues != nvr)
         UNSUPPORTED(c, "SetInt32: this model has no arrays (nValues must equal nValueReferences)");
-    for (i = 0; i < nvr; i++)
-        if (fa_model_set(M(c), FA_TYPE_I, vr[i], (double)values[i]) != FA_OK)
-            return fmi3Error;
-    return fmi3OK;
+    return (fmi3Status)fa_model_set_ints(M(c), vr, nvr, values);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
@@ -308,14 +286,8 @@ fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState)
 
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState)
 {
-    fa_status st;
     CHECK(c);
-    if (FMUState == NULL)
-        return fmi3OK;
-    st = fa_model_free_state(M(c), *FMUState);
-    if (st == FA_OK)
-        *FMUState = NULL;
-    return (fmi3Status)st;
+    return (fmi3Status)fa_model_free_state(M(c), FMUState);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size)

@@ -442,6 +442,48 @@ fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
     return FA_OK;
 }
 
+fa_status fa_model_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[], long time_vr)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (time_vr >= 0 && vr[i] == (unsigned long)time_vr)
+            value[i] = m->s.time;
+        else if (fa_model_get(m, FA_TYPE_R, vr[i], &value[i]) != FA_OK)
+            return FA_ERROR;
+    }
+    return FA_OK;
+}
+
+fa_status fa_model_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[])
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (fa_model_set(m, FA_TYPE_R, vr[i], value[i]) != FA_OK)
+            return FA_ERROR;
+    return FA_OK;
+}
+
+fa_status fa_model_get_ints(fa_model *m, const unsigned int vr[], size_t n, int value[])
+{
+    size_t i;
+    double v;
+    for (i = 0; i < n; i++) {
+        if (fa_model_get(m, FA_TYPE_I, vr[i], &v) != FA_OK)
+            return FA_ERROR;
+        value[i] = (int)v;
+    }
+    return FA_OK;
+}
+
+fa_status fa_model_set_ints(fa_model *m, const unsigned int vr[], size_t n, const int value[])
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (fa_model_set(m, FA_TYPE_I, vr[i], (double)value[i]) != FA_OK)
+            return FA_ERROR;
+    return FA_OK;
+}
+
 /* ------------------------------------------------------------------ FMU states */
 static int fa__slot(fa_model *m, const void *state)
 {
@@ -488,17 +530,18 @@ fa_status fa_model_set_state(fa_model *m, const void *state)
     return FA_OK;
 }
 
-fa_status fa_model_free_state(fa_model *m, void *state)
+fa_status fa_model_free_state(fa_model *m, void **state)
 {
     int i;
-    if (state == NULL)
+    if (state == NULL || *state == NULL)
         return FA_OK;
-    i = fa__slot(m, state);
+    i = fa__slot(m, *state);
     if (i < 0) {
         LOG_ERROR(m, "FreeFMUstate: not an FMU state of this instance");
         return FA_ERROR;
     }
     m->slot_used[i] = 0;
+    *state = NULL;
     return FA_OK;
 }
 

@@ -178,11 +178,18 @@ fa_status fa_model_terminate(fa_model *m);
 /* values; 'type' is the FMI type the host uses (FA_TYPE_R/I/B) */
 fa_status fa_model_get(fa_model *m, fa_type type, unsigned int vr, double *value);
 fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value);
+/* the array calls of both FMI versions (fmi2Real = fmi3Float64 = double, fmi2Integer = fmi3Int32 =
+ * int): stop at the first refused value reference; time_vr: a value reference that reads the
+ * current time (FMI 3.0's independent variable), or -1 */
+fa_status fa_model_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[], long time_vr);
+fa_status fa_model_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[]);
+fa_status fa_model_get_ints(fa_model *m, const unsigned int vr[], size_t n, int value[]);
+fa_status fa_model_set_ints(fa_model *m, const unsigned int vr[], size_t n, const int value[]);
 
 /* FMU states: a handle is a slot of the instance */
 fa_status fa_model_get_state(fa_model *m, void **state);       /* *state NULL: a new slot */
 fa_status fa_model_set_state(fa_model *m, const void *state);
-fa_status fa_model_free_state(fa_model *m, void *state);
+fa_status fa_model_free_state(fa_model *m, void **state);     /* NULL or *state NULL: nothing; freed: *state = NULL */
 fa_status fa_model_state_image_size(fa_model *m, const void *state, size_t *size);
 fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *bytes, size_t size);
 fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state);
