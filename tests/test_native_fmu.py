@@ -280,7 +280,8 @@ REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6},
            ({"gyro_range": 0.0}, "gyro_range"), ({"mag_range": float("inf")}, "mag_range"),
            ({"gate_alpha": 1.0}, "gate_alpha"), ({"gate_alpha": 0.0}, "gate_alpha"),
            ({"gate": False, "gate_alpha": float("nan")}, "gate_alpha"), ({"gate_timeout": 0.0}, "gate_timeout"),
-           ({"gate_sync": -0.01}, "gate_sync")]
+           ({"gate_sync": -0.01}, "gate_sync"), ({"mag_delay": -1.0}, "mag_delay"),
+           ({"mag_delay": float("nan")}, "mag_delay")]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
@@ -306,6 +307,42 @@ def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, param
             inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
     finally:
         inst.fmu.freeInstance()                                        # always safe
+
+
+#: every Real parameter: NaN is refused, naming it (init_*: checked when init_from_fields is false)
+REAL_PARAMETERS = [v["name"] for v in native_fmu.variables() if v["type"] == "R" and v["kind"] in ("FIX", "TUN")]
+
+
+@pytest.mark.parametrize("name", REAL_PARAMETERS)
+def test_every_real_parameter_refuses_nan_by_name(native, name):
+    from fmpy.fmi1 import FMICallException
+    params = {name: float("nan")}
+    if name.startswith("init_"):
+        params["init_from_fields"] = False
+    inst = Inst(native[3], "bad", params)
+    try:
+        inst.fmu.enterInitializationMode(startTime=0.0)
+        with pytest.raises(FMICallException) as e:
+            inst.fmu.exitInitializationMode()
+        assert e.value.status == 3
+        assert any(st == 3 and f"parameter {name}: must be a finite number" in m for st, m in inst.messages), \
+            inst.messages
+    finally:
+        inst.fmu.freeInstance()
+
+
+def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
+    """FA_FIT: model.c does not compile when a registered method's vector exceeds FA_MAX_VECTOR
+    (here FM's 50-double state against a maximum of 32)."""
+    if CC is None:
+        pytest.skip("no C compiler")
+    from fmpy import __file__ as fmpy_file
+    hdr = pathlib.Path(fmpy_file).parent / "c-code"
+    cmd = [CC, *native_fmu.CFLAGS, "-c", "-I", str(native_fmu.KERNEL_DIR), "-I", str(hdr), "-o", str(tmp_path / "m.o"),
+           str(native_fmu.MODEL_DIR / "model.c")]
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    out = subprocess.run(cmd + ["-DFA_MAX_VECTOR=32"], capture_output=True, text=True)
+    assert out.returncode != 0 and "FA_FIT" in out.stderr, out.stderr[-2000:]
 
 
 def test_gate_alpha_1_is_accepted_without_gates(native, reference):

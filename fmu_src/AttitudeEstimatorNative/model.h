@@ -112,7 +112,9 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
  * keeps every vector in a buffer of FA_MAX_VECTOR doubles (each entry's sizes are checked against
  * it at compile time, FA_FIT in model.c), so adding a method allocates nothing and changes no
  * struct here.  See README.md, "Adding a method". */
+#ifndef FA_MAX_VECTOR
 #define FA_MAX_VECTOR 256   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method */
+#endif
 #define FA_NMETHODS 6       /* the ids 1..6 of the parameter `method` */
 
 typedef struct fa_method {
