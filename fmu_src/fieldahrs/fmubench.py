@@ -322,7 +322,9 @@ def main(argv=None) -> int:
         print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
         for k, v in chost.items():
             print(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
-        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs: FMQ is not in the native FMU yet)")
+        from .native_fmu import fmu_methods
+        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs"
+              + ("" if 6 in fmu_methods(native) else ": FMQ is not in the native FMU yet") + ")")
     print("\nInstantiation to the first completed doStep (target ≤ 10 ms)")
     for k, v in startup.items():
         print(f"{k:<60} {v * 1e3:>10.2f} ms")
