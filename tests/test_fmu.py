@@ -377,7 +377,8 @@ def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
 
 # ------------------------------------------------------------------ the packed core
 def test_fmu_runs_on_its_packed_core_alone(fmus, tmp_path):
-    """In a process where fieldahrs is not importable, the FMU uses the copy in its resources."""
+    """In a process where fieldahrs is not importable, the pythonfmu FMU uses the copy in its
+    resources (the native one has no Python at all: test_native_fmu)."""
     script = tmp_path / "run.py"
     script.write_text(f"""
 import sys, importlib.util
@@ -389,8 +390,13 @@ r = simulate_fmu({str(fmus['AttitudeEstimatorPy'])!r}, stop_time=0.5, output_int
 import fieldahrs
 print(fieldahrs.__file__)
 print(r['status'][-1])
+# pythonfmu 0.7's unload destructor can corrupt the heap at process exit (docs/fmu.md, "Known
+# problem at host exit"), depending on heap layout: leave as a one-FMU host should, after flushing
+sys.stdout.flush()
+import os
+os._exit(0)
 """)
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
-    assert out.returncode == 0, out.stderr
+    assert out.returncode == 0, (out.stdout, out.stderr)
     lines = out.stdout.strip().splitlines()
     assert "resources" in lines[-2] and "fieldahrs" in lines[-2]
