@@ -328,7 +328,8 @@ static void fa__apply_tunables(fa_model *m)
         return;
     for (i = 0; i < 3; i++)
         mref[i] = s->v[FA_V_mag_ref_north + i];
-    memcpy(prm, s->prm, sizeof prm);
+    /* the method's whole parameter vector again from the variables (as Python re-applies every
+     * tunable keyword of the method); a method's adapter reads only what its class takes */
     rc = me->params(s->v, mref, prm, bprm, &which);
     if (rc == FA_PRM_MAG_REF_ZERO || rc == FA_PRM_NO_HORIZONTAL) {
         LOG_ERROR(m, "parameter mag_ref_*: refused (the reference field is zero%s); keeping the old one",
