@@ -779,3 +779,43 @@ def test_win64_binary_is_pe32plus_exporting_fmi_and_importing_only_the_c_runtime
     for dll in imports:
         assert dll.lower() in ("kernel32.dll", "msvcrt.dll") or dll.lower().startswith("api-ms-win-crt-"), imports
     assert not any("python" in d.lower() for d in imports)
+
+
+# ------------------------------------------------------------------ registering a method
+def test_registering_a_method_is_one_line_of_the_table(reference, tmp_path, monkeypatch):
+    """What the integrator does to add a method, done on a copy of the model: one more line in
+    FA_METHODS (here FM's own functions registered as method 2) and nothing else.  The builder
+    lists it in the model description, fieldahrs.cosim.estimator_fmu then picks the native FMU for
+    it, it runs (here: FM's outputs, bit for bit), and an image of one method is refused by an
+    instance of the other."""
+    from fmpy.fmi1 import FMICallException
+    from fieldahrs.cosim import estimator_fmu
+    if CC is None:
+        pytest.skip("no C compiler")
+    u, ref = reference
+    model = tmp_path / "model"
+    shutil.copytree(native_fmu.MODEL_DIR, model)
+    text = (model / "model.c").read_text()
+    line = '     fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},\n'
+    assert text.count(line) == 1
+    text = text.replace(line, line + '    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), '
+                        'FA_FIT(BIAS_PARAM_SIZE),\n' + line)
+    (model / "model.c").write_text(text)
+    monkeypatch.setattr(native_fmu, "MODEL_DIR", model)
+    assert native_fmu.registered_methods() == {1: "FM", 2: "EKF"}
+    models = tmp_path / "models"
+    fmu = native_fmu.build(models, 2, win64=False)
+    assert native_fmu.fmu_methods(fmu) == {1, 2}
+    (models / "AttitudeEstimatorPy.fmu").write_bytes(b"")     # the fallback exists, and is not taken
+    assert estimator_fmu(models, {"method": 2}).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimatorPy.fmu"
+    one, two = Inst(fmu, "one").initialise(), Inst(fmu, "two", {"method": 2}).initialise()
+    try:
+        assert run(two, u).tobytes() == ref["bias"].tobytes()
+        blob = _serialize(two, _get_state(two))
+        with pytest.raises(FMICallException):
+            _deserialize(one, blob)
+        assert any("an image of method 2 (EKF)" in m and "configured for method 1" in m for _, m in one.messages)
+    finally:
+        one.close()
+        two.close()
