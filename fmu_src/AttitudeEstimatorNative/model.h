@@ -115,7 +115,6 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
 #ifndef FA_MAX_VECTOR
 #define FA_MAX_VECTOR 256   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method */
 #endif
-#define FA_NMETHODS 6       /* the ids 1..6 of the parameter `method` */
 
 typedef struct fa_method {
     int id;                             /* the value of the parameter `method` */
