@@ -49,6 +49,10 @@ CASES = {
 }
 
 
+#: the session fixture's key of the pythonfmu estimator (methods 2-6 until they are native)
+PY = "AttitudeEstimatorPy" if "AttitudeEstimatorPy" in build_fmu.MODELS else "AttitudeEstimator"
+
+
 @pytest.fixture(scope="module")
 def native(fmus):
     """The native FMUs of the session fixture, by FMI version (skipped where they were not built)."""
@@ -275,7 +279,8 @@ REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6},
            ({"gyro_range": 0.0}, "gyro_range"), ({"mag_range": float("inf")}, "mag_range"),
            ({"gate_alpha": 1.0}, "gate_alpha"), ({"gate_alpha": 0.0}, "gate_alpha"),
            ({"gate": False, "gate_alpha": float("nan")}, "gate_alpha"), ({"gate_timeout": 0.0}, "gate_timeout"),
-           ({"gate_sync": -0.01}, "gate_sync")]
+           ({"gate_sync": -0.01}, "gate_sync"), ({"mag_delay": -1.0}, "mag_delay"),
+           ({"mag_delay": float("nan")}, "mag_delay")]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
@@ -303,6 +308,42 @@ def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, param
         inst.fmu.freeInstance()                                        # always safe
 
 
+#: every Real parameter: NaN is refused, naming it (init_*: checked when init_from_fields is false)
+REAL_PARAMETERS = [v["name"] for v in native_fmu.variables() if v["type"] == "R" and v["kind"] in ("FIX", "TUN")]
+
+
+@pytest.mark.parametrize("name", REAL_PARAMETERS)
+def test_every_real_parameter_refuses_nan_by_name(native, name):
+    from fmpy.fmi1 import FMICallException
+    params = {name: float("nan")}
+    if name.startswith("init_"):
+        params["init_from_fields"] = False
+    inst = Inst(native[3], "bad", params)
+    try:
+        inst.fmu.enterInitializationMode(startTime=0.0)
+        with pytest.raises(FMICallException) as e:
+            inst.fmu.exitInitializationMode()
+        assert e.value.status == 3
+        assert any(st == 3 and f"parameter {name}: must be a finite number" in m for st, m in inst.messages), \
+            inst.messages
+    finally:
+        inst.fmu.freeInstance()
+
+
+def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
+    """FA_FIT: model.c does not compile when a registered method's vector exceeds FA_MAX_VECTOR
+    (here FM's 50-double state against a maximum of 32)."""
+    if CC is None:
+        pytest.skip("no C compiler")
+    from fmpy import __file__ as fmpy_file
+    hdr = pathlib.Path(fmpy_file).parent / "c-code"
+    cmd = [CC, *native_fmu.CFLAGS, "-c", "-I", str(native_fmu.KERNEL_DIR), "-I", str(hdr), "-o", str(tmp_path / "m.o"),
+           str(native_fmu.MODEL_DIR / "model.c")]
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    out = subprocess.run(cmd + ["-DFA_MAX_VECTOR=32"], capture_output=True, text=True)
+    assert out.returncode != 0 and "FA_FIT" in out.stderr, out.stderr[-2000:]
+
+
 def test_gate_alpha_1_is_accepted_without_gates(native, reference):
     """gate = false: gate_alpha is only checked to be positive (as the pythonfmu FMU does)."""
     _, ref = reference
@@ -314,25 +355,70 @@ def test_gate_alpha_1_is_accepted_without_gates(native, reference):
 
 
 def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
-    """Every variable of the pythonfmu AttitudeEstimator.fmu is in the native FMUs, with the same
-    causality, type, unit and start value (range and gate parameters included: main's defaults) —
-    but FMQ's own parameters: method 6 is not in the native FMU yet."""
+    """The native FMUs' interface is a superset of the pythonfmu AttitudeEstimator's: every variable
+    with the same value reference, causality, variability, type, unit, start value and description
+    (FMQ's rest_detection, mag_delay, hard_iron_step included); only FMI 3.0's ``time`` is extra.
+    Every difference is listed in the failure."""
     from fmpy import read_model_description
-    fmq_only = {"rest_detection", "mag_delay", "hard_iron_step"}
-    py = {v.name: v for v in read_model_description(str(fmus["AttitudeEstimator"])).modelVariables
-          if v.name not in fmq_only}
+    py = {v.name: v for v in read_model_description(str(fmus[PY])).modelVariables}
+    conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
+    diffs = []
     for fmi, path in native.items():
         nat = {v.name: v for v in read_model_description(str(path)).modelVariables}
         for name, v in py.items():
-            assert name in nat, name
+            if name not in nat:
+                diffs.append(f"FMI {fmi}: {name} missing")
+                continue
             w = nat[name]
-            assert w.causality == v.causality, name
-            assert {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type) == v.type, name
-            assert (w.unit or None) == (v.unit or None) or v.causality == "output", name
+            got = {"valueReference": w.valueReference, "causality": w.causality, "variability": w.variability,
+                   "type": {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type),
+                   "unit": w.unit or None, "description": w.description}
+            exp = {"valueReference": v.valueReference, "causality": v.causality, "variability": v.variability,
+                   "type": v.type, "unit": v.unit or None, "description": v.description}
             if v.causality in ("parameter", "input"):
-                conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}[v.type]
-                assert conv(w.start) == conv(v.start), (name, w.start, v.start)
-        assert set(nat) - set(py) <= {"time"}
+                got["start"], exp["start"] = conv[v.type](w.start), conv[v.type](v.start)
+            for k in exp:
+                if got[k] != exp[k]:
+                    diffs.append(f"FMI {fmi}: {name}.{k} = {got[k]!r}, pythonfmu {exp[k]!r}")
+        extra = set(nat) - set(py) - {"time"}
+        if extra:
+            diffs.append(f"FMI {fmi}: variables not in the pythonfmu FMU: {sorted(extra)}")
+    assert not diffs, "\n".join(diffs)
+
+
+def test_method_table_is_in_the_model_description(native):
+    """The builder writes the table of model.c (FA_METHODS) into both model descriptions; every
+    method that is not in it is refused by name (test_refused_parameter...)."""
+    reg = native_fmu.registered_methods()
+    assert reg[1] == "FM" and set(reg) <= set(native_fmu.METHOD_NAMES)
+    for path in native.values():
+        assert native_fmu.fmu_methods(path) == frozenset(reg)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_image_of_another_method_is_refused(native, reference, fmi):
+    """An FMU state image carries its method and vector sizes: an instance configured for another
+    method refuses it (Error, named), and an instance of the same method takes it."""
+    from fmpy.fmi1 import FMICallException
+    u, _ = reference
+    a = Inst(native[fmi], "a").initialise()
+    other = next(m for m in range(2, 7) if m not in native_fmu.registered_methods())
+    b = Inst(native[fmi], "b", {"method": other})
+    c = Inst(native[fmi], "c")
+    try:
+        run(a, u, 0, 50)
+        blob = _serialize(a, _get_state(a))
+        with pytest.raises(FMICallException) as e:
+            _deserialize(b, blob)
+        assert e.value.status == 3
+        assert any(st == 3 and "an image of method 1 (FM)" in m and f"configured for method {other}" in m
+                   for st, m in b.messages), b.messages
+        _set_state(c, _deserialize(c, blob))
+        assert run(c, u, 50, 100).tobytes() == run(a, u, 50, 100).tobytes()
+    finally:
+        a.close()
+        b.fmu.freeInstance()
+        c.close()
 
 
 def test_gates_logged_once_per_kind(native, reference):
@@ -610,3 +696,125 @@ def test_c_host_under_valgrind(native, tmp_path):
     roll, pitch, yaw, status = out.stdout.split()
     assert int(status) == 0 and all(math.isfinite(float.fromhex(v)) for v in (roll, pitch, yaw))
     assert "ERROR SUMMARY: 0 errors" in out.stderr
+
+
+# ------------------------------------------------------------------ the win64 binary
+def _pe(data: bytes):
+    """(machine, PE32+?, exported names, imported DLL names) of a PE image, from its headers."""
+    import struct
+    off = struct.unpack_from("<I", data, 0x3C)[0]
+    assert data[:2] == b"MZ" and data[off:off + 4] == b"PE\0\0", "not a PE image"
+    machine, nsec = struct.unpack_from("<HH", data, off + 4)
+    opt_size = struct.unpack_from("<H", data, off + 20)[0]
+    opt = off + 24
+    magic = struct.unpack_from("<H", data, opt)[0]
+    dirs = opt + (112 if magic == 0x20B else 96)
+    sections = []
+    for k in range(nsec):
+        s = opt + opt_size + 40 * k
+        vsize, va, rsize, raw = struct.unpack_from("<IIII", data, s + 8)
+        sections.append((va, max(vsize, rsize), raw))
+
+    def at(rva):
+        for va, size, raw in sections:
+            if va <= rva < va + size:
+                return raw + rva - va
+        raise ValueError(f"RVA {rva:#x} in no section")
+
+    def cstr(rva):
+        p = at(rva)
+        return data[p:data.index(b"\0", p)].decode()
+
+    exp_rva, imp_rva = struct.unpack_from("<I", data, dirs)[0], struct.unpack_from("<I", data, dirs + 8)[0]
+    exports = []
+    if exp_rva:
+        e = at(exp_rva)
+        n, names = struct.unpack_from("<I", data, e + 24)[0], struct.unpack_from("<I", data, e + 32)[0]
+        exports = [cstr(struct.unpack_from("<I", data, at(names) + 4 * i)[0]) for i in range(n)]
+    imports = []
+    p = at(imp_rva) if imp_rva else None
+    while p is not None:
+        desc = struct.unpack_from("<IIIII", data, p)
+        if not any(desc):
+            break
+        imports.append(cstr(desc[3]))
+        p += 20
+    return machine, magic == 0x20B, exports, imports
+
+
+FMI2_FUNCTIONS = ["fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+                  "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+                  "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+                  "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+                  "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+                  "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+                  "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+                  "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+                  "fmi2GetBooleanStatus", "fmi2GetStringStatus"]
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_win64_binary_is_pe32plus_exporting_fmi_and_importing_only_the_c_runtime(native, fmi):
+    """binaries/win64/AttitudeEstimator.dll (FMI 3.0: x86_64-windows), cross-compiled where
+    Debian's mingw-w64 is installed: a PE32+ x86-64 DLL that exports the FMI functions (only
+    those) and imports nothing but KERNEL32, msvcrt or api-ms-win-crt (no Python)."""
+    plat = "win64" if fmi == 2 else "x86_64-windows"
+    with zipfile.ZipFile(native[fmi]) as z:
+        name = f"binaries/{plat}/{native_fmu.MODEL}.dll"
+        if name not in z.namelist():
+            assert shutil.which("x86_64-w64-mingw32-gcc") is None, "mingw-w64 is installed but no win64 binary"
+            pytest.skip("x86_64-w64-mingw32-gcc is not installed (Debian: apt-get install mingw-w64): "
+                        "no win64 binary was built")
+        data = z.read(name)
+    machine, pe32plus, exports, imports = _pe(data)
+    assert machine == 0x8664 and pe32plus
+    if fmi == 2:
+        assert sorted(exports) == sorted(FMI2_FUNCTIONS)
+    else:
+        for f in ("fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3FreeInstance", "fmi3GetFloat64",
+                  "fmi3SetFloat64", "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3Reset"):
+            assert f in exports, f
+        assert all(e.startswith("fmi3") for e in exports), exports
+    for dll in imports:
+        assert dll.lower() in ("kernel32.dll", "msvcrt.dll") or dll.lower().startswith("api-ms-win-crt-"), imports
+    assert not any("python" in d.lower() for d in imports)
+
+
+# ------------------------------------------------------------------ registering a method
+def test_registering_a_method_is_one_line_of_the_table(reference, tmp_path, monkeypatch):
+    """What the integrator does to add a method, done on a copy of the model: one more line in
+    FA_METHODS (here FM's own functions registered as method 2) and nothing else.  The builder
+    lists it in the model description, fieldahrs.cosim.estimator_fmu then picks the native FMU for
+    it, it runs (here: FM's outputs, bit for bit), and an image of one method is refused by an
+    instance of the other."""
+    from fmpy.fmi1 import FMICallException
+    from fieldahrs.cosim import estimator_fmu
+    if CC is None:
+        pytest.skip("no C compiler")
+    u, ref = reference
+    model = tmp_path / "model"
+    shutil.copytree(native_fmu.MODEL_DIR, model)
+    text = (model / "model.c").read_text()
+    line = '     fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},\n'
+    assert text.count(line) == 1
+    text = text.replace(line, line + '    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), '
+                        'FA_FIT(BIAS_PARAM_SIZE),\n' + line)
+    (model / "model.c").write_text(text)
+    monkeypatch.setattr(native_fmu, "MODEL_DIR", model)
+    assert native_fmu.registered_methods() == {1: "FM", 2: "EKF"}
+    models = tmp_path / "models"
+    fmu = native_fmu.build(models, 2, win64=False)
+    assert native_fmu.fmu_methods(fmu) == {1, 2}
+    (models / "AttitudeEstimatorPy.fmu").write_bytes(b"")     # the fallback exists, and is not taken
+    assert estimator_fmu(models, {"method": 2}).name == "AttitudeEstimator.fmu"
+    assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimatorPy.fmu"
+    one, two = Inst(fmu, "one").initialise(), Inst(fmu, "two", {"method": 2}).initialise()
+    try:
+        assert run(two, u).tobytes() == ref["bias"].tobytes()
+        blob = _serialize(two, _get_state(two))
+        with pytest.raises(FMICallException):
+            _deserialize(one, blob)
+        assert any("an image of method 2 (EKF)" in m and "configured for method 1" in m for _, m in one.messages)
+    finally:
+        one.close()
+        two.close()
