@@ -43,22 +43,579 @@ import math
 
 import numpy as np
 
-from .base import Estimator, _positive
+from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, Estimator, _positive, accel_tilt, as_dt,
+                   check_inputs, compensate, tilt_yaw)
 from .fm import horizontal_component, horizontal_reference
-from .magcal import EllipsoidFit
-from .gating import _REANCHOR
-from .rest import RestDetector
-from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler, rotvec_exp
+from .gating import _MAG_GATED, _REANCHOR
+from .linalg import sym3_eigh
+from .magbias import _B as _BB, _HAS_P as _B_HAS_P, _GTIME as _B_GTIME, bias_init_from, bias_lose_track, bias_step
+from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
+                     ellipsoid_update, state_vector)
+from .rest import REST_PARAM_SIZE, REST_STATE_SIZE, RestDetector, rest_reset, rest_update
+from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler, rotvec_exp_scalar
 
-__all__ = ["FMQ", "measurement_rows"]
+__all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ_STATE_SIZE", "FMQ_PARAM_SIZE",
+           "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
 
-_MAG_DISTURBED, _ACC_DISTURBED, _MAG_DEGENERATE, _COV_RESET, _ACC_NORM = 4096, 8192, 16, 512, 4
+_MAG_DISTURBED, _ACC_DISTURBED, _COV_RESET, _ACC_NORM = 4096, 8192, 512, 4
+
+#: most samples of magnetometer latency the delay line holds (``mag_delay``/dt is clamped to it)
+MAX_LAG = 100
+#: longest ``mag_delay`` accepted, s (MAX_LAG samples at 100 Hz)
+MAG_DELAY_MAX = 1.0
+_HCAP = MAX_LAG + 2          # ring capacity: the new entry is written before the oldest is dropped
+
+# ----------------------------------------------------------------------------- the kernel
+# state vector (fieldahrs_kernel.h, fmq section)
+_Q, _E, _BG, _P = 0, 4, 7, 10          # q (4), Euler (3), gyro bias (3), P (6x6 row major; 3x3 block used
+                                       # without gyro bias)
+_ANORM, _DT, _HAS_FN, _FN, _HOLD, _APPLIED = 46, 47, 48, 49, 52, 53
+_HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = 56, 57, 60, 61, 62, 65, 66
+_HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each), oldest at _HHEAD
+FMQ_STATE_SIZE = _HIST + 3 * _HCAP
+# parameter vector
+(_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
+ _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
+ _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL) = (
+    0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32,
+    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47)
+FMQ_PARAM_SIZE = 48
+#: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
+FMQ_OUTPUT_SIZE = 13
 
 
 def measurement_rows(q, r):
     """Predicted body vector v̂ = R(q)^T r and the rows of H = [v̂]× (3x3, the δθ block)."""
     vx, vy, vz = quat_rotate_inv(q, r)
     return (vx, vy, vz), ((0.0, -vz, vy), (vz, 0.0, -vx), (-vy, vx, 0.0))
+
+
+def fmq_prior(xs, prm):
+    """P <- its prior diag(P0, bias_std0² I) (zeros elsewhere, and beyond the n states in use)."""
+    for i in range(36):
+        xs[_P + i] = 0.0
+    xs[_P], xs[_P + 7], xs[_P + 14] = prm[_P0], prm[_P0 + 1], prm[_P0 + 2]
+    if prm[_NS] > 3.0:
+        v = prm[_VB0]
+        xs[_P + 21] = xs[_P + 28] = xs[_P + 35] = v
+
+
+def fmq_reset(xs, es, rs, prm, eprm):
+    """:meth:`FMQ._reset_state` on the vectors: identity attitude, zero biases, P at its prior,
+    nothing low-passed, held or delayed; the ellipsoid fit and the rest detector afresh."""
+    for i in range(FMQ_STATE_SIZE):
+        xs[i] = 0.0
+    xs[_Q] = 1.0
+    xs[_ANORM] = prm[_GRAV]
+    xs[_DT] = 0.01
+    fmq_prior(xs, prm)
+    ellipsoid_reset(es, eprm)
+    rest_reset(rs)
+
+
+def fmq_init(xs, prm, phi, theta, psi):
+    """:meth:`FMQ._initialise`: q from the Euler angles of the first usable sample, P at its prior."""
+    q = euler_to_quat(phi, theta, psi)
+    xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q
+    xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler(q)
+    fmq_prior(xs, prm)
+    xs[_INIT] = 1.0
+
+
+def _round_half_even(x):
+    """Python's round() of a finite x >= 0 (ties to even), with floor only."""
+    r = math.floor(x)
+    d = x - r
+    if d > 0.5 or (d == 0.5 and r - 2.0 * math.floor(0.5 * r) != 0.0):
+        r += 1.0
+    return r
+
+
+def fmq_gyro_for_bias(xs, prm, gx, gy, gz):
+    r""":meth:`FMQ._gyro_for_bias`: the bias-corrected rate :math:`\omega - b` the §3.2 filter turns
+    its field with; with ``mag_delay`` the rate of ``round(mag_delay/Δt)`` samples earlier (Δt of
+    the last prediction), from a delay line of at most :data:`MAX_LAG` + 1 rates (the lag clamped
+    to MAX_LAG): the magnetometer measured the field as it was then."""
+    wx, wy, wz = gx - xs[_BG], gy - xs[_BG + 1], gz - xs[_BG + 2]
+    if not prm[_MDELAY] > 0.0:
+        return wx, wy, wz
+    lagf = prm[_MDELAY] / xs[_DT]
+    lag = _round_half_even(lagf) if lagf < MAX_LAG else float(MAX_LAG)
+    head, n = xs[_HHEAD], xs[_HLEN]
+    j = head + n
+    if j >= _HCAP:
+        j -= _HCAP
+    o = _HIST + 3 * int(j)
+    xs[o], xs[o + 1], xs[o + 2] = wx, wy, wz
+    n += 1.0
+    if n > lag + 1.0:                  # one dropped per sample (the list's del h[0])
+        head += 1.0
+        if head >= _HCAP:
+            head -= _HCAP
+        n -= 1.0
+    xs[_HHEAD], xs[_HLEN] = head, n
+    o = _HIST + 3 * int(head)
+    return xs[o], xs[o + 1], xs[o + 2]
+
+
+def fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt):
+    """:meth:`FMQ._mag_sample`: a valid raw field with a valid rate: remembered for the hard-iron
+    step test, and taken by the ellipsoid fit (raw gyro)."""
+    xs[_HAS_MRAW], xs[_MRAW], xs[_MRAW + 1], xs[_MRAW + 2] = 1.0, mx, my, mz
+    if prm[_HAS_ELL] != 0.0:
+        ellipsoid_update(es, eprm, gx, gy, gz, mx, my, mz, dt)
+
+
+def fmq_bias_usable(bs, prm):
+    """The §3.2 estimate's standard deviation below ``bias_confidence`` on every axis."""
+    if bs[_B_HAS_P] == 0.0:
+        return False
+    v = prm[_CONF2]
+    return bs[_BB] < v and bs[_BB + 4] < v and bs[_BB + 8] < v
+
+
+def fmq_confident_part(bs, prm, bx, by, bz):
+    r"""The estimate along the directions in which it is confident: :math:`\sum_k v_k v_k^T b` over
+    the eigenvectors :math:`v_k` of its covariance B (:func:`~fieldahrs.linalg.sym3_eigh`) whose
+    eigenvalue is below ``bias_confidence``²; all of b once every axis is confident; nothing
+    before the first field sample or, without ``bias_directions``, until all are."""
+    if bs[_B_HAS_P] == 0.0:
+        return 0.0, 0.0, 0.0
+    if fmq_bias_usable(bs, prm):
+        return bx, by, bz
+    if prm[_BDIR] == 0.0:
+        return 0.0, 0.0, 0.0
+    B = _BB
+    w, V = sym3_eigh(bs[B], bs[B + 1], bs[B + 2], bs[B + 4], bs[B + 5], bs[B + 8])
+    px = py = pz = 0.0
+    for k in range(3):
+        if w[k] < prm[_CONF2]:
+            c = V[k] * bx + V[3 + k] * by + V[6 + k] * bz
+            px += V[k] * c
+            py += V[3 + k] * c
+            pz += V[6 + k] * c
+    return px, py, pz
+
+
+def fmq_floor_ramp(bs, prm, bx, by, bz):
+    r"""The confident part (:func:`fmq_confident_part`), then nothing below the floor
+    :math:`f|m_g|`, all of it above :math:`2f|m_g|`, :math:`\hat b(|\hat b|/(f|m_g|) - 1)` between."""
+    bx, by, bz = fmq_confident_part(bs, prm, bx, by, bz)
+    fl = prm[_FLOOR]
+    n = math.sqrt(bx * bx + by * by + bz * bz)
+    if n >= 2.0 * fl:
+        return bx, by, bz
+    if n <= fl:
+        return 0.0, 0.0, 0.0
+    k = n / fl - 1.0
+    return bx * k, by * k, bz * k
+
+
+def fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
+    r""":meth:`FMQ._hard_iron_step`: the §3.2 gate re-anchored (``GATE_REANCHOR`` in ``gst``) and
+    the last raw field less the bias is off the geomagnetic norm by more than ``mag_norm_gate``:
+    the hard iron changed, so the bias covariance reopens to its prior and the ellipsoid fit starts
+    afresh.  Returns whether it did."""
+    if not (prm[_HISTEP] != 0.0 and gst & _REANCHOR) or xs[_HAS_MRAW] == 0.0:
+        return False
+    mx, my, mz = xs[_MRAW], xs[_MRAW + 1], xs[_MRAW + 2]
+    dx, dy, dz = mx - bx, my - by, mz - bz
+    en = math.sqrt(dx * dx + dy * dy + dz * dz) / prm[_MGN] - 1.0
+    if abs(en) <= prm[_MNGATE]:
+        return False
+    bs[_B_HAS_P] = 0.0                             # MagBiasKF.reopen
+    bias_init_from(bs, bprm, mx, my, mz)
+    bs[_B_GTIME] = 0.0
+    if prm[_HAS_ELL] != 0.0:
+        ellipsoid_reset(es, eprm)
+    xs[_HI_STEPS] += 1.0
+    return True
+
+
+def fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
+    r""":meth:`FMQ._bias_applied`: the hard iron subtracted, :math:`c + \mathrm{ramp}(b - c)` with c
+    the accepted ellipsoid centre (0 if none), ``ramp`` :func:`fmq_floor_ramp`; at rest (with
+    ``rest_hold``) what it was."""
+    fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz)
+    if xs[_AT_REST] != 0.0 and xs[_INIT] != 0.0 and prm[_RHOLD] != 0.0:
+        return xs[_APPLIED], xs[_APPLIED + 1], xs[_APPLIED + 2]
+    if prm[_HAS_ELL] != 0.0 and es[_EHAS_C] != 0.0:
+        cx, cy, cz = es[_EC], es[_EC + 1], es[_EC + 2]
+        dx, dy, dz = fmq_floor_ramp(bs, prm, bx - cx, by - cy, bz - cz)
+        ax, ay, az = cx + dx, cy + dy, cz + dz
+    else:
+        ax, ay, az = fmq_floor_ramp(bs, prm, bx, by, bz)
+    xs[_APPLIED], xs[_APPLIED + 1], xs[_APPLIED + 2] = ax, ay, az
+    return ax, ay, az
+
+
+def _symmetrise(xs, n):
+    """P <- (P + P^T)/2 on the n x n block."""
+    for i in range(n):
+        for j in range(i + 1, n):
+            v = 0.5 * (xs[_P + 6 * i + j] + xs[_P + 6 * j + i])
+            xs[_P + 6 * i + j] = v
+            xs[_P + 6 * j + i] = v
+
+
+def fmq_predict(xs, prm, gx, gy, gz, dt):
+    r""":meth:`FMQ._predict`: :math:`q \leftarrow q\otimes\exp(\hat\omega\Delta t)` normalised, the
+    accelerometer low-pass turned with the body by :math:`E = e^{-[\hat\omega]_\times\Delta t}`,
+    and :math:`P \leftarrow \Phi P\Phi^T + \mathrm{diag}(\sigma_g^2 I, \sigma_b^2 I)\Delta t`,
+    :math:`\Phi = \begin{pmatrix}E & -I\Delta t\\ 0 & I\end{pmatrix}`, then symmetrised."""
+    xs[_HAS_GRAW], xs[_GRAW], xs[_GRAW + 1], xs[_GRAW + 2] = 1.0, gx, gy, gz
+    wx, wy, wz = gx - xs[_BG], gy - xs[_BG + 1], gz - xs[_BG + 2]
+    q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(wx * dt, wy * dt, wz * dt))
+    n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q[0] * n, q[1] * n, q[2] * n, q[3] * n
+    xs[_DT] = dt
+    E = rotvec_exp_scalar(-wx * dt, -wy * dt, -wz * dt)
+    if xs[_HAS_FN] != 0.0:               # the accelerometer low-pass state turns with the body
+        f0, f1, f2 = xs[_FN], xs[_FN + 1], xs[_FN + 2]
+        xs[_FN] = E[0] * f0 + E[1] * f1 + E[2] * f2
+        xs[_FN + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2
+        xs[_FN + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2
+    ns = int(prm[_NS])
+    md = -dt
+    T = [0.0] * 36
+    # T = Phi P: rows 0-2 E P[0:3] - dt P[3:6], rows 3-5 P[3:6]
+    for i in range(3):
+        for j in range(ns):
+            t = E[3 * i] * xs[_P + j] + E[3 * i + 1] * xs[_P + 6 + j] + E[3 * i + 2] * xs[_P + 12 + j]
+            if ns > 3:
+                t = t + md * xs[_P + 6 * (i + 3) + j]
+            T[6 * i + j] = t
+    for i in range(3, ns):
+        for j in range(ns):
+            T[6 * i + j] = xs[_P + 6 * i + j]
+    # P = T Phi^T
+    for i in range(ns):
+        for j in range(3):
+            t = T[6 * i] * E[3 * j] + T[6 * i + 1] * E[3 * j + 1] + T[6 * i + 2] * E[3 * j + 2]
+            if ns > 3:
+                t = t + T[6 * i + j + 3] * md
+            xs[_P + 6 * i + j] = t
+        for j in range(3, ns):
+            xs[_P + 6 * i + j] = T[6 * i + j]
+    qg = prm[_GN2] * dt
+    for i in range(3):
+        xs[_P + 7 * i] += qg
+    if ns > 3:
+        qb = prm[_GBN2] * dt
+        for i in range(3, 6):
+            xs[_P + 7 * i] += qb
+    _symmetrise(xs, ns)
+
+
+def fmq_predict_no_gyro(xs, prm, dt):
+    """:meth:`FMQ._predict_no_gyro`: the attitude held, its covariance grown by 0.01 rad²/s."""
+    v = 0.01 * dt
+    for i in range(3):
+        xs[_P + 7 * i] += v
+
+
+def fmq_gap(xs, prm):
+    """:meth:`FMQ._gap`: after a data gap P goes back to its prior."""
+    fmq_prior(xs, prm)
+
+
+def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
+    r""":meth:`FMQ._rest_update`: the rest detector on the raw gyro of this step's prediction and the
+    specific force :math:`a^u|a|`.  At rest each raw gyro component is a direct measurement of the
+    bias, :math:`z = b + n`, :math:`H = (0\;\;e_i^T)`, :math:`r` = ``rest_gyro_noise``²/Δt, three
+    sequential scalar updates :math:`u = Pe_{3+i}`, :math:`k = u/(u_{3+i} + r)`,
+    :math:`P \leftarrow P - ku^T`; leaving rest, the bias variances are opened to at least
+    ``rest_bias_std``²."""
+    has_g = xs[_HAS_GRAW] != 0.0
+    gx, gy, gz = xs[_GRAW], xs[_GRAW + 1], xs[_GRAW + 2]
+    xs[_HAS_GRAW] = 0.0
+    was = xs[_AT_REST] != 0.0
+    dt = xs[_DT]
+    at = rest_update(rs, rprm, has_g, gx, gy, gz, a_ok, aux * an, auy * an, auz * an, dt)
+    xs[_AT_REST] = 1.0 if at else 0.0
+    if not at:
+        if was and prm[_RBS2] > 0.0:
+            v = prm[_RBS2]
+            for j in range(3, 6):
+                if xs[_P + 7 * j] < v:
+                    xs[_P + 7 * j] = v
+        return
+    r = prm[_RGN2] / dt
+    g = (gx, gy, gz)
+    dx = [0.0] * 6
+    u = [0.0] * 6
+    for i in range(3):
+        j = 3 + i
+        for l in range(6):
+            u[l] = xs[_P + 6 * l + j]
+        s = u[j] + r
+        nu = g[i] - (xs[_BG + i] + dx[j])
+        for l in range(6):
+            k = u[l] / s
+            dx[l] += k * nu
+            for m in range(6):
+                xs[_P + 6 * l + m] = xs[_P + 6 * l + m] - k * u[m]
+    _symmetrise(xs, 6)
+    q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(dx[0], dx[1], dx[2]))
+    nq = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q[0] * nq, q[1] * nq, q[2] * nq, q[3] * nq
+    xs[_BG], xs[_BG + 1], xs[_BG + 2] = xs[_BG] + dx[3], xs[_BG + 1] + dx[4], xs[_BG + 2] + dx[5]
+
+
+def _apply_rows(xs, prm, rows, nrows):
+    r"""The sequential scalar updates of :func:`fmq_correct` (rows of 5: ν, H (3, the δθ block), r),
+    then the correction folded into q and b; returns ``COV_RESET`` or 0.
+
+    A row with an infinite r is skipped (it carries no information; the Joseph form's
+    :math:`r\,kk^T` would be ∞·0).  If P is no longer finite with a positive diagonal it goes back
+    to its prior (``COV_RESET``), and a non-finite correction δx is dropped (``COV_RESET``).
+
+    Per row: :math:`u = Ph`, :math:`s = h^Tu + r`, :math:`k = u/s`, :math:`v = \nu - h^T\delta x`,
+    :math:`P \leftarrow P - ku^T`, :math:`\delta x \mathrel{+}= kv`.  With the bias lock (some
+    :math:`|\nu|` > ``bias_lock``, gyro bias on) the bias rows of k are zero, a suboptimal gain, so
+    the Joseph form :math:`P \leftarrow (I - kh^T)P(I - kh^T)^T + r\,kk^T`."""
+    ns = int(prm[_NS])
+    st = 0
+    lock = False
+    if ns > 3:
+        big = 0.0
+        for a in range(nrows):
+            v = abs(rows[5 * a])
+            if v > big:
+                big = v
+        lock = big > prm[_BLOCK]
+    dx = [0.0] * 6
+    u = [0.0] * 6
+    k = [0.0] * 6
+    hP = [0.0] * 6
+    for a in range(nrows):
+        nu, h0, h1, h2, r = rows[5 * a], rows[5 * a + 1], rows[5 * a + 2], rows[5 * a + 3], rows[5 * a + 4]
+        if not r < math.inf:
+            continue                   # no information (dt ~ 0 makes r = τ²σ²/Δt infinite): k = 0 exactly
+        for i in range(ns):
+            u[i] = xs[_P + 6 * i] * h0 + xs[_P + 6 * i + 1] * h1 + xs[_P + 6 * i + 2] * h2
+        s = h0 * u[0] + h1 * u[1] + h2 * u[2] + r
+        v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2])
+        for i in range(ns):
+            k[i] = u[i] / s
+        if lock:
+            # suboptimal gain (bias rows zero) -> Joseph form: M = (I - k h^T) P, P = M (I - k h^T)^T + r k k^T
+            for i in range(3, ns):
+                k[i] = 0.0
+            for j in range(ns):
+                hP[j] = h0 * xs[_P + j] + h1 * xs[_P + 6 + j] + h2 * xs[_P + 12 + j]
+            for i in range(ns):
+                for j in range(ns):
+                    xs[_P + 6 * i + j] = xs[_P + 6 * i + j] - k[i] * hP[j]
+            for i in range(ns):
+                mh = xs[_P + 6 * i] * h0 + xs[_P + 6 * i + 1] * h1 + xs[_P + 6 * i + 2] * h2
+                rk = r * k[i]
+                for j in range(ns):
+                    xs[_P + 6 * i + j] = xs[_P + 6 * i + j] - mh * k[j] + rk * k[j]
+        else:
+            for i in range(ns):
+                for j in range(ns):
+                    xs[_P + 6 * i + j] = xs[_P + 6 * i + j] - k[i] * u[j]
+        for i in range(ns):
+            dx[i] += k[i] * v
+    _symmetrise(xs, ns)
+    bad = False
+    for i in range(ns):
+        if not xs[_P + 7 * i] > 0.0:
+            bad = True
+        for j in range(ns):
+            if not math.isfinite(xs[_P + 6 * i + j]):
+                bad = True
+    if bad:
+        fmq_prior(xs, prm)
+        st |= _COV_RESET
+    if not (math.isfinite(dx[0]) and math.isfinite(dx[1]) and math.isfinite(dx[2]) and math.isfinite(dx[3])
+            and math.isfinite(dx[4]) and math.isfinite(dx[5])):
+        return st | _COV_RESET         # a correction that is not a number is dropped (never NaN out)
+    q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(dx[0], dx[1], dx[2]))
+    nq = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    q0, q1, q2, q3 = q[0] * nq, q[1] * nq, q[2] * nq, q[3] * nq
+    if not q0 >= 0.0:
+        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
+    xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q0, q1, q2, q3
+    if ns > 3:
+        xs[_BG], xs[_BG + 1], xs[_BG + 2] = xs[_BG] + dx[3], xs[_BG + 1] + dx[4], xs[_BG + 2] + dx[5]
+    return st
+
+
+def fmq_correct(xs, rs, bs, prm, rprm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
+    r""":meth:`FMQ._correct` with :math:`a^u` (``a_ok``) and the compensated field m (``m_ok``):
+    rest update, the accelerometer's low-pass and gates, the magnetometer's norm/dip gates and
+    horizontal mode, the rows :math:`(\nu, [\hat v]_\times, r)` with
+    :math:`r = \tau^2\sigma_g^2/\Delta t\,(1 + \ldots)` (class docstring), then
+    :func:`_apply_rows`; the Euler angles of q last.  Returns the status bits."""
+    st = 0
+    an = xs[_ANORM]
+    if prm[_HAS_REST] != 0.0:
+        fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an)
+    q = (xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3])
+    dt = xs[_DT]
+    rows = [0.0] * 30
+    nrows = 0
+    g2 = prm[_GN2] / dt
+    va, Ha = measurement_rows(q, (0.0, 0.0, -1.0))
+    grav = prm[_GRAV]
+    if a_ok and prm[_ALP] > 0.0:
+        # low-pass of the specific force held fixed in the inertial frame (fmq_predict turns it):
+        # every valid sample enters, the gate below tests the low-passed vector
+        fb0, fb1, fb2 = aux * an, auy * an, auz * an
+        if abs(an - grav) > prm[_AGATE] * grav:
+            st |= _ACC_NORM               # reported; the sample is only averaged, not used alone
+        if xs[_HAS_FN] == 0.0:
+            xs[_HAS_FN], xs[_FN], xs[_FN + 1], xs[_FN + 2] = 1.0, fb0, fb1, fb2
+        else:
+            a = dt / (prm[_ALP] + dt)
+            xs[_FN] = xs[_FN] + a * (fb0 - xs[_FN])
+            xs[_FN + 1] = xs[_FN + 1] + a * (fb1 - xs[_FN + 1])
+            xs[_FN + 2] = xs[_FN + 2] + a * (fb2 - xs[_FN + 2])
+        l0, l1, l2 = xs[_FN], xs[_FN + 1], xs[_FN + 2]
+        an = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+        aux, auy, auz = l0 / an, l1 / an, l2 / an
+    if a_ok:
+        e = (an - grav) / grav
+        if abs(e) > prm[_AGATE]:
+            st |= _ACC_DISTURBED
+            if xs[_HAS_FN] != 0.0:
+                xs[_HOLD] = prm[_HOLDT]
+        elif xs[_HOLD] > 0.0:
+            # the low-pass still holds the disturbance: its norm returns to g before its direction
+            xs[_HOLD] -= dt
+            st |= _ACC_DISTURBED
+        else:
+            t = e / prm[_ASOFT]
+            r = prm[_TA2] * g2 * (1.0 + t * t)
+            au = (aux, auy, auz)
+            for i in range(3):
+                rows[5 * nrows:5 * nrows + 5] = (au[i] - va[i], Ha[i][0], Ha[i][1], Ha[i][2], r)
+                nrows += 1
+    if m_ok:
+        mn = math.sqrt(mx * mx + my * my + mz * mz)
+        en = mn / prm[_MGN] - 1.0
+        c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn
+        dip = math.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
+        ed = dip - prm[_DIPREF]
+        if abs(en) > prm[_MNGATE] or abs(ed) > prm[_MDGATE]:
+            st |= _MAG_DISTURBED
+        else:
+            tn, td = en / prm[_MNSOFT], ed / prm[_MDSOFT]
+            r = prm[_TM2] * g2 * (1.0 + tn * tn + td * td)
+            hor = prm[_HOR] != 0.0 or (prm[_HUC] != 0.0 and prm[_COMP] != 0.0 and not fmq_bias_usable(bs, prm))
+            if hor:
+                hx, hy, hz = horizontal_component((mx, my, mz), (aux, auy, auz) if a_ok else va)
+                ref = (prm[_MGH], prm[_MGH + 1], prm[_MGH + 2])
+            else:
+                hx, hy, hz = mx, my, mz
+                ref = (prm[_MGU], prm[_MGU + 1], prm[_MGU + 2])
+            hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+            eh = hn / prm[_MGHN] - 1.0 if hor else 0.0
+            if abs(eh) > prm[_MNGATE]:
+                # in horizontal mode the horizontal intensity is what must match the reference
+                st |= _MAG_DISTURBED
+            elif hn > 1e-3 * mn:
+                th = eh / prm[_MNSOFT]
+                r = r * (1.0 + th * th)
+                vm, Hm = measurement_rows(q, ref)
+                z = (hx / hn, hy / hn, hz / hn)
+                for i in range(3):
+                    rows[5 * nrows:5 * nrows + 5] = (z[i] - vm[i], Hm[i][0], Hm[i][1], Hm[i][2], r)
+                    nrows += 1
+            else:
+                st |= _MAG_DEGENERATE
+    if nrows:
+        st |= _apply_rows(xs, prm, rows, nrows)
+    xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
+    return st
+
+
+def fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+    """One sample of FMQ on its state vectors; returns the status bits.
+
+    ``xs`` FMQ's state, ``es`` the ellipsoid fit's (:mod:`fieldahrs.magcal`), ``rs`` the rest
+    detector's (:mod:`fieldahrs.rest`), ``bs`` the §3.2 bias filter's (:mod:`fieldahrs.magbias`),
+    and their parameter vectors.  This is :meth:`fieldahrs.base.Estimator.step` with FMQ's hooks
+    (:func:`fmq_gyro_for_bias`, :func:`fmq_mag_sample`, :func:`fmq_bias_applied`, :func:`fmq_init`,
+    :func:`fmq_gap`, :func:`fmq_predict`, :func:`fmq_predict_no_gyro`, :func:`fmq_correct`), in
+    its order.
+    """
+    st, dt_ok, g_ok, a_ok, aux, auy, auz, n, m_ok = check_inputs(
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
+        prm[_RANGES + 1], prm[_RANGES + 2])
+    comp = prm[_COMP] != 0.0
+    if not dt_ok:
+        if comp:
+            bias_lose_track(bs)
+        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
+    if a_ok:
+        xs[_ANORM] = n
+    mc_ok = False
+    cx, cy, cz = mx, my, mz
+    if comp:
+        use_g = g_ok and not st & _DT_GAP
+        wx = wy = wz = 0.0
+        if use_g:
+            wx, wy, wz = fmq_gyro_for_bias(xs, prm, gx, gy, gz)
+            if m_ok:
+                fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt)
+        bx, by, bz, gst = bias_step(bs, bprm, use_g, wx, wy, wz, m_ok, mx, my, mz, dt)
+        st |= gst
+        if st & _MAG_GATED:
+            m_ok = False
+        if m_ok:
+            bx, by, bz = fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz)
+            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
+            if not mc_ok:
+                st |= _MAG_DEGENERATE
+    else:
+        mc_ok = m_ok
+    if xs[_INIT] == 0.0:
+        if a_ok and mc_ok:
+            phi, theta = accel_tilt((aux, auy, auz))
+            fmq_init(xs, prm, phi, theta, tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL]))
+        else:
+            st |= _NOT_INIT
+        return st
+    if st & _DT_GAP:
+        fmq_gap(xs, prm)
+    elif g_ok:
+        fmq_predict(xs, prm, gx, gy, gz, dt)
+    else:
+        fmq_predict_no_gyro(xs, prm, dt)
+    return st | fmq_correct(xs, rs, bs, prm, rprm, a_ok, aux, auy, auz, mc_ok, cx, cy, cz)
+
+
+def fmq_outputs(xs, bs, prm, out):
+    """Everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw,
+    quaternion (w, x, y, z), the §3.2 filter's bias estimate (3, zeros without compensation: what
+    :attr:`~fieldahrs.base.Estimator.mag_bias` and ``run()`` report), and the standard deviations
+    of the three attitude error angles from P."""
+    out[0], out[1], out[2] = xs[_E], xs[_E + 1], xs[_E + 2]
+    out[3], out[4], out[5], out[6] = xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]
+    if prm[_COMP] != 0.0:
+        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
+    else:
+        out[7] = out[8] = out[9] = 0.0
+    out[10] = math.sqrt(max(xs[_P], 0.0))
+    out[11] = math.sqrt(max(xs[_P + 7], 0.0))
+    out[12] = math.sqrt(max(xs[_P + 14], 0.0))
+
+
+def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """:func:`fmq_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays."""
+    out = [0.0] * FMQ_OUTPUT_SIZE
+    for k in range(gyro.shape[0]):
+        status[k] = fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, float(gyro[k, 0]), float(gyro[k, 1]),
+                             float(gyro[k, 2]), float(acc[k, 0]), float(acc[k, 1]), float(acc[k, 2]),
+                             float(mag[k, 0]), float(mag[k, 1]), float(mag[k, 2]), float(dts[k]))
+        fmq_outputs(xs, bs, prm, out)
+        euler[k, 0], euler[k, 1], euler[k, 2] = out[0], out[1], out[2]
+        quat[k, 0], quat[k, 1], quat[k, 2], quat[k, 3] = out[3], out[4], out[5], out[6]
+        bias[k, 0], bias[k, 1], bias[k, 2] = out[7], out[8], out[9]
+        std[k, 0], std[k, 1], std[k, 2] = out[10], out[11], out[12]
 
 
 class FMQ(Estimator):
@@ -160,6 +717,15 @@ class FMQ(Estimator):
     name = "FMQ"
     has_covariance = True
 
+    #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
+    _PARAMS = frozenset(("horizontal_mag", "gyro_bias", "gyro_noise", "gyro_bias_noise", "tau_acc", "tau_mag",
+                         "acc_gate", "acc_soft", "mag_norm_gate", "mag_dip_gate", "mag_norm_soft", "mag_dip_soft",
+                         "P0", "bias_std0", "bias_confidence", "acc_lowpass", "bias_lock", "bias_floor", "acc_hold",
+                         "bias_directions", "horizontal_until_confident", "ellipsoid", "rest", "mag_delay",
+                         "hard_iron_step", "rest_hold", "rest_bias_std", "rest_gyro_noise", "gravity", "acc_tol",
+                         "dt_max", "_ranges", "bias_compensation", "_degenerate2", "_mgu", "_mg_h", "_dip_ref",
+                         "_mgh_norm", "_mg_norm", "declination"))
+
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
                  gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
@@ -167,13 +733,14 @@ class FMQ(Estimator):
                  acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True,
                  bias_directions=True, horizontal_until_confident=True, rest=False, rest_gyro_noise=1.75e-4,
                  mag_delay=0.0, hard_iron_step=True, rest_bias_std=math.radians(0.03), rest_hold=True, **kw):
+        object.__setattr__(self, "_prm", None)
+        self._xs = state_vector([0.0] * FMQ_STATE_SIZE)
         self.horizontal_mag = bool(horizontal_mag)
         self.gyro_bias = bool(gyro_bias)
         self.gyro_noise = _positive("gyro_noise", gyro_noise)
         self.gyro_bias_noise = _positive("gyro_bias_noise", gyro_bias_noise, allow_zero=True)
         self.tau_acc = _positive("tau_acc", tau_acc)
         self.tau_mag = _positive("tau_mag", tau_mag)
-        self._dt = 0.01
         self.acc_gate = _positive("acc_gate", acc_gate)
         self.acc_soft = _positive("acc_soft", acc_soft)
         self.mag_norm_gate = _positive("mag_norm_gate", mag_norm_gate)
@@ -181,6 +748,8 @@ class FMQ(Estimator):
         self.mag_norm_soft = _positive("mag_norm_soft", mag_norm_soft)
         self.mag_dip_soft = _positive("mag_dip_soft", mag_dip_soft)
         self.P0 = tuple(_positive(f"P0[{i}]", v) for i, v in enumerate(P0))
+        if len(self.P0) != 3:
+            raise ValueError(f"P0 must have 3 components, got {len(self.P0)}")
         self.bias_std0 = _positive("bias_std0", bias_std0)
         self.bias_confidence = _positive("bias_confidence", bias_confidence)
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
@@ -198,6 +767,8 @@ class FMQ(Estimator):
         else:
             raise ValueError(f"ellipsoid must be a bool, a dict of EllipsoidFit arguments or an EllipsoidFit, "
                              f"got {ellipsoid!r}")
+        if isinstance(rest, (RestDetector, dict)) and not self.gyro_bias:
+            raise ValueError("rest detection measures the gyro bias: it needs gyro_bias=True")
         if isinstance(rest, RestDetector):
             self.rest = rest
         elif isinstance(rest, dict):
@@ -207,10 +778,18 @@ class FMQ(Estimator):
         else:
             raise ValueError(f"rest must be a bool, a dict of RestDetector arguments or a RestDetector, got {rest!r}")
         self.mag_delay = _positive("mag_delay", mag_delay, allow_zero=True)
+        if self.mag_delay > MAG_DELAY_MAX:
+            raise ValueError(f"mag_delay must be at most {MAG_DELAY_MAX} s (the delay line holds {MAX_LAG} "
+                             f"samples), got {mag_delay!r}")
         self.hard_iron_step = bool(hard_iron_step)
         self.rest_hold = bool(rest_hold)
         self.rest_bias_std = _positive("rest_bias_std", rest_bias_std, allow_zero=True)
         self.rest_gyro_noise = _positive("rest_gyro_noise", rest_gyro_noise)
+        # the vectors of an absent ellipsoid fit or rest detector (never read: their flags are off)
+        self._es0 = state_vector([0.0] * ELLIPSOID_STATE_SIZE)
+        self._ep0 = state_vector([0.0] * ELLIPSOID_PARAM_SIZE)
+        self._rs0 = state_vector([0.0] * REST_STATE_SIZE)
+        self._rp0 = state_vector([0.0] * REST_PARAM_SIZE)
         kw.setdefault("acc_tol", math.inf if self.acc_lowpass > 0 else self.acc_gate)
         kw.setdefault("bias_compensation", bias_compensation)
         if mag_ref is None:
@@ -218,368 +797,174 @@ class FMQ(Estimator):
         else:
             super().__init__(mag_ref, **kw)
 
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in FMQ._PARAMS:
+            object.__setattr__(self, "_prm", None)
+
     def _on_mag_ref(self):
         self._mg_h = horizontal_reference(self.mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
-            else None
+            else (0.0, 0.0, 0.0)
         self._dip_ref = math.asin(max(-1.0, min(1.0, self._mgu[2])))
         self._mgh_norm = math.hypot(self.mag_ref[0], self.mag_ref[1])
+
+    def _params(self):
+        """The parameter vector of :func:`fmq_step` (rebuilt after a parameter changed)."""
+        p = [0.0] * FMQ_PARAM_SIZE
+        p[_GRAV], p[_ATOL], p[_DTMAX] = self.gravity, self.acc_tol, self.dt_max
+        p[_RANGES:_RANGES + 3] = self._ranges
+        p[_COMP], p[_DEGEN], p[_NS] = float(self.bias_compensation), self._degenerate2, float(self._n)
+        p[_GN2], p[_GBN2] = self.gyro_noise * self.gyro_noise, self.gyro_bias_noise * self.gyro_bias_noise
+        p[_TA2], p[_TM2] = self.tau_acc * self.tau_acc, self.tau_mag * self.tau_mag
+        p[_AGATE], p[_ASOFT], p[_MNGATE], p[_MDGATE] = self.acc_gate, self.acc_soft, self.mag_norm_gate, self.mag_dip_gate
+        p[_MNSOFT], p[_MDSOFT] = self.mag_norm_soft, self.mag_dip_soft
+        p[_P0:_P0 + 3] = self.P0
+        p[_VB0], p[_CONF2] = self.bias_std0 * self.bias_std0, self.bias_confidence * self.bias_confidence
+        p[_ALP], p[_BLOCK], p[_FLOOR] = self.acc_lowpass, self.bias_lock, self.bias_floor * self._mg_norm
+        p[_HOLDT] = self.acc_hold * self.acc_lowpass
+        p[_BDIR], p[_HUC] = float(self.bias_directions), float(self.horizontal_until_confident)
+        p[_HAS_ELL], p[_HAS_REST] = float(self.ellipsoid is not None), float(self.rest is not None)
+        p[_MDELAY], p[_HISTEP], p[_RHOLD] = self.mag_delay, float(self.hard_iron_step), float(self.rest_hold)
+        p[_RBS2], p[_RGN2] = self.rest_bias_std * self.rest_bias_std, self.rest_gyro_noise * self.rest_gyro_noise
+        p[_HOR] = float(self.horizontal_mag)
+        p[_MGU:_MGU + 3] = self._mgu
+        p[_MGH:_MGH + 3] = self._mg_h
+        p[_DIPREF], p[_MGHN], p[_MGN], p[_DECL] = self._dip_ref, self._mgh_norm, self._mg_norm, self.declination
+        p = state_vector([float(v) for v in p])
+        object.__setattr__(self, "_prm", p)
+        return p
+
+    def _vectors(self):
+        """(xs, es, rs, bs, prm, eprm, rprm, bprm): the arguments of :func:`fmq_step`."""
+        prm = self._prm if self._prm is not None else self._params()
+        e, r, bf = self.ellipsoid, self.rest, self.bias_filter
+        es, ep = (self._es0, self._ep0) if e is None else (e._s, e._params())
+        rs, rp = (self._rs0, self._rp0) if r is None else (r._s, r._params())
+        return self._xs, es, rs, bf._a, prm, ep, rp, bf._p
 
     # ------------------------------------------------------------ state
     @property
     def _n(self):
         return 6 if self.gyro_bias else 3
 
-    def _prior(self):
-        d = list(self.P0) + ([self.bias_std0 ** 2] * 3 if self.gyro_bias else [])
-        return np.diag(d)
+    @property
+    def initialised(self) -> bool:
+        return bool(self._xs[_INIT] != 0.0)
+
+    @initialised.setter
+    def initialised(self, v):
+        self._xs[_INIT] = 1.0 if v else 0.0
 
     def _reset_state(self):
-        self._q = (1.0, 0.0, 0.0, 0.0)
-        self._e = (0.0, 0.0, 0.0)
-        self._b = (0.0, 0.0, 0.0)
-        self._P = self._prior()
-        self._acc_norm = self.gravity
-        self._fn = None          # low-passed specific force, body frame (acc_lowpass > 0)
-        self._hold = 0.0         # s the accelerometer stays out after its low-pass was gated
-        self._applied = (0.0, 0.0, 0.0)
-        self._g_raw = None       # last gyro sample (rest detection)
-        self._at_rest = False
-        self._m_raw = None       # last raw field sample (hard-iron step test)
-        self.hard_iron_steps = 0 # times the hard-iron step test re-opened the bias
-        self._g_hist = []        # bias-corrected rates of the last samples (mag_delay)
-        if self.ellipsoid is not None:
-            self.ellipsoid.reset()
-        if self.rest is not None:
-            self.rest.reset()
+        xs, es, rs, bs, prm, ep, rp, bp = self._vectors()
+        fmq_reset(xs, es, rs, prm, ep)
 
     def _initialise(self, x):
-        self._q = euler_to_quat(*x)
-        self._e = quat_to_euler(self._q)
-        self._P = self._prior()
-        self.initialised = True
+        fmq_init(self._xs, self._prm if self._prm is not None else self._params(), *(float(v) for v in x))
 
     @property
     def attitude(self):
-        return self._e
+        xs = self._xs
+        return (float(xs[_E]), float(xs[_E + 1]), float(xs[_E + 2]))
 
     def _quat(self):
-        return self._q
+        xs = self._xs
+        return (float(xs[_Q]), float(xs[_Q + 1]), float(xs[_Q + 2]), float(xs[_Q + 3]))
 
     def _std(self):
-        d = np.diag(self._P)
-        return tuple(math.sqrt(max(v, 0.0)) for v in d[:3])
+        xs = self._xs
+        return tuple(math.sqrt(max(float(xs[_P + 7 * i]), 0.0)) for i in range(3))
 
     @property
     def P(self) -> np.ndarray:
-        return self._P.copy()
+        """Error-state covariance (n x n: δθ, and δb with ``gyro_bias``)."""
+        n = self._n
+        return np.array(self._xs[_P:_P + 36], dtype=float).reshape(6, 6)[:n, :n].copy()
+
+    @property
+    def x(self) -> np.ndarray:
+        """State: the quaternion (w, x, y, z), then the gyro bias (rad/s) with ``gyro_bias``."""
+        xs = self._xs
+        q = [float(v) for v in xs[_Q:_Q + 4]]
+        return np.array(q + [float(v) for v in xs[_BG:_BG + 3]] if self.gyro_bias else q)
 
     @property
     def gyro_bias_estimate(self) -> np.ndarray:
-        return np.array(self._b)
+        return np.array(self._xs[_BG:_BG + 3], dtype=float)
 
     @property
     def applied_mag_bias(self) -> np.ndarray:
         """The hard iron subtracted at the last sample (µT): the ellipsoid fit's centre plus the
         part of the §3.2 estimate that passes the floor rule (:attr:`mag_bias` is the §3.2
         estimate itself)."""
-        return np.array(self._applied)
+        return np.array(self._xs[_APPLIED:_APPLIED + 3], dtype=float)
 
-    # ------------------------------------------------------------ prediction
-    def _bias_usable(self):
-        # the bias estimate wanders while rotation has not made it observable; use it only once
-        # its standard deviation is below bias_confidence on every axis
-        var = self.bias_filter.bias_variances()
-        if var is None:
-            return False
-        v = self.bias_confidence ** 2
-        return var[0] < v and var[1] < v and var[2] < v
+    @property
+    def hard_iron_steps(self) -> int:
+        """Times the hard-iron step test re-opened the bias."""
+        return int(self._xs[_HI_STEPS])
 
-    def _mag_sample(self, gx, gy, gz, mx, my, mz, dt):
-        self._m_raw = (mx, my, mz)
-        if self.ellipsoid is not None:
-            self.ellipsoid.update((gx, gy, gz), (mx, my, mz), dt)
+    # ------------------------------------------------------------ step
+    def step(self, gyro, acc, mag, dt):
+        """Process one sample (:func:`fmq_step`, the C kernel's when built); returns (roll, pitch, yaw)."""
+        (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
+        xs, es, rs, bs, prm, ep, rp, bp = self._vectors()
+        st = _kernel(xs, es, rs, bs, prm, ep, rp, bp, float(gx), float(gy), float(gz), float(ax), float(ay),
+                     float(az), float(mx), float(my), float(mz), as_dt(dt))
+        self.status = st
+        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR)
+        return (float(xs[_E]), float(xs[_E + 1]), float(xs[_E + 2]))
 
-    def _hard_iron_step(self, bx, by, bz):
-        # the §3.2 gate rejected every sample for gate_timeout and re-anchored the field state,
-        # keeping the bias.  Right after a gyro glitch (the field state turned away) the raw
-        # field less the bias still has the geomagnetic norm; if it has not, the bias itself
-        # changed (a magnet attached or removed): the bias covariance goes back to its prior and
-        # the ellipsoid fit, whose samples are of the old hard iron, starts afresh
-        if not (self.hard_iron_step and self.bias_filter.gate_status & _REANCHOR) or self._m_raw is None:
-            return False
-        mx, my, mz = self._m_raw
-        en = math.sqrt((mx - bx) ** 2 + (my - by) ** 2 + (mz - bz) ** 2) / self._mg_norm - 1.0
-        if abs(en) <= self.mag_norm_gate:
-            return False
-        self.bias_filter.reopen(self._m_raw)
-        if self.ellipsoid is not None:
-            self.ellipsoid.reset()
-        self.hard_iron_steps += 1
-        return True
-
-    def _bias_applied(self, bx, by, bz):
-        self._hard_iron_step(bx, by, bz)
-        if self._at_rest and self.initialised and self.rest_hold:
-            return self._applied          # at rest: no information on the hard iron, keep it
-        # the ellipsoid fit's centre c, once accepted, is the hard iron; the §3.2 estimate adds
-        # to it what departs from c by more than the floor (a magnet brought onto the vehicle)
-        c = None if self.ellipsoid is None else self.ellipsoid._c
-        if c is None:
-            self._applied = self._floor_ramp(bx, by, bz)
-        else:
-            dx, dy, dz = self._floor_ramp(bx - c[0], by - c[1], bz - c[2])
-            self._applied = (c[0] + dx, c[1] + dy, c[2] + dz)
-        return self._applied
-
-    def _confident_part(self, bx, by, bz):
-        # the estimate along the directions in which it is confident: the eigenvectors of its
-        # covariance B whose standard deviation is below bias_confidence.  Rotation about one
-        # axis (a vehicle turning on a level course) observes the bias across that axis long
-        # before along it; the across part is what heading needs
-        bf = self.bias_filter
-        if bf.bias_variances() is None:
-            return 0.0, 0.0, 0.0
-        if self._bias_usable():
-            return bx, by, bz
-        if not self.bias_directions:
-            return 0.0, 0.0, 0.0
-        w, V = np.linalg.eigh(bf._blocks()[2])
-        keep = w < self.bias_confidence ** 2
-        if not keep.any():
-            return 0.0, 0.0, 0.0
-        Vk = V[:, keep]
-        p = Vk @ (Vk.T @ np.array((bx, by, bz)))
-        return float(p[0]), float(p[1]), float(p[2])
-
-    def _floor_ramp(self, bx, by, bz):
-        # only the part of the estimate that is confident (_confident_part); then nothing below
-        # the floor that a hard-iron-only model cannot resolve (soft iron, calibration residue),
-        # all of it above twice the floor, a linear ramp between (continuous in b)
-        bx, by, bz = self._confident_part(bx, by, bz)
-        fl = self.bias_floor * self._mg_norm
-        n = math.sqrt(bx * bx + by * by + bz * bz)
-        if n >= 2.0 * fl:
-            return bx, by, bz
-        if n <= fl:
-            return 0.0, 0.0, 0.0
-        k = n / fl - 1.0
-        return bx * k, by * k, bz * k
-
-    def _gyro_for_bias(self, gx, gy, gz):
-        b = self._b
-        w = (gx - b[0], gy - b[1], gz - b[2])
-        if self.mag_delay <= 0.0:
-            return w
-        # the magnetometer sees the field of mag_delay ago: the field it measures turned, over
-        # this step, with the rate of that many samples earlier
-        lag = int(round(self.mag_delay / self._dt))
-        h = self._g_hist
-        h.append(w)
-        if len(h) > lag + 1:
-            del h[0]
-        return h[0]
-
-    def _predict(self, gx, gy, gz, dt):
-        b = self._b
-        self._g_raw = (gx, gy, gz)
-        wx, wy, wz = gx - b[0], gy - b[1], gz - b[2]
-        q = quat_multiply(self._q, quat_from_rotvec(wx * dt, wy * dt, wz * dt))
-        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        self._q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
-        self._dt = dt
-        Phi = np.eye(self._n)
-        Phi[:3, :3] = E = np.array(rotvec_exp(-wx * dt, -wy * dt, -wz * dt)).reshape(3, 3)
-        if self._fn is not None:           # the accelerometer low-pass state turns with the body
-            self._fn = tuple((E @ np.array(self._fn)).tolist())
-        if self.gyro_bias:
-            Phi[:3, 3:] = -np.eye(3) * dt
-        P = Phi @ self._P @ Phi.T
-        P[:3, :3] += np.eye(3) * (self.gyro_noise ** 2 * dt)
-        if self.gyro_bias:
-            P[3:, 3:] += np.eye(3) * (self.gyro_bias_noise ** 2 * dt)
-        self._P = 0.5 * (P + P.T)
-
-    def _predict_no_gyro(self, dt):
-        self._P[:3, :3] += np.eye(3) * (0.01 * dt)
-
-    def _gap(self):
-        self._P = self._prior()
-
-    # ------------------------------------------------------------ correction
-    def _correct(self, au, m) -> int:
-        st = 0
-        if self.rest is not None:
-            self._rest_update(au, self._acc_norm)
-        q = self._q
-        rows = []                      # (innovation, H row (3,), r)
-        g2 = self.gyro_noise ** 2 / self._dt
-        va, Ha = measurement_rows(q, (0.0, 0.0, -1.0))
-        an = self._acc_norm
-        if au is not None and self.acc_lowpass > 0:
-            # low-pass of the specific force in a frame that turns with the body by the gyro
-            # (held fixed in the inertial frame, see _predict): gravity passes, oscillating
-            # vehicle accelerations average out; its direction is the measurement.  Every
-            # valid sample enters (the front end's norm test is off for FMQ): gating single
-            # samples first would keep only the low-acceleration part of a motion and bias the
-            # average; the gate below tests the low-passed vector instead
-            fb = (au[0] * an, au[1] * an, au[2] * an)
-            if abs(an - self.gravity) > self.acc_gate * self.gravity:
-                st |= _ACC_NORM           # reported; the sample is only averaged, not used alone
-            if self._fn is None:
-                self._fn = fb
-            else:
-                a = self._dt / (self.acc_lowpass + self._dt)
-                self._fn = tuple(o + a * (v - o) for o, v in zip(self._fn, fb))
-            lp = self._fn
-            an = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
-            au = (lp[0] / an, lp[1] / an, lp[2] / an)
-        if au is not None:
-            e = (an - self.gravity) / self.gravity
-            if abs(e) > self.acc_gate:
-                st |= _ACC_DISTURBED
-                if self._fn is not None:
-                    self._hold = self.acc_hold * self.acc_lowpass
-            elif self._hold > 0.0:
-                # the low-pass still holds the disturbance: its norm returns to g before its
-                # direction does, so it stays out a while longer
-                self._hold -= self._dt
-                st |= _ACC_DISTURBED
-            else:
-                r = self.tau_acc ** 2 * g2 * (1.0 + (e / self.acc_soft) ** 2)
-                rows += [(au[i] - va[i], Ha[i], r) for i in range(3)]
-        if m is not None:
-            mn = math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
-            en = mn / self._mg_norm - 1.0
-            down = (-va[0], -va[1], -va[2])
-            dip = math.asin(max(-1.0, min(1.0, (m[0] * down[0] + m[1] * down[1] + m[2] * down[2]) / mn)))
-            ed = dip - self._dip_ref
-            if abs(en) > self.mag_norm_gate or abs(ed) > self.mag_dip_gate:
-                st |= _MAG_DISTURBED
-            else:
-                r = self.tau_mag ** 2 * g2 * (1.0 + (en / self.mag_norm_soft) ** 2 + (ed / self.mag_dip_soft) ** 2)
-                hor = self.horizontal_mag or (self.horizontal_until_confident and self.bias_compensation
-                                              and not self._bias_usable())
-                if hor:
-                    hx, hy, hz = horizontal_component(m, au if au is not None else va)
-                    ref = self._mg_h
-                else:
-                    hx, hy, hz = m
-                    ref = self._mgu
-                hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-                eh = hn / self._mgh_norm - 1.0 if hor else 0.0
-                if abs(eh) > self.mag_norm_gate:
-                    # in horizontal mode the horizontal intensity is what must match the reference
-                    st |= _MAG_DISTURBED
-                elif hn > 1e-3 * mn:
-                    r *= 1.0 + (eh / self.mag_norm_soft) ** 2
-                    vm, Hm = measurement_rows(q, ref)
-                    z = (hx / hn, hy / hn, hz / hn)
-                    rows += [(z[i] - vm[i], Hm[i], r) for i in range(3)]
-                else:
-                    st |= _MAG_DEGENERATE
-        if rows:
-            n = self._n
-            P = self._P
-            dx = np.zeros(n)
-            # far from converged, a large innovation is attitude error, not gyro bias: if any
-            # row's innovation exceeds bias_lock, the whole sample leaves the bias out (one
-            # attitude error makes every row's innovation; deciding row by row would let the
-            # rows after the first large correction feed it into the bias)
-            lock = n > 3 and max(abs(row[0]) for row in rows) > self.bias_lock
-            for nu, h3, r in rows:
-                h = np.zeros(n)
-                h[:3] = h3
-                u = P @ h
-                s = float(h @ u) + r
-                k = u / s
-                v = nu - float(h @ dx)
-                if lock:
-                    # suboptimal gain (bias rows zero) -> Joseph form
-                    k[3:] = 0.0
-                    A = np.eye(n) - np.outer(k, h)
-                    P = A @ P @ A.T + r * np.outer(k, k)
-                else:
-                    P = P - np.outer(k, u)
-                dx += k * v
-            P = 0.5 * (P + P.T)
-            if not np.all(np.isfinite(P)) or np.any(np.diag(P) <= 0):
-                P = self._prior()
-                st |= _COV_RESET
-            self._P = P
-            qn = quat_multiply(self._q, quat_from_rotvec(*dx[:3]))
-            nq = 1.0 / math.sqrt(sum(c * c for c in qn))
-            qn = tuple(c * nq for c in qn)
-            self._q = qn if qn[0] >= 0 else tuple(-c for c in qn)
-            if self.gyro_bias:
-                b = self._b
-                self._b = (b[0] + dx[3], b[1] + dx[4], b[2] + dx[5])
-        self._e = quat_to_euler(self._q)
+    def step_outputs(self, u, dt, out) -> int:
+        """The FMU's step: inputs ``u`` (9 floats: gyro, acc, mag), outputs into ``out`` (13 floats,
+        :func:`fmq_outputs`).  Returns and sets :attr:`status`."""
+        xs, es, rs, bs, prm, ep, rp, bp = self._vectors()
+        st = _kernel(xs, es, rs, bs, prm, ep, rp, bp, float(u[0]), float(u[1]), float(u[2]), float(u[3]),
+                     float(u[4]), float(u[5]), float(u[6]), float(u[7]), float(u[8]), float(dt))
+        fmq_outputs(xs, bs, prm, out)
+        self.status = st
+        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR)
         return st
 
-    def _rest_update(self, au, an):
-        g = self._g_raw
-        self._g_raw = None
-        acc = None if au is None else (au[0] * an, au[1] * an, au[2] * an)
-        was = self._at_rest
-        self._at_rest = self.rest.update(g, acc, self._dt)
-        if not self._at_rest:
-            if was and self.rest_bias_std > 0.0:
-                # leaving rest: the bias at rest stands for the bias in motion only to within
-                # rest_bias_std (scale-factor and g-sensitivity errors of a moving gyro act as a
-                # bias that rest does not see); the pinned covariance is opened to it
-                v = self.rest_bias_std ** 2
-                for j in range(3, 6):
-                    if self._P[j, j] < v:
-                        self._P[j, j] = v
-            return
-        # at rest the true rate is zero: the raw gyro sample measures the bias directly,
-        # z = b + n, H = (0 I), r = σ_g²/Δt (one sample's white noise); sequential scalar rows
-        r = self.rest_gyro_noise ** 2 / self._dt
-        P = self._P
-        b = list(self._b)
-        dx = np.zeros(self._n)
-        for i in range(3):
-            j = 3 + i
-            u = P[:, j].copy()
-            s = u[j] + r
-            k = u / s
-            dx += k * (g[i] - (b[i] + dx[j]))
-            P = P - np.outer(k, u)
-        self._P = 0.5 * (P + P.T)
-        q = quat_multiply(self._q, quat_from_rotvec(*dx[:3]))
-        nq = 1.0 / math.sqrt(sum(c * c for c in q))
-        self._q = tuple(c * nq for c in q)
-        self._b = (b[0] + dx[3], b[1] + dx[4], b[2] + dx[5])
+    def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
+        n = gyro.shape[0]
+        euler, quat, bias, std = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3))
+        status = np.empty(n, dtype=np.int64)
+        if n:
+            f8 = np.float64
+            _kernel_run(*self._vectors(), np.ascontiguousarray(gyro, f8), np.ascontiguousarray(acc, f8),
+                        np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias, std)
+            self.status = int(status[-1])
+            self.bias_filter.gate_status = self.status & (_MAG_GATED | _REANCHOR)
+        return BatchResult(euler, quat, status, bias, std)
 
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):
-        return {"q": list(self._q), "b": list(self._b), "P": self._P.tolist(), "acc_norm": self._acc_norm,
-                "dt": self._dt, "fn": None if self._fn is None else list(self._fn), "hold": self._hold,
+        return {"xs": [float(v) for v in self._xs],
                 "ellipsoid": None if self.ellipsoid is None else self.ellipsoid.get_state(),
-                "applied": list(self._applied),
-                "rest": None if self.rest is None else self.rest.get_state(), "at_rest": self._at_rest,
-                "g_raw": None if self._g_raw is None else list(self._g_raw), "g_hist": [list(w) for w in self._g_hist]}
+                "rest": None if self.rest is None else self.rest.get_state()}
 
     def _set_core_state(self, st):
-        self._q = tuple(st["q"])
-        self._e = quat_to_euler(self._q)
-        self._b = tuple(st["b"])
-        self._P = np.array(st["P"])
-        self._acc_norm = float(st["acc_norm"])
-        self._dt = float(st["dt"])
-        self._fn = None if st["fn"] is None else tuple(st["fn"])
-        self._hold = float(st.get("hold", 0.0))
-        self._applied = tuple(float(v) for v in st.get("applied", (0.0, 0.0, 0.0)))
-        self._at_rest = bool(st.get("at_rest", False))
-        self._g_raw = None if st.get("g_raw") is None else tuple(st["g_raw"])
-        self._g_hist = [tuple(w) for w in st.get("g_hist", [])]
-        if self.rest is not None:
-            if st.get("rest") is None:
-                self.rest.reset()
-            else:
-                self.rest.set_state(st["rest"])
+        xs = [float(v) for v in st["xs"]]
+        if len(xs) != FMQ_STATE_SIZE:
+            raise ValueError(f"FMQ state must have {FMQ_STATE_SIZE} numbers, got {len(xs)}")
         if self.ellipsoid is not None:
             if st.get("ellipsoid") is None:       # a state saved without the fit: start it afresh
                 self.ellipsoid.reset()
             else:
                 self.ellipsoid.set_state(st["ellipsoid"])
+        if self.rest is not None:
+            if st.get("rest") is None:
+                self.rest.reset()
+            else:
+                self.rest.set_state(st["rest"])
+        self._xs[:] = xs
+
+
+# the compiled path of FMQ.step and FMQ._run_arrays: the C kernel where it is built
+# (fieldahrs.native, the same floats), the interpreted functions otherwise
+from . import native as _native  # noqa: E402
+
+#: whether FMQ steps on the C kernel (:mod:`fieldahrs.native`)
+NATIVE = _native.AVAILABLE and hasattr(_native, "fmq_step_fast")
+_kernel, _kernel_run = (_native.fmq_step_fast, _native.fmq_run_fast) if NATIVE else (fmq_step, fmq_run)

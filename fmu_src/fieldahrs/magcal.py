@@ -54,38 +54,155 @@ import math
 import numpy as np
 
 from .base import _positive
+from .linalg import ldlt_pd, ldlt_solve, sym3_eigvals
 
-__all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre"]
+__all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellipsoid_reset", "ellipsoid_update",
+           "ELLIPSOID_STATE_SIZE", "ELLIPSOID_PARAM_SIZE"]
+
+
+def state_vector(values):
+    """A state or parameter vector of the FMQ kernels: a float64 array when the C kernel is loaded
+    (:mod:`fieldahrs.native`; it works on the arrays), a list of floats otherwise (interpreted,
+    Python floats are several times faster than numpy scalars)."""
+    from . import native
+    if native.AVAILABLE:
+        return np.array(values, dtype=float)
+    return [float(v) for v in values]
+
 
 _SPHERE = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
+# state vector (fieldahrs_kernel.h, fmq section): x (9), P (9x9 row major), has-scale flag, scale,
+# time, has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count
+_EX, _EP, _EHAS_SCALE, _ESCALE, _ETIME, _EHAS_C, _EC, _ES, _EN, _EEXC, _EREJ = 0, 9, 90, 91, 92, 93, 94, 97, 178, 179, 180
+ELLIPSOID_STATE_SIZE = 181
+# parameter vector: prior², min_rate, warm_time, max_ratio², min_excitation, residual_gate
+_EPRIOR2, _EMINRATE, _EWARM, _ERATIO2, _EMINEXC, _ERESGATE = 0, 1, 2, 3, 4, 5
+ELLIPSOID_PARAM_SIZE = 6
 
-def quadric_row(ux, uy, uz) -> np.ndarray:
-    """h(u): the regressor of the quadric :math:`h(u)^T x = 1` at a normalised sample u."""
-    return np.array([ux * ux, uy * uy, uz * uz, 2.0 * ux * uy, 2.0 * ux * uz, 2.0 * uy * uz,
-                     2.0 * ux, 2.0 * uy, 2.0 * uz])
+
+def quadric_row(ux, uy, uz):
+    """h(u): the regressor of the quadric :math:`h(u)^T x = 1` at a normalised sample u (9 floats)."""
+    return (ux * ux, uy * uy, uz * uz, 2.0 * ux * uy, 2.0 * ux * uz, 2.0 * uy * uz, 2.0 * ux, 2.0 * uy, 2.0 * uz)
+
+
+def _rls_row(s, h, y):
+    r"""One RLS step on the state vector ``s`` in place (x at ``_EX``, P at ``_EP``):
+    :math:`u = Ph`, :math:`k = u/(1 + h^Tu)`, :math:`x \leftarrow x + k(y - h^Tx)`,
+    :math:`P \leftarrow P - ku^T`, then :math:`P \leftarrow (P + P^T)/2`; every sum in index order."""
+    u = [0.0] * 9
+    for i in range(9):
+        acc = 0.0
+        for j in range(9):
+            acc += s[_EP + 9 * i + j] * h[j]
+        u[i] = acc
+    hu = 0.0
+    hx = 0.0
+    for i in range(9):
+        hu += h[i] * u[i]
+        hx += h[i] * s[_EX + i]
+    den = 1.0 + hu
+    e = y - hx
+    for i in range(9):
+        k = u[i] / den
+        s[_EX + i] = s[_EX + i] + k * e
+        for j in range(9):
+            s[_EP + 9 * i + j] = s[_EP + 9 * i + j] - k * u[j]
+    for i in range(9):
+        for j in range(i + 1, 9):
+            v = 0.5 * (s[_EP + 9 * i + j] + s[_EP + 9 * j + i])
+            s[_EP + 9 * i + j] = v
+            s[_EP + 9 * j + i] = v
 
 
 def rls_update(x, P, h, y=1.0):
-    """One recursive-least-squares step for :math:`h^T x = y` (unit noise, no forgetting).
+    """One recursive-least-squares step for :math:`h^T x = y` (unit noise, no forgetting), on arrays
+    (:func:`_rls_row`, the kernel's step).  Returns the new (x, P) as arrays; the inputs are not changed."""
+    s = [0.0] * ELLIPSOID_STATE_SIZE
+    s[_EX:_EX + 9] = [float(v) for v in np.ravel(x)]
+    s[_EP:_EP + 81] = [float(v) for v in np.ravel(P)]
+    _rls_row(s, [float(v) for v in np.ravel(h)], float(y))
+    return np.array(s[_EX:_EX + 9]), np.array(s[_EP:_EP + 81]).reshape(9, 9)
 
-    Returns the new (x, P); the inputs are not changed.
-    """
-    Ph = P @ h
-    k = Ph / (1.0 + float(h @ Ph))
-    x = x + k * (y - float(h @ x))
-    P = P - np.outer(k, Ph)
-    return x, 0.5 * (P + P.T)
+
+def _centre(x0, x1, x2, x3, x4, x5, x6, x7, x8, ratio2):
+    """:func:`quadric_centre` on the nine coefficients; ``(ok, cx, cy, cz)``."""
+    w = sym3_eigvals(x0, x3, x4, x1, x5, x2)
+    if not (w[0] > 0.0 and w[2] < w[0] * ratio2):
+        return False, 0.0, 0.0, 0.0
+    c = ldlt_solve([x0, x3, x4, x3, x1, x5, x4, x5, x2], 3, [x6, x7, x8])
+    if c is None:
+        return False, 0.0, 0.0, 0.0
+    return True, -c[0], -c[1], -c[2]
 
 
 def quadric_centre(x, max_ratio):
-    """Centre (normalised units) of the quadric x if it is an ellipsoid whose axes differ by less
-    than ``max_ratio``; otherwise None."""
-    Q = np.array([[x[0], x[3], x[4]], [x[3], x[1], x[5]], [x[4], x[5], x[2]]])
-    w = np.linalg.eigvalsh(Q)
-    if not (w[0] > 0.0 and w[2] < w[0] * max_ratio ** 2):
-        return None
-    return -np.linalg.solve(Q, np.asarray(x[6:9]))
+    r"""Centre (normalised units) of the quadric x if it is an ellipsoid whose axes differ by less
+    than ``max_ratio``; otherwise None.
+
+    The 3x3 matrix Q of the quadratic coefficients must be positive definite with its eigenvalues
+    (:func:`~fieldahrs.linalg.sym3_eigvals`, Jacobi) within ``max_ratio``² of each other; the
+    centre is :math:`-Q^{-1}(x_7, x_8, x_9)` (:func:`~fieldahrs.linalg.ldlt_solve`)."""
+    ok, cx, cy, cz = _centre(*(float(v) for v in x[:9]), max_ratio * max_ratio)
+    return np.array((cx, cy, cz)) if ok else None
+
+
+def ellipsoid_reset(s, p):
+    """The prior: a sphere of radius ``scale`` at the origin, :math:`P = \\sigma_0^2 I`, nothing seen."""
+    for i in range(ELLIPSOID_STATE_SIZE):
+        s[i] = 0.0
+    for i in range(9):
+        s[_EX + i] = _SPHERE[i]
+        s[_EP + 10 * i] = p[_EPRIOR2]
+
+
+def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt):
+    r"""Take one sample (rad/s, µT, s) into the fit's state vector ``s``; returns whether a centre
+    is accepted (``s[_EC:_EC + 3]``, µT).
+
+    Non-finite or zero vectors, and samples taken while the sensor does not turn (
+    :math:`|\omega| \le` ``min_rate``), are left out; once a centre is accepted, so is a sample
+    whose residual :math:`|1 - h^Tx|` exceeds ``residual_gate`` (counted).  Until ``excited``
+    latches, :math:`S \mathrel{+}= hh^T` and, after ``warm_time``, the excitation test: the smallest
+    eigenvalue of S/n above ``min_excitation``, decided exactly by the :math:`LDL^T` of
+    :math:`S/n - t I` (:func:`~fieldahrs.linalg.ldlt_pd`)."""
+    n = math.sqrt(mx * mx + my * my + mz * mz)
+    w = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if not (math.isfinite(n) and n > 0.0 and math.isfinite(w) and w > p[_EMINRATE]
+            and math.isfinite(dt) and dt > 0.0):
+        return s[_EHAS_C] != 0.0
+    if s[_EHAS_SCALE] == 0.0:
+        s[_EHAS_SCALE], s[_ESCALE] = 1.0, n
+    sc = s[_ESCALE]
+    h = quadric_row(mx / sc, my / sc, mz / sc)
+    if s[_EHAS_C] != 0.0:
+        hx = 0.0
+        for i in range(9):
+            hx += h[i] * s[_EX + i]
+        if abs(1.0 - hx) > p[_ERESGATE]:
+            s[_EREJ] += 1.0          # off the accepted ellipsoid: a disturbance, not shape
+            return True
+    _rls_row(s, h, 1.0)
+    s[_ETIME] += dt
+    if s[_EEXC] == 0.0:              # S is needed only until the test first holds
+        for i in range(9):
+            for j in range(9):
+                s[_ES + 9 * i + j] = s[_ES + 9 * i + j] + h[i] * h[j]
+        s[_EN] += 1.0
+        if s[_ETIME] >= p[_EWARM]:
+            cnt = s[_EN]
+            A = [s[_ES + i] / cnt for i in range(81)]
+            s[_EEXC] = 1.0 if ldlt_pd(A, 9, p[_EMINEXC]) else 0.0
+    if s[_EEXC] != 0.0:
+        x = _EX
+        ok, cx, cy, cz = _centre(s[x], s[x + 1], s[x + 2], s[x + 3], s[x + 4], s[x + 5], s[x + 6], s[x + 7], s[x + 8],
+                                 p[_ERATIO2])
+        cx, cy, cz = cx * sc, cy * sc, cz * sc
+        if ok and math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz):
+            s[_EHAS_C], s[_EC], s[_EC + 1], s[_EC + 2] = 1.0, cx, cy, cz
+        else:
+            s[_EHAS_C] = 0.0
+    return s[_EHAS_C] != 0.0
 
 
 class EllipsoidFit:
@@ -103,7 +220,8 @@ class EllipsoidFit:
     max_ratio : float
         Largest accepted ratio of the ellipsoid's longest to shortest axis.
     min_excitation : float
-        Smallest accepted eigenvalue of the samples' mean information :math:`\frac1N\sum hh^T`.
+        The smallest eigenvalue of the samples' mean information :math:`\frac1N\sum hh^T` must
+        exceed this.
     residual_gate : float
         Once a centre is accepted, a sample whose residual :math:`|1 - h^Tx|` exceeds this is left
         out (0.1: the field's norm about 5 % off the ellipsoid, as a magnet passing by makes it).
@@ -124,10 +242,17 @@ class EllipsoidFit:
         Whether the information has covered every direction (latched).
     rejected : int
         Samples left out by ``residual_gate``.
+
+    The state lives in one float vector (:data:`ELLIPSOID_STATE_SIZE`, layout in
+    ``fieldahrs_kernel.h``), the parameters in another (:meth:`_params`), on which
+    :func:`ellipsoid_update` (and its C twin inside FMQ's step) work.
     """
+
+    _PARAMS = frozenset(("prior", "min_rate", "warm_time", "max_ratio", "min_excitation", "residual_gate"))
 
     def __init__(self, prior: float = 0.1, min_rate: float = 0.05, warm_time: float = 10.0,
                  max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1):
+        self._p = None
         self.prior = _positive("prior", prior)
         self.min_rate = _positive("min_rate", min_rate, allow_zero=True)
         self.warm_time = _positive("warm_time", warm_time, allow_zero=True)
@@ -136,51 +261,78 @@ class EllipsoidFit:
         self.residual_gate = _positive("residual_gate", residual_gate, allow_inf=True)
         if self.max_ratio < 1.0:
             raise ValueError(f"max_ratio must be >= 1, got {max_ratio!r}")
+        self._s = state_vector([0.0] * ELLIPSOID_STATE_SIZE)
         self.reset()
 
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in EllipsoidFit._PARAMS:
+            object.__setattr__(self, "_p", None)
+
+    def _params(self):
+        """The parameter vector of :func:`ellipsoid_update` (rebuilt after a parameter changed)."""
+        p = self._p
+        if p is None:
+            p = state_vector([self.prior * self.prior, self.min_rate, self.warm_time, self.max_ratio * self.max_ratio,
+                        self.min_excitation, self.residual_gate])
+            object.__setattr__(self, "_p", p)
+        return p
+
     def reset(self):
-        self.x = np.array(_SPHERE)
-        self.P = np.eye(9) * self.prior ** 2
-        self.scale = None
-        self.time = 0.0          # s of samples taken while turning
-        self._c = None           # accepted centre, µT
-        self.S = np.zeros((9, 9))   # sum of h h^T (the data's information)
-        self.n = 0
-        self.excited = False     # latched once the data's information covers every direction
-        self.rejected = 0        # samples left out by the residual gate
+        ellipsoid_reset(self._s, self._params())
+
+    # ------------------------------------------------------------ views of the state vector
+    @property
+    def x(self) -> np.ndarray:
+        return np.array(self._s[_EX:_EX + 9], dtype=float)
+
+    @property
+    def P(self) -> np.ndarray:
+        return np.array(self._s[_EP:_EP + 81], dtype=float).reshape(9, 9)
+
+    @property
+    def S(self) -> np.ndarray:
+        return np.array(self._s[_ES:_ES + 81], dtype=float).reshape(9, 9)
+
+    @property
+    def n(self) -> int:
+        return int(self._s[_EN])
+
+    @property
+    def scale(self):
+        return float(self._s[_ESCALE]) if self._s[_EHAS_SCALE] != 0.0 else None
+
+    @property
+    def time(self) -> float:
+        return float(self._s[_ETIME])
+
+    @property
+    def excited(self) -> bool:
+        return bool(self._s[_EEXC] != 0.0)
+
+    @property
+    def rejected(self) -> int:
+        return int(self._s[_EREJ])
+
+    @property
+    def _c(self):
+        s = self._s
+        return (float(s[_EC]), float(s[_EC + 1]), float(s[_EC + 2])) if s[_EHAS_C] != 0.0 else None
 
     @property
     def centre(self):
         """Hard-iron estimate (µT, body frame) once accepted, else None."""
-        return None if self._c is None else np.array(self._c)
+        c = self._c
+        return None if c is None else np.array(c)
 
     def update(self, gyro, mag, dt):
-        """Take one sample (rad/s, µT, s).  Non-finite or zero vectors, and samples taken while the
-        sensor does not turn, are left out.  Returns the accepted centre (tuple, µT) or None."""
+        """Take one sample (rad/s, µT, s) (:func:`ellipsoid_update`).  Non-finite or zero vectors, and
+        samples taken while the sensor does not turn, are left out.  Returns the accepted centre
+        (tuple, µT) or None."""
         gx, gy, gz = gyro
         mx, my, mz = mag
-        n = math.sqrt(mx * mx + my * my + mz * mz)
-        w = math.sqrt(gx * gx + gy * gy + gz * gz)
-        if not (math.isfinite(n) and n > 0.0 and math.isfinite(w) and w > self.min_rate
-                and math.isfinite(dt) and dt > 0.0):
-            return self._c
-        if self.scale is None:
-            self.scale = n
-        s = self.scale
-        h = quadric_row(mx / s, my / s, mz / s)
-        if self._c is not None and abs(1.0 - float(h @ self.x)) > self.residual_gate:
-            self.rejected += 1           # off the accepted ellipsoid: a disturbance, not shape
-            return self._c
-        self.x, self.P = rls_update(self.x, self.P, h)
-        self.time += dt
-        if not self.excited:             # S is needed only until the test first holds
-            self.S += np.outer(h, h)
-            self.n += 1
-            if self.time >= self.warm_time:
-                self.excited = bool(np.linalg.eigvalsh(self.S / self.n)[0] >= self.min_excitation)
-        if self.excited:
-            c = quadric_centre(self.x, self.max_ratio)
-            self._c = None if c is None or not np.all(np.isfinite(c)) else tuple((c * s).tolist())
+        ellipsoid_update(self._s, self._params(), float(gx), float(gy), float(gz), float(mx), float(my), float(mz),
+                         float(dt))
         return self._c
 
     # ------------------------------------------------------------ state I/O
@@ -198,10 +350,16 @@ class EllipsoidFit:
         c = None if st["c"] is None else tuple(float(v) for v in st["c"])
         if c is not None and len(c) != 3:
             raise ValueError("ellipsoid-fit centre must have 3 components")
-        self.x, self.P, self.S = x, P, S
-        self.n = int(st["n"])
-        self.excited = bool(st["excited"])
-        self.rejected = int(st["rejected"])
-        self.scale = None if st["scale"] is None else float(st["scale"])
-        self.time = float(st["time"])
-        self._c = c
+        v = [0.0] * ELLIPSOID_STATE_SIZE
+        v[_EX:_EX + 9] = x.tolist()
+        v[_EP:_EP + 81] = P.ravel().tolist()
+        v[_ES:_ES + 81] = S.ravel().tolist()
+        v[_EN] = float(int(st["n"]))
+        v[_EEXC] = 1.0 if st["excited"] else 0.0
+        v[_EREJ] = float(int(st["rejected"]))
+        if st["scale"] is not None:
+            v[_EHAS_SCALE], v[_ESCALE] = 1.0, float(st["scale"])
+        v[_ETIME] = float(st["time"])
+        if c is not None:
+            v[_EHAS_C], v[_EC], v[_EC + 1], v[_EC + 2] = 1.0, c[0], c[1], c[2]
+        self._s[:] = v

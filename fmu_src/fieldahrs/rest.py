@@ -19,8 +19,62 @@ from __future__ import annotations
 import math
 
 from .checks import _positive
+from .magcal import state_vector
 
-__all__ = ["RestDetector"]
+__all__ = ["RestDetector", "rest_reset", "rest_update", "REST_STATE_SIZE", "REST_PARAM_SIZE"]
+
+# state vector (fieldahrs_kernel.h, fmq section): has-low-pass flag, gyro low-pass (3), specific
+# force low-pass (3), time (s) the thresholds have held, rest flag
+_RHAS, _RG, _RA, _RTIME, _RREST = 0, 1, 4, 7, 8
+REST_STATE_SIZE = 9
+# parameter vector: tau, gyro_th², acc_th², min_time, bias_clip
+_RTAU, _RGTH2, _RATH2, _RMINT, _RCLIP = 0, 1, 2, 3, 4
+REST_PARAM_SIZE = 5
+
+
+def rest_reset(s):
+    """Nothing seen: no low-pass, not at rest."""
+    for i in range(REST_STATE_SIZE):
+        s[i] = 0.0
+
+
+def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt):
+    r"""One sample into the detector's state vector ``s``; returns whether the sensor is at rest.
+
+    :math:`\bar x \leftarrow \bar x + \alpha(x - \bar x)`, :math:`\alpha = \Delta t/(\tau + \Delta t)`
+    for the gyro and the specific force (initialised on the first sample); at rest once
+    :math:`|\omega - \bar\omega|^2 <` ``gyro_th``², :math:`|a - \bar a|^2 <` ``acc_th``² and every
+    :math:`|\bar\omega_i| \le` ``bias_clip`` have held for ``min_time``.  No gyro or accelerometer
+    sample, or no valid ``dt``: not at rest, the clock restarts."""
+    if not (has_acc and has_gyro) or not dt > 0.0:
+        s[_RTIME] = 0.0
+        s[_RREST] = 0.0
+        return False
+    if s[_RHAS] == 0.0:
+        s[_RHAS] = 1.0
+        s[_RG], s[_RG + 1], s[_RG + 2] = gx, gy, gz
+        s[_RA], s[_RA + 1], s[_RA + 2] = ax, ay, az
+    else:
+        a = dt / (p[_RTAU] + dt)
+        s[_RG] = s[_RG] + a * (gx - s[_RG])
+        s[_RG + 1] = s[_RG + 1] + a * (gy - s[_RG + 1])
+        s[_RG + 2] = s[_RG + 2] + a * (gz - s[_RG + 2])
+        s[_RA] = s[_RA] + a * (ax - s[_RA])
+        s[_RA + 1] = s[_RA + 1] + a * (ay - s[_RA + 1])
+        s[_RA + 2] = s[_RA + 2] + a * (az - s[_RA + 2])
+    d0, d1, d2 = gx - s[_RG], gy - s[_RG + 1], gz - s[_RG + 2]
+    dg = d0 * d0 + d1 * d1 + d2 * d2
+    d0, d1, d2 = ax - s[_RA], ay - s[_RA + 1], az - s[_RA + 2]
+    da = d0 * d0 + d1 * d1 + d2 * d2
+    clip = p[_RCLIP]
+    if (dg >= p[_RGTH2] or da >= p[_RATH2]
+            or abs(s[_RG]) > clip or abs(s[_RG + 1]) > clip or abs(s[_RG + 2]) > clip):
+        s[_RTIME] = 0.0
+        s[_RREST] = 0.0
+    else:
+        s[_RTIME] += dt
+        s[_RREST] = 1.0 if s[_RTIME] >= p[_RMINT] else 0.0
+    return s[_RREST] != 0.0
 
 
 class RestDetector:
@@ -48,53 +102,80 @@ class RestDetector:
         Low-passed gyro (rad/s): at rest, the bias.
     time : float
         Seconds the thresholds have held.
+
+    The state lives in one float vector (:data:`REST_STATE_SIZE`), the parameters in another
+    (:meth:`_params`), on which :func:`rest_update` (and its C twin inside FMQ's step) work.
     """
+
+    _PARAMS = frozenset(("tau", "gyro_th", "acc_th", "min_time", "bias_clip"))
 
     def __init__(self, tau: float = 0.5, gyro_th: float = math.radians(2.0), acc_th: float = 0.5,
                  min_time: float = 1.5, bias_clip: float = math.radians(2.0)):
+        self._p = None
         self.tau = _positive("tau", tau)
         self.gyro_th = _positive("gyro_th", gyro_th)
         self.acc_th = _positive("acc_th", acc_th)
         self.min_time = _positive("min_time", min_time, allow_zero=True)
         self.bias_clip = _positive("bias_clip", bias_clip)
+        self._s = state_vector([0.0] * REST_STATE_SIZE)
         self.reset()
 
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in RestDetector._PARAMS:
+            object.__setattr__(self, "_p", None)
+
+    def _params(self):
+        """The parameter vector of :func:`rest_update` (rebuilt after a parameter changed)."""
+        p = self._p
+        if p is None:
+            p = state_vector([self.tau, self.gyro_th * self.gyro_th, self.acc_th * self.acc_th, self.min_time,
+                        self.bias_clip])
+            object.__setattr__(self, "_p", p)
+        return p
+
     def reset(self):
-        self.gyro_lp = None
-        self.acc_lp = None
-        self.time = 0.0
-        self.rest = False
+        rest_reset(self._s)
+
+    @property
+    def rest(self) -> bool:
+        return bool(self._s[_RREST] != 0.0)
+
+    @property
+    def time(self) -> float:
+        return float(self._s[_RTIME])
+
+    @property
+    def gyro_lp(self):
+        s = self._s
+        return (float(s[_RG]), float(s[_RG + 1]), float(s[_RG + 2])) if s[_RHAS] != 0.0 else None
+
+    @property
+    def acc_lp(self):
+        s = self._s
+        return (float(s[_RA]), float(s[_RA + 1]), float(s[_RA + 2])) if s[_RHAS] != 0.0 else None
 
     def update(self, gyro, acc, dt) -> bool:
         """One sample (rad/s, m/s², s); ``acc`` may be None (no valid accelerometer: not rest)."""
-        if acc is None or gyro is None or not dt > 0.0:
-            self.time = 0.0
-            self.rest = False
-            return False
-        if self.gyro_lp is None:
-            self.gyro_lp = tuple(gyro)
-            self.acc_lp = tuple(acc)
-        else:
-            a = dt / (self.tau + dt)
-            self.gyro_lp = tuple(o + a * (v - o) for o, v in zip(self.gyro_lp, gyro))
-            self.acc_lp = tuple(o + a * (v - o) for o, v in zip(self.acc_lp, acc))
-        dg = sum((v - o) ** 2 for v, o in zip(gyro, self.gyro_lp))
-        da = sum((v - o) ** 2 for v, o in zip(acc, self.acc_lp))
-        if (dg >= self.gyro_th ** 2 or da >= self.acc_th ** 2
-                or max(abs(c) for c in self.gyro_lp) > self.bias_clip):
-            self.time = 0.0
-            self.rest = False
-        else:
-            self.time += dt
-            self.rest = self.time >= self.min_time
-        return self.rest
+        gx, gy, gz = (0.0, 0.0, 0.0) if gyro is None else (float(v) for v in gyro)
+        ax, ay, az = (0.0, 0.0, 0.0) if acc is None else (float(v) for v in acc)
+        return rest_update(self._s, self._params(), gyro is not None, gx, gy, gz, acc is not None, ax, ay, az,
+                           float(dt))
 
     def get_state(self) -> dict:
         return {"gyro_lp": None if self.gyro_lp is None else list(self.gyro_lp),
                 "acc_lp": None if self.acc_lp is None else list(self.acc_lp), "time": self.time, "rest": self.rest}
 
     def set_state(self, st: dict):
-        self.gyro_lp = None if st["gyro_lp"] is None else tuple(float(v) for v in st["gyro_lp"])
-        self.acc_lp = None if st["acc_lp"] is None else tuple(float(v) for v in st["acc_lp"])
-        self.time = float(st["time"])
-        self.rest = bool(st["rest"])
+        v = [0.0] * REST_STATE_SIZE
+        if st["gyro_lp"] is not None:
+            g = [float(x) for x in st["gyro_lp"]]
+            a = [float(x) for x in st["acc_lp"]]
+            if len(g) != 3 or len(a) != 3:
+                raise ValueError("rest-detector low-passes must have 3 components")
+            v[_RHAS] = 1.0
+            v[_RG:_RG + 3] = g
+            v[_RA:_RA + 3] = a
+        v[_RTIME] = float(st["time"])
+        v[_RREST] = 1.0 if st["rest"] else 0.0
+        self._s[:] = v
