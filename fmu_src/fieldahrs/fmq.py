@@ -100,7 +100,7 @@ def fmq_prior(xs, prm):
         xs[_P + 21] = xs[_P + 28] = xs[_P + 35] = v
 
 
-def fmq_reset(xs, es, rs, prm, eprm):
+def fmq_reset_state(xs, es, rs, prm, eprm):
     """:meth:`FMQ._reset_state` on the vectors: identity attitude, zero biases, P at its prior,
     nothing low-passed, held or delayed; the ellipsoid fit and the rest detector afresh."""
     for i in range(FMQ_STATE_SIZE):
@@ -857,7 +857,7 @@ class FMQ(Estimator):
 
     def _reset_state(self):
         xs, es, rs, bs, prm, ep, rp, bp = self._vectors()
-        fmq_reset(xs, es, rs, prm, ep)
+        fmq_reset_state(xs, es, rs, prm, ep)
 
     def _initialise(self, x):
         fmq_init(self._xs, self._prm if self._prm is not None else self._params(), *(float(v) for v in x))

@@ -205,6 +205,12 @@ def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt):
     return s[_EHAS_C] != 0.0
 
 
+# the compiled path of EllipsoidFit.update: the C kernel where it is built (the same floats)
+from . import native as _native  # noqa: E402
+
+_c_ellipsoid_update = _native.ellipsoid_update if _native.AVAILABLE else ellipsoid_update
+
+
 class EllipsoidFit:
     r"""Recursive least-squares ellipsoid fit of the raw magnetometer; its centre is the hard iron.
 
@@ -331,7 +337,7 @@ class EllipsoidFit:
         (tuple, µT) or None."""
         gx, gy, gz = gyro
         mx, my, mz = mag
-        ellipsoid_update(self._s, self._params(), float(gx), float(gy), float(gz), float(mx), float(my), float(mz),
+        _c_ellipsoid_update(self._s, self._params(), float(gx), float(gy), float(gz), float(mx), float(my), float(mz),
                          float(dt))
         return self._c
 

@@ -91,6 +91,16 @@ def _load():
         # (filters)
         # (necf)
         # (fmq)
+        "fa_fmq_step": (_i, [_p] * 8 + [_d] * 10),
+        "fa_fmq_step_out": (_i, [_p] * 9 + [_d, _p]),
+        "fa_fmq_outputs": (None, [_p, _p, _p, _p]),
+        "fa_fmq_run": (None, [_p] * 8 + [_i64] + [_p] * 9),
+        "fa_fmq_reset_state": (None, [_p] * 5),
+        "fa_ellipsoid_update": (_i, [_p, _p] + [_d] * 7),
+        "fa_rest_update": (_i, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d]),
+        "fa_sym3_eigh_api": (None, [_p, _p, _p]),
+        "fa_ldlt_pd_api": (_i, [_p, _i, _d]),
+        "fa_ldlt_solve_api": (_i, [_p, _i, _p, _p]),
         # (image)
         # (lanes)
     }
@@ -239,6 +249,121 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
 
 
 fm_run_fast = fm_run
+
+
+# ----------------------------------------------------------------------------- (fmq) FMQ's kernel
+FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 375, 48, 13
+ELLIPSOID_STATE_SIZE, ELLIPSOID_PARAM_SIZE, REST_STATE_SIZE, REST_PARAM_SIZE = 181, 6, 9, 5
+_FMQ_VECTORS = (("xs", FMQ_STATE_SIZE, True), ("es", ELLIPSOID_STATE_SIZE, True), ("rs", REST_STATE_SIZE, True),
+                ("bs", BIAS_STATE_SIZE, True), ("prm", FMQ_PARAM_SIZE, False), ("eprm", ELLIPSOID_PARAM_SIZE, False),
+                ("rprm", REST_PARAM_SIZE, False), ("bprm", BIAS_PARAM_SIZE, False))
+
+
+def _fmq_vectors(vs):
+    """The addresses of FMQ's 8 state and parameter vectors (checked), the states distinct."""
+    ptrs = [_vec(name, v, size, w) for (name, size, w), v in zip(_FMQ_VECTORS, vs)]
+    if len(set(ptrs[:4])) != 4:
+        raise ValueError("xs, es, rs and bs must be different arrays")
+    return ptrs
+
+
+def fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+    """:func:`fieldahrs.fmq.fmq_step` in C (``fa_fmq_step``); returns the status bits."""
+    if _ext is not None:
+        return _ext.fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+    _need()
+    return _lib.fa_fmq_step(*_fmq_vectors((xs, es, rs, bs, prm, eprm, rprm, bprm)), gx, gy, gz, ax, ay, az, mx, my,
+                            mz, dt)
+
+
+def fmq_step_out(xs, es, rs, bs, prm, eprm, rprm, bprm, u, dt, out) -> int:
+    """:func:`fmq_step` on the 9 inputs ``u``, then the 13 outputs (:func:`fieldahrs.fmq.fmq_outputs`) into
+    ``out`` (``fa_fmq_step_out``); returns the status."""
+    if _ext is not None:
+        return _ext.fmq_step_out(xs, es, rs, bs, prm, eprm, rprm, bprm, u, dt, out)
+    _need()
+    return _lib.fa_fmq_step_out(*_fmq_vectors((xs, es, rs, bs, prm, eprm, rprm, bprm)), _vec("u", u, 9, False), dt,
+                                _vec("out", out, FMQ_OUTPUT_SIZE, True))
+
+
+def fmq_outputs(xs, bs, prm, out):
+    """:func:`fieldahrs.fmq.fmq_outputs` in C."""
+    _need()
+    _lib.fa_fmq_outputs(_vec("xs", xs, FMQ_STATE_SIZE, False), _vec("bs", bs, BIAS_STATE_SIZE, False),
+                        _vec("prm", prm, FMQ_PARAM_SIZE, False), _vec("out", out, FMQ_OUTPUT_SIZE, True))
+
+
+def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """:func:`fieldahrs.fmq.fmq_run` in C (``fa_fmq_run``): arrays as :func:`fm_run`'s, every one checked."""
+    _need()
+    p = _fmq_vectors((xs, es, rs, bs, prm, eprm, rprm, bprm))
+    if type(gyro) is not np.ndarray or gyro.ndim != 2:
+        raise ValueError("gyro must be an (N, 3) float64 array")
+    n = gyro.shape[0]
+    ptrs = [_arr(name, v, shape, t, w) for name, v, shape, t, w in (
+        ("gyro", gyro, (n, 3), _F8, False), ("acc", acc, (n, 3), _F8, False), ("mag", mag, (n, 3), _F8, False),
+        ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
+        ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
+    _lib.fa_fmq_run(*p, n, *ptrs)
+
+
+def fmq_reset_state(xs, es, rs, prm, eprm):
+    """:func:`fieldahrs.fmq.fmq_reset_state` in C."""
+    _need()
+    _lib.fa_fmq_reset_state(_vec("xs", xs, FMQ_STATE_SIZE, True), _vec("es", es, ELLIPSOID_STATE_SIZE, True),
+                      _vec("rs", rs, REST_STATE_SIZE, True), _vec("prm", prm, FMQ_PARAM_SIZE, False),
+                      _vec("eprm", eprm, ELLIPSOID_PARAM_SIZE, False))
+
+
+def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt) -> bool:
+    """:func:`fieldahrs.magcal.ellipsoid_update` in C; returns whether a centre is accepted."""
+    _need()
+    return bool(_lib.fa_ellipsoid_update(_vec("s", s, ELLIPSOID_STATE_SIZE, True),
+                                         _vec("p", p, ELLIPSOID_PARAM_SIZE, False), gx, gy, gz, mx, my, mz, dt))
+
+
+def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt) -> bool:
+    """:func:`fieldahrs.rest.rest_update` in C; returns whether at rest."""
+    _need()
+    return bool(_lib.fa_rest_update(_vec("s", s, REST_STATE_SIZE, True), _vec("p", p, REST_PARAM_SIZE, False),
+                                    bool(has_gyro), gx, gy, gz, bool(has_acc), ax, ay, az, dt))
+
+
+def sym3_eigh(a00, a01, a02, a11, a12, a22):
+    """:func:`fieldahrs.linalg.sym3_eigh` in C: ``(w, V)`` as lists."""
+    _need()
+    a = np.array([a00, a01, a02, a11, a12, a22], dtype=float)
+    w, V = np.empty(3), np.empty(9)
+    _lib.fa_sym3_eigh_api(a.ctypes.data, w.ctypes.data, V.ctypes.data)
+    return w.tolist(), V.tolist()
+
+
+def ldlt_pd(A, n, shift=0.0) -> bool:
+    """:func:`fieldahrs.linalg.ldlt_pd` in C (n <= 9)."""
+    _need()
+    a = np.ascontiguousarray(A, dtype=float).ravel()
+    if a.size != n * n or not 1 <= n <= 9:
+        raise ValueError("A must have n*n numbers, 1 <= n <= 9")
+    return bool(_lib.fa_ldlt_pd_api(a.ctypes.data, n, shift))
+
+
+def ldlt_solve(A, n, y):
+    """:func:`fieldahrs.linalg.ldlt_solve` in C (n <= 9): the list x, or None."""
+    _need()
+    a = np.ascontiguousarray(A, dtype=float).ravel()
+    yy = np.ascontiguousarray(y, dtype=float).ravel()
+    if a.size != n * n or yy.size != n or not 1 <= n <= 9:
+        raise ValueError("A must have n*n numbers and y n, 1 <= n <= 9")
+    x = np.zeros(n)
+    return x.tolist() if _lib.fa_ldlt_solve_api(a.ctypes.data, n, yy.ctypes.data, x.ctypes.data) else None
+
+
+if FASTCALL:
+    fmq_step_fast, fmq_step_out_fast = _ext.fmq_step, _ext.fmq_step_out
+else:
+    fmq_step_fast, fmq_step_out_fast = fmq_step, fmq_step_out
+fmq_run_fast = fmq_run
+# (end of fmq)
 
 
 class Bound:

@@ -77,6 +77,12 @@ def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt):
     return s[_RREST] != 0.0
 
 
+# the compiled path of RestDetector.update: the C kernel where it is built (the same floats)
+from . import native as _native  # noqa: E402
+
+_c_rest_update = _native.rest_update if _native.AVAILABLE else rest_update
+
+
 class RestDetector:
     r"""Rest detector on gyro and accelerometer deviations from their low-pass (vqf's test).
 
@@ -159,7 +165,7 @@ class RestDetector:
         """One sample (rad/s, m/s², s); ``acc`` may be None (no valid accelerometer: not rest)."""
         gx, gy, gz = (0.0, 0.0, 0.0) if gyro is None else (float(v) for v in gyro)
         ax, ay, az = (0.0, 0.0, 0.0) if acc is None else (float(v) for v in acc)
-        return rest_update(self._s, self._params(), gyro is not None, gx, gy, gz, acc is not None, ax, ay, az,
+        return _c_rest_update(self._s, self._params(), gyro is not None, gx, gy, gz, acc is not None, ax, ay, az,
                            float(dt))
 
     def get_state(self) -> dict:

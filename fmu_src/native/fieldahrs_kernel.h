@@ -267,6 +267,220 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
 /* (end of necf.py) */
 
 /* ================================================================== fmq.py, magcal.py, rest.py */
+/* FMQ (fmq.py): the field measurements in a multiplicative quaternion EKF, with its ellipsoid fit
+ * (magcal.py), rest detector (rest.py), magnetometer delay line and the plain-arithmetic linear
+ * algebra they need (linalg.py).  Status bits of FMQ (base.Status): */
+#ifndef FA_MAG_DISTURBED
+#define FA_MAG_DISTURBED 4096
+#endif
+#ifndef FA_ACC_DISTURBED
+#define FA_ACC_DISTURBED 8192
+#endif
+
+/* linalg.py: JACOBI_SWEEPS; the largest n of ldlt_pd/ldlt_solve here (the excitation test's 9) */
+#define FA_JACOBI_SWEEPS 50
+#define FA_LDLT_MAX 9
+
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 375)
+ * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
+ * [7..9]   gyro bias b (rad/s)
+ * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
+ * [46] last valid |a| (m/s²)   [47] dt of the last prediction (s; 0.01 before the first)
+ * [48] has low-pass  [49..51] low-passed specific force (body frame, m/s²)
+ * [52] accelerometer hold time left (s)   [53..55] hard iron applied at the last sample (µT)
+ * [56] has raw gyro of this step's prediction  [57..59] that raw gyro (rad/s; rest detection)
+ * [60] at rest (1/0)   [61] has raw field  [62..64] last raw field taken (µT; hard-iron step test)
+ * [65] hard-iron steps counted   [66] initialised (1/0)
+ * [67] delay-line head, [68] its length, [69..374] the ring of FA_FMQ_HCAP bias-corrected rates
+ *      (3 each, oldest at the head): mag_delay's lag round(mag_delay/dt) is clamped to
+ *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)                     */
+#define FA_FMQ_MAX_LAG 100
+#define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP)
+#define FA_Q_Q 0
+#define FA_Q_E 4
+#define FA_Q_BG 7
+#define FA_Q_P 10
+#define FA_Q_ANORM 46
+#define FA_Q_DT 47
+#define FA_Q_HAS_FN 48
+#define FA_Q_FN 49
+#define FA_Q_HOLD 52
+#define FA_Q_APPLIED 53
+#define FA_Q_HAS_GRAW 56
+#define FA_Q_GRAW 57
+#define FA_Q_AT_REST 60
+#define FA_Q_HAS_MRAW 61
+#define FA_Q_MRAW 62
+#define FA_Q_HI_STEPS 65
+#define FA_Q_INIT 66
+#define FA_Q_HHEAD 67
+#define FA_Q_HLEN 68
+#define FA_Q_HIST 69
+
+/* ------------------------------------------------ FMQ parameter vector (fmq.py, 48 doubles)
+ * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)
+ * [7] degenerate |m|² [8] number of error states (6 or 3) [9] gyro_noise² [10] gyro_bias_noise²
+ * [11] tau_acc² [12] tau_mag² [13] acc_gate [14] acc_soft [15] mag_norm_gate [16] mag_dip_gate
+ * [17] mag_norm_soft [18] mag_dip_soft [19..21] P0 [22] bias_std0² [23] bias_confidence²
+ * [24] acc_lowpass [25] bias_lock [26] bias_floor |m_g| [27] acc_hold acc_lowpass
+ * [28] bias_directions [29] horizontal_until_confident [30] has ellipsoid fit [31] has rest
+ * detector [32] mag_delay (s) [33] hard_iron_step [34] rest_hold [35] rest_bias_std²
+ * [36] rest_gyro_noise² [37] horizontal_mag [38..40] unit reference [41..43] unit horizontal
+ * reference (zeros if unused) [44] reference dip asin(m_g,z/|m_g|) [45] hypot(m_g,N, m_g,E)
+ * [46] |m_g| [47] declination                                                                 */
+#define FMQ_PARAM_SIZE 48
+#define FA_QP_GRAV 0
+#define FA_QP_ATOL 1
+#define FA_QP_DTMAX 2
+#define FA_QP_RANGES 3
+#define FA_QP_COMP 6
+#define FA_QP_DEGEN 7
+#define FA_QP_NS 8
+#define FA_QP_GN2 9
+#define FA_QP_GBN2 10
+#define FA_QP_TA2 11
+#define FA_QP_TM2 12
+#define FA_QP_AGATE 13
+#define FA_QP_ASOFT 14
+#define FA_QP_MNGATE 15
+#define FA_QP_MDGATE 16
+#define FA_QP_MNSOFT 17
+#define FA_QP_MDSOFT 18
+#define FA_QP_P0 19
+#define FA_QP_VB0 22
+#define FA_QP_CONF2 23
+#define FA_QP_ALP 24
+#define FA_QP_BLOCK 25
+#define FA_QP_FLOOR 26
+#define FA_QP_HOLDT 27
+#define FA_QP_BDIR 28
+#define FA_QP_HUC 29
+#define FA_QP_HAS_ELL 30
+#define FA_QP_HAS_REST 31
+#define FA_QP_MDELAY 32
+#define FA_QP_HISTEP 33
+#define FA_QP_RHOLD 34
+#define FA_QP_RBS2 35
+#define FA_QP_RGN2 36
+#define FA_QP_HOR 37
+#define FA_QP_MGU 38
+#define FA_QP_MGH 41
+#define FA_QP_DIPREF 44
+#define FA_QP_MGHN 45
+#define FA_QP_MGN 46
+#define FA_QP_DECL 47
+/* fmq_outputs: roll, pitch, yaw, quaternion (w, x, y, z), the §3.2 bias estimate (zeros without
+ * compensation), std of the three attitude error angles from P */
+#define FMQ_OUTPUT_SIZE 13
+
+/* ----------------------------------- ellipsoid-fit state vector (magcal.py, 181 doubles)
+ * [0..8] quadric coefficients x  [9..89] their RLS covariance P (9x9 row major)
+ * [90] has scale [91] scale (µT: the first sample's norm) [92] time (s) of samples taken
+ * [93] has centre [94..96] accepted centre (µT) [97..177] S = sum h h^T (9x9 row major)
+ * [178] n [179] excited (1/0, latched) [180] samples rejected by the residual gate           */
+#define ELLIPSOID_STATE_SIZE 181
+#define FA_E_X 0
+#define FA_E_P 9
+#define FA_E_HAS_SCALE 90
+#define FA_E_SCALE 91
+#define FA_E_TIME 92
+#define FA_E_HAS_C 93
+#define FA_E_C 94
+#define FA_E_S 97
+#define FA_E_N 178
+#define FA_E_EXC 179
+#define FA_E_REJ 180
+/* ellipsoid-fit parameters: [0] prior² [1] min_rate [2] warm_time [3] max_ratio²
+ * [4] min_excitation [5] residual_gate */
+#define ELLIPSOID_PARAM_SIZE 6
+#define FA_E_PRIOR2 0
+#define FA_E_MINRATE 1
+#define FA_E_WARM 2
+#define FA_E_RATIO2 3
+#define FA_E_MINEXC 4
+#define FA_E_RESGATE 5
+
+/* ---------------- rest-detector state vector (rest.py, 9): [0] has low-pass [1..3] gyro low-pass
+ * [4..6] specific-force low-pass [7] time (s) the thresholds held [8] rest (1/0);
+ * parameters (5): [0] tau [1] gyro_th² [2] acc_th² [3] min_time [4] bias_clip                */
+#define REST_STATE_SIZE 9
+#define FA_R_HAS 0
+#define FA_R_G 1
+#define FA_R_A 4
+#define FA_R_TIME 7
+#define FA_R_REST 8
+#define REST_PARAM_SIZE 5
+#define FA_R_TAU 0
+#define FA_R_GTH2 1
+#define FA_R_ATH2 2
+#define FA_R_MINT 3
+#define FA_R_CLIP 4
+
+/* rotation.py (the quaternion functions FMQ uses) */
+FA_FUNC void fa_quat_multiply(const double p[4], const double q[4], double o[4]);
+FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3]);
+FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4]);
+FA_FUNC void fa_quat_to_euler(const double q[4], double e[3]);
+/* linalg.py */
+FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double a12, double a22, double w[3],
+                          double V[9]);
+FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, double a12, double a22, double w[3]);
+FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift);
+FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x);
+/* linalg helpers for the tests (the same functions as entry points): w (3), V (9); returns nothing */
+FA_API void fa_sym3_eigh_api(const double a[6], double w[3], double V[9]);
+FA_API int fa_ldlt_pd_api(const double *A, int n, double shift);
+FA_API int fa_ldlt_solve_api(const double *A, int n, const double *y, double *x);
+/* magcal.py */
+FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9]);
+FA_FUNC void fa__rls_row(double *s, const double h[9], double y);
+FA_FUNC int fa__centre(const double x[9], double ratio2, double c[3]);
+FA_API void fa_ellipsoid_reset(double *s, const double *p);
+FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy, double gz, double mx, double my,
+                               double mz, double dt);
+/* rest.py */
+FA_API void fa_rest_reset(double *s);
+FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, double gy, double gz, int has_acc,
+                          double ax, double ay, double az, double dt);
+/* fmq.py: the hooks of base.Estimator.step, then the whole sample */
+FA_FUNC void fa_measurement_rows(const double q[4], const double r[3], double v[3], double H[3][3]);
+FA_FUNC void fa_fmq_prior(double *xs, const double *prm);
+FA_API void fa_fmq_reset_state(double *xs, double *es, double *rs, const double *prm, const double *eprm);
+FA_API void fa_fmq_init(double *xs, const double *prm, double phi, double theta, double psi);
+FA_FUNC double fa__round_half_even(double x);
+FA_FUNC void fa_fmq_gyro_for_bias(double *xs, const double *prm, double gx, double gy, double gz, double w[3]);
+FA_FUNC void fa_fmq_mag_sample(double *xs, double *es, const double *prm, const double *eprm, double gx, double gy,
+                               double gz, double mx, double my, double mz, double dt);
+FA_FUNC int fa_fmq_bias_usable(const double *bs, const double *prm);
+FA_FUNC void fa_fmq_confident_part(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
+FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
+FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const double *prm, const double *bprm,
+                                  const double *eprm, int gst, double bx, double by, double bz);
+FA_FUNC void fa_fmq_bias_applied(double *xs, double *es, double *bs, const double *prm, const double *bprm,
+                                 const double *eprm, int gst, double bx, double by, double bz, double o[3]);
+FA_FUNC void fa__symmetrise(double *xs, int n);
+FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+FA_FUNC void fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
+FA_FUNC void fa_fmq_gap(double *xs, const double *prm);
+FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double *rprm, int a_ok, double aux,
+                         double auy, double auz, double an);
+FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows);
+FA_FUNC int fa_fmq_correct(double *xs, double *rs, const double *bs, const double *prm, const double *rprm, int a_ok,
+                           double aux, double auy, double auz, int m_ok, double mx, double my, double mz);
+/* fmq_step: one sample of FMQ on xs (FMQ_STATE_SIZE), es (ELLIPSOID_STATE_SIZE), rs
+ * (REST_STATE_SIZE), bs (BIAS_STATE_SIZE) with their parameter vectors; returns the status */
+FA_API int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                       const double *rprm, const double *bprm, double gx, double gy, double gz, double ax, double ay,
+                       double az, double mx, double my, double mz, double dt);
+FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_fmq_step_out(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                           const double *rprm, const double *bprm, const double *u, double dt, double *out);
+/* fmq_run: fmq_step over n samples; arrays as fa_fm_run's */
+FA_API void fa_fmq_run(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                       const double *rprm, const double *bprm, int64_t n, const double *gyro, const double *acc,
+                       const double *mag, const double *dts, double *euler, double *quat, int64_t *status,
+                       double *bias, double *std);
 /* (end of fmq.py, magcal.py, rest.py) */
 
 /* ================================================================== state images (image.c) */

@@ -1,2 +1,1159 @@
-/* fmq.c - FMQ with its ellipsoid fit and rest detector (fmq.py, magcal.py, rest.py); part of the one-unit kernel (fieldahrs_kernel.c). */
+/* fmq.c - FMQ with its ellipsoid fit and rest detector (fmq.py, magcal.py, rest.py, linalg.py, and the
+ * quaternion functions of rotation.py FMQ uses); part of the one-unit kernel (fieldahrs_kernel.c).
+ * Every function is the C twin of the Python function of the same name (prefix fa_), every
+ * expression in Python's order, so the floats are the interpreted reference's bit for bit
+ * (tests/test_native_fmq.py).  No allocation: the work arrays are on the stack (fixed sizes). */
+#include <math.h>
+
 #include "fieldahrs_kernel.h"
+
+/* ------------------------------------------------------------------ rotation.py (quaternions) */
+
+/* rotation.quat_multiply: Hamilton product p (x) q */
+FA_FUNC void fa_quat_multiply(const double p[4], const double q[4], double o[4])
+{
+    double pw = p[0], px = p[1], py = p[2], pz = p[3];
+    double qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+    o[0] = pw * qw - px * qx - py * qy - pz * qz;
+    o[1] = pw * qx + px * qw + py * qz - pz * qy;
+    o[2] = pw * qy - px * qz + py * qw + pz * qx;
+    o[3] = pw * qz + px * qy - py * qx + pz * qw;
+}
+
+/* rotation.quat_rotate_inv: R(q)^T v */
+FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    double vx = v[0], vy = v[1], vz = v[2];
+    o[0] = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz;
+    o[1] = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz;
+    o[2] = 2 * (x * z + w * y) * vx + 2 * (y * z - w * x) * vy + (1 - 2 * (x * x + y * y)) * vz;
+}
+
+/* rotation.quat_from_rotvec: exp of the rotation vector v (libm sin/cos, as Python's math) */
+FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4])
+{
+    double a = sqrt(vx * vx + vy * vy + vz * vz), s;
+    if (a < 1e-12) {
+        q[0] = 1.0 - a * a / 8.0;
+        q[1] = 0.5 * vx;
+        q[2] = 0.5 * vy;
+        q[3] = 0.5 * vz;
+        return;
+    }
+    s = sin(0.5 * a) / a;
+    q[0] = cos(0.5 * a);
+    q[1] = vx * s;
+    q[2] = vy * s;
+    q[3] = vz * s;
+}
+
+/* rotation.quat_to_euler: ZYX Euler angles of a unit quaternion */
+FA_FUNC void fa_quat_to_euler(const double q[4], double e[3])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    double phi = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    double s = 2.0 * (w * y - z * x);
+    double theta = asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+    double psi = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    e[0] = fa_wrap_angle(phi);
+    e[1] = theta;
+    e[2] = fa_wrap_angle(psi);
+}
+
+/* ------------------------------------------------------------------ linalg.py */
+
+static const int fa__jacobi_pairs[3][3] = {{0, 1, 2}, {0, 2, 1}, {1, 2, 0}};
+
+/* linalg.sym3_eigh: cyclic Jacobi; w ascending, V row major with the eigenvectors as columns */
+FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double a12, double a22, double w[3],
+                          double V[9])
+{
+    double a[9], v[9], ww[3];
+    int sweep = 0, k, i, order[3], tmp;
+    a[0] = a00; a[1] = a01; a[2] = a02;
+    a[3] = a01; a[4] = a11; a[5] = a12;
+    a[6] = a02; a[7] = a12; a[8] = a22;
+    for (i = 0; i < 9; i++)
+        v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    while (sweep < FA_JACOBI_SWEEPS) {
+        if (a[1] == 0.0 && a[2] == 0.0 && a[5] == 0.0)
+            break;
+        for (k = 0; k < 3; k++) {
+            int p = fa__jacobi_pairs[k][0], q = fa__jacobi_pairs[k][1], r = fa__jacobi_pairs[k][2];
+            double apq = a[3 * p + q], app, aqq, g, theta, t, c, s, tau, h, arp, arq;
+            if (apq == 0.0)
+                continue;
+            app = a[4 * p];
+            aqq = a[4 * q];
+            g = 100.0 * fabs(apq);
+            if (sweep >= 4 && fabs(app) + g == fabs(app) && fabs(aqq) + g == fabs(aqq)) {
+                a[3 * p + q] = a[3 * q + p] = 0.0;
+                continue;
+            }
+            theta = (aqq - app) / (2.0 * apq);
+            if (fabs(theta) > 1e150) {
+                t = 0.5 / theta;
+            } else {
+                t = 1.0 / (fabs(theta) + sqrt(theta * theta + 1.0));
+                if (theta < 0.0)
+                    t = -t;
+            }
+            c = 1.0 / sqrt(t * t + 1.0);
+            s = t * c;
+            tau = s / (1.0 + c);
+            h = t * apq;
+            a[4 * p] = app - h;
+            a[4 * q] = aqq + h;
+            a[3 * p + q] = a[3 * q + p] = 0.0;
+            arp = a[3 * r + p];
+            arq = a[3 * r + q];
+            a[3 * r + p] = a[3 * p + r] = arp - s * (arq + arp * tau);
+            a[3 * r + q] = a[3 * q + r] = arq + s * (arp - arq * tau);
+            for (i = 0; i < 3; i++) {
+                double vp = v[3 * i + p], vq = v[3 * i + q];
+                v[3 * i + p] = vp - s * (vq + vp * tau);
+                v[3 * i + q] = vq + s * (vp - vq * tau);
+            }
+        }
+        sweep++;
+    }
+    ww[0] = a[0];
+    ww[1] = a[4];
+    ww[2] = a[8];
+    order[0] = 0;
+    order[1] = 1;
+    order[2] = 2;
+    if (ww[order[1]] < ww[order[0]]) {
+        tmp = order[0]; order[0] = order[1]; order[1] = tmp;
+    }
+    if (ww[order[2]] < ww[order[1]]) {
+        tmp = order[1]; order[1] = order[2]; order[2] = tmp;
+        if (ww[order[1]] < ww[order[0]]) {
+            tmp = order[0]; order[0] = order[1]; order[1] = tmp;
+        }
+    }
+    for (k = 0; k < 3; k++) {
+        w[k] = ww[order[k]];
+        for (i = 0; i < 3; i++)
+            V[3 * i + k] = v[3 * i + order[k]];
+    }
+}
+
+/* linalg.sym3_eigvals */
+FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, double a12, double a22, double w[3])
+{
+    double V[9];
+    fa_sym3_eigh(a00, a01, a02, a11, a12, a22, w, V);
+}
+
+/* linalg.ldlt_pd: A - shift I positive definite (n <= FA_LDLT_MAX; lower triangle read) */
+FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift)
+{
+    double L[FA_LDLT_MAX * FA_LDLT_MAX], d[FA_LDLT_MAX];
+    int i, j, k;
+    for (i = 0; i < n * n; i++)
+        L[i] = 0.0;
+    for (j = 0; j < n; j++) {
+        double dj = A[j * n + j] - shift;
+        for (k = 0; k < j; k++)
+            dj -= L[j * n + k] * L[j * n + k] * d[k];
+        if (!(dj > 0.0))
+            return 0;
+        d[j] = dj;
+        for (i = j + 1; i < n; i++) {
+            double lij = A[i * n + j];
+            for (k = 0; k < j; k++)
+                lij -= L[i * n + k] * L[j * n + k] * d[k];
+            L[i * n + j] = lij / dj;
+        }
+    }
+    return 1;
+}
+
+/* linalg.ldlt_solve: x = A^-1 y by LDL^T; returns 0 (x untouched) if a pivot is not > 0 */
+FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x)
+{
+    double L[FA_LDLT_MAX * FA_LDLT_MAX], d[FA_LDLT_MAX], z[FA_LDLT_MAX];
+    int i, j, k;
+    for (i = 0; i < n * n; i++)
+        L[i] = 0.0;
+    for (j = 0; j < n; j++) {
+        double dj = A[j * n + j];
+        for (k = 0; k < j; k++)
+            dj -= L[j * n + k] * L[j * n + k] * d[k];
+        if (!(dj > 0.0))
+            return 0;
+        d[j] = dj;
+        for (i = j + 1; i < n; i++) {
+            double lij = A[i * n + j];
+            for (k = 0; k < j; k++)
+                lij -= L[i * n + k] * L[j * n + k] * d[k];
+            L[i * n + j] = lij / dj;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        double zi = y[i];
+        for (k = 0; k < i; k++)
+            zi -= L[i * n + k] * z[k];
+        z[i] = zi;
+    }
+    for (i = 0; i < n; i++)
+        z[i] = z[i] / d[i];
+    for (i = n - 1; i >= 0; i--) {
+        double xi = z[i];
+        for (k = i + 1; k < n; k++)
+            xi -= L[k * n + i] * x[k];
+        x[i] = xi;
+    }
+    return 1;
+}
+
+/* ------------------------------------------------------------------ magcal.py */
+
+/* magcal.quadric_row: h(u) */
+FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9])
+{
+    h[0] = ux * ux;
+    h[1] = uy * uy;
+    h[2] = uz * uz;
+    h[3] = 2.0 * ux * uy;
+    h[4] = 2.0 * ux * uz;
+    h[5] = 2.0 * uy * uz;
+    h[6] = 2.0 * ux;
+    h[7] = 2.0 * uy;
+    h[8] = 2.0 * uz;
+}
+
+/* magcal._rls_row: one RLS step on the ellipsoid state in place */
+FA_FUNC void fa__rls_row(double *s, const double h[9], double y)
+{
+    double u[9], hu = 0.0, hx = 0.0, den, e;
+    int i, j;
+    for (i = 0; i < 9; i++) {
+        double acc = 0.0;
+        for (j = 0; j < 9; j++)
+            acc += s[FA_E_P + 9 * i + j] * h[j];
+        u[i] = acc;
+    }
+    for (i = 0; i < 9; i++) {
+        hu += h[i] * u[i];
+        hx += h[i] * s[FA_E_X + i];
+    }
+    den = 1.0 + hu;
+    e = y - hx;
+    for (i = 0; i < 9; i++) {
+        double k = u[i] / den;
+        s[FA_E_X + i] = s[FA_E_X + i] + k * e;
+        for (j = 0; j < 9; j++)
+            s[FA_E_P + 9 * i + j] = s[FA_E_P + 9 * i + j] - k * u[j];
+    }
+    for (i = 0; i < 9; i++) {
+        for (j = i + 1; j < 9; j++) {
+            double v = 0.5 * (s[FA_E_P + 9 * i + j] + s[FA_E_P + 9 * j + i]);
+            s[FA_E_P + 9 * i + j] = v;
+            s[FA_E_P + 9 * j + i] = v;
+        }
+    }
+}
+
+/* magcal._centre: the centre of the quadric if it is a near-sphere ellipsoid; returns ok */
+FA_FUNC int fa__centre(const double x[9], double ratio2, double c[3])
+{
+    double w[3], Q[9], y[3], cc[3];
+    fa_sym3_eigvals(x[0], x[3], x[4], x[1], x[5], x[2], w);
+    if (!(w[0] > 0.0 && w[2] < w[0] * ratio2)) {
+        c[0] = c[1] = c[2] = 0.0;
+        return 0;
+    }
+    Q[0] = x[0]; Q[1] = x[3]; Q[2] = x[4];
+    Q[3] = x[3]; Q[4] = x[1]; Q[5] = x[5];
+    Q[6] = x[4]; Q[7] = x[5]; Q[8] = x[2];
+    y[0] = x[6];
+    y[1] = x[7];
+    y[2] = x[8];
+    if (!fa_ldlt_solve(Q, 3, y, cc)) {
+        c[0] = c[1] = c[2] = 0.0;
+        return 0;
+    }
+    c[0] = -cc[0];
+    c[1] = -cc[1];
+    c[2] = -cc[2];
+    return 1;
+}
+
+/* magcal.ellipsoid_reset */
+FA_API void fa_ellipsoid_reset(double *s, const double *p)
+{
+    int i;
+    for (i = 0; i < ELLIPSOID_STATE_SIZE; i++)
+        s[i] = 0.0;
+    for (i = 0; i < 9; i++) {
+        s[FA_E_X + i] = i < 3 ? 1.0 : 0.0;
+        s[FA_E_P + 10 * i] = p[FA_E_PRIOR2];
+    }
+}
+
+/* magcal.ellipsoid_update: one sample into the fit; returns whether a centre is accepted */
+FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy, double gz, double mx, double my,
+                               double mz, double dt)
+{
+    double n = sqrt(mx * mx + my * my + mz * mz);
+    double w = sqrt(gx * gx + gy * gy + gz * gz);
+    double sc, h[9];
+    int i, j;
+    if (!(isfinite(n) && n > 0.0 && isfinite(w) && w > p[FA_E_MINRATE] && isfinite(dt) && dt > 0.0))
+        return s[FA_E_HAS_C] != 0.0;
+    if (s[FA_E_HAS_SCALE] == 0.0) {
+        s[FA_E_HAS_SCALE] = 1.0;
+        s[FA_E_SCALE] = n;
+    }
+    sc = s[FA_E_SCALE];
+    fa_quadric_row(mx / sc, my / sc, mz / sc, h);
+    if (s[FA_E_HAS_C] != 0.0) {
+        double hx = 0.0;
+        for (i = 0; i < 9; i++)
+            hx += h[i] * s[FA_E_X + i];
+        if (fabs(1.0 - hx) > p[FA_E_RESGATE]) {
+            s[FA_E_REJ] += 1.0;
+            return 1;
+        }
+    }
+    fa__rls_row(s, h, 1.0);
+    s[FA_E_TIME] += dt;
+    if (s[FA_E_EXC] == 0.0) {
+        for (i = 0; i < 9; i++)
+            for (j = 0; j < 9; j++)
+                s[FA_E_S + 9 * i + j] = s[FA_E_S + 9 * i + j] + h[i] * h[j];
+        s[FA_E_N] += 1.0;
+        if (s[FA_E_TIME] >= p[FA_E_WARM]) {
+            double cnt = s[FA_E_N], A[81];
+            for (i = 0; i < 81; i++)
+                A[i] = s[FA_E_S + i] / cnt;
+            s[FA_E_EXC] = fa_ldlt_pd(A, 9, p[FA_E_MINEXC]) ? 1.0 : 0.0;
+        }
+    }
+    if (s[FA_E_EXC] != 0.0) {
+        double c[3];
+        int ok = fa__centre(s + FA_E_X, p[FA_E_RATIO2], c);
+        c[0] = c[0] * sc;
+        c[1] = c[1] * sc;
+        c[2] = c[2] * sc;
+        if (ok && isfinite(c[0]) && isfinite(c[1]) && isfinite(c[2])) {
+            s[FA_E_HAS_C] = 1.0;
+            s[FA_E_C] = c[0];
+            s[FA_E_C + 1] = c[1];
+            s[FA_E_C + 2] = c[2];
+        } else {
+            s[FA_E_HAS_C] = 0.0;
+        }
+    }
+    return s[FA_E_HAS_C] != 0.0;
+}
+
+/* ------------------------------------------------------------------ rest.py */
+
+/* rest.rest_reset */
+FA_API void fa_rest_reset(double *s)
+{
+    int i;
+    for (i = 0; i < REST_STATE_SIZE; i++)
+        s[i] = 0.0;
+}
+
+/* rest.rest_update: one sample; returns whether at rest */
+FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, double gy, double gz, int has_acc,
+                          double ax, double ay, double az, double dt)
+{
+    double d0, d1, d2, dg, da, clip;
+    if (!(has_acc && has_gyro) || !(dt > 0.0)) {
+        s[FA_R_TIME] = 0.0;
+        s[FA_R_REST] = 0.0;
+        return 0;
+    }
+    if (s[FA_R_HAS] == 0.0) {
+        s[FA_R_HAS] = 1.0;
+        s[FA_R_G] = gx;
+        s[FA_R_G + 1] = gy;
+        s[FA_R_G + 2] = gz;
+        s[FA_R_A] = ax;
+        s[FA_R_A + 1] = ay;
+        s[FA_R_A + 2] = az;
+    } else {
+        double a = dt / (p[FA_R_TAU] + dt);
+        s[FA_R_G] = s[FA_R_G] + a * (gx - s[FA_R_G]);
+        s[FA_R_G + 1] = s[FA_R_G + 1] + a * (gy - s[FA_R_G + 1]);
+        s[FA_R_G + 2] = s[FA_R_G + 2] + a * (gz - s[FA_R_G + 2]);
+        s[FA_R_A] = s[FA_R_A] + a * (ax - s[FA_R_A]);
+        s[FA_R_A + 1] = s[FA_R_A + 1] + a * (ay - s[FA_R_A + 1]);
+        s[FA_R_A + 2] = s[FA_R_A + 2] + a * (az - s[FA_R_A + 2]);
+    }
+    d0 = gx - s[FA_R_G];
+    d1 = gy - s[FA_R_G + 1];
+    d2 = gz - s[FA_R_G + 2];
+    dg = d0 * d0 + d1 * d1 + d2 * d2;
+    d0 = ax - s[FA_R_A];
+    d1 = ay - s[FA_R_A + 1];
+    d2 = az - s[FA_R_A + 2];
+    da = d0 * d0 + d1 * d1 + d2 * d2;
+    clip = p[FA_R_CLIP];
+    if (dg >= p[FA_R_GTH2] || da >= p[FA_R_ATH2] || fabs(s[FA_R_G]) > clip || fabs(s[FA_R_G + 1]) > clip ||
+        fabs(s[FA_R_G + 2]) > clip) {
+        s[FA_R_TIME] = 0.0;
+        s[FA_R_REST] = 0.0;
+    } else {
+        s[FA_R_TIME] += dt;
+        s[FA_R_REST] = s[FA_R_TIME] >= p[FA_R_MINT] ? 1.0 : 0.0;
+    }
+    return s[FA_R_REST] != 0.0;
+}
+
+/* ------------------------------------------------------------------ fmq.py */
+
+/* fmq.measurement_rows: v = R(q)^T r and the rows of H = [v]x */
+FA_FUNC void fa_measurement_rows(const double q[4], const double r[3], double v[3], double H[3][3])
+{
+    fa_quat_rotate_inv(q, r, v);
+    H[0][0] = 0.0;
+    H[0][1] = -v[2];
+    H[0][2] = v[1];
+    H[1][0] = v[2];
+    H[1][1] = 0.0;
+    H[1][2] = -v[0];
+    H[2][0] = -v[1];
+    H[2][1] = v[0];
+    H[2][2] = 0.0;
+}
+
+/* fmq.fmq_prior */
+FA_FUNC void fa_fmq_prior(double *xs, const double *prm)
+{
+    int i;
+    for (i = 0; i < 36; i++)
+        xs[FA_Q_P + i] = 0.0;
+    xs[FA_Q_P] = prm[FA_QP_P0];
+    xs[FA_Q_P + 7] = prm[FA_QP_P0 + 1];
+    xs[FA_Q_P + 14] = prm[FA_QP_P0 + 2];
+    if (prm[FA_QP_NS] > 3.0) {
+        double v = prm[FA_QP_VB0];
+        xs[FA_Q_P + 21] = xs[FA_Q_P + 28] = xs[FA_Q_P + 35] = v;
+    }
+}
+
+/* fmq.fmq_reset_state */
+FA_API void fa_fmq_reset_state(double *xs, double *es, double *rs, const double *prm, const double *eprm)
+{
+    int i;
+    for (i = 0; i < FMQ_STATE_SIZE; i++)
+        xs[i] = 0.0;
+    xs[FA_Q_Q] = 1.0;
+    xs[FA_Q_ANORM] = prm[FA_QP_GRAV];
+    xs[FA_Q_DT] = 0.01;
+    fa_fmq_prior(xs, prm);
+    fa_ellipsoid_reset(es, eprm);
+    fa_rest_reset(rs);
+}
+
+/* fmq.fmq_init */
+FA_API void fa_fmq_init(double *xs, const double *prm, double phi, double theta, double psi)
+{
+    double q[4];
+    fa_euler_to_quat(phi, theta, psi, q);
+    xs[FA_Q_Q] = q[0];
+    xs[FA_Q_Q + 1] = q[1];
+    xs[FA_Q_Q + 2] = q[2];
+    xs[FA_Q_Q + 3] = q[3];
+    fa_quat_to_euler(q, xs + FA_Q_E);
+    fa_fmq_prior(xs, prm);
+    xs[FA_Q_INIT] = 1.0;
+}
+
+/* fmq._round_half_even: Python's round() of a finite x >= 0 */
+FA_FUNC double fa__round_half_even(double x)
+{
+    double r = floor(x);
+    double d = x - r;
+    if (d > 0.5 || (d == 0.5 && r - 2.0 * floor(0.5 * r) != 0.0))
+        r += 1.0;
+    return r;
+}
+
+/* fmq.fmq_gyro_for_bias: omega - b, through the delay line with mag_delay */
+FA_FUNC void fa_fmq_gyro_for_bias(double *xs, const double *prm, double gx, double gy, double gz, double w[3])
+{
+    double wx = gx - xs[FA_Q_BG], wy = gy - xs[FA_Q_BG + 1], wz = gz - xs[FA_Q_BG + 2];
+    double lagf, lag, head, n, j;
+    int o;
+    if (!(prm[FA_QP_MDELAY] > 0.0)) {
+        w[0] = wx;
+        w[1] = wy;
+        w[2] = wz;
+        return;
+    }
+    lagf = prm[FA_QP_MDELAY] / xs[FA_Q_DT];
+    lag = lagf < FA_FMQ_MAX_LAG ? fa__round_half_even(lagf) : (double)FA_FMQ_MAX_LAG;
+    head = xs[FA_Q_HHEAD];
+    n = xs[FA_Q_HLEN];
+    j = head + n;
+    if (j >= FA_FMQ_HCAP)
+        j -= FA_FMQ_HCAP;
+    o = FA_Q_HIST + 3 * (int)j;
+    xs[o] = wx;
+    xs[o + 1] = wy;
+    xs[o + 2] = wz;
+    n += 1.0;
+    if (n > lag + 1.0) {
+        head += 1.0;
+        if (head >= FA_FMQ_HCAP)
+            head -= FA_FMQ_HCAP;
+        n -= 1.0;
+    }
+    xs[FA_Q_HHEAD] = head;
+    xs[FA_Q_HLEN] = n;
+    o = FA_Q_HIST + 3 * (int)head;
+    w[0] = xs[o];
+    w[1] = xs[o + 1];
+    w[2] = xs[o + 2];
+}
+
+/* fmq.fmq_mag_sample */
+FA_FUNC void fa_fmq_mag_sample(double *xs, double *es, const double *prm, const double *eprm, double gx, double gy,
+                               double gz, double mx, double my, double mz, double dt)
+{
+    xs[FA_Q_HAS_MRAW] = 1.0;
+    xs[FA_Q_MRAW] = mx;
+    xs[FA_Q_MRAW + 1] = my;
+    xs[FA_Q_MRAW + 2] = mz;
+    if (prm[FA_QP_HAS_ELL] != 0.0)
+        fa_ellipsoid_update(es, eprm, gx, gy, gz, mx, my, mz, dt);
+}
+
+/* fmq.fmq_bias_usable */
+FA_FUNC int fa_fmq_bias_usable(const double *bs, const double *prm)
+{
+    double v;
+    if (bs[FA_B_HAS_P] == 0.0)
+        return 0;
+    v = prm[FA_QP_CONF2];
+    return bs[FA_B_B] < v && bs[FA_B_B + 4] < v && bs[FA_B_B + 8] < v;
+}
+
+/* fmq.fmq_confident_part */
+FA_FUNC void fa_fmq_confident_part(const double *bs, const double *prm, double bx, double by, double bz, double o[3])
+{
+    const double *B = bs + FA_B_B;
+    double w[3], V[9], px = 0.0, py = 0.0, pz = 0.0;
+    int k;
+    if (bs[FA_B_HAS_P] == 0.0 || (!fa_fmq_bias_usable(bs, prm) && prm[FA_QP_BDIR] == 0.0)) {
+        o[0] = o[1] = o[2] = 0.0;
+        return;
+    }
+    if (fa_fmq_bias_usable(bs, prm)) {
+        o[0] = bx;
+        o[1] = by;
+        o[2] = bz;
+        return;
+    }
+    fa_sym3_eigh(B[0], B[1], B[2], B[4], B[5], B[8], w, V);
+    for (k = 0; k < 3; k++) {
+        if (w[k] < prm[FA_QP_CONF2]) {
+            double c = V[k] * bx + V[3 + k] * by + V[6 + k] * bz;
+            px += V[k] * c;
+            py += V[3 + k] * c;
+            pz += V[6 + k] * c;
+        }
+    }
+    o[0] = px;
+    o[1] = py;
+    o[2] = pz;
+}
+
+/* fmq.fmq_floor_ramp */
+FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, double by, double bz, double o[3])
+{
+    double c[3], fl, n, k;
+    fa_fmq_confident_part(bs, prm, bx, by, bz, c);
+    fl = prm[FA_QP_FLOOR];
+    n = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    if (n >= 2.0 * fl) {
+        o[0] = c[0];
+        o[1] = c[1];
+        o[2] = c[2];
+        return;
+    }
+    if (n <= fl) {
+        o[0] = o[1] = o[2] = 0.0;
+        return;
+    }
+    k = n / fl - 1.0;
+    o[0] = c[0] * k;
+    o[1] = c[1] * k;
+    o[2] = c[2] * k;
+}
+
+/* fmq.fmq_hard_iron_step */
+FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const double *prm, const double *bprm,
+                                  const double *eprm, int gst, double bx, double by, double bz)
+{
+    double mx, my, mz, dx, dy, dz, en;
+    if (!(prm[FA_QP_HISTEP] != 0.0 && (gst & FA_GATE_REANCHOR)) || xs[FA_Q_HAS_MRAW] == 0.0)
+        return 0;
+    mx = xs[FA_Q_MRAW];
+    my = xs[FA_Q_MRAW + 1];
+    mz = xs[FA_Q_MRAW + 2];
+    dx = mx - bx;
+    dy = my - by;
+    dz = mz - bz;
+    en = sqrt(dx * dx + dy * dy + dz * dz) / prm[FA_QP_MGN] - 1.0;
+    if (fabs(en) <= prm[FA_QP_MNGATE])
+        return 0;
+    bs[FA_B_HAS_P] = 0.0; /* MagBiasKF.reopen */
+    fa_bias_init_from(bs, bprm, mx, my, mz);
+    bs[FA_B_GTIME] = 0.0;
+    if (prm[FA_QP_HAS_ELL] != 0.0)
+        fa_ellipsoid_reset(es, eprm);
+    xs[FA_Q_HI_STEPS] += 1.0;
+    return 1;
+}
+
+/* fmq.fmq_bias_applied */
+FA_FUNC void fa_fmq_bias_applied(double *xs, double *es, double *bs, const double *prm, const double *bprm,
+                                 const double *eprm, int gst, double bx, double by, double bz, double o[3])
+{
+    fa_fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz);
+    if (xs[FA_Q_AT_REST] != 0.0 && xs[FA_Q_INIT] != 0.0 && prm[FA_QP_RHOLD] != 0.0) {
+        o[0] = xs[FA_Q_APPLIED];
+        o[1] = xs[FA_Q_APPLIED + 1];
+        o[2] = xs[FA_Q_APPLIED + 2];
+        return;
+    }
+    if (prm[FA_QP_HAS_ELL] != 0.0 && es[FA_E_HAS_C] != 0.0) {
+        double cx = es[FA_E_C], cy = es[FA_E_C + 1], cz = es[FA_E_C + 2], d[3];
+        fa_fmq_floor_ramp(bs, prm, bx - cx, by - cy, bz - cz, d);
+        o[0] = cx + d[0];
+        o[1] = cy + d[1];
+        o[2] = cz + d[2];
+    } else {
+        fa_fmq_floor_ramp(bs, prm, bx, by, bz, o);
+    }
+    xs[FA_Q_APPLIED] = o[0];
+    xs[FA_Q_APPLIED + 1] = o[1];
+    xs[FA_Q_APPLIED + 2] = o[2];
+}
+
+/* fmq._symmetrise */
+FA_FUNC void fa__symmetrise(double *xs, int n)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        for (j = i + 1; j < n; j++) {
+            double v = 0.5 * (xs[FA_Q_P + 6 * i + j] + xs[FA_Q_P + 6 * j + i]);
+            xs[FA_Q_P + 6 * i + j] = v;
+            xs[FA_Q_P + 6 * j + i] = v;
+        }
+    }
+}
+
+/* q <- q (x) exp(d) normalised (fmq_predict, fmq_rest, _apply_rows) */
+static void fa__fmq_turn(double *xs, double dx, double dy, double dz)
+{
+    double r[4], q[4], n;
+    fa_quat_from_rotvec(dx, dy, dz, r);
+    fa_quat_multiply(xs + FA_Q_Q, r, q);
+    n = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    xs[FA_Q_Q] = q[0] * n;
+    xs[FA_Q_Q + 1] = q[1] * n;
+    xs[FA_Q_Q + 2] = q[2] * n;
+    xs[FA_Q_Q + 3] = q[3] * n;
+}
+
+/* fmq.fmq_predict */
+FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
+{
+    double wx, wy, wz, E[9], T[36], md, qg;
+    int ns, i, j;
+    xs[FA_Q_HAS_GRAW] = 1.0;
+    xs[FA_Q_GRAW] = gx;
+    xs[FA_Q_GRAW + 1] = gy;
+    xs[FA_Q_GRAW + 2] = gz;
+    wx = gx - xs[FA_Q_BG];
+    wy = gy - xs[FA_Q_BG + 1];
+    wz = gz - xs[FA_Q_BG + 2];
+    fa__fmq_turn(xs, wx * dt, wy * dt, wz * dt);
+    xs[FA_Q_DT] = dt;
+    fa_rotvec_exp_scalar(-wx * dt, -wy * dt, -wz * dt, E);
+    if (xs[FA_Q_HAS_FN] != 0.0) {
+        double f0 = xs[FA_Q_FN], f1 = xs[FA_Q_FN + 1], f2 = xs[FA_Q_FN + 2];
+        xs[FA_Q_FN] = E[0] * f0 + E[1] * f1 + E[2] * f2;
+        xs[FA_Q_FN + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2;
+        xs[FA_Q_FN + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2;
+    }
+    ns = (int)prm[FA_QP_NS];
+    md = -dt;
+    for (i = 0; i < 36; i++)
+        T[i] = 0.0;
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < ns; j++) {
+            double t = E[3 * i] * xs[FA_Q_P + j] + E[3 * i + 1] * xs[FA_Q_P + 6 + j] + E[3 * i + 2] * xs[FA_Q_P + 12 + j];
+            if (ns > 3)
+                t = t + md * xs[FA_Q_P + 6 * (i + 3) + j];
+            T[6 * i + j] = t;
+        }
+    }
+    for (i = 3; i < ns; i++)
+        for (j = 0; j < ns; j++)
+            T[6 * i + j] = xs[FA_Q_P + 6 * i + j];
+    for (i = 0; i < ns; i++) {
+        for (j = 0; j < 3; j++) {
+            double t = T[6 * i] * E[3 * j] + T[6 * i + 1] * E[3 * j + 1] + T[6 * i + 2] * E[3 * j + 2];
+            if (ns > 3)
+                t = t + T[6 * i + j + 3] * md;
+            xs[FA_Q_P + 6 * i + j] = t;
+        }
+        for (j = 3; j < ns; j++)
+            xs[FA_Q_P + 6 * i + j] = T[6 * i + j];
+    }
+    qg = prm[FA_QP_GN2] * dt;
+    for (i = 0; i < 3; i++)
+        xs[FA_Q_P + 7 * i] += qg;
+    if (ns > 3) {
+        double qb = prm[FA_QP_GBN2] * dt;
+        for (i = 3; i < 6; i++)
+            xs[FA_Q_P + 7 * i] += qb;
+    }
+    fa__symmetrise(xs, ns);
+}
+
+/* fmq.fmq_predict_no_gyro */
+FA_FUNC void fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt)
+{
+    double v = 0.01 * dt;
+    int i;
+    (void)prm;
+    for (i = 0; i < 3; i++)
+        xs[FA_Q_P + 7 * i] += v;
+}
+
+/* fmq.fmq_gap */
+FA_FUNC void fa_fmq_gap(double *xs, const double *prm)
+{
+    fa_fmq_prior(xs, prm);
+}
+
+/* fmq.fmq_rest */
+FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double *rprm, int a_ok, double aux,
+                         double auy, double auz, double an)
+{
+    int has_g = xs[FA_Q_HAS_GRAW] != 0.0, was, at, i, l, m;
+    double g[3], dt, r, dx[6], u[6];
+    g[0] = xs[FA_Q_GRAW];
+    g[1] = xs[FA_Q_GRAW + 1];
+    g[2] = xs[FA_Q_GRAW + 2];
+    xs[FA_Q_HAS_GRAW] = 0.0;
+    was = xs[FA_Q_AT_REST] != 0.0;
+    dt = xs[FA_Q_DT];
+    at = fa_rest_update(rs, rprm, has_g, g[0], g[1], g[2], a_ok, aux * an, auy * an, auz * an, dt);
+    xs[FA_Q_AT_REST] = at ? 1.0 : 0.0;
+    if (!at) {
+        if (was && prm[FA_QP_RBS2] > 0.0) {
+            double v = prm[FA_QP_RBS2];
+            int j;
+            for (j = 3; j < 6; j++)
+                if (xs[FA_Q_P + 7 * j] < v)
+                    xs[FA_Q_P + 7 * j] = v;
+        }
+        return;
+    }
+    r = prm[FA_QP_RGN2] / dt;
+    for (i = 0; i < 6; i++)
+        dx[i] = 0.0;
+    for (i = 0; i < 3; i++) {
+        int j = 3 + i;
+        double s, nu;
+        for (l = 0; l < 6; l++)
+            u[l] = xs[FA_Q_P + 6 * l + j];
+        s = u[j] + r;
+        nu = g[i] - (xs[FA_Q_BG + i] + dx[j]);
+        for (l = 0; l < 6; l++) {
+            double k = u[l] / s;
+            dx[l] += k * nu;
+            for (m = 0; m < 6; m++)
+                xs[FA_Q_P + 6 * l + m] = xs[FA_Q_P + 6 * l + m] - k * u[m];
+        }
+    }
+    fa__symmetrise(xs, 6);
+    fa__fmq_turn(xs, dx[0], dx[1], dx[2]);
+    xs[FA_Q_BG] = xs[FA_Q_BG] + dx[3];
+    xs[FA_Q_BG + 1] = xs[FA_Q_BG + 1] + dx[4];
+    xs[FA_Q_BG + 2] = xs[FA_Q_BG + 2] + dx[5];
+}
+
+/* fmq._apply_rows: the sequential scalar updates; returns COV_RESET or 0 */
+FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows)
+{
+    int ns = (int)prm[FA_QP_NS], st = 0, lock = 0, a, i, j, bad = 0;
+    double dx[6], u[6], k[6], hP[6], r4[4], q[4], nq;
+    for (i = 0; i < 6; i++)
+        dx[i] = u[i] = k[i] = hP[i] = 0.0;
+    if (ns > 3) {
+        double big = 0.0;
+        for (a = 0; a < nrows; a++) {
+            double v = fabs(rows[5 * a]);
+            if (v > big)
+                big = v;
+        }
+        lock = big > prm[FA_QP_BLOCK];
+    }
+    for (a = 0; a < nrows; a++) {
+        double nu = rows[5 * a], h0 = rows[5 * a + 1], h1 = rows[5 * a + 2], h2 = rows[5 * a + 3], r = rows[5 * a + 4];
+        double s, v;
+        if (!(r < INFINITY))
+            continue; /* no information: k = 0 exactly */
+        for (i = 0; i < ns; i++)
+            u[i] = xs[FA_Q_P + 6 * i] * h0 + xs[FA_Q_P + 6 * i + 1] * h1 + xs[FA_Q_P + 6 * i + 2] * h2;
+        s = h0 * u[0] + h1 * u[1] + h2 * u[2] + r;
+        v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2]);
+        for (i = 0; i < ns; i++)
+            k[i] = u[i] / s;
+        if (lock) {
+            for (i = 3; i < ns; i++)
+                k[i] = 0.0;
+            for (j = 0; j < ns; j++)
+                hP[j] = h0 * xs[FA_Q_P + j] + h1 * xs[FA_Q_P + 6 + j] + h2 * xs[FA_Q_P + 12 + j];
+            for (i = 0; i < ns; i++)
+                for (j = 0; j < ns; j++)
+                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - k[i] * hP[j];
+            for (i = 0; i < ns; i++) {
+                double mh = xs[FA_Q_P + 6 * i] * h0 + xs[FA_Q_P + 6 * i + 1] * h1 + xs[FA_Q_P + 6 * i + 2] * h2;
+                double rk = r * k[i];
+                for (j = 0; j < ns; j++)
+                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - mh * k[j] + rk * k[j];
+            }
+        } else {
+            for (i = 0; i < ns; i++)
+                for (j = 0; j < ns; j++)
+                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - k[i] * u[j];
+        }
+        for (i = 0; i < ns; i++)
+            dx[i] += k[i] * v;
+    }
+    fa__symmetrise(xs, ns);
+    for (i = 0; i < ns; i++) {
+        if (!(xs[FA_Q_P + 7 * i] > 0.0))
+            bad = 1;
+        for (j = 0; j < ns; j++)
+            if (!isfinite(xs[FA_Q_P + 6 * i + j]))
+                bad = 1;
+    }
+    if (bad) {
+        fa_fmq_prior(xs, prm);
+        st |= FA_COV_RESET;
+    }
+    if (!(isfinite(dx[0]) && isfinite(dx[1]) && isfinite(dx[2]) && isfinite(dx[3]) && isfinite(dx[4]) &&
+          isfinite(dx[5])))
+        return st | FA_COV_RESET; /* a correction that is not a number is dropped */
+    fa_quat_from_rotvec(dx[0], dx[1], dx[2], r4);
+    fa_quat_multiply(xs + FA_Q_Q, r4, q);
+    nq = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    q[0] = q[0] * nq;
+    q[1] = q[1] * nq;
+    q[2] = q[2] * nq;
+    q[3] = q[3] * nq;
+    if (!(q[0] >= 0.0)) {
+        q[0] = -q[0];
+        q[1] = -q[1];
+        q[2] = -q[2];
+        q[3] = -q[3];
+    }
+    xs[FA_Q_Q] = q[0];
+    xs[FA_Q_Q + 1] = q[1];
+    xs[FA_Q_Q + 2] = q[2];
+    xs[FA_Q_Q + 3] = q[3];
+    if (ns > 3) {
+        xs[FA_Q_BG] = xs[FA_Q_BG] + dx[3];
+        xs[FA_Q_BG + 1] = xs[FA_Q_BG + 1] + dx[4];
+        xs[FA_Q_BG + 2] = xs[FA_Q_BG + 2] + dx[5];
+    }
+    return st;
+}
+
+/* fmq.fmq_correct: returns the status bits */
+FA_FUNC int fa_fmq_correct(double *xs, double *rs, const double *bs, const double *prm, const double *rprm, int a_ok,
+                           double aux, double auy, double auz, int m_ok, double mx, double my, double mz)
+{
+    int st = 0, nrows = 0, i;
+    double an = xs[FA_Q_ANORM], q[4], dt, rows[30], g2, va[3], Ha[3][3], grav, down[3];
+    if (prm[FA_QP_HAS_REST] != 0.0)
+        fa_fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an);
+    for (i = 0; i < 4; i++)
+        q[i] = xs[FA_Q_Q + i];
+    dt = xs[FA_Q_DT];
+    g2 = prm[FA_QP_GN2] / dt;
+    down[0] = 0.0;
+    down[1] = 0.0;
+    down[2] = -1.0;
+    fa_measurement_rows(q, down, va, Ha);
+    grav = prm[FA_QP_GRAV];
+    if (a_ok && prm[FA_QP_ALP] > 0.0) {
+        double fb0 = aux * an, fb1 = auy * an, fb2 = auz * an, l0, l1, l2;
+        if (fabs(an - grav) > prm[FA_QP_AGATE] * grav)
+            st |= FA_ACC_NORM;
+        if (xs[FA_Q_HAS_FN] == 0.0) {
+            xs[FA_Q_HAS_FN] = 1.0;
+            xs[FA_Q_FN] = fb0;
+            xs[FA_Q_FN + 1] = fb1;
+            xs[FA_Q_FN + 2] = fb2;
+        } else {
+            double a = dt / (prm[FA_QP_ALP] + dt);
+            xs[FA_Q_FN] = xs[FA_Q_FN] + a * (fb0 - xs[FA_Q_FN]);
+            xs[FA_Q_FN + 1] = xs[FA_Q_FN + 1] + a * (fb1 - xs[FA_Q_FN + 1]);
+            xs[FA_Q_FN + 2] = xs[FA_Q_FN + 2] + a * (fb2 - xs[FA_Q_FN + 2]);
+        }
+        l0 = xs[FA_Q_FN];
+        l1 = xs[FA_Q_FN + 1];
+        l2 = xs[FA_Q_FN + 2];
+        an = sqrt(l0 * l0 + l1 * l1 + l2 * l2);
+        aux = l0 / an;
+        auy = l1 / an;
+        auz = l2 / an;
+    }
+    if (a_ok) {
+        double e = (an - grav) / grav;
+        if (fabs(e) > prm[FA_QP_AGATE]) {
+            st |= FA_ACC_DISTURBED;
+            if (xs[FA_Q_HAS_FN] != 0.0)
+                xs[FA_Q_HOLD] = prm[FA_QP_HOLDT];
+        } else if (xs[FA_Q_HOLD] > 0.0) {
+            xs[FA_Q_HOLD] -= dt;
+            st |= FA_ACC_DISTURBED;
+        } else {
+            double t = e / prm[FA_QP_ASOFT];
+            double r = prm[FA_QP_TA2] * g2 * (1.0 + t * t);
+            double au[3];
+            au[0] = aux;
+            au[1] = auy;
+            au[2] = auz;
+            for (i = 0; i < 3; i++) {
+                double *row = rows + 5 * nrows;
+                row[0] = au[i] - va[i];
+                row[1] = Ha[i][0];
+                row[2] = Ha[i][1];
+                row[3] = Ha[i][2];
+                row[4] = r;
+                nrows++;
+            }
+        }
+    }
+    if (m_ok) {
+        double mn = sqrt(mx * mx + my * my + mz * mz);
+        double en = mn / prm[FA_QP_MGN] - 1.0;
+        double c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn;
+        double dip = asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
+        double ed = dip - prm[FA_QP_DIPREF];
+        if (fabs(en) > prm[FA_QP_MNGATE] || fabs(ed) > prm[FA_QP_MDGATE]) {
+            st |= FA_MAG_DISTURBED;
+        } else {
+            double tn = en / prm[FA_QP_MNSOFT], td = ed / prm[FA_QP_MDSOFT];
+            double r = prm[FA_QP_TM2] * g2 * (1.0 + tn * tn + td * td);
+            int hor = prm[FA_QP_HOR] != 0.0 ||
+                      (prm[FA_QP_HUC] != 0.0 && prm[FA_QP_COMP] != 0.0 && !fa_fmq_bias_usable(bs, prm));
+            double h[3], ref[3], hn, eh;
+            if (hor) {
+                double m[3], au[3];
+                m[0] = mx;
+                m[1] = my;
+                m[2] = mz;
+                if (a_ok) {
+                    au[0] = aux;
+                    au[1] = auy;
+                    au[2] = auz;
+                } else {
+                    au[0] = va[0];
+                    au[1] = va[1];
+                    au[2] = va[2];
+                }
+                fa_horizontal_component(m, au, h);
+                ref[0] = prm[FA_QP_MGH];
+                ref[1] = prm[FA_QP_MGH + 1];
+                ref[2] = prm[FA_QP_MGH + 2];
+            } else {
+                h[0] = mx;
+                h[1] = my;
+                h[2] = mz;
+                ref[0] = prm[FA_QP_MGU];
+                ref[1] = prm[FA_QP_MGU + 1];
+                ref[2] = prm[FA_QP_MGU + 2];
+            }
+            hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+            eh = hor ? hn / prm[FA_QP_MGHN] - 1.0 : 0.0;
+            if (fabs(eh) > prm[FA_QP_MNGATE]) {
+                st |= FA_MAG_DISTURBED;
+            } else if (hn > 1e-3 * mn) {
+                double th = eh / prm[FA_QP_MNSOFT], vm[3], Hm[3][3], z[3];
+                r = r * (1.0 + th * th);
+                fa_measurement_rows(q, ref, vm, Hm);
+                z[0] = h[0] / hn;
+                z[1] = h[1] / hn;
+                z[2] = h[2] / hn;
+                for (i = 0; i < 3; i++) {
+                    double *row = rows + 5 * nrows;
+                    row[0] = z[i] - vm[i];
+                    row[1] = Hm[i][0];
+                    row[2] = Hm[i][1];
+                    row[3] = Hm[i][2];
+                    row[4] = r;
+                    nrows++;
+                }
+            } else {
+                st |= FA_MAG_DEGENERATE;
+            }
+        }
+    }
+    if (nrows)
+        st |= fa__apply_rows(xs, prm, rows, nrows);
+    fa_quat_to_euler(xs + FA_Q_Q, xs + FA_Q_E);
+    return st;
+}
+
+/* fmq.fmq_step: one sample of FMQ; returns the status bits */
+FA_API int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                       const double *rprm, const double *bprm, double gx, double gy, double gz, double ax, double ay,
+                       double az, double mx, double my, double mz, double dt)
+{
+    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok = 0;
+    double au[3], a_norm, cx = mx, cy = my, cz = mz;
+    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_QP_GRAV], prm[FA_QP_ATOL],
+                         prm[FA_QP_DTMAX], prm[FA_QP_RANGES], prm[FA_QP_RANGES + 1], prm[FA_QP_RANGES + 2],
+                         &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
+    comp = prm[FA_QP_COMP] != 0.0;
+    if (!dt_ok) {
+        if (comp)
+            fa_bias_lose_track(bs);
+        return st | (xs[FA_Q_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
+    }
+    if (a_ok)
+        xs[FA_Q_ANORM] = a_norm;
+    if (comp) {
+        int use_g = g_ok && !(st & FA_DT_GAP), gst;
+        double w[3] = {0.0, 0.0, 0.0}, b[3];
+        if (use_g) {
+            fa_fmq_gyro_for_bias(xs, prm, gx, gy, gz, w);
+            if (m_ok)
+                fa_fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt);
+        }
+        gst = fa_bias_step(bs, bprm, use_g, w[0], w[1], w[2], m_ok, mx, my, mz, dt, b);
+        st |= gst;
+        if (st & FA_MAG_GATED)
+            m_ok = 0;
+        if (m_ok) {
+            double ap[3], c[3];
+            fa_fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, b[0], b[1], b[2], ap);
+            mc_ok = fa_compensate(mx, my, mz, ap[0], ap[1], ap[2], prm[FA_QP_DEGEN], c);
+            cx = c[0];
+            cy = c[1];
+            cz = c[2];
+            if (!mc_ok)
+                st |= FA_MAG_DEGENERATE;
+        }
+    } else {
+        mc_ok = m_ok;
+    }
+    if (xs[FA_Q_INIT] == 0.0) {
+        if (a_ok && mc_ok) {
+            double phi, theta, m[3];
+            fa_accel_tilt(au, &phi, &theta);
+            m[0] = cx;
+            m[1] = cy;
+            m[2] = cz;
+            fa_fmq_init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]));
+        } else {
+            st |= FA_NOT_INITIALISED;
+        }
+        return st;
+    }
+    if (st & FA_DT_GAP)
+        fa_fmq_gap(xs, prm);
+    else if (g_ok)
+        fa_fmq_predict(xs, prm, gx, gy, gz, dt);
+    else
+        fa_fmq_predict_no_gyro(xs, prm, dt);
+    return st | fa_fmq_correct(xs, rs, bs, prm, rprm, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz);
+}
+
+/* fmq.fmq_outputs: the 13 published numbers */
+FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm, double *out)
+{
+    int i;
+    for (i = 0; i < 3; i++)
+        out[i] = xs[FA_Q_E + i];
+    for (i = 0; i < 4; i++)
+        out[3 + i] = xs[FA_Q_Q + i];
+    if (prm[FA_QP_COMP] != 0.0) {
+        out[7] = bs[3];
+        out[8] = bs[4];
+        out[9] = bs[5];
+    } else {
+        out[7] = out[8] = out[9] = 0.0;
+    }
+    for (i = 0; i < 3; i++) {
+        double v = xs[FA_Q_P + 7 * i];
+        if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
+            v = 0.0;
+        out[10 + i] = sqrt(v);
+    }
+}
+
+/* fmq_step then fmq_outputs on the 9 inputs u (the FMU's per-step call) */
+FA_API int fa_fmq_step_out(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                           const double *rprm, const double *bprm, const double *u, double dt, double *out)
+{
+    int st = fa_fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8],
+                         dt);
+    fa_fmq_outputs(xs, bs, prm, out);
+    return st;
+}
+
+/* fmq.fmq_run: fmq_step over n samples, filling the output arrays */
+FA_API void fa_fmq_run(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                       const double *rprm, const double *bprm, int64_t n, const double *gyro, const double *acc,
+                       const double *mag, const double *dts, double *euler, double *quat, int64_t *status,
+                       double *bias, double *std)
+{
+    double out[FMQ_OUTPUT_SIZE];
+    int64_t k;
+    for (k = 0; k < n; k++) {
+        const double *g = gyro + 3 * k, *a = acc + 3 * k, *m = mag + 3 * k;
+        status[k] = fa_fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1],
+                                m[2], dts[k]);
+        fa_fmq_outputs(xs, bs, prm, out);
+        euler[3 * k] = out[0];
+        euler[3 * k + 1] = out[1];
+        euler[3 * k + 2] = out[2];
+        quat[4 * k] = out[3];
+        quat[4 * k + 1] = out[4];
+        quat[4 * k + 2] = out[5];
+        quat[4 * k + 3] = out[6];
+        bias[3 * k] = out[7];
+        bias[3 * k + 1] = out[8];
+        bias[3 * k + 2] = out[9];
+        std[3 * k] = out[10];
+        std[3 * k + 1] = out[11];
+        std[3 * k + 2] = out[12];
+    }
+}
+
+/* the linalg functions as entry points, for the tests against numpy */
+FA_API void fa_sym3_eigh_api(const double a[6], double w[3], double V[9])
+{
+    fa_sym3_eigh(a[0], a[1], a[2], a[3], a[4], a[5], w, V);
+}
+
+FA_API int fa_ldlt_pd_api(const double *A, int n, double shift)
+{
+    return n >= 1 && n <= FA_LDLT_MAX ? fa_ldlt_pd(A, n, shift) : -1;
+}
+
+FA_API int fa_ldlt_solve_api(const double *A, int n, const double *y, double *x)
+{
+    return n >= 1 && n <= FA_LDLT_MAX ? fa_ldlt_solve(A, n, y, x) : -1;
+}

@@ -262,6 +262,105 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
     return PyLong_FromLong(gst);
 }
 
+/* fmq: fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status and
+ * fmq_step_out(xs, es, rs, bs, prm, eprm, rprm, bprm, u, dt, out) -> status, every buffer checked
+ * (fa_get_vector), the four states and out pairwise distinct */
+static const Py_ssize_t fa_fmq_sizes[8] = {FMQ_STATE_SIZE, ELLIPSOID_STATE_SIZE, REST_STATE_SIZE, BIAS_STATE_SIZE,
+                                           FMQ_PARAM_SIZE, ELLIPSOID_PARAM_SIZE, REST_PARAM_SIZE, BIAS_PARAM_SIZE};
+static const char *fa_fmq_names[8] = {"xs", "es", "rs", "bs", "prm", "eprm", "rprm", "bprm"};
+
+/* the 8 vectors of an FMQ call from args[0..7], checked; 0 or -1 (nothing held on failure) */
+static int fa_get_fmq(PyObject *const *args, Py_buffer b[8])
+{
+    int i, j;
+    for (i = 0; i < 8; i++) {
+        if (fa_get_vector(args[i], &b[i], fa_fmq_sizes[i], i < 4, fa_fmq_names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return -1;
+        }
+    }
+    for (i = 0; i < 4; i++)
+        for (j = i + 1; j < 4; j++)
+            if (b[i].buf == b[j].buf) {
+                for (i = 0; i < 8; i++)
+                    PyBuffer_Release(&b[i]);
+                PyErr_SetString(PyExc_ValueError, "xs, es, rs and bs must be different arrays");
+                return -1;
+            }
+    return 0;
+}
+
+static PyObject *fa_py_fmq_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    Py_buffer b[8];
+    double d[10];
+    int i, st;
+    (void)self;
+    if (nargs != 18) {
+        PyErr_Format(PyExc_TypeError, "fmq_step takes 18 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (fa_get_doubles(args + 8, d) < 0)
+        return NULL;
+    if (fa_get_fmq(args, b) < 0)
+        return NULL;
+    st = fa_fmq_step((double *)b[0].buf, (double *)b[1].buf, (double *)b[2].buf, (double *)b[3].buf,
+                     (const double *)b[4].buf, (const double *)b[5].buf, (const double *)b[6].buf,
+                     (const double *)b[7].buf, d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
+    for (i = 0; i < 8; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+static PyObject *fa_py_fmq_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    Py_buffer b[8], bu, bo;
+    double dt;
+    int i, st;
+    (void)self;
+    if (nargs != 11) {
+        PyErr_Format(PyExc_TypeError, "fmq_step_out takes 11 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[9]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    if (fa_get_fmq(args, b) < 0)
+        return NULL;
+    if (fa_get_vector(args[8], &bu, 9, 0, "u") < 0) {
+        for (i = 0; i < 8; i++)
+            PyBuffer_Release(&b[i]);
+        return NULL;
+    }
+    if (fa_get_vector(args[10], &bo, FMQ_OUTPUT_SIZE, 1, "out") < 0) {
+        for (i = 0; i < 8; i++)
+            PyBuffer_Release(&b[i]);
+        PyBuffer_Release(&bu);
+        return NULL;
+    }
+    for (i = 0; i < 4; i++)
+        if (bo.buf == b[i].buf)
+            break;
+    if (i < 4) {
+        for (i = 0; i < 8; i++)
+            PyBuffer_Release(&b[i]);
+        PyBuffer_Release(&bu);
+        PyBuffer_Release(&bo);
+        PyErr_SetString(PyExc_ValueError, "out must not be a state vector");
+        return NULL;
+    }
+    st = fa_fmq_step_out((double *)b[0].buf, (double *)b[1].buf, (double *)b[2].buf, (double *)b[3].buf,
+                         (const double *)b[4].buf, (const double *)b[5].buf, (const double *)b[6].buf,
+                         (const double *)b[7].buf, (const double *)bu.buf, dt, (double *)bo.buf);
+    for (i = 0; i < 8; i++)
+        PyBuffer_Release(&b[i]);
+    PyBuffer_Release(&bu);
+    PyBuffer_Release(&bo);
+    return PyLong_FromLong(st);
+}
+/* (end of fmq entries) */
+
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
@@ -279,6 +378,10 @@ static PyMethodDef fa_methods[] = {
     /* (filters) */
     /* (necf) */
     /* (fmq) */
+    {"fmq_step", (PyCFunction)(void (*)(void))fa_py_fmq_step, METH_FASTCALL,
+     "fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fmq_step"},
+    {"fmq_step_out", (PyCFunction)(void (*)(void))fa_py_fmq_step_out, METH_FASTCALL,
+     "fmq_step_out(xs, es, rs, bs, prm, eprm, rprm, bprm, u, dt, out) -> status: fa_fmq_step_out"},
     /* (image) */
     /* (lanes) */
     {NULL, NULL, 0, NULL}};
