@@ -357,3 +357,155 @@ def test_wrong_arrays_are_refused():
     with pytest.raises(ValueError):
         native.fmq_run(*v, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n + 1, 3)), np.zeros(n), *outputs(n))
 
+
+# ----------------------------------------------------------------------------- params_fmq.c
+import ctypes  # noqa: E402
+import subprocess  # noqa: E402
+
+_D, _I = ctypes.c_double, ctypes.c_int
+_FMQ_FIELDS = [("mag_ref", _D * 3), ("bias_compensation", _I), ("horizontal_mag", _I), ("gyro_bias", _I)] + [
+    (n, _D) for n in ("gyro_noise", "gyro_bias_noise", "tau_acc", "tau_mag", "acc_gate", "acc_soft", "mag_norm_gate",
+                      "mag_dip_gate", "mag_norm_soft", "mag_dip_soft")] + [("P0", _D * 3)] + [
+    (n, _D) for n in ("bias_std0", "bias_confidence", "acc_lowpass", "bias_lock", "bias_floor", "acc_hold")] + [
+    (n, _I) for n in ("ellipsoid", "bias_directions", "horizontal_until_confident", "rest")] + [
+    ("rest_gyro_noise", _D), ("mag_delay", _D), ("hard_iron_step", _I), ("rest_bias_std", _D), ("rest_hold", _I),
+    ("gravity", _D), ("acc_tol", _D), ("dt_max", _D), ("ranges", _D * 3), ("gate_alpha", _D), ("gate_timeout", _D),
+    ("gate_sync", _D), ("bias_q_field", _D), ("bias_q_bias", _D), ("bias_r", _D), ("bias_filter_std0", _D),
+    ("bias0", _D * 3)] + [(n, _D) for n in ("ell_prior", "ell_min_rate", "ell_warm_time", "ell_max_ratio",
+                                            "ell_min_excitation", "ell_residual_gate", "rest_tau", "rest_gyro_th",
+                                            "rest_acc_th", "rest_min_time", "rest_bias_clip")]
+
+
+class _FMQSettings(ctypes.Structure):
+    _fields_ = _FMQ_FIELDS
+
+
+@pytest.fixture(scope="module")
+def fmq_params_lib(tmp_path_factory):
+    from fieldahrs import native_fmu
+    cc = native_fmu.find_cc()
+    if cc is None:
+        pytest.skip("no C compiler")
+    so = tmp_path_factory.mktemp("prmq") / "libfaparams.so"
+    subprocess.run([cc, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
+                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
+    lib = ctypes.CDLL(str(so))
+    P = ctypes.POINTER(_D)
+    lib.fa_fmq_settings_default.argtypes = [ctypes.POINTER(_FMQSettings)]
+    lib.fa_fmq_params.argtypes = [ctypes.POINTER(_FMQSettings), P, P, P, P, ctypes.POINTER(ctypes.c_char_p)]
+    lib.fa_fmq_reset.argtypes = [P, P, P, P, P, P, P, P]
+    return lib
+
+
+def _c_params(lib, s):
+    prm, eprm = (_D * fmq.FMQ_PARAM_SIZE)(), (_D * magcal.ELLIPSOID_PARAM_SIZE)()
+    rprm, bprm = (_D * rest.REST_PARAM_SIZE)(), (_D * native.BIAS_PARAM_SIZE)()
+    which = ctypes.c_char_p()
+    code = lib.fa_fmq_params(ctypes.byref(s), prm, eprm, rprm, bprm, ctypes.byref(which))
+    return code, which.value.decode(), [list(v) for v in (prm, eprm, rprm, bprm)]
+
+
+def _py_params(est):
+    xs, es, rs, bs, prm, ep, rp, bp = est._vectors()
+    ep = [0.0] * magcal.ELLIPSOID_PARAM_SIZE if est.ellipsoid is None else list(ep)
+    rp = [0.0] * rest.REST_PARAM_SIZE if est.rest is None else list(rp)
+    return [[float(v) for v in prm], [float(v) for v in ep], [float(v) for v in rp], [float(v) for v in bp]]
+
+
+def test_fa_fmq_params_equal_fmq_params(fmq_params_lib):
+    """fa_fmq_params = FMQ._params(), EllipsoidFit._params(), RestDetector._params() and
+    MagBiasKF._p on random settings, bit for bit; fa_fmq_reset = FMQ.reset on the vectors."""
+    lib = fmq_params_lib
+    s = _FMQSettings()
+    lib.fa_fmq_settings_default(ctypes.byref(s))
+    code, _, got = _c_params(lib, s)
+    assert code == 0 and got == _py_params(fa.FMQ())
+    rng = np.random.default_rng(5)
+    for k in range(400):
+        mref = rng.normal(scale=40.0, size=3)
+        kw = dict(mag_ref=tuple(mref), bias_compensation=bool(k % 2), horizontal_mag=bool(k % 3 == 0),
+                  gyro_bias=bool(k % 5), gyro_noise=10.0 ** rng.uniform(-4, -1), gyro_bias_noise=rng.uniform(0, 1e-3),
+                  tau_acc=rng.uniform(0.5, 10), tau_mag=rng.uniform(0.5, 20), acc_gate=rng.uniform(0.05, 1),
+                  acc_soft=rng.uniform(0.01, 0.2), mag_norm_gate=rng.uniform(0.05, 1),
+                  mag_dip_gate=rng.uniform(0.05, 0.5), mag_norm_soft=rng.uniform(0.01, 0.2),
+                  mag_dip_soft=rng.uniform(0.01, 0.2), P0=tuple(rng.uniform(0.01, 1, 3)),
+                  bias_std0=rng.uniform(0.001, 0.1), bias_confidence=rng.uniform(0.1, 3),
+                  acc_lowpass=0.0 if k % 7 == 0 else rng.uniform(0.1, 3), bias_lock=rng.uniform(0.01, 0.2),
+                  bias_floor=rng.uniform(0, 0.2), acc_hold=rng.uniform(0, 3), bias_directions=bool(k % 4),
+                  horizontal_until_confident=bool(k % 6), rest_gyro_noise=10.0 ** rng.uniform(-5, -2),
+                  mag_delay=0.0 if k % 3 else rng.uniform(0, 1), hard_iron_step=bool(k % 8),
+                  rest_bias_std=rng.uniform(0, 0.01), rest_hold=bool(k % 9), gravity=rng.uniform(9.7, 9.9),
+                  acc_tol=rng.uniform(0.05, 1) if k % 2 else math.inf, dt_max=rng.uniform(0.05, 2),
+                  gyro_range=rng.uniform(1, 40), acc_range=rng.uniform(20, 200),
+                  mag_range=math.inf if k % 5 == 0 else rng.uniform(100, 2000),
+                  gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
+                  gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
+                  bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
+                                   bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))))
+        ell = None if k % 10 == 0 else dict(prior=rng.uniform(0.01, 1), min_rate=rng.uniform(0, 0.2),
+                                            warm_time=rng.uniform(0, 30), max_ratio=rng.uniform(1, 2),
+                                            min_excitation=rng.uniform(0, 1e-2),
+                                            residual_gate=math.inf if k % 3 == 0 else rng.uniform(0.01, 1))
+        rst = None if k % 2 == 0 else dict(tau=rng.uniform(0.1, 2), gyro_th=rng.uniform(0.01, 0.1),
+                                           acc_th=rng.uniform(0.1, 1), min_time=rng.uniform(0, 3),
+                                           bias_clip=rng.uniform(0.01, 0.1))
+        use_rest = rst is not None and kw["gyro_bias"]
+        est = fa.FMQ(**kw, ellipsoid=ell if ell is not None else False, rest=rst if use_rest else False)
+        for name, v in kw.items():
+            if name == "bias_filter":
+                s.bias_q_field, s.bias_q_bias, s.bias_r = v["q_field"], v["q_bias"], v["r"]
+                s.bias_filter_std0 = v["bias_std0"]
+                s.bias0[:] = v["bias0"]
+            elif name in ("gyro_range", "acc_range", "mag_range"):
+                s.ranges[("gyro_range", "acc_range", "mag_range").index(name)] = v
+            elif name == "gate":
+                s.gate_alpha = 0.0 if v is False else v
+            elif name in ("mag_ref", "P0"):
+                getattr(s, name)[:] = v
+            else:
+                setattr(s, name, v)
+        s.ellipsoid = ell is not None
+        if ell is not None:
+            for n2, v in ell.items():
+                setattr(s, "ell_" + n2, v)
+        s.rest = rst is not None
+        if rst is not None:
+            for n2, v in rst.items():
+                setattr(s, "rest_" + n2, v)
+        code, which, got = _c_params(lib, s)
+        assert code == 0, which
+        want = _py_params(est)
+        for g_, w_ in zip(got, want):
+            assert np.array_equal(bits(g_), bits(w_)), (k, kw)
+        # the reset on these vectors, with and without x0
+        vecs = [(_D * n)() for n in (fmq.FMQ_STATE_SIZE, magcal.ELLIPSOID_STATE_SIZE, rest.REST_STATE_SIZE,
+                                     native.BIAS_STATE_SIZE)]
+        for i in range(4):
+            ctypes.memset(vecs[i], 0x7f, ctypes.sizeof(vecs[i]))
+        P = [(_D * len(v))(*v) for v in got]
+        x0 = (_D * 3)(0.1, -0.2, 0.3) if k % 2 else None
+        assert lib.fa_fmq_reset(*vecs, P[0], P[1], P[3], x0) == fa.base.Status.NOT_INITIALISED
+        ref = fa.FMQ(**kw, ellipsoid=ell if ell is not None else False, rest=rst if use_rest else False,
+                     x0=(0.1, -0.2, 0.3) if k % 2 else None)
+        xs, es, rs, bs = ref._vectors()[:4]
+        assert list(vecs[0]) == list(xs) and list(vecs[3]) == list(bs)
+        if ref.ellipsoid is not None:
+            assert list(vecs[1]) == list(es)
+        if ref.rest is not None:
+            assert list(vecs[2]) == list(rs)
+
+
+@pytest.mark.parametrize("field,value,name", [("gyro_noise", 0.0, "gyro_noise"), ("mag_delay", 1.5, "mag_delay"),
+                                              ("ell_max_ratio", 0.9, "max_ratio"), ("acc_hold", math.nan, "acc_hold"),
+                                              ("rest_gyro_noise", -1.0, "rest_gyro_noise"),
+                                              ("gate_alpha", 1.5, "gate"), ("bias_filter_std0", 0.0, "bias_std0")])
+def test_fa_fmq_params_refuses_where_python_raises(fmq_params_lib, field, value, name):
+    s = _FMQSettings()
+    fmq_params_lib.fa_fmq_settings_default(ctypes.byref(s))
+    setattr(s, field, value)
+    code, which, _ = _c_params(fmq_params_lib, s)
+    assert code != 0 and which == name
+    py = {"ell_max_ratio": {"ellipsoid": {"max_ratio": value}}, "gate_alpha": {"gate": value},
+          "bias_filter_std0": {"bias_filter": {"bias_std0": value}}}.get(field, {field: value})
+    with pytest.raises(ValueError):
+        fa.FMQ(**py)

@@ -99,6 +99,58 @@ FA_API double fa_py_hypot2(double x, double y);
 /* (end of params_filters.c) */
 
 /* ---- FMQ (params_fmq.c) */
+/* The settings of an FMQ estimator, in the units of the Python constructor
+ * FMQ(mag_ref, bias_compensation=, horizontal_mag=, gyro_bias=, gyro_noise=, ..., rest=, mag_delay=,
+ *     gravity=, acc_tol=, dt_max=, gyro_range=, ..., gate=, gate_timeout=, gate_sync=,
+ *     bias_filter=dict(q_field=, q_bias=, r=, bias_std0=, bias0=),
+ *     ellipsoid=dict(prior=, ...) or False, rest=dict(tau=, ...) or False).
+ * acc_tol is explicit here (the Python default is inf when acc_lowpass > 0, else acc_gate; the
+ * Python FMU passes its own acc_tol).  rest without gyro_bias is no rest (Python: rest=True is
+ * ignored without gyro_bias). */
+typedef struct fa_fmq_settings {
+    double mag_ref[3];
+    int bias_compensation, horizontal_mag, gyro_bias;
+    double gyro_noise, gyro_bias_noise, tau_acc, tau_mag, acc_gate, acc_soft;
+    double mag_norm_gate, mag_dip_gate, mag_norm_soft, mag_dip_soft;
+    double P0[3];
+    double bias_std0;          /* gyro-bias prior std, rad/s (FMQ's bias_std0) */
+    double bias_confidence, acc_lowpass, bias_lock, bias_floor, acc_hold;
+    int ellipsoid, bias_directions, horizontal_until_confident, rest;
+    double rest_gyro_noise, mag_delay;
+    int hard_iron_step;
+    double rest_bias_std;
+    int rest_hold;
+    /* base.Estimator */
+    double gravity, acc_tol, dt_max, ranges[3], gate_alpha, gate_timeout, gate_sync;
+    /* MagBiasKF (bias_filter=) */
+    double bias_q_field, bias_q_bias, bias_r, bias_filter_std0, bias0[3];
+    /* EllipsoidFit (ellipsoid=) */
+    double ell_prior, ell_min_rate, ell_warm_time, ell_max_ratio, ell_min_excitation, ell_residual_gate;
+    /* RestDetector (rest=) */
+    double rest_tau, rest_gyro_th, rest_acc_th, rest_min_time, rest_bias_clip;
+} fa_fmq_settings;
+
+/* the Python constructors' defaults (mag_ref = base.MAG_REF_EXP1, acc_tol = inf) */
+FA_API void fa_fmq_settings_default(fa_fmq_settings *s);
+
+/* error code of fa_fmq_params beyond fa_fm_params': mag_delay longer than the delay line
+ * (fmq.MAG_DELAY_MAX), max_ratio below 1 */
+#define FA_PRM_TOO_LARGE 6
+#define FA_PRM_BELOW_ONE 7
+#define FA_FMQ_MAG_DELAY_MAX 1.0
+
+/* fa_fmq_params: FMQ._params() into prm (FMQ_PARAM_SIZE), EllipsoidFit._params() into eprm
+ * (ELLIPSOID_PARAM_SIZE; zeros without the fit), RestDetector._params() into rprm
+ * (REST_PARAM_SIZE; zeros without it), MagBiasKF._p into bprm (BIAS_PARAM_SIZE), bit for bit as
+ * Python builds them.  Returns FA_PRM_OK or an FA_PRM_ code with *which the setting's name. */
+FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
+                         const char **which);
+
+/* fa_fmq_reset: fieldahrs.base.Estimator.reset of an FMQ estimator on xs, es, rs, bs (bias filter
+ * reset, fmq_reset; with x0 (roll, pitch, yaw, rad; or NULL) initialised there, fmq_init).
+ * Returns the status after a reset, FA_NOT_INITIALISED. */
+FA_API int fa_fmq_reset(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                            const double *bprm, const double *x0);
 /* (end of params_fmq.c) */
 
 #ifdef __cplusplus

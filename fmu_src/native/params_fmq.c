@@ -1,2 +1,273 @@
-/* params_fmq.c - FMQ parameter vectors from plain settings (twin of FMQ._params()); included by fieldahrs_params.c. */
+/* params_fmq.c - FMQ parameter vectors from plain settings (twin of FMQ._params() with
+ * Estimator.set_mag_ref, FMQ._on_mag_ref, EllipsoidFit._params, RestDetector._params and the
+ * MagBiasKF constructor), and the reset of an FMQ estimator; included by fieldahrs_params.c. */
 #include "fieldahrs_params.h"
+
+FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
+{
+    int i;
+    s->mag_ref[0] = 30.7198;
+    s->mag_ref[1] = -4.1355;
+    s->mag_ref[2] = 39.0659;
+    s->bias_compensation = 1;
+    s->horizontal_mag = 0;
+    s->gyro_bias = 1;
+    s->gyro_noise = 0.002;
+    s->gyro_bias_noise = 5e-5;
+    s->tau_acc = 3.0;
+    s->tau_mag = 6.0;
+    s->acc_gate = 0.3;
+    s->acc_soft = 0.05;
+    s->mag_norm_gate = 0.25;
+    s->mag_dip_gate = 12.0 * (3.141592653589793 / 180.0);  /* math.radians(12.0) */
+    s->mag_norm_soft = 0.05;
+    s->mag_dip_soft = 3.0 * (3.141592653589793 / 180.0);   /* math.radians(3.0) */
+    s->P0[0] = 0.05;
+    s->P0[1] = 0.05;
+    s->P0[2] = 0.5;
+    s->bias_std0 = 0.02;
+    s->bias_confidence = 1.0;
+    s->acc_lowpass = 1.0;
+    s->bias_lock = 0.05;
+    s->bias_floor = 0.05;
+    s->acc_hold = 2.0;
+    s->ellipsoid = 1;
+    s->bias_directions = 1;
+    s->horizontal_until_confident = 1;
+    s->rest = 0;
+    s->rest_gyro_noise = 1.75e-4;
+    s->mag_delay = 0.0;
+    s->hard_iron_step = 1;
+    s->rest_bias_std = 0.03 * (3.141592653589793 / 180.0); /* math.radians(0.03) */
+    s->rest_hold = 1;
+    s->gravity = 9.80665;
+    s->acc_tol = INFINITY;     /* FMQ's default with acc_lowpass > 0 */
+    s->dt_max = 1.0;
+    s->ranges[0] = FA_FM_DEFAULT_GYRO_RANGE;
+    s->ranges[1] = FA_FM_DEFAULT_ACC_RANGE;
+    s->ranges[2] = FA_FM_DEFAULT_MAG_RANGE;
+    s->gate_alpha = FA_FM_DEFAULT_GATE_ALPHA;
+    s->gate_timeout = FA_FM_DEFAULT_GATE_TIMEOUT;
+    s->gate_sync = FA_FM_DEFAULT_GATE_SYNC;
+    s->bias_q_field = 0.05;
+    s->bias_q_bias = 1e-4;
+    s->bias_r = 0.25;
+    s->bias_filter_std0 = 60.0;
+    for (i = 0; i < 3; i++)
+        s->bias0[i] = 0.0;
+    s->ell_prior = 0.1;
+    s->ell_min_rate = 0.05;
+    s->ell_warm_time = 10.0;
+    s->ell_max_ratio = 1.2;
+    s->ell_min_excitation = 1e-3;
+    s->ell_residual_gate = 0.1;
+    s->rest_tau = 0.5;
+    s->rest_gyro_th = 2.0 * (3.141592653589793 / 180.0);
+    s->rest_acc_th = 0.5;
+    s->rest_min_time = 1.5;
+    s->rest_bias_clip = 2.0 * (3.141592653589793 / 180.0);
+}
+
+FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
+                         const char **which)
+{
+    double n, gb, mgu2;
+    int i, has_rest = s->rest && s->gyro_bias;
+    static const char *const pn[3] = {"P0[0]", "P0[1]", "P0[2]"};
+    static const char *const rn[3] = {"gyro_range", "acc_range", "mag_range"};
+    *which = "";
+    for (i = 0; i < FMQ_PARAM_SIZE; i++)
+        prm[i] = 0.0;
+    for (i = 0; i < ELLIPSOID_PARAM_SIZE; i++)
+        eprm[i] = 0.0;
+    for (i = 0; i < REST_PARAM_SIZE; i++)
+        rprm[i] = 0.0;
+    for (i = 0; i < BIAS_PARAM_SIZE; i++)
+        bprm[i] = 0.0;
+    /* checks._positive, in the order of the Python constructors (FMQ's own, the ellipsoid fit's,
+     * the rest detector's, then Estimator's and the bias filter's) */
+#define FA__CHECK(v, name, zero_ok, inf_ok)                                                                      \
+    do {                                                                                                        \
+        if (isnan(v) || (!(inf_ok) && isinf(v))) {                                                              \
+            *which = (name);                                                                                    \
+            return FA_PRM_NOT_FINITE;                                                                           \
+        }                                                                                                       \
+        if ((v) < 0.0 || ((v) == 0.0 && !(zero_ok))) {                                                          \
+            *which = (name);                                                                                    \
+            return FA_PRM_NOT_POSITIVE;                                                                         \
+        }                                                                                                       \
+    } while (0)
+    FA__CHECK(s->gyro_noise, "gyro_noise", 0, 0);
+    FA__CHECK(s->gyro_bias_noise, "gyro_bias_noise", 1, 0);
+    FA__CHECK(s->tau_acc, "tau_acc", 0, 0);
+    FA__CHECK(s->tau_mag, "tau_mag", 0, 0);
+    FA__CHECK(s->acc_gate, "acc_gate", 0, 0);
+    FA__CHECK(s->acc_soft, "acc_soft", 0, 0);
+    FA__CHECK(s->mag_norm_gate, "mag_norm_gate", 0, 0);
+    FA__CHECK(s->mag_dip_gate, "mag_dip_gate", 0, 0);
+    FA__CHECK(s->mag_norm_soft, "mag_norm_soft", 0, 0);
+    FA__CHECK(s->mag_dip_soft, "mag_dip_soft", 0, 0);
+    for (i = 0; i < 3; i++)
+        FA__CHECK(s->P0[i], pn[i], 0, 0);
+    FA__CHECK(s->bias_std0, "bias_std0", 0, 0);
+    FA__CHECK(s->bias_confidence, "bias_confidence", 0, 0);
+    FA__CHECK(s->acc_lowpass, "acc_lowpass", 1, 0);
+    FA__CHECK(s->bias_lock, "bias_lock", 0, 0);
+    FA__CHECK(s->bias_floor, "bias_floor", 1, 0);
+    FA__CHECK(s->acc_hold, "acc_hold", 1, 0);
+    if (s->ellipsoid) {
+        FA__CHECK(s->ell_prior, "prior", 0, 0);
+        FA__CHECK(s->ell_min_rate, "min_rate", 1, 0);
+        FA__CHECK(s->ell_warm_time, "warm_time", 1, 0);
+        FA__CHECK(s->ell_max_ratio, "max_ratio", 0, 0);
+        FA__CHECK(s->ell_min_excitation, "min_excitation", 1, 0);
+        FA__CHECK(s->ell_residual_gate, "residual_gate", 0, 1);
+        if (s->ell_max_ratio < 1.0) {
+            *which = "max_ratio";
+            return FA_PRM_BELOW_ONE;
+        }
+    }
+    if (has_rest) {
+        FA__CHECK(s->rest_tau, "tau", 0, 0);
+        FA__CHECK(s->rest_gyro_th, "gyro_th", 0, 0);
+        FA__CHECK(s->rest_acc_th, "acc_th", 0, 0);
+        FA__CHECK(s->rest_min_time, "min_time", 1, 0);
+        FA__CHECK(s->rest_bias_clip, "bias_clip", 0, 0);
+    }
+    FA__CHECK(s->mag_delay, "mag_delay", 1, 0);
+    if (s->mag_delay > FA_FMQ_MAG_DELAY_MAX) {
+        *which = "mag_delay";
+        return FA_PRM_TOO_LARGE;
+    }
+    FA__CHECK(s->rest_bias_std, "rest_bias_std", 1, 0);
+    FA__CHECK(s->rest_gyro_noise, "rest_gyro_noise", 0, 0);
+    for (i = 0; i < 3; i++) {
+        if (!isfinite(s->mag_ref[i])) {
+            *which = "mag_ref";
+            return FA_PRM_NOT_FINITE;
+        }
+    }
+    FA__CHECK(s->gravity, "gravity", 0, 0);
+    FA__CHECK(s->acc_tol, "acc_tol", 0, 1);
+    FA__CHECK(s->dt_max, "dt_max", 0, 0);
+    for (i = 0; i < 3; i++)
+        FA__CHECK(s->ranges[i], rn[i], 0, 1);
+    FA__CHECK(s->bias_q_field, "q_field", 1, 0);
+    FA__CHECK(s->bias_q_bias, "q_bias", 1, 0);
+    FA__CHECK(s->bias_r, "r", 0, 0);
+    for (i = 0; i < 3; i++) {
+        if (!isfinite(s->bias0[i])) {
+            *which = "bias0";
+            return FA_PRM_NOT_FINITE;
+        }
+    }
+    FA__CHECK(s->bias_filter_std0, "bias_std0", 0, 0);
+    FA__CHECK(s->gate_timeout, "gate_timeout", 0, 0);
+    FA__CHECK(s->gate_sync, "gate_sync", 1, 0);
+#undef FA__CHECK
+    gb = fa_gate_bound(s->gate_alpha, 3);
+    if (isnan(gb)) {
+        *which = "gate";
+        return FA_PRM_NOT_PROBABILITY;
+    }
+    /* Estimator.set_mag_ref */
+    n = fa__np_norm3(s->mag_ref);
+    if (n < 1e-9) {
+        *which = "mag_ref";
+        return FA_PRM_MAG_REF_ZERO;
+    }
+    for (i = 0; i < 3; i++)
+        prm[FA_QP_MGU + i] = s->mag_ref[i] / n;
+    prm[FA_QP_DECL] = atan2(s->mag_ref[1], s->mag_ref[0]);
+    prm[FA_QP_MGN] = n;
+    prm[FA_QP_DEGEN] = 1e-6 * fa__py_square(n);
+    /* FMQ._on_mag_ref */
+    if (s->horizontal_mag || s->horizontal_until_confident) {
+        double hn = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+        if (hn < 1e-9) {
+            *which = "horizontal_mag";
+            return FA_PRM_NO_HORIZONTAL;
+        }
+        prm[FA_QP_MGH] = s->mag_ref[0] / hn;
+        prm[FA_QP_MGH + 1] = s->mag_ref[1] / hn;
+        prm[FA_QP_MGH + 2] = 0.0;
+    }
+    mgu2 = prm[FA_QP_MGU + 2];
+    mgu2 = mgu2 < 1.0 ? mgu2 : 1.0;          /* min(1.0, x) */
+    mgu2 = mgu2 > -1.0 ? mgu2 : -1.0;        /* max(-1.0, x) */
+    prm[FA_QP_DIPREF] = asin(mgu2);
+    prm[FA_QP_MGHN] = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+    /* FMQ._params() */
+    prm[FA_QP_GRAV] = s->gravity;
+    prm[FA_QP_ATOL] = s->acc_tol;
+    prm[FA_QP_DTMAX] = s->dt_max;
+    for (i = 0; i < 3; i++) {
+        prm[FA_QP_RANGES + i] = s->ranges[i];
+        prm[FA_QP_P0 + i] = s->P0[i];
+    }
+    prm[FA_QP_COMP] = s->bias_compensation ? 1.0 : 0.0;
+    prm[FA_QP_NS] = s->gyro_bias ? 6.0 : 3.0;
+    prm[FA_QP_GN2] = s->gyro_noise * s->gyro_noise;
+    prm[FA_QP_GBN2] = s->gyro_bias_noise * s->gyro_bias_noise;
+    prm[FA_QP_TA2] = s->tau_acc * s->tau_acc;
+    prm[FA_QP_TM2] = s->tau_mag * s->tau_mag;
+    prm[FA_QP_AGATE] = s->acc_gate;
+    prm[FA_QP_ASOFT] = s->acc_soft;
+    prm[FA_QP_MNGATE] = s->mag_norm_gate;
+    prm[FA_QP_MDGATE] = s->mag_dip_gate;
+    prm[FA_QP_MNSOFT] = s->mag_norm_soft;
+    prm[FA_QP_MDSOFT] = s->mag_dip_soft;
+    prm[FA_QP_VB0] = s->bias_std0 * s->bias_std0;
+    prm[FA_QP_CONF2] = s->bias_confidence * s->bias_confidence;
+    prm[FA_QP_ALP] = s->acc_lowpass;
+    prm[FA_QP_BLOCK] = s->bias_lock;
+    prm[FA_QP_FLOOR] = s->bias_floor * n;
+    prm[FA_QP_HOLDT] = s->acc_hold * s->acc_lowpass;
+    prm[FA_QP_BDIR] = s->bias_directions ? 1.0 : 0.0;
+    prm[FA_QP_HUC] = s->horizontal_until_confident ? 1.0 : 0.0;
+    prm[FA_QP_HAS_ELL] = s->ellipsoid ? 1.0 : 0.0;
+    prm[FA_QP_HAS_REST] = has_rest ? 1.0 : 0.0;
+    prm[FA_QP_MDELAY] = s->mag_delay;
+    prm[FA_QP_HISTEP] = s->hard_iron_step ? 1.0 : 0.0;
+    prm[FA_QP_RHOLD] = s->rest_hold ? 1.0 : 0.0;
+    prm[FA_QP_RBS2] = s->rest_bias_std * s->rest_bias_std;
+    prm[FA_QP_RGN2] = s->rest_gyro_noise * s->rest_gyro_noise;
+    prm[FA_QP_HOR] = s->horizontal_mag ? 1.0 : 0.0;
+    /* EllipsoidFit._params(), RestDetector._params() */
+    if (s->ellipsoid) {
+        eprm[FA_E_PRIOR2] = s->ell_prior * s->ell_prior;
+        eprm[FA_E_MINRATE] = s->ell_min_rate;
+        eprm[FA_E_WARM] = s->ell_warm_time;
+        eprm[FA_E_RATIO2] = s->ell_max_ratio * s->ell_max_ratio;
+        eprm[FA_E_MINEXC] = s->ell_min_excitation;
+        eprm[FA_E_RESGATE] = s->ell_residual_gate;
+    }
+    if (has_rest) {
+        rprm[FA_R_TAU] = s->rest_tau;
+        rprm[FA_R_GTH2] = s->rest_gyro_th * s->rest_gyro_th;
+        rprm[FA_R_ATH2] = s->rest_acc_th * s->rest_acc_th;
+        rprm[FA_R_MINT] = s->rest_min_time;
+        rprm[FA_R_CLIP] = s->rest_bias_clip;
+    }
+    /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0, gate, gate_timeout, gate_sync) */
+    bprm[FA_B_QF] = s->bias_q_field;
+    bprm[FA_B_QB] = s->bias_q_bias;
+    bprm[FA_B_R] = s->bias_r;
+    bprm[FA_B_VB0] = fa__py_square(s->bias_filter_std0);
+    for (i = 0; i < 3; i++)
+        bprm[FA_B_B0 + i] = s->bias0[i];
+    bprm[FA_B_GATE] = gb;
+    bprm[FA_B_GTO] = s->gate_timeout;
+    bprm[FA_B_GSYNC] = fa__py_square(s->gate_sync);
+    return FA_PRM_OK;
+}
+
+FA_API int fa_fmq_reset(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+                        const double *bprm, const double *x0)
+{
+    fa_bias_reset(bs, bprm);
+    fa_fmq_reset_state(xs, es, rs, prm, eprm);
+    if (x0 != NULL)
+        fa_fmq_init(xs, prm, x0[0], x0[1], x0[2]);
+    return FA_NOT_INITIALISED;
+}
