@@ -139,6 +139,9 @@ def bench_run(gyro, acc, mag, dt, repeat=3):
             run(cls(**kw), gyro[:200], acc[:200], mag[:200], dt)      # compiled (numba) before timing
             t = _time(lambda: run(cls(**kw), gyro, acc, mag, dt), repeat)
             rows.append((label + ("" if cls is FM else " (numba)"), f"fieldahrs ({backend})", t / n * 1e6))
+    from . import fmq as _fmq
+    t = _time(lambda: run(FMQ(), gyro, acc, mag, dt), repeat)
+    rows.append(("FMQ run()", f"fieldahrs ({'C' if _fmq.NATIVE else 'interpreted'})", t / n * 1e6))
     if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
         from . import native
         dts = np.full(n, float(dt))

@@ -43,7 +43,7 @@ JACOBI_SWEEPS = 50
 _PAIRS = ((0, 1, 2), (0, 2, 1), (1, 2, 0))
 
 
-def sym3_eigh(a00, a01, a02, a11, a12, a22):
+def sym3_eigh(a00, a01, a02, a11, a12, a22, vectors=True):
     r"""Eigenvalues and eigenvectors of the symmetric 3x3 matrix of upper triangle
     (a00, a01, a02, a11, a12, a22) by cyclic Jacobi (module docstring).
 
@@ -51,6 +51,7 @@ def sym3_eigh(a00, a01, a02, a11, a12, a22):
     columns of a row-major 9-list (``V[3 * i + k]`` is component i of eigenvector k), so that
     :math:`A = V\,\mathrm{diag}(w)\,V^T`.  Equal eigenvalues keep their Jacobi order (a stable
     sort).  Non-finite input gives non-finite output after :data:`JACOBI_SWEEPS` sweeps.
+    ``vectors=False`` skips the accumulation of V (the same eigenvalues; V is then not meaningful).
     """
     a = [a00, a01, a02, a01, a11, a12, a02, a12, a22]
     v = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
@@ -84,7 +85,7 @@ def sym3_eigh(a00, a01, a02, a11, a12, a22):
             arp, arq = a[3 * r + p], a[3 * r + q]
             a[3 * r + p] = a[3 * p + r] = arp - s * (arq + arp * tau)
             a[3 * r + q] = a[3 * q + r] = arq + s * (arp - arq * tau)
-            for i in range(3):
+            for i in range(3 if vectors else 0):
                 vp, vq = v[3 * i + p], v[3 * i + q]
                 v[3 * i + p] = vp - s * (vq + vp * tau)
                 v[3 * i + q] = vq + s * (vp - vq * tau)
@@ -104,8 +105,8 @@ def sym3_eigh(a00, a01, a02, a11, a12, a22):
 
 
 def sym3_eigvals(a00, a01, a02, a11, a12, a22):
-    """The eigenvalues (ascending) of :func:`sym3_eigh`."""
-    return sym3_eigh(a00, a01, a02, a11, a12, a22)[0]
+    """The eigenvalues (ascending) of :func:`sym3_eigh` (without its eigenvectors)."""
+    return sym3_eigh(a00, a01, a02, a11, a12, a22, False)[0]
 
 
 def ldlt_pd(A, n, shift=0.0):

@@ -29,7 +29,7 @@ Only samples taken while the sensor turns (|ω| above ``min_rate``, 0.05 rad/s =
 vehicle's slow turn) enter: at rest every sample is the same point and adds no shape.  The
 centre is used only after ``warm_time`` seconds of such samples, once the samples cover every
 direction of the coefficients — the smallest eigenvalue of their mean information
-:math:`\frac1N\sum h h^T` at least ``min_excitation`` (checked until it first holds; information
+:math:`\frac1N\sum h h^T` above ``min_excitation`` (checked until it first holds; information
 only grows) — and only while the quadric is an ellipsoid that is nearly a sphere (Q positive
 definite, its largest over its smallest eigenvalue below ``max_ratio``²).
 
@@ -103,14 +103,15 @@ def _rls_row(s, h, y):
         hx += h[i] * s[_EX + i]
     den = 1.0 + hu
     e = y - hx
+    k = [0.0] * 9
     for i in range(9):
-        k = u[i] / den
-        s[_EX + i] = s[_EX + i] + k * e
-        for j in range(9):
-            s[_EP + 9 * i + j] = s[_EP + 9 * i + j] - k * u[j]
+        k[i] = u[i] / den
+        s[_EX + i] = s[_EX + i] + k[i] * e
+    # P - k u^T and its symmetrisation in one pass: v_ij = ((P_ij - k_i u_j) + (P_ji - k_j u_i))/2
     for i in range(9):
+        s[_EP + 10 * i] = s[_EP + 10 * i] - k[i] * u[i]
         for j in range(i + 1, 9):
-            v = 0.5 * (s[_EP + 9 * i + j] + s[_EP + 9 * j + i])
+            v = 0.5 * ((s[_EP + 9 * i + j] - k[i] * u[j]) + (s[_EP + 9 * j + i] - k[j] * u[i]))
             s[_EP + 9 * i + j] = v
             s[_EP + 9 * j + i] = v
 
@@ -125,10 +126,29 @@ def rls_update(x, P, h, y=1.0):
     return np.array(s[_EX:_EX + 9]), np.array(s[_EP:_EP + 81]).reshape(9, 9)
 
 
+def _near_sphere(q00, q01, q02, q11, q12, q22, ratio2):
+    r"""Whether the symmetric Q (upper triangle) is positive definite with
+    :math:`\lambda_{max} < \lambda_{min}\,` ``ratio2``.  Decided by Gershgorin's discs where they
+    suffice (every eigenvalue lies in some :math:`[q_{ii} - R_i, q_{ii} + R_i]`,
+    :math:`R_i = \sum_{j \ne i}|q_{ij}|`: with lo the smallest left end and hi the largest right
+    end, lo > 0 and hi < lo ratio2 prove it; a near-sphere's Q is nearly diagonal, so this is the
+    common case), by the eigenvalues (:func:`~fieldahrs.linalg.sym3_eigvals`) otherwise."""
+    a01, a02, a12 = abs(q01), abs(q02), abs(q12)
+    l0, l1, l2 = q00 - (a01 + a02), q11 - (a01 + a12), q22 - (a02 + a12)
+    h0, h1, h2 = q00 + (a01 + a02), q11 + (a01 + a12), q22 + (a02 + a12)
+    lo = l0 if l0 < l1 else l1
+    lo = lo if lo < l2 else l2
+    hi = h0 if h0 > h1 else h1
+    hi = hi if hi > h2 else h2
+    if lo > 0.0 and hi < lo * ratio2:
+        return True
+    w = sym3_eigvals(q00, q01, q02, q11, q12, q22)
+    return w[0] > 0.0 and w[2] < w[0] * ratio2
+
+
 def _centre(x0, x1, x2, x3, x4, x5, x6, x7, x8, ratio2):
     """:func:`quadric_centre` on the nine coefficients; ``(ok, cx, cy, cz)``."""
-    w = sym3_eigvals(x0, x3, x4, x1, x5, x2)
-    if not (w[0] > 0.0 and w[2] < w[0] * ratio2):
+    if not _near_sphere(x0, x3, x4, x1, x5, x2, ratio2):
         return False, 0.0, 0.0, 0.0
     c = ldlt_solve([x0, x3, x4, x3, x1, x5, x4, x5, x2], 3, [x6, x7, x8])
     if c is None:
@@ -141,7 +161,7 @@ def quadric_centre(x, max_ratio):
     than ``max_ratio``; otherwise None.
 
     The 3x3 matrix Q of the quadratic coefficients must be positive definite with its eigenvalues
-    (:func:`~fieldahrs.linalg.sym3_eigvals`, Jacobi) within ``max_ratio``² of each other; the
+    within ``max_ratio``² of each other (:func:`_near_sphere`: Gershgorin's discs, else Jacobi); the
     centre is :math:`-Q^{-1}(x_7, x_8, x_9)` (:func:`~fieldahrs.linalg.ldlt_solve`)."""
     ok, cx, cy, cz = _centre(*(float(v) for v in x[:9]), max_ratio * max_ratio)
     return np.array((cx, cy, cz)) if ok else None

@@ -435,6 +435,7 @@ FA_API int fa_ldlt_solve_api(const double *A, int n, const double *y, double *x)
 /* magcal.py */
 FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9]);
 FA_FUNC void fa__rls_row(double *s, const double h[9], double y);
+FA_FUNC int fa__near_sphere(double q00, double q01, double q02, double q11, double q12, double q22, double ratio2);
 FA_FUNC int fa__centre(const double x[9], double ratio2, double c[3]);
 FA_API void fa_ellipsoid_reset(double *s, const double *p);
 FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy, double gz, double mx, double my,

@@ -4,6 +4,7 @@
  * expression in Python's order, so the floats are the interpreted reference's bit for bit
  * (tests/test_native_fmq.py).  No allocation: the work arrays are on the stack (fixed sizes). */
 #include <math.h>
+#include <stddef.h>
 
 #include "fieldahrs_kernel.h"
 
@@ -65,7 +66,8 @@ FA_FUNC void fa_quat_to_euler(const double q[4], double e[3])
 
 static const int fa__jacobi_pairs[3][3] = {{0, 1, 2}, {0, 2, 1}, {1, 2, 0}};
 
-/* linalg.sym3_eigh: cyclic Jacobi; w ascending, V row major with the eigenvectors as columns */
+/* linalg.sym3_eigh: cyclic Jacobi; w ascending, V row major with the eigenvectors as columns (V NULL:
+ * eigenvalues only, the same ones) */
 FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double a12, double a22, double w[3],
                           double V[9])
 {
@@ -110,7 +112,7 @@ FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double
             arq = a[3 * r + q];
             a[3 * r + p] = a[3 * p + r] = arp - s * (arq + arp * tau);
             a[3 * r + q] = a[3 * q + r] = arq + s * (arp - arq * tau);
-            for (i = 0; i < 3; i++) {
+            for (i = 0; V != NULL && i < 3; i++) {
                 double vp = v[3 * i + p], vq = v[3 * i + q];
                 v[3 * i + p] = vp - s * (vq + vp * tau);
                 v[3 * i + q] = vq + s * (vp - vq * tau);
@@ -135,16 +137,15 @@ FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double
     }
     for (k = 0; k < 3; k++) {
         w[k] = ww[order[k]];
-        for (i = 0; i < 3; i++)
+        for (i = 0; V != NULL && i < 3; i++)
             V[3 * i + k] = v[3 * i + order[k]];
     }
 }
 
-/* linalg.sym3_eigvals */
+/* linalg.sym3_eigvals: the same rotations without accumulating V */
 FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, double a12, double a22, double w[3])
 {
-    double V[9];
-    fa_sym3_eigh(a00, a01, a02, a11, a12, a22, w, V);
+    fa_sym3_eigh(a00, a01, a02, a11, a12, a22, w, NULL);
 }
 
 /* linalg.ldlt_pd: A - shift I positive definite (n <= FA_LDLT_MAX; lower triangle read) */
@@ -228,7 +229,7 @@ FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9])
 /* magcal._rls_row: one RLS step on the ellipsoid state in place */
 FA_FUNC void fa__rls_row(double *s, const double h[9], double y)
 {
-    double u[9], hu = 0.0, hx = 0.0, den, e;
+    double u[9], k[9], hu = 0.0, hx = 0.0, den, e;
     int i, j;
     for (i = 0; i < 9; i++) {
         double acc = 0.0;
@@ -243,26 +244,40 @@ FA_FUNC void fa__rls_row(double *s, const double h[9], double y)
     den = 1.0 + hu;
     e = y - hx;
     for (i = 0; i < 9; i++) {
-        double k = u[i] / den;
-        s[FA_E_X + i] = s[FA_E_X + i] + k * e;
-        for (j = 0; j < 9; j++)
-            s[FA_E_P + 9 * i + j] = s[FA_E_P + 9 * i + j] - k * u[j];
+        k[i] = u[i] / den;
+        s[FA_E_X + i] = s[FA_E_X + i] + k[i] * e;
     }
     for (i = 0; i < 9; i++) {
+        s[FA_E_P + 10 * i] = s[FA_E_P + 10 * i] - k[i] * u[i];
         for (j = i + 1; j < 9; j++) {
-            double v = 0.5 * (s[FA_E_P + 9 * i + j] + s[FA_E_P + 9 * j + i]);
+            double v = 0.5 * ((s[FA_E_P + 9 * i + j] - k[i] * u[j]) + (s[FA_E_P + 9 * j + i] - k[j] * u[i]));
             s[FA_E_P + 9 * i + j] = v;
             s[FA_E_P + 9 * j + i] = v;
         }
     }
 }
 
+/* magcal._near_sphere: Q positive definite with lambda_max < lambda_min ratio2 (Gershgorin's discs
+ * where they decide it, the Jacobi eigenvalues otherwise) */
+FA_FUNC int fa__near_sphere(double q00, double q01, double q02, double q11, double q12, double q22, double ratio2)
+{
+    double a01 = fabs(q01), a02 = fabs(q02), a12 = fabs(q12), w[3];
+    double l0 = q00 - (a01 + a02), l1 = q11 - (a01 + a12), l2 = q22 - (a02 + a12);
+    double h0 = q00 + (a01 + a02), h1 = q11 + (a01 + a12), h2 = q22 + (a02 + a12);
+    double lo = l0 < l1 ? l0 : l1, hi = h0 > h1 ? h0 : h1;
+    lo = lo < l2 ? lo : l2;
+    hi = hi > h2 ? hi : h2;
+    if (lo > 0.0 && hi < lo * ratio2)
+        return 1;
+    fa_sym3_eigvals(q00, q01, q02, q11, q12, q22, w);
+    return w[0] > 0.0 && w[2] < w[0] * ratio2;
+}
+
 /* magcal._centre: the centre of the quadric if it is a near-sphere ellipsoid; returns ok */
 FA_FUNC int fa__centre(const double x[9], double ratio2, double c[3])
 {
-    double w[3], Q[9], y[3], cc[3];
-    fa_sym3_eigvals(x[0], x[3], x[4], x[1], x[5], x[2], w);
-    if (!(w[0] > 0.0 && w[2] < w[0] * ratio2)) {
+    double Q[9], y[3], cc[3];
+    if (!fa__near_sphere(x[0], x[3], x[4], x[1], x[5], x[2], ratio2)) {
         c[0] = c[1] = c[2] = 0.0;
         return 0;
     }
@@ -670,7 +685,7 @@ static void fa__fmq_turn(double *xs, double dx, double dy, double dz)
 /* fmq.fmq_predict */
 FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
 {
-    double wx, wy, wz, E[9], T[36], md, qg;
+    double wx, wy, wz, E[9], T[36], P[36], md, qg;
     int ns, i, j;
     xs[FA_Q_HAS_GRAW] = 1.0;
     xs[FA_Q_GRAW] = gx;
@@ -690,38 +705,48 @@ FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy,
     }
     ns = (int)prm[FA_QP_NS];
     md = -dt;
+    for (i = 0; i < 36; i++) /* a local copy of P (no aliasing with xs) */
+        P[i] = xs[FA_Q_P + i];
     for (i = 0; i < 36; i++)
         T[i] = 0.0;
     for (i = 0; i < 3; i++) {
         for (j = 0; j < ns; j++) {
-            double t = E[3 * i] * xs[FA_Q_P + j] + E[3 * i + 1] * xs[FA_Q_P + 6 + j] + E[3 * i + 2] * xs[FA_Q_P + 12 + j];
+            double t = E[3 * i] * P[j] + E[3 * i + 1] * P[6 + j] + E[3 * i + 2] * P[12 + j];
             if (ns > 3)
-                t = t + md * xs[FA_Q_P + 6 * (i + 3) + j];
+                t = t + md * P[6 * (i + 3) + j];
             T[6 * i + j] = t;
         }
     }
     for (i = 3; i < ns; i++)
         for (j = 0; j < ns; j++)
-            T[6 * i + j] = xs[FA_Q_P + 6 * i + j];
+            T[6 * i + j] = P[6 * i + j];
     for (i = 0; i < ns; i++) {
         for (j = 0; j < 3; j++) {
             double t = T[6 * i] * E[3 * j] + T[6 * i + 1] * E[3 * j + 1] + T[6 * i + 2] * E[3 * j + 2];
             if (ns > 3)
                 t = t + T[6 * i + j + 3] * md;
-            xs[FA_Q_P + 6 * i + j] = t;
+            P[6 * i + j] = t;
         }
         for (j = 3; j < ns; j++)
-            xs[FA_Q_P + 6 * i + j] = T[6 * i + j];
+            P[6 * i + j] = T[6 * i + j];
     }
     qg = prm[FA_QP_GN2] * dt;
     for (i = 0; i < 3; i++)
-        xs[FA_Q_P + 7 * i] += qg;
+        P[7 * i] += qg;
     if (ns > 3) {
         double qb = prm[FA_QP_GBN2] * dt;
         for (i = 3; i < 6; i++)
-            xs[FA_Q_P + 7 * i] += qb;
+            P[7 * i] += qb;
     }
-    fa__symmetrise(xs, ns);
+    for (i = 0; i < ns; i++) {
+        for (j = i + 1; j < ns; j++) {
+            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
+            P[6 * i + j] = w;
+            P[6 * j + i] = w;
+        }
+    }
+    for (i = 0; i < 36; i++)
+        xs[FA_Q_P + i] = P[i];
 }
 
 /* fmq.fmq_predict_no_gyro */
@@ -792,7 +817,11 @@ FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double
 FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows)
 {
     int ns = (int)prm[FA_QP_NS], st = 0, lock = 0, a, i, j, bad = 0;
-    double dx[6], u[6], k[6], hP[6], r4[4], q[4], nq;
+    double dx[6], u[6], k[6], hP[6], r4[4], q[4], nq, P[36];
+    /* P is worked on in a local copy (no aliasing with xs: the compiler keeps it in registers and
+     * may use packed SSE2 arithmetic, which rounds like the scalar one; no contraction) */
+    for (i = 0; i < 36; i++)
+        P[i] = xs[FA_Q_P + i];
     for (i = 0; i < 6; i++)
         dx[i] = u[i] = k[i] = hP[i] = 0.0;
     if (ns > 3) {
@@ -810,7 +839,7 @@ FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, in
         if (!(r < INFINITY))
             continue; /* no information: k = 0 exactly */
         for (i = 0; i < ns; i++)
-            u[i] = xs[FA_Q_P + 6 * i] * h0 + xs[FA_Q_P + 6 * i + 1] * h1 + xs[FA_Q_P + 6 * i + 2] * h2;
+            u[i] = P[6 * i] * h0 + P[6 * i + 1] * h1 + P[6 * i + 2] * h2;
         s = h0 * u[0] + h1 * u[1] + h2 * u[2] + r;
         v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2]);
         for (i = 0; i < ns; i++)
@@ -819,25 +848,33 @@ FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, in
             for (i = 3; i < ns; i++)
                 k[i] = 0.0;
             for (j = 0; j < ns; j++)
-                hP[j] = h0 * xs[FA_Q_P + j] + h1 * xs[FA_Q_P + 6 + j] + h2 * xs[FA_Q_P + 12 + j];
+                hP[j] = h0 * P[j] + h1 * P[6 + j] + h2 * P[12 + j];
             for (i = 0; i < ns; i++)
                 for (j = 0; j < ns; j++)
-                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - k[i] * hP[j];
+                    P[6 * i + j] = P[6 * i + j] - k[i] * hP[j];
             for (i = 0; i < ns; i++) {
-                double mh = xs[FA_Q_P + 6 * i] * h0 + xs[FA_Q_P + 6 * i + 1] * h1 + xs[FA_Q_P + 6 * i + 2] * h2;
+                double mh = P[6 * i] * h0 + P[6 * i + 1] * h1 + P[6 * i + 2] * h2;
                 double rk = r * k[i];
                 for (j = 0; j < ns; j++)
-                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - mh * k[j] + rk * k[j];
+                    P[6 * i + j] = P[6 * i + j] - mh * k[j] + rk * k[j];
             }
         } else {
             for (i = 0; i < ns; i++)
                 for (j = 0; j < ns; j++)
-                    xs[FA_Q_P + 6 * i + j] = xs[FA_Q_P + 6 * i + j] - k[i] * u[j];
+                    P[6 * i + j] = P[6 * i + j] - k[i] * u[j];
         }
         for (i = 0; i < ns; i++)
             dx[i] += k[i] * v;
     }
-    fa__symmetrise(xs, ns);
+    for (i = 0; i < ns; i++) {
+        for (j = i + 1; j < ns; j++) {
+            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
+            P[6 * i + j] = w;
+            P[6 * j + i] = w;
+        }
+    }
+    for (i = 0; i < 36; i++)
+        xs[FA_Q_P + i] = P[i];
     for (i = 0; i < ns; i++) {
         if (!(xs[FA_Q_P + 7 * i] > 0.0))
             bad = 1;
