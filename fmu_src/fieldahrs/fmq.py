@@ -48,7 +48,7 @@ from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, Estimator, 
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import sym3_eigh
-from .magbias import _B as _BB, _HAS_P as _B_HAS_P, _GTIME as _B_GTIME, bias_init_from, bias_lose_track, bias_step
+from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_lose_track, bias_reopen, bias_step
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
 from .rest import REST_PARAM_SIZE, REST_STATE_SIZE, RestDetector, rest_reset, rest_update
@@ -223,9 +223,7 @@ def fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
     en = math.sqrt(dx * dx + dy * dy + dz * dz) / prm[_MGN] - 1.0
     if abs(en) <= prm[_MNGATE]:
         return False
-    bs[_B_HAS_P] = 0.0                             # MagBiasKF.reopen
-    bias_init_from(bs, bprm, mx, my, mz)
-    bs[_B_GTIME] = 0.0
+    bias_reopen(bs, bprm, mx, my, mz)
     if prm[_HAS_ELL] != 0.0:
         ellipsoid_reset(es, eprm)
     xs[_HI_STEPS] += 1.0

@@ -64,6 +64,7 @@ from .jit import compiled, inline, store3_if, store_if, vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", "bias_lose_track", "bias_reset",
+           "bias_reopen",
            "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE"]
 
 # state vector: s = (m, b) in internal coordinates, then the covariance in (m, b) coordinates as
@@ -101,6 +102,15 @@ def bias_init_from(a, p, mx, my, mz):
         a[_A + i] = (r if i % 4 == 0 else 0.0) + a[_B + i]
         a[_C + i] = -a[_B + i]
     a[_INIT] = 1.0
+
+
+def bias_reopen(a, p, mx, my, mz):
+    """The bias has changed (a magnet attached to or removed from the sensor): its covariance goes
+    back to the prior ``bias_std0``², the estimate is kept as the prior mean, and the field state
+    is re-anchored on the raw sample, m = m̃ - b_m (:func:`bias_init_from`)."""
+    a[_HAS_P] = 0.0
+    bias_init_from(a, p, mx, my, mz)
+    a[_GTIME] = 0.0
 
 
 def bias_lose_track(a):
@@ -591,10 +601,7 @@ class MagBiasKF:
         """The bias has changed (a magnet attached to or removed from the sensor): its covariance
         goes back to the prior ``bias_std0``², the estimate is kept as the prior mean, and the
         field state is re-anchored on the raw sample ``mag`` (µT), m = m̃ - b_m."""
-        a = self._a
-        a[_HAS_P] = 0.0
-        bias_init_from(a, self._p, float(mag[0]), float(mag[1]), float(mag[2]))
-        a[_GTIME] = 0.0
+        bias_reopen(self._a, self._p, float(mag[0]), float(mag[1]), float(mag[2]))
 
     def bias_variances(self):
         """(var b_x, var b_y, var b_z) in µT², or None before the first field sample."""

@@ -444,6 +444,8 @@ FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy,
 FA_API void fa_rest_reset(double *s);
 FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, double gy, double gz, int has_acc,
                           double ax, double ay, double az, double dt);
+/* magbias.py: MagBiasKF.reopen (used by FMQ's hard-iron step test) */
+FA_API void fa_bias_reopen(double *a, const double *p, double mx, double my, double mz);
 /* fmq.py: the hooks of base.Estimator.step, then the whole sample */
 FA_FUNC void fa_measurement_rows(const double q[4], const double r[3], double v[3], double H[3][3]);
 FA_FUNC void fa_fmq_prior(double *xs, const double *prm);

@@ -423,6 +423,16 @@ FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, d
     return s[FA_R_REST] != 0.0;
 }
 
+/* ------------------------------------------------------------------ magbias.py (the part only FMQ uses) */
+
+/* magbias.bias_reopen: the bias covariance back to its prior, the field state re-anchored */
+FA_API void fa_bias_reopen(double *a, const double *p, double mx, double my, double mz)
+{
+    a[FA_B_HAS_P] = 0.0;
+    fa_bias_init_from(a, p, mx, my, mz);
+    a[FA_B_GTIME] = 0.0;
+}
+
 /* ------------------------------------------------------------------ fmq.py */
 
 /* fmq.measurement_rows: v = R(q)^T r and the rows of H = [v]x */
@@ -622,9 +632,7 @@ FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const doub
     en = sqrt(dx * dx + dy * dy + dz * dz) / prm[FA_QP_MGN] - 1.0;
     if (fabs(en) <= prm[FA_QP_MNGATE])
         return 0;
-    bs[FA_B_HAS_P] = 0.0; /* MagBiasKF.reopen */
-    fa_bias_init_from(bs, bprm, mx, my, mz);
-    bs[FA_B_GTIME] = 0.0;
+    fa_bias_reopen(bs, bprm, mx, my, mz);
     if (prm[FA_QP_HAS_ELL] != 0.0)
         fa_ellipsoid_reset(es, eprm);
     xs[FA_Q_HI_STEPS] += 1.0;
