@@ -36,6 +36,16 @@ Robustness (what FM lacks)
   (:mod:`fieldahrs.magcal`, needs only the field's norm to be constant) once it is accepted,
   plus the §3.2 estimate's departure from it, subtracted only once confident and large enough
   (``bias_confidence``, ``bias_floor``).
+
+The kernel
+----------
+One sample is :func:`fmq_step`, a function of flat float vectors (FMQ's state, the ellipsoid fit's,
+the rest detector's, the §3.2 filter's, and their parameter vectors; layouts in
+``fmu_src/native/fieldahrs_kernel.h``), in plain arithmetic (floats and :mod:`math`, the linear
+algebra of :mod:`fieldahrs.linalg`, every sum in a fixed order), and is
+:meth:`fieldahrs.base.Estimator.step` with FMQ's parts as hook-shaped functions.  Its C twin
+``fa_fmq_step`` (``fmu_src/native/fmq.c``) gives the same floats bit for bit
+(``tests/test_native_fmq.py``); :class:`FMQ` steps on it when the kernel is built (:data:`NATIVE`).
 """
 from __future__ import annotations
 
