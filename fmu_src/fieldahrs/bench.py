@@ -122,6 +122,9 @@ def bench_run(gyro, acc, mag, dt, repeat=3):
         run(FM(**kw), gyro[:200], acc[:200], mag[:200], dt)
         t = _time(lambda: run(FM(**kw), gyro, acc, mag, dt), repeat)
         rows.append((label, f"fieldahrs ({FM_BACKEND})", t / n * 1e6))
+    from . import fmq as _fmq
+    t = _time(lambda: run(FMQ(), gyro, acc, mag, dt), repeat)
+    rows.append(("FMQ run()", f"fieldahrs ({'C' if _fmq.NATIVE else 'interpreted'})", t / n * 1e6))
     if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
         from . import native
         dts = np.full(n, float(dt))
