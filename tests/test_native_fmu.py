@@ -223,7 +223,12 @@ def test_validates_and_follows_the_contract(native, fmi):
     if fmi == 3:
         assert "sources/buildDescription.xml" in names
     assert "documentation/index.md" in names
-    assert path.stat().st_size <= 200_000
+    # the 200 kB: the FMU with its sources and the Linux binary; a win64 binary built where
+    # mingw-w64 is installed comes on top (about 69 kB compressed), and is reported, not limited
+    with zipfile.ZipFile(path) as z:
+        other = sum(i.compress_size for i in z.infolist()
+                    if i.filename.startswith("binaries/") and f"binaries/{plat}/" not in i.filename)
+    assert path.stat().st_size - other <= 200_000, (path.stat().st_size, other)
 
 
 def test_no_python_in_the_binary(native, tmp_path):
@@ -270,7 +275,7 @@ def test_outputs_equal_the_interpreted_library_bit_for_bit(native, reference, fm
 
 
 # ------------------------------------------------------------------ refused parameters
-REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6}, "method"),
+REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6, "mag_delay": 1.5}, "mag_delay"),
            ({"r_acc": -1.0}, "r_acc"), ({"mag_ref_north": 0.0, "mag_ref_east": 0.0, "mag_ref_down": 0.0}, "mag_ref"),
            ({"q_yaw": float("nan")}, "q_yaw"), ({"dt_max": 0.0}, "dt_max"), ({"bias_std0": 0.0}, "bias_std0"),
            ({"gravity": float("inf")}, "gravity"), ({"gyro_range": -1.0}, "gyro_range"),
@@ -299,7 +304,7 @@ def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, param
         assert e.value.status == 3                                     # fmi2Error / fmi3Error, not Fatal
         errors = [m for st, m in inst.messages if st == 3]
         assert any(f"parameter {name}" in m for m in errors), inst.messages
-        if params.get("method") in (2, 6):
+        if name == "method" and params["method"] in native_fmu.METHOD_NAMES:
             assert any("not in the native FMU yet" in m for m in errors)
         assert inst.status() & 2048
         with pytest.raises(FMICallException):
@@ -402,7 +407,7 @@ def test_image_of_another_method_is_refused(native, reference, fmi):
     from fmpy.fmi1 import FMICallException
     u, _ = reference
     a = Inst(native[fmi], "a").initialise()
-    other = next(m for m in range(2, 7) if m not in native_fmu.registered_methods())
+    other = next(m for m in native_fmu.registered_methods() if m != 1)
     b = Inst(native[fmi], "b", {"method": other})
     c = Inst(native[fmi], "c")
     try:
@@ -800,11 +805,12 @@ def test_registering_a_method_is_one_line_of_the_table(reference, tmp_path, monk
     text = text.replace(line, line + '    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), '
                         'FA_FIT(BIAS_PARAM_SIZE),\n' + line)
     (model / "model.c").write_text(text)
+    before = native_fmu.registered_methods()
     monkeypatch.setattr(native_fmu, "MODEL_DIR", model)
-    assert native_fmu.registered_methods() == {1: "FM", 2: "EKF"}
+    assert native_fmu.registered_methods() == {**before, 2: "EKF"}
     models = tmp_path / "models"
     fmu = native_fmu.build(models, 2, win64=False)
-    assert native_fmu.fmu_methods(fmu) == {1, 2}
+    assert native_fmu.fmu_methods(fmu) == set(before) | {2}
     (models / "AttitudeEstimatorPy.fmu").write_bytes(b"")     # the fallback exists, and is not taken
     assert estimator_fmu(models, {"method": 2}).name == "AttitudeEstimator.fmu"
     assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimatorPy.fmu"

@@ -148,12 +148,65 @@ static int fa__fm_params(const double *v, const double mag_ref[3], double *prm, 
     return fa_fm_params(&st, prm, bprm, which);
 }
 
+/* FMQ (fa_fmq_settings): the keywords the pythonfmu FMU gives FMQ(...) (FMQ's own defaults for
+ * the rest).  FMQ has four state vectors (FMQ, ellipsoid fit, rest detector; bias filter) and four
+ * parameter vectors: the first three of each kind lie one after the other in the method's xs and
+ * prm (FA_FMQ_XS, FA_FMQ_PRM), the bias filter's in bs and bprm as for every method. */
+#define FA_FMQ_ES FMQ_STATE_SIZE
+#define FA_FMQ_RS (FMQ_STATE_SIZE + ELLIPSOID_STATE_SIZE)
+#define FA_FMQ_XS (FMQ_STATE_SIZE + ELLIPSOID_STATE_SIZE + REST_STATE_SIZE)
+#define FA_FMQ_EP FMQ_PARAM_SIZE
+#define FA_FMQ_RP (FMQ_PARAM_SIZE + ELLIPSOID_PARAM_SIZE)
+#define FA_FMQ_PRM (FMQ_PARAM_SIZE + ELLIPSOID_PARAM_SIZE + REST_PARAM_SIZE)
+
+static int fa__fmq_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_fmq_settings st;
+    fa_fmq_settings_default(&st);
+    st.mag_ref[0] = mag_ref[0];
+    st.mag_ref[1] = mag_ref[1];
+    st.mag_ref[2] = mag_ref[2];
+    st.bias_compensation = v[FA_V_bias_compensation] != 0.0;
+    st.horizontal_mag = v[FA_V_horizontal_mag] != 0.0;
+    st.rest = v[FA_V_rest_detection] != 0.0;
+    st.mag_delay = v[FA_V_mag_delay];
+    st.hard_iron_step = v[FA_V_hard_iron_step] != 0.0;
+    st.gravity = v[FA_V_gravity];
+    st.acc_tol = v[FA_V_acc_tol];               /* the FMU passes its acc_tol (FMQ's own default is inf) */
+    st.dt_max = v[FA_V_dt_max];
+    st.ranges[0] = v[FA_V_gyro_range];
+    st.ranges[1] = v[FA_V_acc_range];
+    st.ranges[2] = v[FA_V_mag_range];
+    st.gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;
+    st.gate_timeout = v[FA_V_gate_timeout];
+    st.gate_sync = v[FA_V_gate_sync];
+    st.bias_q_field = v[FA_V_bias_q_field];
+    st.bias_q_bias = v[FA_V_bias_q_bias];
+    st.bias_r = v[FA_V_bias_r];
+    st.bias_filter_std0 = v[FA_V_bias_std0];
+    return fa_fmq_params(&st, prm, prm + FA_FMQ_EP, prm + FA_FMQ_RP, bprm, which);
+}
+
+static int fa__fmq_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+{
+    return fa_fmq_reset(xs, xs + FA_FMQ_ES, xs + FA_FMQ_RS, bs, prm, prm + FA_FMQ_EP, bprm, x0);
+}
+
+static int fa__fmq_step(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                        double *out)
+{
+    return fa_fmq_step_out(xs, xs + FA_FMQ_ES, xs + FA_FMQ_RS, bs, prm, prm + FA_FMQ_EP, prm + FA_FMQ_RP, bprm, u,
+                           dt, out);
+}
+
 /* THE TABLE: a method is registered by its line here (and its adapter above); until then its id
  * is refused at ExitInitializationMode, naming the parameter `method`.  The builder
  * (fieldahrs.native_fmu.registered_methods) reads the ids and names of this table. */
 static const fa_method FA_METHODS[] = {
     {1, "FM", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
      fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},
+    {6, "FMQ", FA_FIT(FA_FMQ_XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FA_FMQ_PRM), FA_FIT(BIAS_PARAM_SIZE),
+     fa__fmq_params, fa__fmq_reset, fa__fmq_step, fa_fmq_outputs},
 };
 #define FA_NREGISTERED ((int)(sizeof FA_METHODS / sizeof FA_METHODS[0]))
 
@@ -289,7 +342,10 @@ fa_status fa_model_exit_init(fa_model *m)
     memset(s->bprm, 0, sizeof s->bprm);
     rc = me->params(v, mref, s->prm, s->bprm, &which);
     if (rc != FA_PRM_OK)
-        return fa__refuse(m, "parameter (estimator): the kernel refused %s (code %d)", which, rc);
+        return fa__refuse(m, "parameter %s: refused by the %s estimator (%s)", which, me->name,
+                          rc == FA_PRM_TOO_LARGE ? "too large" : rc == FA_PRM_NOT_POSITIVE ? "not positive"
+                          : rc == FA_PRM_NOT_FINITE ? "not finite" : rc == FA_PRM_NOT_PROBABILITY ? "not in (0, 1)"
+                          : rc == FA_PRM_BELOW_ONE ? "below 1" : "not allowed");
     for (i = 0; i < 3; i++)
         s->applied_mag_ref[i] = mref[i];
     s->method = me;

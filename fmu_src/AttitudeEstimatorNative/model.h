@@ -113,7 +113,8 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
  * it at compile time, FA_FIT in model.c), so adding a method allocates nothing and changes no
  * struct here.  See README.md, "Adding a method". */
 #ifndef FA_MAX_VECTOR
-#define FA_MAX_VECTOR 256   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method */
+#define FA_MAX_VECTOR 640   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method
+                               * (FMQ: its state, ellipsoid-fit and rest-detector vectors, 565) */
 #endif
 
 typedef struct fa_method {
