@@ -78,7 +78,8 @@ def test_kernels_are_compiled_from_the_one_source():
         assert twin is fm.fm_step
         return
     assert twin.py_func.__code__ is fm.fm_step.__code__
-    assert twin.py_func.__globals__["bias_step"].py_func.__code__ is magbias.bias_step.__code__
+    front = twin.py_func.__globals__["sample"]                    # the front-end fm_step runs on
+    assert front.py_func.__globals__["bias_step"].py_func.__code__ is magbias.bias_step.__code__
     assert jit.compiled(fm.fm_step) is twin                       # one twin per function
 
 

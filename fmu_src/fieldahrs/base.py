@@ -60,12 +60,12 @@ import numpy as np
 
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
-from .jit import inline
-from .magbias import MagBiasKF
+from .jit import borrowed, inline, vector
+from .magbias import MagBiasKF, bias_lose_track, bias_step
 from .rotation import euler_to_quat, wrap_angle
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
-           "check_inputs", "compensate",
+           "check_inputs", "compensate", "sample", "LOST",
            "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN", "GYRO_RANGE", "ACC_RANGE", "MAG_RANGE"]
 
 GRAVITY = 9.80665
@@ -194,6 +194,94 @@ def compensate(mx, my, mz, bx, by, bz, degenerate2):
     r"""Eq. (20), :math:`m = \tilde m - b_m`; ``ok`` is False when :math:`\|m\|^2` < ``degenerate2``."""
     cx, cy, cz = mx - bx, my - by, mz - bz
     return cx * cx + cy * cy + cz * cz >= degenerate2, cx, cy, cz
+
+
+# ------------------------------------------------------------ the flat vectors of the kernels
+# Every kernel's state vector starts with the attitude (roll, pitch, yaw; rad) and keeps its
+# "initialised" flag at _INIT; every parameter vector starts with the common header below (FM's
+# own layout: fieldahrs_kernel.h documents each method's vectors).  State: x at 0, upper triangle
+# of P (Euler filters), initialised, then FM's, EKF's and SR's last correction for K: has-last
+# flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
+# accelerometer's (tilt's) and the magnetometer's (yaw's) gates have been rejecting.
+_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG = 3, 9, 10, 11, 17, 18, 48, 49   # x is at 0
+FM_STATE_SIZE = 50
+#: a gate clock past any timeout (after an ignored sample)
+LOST = 1e300
+# parameter header (FM_PARAM_SIZE): Q, q_no_gyro, P0, FM's r_acc, r_mag, horizontal, unit reference,
+# unit horizontal reference; declination, gravity, acc_tol, dt_max, ranges, bias compensation,
+# degenerate |m|², K bookkeeping, chi-square bound of 3 rows, gate_timeout, |m_g|², gate_sync²
+_Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
+_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP, _GCHI, _GTO, _MG2, _GSY = 17, 18, 19, 20, 23, 24, 25, 26, 27, 28, 29
+FM_PARAM_SIZE = 30
+
+
+def lost_nothing(xs):
+    """The ``lost`` part of a method without gates of its own: nothing to do."""
+
+
+@inline
+def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct):
+    r"""One sample of an estimator on its flat vectors: the sequence every method shares; returns
+    the status bits.
+
+    ``xs`` is the method's state vector (attitude at 0..2, initialised flag at ``_INIT``), ``bs`` the
+    §3.2 bias filter's (:mod:`fieldahrs.magbias`), ``prm`` the method's parameter vector (the common
+    header above, then its own entries), ``bprm`` the bias filter's.  The sequence:
+
+    1. :func:`check_inputs` (ranges, |a| against g, dt); a sample with an unusable dt is ignored:
+       the bias filter loses track (the rotation since is unknown) and ``lost(xs)``;
+    2. with bias compensation, the bias filter's step (:func:`~fieldahrs.magbias.bias_step`) and
+       eq. (20), :math:`m = \tilde m - b_m` (:func:`compensate`); a sample its gate rejects is not
+       used at all;
+    3. not initialised: ``init(xs, prm, φ, θ, ψ)`` at the field attitude (:func:`accel_tilt`,
+       :func:`tilt_yaw`) of the first sample with a usable a^u and m; nothing else;
+    4. ``dtc = gap(xs, prm, dt)`` after a data gap (dt > dt_max), else ``predict(xs, prm, gx, gy, gz,
+       dt)`` with a usable gyro, else ``hold(xs, prm, dt)``: each returns the step the gates'
+       clocks advance by;
+    5. ``correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2)`` with the usable
+       a^u and field m (flags and values) and :math:`|\omega|^2` (0 without a usable gyro); returns
+       its status bits.
+
+    The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
+    the sequence stands here once; the C kernel does the same (``fa__sample`` in filters.c).
+    """
+    xs, bs, prm, bprm = borrowed(xs), borrowed(bs), borrowed(prm), borrowed(bprm)
+    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
+        prm[_RANGES + 1], prm[_RANGES + 2])
+    comp = prm[_COMP] != 0.0
+    if not dt_ok:
+        if comp:
+            bias_lose_track(bs)
+        lost(xs)
+        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
+    # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
+    mc_ok = m_ok
+    cx, cy, cz = mx, my, mz
+    if comp:
+        bx, by, bz, gst = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
+        st |= gst
+        if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
+            mc_ok = m_ok = False
+        if m_ok:
+            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
+            if not mc_ok:
+                st |= _MAG_DEGENERATE
+    if xs[_INIT] == 0.0:
+        if a_ok and mc_ok:
+            phi, theta = accel_tilt((aux, auy, auz))
+            init(xs, prm, phi, theta, tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL]))
+        else:
+            st |= _NOT_INIT
+        return st
+    if st & _DT_GAP:
+        dtc = gap(xs, prm, dt)
+    elif g_ok:
+        dtc = predict(xs, prm, gx, gy, gz, dt)
+    else:
+        dtc = hold(xs, prm, dt)
+    w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
+    return st | correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, w2)
 
 
 def field_attitude(au, m, declination: float):
@@ -462,6 +550,130 @@ class Estimator:
             self.bias_filter.set_state(saved["bias"])
             self.status, self.initialised = saved["status"], saved["initialised"]
             raise
+
+
+class FlatEstimator(Estimator):
+    """An estimator whose whole state is one flat float64 vector ``_xs`` (its layout in
+    ``fieldahrs_kernel.h``), advanced by the method's step function: :func:`sample` with the
+    method's parts, interpreted, or its C twin when :data:`fieldahrs.native.AVAILABLE` (the same
+    floats).  The parameters are the vector :meth:`_params` (the common header, then the method's
+    own entries), rebuilt before the next step after an attribute in ``_PARAMS`` was set.
+
+    A subclass sets ``_STATE_SIZE``, ``_PARAM_SIZE``, ``_PARAMS``, :meth:`_own_params` and the
+    kernels: ``_kernel`` (``<m>_step``), ``_kernel_out`` (``<m>_step_out``) and ``_kernel_run``
+    (``<m>_run``)."""
+
+    _STATE_SIZE = 0
+    _PARAM_SIZE = FM_PARAM_SIZE
+    #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
+    _PARAMS = frozenset(("declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation", "gate_chi2",
+                         "gate_timeout", "_mg_norm", "gate_sync", "_degenerate2", "_mgu"))
+    _prm = None
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in self._PARAMS:
+            object.__setattr__(self, "_prm", None)
+
+    # ------------------------------------------------------------ parameters
+    def _header(self, p):
+        """The common header of the parameter vector (the Estimator's settings)."""
+        p[_MGU:_MGU + 3] = self._mgu
+        p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
+        p[_RANGES:_RANGES + 3] = self._ranges
+        p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
+        p[_GCHI], p[_GTO], p[_MG2], p[_GSY] = self.gate_chi2, self.gate_timeout, self._mg_norm ** 2, self.gate_sync ** 2
+
+    def _own_params(self, p):
+        """The method's own entries of the parameter vector."""
+
+    def _params(self):
+        """The parameter vector of the step function (rebuilt after a parameter changed)."""
+        p = [0.0] * self._PARAM_SIZE
+        self._header(p)
+        self._own_params(p)
+        p = vector(p)
+        object.__setattr__(self, "_prm", p)
+        return p
+
+    # ------------------------------------------------------------------ step
+    def step(self, gyro, acc, mag, dt):
+        """Process one sample (the method's step function); returns (roll, pitch, yaw) in rad."""
+        (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
+        prm = self._prm if self._prm is not None else self._params()
+        bf = self.bias_filter
+        self.status = self._kernel(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
+                                   float(ay), float(az), float(mx), float(my), float(mz), as_dt(dt))
+        xs = self._xs
+        return (float(xs[0]), float(xs[1]), float(xs[2]))
+
+    def step_outputs(self, u, dt, out) -> int:
+        """The FMU's step: inputs ``u`` (9 floats: gyro, acc, mag), outputs into ``out`` (13 floats:
+        roll, pitch, yaw, quaternion, bias, std).  Returns and sets :attr:`status`."""
+        prm = self._prm
+        if prm is None:
+            prm = self._params()
+        bf = self.bias_filter
+        st = self.status = self._kernel_out(self._xs, bf._a, prm, bf._p, u, dt, out)
+        return st
+
+    def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
+        n = gyro.shape[0]
+        euler, quat, bias, std = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3))
+        status = np.empty(n, dtype=np.int64)
+        if n:
+            prm = self._prm if self._prm is not None else self._params()
+            bf = self.bias_filter
+            f8 = np.float64
+            self._kernel_run(self._xs, bf._a, prm, bf._p, np.ascontiguousarray(gyro, f8), np.ascontiguousarray(acc, f8),
+                             np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias,
+                             std)
+            self.status = int(status[-1])
+        return BatchResult(euler, quat, status, bias, std if self.has_covariance else None)
+
+    @property
+    def attitude(self):
+        xs = self._xs
+        return (float(xs[0]), float(xs[1]), float(xs[2]))
+
+    @property
+    def initialised(self) -> bool:
+        return bool(self._xs[_INIT] != 0.0)
+
+    @initialised.setter
+    def initialised(self, v):
+        self._xs[_INIT] = 1.0 if v else 0.0
+
+    # ------------------------------------------------------------ state I/O
+    def _get_core_state(self):
+        return {"xs": [float(v) for v in self._xs]}
+
+    def _set_core_state(self, st):
+        xs = np.array(st["xs"], dtype=float)
+        if xs.shape != (self._STATE_SIZE,):
+            raise ValueError(f"{self.name} state must have {self._STATE_SIZE} numbers, got shape {xs.shape}")
+        self._xs = vector(xs)
+
+
+def sample_step_out(step, outputs, xs, bs, prm, bprm, u, dt, out):
+    """``step`` on the 9 inputs ``u`` (gyro, acc, mag), then ``outputs``; returns the status (the
+    interpreted ``<m>_step_out`` of the methods)."""
+    st = step(xs, bs, prm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], dt)
+    outputs(xs, bs, prm, out)
+    return st
+
+
+def sample_run(step, outputs, xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+    """``step`` over N samples (arrays (N, 3) and dts (N,)), the 13 ``outputs`` of each into the
+    output arrays (the interpreted ``<m>_run`` of the methods)."""
+    out = [0.0] * 13
+    for k, (g, a, m, d) in enumerate(zip(gyro.tolist(), acc.tolist(), mag.tolist(), dts.tolist())):
+        status[k] = step(xs, bs, prm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], d)
+        outputs(xs, bs, prm, out)
+        euler[k] = out[0:3]
+        quat[k] = out[3:7]
+        bias[k] = out[7:10]
+        std[k] = out[10:13]
 
 
 @dataclass

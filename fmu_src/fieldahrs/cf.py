@@ -1,22 +1,95 @@
 """Complementary filter on Euler angles (the paper's CF baseline).
 
 The gyro-propagated attitude (eq. 9) is high-passed and the field attitude
-(:func:`fieldahrs.base.field_attitude`) low-passed with one first-order time constant τ:
+(:func:`fieldahrs.euler.measured_attitude`) low-passed with one first-order time constant τ:
 
 .. math:: \\hat x_k = \\hat x^-_k + \\alpha\\,\\mathrm{wrap}(x_{m,k} - \\hat x^-_k),
           \\qquad \\alpha = \\frac{\\Delta t}{\\tau + \\Delta t},
 
 the discrete form of :math:`\\hat X(s) = \\frac{\\tau s}{\\tau s + 1}\\frac{\\Omega(s)}{s}
 + \\frac{1}{\\tau s + 1}X_m(s)`: the crossover frequency is 1/τ rad/s.
+
+One sample is :func:`cf_step` (:func:`fieldahrs.base.sample` with CF's parts) on the state vector
+x (3), P (6, held at its prior: CF has no covariance), initialised, α, and the parameter vector
+header then τ (``fieldahrs_kernel.h``).
 """
 from __future__ import annotations
 
-from .base import _positive
-from .euler import EulerFilter, f
-from .rotation import wrap_angle
+import functools
+
+from . import native as _native
+from .base import _COMP, _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
+from .euler import EulerFilter, euler_init, f, finish, measured_attitude
+from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos_libm
 
-__all__ = ["CF"]
+__all__ = ["CF", "cf_step", "cf_outputs", "cf_step_out", "cf_run", "CF_STATE_SIZE", "CF_PARAM_SIZE"]
+
+_ALPHA = 10          # state: x, P, initialised (the common layout), then α
+CF_STATE_SIZE = 11
+_TAU = 30            # parameters: the header, then τ
+CF_PARAM_SIZE = 31
+
+
+def cf_gap(xs, prm, dt):
+    """After a gap the field attitude is all we know: α = 1."""
+    xs[_ALPHA] = 1.0
+    return dt
+
+
+def cf_predict(xs, prm, gx, gy, gz, dt):
+    """Eq. (3) with libm's sine and cosine, eq. (9); α = Δt/(τ + Δt)."""
+    phi, theta, psi = xs[0], xs[1], xs[2]
+    d0, d1, d2 = f(phi, theta, gx, gy, gz, sincos_libm)        # eq. (3)
+    xs[0], xs[1], xs[2] = phi + d0 * dt, theta + d1 * dt, psi + d2 * dt  # eq. (9)
+    xs[_ALPHA] = dt / (prm[_TAU] + dt)
+    return dt
+
+
+def cf_hold(xs, prm, dt):
+    """No usable gyro: the attitude held, α = Δt/(τ + Δt)."""
+    xs[_ALPHA] = dt / (prm[_TAU] + dt)
+    return dt
+
+
+def cf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+    """The blend with the field attitude, then :func:`~fieldahrs.euler.finish`; returns status bits."""
+    x = (xs[0], xs[1], xs[2])
+    phi_m, theta_m, psi_m = measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[_DECL])
+    a = xs[_ALPHA]
+    phi, theta, psi = x
+    if phi_m is not None:
+        phi += a * wrap_angle(phi_m - phi)
+        theta += a * (theta_m - theta)
+    if psi_m is not None:
+        psi += a * wrap_angle(psi_m - psi)
+    st, x, P = finish((phi, theta, psi), (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]), x, False,
+                      (prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+    xs[0], xs[1], xs[2] = x
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    return st
+
+
+def cf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+    """One sample of CF on its state vectors; returns the status bits."""
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost_nothing, euler_init, cf_gap,
+                  cf_predict, cf_hold, cf_correct)
+
+
+def cf_outputs(xs, bs, prm, out):
+    """The 13 published numbers: roll, pitch, yaw, quaternion, bias (zeros without compensation),
+    and 0 for the standard deviations (CF has no covariance)."""
+    out[0], out[1], out[2] = xs[0], xs[1], xs[2]
+    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
+    if prm[_COMP] != 0.0:
+        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
+    else:
+        out[7] = out[8] = out[9] = 0.0
+    out[10] = out[11] = out[12] = 0.0
+
+
+cf_step_out = functools.partial(sample_step_out, cf_step, cf_outputs)
+cf_run = functools.partial(sample_run, cf_step, cf_outputs)
 
 
 class CF(EulerFilter):
@@ -24,35 +97,30 @@ class CF(EulerFilter):
 
     name = "CF"
     has_covariance = False
+    _STATE_SIZE = CF_STATE_SIZE
+    _PARAM_SIZE = CF_PARAM_SIZE
+    _PARAMS = EulerFilter._PARAMS | {"tau"}
+    if _native.AVAILABLE:
+        _kernel = staticmethod(_native.cf_step_fast)
+        _kernel_out = staticmethod(_native.cf_step_out_fast)
+        _kernel_run = staticmethod(_native.cf_run)
+    else:
+        _kernel, _kernel_out, _kernel_run = staticmethod(cf_step), staticmethod(cf_step_out), staticmethod(cf_run)
 
     def __init__(self, mag_ref=None, *, tau: float = 2.0, **kw):
         self.tau = _positive("tau", tau)
-        self._alpha = 0.0
         super().__init__(mag_ref, **kw)
 
-    def _predict(self, gx, gy, gz, dt):
-        phi, theta, psi = self._x
-        d0, d1, d2 = f(phi, theta, gx, gy, gz, sincos_libm)        # eq. (3) (CF runs interpreted)
-        self._x = (phi + d0 * dt, theta + d1 * dt, psi + d2 * dt)  # eq. (9)
-        self._alpha = dt / (self.tau + dt)
+    def _own_params(self, p):
+        p[_TAU] = self.tau
 
-    def _predict_no_gyro(self, dt):
-        self._alpha = dt / (self.tau + dt)
+    @property
+    def _alpha(self):
+        return float(self._xs[_ALPHA])
 
-    def _gap(self):
-        self._alpha = 1.0   # after a gap the field attitude is all we know
-
-    def _correct(self, au, m) -> int:
-        x = self._x
-        phi_m, theta_m, psi_m = self._measured_attitude(au, m)
-        a = self._alpha
-        phi, theta, psi = x
-        if phi_m is not None:
-            phi += a * wrap_angle(phi_m - phi)
-            theta += a * (theta_m - theta)
-        if psi_m is not None:
-            psi += a * wrap_angle(psi_m - psi)
-        return self._finish((phi, theta, psi), self._P, None, None)
+    @property
+    def _last(self):
+        return None
 
     @property
     def P(self):
@@ -61,12 +129,3 @@ class CF(EulerFilter):
     @property
     def K(self):
         return None
-
-    def _get_core_state(self):
-        st = super()._get_core_state()
-        st["alpha"] = self._alpha
-        return st
-
-    def _set_core_state(self, st):
-        super()._set_core_state(st)
-        self._alpha = st["alpha"]

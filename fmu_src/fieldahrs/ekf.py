@@ -2,17 +2,52 @@
 
 Prediction as FM (eqs. 3-10).  The measurement is the attitude computed from the fields,
 z = (φ_m, θ_m, ψ_m): roll and pitch from the accelerometer, yaw from the tilt-compensated
-magnetometer (:func:`fieldahrs.base.field_attitude`), so h(x) = x and H = I.  The roll and yaw
+magnetometer (:func:`fieldahrs.euler.measured_attitude`), so h(x) = x and H = I.  The roll and yaw
 innovations are wrapped into (-π, π].  Because yaw is computed with the measured roll and
 pitch, accelerometer errors propagate into the yaw measurement (the weakness FM removes).
+
+One sample is :func:`ekf_step`: the front-end :func:`fieldahrs.base.sample` with the EKF's parts,
+on FM's state layout and a parameter vector of ``EKF_PARAM_SIZE`` (``fieldahrs_kernel.h``); the
+class runs its C twin when :data:`fieldahrs.native.AVAILABLE`.
 """
 from __future__ import annotations
 
-from .base import _positive
-from .euler import EulerFilter, sequential_update
+import functools
+
+from . import native as _native
+from .base import _DECL, _positive, sample, sample_run, sample_step_out
+from .euler import (_GB1, _GB2, _R, EKF_PARAM_SIZE, EulerFilter, euler_gap, euler_hold, euler_init, euler_lost,
+                    euler_outputs, euler_update, libm_predict, measured_attitude)
 from .rotation import wrap_angle
 
-__all__ = ["EKF"]
+__all__ = ["EKF", "ekf_step", "ekf_correct", "ekf_outputs", "ekf_step_out", "ekf_run"]
+
+
+def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+    """The EKF's correction part of :func:`~fieldahrs.base.sample`: the rows (ν, H = I, r) of the
+    measured roll, pitch and yaw (roll and yaw innovations wrapped), gated and applied by
+    :func:`~fieldahrs.euler.euler_update`; returns status bits."""
+    x = (xs[0], xs[1], xs[2])
+    phi_m, theta_m, psi_m = measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[_DECL])
+    tilt, yaw = [], []
+    if phi_m is not None:
+        tilt = [(wrap_angle(phi_m - x[0]), 1.0, 0.0, 0.0, prm[_R]), (theta_m - x[1], 0.0, 1.0, 0.0, prm[_R + 1])]
+    if psi_m is not None:
+        yaw = [(wrap_angle(psi_m - x[2]), 0.0, 0.0, 1.0, prm[_R + 2])]
+    return euler_update(xs, bs, prm, dt, w2, tilt, yaw)
+
+
+def ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+    """One sample of the EKF on its state vectors (:func:`fieldahrs.base.sample` with the EKF's
+    parts); returns the status bits."""
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, euler_gap,
+                  libm_predict, euler_hold, ekf_correct)
+
+
+#: the 13 published numbers after a step (as FM's)
+ekf_outputs = euler_outputs
+ekf_step_out = functools.partial(sample_step_out, ekf_step, ekf_outputs)
+ekf_run = functools.partial(sample_run, ekf_step, ekf_outputs)
 
 
 class EKF(EulerFilter):
@@ -27,23 +62,19 @@ class EKF(EulerFilter):
     """
 
     name = "EKF"
+    _PARAM_SIZE = EKF_PARAM_SIZE
+    _PARAMS = EulerFilter._PARAMS | {"r"}
+    if _native.AVAILABLE:
+        _kernel = staticmethod(_native.ekf_step_fast)
+        _kernel_out = staticmethod(_native.ekf_step_out_fast)
+        _kernel_run = staticmethod(_native.ekf_run)
+    else:
+        _kernel, _kernel_out, _kernel_run = staticmethod(ekf_step), staticmethod(ekf_step_out), staticmethod(ekf_run)
 
     def __init__(self, mag_ref=None, *, r_roll=4e-4, r_pitch=4e-4, r_yaw=1e-3, **kw):
         self.r = (_positive("r_roll", r_roll), _positive("r_pitch", r_pitch), _positive("r_yaw", r_yaw))
         super().__init__(mag_ref, **kw)
 
-    def _correct(self, au, m) -> int:
-        x = self._x
-        phi_m, theta_m, psi_m = self._measured_attitude(au, m)
-        r0, r1, r2 = self.r
-        tilt, yaw = [], []
-        if phi_m is not None:
-            tilt = [(wrap_angle(phi_m - x[0]), 1.0, 0.0, 0.0, r0), (theta_m - x[1], 0.0, 1.0, 0.0, r1)]
-        if psi_m is not None:
-            yaw = [(wrap_angle(psi_m - x[2]), 0.0, 0.0, 1.0, r2)]
-        rows, st = self._gated_rows(tilt, yaw)
-        if not rows:
-            return st | self._finish(x, self._P, None, None)
-        Pm = self._P
-        xn, Pn = sequential_update(x, Pm, rows)
-        return st | self._finish(xn, Pn, rows, Pm)
+    def _own_params(self, p):
+        p[_R], p[_R + 1], p[_R + 2] = self.r
+        p[_GB1], p[_GB2] = self._gate_bounds[1], self._gate_bounds[2]

@@ -41,16 +41,21 @@ import math
 
 import numpy as np
 
-from .base import Estimator, PITCH_MARGIN, _positive, _vec3, accel_tilt, tilt_yaw
+from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
+                   _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
+                   tilt_yaw)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
-from .jit import inline
-from .rotation import wrap_angle
+from .jit import inline, vector
+from .magbias import _HAS_P as _BHAS_P, bias_variance
+from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos, sincos_libm
 
 __all__ = ["f", "jacobian_F", "kinematics", "euler_rates_matrix", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
            "information_update",
            "predict", "predict_trig", "hold_covariance", "prior_covariance", "initial_state", "finish",
-           "EulerFilter", "P6_to_matrix", "matrix_to_P6"]
+           "EulerFilter", "P6_to_matrix", "matrix_to_P6", "euler_lost", "euler_init", "euler_gap",
+           "euler_predict", "libm_predict", "euler_hold", "euler_update", "gated_rows", "measured_attitude",
+           "euler_outputs", "keep_rows", "EKF_PARAM_SIZE"]
 
 _PI = math.pi
 _PITCH_LIMIT = 0.5 * math.pi - PITCH_MARGIN
@@ -276,6 +281,44 @@ def finish(x, P, x_prior, corrected, P0):
     return st, (phi, theta, psi), P
 
 
+# ------------------------------------------- the Euler filters' parts of fieldahrs.base.sample
+# (on the common state layout: x at 0, P at _PP, initialised at _INIT, gate clocks at _TACC, _TMAG)
+def euler_lost(xs):
+    """A sample was ignored (bad dt): the motion since is unknown; until a measurement is accepted
+    again a rejection means the prediction is off, and re-anchors at once (clocks past any timeout)."""
+    xs[_TACC] = xs[_TMAG] = LOST
+
+
+def euler_init(xs, prm, phi, theta, psi):
+    """Initialise at an attitude (:func:`initial_state`), P to its prior."""
+    xs[0], xs[1], xs[2] = initial_state(phi, theta, psi)
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+    xs[_INIT] = 1.0
+
+
+def euler_gap(xs, prm, dt):
+    """After a data gap: P to its prior, the gates' clocks to zero; returns dt."""
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+    xs[_TACC] = xs[_TMAG] = 0.0
+    return dt
+
+
+def euler_predict(xs, prm, gx, gy, gz, dt, sincos=sincos):
+    """The prediction eqs. (3)-(10) (:func:`predict`) on the state vector; returns dt."""
+    x, P = predict((xs[0], xs[1], xs[2]), (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]),
+                   (prm[_Q], prm[_Q + 1], prm[_Q + 2]), gx, gy, gz, dt, sincos)
+    xs[0], xs[1], xs[2] = x
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    return dt
+
+
+def euler_hold(xs, prm, dt):
+    """No usable gyro: attitude held, P grown (:func:`hold_covariance`); returns dt."""
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = hold_covariance(
+        (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]), (prm[_Q], prm[_Q + 1], prm[_Q + 2]), prm[_QN], dt)
+    return dt
+
+
 def P6_to_matrix(P) -> np.ndarray:
     p00, p01, p02, p11, p12, p22 = P
     return np.array([[p00, p01, p02], [p01, p11, p12], [p02, p12, p22]])
@@ -302,8 +345,115 @@ def _is_pd(P) -> bool:
     return det > 0.0
 
 
-class EulerFilter(Estimator):
+def keep_rows(xs, P, rows, n):
+    """Store P⁻ and the n used rows of a correction (the state's last-correction block) for K."""
+    for i in range(6):
+        xs[_PM + i] = P[i]
+    for j in range(n):
+        for i in range(5):
+            xs[_ROWS + 5 * j + i] = rows[j][i]
+    xs[_HAS_LAST], xs[_NROWS] = 1.0, float(n)
+
+
+def euler_outputs(xs, bs, prm, out):
+    """Everything a host publishes after a step of an Euler filter with a covariance (FM, EKF, SR),
+    into ``out`` (13 floats): roll, pitch, yaw, quaternion (w, x, y, z), bias (3, zeros without
+    compensation), roll/pitch/yaw standard deviation from P."""
+    out[0], out[1], out[2] = xs[0], xs[1], xs[2]
+    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
+    if prm[_COMP] != 0.0:
+        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
+    else:
+        out[7] = out[8] = out[9] = 0.0
+    out[10], out[11], out[12] = math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)), math.sqrt(max(xs[8], 0.0))
+
+
+# ------------------------------------------------ the Euler-difference filters (EKF, SR): layouts
+# state: FM's (FM_STATE_SIZE; at most 3 rows in the last-correction block; _TACC the tilt gate's
+# clock, _TMAG the yaw gate's); parameters: the header, then the variances of the measured roll,
+# pitch, yaw (rad²) and the chi-square bounds of 1 and 2 rows (3 rows: _GCHI)
+_R, _GB1, _GB2 = 30, 33, 34
+EKF_PARAM_SIZE = 35
+
+
+def measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, declination):
+    """Attitude from the fields for the Euler-difference filters (EKF, CF, SR).
+
+    Roll/pitch from the accelerometer (None if unusable); yaw from the magnetometer, levelled with
+    the measured tilt or, without one, the predicted tilt ``x`` (None if the magnetometer is
+    unusable)."""
+    phi = theta = None
+    if a_ok:
+        phi, theta = accel_tilt((aux, auy, auz))
+    if not m_ok:
+        return phi, theta, None
+    return phi, theta, tilt_yaw(x[0] if phi is None else phi, x[1] if theta is None else theta, (mx, my, mz),
+                                declination)
+
+
+def gated_rows(xs, bs, prm, dt, w2, tilt_rows, yaw_rows):
+    """The chi-square gates of the Euler-difference filters (EKF, SR): the tilt rows (roll,
+    pitch) and the yaw row are each tested as a group, ν^T S^-1 ν with S = H P H^T + R, R's
+    variances plus tr(B)/|m_g|² of the bias filter (and, for yaw, the timing term
+    (|ω| gate_sync)², :mod:`fieldahrs.gating`), against the bound for their number of
+    rows (:mod:`fieldahrs.gating`); after ``gate_timeout`` of rejection P goes back to its
+    prior and the rows are taken.  The clocks advance by ``dt``.  Returns ``(rows, status bits)``."""
+    if prm[_GB1] == math.inf:
+        return tilt_rows + yaw_rows, 0
+    vbm = 0.0
+    if prm[_COMP] != 0.0 and bs[_BHAS_P] != 0.0:
+        vbm = bias_variance(bs) / prm[_MG2]
+    st, keep, expired = 0, [], False
+    vsync = prm[_GSY] * w2       # the field's turn over the timing uncertainty
+    P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
+    for c, rows, bit, extra in ((_TACC, tilt_rows, _ACC_GATED, vbm), (_TMAG, yaw_rows, _MAG_GATED, vbm + vsync)):
+        if not rows:
+            continue
+        n = len(rows)
+        if rows_nis(P, rows, extra) <= (prm[_GB1] if n == 1 else prm[_GB2] if n == 2 else prm[_GCHI]):
+            keep += rows
+            xs[c] = 0.0
+        else:
+            st |= bit
+            xs[c] += dt
+            expired = expired or xs[c] > prm[_GTO]
+    if expired:
+        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
+        xs[_TACC] = xs[_TMAG] = 0.0
+        return tilt_rows + yaw_rows, _REANCHOR
+    return keep, st
+
+
+def euler_update(xs, bs, prm, dt, w2, tilt_rows, yaw_rows):
+    """The correction of the Euler-difference filters: :func:`gated_rows`, then
+    :func:`sequential_update` with the rows kept (kept for K too) and :func:`finish`; returns
+    status bits."""
+    rows, st = gated_rows(xs, bs, prm, dt, w2, tilt_rows, yaw_rows)
+    x = (xs[0], xs[1], xs[2])
+    P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
+    P0 = (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
+    if not rows:
+        st2, x, P = finish(x, P, x, False, P0)
+    else:
+        keep_rows(xs, P, rows, len(rows))
+        xn, Pn = sequential_update(x, P, rows)
+        st2, x, P = finish(xn, Pn, x, True, P0)
+    xs[0], xs[1], xs[2] = x
+    xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
+    return st | st2
+
+
+def libm_predict(xs, prm, gx, gy, gz, dt):
+    """The prediction of EKF and SR: :func:`euler_predict` with libm's sine and cosine
+    (:func:`~fieldahrs.trig.sincos_libm`, as these filters have always run)."""
+    return euler_predict(xs, prm, gx, gy, gz, dt, sincos_libm)
+
+
+class EulerFilter(FlatEstimator):
     """Base of the Euler-angle filters: state x = (φ, θ, ψ), prediction eqs. (3)-(10).
+
+    The state lives in the flat vector ``_xs`` (FM's layout, ``fieldahrs_kernel.h``) that the
+    method's step function (:func:`fieldahrs.base.sample` with its parts) advances.
 
     Parameters
     ----------
@@ -319,8 +469,12 @@ class EulerFilter(Estimator):
     """
 
     has_covariance = True
+    _STATE_SIZE = FM_STATE_SIZE
+    _PARAMS = FlatEstimator._PARAMS | {"Q", "q_no_gyro", "P0", "_gate_bounds"}
 
     def __init__(self, mag_ref=None, *, Q=1e-6, P0=(0.05, 0.05, 0.5), q_no_gyro=1e-2, **kw):
+        self._xs = vector([0.0] * self._STATE_SIZE)
+        self._prm = None
         self.Q = self._diag3("Q", Q)
         self.q_no_gyro = _positive("q_no_gyro", q_no_gyro, allow_zero=True)
         self.P0 = self._diag3("P0", P0, allow_zero=False)
@@ -338,27 +492,63 @@ class EulerFilter(Estimator):
             raise ValueError(f"{name} must be a number or three numbers, got {v!r}")
         return tuple(_positive(f"{name}[{i}]", c, allow_zero=allow_zero) for i, c in enumerate(v))
 
+    def _header(self, p):
+        super()._header(p)
+        p[_Q:_Q + 3] = self.Q
+        p[_QN] = self.q_no_gyro
+        p[_P0:_P0 + 3] = self.P0
+
     # ------------------------------------------------------------ state
     def _reset_state(self):
-        self._gate_clock = [0.0, 0.0]      # s each gate (tilt, yaw) has been rejecting
-        self._dt_step = 0.0
-        self._w2 = 0.0
-        self._x = (0.0, 0.0, 0.0)
+        xs = self._xs
+        for i in range(len(xs)):
+            xs[i] = 0.0
         self._P = prior_covariance(self.P0)
-        self._last = None   # (P-, scalar rows) of the last correction, for K
 
     def _initialise(self, x):
-        self._x = initial_state(x[0], x[1], x[2])
-        self._P = prior_covariance(self.P0)
-        self.initialised = True
-
-    @property
-    def attitude(self):
-        return self._x
+        euler_init(self._xs, self._prm if self._prm is not None else self._params(), x[0], x[1], x[2])
 
     def _std(self):
-        P = self._P
-        return math.sqrt(max(P[0], 0.0)), math.sqrt(max(P[3], 0.0)), math.sqrt(max(P[5], 0.0))
+        xs = self._xs
+        return math.sqrt(max(float(xs[3]), 0.0)), math.sqrt(max(float(xs[6]), 0.0)), math.sqrt(max(float(xs[8]), 0.0))
+
+    @property
+    def _x(self):
+        xs = self._xs
+        return (float(xs[0]), float(xs[1]), float(xs[2]))
+
+    @_x.setter
+    def _x(self, v):
+        self._xs[0:3] = v
+
+    @property
+    def _P(self):
+        return tuple(float(v) for v in self._xs[_PP:_PP + 6])
+
+    @_P.setter
+    def _P(self, v):
+        self._xs[_PP:_PP + 6] = v
+
+    @property
+    def _last(self):
+        """(P⁻, rows) of the last correction, or None."""
+        xs = self._xs
+        if xs[_HAS_LAST] == 0.0:
+            return None
+        n = int(xs[_NROWS])
+        rows = [tuple(float(v) for v in xs[_ROWS + 5 * j:_ROWS + 5 * j + 5]) for j in range(n)]
+        return tuple(float(v) for v in xs[_PM:_PM + 6]), rows
+
+    @_last.setter
+    def _last(self, v):
+        xs = self._xs
+        if v is None:
+            xs[_HAS_LAST] = xs[_NROWS] = 0.0
+            return
+        Pm, rows = v
+        xs[_HAS_LAST], xs[_NROWS] = 1.0, float(len(rows))
+        xs[_PM:_PM + 6] = [float(v) for v in Pm]
+        xs[_ROWS:_ROWS + 5 * len(rows)] = [float(v) for r in rows for v in r]
 
     @property
     def x(self) -> np.ndarray:
@@ -417,93 +607,7 @@ class EulerFilter(Estimator):
             return None
         return self._last_HS()[1]
 
-    # ------------------------------------------------------------ prediction
-    def _predict(self, gx, gy, gz, dt):
-        # (the Euler-difference filters run interpreted: libm's sine and cosine are faster there)
-        self._x, self._P = predict(self._x, self._P, self.Q, gx, gy, gz, dt, sincos_libm)  # eqs. (3)-(10)
-
-    def _predict_no_gyro(self, dt):
-        # attitude held; its uncertainty grows with the unseen rotation (q_no_gyro, rad²/s)
-        self._P = hold_covariance(self._P, self.Q, self.q_no_gyro, dt)
-
-    def _gap(self):
-        self._P = prior_covariance(self.P0)
-        self._gate_clock = [0.0, 0.0]
-
-    def _lost_sample(self):
-        self._gate_clock = [1e300, 1e300]     # past any timeout: the next rejection re-anchors
-
     def _set_gate(self, gate, gate_timeout):
         super()._set_gate(gate, gate_timeout)
         # by number of rows in a group (3: the Estimator's gate_chi2)
         self._gate_bounds = (math.inf, gate_bound(gate, 1), gate_bound(gate, 2), self.gate_chi2)
-
-    def _gated_rows(self, tilt_rows, yaw_rows):
-        """The chi-square gates of the Euler-difference filters (EKF, SR): the tilt rows (roll,
-        pitch) and the yaw row are each tested as a group, ν^T S^-1 ν with S = H P H^T + R, R's
-        variances plus tr(B)/|m_g|² of the bias filter (and, for yaw, the timing term
-        (|ω| gate_sync)², :mod:`fieldahrs.gating`), against the bound for their number of
-        rows (:mod:`fieldahrs.gating`); after ``gate_timeout`` of rejection P goes back to its
-        prior and the rows are taken.  Returns ``(rows, status bits)``."""
-        if self._gate_bounds[1] == math.inf:
-            return tilt_rows + yaw_rows, 0
-        vbm = 0.0
-        if self.bias_compensation:
-            v = self.bias_filter.bias_variances()
-            vbm = 0.0 if v is None else (v[0] + v[1] + v[2]) / self._mg_norm ** 2
-        st, keep, expired = 0, [], False
-        clock = self._gate_clock
-        vsync = self.gate_sync ** 2 * self._w2       # the field's turn over the timing uncertainty
-        for i, (rows, bit, extra) in enumerate(((tilt_rows, _ACC_GATED, vbm), (yaw_rows, _MAG_GATED, vbm + vsync))):
-            if not rows:
-                continue
-            if rows_nis(self._P, rows, extra) <= self._gate_bounds[len(rows)]:
-                keep += rows
-                clock[i] = 0.0
-            else:
-                st |= bit
-                clock[i] += self._dt_step
-                expired = expired or clock[i] > self.gate_timeout
-        if expired:
-            self._P = prior_covariance(self.P0)
-            clock[0] = clock[1] = 0.0
-            return tilt_rows + yaw_rows, _REANCHOR
-        return keep, st
-
-    def _finish(self, x, P, rows, Pminus) -> int:
-        """Guard and store a corrected state (:func:`finish`); returns status bits.
-
-        ``rows`` are the scalar measurements of :func:`sequential_update` (None if there
-        was no correction); they and ``Pminus`` are kept for :attr:`K`.
-        """
-        st, self._x, P = finish(x, P, self._x, bool(rows), self.P0)
-        if rows:
-            self._last = (Pminus, rows)
-        self._P = P
-        return st
-
-    def _measured_attitude(self, au, m):
-        """Attitude from the fields for the Euler-difference filters (EKF, CF, SR).
-
-        Roll/pitch from the accelerometer (None if unusable); yaw from the magnetometer,
-        levelled with the measured tilt or, without one, the predicted tilt (None if the
-        magnetometer is unusable).
-        """
-        phi, theta = accel_tilt(au) if au is not None else (None, None)
-        if m is None:
-            return phi, theta, None
-        x = self._x
-        return phi, theta, tilt_yaw(x[0] if phi is None else phi, x[1] if theta is None else theta,
-                                    m, self.declination)
-
-    # ------------------------------------------------------------ state I/O
-    def _get_core_state(self):
-        last = None if self._last is None else [list(self._last[0]), [list(r) for r in self._last[1]]]
-        return {"x": list(self._x), "P": list(self._P), "last": last, "gate_clock": list(self._gate_clock)}
-
-    def _set_core_state(self, st):
-        self._x = tuple(st["x"])
-        self._P = tuple(st["P"])
-        self._gate_clock = [float(v) for v in st.get("gate_clock", (0.0, 0.0))]
-        last = st["last"]
-        self._last = None if last is None else (tuple(last[0]), [tuple(r) for r in last[1]])

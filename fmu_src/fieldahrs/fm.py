@@ -31,13 +31,14 @@ import math
 
 import numpy as np
 
-from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, accel_tilt, as_dt, check_inputs,
-                   compensate, tilt_yaw)
-from .euler import (EulerFilter, finish, hold_covariance, information_update, initial_state, predict, predict_trig,
-                    prior_covariance)
+from .base import (_MAG_DEGENERATE, _ATOL, _COMP, _DECL, _DEGEN, _DTMAX, _GCHI, _GRAV, _GSY, _GTO, _HAS_LAST, _HOR, _INIT, _KEEP,
+                   _MG2, _MGH, _MGU, _NROWS, _P0, _PM, _PP, _Q, _QN, _RA, _RANGES, _RM, _ROWS, _TACC, _TMAG,
+                   FM_PARAM_SIZE, FM_STATE_SIZE, LOST, BatchResult, as_dt, check_inputs, compensate, sample)
+from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost, euler_predict, finish,
+                    information_update, predict_trig, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3, sync_variance
 from .jit import borrowed, compiled, inline, store3_if, store_if, vector
-from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided, bias_lose_track,
+from .magbias import (_GATE as _BGATE, _GSYNC as _BGSY, _GTIME, _HAS_MP, _MP, BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _bias_row, bias_load_strided,
                       bias_nis, bias_noise, bias_variance, bias_noise_densities, bias_rotate, bias_step, bias_store_strided)
 from .rotation import dcm_entries, euler_to_quat, rotvec_exp_trig
 from .trig import SINCOS_LIMIT, sincos, sincos_reduced
@@ -129,29 +130,9 @@ def H(x, mag_ref_unit) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the kernel
-# state vector: x (3), upper triangle of P (6), initialised, then the last correction for K:
-# has-last flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
-# accelerometer's and the magnetometer's gates have been rejecting
-_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG = 3, 9, 10, 11, 17, 18, 48, 49   # x is at 0
-FM_STATE_SIZE = 50
-#: a gate clock past any timeout (after an ignored sample)
-LOST = 1e300
-# parameter vector
-_Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
-_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP, _GCHI, _GTO, _MG2, _GSY = 17, 18, 19, 20, 23, 24, 25, 26, 27, 28, 29
-FM_PARAM_SIZE = 30
+# the state and parameter vectors: FM's layout is the common one (fieldahrs.base, fieldahrs_kernel.h)
 #: outputs written by fm_outputs: roll, pitch, yaw, quaternion (4), bias (3), std (3)
 FM_OUTPUT_SIZE = 13
-
-
-def _keep_rows(xs, P, rows, n):
-    """Store P⁻ and the n used rows for :attr:`FM.K`."""
-    for i in range(6):
-        xs[_PM + i] = P[i]
-    for j in range(n):
-        for i in range(5):
-            xs[_ROWS + 5 * j + i] = rows[j][i]
-    xs[_HAS_LAST], xs[_NROWS] = 1.0, float(n)
 
 
 @inline
@@ -227,11 +208,16 @@ def gate_clock(t, gated, used, dt, timeout):
     return (0.0 if used else t), False
 
 
-def fm_correct(xs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, vbm, vsync):
-    """Correction of the predicted state in ``xs`` with a^u and m (eqs. 21-49); returns status bits.
+def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+    """FM's correction part of :func:`~fieldahrs.base.sample`: the predicted state in ``xs`` with
+    a^u and m (eqs. 21-49); returns status bits.
 
-    A gate that has rejected its sensor for longer than ``gate_timeout`` re-anchors the filter:
-    P back to its prior, and the sample is taken (``GATE_REANCHOR``)."""
+    The gates allow for the bias filter's uncertainty, vbm = tr(B)/|m_g|² (0 without compensation),
+    and the timing term vsync = gate_sync² |ω|² (:func:`correction_rows`).  A gate that has
+    rejected its sensor for longer than ``gate_timeout`` re-anchors the filter: P back to its
+    prior, and the sample is taken (``GATE_REANCHOR``)."""
+    vbm = bias_variance(bs) / prm[_MG2] if prm[_COMP] != 0.0 else 0.0
+    vsync = prm[_GSY] * w2
     x = (xs[0], xs[1], xs[2])
     P = (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8])
     sf, cf = sincos(x[0])
@@ -267,77 +253,33 @@ def fm_correct(xs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, vbm, vsync):
     return st | st2
 
 
+def fm_gap(xs, prm, dt):
+    """FM's part of :func:`~fieldahrs.base.sample` after a data gap: P to its prior, the gates start
+    afresh (their clocks do not advance over the gap)."""
+    euler_gap(xs, prm, dt)
+    return 0.0
+
+
+def fm_predict(xs, prm, gx, gy, gz, dt):
+    """FM's prediction part: eqs. (3)-(10) with :func:`fieldahrs.trig.sincos` (the batch lanes' floats)."""
+    return euler_predict(xs, prm, gx, gy, gz, dt)
+
+
 def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of the FM method on its state vectors; returns the status bits.
 
     ``xs`` is the filter's state vector (layout above), ``bs`` the bias filter's
-    (:mod:`fieldahrs.magbias`), ``prm``/``bprm`` their parameter vectors.  This is
-    :meth:`fieldahrs.base.Estimator.step` with FM's prediction and correction, as one function.
+    (:mod:`fieldahrs.magbias`), ``prm``/``bprm`` their parameter vectors.  This is the front-end
+    :func:`fieldahrs.base.sample` with FM's parts: :func:`~fieldahrs.euler.euler_init`,
+    :func:`fm_gap`, :func:`fm_predict`, :func:`~fieldahrs.euler.euler_hold`, :func:`fm_correct`.
     """
-    xs, bs, prm, bprm = borrowed(xs), borrowed(bs), borrowed(prm), borrowed(bprm)
-    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
-        prm[_RANGES + 1], prm[_RANGES + 2])
-    comp = prm[_COMP] != 0.0
-    if not dt_ok:
-        if comp:
-            bias_lose_track(bs)
-        # the motion during an ignored sample is unknown: until a measurement is accepted again,
-        # a rejection means the prediction is off, and re-anchors at once (a clock past any timeout)
-        xs[_TACC] = xs[_TMAG] = LOST
-        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
-    # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
-    mc_ok = m_ok
-    cx, cy, cz = mx, my, mz
-    if comp:
-        bx, by, bz, gst = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
-        st |= gst
-        if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
-            mc_ok = m_ok = False
-        if m_ok:
-            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
-            if not mc_ok:
-                st |= _MAG_DEGENERATE
-    if xs[_INIT] == 0.0:
-        if a_ok and mc_ok:
-            phi, theta = accel_tilt((aux, auy, auz))
-            psi = tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL])
-            xs[0], xs[1], xs[2] = initial_state(phi, theta, psi)
-            xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
-            xs[_INIT] = 1.0
-        else:
-            st |= _NOT_INIT
-        return st
-    dtc = dt
-    if st & _DT_GAP:
-        P = prior_covariance((prm[_P0], prm[_P0 + 1], prm[_P0 + 2]))
-        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
-        xs[_TACC] = xs[_TMAG] = dtc = 0.0       # after a gap the gates start afresh
-    elif g_ok:
-        x, P = predict((xs[0], xs[1], xs[2]), (xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]),
-                       (prm[_Q], prm[_Q + 1], prm[_Q + 2]), gx, gy, gz, dt)
-        xs[0], xs[1], xs[2] = x
-        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
-    else:
-        P = hold_covariance((xs[3], xs[4], xs[5], xs[6], xs[7], xs[8]), (prm[_Q], prm[_Q + 1], prm[_Q + 2]),
-                            prm[_QN], dt)
-        xs[3], xs[4], xs[5], xs[6], xs[7], xs[8] = P
-    vbm = bias_variance(bs) / prm[_MG2] if comp else 0.0
-    vsync = prm[_GSY] * (gx * gx + gy * gy + gz * gz) if g_ok else 0.0
-    return st | fm_correct(xs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, vbm, vsync)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, fm_gap,
+                  fm_predict, euler_hold, fm_correct)
 
 
-def fm_outputs(xs, bs, prm, out):
-    """Everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw,
-    quaternion (w, x, y, z), bias (3, zeros without compensation), roll/pitch/yaw standard
-    deviation from P."""
-    out[0], out[1], out[2] = xs[0], xs[1], xs[2]
-    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
-    if prm[_COMP] != 0.0:
-        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
-    else:
-        out[7] = out[8] = out[9] = 0.0
-    out[10], out[11], out[12] = math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)), math.sqrt(max(xs[8], 0.0))
+#: everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw, quaternion
+#: (w, x, y, z), bias (3, zeros without compensation), roll/pitch/yaw standard deviation from P
+fm_outputs = euler_outputs
 
 
 def fm_step_out(xs, bs, prm, bprm, u, dt, out):
@@ -612,141 +554,24 @@ class FM(EulerFilter):
     _kernel_out = staticmethod(_c_fm_step_out)
     _kernel_run = staticmethod(_c_fm_run)
 
-    #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
-    _PARAMS = frozenset(("Q", "q_no_gyro", "P0", "r_acc", "r_mag", "horizontal_mag", "_mgu", "_mg_h",
-                         "declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation",
-                         "gate_chi2", "gate_timeout", "_mg_norm", "gate_sync",
-                         "_degenerate2"))
+    _PARAMS = EulerFilter._PARAMS | {"r_acc", "r_mag", "horizontal_mag", "_mg_h"}
 
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
                  r_mag: float = 4e-4, **kw):
         from .base import _positive
-        self._xs = vector([0.0] * FM_STATE_SIZE)
-        self._prm = None
         self.r_acc = _positive("r_acc", r_acc)
         self.r_mag = _positive("r_mag", r_mag)
         self.horizontal_mag = bool(horizontal_mag)
         super().__init__(mag_ref, **kw)
 
-    def __setattr__(self, name, value):
-        object.__setattr__(self, name, value)
-        if name in FM._PARAMS:
-            object.__setattr__(self, "_prm", None)
-
     def _on_mag_ref(self):
         self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
 
-    def _reset_state(self):
-        super()._reset_state()
-        self._xs[_TACC] = self._xs[_TMAG] = 0.0
-
-    def _params(self) -> np.ndarray:
-        """The parameter vector of :func:`fm_step` (rebuilt after a parameter changed)."""
-        p = [0.0] * FM_PARAM_SIZE
-        p[_Q:_Q + 3] = self.Q
-        p[_QN] = self.q_no_gyro
-        p[_P0:_P0 + 3] = self.P0
+    def _own_params(self, p):
         p[_RA], p[_RM], p[_HOR] = self.r_acc, self.r_mag, float(self.horizontal_mag)
-        p[_MGU:_MGU + 3] = self._mgu
         p[_MGH:_MGH + 3] = self._mg_h
-        p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
-        p[_RANGES:_RANGES + 3] = self._ranges
-        p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
-        p[_GCHI], p[_GTO], p[_MG2], p[_GSY] = self.gate_chi2, self.gate_timeout, self._mg_norm ** 2, self.gate_sync ** 2
-        p = vector(p)
-        object.__setattr__(self, "_prm", p)
-        return p
 
     @property
     def R(self) -> np.ndarray:
         """Measurement noise covariance of z = (a^u, m^u), eq. (21)."""
         return np.diag([self.r_acc] * 3 + [self.r_mag] * 3)
-
-    # ---------------------------------------------- the state lives in the state vector _xs
-    @property
-    def _x(self):
-        xs = self._xs
-        return (float(xs[0]), float(xs[1]), float(xs[2]))
-
-    @_x.setter
-    def _x(self, v):
-        self._xs[0:3] = v
-
-    @property
-    def _P(self):
-        return tuple(float(v) for v in self._xs[_PP:_PP + 6])
-
-    @_P.setter
-    def _P(self, v):
-        self._xs[_PP:_PP + 6] = v
-
-    @property
-    def initialised(self) -> bool:
-        return bool(self._xs[_INIT] != 0.0)
-
-    @initialised.setter
-    def initialised(self, v):
-        self._xs[_INIT] = 1.0 if v else 0.0
-
-    @property
-    def _last(self):
-        xs = self._xs
-        if xs[_HAS_LAST] == 0.0:
-            return None
-        n = int(xs[_NROWS])
-        rows = [tuple(float(v) for v in xs[_ROWS + 5 * j:_ROWS + 5 * j + 5]) for j in range(n)]
-        return tuple(float(v) for v in xs[_PM:_PM + 6]), rows
-
-    @_last.setter
-    def _last(self, v):
-        xs = self._xs
-        if v is None:
-            xs[_HAS_LAST] = xs[_NROWS] = 0.0
-            return
-        Pm, rows = v
-        xs[_HAS_LAST], xs[_NROWS] = 1.0, float(len(rows))
-        xs[_PM:_PM + 6] = [float(v) for v in Pm]
-        xs[_ROWS:_ROWS + 5 * len(rows)] = [float(v) for r in rows for v in r]
-
-    # ---------------------------------------------------------------- step
-    def step(self, gyro, acc, mag, dt):
-        """Process one sample (:func:`fm_step`); returns (roll, pitch, yaw) in rad."""
-        (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
-        prm = self._prm if self._prm is not None else self._params()
-        bf = self.bias_filter
-        self.status = self._kernel(self._xs, bf._a, prm, bf._p, float(gx), float(gy), float(gz), float(ax),
-                                   float(ay), float(az), float(mx), float(my), float(mz), as_dt(dt))
-        xs = self._xs
-        return (float(xs[0]), float(xs[1]), float(xs[2]))
-
-    def step_outputs(self, u, dt, out) -> int:
-        """The FMU's step: inputs ``u`` (9 floats: gyro, acc, mag), outputs into ``out`` (13 floats,
-        :func:`fm_outputs`).  Returns and sets :attr:`status`."""
-        prm = self._prm
-        if prm is None:
-            prm = self._params()
-        bf = self.bias_filter
-        st = self.status = self._kernel_out(self._xs, bf._a, prm, bf._p, u, dt, out)
-        return st
-
-    def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
-        n = gyro.shape[0]
-        euler, quat, bias, std = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3))
-        status = np.empty(n, dtype=np.int64)
-        if n:
-            prm = self._prm if self._prm is not None else self._params()
-            bf = self.bias_filter
-            f8 = np.float64
-            self._kernel_run(self._xs, bf._a, prm, bf._p, np.ascontiguousarray(gyro, f8), np.ascontiguousarray(acc, f8),
-                      np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias, std)
-            self.status = int(status[-1])
-        return BatchResult(euler, quat, status, bias, std)
-
-    def _get_core_state(self):
-        return {"xs": [float(v) for v in self._xs]}
-
-    def _set_core_state(self, st):
-        xs = np.array(st["xs"], dtype=float)
-        if xs.shape != (FM_STATE_SIZE,):
-            raise ValueError(f"FM state must have {FM_STATE_SIZE} numbers, got shape {xs.shape}")
-        self._xs = vector(xs)

@@ -121,6 +121,9 @@ def _install_locator() -> bool:
         def __init__(self, inner):
             self._inner = inner
 
+        def __getattr__(self, name):          # numba's own attributes of a locator (_py_file, ...)
+            return getattr(self._inner, name)
+
         def ensure_cache_path(self):
             return self._inner.ensure_cache_path()
 

@@ -89,6 +89,22 @@ def _load():
         "fa_sincos": (None, [_d, _p, _p]),
         # the other estimators (issue 15), one block per method
         # (filters)
+        "fa_ekf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_ekf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_ekf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_ekf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_sr_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_sr_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_sr_outputs": (None, [_p, _p, _p, _p]),
+        "fa_sr_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_cf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_cf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_cf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_cf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_necf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_necf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_necf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_necf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
         # (necf)
         # (fmq)
         # (image)
@@ -352,6 +368,69 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
                    np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts, *outs)
         rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
     return rows
+
+
+# ---- (filters) the other methods' kernels (ekf.py, sr.py, cf.py, necf.py): for each method m,
+# <m>_step, <m>_step_out, <m>_outputs, <m>_run with the signatures of fm_step, fm_step_out,
+# fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
+# <m>_step_out_fast (the extension module's entries when there are)
+#: (state size, parameter size) of each method's vectors (fieldahrs_kernel.h)
+METHOD_SIZES = {"ekf": (50, 35), "sr": (50, 35), "cf": (11, 31), "necf": (13, 34)}
+
+
+def _method_states(m, xs, bs, prm, bprm):
+    xsz, psz = METHOD_SIZES[m]
+    a, b = _vec("xs", xs, xsz, True), _vec("bs", bs, BIAS_STATE_SIZE, True)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    return a, b, _vec("prm", prm, psz, False), _vec("bprm", bprm, BIAS_PARAM_SIZE, False)
+
+
+def _method_kernels(m):
+    def step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+        if _ext is not None:
+            return getattr(_ext, m + "_step")(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        _need()
+        return getattr(_lib, f"fa_{m}_step")(*_method_states(m, xs, bs, prm, bprm), gx, gy, gz, ax, ay, az, mx, my,
+                                              mz, dt)
+
+    def step_out(xs, bs, prm, bprm, u, dt, out) -> int:
+        if _ext is not None:
+            return getattr(_ext, m + "_step_out")(xs, bs, prm, bprm, u, dt, out)
+        _need()
+        return getattr(_lib, f"fa_{m}_step_out")(*_method_states(m, xs, bs, prm, bprm), _vec("u", u, 9, False), dt,
+                                                  _vec("out", out, FM_OUTPUT_SIZE, True))
+
+    def outputs(xs, bs, prm, out):
+        _need()
+        xsz, psz = METHOD_SIZES[m]
+        getattr(_lib, f"fa_{m}_outputs")(_vec("xs", xs, xsz, False), _vec("bs", bs, BIAS_STATE_SIZE, False),
+                                         _vec("prm", prm, psz, False), _vec("out", out, FM_OUTPUT_SIZE, True))
+
+    def run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+        _need()
+        a, b, c, d = _method_states(m, xs, bs, prm, bprm)
+        if type(gyro) is not np.ndarray or gyro.ndim != 2:
+            raise ValueError("gyro must be an (N, 3) float64 array")
+        n = gyro.shape[0]
+        ptrs = [_arr(name, v, shape, dtype, w) for name, v, shape, dtype, w in (
+            ("gyro", gyro, (n, 3), _F8, False), ("acc", acc, (n, 3), _F8, False), ("mag", mag, (n, 3), _F8, False),
+            ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
+            ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
+        getattr(_lib, f"fa_{m}_run")(a, b, c, d, n, *ptrs)
+
+    for f, what in ((step, "step"), (step_out, "step_out"), (outputs, "outputs"), (run, "run")):
+        f.__name__ = f.__qualname__ = f"{m}_{what}"
+        f.__doc__ = f":func:`fieldahrs.{m}.{m}_{what}` in C (``fa_{m}_{what}``)."
+    fast = (getattr(_ext, m + "_step"), getattr(_ext, m + "_step_out")) if FASTCALL else (step, step_out)
+    return (step, step_out, outputs, run) + fast
+
+
+(ekf_step, ekf_step_out, ekf_outputs, ekf_run, ekf_step_fast, ekf_step_out_fast) = _method_kernels("ekf")
+(sr_step, sr_step_out, sr_outputs, sr_run, sr_step_fast, sr_step_out_fast) = _method_kernels("sr")
+(cf_step, cf_step_out, cf_outputs, cf_run, cf_step_fast, cf_step_out_fast) = _method_kernels("cf")
+(necf_step, necf_step_out, necf_outputs, necf_run, necf_step_fast, necf_step_out_fast) = _method_kernels("necf")
+# ---- (end of filters)
 
 
 if not FASTCALL:

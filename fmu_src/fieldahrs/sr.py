@@ -38,11 +38,16 @@ from __future__ import annotations
 
 import math
 
+import functools
+
+from . import native as _native
+from .base import _DECL, sample, sample_run, sample_step_out
 from .ekf import EKF
-from .euler import kinematics, sequential_update
+from .euler import (_R, euler_gap, euler_hold, euler_init, euler_lost, euler_outputs, euler_update, kinematics,
+                    libm_predict, measured_attitude)
 from .rotation import dcm_entries
 
-__all__ = ["SR", "sine_rotation_vector"]
+__all__ = ["SR", "sine_rotation_vector", "sr_step", "sr_correct", "sr_outputs", "sr_step_out", "sr_run"]
 
 
 def _dcm(phi, theta, psi):
@@ -61,6 +66,37 @@ def sine_rotation_vector(x_pred, x_meas):
     return 0.5 * (d(2, 1) - d(1, 2)), 0.5 * (d(0, 2) - d(2, 0)), 0.5 * (d(1, 0) - d(0, 1))
 
 
+def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+    """SR's correction part of :func:`~fieldahrs.base.sample`: the innovation ν = W(x⁻) s of the
+    sine rotation vector s between the predicted and the measured attitude (the predicted angles
+    where a field is unusable), H = I, gated and applied by :func:`~fieldahrs.euler.euler_update`;
+    returns status bits."""
+    x = (xs[0], xs[1], xs[2])
+    phi_m, theta_m, psi_m = measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[_DECL])
+    if phi_m is None and psi_m is None:
+        return euler_update(xs, bs, prm, dt, w2, [], [])
+    use_tilt, use_yaw = phi_m is not None, psi_m is not None
+    xm = (phi_m if use_tilt else x[0], theta_m if use_tilt else x[1], psi_m if use_yaw else x[2])
+    s0, s1, s2 = sine_rotation_vector(x, xm)
+    # ν = W(x⁻) s  (W of eq. 3: the kinematics applied to s)
+    nu = kinematics(math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]), s0, s1, s2)[0]
+    tilt = [(nu[0], 1.0, 0.0, 0.0, prm[_R]), (nu[1], 0.0, 1.0, 0.0, prm[_R + 1])] if use_tilt else []
+    yaw = [(nu[2], 0.0, 0.0, 1.0, prm[_R + 2])] if use_yaw else []
+    return euler_update(xs, bs, prm, dt, w2, tilt, yaw)
+
+
+def sr_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+    """One sample of SR on its state vectors (the EKF's layout; :func:`fieldahrs.base.sample` with
+    SR's parts); returns the status bits."""
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, euler_gap,
+                  libm_predict, euler_hold, sr_correct)
+
+
+sr_outputs = euler_outputs
+sr_step_out = functools.partial(sample_step_out, sr_step, sr_outputs)
+sr_run = functools.partial(sample_run, sr_step, sr_outputs)
+
+
 class SR(EKF):
     """Sine-rotation-vector Euler EKF: the :class:`~fieldahrs.ekf.EKF` with the innovation
     replaced by ν = W(x⁻) s (same parameters; ``r_roll``, ``r_pitch``, ``r_yaw`` are the
@@ -68,23 +104,9 @@ class SR(EKF):
     """
 
     name = "SR"
-
-    def _correct(self, au, m) -> int:
-        x = self._x
-        phi_m, theta_m, psi_m = self._measured_attitude(au, m)
-        if phi_m is None and psi_m is None:
-            return self._finish(x, self._P, None, None)
-        use_tilt, use_yaw = phi_m is not None, psi_m is not None
-        xm = (phi_m if use_tilt else x[0], theta_m if use_tilt else x[1], psi_m if use_yaw else x[2])
-        s0, s1, s2 = sine_rotation_vector(x, xm)
-        # ν = W(x⁻) s  (W of eq. 3: the kinematics applied to s)
-        nu = kinematics(math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]), s0, s1, s2)[0]
-        r0, r1, r2 = self.r
-        tilt = [(nu[0], 1.0, 0.0, 0.0, r0), (nu[1], 0.0, 1.0, 0.0, r1)] if use_tilt else []
-        yaw = [(nu[2], 0.0, 0.0, 1.0, r2)] if use_yaw else []
-        rows, st = self._gated_rows(tilt, yaw)
-        if not rows:
-            return st | self._finish(x, self._P, None, None)
-        Pm = self._P
-        xn, Pn = sequential_update(x, Pm, rows)
-        return st | self._finish(xn, Pn, rows, Pm)
+    if _native.AVAILABLE:
+        _kernel = staticmethod(_native.sr_step_fast)
+        _kernel_out = staticmethod(_native.sr_step_out_fast)
+        _kernel_run = staticmethod(_native.sr_run)
+    else:
+        _kernel, _kernel_out, _kernel_run = staticmethod(sr_step), staticmethod(sr_step_out), staticmethod(sr_run)

@@ -261,9 +261,144 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
                int64_t *status, double *bias, double *std);
 
 /* ================================================================== the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py) */
+/* Every method's state vector starts with roll, pitch, yaw (rad) and keeps its initialised flag
+ * at FA_FM_INIT (9); every parameter vector starts with FM's 30 (the common header: the front-end
+ * reads FA_FM_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _DECL; the parts what they need), then
+ * the method's own entries.
+ *
+ * EKF and SR state: FM's layout (FM_STATE_SIZE); the last correction keeps at most 3 rows;
+ * [48] the tilt gate's clock, [49] the yaw gate's.
+ * EKF and SR parameters (EKF_PARAM_SIZE): [0..29] the header (FA_FM_RA, _RM, _HOR, _MGH unused;
+ * FA_FM_GCHI the bound of 3 rows), [30..32] r_roll, r_pitch, r_yaw (rad²), [33] [34] the
+ * chi-square bounds of 1 and 2 rows (inf: no gate).                                             */
+#define EKF_PARAM_SIZE 35
+#define FA_EKF_R 30
+#define FA_EKF_GB1 33
+#define FA_EKF_GB2 34
+/* CF state (CF_STATE_SIZE): [0..2] x, [3..8] P (held at its prior: CF has no covariance; finish
+ * needs one), [9] initialised, [10] alpha of the pending blend.
+ * CF parameters (CF_PARAM_SIZE): [0..29] the header, [30] tau (s).                              */
+#define CF_STATE_SIZE 11
+#define CF_PARAM_SIZE 31
+#define FA_CF_ALPHA 10
+#define FA_CF_TAU 30
+
+/* the parts of a method (base.sample's arguments) */
+typedef void (*fa_lost_fn)(double *xs);
+typedef void (*fa_init_fn)(double *xs, const double *prm, double phi, double theta, double psi);
+typedef double (*fa_gap_fn)(double *xs, const double *prm, double dt);
+typedef double (*fa_predict_fn)(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+typedef double (*fa_hold_fn)(double *xs, const double *prm, double dt);
+typedef int (*fa_correct_fn)(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                             double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+typedef int (*fa_step_fn)(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
+                          double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
+typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *prm, double *out);
+
+/* base.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction */
+FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
+                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct);
+FA_FUNC void fa_lost_nothing(double *xs);
+FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
+                               const double *bprm, const double *u, double dt, double *out);
+FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
+                           const double *bprm, int64_t n, const double *gyro, const double *acc, const double *mag,
+                           const double *dts, double *euler, double *quat, int64_t *status, double *bias, double *std);
+FA_FUNC void fa_dcm_entries(double sf, double cf, double st, double ct, double sp, double cp, double e[9]);
+FA_FUNC double fa_rows_nis(const double P[6], const double (*rows)[5], int n, double extra);
+FA_FUNC void fa_sequential_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
+                                  double xo[3], double Po[6]);
+FA_FUNC void fa_euler_lost(double *xs);
+FA_FUNC void fa_euler_init(double *xs, const double *prm, double phi, double theta, double psi);
+FA_FUNC double fa_euler_gap(double *xs, const double *prm, double dt);
+/* euler_predict: sincos libm's (libm != 0, libm_predict) or fa_sincos */
+FA_FUNC double fa_euler_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt, int libm);
+FA_FUNC double fa_libm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+FA_FUNC double fa_euler_hold(double *xs, const double *prm, double dt);
+FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out);
+/* measured_attitude: Python's None is has_tilt / has_yaw = 0 */
+FA_FUNC void fa_measured_attitude(const double x[3], int a_ok, double aux, double auy, double auz, int m_ok, double mx,
+                                  double my, double mz, double declination, int *has_tilt, double *phi,
+                                  double *theta, int *has_yaw, double *psi);
+FA_FUNC int fa_gated_rows(double *xs, const double *bs, const double *prm, double dt, double w2,
+                          const double (*tilt)[5], int nt, const double (*yaw)[5], int ny, double rows[3][5], int *n);
+FA_FUNC int fa_euler_update(double *xs, const double *bs, const double *prm, double dt, double w2,
+                            const double (*tilt)[5], int nt, const double (*yaw)[5], int ny);
+FA_FUNC int fa_ekf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+FA_FUNC void fa_sine_rotation_vector(const double xp[3], const double xm[3], double s[3]);
+FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+FA_FUNC double fa_cf_gap(double *xs, const double *prm, double dt);
+FA_FUNC double fa_cf_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+FA_FUNC double fa_cf_hold(double *xs, const double *prm, double dt);
+FA_FUNC int fa_cf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+/* the entries of each method m in ekf, sr, cf: <m>_step (returns the status), <m>_outputs (the 13
+ * outputs of fa_fm_outputs; CF: std 0), <m>_step_out, <m>_run (arrays as fa_fm_run) */
+FA_API int fa_ekf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+                       double ax, double ay, double az, double mx, double my, double mz, double dt);
+FA_API void fa_ekf_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_ekf_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                           double *out);
+FA_API void fa_ekf_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+                       const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+                       int64_t *status, double *bias, double *std);
+FA_API int fa_sr_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt);
+FA_API void fa_sr_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_sr_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                          double *out);
+FA_API void fa_sr_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+                      const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+                      int64_t *status, double *bias, double *std);
+FA_API int fa_cf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt);
+FA_API void fa_cf_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_cf_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                          double *out);
+FA_API void fa_cf_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+                      const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+                      int64_t *status, double *bias, double *std);
 /* (end of the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py)) */
 
 /* ================================================================== necf.py */
+/* NECF state (NECF_STATE_SIZE): [0..2] Euler angles of q, [3..6] q (w, x, y, z), [7] step of the
+ * pending feedback (s), [8] snap (1: re-initialise at the next usable fields, after a gap),
+ * [9] initialised, [10..12] gyro bias estimate (rad/s).
+ * NECF parameters (NECF_PARAM_SIZE): [0..29] the header (FA_FM_MGH: the unit horizontal
+ * reference v0_m; Q, P0 unused), [30] kp, [31] ki, [32] k_acc, [33] k_mag.
+ * (quat_to_euler calls libm's asin and atan2, quat_from_rotvec sin and cos, as Python's math.)  */
+#define NECF_STATE_SIZE 13
+#define NECF_PARAM_SIZE 34
+#define FA_NECF_Q 3
+#define FA_NECF_DT 7
+#define FA_NECF_SNAP 8
+#define FA_NECF_B 10
+#define FA_NECF_KP 30
+#define FA_NECF_KI 31
+#define FA_NECF_KACC 32
+#define FA_NECF_KMAG 33
+FA_FUNC void fa_quat_multiply(const double p[4], const double q[4], double o[4]);
+FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3]);
+FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4]);
+FA_FUNC void fa_quat_to_euler(const double q[4], double e[3]);
+FA_FUNC void fa_necf_init(double *xs, const double *prm, double phi, double theta, double psi);
+FA_FUNC void fa_necf_rotate(double *xs, double vx, double vy, double vz);
+FA_FUNC double fa_necf_gap(double *xs, const double *prm, double dt);
+FA_FUNC double fa_necf_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+FA_FUNC double fa_necf_hold(double *xs, const double *prm, double dt);
+FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
+                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+FA_API int fa_necf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
+                        double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
+FA_API void fa_necf_outputs(const double *xs, const double *bs, const double *prm, double *out);
+FA_API int fa_necf_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+                            double *out);
+FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+                        const double *acc, const double *mag, const double *dts, double *euler, double *quat,
+                        int64_t *status, double *bias, double *std);
 /* (end of necf.py) */
 
 /* ================================================================== fmq.py, magcal.py, rest.py */

@@ -262,6 +262,100 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
     return PyLong_FromLong(gst);
 }
 
+/* ---- (filters) the other methods' entries: <m>_step and <m>_step_out as fm_step and fm_step_out,
+ * on the method's state and parameter sizes */
+static PyObject *fa__py_method_step(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                    Py_ssize_t psize, fa_step_fn fn)
+{
+    const Py_ssize_t sizes[4] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE};
+    static const char *names[4] = {"xs", "bs", "prm", "bprm"};
+    Py_buffer b[4];
+    double d[10];
+    int i, st;
+    if (nargs != 14) {
+        PyErr_Format(PyExc_TypeError, "%s takes 14 arguments (%zd given)", name, nargs);
+        return NULL;
+    }
+    if (fa_get_doubles(args + 4, d) < 0)
+        return NULL;
+    for (i = 0; i < 4; i++) {
+        if (fa_get_vector(args[i], &b[i], sizes[i], i < 2, names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf) {
+        for (i = 0; i < 4; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs and bs must be different arrays");
+        return NULL;
+    }
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf, d[0], d[1],
+            d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
+    for (i = 0; i < 4; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+typedef int (*fa__step_out_fn)(double *xs, double *bs, const double *prm, const double *bprm, const double *u,
+                               double dt, double *out);
+
+static PyObject *fa__py_method_step_out(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                        Py_ssize_t psize, fa__step_out_fn fn)
+{
+    const Py_ssize_t sizes[6] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE, 9, FM_OUTPUT_SIZE};
+    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
+    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
+    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
+    Py_buffer b[6];
+    double dt;
+    int i, st;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "%s takes 7 arguments (%zd given)", name, nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[5]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    for (i = 0; i < 6; i++) {
+        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
+        for (i = 0; i < 6; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
+        return NULL;
+    }
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf,
+            (const double *)b[4].buf, dt, (double *)b[5].buf);
+    for (i = 0; i < 6; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+#define FA__METHOD_ENTRIES(m, XS, PS)                                                                             \
+    static PyObject *fa_py_##m##_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)                   \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step(args, nargs, #m "_step", XS, PS, fa_##m##_step);                              \
+    }                                                                                                           \
+    static PyObject *fa_py_##m##_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)               \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step_out(args, nargs, #m "_step_out", XS, PS, fa_##m##_step_out);                  \
+    }
+FA__METHOD_ENTRIES(ekf, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(sr, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(cf, CF_STATE_SIZE, CF_PARAM_SIZE)
+FA__METHOD_ENTRIES(necf, NECF_STATE_SIZE, NECF_PARAM_SIZE)
+#undef FA__METHOD_ENTRIES
+/* ---- (end of filters) */
+
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
@@ -277,6 +371,22 @@ static PyMethodDef fa_methods[] = {
      "bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status"},
     /* the other estimators' entries (issue 15) below, one block per method */
     /* (filters) */
+    {"ekf_step", (PyCFunction)(void (*)(void))fa_py_ekf_step, METH_FASTCALL,
+     "ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_ekf_step, arrays checked"},
+    {"ekf_step_out", (PyCFunction)(void (*)(void))fa_py_ekf_step_out, METH_FASTCALL,
+     "ekf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_ekf_step_out, arrays checked"},
+    {"sr_step", (PyCFunction)(void (*)(void))fa_py_sr_step, METH_FASTCALL,
+     "sr_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_sr_step, arrays checked"},
+    {"sr_step_out", (PyCFunction)(void (*)(void))fa_py_sr_step_out, METH_FASTCALL,
+     "sr_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_sr_step_out, arrays checked"},
+    {"cf_step", (PyCFunction)(void (*)(void))fa_py_cf_step, METH_FASTCALL,
+     "cf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_cf_step, arrays checked"},
+    {"cf_step_out", (PyCFunction)(void (*)(void))fa_py_cf_step_out, METH_FASTCALL,
+     "cf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_cf_step_out, arrays checked"},
+    {"necf_step", (PyCFunction)(void (*)(void))fa_py_necf_step, METH_FASTCALL,
+     "necf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_necf_step, arrays checked"},
+    {"necf_step_out", (PyCFunction)(void (*)(void))fa_py_necf_step_out, METH_FASTCALL,
+     "necf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_necf_step_out, arrays checked"},
     /* (necf) */
     /* (fmq) */
     /* (image) */
