@@ -9,6 +9,7 @@ through ±90°, the gates firing and re-anchoring), a long run, ``run`` over arr
 The reference is the plain Python functions (``ekf.ekf_step``, ``sr.sr_step``, ``cf.cf_step``,
 ``necf.necf_step`` with ``fieldahrs.base.sample``), run on lists of Python floats exactly as with
 ``FIELDAHRS_NATIVE=0``."""
+import ctypes
 import json
 import math
 import os
@@ -344,3 +345,131 @@ def test_wrong_arrays_raise_and_never_reach_c(method):
     ro.flags.writeable = False
     with pytest.raises(ValueError):
         step(ro, bs, prm, bprm, *args)
+
+
+# ------------------------------------------------- params_filters.c: the FMU's parameter vectors
+@pytest.fixture(scope="module")
+def params_lib(tmp_path_factory):
+    from fieldahrs import native_fmu
+    cc = native_fmu.find_cc()
+    if cc is None:
+        pytest.skip("no C compiler")
+    so = tmp_path_factory.mktemp("prm") / "libfaparams.so"
+    subprocess.run([cc, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
+                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
+    return ctypes.CDLL(str(so))
+
+
+def _settings_types():
+    from test_native_fmu import _Settings
+
+    class EKFSettings(ctypes.Structure):
+        _fields_ = [("base", _Settings), ("r_roll", ctypes.c_double), ("r_pitch", ctypes.c_double),
+                    ("r_yaw", ctypes.c_double)]
+
+    class CFSettings(ctypes.Structure):
+        _fields_ = [("base", _Settings), ("tau", ctypes.c_double)]
+
+    class NECFSettings(ctypes.Structure):
+        _fields_ = [("base", _Settings), ("kp", ctypes.c_double), ("ki", ctypes.c_double), ("k_acc", ctypes.c_double),
+                    ("k_mag", ctypes.c_double)]
+    return {"EKF": EKFSettings, "SR": EKFSettings, "CF": CFSettings, "NECF": NECFSettings}
+
+
+OWN = {"EKF": ("r_roll", "r_pitch", "r_yaw"), "SR": ("r_roll", "r_pitch", "r_yaw"), "CF": ("tau",),
+       "NECF": ("kp", "ki", "k_acc", "k_mag")}
+
+
+def _random_kw(rng, k, method):
+    mref = rng.normal(scale=40.0, size=3)
+    kw = dict(mag_ref=tuple(mref), bias_compensation=bool(k % 2), gravity=rng.uniform(9.7, 9.9),
+              acc_tol=rng.uniform(0.05, 1), dt_max=rng.uniform(0.05, 2), gyro_range=rng.uniform(1, 40),
+              acc_range=rng.uniform(20, 200), mag_range=math.inf if k % 5 == 0 else rng.uniform(100, 2000),
+              gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
+              gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
+              bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
+                               bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))))
+    if method != "NECF":
+        kw.update(Q=tuple(10.0 ** rng.uniform(-9, -2, 3)), P0=tuple(rng.uniform(0.001, 1, 3)),
+                  q_no_gyro=rng.uniform(0, 0.1))
+    kw.update({name: (rng.uniform(0.0, 1.0) if method == "NECF" and k % 3 else 10.0 ** rng.uniform(-6, 1))
+               for name in OWN[method]})
+    return kw
+
+
+def _fill(s, kw, method):
+    b = s.base
+    b.mag_ref[:] = kw["mag_ref"]
+    b.bias_compensation = kw["bias_compensation"]
+    if "Q" in kw:
+        b.Q[:], b.P0[:], b.q_no_gyro = kw["Q"], kw["P0"], kw["q_no_gyro"]
+    b.gravity, b.acc_tol, b.dt_max = kw["gravity"], kw["acc_tol"], kw["dt_max"]
+    b.ranges[:] = (kw["gyro_range"], kw["acc_range"], kw["mag_range"])
+    f = kw["bias_filter"]
+    b.bias_q_field, b.bias_q_bias, b.bias_r, b.bias_std0 = f["q_field"], f["q_bias"], f["r"], f["bias_std0"]
+    b.bias0[:] = f["bias0"]
+    b.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
+    b.gate_timeout, b.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+    for name in OWN[method]:
+        setattr(s, name, kw[name])
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_fa_params_equal_python_params_bit_for_bit(params_lib, method):
+    """fa_<m>_params = the class's _params() and its bias filter's _p on random settings, gates on and
+    off; the defaults; and a refused setting gives the constructor's setting name."""
+    m = method.lower()
+    S = _settings_types()[method]
+    xsz, psz = native.METHOD_SIZES[m]
+    fn = getattr(params_lib, f"fa_{m}_params")
+    fn.argtypes = [ctypes.POINTER(S), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double),
+                   ctypes.POINTER(ctypes.c_char_p)]
+    prm, bprm, which = (ctypes.c_double * psz)(), (ctypes.c_double * magbias.BIAS_PARAM_SIZE)(), ctypes.c_char_p()
+    s = S()
+    getattr(params_lib, f"fa_{'ekf' if m == 'sr' else m}_settings_default")(ctypes.byref(s))
+    default = METHODS[method][0](bias_compensation=True)
+    assert fn(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0
+    assert np.array(prm).tobytes() == default._params().tobytes()
+    assert np.array(bprm).tobytes() == np.asarray(default.bias_filter._p, dtype=float).tobytes()
+    rng = np.random.default_rng(11)
+    for k in range(400):
+        kw = _random_kw(rng, k, method)
+        est = METHODS[method][0](**kw)
+        _fill(s, kw, method)
+        assert fn(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0, which.value
+        assert np.array(prm).tobytes() == est._params().tobytes(), k
+        assert np.array(bprm).tobytes() == np.asarray(est.bias_filter._p, dtype=float).tobytes(), k
+    # a refused setting: the name the constructor gives
+    for name in OWN[method] + ("gravity", "dt_max"):
+        for bad, code in ((-1.0, 4), (math.nan, 3)):
+            getattr(params_lib, f"fa_{'ekf' if m == 'sr' else m}_settings_default")(ctypes.byref(s))
+            setattr(s.base if name in ("gravity", "dt_max") else s, name, bad)
+            with pytest.raises(ValueError, match=name):
+                METHODS[method][0](**{name: bad})
+            assert fn(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == code
+            assert which.value.decode() == name
+    if method == "NECF":                     # no horizontal reference field
+        getattr(params_lib, "fa_necf_settings_default")(ctypes.byref(s))
+        s.base.mag_ref[:] = (0.0, 0.0, 40.0)
+        with pytest.raises(ValueError):
+            fa.NECF(mag_ref=(0.0, 0.0, 40.0))
+        assert fn(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 2 and which.value == b"mag_ref"
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_fa_reset_equals_python_reset(params_lib, method):
+    """fa_<m>_reset = Estimator.reset (with and without x0) on a used state, bit for bit."""
+    m = method.lower()
+    fn = getattr(params_lib, f"fa_{m}_reset")
+    fn.argtypes = [ctypes.c_void_p] * 5
+    g, a, mg, dts = faulty(n=3000, seed=9)
+    for x0 in (None, (0.3, -0.2, 2.5)):
+        est = make(method, True, True, x0=x0)
+        fa.run(est, g, a, mg, dts)
+        (xs, bs, prm, bprm), _ = vectors(est)
+        est.reset()
+        x0a = None if x0 is None else np.array(x0, dtype=float)
+        assert fn(xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data,
+                  None if x0a is None else x0a.ctypes.data) == fa.Status.NOT_INITIALISED == est.status
+        assert np.array_equal(bits(xs), bits(np.asarray(est._xs, dtype=float)))
+        assert np.array_equal(bits(bs), bits(np.asarray(est.bias_filter._a, dtype=float)))

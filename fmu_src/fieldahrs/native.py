@@ -430,6 +430,31 @@ def _method_kernels(m):
 (sr_step, sr_step_out, sr_outputs, sr_run, sr_step_fast, sr_step_out_fast) = _method_kernels("sr")
 (cf_step, cf_step_out, cf_outputs, cf_run, cf_step_fast, cf_step_out_fast) = _method_kernels("cf")
 (necf_step, necf_step_out, necf_outputs, necf_run, necf_step_fast, necf_step_out_fast) = _method_kernels("necf")
+
+
+def benchmark_methods(n=100_000, repeat=3):
+    """µs per sample of ``fieldahrs.run`` for FM, EKF, SR, CF, NECF (with and without the bias
+    filter) on the C kernel and on the interpreted reference (the same floats), ``n`` samples of
+    noisy tumbling (:func:`fieldahrs.bench.make_input`).  Returns ``{row: (C, interpreted)}``."""
+    import timeit
+    import fieldahrs as fa
+    from fieldahrs import cf, ekf, fm, necf, sr
+    from fieldahrs.bench import make_input
+    _need()
+    g, a, m, dt = make_input(n)
+    dts = np.full(n, dt)
+    interpreted = {"FM": fm.fm_run, "EKF": ekf.ekf_run, "SR": sr.sr_run, "CF": cf.cf_run, "NECF": necf.necf_run}
+    rows = {}
+    for name, ref in interpreted.items():
+        cls = getattr(fa, name)
+        for comp in (False, True):
+            c = min(timeit.repeat(lambda: fa.run(cls(bias_compensation=comp), g, a, m, dts), number=1,
+                                  repeat=repeat)) / n
+            py = type("Interpreted" + name, (cls,), {"_kernel_run": staticmethod(ref)})
+            t = min(timeit.repeat(lambda: fa.run(py(bias_compensation=comp), g, a, m, dts), number=1,
+                                  repeat=1)) / n
+            rows[name + (" + bias" if comp else "")] = (c, t)
+    return rows
 # ---- (end of filters)
 
 
@@ -447,3 +472,6 @@ if __name__ == "__main__":       # python -m fieldahrs.native
     print(f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)")
     for k, v in res.items():
         print(f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}")
+    print(f"\nfieldahrs.run, µs per sample (N=100000): {'C':>9s}  {'interpreted':>11s}")
+    for k, (c, t) in benchmark_methods().items():
+        print(f"{k:40s}  {c * 1e6:9.3f}  {t * 1e6:11.3f}")

@@ -246,9 +246,13 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
                        double vbm, double vsync, double *ra_out, double *rm_out, double rows[6][5]);
 /* gate_clock: returns the new clock; *expired set */
 FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double timeout, int *expired);
-FA_FUNC int fa_fm_correct(double *xs, const double *prm, double dt, int a_ok, double aux, double auy, double auz,
-                  int m_ok, double mx, double my, double mz, double vbm, double vsync);
-/* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE); returns the status */
+/* fm_correct: FM's correction part of the front-end (vbm = tr(B)/|m_g|^2, vsync = gate_sync^2 w2) */
+FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+FA_FUNC double fa_fm_gap(double *xs, const double *prm, double dt);
+FA_FUNC double fa_fm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+/* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE), the front-end fa_sample
+ * (filters.c) with FM's parts; returns the status */
 FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt);
 FA_API void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out);

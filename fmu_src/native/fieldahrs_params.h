@@ -96,6 +96,43 @@ FA_API double fa_gate_bound(double alpha, int dof);
 FA_API double fa_py_hypot2(double x, double y);
 
 /* ---- EKF, SR, CF, NECF (params_filters.c) */
+/* The settings of the other methods: FM's (the common ones; r_acc, r_mag, horizontal_mag unused,
+ * and for NECF also Q, q_no_gyro, P0) and the method's own keywords, in the units of the Python
+ * constructors EKF/SR(r_roll=, r_pitch=, r_yaw=), CF(tau=), NECF(kp=, ki=, k_acc=, k_mag=). */
+typedef struct fa_ekf_settings {
+    fa_fm_settings base;
+    double r_roll, r_pitch, r_yaw; /* variances of the measured roll, pitch, yaw (SR: of nu), rad² (> 0) */
+} fa_ekf_settings;
+typedef struct fa_cf_settings {
+    fa_fm_settings base;
+    double tau; /* time constant, s (> 0) */
+} fa_cf_settings;
+typedef struct fa_necf_settings {
+    fa_fm_settings base;
+    double kp, ki, k_acc, k_mag; /* gains (>= 0) */
+} fa_necf_settings;
+
+/* the Python constructors' defaults (bias compensation on, as fa_fm_settings_default) */
+FA_API void fa_ekf_settings_default(fa_ekf_settings *s);
+FA_API void fa_cf_settings_default(fa_cf_settings *s);
+FA_API void fa_necf_settings_default(fa_necf_settings *s);
+
+/* fa_<m>_params: the class's _params() into prm (EKF_PARAM_SIZE for EKF and SR, CF_PARAM_SIZE,
+ * NECF_PARAM_SIZE) and MagBiasKF._p into bprm, bit for bit; FA_PRM_OK or an FA_PRM_ code with
+ * *which the name of the offending setting (the method's own settings are checked first, as the
+ * constructors do; NECF without a horizontal reference: FA_PRM_NO_HORIZONTAL, "mag_ref") */
+FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which);
+FA_API int fa_sr_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which);
+FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *bprm, const char **which);
+FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, const char **which);
+
+/* fa_<m>_reset: Estimator.reset of the method on its state vectors (sizes EKF/SR FM_STATE_SIZE,
+ * CF_STATE_SIZE, NECF_STATE_SIZE) and bs; with x0 (roll, pitch, yaw, or NULL) initialised there.
+ * Returns FA_NOT_INITIALISED (the status after a reset, as Python). */
+FA_API int fa_ekf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+FA_API int fa_sr_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+FA_API int fa_cf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+FA_API int fa_necf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
 /* (end of params_filters.c) */
 
 /* ---- FMQ (params_fmq.c) */

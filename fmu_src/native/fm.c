@@ -194,12 +194,14 @@ FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double ti
 
 /* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49), gated; a
  * gate rejecting longer than gate_timeout re-anchors (P to its prior, the sample taken) */
-FA_FUNC int fa_fm_correct(double *xs, const double *prm, double dt, int a_ok, double aux, double auy, double auz,
-                  int m_ok, double mx, double my, double mz, double vbm, double vsync)
+FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
 {
     double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
     int st, st2, i, hor, ea, em;
     const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
+    double vbm = prm[FA_FM_COMP] != 0.0 ? fa_bias_variance(bs) / prm[FA_FM_MG2] : 0.0;
+    double vsync = prm[FA_FM_GSY] * w2;
     x[0] = xs[0];
     x[1] = xs[1];
     x[2] = xs[2];
@@ -246,122 +248,31 @@ FA_FUNC int fa_fm_correct(double *xs, const double *prm, double dt, int a_ok, do
     return st | st2;
 }
 
-/* fm.fm_step: one sample of the FM method on its state vectors; returns the status bits */
+/* fm.fm_gap: P to its prior, the gates start afresh (their clocks do not advance over the gap) */
+FA_FUNC double fa_fm_gap(double *xs, const double *prm, double dt)
+{
+    fa_euler_gap(xs, prm, dt);
+    return 0.0;
+}
+
+/* fm.fm_predict: eqs. (3)-(10) with fa_sincos */
+FA_FUNC double fa_fm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
+{
+    return fa_euler_predict(xs, prm, gx, gy, gz, dt, 0);
+}
+
+/* fm.fm_step: the front-end (fa_sample, filters.c) with FM's parts; returns the status bits */
 FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, i;
-    double au[3], a_norm, cx, cy, cz, dtc, vbm, vsync;
-    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_FM_GRAV], prm[FA_FM_ATOL],
-                         prm[FA_FM_DTMAX], prm[FA_FM_RANGES], prm[FA_FM_RANGES + 1], prm[FA_FM_RANGES + 2],
-                         &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
-    comp = prm[FA_FM_COMP] != 0.0;
-    if (!dt_ok) {
-        if (comp)
-            fa_bias_lose_track(bs);
-        /* the motion during an ignored sample is unknown: until a measurement is accepted again, a
-         * rejection means the prediction is off, and re-anchors at once (a clock past any timeout) */
-        xs[FA_FM_TACC] = xs[FA_FM_TMAG] = FA_LOST;
-        return st | (xs[FA_FM_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
-    }
-    /* magnetometer, bias compensated m = m~ - b_m (eq. 20) */
-    mc_ok = m_ok;
-    cx = mx;
-    cy = my;
-    cz = mz;
-    if (comp) {
-        double b[3];
-        int gst = fa_bias_step(bs, bprm, g_ok && !(st & FA_DT_GAP), gx, gy, gz, m_ok, mx, my, mz, dt, b);
-        st |= gst;
-        if (gst & FA_MAG_GATED) /* the bias filter found the sample implausible: not used at all */
-            mc_ok = m_ok = 0;
-        if (m_ok) {
-            double c[3];
-            mc_ok = fa_compensate(mx, my, mz, b[0], b[1], b[2], prm[FA_FM_DEGEN], c);
-            cx = c[0];
-            cy = c[1];
-            cz = c[2];
-            if (!mc_ok)
-                st |= FA_MAG_DEGENERATE;
-        }
-    }
-    if (xs[FA_FM_INIT] == 0.0) {
-        if (a_ok && mc_ok) {
-            double phi, theta, psi, m[3], x[3], P[6];
-            fa_accel_tilt(au, &phi, &theta);
-            m[0] = cx;
-            m[1] = cy;
-            m[2] = cz;
-            psi = fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]);
-            fa_initial_state(phi, theta, psi, x);
-            xs[0] = x[0];
-            xs[1] = x[1];
-            xs[2] = x[2];
-            fa_prior_covariance(prm + FA_FM_P0, P);
-            for (i = 0; i < 6; i++)
-                xs[3 + i] = P[i];
-            xs[FA_FM_INIT] = 1.0;
-        } else {
-            st |= FA_NOT_INITIALISED;
-        }
-        return st;
-    }
-    dtc = dt;
-    if (st & FA_DT_GAP) {
-        double P[6];
-        fa_prior_covariance(prm + FA_FM_P0, P);
-        for (i = 0; i < 6; i++)
-            xs[3 + i] = P[i];
-        xs[FA_FM_TACC] = xs[FA_FM_TMAG] = dtc = 0.0; /* after a gap the gates start afresh */
-    } else if (g_ok) {
-        double x[3], P[6], xo[3], Po[6];
-        x[0] = xs[0];
-        x[1] = xs[1];
-        x[2] = xs[2];
-        for (i = 0; i < 6; i++)
-            P[i] = xs[3 + i];
-        fa_predict(x, P, prm + FA_FM_Q, gx, gy, gz, dt, xo, Po);
-        xs[0] = xo[0];
-        xs[1] = xo[1];
-        xs[2] = xo[2];
-        for (i = 0; i < 6; i++)
-            xs[3 + i] = Po[i];
-    } else {
-        double P[6], Po[6];
-        for (i = 0; i < 6; i++)
-            P[i] = xs[3 + i];
-        fa_hold_covariance(P, prm + FA_FM_Q, prm[FA_FM_QN], dt, Po);
-        for (i = 0; i < 6; i++)
-            xs[3 + i] = Po[i];
-    }
-    vbm = comp ? fa_bias_variance(bs) / prm[FA_FM_MG2] : 0.0;
-    vsync = g_ok ? prm[FA_FM_GSY] * (gx * gx + gy * gy + gz * gz) : 0.0;
-    return st | fa_fm_correct(xs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, vbm, vsync);
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
+                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct);
 }
 
-/* fm.fm_outputs: roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */
+/* fm.fm_outputs (= euler.euler_outputs): roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */
 FA_API void fa_fm_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
-    double q[4];
-    out[0] = xs[0];
-    out[1] = xs[1];
-    out[2] = xs[2];
-    fa_euler_to_quat(xs[0], xs[1], xs[2], q);
-    out[3] = q[0];
-    out[4] = q[1];
-    out[5] = q[2];
-    out[6] = q[3];
-    if (prm[FA_FM_COMP] != 0.0) {
-        out[7] = bs[3];
-        out[8] = bs[4];
-        out[9] = bs[5];
-    } else {
-        out[7] = out[8] = out[9] = 0.0;
-    }
-    /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
-    out[10] = sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
-    out[11] = sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
-    out[12] = sqrt(0.0 > xs[8] ? 0.0 : xs[8]);
+    fa_euler_outputs(xs, bs, prm, out);
 }
 
 /* fm.fm_step_out: fm_step on the 9 inputs u (gyro, acc, mag), then fm_outputs */
