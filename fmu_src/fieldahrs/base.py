@@ -565,6 +565,9 @@ class FlatEstimator(Estimator):
 
     _STATE_SIZE = 0
     _PARAM_SIZE = FM_PARAM_SIZE
+    #: without the C kernel, keep the vectors as lists of floats: the interpreted kernels run about
+    #: three times faster on Python floats than on numpy scalars (FM: False, numba steps it there)
+    _LISTS = True
     #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
     _PARAMS = frozenset(("declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation", "gate_chi2",
                          "gate_timeout", "_mg_norm", "gate_sync", "_degenerate2", "_mgu"))
@@ -587,12 +590,18 @@ class FlatEstimator(Estimator):
     def _own_params(self, p):
         """The method's own entries of the parameter vector."""
 
+    def _vector(self, values):
+        """A state or parameter vector: float64 for the C kernel (or numba), else see ``_LISTS``."""
+        if self._LISTS and not _native_loaded():
+            return [float(v) for v in values]
+        return vector(values)
+
     def _params(self):
         """The parameter vector of the step function (rebuilt after a parameter changed)."""
         p = [0.0] * self._PARAM_SIZE
         self._header(p)
         self._own_params(p)
-        p = vector(p)
+        p = self._vector(p)
         object.__setattr__(self, "_prm", p)
         return p
 
@@ -652,7 +661,29 @@ class FlatEstimator(Estimator):
         xs = np.array(st["xs"], dtype=float)
         if xs.shape != (self._STATE_SIZE,):
             raise ValueError(f"{self.name} state must have {self._STATE_SIZE} numbers, got shape {xs.shape}")
-        self._xs = vector(xs)
+        self._xs = self._vector(xs)
+
+
+def _native_loaded() -> bool:
+    from . import native
+    return native.AVAILABLE
+
+
+def rebound(fn, **names):
+    """A copy of the function ``fn`` (the same code) with some of its global ``names`` rebound."""
+    import types
+    g = dict(fn.__globals__)
+    g.update(names)
+    f = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    f.__qualname__, f.__module__, f.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+    return f
+
+
+def fallback_step(step):
+    """The interpreted ``<m>_step`` with the bias filter on its compiled twin where numba is there
+    (:data:`fieldahrs.magbias._c_step`, the same floats): the classes' step without the C kernel."""
+    from . import magbias
+    return rebound(step, sample=rebound(sample, bias_step=magbias._c_step))
 
 
 def sample_step_out(step, outputs, xs, bs, prm, bprm, u, dt, out):

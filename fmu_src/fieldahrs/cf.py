@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _COMP, _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
+from .base import _COMP, _DECL, _P0, _positive, lost_nothing, fallback_step, sample, sample_run, sample_step_out
 from .euler import EulerFilter, euler_init, f, finish, measured_attitude
 from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos_libm
@@ -105,7 +105,9 @@ class CF(EulerFilter):
         _kernel_out = staticmethod(_native.cf_step_out_fast)
         _kernel_run = staticmethod(_native.cf_run)
     else:
-        _kernel, _kernel_out, _kernel_run = staticmethod(cf_step), staticmethod(cf_step_out), staticmethod(cf_run)
+        _kernel = staticmethod(fallback_step(cf_step))
+        _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, cf_outputs))
+        _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, cf_outputs))
 
     def __init__(self, mag_ref=None, *, tau: float = 2.0, **kw):
         self.tau = _positive("tau", tau)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _DECL, _positive, sample, sample_run, sample_step_out
+from .base import _DECL, _positive, fallback_step, sample, sample_run, sample_step_out
 from .euler import (_GB1, _GB2, _R, EKF_PARAM_SIZE, EulerFilter, euler_gap, euler_hold, euler_init, euler_lost,
                     euler_outputs, euler_update, libm_predict, measured_attitude)
 from .rotation import wrap_angle
@@ -69,7 +69,9 @@ class EKF(EulerFilter):
         _kernel_out = staticmethod(_native.ekf_step_out_fast)
         _kernel_run = staticmethod(_native.ekf_run)
     else:
-        _kernel, _kernel_out, _kernel_run = staticmethod(ekf_step), staticmethod(ekf_step_out), staticmethod(ekf_run)
+        _kernel = staticmethod(fallback_step(ekf_step))
+        _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, ekf_outputs))
+        _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, ekf_outputs))
 
     def __init__(self, mag_ref=None, *, r_roll=4e-4, r_pitch=4e-4, r_yaw=1e-3, **kw):
         self.r = (_positive("r_roll", r_roll), _positive("r_pitch", r_pitch), _positive("r_yaw", r_yaw))

@@ -555,6 +555,7 @@ class FM(EulerFilter):
     _kernel_run = staticmethod(_c_fm_run)
 
     _PARAMS = EulerFilter._PARAMS | {"r_acc", "r_mag", "horizontal_mag", "_mg_h"}
+    _LISTS = False          # float64 vectors: the numba twins step FM where the C kernel is not built
 
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
                  r_mag: float = 4e-4, **kw):

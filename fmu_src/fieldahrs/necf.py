@@ -29,10 +29,10 @@ import math
 import numpy as np
 
 from . import native as _native
-from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, lost_nothing, sample, sample_run,
+from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, fallback_step, lost_nothing, sample,
+                   sample_run,
                    sample_step_out, tilt_yaw)
 from .fm import horizontal_component, horizontal_reference
-from .jit import vector
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
 
 __all__ = ["NECF", "necf_step", "necf_outputs", "necf_step_out", "necf_run", "NECF_STATE_SIZE", "NECF_PARAM_SIZE"]
@@ -165,11 +165,13 @@ class NECF(FlatEstimator):
         _kernel_out = staticmethod(_native.necf_step_out_fast)
         _kernel_run = staticmethod(_native.necf_run)
     else:
-        _kernel, _kernel_out, _kernel_run = staticmethod(necf_step), staticmethod(necf_step_out), staticmethod(necf_run)
+        _kernel = staticmethod(fallback_step(necf_step))
+        _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, necf_outputs))
+        _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, necf_outputs))
 
     def __init__(self, mag_ref=None, *, kp: float = 0.5, ki: float = 0.02, k_acc: float = 1.0,
                  k_mag: float = 1.0, **kw):
-        self._xs = vector([0.0] * NECF_STATE_SIZE)
+        self._xs = self._vector([0.0] * NECF_STATE_SIZE)
         self.kp = _positive("kp", kp, allow_zero=True)
         self.ki = _positive("ki", ki, allow_zero=True)
         self.k_acc = _positive("k_acc", k_acc, allow_zero=True)

@@ -41,7 +41,7 @@ import math
 import functools
 
 from . import native as _native
-from .base import _DECL, sample, sample_run, sample_step_out
+from .base import _DECL, fallback_step, sample, sample_run, sample_step_out
 from .ekf import EKF
 from .euler import (_R, euler_gap, euler_hold, euler_init, euler_lost, euler_outputs, euler_update, kinematics,
                     libm_predict, measured_attitude)
@@ -109,4 +109,6 @@ class SR(EKF):
         _kernel_out = staticmethod(_native.sr_step_out_fast)
         _kernel_run = staticmethod(_native.sr_run)
     else:
-        _kernel, _kernel_out, _kernel_run = staticmethod(sr_step), staticmethod(sr_step_out), staticmethod(sr_run)
+        _kernel = staticmethod(fallback_step(sr_step))
+        _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, sr_outputs))
+        _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, sr_outputs))

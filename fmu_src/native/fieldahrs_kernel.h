@@ -20,7 +20,8 @@
  * Rules of the kernel: no allocation, no global or static mutable data, no I/O; all state lives
  * in the caller's arrays (reentrant: independent instances may run in different threads).  The
  * only libm functions called are those the Python calls through `math`: sqrt, atan2, sin, cos
- * (tilt_yaw, euler_to_quat, and sincos beyond SINCOS_LIMIT), floor, ceil, fabs.
+ * (tilt_yaw, euler_to_quat, and sincos beyond SINCOS_LIMIT), floor, ceil, fabs; NECF's quaternions also
+ * asin (quat_to_euler).
  *
  * Where the interpreted Python would raise (math.sin(inf) -> ValueError, a float division by an
  * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; since issue 14 the
