@@ -433,9 +433,10 @@ def _method_kernels(m):
 
 
 def benchmark_methods(n=100_000, repeat=3):
-    """µs per sample of ``fieldahrs.run`` for FM, EKF, SR, CF, NECF (with and without the bias
-    filter) on the C kernel and on the interpreted reference (the same floats), ``n`` samples of
-    noisy tumbling (:func:`fieldahrs.bench.make_input`).  Returns ``{row: (C, interpreted)}``."""
+    """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
+    noisy tumbling (:func:`fieldahrs.bench.make_input`): ``fieldahrs.run`` on the C kernel, and the
+    interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
+    lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
     import timeit
     import fieldahrs as fa
     from fieldahrs import cf, ekf, fm, necf, sr
@@ -443,6 +444,7 @@ def benchmark_methods(n=100_000, repeat=3):
     _need()
     g, a, m, dt = make_input(n)
     dts = np.full(n, dt)
+    outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
     interpreted = {"FM": fm.fm_run, "EKF": ekf.ekf_run, "SR": sr.sr_run, "CF": cf.cf_run, "NECF": necf.necf_run}
     rows = {}
     for name, ref in interpreted.items():
@@ -450,10 +452,12 @@ def benchmark_methods(n=100_000, repeat=3):
         for comp in (False, True):
             c = min(timeit.repeat(lambda: fa.run(cls(bias_compensation=comp), g, a, m, dts), number=1,
                                   repeat=repeat)) / n
-            py = type("Interpreted" + name, (cls,), {"_kernel_run": staticmethod(ref)})
-            t = min(timeit.repeat(lambda: fa.run(py(bias_compensation=comp), g, a, m, dts), number=1,
-                                  repeat=1)) / n
-            rows[name + (" + bias" if comp else "")] = (c, t)
+
+            def interp():
+                e = cls(bias_compensation=comp)
+                vs = [[float(v) for v in x] for x in (e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)]
+                ref(*vs, g, a, m, dts, *outs)
+            rows[name + (" + bias" if comp else "")] = (c, min(timeit.repeat(interp, number=1, repeat=1)) / n)
     return rows
 # ---- (end of filters)
 
