@@ -243,7 +243,7 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
        its status bits.
 
     The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
-    the sequence stands here once; the C kernel does the same (``fa__sample`` in filters.c).
+    the sequence stands here once; the C kernel does the same (``fa_sample`` in filters.c).
     """
     xs, bs, prm, bprm = borrowed(xs), borrowed(bs), borrowed(prm), borrowed(bprm)
     st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(

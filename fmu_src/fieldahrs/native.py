@@ -10,6 +10,10 @@ parameter vectors the Python kernels take: ``FM._xs`` (``FM_STATE_SIZE`` float64
 The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (an optional
 setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
 tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.
+The other methods' kernels (EKF, SR, CF, NECF: ``filters.c``, ``necf.c``, on the one front-end
+``fa_sample``) have the same four entries each, ``<m>_step``, ``<m>_step_out``, ``<m>_outputs``,
+``<m>_run``, on the method's vectors (:data:`METHOD_SIZES`); the classes call them when
+:data:`AVAILABLE`.
 
 Wrappers (``*_fast``: the same, the extension module's entry itself when there is one; the
 library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outputs``,
