@@ -473,3 +473,22 @@ def test_fa_reset_equals_python_reset(params_lib, method):
                   None if x0a is None else x0a.ctypes.data) == fa.Status.NOT_INITIALISED == est.status
         assert np.array_equal(bits(xs), bits(np.asarray(est._xs, dtype=float)))
         assert np.array_equal(bits(bs), bits(np.asarray(est.bias_filter._a, dtype=float)))
+
+
+@pytest.mark.parametrize("method", ["EKF", "SR", "CF", "NECF"])
+def test_a_changed_parameter_reaches_the_kernel(method):
+    """Setting a parameter attribute (as the FMU's tunables do) rebuilds the parameter vector: the run
+    goes on as a filter constructed with that value (EKF/SR: r_yaw, CF: tau, NECF: kp)."""
+    name, value = {"EKF": ("r_yaw", 3e-2), "SR": ("r_yaw", 3e-2), "CF": ("tau", 0.5), "NECF": ("kp", 2.0)}[method]
+    g, a, m, dts = fault_set(seed=6, duration=20.0)
+    est = make(method, True, True)
+    fa.run(est, g[:500], a[:500], m[:500], dts[:500])
+    saved = est.get_state()
+    setattr(est, name, value)
+    r1 = fa.run(est, g[500:], a[500:], m[500:], dts[500:])
+    other = make(method, True, True, **{name: value})
+    other.set_state(saved)
+    r2 = fa.run(other, g[500:], a[500:], m[500:], dts[500:])
+    assert np.array_equal(bits(r1.euler), bits(r2.euler))
+    r0 = fa.run(make(method, True, True), g, a, m, dts)
+    assert not np.array_equal(bits(r1.euler), bits(r0.euler[500:]))

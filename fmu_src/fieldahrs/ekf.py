@@ -77,6 +77,18 @@ class EKF(EulerFilter):
         self.r = (_positive("r_roll", r_roll), _positive("r_pitch", r_pitch), _positive("r_yaw", r_yaw))
         super().__init__(mag_ref, **kw)
 
+    def _set_r(self, i, name, v):
+        r = list(self.r)
+        r[i] = _positive(name, v)
+        self.r = tuple(r)          # (r is a parameter: the vector is rebuilt before the next step)
+
+    r_roll = property(lambda self: self.r[0], lambda self, v: self._set_r(0, "r_roll", v),
+                      doc="Variance of the measured roll, rad² (settable: the FMU's tunable)")
+    r_pitch = property(lambda self: self.r[1], lambda self, v: self._set_r(1, "r_pitch", v),
+                       doc="Variance of the measured pitch, rad²")
+    r_yaw = property(lambda self: self.r[2], lambda self, v: self._set_r(2, "r_yaw", v),
+                     doc="Variance of the measured yaw, rad²")
+
     def _own_params(self, p):
         p[_R], p[_R + 1], p[_R + 2] = self.r
         p[_GB1], p[_GB2] = self._gate_bounds[1], self._gate_bounds[2]
