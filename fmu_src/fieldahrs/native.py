@@ -12,6 +12,10 @@ setuptools extension: without a compiler the package installs without it).  :dat
 tells whether it was loaded, :data:`REASON` why not; ``FIELDAHRS_NATIVE=0`` disables it.  Without
 it everything runs interpreted (the same floats, slower), and the package says so once per
 process with an :class:`InterpretedWarning`.
+The other methods' kernels (EKF, SR, CF, NECF: ``filters.c``, ``necf.c``, on the one front-end
+``fa_sample``) have the same four entries each, ``<m>_step``, ``<m>_step_out``, ``<m>_outputs``,
+``<m>_run``, on the method's vectors (:data:`METHOD_SIZES`); the classes call them when
+:data:`AVAILABLE`.
 
 Wrappers (``*_fast``: the same, the extension module's entry itself when there is one; the
 library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outputs``,
@@ -49,7 +53,7 @@ __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
-KERNEL_VERSION = 2
+KERNEL_VERSION = 3
 
 _F8 = np.dtype(np.float64)
 _I8 = np.dtype(np.int64)
@@ -96,6 +100,22 @@ def _load():
         "fa_sincos": (None, [_d, _p, _p]),
         # the other estimators (issue 15), one block per method
         # (filters)
+        "fa_ekf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_ekf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_ekf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_ekf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_sr_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_sr_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_sr_outputs": (None, [_p, _p, _p, _p]),
+        "fa_sr_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_cf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_cf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_cf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_cf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
+        "fa_necf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
+        "fa_necf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
+        "fa_necf_outputs": (None, [_p, _p, _p, _p]),
+        "fa_necf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
         # (necf)
         # (fmq)
         "fa_fmq_step": (_i, [_p] * 8 + [_d] * 10),
@@ -554,6 +574,98 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
     return rows
 
 
+# ---- (filters) the other methods' kernels (ekf.py, sr.py, cf.py, necf.py): for each method m,
+# <m>_step, <m>_step_out, <m>_outputs, <m>_run with the signatures of fm_step, fm_step_out,
+# fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
+# <m>_step_out_fast (the extension module's entries when there are)
+#: (state size, parameter size) of each method's vectors (fieldahrs_kernel.h)
+METHOD_SIZES = {"ekf": (50, 35), "sr": (50, 35), "cf": (11, 31), "necf": (13, 34)}
+
+
+def _method_states(m, xs, bs, prm, bprm):
+    xsz, psz = METHOD_SIZES[m]
+    a, b = _vec("xs", xs, xsz, True), _vec("bs", bs, BIAS_STATE_SIZE, True)
+    if a == b:
+        raise ValueError("xs and bs must be different arrays")
+    return a, b, _vec("prm", prm, psz, False), _vec("bprm", bprm, BIAS_PARAM_SIZE, False)
+
+
+def _method_kernels(m):
+    def step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> int:
+        if _ext is not None:
+            return getattr(_ext, m + "_step")(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        _need()
+        return getattr(_lib, f"fa_{m}_step")(*_method_states(m, xs, bs, prm, bprm), gx, gy, gz, ax, ay, az, mx, my,
+                                              mz, dt)
+
+    def step_out(xs, bs, prm, bprm, u, dt, out) -> int:
+        if _ext is not None:
+            return getattr(_ext, m + "_step_out")(xs, bs, prm, bprm, u, dt, out)
+        _need()
+        return getattr(_lib, f"fa_{m}_step_out")(*_method_states(m, xs, bs, prm, bprm), _vec("u", u, 9, False), dt,
+                                                  _vec("out", out, FM_OUTPUT_SIZE, True))
+
+    def outputs(xs, bs, prm, out):
+        _need()
+        xsz, psz = METHOD_SIZES[m]
+        getattr(_lib, f"fa_{m}_outputs")(_vec("xs", xs, xsz, False), _vec("bs", bs, BIAS_STATE_SIZE, False),
+                                         _vec("prm", prm, psz, False), _vec("out", out, FM_OUTPUT_SIZE, True))
+
+    def run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
+        _need()
+        a, b, c, d = _method_states(m, xs, bs, prm, bprm)
+        if type(gyro) is not np.ndarray or gyro.ndim != 2:
+            raise ValueError("gyro must be an (N, 3) float64 array")
+        n = gyro.shape[0]
+        ptrs = [_arr(name, v, shape, dtype, w) for name, v, shape, dtype, w in (
+            ("gyro", gyro, (n, 3), _F8, False), ("acc", acc, (n, 3), _F8, False), ("mag", mag, (n, 3), _F8, False),
+            ("dts", dts, (n,), _F8, False), ("euler", euler, (n, 3), _F8, True), ("quat", quat, (n, 4), _F8, True),
+            ("status", status, (n,), _I8, True), ("bias", bias, (n, 3), _F8, True), ("std", std, (n, 3), _F8, True))]
+        getattr(_lib, f"fa_{m}_run")(a, b, c, d, n, *ptrs)
+
+    for f, what in ((step, "step"), (step_out, "step_out"), (outputs, "outputs"), (run, "run")):
+        f.__name__ = f.__qualname__ = f"{m}_{what}"
+        f.__doc__ = f":func:`fieldahrs.{m}.{m}_{what}` in C (``fa_{m}_{what}``)."
+    fast = (getattr(_ext, m + "_step"), getattr(_ext, m + "_step_out")) if FASTCALL else (step, step_out)
+    return (step, step_out, outputs, run) + fast
+
+
+(ekf_step, ekf_step_out, ekf_outputs, ekf_run, ekf_step_fast, ekf_step_out_fast) = _method_kernels("ekf")
+(sr_step, sr_step_out, sr_outputs, sr_run, sr_step_fast, sr_step_out_fast) = _method_kernels("sr")
+(cf_step, cf_step_out, cf_outputs, cf_run, cf_step_fast, cf_step_out_fast) = _method_kernels("cf")
+(necf_step, necf_step_out, necf_outputs, necf_run, necf_step_fast, necf_step_out_fast) = _method_kernels("necf")
+
+
+def benchmark_methods(n=100_000, repeat=3):
+    """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
+    noisy tumbling (:func:`fieldahrs.bench.make_input`): ``fieldahrs.run`` on the C kernel, and the
+    interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
+    lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
+    import timeit
+    import fieldahrs as fa
+    from fieldahrs import cf, ekf, fm, necf, sr
+    from fieldahrs.bench import make_input
+    _need()
+    g, a, m, dt = make_input(n)
+    dts = np.full(n, dt)
+    outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+    interpreted = {"FM": fm.fm_run, "EKF": ekf.ekf_run, "SR": sr.sr_run, "CF": cf.cf_run, "NECF": necf.necf_run}
+    rows = {}
+    for name, ref in interpreted.items():
+        cls = getattr(fa, name)
+        for comp in (False, True):
+            c = min(timeit.repeat(lambda: fa.run(cls(bias_compensation=comp), g, a, m, dts), number=1,
+                                  repeat=repeat)) / n
+
+            def interp():
+                e = cls(bias_compensation=comp)
+                vs = [[float(v) for v in x] for x in (e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)]
+                ref(*vs, g, a, m, dts, *outs)
+            rows[name + (" + bias" if comp else "")] = (c, min(timeit.repeat(interp, number=1, repeat=1)) / n)
+    return rows
+# ---- (end of filters)
+
+
 if not FASTCALL:
     fm_step_fast, fm_step_out_fast = fm_step, fm_step_out
     bias_step_fast, bias_predict_fast, bias_update_fast = bias_step, bias_predict, bias_update
@@ -568,3 +680,6 @@ if __name__ == "__main__":       # python -m fieldahrs.native
     print(f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)")
     for k, v in res.items():
         print(f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}")
+    print(f"\nfieldahrs.run, µs per sample (N=100000): {'C':>9s}  {'interpreted':>11s}")
+    for k, (c, t) in benchmark_methods().items():
+        print(f"{k:40s}  {c * 1e6:9.3f}  {t * 1e6:11.3f}")

@@ -264,7 +264,8 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 /* ------------------------------------------------------------------ (stepper) FM.step */
-/* Stepper(xs, bs, prm, bprm, owner_dict): fa_fm_step bound to four checked buffers (held while
+/* Stepper(xs, bs, prm, bprm, owner_dict, method=1): the method's step entry (fa_fm_step, fa_ekf_step,
+ * fa_cf_step, fa_necf_step, fa_sr_step by the FMU's method number) bound to four checked buffers (held while
  * the Stepper lives).  stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw) unpacks the three
  * 3-sequences (any sequence of numbers, as FM.step's tuple unpacking and float()), takes dt as
  * base.as_dt (NaN if it is not a number), steps, and stores the status as owner_dict["status"]
@@ -276,7 +277,20 @@ typedef struct {
     int nbuf;
     PyObject *dict;
     int status;
+    fa_step_fn step;
 } fa_Stepper;
+
+/* the methods a Stepper steps, by the FMU's method number: the step entry and the sizes of the
+ * state and parameter vectors (FMQ, 6, has more vectors: not here) */
+static const struct {
+    fa_step_fn step;
+    Py_ssize_t xs, prm;
+} fa_stepper_methods[6] = {{NULL, 0, 0},
+                           {fa_fm_step, FM_STATE_SIZE, FM_PARAM_SIZE},
+                           {fa_ekf_step, FM_STATE_SIZE, EKF_PARAM_SIZE},
+                           {fa_cf_step, CF_STATE_SIZE, CF_PARAM_SIZE},
+                           {fa_necf_step, NECF_STATE_SIZE, NECF_PARAM_SIZE},
+                           {fa_sr_step, FM_STATE_SIZE, EKF_PARAM_SIZE}};
 
 static PyObject *fa_status_key = NULL;
 
@@ -345,7 +359,7 @@ static PyObject *fa_stepper_call(PyObject *self_, PyObject *const *args, size_t 
     if (dt == -1.0 && PyErr_Occurred())
         return NULL;
     xs = (double *)self->b[0].buf;
-    self->status = fa_fm_step(xs, (double *)self->b[1].buf, (const double *)self->b[2].buf,
+    self->status = self->step(xs, (double *)self->b[1].buf, (const double *)self->b[2].buf,
                               (const double *)self->b[3].buf, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dt);
     if (self->dict != NULL) {
         st = PyLong_FromLong(self->status);
@@ -386,25 +400,32 @@ static void fa_stepper_dealloc(fa_Stepper *self)
 
 static PyObject *fa_stepper_new(PyTypeObject *type, PyObject *args, PyObject *kw)
 {
-    static const Py_ssize_t sizes[4] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE};
+    Py_ssize_t sizes[4] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE};
     static const char *names[4] = {"xs", "bs", "prm", "bprm"};
     PyObject *o[4], *dict = Py_None;
     fa_Stepper *self;
-    int i;
+    int i, method = 1;
     if (kw && PyDict_GET_SIZE(kw)) {
         PyErr_SetString(PyExc_TypeError, "Stepper takes positional arguments only");
         return NULL;
     }
-    if (!PyArg_ParseTuple(args, "OOOO|O:Stepper", &o[0], &o[1], &o[2], &o[3], &dict))
+    if (!PyArg_ParseTuple(args, "OOOO|Oi:Stepper", &o[0], &o[1], &o[2], &o[3], &dict, &method))
         return NULL;
     if (dict != Py_None && !PyDict_Check(dict)) {
         PyErr_SetString(PyExc_TypeError, "owner_dict must be a dict or None");
         return NULL;
     }
+    if (method < 1 || method > 5) {
+        PyErr_Format(PyExc_ValueError, "method must be 1 (FM), 2 (EKF), 3 (CF), 4 (NECF) or 5 (SR), got %d", method);
+        return NULL;
+    }
+    sizes[0] = fa_stepper_methods[method].xs;
+    sizes[2] = fa_stepper_methods[method].prm;
     self = (fa_Stepper *)type->tp_alloc(type, 0);
     if (self == NULL)
         return NULL;
     self->vectorcall = fa_stepper_call;
+    self->step = fa_stepper_methods[method].step;
     for (i = 0; i < 4; i++) {
         if (fa_get_vector(o[i], &self->b[i], sizes[i], i < 2, names[i]) < 0) {
             Py_DECREF(self);
@@ -445,7 +466,8 @@ static PyTypeObject fa_StepperType = {
     PyVarObject_HEAD_INIT(NULL, 0).tp_name = "fieldahrs._kernel.Stepper",
     .tp_basicsize = sizeof(fa_Stepper),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC | Py_TPFLAGS_HAVE_VECTORCALL,
-    .tp_doc = "Stepper(xs, bs, prm, bprm, owner_dict=None): fa_fm_step bound to four checked vectors; "
+    .tp_doc = "Stepper(xs, bs, prm, bprm, owner_dict=None, method=1): the method's step (1 FM, 2 EKF, 3 CF, 4 NECF, "
+              "5 SR) bound to four checked vectors; "
               "stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw), the status into owner_dict['status']",
     .tp_new = fa_stepper_new,
     .tp_dealloc = (destructor)fa_stepper_dealloc,
@@ -635,6 +657,100 @@ static PyObject *fa_py_fmq_step_out(PyObject *self, PyObject *const *args, Py_ss
 }
 /* (end of fmq entries) */
 
+/* ---- (filters) the other methods' entries: <m>_step and <m>_step_out as fm_step and fm_step_out,
+ * on the method's state and parameter sizes */
+static PyObject *fa__py_method_step(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                    Py_ssize_t psize, fa_step_fn fn)
+{
+    const Py_ssize_t sizes[4] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE};
+    static const char *names[4] = {"xs", "bs", "prm", "bprm"};
+    Py_buffer b[4];
+    double d[10];
+    int i, st;
+    if (nargs != 14) {
+        PyErr_Format(PyExc_TypeError, "%s takes 14 arguments (%zd given)", name, nargs);
+        return NULL;
+    }
+    if (fa_get_doubles(args + 4, d) < 0)
+        return NULL;
+    for (i = 0; i < 4; i++) {
+        if (fa_get_vector(args[i], &b[i], sizes[i], i < 2, names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf) {
+        for (i = 0; i < 4; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs and bs must be different arrays");
+        return NULL;
+    }
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf, d[0], d[1],
+            d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
+    for (i = 0; i < 4; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+typedef int (*fa__step_out_fn)(double *xs, double *bs, const double *prm, const double *bprm, const double *u,
+                               double dt, double *out);
+
+static PyObject *fa__py_method_step_out(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                        Py_ssize_t psize, fa__step_out_fn fn)
+{
+    const Py_ssize_t sizes[6] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE, 9, FM_OUTPUT_SIZE};
+    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
+    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
+    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
+    Py_buffer b[6];
+    double dt;
+    int i, st;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "%s takes 7 arguments (%zd given)", name, nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[5]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    for (i = 0; i < 6; i++) {
+        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
+        for (i = 0; i < 6; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
+        return NULL;
+    }
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf,
+            (const double *)b[4].buf, dt, (double *)b[5].buf);
+    for (i = 0; i < 6; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+#define FA__METHOD_ENTRIES(m, XS, PS)                                                                             \
+    static PyObject *fa_py_##m##_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)                   \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step(args, nargs, #m "_step", XS, PS, fa_##m##_step);                              \
+    }                                                                                                           \
+    static PyObject *fa_py_##m##_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)               \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step_out(args, nargs, #m "_step_out", XS, PS, fa_##m##_step_out);                  \
+    }
+FA__METHOD_ENTRIES(ekf, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(sr, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(cf, CF_STATE_SIZE, CF_PARAM_SIZE)
+FA__METHOD_ENTRIES(necf, NECF_STATE_SIZE, NECF_PARAM_SIZE)
+#undef FA__METHOD_ENTRIES
+/* ---- (end of filters) */
+
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
@@ -650,6 +766,22 @@ static PyMethodDef fa_methods[] = {
      "bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status"},
     /* the other estimators' entries (issue 15) below, one block per method */
     /* (filters) */
+    {"ekf_step", (PyCFunction)(void (*)(void))fa_py_ekf_step, METH_FASTCALL,
+     "ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_ekf_step, arrays checked"},
+    {"ekf_step_out", (PyCFunction)(void (*)(void))fa_py_ekf_step_out, METH_FASTCALL,
+     "ekf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_ekf_step_out, arrays checked"},
+    {"sr_step", (PyCFunction)(void (*)(void))fa_py_sr_step, METH_FASTCALL,
+     "sr_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_sr_step, arrays checked"},
+    {"sr_step_out", (PyCFunction)(void (*)(void))fa_py_sr_step_out, METH_FASTCALL,
+     "sr_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_sr_step_out, arrays checked"},
+    {"cf_step", (PyCFunction)(void (*)(void))fa_py_cf_step, METH_FASTCALL,
+     "cf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_cf_step, arrays checked"},
+    {"cf_step_out", (PyCFunction)(void (*)(void))fa_py_cf_step_out, METH_FASTCALL,
+     "cf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_cf_step_out, arrays checked"},
+    {"necf_step", (PyCFunction)(void (*)(void))fa_py_necf_step, METH_FASTCALL,
+     "necf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_necf_step, arrays checked"},
+    {"necf_step_out", (PyCFunction)(void (*)(void))fa_py_necf_step_out, METH_FASTCALL,
+     "necf_step_out(xs, bs, prm, bprm, u, dt, out) -> status: fa_necf_step_out, arrays checked"},
     /* (necf) */
     /* (fmq) */
     {"fmq_step", (PyCFunction)(void (*)(void))fa_py_fmq_step, METH_FASTCALL,

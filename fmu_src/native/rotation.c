@@ -81,3 +81,57 @@ FA_FUNC void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, doub
     fa_rodrigues_coefficients(a2, sa, ca, &s, &c);
     fa__rodrigues(vx, vy, vz, a2, s, c, f);
 }
+
+/* ------------------------------------------------------------------ quaternions (NECF and FMQ) */
+
+/* rotation.quat_multiply: Hamilton product p (x) q */
+FA_FUNC void fa_quat_multiply(const double p[4], const double q[4], double o[4])
+{
+    double pw = p[0], px = p[1], py = p[2], pz = p[3];
+    double qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+    o[0] = pw * qw - px * qx - py * qy - pz * qz;
+    o[1] = pw * qx + px * qw + py * qz - pz * qy;
+    o[2] = pw * qy - px * qz + py * qw + pz * qx;
+    o[3] = pw * qz + px * qy - py * qx + pz * qw;
+}
+
+/* rotation.quat_rotate_inv: R(q)^T v */
+FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    double vx = v[0], vy = v[1], vz = v[2];
+    o[0] = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz;
+    o[1] = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz;
+    o[2] = 2 * (x * z + w * y) * vx + 2 * (y * z - w * x) * vy + (1 - 2 * (x * x + y * y)) * vz;
+}
+
+/* rotation.quat_from_rotvec: exp of the rotation vector v (libm sin/cos, as Python's math) */
+FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4])
+{
+    double a = sqrt(vx * vx + vy * vy + vz * vz), s;
+    if (a < 1e-12) {
+        q[0] = 1.0 - a * a / 8.0;
+        q[1] = 0.5 * vx;
+        q[2] = 0.5 * vy;
+        q[3] = 0.5 * vz;
+        return;
+    }
+    s = sin(0.5 * a) / a;
+    q[0] = cos(0.5 * a);
+    q[1] = vx * s;
+    q[2] = vy * s;
+    q[3] = vz * s;
+}
+
+/* rotation.quat_to_euler: ZYX Euler angles of a unit quaternion */
+FA_FUNC void fa_quat_to_euler(const double q[4], double e[3])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    double phi = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    double s = 2.0 * (w * y - z * x);
+    double theta = asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+    double psi = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    e[0] = fa_wrap_angle(phi);
+    e[1] = theta;
+    e[2] = fa_wrap_angle(psi);
+}
