@@ -60,7 +60,7 @@ import numpy as np
 
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
-from .jit import borrowed, inline, vector
+from .native import vector
 from .magbias import MagBiasKF, bias_lose_track, bias_step
 from .rotation import euler_to_quat, wrap_angle
 
@@ -129,7 +129,6 @@ def tilt_yaw(phi, theta, m, declination, sin=math.sin, cos=math.cos, atan2=math.
     return wrap(declination - atan2(mhy, mhx))
 
 
-@inline
 def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_max, gyro_range,
                  acc_range, mag_range):
     r"""Validate one sample (the table above); floats in, no side effects.
@@ -189,7 +188,6 @@ def as_dt(dt) -> float:
         return math.nan
 
 
-@inline
 def compensate(mx, my, mz, bx, by, bz, degenerate2):
     r"""Eq. (20), :math:`m = \tilde m - b_m`; ``ok`` is False when :math:`\|m\|^2` < ``degenerate2``."""
     cx, cy, cz = mx - bx, my - by, mz - bz
@@ -219,7 +217,6 @@ def lost_nothing(xs):
     """The ``lost`` part of a method without gates of its own: nothing to do."""
 
 
-@inline
 def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct):
     r"""One sample of an estimator on its flat vectors: the sequence every method shares; returns
     the status bits.
@@ -245,7 +242,6 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
     The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
     the sequence stands here once; the C kernel does the same (``fa_sample`` in filters.c).
     """
-    xs, bs, prm, bprm = borrowed(xs), borrowed(bs), borrowed(prm), borrowed(bprm)
     st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
         gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
         prm[_RANGES + 1], prm[_RANGES + 2])

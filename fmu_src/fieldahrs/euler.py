@@ -45,7 +45,6 @@ from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0
                    _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
                    tilt_yaw)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
-from .jit import inline
 from .magbias import _HAS_P as _BHAS_P, bias_variance
 from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos, sincos_libm
@@ -62,7 +61,6 @@ _PITCH_LIMIT = 0.5 * math.pi - PITCH_MARGIN
 _PITCH_GUARD, _COV_RESET = 128, 512
 
 
-@inline
 def kinematics(sf, cf, st, ct, p, q, r):
     """Eq. (3) and the non-zero entries of its Jacobian, eq. (8), from the sines and cosines of
     roll and pitch (one evaluation serves both; the prediction needs both).
@@ -76,7 +74,6 @@ def kinematics(sf, cf, st, ct, p, q, r):
             (b * t, a * sec * sec, -a, b * sec, a * sec * t))  # eq. (8)
 
 
-@inline
 def f_and_F(phi, theta, p, q, r, sincos=sincos):
     """:func:`kinematics` at the angles φ, θ (``sincos``: :func:`fieldahrs.trig.sincos`, or
     :func:`~fieldahrs.trig.sincos_libm` for the filters that are never compiled)."""
@@ -115,7 +112,6 @@ def predict_state(phi, theta, psi, p, q, r, dt):
     return phi + d0 * dt, theta + d1 * dt, psi + d2 * dt
 
 
-@inline
 def predict_covariance(P, Fe, dt, Q):
     """Eq. (10) in the form :math:`\\Phi P \\Phi^T + Q\\Delta t`, :math:`\\Phi = I + F\\Delta t`.
 
@@ -184,7 +180,6 @@ def sequential_update(x, P, rows):
     return (x[0] + d0, x[1] + d1, x[2] + d2), (p00, p01, p02, p11, p12, p22)
 
 
-@inline
 def information_update(x, P, rows):
     r"""Eqs. (43)-(45) in information form, :math:`P^+ = (P^{-1} + H^T R^{-1} H)^{-1}`,
     :math:`\hat x^+ = \hat x + P^+ H^T R^{-1} \nu` (R diagonal).
@@ -214,7 +209,6 @@ def information_update(x, P, rows):
              x[2] + q02 * b0 + q12 * b1 + q22 * b2), (q00, q01, q02, q11, q12, q22))
 
 
-@inline
 def predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct):
     """:func:`predict` with the sines and cosines of x's roll and pitch given (the batch lanes
     compute them themselves)."""
@@ -224,7 +218,6 @@ def predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct):
             predict_covariance(P, Fe, dt, Q))                               # eqs. (6), (10)
 
 
-@inline
 def predict(x, P, Q, gx, gy, gz, dt, sincos=sincos):
     """The whole prediction stage: eqs. (3), (5), (8) once, then (9) and (10).  Returns (x⁻, P⁻).
 
@@ -251,7 +244,6 @@ def initial_state(phi, theta, psi):
     return wrap_angle(phi), max(-_PITCH_LIMIT, min(_PITCH_LIMIT, theta)), wrap_angle(psi)
 
 
-@inline
 def finish(x, P, x_prior, corrected, P0):
     """Guard a corrected state: (status bits, x, P).
 
@@ -332,7 +324,6 @@ def matrix_to_P6(M):
     return (M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2])
 
 
-@inline
 def _is_pd(P) -> bool:
     p00, p01, p02, p11, p12, p22 = P
     # Sylvester's criterion on the leading minors

@@ -34,7 +34,6 @@ from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2,
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3
-from .jit import inline
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
@@ -46,7 +45,6 @@ __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
            "horizontal_reference", "fm_step", "fm_run", "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
 
 
-@inline
 def acc_model(sf, cf, st, ct):
     """Accelerometer part of the measurement model and its Jacobian rows.
 
@@ -61,7 +59,6 @@ def acc_model(sf, cf, st, ct):
              (sf * ct, cf * st, 0.0)))       # eq. (33)
 
 
-@inline
 def mag_model(sf, cf, st, ct, sp, cp, mgx, mgy, mgz):
     """Magnetometer part of the measurement model and its Jacobian rows.
 
@@ -133,7 +130,6 @@ def H(x, mag_ref_unit) -> np.ndarray:
 FM_OUTPUT_SIZE = 13
 
 
-@inline
 def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, ra, rm, hor, mgu, mgh, P, gate,
                     vbm, vsync):
     """The six scalar measurement rows (ν, H_j, r) of eqs. (21)-(42), or (46)-(49) with ``hor``,
@@ -196,7 +192,6 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
                         (em2, Hm[2][0], Hm[2][1], Hm[2][2], rm))
 
 
-@inline
 def gate_clock(t, gated, used, dt, timeout):
     """A gate's clock: the time it has been rejecting one sensor (unchanged while the sensor gives
     nothing).  Returns ``(t, expired)``."""

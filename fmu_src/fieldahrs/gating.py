@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 
-from .jit import inline
 
 __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
            "gate_bound"]
@@ -135,7 +134,6 @@ def gate_bound(alpha, dof: int = 3) -> float:
     return _upper_quantile(a, dof)
 
 
-@inline
 def inverse_sym3(P):
     """Inverse of a symmetric 3x3 matrix given as its upper triangle, by cofactors."""
     p00, p01, p02, p11, p12, p22 = P
@@ -146,7 +144,6 @@ def inverse_sym3(P):
     return c00 * idet, c01 * idet, c02 * idet, c11 * idet, c12 * idet, c22 * idet
 
 
-@inline
 def nis3(S, v0, v1, v2):
     r"""Normalised innovation squared :math:`\nu^T S^{-1}\nu` of a 3-vector innovation, S given as
     its upper triangle (symmetric positive definite)."""
@@ -182,7 +179,6 @@ def rows_nis(P, rows, extra):
                  c0 * w0 + c1 * w1 + c2 * w2 + r2 + extra), n0, n1, n2)
 
 
-@inline
 def innovation_cov3(P, H, r):
     r"""Upper triangle of :math:`S = H P H^T + r I` for three measurement rows ``H`` (3-tuples)
     and P given as its upper triangle."""
@@ -196,7 +192,6 @@ def innovation_cov3(P, H, r):
             h20 * u20 + h21 * u21 + h22 * u22 + r)
 
 
-@inline
 def sync_variance(sync2, gx, gy, gz, mx, my, mz, dm2, dt):
     """(|ω| τ |m|)²: the variance (µT² per axis) a timing uncertainty τ (``sync2`` = τ²) between a
     field sample m and the rate ω gives the field's prediction — counting only the turn that the

@@ -60,7 +60,7 @@ import math
 
 from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, nis3, sync_variance
-from .jit import inline, vector
+from .native import vector
 from .rotation import rotvec_exp_scalar
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", "bias_lose_track", "bias_reset",
@@ -127,7 +127,6 @@ def bias_lose_track(a):
     a[_HAS_MP] = 0.0
 
 
-@inline
 def bias_load(a):
     """The state vector's numbers as a 27-tuple: s (6), A and B as upper triangles (6 each),
     C (9, row major) — the form :func:`bias_rotate`, :func:`bias_noise` and :func:`_bias_row` work on."""
@@ -137,7 +136,6 @@ def bias_load(a):
             a[_B], a[_B + 1], a[_B + 2], a[_B + 4], a[_B + 5], a[_B + 8])
 
 
-@inline
 def bias_store(a, t):
     """Write a :func:`bias_load` tuple back (A and B mirrored to full blocks)."""
     (a[0], a[1], a[2], a[3], a[4], a[5], a00, a01, a02, a11, a12, a22, a[_C], a[_C + 1], a[_C + 2], a[_C + 3],
@@ -148,7 +146,6 @@ def bias_store(a, t):
     a[_B + 6], a[_B + 7], a[_B + 8] = b02, b12, b22
 
 
-@inline
 def bias_rotate(t, f):
     """The rotation part of the time update, Φ = diag(Φ11, I) in (m, b) coordinates:
     m <- Φ11 m,  A <- Φ11 A Φ11^T,  C <- Φ11 C,  B unchanged (eq. 18, exact).
@@ -179,7 +176,6 @@ def bias_rotate(t, f):
             b00, b01, b02, b11, b12, b22)
 
 
-@inline
 def bias_noise(t, qf, qb):
     """The process noise of the time update: A += q_field Δt I, B += q_bias Δt I."""
     (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
@@ -202,13 +198,11 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     bias_store(a, bias_noise(t, p[_QF] * dt, p[_QB] * dt))
 
 
-@inline
 def bias_noise_densities(p):
     """``(q_field, q_bias, r)`` of the parameter vector."""
     return p[_QF], p[_QB], p[_R]
 
 
-@inline
 def _bias_row(t, j, z, r):
     """One scalar update of :func:`bias_update` (row j of H, measurement z) on the state as a
     27-tuple: s (6), A and B as upper triangles (6 each), C (9, row major)."""
@@ -241,7 +235,6 @@ def _bias_row(t, j, z, r):
             b00 - l0 * ub0, b01 - l0 * ub1, b02 - l0 * ub2, b11 - l1 * ub1, b12 - l1 * ub2, b22 - l2 * ub2)
 
 
-@inline
 def field_change2(a, mx, my, mz):
     """Squared change of the raw field since the previous sample (0 if there is none just before)."""
     if a[_HAS_MP] == 0.0:
@@ -250,13 +243,11 @@ def field_change2(a, mx, my, mz):
     return dx * dx + dy * dy + dz * dz
 
 
-@inline
 def bias_variance(a):
     """Trace of the bias covariance B (µT²)."""
     return a[_B] + a[_B + 4] + a[_B + 8]
 
 
-@inline
 def bias_nis(t, mx, my, mz, r):
     """Normalised innovation squared of the raw sample m̃ on a :func:`bias_load` tuple:
     ν = m̃ - (m + b_m), S = A + C + C^T + B + r I (H = (I I) in (m, b) coordinates)."""

@@ -176,6 +176,15 @@ if FASTCALL:        # the per-sample entries the library's classes call, without
     bias_step_fast, bias_predict_fast, bias_update_fast = _ext.bias_step, _ext.bias_predict, _ext.bias_update
 
 
+def vector(values):
+    """A state or parameter vector of the kernels: a float64 numpy array when the C kernel is
+    loaded (its entries take buffers), a list of Python floats when everything runs interpreted
+    (about 3x faster there than numpy scalars)."""
+    if not AVAILABLE:
+        return [float(v) for v in values]
+    return np.array(values, dtype=float)
+
+
 def _need():
     if _lib is None:
         raise RuntimeError(f"fieldahrs C kernel not available: {REASON}")

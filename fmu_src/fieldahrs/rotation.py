@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 
-from .jit import inline
 from .trig import sincos
 
 __all__ = [
@@ -62,7 +61,6 @@ def skew(w) -> np.ndarray:
     return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
 
 
-@inline
 def dcm_entries(sf, cf, st, ct, sp, cp):
     """The nine entries (row major) of R = Rz(ψ)Ry(θ)Rx(φ), eq. (13), from the sines and
     cosines of φ, θ, ψ.  Works on floats and, element-wise, on numpy arrays."""
@@ -191,7 +189,6 @@ def quat_from_rotvec(vx: float, vy: float, vz: float) -> tuple[float, float, flo
     return math.cos(0.5 * a), vx * s, vy * s, vz * s
 
 
-@inline
 def _rodrigues(vx, vy, vz, a2, s, c):
     # exp(S) = I + s*S + c*S^2,  S^2 = v v^T - |v|^2 I,  s = sin|v|/|v|,  c = (1 - cos|v|)/|v|^2
     return (1.0 + c * (vx * vx - a2), -s * vz + c * vx * vy, s * vy + c * vx * vz,
@@ -199,7 +196,6 @@ def _rodrigues(vx, vy, vz, a2, s, c):
             -s * vy + c * vx * vz, s * vx + c * vy * vz, 1.0 + c * (vz * vz - a2))
 
 
-@inline
 def rodrigues_coefficients(a2, sa, ca):
     """``(sin a / a, (1 - cos a) / a²)`` of Rodrigues' formula from a² = |v|² and sin, cos of
     a = |v| (series below a² = 1e-16, where the quotients lose their digits)."""
@@ -209,7 +205,6 @@ def rodrigues_coefficients(a2, sa, ca):
     return sa / a, (1.0 - ca) / a2
 
 
-@inline
 def rotvec_exp_scalar(vx: float, vy: float, vz: float) -> tuple:
     """:func:`rotvec_exp` for one rotation vector of floats (the kernels' version)."""
     a2 = vx * vx + vy * vy + vz * vz
@@ -217,7 +212,6 @@ def rotvec_exp_scalar(vx: float, vy: float, vz: float) -> tuple:
     return rotvec_exp_trig(vx, vy, vz, a2, sa, ca)
 
 
-@inline
 def rotvec_exp_trig(vx, vy, vz, a2, sa, ca):
     """:func:`rotvec_exp_scalar` from a² = |v|² and the sine and cosine of |v|."""
     s, c = rodrigues_coefficients(a2, sa, ca)

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 
-from .jit import inline
 
 __all__ = ["sincos", "sincos_reduced", "sincos_libm", "SINCOS_LIMIT"]
 
@@ -48,7 +47,6 @@ _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015
 _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
 
 
-@inline
 def sincos_reduced(x):
     """``(sin x, cos x)`` by reduction and polynomials only (no branch, no call): valid for
     ``|x| < SINCOS_LIMIT``; for larger or non-finite x the result is meaningless (callers check)."""
@@ -85,7 +83,6 @@ def sincos_reduced(x):
     return -c, s
 
 
-@inline
 def sincos(x):
     """``(sin x, cos x)``: :func:`sincos_reduced` for ``|x| < SINCOS_LIMIT``, libm otherwise."""
     if abs(x) < SINCOS_LIMIT:
