@@ -8,13 +8,13 @@ or the FMU calls it.  The peers are ``ahrs`` 0.4 (EKF, Mahony, Madgwick), ``imuf
 ``vqf`` (per-sample ``update``; ``vqf`` also through its compiled batch loop).  A peer that
 is not installed is reported as such.  Timings are wall-clock medians of ``--repeat`` runs.
 
-FM runs on the C kernel (:mod:`fieldahrs.native`) where it is built ("fieldahrs (C)"), interpreted
-otherwise; the rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
+Every method runs on the C kernel (:mod:`fieldahrs.native`) where it is built ("fieldahrs (C)"),
+interpreted otherwise; the rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
 samples, as vqf's compiled batch call), the rows "fa_fm_run" the C loop alone, and the rows
 "BatchFM" :class:`fieldahrs.batch.BatchFM` with ``--batch`` M runs (µs per run and sample; the
-steps/s are printed below the table).  The rows "(interpreted)" run the same step function
-interpreted, as every other method of the package runs, so that method-to-method ratios (the
-paper's Table 5) compare algorithms.
+steps/s are printed below the table).  The rows "(interpreted)" run FM's step function
+interpreted, as without the kernel.  Every method being compiled alike, method-to-method ratios
+(the paper's Table 5) compare algorithms.
 """
 from __future__ import annotations
 
@@ -47,8 +47,7 @@ def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
 
 class InterpretedFM(FM):
     """FM on the interpreted :func:`fieldahrs.fm.fm_step` with list state vectors, as it runs
-    without the C kernel (the other methods are interpreted too), so that the per-method timings compare
-    the algorithms, not the compiler."""
+    without the C kernel: the interpreted reference's own speed, next to the C rows."""
     _kernel = staticmethod(fm_step)
 
     def __init__(self, *args, **kw):
@@ -108,7 +107,7 @@ def bench_ours(gyro, acc, mag, dt, repeat=3):
             step = est.step
             for k in range(n):
                 step(g[k], a[k], m[k], dt)
-        pkg = f"fieldahrs ({FM_BACKEND})" if cls is FM else "fieldahrs"
+        pkg = "fieldahrs" if cls is InterpretedFM else f"fieldahrs ({FM_BACKEND})"
         rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
     return rows
 

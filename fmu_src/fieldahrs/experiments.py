@@ -219,9 +219,8 @@ def table5(out, samples=20000) -> str:
     g, a, m, dt = make_input(samples)
     rows = [{"method": lab, "us_per_iteration": us} for lab, _, us in bench_ours(g, a, m, dt, repeat=3)]
     return _write_table(pathlib.Path(out) / "table5_timing", rows,
-                        f"Table 5 analogue: time per iteration (µs, {samples} samples, one process; FM and FM + bias "
-                        "on the C kernel, the '(interpreted)' rows and every other method interpreted Python — "
-                        "compare methods on interpreted rows)",
+                        f"Table 5 analogue: time per iteration (µs, {samples} samples, one process; every method "
+                        "on the C kernel where it is built, the '(interpreted)' rows FM's interpreted Python)",
                         [("method", lambda r: r["method"]), ("µs / iteration", lambda r: f"{r['us_per_iteration']:.2f}")])
 
 
