@@ -117,6 +117,9 @@ def test_bad_input_is_flagged_never_nan_and_recovers(cls, bc, case):
     est = cls(bias_compensation=bc)
     bad, flag = BAD[case]
     n_bad = range(1000, 1100)
+    # FMQ's low-pass takes about 3 time constants to forget a disturbance, and it keeps the
+    # accelerometer out for acc_hold x acc_lowpass more (4 s + 6 s with the defaults)
+    quiet = 1100 + (round((est.acc_hold + 3.0) * est.acc_lowpass / m.dt) if cls is fa.FMQ else 100)
     for k in range(len(m.t)):
         s = dict(gyro=m.gyro[k], acc=m.acc[k], mag=m.mag[k], dt=m.dt)
         if k in n_bad:
@@ -126,9 +129,7 @@ def test_bad_input_is_flagged_never_nan_and_recovers(cls, bc, case):
         assert np.all(np.isfinite(est.quaternion))
         if k in n_bad:
             assert est.status & flag == flag, (k, Status(est.status))
-        elif k > (1500 if cls is fa.FMQ else 1200):
-            # FMQ keeps the accelerometer out for acc_hold x acc_lowpass (2 s) after its
-            # low-pass recovered from the disturbance
+        elif k > quiet:
             assert est.status == 0
     err = np.degrees(quat_errors(est.quaternion[None], m.quat[-1][None])[0][0])
     assert err < 0.5, err

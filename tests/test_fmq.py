@@ -141,7 +141,8 @@ def test_a_burst_of_acceleration_does_not_pull_the_attitude():
     acc[1000:1100] = (0.0, 0.0, -30.0)
     worst = {}
     for hold in (2.0, 0.0):
-        r = fa.run(fa.FMQ(bias_compensation=False, acc_hold=hold), m.gyro, acc, m.mag, m.dt)
+        # acc_lowpass 1 s: the windows below are that time constant's (the norm back by 1200)
+        r = fa.run(fa.FMQ(bias_compensation=False, acc_hold=hold, acc_lowpass=1.0), m.gyro, acc, m.mag, m.dt)
         worst[hold] = np.degrees(quat_errors(r.quat, m.quat)[0])[1000:].max()
         held = r.status[1200:1300] & fa.Status.ACC_DISTURBED     # the low-pass's norm is back by 1200
         assert np.all(held) if hold > 0 else not np.any(held)

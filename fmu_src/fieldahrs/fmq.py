@@ -323,8 +323,12 @@ def fmq_predict_no_gyro(xs, prm, dt):
 
 
 def fmq_gap(xs, prm):
-    """:meth:`FMQ._gap`: after a data gap P goes back to its prior."""
+    """:meth:`FMQ._gap`: after a data gap P goes back to its prior, and the accelerometer's
+    low-pass starts afresh: its state was turned with the body by the gyro, and the rotation
+    during the gap is unknown (kept, it would hold a wrong direction for a few time constants,
+    enough to pull the gyro bias off)."""
     fmq_prior(xs, prm)
+    xs[_HAS_FN] = 0.0
 
 
 def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
@@ -663,7 +667,11 @@ class FMQ(Estimator):
         norm test is then off): dropping the strongly accelerated samples first would bias the
         average.  0 uses the raw sample, gated by ``acc_gate``.  With the average free of
         vehicle acceleration, the accelerometer correction can be fast: ``tau_acc`` 3 s (vqf's
-        value).
+        value).  What passes of a translation is about Δv/τ (a tilt of Δv/(gτ), tested).  2 s
+        instead of 1 s takes BROAD's fast-translation trial 15 from 3.46° to 2.02° (the seven
+        trials' mean from 2.42° to 2.19°), but the simulated survey of :mod:`fieldahrs.soak`
+        then has 37-55° of yaw error in its first 180° turns in place (12-13° with 1 s): 1 s
+        stays until that is understood (issue 18).
     acc_hold : float
         After the low-passed specific force failed the gate, the accelerometer stays out for
         ``acc_hold`` × ``acc_lowpass`` seconds more: the low-pass still holds the disturbance

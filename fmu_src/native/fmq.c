@@ -717,6 +717,7 @@ FA_FUNC void fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt)
 FA_FUNC void fa_fmq_gap(double *xs, const double *prm)
 {
     fa_fmq_prior(xs, prm);
+    xs[FA_Q_HAS_FN] = 0.0;
 }
 
 /* fmq.fmq_rest */
