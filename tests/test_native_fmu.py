@@ -1,7 +1,7 @@
 """The native (C) estimator FMUs AttitudeEstimatorC.fmu (FMI 2.0) and AttitudeEstimatorC_fmi3.fmu
 (FMI 3.0), built by build_fmu.py (the session fixture ``fmus``): valid, equal to the interpreted
-Python library bit for bit (gates on and off, gates firing), the pythonfmu FMU's parameters,
-refusing bad parameters and corrupted states with an error, bit-exact state, independent
+Python library bit for bit (gates on and off, gates firing; every method 1-6 against its class),
+the committed interface (interface.csv beside model.c), refusing bad parameters and corrupted states with an error, bit-exact state, independent
 instances, no Python, rebuildable from their sources/; fa_fm_params and fa_gate_bound equal to
 FM._params(), MagBiasKF and gating.gate_bound."""
 import ctypes
@@ -47,10 +47,6 @@ CASES = {
                      {"bias_compensation": True, "gate": 1e-3, "gate_timeout": 0.3, "gate_sync": 0.0,
                       "horizontal_mag": True}, "glitch"),
 }
-
-
-#: the session fixture's key of the pythonfmu estimator (methods 2-6 until they are native)
-PY = "AttitudeEstimatorPy" if "AttitudeEstimatorPy" in build_fmu.MODELS else "AttitudeEstimator"
 
 
 @pytest.fixture(scope="module")
@@ -274,8 +270,39 @@ def test_outputs_equal_the_interpreted_library_bit_for_bit(native, reference, fm
         assert not gated.any()           # biased field is rightly rejected: case "plain")
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("bias", [True, False], ids=["bias", "nobias"])
+@pytest.mark.parametrize("method", sorted(native_fmu.METHOD_NAMES), ids=lambda m: native_fmu.METHOD_NAMES[m])
+def test_every_method_equals_its_class_bit_for_bit(native, reference, fmi, method, bias):
+    """Each of the six methods, bias compensation on and off, FMI 2.0 and 3.0: the FMU's 13 outputs
+    and status over 400 steps (a NaN gyro, a zero accelerometer and a saturated gyro among them)
+    are those of ``fieldahrs.run(<the class>(bias_compensation=...))``, bit for bit; CF and NECF,
+    which have no covariance, give std 0."""
+    import fieldahrs as fa
+    u, _ = reference
+    inst = Inst(native[fmi], params={"method": method, "bias_compensation": bias}).initialise()
+    try:
+        got = run(inst, u)
+    finally:
+        inst.close()
+    cls = fa.METHODS[method]
+    assert cls.name == native_fmu.METHOD_NAMES[method]
+    r = fa.run(cls(bias_compensation=bias), u[:, :3], u[:, 3:6], u[:, 6:], H)
+    std = r.std if r.std is not None else np.zeros((N, 3))
+    want = np.hstack([r.euler, r.quat, r.mag_bias, std, r.status[:, None]])
+    assert got.shape == want.shape == (N, 14)
+    assert got.tobytes() == want.tobytes(), np.abs(got - want).max(axis=0)
+    assert (got[:, 13] != 0).any() and np.isfinite(got).all()   # the faults were flagged
+    if not bias:
+        assert (got[:, 7:10] == 0).all()
+
+
 # ------------------------------------------------------------------ refused parameters
-REFUSED = [({"method": 9}, "method"), ({"method": 2}, "method"), ({"method": 6, "mag_delay": 1.5}, "mag_delay"),
+REFUSED = [({"method": 9}, "method"), ({"method": 0}, "method"), ({"method": 6, "mag_delay": 1.5}, "mag_delay"),
+           ({"method": 2, "r_yaw": 0.0}, "r_yaw"), ({"method": 5, "r_roll": -1.0}, "r_roll"),
+           ({"method": 3, "cf_tau": 0.0}, "cf_tau"), ({"method": 4, "necf_kp": -0.5}, "necf_kp"),
+           ({"method": 4, "necf_ki": float("nan")}, "necf_ki"),
+           ({"method": 4, "mag_ref_north": 0.0, "mag_ref_east": 0.0}, "mag_ref"),
            ({"r_acc": -1.0}, "r_acc"), ({"mag_ref_north": 0.0, "mag_ref_east": 0.0, "mag_ref_down": 0.0}, "mag_ref"),
            ({"q_yaw": float("nan")}, "q_yaw"), ({"dt_max": 0.0}, "dt_max"), ({"bias_std0": 0.0}, "bias_std0"),
            ({"gravity": float("inf")}, "gravity"), ({"gyro_range": -1.0}, "gyro_range"),
@@ -304,8 +331,8 @@ def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, param
         assert e.value.status == 3                                     # fmi2Error / fmi3Error, not Fatal
         errors = [m for st, m in inst.messages if st == 3]
         assert any(f"parameter {name}" in m for m in errors), inst.messages
-        if name == "method" and params["method"] in native_fmu.METHOD_NAMES:
-            assert any("not in the native FMU yet" in m for m in errors)
+        if name == "method":
+            assert any("must be one of [1, 2, 3, 4, 5, 6]" in m for m in errors)
         assert inst.status() & 2048
         with pytest.raises(FMICallException):
             inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
@@ -359,18 +386,27 @@ def test_gate_alpha_1_is_accepted_without_gates(native, reference):
         inst.close()
 
 
-def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
-    """The native FMUs' interface is a superset of the pythonfmu AttitudeEstimator's: every variable
-    with the same value reference, causality, variability, type, unit, start value and description
-    (FMQ's rest_detection, mag_delay, hard_iron_step included); only FMI 3.0's ``time`` is extra.
-    Every difference is listed in the failure."""
+#: the interface of the estimator FMU (name, value reference, causality, variability, type, unit,
+#: start, description of every variable), written once from the pythonfmu AttitudeEstimatorPy.fmu
+#: that it replaced: the variable names are contracts
+INTERFACE = native_fmu.MODEL_DIR / "interface.csv"
+
+
+def test_interface_is_the_committed_one(native):
+    """Both native FMUs declare every variable of interface.csv with the same value reference,
+    causality, variability, type, unit, start value (inputs and parameters) and description, and no
+    other (FMI 3.0's ``time`` apart).  Every difference is listed in the failure."""
+    import csv
     from fmpy import read_model_description
-    py = {v.name: v for v in read_model_description(str(fmus[PY])).modelVariables}
+    with open(INTERFACE, newline="") as fh:
+        want = list(csv.DictReader(fh))
+    assert len(want) == 61 and len({r["name"] for r in want}) == 61
     conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
     diffs = []
     for fmi, path in native.items():
         nat = {v.name: v for v in read_model_description(str(path)).modelVariables}
-        for name, v in py.items():
+        for row in want:
+            name = row["name"]
             if name not in nat:
                 diffs.append(f"FMI {fmi}: {name} missing")
                 continue
@@ -378,24 +414,25 @@ def test_parameters_are_those_of_the_pythonfmu_fmu(fmus, native):
             got = {"valueReference": w.valueReference, "causality": w.causality, "variability": w.variability,
                    "type": {"Float64": "Real", "Int32": "Integer"}.get(w.type, w.type),
                    "unit": w.unit or None, "description": w.description}
-            exp = {"valueReference": v.valueReference, "causality": v.causality, "variability": v.variability,
-                   "type": v.type, "unit": v.unit or None, "description": v.description}
-            if v.causality in ("parameter", "input"):
-                got["start"], exp["start"] = conv[v.type](w.start), conv[v.type](v.start)
+            exp = {"valueReference": int(row["valueReference"]), "causality": row["causality"],
+                   "variability": row["variability"], "type": row["type"], "unit": row["unit"] or None,
+                   "description": row["description"]}
+            if row["causality"] in ("parameter", "input"):
+                got["start"], exp["start"] = conv[row["type"]](w.start), conv[row["type"]](row["start"])
             for k in exp:
                 if got[k] != exp[k]:
-                    diffs.append(f"FMI {fmi}: {name}.{k} = {got[k]!r}, pythonfmu {exp[k]!r}")
-        extra = set(nat) - set(py) - {"time"}
+                    diffs.append(f"FMI {fmi}: {name}.{k} = {got[k]!r}, interface.csv {exp[k]!r}")
+        extra = set(nat) - {r["name"] for r in want} - {"time"}
         if extra:
-            diffs.append(f"FMI {fmi}: variables not in the pythonfmu FMU: {sorted(extra)}")
+            diffs.append(f"FMI {fmi}: variables not in interface.csv: {sorted(extra)}")
     assert not diffs, "\n".join(diffs)
 
 
 def test_method_table_is_in_the_model_description(native):
-    """The builder writes the table of model.c (FA_METHODS) into both model descriptions; every
-    method that is not in it is refused by name (test_refused_parameter...)."""
+    """The table of model.c (FA_METHODS) registers all six methods under their names, and the builder
+    writes it into both model descriptions."""
     reg = native_fmu.registered_methods()
-    assert reg[1] == "FM" and set(reg) <= set(native_fmu.METHOD_NAMES)
+    assert reg == native_fmu.METHOD_NAMES == {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}
     for path in native.values():
         assert native_fmu.fmu_methods(path) == frozenset(reg)
 
@@ -783,44 +820,3 @@ def test_win64_binary_is_pe32plus_exporting_fmi_and_importing_only_the_c_runtime
     for dll in imports:
         assert dll.lower() in ("kernel32.dll", "msvcrt.dll") or dll.lower().startswith("api-ms-win-crt-"), imports
     assert not any("python" in d.lower() for d in imports)
-
-
-# ------------------------------------------------------------------ registering a method
-def test_registering_a_method_is_one_line_of_the_table(reference, tmp_path, monkeypatch):
-    """What the integrator does to add a method, done on a copy of the model: one more line in
-    FA_METHODS (here FM's own functions registered as method 2) and nothing else.  The builder
-    lists it in the model description, fieldahrs.cosim.estimator_fmu then picks the native FMU for
-    it, it runs (here: FM's outputs, bit for bit), and an image of one method is refused by an
-    instance of the other."""
-    from fmpy.fmi1 import FMICallException
-    from fieldahrs.cosim import estimator_fmu
-    if CC is None:
-        pytest.skip("no C compiler")
-    u, ref = reference
-    model = tmp_path / "model"
-    shutil.copytree(native_fmu.MODEL_DIR, model)
-    text = (model / "model.c").read_text()
-    line = '     fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},\n'
-    assert text.count(line) == 1
-    text = text.replace(line, line + '    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), '
-                        'FA_FIT(BIAS_PARAM_SIZE),\n' + line)
-    (model / "model.c").write_text(text)
-    before = native_fmu.registered_methods()
-    monkeypatch.setattr(native_fmu, "MODEL_DIR", model)
-    assert native_fmu.registered_methods() == {**before, 2: "EKF"}
-    models = tmp_path / "models"
-    fmu = native_fmu.build(models, 2, win64=False)
-    assert native_fmu.fmu_methods(fmu) == set(before) | {2}
-    (models / "AttitudeEstimatorPy.fmu").write_bytes(b"")     # the fallback exists, and is not taken
-    assert estimator_fmu(models, {"method": 2}).name == "AttitudeEstimator.fmu"
-    assert estimator_fmu(models, {"method": 3}).name == "AttitudeEstimatorPy.fmu"
-    one, two = Inst(fmu, "one").initialise(), Inst(fmu, "two", {"method": 2}).initialise()
-    try:
-        assert run(two, u).tobytes() == ref["bias"].tobytes()
-        blob = _serialize(two, _get_state(two))
-        with pytest.raises(FMICallException):
-            _deserialize(one, blob)
-        assert any("an image of method 2 (EKF)" in m and "configured for method 1" in m for _, m in one.messages)
-    finally:
-        one.close()
-        two.close()

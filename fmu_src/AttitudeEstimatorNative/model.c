@@ -112,20 +112,15 @@ fa_status fa_model_enter_init(fa_model *m, double start_time)
  * the kernel's fa_<m>_params.  FA_FIT(n) is n, and does not compile when n > FA_MAX_VECTOR. */
 #define FA_FIT(n) ((int)(sizeof(char[(n) <= FA_MAX_VECTOR ? 1 : -1]) - 1 + (n)))
 
-/* FM (fa_fm_settings): the keywords the pythonfmu FMU's _build and _method_kwargs give FM(...) */
-static void fa__fm_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
+/* the keywords the pythonfmu FMU's _build gave every method (mag_ref, bias_compensation, x0 apart,
+ * x0 going to the reset): the other settings keep the class's defaults */
+static void fa__common_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
 {
     fa_fm_settings_default(st);
     st->mag_ref[0] = mag_ref[0];
     st->mag_ref[1] = mag_ref[1];
     st->mag_ref[2] = mag_ref[2];
     st->bias_compensation = v[FA_V_bias_compensation] != 0.0;
-    st->horizontal_mag = v[FA_V_horizontal_mag] != 0.0;
-    st->Q[0] = v[FA_V_q_roll];
-    st->Q[1] = v[FA_V_q_pitch];
-    st->Q[2] = v[FA_V_q_yaw];
-    st->r_acc = v[FA_V_r_acc];
-    st->r_mag = v[FA_V_r_mag];
     st->gravity = v[FA_V_gravity];
     st->acc_tol = v[FA_V_acc_tol];
     st->dt_max = v[FA_V_dt_max];
@@ -136,9 +131,21 @@ static void fa__fm_settings(const double *v, const double mag_ref[3], fa_fm_sett
     st->bias_q_bias = v[FA_V_bias_q_bias];
     st->bias_r = v[FA_V_bias_r];
     st->bias_std0 = v[FA_V_bias_std0];
-    st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: FM(gate=False) */
+    st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: gate=False */
     st->gate_timeout = v[FA_V_gate_timeout];
     st->gate_sync = v[FA_V_gate_sync];
+}
+
+/* FM (fa_fm_settings): the common keywords and FM's own, Q, r_acc, r_mag, horizontal_mag */
+static void fa__fm_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
+{
+    fa__common_settings(v, mag_ref, st);
+    st->horizontal_mag = v[FA_V_horizontal_mag] != 0.0;
+    st->Q[0] = v[FA_V_q_roll];
+    st->Q[1] = v[FA_V_q_pitch];
+    st->Q[2] = v[FA_V_q_yaw];
+    st->r_acc = v[FA_V_r_acc];
+    st->r_mag = v[FA_V_r_mag];
 }
 
 static int fa__fm_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
@@ -146,6 +153,55 @@ static int fa__fm_params(const double *v, const double mag_ref[3], double *prm, 
     fa_fm_settings st;
     fa__fm_settings(v, mag_ref, &st);
     return fa_fm_params(&st, prm, bprm, which);
+}
+
+/* EKF and SR (fa_ekf_settings): the common keywords, Q (q_roll, q_pitch, q_yaw) and r_roll,
+ * r_pitch, r_yaw (as _method_kwargs; r_acc, r_mag, horizontal_mag do not reach them) */
+static void fa__ekf_settings(const double *v, const double mag_ref[3], fa_ekf_settings *st)
+{
+    fa_ekf_settings_default(st);
+    fa__common_settings(v, mag_ref, &st->base);
+    st->base.Q[0] = v[FA_V_q_roll];
+    st->base.Q[1] = v[FA_V_q_pitch];
+    st->base.Q[2] = v[FA_V_q_yaw];
+    st->r_roll = v[FA_V_r_roll];
+    st->r_pitch = v[FA_V_r_pitch];
+    st->r_yaw = v[FA_V_r_yaw];
+}
+
+static int fa__ekf_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_ekf_settings st;
+    fa__ekf_settings(v, mag_ref, &st);
+    return fa_ekf_params(&st, prm, bprm, which);
+}
+
+static int fa__sr_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_ekf_settings st;
+    fa__ekf_settings(v, mag_ref, &st);
+    return fa_sr_params(&st, prm, bprm, which);
+}
+
+/* CF (fa_cf_settings): the common keywords and tau = cf_tau (CF(tau=): its Q stays the class's) */
+static int fa__cf_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_cf_settings st;
+    fa_cf_settings_default(&st);
+    fa__common_settings(v, mag_ref, &st.base);
+    st.tau = v[FA_V_cf_tau];
+    return fa_cf_params(&st, prm, bprm, which);
+}
+
+/* NECF (fa_necf_settings): the common keywords, kp = necf_kp, ki = necf_ki (k_acc, k_mag: NECF's) */
+static int fa__necf_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
+{
+    fa_necf_settings st;
+    fa_necf_settings_default(&st);
+    fa__common_settings(v, mag_ref, &st.base);
+    st.kp = v[FA_V_necf_kp];
+    st.ki = v[FA_V_necf_ki];
+    return fa_necf_params(&st, prm, bprm, which);
 }
 
 /* FMQ (fa_fmq_settings): the keywords the pythonfmu FMU gives FMQ(...) (FMQ's own defaults for
@@ -205,6 +261,14 @@ static int fa__fmq_step(double *xs, double *bs, const double *prm, const double 
 static const fa_method FA_METHODS[] = {
     {1, "FM", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
      fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},
+    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(EKF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
+     fa__ekf_params, fa_ekf_reset, fa_ekf_step_out, fa_ekf_outputs},
+    {3, "CF", FA_FIT(CF_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(CF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
+     fa__cf_params, fa_cf_reset, fa_cf_step_out, fa_cf_outputs},
+    {4, "NECF", FA_FIT(NECF_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(NECF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
+     fa__necf_params, fa_necf_reset, fa_necf_step_out, fa_necf_outputs},
+    {5, "SR", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(EKF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
+     fa__sr_params, fa_sr_reset, fa_sr_step_out, fa_sr_outputs},
     {6, "FMQ", FA_FIT(FA_FMQ_XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FA_FMQ_PRM), FA_FIT(BIAS_PARAM_SIZE),
      fa__fmq_params, fa__fmq_reset, fa__fmq_step, fa_fmq_outputs},
 };
@@ -299,8 +363,7 @@ fa_status fa_model_exit_init(fa_model *m)
     me = fa_method_find((int)method);
     if (me == NULL) {
         fa__registered(reg, sizeof reg);
-        return fa__refuse(m, "parameter method: %d (%s) is not in the native FMU yet (registered: %s); "
-                             "use the pythonfmu AttitudeEstimatorPy FMU for it", (int)method,
+        return fa__refuse(m, "parameter method: %d (%s) is not registered in this FMU (registered: %s)", (int)method,
                           FA_METHOD_NAMES[(int)method], reg);
     }
     for (i = 0; i < (int)(sizeof FA_NONNEG / sizeof FA_NONNEG[0]); i++)
