@@ -1,23 +1,21 @@
-"""Build the project's FMUs into models/: the estimator (native C), and the pythonfmu ones.
+"""Build the project's FMUs into models/: the estimator (native C), and the pythonfmu sensor model.
 
-    python build_fmu.py [--dest models] [--model native|UUVSensors|AttitudeEstimatorPy ...] [--no-native]
+    python build_fmu.py [--dest models] [--model native|UUVSensors ...] [--no-native]
                         [--write-references]
 
 ``AttitudeEstimator.fmu`` (FMI 2.0) and ``AttitudeEstimator_fmi3.fmu`` (FMI 3.0) are the
 estimator: the model of ``fmu_src/AttitudeEstimatorNative/`` over the C kernel, compiled with the
 system C compiler (:mod:`fieldahrs.native_fmu`), no Python inside; a ``win64`` binary too where
 ``x86_64-w64-mingw32-gcc`` is installed.  Without a C compiler they are skipped with a message.
-They run the methods registered in the table of ``model.c`` (:func:`fieldahrs.native_fmu.registered_methods`)
-and refuse the others by name.
+They run the six methods registered in the table of ``model.c``
+(:func:`fieldahrs.native_fmu.registered_methods`).
 
-``UUVSensors.fmu`` is a pythonfmu FMU.  ``AttitudeEstimatorPy.fmu`` is the pythonfmu estimator,
-which runs all six methods; it is built only as long as methods 2-6 are not all native (their
-tests and :func:`fieldahrs.cosim.estimator_fmu` fall back on it), then it goes.
+``UUVSensors.fmu`` (the simulation model) is a pythonfmu FMU.
 
 Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> the estimator,
 name-to-name connections, the estimator's ``status`` to a system output) as an SSP 1.0 package,
 the standard way to hand it to another tool; the estimator in it is the native
-``AttitudeEstimator.fmu`` when it runs the method asked for, else the pythonfmu one.
+``AttitudeEstimator.fmu``.
 
 Each pythonfmu model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md,
 which goes into the FMU's documentation folder).  The whole ``fieldahrs`` core is packed into
@@ -34,14 +32,12 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent
 SRC = ROOT / "fmu_src"
-#: the pythonfmu FMUs (AttitudeEstimatorPy: only until methods 2-6 are native)
-MODELS = ("AttitudeEstimatorPy", "UUVSensors")
+#: the pythonfmu FMUs
+MODELS = ("UUVSensors",)
 #: the native estimator FMUs: name (the key in the tests' ``fmus`` fixture) -> FMI version
 NATIVE = {"AttitudeEstimator": 2, "AttitudeEstimator_fmi3": 3}
-#: where each model's reference.csv (and input.csv) lives: one folder per model; the pythonfmu
-#: estimator is checked against the native one's reference
-REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "AttitudeEstimatorPy": "AttitudeEstimatorNative",
-                 "UUVSensors": "UUVSensors"}
+#: where each model's reference.csv (and input.csv) lives: one folder per model
+REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "UUVSensors": "UUVSensors"}
 
 #: what the packed core imports at run time
 REQUIREMENTS = """numpy>=1.24
@@ -97,10 +93,9 @@ SSD_NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
 def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> pathlib.Path:
     """Package the built FMUs and their connections as ``<dest>/<name>.ssp``.
 
-    The estimator is the one :func:`fieldahrs.cosim.estimator_fmu` picks for ``estimator_params``:
-    the native ``AttitudeEstimator.fmu`` when it was built into ``dest`` and runs the method
-    asked for, else the pythonfmu ``AttitudeEstimatorPy.fmu``.  Its ``status`` output is
-    connected to the system's ``status`` output connector."""
+    The estimator is the native ``AttitudeEstimator.fmu`` of ``dest``
+    (:func:`fieldahrs.cosim.estimator_fmu`).  Its ``status`` output is connected to the
+    system's ``status`` output connector."""
     import zipfile
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
@@ -240,9 +235,8 @@ def main(argv=None) -> int:
         for path in build_native(args.dest).values():
             print(f"built {path}")
     dest = pathlib.Path(args.dest)
-    if (dest / "UUVSensors.fmu").exists() and any((dest / f"{m}.fmu").exists() for m in ("AttitudeEstimator",
-                                                                                          "AttitudeEstimatorPy")):
-        print(f"built {write_ssp(args.dest)}")      # on the native estimator when it is there
+    if (dest / "UUVSensors.fmu").exists() and (dest / "AttitudeEstimator.fmu").exists():
+        print(f"built {write_ssp(args.dest)}")
     if args.write_references:
         for m in ("UUVSensors", "AttitudeEstimator"):
             if (dest / f"{m}.fmu").exists():

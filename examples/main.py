@@ -22,7 +22,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--scenario", default="exp1_circle", choices=sorted(SCENARIO_DEFAULTS))
     p.add_argument("--stop-time", type=float, default=None, help="default: the whole scenario")
-    p.add_argument("--method", type=int, default=1, help="1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR")
+    p.add_argument("--method", type=int, default=1, help="1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ")
     p.add_argument("--no-bias", action="store_true", help="switch the magnetometer bias filter off")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=str(ROOT / "out"))
@@ -42,7 +42,7 @@ def main(argv=None):
     estimator = {"method": args.method, "bias_compensation": not args.no_bias,
                  **{f"mag_ref_{n}": v for n, v in zip(("north", "east", "down"), field)}}
     print(f"built {build_fmu.write_ssp(models, estimator_params=estimator)}")
-    # the native AttitudeEstimator.fmu (no Python inside) for every method it runs; else AttitudeEstimatorPy.fmu
+    # the native AttitudeEstimator.fmu (no Python inside), which runs every method
     cs = CoSimulation(models / "UUVSensors.fmu", models, sensors, estimator)
     print(f"estimator FMU: {cs.estimator_path.name}")
     if args.stop_time is None:

@@ -25,7 +25,8 @@ def fmus(tmp_path_factory):
     d = tmp_path_factory.mktemp("models")
     paths = {m: build_fmu.build(m, d) for m in build_fmu.MODELS}
     paths.update(build_fmu.build_native(d, log=lambda msg: print(f"\nconftest: {msg}")))
-    paths["ssp"] = build_fmu.write_ssp(d)     # on the native estimator when it was built
+    if "AttitudeEstimator" in paths:          # the SSP holds the native estimator
+        paths["ssp"] = build_fmu.write_ssp(d)
     return paths
 
 

@@ -1,53 +1,17 @@
-"""The estimator FMUs loaded by a C host (no Python in the host), as the README says: the pythonfmu
-AttitudeEstimatorPy.fmu (libpython preloaded) and the native AttitudeEstimator FMUs (FMI 2.0 and 3.0;
-no LD_PRELOAD, no Python environment), whose outputs equal the interpreted library's bit for bit; the
-native FMI 2.0 host under valgrind, after a refused parameter too."""
+"""The native estimator FMUs (FMI 2.0 and 3.0) loaded by a C host (no Python in the host, no
+LD_PRELOAD, no Python environment), as the README says: every method's outputs equal the
+interpreted library's bit for bit; the FMI 2.0 host under valgrind, after a refused parameter too."""
 import os
 import shutil
-import site
 import subprocess
 import sys
-import sysconfig
 import zipfile
 
 import numpy as np
 import pytest
 
-import fieldahrs as fa
-
 HERE = os.path.dirname(__file__)
 CC = shutil.which("cc") or shutil.which("gcc")
-LIBPY = os.path.join(sysconfig.get_config_var("LIBDIR") or "", sysconfig.get_config_var("LDLIBRARY") or "")
-
-
-@pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
-@pytest.mark.skipif(not sysconfig.get_config_var("Py_ENABLE_SHARED") or not os.path.exists(LIBPY),
-                    reason="this Python has no shared libpython to preload")
-def test_c_host_runs_the_fmu_and_matches_the_library(fmus, tmp_path):
-    from fmpy import read_model_description
-    exe = tmp_path / "fmi_host"
-    subprocess.run([CC, "-O1", "-Wall", "-Werror", "-o", str(exe), os.path.join(HERE, "chost", "fmi_host.c"), "-ldl"], check=True)
-    unzip = tmp_path / "fmu"
-    with zipfile.ZipFile(fmus["AttitudeEstimatorPy"]) as z:
-        z.extractall(unzip)
-    md = read_model_description(str(fmus["AttitudeEstimatorPy"]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    names = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"] + ["roll", "pitch", "yaw", "status"]
-    env = dict(os.environ)
-    env.update(LD_PRELOAD=LIBPY, PYTHONHOME=sys.base_prefix,
-               PYTHONPATH=os.pathsep.join(site.getsitepackages()),
-               PATH=os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", ""))
-    so = unzip / "binaries" / "linux64" / "AttitudeEstimatorPy.so"
-    out = subprocess.run([str(exe), str(so), str(unzip), md.guid, "300", *[str(vr[n]) for n in names]],
-                         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
-    assert out.returncode == 0, out.stderr
-    roll, pitch, yaw, status = out.stdout.split()
-    roll, pitch, yaw = (float.fromhex(v) for v in (roll, pitch, yaw))
-    n = 300
-    r = fa.run(fa.FM(bias_compensation=True), np.zeros((n, 3)), np.tile([0, 0, -9.80665], (n, 1)),
-               np.tile(fa.MAG_REF_EXP1, (n, 1)), 0.01)
-    np.testing.assert_allclose([roll, pitch, yaw], r.euler[-1], atol=1e-12)
-    assert int(status) == 0
 
 
 # ------------------------------------------------------------------ the native FMUs
@@ -68,9 +32,10 @@ u[100, 0] += 20.0           # a gyro glitch and a disturbed magnetometer: the ga
 u[320:370, 6:] *= 10.0
 u = np.ascontiguousarray(u)
 u.tofile(sys.argv[1] + "/inputs.bin")
-for name, bias in (("bias", True), ("nobias", False)):
-    r = fa.run(fa.FM(bias_compensation=bias), u[:, :3], u[:, 3:6], u[:, 6:], 0.01)
-    np.save(sys.argv[1] + "/" + name + ".npy", np.hstack([r.euler, r.status[:, None]]))
+for method, cls in fa.METHODS.items():
+    for name, bias in (("bias", True), ("nobias", False)):
+        r = fa.run(cls(bias_compensation=bias), u[:, :3], u[:, 3:6], u[:, 6:], 0.01)
+        np.save(sys.argv[1] + "/%%d_%%s.npy" %% (method, name), np.hstack([r.euler, r.status[:, None]]))
 """ % (N * 0.01 + 1.0, N)
 
 
@@ -82,7 +47,7 @@ def reference(tmp_path_factory):
     out = subprocess.run([sys.executable, "-c", REFERENCE, str(d)], capture_output=True, text=True, env=env,
                          timeout=600)
     assert out.returncode == 0, out.stderr
-    return d, {k: np.load(d / f"{k}.npy") for k in ("bias", "nobias")}
+    return d, {(m, k): np.load(d / f"{m}_{k}.npy") for m in range(1, 7) for k in ("bias", "nobias")}
 
 
 def _native(fmus, fmi):
@@ -129,21 +94,27 @@ def _parse(stdout):
 @pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("bias", [True, False], ids=["bias", "nobias"])
-def test_c_host_runs_the_native_fmu_bit_for_bit(fmus, reference, fmi, bias, tmp_path):
+@pytest.mark.parametrize("method", [1, 2, 3, 4, 5, 6], ids=["FM", "EKF", "CF", "NECF", "SR", "FMQ"])
+def test_c_host_runs_the_native_fmu_bit_for_bit(fmus, reference, fmi, method, bias, tmp_path):
+    """Every method, bias compensation on and off, FMI 2.0 and 3.0: the host's roll, pitch, yaw and
+    status (all 600 steps, every bit) are the interpreted library class's."""
     d, ref = reference
     exe = _host(fmi, tmp_path)
     head, vr = _args(_native(fmus, fmi), fmi, tmp_path)
-    opts = ["--inputs", str(d / "inputs.bin")]
+    opts = ["--inputs", str(d / "inputs.bin"), "--integer", str(vr["method"]), str(method)]
     if not bias:
         opts += ["--boolean", str(vr["bias_compensation"]), "0"]
     out = subprocess.run([str(exe), *head, str(N), *[str(vr[n]) for n in NAMES], *opts],
                          capture_output=True, text=True, env=_clean_env(), cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr
     got = _parse(out.stdout)
-    exp = ref["bias" if bias else "nobias"]
+    exp = ref[method, "bias" if bias else "nobias"]
     assert got.shape == exp.shape
     assert got.tobytes() == exp.tobytes()
-    assert (exp[:, 3] != 0).any()           # the gates fired: the comparison covers them
+    if method in (1, 6) or bias:             # gates (FM, FMQ; the bias filter's) fired: the comparison covers them
+        assert (exp[:, 3] != 0).any()
+    others = [ref[m, "bias" if bias else "nobias"] for m in range(1, 7) if m != method]
+    assert all(o.tobytes() != exp.tobytes() for o in others)     # the method parameter reached the FMU
 
 
 @pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
@@ -176,6 +147,6 @@ def test_native_fmu_in_the_c_host_under_valgrind(fmus, reference, case, tmp_path
     assert "ERROR SUMMARY: 0 errors" in out.stderr
     assert "All heap blocks were freed -- no leaks are possible" in out.stderr, out.stderr[-3000:]
     if case == "run":
-        assert _parse(out.stdout).tobytes() == ref["bias"][:200].tobytes()
+        assert _parse(out.stdout).tobytes() == ref[1, "bias"][:200].tobytes()
     else:
         assert out.stdout.strip() == "refused" and "r_acc" in out.stderr

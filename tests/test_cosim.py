@@ -11,9 +11,11 @@ from fieldahrs.cosim import CoSimulation
 from fieldahrs.metrics import euler_errors
 
 def _estimator(fmus):
-    """The estimator of the main job: the native AttitudeEstimator.fmu (the pythonfmu one where no C
-    compiler built it)."""
-    return fmus.get("AttitudeEstimator") or fmus["AttitudeEstimatorPy"]
+    """The estimator of the main job: the native AttitudeEstimator.fmu (skipped where no C compiler
+    built it)."""
+    if fmus.get("AttitudeEstimator") is None:
+        pytest.skip("the native FMUs were not built (no C compiler)")
+    return fmus["AttitudeEstimator"]
 
 
 RECT = {"scenario": "exp2_rectangle", "sensor_preset": "3dm_gx3_25", "dvl_preset": "navquest600_micro", "seed": 3}
@@ -88,7 +90,7 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
     text = (ROOT / "README.md").read_text()
     code = re.search(r"\*\*From an fmpy script\.\*\*\s*```python\n(.*?)```", text, re.S).group(1)
     code = code.replace('"models/UUVSensors.fmu"', repr(str(fmus["UUVSensors"])))
-    folder = str(fmus["AttitudeEstimatorPy"].parent)          # every FMU of the session is there
+    folder = str(_estimator(fmus).parent)                    # every FMU of the session is there
     code = code.replace('"models",', repr(folder) + ",")
     assert folder in code
     monkeypatch.chdir(tmp_path)
@@ -97,41 +99,37 @@ def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
     assert (tmp_path / "out" / "run.csv").stat().st_size > 10000
 
 
-def _native_or_skip(fmus):
-    if fmus.get("AttitudeEstimator") is None:
-        pytest.skip("the native FMUs were not built (no C compiler)")
-
-
-def test_cosim_takes_the_native_estimator_for_method_1(fmus):
-    """Given the models folder, CoSimulation runs every registered method on AttitudeEstimator.fmu,
-    the others on the pythonfmu AttitudeEstimatorPy.fmu; the native run agrees with the pythonfmu FMU's FM."""
+@pytest.mark.parametrize("method", [2, 3, 4, 5, 6])
+def test_cosim_runs_every_method_on_the_native_estimator(fmus, tmp_path, method):
+    """Given the models folder, CoSimulation takes AttitudeEstimator.fmu for every method (there is
+    no other estimator FMU; a folder without it is an error naming the build), and the co-simulated
+    attitude and status are the library class's on the sensor FMU's outputs."""
     from fieldahrs.cosim import estimator_fmu
-    from fieldahrs.native_fmu import registered_methods
-    _native_or_skip(fmus)
-    models = fmus["AttitudeEstimatorPy"].parent
-    assert estimator_fmu(models).name == "AttitudeEstimator.fmu"
-    assert estimator_fmu(models, {"method": 1, "bias_compensation": False}).name == "AttitudeEstimator.fmu"
-    assert estimator_fmu(models, {"method": 1, "mag_delay": 0.0}).name == "AttitudeEstimator.fmu"
-    assert estimator_fmu(models, {"method": 1, "no_such": 0.0}).name == "AttitudeEstimatorPy.fmu"
-    for m in range(1, 7):
-        want = "AttitudeEstimator.fmu" if m in registered_methods() else "AttitudeEstimatorPy.fmu"
-        assert estimator_fmu(models, {"method": m}).name == want, m
-    cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT)
+    models = _estimator(fmus).parent
+    assert estimator_fmu(models, {"method": method, "no_such": 0.0}).name == "AttitudeEstimator.fmu"
+    with pytest.raises(FileNotFoundError, match="build_fmu.py"):
+        estimator_fmu(tmp_path, {"method": method})
+    cs = CoSimulation(fmus["UUVSensors"], models, sensor_params=RECT, estimator_params={"method": method})
     assert cs.estimator_path.name == "AttitudeEstimator.fmu"
-    r = cs.run(stop_time=20.0)
-    ref = CoSimulation(fmus["UUVSensors"], fmus["AttitudeEstimatorPy"], sensor_params=RECT).run(stop_time=20.0)
-    for n in ("roll", "pitch", "yaw", "mag_bias_x"):
-        np.testing.assert_allclose(r.data[n], ref.data[n], rtol=0, atol=1e-9)
-    assert np.array_equal(r.data["status"], ref.data["status"])
-    cs.close()
+    try:
+        r = cs.run(stop_time=20.0)
+    finally:
+        cs.close()
+    d = r.data
+    g, a, m = (np.column_stack([d[f"{s}_{x}"] for x in "xyz"]) for s in ("gyro", "acc", "mag"))
+    lib = fa.run(fa.METHODS[method](bias_compensation=True), g, a, m, 0.01)
+    np.testing.assert_allclose(r.euler(), lib.euler, atol=1e-12, rtol=0)
+    assert np.array_equal(d["status"], lib.status)
 
 
 def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
     import zipfile
-    _native_or_skip(fmus)
+    _estimator(fmus)
     with zipfile.ZipFile(fmus["ssp"]) as z:
         names = set(z.namelist())
         ssd = z.read("SystemStructure.ssd").decode()
-    assert "resources/AttitudeEstimator.fmu" in names and "resources/AttitudeEstimatorPy.fmu" not in names
+    assert "resources/AttitudeEstimator.fmu" in names and "resources/UUVSensors.fmu" in names
+    assert not any(n.endswith(".fmu") and n not in ("resources/AttitudeEstimator.fmu", "resources/UUVSensors.fmu")
+                   for n in names)
     assert 'startElement="estimator" startConnector="status"' in ssd
     assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd

@@ -31,7 +31,7 @@ def circle():
 def run_fmu(fmus, method, data, gyro, acc, mag):
     params = {"method": method, "mag_ref_north": data.mag_ref[0], "mag_ref_east": data.mag_ref[1],
               "mag_ref_down": data.mag_ref[2]}
-    # the native AttitudeEstimator.fmu for the methods it runs, else the pythonfmu one
+    # the native AttitudeEstimator.fmu (every method)
     f = Fmu(estimator_fmu(fmus["UUVSensors"].parent, params), "est", params)
     try:
         f.initialise()

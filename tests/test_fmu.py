@@ -1,14 +1,10 @@
 """The FMUs: modelDescription contract, bit-exact state, robustness, library equivalence.
 
-The estimator tests run on each estimator FMU of the session (the fixture ``est_fmu``): the native
-``AttitudeEstimator.fmu`` (C, FMI 2.0) and, while it is still built, the pythonfmu
-``AttitudeEstimatorPy.fmu``.  On the native FMU a case that needs a method not registered in its
-table (``FA_METHODS`` in fmu_src/AttitudeEstimatorNative/model.c) skips, naming the method; it runs
-as soon as the method is registered."""
+The estimator tests run on the native ``AttitudeEstimator.fmu`` of the session (C, FMI 2.0; the
+fixture ``est_fmu``), which runs all six methods; the sensor tests on the pythonfmu
+``UUVSensors.fmu``."""
 import csv
 import math
-import subprocess
-import sys
 import zipfile
 
 import numpy as np
@@ -16,37 +12,21 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, Fmu
-from fieldahrs.native_fmu import METHOD_NAMES, fmu_methods
 from fieldahrs.synthetic import tumbling
 
 from conftest import ROOT, build_fmu
 
 H = 0.01
-#: the estimator FMUs, by kind: the native one (FMI 2.0) and the interim pythonfmu one
-ESTIMATORS = {"native": "AttitudeEstimator", "pythonfmu": "AttitudeEstimatorPy"}
-
-
-@pytest.fixture(params=[k for k, m in ESTIMATORS.items() if m in build_fmu.NATIVE or m in build_fmu.MODELS])
-def est_fmu(request, fmus):
-    """(kind, path) of one estimator FMU of the session."""
-    path = fmus.get(ESTIMATORS[request.param])
+@pytest.fixture
+def est_fmu(fmus):
+    """("native", path) of the estimator FMU of the session."""
+    path = fmus.get("AttitudeEstimator")
     if path is None:
-        pytest.skip(f"{ESTIMATORS[request.param]}.fmu was not built (the native one needs a C compiler)")
-    return request.param, path
-
-
-def need(est_fmu, *methods):
-    """Skip unless the FMU runs every method named (the pythonfmu one runs all six)."""
-    kind, path = est_fmu
-    if kind == "native":
-        missing = [m for m in methods if m not in fmu_methods(path)]
-        if missing:
-            pytest.skip("not in the native FMU yet: " + ", ".join(f"method {m} ({METHOD_NAMES[m]})" for m in missing)
-                        + " (register it in FA_METHODS, fmu_src/AttitudeEstimatorNative/model.c)")
+        pytest.skip("AttitudeEstimator.fmu was not built (it needs a C compiler)")
+    return "native", path
 
 
 def estimator(est_fmu, params=None, name="est"):
-    need(est_fmu, int((params or {}).get("method", 1)))
     f = Fmu(est_fmu[1], name, params)
     f.initialise()
     return f
@@ -84,7 +64,6 @@ UNITS = {"gyro_x": "rad/s", "acc_y": "m/s2", "mag_z": "uT", "roll": "rad", "mag_
 
 
 @pytest.mark.parametrize("model,contract", [("AttitudeEstimator", ESTIMATOR_CONTRACT),
-                                            ("AttitudeEstimatorPy", ESTIMATOR_CONTRACT),
                                             ("UUVSensors", SENSOR_CONTRACT)])
 def test_model_description_is_valid_and_follows_the_contract(fmus, model, contract):
     from fmpy import read_model_description
@@ -115,7 +94,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
         names = z.namelist()
         if model in build_fmu.NATIVE:            # C: its sources, no Python
             assert "sources/model.c" in names and not any(n.endswith(".py") for n in names)
-        else:
+        else:                                    # the pythonfmu sensor model: its packed core
             assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
             assert "numpy" in z.read("resources/requirements.txt").decode()
         assert "documentation/index.md" in names
@@ -148,10 +127,10 @@ def _read_reference(model):
     return list(rows[0]), np.array([[float(v) for v in r.values()] for r in rows])
 
 
-@pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimatorPy", "UUVSensors"])
+@pytest.mark.parametrize("model", ["AttitudeEstimator", "UUVSensors"])
 def test_reference_output(fmus, model):
     """The built FMU reproduces the checked-in reference output of its folder's reference.csv
-    (the estimator's: fmu_src/AttitudeEstimatorNative/, for both estimator FMUs)."""
+    (the estimator's: fmu_src/AttitudeEstimatorNative/)."""
     if fmus.get(model) is None:
         pytest.skip(f"{model}.fmu was not built (no C compiler)")
     names, ref = _read_reference(model)
@@ -160,7 +139,7 @@ def test_reference_output(fmus, model):
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
-@pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimator_fmi3", "AttitudeEstimatorPy"])
+@pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimator_fmi3"])
 def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus, model):
     """Any FMI tool can reproduce reference.csv from input.csv alone: fmpy's own simulate_fmu, no
     fieldahrs code in the loop (FMI 2.0 and 3.0)."""
@@ -176,7 +155,8 @@ def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus, model):
 
 
 # ------------------------------------------------------------------ FMU state
-@pytest.mark.parametrize("params", [{}, {"method": 4}, {"method": 5, "bias_compensation": False}, {"method": 6}])
+@pytest.mark.parametrize("params", [{}, {"method": 2}, {"method": 3}, {"method": 4},
+                                    {"method": 5, "bias_compensation": False}, {"method": 6}])
 def test_state_save_restore_and_serialize_are_bit_exact(est_fmu, motion, params):
     inputs, _ = motion
     f = estimator(est_fmu, params)
@@ -286,9 +266,10 @@ def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(est_fmu, mo
 
 def _check_refused(f, name, status_bit=True, native=False):
     """Initialisation returns without crashing the host, the parameter is named in an error
-    message, no step is computed, and the instance can still be freed.  The native FMU returns
-    fmi2Error from ExitInitializationMode and every doStep; the pythonfmu ones cannot (pythonfmu
-    turns a Python exception into fmi2Fatal): fmi2OK there, and fmi2Discard from doStep."""
+    message, no step is computed, and the instance can still be freed.  The native estimator
+    returns fmi2Error from ExitInitializationMode and every doStep; the pythonfmu sensor model
+    cannot (pythonfmu turns a Python exception into fmi2Fatal): fmi2OK there, and fmi2Discard
+    from doStep."""
     from fmpy.fmi1 import FMICallException
     try:
         if native:
@@ -309,7 +290,11 @@ def _check_refused(f, name, status_bit=True, native=False):
 @pytest.mark.parametrize("params,name", [({"method": 9}, "method"), ({"r_acc": -1.0}, "r_acc"),
                                          ({"mag_ref_north": 0.0, "mag_ref_east": 0.0, "mag_ref_down": 0.0},
                                           "mag_ref"), ({"q_yaw": float("nan")}, "q_yaw"),
-                                         ({"dt_max": 0.0}, "dt_max")])
+                                         ({"dt_max": 0.0}, "dt_max"), ({"method": 2, "r_pitch": 0.0}, "r_pitch"),
+                                         ({"method": 3, "cf_tau": -2.0}, "cf_tau"),
+                                         ({"method": 4, "necf_ki": -1.0}, "necf_ki"),
+                                         ({"method": 4, "mag_ref_north": 0.0, "mag_ref_east": 0.0}, "mag_ref"),
+                                         ({"method": 5, "q_roll": float("inf")}, "q_roll")])
 def test_invalid_estimator_parameters_are_rejected_at_initialisation(est_fmu, params, name):
     kind, path = est_fmu
     _check_refused(Fmu(path, "bad", params), name, native=kind == "native")
@@ -335,26 +320,36 @@ def test_corrupted_serialized_state_is_refused_not_fatal(est_fmu, motion):
         blob = bytes(f.fmu.serializeFMUstate(s))
         ref = [step(f, inputs[k], k) for k in range(50, 60)]
         f.fmu.setFMUstate(s)
-        try:                                 # truncated bytes: refused (native: Error right here,
-            bad = f.fmu.deSerializeFMUstate(blob[: len(blob) // 2])  # pythonfmu: at the set)
-        except FMICallException as e:
-            assert est_fmu[0] == "native" and e.status == 3
-        else:
-            f.fmu.setFMUstate(bad)                                  # refused, state kept
+        with pytest.raises(FMICallException) as e:               # truncated bytes: refused, Error
+            f.fmu.deSerializeFMUstate(blob[: len(blob) // 2])
+        assert e.value.status == 3
         assert any("invalid FMU state" in m for _, m in f.messages)
         assert [step(f, inputs[k], k) for k in range(50, 60)] == ref
     finally:
         f.close()
 
 
-#: (method, FMU parameter, the library attribute, the new value)
-TUNABLE_CASES = {"CF": (3, "cf_tau", "tau", 0.2), "FM": (1, "r_mag", "r_mag", 1e-3),
-                 "FM-yaw": (1, "q_yaw", "Q", 3e-5)}
+def _mag_ref_east(est, v):                   # EKF and NECF see the field's horizontal direction only
+    est.set_mag_ref((est.mag_ref[0], v, est.mag_ref[2]))
+
+
+#: (method, FMU parameter, how the library estimator takes the new value, the new value, a refused value)
+TUNABLE_CASES = {
+    "FM": (1, "r_mag", "r_mag", 1e-3, -1.0), "FM-yaw": (1, "q_yaw", "Q", 3e-5, -1.0),
+    "EKF-r_yaw": (2, "r_yaw", "r_yaw", 3e-3, -1.0), "EKF-q_pitch": (2, "q_pitch", "Q", 4e-5, -1.0),
+    "CF": (3, "cf_tau", "tau", 0.2, -1.0), "NECF-kp": (4, "necf_kp", "kp", 2.0, -1.0),
+    "NECF-ki": (4, "necf_ki", "ki", 0.3, float("nan")), "SR-r_roll": (5, "r_roll", "r_roll", 2e-3, -1.0),
+    "NECF-mag_ref": (4, "mag_ref_east", _mag_ref_east, 10.0, float("nan")),
+    "EKF-mag_ref": (2, "mag_ref_east", _mag_ref_east, 10.0, float("inf")),
+}
 
 
 @pytest.mark.parametrize("case", list(TUNABLE_CASES))
 def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
-    method, name, attr, value = TUNABLE_CASES[case]
+    """A tunable set between steps reaches the running filter as the attribute set on the library's
+    estimator does (equal outputs from the next step on, and different from the untouched run); a
+    refused value leaves it unchanged, with an error naming the parameter."""
+    method, name, attr, value, bad = TUNABLE_CASES[case]
     inputs, _ = motion
     f = estimator(est_fmu, {"method": method})
     try:
@@ -363,40 +358,20 @@ def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
         f.set({name: value})
         est = fa.METHODS[method](bias_compensation=True)
         fa.run(est, inputs[:100, :3], inputs[:100, 3:6], inputs[:100, 6:], H)
-        setattr(est, attr, (est.Q[0], est.Q[1], value) if attr == "Q" else value)
+        untouched = fa.run(fa.METHODS[method](bias_compensation=True), inputs[:250, :3], inputs[:250, 3:6],
+                           inputs[:250, 6:], H).euler[100:]
+        if callable(attr):
+            attr(est, value)
+        else:
+            i = "rpy".index(name[2]) if attr == "Q" else None
+            setattr(est, attr, tuple(value if j == i else q for j, q in enumerate(est.Q)) if attr == "Q" else value)
         lib = fa.run(est, inputs[100:250, :3], inputs[100:250, 3:6], inputs[100:250, 6:], H)
+        assert np.abs(lib.euler - untouched).max() > 1e-9             # the change matters
         got = np.array([step(f, inputs[k], k) for k in range(100, 200)])
         np.testing.assert_allclose(got[:, :3], lib.euler[:100], atol=1e-12, rtol=0)
-        f.set({name: -1.0})                                  # refused: the estimator keeps the value
+        f.set({name: bad})                                   # refused: the estimator keeps the value
         got = np.array([step(f, inputs[k], k) for k in range(200, 250)])
         np.testing.assert_allclose(got[:, :3], lib.euler[100:], atol=1e-12, rtol=0)
         assert any(name in m and "refused" in m for _, m in f.messages)
     finally:
         f.close()
-
-
-# ------------------------------------------------------------------ the packed core
-def test_fmu_runs_on_its_packed_core_alone(fmus, tmp_path):
-    """In a process where fieldahrs is not importable, the pythonfmu FMU uses the copy in its
-    resources (the native one has no Python at all: test_native_fmu)."""
-    script = tmp_path / "run.py"
-    script.write_text(f"""
-import sys, importlib.util
-sys.path = [p for p in sys.path if 'fmu_src' not in p]
-sys.meta_path = [f for f in sys.meta_path if 'editable' not in repr(f).lower() and '__editable__' not in repr(f)]
-assert importlib.util.find_spec('fieldahrs') is None, 'fieldahrs still importable'
-from fmpy import simulate_fmu
-r = simulate_fmu({str(fmus['AttitudeEstimatorPy'])!r}, stop_time=0.5, output_interval=0.01, output=['yaw', 'status'])
-import fieldahrs
-print(fieldahrs.__file__)
-print(r['status'][-1])
-# pythonfmu 0.7's unload destructor can corrupt the heap at process exit (docs/fmu.md, "Known
-# problem at host exit"), depending on heap layout: leave as a one-FMU host should, after flushing
-sys.stdout.flush()
-import os
-os._exit(0)
-""")
-    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
-    assert out.returncode == 0, (out.stdout, out.stderr)
-    lines = out.stdout.strip().splitlines()
-    assert "resources" in lines[-2] and "fieldahrs" in lines[-2]

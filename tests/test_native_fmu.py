@@ -1,9 +1,10 @@
-"""The native (C) estimator FMUs AttitudeEstimatorC.fmu (FMI 2.0) and AttitudeEstimatorC_fmi3.fmu
+"""The native (C) estimator FMUs AttitudeEstimator.fmu (FMI 2.0) and AttitudeEstimator_fmi3.fmu
 (FMI 3.0), built by build_fmu.py (the session fixture ``fmus``): valid, equal to the interpreted
-Python library bit for bit (gates on and off, gates firing; every method 1-6 against its class),
-the committed interface (interface.csv beside model.c), refusing bad parameters and corrupted states with an error, bit-exact state, independent
-instances, no Python, rebuildable from their sources/; fa_fm_params and fa_gate_bound equal to
-FM._params(), MagBiasKF and gating.gate_bound."""
+Python library bit for bit (gates on and off, gates firing; every method 1-6 against its
+class), the committed interface (interface.csv beside model.c), refusing bad parameters and
+corrupted states with an error, bit-exact state, independent instances, no Python, rebuildable
+from their sources/; fa_fm_params and fa_gate_bound equal to FM._params(), MagBiasKF and
+gating.gate_bound."""
 import ctypes
 import json
 import math
@@ -377,7 +378,7 @@ def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
 
 
 def test_gate_alpha_1_is_accepted_without_gates(native, reference):
-    """gate = false: gate_alpha is only checked to be positive (as the pythonfmu FMU does)."""
+    """gate = false: gate_alpha is only checked to be positive (as the former pythonfmu FMU did)."""
     _, ref = reference
     inst = Inst(native[2], params={"gate": False, "gate_alpha": 5.0}).initialise()
     try:
@@ -581,7 +582,7 @@ def _deserialize(inst, b):
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
-@pytest.mark.parametrize("params", [{}, {"bias_compensation": False}])
+@pytest.mark.parametrize("params", [{}, {"bias_compensation": False}] + [{"method": m} for m in range(2, 7)])
 def test_state_get_set_serialize_round_trip_bit_exact(native, reference, fmi, params):
     u, _ = reference
     inst = Inst(native[fmi], params=params).initialise()
@@ -654,7 +655,7 @@ def test_instances_are_independent_and_reset_works(native, reference, fmi):
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_tunable_change_and_refusal(native, reference, fmi):
     """A tunable parameter set between steps applies from the next step; an invalid one is refused
-    with an error message and the old value kept (the pythonfmu FMU's behaviour)."""
+    with an error message and the old value kept (the former pythonfmu FMU's behaviour)."""
     u, ref = reference
     inst = Inst(native[fmi]).initialise()
     try:

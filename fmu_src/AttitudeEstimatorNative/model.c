@@ -25,7 +25,7 @@ int fa_var_kind(unsigned int vr) { return vr < FA_NV ? FA_VARS[vr].kind : -1; }
 
 static const char *const FA_TYPE_NAMES[3] = {"Real", "Integer", "Boolean"};
 
-/* the input faults logged once per kind, in the order of the Python FMU's _FAULTS */
+/* the input faults logged once per kind, in the order of the former pythonfmu FMU's _FAULTS */
 static const struct {
     int bit;
     const char *kind, *what;
@@ -112,7 +112,7 @@ fa_status fa_model_enter_init(fa_model *m, double start_time)
  * the kernel's fa_<m>_params.  FA_FIT(n) is n, and does not compile when n > FA_MAX_VECTOR. */
 #define FA_FIT(n) ((int)(sizeof(char[(n) <= FA_MAX_VECTOR ? 1 : -1]) - 1 + (n)))
 
-/* the keywords the pythonfmu FMU's _build gave every method (mag_ref, bias_compensation, x0 apart,
+/* the keywords the former pythonfmu FMU's _build gave every method (mag_ref, bias_compensation, x0 apart,
  * x0 going to the reset): the other settings keep the class's defaults */
 static void fa__common_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
 {
@@ -204,7 +204,7 @@ static int fa__necf_params(const double *v, const double mag_ref[3], double *prm
     return fa_necf_params(&st, prm, bprm, which);
 }
 
-/* FMQ (fa_fmq_settings): the keywords the pythonfmu FMU gives FMQ(...) (FMQ's own defaults for
+/* FMQ (fa_fmq_settings): the keywords the former pythonfmu FMU gave FMQ(...) (FMQ's own defaults for
  * the rest).  FMQ has four state vectors (FMQ, ellipsoid fit, rest detector; bias filter) and four
  * parameter vectors: the first three of each kind lie one after the other in the method's xs and
  * prm (FA_FMQ_XS, FA_FMQ_PRM), the bias filter's in bs and bprm as for every method. */
@@ -299,7 +299,7 @@ static fa_status fa__refuse(fa_model *m, const char *fmt, ...)
     return FA_ERROR;
 }
 
-/* checks.check_finite of the Python FMU: 0 = ok, else refused */
+/* checks.check_finite of the former pythonfmu FMU: 0 = ok, else refused */
 static int fa__check(fa_model *m, int vr, int positive, int nonneg)
 {
     double x = m->s.v[vr];
@@ -318,7 +318,7 @@ static int fa__check(fa_model *m, int vr, int positive, int nonneg)
     return 0;
 }
 
-/* the checks of the Python FMU's _build, in its order */
+/* the checks of the former pythonfmu FMU's _build, in its order */
 static const int FA_NONNEG[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_bias_q_field, FA_V_bias_q_bias};
 static const int FA_POSITIVE[] = {FA_V_r_acc, FA_V_r_mag, FA_V_r_roll, FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau,
                                   FA_V_bias_r, FA_V_bias_std0, FA_V_dt_max, FA_V_gravity, FA_V_acc_tol,
@@ -356,7 +356,7 @@ fa_status fa_model_exit_init(fa_model *m)
         LOG_ERROR(m, "ExitInitializationMode is only allowed in initialisation mode");
         return FA_ERROR;
     }
-    /* the checks of the Python FMU's _build, in its order */
+    /* the checks of the former pythonfmu FMU's _build, in its order */
     if (!(method >= 1 && method <= 6 && method == floor(method)))
         return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
                              "5=SR, 6=FMQ), got %.17g", method);
@@ -420,7 +420,7 @@ fa_status fa_model_exit_init(fa_model *m)
     return FA_OK;
 }
 
-/* the Python FMU's _apply_tunables: all-or-nothing for invalid numbers, the reference field
+/* the former pythonfmu FMU's _apply_tunables: all-or-nothing for invalid numbers, the reference field
  * refused on its own (then the old one stays), then the parameter vector rebuilt */
 static const int FA_TUNABLES[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_r_acc, FA_V_r_mag, FA_V_r_roll,
                                   FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau, FA_V_necf_kp, FA_V_necf_ki,
@@ -502,7 +502,7 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
 fa_status fa_model_terminate(fa_model *m)
 {
     int i, j, k, done[FA_NFAULT] = {0};
-    for (j = 0; j < FA_NFAULT; j++) {       /* in alphabetical order of the kind, as the Python FMU */
+    for (j = 0; j < FA_NFAULT; j++) {       /* in alphabetical order of the kind, as the former pythonfmu FMU */
         k = -1;
         for (i = 0; i < FA_NFAULT; i++)
             if (!done[i] && (k < 0 || strcmp(FA_FAULTS[i].kind, FA_FAULTS[k].kind) < 0))

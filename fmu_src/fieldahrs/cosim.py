@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["Fmu", "CoSimulation", "CoSimResult", "CONNECTED", "ESTIMATOR_OUTPUTS", "SENSOR_OUTPUTS",
-           "estimator_fmu", "NATIVE_ESTIMATOR", "PYTHON_ESTIMATOR"]
+           "estimator_fmu", "NATIVE_ESTIMATOR"]
 
 _AX = "xyz"
 #: names connected sensor output -> estimator input
@@ -36,29 +36,19 @@ SENSOR_OUTPUTS = CONNECTED + ("dvl_u", "dvl_v", "dvl_w", "true_roll", "true_pitc
 ESTIMATOR_OUTPUTS = ("roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y",
                      "mag_bias_z", "roll_std", "pitch_std", "yaw_std")
 
-#: the estimator FMU (native C, FMI 2.0; its FMI 3.0 twin ``AttitudeEstimator_fmi3.fmu``), and the
-#: pythonfmu one (methods 1-6), built only until every method is native
+#: the estimator FMU (native C, FMI 2.0; its FMI 3.0 twin ``AttitudeEstimator_fmi3.fmu``): all six methods
 NATIVE_ESTIMATOR = "AttitudeEstimator.fmu"
-PYTHON_ESTIMATOR = "AttitudeEstimatorPy.fmu"
 
 
 def estimator_fmu(models="models", params=None) -> pathlib.Path:
-    """The estimator FMU of folder ``models`` for ``params``: the native ``AttitudeEstimator.fmu``
-    when it is there and runs the method asked for (default 1; the registered methods are listed
-    in its model description, :func:`fieldahrs.native_fmu.fmu_methods`) and has every parameter
-    named, else the pythonfmu ``AttitudeEstimatorPy.fmu`` (for the methods not native yet)."""
-    models = pathlib.Path(models)
-    params = params or {}
-    native = models / NATIVE_ESTIMATOR
-    if native.exists():
-        from fmpy import read_model_description
-
-        from .native_fmu import fmu_methods
-        names = {v.name for v in read_model_description(str(native)).modelVariables}
-        if int(params.get("method", 1)) in fmu_methods(native) and set(params) <= names:
-            return native
-    py = models / PYTHON_ESTIMATOR
-    return py if py.exists() or not native.exists() else native
+    """The estimator FMU of folder ``models``: the native ``AttitudeEstimator.fmu``, which runs
+    every method (``params`` is accepted for the callers that passed it when a pythonfmu fallback
+    existed; it does not change the choice).  FileNotFoundError when it was not built
+    (``python build_fmu.py`` needs a C compiler)."""
+    native = pathlib.Path(models) / NATIVE_ESTIMATOR
+    if not native.exists():
+        raise FileNotFoundError(f"{native} not found: build it with `python build_fmu.py` (needs a C compiler)")
+    return native
 
 
 class Fmu:
@@ -254,8 +244,7 @@ class CoSimulation:
         The sensor FMU (default ``models/UUVSensors.fmu``).
     estimator : path
         The estimator FMU, or a folder (default ``models``) from which :func:`estimator_fmu`
-        takes the native ``AttitudeEstimator.fmu`` for every method it runs and the pythonfmu
-        ``AttitudeEstimatorPy.fmu`` for the others (the one used: :attr:`estimator_path`).
+        takes the native ``AttitudeEstimator.fmu`` (the one used: :attr:`estimator_path`).
     sensor_params, estimator_params : dict
         Parameter values by name.
     step : float

@@ -7,24 +7,17 @@ The targets of issue 16, side by side in one run (printed, not asserted):
 * C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
   ``AttitudeEstimator.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
   the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 outputs, one ``fmi2GetInteger`` of
-  ``status``) over ``--c-steps`` (default 1 million) steps, FM + bias and FM without bias, next
-  to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
+  ``status``) over ``--c-steps`` (default 1 million) steps, each method with bias compensation
+  and FM without, next to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
   (``model.c``: variables, sets, gets) with a no-op ``fa_model_do_step`` (:func:`build_empty_c`);
 * the same macro step from an fmpy ``FMU2Slave`` loop (estimator vs the empty C FMU, same run);
 * instantiation to the first completed doStep (C host: dlopen included; fmpy: extract and
-  modelDescription parse included; the pythonfmu estimator in a fresh interpreter) and FMU sizes;
+  modelDescription parse included) and FMU sizes (with and without the win64 binary);
+* macro steps per second of the UUVSensors -> AttitudeEstimator co-simulation at 100 Hz
+  (:class:`fieldahrs.cosim.CoSimulation`, what the main job runs) and the real-time factor.
 
-* µs per estimator macro step *including* the 9 input sets and the output gets (one
-  ``fmi2SetReal`` of the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 Real outputs and
-  one ``fmi2GetInteger`` of ``status``), for each method, next to two empty FMUs with the same
-  interface built in the same run: one on plain pythonfmu (the baseline any pythonfmu FMU pays)
-  and one on the project's glue (``fieldahrs.fmi``);
-* macro steps per second of the UUVSensors -> estimator co-simulation at 100 Hz
-  (:class:`fieldahrs.cosim.CoSimulation`) and the real-time factor, with the pythonfmu estimator
-  ``AttitudeEstimatorPy.fmu`` and with the native ``AttitudeEstimator.fmu`` (what the main job uses).
-
-The native rows cover every method registered in the native FMU's table
-(:func:`fieldahrs.native_fmu.registered_methods`); the pythonfmu rows all six.
+The C host and fmpy rows cover every method of the native FMU (all six), with bias compensation
+and, for FM, without.
 
 FMUs are taken from ``--models`` (default ``models/``) and built there first if missing.
 """
@@ -43,7 +36,7 @@ import numpy as np
 from .cosim import CONNECTED, ESTIMATOR_OUTPUTS, CoSimulation, Fmu, _RealPort
 from .synthetic import tumbling
 
-__all__ = ["build_empty", "build_empty_c", "build_c_host", "time_c_host", "time_estimator", "startup_fmpy",
+__all__ = ["build_empty_c", "build_c_host", "time_c_host", "time_estimator", "startup_fmpy",
            "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -58,57 +51,6 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
     return FA_OK;
 }
 """
-
-_EMPTY = '''
-from {base} import Fmi2Slave
-from pythonfmu import Real, Integer
-from pythonfmu.enums import Fmi2Causality, Fmi2Variability
-
-INPUTS = {inputs!r}
-OUTPUTS = {outputs!r}
-
-
-class {name}(Fmi2Slave):
-    """Same interface as AttitudeEstimator, does nothing."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        for n in INPUTS:
-            setattr(self, n, 0.0)
-            self.register_variable(Real(n, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous))
-        for n in OUTPUTS:
-            setattr(self, n, 0.0)
-            self.register_variable(Real(n, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous))
-        self.status = 0
-        self.register_variable(Integer("status", causality=Fmi2Causality.output,
-                                       variability=Fmi2Variability.discrete))
-        {glue}
-
-    def do_step(self, current_time, step_size):
-        return True
-'''
-
-
-def build_empty(dest, glue: bool) -> pathlib.Path:
-    """Build an empty FMU with the estimator's interface (plain pythonfmu or our glue)."""
-    from pythonfmu import FmuBuilder
-    name = "EmptyGlue" if glue else "EmptyPythonfmu"
-    root = pathlib.Path(__file__).resolve().parent
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = pathlib.Path(tmp)
-        src = _EMPTY.format(base="fieldahrs.fmi" if glue else "pythonfmu", inputs=list(CONNECTED),
-                            outputs=list(ESTIMATOR_OUTPUTS), name=name,
-                            glue="self._names_by_vr.update({v.value_reference: v.name for v in self.vars.values()})"
-                            if glue else "pass")
-        script = tmp / f"{name}.py"
-        script.write_text(src)
-        project = []
-        if glue:
-            import shutil
-            shutil.copytree(root, tmp / "fieldahrs", ignore=shutil.ignore_patterns("__pycache__"))
-            project = [tmp / "fieldahrs"]
-        return pathlib.Path(FmuBuilder.build_FMU(script, dest=dest, project_files=project))
-
 
 def build_empty_c(dest, cc=None) -> pathlib.Path:
     """An FMI 2.0 FMU with AttitudeEstimator's modelDescription and glue whose doStep does nothing.
@@ -160,10 +102,11 @@ def build_c_host(dest, cc=None) -> pathlib.Path:
     return exe
 
 
-def time_c_host(exe, fmu, steps=1_000_000, bias=None) -> dict:
+def time_c_host(exe, fmu, steps=1_000_000, bias=None, method=None) -> dict:
     """Run the C host on a native FMI 2.0 FMU; returns its key=value line as a dict (times in µs).
 
-    ``bias``: set ``bias_compensation`` (None: leave the FMU's default)."""
+    ``bias``: set ``bias_compensation`` (None: leave the FMU's default); ``method``: set
+    ``method`` (None: leave it)."""
     import subprocess
     import zipfile
     from fmpy import read_model_description
@@ -176,6 +119,8 @@ def time_c_host(exe, fmu, steps=1_000_000, bias=None) -> dict:
         args = [str(exe), str(so), tmp, md.guid, str(steps), str(-1 if bias is None else int(bias)),
                 str(vr["bias_compensation"]), *[str(vr[n]) for n in CONNECTED + ESTIMATOR_OUTPUTS],
                 str(vr["status"])]
+        if method is not None:
+            args += [str(int(method)), str(vr["method"])]
         out = subprocess.run(args, capture_output=True, text=True, timeout=600)
     if out.returncode:
         raise RuntimeError(f"fmi_bench failed ({out.returncode}): {out.stderr}")
@@ -183,13 +128,13 @@ def time_c_host(exe, fmu, steps=1_000_000, bias=None) -> dict:
     res = {k[:-3] + "_us": float(d[k]) / 1e3 for k in ("p50_ns", "p999_ns", "max_ns", "mean_ns", "clock_ns")}
     res["startup_us"] = float(d["startup_us"])
     res["status"] = int(d["status"])
+    res["last"] = tuple(float.fromhex(d[k]) for k in ("roll", "pitch", "yaw"))   # the last outputs
     return res
 
 
 def startup_fmpy(path, params=None, fresh=False) -> float:
     """Seconds from nothing to the first completed doStep through fmpy (extract, parse,
-    instantiate, initialise, one step); ``fresh``: in a new interpreter (what a host pays for a
-    pythonfmu FMU, whose Python is started then)."""
+    instantiate, initialise, one step); ``fresh``: in a new interpreter."""
     if fresh:
         import subprocess
         code = ("import time,sys; t=time.perf_counter(); from fieldahrs.cosim import Fmu; "
@@ -234,87 +179,74 @@ def time_estimator(path, params=None, steps=20000, repeat=3) -> float:
     return statistics.median(res)
 
 
+def _size_without_win64(path) -> int:
+    """The FMU's size less its compressed win64 binary (what the 200 kB limit of
+    test_native_fmu applies to: the size less the compressed binaries of other platforms)."""
+    import zipfile
+    with zipfile.ZipFile(path) as z:
+        win = sum(i.compress_size for i in z.infolist() if i.filename.startswith("binaries/win64/"))
+    return path.stat().st_size - win
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m fieldahrs.fmubench", description=__doc__.split("\n")[0])
     p.add_argument("--models", default="models")
     p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat")
     p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case")
     p.add_argument("--cosim-seconds", type=float, default=600.0)
-    p.add_argument("--no-fresh-startup", action="store_true",
-                   help="skip the pythonfmu estimator's start-up in a fresh interpreter (several s)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     models = pathlib.Path(args.models)
-    est, sens = models / "AttitudeEstimatorPy.fmu", models / "UUVSensors.fmu"
-    native = models / "AttitudeEstimator.fmu"
+    sens, native = models / "UUVSensors.fmu", models / "AttitudeEstimator.fmu"
     sys.path.insert(0, str(ROOT))
     import build_fmu
-    if not (est.exists() and sens.exists()):
+    if not sens.exists():
         for mdl in build_fmu.MODELS:
             build_fmu.build(mdl, models)
     if not native.exists():
         build_fmu.build_native(models, log=lambda m: print(m, file=sys.stderr))
-    have_native = native.exists()
+    if not native.exists():
+        print("models/AttitudeEstimator.fmu could not be built (no C compiler): nothing to time", file=sys.stderr)
+        return 1
+    from .native_fmu import METHOD_NAMES, fmu_methods
+    methods = sorted(fmu_methods(native))
     rows, chost, startup, sizes = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        empty = build_empty(tmp, glue=False)
-        empty_glue = build_empty(tmp, glue=True)
-        rows["empty pythonfmu FMU"] = time_estimator(empty, steps=args.steps)
-        rows["empty FMU on fieldahrs glue"] = time_estimator(empty_glue, steps=args.steps)
-        if have_native:
-            empty_c = build_empty_c(tmp)
-            rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
-            rows["C FM + bias (AttitudeEstimator)"] = time_estimator(native, steps=args.steps)
-            rows["C FM (AttitudeEstimator)"] = time_estimator(native, {"bias_compensation": False},
-                                                              steps=args.steps)
-            from .native_fmu import fmu_methods, METHOD_NAMES
-            for m in sorted(fmu_methods(native) - {1}):       # the other native methods, as registered
-                rows[f"C {METHOD_NAMES[m]} + bias (AttitudeEstimator)"] = time_estimator(native, {"method": m},
-                                                                                          steps=args.steps)
-            try:
-                exe = build_c_host(tmp)
-            except (RuntimeError, OSError) as e:
-                print(f"C host skipped: {e}", file=sys.stderr)
-            else:
-                chost["empty C FMU"] = time_c_host(exe, empty_c, args.c_steps)
-                chost["C FM + bias"] = time_c_host(exe, native, args.c_steps, bias=True)
-                chost["C FM"] = time_c_host(exe, native, args.c_steps, bias=False)
-            sizes["EmptyC.fmu"] = empty_c.stat().st_size
+        empty_c = build_empty_c(tmp)
+        rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
+        for m in methods:
+            rows[f"C {METHOD_NAMES[m]} + bias"] = time_estimator(native, {"method": m}, steps=args.steps)
+        rows["C FM"] = time_estimator(native, {"bias_compensation": False}, steps=args.steps)
+        rows["C FM horizontal + bias"] = time_estimator(native, {"horizontal_mag": True}, steps=args.steps)
+        try:
+            exe = build_c_host(tmp)
+        except (RuntimeError, OSError) as e:
+            print(f"C host skipped: {e}", file=sys.stderr)
         else:
-            print("native FMU rows skipped: models/AttitudeEstimator.fmu could not be built", file=sys.stderr)
-        cases = [("FM + bias (default)", {}), ("FM", {"bias_compensation": False}),
-                 ("FM horizontal + bias", {"horizontal_mag": True}), ("EKF + bias", {"method": 2}),
-                 ("CF + bias", {"method": 3}), ("NECF + bias", {"method": 4}), ("SR + bias", {"method": 5})]
-        for label, params in cases:
-            rows[label] = time_estimator(est, params, steps=args.steps)
-        if have_native:
-            startup["AttitudeEstimator.fmu, fmpy"] = startup_fmpy(native)
-            if chost:
-                startup["AttitudeEstimator.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
-        startup["AttitudeEstimatorPy.fmu (pythonfmu), fmpy, this (warm) process"] = startup_fmpy(est)
-        if not args.no_fresh_startup:
-            startup["AttitudeEstimatorPy.fmu (pythonfmu), fmpy, fresh interpreter"] = startup_fmpy(est, fresh=True)
-    for f in ("AttitudeEstimator.fmu", "AttitudeEstimator_fmi3.fmu", "AttitudeEstimatorPy.fmu", "UUVSensors.fmu"):
+            chost["empty C FMU"] = time_c_host(exe, empty_c, args.c_steps)
+            for m in methods:
+                chost[f"C {METHOD_NAMES[m]} + bias"] = time_c_host(exe, native, args.c_steps, bias=True, method=m)
+            chost["C FM"] = time_c_host(exe, native, args.c_steps, bias=False)
+        sizes["EmptyC.fmu"] = (empty_c.stat().st_size, _size_without_win64(empty_c))
+        startup["AttitudeEstimator.fmu, fmpy"] = startup_fmpy(native)
+        if chost:
+            startup["AttitudeEstimator.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
+    for f in ("AttitudeEstimator.fmu", "AttitudeEstimator_fmi3.fmu", "UUVSensors.fmu"):
         if (models / f).exists():
-            sizes[f] = (models / f).stat().st_size
-    def cosim(estimator):
-        r = CoSimulation(sens, estimator).run(stop_time=args.cosim_seconds)
-        return {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
-                "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
-    cos = cosim(est)
-    cos_native = cosim(native) if have_native else None
+            sizes[f] = ((models / f).stat().st_size, _size_without_win64(models / f))
+    r = CoSimulation(sens, native).run(stop_time=args.cosim_seconds)
+    cos = {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
+           "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
     if args.json:
         print(json.dumps({"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup,
-                          "sizes_bytes": sizes, "cosimulation": cos, "cosimulation_native": cos_native}))
+                          "sizes_bytes": sizes, "cosimulation": cos}))
         return 0
-    base = rows["empty pythonfmu FMU"]
-    base_c = rows.get("empty C FMU (fmi2.c, no-op doStep)")
+    base_c = rows["empty C FMU (fmi2.c, no-op doStep)"]
     print(f"fmpy FMU2Slave loop: macro step (setReal 9 + doStep + getReal 13 + getInteger status), "
           f"{args.steps} steps, median of 3")
-    print(f"{'FMU':<36} {'µs/step':>9} {'× empty pythonfmu':>18} {'× empty C':>10}")
+    print(f"{'FMU':<36} {'µs/step':>9} {'× empty C':>10}")
     for k, v in rows.items():
-        rc = f"{v / base_c:>10.2f}" if base_c else f"{'-':>10}"
-        print(f"{k:<36} {v:>9.2f} {v / base:>18.2f} {rc}")
+        print(f"{k:<36} {v:>9.2f} {v / base_c:>10.2f}")
     print("  (target: C FM + bias ≤ 1.3× the empty C FMU)")
     if chost:
         print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimator.fmu FMI 2.0, {args.c_steps:,} "
@@ -322,22 +254,18 @@ def main(argv=None) -> int:
         print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
         for k, v in chost.items():
             print(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
-        from .native_fmu import fmu_methods
-        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs"
-              + ("" if 6 in fmu_methods(native) else ": FMQ is not in the native FMU yet") + ")")
+        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs)")
     print("\nInstantiation to the first completed doStep (target ≤ 10 ms)")
     for k, v in startup.items():
         print(f"{k:<60} {v * 1e3:>10.2f} ms")
-    print("\nFMU sizes (target ≤ 200 kB)")
-    for k, v in sizes.items():
-        print(f"{k:<36} {v / 1024:>8.1f} kB")
-    for label, c in (("AttitudeEstimatorPy (pythonfmu)", cos), ("AttitudeEstimator (native, the main job's)",
-                                                                 cos_native)):
-        if c is None:
-            continue
-        print(f"\nUUVSensors -> {label} co-simulation, exp1_circle, 100 Hz, {args.cosim_seconds:g} s simulated:")
-        print(f"{c['macro_steps_per_s']:,.0f} macro steps/s, {c['us_per_macro_step']:.1f} µs per macro step, "
-              f"{c['real_time_factor']:.0f}x faster than real time")
+    print("\nFMU sizes (target ≤ 200 kB without the win64 binary)")
+    print(f"{'FMU':<36} {'all kB':>8} {'less win64 kB':>14}")
+    for k, (a, b) in sizes.items():
+        print(f"{k:<36} {a / 1024:>8.1f} {b / 1024:>14.1f}")
+    print(f"\nUUVSensors -> AttitudeEstimator (native, the main job's) co-simulation, exp1_circle, 100 Hz, "
+          f"{args.cosim_seconds:g} s simulated:")
+    print(f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
+          f"{cos['real_time_factor']:.0f}x faster than real time")
     return 0
 
 

@@ -81,7 +81,7 @@ def registered_methods() -> "dict[int, str]":
 
 def fmu_methods(fmu) -> "frozenset[int]":
     """The method ids a built native FMU runs, from its model description's annotation (written by
-    :func:`model_description`); empty for an FMU without it (e.g. the pythonfmu one)."""
+    :func:`model_description`); empty for an FMU without it."""
     import xml.etree.ElementTree as ET
     with zipfile.ZipFile(fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))

@@ -2,7 +2,7 @@
  * AttitudeEstimator_fmi3.fmu.  Compile with -I <fmpy>/c-code (the FMI 3.0 headers fmpy ships).
  *
  *   fmi3_host <binary.so> <unzip dir> <token> <steps> <vr of 9 inputs...> <vr roll> <vr pitch> <vr yaw> <vr status>
- *             [--inputs FILE] [--real VR VALUE]... [--boolean VR 0|1]... [--expect-refused]
+ *             [--inputs FILE] [--real VR VALUE]... [--integer VR N]... [--boolean VR 0|1]... [--expect-refused]
  *
  * As fmi_host.c (FMI 2.0): the rows of FILE (<steps> x 9 doubles) or a still, level vehicle; one
  * line per step (roll, pitch, yaw with %a, status); --expect-refused: fmi3ExitInitializationMode
@@ -34,6 +34,7 @@ int main(int argc, char **argv)
     LOAD(fmi3ExitInitializationMode)
     LOAD(fmi3SetFloat64)
     LOAD(fmi3SetBoolean)
+    LOAD(fmi3SetInt32)
     LOAD(fmi3GetFloat64)
     LOAD(fmi3GetInt32)
     LOAD(fmi3DoStep)
@@ -60,6 +61,11 @@ int main(int argc, char **argv)
             double v = strtod(argv[a + 2], NULL);
             a += 2;
             if (fmi3SetFloat64(c, &vr, 1, &v, 1)) { fprintf(stderr, "setFloat64 %u failed\n", vr); return 5; }
+        } else if (!strcmp(argv[a], "--integer") && a + 2 < argc) {
+            fmi3ValueReference vr = (fmi3ValueReference)atoi(argv[a + 1]);
+            fmi3Int32 v = atoi(argv[a + 2]);
+            a += 2;
+            if (fmi3SetInt32(c, &vr, 1, &v, 1)) { fprintf(stderr, "setInt32 %u failed\n", vr); return 5; }
         } else if (!strcmp(argv[a], "--boolean") && a + 2 < argc) {
             fmi3ValueReference vr = (fmi3ValueReference)atoi(argv[a + 1]);
             fmi3Boolean v = atoi(argv[a + 2]) != 0;

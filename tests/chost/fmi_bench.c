@@ -2,8 +2,9 @@
  * driven by fieldahrs.fmubench.
  *
  *   fmi_bench <binary.so> <unzip dir> <guid> <steps> <bias: 0|1|-1 (leave)> <vr bias_compensation>
- *             <vr of the 9 inputs> <vr of the 13 Real outputs> <vr status>
+ *             <vr of the 9 inputs> <vr of the 13 Real outputs> <vr status> [<method> <vr method>]
  *
+ * With the last two, the Integer parameter ``method`` is set before initialisation (0: left).
  * Each step: the inputs of a vehicle turning at a constant body rate (gyro (0.3, -0.2, 0.5) rad/s,
  * acc and a biased magnetometer rotated accordingly; computed outside the timed window), then
  * timed: one fmi2SetReal of the 9 inputs, fmi2DoStep, one fmi2GetReal of the 13 outputs and one
@@ -62,7 +63,9 @@ static void inputs(double t, double u[9])
 
 int main(int argc, char **argv)
 {
-    if (argc != 7 + 9 + 13 + 1) { fprintf(stderr, "usage: see source\n"); return 2; }
+    if (argc != 7 + 9 + 13 + 1 && argc != 7 + 9 + 13 + 3) { fprintf(stderr, "usage: see source\n"); return 2; }
+    int method = argc > 30 ? atoi(argv[30]) : 0;
+    fmi2ValueReference vr_method = argc > 31 ? (fmi2ValueReference)atoi(argv[31]) : 0;
     long steps = atol(argv[4]);
     int bias = atoi(argv[5]);
     fmi2ValueReference vr_bias = (fmi2ValueReference)atoi(argv[6]), in[9], out[13], st;
@@ -86,6 +89,7 @@ int main(int argc, char **argv)
     LOAD(GetReal_t, fmi2GetReal)
     LOAD(GetInteger_t, fmi2GetInteger)
     LOAD(SetBoolean_t, fmi2SetBoolean)
+    LOAD(SetInteger_t, fmi2SetInteger)
     LOAD(DoStep_t, fmi2DoStep)
     LOAD(Mode_t, fmi2Terminate)
     LOAD(Free_t, fmi2FreeInstance)
@@ -96,6 +100,7 @@ int main(int argc, char **argv)
     if (!c) { fprintf(stderr, "fmi2Instantiate failed\n"); return 4; }
     if (fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0)) return 5;
     if (bias >= 0 && fmi2SetBoolean(c, &vr_bias, 1, &bias)) return 5;
+    if (method > 0 && fmi2SetInteger(c, &vr_method, 1, &method)) return 5;
     if (fmi2EnterInitializationMode(c) || fmi2ExitInitializationMode(c)) { fprintf(stderr, "init failed\n"); return 5; }
     if (fmi2SetReal(c, in, 9, u) || fmi2DoStep(c, 0.0, 0.01, 1) || fmi2GetReal(c, out, 13, y)) return 6;
     double startup = now_ns() - t0;

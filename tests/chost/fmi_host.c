@@ -1,12 +1,12 @@
 /* A minimal non-Python FMI 2.0 co-simulation host, used by tests/test_chost.py.
  *
  *   fmi_host <binary.so> <unzip dir> <guid> <steps> <vr of 9 inputs...> <vr roll> <vr pitch> <vr yaw> <vr status>
- *            [--inputs FILE] [--real VR VALUE]... [--boolean VR 0|1]... [--expect-refused] [--clean-exit]
+ *            [--inputs FILE] [--real VR VALUE]... [--integer VR N]... [--boolean VR 0|1]... [--expect-refused] [--clean-exit]
  *
  * Feeds a level, still vehicle (gyro 0, acc (0, 0, -g), mag = the default reference field) for
  * <steps> steps of 0.01 s, or the rows of FILE (<steps> x 9 native doubles: gyro, acc, mag), and
  * prints one line per step: roll, pitch, yaw (%a, every bit) and status (only the last step's
- * without --inputs).  --real/--boolean set parameters before initialisation; --expect-refused:
+ * without --inputs).  --real/--integer/--boolean set parameters before initialisation; --expect-refused:
  * fmi2ExitInitializationMode must return fmi2Error, then the instance is freed and the host
  * prints "refused" and exits 0.  --clean-exit: terminate, free, dlclose and return from main
  * (for a native FMU under valgrind; without it the host leaves with _exit, see below).
@@ -32,6 +32,7 @@ int main(int argc, char **argv) {
     LOAD(GetReal_t, fmi2GetReal)
     LOAD(GetInteger_t, fmi2GetInteger)
     LOAD(SetInteger_t, fmi2SetBoolean)
+    LOAD(SetInteger_t, fmi2SetInteger)
     LOAD(DoStep_t, fmi2DoStep)
     LOAD(Mode_t, fmi2Terminate)
     LOAD(Free_t, fmi2FreeInstance)
@@ -57,6 +58,11 @@ int main(int argc, char **argv) {
             double v = strtod(argv[a + 2], NULL);
             a += 2;
             if (fmi2SetReal(c, &vr, 1, &v)) { fprintf(stderr, "setReal %u failed\n", vr); return 5; }
+        } else if (!strcmp(argv[a], "--integer") && a + 2 < argc) {
+            fmi2ValueReference vr = (fmi2ValueReference)atoi(argv[a + 1]);
+            int v = atoi(argv[a + 2]);
+            a += 2;
+            if (fmi2SetInteger(c, &vr, 1, &v)) { fprintf(stderr, "setInteger %u failed\n", vr); return 5; }
         } else if (!strcmp(argv[a], "--boolean") && a + 2 < argc) {
             fmi2ValueReference vr = (fmi2ValueReference)atoi(argv[a + 1]);
             int v = atoi(argv[a + 2]);
@@ -104,7 +110,8 @@ int main(int argc, char **argv) {
      * the C++ static destructors freed it (valgrind: "Invalid read of size 4 ... 8 bytes inside a
      * block of size 128 free'd"), and the heap corruption that follows aborts the process in
      * numpy's libgfortran at exit, depending on heap layout.  Every FMI call has returned by now;
-     * leave without running the library destructors, as the README advises C hosts to do. */
+     * leave without running the library destructors, as docs/fmu.md advises C hosts of a pythonfmu
+     * FMU (UUVSensors) to do; a native FMU under valgrind takes --clean-exit. */
     fflush(stdout);
     fflush(stderr);
     _exit(0);
