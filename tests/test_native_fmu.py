@@ -671,6 +671,26 @@ def test_tunable_change_and_refusal(native, reference, fmi):
         inst.close()
 
 
+@pytest.mark.parametrize("method,name,bad", [(2, "r_yaw", 0.0), (3, "cf_tau", 0.0), (5, "r_pitch", 0.0)])
+def test_a_tunable_refused_by_the_method_keeps_the_running_parameters(native, reference, method, name, bad):
+    """A value that passes the FMU's non-negative check but that the method's parameter builder
+    refuses (a zero variance or time constant) is logged naming the FMU variable; the filter goes
+    on with its old parameters, bit for bit."""
+    u, _ = reference
+    alone = Inst(native[2], "alone", {"method": method}).initialise()
+    inst = Inst(native[2], "tuned", {"method": method}).initialise()
+    try:
+        want = run(alone, u)
+        first = run(inst, u, 0, 100)
+        inst.set(name, bad)
+        rest = run(inst, u, 100, N)
+        assert np.vstack([first, rest]).tobytes() == want.tobytes()
+        assert any(st == 3 and f"parameter {name}: refused" in m for st, m in inst.messages), inst.messages
+    finally:
+        alone.close()
+        inst.close()
+
+
 def test_bad_inputs_logged_once_per_kind_and_counted(native, reference):
     u, _ = reference
     inst = Inst(native[2]).initialise()

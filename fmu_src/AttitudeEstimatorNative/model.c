@@ -187,21 +187,29 @@ static int fa__sr_params(const double *v, const double mag_ref[3], double *prm, 
 static int fa__cf_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
 {
     fa_cf_settings st;
+    int rc;
     fa_cf_settings_default(&st);
     fa__common_settings(v, mag_ref, &st.base);
     st.tau = v[FA_V_cf_tau];
-    return fa_cf_params(&st, prm, bprm, which);
+    rc = fa_cf_params(&st, prm, bprm, which);
+    if (rc != FA_PRM_OK && strcmp(*which, "tau") == 0)
+        *which = "cf_tau";                  /* the FMU variable's name */
+    return rc;
 }
 
 /* NECF (fa_necf_settings): the common keywords, kp = necf_kp, ki = necf_ki (k_acc, k_mag: NECF's) */
 static int fa__necf_params(const double *v, const double mag_ref[3], double *prm, double *bprm, const char **which)
 {
     fa_necf_settings st;
+    int rc;
     fa_necf_settings_default(&st);
     fa__common_settings(v, mag_ref, &st.base);
     st.kp = v[FA_V_necf_kp];
     st.ki = v[FA_V_necf_ki];
-    return fa_necf_params(&st, prm, bprm, which);
+    rc = fa_necf_params(&st, prm, bprm, which);
+    if (rc != FA_PRM_OK && (strcmp(*which, "kp") == 0 || strcmp(*which, "ki") == 0))
+        *which = (*which)[1] == 'p' ? "necf_kp" : "necf_ki";   /* the FMU variables' names */
+    return rc;
 }
 
 /* FMQ (fa_fmq_settings): the keywords the former pythonfmu FMU gave FMQ(...) (FMQ's own defaults for

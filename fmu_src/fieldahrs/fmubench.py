@@ -180,11 +180,12 @@ def time_estimator(path, params=None, steps=20000, repeat=3) -> float:
 
 
 def _size_without_win64(path) -> int:
-    """The FMU's size less its compressed win64 binary (what the 200 kB limit of
-    test_native_fmu applies to: the size less the compressed binaries of other platforms)."""
+    """The FMU's size less its compressed win64 binary (FMI 2.0 ``binaries/win64/``, FMI 3.0
+    ``binaries/x86_64-windows/``): what the 200 kB limit of test_native_fmu applies to."""
     import zipfile
     with zipfile.ZipFile(path) as z:
-        win = sum(i.compress_size for i in z.infolist() if i.filename.startswith("binaries/win64/"))
+        win = sum(i.compress_size for i in z.infolist()
+                  if i.filename.startswith(("binaries/win64/", "binaries/x86_64-windows/")))
     return path.stat().st_size - win
 
 
