@@ -55,6 +55,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -65,7 +66,7 @@ from .magbias import MagBiasKF, bias_lose_track, bias_step
 from .rotation import euler_to_quat, wrap_angle
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
-           "check_inputs", "compensate", "sample", "LOST",
+           "check_inputs", "compensate", "sample", "Front", "PLAIN", "LOST",
            "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN", "GYRO_RANGE", "ACC_RANGE", "MAG_RANGE"]
 
 GRAVITY = 9.80665
@@ -217,56 +218,114 @@ def lost_nothing(xs):
     """The ``lost`` part of a method without gates of its own: nothing to do."""
 
 
-def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct):
-    r"""One sample of an estimator on its flat vectors: the sequence every method shares; returns
-    the status bits.
+class Front(NamedTuple):
+    r"""Where a method's vectors keep what :func:`sample` reads, and its optional hooks (None: the
+    plain behaviour).  FM, EKF, SR, CF and NECF use :data:`PLAIN`; FMQ its own (``FMQ_FRONT``)."""
+    #: index of the initialised flag in the state vector
+    init: int
+    #: index of gravity in the parameter vector; acc_tol, dt_max, the three ranges, bias compensation
+    #: and the degenerate \|m\|² follow in this order (the header's ``_GRAV`` .. ``_DEGEN``)
+    head: int
+    #: index of the declination in the parameter vector
+    decl: int
+    #: index in the state vector where \|a\| of each usable accelerometer sample is kept (None: not kept)
+    anorm: int | None = None
+    #: ``bias_rate(xs, prm, gx, gy, gz) -> (wx, wy, wz)``: the rate the bias filter turns its field
+    #: with, when the gyro is usable (zeros otherwise); None: the gyro's rate
+    bias_rate: object = None
+    #: ``raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx)``: each usable raw field with a usable
+    #: rate, before the bias filter's step
+    raw_field: object = None
+    #: ``applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx) -> (bx, by, bz)``: the bias subtracted in
+    #: eq. (20), from the bias filter's estimate and gate bits ``gst``; None: all of the estimate
+    applied: object = None
 
-    ``xs`` is the method's state vector (attitude at 0..2, initialised flag at ``_INIT``), ``bs`` the
-    §3.2 bias filter's (:mod:`fieldahrs.magbias`), ``prm`` the method's parameter vector (the common
-    header above, then its own entries), ``bprm`` the bias filter's.  The sequence:
+
+#: the front of the methods on the common parameter header, without hooks
+PLAIN = Front(_INIT, _GRAV, _DECL)
+
+
+def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct,
+           front=PLAIN, ctx=None):
+    r"""One sample of an estimator on its flat vectors: the sequence every method shares (FMQ's too);
+    returns the status bits.
+
+    Parameters
+    ----------
+    xs, bs : vectors
+        The method's state vector (its initialised flag at ``front.init``) and the §3.2 bias
+        filter's (:mod:`fieldahrs.magbias`).
+    prm, bprm : vectors
+        The method's parameter vector (the front-end's entries at ``front.head`` and
+        ``front.decl``: the common header above, or FMQ's own layout) and the bias filter's.
+    gx, gy, gz, ax, ay, az, mx, my, mz, dt : float
+        The sample: rate (rad/s), specific force (m/s²), raw field (µT), step (s).
+    lost, init, gap, predict, hold, correct : functions
+        The method's parts (below).
+    front : Front
+        Where the vectors keep what the front-end reads, and the optional hooks (:class:`Front`).
+    ctx : object
+        Passed through to ``correct`` and to the hooks that take it (FMQ: its other vectors).
+
+    Notes
+    -----
+    The sequence, written here once (the C kernel's ``fa_sample`` in filters.c is its twin):
 
     1. :func:`check_inputs` (ranges, |a| against g, dt); a sample with an unusable dt is ignored:
-       the bias filter loses track (the rotation since is unknown) and ``lost(xs)``;
-    2. with bias compensation, the bias filter's step (:func:`~fieldahrs.magbias.bias_step`) and
-       eq. (20), :math:`m = \tilde m - b_m` (:func:`compensate`); a sample its gate rejects is not
-       used at all;
+       the bias filter loses track (the rotation since is unknown) and ``lost(xs)``; else, with a
+       usable accelerometer, ``xs[front.anorm] = |a|`` where the method keeps it;
+    2. with bias compensation, the bias filter's step (:func:`~fieldahrs.magbias.bias_step`) on the
+       rate ``front.bias_rate`` gives (the gyro's without it), after ``front.raw_field`` has seen
+       the raw field, and eq. (20), :math:`m = \tilde m - b_m` (:func:`compensate`) with
+       :math:`b_m` the estimate, or what ``front.applied`` makes of it; a sample the bias filter's
+       gate rejects is not used at all;
     3. not initialised: ``init(xs, prm, φ, θ, ψ)`` at the field attitude (:func:`accel_tilt`,
        :func:`tilt_yaw`) of the first sample with a usable a^u and m; nothing else;
     4. ``dtc = gap(xs, prm, dt)`` after a data gap (dt > dt_max), else ``predict(xs, prm, gx, gy, gz,
        dt)`` with a usable gyro, else ``hold(xs, prm, dt)``: each returns the step the gates'
        clocks advance by;
-    5. ``correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2)`` with the usable
+    5. ``correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx)`` with the usable
        a^u and field m (flags and values) and :math:`|\omega|^2` (0 without a usable gyro); returns
        its status bits.
 
     The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
-    the sequence stands here once; the C kernel does the same (``fa_sample`` in filters.c).
+    the sequence stands here once.
     """
-    st, dt_ok, g_ok, a_ok, aux, auy, auz, _, m_ok = check_inputs(
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
-        prm[_RANGES + 1], prm[_RANGES + 2])
-    comp = prm[_COMP] != 0.0
+    h = front.head
+    st, dt_ok, g_ok, a_ok, aux, auy, auz, an, m_ok = check_inputs(
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[h], prm[h + 1], prm[h + 2], prm[h + 3], prm[h + 4], prm[h + 5])
+    comp = prm[h + 6] != 0.0
     if not dt_ok:
         if comp:
             bias_lose_track(bs)
         lost(xs)
-        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
+        return st | (0 if xs[front.init] != 0.0 else _NOT_INIT)
+    if a_ok and front.anorm is not None:
+        xs[front.anorm] = an
     # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
     mc_ok = m_ok
     cx, cy, cz = mx, my, mz
     if comp:
-        bx, by, bz, gst = bias_step(bs, bprm, g_ok and not st & _DT_GAP, gx, gy, gz, m_ok, mx, my, mz, dt)
+        use_g = g_ok and not st & _DT_GAP
+        wx, wy, wz = gx, gy, gz
+        if front.bias_rate is not None:
+            wx, wy, wz = front.bias_rate(xs, prm, gx, gy, gz) if use_g else (0.0, 0.0, 0.0)
+        if front.raw_field is not None and use_g and m_ok:
+            front.raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx)
+        bx, by, bz, gst = bias_step(bs, bprm, use_g, wx, wy, wz, m_ok, mx, my, mz, dt)
         st |= gst
         if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
             mc_ok = m_ok = False
         if m_ok:
-            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
+            if front.applied is not None:
+                bx, by, bz = front.applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx)
+            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[h + 7])
             if not mc_ok:
                 st |= _MAG_DEGENERATE
-    if xs[_INIT] == 0.0:
+    if xs[front.init] == 0.0:
         if a_ok and mc_ok:
             phi, theta = accel_tilt((aux, auy, auz))
-            init(xs, prm, phi, theta, tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL]))
+            init(xs, prm, phi, theta, tilt_yaw(phi, theta, (cx, cy, cz), prm[front.decl]))
         else:
             st |= _NOT_INIT
         return st
@@ -277,7 +336,7 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
     else:
         dtc = hold(xs, prm, dt)
     w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
-    return st | correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, w2)
+    return st | correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, w2, ctx)
 
 
 def field_attitude(au, m, declination: float):
@@ -389,91 +448,10 @@ class Estimator:
         raise NotImplementedError
 
     # ------------------------------------------------------------------ step
-    def step(self, gyro, acc, mag, dt):
-        """Process one sample; returns (roll, pitch, yaw) in rad."""
-        gx, gy, gz = gyro
-        ax, ay, az = acc
-        mx, my, mz = mag
-        dt = as_dt(dt)
-        rg, ra, rm = self._ranges
-        st, dt_ok, g_ok, a_ok, aux, auy, auz, n, m_ok = check_inputs(
-            gx, gy, gz, ax, ay, az, mx, my, mz, dt, self.gravity, self.acc_tol, self.dt_max, rg, ra, rm)
-        if not dt_ok:
-            if self.bias_compensation:
-                self.bias_filter.lose_track()
-            self._lost_sample()
-            self.status = st | (0 if self.initialised else _NOT_INIT)
-            return self.attitude
-        au = None
-        if a_ok:
-            au = (aux, auy, auz)
-            self._acc_norm = n
-        m = None
-        if self.bias_compensation:
-            g_use = self._gyro_for_bias(gx, gy, gz) if g_ok and not st & _DT_GAP else None  # None: unknown
-            if m_ok and g_use is not None:
-                self._mag_sample(gx, gy, gz, mx, my, mz, dt)
-            bx, by, bz = self.bias_filter.step(g_use, (mx, my, mz) if m_ok else None, dt)
-            st |= self.bias_filter.gate_status
-            if st & _MAG_GATED:
-                m_ok = False
-            if m_ok:
-                bx, by, bz = self._bias_applied(bx, by, bz)
-                ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, self._degenerate2)
-                if ok:
-                    m = (cx, cy, cz)
-                else:
-                    st |= _MAG_DEGENERATE
-        elif m_ok:
-            m = (mx, my, mz)
-        if not self.initialised:
-            if au is not None and m is not None:
-                self._initialise(field_attitude(au, m, self.declination))
-            else:
-                st |= _NOT_INIT
-            self.status = st
-            return self.attitude
-        self._dt_step = dt
-        self._w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
-        if st & _DT_GAP:
-            self._gap()
-        elif g_ok:
-            self._predict(gx, gy, gz, dt)
-        else:
-            self._predict_no_gyro(dt)
-        st |= self._correct(au, m)
-        self.status = st
-        return self.attitude
-
-    # hooks of the concrete filters
-    def _lost_sample(self):
-        """A sample was ignored (bad dt): the motion since is unknown (filters with gates arm them
-        to re-anchor at the next rejection)."""
-
-    def _bias_applied(self, bx, by, bz):
-        """The part of the bias filter's estimate that is subtracted (all of it; FMQ waits until
-        it is confident and leaves out what the hard-iron model cannot resolve)."""
-        return bx, by, bz
-
-    def _mag_sample(self, gx, gy, gz, mx, my, mz, dt):
-        """A valid raw magnetometer sample with a valid rate, before compensation (FMQ feeds its
-        ellipsoid fit; by default nothing)."""
-
-    def _gyro_for_bias(self, gx, gy, gz):
-        """The rate the bias filter rotates its field with (filters with a gyro-bias estimate
-        pass the corrected rate)."""
-        return gx, gy, gz
-
-    def _predict(self, gx, gy, gz, dt):  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    def _predict_no_gyro(self, dt):
-        """Hold the attitude; by default nothing else (filters with P grow it)."""
-
-    def _gap(self):
-        """After a data gap: forget the propagation uncertainty (default: nothing)."""
-
-    def _correct(self, au, m) -> int:  # pragma: no cover - abstract
+    def step(self, gyro, acc, mag, dt):  # pragma: no cover - abstract
+        """Process one sample; returns (roll, pitch, yaw) in rad and sets :attr:`status`.  Every
+        estimator's step is the front-end :func:`sample` with the method's parts
+        (:meth:`FlatEstimator.step`, :meth:`fieldahrs.fmq.FMQ.step`)."""
         raise NotImplementedError
 
     # -------------------------------------------------------------- outputs

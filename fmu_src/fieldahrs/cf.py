@@ -52,7 +52,7 @@ def cf_hold(xs, prm, dt):
     return dt
 
 
-def cf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+def cf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
     """The blend with the field attitude, then :func:`~fieldahrs.euler.finish`; returns status bits."""
     x = (xs[0], xs[1], xs[2])
     phi_m, theta_m, psi_m = measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[_DECL])

@@ -23,7 +23,7 @@ from .rotation import wrap_angle
 __all__ = ["EKF", "ekf_step", "ekf_correct", "ekf_outputs", "ekf_step_out", "ekf_run"]
 
 
-def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
     """The EKF's correction part of :func:`~fieldahrs.base.sample`: the rows (ν, H = I, r) of the
     measured roll, pitch and yaw (roll and yaw innovations wrapped), gated and applied by
     :func:`~fieldahrs.euler.euler_update`; returns status bits."""

@@ -201,7 +201,7 @@ def gate_clock(t, gated, used, dt, timeout):
     return (0.0 if used else t), False
 
 
-def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
     """FM's correction part of :func:`~fieldahrs.base.sample`: the predicted state in ``xs`` with
     a^u and m (eqs. 21-49); returns status bits.
 

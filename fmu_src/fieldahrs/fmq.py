@@ -42,8 +42,8 @@ The kernel
 One sample is :func:`fmq_step`, a function of flat float vectors (FMQ's state, the ellipsoid fit's,
 the rest detector's, the §3.2 filter's, and their parameter vectors; layouts in
 ``fmu_src/native/fieldahrs_kernel.h``), in plain arithmetic (floats and :mod:`math`, the linear
-algebra of :mod:`fieldahrs.linalg`, every sum in a fixed order), and is
-:meth:`fieldahrs.base.Estimator.step` with FMQ's parts as hook-shaped functions.  Its C twin
+algebra of :mod:`fieldahrs.linalg`, every sum in a fixed order): the per-sample front-end of every
+method, :func:`fieldahrs.base.sample`, with FMQ's parts and hooks (:data:`FMQ_FRONT`).  Its C twin
 ``fa_fmq_step`` (``fmu_src/native/fmq.c``) gives the same floats bit for bit
 (``tests/test_native_fmq.py``); :class:`FMQ` steps on it when the kernel is built (:data:`NATIVE`).
 """
@@ -53,12 +53,11 @@ import math
 
 import numpy as np
 
-from .base import (_DT_GAP, _MAG_DEGENERATE, _NOT_INIT, BatchResult, Estimator, _positive, accel_tilt, as_dt,
-                   check_inputs, compensate, tilt_yaw)
+from .base import _MAG_DEGENERATE, BatchResult, Estimator, Front, _positive, as_dt, lost_nothing, sample
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import sym3_eigh
-from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_lose_track, bias_reopen, bias_step
+from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_reopen
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
 from .rest import REST_PARAM_SIZE, REST_STATE_SIZE, RestDetector, rest_reset, rest_update
@@ -142,7 +141,7 @@ def _round_half_even(x):
 
 
 def fmq_gyro_for_bias(xs, prm, gx, gy, gz):
-    r""":meth:`FMQ._gyro_for_bias`: the bias-corrected rate :math:`\omega - b` the §3.2 filter turns
+    r"""FMQ's ``bias_rate`` (:class:`~fieldahrs.base.Front`): the bias-corrected rate :math:`\omega - b` the §3.2 filter turns
     its field with; with ``mag_delay`` the rate of ``round(mag_delay/Δt)`` samples earlier (Δt of
     the last prediction), from a delay line of at most :data:`MAX_LAG` + 1 rates (the lag clamped
     to MAX_LAG): the magnetometer measured the field as it was then."""
@@ -168,11 +167,12 @@ def fmq_gyro_for_bias(xs, prm, gx, gy, gz):
     return xs[o], xs[o + 1], xs[o + 2]
 
 
-def fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt):
-    """:meth:`FMQ._mag_sample`: a valid raw field with a valid rate: remembered for the hard-iron
-    step test, and taken by the ellipsoid fit (raw gyro)."""
+def fmq_mag_sample(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx):
+    """FMQ's ``raw_field`` (:class:`~fieldahrs.base.Front`): a valid raw field with a valid rate:
+    remembered for the hard-iron step test, and taken by the ellipsoid fit (raw gyro)."""
     xs[_HAS_MRAW], xs[_MRAW], xs[_MRAW + 1], xs[_MRAW + 2] = 1.0, mx, my, mz
     if prm[_HAS_ELL] != 0.0:
+        es, _, eprm, _ = ctx
         ellipsoid_update(es, eprm, gx, gy, gz, mx, my, mz, dt)
 
 
@@ -222,7 +222,7 @@ def fmq_floor_ramp(bs, prm, bx, by, bz):
 
 
 def fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
-    r""":meth:`FMQ._hard_iron_step`: the §3.2 gate re-anchored (``GATE_REANCHOR`` in ``gst``) and
+    r"""The hard-iron step test: the §3.2 gate re-anchored (``GATE_REANCHOR`` in ``gst``) and
     the last raw field less the bias is off the geomagnetic norm by more than ``mag_norm_gate``:
     the hard iron changed, so the bias covariance reopens to its prior and the ellipsoid fit starts
     afresh.  Returns whether it did."""
@@ -240,10 +240,12 @@ def fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
     return True
 
 
-def fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
-    r""":meth:`FMQ._bias_applied`: the hard iron subtracted, :math:`c + \mathrm{ramp}(b - c)` with c
+def fmq_bias_applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx):
+    r"""FMQ's ``applied`` (:class:`~fieldahrs.base.Front`): after the hard-iron step test
+    (:func:`fmq_hard_iron_step`), the hard iron subtracted, :math:`c + \mathrm{ramp}(b - c)` with c
     the accepted ellipsoid centre (0 if none), ``ramp`` :func:`fmq_floor_ramp`; at rest (with
     ``rest_hold``) what it was."""
+    es, _, eprm, _ = ctx
     fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz)
     if xs[_AT_REST] != 0.0 and xs[_INIT] != 0.0 and prm[_RHOLD] != 0.0:
         return xs[_APPLIED], xs[_APPLIED + 1], xs[_APPLIED + 2]
@@ -267,10 +269,11 @@ def _symmetrise(xs, n):
 
 
 def fmq_predict(xs, prm, gx, gy, gz, dt):
-    r""":meth:`FMQ._predict`: :math:`q \leftarrow q\otimes\exp(\hat\omega\Delta t)` normalised, the
+    r"""FMQ's ``predict``: :math:`q \leftarrow q\otimes\exp(\hat\omega\Delta t)` normalised, the
     accelerometer low-pass turned with the body by :math:`E = e^{-[\hat\omega]_\times\Delta t}`,
     and :math:`P \leftarrow \Phi P\Phi^T + \mathrm{diag}(\sigma_g^2 I, \sigma_b^2 I)\Delta t`,
-    :math:`\Phi = \begin{pmatrix}E & -I\Delta t\\ 0 & I\end{pmatrix}`, then symmetrised."""
+    :math:`\Phi = \begin{pmatrix}E & -I\Delta t\\ 0 & I\end{pmatrix}`, then symmetrised.  Returns
+    dt (FMQ's correction keeps its own)."""
     xs[_HAS_GRAW], xs[_GRAW], xs[_GRAW + 1], xs[_GRAW + 2] = 1.0, gx, gy, gz
     wx, wy, wz = gx - xs[_BG], gy - xs[_BG + 1], gz - xs[_BG + 2]
     q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(wx * dt, wy * dt, wz * dt))
@@ -313,22 +316,25 @@ def fmq_predict(xs, prm, gx, gy, gz, dt):
         for i in range(3, 6):
             xs[_P + 7 * i] += qb
     _symmetrise(xs, ns)
+    return dt
 
 
 def fmq_predict_no_gyro(xs, prm, dt):
-    """:meth:`FMQ._predict_no_gyro`: the attitude held, its covariance grown by 0.01 rad²/s."""
+    """FMQ's ``hold``: the attitude held, its covariance grown by 0.01 rad²/s; returns dt."""
     v = 0.01 * dt
     for i in range(3):
         xs[_P + 7 * i] += v
+    return dt
 
 
-def fmq_gap(xs, prm):
-    """:meth:`FMQ._gap`: after a data gap P goes back to its prior."""
+def fmq_gap(xs, prm, dt):
+    """FMQ's ``gap``: after a data gap P goes back to its prior; returns dt."""
     fmq_prior(xs, prm)
+    return dt
 
 
 def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
-    r""":meth:`FMQ._rest_update`: the rest detector on the raw gyro of this step's prediction and the
+    r"""The rest update of :func:`fmq_correct`: the rest detector on the raw gyro of this step's prediction and the
     specific force :math:`a^u|a|`.  At rest each raw gyro component is a direct measurement of the
     bias, :math:`z = b + n`, :math:`H = (0\;\;e_i^T)`, :math:`r` = ``rest_gyro_noise``²/Δt, three
     sequential scalar updates :math:`u = Pe_{3+i}`, :math:`k = u/(u_{3+i} + r)`,
@@ -451,15 +457,17 @@ def _apply_rows(xs, prm, rows, nrows):
     return st
 
 
-def fmq_correct(xs, rs, bs, prm, rprm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
-    r""":meth:`FMQ._correct` with :math:`a^u` (``a_ok``) and the compensated field m (``m_ok``):
-    rest update, the accelerometer's low-pass and gates, the magnetometer's norm/dip gates and
+def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx):
+    r"""FMQ's ``correct`` with :math:`a^u` (``a_ok``) and the compensated field m (``m_ok``) (``dtc`` and
+    ``w2`` unused: the step is the last prediction's, kept in the state; ``ctx`` gives the rest
+    detector's vectors): rest update, the accelerometer's low-pass and gates, the magnetometer's norm/dip gates and
     horizontal mode, the rows :math:`(\nu, [\hat v]_\times, r)` with
     :math:`r = \tau^2\sigma_g^2/\Delta t\,(1 + \ldots)` (class docstring), then
     :func:`_apply_rows`; the Euler angles of q last.  Returns the status bits."""
     st = 0
     an = xs[_ANORM]
     if prm[_HAS_REST] != 0.0:
+        _, rs, _, rprm = ctx
         fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an)
     q = (xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3])
     dt = xs[_DT]
@@ -540,60 +548,23 @@ def fmq_correct(xs, rs, bs, prm, rprm, a_ok, aux, auy, auz, m_ok, mx, my, mz):
     return st
 
 
+#: where FMQ's vectors keep what the front-end reads (its own parameter layout), and its hooks
+FMQ_FRONT = Front(_INIT, _GRAV, _DECL, _ANORM, fmq_gyro_for_bias, fmq_mag_sample, fmq_bias_applied)
+
+
 def fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of FMQ on its state vectors; returns the status bits.
 
     ``xs`` FMQ's state, ``es`` the ellipsoid fit's (:mod:`fieldahrs.magcal`), ``rs`` the rest
     detector's (:mod:`fieldahrs.rest`), ``bs`` the §3.2 bias filter's (:mod:`fieldahrs.magbias`),
-    and their parameter vectors.  This is :meth:`fieldahrs.base.Estimator.step` with FMQ's hooks
-    (:func:`fmq_gyro_for_bias`, :func:`fmq_mag_sample`, :func:`fmq_bias_applied`, :func:`fmq_init`,
-    :func:`fmq_gap`, :func:`fmq_predict`, :func:`fmq_predict_no_gyro`, :func:`fmq_correct`), in
-    its order.
+    and their parameter vectors.  The front-end :func:`fieldahrs.base.sample` (the sequence is
+    described there) with FMQ's parts (:func:`fmq_init`, :func:`fmq_gap`, :func:`fmq_predict`,
+    :func:`fmq_predict_no_gyro`, :func:`fmq_correct`) and front (:data:`FMQ_FRONT`: |a| kept in
+    the state, :func:`fmq_gyro_for_bias`, :func:`fmq_mag_sample`, :func:`fmq_bias_applied`);
+    ``(es, rs, eprm, rprm)`` is the context passed to the parts that take it.
     """
-    st, dt_ok, g_ok, a_ok, aux, auy, auz, n, m_ok = check_inputs(
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[_GRAV], prm[_ATOL], prm[_DTMAX], prm[_RANGES],
-        prm[_RANGES + 1], prm[_RANGES + 2])
-    comp = prm[_COMP] != 0.0
-    if not dt_ok:
-        if comp:
-            bias_lose_track(bs)
-        return st | (0 if xs[_INIT] != 0.0 else _NOT_INIT)
-    if a_ok:
-        xs[_ANORM] = n
-    mc_ok = False
-    cx, cy, cz = mx, my, mz
-    if comp:
-        use_g = g_ok and not st & _DT_GAP
-        wx = wy = wz = 0.0
-        if use_g:
-            wx, wy, wz = fmq_gyro_for_bias(xs, prm, gx, gy, gz)
-            if m_ok:
-                fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt)
-        bx, by, bz, gst = bias_step(bs, bprm, use_g, wx, wy, wz, m_ok, mx, my, mz, dt)
-        st |= gst
-        if st & _MAG_GATED:
-            m_ok = False
-        if m_ok:
-            bx, by, bz = fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz)
-            mc_ok, cx, cy, cz = compensate(mx, my, mz, bx, by, bz, prm[_DEGEN])
-            if not mc_ok:
-                st |= _MAG_DEGENERATE
-    else:
-        mc_ok = m_ok
-    if xs[_INIT] == 0.0:
-        if a_ok and mc_ok:
-            phi, theta = accel_tilt((aux, auy, auz))
-            fmq_init(xs, prm, phi, theta, tilt_yaw(phi, theta, (cx, cy, cz), prm[_DECL]))
-        else:
-            st |= _NOT_INIT
-        return st
-    if st & _DT_GAP:
-        fmq_gap(xs, prm)
-    elif g_ok:
-        fmq_predict(xs, prm, gx, gy, gz, dt)
-    else:
-        fmq_predict_no_gyro(xs, prm, dt)
-    return st | fmq_correct(xs, rs, bs, prm, rprm, a_ok, aux, auy, auz, mc_ok, cx, cy, cz)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost_nothing, fmq_init, fmq_gap,
+                  fmq_predict, fmq_predict_no_gyro, fmq_correct, FMQ_FRONT, (es, rs, eprm, rprm))
 
 
 def fmq_outputs(xs, bs, prm, out):

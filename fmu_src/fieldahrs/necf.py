@@ -82,7 +82,7 @@ def necf_hold(xs, prm, dt):
     return dt
 
 
-def necf_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+def necf_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
     """The feedback ω_mes of the measured directions (module docstring): ḃ = -k_I ω_mes, and the
     k_P ω_mes part of the attitude ODE over the pending step; returns status bits (0)."""
     if xs[_SNAP] != 0.0 and a_ok and m_ok:

@@ -66,7 +66,7 @@ def sine_rotation_vector(x_pred, x_meas):
     return 0.5 * (d(2, 1) - d(1, 2)), 0.5 * (d(0, 2) - d(2, 0)), 0.5 * (d(1, 0) - d(0, 1))
 
 
-def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2):
+def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
     """SR's correction part of :func:`~fieldahrs.base.sample`: the innovation ν = W(x⁻) s of the
     sine rotation vector s between the predicted and the measured attitude (the predicted angles
     where a field is unusable), H = I, gated and applied by :func:`~fieldahrs.euler.euler_update`;

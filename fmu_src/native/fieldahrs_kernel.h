@@ -256,7 +256,8 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
 FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double timeout, int *expired);
 /* fm_correct: FM's correction part of the front-end (vbm = tr(B)/|m_g|^2, vsync = gate_sync^2 w2) */
 FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx);
 FA_FUNC double fa_fm_gap(double *xs, const double *prm, double dt);
 FA_FUNC double fa_fm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 /* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE), the front-end fa_sample
@@ -295,22 +296,47 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
 #define FA_CF_ALPHA 10
 #define FA_CF_TAU 30
 
-/* the parts of a method (base.sample's arguments) */
+/* the parts of a method (base.sample's arguments); ctx is passed through to the parts that take it
+ * (FMQ's: a struct fa_fmq_ctx of its other vectors; NULL for the other methods) */
 typedef void (*fa_lost_fn)(double *xs);
 typedef void (*fa_init_fn)(double *xs, const double *prm, double phi, double theta, double psi);
 typedef double (*fa_gap_fn)(double *xs, const double *prm, double dt);
 typedef double (*fa_predict_fn)(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 typedef double (*fa_hold_fn)(double *xs, const double *prm, double dt);
 typedef int (*fa_correct_fn)(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                             double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                             double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                             void *ctx);
+/* the optional hooks of the front-end (base.Front; NULL: the plain behaviour) */
+typedef void (*fa_bias_rate_fn)(double *xs, const double *prm, double gx, double gy, double gz, double w[3]);
+typedef void (*fa_raw_field_fn)(double *xs, const double *prm, double gx, double gy, double gz, double mx, double my,
+                                double mz, double dt, void *ctx);
+typedef void (*fa_applied_fn)(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
+                              double by, double bz, void *ctx, double o[3]);
+/* base.Front: where a method's vectors keep what the front-end reads, and its optional hooks.
+ * prm[head .. head + 7] are gravity, acc_tol, dt_max, the three ranges, bias compensation and the
+ * degenerate |m|^2, in this order (FA_FM_GRAV .. FA_FM_DEGEN less FA_FM_GRAV).  The front-end is
+ * inlined with a constant fa_front, so that these are constants and NULL hooks cost nothing. */
+typedef struct {
+    int init;                  /* xs[init]: the initialised flag */
+    int head;                  /* prm[head]: gravity, then the front-end's other parameters */
+    int decl;                  /* prm[decl]: the declination */
+    int anorm;                 /* xs[anorm] <- |a| of each usable accelerometer sample; -1: not kept */
+    fa_bias_rate_fn bias_rate; /* the rate the bias filter turns with (zeros when unknown); NULL: the gyro's */
+    fa_raw_field_fn raw_field; /* each usable raw field with a usable rate, before the bias filter */
+    fa_applied_fn applied;     /* the bias subtracted (eq. 20), from the bias filter's; NULL: all of it */
+} fa_front;
+/* the front of FM, EKF, SR, CF and NECF: the common header, no hooks */
+static const fa_front fa_plain_front = {FA_FM_INIT, FA_FM_GRAV, FA_FM_DECL, -1, 0, 0, 0};
 typedef int (*fa_step_fn)(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                           double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
 typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *prm, double *out);
 
-/* base.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction */
+/* base.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction (the
+ * sequence of every method, FMQ's too; described once, in base.sample's docstring) */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
-                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct);
+                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
+                      const fa_front *fe, void *ctx);
 FA_FUNC void fa_lost_nothing(double *xs);
 FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                                const double *bprm, const double *u, double dt, double *out);
@@ -338,15 +364,18 @@ FA_FUNC int fa_gated_rows(double *xs, const double *bs, const double *prm, doubl
 FA_FUNC int fa_euler_update(double *xs, const double *bs, const double *prm, double dt, double w2,
                             const double (*tilt)[5], int nt, const double (*yaw)[5], int ny);
 FA_FUNC int fa_ekf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                           void *ctx);
 FA_FUNC void fa_sine_rotation_vector(const double xp[3], const double xm[3], double s[3]);
 FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx);
 FA_FUNC double fa_cf_gap(double *xs, const double *prm, double dt);
 FA_FUNC double fa_cf_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_cf_hold(double *xs, const double *prm, double dt);
 FA_FUNC int fa_cf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx);
 /* the entries of each method m in ekf, sr, cf: <m>_step (returns the status), <m>_outputs (the 13
  * outputs of fa_fm_outputs; CF: std 0), <m>_step_out, <m>_run (arrays as fa_fm_run) */
 FA_API int fa_ekf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
@@ -398,7 +427,8 @@ FA_FUNC double fa_necf_gap(double *xs, const double *prm, double dt);
 FA_FUNC double fa_necf_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_necf_hold(double *xs, const double *prm, double dt);
 FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
-                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2);
+                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                            void *ctx);
 FA_API int fa_necf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                         double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
 FA_API void fa_necf_outputs(const double *xs, const double *bs, const double *prm, double *out);
@@ -585,33 +615,41 @@ FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, d
                           double ax, double ay, double az, double dt);
 /* magbias.py: MagBiasKF.reopen (used by FMQ's hard-iron step test) */
 FA_API void fa_bias_reopen(double *a, const double *p, double mx, double my, double mz);
-/* fmq.py: the hooks of base.Estimator.step, then the whole sample */
+/* fmq.py: FMQ's parts of the front-end (fa_sample), then the whole sample.  ctx: FMQ's other
+ * vectors, the ellipsoid fit's and the rest detector's with their parameters */
+typedef struct {
+    double *es, *rs;
+    const double *eprm, *rprm;
+} fa_fmq_ctx;
 FA_FUNC void fa_measurement_rows(const double q[4], const double r[3], double v[3], double H[3][3]);
 FA_FUNC void fa_fmq_prior(double *xs, const double *prm);
 FA_API void fa_fmq_reset_state(double *xs, double *es, double *rs, const double *prm, const double *eprm);
 FA_API void fa_fmq_init(double *xs, const double *prm, double phi, double theta, double psi);
 FA_FUNC double fa__round_half_even(double x);
 FA_FUNC void fa_fmq_gyro_for_bias(double *xs, const double *prm, double gx, double gy, double gz, double w[3]);
-FA_FUNC void fa_fmq_mag_sample(double *xs, double *es, const double *prm, const double *eprm, double gx, double gy,
-                               double gz, double mx, double my, double mz, double dt);
+FA_FUNC void fa_fmq_mag_sample(double *xs, const double *prm, double gx, double gy, double gz, double mx, double my,
+                               double mz, double dt, void *ctx);
 FA_FUNC int fa_fmq_bias_usable(const double *bs, const double *prm);
 FA_FUNC void fa_fmq_confident_part(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
 FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
 FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const double *prm, const double *bprm,
                                   const double *eprm, int gst, double bx, double by, double bz);
-FA_FUNC void fa_fmq_bias_applied(double *xs, double *es, double *bs, const double *prm, const double *bprm,
-                                 const double *eprm, int gst, double bx, double by, double bz, double o[3]);
+FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
+                                 double by, double bz, void *ctx, double o[3]);
 FA_FUNC void fa__symmetrise(double *xs, int n);
-FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
-FA_FUNC void fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
-FA_FUNC void fa_fmq_gap(double *xs, const double *prm);
+/* predict, hold (predict_no_gyro) and gap return dt (the step FMQ's correction does not use) */
+FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
+FA_FUNC double fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
+FA_FUNC double fa_fmq_gap(double *xs, const double *prm, double dt);
 FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double *rprm, int a_ok, double aux,
                          double auy, double auz, double an);
 FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows);
-FA_FUNC int fa_fmq_correct(double *xs, double *rs, const double *bs, const double *prm, const double *rprm, int a_ok,
-                           double aux, double auy, double auz, int m_ok, double mx, double my, double mz);
+/* fmq_correct: the correction part (its dt and w2 unused: FMQ keeps its step in xs) */
+FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
+                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2, void *ctx);
 /* fmq_step: one sample of FMQ on xs (FMQ_STATE_SIZE), es (ELLIPSOID_STATE_SIZE), rs
- * (REST_STATE_SIZE), bs (BIAS_STATE_SIZE) with their parameter vectors; returns the status */
+ * (REST_STATE_SIZE), bs (BIAS_STATE_SIZE) with their parameter vectors, the front-end fa_sample
+ * (filters.c) with FMQ's parts; returns the status */
 FA_API int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                        const double *rprm, const double *bprm, double gx, double gy, double gz, double ax, double ay,
                        double az, double mx, double my, double mz, double dt);

@@ -5,39 +5,57 @@
 
 /* ------------------------------------------------------------------ base.py: the front-end */
 
-/* base.sample: one sample of a method on its flat vectors, the method's parts passed as functions;
- * returns the status bits.  In the one-unit build it is inlined (always_inline) into each method's
- * step with its parts as constants, so that gcc calls (and inlines) them directly. */
+/* base.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
+ * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
+ * through to the parts that take it; returns the status bits.  In the one-unit build it is inlined
+ * (always_inline) into each method's step with its parts and fe as constants, so that gcc calls
+ * (and inlines) them directly and drops the branches of the hooks a method has not. */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
-                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct)
+                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
+                      const fa_front *fe, void *ctx)
 {
+    const double *h = prm + fe->head; /* gravity, acc_tol, dt_max, ranges (3), compensation, degenerate |m|^2 */
     int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok;
     double au[3], a_norm, cx, cy, cz, dtc, w2;
-    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_FM_GRAV], prm[FA_FM_ATOL],
-                         prm[FA_FM_DTMAX], prm[FA_FM_RANGES], prm[FA_FM_RANGES + 1], prm[FA_FM_RANGES + 2],
-                         &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
-    comp = prm[FA_FM_COMP] != 0.0;
+    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
+                         &a_ok, au, &a_norm, &m_ok);
+    comp = h[6] != 0.0;
     if (!dt_ok) {
         if (comp)
             fa_bias_lose_track(bs);
         lost(xs);
-        return st | (xs[FA_FM_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
+        return st | (xs[fe->init] != 0.0 ? 0 : FA_NOT_INITIALISED);
     }
+    if (fe->anorm >= 0 && a_ok)
+        xs[fe->anorm] = a_norm;
     /* magnetometer, bias compensated m = m~ - b_m (eq. 20) */
     mc_ok = m_ok;
     cx = mx;
     cy = my;
     cz = mz;
     if (comp) {
-        double b[3];
-        int gst = fa_bias_step(bs, bprm, g_ok && !(st & FA_DT_GAP), gx, gy, gz, m_ok, mx, my, mz, dt, b);
+        int use_g = g_ok && !(st & FA_DT_GAP), gst;
+        double w[3], b[3];
+        w[0] = gx;
+        w[1] = gy;
+        w[2] = gz;
+        if (fe->bias_rate) {
+            w[0] = w[1] = w[2] = 0.0;
+            if (use_g)
+                fe->bias_rate(xs, prm, gx, gy, gz, w);
+        }
+        if (fe->raw_field && use_g && m_ok)
+            fe->raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx);
+        gst = fa_bias_step(bs, bprm, use_g, w[0], w[1], w[2], m_ok, mx, my, mz, dt, b);
         st |= gst;
         if (gst & FA_MAG_GATED) /* the bias filter found the sample implausible: not used at all */
             mc_ok = m_ok = 0;
         if (m_ok) {
             double c[3];
-            mc_ok = fa_compensate(mx, my, mz, b[0], b[1], b[2], prm[FA_FM_DEGEN], c);
+            if (fe->applied)
+                fe->applied(xs, bs, prm, bprm, gst, b[0], b[1], b[2], ctx, b);
+            mc_ok = fa_compensate(mx, my, mz, b[0], b[1], b[2], h[7], c);
             cx = c[0];
             cy = c[1];
             cz = c[2];
@@ -45,14 +63,14 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
                 st |= FA_MAG_DEGENERATE;
         }
     }
-    if (xs[FA_FM_INIT] == 0.0) {
+    if (xs[fe->init] == 0.0) {
         if (a_ok && mc_ok) {
             double phi, theta, m[3];
             fa_accel_tilt(au, &phi, &theta);
             m[0] = cx;
             m[1] = cy;
             m[2] = cz;
-            init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]));
+            init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[fe->decl]));
         } else {
             st |= FA_NOT_INITIALISED;
         }
@@ -65,7 +83,7 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
     else
         dtc = hold(xs, prm, dt);
     w2 = g_ok ? gx * gx + gy * gy + gz * gz : 0.0;
-    return st | correct(xs, bs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, w2);
+    return st | correct(xs, bs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, w2, ctx);
 }
 
 /* base.lost_nothing */
@@ -412,8 +430,10 @@ static void fa__row(double r[5], double nu, double h0, double h1, double h2, dou
 
 /* ekf.ekf_correct */
 FA_FUNC int fa_ekf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                           void *ctx)
 {
+    (void)ctx;
     double x[3], phi, theta, psi, tilt[2][5], yaw[1][5];
     int ht, hy;
     x[0] = xs[0];
@@ -434,7 +454,8 @@ FA_API int fa_ekf_step(double *xs, double *bs, const double *prm, const double *
                        double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_ekf_correct);
+                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_ekf_correct,
+                     &fa_plain_front, 0);
 }
 
 FA_API void fa_ekf_outputs(const double *xs, const double *bs, const double *prm, double *out)
@@ -479,8 +500,10 @@ FA_FUNC void fa_sine_rotation_vector(const double xp[3], const double xm[3], dou
 
 /* sr.sr_correct */
 FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx)
 {
+    (void)ctx;
     double x[3], xm[3], s[3], nu[3], Fe[5], phi, theta, psi, tilt[2][5], yaw[1][5];
     int ht, hy;
     x[0] = xs[0];
@@ -509,7 +532,8 @@ FA_API int fa_sr_step(double *xs, double *bs, const double *prm, const double *b
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_sr_correct);
+                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_sr_correct,
+                     &fa_plain_front, 0);
 }
 
 FA_API void fa_sr_outputs(const double *xs, const double *bs, const double *prm, double *out)
@@ -562,8 +586,10 @@ FA_FUNC double fa_cf_hold(double *xs, const double *prm, double dt)
 
 /* cf.cf_correct */
 FA_FUNC int fa_cf_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx)
 {
+    (void)ctx;
     double x[3], xn[3], P[6], xo[3], Po[6], phi_m, theta_m, psi_m, a, phi, theta, psi;
     int ht, hy, st, i;
     (void)bs;
@@ -601,7 +627,8 @@ FA_API int fa_cf_step(double *xs, double *bs, const double *prm, const double *b
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_euler_init,
-                     fa_cf_gap, fa_cf_predict, fa_cf_hold, fa_cf_correct);
+                     fa_cf_gap, fa_cf_predict, fa_cf_hold, fa_cf_correct,
+                     &fa_plain_front, 0);
 }
 
 /* cf.cf_outputs: the standard deviations 0 (no covariance) */

@@ -195,8 +195,10 @@ FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double ti
 /* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49), gated; a
  * gate rejecting longer than gate_timeout re-anchors (P to its prior, the sample taken) */
 FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx)
 {
+    (void)ctx;
     double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
     int st, st2, i, hor, ea, em;
     const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
@@ -266,7 +268,8 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct);
+                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct,
+                     &fa_plain_front, 0);
 }
 
 /* fm.fm_outputs (= euler.euler_outputs): roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */

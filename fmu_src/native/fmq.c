@@ -488,15 +488,16 @@ FA_FUNC void fa_fmq_gyro_for_bias(double *xs, const double *prm, double gx, doub
 }
 
 /* fmq.fmq_mag_sample */
-FA_FUNC void fa_fmq_mag_sample(double *xs, double *es, const double *prm, const double *eprm, double gx, double gy,
-                               double gz, double mx, double my, double mz, double dt)
+FA_FUNC void fa_fmq_mag_sample(double *xs, const double *prm, double gx, double gy, double gz, double mx, double my,
+                               double mz, double dt, void *ctx)
 {
+    const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
     xs[FA_Q_HAS_MRAW] = 1.0;
     xs[FA_Q_MRAW] = mx;
     xs[FA_Q_MRAW + 1] = my;
     xs[FA_Q_MRAW + 2] = mz;
     if (prm[FA_QP_HAS_ELL] != 0.0)
-        fa_ellipsoid_update(es, eprm, gx, gy, gz, mx, my, mz, dt);
+        fa_ellipsoid_update(fc->es, fc->eprm, gx, gy, gz, mx, my, mz, dt);
 }
 
 /* fmq.fmq_bias_usable */
@@ -586,10 +587,12 @@ FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const doub
 }
 
 /* fmq.fmq_bias_applied */
-FA_FUNC void fa_fmq_bias_applied(double *xs, double *es, double *bs, const double *prm, const double *bprm,
-                                 const double *eprm, int gst, double bx, double by, double bz, double o[3])
+FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
+                                 double by, double bz, void *ctx, double o[3])
 {
-    fa_fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz);
+    const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
+    const double *es = fc->es;
+    fa_fmq_hard_iron_step(xs, fc->es, bs, prm, bprm, fc->eprm, gst, bx, by, bz);
     if (xs[FA_Q_AT_REST] != 0.0 && xs[FA_Q_INIT] != 0.0 && prm[FA_QP_RHOLD] != 0.0) {
         o[0] = xs[FA_Q_APPLIED];
         o[1] = xs[FA_Q_APPLIED + 1];
@@ -636,8 +639,8 @@ static void fa__fmq_turn(double *xs, double dx, double dy, double dz)
     xs[FA_Q_Q + 3] = q[3] * n;
 }
 
-/* fmq.fmq_predict */
-FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
+/* fmq.fmq_predict: returns dt */
+FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
 {
     double wx, wy, wz, E[9], T[36], P[36], md, qg;
     int ns, i, j;
@@ -701,22 +704,25 @@ FA_FUNC void fa_fmq_predict(double *xs, const double *prm, double gx, double gy,
     }
     for (i = 0; i < 36; i++)
         xs[FA_Q_P + i] = P[i];
+    return dt;
 }
 
-/* fmq.fmq_predict_no_gyro */
-FA_FUNC void fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt)
+/* fmq.fmq_predict_no_gyro: returns dt */
+FA_FUNC double fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt)
 {
     double v = 0.01 * dt;
     int i;
     (void)prm;
     for (i = 0; i < 3; i++)
         xs[FA_Q_P + 7 * i] += v;
+    return dt;
 }
 
-/* fmq.fmq_gap */
-FA_FUNC void fa_fmq_gap(double *xs, const double *prm)
+/* fmq.fmq_gap: returns dt */
+FA_FUNC double fa_fmq_gap(double *xs, const double *prm, double dt)
 {
     fa_fmq_prior(xs, prm);
+    return dt;
 }
 
 /* fmq.fmq_rest */
@@ -869,13 +875,16 @@ FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, in
 }
 
 /* fmq.fmq_correct: returns the status bits */
-FA_FUNC int fa_fmq_correct(double *xs, double *rs, const double *bs, const double *prm, const double *rprm, int a_ok,
-                           double aux, double auy, double auz, int m_ok, double mx, double my, double mz)
+FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
+                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2, void *ctx)
 {
+    const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
     int st = 0, nrows = 0, i;
     double an = xs[FA_Q_ANORM], q[4], dt, rows[30], g2, va[3], Ha[3][3], grav, down[3];
+    (void)dtc;
+    (void)w2;
     if (prm[FA_QP_HAS_REST] != 0.0)
-        fa_fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an);
+        fa_fmq_rest(xs, fc->rs, prm, fc->rprm, a_ok, aux, auy, auz, an);
     for (i = 0; i < 4; i++)
         q[i] = xs[FA_Q_Q + i];
     dt = xs[FA_Q_DT];
@@ -1006,69 +1015,22 @@ FA_FUNC int fa_fmq_correct(double *xs, double *rs, const double *bs, const doubl
     return st;
 }
 
-/* fmq.fmq_step: one sample of FMQ; returns the status bits */
+/* fmq.FMQ_FRONT: where FMQ's vectors keep what the front-end reads, and its hooks */
+static const fa_front fa_fmq_front = {FA_Q_INIT, FA_QP_GRAV, FA_QP_DECL, FA_Q_ANORM, fa_fmq_gyro_for_bias,
+                                      fa_fmq_mag_sample, fa_fmq_bias_applied};
+
+/* fmq.fmq_step: the front-end (fa_sample, filters.c) with FMQ's parts; returns the status bits */
 FA_API int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                        const double *rprm, const double *bprm, double gx, double gy, double gz, double ax, double ay,
                        double az, double mx, double my, double mz, double dt)
 {
-    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok = 0;
-    double au[3], a_norm, cx = mx, cy = my, cz = mz;
-    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[FA_QP_GRAV], prm[FA_QP_ATOL],
-                         prm[FA_QP_DTMAX], prm[FA_QP_RANGES], prm[FA_QP_RANGES + 1], prm[FA_QP_RANGES + 2],
-                         &dt_ok, &g_ok, &a_ok, au, &a_norm, &m_ok);
-    comp = prm[FA_QP_COMP] != 0.0;
-    if (!dt_ok) {
-        if (comp)
-            fa_bias_lose_track(bs);
-        return st | (xs[FA_Q_INIT] != 0.0 ? 0 : FA_NOT_INITIALISED);
-    }
-    if (a_ok)
-        xs[FA_Q_ANORM] = a_norm;
-    if (comp) {
-        int use_g = g_ok && !(st & FA_DT_GAP), gst;
-        double w[3] = {0.0, 0.0, 0.0}, b[3];
-        if (use_g) {
-            fa_fmq_gyro_for_bias(xs, prm, gx, gy, gz, w);
-            if (m_ok)
-                fa_fmq_mag_sample(xs, es, prm, eprm, gx, gy, gz, mx, my, mz, dt);
-        }
-        gst = fa_bias_step(bs, bprm, use_g, w[0], w[1], w[2], m_ok, mx, my, mz, dt, b);
-        st |= gst;
-        if (st & FA_MAG_GATED)
-            m_ok = 0;
-        if (m_ok) {
-            double ap[3], c[3];
-            fa_fmq_bias_applied(xs, es, bs, prm, bprm, eprm, gst, b[0], b[1], b[2], ap);
-            mc_ok = fa_compensate(mx, my, mz, ap[0], ap[1], ap[2], prm[FA_QP_DEGEN], c);
-            cx = c[0];
-            cy = c[1];
-            cz = c[2];
-            if (!mc_ok)
-                st |= FA_MAG_DEGENERATE;
-        }
-    } else {
-        mc_ok = m_ok;
-    }
-    if (xs[FA_Q_INIT] == 0.0) {
-        if (a_ok && mc_ok) {
-            double phi, theta, m[3];
-            fa_accel_tilt(au, &phi, &theta);
-            m[0] = cx;
-            m[1] = cy;
-            m[2] = cz;
-            fa_fmq_init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]));
-        } else {
-            st |= FA_NOT_INITIALISED;
-        }
-        return st;
-    }
-    if (st & FA_DT_GAP)
-        fa_fmq_gap(xs, prm);
-    else if (g_ok)
-        fa_fmq_predict(xs, prm, gx, gy, gz, dt);
-    else
-        fa_fmq_predict_no_gyro(xs, prm, dt);
-    return st | fa_fmq_correct(xs, rs, bs, prm, rprm, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz);
+    fa_fmq_ctx ctx;
+    ctx.es = es;
+    ctx.rs = rs;
+    ctx.eprm = eprm;
+    ctx.rprm = rprm;
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_fmq_init,
+                     fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro, fa_fmq_correct, &fa_fmq_front, &ctx);
 }
 
 /* fmq.fmq_outputs: the 13 published numbers */

@@ -57,8 +57,10 @@ FA_FUNC double fa_necf_hold(double *xs, const double *prm, double dt)
 
 /* necf.necf_correct */
 FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
-                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                            void *ctx)
 {
+    (void)ctx;
     double dt, q[4], wx = 0.0, wy = 0.0, wz = 0.0, vh[3], kp, ki;
     static const double down[3] = {0.0, 0.0, -1.0};
     int i;
@@ -132,7 +134,8 @@ FA_API int fa_necf_step(double *xs, double *bs, const double *prm, const double 
                         double gz, double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_necf_init,
-                     fa_necf_gap, fa_necf_predict, fa_necf_hold, fa_necf_correct);
+                     fa_necf_gap, fa_necf_predict, fa_necf_hold, fa_necf_correct,
+                     &fa_plain_front, 0);
 }
 
 /* necf.necf_outputs: the standard deviations 0 (no covariance) */
