@@ -53,7 +53,7 @@ import math
 
 import numpy as np
 
-from .base import _MAG_DEGENERATE, BatchResult, Estimator, Front, _positive, as_dt, lost_nothing, sample
+from .base import _MAG_DEGENERATE, BatchResult, Estimator, Front, _positive, as_dt, lost_nothing, sample, sample_run
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import sym3_eigh
@@ -584,17 +584,11 @@ def fmq_outputs(xs, bs, prm, out):
 
 
 def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
-    """:func:`fmq_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays."""
-    out = [0.0] * FMQ_OUTPUT_SIZE
-    for k in range(gyro.shape[0]):
-        status[k] = fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, float(gyro[k, 0]), float(gyro[k, 1]),
-                             float(gyro[k, 2]), float(acc[k, 0]), float(acc[k, 1]), float(acc[k, 2]),
-                             float(mag[k, 0]), float(mag[k, 1]), float(mag[k, 2]), float(dts[k]))
-        fmq_outputs(xs, bs, prm, out)
-        euler[k, 0], euler[k, 1], euler[k, 2] = out[0], out[1], out[2]
-        quat[k, 0], quat[k, 1], quat[k, 2], quat[k, 3] = out[3], out[4], out[5], out[6]
-        bias[k, 0], bias[k, 1], bias[k, 2] = out[7], out[8], out[9]
-        std[k, 0], std[k, 1], std[k, 2] = out[10], out[11], out[12]
+    """:func:`fmq_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays
+    (:func:`~fieldahrs.base.sample_run`)."""
+    def step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
+        return fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+    sample_run(step, fmq_outputs, xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std)
 
 
 class FMQ(Estimator):

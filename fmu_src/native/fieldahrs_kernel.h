@@ -340,6 +340,8 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
 FA_FUNC void fa_lost_nothing(double *xs);
 FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                                const double *bprm, const double *u, double dt, double *out);
+/* the 13 outputs of sample k into the run's arrays (every <m>_run's) */
+FA_FUNC void fa_store_outputs(const double *out, int64_t k, double *euler, double *quat, double *bias, double *std);
 FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                            const double *bprm, int64_t n, const double *gyro, const double *acc, const double *mag,
                            const double *dts, double *euler, double *quat, int64_t *status, double *bias, double *std);

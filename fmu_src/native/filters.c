@@ -101,6 +101,24 @@ FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *x
     return st;
 }
 
+/* the 13 outputs of sample k into the run's arrays (euler, quat, bias, std: (n, 3), (n, 4), (n, 3), (n, 3)) */
+FA_FUNC void fa_store_outputs(const double *out, int64_t k, double *euler, double *quat, double *bias, double *std)
+{
+    euler[3 * k] = out[0];
+    euler[3 * k + 1] = out[1];
+    euler[3 * k + 2] = out[2];
+    quat[4 * k] = out[3];
+    quat[4 * k + 1] = out[4];
+    quat[4 * k + 2] = out[5];
+    quat[4 * k + 3] = out[6];
+    bias[3 * k] = out[7];
+    bias[3 * k + 1] = out[8];
+    bias[3 * k + 2] = out[9];
+    std[3 * k] = out[10];
+    std[3 * k + 1] = out[11];
+    std[3 * k + 2] = out[12];
+}
+
 /* base.sample_run: step over n samples, the 13 outputs of each into the arrays */
 FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                            const double *bprm, int64_t n, const double *gyro, const double *acc, const double *mag,
@@ -112,19 +130,7 @@ FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, d
         const double *g = gyro + 3 * k, *a = acc + 3 * k, *m = mag + 3 * k;
         status[k] = step(xs, bs, prm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dts[k]);
         outputs(xs, bs, prm, out);
-        euler[3 * k] = out[0];
-        euler[3 * k + 1] = out[1];
-        euler[3 * k + 2] = out[2];
-        quat[4 * k] = out[3];
-        quat[4 * k + 1] = out[4];
-        quat[4 * k + 2] = out[5];
-        quat[4 * k + 3] = out[6];
-        bias[3 * k] = out[7];
-        bias[3 * k + 1] = out[8];
-        bias[3 * k + 2] = out[9];
-        std[3 * k] = out[10];
-        std[3 * k + 1] = out[11];
-        std[3 * k + 2] = out[12];
+        fa_store_outputs(out, k, euler, quat, bias, std);
     }
 }
 

@@ -298,19 +298,7 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
         const double *g = gyro + 3 * k, *a = acc + 3 * k, *m = mag + 3 * k;
         status[k] = fa_fm_step(xs, bs, prm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dts[k]);
         fa_fm_outputs(xs, bs, prm, out);
-        euler[3 * k] = out[0];
-        euler[3 * k + 1] = out[1];
-        euler[3 * k + 2] = out[2];
-        quat[4 * k] = out[3];
-        quat[4 * k + 1] = out[4];
-        quat[4 * k + 2] = out[5];
-        quat[4 * k + 3] = out[6];
-        bias[3 * k] = out[7];
-        bias[3 * k + 1] = out[8];
-        bias[3 * k + 2] = out[9];
-        std[3 * k] = out[10];
-        std[3 * k + 1] = out[11];
-        std[3 * k + 2] = out[12];
+        fa_store_outputs(out, k, euler, quat, bias, std);
     }
 }
 

@@ -1079,19 +1079,7 @@ FA_API void fa_fmq_run(double *xs, double *es, double *rs, double *bs, const dou
         status[k] = fa_fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1],
                                 m[2], dts[k]);
         fa_fmq_outputs(xs, bs, prm, out);
-        euler[3 * k] = out[0];
-        euler[3 * k + 1] = out[1];
-        euler[3 * k + 2] = out[2];
-        quat[4 * k] = out[3];
-        quat[4 * k + 1] = out[4];
-        quat[4 * k + 2] = out[5];
-        quat[4 * k + 3] = out[6];
-        bias[3 * k] = out[7];
-        bias[3 * k + 1] = out[8];
-        bias[3 * k + 2] = out[9];
-        std[3 * k] = out[10];
-        std[3 * k + 1] = out[11];
-        std[3 * k + 2] = out[12];
+        fa_store_outputs(out, k, euler, quat, bias, std);
     }
 }
 
