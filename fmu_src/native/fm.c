@@ -195,8 +195,10 @@ FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double ti
 /* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49), gated; a
  * gate rejecting longer than gate_timeout re-anchors (P to its prior, the sample taken) */
 FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
-                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2)
+                          double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
+                          void *ctx)
 {
+    (void)ctx;
     double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
     int st, st2, i, hor, ea, em;
     const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
@@ -266,7 +268,8 @@ FA_API int fa_fm_step(double *xs, double *bs, const double *prm, const double *b
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
     return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct);
+                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct,
+                     &fa_plain_front, 0);
 }
 
 /* fm.fm_outputs (= euler.euler_outputs): roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */
@@ -295,19 +298,7 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
         const double *g = gyro + 3 * k, *a = acc + 3 * k, *m = mag + 3 * k;
         status[k] = fa_fm_step(xs, bs, prm, bprm, g[0], g[1], g[2], a[0], a[1], a[2], m[0], m[1], m[2], dts[k]);
         fa_fm_outputs(xs, bs, prm, out);
-        euler[3 * k] = out[0];
-        euler[3 * k + 1] = out[1];
-        euler[3 * k + 2] = out[2];
-        quat[4 * k] = out[3];
-        quat[4 * k + 1] = out[4];
-        quat[4 * k + 2] = out[5];
-        quat[4 * k + 3] = out[6];
-        bias[3 * k] = out[7];
-        bias[3 * k + 1] = out[8];
-        bias[3 * k + 2] = out[9];
-        std[3 * k] = out[10];
-        std[3 * k + 1] = out[11];
-        std[3 * k + 2] = out[12];
+        fa_store_outputs(out, k, euler, quat, bias, std);
     }
 }
 
