@@ -108,3 +108,36 @@ def test_bad_images_are_refused_and_leave_the_instance_unchanged(cls):
         victim.set_image(12)
     victim.set_image(good)                          # and the good one still restores
     assert same(snapshot(victim), snapshot(est))
+
+
+#: every method's class, with bias compensation (FMQ's ellipsoid fit and rest detector on)
+METHODS = [pytest.param(c, kw, id=c.name) for c, kw in (
+    (fa.FM, {"bias_compensation": True}), (fa.EKF, {"bias_compensation": True}), (fa.CF, {"bias_compensation": True}),
+    (fa.NECF, {"bias_compensation": True}), (fa.SR, {"bias_compensation": True}), (fa.FMQ, {"rest": True}))]
+
+
+@pytest.mark.parametrize("cls,kw", METHODS)
+def test_every_method_round_trips_and_refuses_a_bad_or_foreign_image(cls, kw):
+    """Each method's image (its method number, all its vectors): mid-run it restores bit for bit
+    and the run continues identically; a flipped bit, a truncated image and another method's
+    image are refused with ValueError and leave the instance unchanged."""
+    g, a, m, dts = faulty(n=3000, seed=5)
+    est = cls(**kw)
+    for k in range(1200):
+        est.step(g[k], a[k], m[k], dts[k])
+    b = est.get_image()
+    assert struct.unpack_from("<I", b, 12)[0] == est._IMAGE_METHOD
+    other = cls(**kw)
+    other.set_image(b)
+    assert same(snapshot(other), snapshot(est)) and other.get_image() == b
+    for k in range(1200, 1500):
+        assert other.step(g[k], a[k], m[k], dts[k]) == est.step(g[k], a[k], m[k], dts[k]), k
+    assert other.get_image() == est.get_image()
+    before = snapshot(other)
+    flipped = bytearray(b)
+    flipped[len(b) // 2] ^= 0x10
+    foreign = (fa.EKF if cls is not fa.EKF else fa.CF)(bias_compensation=True).get_image()
+    for bad in (bytes(flipped), b[:-3], foreign):
+        with pytest.raises(ValueError):
+            other.set_image(bad)
+        assert same(snapshot(other), before)

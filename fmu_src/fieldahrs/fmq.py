@@ -823,6 +823,25 @@ class FMQ(Estimator):
         rs, rp = (self._rs0, self._rp0) if r is None else (r._s, r._params())
         return self._xs, es, rs, bf._a, prm, ep, rp, bf._p
 
+    # ------------------------------------------------------------ state images (fieldahrs.image)
+    _IMAGE_METHOD = 6
+
+    def _image_vectors(self):
+        """The state vectors of a state image, in its order: FMQ's, the ellipsoid fit's, the rest
+        detector's (their placeholders when off), the bias filter's."""
+        xs, es, rs, bs = self._vectors()[:4]
+        return [xs, es, rs, bs]
+
+    def get_image(self) -> bytes:
+        """The whole state as a flat, versioned byte image with a checksum (:mod:`fieldahrs.image`)."""
+        from .image import get_image
+        return get_image(self)
+
+    def set_image(self, data):
+        """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
+        from .image import set_image
+        set_image(self, data)
+
     # ------------------------------------------------------------ state
     @property
     def _n(self):
