@@ -245,6 +245,10 @@ FA_FUNC void fa_acc_model(double sf, double cf, double st, double ct, double ha[
 FA_FUNC void fa_mag_model(double sf, double cf, double st, double ct, double sp, double cp, double mgx, double mgy,
                   double mgz, double hm[3], double Hm[3][3]);
 FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], double h[3]);
+/* fa_horizontal_of: eq. (46) of (mx, my, mz) against a^u when a_ok, else against g (C only: the
+ * Python writes horizontal_component((mx, my, mz), (aux, auy, auz) if a_ok else g)) */
+FA_FUNC void fa_horizontal_of(double mx, double my, double mz, int a_ok, double aux, double auy, double auz,
+                              const double g[3], double h[3]);
 FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
 /* correction_rows: returns st (ACC_GATED, MAG_GATED, MAG_DEGENERATE); outputs the variances used
  * and the rows */

@@ -55,6 +55,28 @@ FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], doub
     h[2] = mz - d * az;
 }
 
+/* eq. (46) at a correction: the component of m = (mx, my, mz) perpendicular to the measured
+ * gravity direction a^u when a_ok, else to the predicted one g (the Python's
+ * horizontal_component((mx, my, mz), (aux, auy, auz) if a_ok else g), in FM, NECF and FMQ) */
+FA_FUNC void fa_horizontal_of(double mx, double my, double mz, int a_ok, double aux, double auy, double auz,
+                              const double g[3], double h[3])
+{
+    double m[3], au[3];
+    m[0] = mx;
+    m[1] = my;
+    m[2] = mz;
+    if (a_ok) {
+        au[0] = aux;
+        au[1] = auy;
+        au[2] = auz;
+    } else {
+        au[0] = g[0];
+        au[1] = g[1];
+        au[2] = g[2];
+    }
+    fa_horizontal_component(m, au, h);
+}
+
 /* fm._keep_rows: store P- and the n used rows for FM.K */
 FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n)
 {
@@ -111,20 +133,8 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
         if (hor) {
             /* eq. (46) with the measured gravity direction (the predicted one if the accelerometer
              * sample is unusable), eq. (47) normalisation, eq. (49) reference */
-            double m[3], au[3], h[3];
-            m[0] = mx;
-            m[1] = my;
-            m[2] = mz;
-            if (a_ok) {
-                au[0] = aux;
-                au[1] = auy;
-                au[2] = auz;
-            } else {
-                au[0] = ha[0];
-                au[1] = ha[1];
-                au[2] = ha[2];
-            }
-            fa_horizontal_component(m, au, h);
+            double h[3];
+            fa_horizontal_of(mx, my, mz, a_ok, aux, auy, auz, ha, h);
             hx = h[0];
             hy = h[1];
             hz = h[2];

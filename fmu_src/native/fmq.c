@@ -960,20 +960,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
                       (prm[FA_QP_HUC] != 0.0 && prm[FA_QP_COMP] != 0.0 && !fa_fmq_bias_usable(bs, prm));
             double h[3], ref[3], hn, eh;
             if (hor) {
-                double m[3], au[3];
-                m[0] = mx;
-                m[1] = my;
-                m[2] = mz;
-                if (a_ok) {
-                    au[0] = aux;
-                    au[1] = auy;
-                    au[2] = auz;
-                } else {
-                    au[0] = va[0];
-                    au[1] = va[1];
-                    au[2] = va[2];
-                }
-                fa_horizontal_component(m, au, h);
+                fa_horizontal_of(mx, my, mz, a_ok, aux, auy, auz, va, h);
                 ref[0] = prm[FA_QP_MGH];
                 ref[1] = prm[FA_QP_MGH + 1];
                 ref[2] = prm[FA_QP_MGH + 2];

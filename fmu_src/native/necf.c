@@ -96,20 +96,8 @@ FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, dou
         wz += k * (aux * vh[1] - auy * vh[0]);
     }
     if (m_ok) {
-        double m[3], a[3], h[3], n;
-        m[0] = mx;
-        m[1] = my;
-        m[2] = mz;
-        if (a_ok) {
-            a[0] = aux;
-            a[1] = auy;
-            a[2] = auz;
-        } else {
-            a[0] = vh[0];
-            a[1] = vh[1];
-            a[2] = vh[2];
-        }
-        fa_horizontal_component(m, a, h);
+        double h[3], n;
+        fa_horizontal_of(mx, my, mz, a_ok, aux, auy, auz, vh, h);
         n = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
         if (n > 1e-3 * sqrt(mx * mx + my * my + mz * mz)) {
             double v[3], k = prm[FA_NECF_KMAG], hx = h[0] / n, hy = h[1] / n, hz = h[2] / n;
