@@ -5,10 +5,10 @@
 
 ``AttitudeEstimator.fmu`` (FMI 2.0) and ``AttitudeEstimator_fmi3.fmu`` (FMI 3.0) are the
 estimator: the model of ``fmu_src/AttitudeEstimatorNative/`` over the C kernel, compiled with the
-system C compiler (:mod:`fieldahrs.native_fmu`), no Python inside; a ``win64`` binary too where
+system C compiler (:mod:`fieldahrs.fmu.native_fmu`), no Python inside; a ``win64`` binary too where
 ``x86_64-w64-mingw32-gcc`` is installed.  Without a C compiler they are skipped with a message.
 They run the six methods registered in the table of ``model.c``
-(:func:`fieldahrs.native_fmu.registered_methods`).
+(:func:`fieldahrs.fmu.native_fmu.registered_methods`).
 
 ``UUVSensors.fmu`` (the simulation model) is a pythonfmu FMU.
 
@@ -18,9 +18,12 @@ the standard way to hand it to another tool; the estimator in it is the native
 ``AttitudeEstimator.fmu``.
 
 Each pythonfmu model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md,
-which goes into the FMU's documentation folder).  The whole ``fieldahrs`` core is packed into
-every pythonfmu FMU's resources, together with ``requirements.txt`` (the Python packages it needs;
-install them on another machine with ``pythonfmu deploy -f models/<Model>.fmu``).
+which goes into the FMU's documentation folder).  Each pythonfmu FMU's resources carry the
+``fieldahrs`` modules its slave runs (:func:`packed_modules`: the core modules and
+:mod:`fieldahrs.sim` modules it imports, transitively, the C kernel's shared object when built in
+place, and :mod:`fieldahrs.fmu.fmi`, its slave's base class; nothing of :mod:`fieldahrs.studies`
+nor the rest of :mod:`fieldahrs.fmu`), together with ``requirements.txt`` (the Python packages it
+needs; install them on another machine with ``pythonfmu deploy -f models/<Model>.fmu``).
 """
 from __future__ import annotations
 
@@ -46,6 +49,65 @@ pygeomag>=1.1
 """
 
 
+#: the subpackages whose modules a pythonfmu FMU never runs (tools around the FMUs), but for the
+#: slave base class
+NOT_PACKED = ("fieldahrs.studies", "fieldahrs.fmu")
+SLAVE_BASE = "fieldahrs.fmu.fmi"
+
+
+def _imports(path: pathlib.Path, module: str) -> "set[str]":
+    """The ``fieldahrs`` modules that ``path`` (module ``module``) imports anywhere in it (module level
+    and inside functions), absolute names; a ``from X import name`` yields ``X.name`` too, kept
+    when it is a module."""
+    import ast
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module
+            found.add(name)
+            found.update(f"{name}.{a.name}" for a in node.names)
+    return {n for n in found if n == "fieldahrs" or n.startswith("fieldahrs.")}
+
+
+def packed_modules(script, src=SRC) -> "list[pathlib.Path]":
+    """The files of ``src/fieldahrs`` that the slave ``script`` runs: every ``fieldahrs`` module it
+    imports, transitively, with the ``__init__.py`` of their packages, but no module of
+    :data:`NOT_PACKED` except :data:`SLAVE_BASE` (an import of one there sits in a function the FMU
+    never calls, e.g. the C kernel's self-timing in :mod:`fieldahrs.native`); plus the C kernel's
+    compiled extension when it is built in place."""
+    src = pathlib.Path(src)
+
+    def file_of(name):
+        p = src.joinpath(*name.split("."))
+        return p / "__init__.py" if p.is_dir() else p.with_suffix(".py")
+
+    files, todo, seen = set(), ["fieldahrs"] + sorted(_imports(pathlib.Path(script), "__main__")), set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        if name != SLAVE_BASE and any(name == s or name.startswith(s + ".") for s in NOT_PACKED):
+            continue
+        path = file_of(name)
+        if not path.exists():          # a name imported from a module, not a module
+            continue
+        parts = name.split(".")
+        files.update(file_of(".".join(parts[:i])) for i in range(1, len(parts)))   # its packages
+        files.add(path)
+        todo.extend(_imports(path, name))
+    files.update(p for p in (src / "fieldahrs").iterdir() if p.suffix in (".so", ".pyd"))
+    return sorted(files)
+
+
 def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
     """Build ``models/<model>.fmu``; returns its path."""
     from pythonfmu import FmuBuilder
@@ -58,7 +120,9 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
     with tempfile.TemporaryDirectory(prefix="fieldahrs_build_") as tmp:
         tmp = pathlib.Path(tmp)
         core = tmp / "fieldahrs"
-        shutil.copytree(src / "fieldahrs", core, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        for f in packed_modules(script, src):
+            (tmp / f.relative_to(src)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, tmp / f.relative_to(src))
         req = tmp / "requirements.txt"
         req.write_text(REQUIREMENTS)
         doc = tmp / "documentation"
@@ -78,7 +142,7 @@ def build_native(dest=ROOT / "models", log=print) -> "dict[str, pathlib.Path]":
     (after a message through ``log``) when no C compiler is found."""
     if str(SRC) not in sys.path:
         sys.path.insert(0, str(SRC))
-    from fieldahrs import native_fmu
+    from fieldahrs.fmu import native_fmu
     if native_fmu.find_cc() is None:
         log("skipped the native FMUs (" + ", ".join(f"{n}.fmu" for n in NATIVE) + "): no C compiler found "
             "(set CC or install cc/gcc)")
@@ -94,12 +158,12 @@ def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> 
     """Package the built FMUs and their connections as ``<dest>/<name>.ssp``.
 
     The estimator is the native ``AttitudeEstimator.fmu`` of ``dest``
-    (:func:`fieldahrs.cosim.estimator_fmu`).  Its ``status`` output is connected to the
+    (:func:`fieldahrs.fmu.cosim.estimator_fmu`).  Its ``status`` output is connected to the
     system's ``status`` output connector."""
     import zipfile
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
-    from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS, estimator_fmu
+    from fieldahrs.fmu.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS, estimator_fmu
     dest = pathlib.Path(dest)
     est = estimator_fmu(dest, estimator_params).name
 
@@ -166,7 +230,7 @@ def reference_inputs(model: str):
 def _tumbling_inputs(steps, h):
     sys.path.insert(0, str(SRC))
     import numpy as np
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
     m = tumbling(duration=steps * h, mag_bias=(6.0, -4.0, 9.0))
     return np.hstack([m.gyro, m.acc, m.mag]).tolist()
 
@@ -174,7 +238,7 @@ def _tumbling_inputs(steps, h):
 def reference_run(model: str, fmu_path) -> "list[dict]":
     """Outputs of a fixed run of the built FMU (the content of the model folder's ``reference.csv``)."""
     sys.path.insert(0, str(SRC))
-    from fieldahrs.cosim import Fmu
+    from fieldahrs.fmu.cosim import Fmu
     f = Fmu(fmu_path, "reference", {"scenario": "exp2_rectangle", "seed": 0} if model == "UUVSensors" else {})
     outs = [v.name for v in f.md.modelVariables if v.causality == "output" and v.type == "Real"]
     rows = []
@@ -199,7 +263,7 @@ def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
     import csv
     folder = SRC / REFERENCE_DIR[model]
     if model == "AttitudeEstimator":
-        from fieldahrs.cosim import CONNECTED
+        from fieldahrs.fmu.cosim import CONNECTED
         h = 0.01
         with open(folder / "input.csv", "w", newline="") as fh:
             w = csv.writer(fh)

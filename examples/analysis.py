@@ -6,8 +6,8 @@ Bode of the equivalent complementary filter) to out/analysis/.
 """
 import pathlib
 
-from fieldahrs.analysis import plots, report
-from fieldahrs.vehicle import scenario
+from fieldahrs.studies.analysis import plots, report
+from fieldahrs.sim.vehicle import scenario
 
 out = pathlib.Path(__file__).resolve().parents[1] / "out" / "analysis"
 out.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,7 @@
 
     python examples/bench_fmq.py [--samples 100000] [--repeat 5]
 
-``fieldahrs.run(FMQ(...))`` over noisy tumbling (fieldahrs.synthetic.tumbling with a hard iron
+``fieldahrs.run(FMQ(...))`` over noisy tumbling (fieldahrs.sim.synthetic.tumbling with a hard iron
 and a gyro bias), µs per sample, the best of ``--repeat`` runs interleaved so that the rows see
 the same machine load; the interpreted reference (fieldahrs.fmq.fmq_run on lists) on a tenth of
 the samples; ``vqf.offlineVQF`` and ``VQF.updateBatch`` if vqf is importable.  Prints a table,
@@ -20,7 +20,7 @@ def main():
     a = p.parse_args()
     import fieldahrs as fa
     from fieldahrs import fmq
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
     n = a.samples
     mo = tumbling(duration=n / 100.0, mag_bias=(6.0, -4.0, 9.0))
     rng = np.random.default_rng(0)

@@ -19,7 +19,7 @@ def main():
     a = p.parse_args()
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    from fieldahrs import native_fmu
+    from fieldahrs.fmu import native_fmu
     d = tempfile.mkdtemp(prefix="fa_bench_")
     path = native_fmu.build(d, 2)
     md = read_model_description(str(path))

@@ -12,8 +12,8 @@ import numpy as np
 
 import fieldahrs as fa
 from fieldahrs.metrics import STAT_NAMES, euler_errors, paper_stats
-from fieldahrs.plotting import pyplot, save
-from fieldahrs.synthetic import from_rates
+from fieldahrs.studies.plotting import pyplot, save
+from fieldahrs.sim.synthetic import from_rates
 
 
 def scenario(seed=0, duration=600.0, rate=100.0):

@@ -13,9 +13,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import build_fmu  # noqa: E402
-from fieldahrs.cosim import CoSimulation  # noqa: E402
-from fieldahrs.sensors import POOL_FIELDS  # noqa: E402
-from fieldahrs.study import SCENARIO_DEFAULTS  # noqa: E402
+from fieldahrs.fmu.cosim import CoSimulation  # noqa: E402
+from fieldahrs.sim.sensors import POOL_FIELDS  # noqa: E402
+from fieldahrs.studies.study import SCENARIO_DEFAULTS  # noqa: E402
 
 
 def main(argv=None):
@@ -46,7 +46,7 @@ def main(argv=None):
     cs = CoSimulation(models / "UUVSensors.fmu", models, sensors, estimator)
     print(f"estimator FMU: {cs.estimator_path.name}")
     if args.stop_time is None:
-        from fieldahrs.vehicle import scenario
+        from fieldahrs.sim.vehicle import scenario
         args.stop_time = scenario(args.scenario).duration
     r = cs.run(stop_time=args.stop_time, realtime=args.realtime)
     print(f"\nscenario {args.scenario}, sensors {imu} + {dvl}, method {args.method}, "

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import analysis as an
+from fieldahrs.studies import analysis as an
 from fieldahrs import euler as eu
 from fieldahrs import fm
-from fieldahrs.synthetic import constant_rotation, tumbling
+from fieldahrs.sim.synthetic import constant_rotation, tumbling
 
 X = (0.1, -0.2, 0.7)
 
@@ -128,7 +128,7 @@ def test_zero_rate_history_gives_rank_three():
 
 
 def test_paper_scenarios_leave_the_vertical_bias_weakest():
-    from fieldahrs.vehicle import exp2_rectangle
+    from fieldahrs.sim.vehicle import exp2_rectangle
     tr = exp2_rectangle()
     r = an.bias_observability(tr.omega, tr.dt)
     assert abs(r.weakest_bias_axis[2]) > 0.99                 # the body-z (vertical) bias
@@ -188,7 +188,7 @@ def test_cf_crossover_is_one_over_tau_and_fm_equivalent():
 
 
 def test_report_and_plots(tmp_path):
-    from fieldahrs.vehicle import exp2_rectangle
+    from fieldahrs.sim.vehicle import exp2_rectangle
     text = an.report({"exp2_rectangle": exp2_rectangle().omega[:20000]})
     assert "horizontal magnetometer only" in text and "rank 2" in text and "crossover" in text
     assert "overconfident" in text

@@ -5,7 +5,7 @@ import pytest
 import fieldahrs as fa
 from fieldahrs import native
 from fieldahrs.batch import BatchFM
-from fieldahrs.synthetic import from_rates
+from fieldahrs.sim.synthetic import from_rates
 
 
 def runs(M=5, n=1500, seed=0):

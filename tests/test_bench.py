@@ -2,9 +2,7 @@
 import json
 import math
 
-from fieldahrs import bench
-
-
+from fieldahrs.studies import bench
 def test_bench_reports_all_methods(capsys):
     assert bench.main(["--samples", "300", "--repeat", "1", "--json", "--batch", "20"]) == 0
     d = json.loads(capsys.readouterr().out)

@@ -4,7 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from fieldahrs import broad, cli
+from fieldahrs.studies import broad
+
+from fieldahrs import cli
 from fieldahrs.rotation import quat_to_dcm
 
 DATA = broad.DEFAULT_DIR

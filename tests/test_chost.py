@@ -22,7 +22,7 @@ import sys
 import numpy as np
 import fieldahrs as fa
 import fieldahrs.fm
-from fieldahrs.synthetic import tumbling
+from fieldahrs.sim.synthetic import tumbling
 assert fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
 m = tumbling(duration=%r, mag_bias=(6.0, -4.0, 9.0))
 rng = np.random.default_rng(1)
@@ -62,7 +62,7 @@ def _host(fmi, tmp_path):
     if fmi == 2:
         cmd = [CC, "-O1", "-g", "-Wall", "-Werror", "-o", str(exe), os.path.join(HERE, "chost", "fmi_host.c"), "-ldl"]
     else:
-        from fieldahrs.native_fmu import _fmi_headers
+        from fieldahrs.fmu.native_fmu import _fmi_headers
         cmd = [CC, "-O1", "-g", "-Wall", "-Werror", "-I", str(_fmi_headers()), "-o", str(exe),
                os.path.join(HERE, "chost", "fmi3_host.c"), "-ldl"]
     subprocess.run(cmd, check=True)

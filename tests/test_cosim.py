@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import sensors as sn
-from fieldahrs import vehicle as vh
-from fieldahrs.cosim import CoSimulation
+from fieldahrs.sim import sensors as sn
+from fieldahrs.sim import vehicle as vh
+from fieldahrs.fmu.cosim import CoSimulation
 from fieldahrs.metrics import euler_errors
 
 def _estimator(fmus):
@@ -104,7 +104,7 @@ def test_cosim_runs_every_method_on_the_native_estimator(fmus, tmp_path, method)
     """Given the models folder, CoSimulation takes AttitudeEstimator.fmu for every method (there is
     no other estimator FMU; a folder without it is an error naming the build), and the co-simulated
     attitude and status are the library class's on the sensor FMU's outputs."""
-    from fieldahrs.cosim import estimator_fmu
+    from fieldahrs.fmu.cosim import estimator_fmu
     models = _estimator(fmus).parent
     assert estimator_fmu(models, {"method": method, "no_such": 0.0}).name == "AttitudeEstimator.fmu"
     with pytest.raises(FileNotFoundError, match="build_fmu.py"):

@@ -4,7 +4,7 @@ import importlib
 
 import pytest
 
-MODULES = ["fieldahrs.base", "fieldahrs.gating", "fieldahrs.metrics", "fieldahrs.faults", "fieldahrs.magbias"]
+MODULES = ["fieldahrs.base", "fieldahrs.gating", "fieldahrs.metrics", "fieldahrs.sim.faults", "fieldahrs.magbias"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -7,7 +7,7 @@ import pytest
 import fieldahrs as fa
 from fieldahrs import Status
 from fieldahrs.metrics import quat_errors
-from fieldahrs.synthetic import constant_rotation, from_rates, tumbling
+from fieldahrs.sim.synthetic import constant_rotation, from_rates, tumbling
 
 from conftest import ALL
 

@@ -5,8 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from fieldahrs import experiments as ex
-
+from fieldahrs.studies import experiments as ex
 SHORT1 = {"duration": 200.0, "length": 25.13}
 SHORT2 = {"length": 25.2}
 QUIET = {"overrides": {k: 0.0 for k in ("gyro_noise_density", "gyro_bias_instability", "gyro_turn_on_bias",
@@ -83,7 +82,7 @@ def test_bad_arguments():
 def test_fm_with_bias_compensation_has_the_smallest_yaw_peak_to_peak_in_experiment_1():
     """The paper's headline claim (Table 3): among the bias-compensated methods, FM's yaw error has
     the smallest peak-to-peak — here on the simulated experiment 1 (seed 0, 2060 s)."""
-    from fieldahrs.study import score_methods
+    from fieldahrs.studies.study import score_methods
     methods = ("FM+bias", "SR+bias", "NECF+bias", "EKF+bias", "CF+bias")
     _, _, _, rows = score_methods("exp1_circle", 0, methods)
     ptp = {r["method"]: r["stats"]["PtP"][2] for r in rows}

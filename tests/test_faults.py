@@ -8,11 +8,11 @@ within 3 µT of the truth from 60 s on — for FM + bias (method 1) and FMQ (met
 import numpy as np
 import pytest
 
-from fieldahrs.cosim import CONNECTED, Fmu, estimator_fmu
-from fieldahrs.faults import FAULTS, inject
+from fieldahrs.fmu.cosim import CONNECTED, Fmu, estimator_fmu
+from fieldahrs.sim.faults import FAULTS, inject
 from fieldahrs.metrics import euler_errors
-from fieldahrs.sensors import SensorConfig, simulate
-from fieldahrs.vehicle import exp1_circle
+from fieldahrs.sim.sensors import SensorConfig, simulate
+from fieldahrs.sim.vehicle import exp1_circle
 
 T_FAULT = 60.0
 ISSUE_FAULTS = ["mag_axis_1e30_3s", "gyro_axis_1e30_1s", "acc_axis_1e30_1s", "mag_sample_-1e12", "mag_10x_0.5s",
@@ -90,7 +90,7 @@ def test_ranges_refuse_finite_absurd_values_without_a_gate():
     """The ranges alone (gate off) keep 1e30 out of the filters; with infinite ranges and no gate,
     the same value destroys the estimate (what the issue measured)."""
     import fieldahrs as fa
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
     mo = tumbling(duration=20.0, mag_bias=(6.0, -4.0, 9.0))
     g, a, m = mo.gyro.copy(), mo.acc.copy(), mo.mag.copy()
     m[1000:1300, 0] = 1e30

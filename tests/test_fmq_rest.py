@@ -4,7 +4,7 @@ import numpy as np
 import fieldahrs as fa
 from fieldahrs.metrics import quat_errors
 from fieldahrs.rest import RestDetector
-from fieldahrs.synthetic import from_rates, ideal_imu, tumbling
+from fieldahrs.sim.synthetic import from_rates, ideal_imu, tumbling
 
 
 def test_rest_detector_thresholds():

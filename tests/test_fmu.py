@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs.cosim import CONNECTED, ESTIMATOR_OUTPUTS, Fmu
-from fieldahrs.synthetic import tumbling
+from fieldahrs.fmu.cosim import CONNECTED, ESTIMATOR_OUTPUTS, Fmu
+from fieldahrs.sim.synthetic import tumbling
 
 from conftest import ROOT, build_fmu
 
@@ -97,6 +97,13 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
         else:                                    # the pythonfmu sensor model: its packed core
             assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
             assert "numpy" in z.read("resources/requirements.txt").decode()
+            # issue 17: the core and fieldahrs.sim, no tool around the FMUs but the slave's base class
+            py = [n for n in names if n.startswith("resources/fieldahrs/") and n.endswith(".py")]
+            assert "resources/fieldahrs/sim/sensors.py" in py and "resources/fieldahrs/fmu/fmi.py" in py
+            assert not [n for n in py if n.startswith("resources/fieldahrs/studies/")], py
+            assert sorted(n for n in py if n.startswith("resources/fieldahrs/fmu/")) == [
+                "resources/fieldahrs/fmu/__init__.py", "resources/fieldahrs/fmu/fmi.py"], py
+            assert not any(n.endswith(("/bench.py", "/cosim.py", "/soak.py", "/cli.py")) for n in py), py
         assert "documentation/index.md" in names
 
 

@@ -4,8 +4,8 @@ import re
 
 import pytest
 
-from fieldahrs import fmubench
-from fieldahrs.native_fmu import METHOD_NAMES, find_cc
+from fieldahrs.fmu import fmubench
+from fieldahrs.fmu.native_fmu import METHOD_NAMES, find_cc
 
 
 @pytest.mark.skipif(find_cc() is None, reason="no C compiler: the native rows need one")

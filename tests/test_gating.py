@@ -48,9 +48,9 @@ def test_nis_and_innovation_covariance_against_numpy(rng):
 
 @pytest.fixture(scope="module", params=["exp1_circle", "exp2_rectangle"])
 def mission(request):
-    from fieldahrs.sensors import POOL_FIELDS, SensorConfig, simulate
-    from fieldahrs.study import SCENARIO_DEFAULTS
-    from fieldahrs.vehicle import scenario
+    from fieldahrs.sim.sensors import POOL_FIELDS, SensorConfig, simulate
+    from fieldahrs.studies.study import SCENARIO_DEFAULTS
+    from fieldahrs.sim.vehicle import scenario
     preset, _, pool = SCENARIO_DEFAULTS[request.param]
     traj = scenario(request.param)
     return simulate(traj, SensorConfig(preset=preset, mag_ref=POOL_FIELDS[pool]), seed=0)
@@ -73,7 +73,7 @@ def test_a_gyro_glitch_is_gated_then_reanchored():
     """One 20 rad/s gyro sample turns the predictions by 0.2 rad: FM's measurements and the bias
     filter's field are refused for gate_timeout, then both re-anchor; the hard iron is not
     disturbed.  Without the gates the bias filter takes the turned field for a bias change."""
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
     m = tumbling(duration=60.0, amplitude=0.2, mag_bias=(6.0, -4.0, 9.0))
     g = m.gyro.copy()
     g[2000, 0] = 20.0

@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from fieldahrs import cli, geomag
+from fieldahrs import cli
 
-
+from fieldahrs.sim import geomag
 @pytest.mark.parametrize("lon,expected", [(130.0, (30776, -4306, 37892)), (130.1, (30773, -4307, 37859))])
 def test_reproduces_paper_table6(lon, expected):
     r = geomag.field_nT(35.0, lon, 0.0, "2019-01-09", model="WMM2015v2")

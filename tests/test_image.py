@@ -9,7 +9,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import image, native
-from fieldahrs.bench import InterpretedFM
+from fieldahrs.studies.bench import InterpretedFM
 from test_native import CONFIGS, faulty
 
 KINDS = [pytest.param(fa.FM, id="C"), pytest.param(InterpretedFM, id="interpreted")]

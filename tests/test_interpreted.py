@@ -93,7 +93,7 @@ def test_interpreted_paths_equal_c_bit_for_bit(tmp_path):
 
 def test_interpreted_mode_says_so_once(tmp_path):
     code = ("import warnings\nwarnings.simplefilter('always')\n"
-            "import fieldahrs as fa\nfrom fieldahrs import native, fm, batch, magbias, bench\n"
+            "import fieldahrs as fa\nfrom fieldahrs import native, fm, batch, magbias\nfrom fieldahrs.studies import bench\n"
             "e = fa.FM(bias_compensation=True); e.step((0, 0, 0.1), (0, 0, -9.81), (20, 0, 40), 0.01)\n"
             "import importlib\n"
             "print(native.AVAILABLE, repr(native.REASON))\n")

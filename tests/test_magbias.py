@@ -5,7 +5,7 @@ from scipy.linalg import expm
 
 import fieldahrs as fa
 from fieldahrs.rotation import skew
-from fieldahrs.synthetic import constant_rotation, tumbling
+from fieldahrs.sim.synthetic import constant_rotation, tumbling
 
 
 def A_eq18(w):

@@ -7,7 +7,7 @@ import pytest
 from fieldahrs import magcal
 from fieldahrs.magcal import EllipsoidFit
 from fieldahrs.rotation import euler_to_dcm
-from fieldahrs.synthetic import constant_rotation, tumbling
+from fieldahrs.sim.synthetic import constant_rotation, tumbling
 
 BIAS = np.array([3.0, -2.0, 1.5])                    # µT
 _U = euler_to_dcm(0.3, -0.5, 1.1)                    # soft-iron axes, not the body axes

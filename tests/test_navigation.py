@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from fieldahrs import sensors as sn
-from fieldahrs import vehicle as vh
-from fieldahrs.navigation import dead_reckon, end_point_error
+from fieldahrs.sim import sensors as sn
+from fieldahrs.sim import vehicle as vh
+from fieldahrs.sim.navigation import dead_reckon, end_point_error
 
 EXACT = sn.DvlPreset("exact", "", rate=100.0, noise=0.0, scale_error=0.0, offset=0.0, dropout_rate=0.0,
                      dropout_duration=1.0, range=10.0)

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from fieldahrs import peers
+from fieldahrs.studies import peers
 from fieldahrs.metrics import quat_errors
-from fieldahrs.synthetic import tumbling
+from fieldahrs.sim.synthetic import tumbling
 
 
 @pytest.mark.parametrize("name", peers.PEERS)

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import fieldahrs as fa  # noqa: E402
-from fieldahrs.synthetic import tumbling  # noqa: E402
+from fieldahrs.sim.synthetic import tumbling  # noqa: E402
 
 MOTION = tumbling(duration=6.0, mag_bias=(6.0, -4.0, 9.0))
 WARM = 150

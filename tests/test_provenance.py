@@ -1,5 +1,5 @@
 """Generated results files: the provenance header and the BROAD Markdown tables."""
-from fieldahrs.broad import markdown_tables
+from fieldahrs.studies.broad import markdown_tables
 from fieldahrs.provenance import provenance, write_markdown
 
 

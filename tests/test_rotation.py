@@ -3,8 +3,6 @@ import math
 import numpy as np
 
 from fieldahrs import rotation as rot
-
-
 def random_euler(rng, n):
     return np.column_stack([rng.uniform(-math.pi, math.pi, n), rng.uniform(-1.5, 1.5, n),
                             rng.uniform(-math.pi, math.pi, n)])

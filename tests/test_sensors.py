@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from fieldahrs import sensors as sn
-from fieldahrs import vehicle as vh
+from fieldahrs.sim import sensors as sn
+from fieldahrs.sim import vehicle as vh
 from fieldahrs.metrics import allan_deviation
 from fieldahrs.rotation import euler_to_dcm_array
 

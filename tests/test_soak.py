@@ -1,7 +1,7 @@
-"""The one-hour version of the day-long run (``python -m fieldahrs.soak``)."""
+"""The one-hour version of the day-long run (``python -m fieldahrs.studies.soak``)."""
 import numpy as np
 
-from fieldahrs.soak import format_rows, soak, survey_hour
+from fieldahrs.studies.soak import format_rows, soak, survey_hour
 
 
 def test_survey_hour_is_an_hour_with_its_faults_in_it():

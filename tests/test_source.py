@@ -23,7 +23,7 @@ def test_the_estimators_import_nothing_but_numpy():
     import subprocess
     import sys
     code = ("import sys, numpy as np, fieldahrs as fa\n"
-            "from fieldahrs.synthetic import tumbling\n"
+            "from fieldahrs.sim.synthetic import tumbling\n"
             "m = tumbling(duration=1.0)\n"
             "[fa.run(c(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt) for c in fa.METHODS.values()]\n"
             "bad = [k for k in ('scipy', 'matplotlib', 'fmpy', 'pythonfmu', 'control', 'dask', 'distributed',"

@@ -8,7 +8,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import native
-from fieldahrs.bench import InterpretedFM
+from fieldahrs.studies.bench import InterpretedFM
 from test_native import faulty
 
 pytestmark = pytest.mark.skipif(native.Stepper is None, reason=native.REASON or "no extension module")

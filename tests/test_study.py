@@ -5,7 +5,7 @@ import io
 import numpy as np
 import pytest
 
-from fieldahrs.study import parse_estimator, run_study
+from fieldahrs.studies.study import parse_estimator, run_study
 
 SHORT = {"length": 25.2}
 

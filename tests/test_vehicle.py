@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from fieldahrs import vehicle as vh
+from fieldahrs.sim import vehicle as vh
 from fieldahrs.metrics import quat_errors
 from fieldahrs.rotation import quat_from_rotvec, quat_multiply
 

@@ -265,7 +265,7 @@ static int fa__fmq_step(double *xs, double *bs, const double *prm, const double 
 
 /* THE TABLE: a method is registered by its line here (and its adapter above); until then its id
  * is refused at ExitInitializationMode, naming the parameter `method`.  The builder
- * (fieldahrs.native_fmu.registered_methods) reads the ids and names of this table. */
+ * (fieldahrs.fmu.native_fmu.registered_methods) reads the ids and names of this table. */
 static const fa_method FA_METHODS[] = {
     {1, "FM", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
      fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs},

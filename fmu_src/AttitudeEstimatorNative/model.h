@@ -21,7 +21,7 @@
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
- * parameter).  The builder (fieldahrs.native_fmu) writes modelDescription.xml from this list. */
+ * parameter).  The builder (fieldahrs.fmu.native_fmu) writes modelDescription.xml from this list. */
 #define FA_VARIABLES(X)                                                                                          \
     X(gyro_x, R, IN, "rad/s", 0.0, "body angular rate about body x (body frame x fwd, y right, z down)")        \
     X(gyro_y, R, IN, "rad/s", 0.0, "body angular rate about body y (body frame x fwd, y right, z down)")        \

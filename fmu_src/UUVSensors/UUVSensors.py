@@ -7,9 +7,9 @@ the two FMUs.  See README.md beside this file.
 """
 import numpy as np
 
-from fieldahrs.fmi import Fmi2Slave, Fmi2Status
-from fieldahrs.sensors import DVL_PRESETS, IMU_PRESETS, POOL_FIELDS, SensorConfig, simulate
-from fieldahrs.vehicle import SCENARIOS, from_csv, scenario as make_scenario
+from fieldahrs.fmu.fmi import Fmi2Slave, Fmi2Status
+from fieldahrs.sim.sensors import DVL_PRESETS, IMU_PRESETS, POOL_FIELDS, SensorConfig, simulate
+from fieldahrs.sim.vehicle import SCENARIOS, from_csv, scenario as make_scenario
 from pythonfmu import DefaultExperiment
 
 _AXES = "xyz"

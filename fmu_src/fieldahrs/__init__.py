@@ -7,6 +7,13 @@ magnetometer bias filter, and the methods it is compared with (EKF, CF, NECF, SR
 The package imports lazily (PEP 562): ``import fieldahrs`` loads nothing of it, a name below
 (``fieldahrs.FM``, ``from fieldahrs import run``) or a submodule (``fieldahrs.rotation``) is
 imported at its first use, so that a process needing FM does not pay for every estimator.
+
+Layout: this package is the core (the estimators and their equations, numpy alone and the
+optional C kernel); :mod:`fieldahrs.sim` is the simulated vehicle and sensors,
+:mod:`fieldahrs.fmu` the FMUs' building and co-simulation, :mod:`fieldahrs.studies` the
+experiments, benchmarks and analysis.  The core imports none of them at import time.  The old
+flat names of the moved modules (``from fieldahrs import sensors``) still resolve, lazily, to
+their new places (:data:`_MOVED`).
 """
 import importlib
 
@@ -15,6 +22,15 @@ _NAMES = {
     "GRAVITY": "base", "MAG_REF_EXP1": "base", "MAG_REF_EXP2": "base", "BatchResult": "base",
     "Estimator": "base", "Status": "base", "field_attitude": "base", "run": "base",
     "MagBiasKF": "magbias", "FM": "fm", "EKF": "ekf", "CF": "cf", "SR": "sr", "NECF": "necf", "FMQ": "fmq",
+}
+
+#: the modules that left the flat package (issue 17): old name -> new module, resolved lazily by
+#: ``from fieldahrs import <old name>`` and ``fieldahrs.<old name>``
+_MOVED = {
+    **{m: "sim." + m for m in ("vehicle", "sensors", "navigation", "synthetic", "geomag", "faults")},
+    **{m: "fmu." + m for m in ("fmi", "cosim", "native_fmu", "fmubench")},
+    **{m: "studies." + m for m in ("experiments", "study", "broad", "peers", "bench", "soak", "plotting",
+                                   "analysis")},
 }
 
 __version__ = "0.1.0"
@@ -38,6 +54,8 @@ def __getattr__(name):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     if name in _NAMES:
         value = getattr(importlib.import_module("." + _NAMES[name], __name__), name)
+    elif name in _MOVED:
+        value = importlib.import_module("." + _MOVED[name], __name__)
     elif name == "METHODS":
         #: the estimators by the FMU's ``method`` number
         value = _methods()

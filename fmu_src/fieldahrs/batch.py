@@ -11,7 +11,7 @@ for bit), including the handling of bad samples, data gaps and sensor ranges.  M
 
 Without the C kernel every run goes through the interpreted :func:`~fieldahrs.fm.fm_step` on its
 own list vectors: identical results, at interpreted speed (tens of µs per run and step instead of
-0.1-0.2 µs; ``python -m fieldahrs.bench --batch 10000`` measures it).
+0.1-0.2 µs; ``python -m fieldahrs.studies.bench --batch 10000`` measures it).
 """
 from __future__ import annotations
 

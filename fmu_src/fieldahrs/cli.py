@@ -9,7 +9,7 @@ __all__ = ["main"]
 
 
 def _geomag(args) -> int:
-    from .geomag import field_nT
+    from .sim.geomag import field_nT
     r = field_nT(args.lat, args.lon, args.alt, args.date, args.model)
     if args.json:
         print(json.dumps({k: r[k] for k in ("north_nT", "east_nT", "down_nT", "model")}))
@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _broad(args) -> int:
-    from .broad import main_cli
+    from .studies.broad import main_cli
     return main_cli(args)
 
 
@@ -62,12 +62,12 @@ def _reproduce(args) -> int:
     if args.runs < 1:
         print("fieldahrs reproduce: error: --runs must be at least 1", file=sys.stderr)
         return 2
-    from .experiments import main_cli
+    from .studies.experiments import main_cli
     return main_cli(args)
 
 
 def _analyse(args) -> int:
-    from .analysis import main_cli
+    from .studies.analysis import main_cli
     return main_cli(args)
 
 

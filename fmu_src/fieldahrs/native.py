@@ -519,7 +519,7 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
     import timeit
 
     import fieldahrs as fa
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
 
     _need()
     mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
@@ -647,13 +647,13 @@ def _method_kernels(m):
 
 def benchmark_methods(n=100_000, repeat=3):
     """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
-    noisy tumbling (:func:`fieldahrs.bench.make_input`): ``fieldahrs.run`` on the C kernel, and the
+    noisy tumbling (:func:`fieldahrs.studies.bench.make_input`): ``fieldahrs.run`` on the C kernel, and the
     interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
     lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
     import timeit
     import fieldahrs as fa
     from fieldahrs import cf, ekf, fm, necf, sr
-    from fieldahrs.bench import make_input
+    from fieldahrs.studies.bench import make_input
     _need()
     g, a, m, dt = make_input(n)
     dts = np.full(n, dt)

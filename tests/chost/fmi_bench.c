@@ -1,5 +1,5 @@
 /* fmi_bench - per-doStep timing of a native FMI 2.0 co-simulation FMU in a C host (no Python),
- * driven by fieldahrs.fmubench.
+ * driven by fieldahrs.fmu.fmubench.
  *
  *   fmi_bench <binary.so> <unzip dir> <guid> <steps> <bias: 0|1|-1 (leave)> <vr bias_compensation>
  *             <vr of the 9 inputs> <vr of the 13 Real outputs> <vr status> [<method> <vr method>]

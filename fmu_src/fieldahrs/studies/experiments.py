@@ -8,7 +8,7 @@
   AHRS row (the paper's vendor "AHRS CF") stood in by ``imufusion`` and ``vqf`` on the same data.
 * **Table 4 analogue** — ``exp2_circle`` and ``exp2_rectangle`` with the 3DM-GX3-25 and a DVL:
   dead-reckoned end point and distance error per method.
-* **Table 5 analogue** — time per iteration of each method in one process (:mod:`fieldahrs.bench`).
+* **Table 5 analogue** — time per iteration of each method in one process (:mod:`fieldahrs.studies.bench`).
 
 Every number is a mean ± standard deviation over ``--runs`` seeds.  Each run is one Dask task that
 simulates its data, runs every method and returns only its statistics (no raw series are kept,
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .metrics import STAT_NAMES
+from ..metrics import STAT_NAMES
 from .study import SCENARIO_DEFAULTS, parse_estimator, score_methods
 
 __all__ = ["EXP1_METHODS", "EXP2_METHODS", "run_one", "connect", "monte_carlo", "StudySummary", "reproduce", "main_cli"]
@@ -39,7 +39,7 @@ _DECIMATE = 10
 
 def run_one(spec: dict) -> dict:
     """One Monte Carlo run: simulate ``spec['scenario']`` with ``spec['seed']``, score every method
-    (:func:`fieldahrs.study.score_methods`).
+    (:func:`fieldahrs.studies.study.score_methods`).
 
     Returns plain data: per method the paper's statistics (degrees) and, with a DVL, the
     dead-reckoned end point and distance to the origin (m); with ``keep`` a decimated yaw-error

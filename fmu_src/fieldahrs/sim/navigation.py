@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .rotation import euler_to_dcm_array
+from ..rotation import euler_to_dcm_array
 
 __all__ = ["dead_reckon", "end_point_error"]
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .rotation import euler_to_quat_array, wrap_angle_array
+from ..rotation import euler_to_quat_array, wrap_angle_array
 
 __all__ = ["Trajectory", "Sway", "Move", "Turn", "Hold", "mission", "exp1_circle", "exp2_circle",
            "exp2_rectangle", "static", "from_csv", "SCENARIOS", "scenario"]

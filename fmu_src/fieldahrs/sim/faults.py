@@ -3,13 +3,13 @@
 Each fault is a function ``(gyro, acc, mag, k, rate, rng) -> n`` that corrupts the (N, 3) arrays
 in place from sample ``k`` on and returns how many samples it spans, so the inputs are healthy again
 from ``k + n``.  :data:`FAULTS` names them; the recovery tests (``tests/test_faults.py``) and the
-day-long run (:mod:`fieldahrs.soak`) draw on them.
+day-long run (:mod:`fieldahrs.studies.soak`) draw on them.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .base import GRAVITY
+from ..base import GRAVITY
 
 __all__ = ["FAULTS", "inject"]
 

@@ -15,7 +15,7 @@ them onto the :mod:`fieldahrs` core.  This base adds what pythonfmu does not do 
 
 The class is called ``Fmi2Slave`` on purpose: pythonfmu's loader finds the model class by the
 pattern ``class <Name>(Fmi2Slave):`` in the slave module, so a model declares
-``from fieldahrs.fmi import Fmi2Slave`` and ``class UUVSensors(Fmi2Slave):``.
+``from fieldahrs.fmu.fmi import Fmi2Slave`` and ``class UUVSensors(Fmi2Slave):``.
 
 Errors: pythonfmu turns every Python exception raised in an FMI call into ``fmi2Fatal`` (its
 C++ wrapper has no path to ``fmi2Error``), and a host that then calls ``fmi2FreeInstance`` —

@@ -37,8 +37,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from .base import GRAVITY, MAG_REF_EXP1, MAG_REF_EXP2
-from .rotation import euler_to_dcm_array, wrap_angle_array
+from ..base import GRAVITY, MAG_REF_EXP1, MAG_REF_EXP2
+from ..rotation import euler_to_dcm_array, wrap_angle_array
 from .vehicle import Trajectory
 
 __all__ = ["ImuPreset", "DvlPreset", "ReferencePreset", "IMU_PRESETS", "DVL_PRESETS", "REFERENCE_PRESETS",
@@ -175,7 +175,7 @@ class SensorConfig:
     @classmethod
     def at_location(cls, lat, lon, alt=0.0, date=None, model=None, **kw) -> "SensorConfig":
         """A configuration whose true field is the World Magnetic Model's at a place and date
-        (:func:`fieldahrs.geomag.field`)."""
+        (:func:`fieldahrs.sim.geomag.field`)."""
         from .geomag import field
         return cls(mag_ref=tuple(field(lat, lon, alt, date, model)), **kw)
 

@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from .base import GRAVITY, MAG_REF_EXP1
-from .rotation import dcm_to_quat, quat_to_dcm
+from ..base import GRAVITY, MAG_REF_EXP1
+from ..rotation import dcm_to_quat, quat_to_dcm
 
 __all__ = ["PEERS", "run_peer", "available"]
 

@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import METHODS
-from .base import run
-from .metrics import STAT_NAMES, euler_errors, paper_stats
-from .navigation import dead_reckon, end_point_error
-from .sensors import POOL_FIELDS, SensorConfig, reference_attitude, simulate
-from .vehicle import scenario as make_scenario
+from .. import METHODS
+from ..base import run
+from ..metrics import STAT_NAMES, euler_errors, paper_stats
+from ..sim.navigation import dead_reckon, end_point_error
+from ..sim.sensors import POOL_FIELDS, SensorConfig, reference_attitude, simulate
+from ..sim.vehicle import scenario as make_scenario
 
 __all__ = ["parse_estimator", "score_methods", "run_study", "StudyResult", "DEFAULT_ESTIMATORS", "SCENARIO_DEFAULTS"]
 
@@ -132,13 +132,13 @@ class StudyResult:
 def score_methods(scenario="exp1_circle", seed: int = 0, methods=DEFAULT_ESTIMATORS, peers=(), preset=None,
                   dvl=None, reference="spatial_fog", skip: float = 10.0, scenario_kw=None, sensor_kw=None):
     """Simulate ``scenario`` once and run every method on the same data (the one pipeline behind
-    :func:`run_study` and the Monte Carlo tasks of :mod:`fieldahrs.experiments`).
+    :func:`run_study` and the Monte Carlo tasks of :mod:`fieldahrs.studies.experiments`).
 
     Returns ``(imu, traj, data, rows)``: the IMU preset, the trajectory, the sensor data and a
     generator yielding one dict per method — ``method``, ``euler`` (N,3), ``err`` (degrees, wrapped,
     after ``skip``), ``stats`` (the paper's statistics) and, with a DVL, ``path``, ``end``,
     ``distance`` — so that only one method's series is held at a time.  ``peers`` names packages of
-    :mod:`fieldahrs.peers` run on the same data (skipped if not installed).
+    :mod:`fieldahrs.studies.peers` run on the same data (skipped if not installed).
     """
     d_preset, d_dvl, pool = SCENARIO_DEFAULTS.get(scenario, ("3dm_gx4_25", "rdi_navigator", "exp1"))
     preset = d_preset if preset is None else preset
@@ -158,7 +158,7 @@ def score_methods(scenario="exp1_circle", seed: int = 0, methods=DEFAULT_ESTIMAT
 
     def rows():
         from . import peers as peer_mod
-        from .rotation import quat_to_euler_array
+        from ..rotation import quat_to_euler_array
         runs = [(label, lambda cls=cls, kw=kw: run(cls(mag_ref=data.mag_ref, **kw), data.gyro, data.acc, data.mag,
                                                    data.dt).euler) for label, cls, kw in specs]
         runs += [(name, lambda name=name: quat_to_euler_array(
@@ -184,7 +184,7 @@ def run_study(scenario="exp1_circle", preset=None, seed: int = 0, estimators=DEF
     Parameters
     ----------
     scenario : str
-        Name in :data:`fieldahrs.vehicle.SCENARIOS` or a trajectory CSV path.
+        Name in :data:`fieldahrs.sim.vehicle.SCENARIOS` or a trajectory CSV path.
     preset, dvl : str, optional
         IMU and DVL presets (default: the paper's for the scenario, :data:`SCENARIO_DEFAULTS`).
         ``dvl=False`` skips dead reckoning.
@@ -193,7 +193,7 @@ def run_study(scenario="exp1_circle", preset=None, seed: int = 0, estimators=DEF
     skip : float
         Seconds at the start left out of the statistics.
     scenario_kw, sensor_kw : dict
-        Extra arguments of the scenario function and of :class:`~fieldahrs.sensors.SensorConfig`.
+        Extra arguments of the scenario function and of :class:`~fieldahrs.sim.sensors.SensorConfig`.
     """
     imu, _, _, rows = score_methods(scenario, seed, estimators, (), preset, dvl, reference, skip, scenario_kw,
                                     sensor_kw)

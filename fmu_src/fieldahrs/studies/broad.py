@@ -23,13 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import quat_errors, rms
-from .rotation import quat_multiply_array
+from ..metrics import quat_errors, rms
+from ..rotation import quat_multiply_array
 
 __all__ = ["Trial", "load", "trials", "reference_field", "score", "DEFAULT_DIR", "METHOD_KEYS", "benchmark",
            "format_table", "main_cli"]
 
-DEFAULT_DIR = pathlib.Path(__file__).resolve().parents[3] / "shared" / "data" / "broad"
+DEFAULT_DIR = pathlib.Path(__file__).resolve().parents[4] / "shared" / "data" / "broad"
 _FLU = np.array([1.0, -1.0, -1.0])
 _QW = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])   # ENU -> NED
 _QB = np.array([0.0, 1.0, 0.0, 0.0])                          # FRD -> FLU (180° about x)
@@ -112,14 +112,14 @@ def score(q_est, trial: Trial) -> dict:
 
 def run_method(name, trial: Trial) -> np.ndarray:
     """Quaternions (N,4) of one method on a trial, one parameter set for every trial."""
-    from .base import run
+    from ..base import run
     ref = reference_field(trial)
     if name == "FM":
-        from .fm import FM
+        from ..fm import FM
         return run(FM(mag_ref=ref, bias_compensation=True, horizontal_mag=True), trial.gyro, trial.acc,
                    trial.mag, trial.dt).quat
     if name == "FMQ":
-        from .fmq import FMQ
+        from ..fmq import FMQ
         return run(FMQ(mag_ref=ref), trial.gyro, trial.acc, trial.mag, trial.dt).quat
     from .peers import run_peer
     return run_peer(name, trial.gyro, trial.acc, trial.mag, trial.dt, mag_ref=ref)
@@ -177,7 +177,7 @@ def markdown_tables(res: dict) -> str:
 def main_cli(args) -> int:
     import json
     import sys
-    from .provenance import provenance
+    from ..provenance import provenance
     prov = provenance()
     try:
         res = benchmark(args.data, progress=None if args.json else
@@ -186,7 +186,7 @@ def main_cli(args) -> int:
         print(f"fieldahrs broad: error: {e}", file=sys.stderr)
         return 2
     if getattr(args, "out", None):
-        from .provenance import write_markdown
+        from ..provenance import write_markdown
         path = write_markdown(args.out, "BROAD: FM, FMQ and the peers on real recordings",
                               "fieldahrs broad --out " + str(args.out), markdown_tables(res), prov)
         print(f"wrote {path}", file=sys.stderr)

@@ -39,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import MAG_REF_EXP1, PITCH_MARGIN
-from .euler import F_matrix
-from .fm import acc_model, horizontal_component, horizontal_reference, mag_model
-from .rotation import rotvec_exp
+from ..base import MAG_REF_EXP1, PITCH_MARGIN
+from ..euler import F_matrix
+from ..fm import acc_model, horizontal_component, horizontal_reference, mag_model
+from ..rotation import rotvec_exp
 
 __all__ = ["measurement_jacobian", "measurement_noise", "attitude_system", "attitude_observability", "pitch_sweep",
            "bias_gramian", "bias_observability", "bias_observability_history", "steady_state",
@@ -373,7 +373,7 @@ def report(scenario_gyro=None, dt=0.01, pitches=(0, 30, 60, 80, 85, 88, 89, 89.9
 def main_cli(args) -> int:
     """``fieldahrs analyse``: print the report and save the plots."""
     import pathlib
-    from .vehicle import scenario
+    from ..sim.vehicle import scenario
     gyros = {}
     for name in args.scenario or []:
         tr = scenario(name)

@@ -1,6 +1,6 @@
 """Builder of the native (C) AttitudeEstimator FMUs: FMI 2.0 and FMI 3.0 co-simulation, no Python.
 
-    python -m fieldahrs.native_fmu [--dest DIR] [--fmi 2|3]
+    python -m fieldahrs.fmu.native_fmu [--dest DIR] [--fmi 2|3]
 
 :func:`build` writes ``AttitudeEstimator.fmu`` (FMI 2.0) or ``AttitudeEstimator_fmi3.fmu``
 (FMI 3.0) into a folder (model identifier ``AttitudeEstimator`` for both): the model of
@@ -30,7 +30,7 @@ __all__ = ["build", "variables", "guid", "registered_methods", "fmu_methods", "M
            "find_cc", "METHOD_NAMES"]
 
 HERE = pathlib.Path(__file__).resolve().parent
-SRC = HERE.parent                       # fmu_src
+SRC = HERE.parents[1]                     # fmu_src
 MODEL_DIR = SRC / "AttitudeEstimatorNative"
 KERNEL_DIR = SRC / "native"
 MODEL = "AttitudeEstimator"

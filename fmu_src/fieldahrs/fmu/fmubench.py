@@ -1,0 +1,274 @@
+"""Speed of the FMUs: estimator doStep cost and the two-FMU co-simulation rate.
+
+``python -m fieldahrs.fmu.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
+
+The targets of issue 16, side by side in one run (printed, not asserted):
+
+* C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
+  ``AttitudeEstimator.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
+  the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 outputs, one ``fmi2GetInteger`` of
+  ``status``) over ``--c-steps`` (default 1 million) steps, each method with bias compensation
+  and FM without, next to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
+  (``model.c``: variables, sets, gets) with a no-op ``fa_model_do_step`` (:func:`build_empty_c`);
+* the same macro step from an fmpy ``FMU2Slave`` loop (estimator vs the empty C FMU, same run);
+* instantiation to the first completed doStep (C host: dlopen included; fmpy: extract and
+  modelDescription parse included) and FMU sizes (with and without the win64 binary);
+* macro steps per second of the UUVSensors -> AttitudeEstimator co-simulation at 100 Hz
+  (:class:`fieldahrs.fmu.cosim.CoSimulation`, what the main job runs) and the real-time factor.
+
+The C host and fmpy rows cover every method of the native FMU (all six), with bias compensation
+and, for FM, without.
+
+FMUs are taken from ``--models`` (default ``models/``) and built there first if missing.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from .cosim import CONNECTED, ESTIMATOR_OUTPUTS, CoSimulation, Fmu, _RealPort
+from ..sim.synthetic import tumbling
+
+__all__ = ["build_empty_c", "build_c_host", "time_c_host", "time_estimator", "startup_fmpy",
+           "main"]
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+C_HOST = ROOT / "tests" / "chost" / "fmi_bench.c"
+
+#: the empty C model: model.c compiled with its fa_model_do_step renamed away, this one linked instead
+_EMPTY_STEP_C = """/* the benchmark's empty model step: model.c's variables, sets and gets, no computation */
+#include "model.h"
+fa_status fa_model_do_step(fa_model *m, double t, double h)
+{
+    m->s.time = t + h;
+    return FA_OK;
+}
+"""
+
+def build_empty_c(dest, cc=None) -> pathlib.Path:
+    """An FMI 2.0 FMU with AttitudeEstimator's modelDescription and glue whose doStep does nothing.
+
+    Compiled from the same ``fmi2.c`` and ``model.c`` as the native FMU (so sets, gets and the
+    life cycle are the real ones), with ``-Dfa_model_do_step=...`` on ``model.c`` only and a stub
+    ``fa_model_do_step`` in its place: the cost of the FMI interface alone.
+    """
+    import subprocess
+    import zipfile
+    from . import native_fmu as nf
+    cc = cc or nf.find_cc()
+    if not cc:
+        raise RuntimeError("no C compiler found")
+    dest = pathlib.Path(dest)
+    with tempfile.TemporaryDirectory(prefix="fieldahrs_empty_") as tmp:
+        tmp = pathlib.Path(tmp)
+        src = tmp / "sources"
+        nf._sources(src, 2)
+        (src / "empty_step.c").write_text(_EMPTY_STEP_C)
+        objs = []
+        for unit, extra in (("fieldahrs_params.c", []), ("model.c", ["-Dfa_model_do_step=fa__unused_do_step"]),
+                            ("fmi2.c", []), ("empty_step.c", [])):
+            o = tmp / (unit[:-2] + ".o")
+            subprocess.run([cc, *nf.CFLAGS, *extra, "-I", str(src), "-c", "-o", str(o), str(src / unit)],
+                           check=True, capture_output=True, text=True)
+            objs.append(str(o))
+        so = tmp / "binaries" / "linux64" / f"{nf.MODEL}.so"
+        so.parent.mkdir(parents=True)
+        subprocess.run([cc, "-shared", "-o", str(so), *objs, "-lm"], check=True, capture_output=True, text=True)
+        (tmp / "modelDescription.xml").write_text(nf.model_description(2))
+        out = dest / "EmptyC.fmu"
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(tmp / "modelDescription.xml", "modelDescription.xml")
+            z.write(so, f"binaries/linux64/{nf.MODEL}.so")
+    return out
+
+
+def build_c_host(dest, cc=None) -> pathlib.Path:
+    """Compile ``tests/chost/fmi_bench.c`` into ``dest``; returns the executable."""
+    import subprocess
+    from . import native_fmu as nf
+    cc = cc or nf.find_cc()
+    if not cc or not C_HOST.exists():
+        raise RuntimeError("no C compiler or no tests/chost/fmi_bench.c (a source checkout is needed)")
+    exe = pathlib.Path(dest) / "fmi_bench"
+    subprocess.run([cc, "-O2", "-std=c99", "-o", str(exe), str(C_HOST), "-ldl", "-lm"], check=True,
+                   capture_output=True, text=True)
+    return exe
+
+
+def time_c_host(exe, fmu, steps=1_000_000, bias=None, method=None) -> dict:
+    """Run the C host on a native FMI 2.0 FMU; returns its key=value line as a dict (times in µs).
+
+    ``bias``: set ``bias_compensation`` (None: leave the FMU's default); ``method``: set
+    ``method`` (None: leave it)."""
+    import subprocess
+    import zipfile
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    with tempfile.TemporaryDirectory(prefix="fieldahrs_chost_") as tmp:
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(tmp)
+        so = pathlib.Path(tmp) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+        args = [str(exe), str(so), tmp, md.guid, str(steps), str(-1 if bias is None else int(bias)),
+                str(vr["bias_compensation"]), *[str(vr[n]) for n in CONNECTED + ESTIMATOR_OUTPUTS],
+                str(vr["status"])]
+        if method is not None:
+            args += [str(int(method)), str(vr["method"])]
+        out = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    if out.returncode:
+        raise RuntimeError(f"fmi_bench failed ({out.returncode}): {out.stderr}")
+    d = dict(kv.split("=", 1) for kv in out.stdout.split())
+    res = {k[:-3] + "_us": float(d[k]) / 1e3 for k in ("p50_ns", "p999_ns", "max_ns", "mean_ns", "clock_ns")}
+    res["startup_us"] = float(d["startup_us"])
+    res["status"] = int(d["status"])
+    res["last"] = tuple(float.fromhex(d[k]) for k in ("roll", "pitch", "yaw"))   # the last outputs
+    return res
+
+
+def startup_fmpy(path, params=None, fresh=False) -> float:
+    """Seconds from nothing to the first completed doStep through fmpy (extract, parse,
+    instantiate, initialise, one step); ``fresh``: in a new interpreter."""
+    if fresh:
+        import subprocess
+        code = ("import time,sys; t=time.perf_counter(); from fieldahrs.fmu.cosim import Fmu; "
+                f"f=Fmu({str(path)!r}, 'start', {params or {}!r}); f.initialise(); "
+                "f.fmu.doStep(0.0, 0.01); print(time.perf_counter()-t); f.close()")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+        if out.returncode:
+            raise RuntimeError(out.stderr)
+        return float(out.stdout.split()[-1])
+    t = time.perf_counter()
+    f = Fmu(path, "start", params)
+    f.initialise()
+    f.fmu.doStep(0.0, 0.01)
+    dt = time.perf_counter() - t
+    f.close()
+    return dt
+
+
+def time_estimator(path, params=None, steps=20000, repeat=3) -> float:
+    """Median µs per macro step: set 9 inputs, doStep, get 13 Reals and the status."""
+    from fmpy.fmi2 import fmi2Integer, fmi2ValueReference
+    m = tumbling(duration=steps * 0.01, mag_bias=(6.0, -4.0, 9.0))
+    inputs = np.ascontiguousarray(np.hstack([m.gyro, m.acc, m.mag]))
+    res = []
+    for _ in range(repeat):
+        f = Fmu(path, "bench", params)
+        f.initialise()
+        port_in = _RealPort(f, CONNECTED)
+        port_out = _RealPort(f, ESTIMATOR_OUTPUTS)
+        st_vr = (fmi2ValueReference * 1)(f.vars["status"].valueReference)
+        st = (fmi2Integer * 1)()
+        fmu = f.fmu
+        bufs = [(port_in.values._type_ * 9)(*row) for row in inputs.tolist()]
+        t0 = time.perf_counter()
+        for k in range(steps):
+            port_in.set(bufs[k])
+            fmu.fmi2DoStep(fmu.component, k * 0.01, 0.01, 1)
+            port_out.get()
+            fmu.fmi2GetInteger(fmu.component, st_vr, 1, st)
+        res.append((time.perf_counter() - t0) / steps * 1e6)
+        f.close()
+    return statistics.median(res)
+
+
+def _size_without_win64(path) -> int:
+    """The FMU's size less its compressed win64 binary (FMI 2.0 ``binaries/win64/``, FMI 3.0
+    ``binaries/x86_64-windows/``): what the 200 kB limit of test_native_fmu applies to."""
+    import zipfile
+    with zipfile.ZipFile(path) as z:
+        win = sum(i.compress_size for i in z.infolist()
+                  if i.filename.startswith(("binaries/win64/", "binaries/x86_64-windows/")))
+    return path.stat().st_size - win
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m fieldahrs.fmu.fmubench", description=__doc__.split("\n")[0])
+    p.add_argument("--models", default="models")
+    p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat")
+    p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case")
+    p.add_argument("--cosim-seconds", type=float, default=600.0)
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args(argv)
+    models = pathlib.Path(args.models)
+    sens, native = models / "UUVSensors.fmu", models / "AttitudeEstimator.fmu"
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    if not sens.exists():
+        for mdl in build_fmu.MODELS:
+            build_fmu.build(mdl, models)
+    if not native.exists():
+        build_fmu.build_native(models, log=lambda m: print(m, file=sys.stderr))
+    if not native.exists():
+        print("models/AttitudeEstimator.fmu could not be built (no C compiler): nothing to time", file=sys.stderr)
+        return 1
+    from .native_fmu import METHOD_NAMES, fmu_methods
+    methods = sorted(fmu_methods(native))
+    rows, chost, startup, sizes = {}, {}, {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        empty_c = build_empty_c(tmp)
+        rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
+        for m in methods:
+            rows[f"C {METHOD_NAMES[m]} + bias"] = time_estimator(native, {"method": m}, steps=args.steps)
+        rows["C FM"] = time_estimator(native, {"bias_compensation": False}, steps=args.steps)
+        rows["C FM horizontal + bias"] = time_estimator(native, {"horizontal_mag": True}, steps=args.steps)
+        try:
+            exe = build_c_host(tmp)
+        except (RuntimeError, OSError) as e:
+            print(f"C host skipped: {e}", file=sys.stderr)
+        else:
+            chost["empty C FMU"] = time_c_host(exe, empty_c, args.c_steps)
+            for m in methods:
+                chost[f"C {METHOD_NAMES[m]} + bias"] = time_c_host(exe, native, args.c_steps, bias=True, method=m)
+            chost["C FM"] = time_c_host(exe, native, args.c_steps, bias=False)
+        sizes["EmptyC.fmu"] = (empty_c.stat().st_size, _size_without_win64(empty_c))
+        startup["AttitudeEstimator.fmu, fmpy"] = startup_fmpy(native)
+        if chost:
+            startup["AttitudeEstimator.fmu, C host (dlopen included)"] = chost["C FM + bias"]["startup_us"] / 1e6
+    for f in ("AttitudeEstimator.fmu", "AttitudeEstimator_fmi3.fmu", "UUVSensors.fmu"):
+        if (models / f).exists():
+            sizes[f] = ((models / f).stat().st_size, _size_without_win64(models / f))
+    r = CoSimulation(sens, native).run(stop_time=args.cosim_seconds)
+    cos = {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
+           "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
+    if args.json:
+        print(json.dumps({"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup,
+                          "sizes_bytes": sizes, "cosimulation": cos}))
+        return 0
+    base_c = rows["empty C FMU (fmi2.c, no-op doStep)"]
+    print(f"fmpy FMU2Slave loop: macro step (setReal 9 + doStep + getReal 13 + getInteger status), "
+          f"{args.steps} steps, median of 3")
+    print(f"{'FMU':<36} {'µs/step':>9} {'× empty C':>10}")
+    for k, v in rows.items():
+        print(f"{k:<36} {v:>9.2f} {v / base_c:>10.2f}")
+    print("  (target: C FM + bias ≤ 1.3× the empty C FMU)")
+    if chost:
+        print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimator.fmu FMI 2.0, {args.c_steps:,} "
+              f"macro steps each (same four calls, clock read of ~{chost['C FM']['clock_us'] * 1e3:.0f} ns included)")
+        print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
+        for k, v in chost.items():
+            print(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
+        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs)")
+    print("\nInstantiation to the first completed doStep (target ≤ 10 ms)")
+    for k, v in startup.items():
+        print(f"{k:<60} {v * 1e3:>10.2f} ms")
+    print("\nFMU sizes (target ≤ 200 kB without the win64 binary)")
+    print(f"{'FMU':<36} {'all kB':>8} {'less win64 kB':>14}")
+    for k, (a, b) in sizes.items():
+        print(f"{k:<36} {a / 1024:>8.1f} {b / 1024:>14.1f}")
+    print(f"\nUUVSensors -> AttitudeEstimator (native, the main job's) co-simulation, exp1_circle, 100 Hz, "
+          f"{args.cosim_seconds:g} s simulated:")
+    print(f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
+          f"{cos['real_time_factor']:.0f}x faster than real time")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

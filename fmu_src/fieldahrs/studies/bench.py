@@ -1,0 +1,279 @@
+"""Speed benchmark of the estimators, next to the peers run in the same process.
+
+``python -m fieldahrs.studies.bench [--samples N] [--json]``
+
+Every method gets the same N-sample, 100 Hz input (a noisy tumbling motion with a
+hard-iron bias) and is timed per sample, one Python call per sample, as a user's loop
+or the FMU calls it.  The peers are ``ahrs`` 0.4 (EKF, Mahony, Madgwick), ``imufusion`` and
+``vqf`` (per-sample ``update``; ``vqf`` also through its compiled batch loop).  A peer that
+is not installed is reported as such.  Timings are wall-clock medians of ``--repeat`` runs.
+
+Every method runs on the C kernel (:mod:`fieldahrs.native`) where it is built ("fieldahrs (C)"),
+interpreted otherwise; the rows "run()" time :func:`fieldahrs.run` over the whole arrays per sample (one call for N
+samples, as vqf's compiled batch call), the rows "fa_fm_run" the C loop alone, and the rows
+"BatchFM" :class:`fieldahrs.batch.BatchFM` with ``--batch`` M runs (µs per run and sample; the
+steps/s are printed below the table).  The rows "(interpreted)" run FM's step function
+interpreted, as without the kernel.  Every method being compiled alike, method-to-method ratios
+(the paper's Table 5) compare algorithms.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from .. import CF, EKF, FM, FMQ, NECF, SR
+from .. import fm as _fm
+from ..fm import fm_step
+from ..sim.synthetic import tumbling
+
+__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "main"]
+
+
+def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
+    """Noisy tumbling motion with a hard-iron bias: (gyro, acc, mag, dt)."""
+    rng = np.random.default_rng(seed)
+    m = tumbling(duration=n / rate, rate=rate, amplitude=0.3, mag_bias=(8.0, -5.0, 12.0))
+    gyro = m.gyro + rng.normal(scale=0.003, size=m.gyro.shape)
+    acc = m.acc + rng.normal(scale=0.03, size=m.acc.shape)
+    mag = m.mag + rng.normal(scale=0.3, size=m.mag.shape)
+    return gyro, acc, mag, m.dt
+
+
+class InterpretedFM(FM):
+    """FM on the interpreted :func:`fieldahrs.fm.fm_step` with list state vectors, as it runs
+    without the C kernel: the interpreted reference's own speed, next to the C rows."""
+    _kernel = staticmethod(fm_step)
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._xs = [float(v) for v in self._xs]
+        bf = self.bias_filter
+        bf._a, bf._p = [float(v) for v in bf._a], [float(v) for v in bf._p]
+
+    def _params(self):
+        p = [float(v) for v in super()._params()]
+        object.__setattr__(self, "_prm", p)
+        return p
+
+
+#: the backend FM's own rows run on
+FM_BACKEND = "C" if _fm.NATIVE else "interpreted"
+
+OURS = [
+    ("FM", FM, {}),
+    ("FM + bias", FM, {"bias_compensation": True}),
+
+    ("FM (interpreted)", InterpretedFM, {}),
+    ("FM + bias (interpreted)", InterpretedFM, {"bias_compensation": True}),
+    ("FM horizontal + bias", FM, {"bias_compensation": True, "horizontal_mag": True}),
+    ("SR", SR, {}),
+    ("SR + bias", SR, {"bias_compensation": True}),
+    ("NECF", NECF, {}),
+    ("NECF + bias", NECF, {"bias_compensation": True}),
+    ("EKF", EKF, {}),
+    ("EKF + bias", EKF, {"bias_compensation": True}),
+    ("CF", CF, {}),
+    ("CF + bias", CF, {"bias_compensation": True}),
+    ("FMQ", FMQ, {}),
+    ("FMQ, no ellipsoid fit", FMQ, {"ellipsoid": False}),
+    ("FMQ, no mag. bias", FMQ, {"bias_compensation": False}),
+]
+
+
+def _time(fn, repeat):
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def bench_ours(gyro, acc, mag, dt, repeat=3):
+    g, a, m = gyro.tolist(), acc.tolist(), mag.tolist()
+    n = len(g)
+    rows = []
+    for label, cls, kw in OURS:
+        cls(**kw).step(g[0], a[0], m[0], dt)          # first use (imports, parameter vectors) before timing
+
+        def loop():
+            est = cls(**kw)
+            step = est.step
+            for k in range(n):
+                step(g[k], a[k], m[k], dt)
+        pkg = "fieldahrs" if cls is InterpretedFM else f"fieldahrs ({FM_BACKEND})"
+        rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
+    return rows
+
+
+def bench_run(gyro, acc, mag, dt, repeat=3):
+    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend."""
+    from ..base import run
+    n = gyro.shape[0]
+    rows = []
+    for label, kw in (("FM run()", {}), ("FM + bias run()", {"bias_compensation": True})):
+        run(FM(**kw), gyro[:200], acc[:200], mag[:200], dt)
+        t = _time(lambda: run(FM(**kw), gyro, acc, mag, dt), repeat)
+        rows.append((label, f"fieldahrs ({FM_BACKEND})", t / n * 1e6))
+    from .. import fmq as _fmq
+    t = _time(lambda: run(FMQ(), gyro, acc, mag, dt), repeat)
+    rows.append(("FMQ run()", f"fieldahrs ({'C' if _fmq.NATIVE else 'interpreted'})", t / n * 1e6))
+    if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
+        from .. import native
+        dts = np.full(n, float(dt))
+        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+        for label, kw in (("FM fa_fm_run", {}), ("FM + bias fa_fm_run", {"bias_compensation": True})):
+            def c_run():
+                e = FM(**kw)
+                native.fm_run(e._xs, e.bias_filter._a, e._params(), e.bias_filter._p, gyro, acc, mag, dts, *outs)
+            rows.append((label, "fieldahrs (C)", _time(c_run, repeat) / n * 1e6))
+    return rows
+
+
+def bench_peers(gyro, acc, mag, dt, repeat=1):
+    n = gyro.shape[0]
+    rows = []
+    try:
+        import ahrs
+        from ahrs.filters import EKF as AEKF, Madgwick, Mahony
+        ver = f"ahrs {ahrs.__version__}"
+        g_l, a_l, m_l = list(gyro), list(-acc), list(mag)   # ahrs wants acc along gravity
+
+        def run_ekf():
+            f = AEKF(frequency=1.0 / dt, frame="NED", magnetic_ref=[30.7198, -4.1355, 39.0659])
+            f.mag = m_l[0]   # ahrs 0.4 ignores the magnetometer in update() unless this is set
+            q = np.array([1.0, 0.0, 0.0, 0.0])
+            for k in range(n):
+                q = f.update(q, g_l[k], a_l[k], m_l[k])
+
+        def run_mahony():
+            f = Mahony(frequency=1.0 / dt)
+            q = np.array([1.0, 0.0, 0.0, 0.0])
+            for k in range(n):
+                q = f.updateMARG(q, g_l[k], a_l[k], m_l[k])
+
+        def run_madgwick():
+            f = Madgwick(frequency=1.0 / dt)
+            q = np.array([1.0, 0.0, 0.0, 0.0])
+            for k in range(n):
+                q = f.updateMARG(q, g_l[k], a_l[k], m_l[k])
+
+        for label, fn in (("ahrs EKF", run_ekf), ("ahrs Mahony", run_mahony), ("ahrs Madgwick", run_madgwick)):
+            rows.append((label, ver, _time(fn, repeat) / n * 1e6))
+    except ImportError:
+        rows.append(("ahrs", "not installed", float("nan")))
+    try:
+        import imufusion
+        ver = f"imufusion {getattr(imufusion, '__version__', '')}".strip()
+        gd, ag = list(np.degrees(gyro)), list(acc / 9.80665)
+        ml = list(mag)
+
+        def run_fusion():
+            f = imufusion.Ahrs()
+            s = imufusion.AhrsSettings()
+            s.convention = imufusion.CONVENTION_NED
+            s.sample_rate = 1.0 / dt
+            f.set_settings(s)
+            for k in range(n):
+                f.update(gd[k], ag[k], ml[k])
+                f.get_quaternion()
+        rows.append(("imufusion", ver, _time(run_fusion, repeat) / n * 1e6))
+    except ImportError:
+        rows.append(("imufusion", "not installed", float("nan")))
+    try:
+        import vqf
+        from vqf import VQF
+        ver = f"vqf {getattr(vqf, '__version__', '')}".strip()
+        gc, ac, mc = (np.ascontiguousarray(x) for x in (gyro, acc, mag))
+        gl, al, mlist = list(gc), list(ac), list(mc)
+
+        def run_vqf():
+            f = VQF(dt)
+            for k in range(n):
+                f.update(gl[k], al[k], mlist[k])
+                f.getQuat9D()
+
+        def run_vqf_batch():
+            VQF(dt).updateBatch(gc, ac, mc)
+        rows.append(("vqf", ver, _time(run_vqf, repeat) / n * 1e6))
+        rows.append(("vqf (compiled batch)", ver, _time(run_vqf_batch, repeat) / n * 1e6))
+    except ImportError:
+        rows.append(("vqf", "not installed", float("nan")))
+    return rows
+
+
+def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
+    """Filter steps per second of :class:`fieldahrs.batch.BatchFM` with M runs on one core
+    (median of ``repeat``; initialisation is done before timing)."""
+    from ..batch import BatchFM
+    rng = np.random.default_rng(seed)
+    m = tumbling(duration=1.0, amplitude=0.2)
+    k = np.arange(steps + 1) % 100
+    G = m.gyro[k][:, None, :] + rng.normal(scale=0.003, size=(steps + 1, M, 3))
+    A = m.acc[k][:, None, :] + rng.normal(scale=0.03, size=(steps + 1, M, 3))
+    Mg = m.mag[k][:, None, :] + rng.normal(scale=0.3, size=(steps + 1, M, 3))
+    out = {}
+    for label, kw in (("FM", {}), ("FM + bias", {"bias_compensation": True})):
+        ts = []
+        for _ in range(repeat):
+            b = BatchFM(M, **kw)
+            b.step(G[0], A[0], Mg[0], 0.01)          # initialise
+            t0 = time.perf_counter()
+            for j in range(1, steps + 1):
+                b.step(G[j], A[j], Mg[j], 0.01)
+            ts.append(time.perf_counter() - t0)
+        out[label] = M * steps / statistics.median(ts)
+    return out
+
+
+def format_table(rows, n) -> str:
+    ref = next((us for label, _, us in rows if label == "FM"), None)
+    out = [f"µs per sample, {n} samples at 100 Hz, one call per sample "
+           f"(Python {platform.python_version()}, {platform.machine()})",
+           f"{'method':<28} {'package':<23} {'µs/sample':>10} {'samples/s':>12} {'× FM':>7}"]
+    for label, pkg, us in rows:
+        sps = 1e6 / us if us == us and us > 0 else float("nan")
+        rel = us / ref if ref and us == us else float("nan")
+        out.append(f"{label:<28} {pkg:<23} {us:>10.3f} {sps:>12,.0f} {rel:>7.2f}")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m fieldahrs.studies.bench", description=__doc__.split("\n")[0])
+    p.add_argument("--samples", type=int, default=100_000)
+    p.add_argument("--repeat", type=int, default=3, help="runs of each of our methods (median)")
+    p.add_argument("--no-peers", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--batch", type=int, default=10_000, metavar="M",
+                   help="BatchFM's rows with M runs (default 10000; 0: leave them out)")
+    args = p.parse_args(argv)
+    if args.samples < 100:
+        p.error("--samples must be at least 100")
+    gyro, acc, mag, dt = make_input(args.samples)
+    rows = bench_ours(gyro, acc, mag, dt, args.repeat)
+    rows += bench_run(gyro, acc, mag, dt, args.repeat)
+    if not args.no_peers:
+        rows += bench_peers(gyro, acc, mag, dt)
+    batch = bench_batch(args.batch) if args.batch else {}
+    for k, v in batch.items():           # per run and sample, beside the one-run rows
+        rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
+    if args.json:
+        d = {label: {"package": pkg, "us_per_sample": us} for label, pkg, us in rows}
+        if batch:
+            d["batch"] = {k: {"M": args.batch, "steps_per_s": v} for k, v in batch.items()}
+        print(json.dumps(d))
+    else:
+        print(format_table(rows, args.samples))
+        for k, v in batch.items():
+            print(f"BatchFM {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
