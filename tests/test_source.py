@@ -43,3 +43,36 @@ def test_numba_is_no_dependency():
     assert "numba" not in (root / "pyproject.toml").read_text().lower()
     for path in (root / "fmu_src").rglob("*.py"):
         assert not re.search(r"^\s*(import|from)\s+numba", path.read_text(), re.M), path
+
+
+#: the thin modules kept where the README (and the core's doctests) document a moved module's old path
+SHIMS = {"bench", "soak", "fmubench", "cosim", "synthetic"}
+#: each layer may import, at import time, only the layers before it (issue 17)
+LAYERS = ["", "sim", "fmu", "studies"]
+
+
+def test_each_layer_imports_only_the_layers_before_it_at_import_time():
+    """Module-level imports: the core (flat ``fieldahrs``) none of the subpackages, ``sim`` not
+    ``fmu`` nor ``studies``, ``fmu`` not ``studies`` (imports inside functions are free)."""
+    import ast
+    pkg = ROOT / "fmu_src" / "fieldahrs"
+    for path in sorted(pkg.rglob("*.py")):
+        rel = path.relative_to(pkg)
+        layer = rel.parts[0] if len(rel.parts) > 1 else ""
+        if not layer and path.stem in SHIMS:
+            continue
+        allowed = LAYERS[:LAYERS.index(layer) + 1]
+        package = ["fieldahrs"] + ([layer] if layer else [])
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                name = ".".join(package[:len(package) - node.level + 1] + [mod]) if node.level else mod
+                names = [name] + [f"{name}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for n in names:
+                parts = n.split(".")
+                if parts[0] == "fieldahrs" and len(parts) > 1 and parts[1] in LAYERS[1:]:
+                    assert parts[1] in allowed, f"{rel} imports {n} at import time"

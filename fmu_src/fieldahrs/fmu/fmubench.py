@@ -1,6 +1,6 @@
 """Speed of the FMUs: estimator doStep cost and the two-FMU co-simulation rate.
 
-``python -m fieldahrs.fmu.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
+``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
 
 The targets of issue 16, side by side in one run (printed, not asserted):
 
@@ -190,7 +190,7 @@ def _size_without_win64(path) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.fmu.fmubench", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m fieldahrs.fmubench", description=__doc__.split("\n")[0])
     p.add_argument("--models", default="models")
     p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat")
     p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case")

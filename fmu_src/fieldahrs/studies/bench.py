@@ -1,6 +1,6 @@
 """Speed benchmark of the estimators, next to the peers run in the same process.
 
-``python -m fieldahrs.studies.bench [--samples N] [--json]``
+``python -m fieldahrs.bench [--samples N] [--json]``
 
 Every method gets the same N-sample, 100 Hz input (a noisy tumbling motion with a
 hard-iron bias) and is timed per sample, one Python call per sample, as a user's loop
@@ -245,7 +245,7 @@ def format_table(rows, n) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.studies.bench", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m fieldahrs.bench", description=__doc__.split("\n")[0])
     p.add_argument("--samples", type=int, default=100_000)
     p.add_argument("--repeat", type=int, default=3, help="runs of each of our methods (median)")
     p.add_argument("--no-peers", action="store_true")

@@ -1,6 +1,6 @@
 """A day-long run: does anything grow, drift or lose definiteness over 8.64 million samples?
 
-``python -m fieldahrs.studies.soak [--hours H] [--period S] [--seed N] [--methods FM+bias,FMQ]``
+``python -m fieldahrs.soak [--hours H] [--period S] [--seed N] [--methods FM+bias,FMQ]``
 
 A survey mission repeated for H simulated hours at 100 Hz (default 24: 8.64 million samples):
 190 m lawnmower legs at 1 m/s with 180° turns in place and an 80 s rest each hour, the exp1 sway, the
@@ -146,7 +146,7 @@ def format_rows(rows, header=True) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.studies.soak", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m fieldahrs.soak", description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=float, default=24.0)
     p.add_argument("--period", type=float, default=3600.0, help="seconds per printed row")
     p.add_argument("--seed", type=int, default=0)
@@ -160,7 +160,7 @@ def main(argv=None) -> int:
     rows = soak(a.hours, a.period, a.seed, tuple(a.methods.split(",")), out=sys.stdout)
     if a.out:
         from ..provenance import write_markdown
-        cmd = "python -m fieldahrs.studies.soak " + " ".join(argv if argv is not None else sys.argv[1:])
+        cmd = "python -m fieldahrs.soak " + " ".join(argv if argv is not None else sys.argv[1:])
         write_markdown(a.out, f"Soak: {a.hours:g} simulated hours at 100 Hz", cmd,
                        "```\n" + format_rows(rows) + "\n```\n\n" + (__doc__ or "").split("\n\n", 1)[1], prov)
     return 0
