@@ -7,7 +7,7 @@ from fieldahrs import euler as eu
 from fieldahrs import fm
 from fieldahrs.rotation import euler_to_dcm
 from fieldahrs.metrics import quat_errors
-from fieldahrs.synthetic import from_rates, tumbling
+from fieldahrs.sim.synthetic import from_rates, tumbling
 
 MGU = np.array(fa.MAG_REF_EXP1) / np.linalg.norm(fa.MAG_REF_EXP1)
 
@@ -135,7 +135,7 @@ def test_horizontal_reference_needs_horizontal_field():
 def test_innovation_and_its_covariance_are_exposed():
     """y, S and H of the last correction (filterpy's names): y = z - h(x⁻) with FM's own model,
     S = H P⁻ Hᵀ + R, and K = P⁻ Hᵀ S⁻¹ moves x⁻ by K y."""
-    from fieldahrs.synthetic import tumbling
+    from fieldahrs.sim.synthetic import tumbling
     m = tumbling(duration=5.0)
     est = fa.FM(bias_compensation=False)
     fa.run(est, m.gyro[:400], m.acc[:400], m.mag[:400], m.dt)

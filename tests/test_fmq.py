@@ -6,7 +6,7 @@ import fieldahrs as fa
 from fieldahrs import fmq
 from fieldahrs.metrics import quat_errors
 from fieldahrs.rotation import euler_to_dcm, quat_from_rotvec, quat_multiply, quat_to_dcm
-from fieldahrs.synthetic import from_rates, tumbling
+from fieldahrs.sim.synthetic import from_rates, tumbling
 
 
 def test_measurement_jacobian_matches_finite_differences(rng):

@@ -17,7 +17,7 @@ import pytest
 import fieldahrs as fa
 from fieldahrs import fm, magbias, native, trig
 from fieldahrs.base import PITCH_MARGIN
-from fieldahrs.synthetic import from_rates, tumbling
+from fieldahrs.sim.synthetic import from_rates, tumbling
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"C kernel not built: {native.REASON}")
 
@@ -208,7 +208,7 @@ def test_pitch_through_90_degrees_bit_identical(name):
 
 
 def mission(duration=200.0, seed=0):
-    from fieldahrs import sensors, vehicle
+    from fieldahrs.sim import sensors, vehicle
     traj = vehicle.exp1_circle(duration=duration, length=30.0)
     d = sensors.simulate(traj, sensors.SensorConfig(), seed=seed)
     return d.gyro, d.acc, d.mag, d.dt, d.mag_ref

@@ -2,7 +2,7 @@
 Python reference's floats bit for bit: every element of the method's and the bias filter's state
 vectors, the status and the 13 published outputs after every sample, for each method x bias
 compensation on/off x gate on/off, over a regression set (injected faults from
-``fieldahrs.faults``, gaps, NaN/Inf, zero vectors, zero and huge dt, saturated ranges, pitch
+``fieldahrs.sim.faults``, gaps, NaN/Inf, zero vectors, zero and huge dt, saturated ranges, pitch
 through ±90°, the gates firing and re-anchoring), a long run, ``run`` over arrays, the classes'
 ``step``/``run`` against their interpreted reference, state save/restore mid-run and threads.
 
@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import cf, ekf, faults, magbias, native, necf, sr
+from fieldahrs import cf, ekf, magbias, native, necf, sr
+from fieldahrs.sim import faults
 from fieldahrs.base import PITCH_MARGIN
-from fieldahrs.synthetic import from_rates, tumbling
+from fieldahrs.sim.synthetic import from_rates, tumbling
 
 from test_native import DT, bits, faulty, first_difference, gate_faults, mission, noisy
 
@@ -110,7 +111,7 @@ def assert_identical(method, comp, gate, g, a, m, dts, **kw):
 
 
 def fault_set(seed=1, duration=60.0):
-    """Every fault of fieldahrs.faults, one after the other, on a noisy tumbling run with a hard iron."""
+    """Every fault of fieldahrs.sim.faults, one after the other, on a noisy tumbling run with a hard iron."""
     mo = tumbling(duration=duration, mag_bias=(5.0, -3.0, 8.0))
     g, a, m = noisy(mo, seed)
     step = (len(g) - 400) // len(faults.FAULTS)          # (the longer faults overlap the next one)
@@ -350,7 +351,7 @@ def test_wrong_arrays_raise_and_never_reach_c(method):
 # ------------------------------------------------- params_filters.c: the FMU's parameter vectors
 @pytest.fixture(scope="module")
 def params_lib(tmp_path_factory):
-    from fieldahrs import native_fmu
+    from fieldahrs.fmu import native_fmu
     cc = native_fmu.find_cc()
     if cc is None:
         pytest.skip("no C compiler")

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import faults, fmq, linalg, magcal, native, rest
-from fieldahrs.synthetic import from_rates, tumbling
+from fieldahrs import fmq, linalg, magcal, native, rest
+from fieldahrs.sim import faults
+from fieldahrs.sim.synthetic import from_rates, tumbling
 
 pytestmark = pytest.mark.skipif(not (native.AVAILABLE and fmq.NATIVE), reason=f"C kernel not built: {native.REASON}")
 
@@ -195,7 +196,7 @@ def test_long_run_bit_identical():
 
 
 def test_broad_trial_bit_identical():
-    from fieldahrs import broad
+    from fieldahrs.studies import broad
     try:
         files = broad.trials()
     except FileNotFoundError as e:
@@ -382,7 +383,7 @@ class _FMQSettings(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def fmq_params_lib(tmp_path_factory):
-    from fieldahrs import native_fmu
+    from fieldahrs.fmu import native_fmu
     cc = native_fmu.find_cc()
     if cc is None:
         pytest.skip("no C compiler")

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import build_fmu
-from fieldahrs import native_fmu
+from fieldahrs.fmu import native_fmu
 
 H = 0.01
 N = 400
@@ -64,7 +64,7 @@ import numpy as np
 import fieldahrs as fa
 import fieldahrs.fm
 assert fieldahrs.fm._c_fm_run is fieldahrs.fm.fm_run, "the reference must be the interpreted Python"
-from fieldahrs.synthetic import tumbling
+from fieldahrs.sim.synthetic import tumbling
 m = tumbling(duration=8.0, mag_bias=(6.0, -4.0, 9.0))
 rng = np.random.default_rng(0)
 u = np.hstack([m.gyro + rng.normal(scale=0.003, size=m.gyro.shape), m.acc + rng.normal(scale=0.03, size=m.acc.shape),

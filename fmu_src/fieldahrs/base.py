@@ -760,7 +760,7 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
     A minute of tumbling seen through a 6/-4/9 µT hard iron, which FM's bias filter removes:
 
     >>> import numpy as np, fieldahrs as fa
-    >>> from fieldahrs.synthetic import tumbling
+    >>> from fieldahrs.sim.synthetic import tumbling
     >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
     >>> r = fa.run(fa.FM(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
     >>> r.euler.shape, int(r.status[-1])

@@ -634,7 +634,7 @@ class FMQ(Estimator):
         vehicle acceleration, the accelerometer correction can be fast: ``tau_acc`` 3 s (vqf's
         value).  What passes of a translation is about Δv/τ (a tilt of Δv/(gτ), tested).  2 s
         instead of 1 s takes BROAD's fast-translation trial 15 from 3.46° to 2.02° (the seven
-        trials' mean from 2.42° to 2.19°), but the simulated survey of :mod:`fieldahrs.soak`
+        trials' mean from 2.42° to 2.19°), but the simulated survey of :mod:`fieldahrs.studies.soak`
         then has 37-55° of yaw error in its first 180° turns in place (12-13° with 1 s): 1 s
         stays until that is understood (issue 18).
     acc_hold : float

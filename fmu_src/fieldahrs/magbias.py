@@ -383,7 +383,7 @@ class MagBiasKF:
     --------
     The gyro and the raw field of a tumbling motion are all it needs:
 
-    >>> from fieldahrs.synthetic import tumbling
+    >>> from fieldahrs.sim.synthetic import tumbling
     >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
     >>> kf = MagBiasKF()
     >>> for g, f in zip(m.gyro, m.mag):
