@@ -109,43 +109,19 @@ def sym3_eigvals(a00, a01, a02, a11, a12, a22):
     return sym3_eigh(a00, a01, a02, a11, a12, a22, False)[0]
 
 
-def ldlt_pd(A, n, shift=0.0):
-    r"""Whether :math:`A - \mathrm{shift}\cdot I` is positive definite (A symmetric n x n, a row-major
-    list; only its lower triangle is read), by :math:`LDL^T`:
+def ldlt_factor(A, n, shift=0.0):
+    r""":math:`A - \mathrm{shift}\cdot I = LDL^T` (A symmetric n x n, a row-major list; only its
+    lower triangle is read):
 
     .. math:: d_j = a_{jj} - s - \sum_{k<j} l_{jk}^2 d_k,\qquad
-              l_{ij} = \Big(a_{ij} - \sum_{k<j} l_{ik} l_{jk} d_k\Big)/d_j \quad (i > j),
+              l_{ij} = \Big(a_{ij} - \sum_{k<j} l_{ik} l_{jk} d_k\Big)/d_j \quad (i > j).
 
-    positive definite exactly when every pivot :math:`d_j > 0` (Sylvester), i.e. when the smallest
-    eigenvalue of A exceeds ``shift``.  Stops at the first pivot that is not > 0 (NaN included).
-    Allocates its n x n work list.
-    """
+    Returns ``(L, d)`` (L unit lower triangular, row-major, its diagonal and upper part left 0), or
+    None at the first pivot that is not > 0 (NaN included).  Allocates its n x n work list."""
     L = [0.0] * (n * n)
     d = [0.0] * n
     for j in range(n):
         dj = A[j * n + j] - shift
-        for k in range(j):
-            dj -= L[j * n + k] * L[j * n + k] * d[k]
-        if not dj > 0.0:
-            return False
-        d[j] = dj
-        for i in range(j + 1, n):
-            lij = A[i * n + j]
-            for k in range(j):
-                lij -= L[i * n + k] * L[j * n + k] * d[k]
-            L[i * n + j] = lij / dj
-    return True
-
-
-def ldlt_solve(A, n, y):
-    r""":math:`x = A^{-1}y` for a symmetric positive definite A (n x n row-major list, lower triangle
-    read) by :math:`LDL^T` (:func:`ldlt_pd`'s recursion without a shift), forward substitution
-    :math:`Lz = y`, :math:`z \leftarrow D^{-1}z`, back substitution :math:`L^Tx = z`.  Returns the list
-    x, or None if a pivot is not > 0 (A not positive definite)."""
-    L = [0.0] * (n * n)
-    d = [0.0] * n
-    for j in range(n):
-        dj = A[j * n + j]
         for k in range(j):
             dj -= L[j * n + k] * L[j * n + k] * d[k]
         if not dj > 0.0:
@@ -156,6 +132,25 @@ def ldlt_solve(A, n, y):
             for k in range(j):
                 lij -= L[i * n + k] * L[j * n + k] * d[k]
             L[i * n + j] = lij / dj
+    return L, d
+
+
+def ldlt_pd(A, n, shift=0.0):
+    r"""Whether :math:`A - \mathrm{shift}\cdot I` is positive definite: exactly when every pivot
+    of :func:`ldlt_factor` is > 0 (Sylvester), i.e. when the smallest eigenvalue of A exceeds
+    ``shift``."""
+    return ldlt_factor(A, n, shift) is not None
+
+
+def ldlt_solve(A, n, y):
+    r""":math:`x = A^{-1}y` for a symmetric positive definite A (n x n row-major list, lower triangle
+    read) by :func:`ldlt_factor`, forward substitution :math:`Lz = y`, :math:`z \leftarrow D^{-1}z`,
+    back substitution :math:`L^Tx = z`.  Returns the list x, or None if a pivot is not > 0 (A not
+    positive definite)."""
+    f = ldlt_factor(A, n)
+    if f is None:
+        return None
+    L, d = f
     z = [0.0] * n
     for i in range(n):
         zi = y[i]

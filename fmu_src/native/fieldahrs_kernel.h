@@ -601,6 +601,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double a12, double a22, double w[3],
                           double V[9]);
 FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, double a12, double a22, double w[3]);
+FA_FUNC int fa_ldlt_factor(const double *A, int n, double shift, double *L, double *d);
 FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift);
 FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x);
 /* linalg helpers for the tests (the same functions as entry points): w (3), V (9); returns nothing */

@@ -94,10 +94,10 @@ FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, dou
     fa_sym3_eigh(a00, a01, a02, a11, a12, a22, w, NULL);
 }
 
-/* linalg.ldlt_pd: A - shift I positive definite (n <= FA_LDLT_MAX; lower triangle read) */
-FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift)
+/* linalg.ldlt_factor: A - shift I = L D L^T (n <= FA_LDLT_MAX; lower triangle read; L n x n row major,
+ * its diagonal and upper part 0); returns 0 at the first pivot that is not > 0 */
+FA_FUNC int fa_ldlt_factor(const double *A, int n, double shift, double *L, double *d)
 {
-    double L[FA_LDLT_MAX * FA_LDLT_MAX], d[FA_LDLT_MAX];
     int i, j, k;
     for (i = 0; i < n * n; i++)
         L[i] = 0.0;
@@ -118,27 +118,20 @@ FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift)
     return 1;
 }
 
+/* linalg.ldlt_pd: A - shift I positive definite */
+FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift)
+{
+    double L[FA_LDLT_MAX * FA_LDLT_MAX], d[FA_LDLT_MAX];
+    return fa_ldlt_factor(A, n, shift, L, d);
+}
+
 /* linalg.ldlt_solve: x = A^-1 y by LDL^T; returns 0 (x untouched) if a pivot is not > 0 */
 FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x)
 {
     double L[FA_LDLT_MAX * FA_LDLT_MAX], d[FA_LDLT_MAX], z[FA_LDLT_MAX];
-    int i, j, k;
-    for (i = 0; i < n * n; i++)
-        L[i] = 0.0;
-    for (j = 0; j < n; j++) {
-        double dj = A[j * n + j];
-        for (k = 0; k < j; k++)
-            dj -= L[j * n + k] * L[j * n + k] * d[k];
-        if (!(dj > 0.0))
-            return 0;
-        d[j] = dj;
-        for (i = j + 1; i < n; i++) {
-            double lij = A[i * n + j];
-            for (k = 0; k < j; k++)
-                lij -= L[i * n + k] * L[j * n + k] * d[k];
-            L[i * n + j] = lij / dj;
-        }
-    }
+    int i, k;
+    if (!fa_ldlt_factor(A, n, 0.0, L, d))
+        return 0;
     for (i = 0; i < n; i++) {
         double zi = y[i];
         for (k = 0; k < i; k++)
