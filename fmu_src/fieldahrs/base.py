@@ -85,7 +85,16 @@ PITCH_MARGIN = 1e-3
 
 
 class Status(enum.IntFlag):
-    """Bit flags of :attr:`Estimator.status` (0 = all inputs used)."""
+    """Bit flags of :attr:`Estimator.status` (0 = all inputs used).
+
+    Examples
+    --------
+    >>> from fieldahrs import Status
+    >>> Status(12)
+    <Status.ACC_NORM|MAG_INVALID: 12>
+    >>> bool(Status(12) & Status.MAG_INVALID)
+    True
+    """
     OK = 0
     GYRO_INVALID = 1
     ACC_INVALID = 2
@@ -341,7 +350,31 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
 
 def field_attitude(au, m, declination: float):
     """Euler angles from the field measurements (the EKF, CF and SR 'measured attitude'):
-    :func:`accel_tilt` then :func:`tilt_yaw`.  ``m=None`` gives yaw ``None``."""
+    :func:`accel_tilt` then :func:`tilt_yaw`.  ``m=None`` gives yaw ``None``.
+
+    Parameters
+    ----------
+    au : (3,)
+        Unit specific force a^u (level and at rest: (0, 0, -1)).
+    m : (3,) or None
+        Magnetic field in the body frame, µT (bias compensated).
+    declination : float
+        Added to the magnetic heading, rad.
+
+    Returns
+    -------
+    (roll, pitch, yaw) : floats, rad (yaw None without m)
+
+    Examples
+    --------
+    >>> import math
+    >>> from fieldahrs.base import field_attitude
+    >>> field_attitude((0.0, 0.0, -1.0), (0.0, -30.0, 40.0), 0.0)[2] == math.pi / 2   # north on the left: heading east
+    True
+    >>> s = math.sin(0.1)                                     # nose 0.1 rad up
+    >>> [round(v, 12) + 0.0 for v in field_attitude((s, 0.0, -math.cos(0.1)), None, 0.0)[:2]]
+    [0.0, 0.1]
+    """
     phi, theta = accel_tilt(au)
     return phi, theta, (None if m is None else tilt_yaw(phi, theta, m, declination))
 

@@ -93,7 +93,19 @@ cf_run = functools.partial(sample_run, cf_step, cf_outputs)
 
 
 class CF(EulerFilter):
-    """Euler-angle complementary filter with time constant ``tau`` (s)."""
+    """Euler-angle complementary filter with time constant ``tau`` (s).
+
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.CF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
+    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
+    (0, [6.0, -4.0, 9.0])
+    """
 
     name = "CF"
     has_covariance = False

@@ -59,6 +59,16 @@ class EKF(EulerFilter):
         Variances of the measured roll, pitch and yaw, rad².
     **kw
         See :class:`~fieldahrs.euler.EulerFilter`.
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.EKF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
+    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
+    (0, [6.0, -4.0, 9.0])
     """
 
     name = "EKF"

@@ -332,6 +332,26 @@ class FM(EulerFilter):
     ----------
     x, P, Q, R, K
         State, covariance, process noise, measurement noise (6x6 diagonal), last gain.
+
+    Examples
+    --------
+    The first sample with a usable accelerometer and magnetometer initialises the filter at the
+    field attitude (here level, heading north); each further sample predicts with the gyro and
+    corrects with both fields:
+
+    >>> import fieldahrs as fa
+    >>> est = fa.FM(mag_ref=(30.0, 0.0, 40.0))
+    >>> est.step((0.0, 0.0, 0.0), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01)
+    (0.0, 0.0, 0.0)
+    >>> roll, pitch, yaw = est.step((0.0, 0.0, 0.1), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01)
+    >>> est.status, est.P.shape, est.K.shape, est.S.shape
+    (0, (3, 3), (3, 6), (6, 6))
+
+    A NaN gyro is flagged and the sample degrades to a correction without prediction:
+
+    >>> _ = est.step((float("nan"), 0.0, 0.0), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01)
+    >>> fa.Status(est.status)
+    <Status.GYRO_INVALID: 1>
     """
 
     name = "FM"

@@ -693,6 +693,17 @@ class FMQ(Estimator):
         the field as it was ``mag_delay`` ago, so the §3.2 bias filter rotates its field state
         with the gyro rate of that many samples earlier (``round(mag_delay/dt)``), which is
         its exact model for a pure delay.
+
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.FMQ(), m.gyro, m.acc, m.mag, m.dt)
+    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
+    (0, [6.0, -4.0, 9.0])
     """
 
     name = "FMQ"

@@ -154,6 +154,16 @@ class NECF(FlatEstimator):
         Integral gain of the gyro-bias estimate, 1/s².
     k_acc, k_mag : float
         Weights of the gravity and horizontal-magnetic directions.
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.NECF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
+    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
+    (0, [6.0, -4.0, 9.0])
     """
 
     name = "NECF"

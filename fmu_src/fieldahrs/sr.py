@@ -101,6 +101,16 @@ class SR(EKF):
     """Sine-rotation-vector Euler EKF: the :class:`~fieldahrs.ekf.EKF` with the innovation
     replaced by ν = W(x⁻) s (same parameters; ``r_roll``, ``r_pitch``, ``r_yaw`` are the
     variances of the components of ν, rad²).
+    Examples
+    --------
+    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+    >>> r = fa.run(fa.SR(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
+    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
+    (0, [6.0, -4.0, 9.0])
     """
 
     name = "SR"
