@@ -45,6 +45,23 @@ class BatchFM:
     P : ndarray (M, 3, 3)
     status : ndarray (M,) int
     mag_bias : ndarray (M, 3)
+
+    Examples
+    --------
+    Two runs in lock step, the second on the opposite rotation; the first gives exactly the floats
+    of a separate :class:`~fieldahrs.fm.FM`:
+
+    >>> import numpy as np, fieldahrs as fa
+    >>> from fieldahrs.batch import BatchFM
+    >>> from fieldahrs.sim.synthetic import tumbling
+    >>> m = tumbling(duration=5.0)
+    >>> batch, one = BatchFM(2, bias_compensation=True), fa.FM(bias_compensation=True)
+    >>> for k in range(len(m.t)):
+    ...     _ = batch.step(np.stack([m.gyro[k], -m.gyro[k]]), np.stack([m.acc[k]] * 2),
+    ...                    np.stack([m.mag[k]] * 2), m.dt)
+    ...     _ = one.step(m.gyro[k], m.acc[k], m.mag[k], m.dt)
+    >>> batch.x.shape, bool((batch.x[0] == one.x).all())
+    ((2, 3), True)
     """
 
     def __init__(self, M: int, mag_ref=MAG_REF_EXP1, **kw):
