@@ -62,7 +62,7 @@ import numpy as np
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
 from .native import vector
-from .magbias import MagBiasKF, bias_lose_track, bias_step
+from .magbias import MagBiasKF, bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import euler_to_quat, wrap_angle
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
@@ -148,12 +148,21 @@ def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_ma
     NaN), whether the gyro, the accelerometer and the raw magnetometer are usable, and the
     normalised specific force :math:`a^u` with :math:`\|a\|` (zeros when unusable).
     """
+    st, dt_ok, g_ok = check_rate(gx, gy, gz, dt, dt_max, gyro_range)
+    if not dt_ok:
+        return st, False, False, False, 0.0, 0.0, 0.0, 0.0, False
+    sf, a_ok, aux, auy, auz, n, m_ok = check_fields(ax, ay, az, mx, my, mz, gravity, acc_tol, acc_range, mag_range)
+    return st | sf, True, g_ok, a_ok, aux, auy, auz, n, m_ok
+
+
+def check_rate(gx, gy, gz, dt, dt_max, gyro_range):
+    """The step and the gyro of :func:`check_inputs`: ``(st, dt_ok, g_ok)``."""
     st = 0
     if not dt > 0.0 or dt == math.inf:
         if dt == math.inf:
             st = _DT_GAP
         else:
-            return _DT_INVALID, False, False, False, 0.0, 0.0, 0.0, 0.0, False
+            return _DT_INVALID, False, False
     elif dt > dt_max:
         st = _DT_GAP
     # the squared norm, not the sum: (1e300, -1e300, 0) is no rate either, and |ω|² is what the
@@ -164,6 +173,13 @@ def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_ma
     elif max(abs(gx), abs(gy), abs(gz)) >= gyro_range:
         st |= _GYRO_INVALID | _SAT
         g_ok = False
+    return st, True, g_ok
+
+
+def check_fields(ax, ay, az, mx, my, mz, gravity, acc_tol, acc_range, mag_range):
+    """The accelerometer and the magnetometer of :func:`check_inputs`: ``(st, a_ok, aux, auy, auz,
+    a_norm, m_ok)``."""
+    st = 0
     # accelerometer: normalised specific force a^u (notation of §2.1)
     n2 = ax * ax + ay * ay + az * az
     a_ok = False
@@ -187,7 +203,7 @@ def check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, gravity, acc_tol, dt_ma
     elif max(abs(mx), abs(my), abs(mz)) >= mag_range:
         st |= _MAG_INVALID | _SAT
         m_ok = False
-    return st, True, g_ok, a_ok, aux, auy, auz, n, m_ok
+    return st, a_ok, aux, auy, auz, n, m_ok
 
 
 def as_dt(dt) -> float:
@@ -300,28 +316,64 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
     The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
     the sequence stands here once.
     """
+    pending = sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, front)
+    return sample_update(xs, bs, prm, bprm, pending, ax, ay, az, mx, my, mz, init, correct, front, ctx)
+
+
+def sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, front=PLAIN):
+    """The prediction half of :func:`sample` (steps 1 for the rate and dt, 2's bias-filter
+    prediction, 4): returns what :func:`sample_update` needs of it, ``(st, dt_ok, use_g, gyro (3),
+    the bias filter's rate (3), dt, dtc, |ω|²)``.  Split from the correction so that a user can
+    call them apart (:meth:`FlatEstimator.predict`); the state vectors each half touches do not
+    depend on the other's order (the bias filter and the attitude filter are independent here), so
+    the two halves give :func:`sample`'s floats, which the C kernel's one ``fa_sample`` gives too
+    (tested bit for bit)."""
     h = front.head
-    st, dt_ok, g_ok, a_ok, aux, auy, auz, an, m_ok = check_inputs(
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[h], prm[h + 1], prm[h + 2], prm[h + 3], prm[h + 4], prm[h + 5])
+    st, dt_ok, g_ok = check_rate(gx, gy, gz, dt, prm[h + 2], prm[h + 3])
     comp = prm[h + 6] != 0.0
     if not dt_ok:
         if comp:
             bias_lose_track(bs)
         lost(xs)
-        return st | (0 if xs[front.init] != 0.0 else _NOT_INIT)
+        return st | (0 if xs[front.init] != 0.0 else _NOT_INIT), False, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, dt, \
+            0.0, 0.0
+    use_g = g_ok and not st & _DT_GAP
+    wx, wy, wz = gx, gy, gz
+    if comp:
+        if front.bias_rate is not None:
+            wx, wy, wz = front.bias_rate(xs, prm, gx, gy, gz) if use_g else (0.0, 0.0, 0.0)
+        bias_step_predict(bs, bprm, use_g, wx, wy, wz, dt)
+    dtc = 0.0
+    if xs[front.init] != 0.0:
+        if st & _DT_GAP:
+            dtc = gap(xs, prm, dt)
+        elif g_ok:
+            dtc = predict(xs, prm, gx, gy, gz, dt)
+        else:
+            dtc = hold(xs, prm, dt)
+    w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
+    return st, True, use_g, gx, gy, gz, wx, wy, wz, dt, dtc, w2
+
+
+def sample_update(xs, bs, prm, bprm, pending, ax, ay, az, mx, my, mz, init, correct, front=PLAIN, ctx=None):
+    """The correction half of :func:`sample` (steps 1 for the fields, 2's bias-filter update and
+    eq. 20, 3, 5) after :func:`sample_predict`, whose result is ``pending``; returns the status."""
+    st, dt_ok, use_g, gx, gy, gz, wx, wy, wz, dt, dtc, w2 = pending
+    if not dt_ok:                      # an ignored sample: the fields are not looked at
+        return st
+    h = front.head
+    sf, a_ok, aux, auy, auz, an, m_ok = check_fields(ax, ay, az, mx, my, mz, prm[h], prm[h + 1], prm[h + 4],
+                                                     prm[h + 5])
+    st |= sf
     if a_ok and front.anorm is not None:
         xs[front.anorm] = an
     # magnetometer, bias compensated m = m̃ - b_m (eq. 20)
     mc_ok = m_ok
     cx, cy, cz = mx, my, mz
-    if comp:
-        use_g = g_ok and not st & _DT_GAP
-        wx, wy, wz = gx, gy, gz
-        if front.bias_rate is not None:
-            wx, wy, wz = front.bias_rate(xs, prm, gx, gy, gz) if use_g else (0.0, 0.0, 0.0)
+    if prm[h + 6] != 0.0:
         if front.raw_field is not None and use_g and m_ok:
             front.raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx)
-        bx, by, bz, gst = bias_step(bs, bprm, use_g, wx, wy, wz, m_ok, mx, my, mz, dt)
+        bx, by, bz, gst = bias_step_update(bs, bprm, m_ok, mx, my, mz, dt, wx, wy, wz)
         st |= gst
         if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
             mc_ok = m_ok = False
@@ -338,15 +390,7 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
         else:
             st |= _NOT_INIT
         return st
-    if st & _DT_GAP:
-        dtc = gap(xs, prm, dt)
-    elif g_ok:
-        dtc = predict(xs, prm, gx, gy, gz, dt)
-    else:
-        dtc = hold(xs, prm, dt)
-    w2 = gx * gx + gy * gy + gz * gz if g_ok else 0.0
     return st | correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, mc_ok, cx, cy, cz, w2, ctx)
-
 
 def field_attitude(au, m, declination: float):
     """Euler angles from the field measurements (the EKF, CF and SR 'measured attitude'):
@@ -639,6 +683,46 @@ class FlatEstimator(Estimator):
         if s is None:
             s = self._bind_stepper()
         return s(gyro, acc, mag, dt)
+
+    #: the method's parts of :func:`sample` (lost, init, gap, predict, hold, correct)
+    _PARTS = None
+    #: what :meth:`predict` left for :meth:`update` (:func:`sample_predict`'s result)
+    _pending = None
+
+    def predict(self, gyro, dt):
+        """The prediction alone (eqs. 3-10 for the Euler filters): the state and P advanced over
+        ``dt`` with the gyro, and the §3.2 bias filter's prediction (:func:`sample_predict`).
+        Returns (roll, pitch, yaw), rad, the prior; :attr:`status` has the rate's and dt's bits.
+
+        ``predict(gyro, dt)`` then :meth:`update` ``(acc, mag)`` is ``step(gyro, acc, mag, dt)``, bit
+        for bit (tested).  Both run the interpreted reference, on the same state vectors as the C
+        kernel's :meth:`step`."""
+        gx, gy, gz = (float(v) for v in gyro)
+        lost, _, gap, pred, hold, _ = self._PARTS
+        prm = self._prm if self._prm is not None else self._params()
+        bf = self.bias_filter
+        p = sample_predict(self._xs, bf._a, prm, bf._p, gx, gy, gz, as_dt(dt), lost, gap, pred, hold)
+        object.__setattr__(self, "_pending", p)
+        self.status = p[0]
+        return self.attitude
+
+    def update(self, acc, mag):
+        """The correction alone, with the specific force ``acc`` (m/s²) and the raw field ``mag``
+        (µT) of the step :meth:`predict` began (:func:`sample_update`: the field checks, the bias
+        filter's update and eq. (20), then the method's correction; for FM eqs. 21-45, with its
+        innovation :attr:`y`, its covariance :attr:`S` and gain :attr:`K` kept).  Returns
+        (roll, pitch, yaw), rad; :attr:`status` is the whole step's.  ``RuntimeError`` without a
+        :meth:`predict` before it."""
+        p = self._pending
+        if p is None:
+            raise RuntimeError("update() follows a predict(gyro, dt): it needs that step's rate and dt")
+        object.__setattr__(self, "_pending", None)
+        (ax, ay, az), (mx, my, mz) = (float(v) for v in acc), (float(v) for v in mag)
+        _, init, _, _, _, correct = self._PARTS
+        prm = self._prm if self._prm is not None else self._params()
+        bf = self.bias_filter
+        self.status = sample_update(self._xs, bf._a, prm, bf._p, p, ax, ay, az, mx, my, mz, init, correct)
+        return self.attitude
 
     def _bind_stepper(self):
         """The C kernel's ``Stepper`` bound to this filter's four vectors (it sets :attr:`status`

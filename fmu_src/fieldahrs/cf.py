@@ -72,8 +72,11 @@ def cf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
 
 def cf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of CF on its state vectors; returns the status bits."""
-    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost_nothing, euler_init, cf_gap,
-                  cf_predict, cf_hold, cf_correct)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *CF_PARTS)
+
+
+#: CF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+CF_PARTS = (lost_nothing, euler_init, cf_gap, cf_predict, cf_hold, cf_correct)
 
 
 def cf_outputs(xs, bs, prm, out):
@@ -108,6 +111,7 @@ class CF(EulerFilter):
     """
 
     name = "CF"
+    _PARTS = CF_PARTS
     has_covariance = False
     _STATE_SIZE = CF_STATE_SIZE
     _PARAM_SIZE = CF_PARAM_SIZE

@@ -40,8 +40,11 @@ def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=
 def ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of the EKF on its state vectors (:func:`fieldahrs.base.sample` with the EKF's
     parts); returns the status bits."""
-    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, euler_gap,
-                  libm_predict, euler_hold, ekf_correct)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *EKF_PARTS)
+
+
+#: EKF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+EKF_PARTS = (euler_lost, euler_init, euler_gap, libm_predict, euler_hold, ekf_correct)
 
 
 #: the 13 published numbers after a step (as FM's)
@@ -72,6 +75,7 @@ class EKF(EulerFilter):
     """
 
     name = "EKF"
+    _PARTS = EKF_PARTS
     _PARAM_SIZE = EKF_PARAM_SIZE
     _PARAMS = EulerFilter._PARAMS | {"r"}
     _METHOD_ID = 2

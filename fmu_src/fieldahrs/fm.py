@@ -266,8 +266,11 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     :func:`fieldahrs.base.sample` with FM's parts: :func:`~fieldahrs.euler.euler_init`,
     :func:`fm_gap`, :func:`fm_predict`, :func:`~fieldahrs.euler.euler_hold`, :func:`fm_correct`.
     """
-    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, fm_gap,
-                  fm_predict, euler_hold, fm_correct)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *FM_PARTS)
+
+
+#: FM's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+FM_PARTS = (euler_lost, euler_init, fm_gap, fm_predict, euler_hold, fm_correct)
 
 
 #: everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw, quaternion
@@ -347,6 +350,14 @@ class FM(EulerFilter):
     >>> est.status, est.P.shape, est.K.shape, est.S.shape
     (0, (3, 3), (3, 6), (6, 6))
 
+    The same step in its two halves, filterpy style (:meth:`predict` gives the prior; :meth:`update`
+    the posterior, with the innovation ``y``, its covariance ``S`` and the gain ``K``):
+
+    >>> prior = est.predict((0.0, 0.0, 0.1), 0.01)
+    >>> posterior = est.update((0.0, 0.0, -9.80665), (30.0, 0.0, 40.0))
+    >>> est.y.shape, est.S.shape
+    ((6,), (6, 6))
+
     A NaN gyro is flagged and the sample degrades to a correction without prediction:
 
     >>> _ = est.step((float("nan"), 0.0, 0.0), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01)
@@ -355,6 +366,7 @@ class FM(EulerFilter):
     """
 
     name = "FM"
+    _PARTS = FM_PARTS
 
     #: the step function (the compiled twin of :func:`fm_step`; a subclass may set the
     #: interpreted one, as the Table 5 timing does to compare like with like)

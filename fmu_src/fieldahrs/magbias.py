@@ -303,10 +303,21 @@ def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):
     over the step is unknown (:func:`bias_lose_track`).  Returns the bias estimate (µT) and the
     gate's status bits (:func:`bias_update`).
     """
+    bias_step_predict(a, p, has_gyro, gx, gy, gz, dt)
+    return bias_step_update(a, p, has_mag, mx, my, mz, dt, gx, gy, gz)
+
+
+def bias_step_predict(a, p, has_gyro, gx, gy, gz, dt):
+    """The first half of :func:`bias_step`: the prediction with the gyro over dt, or the track lost."""
     if not has_gyro:
         bias_lose_track(a)
     elif a[_INIT] != 0.0 and dt > 0.0:
         bias_predict(a, p, True, gx, gy, gz, dt)
+
+
+def bias_step_update(a, p, has_mag, mx, my, mz, dt, gx, gy, gz):
+    """The second half of :func:`bias_step`: the update with the raw field (the rate of the step
+    for the gate's timing allowance); returns the bias estimate and the gate's status bits."""
     gst = 0
     if has_mag:
         gst = bias_update(a, p, mx, my, mz, dt, gx, gy, gz)

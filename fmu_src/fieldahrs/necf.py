@@ -123,8 +123,11 @@ def necf_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ct
 
 def necf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of NECF on its state vectors; returns the status bits."""
-    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost_nothing, necf_init, necf_gap,
-                  necf_predict, necf_hold, necf_correct)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *NECF_PARTS)
+
+
+#: NECF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+NECF_PARTS = (lost_nothing, necf_init, necf_gap, necf_predict, necf_hold, necf_correct)
 
 
 def necf_outputs(xs, bs, prm, out):
@@ -167,6 +170,7 @@ class NECF(FlatEstimator):
     """
 
     name = "NECF"
+    _PARTS = NECF_PARTS
     _STATE_SIZE = NECF_STATE_SIZE
     _PARAM_SIZE = NECF_PARAM_SIZE
     _PARAMS = FlatEstimator._PARAMS | {"kp", "ki", "k_acc", "k_mag", "_v0m"}

@@ -88,8 +88,11 @@ def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
 def sr_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     """One sample of SR on its state vectors (the EKF's layout; :func:`fieldahrs.base.sample` with
     SR's parts); returns the status bits."""
-    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, euler_lost, euler_init, euler_gap,
-                  libm_predict, euler_hold, sr_correct)
+    return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *SR_PARTS)
+
+
+#: SR's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+SR_PARTS = (euler_lost, euler_init, euler_gap, libm_predict, euler_hold, sr_correct)
 
 
 sr_outputs = euler_outputs
@@ -114,6 +117,7 @@ class SR(EKF):
     """
 
     name = "SR"
+    _PARTS = SR_PARTS
     _METHOD_ID = 5
     if _native.AVAILABLE:
         _kernel = staticmethod(_native.sr_step_fast)

@@ -9,7 +9,11 @@
  * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
  * through to the parts that take it; returns the status bits.  In the one-unit build it is inlined
  * (always_inline) into each method's step with its parts and fe as constants, so that gcc calls
- * (and inlines) them directly and drops the branches of the hooks a method has not. */
+ * (and inlines) them directly and drops the branches of the hooks a method has not.  The Python
+ * writes the sequence as its two halves, base.sample_predict and base.sample_update (public as
+ * predict() and update()), which run the bias filter's prediction before the method's and its
+ * update after; here both come in bias_step before the method's prediction.  The two filters
+ * share no state there, so the floats are the same (tests/test_native*.py, tests/test_base.py). */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
                       fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
