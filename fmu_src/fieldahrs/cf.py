@@ -100,14 +100,15 @@ class CF(EulerFilter):
 
     Examples
     --------
-    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+    One step moves each angle by α = dt/(τ + dt) of its distance to the field attitude (a field
+    turned to heading east, π/2):
 
-    >>> import numpy as np, fieldahrs as fa
-    >>> from fieldahrs.sim.synthetic import tumbling
-    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
-    >>> r = fa.run(fa.CF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
-    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
-    (0, [6.0, -4.0, 9.0])
+    >>> import math, fieldahrs as fa
+    >>> est = fa.CF(mag_ref=(30.0, 0.0, 40.0), tau=2.0)
+    >>> _ = est.step((0.0, 0.0, 0.0), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01)
+    >>> yaw = est.step((0.0, 0.0, 0.0), (0.0, 0.0, -9.80665), (0.0, -30.0, 40.0), 0.01)[2]
+    >>> math.isclose(yaw, 0.01 / 2.01 * math.pi / 2, rel_tol=1e-12), est.P
+    (True, None)
     """
 
     name = "CF"

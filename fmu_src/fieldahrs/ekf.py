@@ -64,14 +64,12 @@ class EKF(EulerFilter):
         See :class:`~fieldahrs.euler.EulerFilter`.
     Examples
     --------
-    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+    The measurement is the field attitude itself (H = I), with the variances of its three angles:
 
-    >>> import numpy as np, fieldahrs as fa
-    >>> from fieldahrs.sim.synthetic import tumbling
-    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
-    >>> r = fa.run(fa.EKF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
-    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
-    (0, [6.0, -4.0, 9.0])
+    >>> import fieldahrs as fa
+    >>> est = fa.EKF(mag_ref=(30.0, 0.0, 40.0), r_yaw=1e-2)
+    >>> est.step((0.0, 0.0, 0.0), (0.0, 0.0, -9.80665), (30.0, 0.0, 40.0), 0.01), est.r
+    ((0.0, 0.0, 0.0), (0.0004, 0.0004, 0.01))
     """
 
     name = "EKF"

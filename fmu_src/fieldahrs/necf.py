@@ -159,14 +159,16 @@ class NECF(FlatEstimator):
         Weights of the gravity and horizontal-magnetic directions.
     Examples
     --------
-    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+    At rest with a gyro that reads 0.01 rad/s about z, the integral term learns the bias and the
+    heading stays put:
 
     >>> import numpy as np, fieldahrs as fa
-    >>> from fieldahrs.sim.synthetic import tumbling
-    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
-    >>> r = fa.run(fa.NECF(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
-    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
-    (0, [6.0, -4.0, 9.0])
+    >>> n = 30000
+    >>> g, a = np.tile([0.0, 0.0, 0.01], (n, 1)), np.tile([0.0, 0.0, -9.80665], (n, 1))
+    >>> est = fa.NECF(mag_ref=(30.0, 0.0, 40.0))
+    >>> r = fa.run(est, g, a, np.tile([30.0, 0.0, 40.0], (n, 1)), 0.01)
+    >>> np.round(est.gyro_bias, 4).tolist(), round(float(r.euler[-1, 2]), 4)
+    ([0.0, 0.0, 0.01], 0.0)
     """
 
     name = "NECF"

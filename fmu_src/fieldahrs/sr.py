@@ -106,14 +106,11 @@ class SR(EKF):
     variances of the components of ν, rad²).
     Examples
     --------
-    A minute of tumbling seen through a 6/-4/9 µT hard iron, removed by the §3.2 bias filter:
+    The innovation is built from the sine rotation vector, sin(α)·n (here 0.5 rad about z):
 
-    >>> import numpy as np, fieldahrs as fa
-    >>> from fieldahrs.sim.synthetic import tumbling
-    >>> m = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
-    >>> r = fa.run(fa.SR(bias_compensation=True), m.gyro, m.acc, m.mag, m.dt)
-    >>> int(r.status[-1]), np.round(r.mag_bias[-1], 1).tolist()
-    (0, [6.0, -4.0, 9.0])
+    >>> from fieldahrs.sr import sine_rotation_vector
+    >>> [round(v, 12) for v in sine_rotation_vector((0.0, 0.0, 0.0), (0.0, 0.0, 0.5))]
+    [0.0, 0.0, 0.479425538604]
     """
 
     name = "SR"
