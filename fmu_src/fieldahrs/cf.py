@@ -18,9 +18,9 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _COMP, _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
-from .euler import EulerFilter, euler_init, f, finish, measured_attitude
-from .rotation import euler_to_quat, wrap_angle
+from .base import _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
+from .euler import EulerFilter, attitude_outputs, euler_init, f, finish, measured_attitude
+from .rotation import wrap_angle
 from .trig import sincos_libm
 
 __all__ = ["CF", "cf_step", "cf_outputs", "cf_step_out", "cf_run", "CF_STATE_SIZE", "CF_PARAM_SIZE"]
@@ -82,12 +82,7 @@ CF_PARTS = (lost_nothing, euler_init, cf_gap, cf_predict, cf_hold, cf_correct)
 def cf_outputs(xs, bs, prm, out):
     """The 13 published numbers: roll, pitch, yaw, quaternion, bias (zeros without compensation),
     and 0 for the standard deviations (CF has no covariance)."""
-    out[0], out[1], out[2] = xs[0], xs[1], xs[2]
-    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
-    if prm[_COMP] != 0.0:
-        out[7], out[8], out[9] = bs[3], bs[4], bs[5]
-    else:
-        out[7] = out[8] = out[9] = 0.0
+    attitude_outputs(xs, bs, prm, out)
     out[10] = out[11] = out[12] = 0.0
 
 

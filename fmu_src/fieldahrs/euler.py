@@ -346,16 +346,23 @@ def keep_rows(xs, P, rows, n):
     xs[_HAS_LAST], xs[_NROWS] = 1.0, float(n)
 
 
-def euler_outputs(xs, bs, prm, out):
-    """Everything a host publishes after a step of an Euler filter with a covariance (FM, EKF, SR),
-    into ``out`` (13 floats): roll, pitch, yaw, quaternion (w, x, y, z), bias (3, zeros without
-    compensation), roll/pitch/yaw standard deviation from P."""
+def attitude_outputs(xs, bs, prm, out):
+    """The first ten of the 13 published numbers of an Euler-angle filter (FM, EKF, SR, CF):
+    roll, pitch, yaw, their quaternion (w, x, y, z), and the bias estimate (3, zeros without
+    compensation)."""
     out[0], out[1], out[2] = xs[0], xs[1], xs[2]
     out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
     if prm[_COMP] != 0.0:
         out[7], out[8], out[9] = bs[3], bs[4], bs[5]
     else:
         out[7] = out[8] = out[9] = 0.0
+
+
+def euler_outputs(xs, bs, prm, out):
+    """Everything a host publishes after a step of an Euler filter with a covariance (FM, EKF, SR),
+    into ``out`` (13 floats): :func:`attitude_outputs`, then the roll/pitch/yaw standard deviations
+    from P."""
+    attitude_outputs(xs, bs, prm, out)
     out[10], out[11], out[12] = math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)), math.sqrt(max(xs[8], 0.0))
 
 

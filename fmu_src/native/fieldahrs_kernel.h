@@ -360,6 +360,7 @@ FA_FUNC double fa_euler_gap(double *xs, const double *prm, double dt);
 FA_FUNC double fa_euler_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt, int libm);
 FA_FUNC double fa_libm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_euler_hold(double *xs, const double *prm, double dt);
+FA_FUNC void fa_attitude_outputs(const double *xs, const double *bs, const double *prm, double *out);
 FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out);
 /* measured_attitude: Python's None is has_tilt / has_yaw = 0 */
 FA_FUNC void fa_measured_attitude(const double x[3], int a_ok, double aux, double auy, double auz, int m_ok, double mx,
@@ -645,6 +646,7 @@ FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, cons
                                  double by, double bz, void *ctx, double o[3]);
 FA_FUNC void fa__symmetrise(double *xs, int n);
 /* predict, hold (predict_no_gyro) and gap return dt (the step FMQ's correction does not use) */
+FA_FUNC void fa__symmetrise6(double *P, int n);
 FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
 FA_FUNC double fa_fmq_gap(double *xs, const double *prm, double dt);

@@ -296,7 +296,8 @@ FA_FUNC double fa_euler_hold(double *xs, const double *prm, double dt)
 }
 
 /* euler.euler_outputs */
-FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out)
+/* euler.attitude_outputs: roll, pitch, yaw, their quaternion, the bias estimate (zeros without) */
+FA_FUNC void fa_attitude_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
     double q[4];
     out[0] = xs[0];
@@ -314,6 +315,11 @@ FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *
     } else {
         out[7] = out[8] = out[9] = 0.0;
     }
+}
+
+FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out)
+{
+    fa_attitude_outputs(xs, bs, prm, out);
     /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
     out[10] = sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
     out[11] = sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
@@ -644,22 +650,7 @@ FA_API int fa_cf_step(double *xs, double *bs, const double *prm, const double *b
 /* cf.cf_outputs: the standard deviations 0 (no covariance) */
 FA_API void fa_cf_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
-    double q[4];
-    out[0] = xs[0];
-    out[1] = xs[1];
-    out[2] = xs[2];
-    fa_euler_to_quat(xs[0], xs[1], xs[2], q);
-    out[3] = q[0];
-    out[4] = q[1];
-    out[5] = q[2];
-    out[6] = q[3];
-    if (prm[FA_FM_COMP] != 0.0) {
-        out[7] = bs[3];
-        out[8] = bs[4];
-        out[9] = bs[5];
-    } else {
-        out[7] = out[8] = out[9] = 0.0;
-    }
+    fa_attitude_outputs(xs, bs, prm, out);
     out[10] = out[11] = out[12] = 0.0;
 }
 

@@ -606,17 +606,23 @@ FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, cons
     xs[FA_Q_APPLIED + 2] = o[2];
 }
 
-/* fmq._symmetrise */
-FA_FUNC void fa__symmetrise(double *xs, int n)
+/* P <- (P + P^T)/2 on the n x n block of a 6 x 6 row-major P (fmq._symmetrise on xs, or on a work copy) */
+FA_FUNC void fa__symmetrise6(double *P, int n)
 {
     int i, j;
     for (i = 0; i < n; i++) {
         for (j = i + 1; j < n; j++) {
-            double v = 0.5 * (xs[FA_Q_P + 6 * i + j] + xs[FA_Q_P + 6 * j + i]);
-            xs[FA_Q_P + 6 * i + j] = v;
-            xs[FA_Q_P + 6 * j + i] = v;
+            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
+            P[6 * i + j] = w;
+            P[6 * j + i] = w;
         }
     }
+}
+
+/* fmq._symmetrise */
+FA_FUNC void fa__symmetrise(double *xs, int n)
+{
+    fa__symmetrise6(xs + FA_Q_P, n);
 }
 
 /* q <- q (x) exp(d) normalised (fmq_predict, fmq_rest, _apply_rows) */
@@ -688,13 +694,7 @@ FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double g
         for (i = 3; i < 6; i++)
             P[7 * i] += qb;
     }
-    for (i = 0; i < ns; i++) {
-        for (j = i + 1; j < ns; j++) {
-            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
-            P[6 * i + j] = w;
-            P[6 * j + i] = w;
-        }
-    }
+    fa__symmetrise6(P, ns);
     for (i = 0; i < 36; i++)
         xs[FA_Q_P + i] = P[i];
     return dt;
@@ -820,13 +820,7 @@ FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, in
         for (i = 0; i < ns; i++)
             dx[i] += k[i] * v;
     }
-    for (i = 0; i < ns; i++) {
-        for (j = i + 1; j < ns; j++) {
-            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
-            P[6 * i + j] = w;
-            P[6 * j + i] = w;
-        }
-    }
+    fa__symmetrise6(P, ns);
     for (i = 0; i < 36; i++)
         xs[FA_Q_P + i] = P[i];
     for (i = 0; i < ns; i++) {
