@@ -11,6 +11,9 @@
  *     (fieldahrs.native.Bound).
  * fm_step_out(xs, bs, prm, bprm, u, dt, out) -> int
  *     fa_fm_step_out (u: 9 inputs, out: FM_OUTPUT_SIZE, both float64 vectors), checked.
+ * ekf_step, sr_step, cf_step, necf_step and their _step_out: the same two entries on each
+ *     method's vectors (one pair of functions, FA__METHOD_ENTRIES); fmq_step, fmq_step_out on
+ *     FMQ's eight.
  * bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt) -> (bx, by, bz, gate status)
  * bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None
  * bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status
@@ -71,16 +74,19 @@ static int fa_get_doubles(PyObject *const *args, double d[10])
     return 0;
 }
 
-static PyObject *fa_py_fm_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* every method's entries on its four vectors (FMQ has eight: below): <m>_step(xs, bs, prm, bprm,
+ * gx, ..., dt) and <m>_step_out(xs, bs, prm, bprm, u, dt, out), the arrays checked, on the
+ * method's state and parameter sizes */
+static PyObject *fa__py_method_step(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                    Py_ssize_t psize, fa_step_fn fn)
 {
-    static const Py_ssize_t sizes[4] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE};
+    const Py_ssize_t sizes[4] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE};
     static const char *names[4] = {"xs", "bs", "prm", "bprm"};
     Py_buffer b[4];
     double d[10];
     int i, st;
-    (void)self;
     if (nargs != 14) {
-        PyErr_Format(PyExc_TypeError, "fm_step takes 14 arguments (%zd given)", nargs);
+        PyErr_Format(PyExc_TypeError, "%s takes 14 arguments (%zd given)", name, nargs);
         return NULL;
     }
     if (fa_get_doubles(args + 4, d) < 0)
@@ -98,12 +104,70 @@ static PyObject *fa_py_fm_step(PyObject *self, PyObject *const *args, Py_ssize_t
         PyErr_SetString(PyExc_ValueError, "xs and bs must be different arrays");
         return NULL;
     }
-    st = fa_fm_step((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf,
-                    d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf, d[0], d[1],
+            d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
     for (i = 0; i < 4; i++)
         PyBuffer_Release(&b[i]);
     return PyLong_FromLong(st);
 }
+
+typedef int (*fa__step_out_fn)(double *xs, double *bs, const double *prm, const double *bprm, const double *u,
+                               double dt, double *out);
+
+static PyObject *fa__py_method_step_out(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
+                                        Py_ssize_t psize, fa__step_out_fn fn)
+{
+    const Py_ssize_t sizes[6] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE, 9, FM_OUTPUT_SIZE};
+    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
+    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
+    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
+    Py_buffer b[6];
+    double dt;
+    int i, st;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "%s takes 7 arguments (%zd given)", name, nargs);
+        return NULL;
+    }
+    dt = PyFloat_AsDouble(args[5]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    for (i = 0; i < 6; i++) {
+        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&b[i]);
+            return NULL;
+        }
+    }
+    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
+        for (i = 0; i < 6; i++)
+            PyBuffer_Release(&b[i]);
+        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
+        return NULL;
+    }
+    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf,
+            (const double *)b[4].buf, dt, (double *)b[5].buf);
+    for (i = 0; i < 6; i++)
+        PyBuffer_Release(&b[i]);
+    return PyLong_FromLong(st);
+}
+
+#define FA__METHOD_ENTRIES(m, XS, PS)                                                                             \
+    static PyObject *fa_py_##m##_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)                   \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step(args, nargs, #m "_step", XS, PS, fa_##m##_step);                              \
+    }                                                                                                           \
+    static PyObject *fa_py_##m##_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)               \
+    {                                                                                                           \
+        (void)self;                                                                                             \
+        return fa__py_method_step_out(args, nargs, #m "_step_out", XS, PS, fa_##m##_step_out);                  \
+    }
+FA__METHOD_ENTRIES(fm, FM_STATE_SIZE, FM_PARAM_SIZE)
+FA__METHOD_ENTRIES(ekf, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(sr, FM_STATE_SIZE, EKF_PARAM_SIZE)
+FA__METHOD_ENTRIES(cf, CF_STATE_SIZE, CF_PARAM_SIZE)
+FA__METHOD_ENTRIES(necf, NECF_STATE_SIZE, NECF_PARAM_SIZE)
+#undef FA__METHOD_ENTRIES
 
 static PyObject *fa_py_fm_step_at(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -147,44 +211,6 @@ static int fa_get_flag(PyObject *o, int *flag)
         return -1;
     *flag = v;
     return 0;
-}
-
-static PyObject *fa_py_fm_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const Py_ssize_t sizes[6] = {FM_STATE_SIZE, BIAS_STATE_SIZE, FM_PARAM_SIZE, BIAS_PARAM_SIZE, 9,
-                                        FM_OUTPUT_SIZE};
-    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
-    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
-    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
-    Py_buffer b[6];
-    double dt;
-    int i, st;
-    (void)self;
-    if (nargs != 7) {
-        PyErr_Format(PyExc_TypeError, "fm_step_out takes 7 arguments (%zd given)", nargs);
-        return NULL;
-    }
-    dt = PyFloat_AsDouble(args[5]);
-    if (dt == -1.0 && PyErr_Occurred())
-        return NULL;
-    for (i = 0; i < 6; i++) {
-        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
-            while (i-- > 0)
-                PyBuffer_Release(&b[i]);
-            return NULL;
-        }
-    }
-    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
-        for (i = 0; i < 6; i++)
-            PyBuffer_Release(&b[i]);
-        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
-        return NULL;
-    }
-    st = fa_fm_step_out((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf,
-                        (const double *)b[3].buf, (const double *)b[4].buf, dt, (double *)b[5].buf);
-    for (i = 0; i < 6; i++)
-        PyBuffer_Release(&b[i]);
-    return PyLong_FromLong(st);
 }
 
 /* a and p of the bias filter, checked; 0 or -1 (buffers released on failure) */
@@ -656,100 +682,6 @@ static PyObject *fa_py_fmq_step_out(PyObject *self, PyObject *const *args, Py_ss
     return PyLong_FromLong(st);
 }
 /* (end of fmq entries) */
-
-/* ---- (filters) the other methods' entries: <m>_step and <m>_step_out as fm_step and fm_step_out,
- * on the method's state and parameter sizes */
-static PyObject *fa__py_method_step(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
-                                    Py_ssize_t psize, fa_step_fn fn)
-{
-    const Py_ssize_t sizes[4] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE};
-    static const char *names[4] = {"xs", "bs", "prm", "bprm"};
-    Py_buffer b[4];
-    double d[10];
-    int i, st;
-    if (nargs != 14) {
-        PyErr_Format(PyExc_TypeError, "%s takes 14 arguments (%zd given)", name, nargs);
-        return NULL;
-    }
-    if (fa_get_doubles(args + 4, d) < 0)
-        return NULL;
-    for (i = 0; i < 4; i++) {
-        if (fa_get_vector(args[i], &b[i], sizes[i], i < 2, names[i]) < 0) {
-            while (i-- > 0)
-                PyBuffer_Release(&b[i]);
-            return NULL;
-        }
-    }
-    if (b[0].buf == b[1].buf) {
-        for (i = 0; i < 4; i++)
-            PyBuffer_Release(&b[i]);
-        PyErr_SetString(PyExc_ValueError, "xs and bs must be different arrays");
-        return NULL;
-    }
-    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf, d[0], d[1],
-            d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9]);
-    for (i = 0; i < 4; i++)
-        PyBuffer_Release(&b[i]);
-    return PyLong_FromLong(st);
-}
-
-typedef int (*fa__step_out_fn)(double *xs, double *bs, const double *prm, const double *bprm, const double *u,
-                               double dt, double *out);
-
-static PyObject *fa__py_method_step_out(PyObject *const *args, Py_ssize_t nargs, const char *name, Py_ssize_t xsize,
-                                        Py_ssize_t psize, fa__step_out_fn fn)
-{
-    const Py_ssize_t sizes[6] = {xsize, BIAS_STATE_SIZE, psize, BIAS_PARAM_SIZE, 9, FM_OUTPUT_SIZE};
-    static const char *names[6] = {"xs", "bs", "prm", "bprm", "u", "out"};
-    static const int writeable[6] = {1, 1, 0, 0, 0, 1};
-    static const int argpos[6] = {0, 1, 2, 3, 4, 6};
-    Py_buffer b[6];
-    double dt;
-    int i, st;
-    if (nargs != 7) {
-        PyErr_Format(PyExc_TypeError, "%s takes 7 arguments (%zd given)", name, nargs);
-        return NULL;
-    }
-    dt = PyFloat_AsDouble(args[5]);
-    if (dt == -1.0 && PyErr_Occurred())
-        return NULL;
-    for (i = 0; i < 6; i++) {
-        if (fa_get_vector(args[argpos[i]], &b[i], sizes[i], writeable[i], names[i]) < 0) {
-            while (i-- > 0)
-                PyBuffer_Release(&b[i]);
-            return NULL;
-        }
-    }
-    if (b[0].buf == b[1].buf || b[5].buf == b[0].buf || b[5].buf == b[1].buf) {
-        for (i = 0; i < 6; i++)
-            PyBuffer_Release(&b[i]);
-        PyErr_SetString(PyExc_ValueError, "xs, bs and out must be different arrays");
-        return NULL;
-    }
-    st = fn((double *)b[0].buf, (double *)b[1].buf, (const double *)b[2].buf, (const double *)b[3].buf,
-            (const double *)b[4].buf, dt, (double *)b[5].buf);
-    for (i = 0; i < 6; i++)
-        PyBuffer_Release(&b[i]);
-    return PyLong_FromLong(st);
-}
-
-#define FA__METHOD_ENTRIES(m, XS, PS)                                                                             \
-    static PyObject *fa_py_##m##_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)                   \
-    {                                                                                                           \
-        (void)self;                                                                                             \
-        return fa__py_method_step(args, nargs, #m "_step", XS, PS, fa_##m##_step);                              \
-    }                                                                                                           \
-    static PyObject *fa_py_##m##_step_out(PyObject *self, PyObject *const *args, Py_ssize_t nargs)               \
-    {                                                                                                           \
-        (void)self;                                                                                             \
-        return fa__py_method_step_out(args, nargs, #m "_step_out", XS, PS, fa_##m##_step_out);                  \
-    }
-FA__METHOD_ENTRIES(ekf, FM_STATE_SIZE, EKF_PARAM_SIZE)
-FA__METHOD_ENTRIES(sr, FM_STATE_SIZE, EKF_PARAM_SIZE)
-FA__METHOD_ENTRIES(cf, CF_STATE_SIZE, CF_PARAM_SIZE)
-FA__METHOD_ENTRIES(necf, NECF_STATE_SIZE, NECF_PARAM_SIZE)
-#undef FA__METHOD_ENTRIES
-/* ---- (end of filters) */
 
 static PyMethodDef fa_methods[] = {
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
