@@ -148,6 +148,29 @@ FA_API double fa_gate_bound(double alpha, int dof)
     return hi;
 }
 
+/* checks._positive: a setting that must be positive (zero_ok: or zero; inf_ok: infinity allowed,
+ * a range's "none"); FA_PRM_OK, or the code with *which the setting's name */
+static int fa__check(double v, const char *name, int zero_ok, int inf_ok, const char **which)
+{
+    if (isnan(v) || (!inf_ok && isinf(v))) {
+        *which = name;
+        return FA_PRM_NOT_FINITE;
+    }
+    if (v < 0.0 || (v == 0.0 && !zero_ok)) {
+        *which = name;
+        return FA_PRM_NOT_POSITIVE;
+    }
+    return FA_PRM_OK;
+}
+
+/* fa__check inside a parameter builder: return its code on a refusal (which set) */
+#define FA__CHECK(v, name, zero_ok, inf_ok)                                                                      \
+    do {                                                                                                        \
+        int rc_ = fa__check((v), (name), (zero_ok), (inf_ok), which);                                           \
+        if (rc_ != FA_PRM_OK)                                                                                   \
+            return rc_;                                                                                         \
+    } while (0)
+
 FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
 {
     double n, hn, gb;
@@ -160,18 +183,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
         prm[i] = 0.0;
     for (i = 0; i < BIAS_PARAM_SIZE; i++)
         bprm[i] = 0.0;
-    /* the checks of the Python constructors (checks._positive, _vec3) */
-#define FA__CHECK(v, name, zero_ok, inf_ok)                                                                      \
-    do {                                                                                                        \
-        if (isnan(v) || (!(inf_ok) && isinf(v))) {                                                              \
-            *which = (name);                                                                                    \
-            return FA_PRM_NOT_FINITE;                                                                           \
-        }                                                                                                       \
-        if ((v) < 0.0 || ((v) == 0.0 && !(zero_ok))) {                                                          \
-            *which = (name);                                                                                    \
-            return FA_PRM_NOT_POSITIVE;                                                                         \
-        }                                                                                                       \
-    } while (0)
+    /* the checks of the Python constructors (checks._positive, _vec3; FA__CHECK above) */
     for (i = 0; i < 3; i++) {
         FA__CHECK(s->Q[i], qn[i], 1, 0);
         FA__CHECK(s->P0[i], pn[i], 0, 0);
@@ -197,7 +209,6 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     FA__CHECK(s->bias_std0, "bias_std0", 0, 0);
     FA__CHECK(s->gate_timeout, "gate_timeout", 0, 0);
     FA__CHECK(s->gate_sync, "gate_sync", 1, 0);
-#undef FA__CHECK
     gb = fa_gate_bound(s->gate_alpha, 3);
     if (isnan(gb)) {
         *which = "gate";

@@ -1,19 +1,7 @@
 /* params_filters.c - EKF, SR, CF and NECF parameter vectors from plain settings (twins of the classes' _params()); included by fieldahrs_params.c. */
 #include "fieldahrs_params.h"
 
-/* the Python constructors' checks of one setting (checks._positive) */
-static int fa__check(double v, const char *name, int zero_ok, const char **which)
-{
-    if (isnan(v) || isinf(v)) {
-        *which = name;
-        return FA_PRM_NOT_FINITE;
-    }
-    if (v < 0.0 || (v == 0.0 && !zero_ok)) {
-        *which = name;
-        return FA_PRM_NOT_POSITIVE;
-    }
-    return FA_PRM_OK;
-}
+/* fa__check (fieldahrs_params.c): the Python constructors' checks of one setting */
 
 /* The common header (FlatEstimator._header, EulerFilter._header with euler) by fa_fm_params on a
  * copy of the settings whose FM-only entries are valid, then those entries as the class leaves them
@@ -60,8 +48,8 @@ FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, co
     for (i = FM_PARAM_SIZE; i < EKF_PARAM_SIZE; i++)
         prm[i] = 0.0;
     /* EKF.__init__ checks its variances first */
-    if ((rc = fa__check(s->r_roll, "r_roll", 0, which)) || (rc = fa__check(s->r_pitch, "r_pitch", 0, which)) ||
-        (rc = fa__check(s->r_yaw, "r_yaw", 0, which)))
+    if ((rc = fa__check(s->r_roll, "r_roll", 0, 0, which)) || (rc = fa__check(s->r_pitch, "r_pitch", 0, 0, which)) ||
+        (rc = fa__check(s->r_yaw, "r_yaw", 0, 0, which)))
         return rc;
     rc = fa__header_params(&s->base, 1, prm, bprm, which);
     if (rc != FA_PRM_OK)
@@ -90,7 +78,7 @@ FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *bprm, cons
     int rc;
     *which = "";
     prm[FA_CF_TAU] = 0.0;
-    if ((rc = fa__check(s->tau, "tau", 0, which)))
+    if ((rc = fa__check(s->tau, "tau", 0, 0, which)))
         return rc;
     rc = fa__header_params(&s->base, 1, prm, bprm, which);
     if (rc != FA_PRM_OK)
@@ -115,8 +103,8 @@ FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, 
     *which = "";
     for (i = FM_PARAM_SIZE; i < NECF_PARAM_SIZE; i++)
         prm[i] = 0.0;
-    if ((rc = fa__check(s->kp, "kp", 1, which)) || (rc = fa__check(s->ki, "ki", 1, which)) ||
-        (rc = fa__check(s->k_acc, "k_acc", 1, which)) || (rc = fa__check(s->k_mag, "k_mag", 1, which)))
+    if ((rc = fa__check(s->kp, "kp", 1, 0, which)) || (rc = fa__check(s->ki, "ki", 1, 0, which)) ||
+        (rc = fa__check(s->k_acc, "k_acc", 1, 0, which)) || (rc = fa__check(s->k_mag, "k_mag", 1, 0, which)))
         return rc;
     rc = fa__header_params(&s->base, 0, prm, bprm, which);
     if (rc != FA_PRM_OK)

@@ -86,17 +86,6 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
         bprm[i] = 0.0;
     /* checks._positive, in the order of the Python constructors (FMQ's own, the ellipsoid fit's,
      * the rest detector's, then Estimator's and the bias filter's) */
-#define FA__CHECK(v, name, zero_ok, inf_ok)                                                                      \
-    do {                                                                                                        \
-        if (isnan(v) || (!(inf_ok) && isinf(v))) {                                                              \
-            *which = (name);                                                                                    \
-            return FA_PRM_NOT_FINITE;                                                                           \
-        }                                                                                                       \
-        if ((v) < 0.0 || ((v) == 0.0 && !(zero_ok))) {                                                          \
-            *which = (name);                                                                                    \
-            return FA_PRM_NOT_POSITIVE;                                                                         \
-        }                                                                                                       \
-    } while (0)
     FA__CHECK(s->gyro_noise, "gyro_noise", 0, 0);
     FA__CHECK(s->gyro_bias_noise, "gyro_bias_noise", 1, 0);
     FA__CHECK(s->tau_acc, "tau_acc", 0, 0);
@@ -164,7 +153,6 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     FA__CHECK(s->bias_filter_std0, "bias_std0", 0, 0);
     FA__CHECK(s->gate_timeout, "gate_timeout", 0, 0);
     FA__CHECK(s->gate_sync, "gate_sync", 1, 0);
-#undef FA__CHECK
     gb = fa_gate_bound(s->gate_alpha, 3);
     if (isnan(gb)) {
         *which = "gate";
