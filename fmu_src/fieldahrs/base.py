@@ -616,9 +616,6 @@ class FlatEstimator(Estimator):
 
     _STATE_SIZE = 0
     _PARAM_SIZE = FM_PARAM_SIZE
-    #: without the C kernel, keep the vectors as lists of floats: the interpreted kernels run about
-    #: three times faster on Python floats than on numpy scalars
-    _LISTS = True
     #: attributes that enter the parameter vector (setting one rebuilds it before the next step)
     _PARAMS = frozenset(("declination", "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation", "gate_chi2",
                          "gate_timeout", "_mg_norm", "gate_sync", "_degenerate2", "_mgu"))
@@ -661,18 +658,12 @@ class FlatEstimator(Estimator):
     def _own_params(self, p):
         """The method's own entries of the parameter vector."""
 
-    def _vector(self, values):
-        """A state or parameter vector: float64 for the C kernel, else see ``_LISTS``."""
-        if self._LISTS and not _native_loaded():
-            return [float(v) for v in values]
-        return vector(values)
-
     def _params(self):
         """The parameter vector of the step function (rebuilt after a parameter changed)."""
         p = [0.0] * self._PARAM_SIZE
         self._header(p)
         self._own_params(p)
-        p = self._vector(p)
+        p = vector(p)
         object.__setattr__(self, "_prm", p)
         return p
 
@@ -794,7 +785,7 @@ class FlatEstimator(Estimator):
         xs = np.array(st["xs"], dtype=float)
         if xs.shape != (self._STATE_SIZE,):
             raise ValueError(f"{self.name} state must have {self._STATE_SIZE} numbers, got shape {xs.shape}")
-        self._xs = self._vector(xs)
+        self._xs = vector(xs)
 
     # ------------------------------------------------------------ state images (fieldahrs.image)
     def _image_vectors(self):
@@ -810,11 +801,6 @@ class FlatEstimator(Estimator):
         """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
         from .image import set_image
         set_image(self, data)
-
-
-def _native_loaded() -> bool:
-    from . import native
-    return native.AVAILABLE
 
 
 def sample_step_out(step, outputs, xs, bs, prm, bprm, u, dt, out):

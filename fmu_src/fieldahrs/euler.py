@@ -46,6 +46,7 @@ from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0
                    tilt_yaw)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
 from .magbias import _HAS_P as _BHAS_P, bias_variance
+from .native import vector
 from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos, sincos_libm
 
@@ -471,7 +472,7 @@ class EulerFilter(FlatEstimator):
     _PARAMS = FlatEstimator._PARAMS | {"Q", "q_no_gyro", "P0", "_gate_bounds"}
 
     def __init__(self, mag_ref=None, *, Q=1e-6, P0=(0.05, 0.05, 0.5), q_no_gyro=1e-2, **kw):
-        self._xs = self._vector([0.0] * self._STATE_SIZE)
+        self._xs = vector([0.0] * self._STATE_SIZE)
         self._prm = None
         self.Q = self._diag3("Q", Q)
         self.q_no_gyro = _positive("q_no_gyro", q_no_gyro, allow_zero=True)

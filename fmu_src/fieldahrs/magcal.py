@@ -55,19 +55,10 @@ import numpy as np
 
 from .base import _positive
 from .linalg import ldlt_pd, ldlt_solve, sym3_eigvals
+from .native import vector as state_vector
 
 __all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellipsoid_reset", "ellipsoid_update",
            "ELLIPSOID_STATE_SIZE", "ELLIPSOID_PARAM_SIZE"]
-
-
-def state_vector(values):
-    """A state or parameter vector of the FMQ kernels: a float64 array when the C kernel is loaded
-    (:mod:`fieldahrs.native`; it works on the arrays), a list of floats otherwise (interpreted,
-    Python floats are several times faster than numpy scalars)."""
-    from . import native
-    if native.AVAILABLE:
-        return np.array(values, dtype=float)
-    return [float(v) for v in values]
 
 
 _SPHERE = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from . import native as _native
+from .native import vector
 from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, lost_nothing, sample,
                    sample_run,
                    sample_step_out, tilt_yaw)
@@ -189,7 +190,7 @@ class NECF(FlatEstimator):
 
     def __init__(self, mag_ref=None, *, kp: float = 0.5, ki: float = 0.02, k_acc: float = 1.0,
                  k_mag: float = 1.0, **kw):
-        self._xs = self._vector([0.0] * NECF_STATE_SIZE)
+        self._xs = vector([0.0] * NECF_STATE_SIZE)
         self.kp = _positive("kp", kp, allow_zero=True)
         self.ki = _positive("ki", ki, allow_zero=True)
         self.k_acc = _positive("k_acc", k_acc, allow_zero=True)
