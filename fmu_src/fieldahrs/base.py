@@ -602,6 +602,18 @@ class Estimator:
             self.status, self.initialised = saved["status"], saved["initialised"]
             raise
 
+    # state images (fieldahrs.image): a method takes part with _IMAGE_METHOD and _image_vectors()
+    def get_image(self) -> bytes:
+        """The whole state as a flat, versioned byte image with a checksum (:mod:`fieldahrs.image`):
+        the vectors of ``_image_vectors()`` under the method number ``_IMAGE_METHOD``."""
+        from .image import get_image
+        return get_image(self)
+
+    def set_image(self, data):
+        """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
+        from .image import set_image
+        set_image(self, data)
+
 
 class FlatEstimator(Estimator):
     """An estimator whose whole state is one flat float64 vector ``_xs`` (its layout in
@@ -791,16 +803,6 @@ class FlatEstimator(Estimator):
     def _image_vectors(self):
         """The state vectors of a state image, in its order: the method's, then the bias filter's."""
         return [self._xs, self.bias_filter._a]
-
-    def get_image(self) -> bytes:
-        """The whole state as a flat, versioned byte image with a checksum (:mod:`fieldahrs.image`)."""
-        from .image import get_image
-        return get_image(self)
-
-    def set_image(self, data):
-        """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
-        from .image import set_image
-        set_image(self, data)
 
 
 def sample_step_out(step, outputs, xs, bs, prm, bprm, u, dt, out):

@@ -843,16 +843,6 @@ class FMQ(Estimator):
         xs, es, rs, bs = self._vectors()[:4]
         return [xs, es, rs, bs]
 
-    def get_image(self) -> bytes:
-        """The whole state as a flat, versioned byte image with a checksum (:mod:`fieldahrs.image`)."""
-        from .image import get_image
-        return get_image(self)
-
-    def set_image(self, data):
-        """Restore :meth:`get_image`'s bytes; a bad image raises ``ValueError``, the state unchanged."""
-        from .image import set_image
-        set_image(self, data)
-
     # ------------------------------------------------------------ state
     @property
     def _n(self):
