@@ -19,7 +19,8 @@ import numpy as np
 
 from . import native
 from .base import MAG_REF_EXP1, as_dt
-from .fm import _KEEP, _PP, FM, FM_STATE_SIZE, fm_step
+from .base import _KEEP, _PP
+from .fm import FM, FM_STATE_SIZE, fm_step
 from .magbias import BIAS_STATE_SIZE
 
 __all__ = ["BatchFM", "ROW"]

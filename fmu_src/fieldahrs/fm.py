@@ -29,17 +29,14 @@ import math
 
 import numpy as np
 
-from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _PP, _RA, _RM,
-                   _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, sample)
+from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
+                   _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
-
-# re-exported for the code that takes FM's layout from here (batch.py, the tests)
-_REEXPORTED = (_KEEP, _PP, LOST, FM_PARAM_SIZE, FM_STATE_SIZE)
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
            "horizontal_reference", "fm_step", "fm_run", "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]

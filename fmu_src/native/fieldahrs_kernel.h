@@ -89,7 +89,7 @@ extern "C" {
 #define FA_FM_ROWS 18
 #define FA_FM_TACC 48
 #define FA_FM_TMAG 49
-/* fm.LOST: a gate clock past any timeout */
+/* base.LOST: a gate clock past any timeout */
 #define FA_LOST 1e300
 
 /* -------------------------------------------------- FM parameter vector (fm.py, 30 doubles)
