@@ -132,18 +132,9 @@ def time_c_host(exe, fmu, steps=1_000_000, bias=None, method=None) -> dict:
     return res
 
 
-def startup_fmpy(path, params=None, fresh=False) -> float:
+def startup_fmpy(path, params=None) -> float:
     """Seconds from nothing to the first completed doStep through fmpy (extract, parse,
-    instantiate, initialise, one step); ``fresh``: in a new interpreter."""
-    if fresh:
-        import subprocess
-        code = ("import time,sys; t=time.perf_counter(); from fieldahrs.fmu.cosim import Fmu; "
-                f"f=Fmu({str(path)!r}, 'start', {params or {}!r}); f.initialise(); "
-                "f.fmu.doStep(0.0, 0.01); print(time.perf_counter()-t); f.close()")
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-        if out.returncode:
-            raise RuntimeError(out.stderr)
-        return float(out.stdout.split()[-1])
+    instantiate, initialise, one step)."""
     t = time.perf_counter()
     f = Fmu(path, "start", params)
     f.initialise()
