@@ -97,3 +97,43 @@ def test_state_round_trip_continues_bit_for_bit():
 def test_bad_parameters_are_named(kw):
     with pytest.raises(ValueError, match=list(kw)[0]):
         fa.MagBiasKF(**kw)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf"), 1e300])
+def test_a_bad_sample_degrades_like_a_missing_one(bad):
+    """A NaN/Inf rate is an unknown rotation and a NaN/Inf field no measurement (as None), so the
+    standalone filter's state stays finite and equals the run given None; 1e300 rad/s is finite
+    and is a (huge) rotation whose prediction must not raise or leave NaN in the field."""
+    def run(bad_gyro, bad_mag):
+        k = fa.MagBiasKF()
+        ok = []
+        mo = tumbling(duration=60.0, mag_bias=(6.0, -4.0, 9.0))
+        for i in range(len(mo.t)):
+            g = bad_gyro if i == 2000 else mo.gyro[i]
+            mm = bad_mag if i == 2500 else mo.mag[i]
+            k.step(g, mm, mo.dt)
+            ok.append(np.all(np.isfinite(k.x)) and np.all(np.isfinite(k.P)))
+        return k, all(ok)
+
+    if np.isfinite(bad):
+        k, finite = run((bad, 0.0, 0.0), (20.0, 0.0, 40.0))
+        assert finite
+        return
+    k, finite = run((bad, 0.0, 0.0), (20.0, bad, 40.0))
+    ref, _ = run(None, None)
+    assert finite
+    np.testing.assert_array_equal(k.x, ref.x)
+    np.testing.assert_array_equal(k.P, ref.P)
+    assert np.linalg.norm(k.bias - (6.0, -4.0, 9.0)) < 1.0
+
+
+def test_predict_and_update_refuse_non_finite_values_and_keep_the_state():
+    k = fa.MagBiasKF()
+    k.step((0.1, 0.2, 0.3), (20.0, 0.0, 40.0), 0.01)
+    x, P = k.x.copy(), k.P.copy()
+    with pytest.raises(ValueError, match="gyro"):
+        k.predict((float("nan"), 0.0, 0.0), 0.01)
+    with pytest.raises(ValueError, match="mag"):
+        k.update((float("inf"), 0.0, 40.0), 0.01)
+    np.testing.assert_array_equal(k.x, x)
+    np.testing.assert_array_equal(k.P, P)

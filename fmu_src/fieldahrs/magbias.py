@@ -329,6 +329,15 @@ def bias_step_update(a, p, has_mag, mx, my, mz, dt, gx, gy, gz):
 # the compiled path: the C kernel where it is built (fieldahrs.native), else the interpreted functions
 from . import native as _native  # noqa: E402
 
+
+def _finite_or_none(v):
+    """v as 3 floats, or None when it is None or has a NaN or infinite component."""
+    if v is None:
+        return None
+    x, y, z = (float(c) for c in v)
+    return (x, y, z) if math.isfinite(x) and math.isfinite(y) and math.isfinite(z) else None
+
+
 if _native.AVAILABLE:
     _c_step, _c_predict, _c_update = _native.bias_step_fast, _native.bias_predict_fast, _native.bias_update_fast
 else:
@@ -470,7 +479,11 @@ class MagBiasKF:
 
     # ------------------------------------------------------------- filtering
     def predict(self, gyro, dt: float):
-        """Time update over dt (:func:`bias_predict`); ``gyro=None``: no rotation."""
+        """Time update over dt (:func:`bias_predict`); ``gyro=None``: no rotation.  A rate with a
+        NaN or infinite component is refused with ValueError (the state is left unchanged); in
+        :meth:`step` such a sample is an unknown rotation instead."""
+        if gyro is not None and _finite_or_none(gyro) is None:
+            raise ValueError(f"gyro must be 3 finite values (rad/s) or None, got {gyro!r}")
         if gyro is None:
             _c_predict(self._a, self._p, False, 0.0, 0.0, 0.0, float(dt))
         else:
@@ -479,7 +492,10 @@ class MagBiasKF:
 
     def update(self, mag, dt: float = 0.0, gyro=(0.0, 0.0, 0.0)):
         """Measurement update with the raw field m̃ (:func:`bias_update`; ``dt`` advances the
-        gate's clock, ``gyro`` the rate for its timing term).  Returns the gate's status bits."""
+        gate's clock, ``gyro`` the rate for its timing term).  Returns the gate's status bits.
+        A field with a NaN or infinite component is refused with ValueError, the state unchanged."""
+        if _finite_or_none(mag) is None:
+            raise ValueError(f"mag must be 3 finite values (µT), got {mag!r}")
         mx, my, mz = mag
         gx, gy, gz = gyro
         self.gate_status = _c_update(self._a, self._p, float(mx), float(my), float(mz), float(dt), float(gx),
@@ -487,11 +503,21 @@ class MagBiasKF:
         return self.gate_status
 
     def step(self, gyro, mag, dt: float):
-        """Predict with the gyro over dt, then update with the raw magnetometer sample.
+        r"""Predict with the gyro over dt, then update with the raw magnetometer sample.
 
         ``mag=None`` (invalid sample) skips the update; ``gyro=None`` means the rotation
         over the step is unknown (:meth:`lose_track`).  Returns the bias estimate (µT).
+
+        Degraded samples, as the estimators' front-end treats them: a rate with a NaN or infinite
+        component is an unknown rotation (as ``gyro=None``), a field with one is no measurement
+        (as ``mag=None``), and a finite rate whose squared rotation over the step,
+        :math:`|\omega|^2\Delta t^2`, overflows is an unknown rotation too: one bad sample cannot
+        leave NaN in the state.
         """
+        gyro, mag = _finite_or_none(gyro), _finite_or_none(mag)
+        if gyro is not None and not math.isfinite((gyro[0] * gyro[0] + gyro[1] * gyro[1] + gyro[2] * gyro[2])
+                                                  * float(dt) * float(dt)):
+            gyro = None                     # a rotation over the step beyond any float: unknown as well
         gx, gy, gz = (0.0, 0.0, 0.0) if gyro is None else gyro
         mx, my, mz = (0.0, 0.0, 0.0) if mag is None else mag
         bx, by, bz, self.gate_status = _c_step(self._a, self._p, gyro is not None, float(gx), float(gy),
