@@ -332,9 +332,9 @@ def test_fastcall_and_ctypes_entries_agree():
 
 
 def test_fm_step_wrapper_on_the_fm_instance_vectors():
-    """native.fm_step takes the very arrays an FM instance holds (numpy vectors with the kernel)."""
+    """native.fm_step takes the very vectors an FM instance holds (native.Vector with the kernel)."""
     est = fa.FM(bias_compensation=True)
-    if not isinstance(est._xs, np.ndarray):
+    if isinstance(est._xs, list):
         pytest.skip("interpreted mode: the instance holds lists")
     twin = fa.FM(bias_compensation=True)
     g, a, m, dts = faulty(n=3000, seed=4)

@@ -1,11 +1,14 @@
-"""The C kernel (``fmu_src/native/``): FM's whole sample and the §3.2 bias filter, loaded with ctypes.
+"""The C kernel (``fmu_src/native/``): FM's whole sample and the §3.2 bias filter, the extension
+module ``fieldahrs._kernel`` (and the same shared object through ctypes, at first use).
 
 The C functions are one-to-one ports of the Python kernel functions (:func:`fieldahrs.fm.fm_step`,
 :func:`fieldahrs.magbias.bias_step`, ... with the prefix ``fa_``) and give the interpreted
 Python's floats bit for bit (``tests/test_native.py``).  They work on the very state and
 parameter vectors the Python kernels take: ``FM._xs`` (``FM_STATE_SIZE`` float64),
 ``FM.bias_filter._a`` (``BIAS_STATE_SIZE``), ``FM._params()`` (``FM_PARAM_SIZE``) and
-``FM.bias_filter._p`` (``BIAS_PARAM_SIZE``), as C-contiguous float64 numpy arrays.
+``FM.bias_filter._p`` (``BIAS_PARAM_SIZE``): :func:`vector`'s (a :data:`Vector`, the extension's
+float64 buffer type, so that a process stepping a filter needs no numpy), or C-contiguous float64
+numpy arrays.
 
 The shared object is ``fieldahrs/_kernel.<abi>.so``, built by ``pip install`` (an optional
 setuptools extension: without a compiler the package installs without it).  :data:`AVAILABLE`
@@ -33,7 +36,8 @@ Per-call cost: a ctypes call with 14 arguments costs about 1.5 µs here whatever
 the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension module's own
 ``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
 buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
-:func:`bias_step`) and is the fallback (:data:`FASTCALL` false) if that module cannot be imported.
+:func:`bias_step`), its functions declared at their first use (:class:`_CLib`), so that the import
+loads neither ctypes nor numpy: the kernel is the extension module, its ``abi()`` checked.
 ``FM.step`` itself calls a :data:`Stepper` (the extension type ``_kernel.Stepper``: ``fa_fm_step``
 bound to the filter's four vectors, called with the sample's three 3-sequences and dt, writing
 the status into the instance), about 0.4 µs per call for FM + bias instead of 1.6-2.0 µs.
@@ -42,112 +46,121 @@ the status into the instance), about 0.4 µs per call for FM + bias instead of 1
 """
 from __future__ import annotations
 
-import ctypes
-import functools
-import importlib.util
 import os
-
-import numpy as np
+import sys
 
 __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
-           "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"]
+           "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 41, 10, 13
 KERNEL_VERSION = 3
 
-_F8 = np.dtype(np.float64)
-_I8 = np.dtype(np.int64)
-_d, _i, _p, _i64 = ctypes.c_double, ctypes.c_int, ctypes.c_void_p, ctypes.c_int64
+# the dtypes of the array checks (compared with numpy's dtype, which equals its name)
+_F8, _I8 = "float64", "int64"
 
 REASON = ""
 LIBRARY = None        #: path of the loaded shared object
-_lib = None
 
 
 def _load():
+    """The extension module ``fieldahrs._kernel`` (imported: its ``abi()`` checked), or None and
+    :data:`REASON`.  No ctypes here: :data:`_lib` loads the same shared object at its first use."""
     global REASON, LIBRARY
     if os.environ.get("FIELDAHRS_NATIVE", "1").strip().lower() in ("0", "false", "no", "off"):
         REASON = "disabled by FIELDAHRS_NATIVE=0"
         return None
     try:
-        spec = importlib.util.find_spec(__package__ + "._kernel")
-    except (ImportError, ValueError) as e:
-        spec, REASON = None, f"{type(e).__name__}: {e}"
-    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
-        REASON = REASON or "the C kernel was not built (fieldahrs/_kernel.* missing: no C compiler at install?)"
+        from . import _kernel as ext
+    except ModuleNotFoundError as e:
+        if e.name != __package__ + "._kernel":
+            raise      # pragma: no cover - something the kernel imports (nothing does)
+        REASON = "the C kernel was not built (fieldahrs/_kernel.* missing: no C compiler at install?)"
         return None
-    try:
-        lib = ctypes.CDLL(spec.origin)
-        sizes = (ctypes.c_int * 5)()
-        lib.fa_kernel_abi.argtypes, lib.fa_kernel_abi.restype = [ctypes.c_void_p], ctypes.c_int
-        version = lib.fa_kernel_abi(sizes)
-    except (OSError, AttributeError) as e:
-        REASON = f"the C kernel {spec.origin} could not be loaded ({type(e).__name__}: {e})"
+    except ImportError as e:
+        REASON = f"the C kernel could not be loaded ({type(e).__name__}: {e})"
         return None
+    origin = getattr(ext, "__file__", "fieldahrs._kernel")
     expect = (FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE)
-    if version != KERNEL_VERSION or tuple(sizes) != expect:
-        REASON = (f"the C kernel {spec.origin} is stale (version {version}, layout {tuple(sizes)}; "
-                  f"expected {KERNEL_VERSION}, {expect}): reinstall the package")
+    try:
+        version, sizes = ext.abi()
+        missing = next((n for n in ("Stepper", "Vector") if not hasattr(ext, n)), None)
+    except AttributeError:      # built from sources older than abi()
+        version, sizes, missing = None, None, "abi"
+    if version != KERNEL_VERSION or tuple(sizes) != expect or missing:
+        REASON = (f"the C kernel {origin} is stale (version {version}, layout {sizes}"
+                  f"{f', no {missing}' if missing else ''}; expected {KERNEL_VERSION}, {expect}): reinstall the package")
         return None
-    sig = {
-        "fa_fm_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
-        "fa_fm_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
-        "fa_fm_outputs": (None, [_p, _p, _p, _p]),
-        "fa_fm_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        "fa_bias_step": (_i, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d, _p]),
-        "fa_bias_predict": (None, [_p, _p, _i, _d, _d, _d, _d]),
-        "fa_bias_update": (_i, [_p, _p, _d, _d, _d, _d, _d, _d, _d]),
-        "fa_sincos": (None, [_d, _p, _p]),
-        # the other estimators (issue 15), one block per method
-        # (filters)
-        "fa_ekf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
-        "fa_ekf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
-        "fa_ekf_outputs": (None, [_p, _p, _p, _p]),
-        "fa_ekf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        "fa_sr_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
-        "fa_sr_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
-        "fa_sr_outputs": (None, [_p, _p, _p, _p]),
-        "fa_sr_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        "fa_cf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
-        "fa_cf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
-        "fa_cf_outputs": (None, [_p, _p, _p, _p]),
-        "fa_cf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        "fa_necf_step": (_i, [_p, _p, _p, _p] + [_d] * 10),
-        "fa_necf_step_out": (_i, [_p, _p, _p, _p, _p, _d, _p]),
-        "fa_necf_outputs": (None, [_p, _p, _p, _p]),
-        "fa_necf_run": (None, [_p, _p, _p, _p, _i64] + [_p] * 9),
-        # (necf)
-        # (fmq)
-        "fa_fmq_step": (_i, [_p] * 8 + [_d] * 10),
-        "fa_fmq_step_out": (_i, [_p] * 9 + [_d, _p]),
-        "fa_fmq_outputs": (None, [_p, _p, _p, _p]),
-        "fa_fmq_run": (None, [_p] * 8 + [_i64] + [_p] * 9),
-        "fa_fmq_reset_state": (None, [_p] * 5),
-        "fa_ellipsoid_update": (_i, [_p, _p] + [_d] * 7),
-        "fa_rest_update": (_i, [_p, _p, _i, _d, _d, _d, _i, _d, _d, _d, _d]),
-        "fa_sym3_eigh_api": (None, [_p, _p, _p]),
-        "fa_ldlt_pd_api": (_i, [_p, _i, _d]),
-        "fa_ldlt_solve_api": (_i, [_p, _i, _p, _p]),
-        # (image)
-        "fa_image_size": (_i64, [_i, _p]),
-        "fa_image_pack": (_i64, [_i, _i, _i, _p, _p, _p, _i64]),
-        "fa_image_unpack": (_i, [_i, _i, _p, _p, _p, ctypes.c_char_p, _i64]),
-        # (lanes)
-        "fa_fm_lanes": (None, [_p, _i64, _p, _p, _p, _p, _p, _d, _p]),
-    }
-    for name, (res, args) in sig.items():
-        f = getattr(lib, name, None)
-        if f is None:     # built from older sources with the same version number
-            REASON = f"the C kernel {spec.origin} is stale (no {name}): reinstall the package"
-            return None
-        f.restype, f.argtypes = res, args
-    LIBRARY = spec.origin
-    return lib
+    LIBRARY = origin
+    return ext
 
 
-_lib = _load()
+#: the ctypes signatures of the kernel's entries (result:arguments; d double, i int, q int64,
+#: p address, s bytes, - none), declared at a function's first use (:class:`_CLib`)
+_SIGNATURES = {
+    "fa_kernel_abi": "i:p",
+    "fa_fm_step": "i:pppp" + "d" * 10,
+    "fa_fm_step_out": "i:pppppdp",
+    "fa_fm_outputs": "-:pppp",
+    "fa_fm_run": "-:ppppq" + "p" * 9,
+    "fa_bias_step": "i:ppidddiddddp",
+    "fa_bias_predict": "-:ppidddd",
+    "fa_bias_update": "i:ppddddddd",
+    "fa_sincos": "-:dpp",
+    # the other estimators (issue 15)
+    **{f"fa_{m}_{what}": sig for m in ("ekf", "sr", "cf", "necf") for what, sig in (
+        ("step", "i:pppp" + "d" * 10), ("step_out", "i:pppppdp"), ("outputs", "-:pppp"), ("run", "-:ppppq" + "p" * 9))},
+    # (fmq)
+    "fa_fmq_step": "i:" + "p" * 8 + "d" * 10,
+    "fa_fmq_step_out": "i:" + "p" * 9 + "dp",
+    "fa_fmq_outputs": "-:pppp",
+    "fa_fmq_run": "-:" + "p" * 8 + "q" + "p" * 9,
+    "fa_fmq_reset_state": "-:ppppp",
+    "fa_ellipsoid_update": "i:pp" + "d" * 7,
+    "fa_rest_update": "i:ppidddidddd",
+    "fa_sym3_eigh_api": "-:ppp",
+    "fa_ldlt_pd_api": "i:pid",
+    "fa_ldlt_solve_api": "i:pipp",
+    # (image)
+    "fa_image_size": "q:ip",
+    "fa_image_pack": "q:iiipppq",
+    "fa_image_unpack": "i:iipppsq",
+    # (lanes)
+    "fa_fm_lanes": "-:pqppppdp",
+}
+
+
+class _CLib:
+    """The shared object through ctypes (``ctypes.CDLL``), loaded at the first attribute asked for,
+    each function declared (:data:`_SIGNATURES`) at its first use: ``import fieldahrs`` pays for
+    neither (the per-sample calls go through the extension module's own entries)."""
+
+    _cdll = None
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        import ctypes
+        if self._cdll is None:
+            self._cdll = ctypes.CDLL(LIBRARY)
+        try:
+            f = getattr(self._cdll, name)
+        except AttributeError:
+            raise RuntimeError(f"the C kernel {LIBRARY} is stale (no {name}): reinstall the package") from None
+        sig = _SIGNATURES.get(name)
+        if sig is not None:
+            t = {"d": ctypes.c_double, "i": ctypes.c_int, "q": ctypes.c_int64, "p": ctypes.c_void_p,
+                 "s": ctypes.c_char_p, "-": None}
+            res, args = sig.split(":")
+            f.restype, f.argtypes = t[res], [t[c] for c in args]
+        setattr(self, name, f)
+        return f
+
+
+_ext = _load()
 #: True when the C kernel is loaded
-AVAILABLE = _lib is not None
+AVAILABLE = _ext is not None
+#: the kernel's functions through ctypes (declared at first use), or None
+_lib = _CLib() if AVAILABLE else None
 
 
 class InterpretedWarning(RuntimeWarning):
@@ -161,28 +174,31 @@ if not AVAILABLE:
     warnings.warn(f"fieldahrs runs interpreted, without its C kernel (same numbers, slower): {REASON}",
                   InterpretedWarning, stacklevel=2)
 
-_ext = None
-if AVAILABLE:
-    try:
-        from . import _kernel as _ext
-    except ImportError:      # pragma: no cover - the shared object loads with ctypes but not as a module
-        _ext = None
-#: True when the per-sample calls go through the extension module's METH_FASTCALL entries
+#: True when the per-sample calls go through the extension module's METH_FASTCALL entries (always
+#: with the kernel: it is loaded as that module)
 FASTCALL = _ext is not None
 #: ``_kernel.Stepper`` (FM.step's per-sample call: fa_fm_step bound to four vectors), or None
 Stepper = _ext.Stepper if FASTCALL else None
+#: ``_kernel.Vector``, the type of :func:`vector` with the kernel, or None
+Vector = _ext.Vector if FASTCALL else None
 if FASTCALL:        # the per-sample entries the library's classes call, without a Python frame between
     fm_step_fast, fm_step_out_fast = _ext.fm_step, _ext.fm_step_out
     bias_step_fast, bias_predict_fast, bias_update_fast = _ext.bias_step, _ext.bias_predict, _ext.bias_update
 
 
 def vector(values):
-    """A state or parameter vector of the kernels: a float64 numpy array when the C kernel is
-    loaded (its entries take buffers), a list of Python floats when everything runs interpreted
-    (about 3x faster there than numpy scalars)."""
-    if not AVAILABLE:
+    """A state or parameter vector of the kernels: a :data:`Vector` (``_kernel.Vector``: float64 in
+    one buffer, which the kernel's entries and ctypes take; an index gives a float, a slice a new
+    Vector (a copy), slice assignment as a numpy array's) when the C kernel is loaded, a list of Python floats when
+    everything runs interpreted.  Neither needs numpy."""
+    if _ext is None:
         return [float(v) for v in values]
-    return np.array(values, dtype=float)
+    return _ext.Vector(values)
+
+
+def _numpy():
+    import numpy
+    return numpy
 
 
 def _need():
@@ -195,10 +211,23 @@ def _vec(name, a, size, writeable):
     return _arr(name, a, (size,), _F8, writeable)
 
 
+def _is_ndarray(a):
+    np = sys.modules.get("numpy")        # no numpy loaded: a is no numpy array
+    return np is not None and type(a) is np.ndarray
+
+
 def _arr(name, a, shape, dtype, writeable):
-    """The address of a C-contiguous, aligned array of ``shape`` and ``dtype``, or raise."""
-    if type(a) is not np.ndarray:
-        raise TypeError(f"{name} must be a numpy array, got {type(a).__name__}")
+    """The address of a C-contiguous, aligned array of ``shape`` and ``dtype`` (a numpy array, or a
+    :data:`Vector` for a float64 vector), or raise."""
+    if Vector is not None and type(a) is Vector:
+        if dtype != _F8:
+            raise TypeError(f"{name} must have dtype {dtype}, got a float64 Vector")
+        if (len(a),) != shape:
+            raise ValueError(f"{name} must have shape {shape}, got ({len(a)},)")
+        import ctypes
+        return ctypes.addressof(ctypes.c_double.from_buffer(a))
+    if not _is_ndarray(a):
+        raise TypeError(f"{name} must be a numpy array or a fieldahrs.native.Vector, got {type(a).__name__}")
     if a.dtype != dtype:
         raise TypeError(f"{name} must have dtype {dtype}, got {a.dtype}")
     if a.shape != shape:
@@ -295,7 +324,7 @@ def fm_run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, st
     a, b, c, d = _states(xs, bs, prm, bprm)
     if a == b:
         raise ValueError("xs and bs must be different arrays")
-    if type(gyro) is not np.ndarray or gyro.ndim != 2:
+    if not _is_ndarray(gyro) or gyro.ndim != 2:
         raise ValueError("gyro must be an (N, 3) float64 array")
     n = gyro.shape[0]
     ptrs = [_arr(name, v, shape, dt, w) for name, v, shape, dt, w in (
@@ -310,6 +339,7 @@ fm_run_fast = fm_run
 
 # (image)
 def _image_layout(vectors, writeable):
+    import ctypes
     n = len(vectors)
     sizes = (ctypes.c_int * n)(*[len(v) for v in vectors])
     ptrs = (ctypes.c_void_p * n)(*[_vec(f"state vector {i}", v, len(v), writeable) for i, v in enumerate(vectors)])
@@ -318,6 +348,7 @@ def _image_layout(vectors, writeable):
 
 def image_pack(method, status, vectors) -> bytes:
     """``fa_image_pack``: the state image (:mod:`fieldahrs.image`) of these float64 vectors."""
+    import ctypes
     _need()
     n, sizes, ptrs = _image_layout(vectors, False)
     cap = _lib.fa_image_size(n, sizes)
@@ -330,6 +361,7 @@ def image_pack(method, status, vectors) -> bytes:
 def image_unpack(method, vectors, data) -> int:
     """``fa_image_unpack``: the image's numbers into ``vectors`` (float64, in place) once every
     check passed; returns its status.  ``ValueError`` (vectors untouched) otherwise."""
+    import ctypes
     from .image import ERRORS
     _need()
     if not isinstance(data, (bytes, bytearray, memoryview)):
@@ -357,7 +389,7 @@ def fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status):
     _need()
     if _ext is not None:
         return _ext.fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status)
-    if type(status) is not np.ndarray or status.ndim != 1:
+    if not _is_ndarray(status) or status.ndim != 1:
         raise ValueError("status must be an (M,) int64 array")
     M = status.shape[0]
     ptrs = [_arr(name, v, shape, t, w) for name, v, shape, t, w in (
@@ -412,7 +444,7 @@ def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, q
     """:func:`fieldahrs.fmq.fmq_run` in C (``fa_fmq_run``): arrays as :func:`fm_run`'s, every one checked."""
     _need()
     p = _fmq_vectors((xs, es, rs, bs, prm, eprm, rprm, bprm))
-    if type(gyro) is not np.ndarray or gyro.ndim != 2:
+    if not _is_ndarray(gyro) or gyro.ndim != 2:
         raise ValueError("gyro must be an (N, 3) float64 array")
     n = gyro.shape[0]
     ptrs = [_arr(name, v, shape, t, w) for name, v, shape, t, w in (
@@ -447,6 +479,7 @@ def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt) -> bool:
 def sym3_eigh(a00, a01, a02, a11, a12, a22):
     """:func:`fieldahrs.linalg.sym3_eigh` in C: ``(w, V)`` as lists."""
     _need()
+    np = _numpy()
     a = np.array([a00, a01, a02, a11, a12, a22], dtype=float)
     w, V = np.empty(3), np.empty(9)
     _lib.fa_sym3_eigh_api(a.ctypes.data, w.ctypes.data, V.ctypes.data)
@@ -456,6 +489,7 @@ def sym3_eigh(a00, a01, a02, a11, a12, a22):
 def ldlt_pd(A, n, shift=0.0) -> bool:
     """:func:`fieldahrs.linalg.ldlt_pd` in C (n <= 9)."""
     _need()
+    np = _numpy()
     a = np.ascontiguousarray(A, dtype=float).ravel()
     if a.size != n * n or not 1 <= n <= 9:
         raise ValueError("A must have n*n numbers, 1 <= n <= 9")
@@ -465,6 +499,7 @@ def ldlt_pd(A, n, shift=0.0) -> bool:
 def ldlt_solve(A, n, y):
     """:func:`fieldahrs.linalg.ldlt_solve` in C (n <= 9): the list x, or None."""
     _need()
+    np = _numpy()
     a = np.ascontiguousarray(A, dtype=float).ravel()
     yy = np.ascontiguousarray(y, dtype=float).ravel()
     if a.size != n * n or yy.size != n or not 1 <= n <= 9:
@@ -497,6 +532,7 @@ class Bound:
         if pa == pb:
             raise ValueError("xs and bs must be different arrays")
         self.xs, self.bs, self.prm, self.bprm = xs, bs, prm, bprm
+        import functools
         f = _lib.fa_fm_step if _ext is None else _ext._fm_step_at
         self.step = functools.partial(f, pa, pb, pc, pd)
 
@@ -516,10 +552,12 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
     """Per-call cost of one C step from Python by each calling convention (``FM.step`` on it
     included), and of fm_run per sample.
     Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
+    import ctypes
     import timeit
 
     import fieldahrs as fa
     from fieldahrs.sim.synthetic import tumbling
+    np = _numpy()
 
     _need()
     mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
@@ -623,7 +661,7 @@ def _method_kernels(m):
     def run(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
         _need()
         a, b, c, d = _method_states(m, xs, bs, prm, bprm)
-        if type(gyro) is not np.ndarray or gyro.ndim != 2:
+        if not _is_ndarray(gyro) or gyro.ndim != 2:
             raise ValueError("gyro must be an (N, 3) float64 array")
         n = gyro.shape[0]
         ptrs = [_arr(name, v, shape, dtype, w) for name, v, shape, dtype, w in (
@@ -655,6 +693,7 @@ def benchmark_methods(n=100_000, repeat=3):
     from fieldahrs import cf, ekf, fm, necf, sr
     from fieldahrs.studies.bench import make_input
     _need()
+    np = _numpy()
     g, a, m, dt = make_input(n)
     dts = np.full(n, dt)
     outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))

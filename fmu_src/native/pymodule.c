@@ -46,6 +46,10 @@ static int fa_get_vector(PyObject *o, Py_buffer *b, Py_ssize_t n, int writeable,
             PyErr_Clear();
             PyErr_Format(PyExc_ValueError, "%s must be a C-contiguous%s float64 array", name,
                          writeable ? ", writeable" : "");
+        } else if (PyErr_ExceptionMatches(PyExc_TypeError)) { /* no buffer at all (a list, a tuple) */
+            PyErr_Clear();
+            PyErr_Format(PyExc_TypeError, "%s must be a float64 vector (fieldahrs.native.vector or a numpy array), got %.200s",
+                         name, Py_TYPE(o)->tp_name);
         }
         return -1;
     }
@@ -683,7 +687,292 @@ static PyObject *fa_py_fmq_step_out(PyObject *self, PyObject *const *args, Py_ss
 }
 /* (end of fmq entries) */
 
+/* ------------------------------------------------------------------ (vector) the state vectors */
+/* Vector(values): n float64 in one object, what fieldahrs.native.vector returns with the kernel: the
+ * buffer protocol (format "d", one dimension, writeable) for the entries above and ctypes; an index
+ * gives a float, a slice a new Vector (a copy; numpy's is a view); assignment of a float to an index,
+ * or of any sequence of numbers of the slice's length to a slice (all converted first: a bad one
+ * leaves the vector unchanged), as a numpy array's; len, iteration, ==, tolist(), tobytes(), pickle
+ * and copy.  Its size is fixed. */
+typedef struct {
+    PyObject_VAR_HEAD
+    Py_ssize_t itemsize; /* 8: the buffer's strides */
+    double d[1];
+} fa_Vector;
+
+static PyTypeObject fa_VectorType;
+
+static fa_Vector *fa_vector_alloc(Py_ssize_t n)
+{
+    fa_Vector *v = PyObject_NewVar(fa_Vector, &fa_VectorType, n);
+    if (v != NULL)
+        v->itemsize = sizeof(double);
+    return v;
+}
+
+/* the numbers of a sequence (or iterable) as a new array of doubles; *n its length */
+static double *fa_doubles_of(PyObject *o, Py_ssize_t *n, const char *what)
+{
+    PyObject *seq = PySequence_Fast(o, what);
+    Py_ssize_t i, len;
+    double *d;
+    if (seq == NULL)
+        return NULL;
+    len = PySequence_Fast_GET_SIZE(seq);
+    d = PyMem_Malloc((len ? len : 1) * sizeof(double));
+    if (d == NULL) {
+        Py_DECREF(seq);
+        PyErr_NoMemory();
+        return NULL;
+    }
+    for (i = 0; i < len; i++) {
+        d[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+        if (d[i] == -1.0 && PyErr_Occurred()) {
+            PyMem_Free(d);
+            Py_DECREF(seq);
+            return NULL;
+        }
+    }
+    Py_DECREF(seq);
+    *n = len;
+    return d;
+}
+
+static PyObject *fa_vector_new(PyTypeObject *type, PyObject *args, PyObject *kw)
+{
+    PyObject *values;
+    Py_ssize_t n;
+    double *d;
+    fa_Vector *v;
+    (void)type;
+    if ((kw && PyDict_GET_SIZE(kw)) || !PyArg_ParseTuple(args, "O:Vector", &values))
+        return NULL;
+    d = fa_doubles_of(values, &n, "Vector takes a sequence of numbers");
+    if (d == NULL)
+        return NULL;
+    v = fa_vector_alloc(n);
+    if (v != NULL)
+        memcpy(v->d, d, n * sizeof(double));
+    PyMem_Free(d);
+    return (PyObject *)v;
+}
+
+static Py_ssize_t fa_vector_len(fa_Vector *self)
+{
+    return Py_SIZE(self);
+}
+
+static PyObject *fa_vector_item(fa_Vector *self, Py_ssize_t i)
+{
+    if (i < 0 || i >= Py_SIZE(self)) {
+        PyErr_SetString(PyExc_IndexError, "Vector index out of range");
+        return NULL;
+    }
+    return PyFloat_FromDouble(self->d[i]);
+}
+
+static PyObject *fa_vector_list(fa_Vector *self, Py_ssize_t start, Py_ssize_t step, Py_ssize_t n)
+{
+    PyObject *l = PyList_New(n), *f;
+    Py_ssize_t k;
+    if (l == NULL)
+        return NULL;
+    for (k = 0; k < n; k++) {
+        f = PyFloat_FromDouble(self->d[start + k * step]);
+        if (f == NULL) {
+            Py_DECREF(l);
+            return NULL;
+        }
+        PyList_SET_ITEM(l, k, f);
+    }
+    return l;
+}
+
+static PyObject *fa_vector_subscript(fa_Vector *self, PyObject *key)
+{
+    Py_ssize_t i, n, start, stop, step;
+    fa_Vector *v;
+    if (PyIndex_Check(key)) {
+        i = PyNumber_AsSsize_t(key, PyExc_IndexError);
+        if (i == -1 && PyErr_Occurred())
+            return NULL;
+        if (i < 0)
+            i += Py_SIZE(self);
+        return fa_vector_item(self, i);
+    }
+    if (PySlice_Check(key)) {
+        if (PySlice_Unpack(key, &start, &stop, &step) < 0)
+            return NULL;
+        n = PySlice_AdjustIndices(Py_SIZE(self), &start, &stop, step);
+        v = fa_vector_alloc(n);
+        for (i = 0; v != NULL && i < n; i++)
+            v->d[i] = self->d[start + i * step];
+        return (PyObject *)v;
+    }
+    PyErr_Format(PyExc_TypeError, "Vector indices must be integers or slices, not %.200s", Py_TYPE(key)->tp_name);
+    return NULL;
+}
+
+static int fa_vector_ass_subscript(fa_Vector *self, PyObject *key, PyObject *value)
+{
+    Py_ssize_t i, start, stop, step, n, len;
+    double *d, x;
+    if (value == NULL) {
+        PyErr_SetString(PyExc_TypeError, "a Vector's items cannot be deleted (its size is fixed)");
+        return -1;
+    }
+    if (PyIndex_Check(key)) {
+        i = PyNumber_AsSsize_t(key, PyExc_IndexError);
+        if (i == -1 && PyErr_Occurred())
+            return -1;
+        if (i < 0)
+            i += Py_SIZE(self);
+        if (i < 0 || i >= Py_SIZE(self)) {
+            PyErr_SetString(PyExc_IndexError, "Vector assignment index out of range");
+            return -1;
+        }
+        x = PyFloat_AsDouble(value);
+        if (x == -1.0 && PyErr_Occurred())
+            return -1;
+        self->d[i] = x;
+        return 0;
+    }
+    if (!PySlice_Check(key)) {
+        PyErr_Format(PyExc_TypeError, "Vector indices must be integers or slices, not %.200s", Py_TYPE(key)->tp_name);
+        return -1;
+    }
+    if (PySlice_Unpack(key, &start, &stop, &step) < 0)
+        return -1;
+    n = PySlice_AdjustIndices(Py_SIZE(self), &start, &stop, step);
+    d = fa_doubles_of(value, &len, "a Vector slice takes a sequence of numbers");
+    if (d == NULL)
+        return -1;
+    if (len != n) {
+        PyMem_Free(d);
+        PyErr_Format(PyExc_ValueError, "cannot assign %zd numbers to a Vector slice of %zd (its size is fixed)", len, n);
+        return -1;
+    }
+    for (i = 0; i < n; i++)
+        self->d[start + i * step] = d[i];
+    PyMem_Free(d);
+    return 0;
+}
+
+static int fa_vector_getbuffer(fa_Vector *self, Py_buffer *view, int flags)
+{
+    view->buf = (void *)self->d;
+    view->obj = (PyObject *)self;
+    Py_INCREF(self);
+    view->len = Py_SIZE(self) * (Py_ssize_t)sizeof(double);
+    view->readonly = 0;
+    view->ndim = 1;
+    view->itemsize = sizeof(double);
+    view->suboffsets = NULL;
+    view->shape = (flags & PyBUF_ND) == PyBUF_ND ? &((PyVarObject *)self)->ob_size : NULL;
+    view->strides = (flags & PyBUF_STRIDES) == PyBUF_STRIDES ? &self->itemsize : NULL;
+    view->format = (flags & PyBUF_FORMAT) == PyBUF_FORMAT ? "d" : NULL;
+    view->internal = NULL;
+    return 0;
+}
+
+static PyObject *fa_vector_tolist(fa_Vector *self, PyObject *unused)
+{
+    (void)unused;
+    return fa_vector_list(self, 0, 1, Py_SIZE(self));
+}
+
+static PyObject *fa_vector_tobytes(fa_Vector *self, PyObject *unused)
+{
+    (void)unused;
+    return PyBytes_FromStringAndSize((const char *)self->d, Py_SIZE(self) * (Py_ssize_t)sizeof(double));
+}
+
+static PyObject *fa_vector_reduce(fa_Vector *self, PyObject *unused)
+{
+    PyObject *l = fa_vector_tolist(self, unused);
+    if (l == NULL)
+        return NULL;
+    return Py_BuildValue("(O(N))", (PyObject *)Py_TYPE(self), l);
+}
+
+static PyObject *fa_vector_richcompare(PyObject *a, PyObject *b, int op)
+{
+    Py_ssize_t i, n;
+    int eq = 1;
+    if ((op != Py_EQ && op != Py_NE) || !PyObject_TypeCheck(b, &fa_VectorType))
+        Py_RETURN_NOTIMPLEMENTED;
+    n = Py_SIZE(a);
+    if (n != Py_SIZE(b))
+        eq = 0;
+    for (i = 0; eq && i < n; i++)
+        eq = ((fa_Vector *)a)->d[i] == ((fa_Vector *)b)->d[i];
+    if ((op == Py_EQ) == eq)
+        Py_RETURN_TRUE;
+    Py_RETURN_FALSE;
+}
+
+static PyObject *fa_vector_repr(fa_Vector *self)
+{
+    PyObject *l = fa_vector_tolist(self, NULL), *r;
+    if (l == NULL)
+        return NULL;
+    r = PyUnicode_FromFormat("Vector(%R)", l);
+    Py_DECREF(l);
+    return r;
+}
+
+static PySequenceMethods fa_vector_as_sequence = {
+    .sq_length = (lenfunc)fa_vector_len,
+    .sq_item = (ssizeargfunc)fa_vector_item,
+};
+
+static PyMappingMethods fa_vector_as_mapping = {
+    .mp_length = (lenfunc)fa_vector_len,
+    .mp_subscript = (binaryfunc)fa_vector_subscript,
+    .mp_ass_subscript = (objobjargproc)fa_vector_ass_subscript,
+};
+
+static PyBufferProcs fa_vector_as_buffer = {
+    .bf_getbuffer = (getbufferproc)fa_vector_getbuffer,
+    .bf_releasebuffer = NULL,
+};
+
+static PyMethodDef fa_vector_methods[] = {
+    {"tolist", (PyCFunction)fa_vector_tolist, METH_NOARGS, "the numbers as a list of floats"},
+    {"tobytes", (PyCFunction)fa_vector_tobytes, METH_NOARGS, "the numbers as bytes (native float64)"},
+    {"__reduce__", (PyCFunction)fa_vector_reduce, METH_NOARGS, "pickle and copy"},
+    {NULL, NULL, 0, NULL}};
+
+static PyTypeObject fa_VectorType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "fieldahrs._kernel.Vector",
+    .tp_basicsize = offsetof(fa_Vector, d),
+    .tp_itemsize = sizeof(double),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Vector(values): a fixed-size vector of float64 (fieldahrs.native.vector), with the buffer protocol; "
+              "indexing and slice assignment as a numpy array's (a slice is a copy)",
+    .tp_new = fa_vector_new,
+    .tp_repr = (reprfunc)fa_vector_repr,
+    .tp_richcompare = fa_vector_richcompare,
+    .tp_as_sequence = &fa_vector_as_sequence,
+    .tp_as_mapping = &fa_vector_as_mapping,
+    .tp_as_buffer = &fa_vector_as_buffer,
+    .tp_methods = fa_vector_methods,
+};
+/* (end of vector) */
+
+/* abi() -> (version, (FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE)):
+ * fa_kernel_abi, for fieldahrs.native's staleness check */
+static PyObject *fa_py_abi(PyObject *self, PyObject *unused)
+{
+    int sizes[5];
+    int version = fa_kernel_abi(sizes);
+    (void)self;
+    (void)unused;
+    return Py_BuildValue("(i(iiiii))", version, sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]);
+}
+
 static PyMethodDef fa_methods[] = {
+    {"abi", (PyCFunction)fa_py_abi, METH_NOARGS, "abi() -> (kernel version, (the five vector sizes))"},
     {"fm_step", (PyCFunction)(void (*)(void))fa_py_fm_step, METH_FASTCALL,
      "fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_fm_step, arrays checked"},
     {"_fm_step_at", (PyCFunction)(void (*)(void))fa_py_fm_step_at, METH_FASTCALL,
@@ -734,7 +1023,7 @@ static struct PyModuleDef fa_module = {
 PyMODINIT_FUNC PyInit__kernel(void)
 {
     PyObject *m;
-    if (PyType_Ready(&fa_StepperType) < 0)
+    if (PyType_Ready(&fa_StepperType) < 0 || PyType_Ready(&fa_VectorType) < 0)
         return NULL;
     fa_status_key = PyUnicode_InternFromString("status");
     if (fa_status_key == NULL)
@@ -745,6 +1034,12 @@ PyMODINIT_FUNC PyInit__kernel(void)
     Py_INCREF(&fa_StepperType);
     if (PyModule_AddObject(m, "Stepper", (PyObject *)&fa_StepperType) < 0) {
         Py_DECREF(&fa_StepperType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    Py_INCREF(&fa_VectorType);
+    if (PyModule_AddObject(m, "Vector", (PyObject *)&fa_VectorType) < 0) {
+        Py_DECREF(&fa_VectorType);
         Py_DECREF(m);
         return NULL;
     }
