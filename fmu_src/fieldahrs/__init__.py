@@ -39,6 +39,30 @@ __all__ = ["GRAVITY", "MAG_REF_EXP1", "MAG_REF_EXP2", "BatchResult", "Estimator"
            "field_attitude", "run", "MagBiasKF", "FM", "EKF", "CF", "SR", "NECF", "FMQ", "METHODS"]
 
 
+class _NumpyOnDemand:
+    """numpy in a core module's namespace, imported at the first attribute asked of it: the
+    module's import line is ``np = _numpy_on_demand(globals())``, and the first ``np.<name>`` (a
+    function that really makes arrays) imports numpy and puts it in the module's ``np``, so that
+    the per-sample path (construction and ``step``, which touch no ``np``) never loads it."""
+
+    __slots__ = ("_namespace",)
+
+    def __init__(self, namespace):
+        self._namespace = namespace
+
+    def __getattr__(self, name):
+        import numpy
+        self._namespace["np"] = numpy
+        return getattr(numpy, name)
+
+    def __repr__(self):
+        return "<numpy, imported at its first use>"
+
+
+def _numpy_on_demand(namespace):
+    return _NumpyOnDemand(namespace)
+
+
 def _methods():
     from .cf import CF
     from .ekf import EKF

@@ -52,18 +52,18 @@ a component *at* its range is a saturated reading and is refused too.  Innovatio
 """
 from __future__ import annotations
 
-import enum
 import math
-from dataclasses import dataclass
-from typing import NamedTuple
+from collections import namedtuple
 
-import numpy as np
-
+from . import _numpy_on_demand
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
+from .linalg import norm3
 from .native import vector
 from .magbias import MagBiasKF, bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import euler_to_quat, wrap_angle
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
            "check_inputs", "compensate", "sample", "Front", "PLAIN", "LOST",
@@ -84,35 +84,50 @@ MAG_REF_EXP2 = (30.0684, -4.2526, 40.1987)
 PITCH_MARGIN = 1e-3
 
 
-class Status(enum.IntFlag):
-    """Bit flags of :attr:`Estimator.status` (0 = all inputs used).
+#: the docstring of :class:`Status` (its examples also run as ``__test__``: the class is made at its
+#: first use)
+_STATUS_DOC = """Bit flags of :attr:`Estimator.status` (0 = all inputs used).
 
-    Examples
-    --------
-    >>> from fieldahrs import Status
-    >>> Status(12)
-    <Status.ACC_NORM|MAG_INVALID: 12>
-    >>> bool(Status(12) & Status.MAG_INVALID)
-    True
-    """
-    OK = 0
-    GYRO_INVALID = 1
-    ACC_INVALID = 2
-    ACC_NORM = 4
-    MAG_INVALID = 8
-    MAG_DEGENERATE = 16
-    DT_INVALID = 32
-    DT_GAP = 64
-    PITCH_GUARD = 128
-    NOT_INITIALISED = 256
-    COV_RESET = 512
-    SATURATED = 1024
-    INVALID_PARAMETERS = 2048   #: FMU only: parameters refused at initialisation, nothing computed
-    MAG_DISTURBED = 4096        #: FMQ: field norm or dip departs from the reference, magnetometer not used
-    ACC_DISTURBED = 8192        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
-    ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
-    MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
-    GATE_REANCHOR = 65536       #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
+Examples
+--------
+>>> from fieldahrs import Status
+>>> Status(12)
+<Status.ACC_NORM|MAG_INVALID: 12>
+>>> bool(Status(12) & Status.MAG_INVALID)
+True
+"""
+
+
+def _make_status():
+    """:class:`Status`, made at its first use (``fieldahrs.base.Status``, PEP 562 below): enum costs
+    more to import than the rest of FM's first step."""
+    import enum
+
+    class Status(enum.IntFlag):
+        OK = 0
+        GYRO_INVALID = 1
+        ACC_INVALID = 2
+        ACC_NORM = 4
+        MAG_INVALID = 8
+        MAG_DEGENERATE = 16
+        DT_INVALID = 32
+        DT_GAP = 64
+        PITCH_GUARD = 128
+        NOT_INITIALISED = 256
+        COV_RESET = 512
+        SATURATED = 1024
+        INVALID_PARAMETERS = 2048   #: FMU only: parameters refused at initialisation, nothing computed
+        MAG_DISTURBED = 4096        #: FMQ: field norm or dip departs from the reference, magnetometer not used
+        ACC_DISTURBED = 8192        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
+        ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
+        MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
+        GATE_REANCHOR = 65536       #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
+
+    Status.__doc__, Status.__qualname__ = _STATUS_DOC, "Status"
+    return Status
+
+
+__test__ = {"Status": _STATUS_DOC}
 
 
 _GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
@@ -243,27 +258,23 @@ def lost_nothing(xs):
     """The ``lost`` part of a method without gates of its own: nothing to do."""
 
 
-class Front(NamedTuple):
+class Front(namedtuple("Front", ("init", "head", "decl", "anorm", "bias_rate", "raw_field", "applied"),
+                       defaults=(None, None, None, None))):
     r"""Where a method's vectors keep what :func:`sample` reads, and its optional hooks (None: the
-    plain behaviour).  FM, EKF, SR, CF and NECF use :data:`PLAIN`; FMQ its own (``FMQ_FRONT``)."""
-    #: index of the initialised flag in the state vector
-    init: int
-    #: index of gravity in the parameter vector; acc_tol, dt_max, the three ranges, bias compensation
-    #: and the degenerate \|m\|² follow in this order (the header's ``_GRAV`` .. ``_DEGEN``)
-    head: int
-    #: index of the declination in the parameter vector
-    decl: int
-    #: index in the state vector where \|a\| of each usable accelerometer sample is kept (None: not kept)
-    anorm: int | None = None
-    #: ``bias_rate(xs, prm, gx, gy, gz) -> (wx, wy, wz)``: the rate the bias filter turns its field
-    #: with, when the gyro is usable (zeros otherwise); None: the gyro's rate
-    bias_rate: object = None
-    #: ``raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx)``: each usable raw field with a usable
-    #: rate, before the bias filter's step
-    raw_field: object = None
-    #: ``applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx) -> (bx, by, bz)``: the bias subtracted in
-    #: eq. (20), from the bias filter's estimate and gate bits ``gst``; None: all of the estimate
-    applied: object = None
+    plain behaviour).  FM, EKF, SR, CF and NECF use :data:`PLAIN`; FMQ its own (``FMQ_FRONT``).
+
+    Fields: ``init``, the index of the initialised flag in the state vector; ``head``, the index of
+    gravity in the parameter vector (acc_tol, dt_max, the three ranges, bias compensation and the
+    degenerate \|m\|² follow in this order: the header's ``_GRAV`` .. ``_DEGEN``); ``decl``, the
+    index of the declination in the parameter vector; ``anorm``, the index in the state vector where
+    \|a\| of each usable accelerometer sample is kept (None: not kept); ``bias_rate(xs, prm, gx, gy,
+    gz) -> (wx, wy, wz)``, the rate the bias filter turns its field with, when the gyro is usable
+    (zeros otherwise; None: the gyro's rate); ``raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt,
+    ctx)``, called with each usable raw field with a usable rate, before the bias filter's step;
+    ``applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx) -> (bx, by, bz)``, the bias subtracted in
+    eq. (20), from the bias filter's estimate and gate bits ``gst`` (None: all of the estimate).
+    (A ``collections.namedtuple``: ``typing.NamedTuple`` costs more to import than FM's first step.)"""
+    __slots__ = ()
 
 
 #: the front of the methods on the common parameter header, without hooks
@@ -488,16 +499,25 @@ class Estimator:
     def set_mag_ref(self, mag_ref):
         """Set the geomagnetic reference m_g (NED, µT); allowed at any time (the paper's §4:
         update it as the vehicle travels)."""
-        m = np.array(_vec3("mag_ref", mag_ref))
-        n = float(np.linalg.norm(m))
+        m = _vec3("mag_ref", mag_ref)
+        n = norm3(*m)
         if n < 1e-9:
             raise ValueError("mag_ref must be a non-zero field vector (µT)")
-        self.mag_ref = m
+        self._mag_ref = m
         self._mgu = tuple(float(c) / n for c in m)
         self.declination = math.atan2(m[1], m[0])
         self._mg_norm = n
         self._degenerate2 = 1e-6 * n ** 2   # |m|² below this: bias-compensated field degenerate
         self._on_mag_ref()
+
+    @property
+    def mag_ref(self) -> np.ndarray:
+        """The geomagnetic reference m_g (NED, µT), a new array; setting it is :meth:`set_mag_ref`."""
+        return np.array(self._mag_ref)
+
+    @mag_ref.setter
+    def mag_ref(self, value):
+        self.set_mag_ref(value)
 
     def _on_mag_ref(self):
         """Hook for filters that derive more from m_g."""
@@ -774,7 +794,7 @@ class FlatEstimator(Estimator):
                              np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias,
                              std)
             self.status = int(status[-1])
-        return BatchResult(euler, quat, status, bias, std if self.has_covariance else None)
+        return _batch_result(euler, quat, status, bias, std if self.has_covariance else None)
 
     @property
     def attitude(self):
@@ -826,14 +846,44 @@ def sample_run(step, outputs, xs, bs, prm, bprm, gyro, acc, mag, dts, euler, qua
         std[k] = out[10:13]
 
 
-@dataclass
-class BatchResult:
-    """Outputs of :func:`run` for N samples."""
-    euler: np.ndarray       #: (N,3) roll, pitch, yaw, rad
-    quat: np.ndarray        #: (N,4) w, x, y, z
-    status: np.ndarray      #: (N,) int status bits
-    mag_bias: np.ndarray    #: (N,3) µT (zeros without compensation)
-    std: np.ndarray | None  #: (N,3) rad from P, or None
+def _make_batch_result():
+    """:class:`BatchResult`, made at its first use (``fieldahrs.base.BatchResult``, PEP 562 below):
+    dataclasses costs more to import than the rest of FM's first step."""
+    from dataclasses import dataclass
+
+    @dataclass
+    class BatchResult:
+        """Outputs of :func:`run` for N samples."""
+        euler: np.ndarray       #: (N,3) roll, pitch, yaw, rad
+        quat: np.ndarray        #: (N,4) w, x, y, z
+        status: np.ndarray      #: (N,) int status bits
+        mag_bias: np.ndarray    #: (N,3) µT (zeros without compensation)
+        std: np.ndarray | None  #: (N,3) rad from P, or None
+
+    BatchResult.__qualname__ = "BatchResult"
+    return BatchResult
+
+
+_LAZY = {"Status": _make_status, "BatchResult": _make_batch_result}
+
+
+def __getattr__(name):
+    """PEP 562: :class:`Status` and :class:`BatchResult` are made at their first use."""
+    make = _LAZY.get(name)
+    if make is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = globals()[name] = make()
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+def _batch_result(*fields):
+    """A :class:`BatchResult` of these fields (the class made at its first use)."""
+    cls = globals().get("BatchResult") or __getattr__("BatchResult")
+    return cls(*fields)
 
 
 def _as_n3(name, a, n=None):
@@ -898,4 +948,4 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
             bias[k] = bf._a[3:6]
         if std is not None:
             std[k] = est._std()
-    return BatchResult(euler, quat, status, bias, std)
+    return _batch_result(euler, quat, status, bias, std)

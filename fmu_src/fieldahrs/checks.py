@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["_vec3", "_positive"]
+__all__ = ["_vec3", "_positive", "_is_scalar"]
 
 
 def _vec3(name, v):
@@ -14,6 +14,15 @@ def _vec3(name, v):
     if len(out) != 3 or not all(math.isfinite(c) for c in out):
         raise ValueError(f"{name} must be three finite numbers, got {v!r}")
     return out
+
+
+def _is_scalar(v) -> bool:
+    """``numpy.ndim(v) == 0`` without numpy: a number (or numpy scalar, 0-d array, string), not a
+    sequence."""
+    ndim = getattr(v, "ndim", None)
+    if ndim is not None:
+        return ndim == 0
+    return isinstance(v, (str, bytes)) or not hasattr(v, "__len__")
 
 
 def _positive(name, v, allow_zero=False, allow_inf=False):

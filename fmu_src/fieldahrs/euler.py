@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from . import _numpy_on_demand
+from .checks import _is_scalar
 from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
                    _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
                    tilt_yaw)
@@ -49,6 +49,8 @@ from .magbias import _HAS_P as _BHAS_P, bias_variance
 from .native import vector
 from .rotation import euler_to_quat, wrap_angle
 from .trig import sincos, sincos_libm
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["f", "jacobian_F", "kinematics", "euler_rates_matrix", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
            "information_update",
@@ -484,7 +486,7 @@ class EulerFilter(FlatEstimator):
 
     @staticmethod
     def _diag3(name, v, allow_zero=True):
-        if np.ndim(v) == 0:
+        if _is_scalar(v):
             v = (v, v, v)
         v = tuple(v)
         if len(v) != 3:

@@ -27,8 +27,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from . import _numpy_on_demand
 from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
                    _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
@@ -37,6 +36,8 @@ from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, innovation_cov3, nis3
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["FM", "acc_model", "mag_model", "h", "H", "horizontal_component",
            "horizontal_reference", "fm_step", "fm_run", "FM_STATE_SIZE", "FM_PARAM_SIZE", "FM_OUTPUT_SIZE"]
@@ -386,7 +387,7 @@ class FM(EulerFilter):
         super().__init__(mag_ref, **kw)
 
     def _on_mag_ref(self):
-        self._mg_h = horizontal_reference(self.mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
+        self._mg_h = horizontal_reference(self._mag_ref) if self.horizontal_mag else (0.0, 0.0, 0.0)
 
     def _own_params(self, p):
         p[_RA], p[_RM], p[_HOR] = self.r_acc, self.r_mag, float(self.horizontal_mag)

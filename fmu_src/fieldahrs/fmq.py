@@ -51,9 +51,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from .base import _MAG_DEGENERATE, BatchResult, Estimator, Front, _positive, as_dt, lost_nothing, sample, sample_run
+from . import _numpy_on_demand
+from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, as_dt, lost_nothing, sample,
+                   sample_run)
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import sym3_eigh
@@ -62,6 +62,8 @@ from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, E
                      ellipsoid_update, state_vector)
 from .rest import REST_PARAM_SIZE, REST_STATE_SIZE, RestDetector, rest_reset, rest_update
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler, rotvec_exp_scalar
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ_STATE_SIZE", "FMQ_PARAM_SIZE",
            "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
@@ -795,10 +797,10 @@ class FMQ(Estimator):
             object.__setattr__(self, "_prm", None)
 
     def _on_mag_ref(self):
-        self._mg_h = horizontal_reference(self.mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
+        self._mg_h = horizontal_reference(self._mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
             else (0.0, 0.0, 0.0)
         self._dip_ref = math.asin(max(-1.0, min(1.0, self._mgu[2])))
-        self._mgh_norm = math.hypot(self.mag_ref[0], self.mag_ref[1])
+        self._mgh_norm = math.hypot(self._mag_ref[0], self._mag_ref[1])
 
     def _params(self):
         """The parameter vector of :func:`fmq_step` (rebuilt after a parameter changed)."""
@@ -937,7 +939,7 @@ class FMQ(Estimator):
                         np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias, std)
             self.status = int(status[-1])
             self.bias_filter.gate_status = self.status & (_MAG_GATED | _REANCHOR)
-        return BatchResult(euler, quat, status, bias, std)
+        return _batch_result(euler, quat, status, bias, std)
 
     # ------------------------------------------------------------ state I/O
     def _get_core_state(self):

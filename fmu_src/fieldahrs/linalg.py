@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["sym3_eigh", "sym3_eigvals", "ldlt_pd", "ldlt_solve", "JACOBI_SWEEPS"]
+__all__ = ["sym3_eigh", "sym3_eigvals", "ldlt_pd", "ldlt_solve", "fma", "norm3", "JACOBI_SWEEPS"]
 
 #: most Jacobi sweeps (a 3x3 converges in 4-6; non-finite input stops here)
 JACOBI_SWEEPS = 50
@@ -166,3 +166,28 @@ def ldlt_solve(A, n, y):
             xi -= L[k * n + i] * x[k]
         x[i] = xi
     return x
+
+
+def fma(a, b, c) -> float:
+    """a*b + c rounded once (a fused multiply-add; ``math.fma`` from Python 3.13), exactly: the sum
+    in integers over the floats' power-of-two denominators, divided once (Python's int division is
+    correctly rounded); ``inf`` when it overflows, the unfused a*b + c when an argument is not finite."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return a * b + c
+    (an, ad), (bn, bd), (cn, cd) = a.as_integer_ratio(), b.as_integer_ratio(), c.as_integer_ratio()
+    d = ad * bd
+    if cd > d:
+        n, d = an * bn * (cd // d) + cn, cd
+    else:
+        n = an * bn + cn * (d // cd)
+    try:
+        return n / d
+    except OverflowError:
+        return math.inf if n > 0 else -math.inf
+
+
+def norm3(x, y, z) -> float:
+    """|(x, y, z)| as ``numpy.linalg.norm`` computes it on x86-64 (OpenBLAS's dot accumulates with
+    fused multiply-adds: sqrt(fma(z, z, fma(y, y, x*x)))), and the C kernel's ``fa__np_norm3``: the
+    plain sum of squares differs in the last bit for about 10 % of vectors."""
+    return math.sqrt(fma(z, z, fma(y, y, x * x)))

@@ -54,7 +54,7 @@ about one fixed axis n leaves :math:`n^T b_m` unobservable (its variance stays a
 """
 from __future__ import annotations
 
-import numpy as np
+from . import _numpy_on_demand
 
 import math
 
@@ -62,6 +62,8 @@ from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", "bias_lose_track", "bias_reset",
            "bias_reopen",
@@ -521,7 +523,10 @@ class MagBiasKF:
         """Calibrated field m = m̃ - b_m (eq. 20), µT."""
         return np.array(self._a[0:3], dtype=float)
 
-    _T = np.block([[np.eye(3), np.eye(3)], [np.zeros((3, 3)), np.eye(3)]])  # (m,b) -> (m̃,b)
+    @property
+    def _T(self):
+        """(m, b) -> (m̃, b), 6x6 (made here: numpy at its first use)."""
+        return np.block([[np.eye(3), np.eye(3)], [np.zeros((3, 3)), np.eye(3)]])
 
     @property
     def x(self) -> np.ndarray:

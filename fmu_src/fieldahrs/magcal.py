@@ -51,11 +51,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from . import _numpy_on_demand
 from .base import _positive
 from .linalg import ldlt_pd, ldlt_solve, sym3_eigvals
 from .native import vector as state_vector
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellipsoid_reset", "ellipsoid_update",
            "ELLIPSOID_STATE_SIZE", "ELLIPSOID_PARAM_SIZE"]

@@ -26,8 +26,7 @@ from __future__ import annotations
 import functools
 import math
 
-import numpy as np
-
+from . import _numpy_on_demand
 from . import native as _native
 from .native import vector
 from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, lost_nothing, sample,
@@ -35,6 +34,8 @@ from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, a
                    sample_step_out, tilt_yaw)
 from .fm import horizontal_component, horizontal_reference
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["NECF", "necf_step", "necf_outputs", "necf_step_out", "necf_run", "NECF_STATE_SIZE", "NECF_PARAM_SIZE"]
 
@@ -201,7 +202,7 @@ class NECF(FlatEstimator):
             super().__init__(mag_ref, **kw)
 
     def _on_mag_ref(self):
-        self._v0m = horizontal_reference(self.mag_ref)
+        self._v0m = horizontal_reference(self._mag_ref)
 
     def _own_params(self, p):
         p[_MGH:_MGH + 3] = self._v0m

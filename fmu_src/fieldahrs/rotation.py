@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from . import _numpy_on_demand
 from .trig import sincos
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = [
     "wrap_angle", "skew", "dcm_entries", "euler_to_dcm", "euler_to_dcm_array", "dcm_to_euler", "euler_to_quat",
