@@ -1,6 +1,6 @@
 """Speed benchmark of the estimators, next to the peers run in the same process.
 
-``python -m fieldahrs.bench [--samples N] [--json]``
+``python -m fieldahrs.bench [--samples N] [--json] [--first-use R]``
 
 Every method gets the same N-sample, 100 Hz input (a noisy tumbling motion with a
 hard-iron bias) and is timed per sample, one Python call per sample, as a user's loop
@@ -14,7 +14,9 @@ samples, as vqf's compiled batch call), the rows "fa_fm_run" the C loop alone, a
 "BatchFM" :class:`fieldahrs.batch.BatchFM` with ``--batch`` M runs (µs per run and sample; the
 steps/s are printed below the table).  The rows "(interpreted)" run FM's step function
 interpreted, as without the kernel.  Every method being compiled alike, method-to-method ratios
-(the paper's Table 5) compare algorithms.
+(the paper's Table 5) compare algorithms.  The "first use, fresh process" table (``--first-use R``
+processes each, :func:`bench_first_use`) is the time from ``import fieldahrs`` to the first
+estimate in a new interpreter, with the interpreter's own start for reference.
 """
 from __future__ import annotations
 
@@ -32,7 +34,8 @@ from .. import fm as _fm
 from ..fm import fm_step
 from ..sim.synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "main"]
+__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "bench_first_use", "InterpretedFM",
+           "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -232,6 +235,77 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
     return out
 
 
+# ----------------------------------------------------------------------------- first use (issue 15)
+#: the child of :func:`bench_first_use`: perf_counter from before ``import fieldahrs`` to after the
+#: first ``step()`` returns; prints that time and whether numpy was loaded
+_FIRST_USE_CHILD = """import time
+t0 = time.perf_counter()
+import fieldahrs
+est = fieldahrs.{cls}(**{kw!r})
+est.step((0.0, 0.0, 0.01), (0.0, 0.0, -9.80665), (30.7198, -4.1355, 39.0659), 0.01)
+t1 = time.perf_counter()
+import sys
+print(t1 - t0, 'numpy' in sys.modules)
+"""
+
+#: (row, class, keyword arguments, FIELDAHRS_NATIVE): FM + bias, FM and FMQ as their rows in
+#: :data:`OURS` construct them, and FM + bias without the C kernel
+FIRST_USE = [
+    ("FM + bias", "FM", {"bias_compensation": True}, "1"),
+    ("FM", "FM", {}, "1"),
+    ("FMQ", "FMQ", {}, "1"),
+    ("FM + bias, FIELDAHRS_NATIVE=0", "FM", {"bias_compensation": True}, "0"),
+]
+
+
+def bench_first_use(runs=9):
+    """Import to first estimate in a fresh process, ms: for each :data:`FIRST_USE` row, ``runs``
+    fresh interpreters (the rows interleaved, so that a busy machine slows them alike), each timing
+    itself (:data:`_FIRST_USE_CHILD`) from before ``import fieldahrs`` to after its first
+    ``step()``; and ``python -c pass`` timed from outside (the interpreter's own start, for
+    reference: not in the other rows).  Returns ``{row: {"median_ms", "min_ms", "max_ms", "runs",
+    "numpy_loaded"}}``."""
+    import os
+    import pathlib
+    import subprocess
+
+    import fieldahrs
+    src = str(pathlib.Path(fieldahrs.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([src] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+    times = {label: [] for label, *_ in FIRST_USE}
+    numpy_loaded = {label: False for label in times}
+    start = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], env=env, check=True)
+        start.append(time.perf_counter() - t0)
+        for label, cls, kw, native in FIRST_USE:
+            out = subprocess.run([sys.executable, "-W", "ignore", "-c", _FIRST_USE_CHILD.format(cls=cls, kw=kw)],
+                                 env={**env, "FIELDAHRS_NATIVE": native}, capture_output=True, text=True)
+            if out.returncode:
+                raise RuntimeError(f"first-use child {label!r} failed: {out.stderr.strip()}")
+            t, np_loaded = out.stdout.split()
+            times[label].append(float(t))
+            numpy_loaded[label] |= np_loaded == "True"
+
+    def stats(ts, loaded):
+        return {"median_ms": statistics.median(ts) * 1e3, "min_ms": min(ts) * 1e3, "max_ms": max(ts) * 1e3,
+                "runs": len(ts), "numpy_loaded": loaded}
+    res = {"python -c pass (interpreter start, from outside)": stats(start, False)}
+    res.update({label: stats(ts, numpy_loaded[label]) for label, ts in times.items()})
+    return res
+
+
+def format_first_use(res) -> str:
+    out = ["first use, fresh process: import fieldahrs to the first step() returned, ms "
+           f"({next(iter(res.values()))['runs']} processes each)",
+           f"{'':<50} {'median':>8} {'min':>8} {'max':>8}  numpy loaded"]
+    for label, r in res.items():
+        out.append(f"{label:<50} {r['median_ms']:>8.1f} {r['min_ms']:>8.1f} {r['max_ms']:>8.1f}  "
+                   f"{'yes' if r['numpy_loaded'] else 'no'}")
+    return "\n".join(out)
+
+
 def format_table(rows, n) -> str:
     ref = next((us for label, _, us in rows if label == "FM"), None)
     out = [f"µs per sample, {n} samples at 100 Hz, one call per sample "
@@ -252,6 +326,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("--batch", type=int, default=10_000, metavar="M",
                    help="BatchFM's rows with M runs (default 10000; 0: leave them out)")
+    p.add_argument("--first-use", type=int, default=9, metavar="R",
+                   help="the first-use rows over R fresh processes each (default 9; 0: leave them out)")
     args = p.parse_args(argv)
     if args.samples < 100:
         p.error("--samples must be at least 100")
@@ -261,17 +337,22 @@ def main(argv=None) -> int:
     if not args.no_peers:
         rows += bench_peers(gyro, acc, mag, dt)
     batch = bench_batch(args.batch) if args.batch else {}
+    first = bench_first_use(args.first_use) if args.first_use > 0 else {}
     for k, v in batch.items():           # per run and sample, beside the one-run rows
         rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
     if args.json:
         d = {label: {"package": pkg, "us_per_sample": us} for label, pkg, us in rows}
         if batch:
             d["batch"] = {k: {"M": args.batch, "steps_per_s": v} for k, v in batch.items()}
+        if first:
+            d["first_use"] = first
         print(json.dumps(d))
     else:
         print(format_table(rows, args.samples))
         for k, v in batch.items():
             print(f"BatchFM {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
+        if first:
+            print(format_first_use(first))
     return 0
 
 
