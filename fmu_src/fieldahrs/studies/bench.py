@@ -264,13 +264,18 @@ def bench_first_use(runs=9):
     itself (:data:`_FIRST_USE_CHILD`) from before ``import fieldahrs`` to after its first
     ``step()``; and ``python -c pass`` timed from outside (the interpreter's own start, for
     reference: not in the other rows).  Returns ``{row: {"median_ms", "min_ms", "max_ms", "runs",
-    "numpy_loaded"}}``."""
+    "numpy_loaded", "bytecode_cached"}}``; ``bytecode_cached`` false (no ``__pycache__`` of the
+    package, as under ``PYTHONDONTWRITEBYTECODE=1`` without an install's compiled files) means each
+    process compiled fieldahrs' sources, several times the import of their bytecode."""
+    import importlib.util
     import os
     import pathlib
     import subprocess
 
     import fieldahrs
-    src = str(pathlib.Path(fieldahrs.__file__).resolve().parents[1])
+    pkg = pathlib.Path(fieldahrs.__file__).resolve().parent
+    src = str(pkg.parent)
+    cached = all(os.path.exists(importlib.util.cache_from_source(str(pkg / f"{m}.py"))) for m in ("base", "fm", "native"))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([src] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
     times = {label: [] for label, *_ in FIRST_USE}
     numpy_loaded = {label: False for label in times}
@@ -290,15 +295,17 @@ def bench_first_use(runs=9):
 
     def stats(ts, loaded):
         return {"median_ms": statistics.median(ts) * 1e3, "min_ms": min(ts) * 1e3, "max_ms": max(ts) * 1e3,
-                "runs": len(ts), "numpy_loaded": loaded}
+                "runs": len(ts), "numpy_loaded": loaded, "bytecode_cached": cached}
     res = {"python -c pass (interpreter start, from outside)": stats(start, False)}
     res.update({label: stats(ts, numpy_loaded[label]) for label, ts in times.items()})
     return res
 
 
 def format_first_use(res) -> str:
+    first = next(iter(res.values()))
     out = ["first use, fresh process: import fieldahrs to the first step() returned, ms "
-           f"({next(iter(res.values()))['runs']} processes each)",
+           f"({first['runs']} processes each; fieldahrs' bytecode "
+           f"{'cached' if first['bytecode_cached'] else 'not cached: each process compiles the sources'})",
            f"{'':<50} {'median':>8} {'min':>8} {'max':>8}  numpy loaded"]
     for label, r in res.items():
         out.append(f"{label:<50} {r['median_ms']:>8.1f} {r['min_ms']:>8.1f} {r['max_ms']:>8.1f}  "
