@@ -29,7 +29,7 @@ NUMPY_FREE = {
     "FMQ": ("FMQ", {}), "FMQ, no mag. bias": ("FMQ", {"bias_compensation": False}),
 }
 #: modules the first use must not load (numpy, and what costs more to import than FM's first step)
-HEAVY = ("numpy", "enum", "dataclasses", "typing", "ctypes", "inspect")
+HEAVY = ("numpy", "enum", "dataclasses", "typing", "ctypes", "inspect", "importlib")
 
 # a short tumble with a hard iron and a NaN gyro sample: initialisation, prediction, correction
 CHILD = r'''

@@ -15,7 +15,7 @@ experiments, benchmarks and analysis.  The core imports none of them at import t
 flat names of the moved modules (``from fieldahrs import sensors``) still resolve, lazily, to
 their new places (:data:`_MOVED`).
 """
-import importlib
+import sys
 
 #: where each public name lives
 _NAMES = {
@@ -73,19 +73,25 @@ def _methods():
     return {1: FM, 2: EKF, 3: CF, 4: NECF, 5: SR, 6: FMQ}
 
 
+def _submodule(name):
+    """``importlib.import_module("." + name, "fieldahrs")`` without importlib (which imports warnings)."""
+    __import__(f"{__name__}.{name}")
+    return sys.modules[f"{__name__}.{name}"]
+
+
 def __getattr__(name):
     if name.startswith("__"):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     if name in _NAMES:
-        value = getattr(importlib.import_module("." + _NAMES[name], __name__), name)
+        value = getattr(_submodule(_NAMES[name]), name)
     elif name in _MOVED:
-        value = importlib.import_module("." + _MOVED[name], __name__)
+        value = _submodule(_MOVED[name])
     elif name == "METHODS":
         #: the estimators by the FMU's ``method`` number
         value = _methods()
     else:
         try:
-            value = importlib.import_module("." + name, __name__)
+            value = _submodule(name)
         except ModuleNotFoundError as e:
             if e.name != f"{__name__}.{name}":
                 raise
