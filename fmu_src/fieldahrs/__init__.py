@@ -15,7 +15,7 @@ experiments, benchmarks and analysis.  The core imports none of them at import t
 flat names of the moved modules (``from fieldahrs import sensors``) still resolve, lazily, to
 their new places (:data:`_MOVED`).
 """
-import importlib
+import sys
 
 #: where each public name lives
 _NAMES = {
@@ -39,6 +39,30 @@ __all__ = ["GRAVITY", "MAG_REF_EXP1", "MAG_REF_EXP2", "BatchResult", "Estimator"
            "field_attitude", "run", "MagBiasKF", "FM", "EKF", "CF", "SR", "NECF", "FMQ", "METHODS"]
 
 
+class _NumpyOnDemand:
+    """numpy in a core module's namespace, imported at the first attribute asked of it: the
+    module's import line is ``np = _numpy_on_demand(globals())``, and the first ``np.<name>`` (a
+    function that really makes arrays) imports numpy and puts it in the module's ``np``, so that
+    the per-sample path (construction and ``step``, which touch no ``np``) never loads it."""
+
+    __slots__ = ("_namespace",)
+
+    def __init__(self, namespace):
+        self._namespace = namespace
+
+    def __getattr__(self, name):
+        import numpy
+        self._namespace["np"] = numpy
+        return getattr(numpy, name)
+
+    def __repr__(self):
+        return "<numpy, imported at its first use>"
+
+
+def _numpy_on_demand(namespace):
+    return _NumpyOnDemand(namespace)
+
+
 def _methods():
     from .cf import CF
     from .ekf import EKF
@@ -49,19 +73,25 @@ def _methods():
     return {1: FM, 2: EKF, 3: CF, 4: NECF, 5: SR, 6: FMQ}
 
 
+def _submodule(name):
+    """``importlib.import_module("." + name, "fieldahrs")`` without importlib (which imports warnings)."""
+    __import__(f"{__name__}.{name}")
+    return sys.modules[f"{__name__}.{name}"]
+
+
 def __getattr__(name):
     if name.startswith("__"):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     if name in _NAMES:
-        value = getattr(importlib.import_module("." + _NAMES[name], __name__), name)
+        value = getattr(_submodule(_NAMES[name]), name)
     elif name in _MOVED:
-        value = importlib.import_module("." + _MOVED[name], __name__)
+        value = _submodule(_MOVED[name])
     elif name == "METHODS":
         #: the estimators by the FMU's ``method`` number
         value = _methods()
     else:
         try:
-            value = importlib.import_module("." + name, __name__)
+            value = _submodule(name)
         except ModuleNotFoundError as e:
             if e.name != f"{__name__}.{name}":
                 raise
