@@ -89,8 +89,9 @@ def test_fmq_beats_vqf_with_a_magnet_on_the_imu():
     fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
     assert fmq["total"] < 0.5 * vqf["total"] and fmq["heading"] < 2.0
     # the magnet is on the board for the first half of the motion only (hard iron -58 µT in z,
-    # then about 0): the hard-iron step test re-opens the bias (1.87° without it, 1.60° with)
-    assert fmq["total"] < 1.75
+    # then about 0): the hard-iron step test re-opens the bias (1.87° without it, 1.60° with;
+    # 1.32° with issue 18's gyro-bias prior and low-pass)
+    assert fmq["total"] < 1.5
 
 
 @needs_data
@@ -100,3 +101,22 @@ def test_fmq_close_to_vqf_undisturbed():
     t = _trial("01_")
     fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
     assert fmq["total"] <= 1.2 * vqf["total"]
+
+
+@needs_data
+def test_fmq_beats_vqf_in_fast_translation():
+    """Trial 15 (fast translation, accelerations up to 2.5 g): the two-stage inertial-frame
+    low-pass (acc_lowpass_order 2) keeps the accelerometer in and its vertical clean.  Measured
+    total 1.89° (vqf 2.31°; 3.22° with one stage), inclination 0.60° (vqf 0.47°; 1.30°)."""
+    pytest.importorskip("vqf")
+    t = _trial("15_")
+    fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
+    assert fmq["total"] < vqf["total"] and fmq["total"] < 2.1
+    assert fmq["inclination"] < 0.75
+
+
+@needs_data
+def test_fmq_with_breaks_no_worse():
+    """Trial 04 (slow rotation with rest phases): 1.37° (vqf 1.07°), 1.36° before issue 18's changes."""
+    t = _trial("04_")
+    assert broad.score(broad.run_method("FMQ", t), t)["total"] < 1.45

@@ -81,7 +81,7 @@ def test_through_pitch_90_and_tumbling():
 def test_bad_parameters_are_named():
     for kw, name in (({"tau_acc": 0}, "tau_acc"), ({"gyro_noise": -1}, "gyro_noise"),
                      ({"mag_dip_gate": float("nan")}, "mag_dip_gate"), ({"P0": (1, 0, 1)}, r"P0\[1\]"),
-                     ({"bias_floor": -0.1}, "bias_floor")):
+                     ({"bias_floor": -0.1}, "bias_floor"), ({"acc_lowpass_order": 3}, "acc_lowpass_order")):
         with pytest.raises(ValueError, match=name):
             fa.FMQ(**kw)
 

@@ -4,6 +4,7 @@ import numpy as np
 import fieldahrs as fa
 from fieldahrs.metrics import quat_errors
 from fieldahrs.rest import RestDetector
+from fieldahrs.rotation import quat_to_dcm
 from fieldahrs.sim.synthetic import from_rates, ideal_imu, tumbling
 
 
@@ -114,3 +115,76 @@ def test_state_round_trip_with_rest_and_delay():
         ea = a.step(gyro[k], acc[k], mag[k], mo.dt)
         eb = b.step(gyro[k], acc[k], mag[k], mo.dt)
         assert ea == eb
+
+
+def _translating(n, rate, lin_of_t, x0=(0.05, -0.03, 0.3), amplitude=0.3):
+    """Slow tumbling from x0 with the non-gravity acceleration ``lin_of_t(t)`` (NED, (N,3))."""
+    t = np.arange(n) / rate
+    w = amplitude * np.stack([np.sin(0.31 * t), np.cos(0.17 * t), 0.6 + 0.4 * np.sin(0.05 * t + 1.0)], axis=1)
+    mo = from_rates(w, 1.0 / rate, x0=x0)
+    acc, mag = ideal_imu(mo.quat, lin_acc_ned=lin_of_t(t))
+    return t, mo, acc, mag
+
+
+def test_two_stage_low_pass_leaves_the_theoretical_residue_of_an_oscillation():
+    """A horizontal acceleration A cos ωt (A = 6 m/s², 1 Hz) seen through the inertially fixed
+    low-pass of acc_lowpass τ = 1 s: the residue in the world frame is A|G(iω)|, one stage
+    :math:`1/\\sqrt{1 + (\\omega\\tau)^2}` (0.95 m/s², a 5.5° tilt of the measured vertical),
+    two stages of τ/2 :math:`1/(1 + (\\omega\\tau/2)^2)` (0.55 m/s², 3.2°); the low-passed vector
+    (turned back to NED with the true attitude) shows both within 3 %."""
+    rate, n, f, A = 100.0, 4000, 1.0, 6.0
+    om = 2 * np.pi * f
+    t, mo, acc, mag = _translating(n, rate, lambda t: np.stack([A * np.cos(om * t), 0 * t, 0 * t], axis=1))
+    for order, gain in ((1, 1.0 / np.sqrt(1.0 + om ** 2)), (2, 1.0 / (1.0 + (om / 2) ** 2))):
+        est = fa.FMQ(bias_compensation=False, acc_lowpass=1.0, acc_lowpass_order=order)
+        o = fa.fmq._FN2 if order == 2 else fa.fmq._FN
+        res = np.empty((n, 3))
+        for k in range(n):
+            est.step(mo.gyro[k], acc[k], mag[k], mo.dt)
+            res[k] = quat_to_dcm(mo.quat[k]) @ np.array(est._xs[o:o + 3]) + (0.0, 0.0, fa.GRAVITY)
+        amp = np.sqrt(2.0) * np.sqrt(np.mean(res[2000:, 0] ** 2))      # after 20 s: 20 periods
+        assert abs(amp / (A * gain) - 1.0) < 0.03, (order, amp, A * gain)
+
+
+def test_two_stage_low_pass_keeps_the_accelerometer_through_a_heave():
+    """45 s of 2 g vertical and 1 g horizontal acceleration at 1 Hz (a heaving, surging platform):
+    through one stage of 1 s the vertical residue is 20/√(1+4π²) = 3.1 m/s² = 0.32 g, beyond the
+    0.3 g gate, so the accelerometer is out the whole time; through two stages of 0.5 s it is
+    20/(1+π²) = 1.8 m/s² (0.19 g) and the accelerometer keeps correcting (a 0.2 °/s gyro-bias
+    step at the start of the heave), the inclination within 1.5° of the truth throughout."""
+    rate, n = 100.0, 8000
+    ph = lambda t: 2 * np.pi * (t - 30.0)                                   # noqa: E731
+    on = lambda t: (t > 30.0) & (t < 75.0)                                  # noqa: E731
+    t, mo, acc, mag = _translating(n, rate, lambda t: np.stack(
+        [10.0 * np.sin(ph(t)) * on(t), 0 * t, 20.0 * np.sin(ph(t) + 0.7) * on(t)], axis=1), amplitude=0.6)
+    gyro = mo.gyro + np.where(t[:, None] > 30.0, np.radians([0.2, -0.15, 0.0]), 0.0)
+    used, inc = {}, {}
+    for order in (1, 2):
+        r = fa.run(fa.FMQ(acc_lowpass_order=order), gyro, acc, mag, mo.dt)
+        m = on(t)
+        used[order] = np.mean(r.status[m] & fa.Status.ACC_DISTURBED == 0)
+        inc[order] = np.degrees(quat_errors(r.quat, mo.quat)[2])[m].max()
+    assert used[1] < 0.05 and used[2] > 0.9, used
+    assert inc[2] < 1.5, inc
+
+
+def test_accelerating_away_with_an_unresolved_hard_iron_writes_no_gyro_bias():
+    """The survey's start (fieldahrs.studies.soak): from rest to 1 m/s in 4 s with a 6/-4/9 µT
+    hard iron not yet estimated.  The forward acceleration reads as 1.5° of pitch, the heading moves
+    as the §3.2 estimate converges, and both are taken by the gyro bias in proportion to its prior:
+    with bias_std0 = 0.02 rad/s (1.15 °/s) 0.8-1.0 °/s went into z and stayed (bias_lock holds it
+    while the raw field's heading is off); with 0.5 °/s the z bias is within 0.03 °/s of the truth
+    after a minute, on three noise seeds."""
+    from fieldahrs.sim.sensors import MAG_REF_EXP1, SensorConfig, simulate
+    from fieldahrs.sim.vehicle import Move, mission
+    traj = mission([Move(60.0, 1.0)], 100.0, name="start")
+    cfg = SensorConfig(hard_iron=(6.0, -4.0, 9.0), overrides={"mag_turn_on_bias": 0.0})
+    for seed in range(3):
+        data = simulate(traj, cfg, seed=seed)
+        errs = {}
+        for b0 in (0.02, np.radians(0.5)):
+            est = fa.FMQ(mag_ref=MAG_REF_EXP1, bias_std0=b0)
+            fa.run(est, data.gyro, data.acc, data.mag, data.dt)
+            errs[b0] = np.degrees(abs(est.gyro_bias_estimate[2] - data.gyro_bias[-1, 2]))
+        assert errs[np.radians(0.5)] < 0.03 and errs[0.02] > 0.3, (seed, errs)
+    assert fa.FMQ().bias_std0 == np.radians(0.5)

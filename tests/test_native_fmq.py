@@ -148,6 +148,7 @@ CONFIGS = [dict(bias_compensation=b, horizontal_mag=h, gyro_bias=gb, rest=r, mag
            for b, h, gb, r, d, e in itertools.product((True, False), (False, True), (True, False), (False, True),
                                                        (0.0, 0.03), (True, False))
            if not (r and not gb)]       # rest needs gyro_bias (refused otherwise)
+CONFIGS += [dict(acc_lowpass_order=1), dict(acc_lowpass_order=1, rest=True, mag_delay=0.03)]   # one-stage low-pass
 
 
 def _id(kw):
@@ -374,7 +375,8 @@ _FMQ_FIELDS = [("mag_ref", _D * 3), ("bias_compensation", _I), ("horizontal_mag"
     ("gate_sync", _D), ("bias_q_field", _D), ("bias_q_bias", _D), ("bias_r", _D), ("bias_filter_std0", _D),
     ("bias0", _D * 3)] + [(n, _D) for n in ("ell_prior", "ell_min_rate", "ell_warm_time", "ell_max_ratio",
                                             "ell_min_excitation", "ell_residual_gate", "rest_tau", "rest_gyro_th",
-                                            "rest_acc_th", "rest_min_time", "rest_bias_clip")]
+                                            "rest_acc_th", "rest_min_time", "rest_bias_clip")] + [
+    ("acc_lowpass_order", _I)]
 
 
 class _FMQSettings(ctypes.Structure):
@@ -431,7 +433,8 @@ def test_fa_fmq_params_equal_fmq_params(fmq_params_lib):
                   mag_dip_gate=rng.uniform(0.05, 0.5), mag_norm_soft=rng.uniform(0.01, 0.2),
                   mag_dip_soft=rng.uniform(0.01, 0.2), P0=tuple(rng.uniform(0.01, 1, 3)),
                   bias_std0=rng.uniform(0.001, 0.1), bias_confidence=rng.uniform(0.1, 3),
-                  acc_lowpass=0.0 if k % 7 == 0 else rng.uniform(0.1, 3), bias_lock=rng.uniform(0.01, 0.2),
+                  acc_lowpass=0.0 if k % 7 == 0 else rng.uniform(0.1, 3), acc_lowpass_order=1 + k % 2,
+                  bias_lock=rng.uniform(0.01, 0.2),
                   bias_floor=rng.uniform(0, 0.2), acc_hold=rng.uniform(0, 3), bias_directions=bool(k % 4),
                   horizontal_until_confident=bool(k % 6), rest_gyro_noise=10.0 ** rng.uniform(-5, -2),
                   mag_delay=0.0 if k % 3 else rng.uniform(0, 1), hard_iron_step=bool(k % 8),

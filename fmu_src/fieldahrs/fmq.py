@@ -25,7 +25,8 @@ applied as sequential scalar updates (diagonal R) and the correction is folded i
 
 Robustness (what FM lacks)
 --------------------------
-* accelerometer: low-passed in an inertially fixed frame (``acc_lowpass``), used while
+* accelerometer: low-passed in an inertially fixed frame (``acc_lowpass``, two first-order
+  stages by default, ``acc_lowpass_order``), used while
   :math:`||a| - g| \\le` ``acc_gate``·g, with its variance inflated by
   :math:`1 + (e/\\text{acc\\_soft})^2`, :math:`e = (|a|-g)/g`; beyond the gate it is skipped
   (``ACC_DISTURBED``), and for ``acc_hold`` low-pass time constants after;
@@ -81,14 +82,15 @@ _Q, _E, _BG, _P = 0, 4, 7, 10          # q (4), Euler (3), gyro bias (3), P (6x6
 _ANORM, _DT, _HAS_FN, _FN, _HOLD, _APPLIED = 46, 47, 48, 49, 52, 53
 _HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = 56, 57, 60, 61, 62, 65, 66
 _HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each), oldest at _HHEAD
-FMQ_STATE_SIZE = _HIST + 3 * _HCAP
+_FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
+FMQ_STATE_SIZE = _FN2 + 3
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
- _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL) = (
+ _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2) = (
     0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32,
-    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47)
-FMQ_PARAM_SIZE = 48
+    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49)
+FMQ_PARAM_SIZE = 50
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -268,6 +270,39 @@ def _symmetrise(xs, n):
             xs[_P + 6 * j + i] = v
 
 
+def _turn3(xs, o, E):
+    """xs[o:o+3] <- E xs[o:o+3] (E 3x3 row major)."""
+    f0, f1, f2 = xs[o], xs[o + 1], xs[o + 2]
+    xs[o] = E[0] * f0 + E[1] * f1 + E[2] * f2
+    xs[o + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2
+    xs[o + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2
+
+
+def fmq_lowpass(xs, prm, fb0, fb1, fb2, dt):
+    r"""The accelerometer low-pass of :func:`fmq_correct`, held in the inertial frame (its stages
+    are turned with the body in :func:`fmq_predict`): one or two first-order stages of time
+    constant :math:`\tau_s` = ``acc_lowpass``/``acc_lowpass_order``,
+    :math:`\alpha = \Delta t/(\tau_s + \Delta t)`, :math:`F_1 \leftarrow F_1 + \alpha(f - F_1)`, then
+    :math:`F_2 \leftarrow F_2 + \alpha(F_1 - F_2)`; both start at the first sample f.  Returns the last
+    stage."""
+    two = prm[_AL2] != 0.0
+    if xs[_HAS_FN] == 0.0:
+        xs[_HAS_FN], xs[_FN], xs[_FN + 1], xs[_FN + 2] = 1.0, fb0, fb1, fb2
+        if two:
+            xs[_FN2], xs[_FN2 + 1], xs[_FN2 + 2] = fb0, fb1, fb2
+    else:
+        a = dt / (prm[_ALST] + dt)
+        xs[_FN] = xs[_FN] + a * (fb0 - xs[_FN])
+        xs[_FN + 1] = xs[_FN + 1] + a * (fb1 - xs[_FN + 1])
+        xs[_FN + 2] = xs[_FN + 2] + a * (fb2 - xs[_FN + 2])
+        if two:
+            xs[_FN2] = xs[_FN2] + a * (xs[_FN] - xs[_FN2])
+            xs[_FN2 + 1] = xs[_FN2 + 1] + a * (xs[_FN + 1] - xs[_FN2 + 1])
+            xs[_FN2 + 2] = xs[_FN2 + 2] + a * (xs[_FN + 2] - xs[_FN2 + 2])
+    o = _FN2 if two else _FN
+    return xs[o], xs[o + 1], xs[o + 2]
+
+
 def fmq_predict(xs, prm, gx, gy, gz, dt):
     r"""FMQ's ``predict``: :math:`q \leftarrow q\otimes\exp(\hat\omega\Delta t)` normalised, the
     accelerometer low-pass turned with the body by :math:`E = e^{-[\hat\omega]_\times\Delta t}`,
@@ -282,10 +317,9 @@ def fmq_predict(xs, prm, gx, gy, gz, dt):
     xs[_DT] = dt
     E = rotvec_exp_scalar(-wx * dt, -wy * dt, -wz * dt)
     if xs[_HAS_FN] != 0.0:               # the accelerometer low-pass state turns with the body
-        f0, f1, f2 = xs[_FN], xs[_FN + 1], xs[_FN + 2]
-        xs[_FN] = E[0] * f0 + E[1] * f1 + E[2] * f2
-        xs[_FN + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2
-        xs[_FN + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2
+        _turn3(xs, _FN, E)
+        if prm[_AL2] != 0.0:
+            _turn3(xs, _FN2, E)
     ns = int(prm[_NS])
     md = -dt
     T = [0.0] * 36
@@ -486,14 +520,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
         fb0, fb1, fb2 = aux * an, auy * an, auz * an
         if abs(an - grav) > prm[_AGATE] * grav:
             st |= _ACC_NORM               # reported; the sample is only averaged, not used alone
-        if xs[_HAS_FN] == 0.0:
-            xs[_HAS_FN], xs[_FN], xs[_FN + 1], xs[_FN + 2] = 1.0, fb0, fb1, fb2
-        else:
-            a = dt / (prm[_ALP] + dt)
-            xs[_FN] = xs[_FN] + a * (fb0 - xs[_FN])
-            xs[_FN + 1] = xs[_FN + 1] + a * (fb1 - xs[_FN + 1])
-            xs[_FN + 2] = xs[_FN + 2] + a * (fb2 - xs[_FN + 2])
-        l0, l1, l2 = xs[_FN], xs[_FN + 1], xs[_FN + 2]
+        l0, l1, l2 = fmq_lowpass(xs, prm, fb0, fb1, fb2, dt)
         an = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
         aux, auy, auz = l0 / an, l1 / an, l2 / an
     if a_ok:
@@ -624,6 +651,21 @@ class FMQ(Estimator):
         low-passed specific force (to the raw sample when ``acc_lowpass`` is 0).
     mag_norm_gate, mag_dip_gate : float
         Magnetometer gates: relative norm departure and dip departure (rad).
+    P0 : (3,)
+        Prior variances of the three attitude error angles, rad².
+    bias_std0 : float
+        Prior standard deviation of each gyro-bias component, rad/s: how far the turn-on bias of
+        the gyro may be from zero.  Default 0.5 °/s (vqf's ``biasSigmaInit``; vqf measures
+        about 0.1, 0.1 and 0.45 °/s on BROAD's IMU at rest).  The prior decides how much of the first seconds' disagreements the bias
+        takes: with 0.02 rad/s (1.15 °/s, the former default) a vehicle that accelerates away
+        from rest (0.25 m/s² for 4 s reads as 1.5° of pitch) and whose hard iron is not yet
+        resolved (a heading that moves as the §3.2 estimate converges, then locked by
+        ``bias_lock``) wrote 0.8-1.0 °/s into the z bias in simulation and kept it; the
+        §3.2 filter, turning its field with that rate on a straight leg, then absorbed the
+        horizontal field into its hard-iron estimate: the 37-55° yaw errors of the survey's
+        (:mod:`fieldahrs.studies.soak`) first turns with ``acc_lowpass`` 2 s.  With 0.5 °/s
+        the z bias error stays below 0.03 °/s and the survey's first quarter below 4° of yaw
+        with either low-pass.  BROAD: the seven trials' mean 2.42 -> 2.20°.
     acc_lowpass : float
         Time constant (s) of a low-pass of the specific force held fixed in the inertial frame
         (its state is turned with the body by the gyro each step), where gravity is constant and
@@ -632,11 +674,30 @@ class FMQ(Estimator):
         norm test is then off): dropping the strongly accelerated samples first would bias the
         average.  0 uses the raw sample, gated by ``acc_gate``.  With the average free of
         vehicle acceleration, the accelerometer correction can be fast: ``tau_acc`` 3 s (vqf's
-        value).  What passes of a translation is about Δv/τ (a tilt of Δv/(gτ), tested).  2 s
-        instead of 1 s takes BROAD's fast-translation trial 15 from 3.46° to 2.02° (the seven
-        trials' mean from 2.42° to 2.19°), but the simulated survey of :mod:`fieldahrs.studies.soak`
-        then has 37-55° of yaw error in its first 180° turns in place (12-13° with 1 s): 1 s
-        stays until that is understood (issue 18).
+        value).  What passes of a translation is about Δv/τ (a tilt of Δv/(gτ), tested).  It is
+        the sum of the stages' time constants (``acc_lowpass_order``), so the low-pass's delay
+        (and the window over which the gyro's errors enter it) is τ whatever the order.  Longer
+        windows (two stages) help no trial much and cost the slow rotations 01/04 0.1-0.2° (2 s:
+        1.44/1.55° instead of 1.33/1.37°; the gyro's errors over the longer window: the
+        one-stage low-passed vertical against the truth on 04, with vqf's bias, is 0.62° at 1 s,
+        0.66° at 2 s, 0.76° at 3 s); 1 s stays.  (The
+        37-55° of yaw in the survey's first turns that 2 s once showed came from the gyro-bias
+        prior, see ``bias_std0``, not from the low-pass.)
+    acc_lowpass_order : int
+        Stages of that low-pass, 1 or 2, each a first-order stage of time constant
+        τ/``acc_lowpass_order`` (:func:`fmq_lowpass`), turned with the body like the first.  What
+        a first-order stage leaves of a translation is :math:`(v - \bar v)/\tau`, the velocity's
+        departure from its own average; two stages leave :math:`(\bar v_1 - \bar v_2)/\tau_s`,
+        the departure of the once- from the twice-averaged velocity: a back-and-forth
+        acceleration at ω is divided by :math:`1 + (\omega\tau_s)^2` instead of
+        :math:`\sqrt{1 + (\omega\tau)^2}` (tested against these gains; vqf low-passes with a
+        second-order Butterworth filter for the same reason).  At 1 Hz with τ = 1 s that is
+        0.092 of the acceleration instead of 0.157, so a 2 g heave stays inside ``acc_gate``
+        (tested) and the accelerometer keeps correcting the gyro.  The vertical measured on
+        BROAD against the truth (vqf's bias): trial 15 (fast translation) 8.5° RMS with one stage,
+        4.4° with two; 01 and 04 0.54/0.62° -> 0.48/0.59°.  FMQ on BROAD 01/04/06/15/21/30/32 with
+        two stages instead of one: 1.33/1.37/2.00/1.89/4.11/1.79/1.32° (mean 1.97°) instead of
+        1.34/1.37/1.99/3.22/4.18/2.04/1.29° (2.20°); 1 is the low-pass FMQ had before.
     acc_hold : float
         After the low-passed specific force failed the gate, the accelerometer stays out for
         ``acc_hold`` × ``acc_lowpass`` seconds more: the low-pass still holds the disturbance
@@ -714,17 +775,18 @@ class FMQ(Estimator):
                          "acc_gate", "acc_soft", "mag_norm_gate", "mag_dip_gate", "mag_norm_soft", "mag_dip_soft",
                          "P0", "bias_std0", "bias_confidence", "acc_lowpass", "bias_lock", "bias_floor", "acc_hold",
                          "bias_directions", "horizontal_until_confident", "ellipsoid", "rest", "mag_delay",
-                         "hard_iron_step", "rest_hold", "rest_bias_std", "rest_gyro_noise", "gravity", "acc_tol",
-                         "dt_max", "_ranges", "bias_compensation", "_degenerate2", "_mgu", "_mg_h", "_dip_ref",
-                         "_mgh_norm", "_mg_norm", "declination"))
+                         "hard_iron_step", "rest_hold", "rest_bias_std", "rest_gyro_noise", "acc_lowpass_order",
+                         "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation", "_degenerate2", "_mgu",
+                         "_mg_h", "_dip_ref", "_mgh_norm", "_mg_norm", "declination"))
 
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
                  gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
                  mag_norm_gate=0.25, mag_dip_gate=math.radians(12.0), mag_norm_soft=0.05,
-                 mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=0.02, bias_confidence=1.0,
+                 mag_dip_soft=math.radians(3.0), P0=(0.05, 0.05, 0.5), bias_std0=math.radians(0.5), bias_confidence=1.0,
                  acc_lowpass=1.0, bias_lock=0.05, bias_floor=0.05, acc_hold=2.0, ellipsoid=True,
                  bias_directions=True, horizontal_until_confident=True, rest=False, rest_gyro_noise=1.75e-4,
-                 mag_delay=0.0, hard_iron_step=True, rest_bias_std=math.radians(0.03), rest_hold=True, **kw):
+                 mag_delay=0.0, hard_iron_step=True, rest_bias_std=math.radians(0.03), rest_hold=True,
+                 acc_lowpass_order=2, **kw):
         object.__setattr__(self, "_prm", None)
         self._xs = state_vector([0.0] * FMQ_STATE_SIZE)
         self.horizontal_mag = bool(horizontal_mag)
@@ -745,6 +807,9 @@ class FMQ(Estimator):
         self.bias_std0 = _positive("bias_std0", bias_std0)
         self.bias_confidence = _positive("bias_confidence", bias_confidence)
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
+        if acc_lowpass_order not in (1, 2) or isinstance(acc_lowpass_order, bool):
+            raise ValueError(f"acc_lowpass_order must be 1 or 2, got {acc_lowpass_order!r}")
+        self.acc_lowpass_order = int(acc_lowpass_order)
         self.bias_lock = _positive("bias_lock", bias_lock)
         self.bias_floor = _positive("bias_floor", bias_floor, allow_zero=True)
         self.acc_hold = _positive("acc_hold", acc_hold, allow_zero=True)
@@ -822,6 +887,7 @@ class FMQ(Estimator):
         p[_MGU:_MGU + 3] = self._mgu
         p[_MGH:_MGH + 3] = self._mg_h
         p[_DIPREF], p[_MGHN], p[_MGN], p[_DECL] = self._dip_ref, self._mgh_norm, self._mg_norm, self.declination
+        p[_ALST], p[_AL2] = self.acc_lowpass / self.acc_lowpass_order, float(self.acc_lowpass_order == 2)
         p = state_vector([float(v) for v in p])
         object.__setattr__(self, "_prm", p)
         return p

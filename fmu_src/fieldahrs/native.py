@@ -367,7 +367,7 @@ def fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status):
     _lib.fa_fm_lanes(ptrs[0], M, *ptrs[1:6], float(dt), ptrs[6])
 
 # ----------------------------------------------------------------------------- (fmq) FMQ's kernel
-FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 375, 48, 13
+FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 378, 50, 13
 ELLIPSOID_STATE_SIZE, ELLIPSOID_PARAM_SIZE, REST_STATE_SIZE, REST_PARAM_SIZE = 181, 6, 9, 5
 _FMQ_VECTORS = (("xs", FMQ_STATE_SIZE, True), ("es", ELLIPSOID_STATE_SIZE, True), ("rs", REST_STATE_SIZE, True),
                 ("bs", BIAS_STATE_SIZE, True), ("prm", FMQ_PARAM_SIZE, False), ("eprm", ELLIPSOID_PARAM_SIZE, False),

@@ -461,7 +461,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 375)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 378)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -473,10 +473,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [65] hard-iron steps counted   [66] initialised (1/0)
  * [67] delay-line head, [68] its length, [69..374] the ring of FA_FMQ_HCAP bias-corrected rates
  *      (3 each, oldest at the head): mag_delay's lag round(mag_delay/dt) is clamped to
- *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)                     */
+ *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)
+ * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)  */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 3)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -497,8 +498,9 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_HHEAD 67
 #define FA_Q_HLEN 68
 #define FA_Q_HIST 69
+#define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
 
-/* ------------------------------------------------ FMQ parameter vector (fmq.py, 48 doubles)
+/* ------------------------------------------------ FMQ parameter vector (fmq.py, 50 doubles)
  * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)
  * [7] degenerate |m|² [8] number of error states (6 or 3) [9] gyro_noise² [10] gyro_bias_noise²
  * [11] tau_acc² [12] tau_mag² [13] acc_gate [14] acc_soft [15] mag_norm_gate [16] mag_dip_gate
@@ -508,8 +510,9 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * detector [32] mag_delay (s) [33] hard_iron_step [34] rest_hold [35] rest_bias_std²
  * [36] rest_gyro_noise² [37] horizontal_mag [38..40] unit reference [41..43] unit horizontal
  * reference (zeros if unused) [44] reference dip asin(m_g,z/|m_g|) [45] hypot(m_g,N, m_g,E)
- * [46] |m_g| [47] declination                                                                 */
-#define FMQ_PARAM_SIZE 48
+ * [46] |m_g| [47] declination [48] acc_lowpass/acc_lowpass_order (one stage's time constant)
+ * [49] acc_lowpass_order is 2 (1/0)                                                           */
+#define FMQ_PARAM_SIZE 50
 #define FA_QP_GRAV 0
 #define FA_QP_ATOL 1
 #define FA_QP_DTMAX 2
@@ -550,6 +553,8 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_QP_MGHN 45
 #define FA_QP_MGN 46
 #define FA_QP_DECL 47
+#define FA_QP_ALST 48
+#define FA_QP_AL2 49
 /* fmq_outputs: roll, pitch, yaw, quaternion (w, x, y, z), the §3.2 bias estimate (zeros without
  * compensation), std of the three attitude error angles from P */
 #define FMQ_OUTPUT_SIZE 13

@@ -68,7 +68,8 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s);
 #define FA_PRM_MAG_REF_ZERO 1     /* |mag_ref| < 1e-9 (Estimator.set_mag_ref) */
 #define FA_PRM_NO_HORIZONTAL 2    /* horizontal_mag and hypot(north, east) < 1e-9 (fm.horizontal_reference) */
 #define FA_PRM_NOT_FINITE 3       /* a NaN or an infinity where a finite number is needed */
-#define FA_PRM_NOT_POSITIVE 4     /* a negative value, or zero where a positive one is needed */
+#define FA_PRM_NOT_POSITIVE 4     /* a negative value, or zero where a positive one is needed (also:
+                                   * FMQ's acc_lowpass_order not 1 or 2) */
 #define FA_PRM_NOT_PROBABILITY 5  /* gate_alpha not 0 and not in (0, 1) (gating.gate_bound) */
 
 /* fa_fm_params: FM._params() into prm (FM_PARAM_SIZE) and MagBiasKF._p into bprm
@@ -165,6 +166,7 @@ typedef struct fa_fmq_settings {
     double ell_prior, ell_min_rate, ell_warm_time, ell_max_ratio, ell_min_excitation, ell_residual_gate;
     /* RestDetector (rest=) */
     double rest_tau, rest_gyro_th, rest_acc_th, rest_min_time, rest_bias_clip;
+    int acc_lowpass_order;     /* stages of the accelerometer low-pass, 1 or 2 (FMQ's acc_lowpass_order) */
 } fa_fmq_settings;
 
 /* the Python constructors' defaults (mag_ref = base.MAG_REF_EXP1, acc_tol = inf) */

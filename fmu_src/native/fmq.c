@@ -638,6 +638,46 @@ static void fa__fmq_turn(double *xs, double dx, double dy, double dz)
     xs[FA_Q_Q + 3] = q[3] * n;
 }
 
+/* fmq._turn3: xs[o..o+2] <- E xs[o..o+2] */
+static void fa__fmq_turn3(double *xs, int o, const double E[9])
+{
+    double f0 = xs[o], f1 = xs[o + 1], f2 = xs[o + 2];
+    xs[o] = E[0] * f0 + E[1] * f1 + E[2] * f2;
+    xs[o + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2;
+    xs[o + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2;
+}
+
+/* fmq.fmq_lowpass: the accelerometer low-pass's one or two first-order stages; the last into l */
+static void fa__fmq_lowpass(double *xs, const double *prm, double fb0, double fb1, double fb2, double dt, double l[3])
+{
+    int two = prm[FA_QP_AL2] != 0.0, o;
+    if (xs[FA_Q_HAS_FN] == 0.0) {
+        xs[FA_Q_HAS_FN] = 1.0;
+        xs[FA_Q_FN] = fb0;
+        xs[FA_Q_FN + 1] = fb1;
+        xs[FA_Q_FN + 2] = fb2;
+        if (two) {
+            xs[FA_Q_FN2] = fb0;
+            xs[FA_Q_FN2 + 1] = fb1;
+            xs[FA_Q_FN2 + 2] = fb2;
+        }
+    } else {
+        double a = dt / (prm[FA_QP_ALST] + dt);
+        xs[FA_Q_FN] = xs[FA_Q_FN] + a * (fb0 - xs[FA_Q_FN]);
+        xs[FA_Q_FN + 1] = xs[FA_Q_FN + 1] + a * (fb1 - xs[FA_Q_FN + 1]);
+        xs[FA_Q_FN + 2] = xs[FA_Q_FN + 2] + a * (fb2 - xs[FA_Q_FN + 2]);
+        if (two) {
+            xs[FA_Q_FN2] = xs[FA_Q_FN2] + a * (xs[FA_Q_FN] - xs[FA_Q_FN2]);
+            xs[FA_Q_FN2 + 1] = xs[FA_Q_FN2 + 1] + a * (xs[FA_Q_FN + 1] - xs[FA_Q_FN2 + 1]);
+            xs[FA_Q_FN2 + 2] = xs[FA_Q_FN2 + 2] + a * (xs[FA_Q_FN + 2] - xs[FA_Q_FN2 + 2]);
+        }
+    }
+    o = two ? FA_Q_FN2 : FA_Q_FN;
+    l[0] = xs[o];
+    l[1] = xs[o + 1];
+    l[2] = xs[o + 2];
+}
+
 /* fmq.fmq_predict: returns dt */
 FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
 {
@@ -653,11 +693,10 @@ FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double g
     fa__fmq_turn(xs, wx * dt, wy * dt, wz * dt);
     xs[FA_Q_DT] = dt;
     fa_rotvec_exp_scalar(-wx * dt, -wy * dt, -wz * dt, E);
-    if (xs[FA_Q_HAS_FN] != 0.0) {
-        double f0 = xs[FA_Q_FN], f1 = xs[FA_Q_FN + 1], f2 = xs[FA_Q_FN + 2];
-        xs[FA_Q_FN] = E[0] * f0 + E[1] * f1 + E[2] * f2;
-        xs[FA_Q_FN + 1] = E[3] * f0 + E[4] * f1 + E[5] * f2;
-        xs[FA_Q_FN + 2] = E[6] * f0 + E[7] * f1 + E[8] * f2;
+    if (xs[FA_Q_HAS_FN] != 0.0) { /* the accelerometer low-pass state turns with the body */
+        fa__fmq_turn3(xs, FA_Q_FN, E);
+        if (prm[FA_QP_AL2] != 0.0)
+            fa__fmq_turn3(xs, FA_Q_FN2, E);
     }
     ns = (int)prm[FA_QP_NS];
     md = -dt;
@@ -883,27 +922,14 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
     fa_measurement_rows(q, down, va, Ha);
     grav = prm[FA_QP_GRAV];
     if (a_ok && prm[FA_QP_ALP] > 0.0) {
-        double fb0 = aux * an, fb1 = auy * an, fb2 = auz * an, l0, l1, l2;
+        double fb0 = aux * an, fb1 = auy * an, fb2 = auz * an, l[3];
         if (fabs(an - grav) > prm[FA_QP_AGATE] * grav)
             st |= FA_ACC_NORM;
-        if (xs[FA_Q_HAS_FN] == 0.0) {
-            xs[FA_Q_HAS_FN] = 1.0;
-            xs[FA_Q_FN] = fb0;
-            xs[FA_Q_FN + 1] = fb1;
-            xs[FA_Q_FN + 2] = fb2;
-        } else {
-            double a = dt / (prm[FA_QP_ALP] + dt);
-            xs[FA_Q_FN] = xs[FA_Q_FN] + a * (fb0 - xs[FA_Q_FN]);
-            xs[FA_Q_FN + 1] = xs[FA_Q_FN + 1] + a * (fb1 - xs[FA_Q_FN + 1]);
-            xs[FA_Q_FN + 2] = xs[FA_Q_FN + 2] + a * (fb2 - xs[FA_Q_FN + 2]);
-        }
-        l0 = xs[FA_Q_FN];
-        l1 = xs[FA_Q_FN + 1];
-        l2 = xs[FA_Q_FN + 2];
-        an = sqrt(l0 * l0 + l1 * l1 + l2 * l2);
-        aux = l0 / an;
-        auy = l1 / an;
-        auz = l2 / an;
+        fa__fmq_lowpass(xs, prm, fb0, fb1, fb2, dt, l);
+        an = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+        aux = l[0] / an;
+        auy = l[1] / an;
+        auz = l[2] / an;
     }
     if (a_ok) {
         double e = (an - grav) / grav;

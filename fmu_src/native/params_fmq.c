@@ -25,7 +25,7 @@ FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
     s->P0[0] = 0.05;
     s->P0[1] = 0.05;
     s->P0[2] = 0.5;
-    s->bias_std0 = 0.02;
+    s->bias_std0 = 0.5 * (3.141592653589793 / 180.0);   /* math.radians(0.5) */
     s->bias_confidence = 1.0;
     s->acc_lowpass = 1.0;
     s->bias_lock = 0.05;
@@ -66,6 +66,7 @@ FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
     s->rest_acc_th = 0.5;
     s->rest_min_time = 1.5;
     s->rest_bias_clip = 2.0 * (3.141592653589793 / 180.0);
+    s->acc_lowpass_order = 2;
 }
 
 FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
@@ -101,6 +102,10 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     FA__CHECK(s->bias_std0, "bias_std0", 0, 0);
     FA__CHECK(s->bias_confidence, "bias_confidence", 0, 0);
     FA__CHECK(s->acc_lowpass, "acc_lowpass", 1, 0);
+    if (s->acc_lowpass_order != 1 && s->acc_lowpass_order != 2) {
+        *which = "acc_lowpass_order";
+        return FA_PRM_NOT_POSITIVE;      /* FMQ: ValueError, acc_lowpass_order must be 1 or 2 */
+    }
     FA__CHECK(s->bias_lock, "bias_lock", 0, 0);
     FA__CHECK(s->bias_floor, "bias_floor", 1, 0);
     FA__CHECK(s->acc_hold, "acc_hold", 1, 0);
@@ -211,6 +216,8 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     prm[FA_QP_BLOCK] = s->bias_lock;
     prm[FA_QP_FLOOR] = s->bias_floor * n;
     prm[FA_QP_HOLDT] = s->acc_hold * s->acc_lowpass;
+    prm[FA_QP_ALST] = s->acc_lowpass / (double)s->acc_lowpass_order;
+    prm[FA_QP_AL2] = s->acc_lowpass_order == 2 ? 1.0 : 0.0;
     prm[FA_QP_BDIR] = s->bias_directions ? 1.0 : 0.0;
     prm[FA_QP_HUC] = s->horizontal_until_confident ? 1.0 : 0.0;
     prm[FA_QP_HAS_ELL] = s->ellipsoid ? 1.0 : 0.0;
