@@ -50,6 +50,30 @@ def test_rest_pins_a_gyro_bias_step():
     assert errs[False] > 5 * errs[True]
 
 
+def test_rest_bias_converges_within_five_seconds_of_detection():
+    """The same 0.3-0.5 °/s gyro-bias step at the start of a rest: the detector needs min_time
+    (1.5 s) plus its low-pass's settling; from the sample it declares rest, the bias estimate is
+    within 0.02 °/s of the truth on every axis 5 s later (each gyro sample is a measurement of
+    the bias with rest_gyro_noise²/Δt: the std after T s is rest_gyro_noise/√T, 0.004 °/s at
+    5 s, the rest is the step's transient).  Without rest detection it is still 0.4 °/s off."""
+    step = np.array([0.006, -0.005, 0.008])
+    mo, gyro, acc, mag, bias = _rest_after_motion(step)
+    err = {}
+    for rest in (True, False):
+        est = fa.FMQ(bias_compensation=False, rest=rest)
+        first, e = None, []
+        for k in range(len(gyro)):
+            est.step(gyro[k], acc[k], mag[k], mo.dt)
+            e.append(np.abs(est.gyro_bias_estimate - bias[k]).max())
+            if rest and first is None and est.rest.rest:
+                first = k
+        err[rest] = (first, np.array(e))
+    first, e = err[True]
+    assert 6000 < first < 6000 + 300                        # within 3 s of the rest's start
+    assert e[first + 500] < np.radians(0.02)
+    assert err[False][1][first + 500] > np.radians(0.3)
+
+
 def test_hard_iron_held_at_rest():
     mo, gyro, acc, mag, _ = _rest_after_motion(np.zeros(3))
     mag = mag + np.array([12.0, -8.0, 5.0])
