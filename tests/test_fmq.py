@@ -147,3 +147,37 @@ def test_a_burst_of_acceleration_does_not_pull_the_attitude():
         held = r.status[1200:1300] & fa.Status.ACC_DISTURBED     # the low-pass's norm is back by 1200
         assert np.all(held) if hold > 0 else not np.any(held)
     assert worst[2.0] < 5.0 and worst[0.0] > 10.0
+
+
+def _rest_with_gyro_bias(seed, b, ref=(15.0, 0.0, 37.0), duration=40.0, **kw):
+    """A level sensor at rest for ``duration`` s at BROAD's rate (2000/7 Hz) and noise (gyro
+    0.12 °/s, accelerometer 0.05 m/s², magnetometer 0.7 µT per sample; BROAD's indoor field,
+    |m_g,h|/|m_g| = 0.38), the gyro biased by ``b`` (rad/s): FMQ's final gyro-bias estimate."""
+    rate = 2000.0 / 7.0
+    n = int(duration * rate)
+    m = from_rates(np.zeros((n, 3)), 1.0 / rate, x0=(0.05, -0.03, 1.0), mag_ref=ref)
+    rng = np.random.default_rng(seed)
+    gyro = m.gyro + b + rng.normal(scale=np.radians(0.12), size=(n, 3))
+    acc = m.acc + rng.normal(scale=0.05, size=(n, 3))
+    mag = m.mag + rng.normal(scale=0.7, size=(n, 3))
+    est = fa.FMQ(mag_ref=ref, **kw)
+    fa.run(est, gyro, acc, mag, m.dt)
+    return est.gyro_bias_estimate
+
+
+@pytest.mark.xfail(strict=True, reason="issue 18: the bias lock censors the horizontal field's noise at rest")
+def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
+    """At rest the §3.2 hard iron is unobservable, so FMQ uses the horizontal field only
+    (horizontal_until_confident) and the heading holds the vertical gyro bias.  The horizontal
+    unit vector's per-sample noise is |m_g|/|m_g,h| (2.6 here) times the whole field's, about
+    0.045 rad at 0.7 µT in 15 µT, against a bias lock of 0.05: it locks a quarter of the samples,
+    and those left to the bias are the ones whose noise opposed the bias's drift, so after 40 s
+    the estimate is off by up to 65 % of a 0.12 °/s bias (25-65 % on three of these four runs;
+    BROAD 32: 0.15 °/s, which its magnet phase carries as 1-2° of heading).  Known to fail: the
+    fixes that pass it (bias_lock's docstring) cost BROAD 06, 15 and 30."""
+    for seed in (1, 2):
+        for bz in (0.12, -0.12):
+            b = np.radians([0.03, -0.04, bz])
+            e = np.degrees(_rest_with_gyro_bias(seed, b) - b)
+            assert abs(e[2]) < 0.12 * 0.12, (seed, bz, e)
+            assert np.abs(e[:2]).max() < 0.01, (seed, bz, e)

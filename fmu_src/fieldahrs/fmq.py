@@ -645,6 +645,19 @@ class FMQ(Estimator):
     bias_lock : float
         A sample with any scalar innovation larger than this (a unit-vector component, ~ rad)
         does not update the gyro bias: far from convergence the error is attitude, not bias.
+        Known limitation (issue 18): the per-sample test also censors noise.  With the
+        horizontal field (``horizontal_until_confident``, at rest before the hard iron is
+        observable) the unit vector's noise is :math:`|m_g|/|m_{g,h}|` times the whole field's,
+        on BROAD about 0.045 rad: a quarter of the samples lock, those left to the bias are the
+        ones whose noise opposed its drift, and the vertical gyro bias stays off by up to 65 % of
+        itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32 (most of
+        its 1.60°).  Tried: counting the horizontal rows at :math:`|m_{g,h}|/|m_g|` (a heading error
+        then locks at the same angle as with the whole field): BROAD 01/04/06/15/21/30/32
+        1.45/1.30/3.13/3.92/4.19/2.30/0.88, and the simulated circle's frozen-magnetometer fault
+        3.06° (limit 3°); deciding the lock on the largest innovation low-passed over 0.2 s:
+        1.46/1.30/3.09/3.93/4.16/2.31/0.91.  Both learn the rest bias right; 06, 15 and 30 lose
+        because their biased rest-phase estimate (+0.13/+0.10/-0.02 °/s) happened to offset the
+        magnetometer's own heading error in motion (2-4° against the truth there).
     bias_confidence : float
         The magnetometer-bias estimate is applied only in the directions in which its standard
         deviation is below this (µT; the eigenvectors of its covariance), whole once it is below on
