@@ -714,11 +714,11 @@ class FMQ(Estimator):
         on BROAD about 0.045 rad: a quarter of the samples lock, those left to the bias are the
         ones whose noise opposed its drift, and the vertical gyro bias stays off by up to 65 % of
         itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32 (most of
-        its 1.60°).  Tried: counting the horizontal rows at :math:`|m_{g,h}|/|m_g|` (a heading error
-        then locks at the same angle as with the whole field): BROAD 01/04/06/15/21/30/32
-        1.45/1.30/3.13/3.92/4.19/2.30/0.88, and the simulated circle's frozen-magnetometer fault
-        3.06° (limit 3°); deciding the lock on the largest innovation low-passed over 0.2 s:
-        1.46/1.30/3.09/3.93/4.16/2.31/0.91.  Both learn the rest bias right; 06, 15 and 30 lose
+        its error).  Tried: counting the horizontal rows at :math:`|m_{g,h}|/|m_g|` (a heading error
+        then locks at the same angle as with the whole field): the simulated circle's
+        frozen-magnetometer fault goes to 3.06° (limit 3°); deciding the lock on the largest
+        innovation low-passed over 0.2 s: BROAD 01/04/06/15/21/30/32 1.33/1.37/2.00/1.89/4.11/1.79/1.32
+        (mean 1.97) become 1.45/1.30/3.08/2.56/3.94/1.93/0.99 (2.18).  Both learn the rest bias right; 06, 15 and 30 lose
         because their biased rest-phase estimate (+0.13/+0.10/-0.02 °/s) happened to offset the
         magnetometer's own heading error in motion (2-4° against the truth there).
     bias_confidence : float
