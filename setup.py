@@ -15,7 +15,11 @@ from setuptools.command.build_ext import build_ext
 
 # -fno-builtin-sin/-cos: gcc would merge sin(x) and cos(x) of one argument into glibc's sincos(),
 # a libm function the Python reference never calls (same bits on glibc >= 2.28, not promised elsewhere)
-GCC_FLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos"]
+# -fno-semantic-interposition: the entry points (fa_fm_step, fa_sincos, fa_bias_step, ...) may be
+# inlined into each other and called directly, not through the PLT (the FMU's -fvisibility=hidden
+# does as much there); no effect on the floats
+GCC_FLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos",
+             "-fno-semantic-interposition"]
 MSVC_FLAGS = ["/O2", "/fp:precise"]
 
 

@@ -47,7 +47,7 @@ from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
 from .magbias import _HAS_P as _BHAS_P, bias_variance
 from .native import vector
-from .rotation import euler_to_quat, wrap_angle
+from .rotation import euler_to_quat_trig, wrap_angle
 from .trig import sincos, sincos_libm
 
 __all__ = ["f", "jacobian_F", "kinematics", "euler_rates_matrix", "f_and_F", "predict_state", "predict_covariance", "sequential_update",
@@ -352,7 +352,7 @@ def attitude_outputs(xs, bs, prm, out):
     roll, pitch, yaw, their quaternion (w, x, y, z), and the bias estimate (3, zeros without
     compensation)."""
     out[0], out[1], out[2] = xs[0], xs[1], xs[2]
-    out[3], out[4], out[5], out[6] = euler_to_quat(xs[0], xs[1], xs[2])
+    out[3], out[4], out[5], out[6] = euler_to_quat_trig(xs[0], xs[1], xs[2])
     if prm[_COMP] != 0.0:
         out[7], out[8], out[9] = bs[3], bs[4], bs[5]
     else:
@@ -506,6 +506,10 @@ class EulerFilter(FlatEstimator):
 
     def _initialise(self, x):
         euler_init(self._xs, self._prm if self._prm is not None else self._params(), x[0], x[1], x[2])
+
+    def _quat(self):
+        # the published quaternion (attitude_outputs'), not Estimator's libm one
+        return euler_to_quat_trig(*self.attitude)
 
     def _std(self):
         xs = self._xs

@@ -26,6 +26,7 @@ from .trig import sincos
 
 __all__ = [
     "wrap_angle", "skew", "dcm_entries", "euler_to_dcm", "euler_to_dcm_array", "dcm_to_euler", "euler_to_quat",
+    "euler_to_quat_trig", "quat_of_half_angles",
     "quat_to_euler", "quat_to_dcm", "dcm_to_quat", "quat_multiply", "quat_conj", "quat_rotate_inv",
     "quat_multiply_array",
     "quat_from_rotvec", "rotvec_exp", "euler_rates_matrix", "body_rates_matrix",
@@ -93,10 +94,23 @@ def dcm_to_euler(R) -> tuple[float, float, float]:
 
 
 def euler_to_quat(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
-    """Quaternion (w, x, y, z) of the ZYX Euler angles, with w >= 0."""
-    cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
-    cp, sp = math.cos(0.5 * theta), math.sin(0.5 * theta)
-    cy, sy = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    """Quaternion (w, x, y, z) of the ZYX Euler angles, with w >= 0 (libm's sines and cosines)."""
+    return quat_of_half_angles(math.cos(0.5 * phi), math.sin(0.5 * phi), math.cos(0.5 * theta),
+                               math.sin(0.5 * theta), math.cos(0.5 * psi), math.sin(0.5 * psi))
+
+
+def euler_to_quat_trig(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
+    """:func:`euler_to_quat` with the half angles' sines and cosines from :func:`~fieldahrs.trig.sincos`
+    (the Euler filters' published quaternion: no libm call on the compiled path; within an ulp or
+    so of :func:`euler_to_quat`)."""
+    sr, cr = sincos(0.5 * phi)
+    sp, cp = sincos(0.5 * theta)
+    sy, cy = sincos(0.5 * psi)
+    return quat_of_half_angles(cr, sr, cp, sp, cy, sy)
+
+
+def quat_of_half_angles(cr, sr, cp, sp, cy, sy) -> tuple[float, float, float, float]:
+    """The ZYX quaternion, w >= 0, from the cosines and sines of the half roll, pitch and yaw."""
     w = cr * cp * cy + sr * sp * sy
     x = sr * cp * cy - cr * sp * sy
     y = cr * sp * cy + sr * cp * sy

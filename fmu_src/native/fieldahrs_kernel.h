@@ -169,6 +169,8 @@ FA_API void fa_sincos(double x, double *s, double *c);
 FA_FUNC double fa_wrap_angle(double a);
 /* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (libm sin/cos as Python) */
 FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
+FA_FUNC void fa_euler_to_quat_trig(double phi, double theta, double psi, double q[4]);
+FA_FUNC void fa_quat_of_half_angles(double cr, double sr, double cp, double sp, double cy, double sy, double q[4]);
 FA_FUNC void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
 FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
 FA_FUNC void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);

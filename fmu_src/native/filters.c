@@ -303,7 +303,7 @@ FA_FUNC void fa_attitude_outputs(const double *xs, const double *bs, const doubl
     out[0] = xs[0];
     out[1] = xs[1];
     out[2] = xs[2];
-    fa_euler_to_quat(xs[0], xs[1], xs[2], q);
+    fa_euler_to_quat_trig(xs[0], xs[1], xs[2], q);
     out[3] = q[0];
     out[4] = q[1];
     out[5] = q[2];

@@ -17,9 +17,23 @@ FA_FUNC double fa_wrap_angle(double a)
 /* rotation.euler_to_quat: quaternion (w, x, y, z) of the ZYX Euler angles, w >= 0 (libm, as Python) */
 FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
 {
-    double cr = cos(0.5 * phi), sr = sin(0.5 * phi);
-    double cp = cos(0.5 * theta), sp = sin(0.5 * theta);
-    double cy = cos(0.5 * psi), sy = sin(0.5 * psi);
+    fa_quat_of_half_angles(cos(0.5 * phi), sin(0.5 * phi), cos(0.5 * theta), sin(0.5 * theta), cos(0.5 * psi),
+                           sin(0.5 * psi), q);
+}
+
+/* rotation.euler_to_quat_trig: euler_to_quat with the half angles' sines and cosines from fa_sincos */
+FA_FUNC void fa_euler_to_quat_trig(double phi, double theta, double psi, double q[4])
+{
+    double sr, cr, sp, cp, sy, cy;
+    fa_sincos(0.5 * phi, &sr, &cr);
+    fa_sincos(0.5 * theta, &sp, &cp);
+    fa_sincos(0.5 * psi, &sy, &cy);
+    fa_quat_of_half_angles(cr, sr, cp, sp, cy, sy, q);
+}
+
+/* rotation.quat_of_half_angles: the ZYX quaternion, w >= 0, from the half angles' cosines and sines */
+FA_FUNC void fa_quat_of_half_angles(double cr, double sr, double cp, double sp, double cy, double sy, double q[4])
+{
     double w = cr * cp * cy + sr * sp * sy;
     double x = sr * cp * cy - cr * sp * sy;
     double y = cr * sp * cy + sr * cp * sy;
