@@ -41,6 +41,8 @@ _INVPIO2 = 6.36619772367581382433e-01    # 2/pi
 _PIO2_1 = 1.57079632673412561417e+00     # first 33 bits of pi/2
 _PIO2_2 = 6.07710050630396597660e-11     # next 33 bits
 _PIO2_3 = 2.02226624871116645580e-21     # next 33 bits
+#: |x| below which n = floor(2x/pi + 1/2) is 0 for certain (pi/4 = 0.785...)
+_PIO4_INSIDE = 0.78
 _S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
 _S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
 _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
@@ -48,21 +50,26 @@ _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.1359
 
 
 def sincos_reduced(x):
-    """``(sin x, cos x)`` by reduction and polynomials only (no branch, no call): valid for
+    """``(sin x, cos x)`` by reduction and polynomials only (no call): valid for
     ``|x| < SINCOS_LIMIT``; for larger or non-finite x the result is meaningless (callers check)."""
-    y = x * _INVPIO2 + 0.5
-    # the float -> integer conversion of floor must not see NaN or a huge value (undefined in
-    # compiled code); no valid argument comes near 1e6
-    fn = float(math.floor(y if abs(y) < 1.0e6 else 0.0))
-    # x - n pi/2 as r + e: the first product and difference are exact, the second difference is
-    # a two-sum (its rounding error kept in e), the third part goes into e
-    r1 = x - fn * _PIO2_1
-    w = fn * _PIO2_2
-    r2 = r1 - w
-    bb = r2 - r1
-    e = ((r1 - (r2 - bb)) - (w + bb)) - fn * _PIO2_3
-    r = r2 + e
-    e = (r2 - r) + e
+    if abs(x) < _PIO4_INSIDE:
+        # n = 0: the reduction below gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0, so skip it
+        r, e, q = x + 0.0, 0.0, 0.0
+    else:
+        y = x * _INVPIO2 + 0.5
+        # the float -> integer conversion of floor must not see NaN or a huge value (undefined in
+        # compiled code); no valid argument comes near 1e6
+        fn = float(math.floor(y if abs(y) < 1.0e6 else 0.0))
+        # x - n pi/2 as r + e: the first product and difference are exact, the second difference is
+        # a two-sum (its rounding error kept in e), the third part goes into e
+        r1 = x - fn * _PIO2_1
+        w = fn * _PIO2_2
+        r2 = r1 - w
+        bb = r2 - r1
+        e = ((r1 - (r2 - bb)) - (w + bb)) - fn * _PIO2_3
+        r = r2 + e
+        e = (r2 - r) + e
+        q = fn - 4.0 * float(math.floor(fn * 0.25))      # n mod 4
     # k_sin.c, k_cos.c with the tail e
     z = r * r
     v = z * r
@@ -73,7 +80,6 @@ def sincos_reduced(x):
     hz = 0.5 * z
     w = 1.0 - hz
     c = w + (((1.0 - w) - hz) + (z * cr - r * e))
-    q = fn - 4.0 * float(math.floor(fn * 0.25))      # n mod 4
     if q == 0.0:
         return s, c
     if q == 1.0:

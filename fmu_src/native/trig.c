@@ -7,6 +7,7 @@
 #define FA_PIO2_1 1.57079632673412561417e+00  /* first 33 bits of pi/2 */
 #define FA_PIO2_2 6.07710050630396597660e-11  /* next 33 bits */
 #define FA_PIO2_3 2.02226624871116645580e-21  /* next 33 bits */
+#define FA_PIO4_INSIDE 0.78                   /* |x| below: n = floor(2x/pi + 1/2) = 0 for certain */
 #define FA_S1 -1.66666666666666324348e-01
 #define FA_S2 8.33333333332248946124e-03
 #define FA_S3 -1.98412698298579493134e-04
@@ -24,24 +25,32 @@
  * valid for |x| < SINCOS_LIMIT (meaningless beyond, callers check) */
 FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
 {
-    double y = x * FA_INVPIO2 + 0.5;
-    /* floor(), exactly, without the libm call: |y| < 1e6 (else 0) is far inside int64, the
-     * truncation is exact and one less for a negative non-integer; y is never -0.0 (y = x 2/pi + 0.5) */
-    double yy = fabs(y) < 1.0e6 ? y : 0.0;
-    int64_t ni = (int64_t)yy;
-    double fn;
+    double r, e, z, v, sr, s, w, w2, cr, hz, c;
     int q;
-    if ((double)ni > yy)
-        ni -= 1;
-    fn = (double)ni;
-    double r1 = x - fn * FA_PIO2_1;
-    double w = fn * FA_PIO2_2;
-    double r2 = r1 - w;
-    double bb = r2 - r1;
-    double e = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
-    double r = r2 + e;
-    double z, v, sr, s, w2, cr, hz, c;
-    e = (r2 - r) + e;
+    if (fabs(x) < FA_PIO4_INSIDE) {
+        /* n = 0: the reduction gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0 */
+        r = x + 0.0;
+        e = 0.0;
+        q = 0;
+    } else {
+        double y = x * FA_INVPIO2 + 0.5;
+        /* floor(), exactly, without the libm call: |y| < 1e6 (else 0) is far inside int64, the
+         * truncation is exact and one less for a negative non-integer; y is never -0.0 (y = x 2/pi + 0.5) */
+        double yy = fabs(y) < 1.0e6 ? y : 0.0;
+        int64_t ni = (int64_t)yy;
+        double fn, r1, r2, bb;
+        if ((double)ni > yy)
+            ni -= 1;
+        fn = (double)ni;
+        r1 = x - fn * FA_PIO2_1;
+        w = fn * FA_PIO2_2;
+        r2 = r1 - w;
+        bb = r2 - r1;
+        e = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
+        r = r2 + e;
+        e = (r2 - r) + e;
+        q = (int)(ni & 3); /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
+    }
     z = r * r;
     v = z * r;
     sr = FA_S2 + z * (FA_S3 + z * (FA_S4 + z * (FA_S5 + z * FA_S6)));
@@ -51,7 +60,6 @@ FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
     hz = 0.5 * z;
     w = 1.0 - hz;
     c = w + (((1.0 - w) - hz) + (z * cr - r * e));
-    q = (int)(ni & 3); /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
     if (q == 0) {
         *s_out = s;
         *c_out = c;
