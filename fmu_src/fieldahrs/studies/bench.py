@@ -32,7 +32,7 @@ from .. import fm as _fm
 from ..fm import fm_step
 from ..sim.synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "InterpretedFM", "main"]
+__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "vqf_ratios", "InterpretedFM", "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -232,6 +232,15 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
     return out
 
 
+def vqf_ratios(rows) -> dict:
+    """µs per sample of each ``run()`` row over vqf's compiled batch call's (same run): issue 15's
+    figure of merit for the array paths; empty without vqf."""
+    ref = next((us for label, _, us in rows if label == "vqf (compiled batch)"), None)
+    if not ref or ref != ref:
+        return {}
+    return {label: us / ref for label, _, us in rows if label.endswith("run()")}
+
+
 def format_table(rows, n) -> str:
     ref = next((us for label, _, us in rows if label == "FM"), None)
     out = [f"µs per sample, {n} samples at 100 Hz, one call per sample "
@@ -265,11 +274,17 @@ def main(argv=None) -> int:
         rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
     if args.json:
         d = {label: {"package": pkg, "us_per_sample": us} for label, pkg, us in rows}
+        if vqf_ratios(rows):
+            d["run_over_vqf_batch"] = vqf_ratios(rows)
         if batch:
             d["batch"] = {k: {"M": args.batch, "steps_per_s": v} for k, v in batch.items()}
         print(json.dumps(d))
     else:
         print(format_table(rows, args.samples))
+        ratios = vqf_ratios(rows)
+        if ratios:
+            print("run() per sample / vqf's compiled batch call: " +
+                  ", ".join(f"{k[:-len(' run()')]} {v:.2f}×" for k, v in ratios.items()))
         for k, v in batch.items():
             print(f"BatchFM {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
     return 0
