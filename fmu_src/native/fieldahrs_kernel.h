@@ -53,13 +53,23 @@ extern "C" {
 #else
 #define FA_FUNC
 #endif
-/* FA_FLATTEN marks the hot entry points (FM's step, run and lanes): in the one-unit build with gcc
- * or clang every kernel function they call is inlined into them, the entry points fa_sincos and
- * fa_bias_* included (about 8 % fewer instructions per FM + bias sample); the floats are the same */
+/* FA_FLATTEN marks FM's step: in the one-unit build with gcc or clang every kernel function it calls
+ * is inlined into it, the entry points fa_sincos and fa_bias_* included.  FA_HOT marks the loops
+ * (FM's run, step_out and lanes): flattened too (fa_fm_step inlined), and with gcc on x86-64 glibc
+ * compiled twice, for the baseline ISA and for AVX (target_clones: the loader picks one).  The AVX
+ * clone's 3-operand scalar instructions save register copies (FM + bias: about 2900 instructions per
+ * sample instead of 3500); they round alike (IEEE per operation; no FMA: AVX has none and
+ * -ffp-contract=off), so both clones give the Python reference's floats. */
 #if defined(FA_UNITY) && defined(__GNUC__)
 #define FA_FLATTEN __attribute__((flatten))
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GLIBC__) && !defined(__clang__) && !defined(FA_NO_CLONES)
+#define FA_HOT __attribute__((flatten, target_clones("avx", "default")))
+#else
+#define FA_HOT __attribute__((flatten))
+#endif
 #else
 #define FA_FLATTEN
+#define FA_HOT
 #endif
 
 /* ---------------------------------------------------------------- status bits (base.Status) */

@@ -289,7 +289,7 @@ FA_API void fa_fm_outputs(const double *xs, const double *bs, const double *prm,
 }
 
 /* fm.fm_step_out: fm_step on the 9 inputs u (gyro, acc, mag), then fm_outputs */
-FA_API FA_FLATTEN int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
+FA_API FA_HOT int fa_fm_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u, double dt,
                    double *out)
 {
     int st = fa_fm_step(xs, bs, prm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], dt);
@@ -298,7 +298,7 @@ FA_API FA_FLATTEN int fa_fm_step_out(double *xs, double *bs, const double *prm, 
 }
 
 /* fm.fm_run: fm_step over n samples, filling the output arrays */
-FA_API FA_FLATTEN void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
+FA_API FA_HOT void fa_fm_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
                const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                int64_t *status, double *bias, double *std)
 {

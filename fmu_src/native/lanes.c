@@ -6,7 +6,7 @@
  * are those of a separate FM run by construction (tests/test_batch.py checks it anyway). */
 #include "fieldahrs_kernel.h"
 
-FA_API FA_FLATTEN void fa_fm_lanes(double *W, int64_t M, const double *prm, const double *bprm, const double *gyro,
+FA_API FA_HOT void fa_fm_lanes(double *W, int64_t M, const double *prm, const double *bprm, const double *gyro,
                         const double *acc, const double *mag, double dt, int64_t *status)
 {
     int64_t j;
