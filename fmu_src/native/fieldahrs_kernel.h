@@ -59,10 +59,11 @@ extern "C" {
  * compiled twice, for the baseline ISA and for AVX (target_clones: the loader picks one).  The AVX
  * clone's 3-operand scalar instructions save register copies (FM + bias: about 2900 instructions per
  * sample instead of 3500); they round alike (IEEE per operation; no FMA: AVX has none and
- * -ffp-contract=off), so both clones give the Python reference's floats. */
-#if defined(FA_UNITY) && defined(__GNUC__)
+ * -ffp-contract=off), so both clones give the Python reference's floats.  FA_COMPACT turns both off
+ * (the native FMU, whose binary must stay small). */
+#if defined(FA_UNITY) && defined(__GNUC__) && !defined(FA_COMPACT)
 #define FA_FLATTEN __attribute__((flatten))
-#if defined(__x86_64__) && defined(__ELF__) && defined(__GLIBC__) && !defined(__clang__) && !defined(FA_NO_CLONES)
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GLIBC__) && !defined(__clang__)
 #define FA_HOT __attribute__((flatten, target_clones("avx", "default")))
 #else
 #define FA_HOT __attribute__((flatten))

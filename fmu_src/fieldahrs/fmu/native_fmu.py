@@ -6,7 +6,7 @@
 (FMI 3.0) into a folder (model identifier ``AttitudeEstimator`` for both): the model of
 ``fmu_src/AttitudeEstimatorNative/`` (``model.c``, its method table, the
 glue ``fmi2.c``/``fmi3.c``) over the C kernel of ``fmu_src/native/``, compiled with the system
-``cc`` (``-O3 -funroll-loops -std=c99 -ffp-contract=off -fno-fast-math -fno-builtin-sin -fno-builtin-cos``: no fused multiply-add, no
+``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math -fno-builtin-sin -fno-builtin-cos``: no fused multiply-add, no
 reassociation, so that the floats are the Python reference's), its ``sources/`` (listed in the
 model description; FMI 3.0 also ``sources/buildDescription.xml``), and a win64 binary where
 ``x86_64-w64-mingw32-gcc`` is installed.  The modelDescription is generated from the variable
@@ -36,7 +36,10 @@ KERNEL_DIR = SRC / "native"
 MODEL = "AttitudeEstimator"
 #: the FMU files, by FMI version
 FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
-CFLAGS = ["-O3", "-funroll-loops", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fPIC", "-fvisibility=hidden"]
+#: the floats' flags are setup.py's; its speed flags are not (-O3 -funroll-loops, and FA_FLATTEN /
+#: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past the issue's 200 kB)
+CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fPIC", "-fvisibility=hidden",
+          "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
@@ -220,7 +223,7 @@ def build_description() -> str:
     files = "\n".join(f'      <SourceFile name="{f}"/>' for f in UNITS[3])
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier="{MODEL}" description="compile with -O3 -funroll-loops -std=c99 -ffp-contract=off -fno-fast-math -fno-builtin-sin -fno-builtin-cos (no FMA contraction, libm sin and cos as called) for the floats of the Python reference">
+  <BuildConfiguration modelIdentifier="{MODEL}" description="compile with -O2 -std=c99 -ffp-contract=off -fno-fast-math -fno-builtin-sin -fno-builtin-cos (no FMA contraction, libm sin and cos as called) for the floats of the Python reference">
     <SourceFileSet language="C99">
 {files}
     </SourceFileSet>
