@@ -53,6 +53,25 @@ extern "C" {
 #else
 #define FA_FUNC
 #endif
+/* FA_FLATTEN marks FM's step: in the one-unit build with gcc or clang every kernel function it calls
+ * is inlined into it, the entry points fa_sincos and fa_bias_* included.  FA_HOT marks the loops
+ * (FM's run, step_out and lanes): flattened too (fa_fm_step inlined), and with gcc on x86-64 glibc
+ * compiled twice, for the baseline ISA and for AVX (target_clones: the loader picks one).  The AVX
+ * clone's 3-operand scalar instructions save register copies (FM + bias: about 2900 instructions per
+ * sample instead of 3500); they round alike (IEEE per operation; no FMA: AVX has none and
+ * -ffp-contract=off), so both clones give the Python reference's floats.  FA_COMPACT turns both off
+ * (the native FMU, whose binary must stay small). */
+#if defined(FA_UNITY) && defined(__GNUC__) && !defined(FA_COMPACT)
+#define FA_FLATTEN __attribute__((flatten))
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GLIBC__) && !defined(__clang__)
+#define FA_HOT __attribute__((flatten, target_clones("avx", "default")))
+#else
+#define FA_HOT __attribute__((flatten))
+#endif
+#else
+#define FA_FLATTEN
+#define FA_HOT
+#endif
 
 /* ---------------------------------------------------------------- status bits (base.Status) */
 #define FA_GYRO_INVALID 1
@@ -169,6 +188,8 @@ FA_API void fa_sincos(double x, double *s, double *c);
 FA_FUNC double fa_wrap_angle(double a);
 /* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (libm sin/cos as Python) */
 FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
+FA_FUNC void fa_euler_to_quat_trig(double phi, double theta, double psi, double q[4]);
+FA_FUNC void fa_quat_of_half_angles(double cr, double sr, double cp, double sp, double cy, double sy, double q[4]);
 FA_FUNC void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
 FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
 FA_FUNC void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);

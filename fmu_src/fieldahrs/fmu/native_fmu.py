@@ -36,7 +36,10 @@ KERNEL_DIR = SRC / "native"
 MODEL = "AttitudeEstimator"
 #: the FMU files, by FMI version
 FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
-CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fPIC", "-fvisibility=hidden"]
+#: the floats' flags are setup.py's; its speed flags are not (-O3 -funroll-loops, and FA_FLATTEN /
+#: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past the issue's 200 kB)
+CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fPIC", "-fvisibility=hidden",
+          "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
