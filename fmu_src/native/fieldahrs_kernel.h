@@ -53,9 +53,9 @@ extern "C" {
 #else
 #define FA_FUNC
 #endif
-/* FA_FLATTEN marks FM's step: in the one-unit build with gcc or clang every kernel function it calls
+/* FA_FLATTEN marks FM's and FMQ's step: in the one-unit build with gcc or clang every kernel function it calls
  * is inlined into it, the entry points fa_sincos and fa_bias_* included.  FA_HOT marks the loops
- * (FM's run, step_out and lanes): flattened too (fa_fm_step inlined), and with gcc on x86-64 glibc
+ * (FM's run, step_out and lanes, FMQ's run and step_out): flattened too (fa_fm_step inlined), and with gcc on x86-64 glibc
  * compiled twice, for the baseline ISA and for AVX (target_clones: the loader picks one).  The AVX
  * clone's 3-operand scalar instructions save register copies (FM + bias: about 2900 instructions per
  * sample instead of 3500); they round alike (IEEE per operation; no FMA: AVX has none and

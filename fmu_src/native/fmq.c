@@ -1021,7 +1021,7 @@ static const fa_front fa_fmq_front = {FA_Q_INIT, FA_QP_GRAV, FA_QP_DECL, FA_Q_AN
                                       fa_fmq_mag_sample, fa_fmq_bias_applied};
 
 /* fmq.fmq_step: the front-end (fa_sample, filters.c) with FMQ's parts; returns the status bits */
-FA_API int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                        const double *rprm, const double *bprm, double gx, double gy, double gz, double ax, double ay,
                        double az, double mx, double my, double mz, double dt)
 {
@@ -1058,7 +1058,7 @@ FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm
 }
 
 /* fmq_step then fmq_outputs on the 9 inputs u (the FMU's per-step call) */
-FA_API int fa_fmq_step_out(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+FA_API FA_HOT int fa_fmq_step_out(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                            const double *rprm, const double *bprm, const double *u, double dt, double *out)
 {
     int st = fa_fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8],
@@ -1068,7 +1068,7 @@ FA_API int fa_fmq_step_out(double *xs, double *es, double *rs, double *bs, const
 }
 
 /* fmq.fmq_run: fmq_step over n samples, filling the output arrays */
-FA_API void fa_fmq_run(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+FA_API FA_HOT void fa_fmq_run(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                        const double *rprm, const double *bprm, int64_t n, const double *gyro, const double *acc,
                        const double *mag, const double *dts, double *euler, double *quat, int64_t *status,
                        double *bias, double *std)
