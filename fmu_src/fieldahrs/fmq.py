@@ -713,30 +713,8 @@ class FMQ(Estimator):
         observable) the unit vector's noise is :math:`|m_g|/|m_{g,h}|` times the whole field's,
         on BROAD about 0.045 rad: a quarter of the samples lock, those left to the bias are the
         ones whose noise opposed its drift, and the vertical gyro bias stays off by up to 65 % of
-        itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32 (most of
-        its error).  Tried: counting the horizontal rows at :math:`|m_{g,h}|/|m_g|` (a heading error
-        then locks at the same angle as with the whole field): the simulated circle's
-        frozen-magnetometer fault goes to 3.06° (limit 3°); deciding the lock on the largest
-        innovation low-passed over 0.2 s: BROAD 01/04/06/15/21/30/32 1.33/1.37/2.00/1.89/4.11/1.79/1.32
-        (mean 1.97) become 1.45/1.30/3.08/2.56/3.94/1.93/0.99 (2.18).  Both learn the rest bias right; 06, 15 and 30 lose
-        because their biased rest-phase estimate (+0.13/+0.10/-0.02 °/s) happened to offset the
-        magnetometer's own heading error in motion (2-4° against the truth there).
-        Keeping the magnetometer out of the gyro bias does not change that (issue 18, tried on
-        both paths, not kept; BROAD 01/04/06/15/21/30/32).  A Schmidt update of the magnetometer
-        rows (their bias gain zero, Joseph form): 2.08/2.27/3.08/2.51/6.73/3.85/3.62, outside rest
-        the vertical gyro bias is observable through the magnetometer only (with ``rest``
-        1.45/1.54/2.87/2.33/4.09/2.18/1.09, ``rest`` alone 1.37/1.53/3.06/2.71/4.14/2.17/1.06); their
-        bias gain along the vertical only: 1.35/1.40/1.83/1.91/4.09/1.76/1.39; their attitude gain
-        along the vertical only (heading only): 1.20/1.36/1.95/1.96/3.99/1.67/1.38, with both
-        1.15/1.42/1.79/1.97/3.94/1.65/1.51, but in simulation (tumbling, the field's dip 4° off the
-        reference) the heading error grows from 0.08-0.11° to 0.4-0.9°.  With the low-passed lock on
-        top, 1.33/1.26/3.05/2.63/3.81/1.82/0.99 and 1.30/1.33/3.00/2.63/3.81/1.83/1.04: 06 and 15
-        lose as before.  Their rest heading with the right bias is vqf's (06 +1.2-1.7°, 15 -0.6°:
-        the truth's north against the trial's magnetic north), the old wrong bias shifted it by
-        -0.6°/-0.6°, and the magnetometer's heading error in motion (to +3.5°/+3.9°, vqf's alike)
-        is the same whether or not the magnetometer drives the bias.  On 04 the x bias drifts
-        -0.10 -> -0.23 °/s in motion with no magnetometer row touching the bias (-0.15 without
-        the accelerometer low-pass): that drift comes from the accelerometer rows.
+        itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32.  The
+        fixes tried, and why none is in, are in ``docs/fmq-broad.md`` (issue 18).
     bias_confidence : float
         The magnetometer-bias estimate is applied only in the directions in which its standard
         deviation is below this (µT; the eigenvectors of its covariance), whole once it is below on
