@@ -57,7 +57,7 @@ from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, 
                    sample_run)
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
-from .linalg import sym3_eigh
+from .linalg import lowpass3, sym3_eigh
 from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_reopen
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
@@ -294,13 +294,9 @@ def fmq_lowpass(xs, prm, fb0, fb1, fb2, dt):
             xs[_FN2], xs[_FN2 + 1], xs[_FN2 + 2] = fb0, fb1, fb2
     else:
         a = dt / (prm[_ALST] + dt)
-        xs[_FN] = xs[_FN] + a * (fb0 - xs[_FN])
-        xs[_FN + 1] = xs[_FN + 1] + a * (fb1 - xs[_FN + 1])
-        xs[_FN + 2] = xs[_FN + 2] + a * (fb2 - xs[_FN + 2])
+        lowpass3(xs, _FN, a, fb0, fb1, fb2)
         if two:
-            xs[_FN2] = xs[_FN2] + a * (xs[_FN] - xs[_FN2])
-            xs[_FN2 + 1] = xs[_FN2 + 1] + a * (xs[_FN + 1] - xs[_FN2 + 1])
-            xs[_FN2 + 2] = xs[_FN2 + 2] + a * (xs[_FN + 2] - xs[_FN2 + 2])
+            lowpass3(xs, _FN2, a, xs[_FN], xs[_FN + 1], xs[_FN + 2])
     o = _FN2 if two else _FN
     return xs[o], xs[o + 1], xs[o + 2]
 

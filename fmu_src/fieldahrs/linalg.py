@@ -168,6 +168,15 @@ def ldlt_solve(A, n, y):
     return x
 
 
+def lowpass3(v, o, a, x, y, z):
+    r"""One first-order low-pass step of the 3-vector ``v[o:o+3]`` towards (x, y, z), in place:
+    :math:`v \leftarrow v + \alpha\,(u - v)` with :math:`\alpha` = ``a`` (e.g. Δt/(τ + Δt)),
+    each component rounded as written (C twin ``fa_lowpass3``)."""
+    v[o] = v[o] + a * (x - v[o])
+    v[o + 1] = v[o + 1] + a * (y - v[o + 1])
+    v[o + 2] = v[o + 2] + a * (z - v[o + 2])
+
+
 def fma(a, b, c) -> float:
     """a*b + c rounded once (a fused multiply-add; ``math.fma`` from Python 3.13), exactly: the sum
     in integers over the floats' power-of-two denominators, divided once (Python's int division is

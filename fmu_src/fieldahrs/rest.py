@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from .checks import _positive
+from .linalg import lowpass3
 from .magcal import state_vector
 
 __all__ = ["RestDetector", "rest_reset", "rest_update", "REST_STATE_SIZE", "REST_PARAM_SIZE"]
@@ -56,12 +57,8 @@ def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt):
         s[_RA], s[_RA + 1], s[_RA + 2] = ax, ay, az
     else:
         a = dt / (p[_RTAU] + dt)
-        s[_RG] = s[_RG] + a * (gx - s[_RG])
-        s[_RG + 1] = s[_RG + 1] + a * (gy - s[_RG + 1])
-        s[_RG + 2] = s[_RG + 2] + a * (gz - s[_RG + 2])
-        s[_RA] = s[_RA] + a * (ax - s[_RA])
-        s[_RA + 1] = s[_RA + 1] + a * (ay - s[_RA + 1])
-        s[_RA + 2] = s[_RA + 2] + a * (az - s[_RA + 2])
+        lowpass3(s, _RG, a, gx, gy, gz)
+        lowpass3(s, _RA, a, ax, ay, az)
     d0, d1, d2 = gx - s[_RG], gy - s[_RG + 1], gz - s[_RG + 2]
     dg = d0 * d0 + d1 * d1 + d2 * d2
     d0, d1, d2 = ax - s[_RA], ay - s[_RA + 1], az - s[_RA + 2]

@@ -631,6 +631,7 @@ FA_FUNC void fa_sym3_eigvals(double a00, double a01, double a02, double a11, dou
 FA_FUNC int fa_ldlt_factor(const double *A, int n, double shift, double *L, double *d);
 FA_FUNC int fa_ldlt_pd(const double *A, int n, double shift);
 FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x);
+FA_FUNC void fa_lowpass3(double *v, double a, double x, double y, double z);
 /* linalg helpers for the tests (the same functions as entry points): w (3), V (9); returns nothing */
 FA_API void fa_sym3_eigh_api(const double a[6], double w[3], double V[9]);
 FA_API int fa_ldlt_pd_api(const double *A, int n, double shift);

@@ -152,6 +152,14 @@ FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x)
 /* ------------------------------------------------------------------ magcal.py */
 
 /* magcal.quadric_row: h(u) */
+/* linalg.lowpass3: v <- v + a (u - v), one first-order low-pass step of a 3-vector, in place */
+FA_FUNC void fa_lowpass3(double *v, double a, double x, double y, double z)
+{
+    v[0] = v[0] + a * (x - v[0]);
+    v[1] = v[1] + a * (y - v[1]);
+    v[2] = v[2] + a * (z - v[2]);
+}
+
 FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9])
 {
     h[0] = ux * ux;
@@ -335,12 +343,8 @@ FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, d
         s[FA_R_A + 2] = az;
     } else {
         double a = dt / (p[FA_R_TAU] + dt);
-        s[FA_R_G] = s[FA_R_G] + a * (gx - s[FA_R_G]);
-        s[FA_R_G + 1] = s[FA_R_G + 1] + a * (gy - s[FA_R_G + 1]);
-        s[FA_R_G + 2] = s[FA_R_G + 2] + a * (gz - s[FA_R_G + 2]);
-        s[FA_R_A] = s[FA_R_A] + a * (ax - s[FA_R_A]);
-        s[FA_R_A + 1] = s[FA_R_A + 1] + a * (ay - s[FA_R_A + 1]);
-        s[FA_R_A + 2] = s[FA_R_A + 2] + a * (az - s[FA_R_A + 2]);
+        fa_lowpass3(s + FA_R_G, a, gx, gy, gz);
+        fa_lowpass3(s + FA_R_A, a, ax, ay, az);
     }
     d0 = gx - s[FA_R_G];
     d1 = gy - s[FA_R_G + 1];
@@ -663,14 +667,9 @@ static void fa__fmq_lowpass(double *xs, const double *prm, double fb0, double fb
         }
     } else {
         double a = dt / (prm[FA_QP_ALST] + dt);
-        xs[FA_Q_FN] = xs[FA_Q_FN] + a * (fb0 - xs[FA_Q_FN]);
-        xs[FA_Q_FN + 1] = xs[FA_Q_FN + 1] + a * (fb1 - xs[FA_Q_FN + 1]);
-        xs[FA_Q_FN + 2] = xs[FA_Q_FN + 2] + a * (fb2 - xs[FA_Q_FN + 2]);
-        if (two) {
-            xs[FA_Q_FN2] = xs[FA_Q_FN2] + a * (xs[FA_Q_FN] - xs[FA_Q_FN2]);
-            xs[FA_Q_FN2 + 1] = xs[FA_Q_FN2 + 1] + a * (xs[FA_Q_FN + 1] - xs[FA_Q_FN2 + 1]);
-            xs[FA_Q_FN2 + 2] = xs[FA_Q_FN2 + 2] + a * (xs[FA_Q_FN + 2] - xs[FA_Q_FN2 + 2]);
-        }
+        fa_lowpass3(xs + FA_Q_FN, a, fb0, fb1, fb2);
+        if (two)
+            fa_lowpass3(xs + FA_Q_FN2, a, xs[FA_Q_FN], xs[FA_Q_FN + 1], xs[FA_Q_FN + 2]);
     }
     o = two ? FA_Q_FN2 : FA_Q_FN;
     l[0] = xs[o];
