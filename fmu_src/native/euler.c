@@ -125,8 +125,7 @@ FA_FUNC void fa_predict(const double x[3], const double P[6], const double Q[3],
                 double dt, double xo[3], double Po[6])
 {
     double sf, cf, st, ct;
-    fa_sincos(x[0], &sf, &cf);
-    fa_sincos(x[1], &st, &ct);
+    fa_sincos2(x[0], x[1], &sf, &cf, &st, &ct);
     fa_predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct, xo, Po);
 }
 

@@ -180,6 +180,12 @@ extern "C" {
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4
 /* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
+/* fa_sincos_lanes: up to FA_LANES arguments at once */
+#define FA_LANES 4
+FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_out, double *c_out);
+FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1);
+FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
+                        double *c2);
 FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
 /* sincos: sincos_reduced below SINCOS_LIMIT, libm sin/cos otherwise */
 FA_API void fa_sincos(double x, double *s, double *c);

@@ -267,8 +267,7 @@ FA_FUNC double fa_euler_predict(double *xs, const double *prm, double gx, double
         st = sin(x[1]);
         ct = cos(x[1]);
     } else {
-        fa_sincos(x[0], &sf, &cf);
-        fa_sincos(x[1], &st, &ct);
+        fa_sincos2(x[0], x[1], &sf, &cf, &st, &ct);
     }
     fa_predict_trig(x, P, prm + FA_FM_Q, gx, gy, gz, dt, sf, cf, st, ct, xo, Po);
     for (i = 0; i < 3; i++)

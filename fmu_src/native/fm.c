@@ -219,9 +219,7 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
     x[2] = xs[2];
     for (i = 0; i < 6; i++)
         P[i] = xs[3 + i];
-    fa_sincos(x[0], &sf, &cf);
-    fa_sincos(x[1], &s_t, &ct);
-    fa_sincos(x[2], &sp, &cp);
+    fa_sincos3(x[0], x[1], x[2], &sf, &cf, &s_t, &ct, &sp, &cp);
     hor = prm[FA_FM_HOR] != 0.0;
     st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
                             prm[FA_FM_RM], hor, mgu, mgh, P, prm[FA_FM_GCHI], vbm, vsync, &ra, &rm, rows);

@@ -25,9 +25,7 @@ FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
 FA_FUNC void fa_euler_to_quat_trig(double phi, double theta, double psi, double q[4])
 {
     double sr, cr, sp, cp, sy, cy;
-    fa_sincos(0.5 * phi, &sr, &cr);
-    fa_sincos(0.5 * theta, &sp, &cp);
-    fa_sincos(0.5 * psi, &sy, &cy);
+    fa_sincos3(0.5 * phi, 0.5 * theta, 0.5 * psi, &sr, &cr, &sp, &cp, &sy, &cy);
     fa_quat_of_half_angles(cr, sr, cp, sp, cy, sy, q);
 }
 

@@ -21,67 +21,149 @@
 #define FA_C5 2.08757232129817482790e-09
 #define FA_C6 -1.13596475577881948265e-11
 
+/* k_sin.c and k_cos.c on r + e (type T: double, or a GCC vector of lanes, element by element) */
+#define FA_SINCOS_POLY(T, r, e, s_out, c_out)                                                              \
+    do {                                                                                                   \
+        T z_ = (r) * (r);                                                                                  \
+        T v_ = z_ * (r);                                                                                   \
+        T sr_ = FA_S2 + z_ * (FA_S3 + z_ * (FA_S4 + z_ * (FA_S5 + z_ * FA_S6)));                           \
+        T w2_ = z_ * z_;                                                                                   \
+        T cr_ = z_ * (FA_C1 + z_ * (FA_C2 + z_ * FA_C3)) + w2_ * w2_ * (FA_C4 + z_ * (FA_C5 + z_ * FA_C6)); \
+        T hz_ = 0.5 * z_;                                                                                  \
+        T w_ = 1.0 - hz_;                                                                                  \
+        (s_out) = (r) - ((z_ * (0.5 * (e) - v_ * sr_) - (e)) - v_ * FA_S1);                                \
+        (c_out) = w_ + (((1.0 - w_) - hz_) + (z_ * cr_ - (r) * (e)));                                      \
+    } while (0)
+
+#if defined(__GNUC__)
+typedef double fa_v2 __attribute__((vector_size(16)));
+typedef double fa_v4 __attribute__((vector_size(32)));
+#endif
+
+/* trig.sincos_reduced on n <= FA_LANES arguments at once (the C kernel's callers with two or three
+ * angles: the prediction's, the correction's, the output quaternion's half angles): per lane
+ * exactly sincos_reduced's operations, the reduction lane by lane (its branch), the polynomials
+ * of all lanes in one straight loop that the compiler pairs into SIMD instructions (IEEE per
+ * lane, no reassociation: the same floats as one at a time).  q[i] = -1: lane i beyond
+ * FA_SINCOS_LIMIT (libm's sin and cos, trig.sincos) when libm_beyond, else sincos_reduced's
+ * meaningless value as for one argument */
+FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_out, double *c_out)
+{
+    double r[FA_LANES], e[FA_LANES], s[FA_LANES], c[FA_LANES];
+    int q[FA_LANES], i;
+    for (i = 0; i < n; i++) {
+        double xi = x[i];
+        if (fabs(xi) < FA_PIO4_INSIDE) {
+            /* n = 0: the reduction gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0 */
+            r[i] = xi + 0.0;
+            e[i] = 0.0;
+            q[i] = 0;
+        } else {
+            double y = xi * FA_INVPIO2 + 0.5;
+            /* floor(), exactly, without the libm call: |y| < 1e6 (else 0) is far inside int64, the
+             * truncation is exact and one less for a negative non-integer; y is never -0.0 (y = x 2/pi + 0.5) */
+            double yy = fabs(y) < 1.0e6 ? y : 0.0;
+            int64_t ni = (int64_t)yy;
+            double fn, r1, r2, bb, w, ee, rr;
+            if ((double)ni > yy)
+                ni -= 1;
+            fn = (double)ni;
+            r1 = xi - fn * FA_PIO2_1;
+            w = fn * FA_PIO2_2;
+            r2 = r1 - w;
+            bb = r2 - r1;
+            ee = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
+            rr = r2 + ee;
+            r[i] = rr;
+            e[i] = (r2 - rr) + ee;
+            q[i] = (int)(ni & 3); /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
+            if (libm_beyond && !(fabs(xi) < FA_SINCOS_LIMIT))
+                q[i] = -1;
+        }
+    }
+#if defined(__GNUC__)
+    if (n == 1) {
+        FA_SINCOS_POLY(double, r[0], e[0], s[0], c[0]);
+    } else if (n == 2) {
+        fa_v2 rv = {r[0], r[1]}, ev = {e[0], e[1]}, sv, cv;
+        FA_SINCOS_POLY(fa_v2, rv, ev, sv, cv);
+        for (i = 0; i < 2; i++) {
+            s[i] = sv[i];
+            c[i] = cv[i];
+        }
+    } else {
+        fa_v4 rv = {r[0], r[1], r[2], r[3]}, ev = {e[0], e[1], e[2], e[3]}, sv, cv;
+        FA_SINCOS_POLY(fa_v4, rv, ev, sv, cv);
+        for (i = 0; i < n; i++) {
+            s[i] = sv[i];
+            c[i] = cv[i];
+        }
+    }
+#else
+    for (i = 0; i < n; i++)
+        FA_SINCOS_POLY(double, r[i], e[i], s[i], c[i]);
+#endif
+    for (i = 0; i < n; i++) {
+        double si = s[i], ci = c[i];
+        if (q[i] == 0) {
+            s_out[i] = si;
+            c_out[i] = ci;
+        } else if (q[i] == 1) {
+            s_out[i] = ci;
+            c_out[i] = -si;
+        } else if (q[i] == 2) {
+            s_out[i] = -si;
+            c_out[i] = -ci;
+        } else if (q[i] == 3) {
+            s_out[i] = -ci;
+            c_out[i] = si;
+        } else {
+            s_out[i] = sin(x[i]);
+            c_out[i] = cos(x[i]);
+        }
+    }
+}
+
 /* trig.sincos_reduced: (sin x, cos x), reduction x = n pi/2 + r + e and fdlibm's polynomials;
  * valid for |x| < SINCOS_LIMIT (meaningless beyond, callers check) */
 FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
 {
-    double r, e, z, v, sr, s, w, w2, cr, hz, c;
-    int q;
-    if (fabs(x) < FA_PIO4_INSIDE) {
-        /* n = 0: the reduction gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0 */
-        r = x + 0.0;
-        e = 0.0;
-        q = 0;
-    } else {
-        double y = x * FA_INVPIO2 + 0.5;
-        /* floor(), exactly, without the libm call: |y| < 1e6 (else 0) is far inside int64, the
-         * truncation is exact and one less for a negative non-integer; y is never -0.0 (y = x 2/pi + 0.5) */
-        double yy = fabs(y) < 1.0e6 ? y : 0.0;
-        int64_t ni = (int64_t)yy;
-        double fn, r1, r2, bb;
-        if ((double)ni > yy)
-            ni -= 1;
-        fn = (double)ni;
-        r1 = x - fn * FA_PIO2_1;
-        w = fn * FA_PIO2_2;
-        r2 = r1 - w;
-        bb = r2 - r1;
-        e = ((r1 - (r2 - bb)) - (w + bb)) - fn * FA_PIO2_3;
-        r = r2 + e;
-        e = (r2 - r) + e;
-        q = (int)(ni & 3); /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
-    }
-    z = r * r;
-    v = z * r;
-    sr = FA_S2 + z * (FA_S3 + z * (FA_S4 + z * (FA_S5 + z * FA_S6)));
-    s = r - ((z * (0.5 * e - v * sr) - e) - v * FA_S1);
-    w2 = z * z;
-    cr = z * (FA_C1 + z * (FA_C2 + z * FA_C3)) + w2 * w2 * (FA_C4 + z * (FA_C5 + z * FA_C6));
-    hz = 0.5 * z;
-    w = 1.0 - hz;
-    c = w + (((1.0 - w) - hz) + (z * cr - r * e));
-    if (q == 0) {
-        *s_out = s;
-        *c_out = c;
-    } else if (q == 1) {
-        *s_out = c;
-        *c_out = -s;
-    } else if (q == 2) {
-        *s_out = -s;
-        *c_out = -c;
-    } else {
-        *s_out = -c;
-        *c_out = s;
-    }
+    fa_sincos_lanes(1, &x, 0, s_out, c_out);
 }
 
 /* trig.sincos: sincos_reduced for |x| < SINCOS_LIMIT, libm otherwise (NaN, inf, huge) */
 FA_API void fa_sincos(double x, double *s, double *c)
 {
-    if (fabs(x) < FA_SINCOS_LIMIT) {
-        fa_sincos_reduced(x, s, c);
-        return;
-    }
-    *s = sin(x);
-    *c = cos(x);
+    fa_sincos_lanes(1, &x, 1, s, c);
+}
+
+/* trig.sincos of two angles (fa_sincos_lanes) */
+FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1)
+{
+    double x[2], s[2], c[2];
+    x[0] = x0;
+    x[1] = x1;
+    fa_sincos_lanes(2, x, 1, s, c);
+    *s0 = s[0];
+    *c0 = c[0];
+    *s1 = s[1];
+    *c1 = c[1];
+}
+
+/* trig.sincos of three angles (fa_sincos_lanes, a fourth lane padded) */
+FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
+                        double *c2)
+{
+    double x[4], s[4], c[4];
+    x[0] = x0;
+    x[1] = x1;
+    x[2] = x2;
+    x[3] = 0.0;
+    fa_sincos_lanes(4, x, 1, s, c);
+    *s0 = s[0];
+    *c0 = c[0];
+    *s1 = s[1];
+    *c1 = c[1];
+    *s2 = s[2];
+    *c2 = c[2];
 }
