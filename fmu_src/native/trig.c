@@ -1,5 +1,6 @@
 /* trig.py: sine and cosine in plain arithmetic (fdlibm k_sin.c, k_cos.c, e_rem_pio2.c). */
 #include <math.h>
+#include <string.h>
 
 #include "fieldahrs_kernel.h"
 
@@ -85,19 +86,21 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
     if (n == 1) {
         FA_SINCOS_POLY(double, r[0], e[0], s[0], c[0]);
     } else if (n == 2) {
-        fa_v2 rv = {r[0], r[1]}, ev = {e[0], e[1]}, sv, cv;
+        fa_v2 rv, ev, sv, cv;
+        memcpy(&rv, r, sizeof rv); /* whole-vector moves (no lane inserts) */
+        memcpy(&ev, e, sizeof ev);
         FA_SINCOS_POLY(fa_v2, rv, ev, sv, cv);
-        for (i = 0; i < 2; i++) {
-            s[i] = sv[i];
-            c[i] = cv[i];
-        }
+        memcpy(s, &sv, sizeof sv);
+        memcpy(c, &cv, sizeof cv);
     } else {
-        fa_v4 rv = {r[0], r[1], r[2], r[3]}, ev = {e[0], e[1], e[2], e[3]}, sv, cv;
+        fa_v4 rv, ev, sv, cv;
+        for (i = n; i < FA_LANES; i++)
+            r[i] = e[i] = 0.0;
+        memcpy(&rv, r, sizeof rv);
+        memcpy(&ev, e, sizeof ev);
         FA_SINCOS_POLY(fa_v4, rv, ev, sv, cv);
-        for (i = 0; i < n; i++) {
-            s[i] = sv[i];
-            c[i] = cv[i];
-        }
+        memcpy(s, &sv, sizeof sv);
+        memcpy(c, &cv, sizeof cv);
     }
 #else
     for (i = 0; i < n; i++)
@@ -150,7 +153,7 @@ FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1
     *c1 = c[1];
 }
 
-/* trig.sincos of three angles (fa_sincos_lanes, a fourth lane padded) */
+/* trig.sincos of three angles (fa_sincos_lanes) */
 FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
                         double *c2)
 {
@@ -158,8 +161,7 @@ FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0,
     x[0] = x0;
     x[1] = x1;
     x[2] = x2;
-    x[3] = 0.0;
-    fa_sincos_lanes(4, x, 1, s, c);
+    fa_sincos_lanes(3, x, 1, s, c);
     *s0 = s[0];
     *c0 = c[0];
     *s1 = s[1];
