@@ -3,6 +3,7 @@
  * The working tuple t (bias_load): s (6), A upper (a00 a01 a02 a11 a12 a22), C (9, row major),
  * B upper (b00 b01 b02 b11 b12 b22). */
 #include <math.h>
+#include <string.h>
 
 #include "fieldahrs_kernel.h"
 
@@ -105,9 +106,58 @@ FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
 }
 
 /* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
- * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major */
+ * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major; out may be t.
+ * With GCC, columns and rows of three in vector lanes (fa_v4, trig.c; the fourth lane unused):
+ * every entry the Python's sum in its order, a product f_ik x_kj as f_ik x_kj or x_kj f_ik
+ * (IEEE multiplication commutes exactly), so the floats are the same */
 FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
 {
+#if defined(__GNUC__)
+    double buf[4];
+    fa_v4 f0, f1, f2, m, c0, c1, c2, t0, t1, t2, n0, n1, n2;
+    int i;
+    /* the columns f_k = (f[k], f[3 + k], f[6 + k]) of Phi11 */
+    buf[3] = 0.0;
+    buf[0] = f[0], buf[1] = f[3], buf[2] = f[6];
+    memcpy(&f0, buf, sizeof f0);
+    buf[0] = f[1], buf[1] = f[4], buf[2] = f[7];
+    memcpy(&f1, buf, sizeof f1);
+    buf[0] = f[2], buf[1] = f[5], buf[2] = f[8];
+    memcpy(&f2, buf, sizeof f2);
+    /* m <- Phi11 m: (f0 m0 + f1 m1 + f2 m2, ...) as f_0 m0 + f_1 m1 + f_2 m2 */
+    m = f0 * t[0] + f1 * t[1] + f2 * t[2];
+    /* C <- Phi11 C, column j: f_0 c0j + f_1 c1j + f_2 c2j */
+    c0 = f0 * t[12] + f1 * t[15] + f2 * t[18];
+    c1 = f0 * t[13] + f1 * t[16] + f2 * t[19];
+    c2 = f0 * t[14] + f1 * t[17] + f2 * t[20];
+    /* T = Phi11 A (A symmetric, upper t[6..11] = a00 a01 a02 a11 a12 a22), column j: f_0 a0j + f_1 a1j + f_2 a2j */
+    t0 = f0 * t[6] + f1 * t[7] + f2 * t[8];
+    t1 = f0 * t[7] + f1 * t[9] + f2 * t[10];
+    t2 = f0 * t[8] + f1 * t[10] + f2 * t[11];
+    /* A <- T Phi11^T, column j: T_0 f_j0 + T_1 f_j1 + T_2 f_j2 (T_k: column k of T) */
+    n0 = t0 * f[0] + t1 * f[1] + t2 * f[2];
+    n1 = t0 * f[3] + t1 * f[4] + t2 * f[5];
+    n2 = t0 * f[6] + t1 * f[7] + t2 * f[8];
+    memcpy(out, &m, 3 * sizeof(double));
+    if (out != t) {
+        for (i = 3; i < 6; i++)
+            out[i] = t[i];
+        for (i = 21; i < 27; i++)
+            out[i] = t[i];
+    }
+    memcpy(buf, &c0, sizeof buf);
+    out[12] = buf[0], out[15] = buf[1], out[18] = buf[2];
+    memcpy(buf, &c1, sizeof buf);
+    out[13] = buf[0], out[16] = buf[1], out[19] = buf[2];
+    memcpy(buf, &c2, sizeof buf);
+    out[14] = buf[0], out[17] = buf[1], out[20] = buf[2];
+    memcpy(buf, &n0, sizeof buf);
+    out[6] = buf[0];
+    memcpy(buf, &n1, sizeof buf);
+    out[7] = buf[0], out[9] = buf[1];
+    memcpy(buf, &n2, sizeof buf);
+    out[8] = buf[0], out[10] = buf[1], out[11] = buf[2];
+#else
     double m0 = t[0], m1 = t[1], m2 = t[2];
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
     double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
@@ -149,6 +199,7 @@ FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], do
     out[20] = f6 * c02 + f7 * c12 + f8 * c22;
     for (i = 21; i < 27; i++)
         out[i] = t[i];
+#endif
 }
 
 /* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
@@ -156,8 +207,9 @@ FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], do
 FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
 {
     int i;
-    for (i = 0; i < 27; i++)
-        out[i] = t[i];
+    if (out != t)
+        for (i = 0; i < 27; i++)
+            out[i] = t[i];
     out[6] = t[6] + qf;
     out[9] = t[9] + qf;
     out[11] = t[11] + qf;
@@ -170,70 +222,18 @@ FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, 
  * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only */
 FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
 {
-    /* bias_load, bias_rotate, bias_noise, bias_store fused on the state vector itself (the same
-     * operations in the same order, without the three copies of the 27-number tuple) */
-    double qf, qb, a00, a01, a02, a11, a12, a22;
+    double t[FA_BIAS_TUPLE];
     if (a[FA_B_INIT] == 0.0)
         return;
     a[FA_B_K_READY] = 0.0;
-    a00 = a[FA_B_A];
-    a01 = a[FA_B_A + 1];
-    a02 = a[FA_B_A + 2];
-    a11 = a[FA_B_A + 4];
-    a12 = a[FA_B_A + 5];
-    a22 = a[FA_B_A + 8];
+    fa_bias_load(a, t);
     if (has_gyro) {
-        double f[9], f0, f1, f2, f3, f4, f5, f6, f7, f8, m0, m1, m2, t00, t01, t02, t10, t11, t12, t20, t21, t22;
-        int j;
+        double f[9];
         fa_rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt, f); /* Phi11 */
-        f0 = f[0], f1 = f[1], f2 = f[2], f3 = f[3], f4 = f[4], f5 = f[5], f6 = f[6], f7 = f[7], f8 = f[8];
-        m0 = a[0], m1 = a[1], m2 = a[2];
-        /* T = Phi11 A (A symmetric) */
-        t00 = f0 * a00 + f1 * a01 + f2 * a02;
-        t01 = f0 * a01 + f1 * a11 + f2 * a12;
-        t02 = f0 * a02 + f1 * a12 + f2 * a22;
-        t10 = f3 * a00 + f4 * a01 + f5 * a02;
-        t11 = f3 * a01 + f4 * a11 + f5 * a12;
-        t12 = f3 * a02 + f4 * a12 + f5 * a22;
-        t20 = f6 * a00 + f7 * a01 + f8 * a02;
-        t21 = f6 * a01 + f7 * a11 + f8 * a12;
-        t22 = f6 * a02 + f7 * a12 + f8 * a22;
-        a[0] = f0 * m0 + f1 * m1 + f2 * m2;
-        a[1] = f3 * m0 + f4 * m1 + f5 * m2;
-        a[2] = f6 * m0 + f7 * m1 + f8 * m2;
-        /* A <- T Phi11^T (upper triangle) */
-        a00 = t00 * f0 + t01 * f1 + t02 * f2;
-        a01 = t00 * f3 + t01 * f4 + t02 * f5;
-        a02 = t00 * f6 + t01 * f7 + t02 * f8;
-        a11 = t10 * f3 + t11 * f4 + t12 * f5;
-        a12 = t10 * f6 + t11 * f7 + t12 * f8;
-        a22 = t20 * f6 + t21 * f7 + t22 * f8;
-        /* C <- Phi11 C, column by column */
-        for (j = 0; j < 3; j++) {
-            double c0 = a[FA_B_C + j], c1 = a[FA_B_C + 3 + j], c2 = a[FA_B_C + 6 + j];
-            a[FA_B_C + j] = f0 * c0 + f1 * c1 + f2 * c2;
-            a[FA_B_C + 3 + j] = f3 * c0 + f4 * c1 + f5 * c2;
-            a[FA_B_C + 6 + j] = f6 * c0 + f7 * c1 + f8 * c2;
-        }
+        fa_bias_rotate(t, f, t);
     }
-    /* bias_noise (Q dt), then bias_store's mirrored blocks */
-    qf = p[FA_B_QF] * dt;
-    qb = p[FA_B_QB] * dt;
-    a00 = a00 + qf;
-    a11 = a11 + qf;
-    a22 = a22 + qf;
-    a[FA_B_A] = a00;
-    a[FA_B_A + 1] = a[FA_B_A + 3] = a01;
-    a[FA_B_A + 2] = a[FA_B_A + 6] = a02;
-    a[FA_B_A + 4] = a11;
-    a[FA_B_A + 5] = a[FA_B_A + 7] = a12;
-    a[FA_B_A + 8] = a22;
-    a[FA_B_B] = a[FA_B_B] + qb;
-    a[FA_B_B + 3] = a[FA_B_B + 1];
-    a[FA_B_B + 6] = a[FA_B_B + 2];
-    a[FA_B_B + 4] = a[FA_B_B + 4] + qb;
-    a[FA_B_B + 7] = a[FA_B_B + 5];
-    a[FA_B_B + 8] = a[FA_B_B + 8] + qb;
+    fa_bias_noise(t, p[FA_B_QF] * dt, p[FA_B_QB] * dt, t);
+    fa_bias_store(a, t);
 }
 
 /* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */
