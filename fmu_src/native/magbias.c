@@ -105,17 +105,16 @@ FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
     a[FA_B_B + 8] = b22;
 }
 
-/* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
- * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major; out may be t.
- * With GCC, columns and rows of three in vector lanes (fa_v4, trig.c; the fourth lane unused):
- * every entry the Python's sum in its order, a product f_ik x_kj as f_ik x_kj or x_kj f_ik
- * (IEEE multiplication commutes exactly), so the floats are the same */
-FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
+/* bias_rotate's equations on the parts of a state, in place: m (3), A's upper triangle
+ * A6 = (a00 a01 a02 a11 a12 a22), C (9, row major); for the working tuple (bias_rotate) and the
+ * state vector (bias_predict) alike.  With GCC, columns of three in vector lanes (fa_v4, trig.c;
+ * the fourth lane unused): every entry the Python's sum in its order, a product f_ik x_kj as
+ * f_ik x_kj or x_kj f_ik (IEEE multiplication commutes exactly), so the floats are the same */
+FA_FUNC void fa__bias_rotate_parts(const double f[9], double *m, double A6[6], double *C)
 {
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
     double buf[4];
-    fa_v4 f0, f1, f2, m, c0, c1, c2, t0, t1, t2, n0, n1, n2;
-    int i;
+    fa_v4 f0, f1, f2, mv, c0, c1, c2, t0, t1, t2, n0, n1, n2;
     /* the columns f_k = (f[k], f[3 + k], f[6 + k]) of Phi11 */
     buf[3] = 0.0;
     buf[0] = f[0], buf[1] = f[3], buf[2] = f[6];
@@ -125,45 +124,38 @@ FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], do
     buf[0] = f[2], buf[1] = f[5], buf[2] = f[8];
     memcpy(&f2, buf, sizeof f2);
     /* m <- Phi11 m: (f0 m0 + f1 m1 + f2 m2, ...) as f_0 m0 + f_1 m1 + f_2 m2 */
-    m = f0 * t[0] + f1 * t[1] + f2 * t[2];
+    mv = f0 * m[0] + f1 * m[1] + f2 * m[2];
     /* C <- Phi11 C, column j: f_0 c0j + f_1 c1j + f_2 c2j */
-    c0 = f0 * t[12] + f1 * t[15] + f2 * t[18];
-    c1 = f0 * t[13] + f1 * t[16] + f2 * t[19];
-    c2 = f0 * t[14] + f1 * t[17] + f2 * t[20];
-    /* T = Phi11 A (A symmetric, upper t[6..11] = a00 a01 a02 a11 a12 a22), column j: f_0 a0j + f_1 a1j + f_2 a2j */
-    t0 = f0 * t[6] + f1 * t[7] + f2 * t[8];
-    t1 = f0 * t[7] + f1 * t[9] + f2 * t[10];
-    t2 = f0 * t[8] + f1 * t[10] + f2 * t[11];
-    /* A <- T Phi11^T, column j: T_0 f_j0 + T_1 f_j1 + T_2 f_j2 (T_k: column k of T) */
+    c0 = f0 * C[0] + f1 * C[3] + f2 * C[6];
+    c1 = f0 * C[1] + f1 * C[4] + f2 * C[7];
+    c2 = f0 * C[2] + f1 * C[5] + f2 * C[8];
+    /* T = Phi11 A (A symmetric), column j: f_0 a0j + f_1 a1j + f_2 a2j */
+    t0 = f0 * A6[0] + f1 * A6[1] + f2 * A6[2];
+    t1 = f0 * A6[1] + f1 * A6[3] + f2 * A6[4];
+    t2 = f0 * A6[2] + f1 * A6[4] + f2 * A6[5];
+    /* A <- T Phi11^T (upper triangle), column j: T_0 f_j0 + T_1 f_j1 + T_2 f_j2 (T_k: column k of T) */
     n0 = t0 * f[0] + t1 * f[1] + t2 * f[2];
     n1 = t0 * f[3] + t1 * f[4] + t2 * f[5];
     n2 = t0 * f[6] + t1 * f[7] + t2 * f[8];
-    memcpy(out, &m, 3 * sizeof(double));
-    if (out != t) {
-        for (i = 3; i < 6; i++)
-            out[i] = t[i];
-        for (i = 21; i < 27; i++)
-            out[i] = t[i];
-    }
+    memcpy(m, &mv, 3 * sizeof(double));
     memcpy(buf, &c0, sizeof buf);
-    out[12] = buf[0], out[15] = buf[1], out[18] = buf[2];
+    C[0] = buf[0], C[3] = buf[1], C[6] = buf[2];
     memcpy(buf, &c1, sizeof buf);
-    out[13] = buf[0], out[16] = buf[1], out[19] = buf[2];
+    C[1] = buf[0], C[4] = buf[1], C[7] = buf[2];
     memcpy(buf, &c2, sizeof buf);
-    out[14] = buf[0], out[17] = buf[1], out[20] = buf[2];
+    C[2] = buf[0], C[5] = buf[1], C[8] = buf[2];
     memcpy(buf, &n0, sizeof buf);
-    out[6] = buf[0];
+    A6[0] = buf[0];
     memcpy(buf, &n1, sizeof buf);
-    out[7] = buf[0], out[9] = buf[1];
+    A6[1] = buf[0], A6[3] = buf[1];
     memcpy(buf, &n2, sizeof buf);
-    out[8] = buf[0], out[10] = buf[1], out[11] = buf[2];
+    A6[2] = buf[0], A6[4] = buf[1], A6[5] = buf[2];
 #else
-    double m0 = t[0], m1 = t[1], m2 = t[2];
-    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
-    double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
-           c22 = t[20];
+    double m0 = m[0], m1 = m[1], m2 = m[2];
+    double a00 = A6[0], a01 = A6[1], a02 = A6[2], a11 = A6[3], a12 = A6[4], a22 = A6[5];
+    double c00 = C[0], c01 = C[1], c02 = C[2], c10 = C[3], c11 = C[4], c12 = C[5], c20 = C[6], c21 = C[7],
+           c22 = C[8];
     double f0 = f[0], f1 = f[1], f2 = f[2], f3 = f[3], f4 = f[4], f5 = f[5], f6 = f[6], f7 = f[7], f8 = f[8];
-    int i;
     /* T = Phi11 A (A symmetric) */
     double t00 = f0 * a00 + f1 * a01 + f2 * a02;
     double t01 = f0 * a01 + f1 * a11 + f2 * a12;
@@ -174,66 +166,96 @@ FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], do
     double t20 = f6 * a00 + f7 * a01 + f8 * a02;
     double t21 = f6 * a01 + f7 * a11 + f8 * a12;
     double t22 = f6 * a02 + f7 * a12 + f8 * a22;
-    out[0] = f0 * m0 + f1 * m1 + f2 * m2;
-    out[1] = f3 * m0 + f4 * m1 + f5 * m2;
-    out[2] = f6 * m0 + f7 * m1 + f8 * m2;
-    out[3] = t[3];
-    out[4] = t[4];
-    out[5] = t[5];
+    m[0] = f0 * m0 + f1 * m1 + f2 * m2;
+    m[1] = f3 * m0 + f4 * m1 + f5 * m2;
+    m[2] = f6 * m0 + f7 * m1 + f8 * m2;
     /* A <- T Phi11^T (upper triangle) */
-    out[6] = t00 * f0 + t01 * f1 + t02 * f2;
-    out[7] = t00 * f3 + t01 * f4 + t02 * f5;
-    out[8] = t00 * f6 + t01 * f7 + t02 * f8;
-    out[9] = t10 * f3 + t11 * f4 + t12 * f5;
-    out[10] = t10 * f6 + t11 * f7 + t12 * f8;
-    out[11] = t20 * f6 + t21 * f7 + t22 * f8;
+    A6[0] = t00 * f0 + t01 * f1 + t02 * f2;
+    A6[1] = t00 * f3 + t01 * f4 + t02 * f5;
+    A6[2] = t00 * f6 + t01 * f7 + t02 * f8;
+    A6[3] = t10 * f3 + t11 * f4 + t12 * f5;
+    A6[4] = t10 * f6 + t11 * f7 + t12 * f8;
+    A6[5] = t20 * f6 + t21 * f7 + t22 * f8;
     /* C <- Phi11 C */
-    out[12] = f0 * c00 + f1 * c10 + f2 * c20;
-    out[13] = f0 * c01 + f1 * c11 + f2 * c21;
-    out[14] = f0 * c02 + f1 * c12 + f2 * c22;
-    out[15] = f3 * c00 + f4 * c10 + f5 * c20;
-    out[16] = f3 * c01 + f4 * c11 + f5 * c21;
-    out[17] = f3 * c02 + f4 * c12 + f5 * c22;
-    out[18] = f6 * c00 + f7 * c10 + f8 * c20;
-    out[19] = f6 * c01 + f7 * c11 + f8 * c21;
-    out[20] = f6 * c02 + f7 * c12 + f8 * c22;
-    for (i = 21; i < 27; i++)
-        out[i] = t[i];
+    C[0] = f0 * c00 + f1 * c10 + f2 * c20;
+    C[1] = f0 * c01 + f1 * c11 + f2 * c21;
+    C[2] = f0 * c02 + f1 * c12 + f2 * c22;
+    C[3] = f3 * c00 + f4 * c10 + f5 * c20;
+    C[4] = f3 * c01 + f4 * c11 + f5 * c21;
+    C[5] = f3 * c02 + f4 * c12 + f5 * c22;
+    C[6] = f6 * c00 + f7 * c10 + f8 * c20;
+    C[7] = f6 * c01 + f7 * c11 + f8 * c21;
+    C[8] = f6 * c02 + f7 * c12 + f8 * c22;
 #endif
 }
 
+/* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
+ * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major; out may be t */
+FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
+{
+    int i;
+    if (out != t)
+        for (i = 0; i < FA_BIAS_TUPLE; i++)
+            out[i] = t[i];
+    fa__bias_rotate_parts(f, out, out + 6, out + 12);
+}
+
+/* bias_noise's equations on the diagonals of A and B (pointers to a00 a11 a22, b00 b11 b22) */
+FA_FUNC void fa__bias_noise_parts(double *a00, double *a11, double *a22, double *b00, double *b11, double *b22,
+                                  double qf, double qb)
+{
+    *a00 = *a00 + qf;
+    *a11 = *a11 + qf;
+    *a22 = *a22 + qf;
+    *b00 = *b00 + qb;
+    *b11 = *b11 + qb;
+    *b22 = *b22 + qb;
+}
+
 /* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
- * (qf, qb already multiplied by dt) */
+ * (qf, qb already multiplied by dt); out may be t */
 FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
 {
     int i;
     if (out != t)
         for (i = 0; i < 27; i++)
             out[i] = t[i];
-    out[6] = t[6] + qf;
-    out[9] = t[9] + qf;
-    out[11] = t[11] + qf;
-    out[21] = t[21] + qb;
-    out[24] = t[24] + qb;
-    out[26] = t[26] + qb;
+    fa__bias_noise_parts(out + 6, out + 9, out + 11, out + 21, out + 24, out + 26, qf, qb);
 }
 
 /* magbias.bias_predict: time update over dt with the rate held (exact Phi of eq. 18):
- * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only */
+ * bias_rotate with Phi11 = exp(-S(w) dt), then bias_noise (Q dt); has_gyro = 0: noise only.
+ * Here on the state vector itself, bias_load and bias_store reduced to A's upper triangle and the
+ * mirrored blocks (the same operations on the same numbers) */
 FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
 {
-    double t[FA_BIAS_TUPLE];
+    double A6[6];
     if (a[FA_B_INIT] == 0.0)
         return;
     a[FA_B_K_READY] = 0.0;
-    fa_bias_load(a, t);
+    A6[0] = a[FA_B_A];
+    A6[1] = a[FA_B_A + 1];
+    A6[2] = a[FA_B_A + 2];
+    A6[3] = a[FA_B_A + 4];
+    A6[4] = a[FA_B_A + 5];
+    A6[5] = a[FA_B_A + 8];
     if (has_gyro) {
         double f[9];
         fa_rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt, f); /* Phi11 */
-        fa_bias_rotate(t, f, t);
+        fa__bias_rotate_parts(f, a, A6, a + FA_B_C);
     }
-    fa_bias_noise(t, p[FA_B_QF] * dt, p[FA_B_QB] * dt, t);
-    fa_bias_store(a, t);
+    fa__bias_noise_parts(&A6[0], &A6[3], &A6[5], &a[FA_B_B], &a[FA_B_B + 4], &a[FA_B_B + 8], p[FA_B_QF] * dt,
+                         p[FA_B_QB] * dt);
+    /* bias_store's mirrored blocks */
+    a[FA_B_A] = A6[0];
+    a[FA_B_A + 1] = a[FA_B_A + 3] = A6[1];
+    a[FA_B_A + 2] = a[FA_B_A + 6] = A6[2];
+    a[FA_B_A + 4] = A6[3];
+    a[FA_B_A + 5] = a[FA_B_A + 7] = A6[4];
+    a[FA_B_A + 8] = A6[5];
+    a[FA_B_B + 3] = a[FA_B_B + 1];
+    a[FA_B_B + 6] = a[FA_B_B + 2];
+    a[FA_B_B + 7] = a[FA_B_B + 5];
 }
 
 /* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */

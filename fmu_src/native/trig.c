@@ -36,7 +36,9 @@
         (c_out) = w_ + (((1.0 - w_) - hz_) + (z_ * cr_ - (r) * (e)));                                      \
     } while (0)
 
-#if defined(__GNUC__)
+/* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
+ * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
 typedef double fa_v2 __attribute__((vector_size(16)));
 typedef double fa_v4 __attribute__((vector_size(32)));
 #endif
@@ -82,7 +84,7 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
                 q[i] = -1;
         }
     }
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
     if (n == 1) {
         FA_SINCOS_POLY(double, r[0], e[0], s[0], c[0]);
     } else if (n == 2) {
