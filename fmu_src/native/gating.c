@@ -3,7 +3,6 @@
  * magnetometer's timing term.  (The bounds, gating.gate_bound, are computed in Python once and
  * passed in the parameter vectors.) */
 #include <math.h>
-#include <string.h>
 
 #include "fieldahrs_kernel.h"
 
@@ -40,41 +39,9 @@ FA_FUNC double fa_nis3(const double S[6], double v0, double v1, double v2)
            v2 * (i02 * v0 + i12 * v1 + i22 * v2);
 }
 
-/* gating.innovation_cov3: upper triangle of S = H P H^T + r I for three rows H, P upper triangle.
- * With GCC, U = P H^T by its columns and S by its rows in vector lanes (fa_v4, trig.c): each entry
- * the Python's sum in its order (the same floats) */
+/* gating.innovation_cov3: upper triangle of S = H P H^T + r I for three rows H, P upper triangle */
 FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double r, double S[6])
 {
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
-    double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
-    double buf[4], w0[4], w1[4], w2[4];
-    fa_v4 h0, h1, h2, v0, v1, v2, W0, W1, W2;
-    /* the columns h_m = (H[0][m], H[1][m], H[2][m]) */
-    buf[3] = 0.0;
-    buf[0] = H[0][0], buf[1] = H[1][0], buf[2] = H[2][0];
-    memcpy(&h0, buf, sizeof h0);
-    buf[0] = H[0][1], buf[1] = H[1][1], buf[2] = H[2][1];
-    memcpy(&h1, buf, sizeof h1);
-    buf[0] = H[0][2], buf[1] = H[1][2], buf[2] = H[2][2];
-    memcpy(&h2, buf, sizeof h2);
-    /* v_k = (u_0k, u_1k, u_2k), u_ik = P[k][0] h_i0 + P[k][1] h_i1 + P[k][2] h_i2 */
-    v0 = p00 * h0 + p01 * h1 + p02 * h2;
-    v1 = p01 * h0 + p11 * h1 + p12 * h2;
-    v2 = p02 * h0 + p12 * h1 + p22 * h2;
-    /* row i of H U^T: S_ij = h_i0 u_j0 + h_i1 u_j1 + h_i2 u_j2 */
-    W0 = H[0][0] * v0 + H[0][1] * v1 + H[0][2] * v2;
-    W1 = H[1][0] * v0 + H[1][1] * v1 + H[1][2] * v2;
-    W2 = H[2][0] * v0 + H[2][1] * v1 + H[2][2] * v2;
-    memcpy(w0, &W0, sizeof w0);
-    memcpy(w1, &W1, sizeof w1);
-    memcpy(w2, &W2, sizeof w2);
-    S[0] = w0[0] + r;
-    S[1] = w0[1];
-    S[2] = w0[2];
-    S[3] = w1[1] + r;
-    S[4] = w1[2];
-    S[5] = w2[2] + r;
-#else
     double p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
     double h00 = H[0][0], h01 = H[0][1], h02 = H[0][2];
     double h10 = H[1][0], h11 = H[1][1], h12 = H[1][2];
@@ -91,7 +58,6 @@ FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double 
     S[3] = h10 * u10 + h11 * u11 + h12 * u12 + r;
     S[4] = h10 * u20 + h11 * u21 + h12 * u22;
     S[5] = h20 * u20 + h21 * u21 + h22 * u22 + r;
-#endif
 }
 
 /* gating.sync_variance: (|w| tau |m|)², the field prediction's variance from a timing uncertainty
