@@ -258,79 +258,9 @@ FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx,
     a[FA_B_B + 7] = a[FA_B_B + 5];
 }
 
-/* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19); out may be t.
- * With GCC, rows and columns of three in vector lanes (fa_v4, trig.c), each entry the Python's
- * expression (the same floats) */
+/* magbias._bias_row: one scalar update (row j of H = (I I), measurement z, eq. 19) */
 FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE])
 {
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
-    /* A[:, j] and B[:, j] (= B[j, :]) in the upper triangles t[6..11], t[21..26] */
-    const int ai[3][3] = {{6, 7, 8}, {7, 9, 10}, {8, 10, 11}}, bi[3][3] = {{21, 22, 23}, {22, 24, 25}, {23, 25, 26}};
-    double buf[4], kb[4], lb[4], ub[4], um[4];
-    fa_v4 acol, ccol, crow, brow, UM, UB, K, L, sm, sb, a0, b0, c0, c1, c2;
-    double umj, ubj, inv, nu, a11 = t[9], a12 = t[10], a22 = t[11], b11 = t[24], b12 = t[25], b22 = t[26];
-    int i;
-    buf[3] = 0.0;
-#define FA_V3(v, i0, i1, i2) (buf[0] = t[i0], buf[1] = t[i1], buf[2] = t[i2], memcpy(&(v), buf, sizeof(v)))
-    /* four consecutive numbers where three are wanted: the fourth lane is never used (all inside t) */
-#define FA_V4(v, i0) memcpy(&(v), t + (i0), sizeof(v))
-    if (j == 0)
-        FA_V4(acol, 6);
-    else
-        FA_V3(acol, ai[j][0], ai[j][1], ai[j][2]);
-    FA_V3(ccol, 12 + j, 15 + j, 18 + j);
-    FA_V4(crow, 12 + 3 * j);
-    if (j == 0)
-        FA_V4(brow, 21);
-    else
-        FA_V3(brow, bi[j][0], bi[j][1], bi[j][2]);
-    FA_V4(sm, 0);
-    FA_V4(sb, 3);
-    FA_V4(a0, 6);
-    FA_V4(b0, 21);
-    FA_V4(c0, 12);
-    FA_V4(c1, 15);
-    FA_V4(c2, 18);
-#undef FA_V3
-#undef FA_V4
-    /* u = P H_j^T: u_m = A[:, j] + C[:, j], u_b = C[j, :] + B[:, j] */
-    UM = acol + ccol;
-    UB = crow + brow;
-    umj = t[ai[j][j]] + t[12 + 4 * j]; /* u_m[j], u_b[j] */
-    ubj = t[12 + 4 * j] + t[bi[j][j]];
-    inv = 1.0 / (umj + ubj + r);
-    nu = (z - t[j] - t[3 + j]) * inv;
-    K = UM * inv;
-    L = UB * inv;
-    memcpy(kb, &K, sizeof kb);
-    memcpy(lb, &L, sizeof lb);
-    memcpy(um, &UM, sizeof um);
-    memcpy(ub, &UB, sizeof ub);
-    sm = sm + UM * nu;
-    sb = sb + UB * nu;
-    /* A -= k um^T (upper triangle), C -= k ub^T, B -= l ub^T (upper triangle) */
-    a0 = a0 - kb[0] * UM;
-    c0 = c0 - kb[0] * UB;
-    c1 = c1 - kb[1] * UB;
-    c2 = c2 - kb[2] * UB;
-    b0 = b0 - lb[0] * UB;
-    /* four lanes stored in increasing address order: each unused fourth lane is overwritten by the
-     * next store (b0's by out[24]) */
-    memcpy(out, &sm, sizeof sm);
-    memcpy(out + 3, &sb, sizeof sb);
-    memcpy(out + 6, &a0, sizeof a0);
-    out[9] = a11 - kb[1] * um[1];
-    out[10] = a12 - kb[1] * um[2];
-    out[11] = a22 - kb[2] * um[2];
-    memcpy(out + 12, &c0, sizeof c0);
-    memcpy(out + 15, &c1, sizeof c1);
-    memcpy(out + 18, &c2, sizeof c2);
-    memcpy(out + 21, &b0, sizeof b0);
-    out[24] = b11 - lb[1] * ub[1];
-    out[25] = b12 - lb[1] * ub[2];
-    out[26] = b22 - lb[2] * ub[2];
-    (void)i;
-#else
     double s0 = t[0], s1 = t[1], s2 = t[2], s3 = t[3], s4 = t[4], s5 = t[5];
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
     double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
@@ -410,7 +340,6 @@ FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double
     out[24] = b11 - l1 * ub1;
     out[25] = b12 - l1 * ub2;
     out[26] = b22 - l2 * ub2;
-#endif
 }
 
 /* magbias.field_change2: squared change of the raw field since the previous sample (0 if there is
