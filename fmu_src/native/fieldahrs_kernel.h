@@ -180,6 +180,13 @@ extern "C" {
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4
 /* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
+/* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
+ * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
+typedef double fa_v2 __attribute__((vector_size(16)));
+typedef double fa_v4 __attribute__((vector_size(32)));
+#endif
+
 /* fa_sincos_lanes: up to FA_LANES arguments at once */
 #define FA_LANES 4
 FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_out, double *c_out);

@@ -36,13 +36,6 @@
         (c_out) = w_ + (((1.0 - w_) - hz_) + (z_ * cr_ - (r) * (e)));                                      \
     } while (0)
 
-/* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
- * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
-typedef double fa_v2 __attribute__((vector_size(16)));
-typedef double fa_v4 __attribute__((vector_size(32)));
-#endif
-
 /* trig.sincos_reduced on n <= FA_LANES arguments at once (the C kernel's callers with two or three
  * angles: the prediction's, the correction's, the output quaternion's half angles): per lane
  * exactly sincos_reduced's operations, the reduction lane by lane (its branch), the polynomials
