@@ -53,56 +53,49 @@ FA_API void fa_bias_lose_track(double *a)
     a[FA_B_HAS_MP] = 0.0;
 }
 
+/* the upper triangle u = (m00 m01 m02 m11 m12 m22) of a symmetric 3x3 M (row major), and M from it */
+FA_FUNC void fa__sym3_upper(const double *M, double u[6])
+{
+    u[0] = M[0];
+    u[1] = M[1];
+    u[2] = M[2];
+    u[3] = M[4];
+    u[4] = M[5];
+    u[5] = M[8];
+}
+
+FA_FUNC void fa__sym3_full(double *M, const double u[6])
+{
+    M[0] = u[0];
+    M[1] = M[3] = u[1];
+    M[2] = M[6] = u[2];
+    M[4] = u[3];
+    M[5] = M[7] = u[4];
+    M[8] = u[5];
+}
+
 /* magbias.bias_load: the state vector as the 27-number working tuple */
 FA_FUNC void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE])
 {
     int i;
     for (i = 0; i < 6; i++)
         t[i] = a[i];
-    t[6] = a[FA_B_A];
-    t[7] = a[FA_B_A + 1];
-    t[8] = a[FA_B_A + 2];
-    t[9] = a[FA_B_A + 4];
-    t[10] = a[FA_B_A + 5];
-    t[11] = a[FA_B_A + 8];
+    fa__sym3_upper(a + FA_B_A, t + 6);
     for (i = 0; i < 9; i++)
         t[12 + i] = a[FA_B_C + i];
-    t[21] = a[FA_B_B];
-    t[22] = a[FA_B_B + 1];
-    t[23] = a[FA_B_B + 2];
-    t[24] = a[FA_B_B + 4];
-    t[25] = a[FA_B_B + 5];
-    t[26] = a[FA_B_B + 8];
+    fa__sym3_upper(a + FA_B_B, t + 21);
 }
 
 /* magbias.bias_store: write a working tuple back (A and B mirrored to full blocks) */
 FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
 {
     int i;
-    double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
-    double b00 = t[21], b01 = t[22], b02 = t[23], b11 = t[24], b12 = t[25], b22 = t[26];
     for (i = 0; i < 6; i++)
         a[i] = t[i];
     for (i = 0; i < 9; i++)
         a[FA_B_C + i] = t[12 + i];
-    a[FA_B_A] = a00;
-    a[FA_B_A + 1] = a01;
-    a[FA_B_A + 2] = a02;
-    a[FA_B_A + 3] = a01;
-    a[FA_B_A + 4] = a11;
-    a[FA_B_A + 5] = a12;
-    a[FA_B_A + 6] = a02;
-    a[FA_B_A + 7] = a12;
-    a[FA_B_A + 8] = a22;
-    a[FA_B_B] = b00;
-    a[FA_B_B + 1] = b01;
-    a[FA_B_B + 2] = b02;
-    a[FA_B_B + 3] = b01;
-    a[FA_B_B + 4] = b11;
-    a[FA_B_B + 5] = b12;
-    a[FA_B_B + 6] = b02;
-    a[FA_B_B + 7] = b12;
-    a[FA_B_B + 8] = b22;
+    fa__sym3_full(a + FA_B_A, t + 6);
+    fa__sym3_full(a + FA_B_B, t + 21);
 }
 
 /* bias_rotate's equations on the parts of a state, in place: m (3), A's upper triangle
@@ -233,12 +226,7 @@ FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx,
     if (a[FA_B_INIT] == 0.0)
         return;
     a[FA_B_K_READY] = 0.0;
-    A6[0] = a[FA_B_A];
-    A6[1] = a[FA_B_A + 1];
-    A6[2] = a[FA_B_A + 2];
-    A6[3] = a[FA_B_A + 4];
-    A6[4] = a[FA_B_A + 5];
-    A6[5] = a[FA_B_A + 8];
+    fa__sym3_upper(a + FA_B_A, A6);
     if (has_gyro) {
         double f[9];
         fa_rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt, f); /* Phi11 */
@@ -247,12 +235,7 @@ FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx,
     fa__bias_noise_parts(&A6[0], &A6[3], &A6[5], &a[FA_B_B], &a[FA_B_B + 4], &a[FA_B_B + 8], p[FA_B_QF] * dt,
                          p[FA_B_QB] * dt);
     /* bias_store's mirrored blocks */
-    a[FA_B_A] = A6[0];
-    a[FA_B_A + 1] = a[FA_B_A + 3] = A6[1];
-    a[FA_B_A + 2] = a[FA_B_A + 6] = A6[2];
-    a[FA_B_A + 4] = A6[3];
-    a[FA_B_A + 5] = a[FA_B_A + 7] = A6[4];
-    a[FA_B_A + 8] = A6[5];
+    fa__sym3_full(a + FA_B_A, A6);
     a[FA_B_B + 3] = a[FA_B_B + 1];
     a[FA_B_B + 6] = a[FA_B_B + 2];
     a[FA_B_B + 7] = a[FA_B_B + 5];
