@@ -3,7 +3,6 @@
  * The working tuple t (bias_load): s (6), A upper (a00 a01 a02 a11 a12 a22), C (9, row major),
  * B upper (b00 b01 b02 b11 b12 b22). */
 #include <math.h>
-#include <string.h>
 
 #include "fieldahrs_kernel.h"
 
@@ -100,50 +99,9 @@ FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
 
 /* bias_rotate's equations on the parts of a state, in place: m (3), A's upper triangle
  * A6 = (a00 a01 a02 a11 a12 a22), C (9, row major); for the working tuple (bias_rotate) and the
- * state vector (bias_predict) alike.  With GCC, columns of three in vector lanes (fa_v4, trig.c;
- * the fourth lane unused): every entry the Python's sum in its order, a product f_ik x_kj as
- * f_ik x_kj or x_kj f_ik (IEEE multiplication commutes exactly), so the floats are the same */
+ * state vector (bias_predict) alike */
 FA_FUNC void fa__bias_rotate_parts(const double f[9], double *m, double A6[6], double *C)
 {
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
-    double buf[4];
-    fa_v4 f0, f1, f2, mv, c0, c1, c2, t0, t1, t2, n0, n1, n2;
-    /* the columns f_k = (f[k], f[3 + k], f[6 + k]) of Phi11 */
-    buf[3] = 0.0;
-    buf[0] = f[0], buf[1] = f[3], buf[2] = f[6];
-    memcpy(&f0, buf, sizeof f0);
-    buf[0] = f[1], buf[1] = f[4], buf[2] = f[7];
-    memcpy(&f1, buf, sizeof f1);
-    buf[0] = f[2], buf[1] = f[5], buf[2] = f[8];
-    memcpy(&f2, buf, sizeof f2);
-    /* m <- Phi11 m: (f0 m0 + f1 m1 + f2 m2, ...) as f_0 m0 + f_1 m1 + f_2 m2 */
-    mv = f0 * m[0] + f1 * m[1] + f2 * m[2];
-    /* C <- Phi11 C, column j: f_0 c0j + f_1 c1j + f_2 c2j */
-    c0 = f0 * C[0] + f1 * C[3] + f2 * C[6];
-    c1 = f0 * C[1] + f1 * C[4] + f2 * C[7];
-    c2 = f0 * C[2] + f1 * C[5] + f2 * C[8];
-    /* T = Phi11 A (A symmetric), column j: f_0 a0j + f_1 a1j + f_2 a2j */
-    t0 = f0 * A6[0] + f1 * A6[1] + f2 * A6[2];
-    t1 = f0 * A6[1] + f1 * A6[3] + f2 * A6[4];
-    t2 = f0 * A6[2] + f1 * A6[4] + f2 * A6[5];
-    /* A <- T Phi11^T (upper triangle), column j: T_0 f_j0 + T_1 f_j1 + T_2 f_j2 (T_k: column k of T) */
-    n0 = t0 * f[0] + t1 * f[1] + t2 * f[2];
-    n1 = t0 * f[3] + t1 * f[4] + t2 * f[5];
-    n2 = t0 * f[6] + t1 * f[7] + t2 * f[8];
-    memcpy(m, &mv, 3 * sizeof(double));
-    memcpy(buf, &c0, sizeof buf);
-    C[0] = buf[0], C[3] = buf[1], C[6] = buf[2];
-    memcpy(buf, &c1, sizeof buf);
-    C[1] = buf[0], C[4] = buf[1], C[7] = buf[2];
-    memcpy(buf, &c2, sizeof buf);
-    C[2] = buf[0], C[5] = buf[1], C[8] = buf[2];
-    memcpy(buf, &n0, sizeof buf);
-    A6[0] = buf[0];
-    memcpy(buf, &n1, sizeof buf);
-    A6[1] = buf[0], A6[3] = buf[1];
-    memcpy(buf, &n2, sizeof buf);
-    A6[2] = buf[0], A6[4] = buf[1], A6[5] = buf[2];
-#else
     double m0 = m[0], m1 = m[1], m2 = m[2];
     double a00 = A6[0], a01 = A6[1], a02 = A6[2], a11 = A6[3], a12 = A6[4], a22 = A6[5];
     double c00 = C[0], c01 = C[1], c02 = C[2], c10 = C[3], c11 = C[4], c12 = C[5], c20 = C[6], c21 = C[7],
@@ -179,7 +137,6 @@ FA_FUNC void fa__bias_rotate_parts(const double f[9], double *m, double A6[6], d
     C[6] = f6 * c00 + f7 * c10 + f8 * c20;
     C[7] = f6 * c01 + f7 * c11 + f8 * c21;
     C[8] = f6 * c02 + f7 * c12 + f8 * c22;
-#endif
 }
 
 /* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
