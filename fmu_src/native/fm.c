@@ -84,13 +84,8 @@ FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5
     const double *r = rows[0]; /* the n rows are contiguous: 5 n numbers */
     for (i = 0; i < 6; i++)
         xs[FA_FM_PM + i] = P[i];
-    if (n == 6) { /* fixed counts: copied in vector moves */
-        for (i = 0; i < 30; i++)
-            xs[FA_FM_ROWS + i] = r[i];
-    } else {
-        for (i = 0; i < 5 * n; i++)
-            xs[FA_FM_ROWS + i] = r[i];
-    }
+    for (i = 0; i < 5 * n; i++)
+        xs[FA_FM_ROWS + i] = r[i];
     xs[FA_FM_HAS_LAST] = 1.0;
     xs[FA_FM_NROWS] = (double)n;
 }
