@@ -179,7 +179,6 @@ extern "C" {
 
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4
-/* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
 /* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
  * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
 #if defined(__GNUC__) && !defined(FA_NO_VECTOR)
@@ -193,6 +192,7 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
 FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1);
 FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
                         double *c2);
+/* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
 FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
 /* sincos: sincos_reduced below SINCOS_LIMIT, libm sin/cos otherwise */
 FA_API void fa_sincos(double x, double *s, double *c);

@@ -149,9 +149,6 @@ FA_FUNC int fa_ldlt_solve(const double *A, int n, const double *y, double *x)
     return 1;
 }
 
-/* ------------------------------------------------------------------ magcal.py */
-
-/* magcal.quadric_row: h(u) */
 /* linalg.lowpass3: v <- v + a (u - v), one first-order low-pass step of a 3-vector, in place */
 FA_FUNC void fa_lowpass3(double *v, double a, double x, double y, double z)
 {
@@ -160,6 +157,9 @@ FA_FUNC void fa_lowpass3(double *v, double a, double x, double y, double z)
     v[2] = v[2] + a * (z - v[2]);
 }
 
+/* ------------------------------------------------------------------ magcal.py */
+
+/* magcal.quadric_row: h(u) */
 FA_FUNC void fa_quadric_row(double ux, double uy, double uz, double h[9])
 {
     h[0] = ux * ux;
