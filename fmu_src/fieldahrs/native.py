@@ -49,6 +49,8 @@ from __future__ import annotations
 import os
 import sys
 
+from . import _numpy_on_demand
+
 __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
@@ -57,6 +59,8 @@ KERNEL_VERSION = 3
 
 # the dtypes of the array checks (compared with numpy's dtype, which equals its name)
 _F8, _I8 = "float64", "int64"
+
+np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 REASON = ""
 LIBRARY = None        #: path of the loaded shared object
@@ -194,11 +198,6 @@ def vector(values):
     if _ext is None:
         return [float(v) for v in values]
     return _ext.Vector(values)
-
-
-def _numpy():
-    import numpy
-    return numpy
 
 
 def _need():
@@ -479,7 +478,6 @@ def rest_update(s, p, has_gyro, gx, gy, gz, has_acc, ax, ay, az, dt) -> bool:
 def sym3_eigh(a00, a01, a02, a11, a12, a22):
     """:func:`fieldahrs.linalg.sym3_eigh` in C: ``(w, V)`` as lists."""
     _need()
-    np = _numpy()
     a = np.array([a00, a01, a02, a11, a12, a22], dtype=float)
     w, V = np.empty(3), np.empty(9)
     _lib.fa_sym3_eigh_api(a.ctypes.data, w.ctypes.data, V.ctypes.data)
@@ -489,7 +487,6 @@ def sym3_eigh(a00, a01, a02, a11, a12, a22):
 def ldlt_pd(A, n, shift=0.0) -> bool:
     """:func:`fieldahrs.linalg.ldlt_pd` in C (n <= 9)."""
     _need()
-    np = _numpy()
     a = np.ascontiguousarray(A, dtype=float).ravel()
     if a.size != n * n or not 1 <= n <= 9:
         raise ValueError("A must have n*n numbers, 1 <= n <= 9")
@@ -499,7 +496,6 @@ def ldlt_pd(A, n, shift=0.0) -> bool:
 def ldlt_solve(A, n, y):
     """:func:`fieldahrs.linalg.ldlt_solve` in C (n <= 9): the list x, or None."""
     _need()
-    np = _numpy()
     a = np.ascontiguousarray(A, dtype=float).ravel()
     yy = np.ascontiguousarray(y, dtype=float).ravel()
     if a.size != n * n or yy.size != n or not 1 <= n <= 9:
@@ -557,7 +553,6 @@ def benchmark(n_run=100_000, n_step=20_000, repeat=7):
 
     import fieldahrs as fa
     from fieldahrs.sim.synthetic import tumbling
-    np = _numpy()
 
     _need()
     mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
@@ -693,7 +688,6 @@ def benchmark_methods(n=100_000, repeat=3):
     from fieldahrs import cf, ekf, fm, necf, sr
     from fieldahrs.studies.bench import make_input
     _need()
-    np = _numpy()
     g, a, m, dt = make_input(n)
     dts = np.full(n, dt)
     outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
