@@ -356,10 +356,11 @@ def main(argv=None) -> int:
     first = bench_first_use(args.first_use) if args.first_use > 0 else {}
     for k, v in batch.items():           # per run and sample, beside the one-run rows
         rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
+    ratios = vqf_ratios(rows)
     if args.json:
         d = {label: {"package": pkg, "us_per_sample": us} for label, pkg, us in rows}
-        if vqf_ratios(rows):
-            d["run_over_vqf_batch"] = vqf_ratios(rows)
+        if ratios:
+            d["run_over_vqf_batch"] = ratios
         if batch:
             d["batch"] = {k: {"M": args.batch, "steps_per_s": v} for k, v in batch.items()}
         if first:
@@ -367,7 +368,6 @@ def main(argv=None) -> int:
         print(json.dumps(d))
     else:
         print(format_table(rows, args.samples))
-        ratios = vqf_ratios(rows)
         if ratios:
             print("run() per sample / vqf's compiled batch call: " +
                   ", ".join(f"{k[:-len(' run()')]} {v:.2f}×" for k, v in ratios.items()))
