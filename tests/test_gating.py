@@ -102,3 +102,60 @@ def test_rows_nis_against_numpy(rng, n):
         nu = np.array([r[0] for r in rows])
         P6 = (P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2])
         assert rows_nis(P6, rows, 0.05) == pytest.approx(nu @ np.linalg.solve(S, nu), rel=1e-9)
+
+
+def test_gate_clear_never_passes_what_the_full_test_rejects(rng):
+    """|ν|² <= bound·r implies ν^T S^-1 ν <= bound for S = H P H^T + r I, P positive
+    semidefinite (rank-deficient ones included), up to innovations at 1.2 times that length."""
+    from fieldahrs.gating import gate_clear
+    bound, cleared = 30.66, 0
+    for k in range(4000):
+        A = rng.normal(size=(3, 3 if k % 2 else 1))          # every other P of rank 1
+        P = A @ A.T * 10.0 ** rng.uniform(-6, 1)
+        H = rng.normal(size=(3, 3))
+        r = 10.0 ** rng.uniform(-5, 1)
+        v = rng.normal(size=3)
+        v *= math.sqrt(rng.uniform(0.0, 1.2) * bound * r) / np.linalg.norm(v)
+        S6 = innovation_cov3((P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2]), tuple(map(tuple, H)), r)
+        if gate_clear(float(v @ v), r, bound):
+            cleared += 1
+            assert nis3(S6, *v) <= bound
+    assert 3000 < cleared < 4000
+    assert not gate_clear(math.nan, 1.0, bound) and not gate_clear(0.0, math.nan, bound)
+
+
+def test_gate_clear_decides_no_sample_differently(monkeypatch):
+    """FM + bias (interpreted reference) through a gyro glitch, with and without the shortcut:
+    the same floats and status at every sample, and the shortcut decided most samples."""
+    from fieldahrs import fm, magbias
+    from fieldahrs.gating import gate_clear
+    from fieldahrs.sim.synthetic import tumbling
+    m = tumbling(duration=12.0, amplitude=0.2, mag_bias=(6.0, -4.0, 9.0))
+    g = m.gyro.copy()
+    g[600, 0] = 20.0
+
+    def run():
+        est = fa.FM(gate=1e-6, bias_compensation=True)
+        xs, bs, prm, bprm = ([float(v) for v in a] for a in (est._xs, est.bias_filter._a, est._params(),
+                                                             est.bias_filter._p))
+        out, rec = [0.0] * fm.FM_OUTPUT_SIZE, []
+        for gk, ak, mk in zip(g.tolist(), m.acc.tolist(), m.mag.tolist()):
+            st = fm.fm_step(xs, bs, prm, bprm, *gk, *ak, *mk, m.dt)
+            fm.fm_outputs(xs, bs, prm, out)
+            rec.append([float(st)] + xs + bs + out)
+        return np.array(rec)
+
+    calls = []
+
+    def counting(*a):
+        calls.append(gate_clear(*a))
+        return calls[-1]
+    for mod in (fm, magbias):
+        monkeypatch.setattr(mod, "gate_clear", counting)
+    with_shortcut = run()
+    for mod in (fm, magbias):
+        monkeypatch.setattr(mod, "gate_clear", lambda *a: False)
+    without = run()
+    assert np.any(with_shortcut[:, 0].astype(int) & fa.Status.MAG_GATED)     # the glitch was gated
+    np.testing.assert_array_equal(with_shortcut.view(np.int64), without.view(np.int64))
+    assert sum(calls) > 0.9 * len(calls) > 2000

@@ -44,7 +44,7 @@ from .checks import _is_scalar
 from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
                    _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
                    tilt_yaw)
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, inverse_sym3, rows_nis
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, inverse_sym3, rows_nis
 from .magbias import _HAS_P as _BHAS_P, bias_variance
 from .native import vector
 from .rotation import euler_to_quat_trig, wrap_angle
@@ -397,7 +397,8 @@ def gated_rows(xs, bs, prm, dt, w2, tilt_rows, yaw_rows):
     pitch) and the yaw row are each tested as a group, ν^T S^-1 ν with S = H P H^T + R, R's
     variances plus tr(B)/|m_g|² of the bias filter (and, for yaw, the timing term
     (|ω| gate_sync)², :mod:`fieldahrs.gating`), against the bound for their number of
-    rows (:mod:`fieldahrs.gating`); after ``gate_timeout`` of rejection P goes back to its
+    rows (:mod:`fieldahrs.gating`; S formed only where :func:`~fieldahrs.gating.gate_clear` does
+    not decide); after ``gate_timeout`` of rejection P goes back to its
     prior and the rows are taken.  The clocks advance by ``dt``.  Returns ``(rows, status bits)``."""
     if prm[_GB1] == math.inf:
         return tilt_rows + yaw_rows, 0
@@ -411,7 +412,13 @@ def gated_rows(xs, bs, prm, dt, w2, tilt_rows, yaw_rows):
         if not rows:
             continue
         n = len(rows)
-        if rows_nis(P, rows, extra) <= (prm[_GB1] if n == 1 else prm[_GB2] if n == 2 else prm[_GCHI]):
+        bound = prm[_GB1] if n == 1 else prm[_GB2] if n == 2 else prm[_GCHI]
+        e2, r = 0.0, rows[0][4]          # |ν|² and the smallest r_j, for gate_clear
+        for row in rows:
+            e2 += row[0] * row[0]
+            if row[4] < r:
+                r = row[4]
+        if gate_clear(e2, r + extra, bound) or rows_nis(P, rows, extra) <= bound:
             keep += rows
             xs[c] = 0.0
         else:

@@ -24,6 +24,10 @@ clean sample in about three hours, while a gyro glitch of 0.2 rad against an att
 noise (larger, for margin), so on clean data :math:`\epsilon` stays far below the bound: on the
 paper's simulated missions the gate never fires (``tests/test_gating.py``).
 
+Most samples are decided without S: its eigenvalues are at least the measurement variance r, so
+:math:`\epsilon \le |\nu|^2/r`, and an innovation with :math:`|\nu|^2 \le` bound·r is inside the
+gate (:func:`gate_clear`); S and its inverse are formed only for the longer ones.
+
 Two errors the filters' models leave out are added to the gates' S (not to the updates, which
 stay the paper's): the §3.2 bias filter's own uncertainty, tr(B)/|m_g|² (rad²), in the Euler filters'
 gates — the compensated field is that uncertain, and a state corrected with it carries such an
@@ -41,7 +45,7 @@ import math
 
 
 __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
-           "gate_bound"]
+           "gate_bound", "gate_clear"]
 
 # status bits (fieldahrs.base.Status)
 _ACC_GATED, _MAG_GATED, _REANCHOR = 16384, 32768, 65536
@@ -132,6 +136,26 @@ def gate_bound(alpha, dof: int = 3) -> float:
     if not 0.0 < a < 1.0:
         raise ValueError(f"gate level must be a probability in (0, 1) (or 0 / False for no gate), got {alpha!r}")
     return _upper_quantile(a, dof)
+
+
+def gate_clear(e2, r, bound):
+    r"""Whether a sample is inside a gate on its innovation's length alone: :math:`|\nu|^2 \le`
+    ``bound`` · r, ``e2`` = :math:`|\nu|^2`.
+
+    Every gate here tests :math:`\nu^T S^{-1}\nu` with :math:`S = HPH^T + D`, P a covariance
+    (positive semidefinite) and D diagonal with no entry below r, so every eigenvalue of S is at
+    least r and :math:`\nu^T S^{-1}\nu \le |\nu|^2/r`: a sample with :math:`|\nu|^2 \le` bound·r
+    is inside the gate and its S need not be formed.  That is most samples of a consistent
+    filter: with the default bound 30.66 (:data:`GATE_ALPHA`) and FM's :math:`r_a` = 4e-4, every
+    innovation of the unit gravity direction below 0.11.  False only says that the full test
+    (:func:`nis3`) decides.  A NaN r or ``e2`` gives False.
+
+    Examples
+    --------
+    >>> gate_clear(0.01, 4e-4, 30.66), gate_clear(0.02, 4e-4, 30.66)
+    (True, False)
+    """
+    return e2 <= bound * r
 
 
 def inverse_sym3(P):

@@ -59,7 +59,7 @@ from . import _numpy_on_demand
 import math
 
 from .checks import _positive, _vec3
-from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, nis3, sync_variance
+from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
 
@@ -250,14 +250,31 @@ def bias_variance(a):
     return a[_B] + a[_B + 4] + a[_B + 8]
 
 
+def bias_innovation(t, mx, my, mz):
+    """The innovation ν = m̃ - (m + b_m) of the raw sample m̃ on a :func:`bias_load` tuple."""
+    return mx - (t[0] + t[3]), my - (t[1] + t[4]), mz - (t[2] + t[5])
+
+
 def bias_nis(t, mx, my, mz, r):
     """Normalised innovation squared of the raw sample m̃ on a :func:`bias_load` tuple:
     ν = m̃ - (m + b_m), S = A + C + C^T + B + r I (H = (I I) in (m, b) coordinates)."""
-    (m0, m1, m2, b0, b1, b2, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+    (_, _, _, _, _, _, a00, a01, a02, a11, a12, a22, c00, c01, c02, c10, c11, c12, c20, c21, c22,
      b00, b01, b02, b11, b12, b22) = t
+    v0, v1, v2 = bias_innovation(t, mx, my, mz)
     return nis3((a00 + c00 + c00 + b00 + r, a01 + c01 + c10 + b01, a02 + c02 + c20 + b02,
-                 a11 + c11 + c11 + b11 + r, a12 + c12 + c21 + b12, a22 + c22 + c22 + b22 + r),
-                mx - (m0 + b0), my - (m1 + b1), mz - (m2 + b2))
+                 a11 + c11 + c11 + b11 + r, a12 + c12 + c21 + b12, a22 + c22 + c22 + b22 + r), v0, v1, v2)
+
+
+def bias_rejects(t, p, mx, my, mz, r, dt, gx, gy, gz, dm2):
+    """:func:`bias_update`'s gate: whether it rejects the raw sample m̃ (a finite bound ``p[_GATE]``
+    and :func:`bias_nis` above it, r plus the timing variance
+    :func:`~fieldahrs.gating.sync_variance` of the rate ω; S is formed only for an innovation
+    too long for :func:`~fieldahrs.gating.gate_clear`)."""
+    if not p[_GATE] < math.inf:
+        return False
+    r = r + sync_variance(p[_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt)
+    v0, v1, v2 = bias_innovation(t, mx, my, mz)
+    return not gate_clear(v0 * v0 + v1 * v1 + v2 * v2, r, p[_GATE]) and not bias_nis(t, mx, my, mz, r) <= p[_GATE]
 
 
 def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
@@ -267,8 +284,8 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
     s = u_m[j] + u_b[j] + r, state += u ν/s, P -= u u^T/s (:func:`_bias_row`).  The state is
     read once and written once (the three rows run on locals).
 
-    Gated first (:func:`bias_nis` against the bound ``p[_GATE]``, with the timing variance
-    :func:`~fieldahrs.gating.sync_variance` of the rate ω added to r): a rejected sample is not used
+    Gated first (:func:`bias_rejects`: :func:`bias_nis` against the bound ``p[_GATE]``, with the
+    timing variance :func:`~fieldahrs.gating.sync_variance` of the rate ω added to r): a rejected sample is not used
     and its ``dt`` is added to the gate's clock; past ``gate_timeout`` the field state is
     re-anchored on the sample instead (:func:`bias_init_from`).  Returns the status bits
     (``MAG_GATED``: rejected; ``GATE_REANCHOR``: re-anchored; 0: used).
@@ -281,8 +298,7 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         return 0
     r = p[_R]
     t = bias_load(a)
-    if p[_GATE] < math.inf and not bias_nis(
-            t, mx, my, mz, r + sync_variance(p[_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt)) <= p[_GATE]:
+    if bias_rejects(t, p, mx, my, mz, r, dt, gx, gy, gz, dm2):
         a[_GTIME] += dt
         if a[_GTIME] <= p[_GTO]:
             return _MAG_GATED

@@ -231,6 +231,7 @@ FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by,
                   double c[3]);
 
 /* ================================================================== gating.py */
+FA_FUNC int fa_gate_clear(double e2, double r, double bound);
 FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6]);
 FA_FUNC double fa_nis3(const double S[6], double v0, double v1, double v2);
 FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double r, double S[6]);
@@ -271,6 +272,7 @@ FA_FUNC void fa__bias_accept(double *a, double t[FA_BIAS_TUPLE], double mx, doub
 FA_FUNC void fa__bias_row(const double t[FA_BIAS_TUPLE], int j, double z, double r, double out[FA_BIAS_TUPLE]);
 FA_FUNC double fa_field_change2(const double *a, double mx, double my, double mz);
 FA_FUNC double fa_bias_variance(const double *a);
+FA_FUNC void fa_bias_innovation(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double v[3]);
 FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double r);
 /* bias_update: gated update; returns the gate's status bits (MAG_GATED, GATE_REANCHOR or 0) */
 FA_API int fa_bias_update(double *a, const double *p, double mx, double my, double mz, double dt, double gx,

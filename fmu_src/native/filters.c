@@ -387,11 +387,17 @@ FA_FUNC int fa_gated_rows(double *xs, const double *bs, const double *prm, doubl
     for (g = 0; g < 2; g++) {
         const double (*gr)[5] = g == 0 ? tilt : yaw;
         int ng = g == 0 ? nt : ny, c = g == 0 ? FA_FM_TACC : FA_FM_TMAG;
-        double extra = g == 0 ? vbm : vbm + vsync, bound;
+        double extra = g == 0 ? vbm : vbm + vsync, bound, e2 = 0.0, r;
         if (ng == 0)
             continue;
         bound = ng == 1 ? prm[FA_EKF_GB1] : (ng == 2 ? prm[FA_EKF_GB2] : prm[FA_FM_GCHI]);
-        if (fa_rows_nis(P, gr, ng, extra) <= bound) {
+        r = gr[0][4]; /* |nu|^2 and the smallest r_j, for fa_gate_clear */
+        for (j = 0; j < ng; j++) {
+            e2 += gr[j][0] * gr[j][0];
+            if (gr[j][4] < r)
+                r = gr[j][4];
+        }
+        if (fa_gate_clear(e2, r + extra, bound) || fa_rows_nis(P, gr, ng, extra) <= bound) {
             for (j = 0; j < ng; j++)
                 for (i = 0; i < 5; i++)
                     rows[*n + j][i] = gr[j][i];

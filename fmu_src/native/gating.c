@@ -6,6 +6,14 @@
 
 #include "fieldahrs_kernel.h"
 
+/* gating.gate_clear: |nu|^2 = e2 <= bound r, a sample inside every gate whose S = H P H^T + D
+ * (P positive semidefinite, D diagonal, no entry below r) without forming S: S's eigenvalues are
+ * at least r, so nu^T S^-1 nu <= |nu|^2 / r.  0: the full test decides (also for a NaN) */
+FA_FUNC int fa_gate_clear(double e2, double r, double bound)
+{
+    return e2 <= bound * r;
+}
+
 /* gating.inverse_sym3: inverse of a symmetric 3x3 matrix (upper triangle) by cofactors; a zero
  * determinant gives inf/NaN (the callers' guards catch it) instead of a division by zero */
 FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6])

@@ -308,11 +308,19 @@ FA_FUNC double fa_bias_variance(const double *a)
     return a[FA_B_B] + a[FA_B_B + 4] + a[FA_B_B + 8];
 }
 
+/* magbias.bias_innovation: nu = m~ - (m + b_m) of the raw sample m~ */
+FA_FUNC void fa_bias_innovation(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double v[3])
+{
+    v[0] = mx - (t[0] + t[3]);
+    v[1] = my - (t[1] + t[4]);
+    v[2] = mz - (t[2] + t[5]);
+}
+
 /* magbias.bias_nis: normalised innovation squared of the raw sample m~ (the gate before eq. 19):
  * nu = m~ - (m + b_m), S = A + C + C^T + B + r I (H = (I I) in (m, b) coordinates) */
 FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, double mz, double r)
 {
-    double m0 = t[0], m1 = t[1], m2 = t[2], b0 = t[3], b1 = t[4], b2 = t[5];
+    double v[3];
     double a00 = t[6], a01 = t[7], a02 = t[8], a11 = t[9], a12 = t[10], a22 = t[11];
     double c00 = t[12], c01 = t[13], c02 = t[14], c10 = t[15], c11 = t[16], c12 = t[17], c20 = t[18], c21 = t[19],
            c22 = t[20];
@@ -324,7 +332,8 @@ FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, 
     S[3] = a11 + c11 + c11 + b11 + r;
     S[4] = a12 + c12 + c21 + b12;
     S[5] = a22 + c22 + c22 + b22 + r;
-    return fa_nis3(S, mx - (m0 + b0), my - (m1 + b1), mz - (m2 + b2));
+    fa_bias_innovation(t, mx, my, mz, v);
+    return fa_nis3(S, v[0], v[1], v[2]);
 }
 
 /* bias_update's first part: the squared field change since the previous raw sample
@@ -339,13 +348,18 @@ FA_FUNC double fa__bias_take_sample(double *a, double mx, double my, double mz)
     return dm2;
 }
 
-/* bias_update's gate: the raw sample rejected (bias_nis against p[GATE], r plus sync_variance) */
+/* magbias.bias_rejects: bias_update's gate rejects the raw sample (bias_nis against p[GATE], r plus
+ * sync_variance; S formed only where fa_gate_clear does not decide) */
 FA_FUNC int fa__bias_rejects(const double t[FA_BIAS_TUPLE], const double *p, double mx, double my, double mz,
                              double r, double dt, double gx, double gy, double gz, double dm2)
 {
-    return p[FA_B_GATE] < INFINITY &&
-           !(fa_bias_nis(t, mx, my, mz, r + fa_sync_variance(p[FA_B_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt)) <=
-             p[FA_B_GATE]);
+    double v[3];
+    if (!(p[FA_B_GATE] < INFINITY))
+        return 0;
+    r = r + fa_sync_variance(p[FA_B_GSYNC], gx, gy, gz, mx, my, mz, dm2, dt);
+    fa_bias_innovation(t, mx, my, mz, v);
+    return !fa_gate_clear(v[0] * v[0] + v[1] * v[1] + v[2] * v[2], r, p[FA_B_GATE]) &&
+           !(fa_bias_nis(t, mx, my, mz, r) <= p[FA_B_GATE]);
 }
 
 /* bias_update's accepted sample: the three rows in place (each reads all of t before it writes),
