@@ -263,13 +263,12 @@ def fmq_bias_applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx):
     return ax, ay, az
 
 
-def _symmetrise(xs, n):
-    """P <- (P + P^T)/2 on the n x n block."""
+def _mirror(xs, n):
+    """P's lower triangle <- its upper one (P[j][i] = P[i][j], j > i) on the n x n block: the updates of P
+    compute only the upper triangle (diagonal included), so P is exactly symmetric by construction."""
     for i in range(n):
         for j in range(i + 1, n):
-            v = 0.5 * (xs[_P + 6 * i + j] + xs[_P + 6 * j + i])
-            xs[_P + 6 * i + j] = v
-            xs[_P + 6 * j + i] = v
+            xs[_P + 6 * j + i] = xs[_P + 6 * i + j]
 
 
 def _turn3(xs, o, E):
@@ -305,8 +304,9 @@ def fmq_predict(xs, prm, gx, gy, gz, dt):
     r"""FMQ's ``predict``: :math:`q \leftarrow q\otimes\exp(\hat\omega\Delta t)` normalised, the
     accelerometer low-pass turned with the body by :math:`E = e^{-[\hat\omega]_\times\Delta t}`,
     and :math:`P \leftarrow \Phi P\Phi^T + \mathrm{diag}(\sigma_g^2 I, \sigma_b^2 I)\Delta t`,
-    :math:`\Phi = \begin{pmatrix}E & -I\Delta t\\ 0 & I\end{pmatrix}`, then symmetrised.  Returns
-    dt (FMQ's correction keeps its own)."""
+    :math:`\Phi = \begin{pmatrix}E & -I\Delta t\\ 0 & I\end{pmatrix}`: only its upper triangle (diagonal
+    included) is computed, the lower one mirrored (:func:`_mirror`).  Returns dt (FMQ's correction keeps
+    its own)."""
     xs[_HAS_GRAW], xs[_GRAW], xs[_GRAW + 1], xs[_GRAW + 2] = 1.0, gx, gy, gz
     wx, wy, wz = gx - xs[_BG], gy - xs[_BG + 1], gz - xs[_BG + 2]
     q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(wx * dt, wy * dt, wz * dt))
@@ -320,26 +320,26 @@ def fmq_predict(xs, prm, gx, gy, gz, dt):
             _turn3(xs, _FN2, E)
     ns = int(prm[_NS])
     md = -dt
-    T = [0.0] * 36
-    # T = Phi P: rows 0-2 E P[0:3] - dt P[3:6], rows 3-5 P[3:6]
+    T = [0.0] * 18
+    # 1. T = Phi P, rows 0-2 only: E P[0:3] - dt P[3:6] (its rows 3-5, P[3:6], would enter only the lower
+    #    triangle of T Phi^T)
     for i in range(3):
         for j in range(ns):
             t = E[3 * i] * xs[_P + j] + E[3 * i + 1] * xs[_P + 6 + j] + E[3 * i + 2] * xs[_P + 12 + j]
             if ns > 3:
                 t = t + md * xs[_P + 6 * (i + 3) + j]
             T[6 * i + j] = t
-    for i in range(3, ns):
-        for j in range(ns):
-            T[6 * i + j] = xs[_P + 6 * i + j]
-    # P = T Phi^T
-    for i in range(ns):
-        for j in range(3):
+    # 2. P = T Phi^T on the upper triangle (j >= i): top-left T[0:3] E^T - dt T[0:3, 3:6], top-right
+    #    T[0:3, 3:6] itself, bottom-right P[3:6, 3:6] unchanged
+    for i in range(3):
+        for j in range(i, 3):
             t = T[6 * i] * E[3 * j] + T[6 * i + 1] * E[3 * j + 1] + T[6 * i + 2] * E[3 * j + 2]
             if ns > 3:
                 t = t + T[6 * i + j + 3] * md
             xs[_P + 6 * i + j] = t
         for j in range(3, ns):
             xs[_P + 6 * i + j] = T[6 * i + j]
+    # 3. + diag(sigma_g^2 I, sigma_b^2 I) dt
     qg = prm[_GN2] * dt
     for i in range(3):
         xs[_P + 7 * i] += qg
@@ -347,7 +347,8 @@ def fmq_predict(xs, prm, gx, gy, gz, dt):
         qb = prm[_GBN2] * dt
         for i in range(3, 6):
             xs[_P + 7 * i] += qb
-    _symmetrise(xs, ns)
+    # 4. the lower triangle mirrored
+    _mirror(xs, ns)
     return dt
 
 
@@ -374,7 +375,8 @@ def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
     specific force :math:`a^u|a|`.  At rest each raw gyro component is a direct measurement of the
     bias, :math:`z = b + n`, :math:`H = (0\;\;e_i^T)`, :math:`r` = ``rest_gyro_noise``²/Δt, three
     sequential scalar updates :math:`u = Pe_{3+i}`, :math:`k = u/(u_{3+i} + r)`,
-    :math:`P \leftarrow P - ku^T`; leaving rest, the bias variances are opened to at least
+    :math:`P \leftarrow P - ku^T` (u read from, and P computed on, the upper triangle; the lower one
+    mirrored after the three); leaving rest, the bias variances are opened to at least
     ``rest_bias_std``²."""
     has_g = xs[_HAS_GRAW] != 0.0
     gx, gy, gz = xs[_GRAW], xs[_GRAW + 1], xs[_GRAW + 2]
@@ -396,16 +398,16 @@ def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
     u = [0.0] * 6
     for i in range(3):
         j = 3 + i
-        for l in range(6):
-            u[l] = xs[_P + 6 * l + j]
+        for l in range(6):             # u = P e_j = column j, from the upper triangle (P[l][j] = P[j][l])
+            u[l] = xs[_P + 6 * l + j] if l <= j else xs[_P + 6 * j + l]
         s = u[j] + r
         nu = g[i] - (xs[_BG + i] + dx[j])
         for l in range(6):
             k = u[l] / s
             dx[l] += k * nu
-            for m in range(6):
+            for m in range(l, 6):      # P -= k u^T on the upper triangle
                 xs[_P + 6 * l + m] = xs[_P + 6 * l + m] - k * u[m]
-    _symmetrise(xs, 6)
+    _mirror(xs, 6)
     q = quat_multiply((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]), quat_from_rotvec(dx[0], dx[1], dx[2]))
     nq = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q[0] * nq, q[1] * nq, q[2] * nq, q[3] * nq
@@ -423,7 +425,9 @@ def _apply_rows(xs, prm, rows, nrows):
     Per row: :math:`u = Ph`, :math:`s = h^Tu + r`, :math:`k = u/s`, :math:`v = \nu - h^T\delta x`,
     :math:`P \leftarrow P - ku^T`, :math:`\delta x \mathrel{+}= kv`.  With the bias lock (some
     :math:`|\nu|` > ``bias_lock``, gyro bias on) the bias rows of k are zero, a suboptimal gain, so
-    the Joseph form :math:`P \leftarrow (I - kh^T)P(I - kh^T)^T + r\,kk^T`."""
+    the Joseph form :math:`P \leftarrow (I - kh^T)P(I - kh^T)^T + r\,kk^T`.  The new P is computed on its
+    upper triangle only (diagonal included) and the lower one mirrored (:func:`_mirror`): P is
+    exactly symmetric by construction."""
     ns = int(prm[_NS])
     st = 0
     lock = False
@@ -442,14 +446,22 @@ def _apply_rows(xs, prm, rows, nrows):
         nu, h0, h1, h2, r = rows[5 * a], rows[5 * a + 1], rows[5 * a + 2], rows[5 * a + 3], rows[5 * a + 4]
         if not r < math.inf:
             continue                   # no information (dt ~ 0 makes r = τ²σ²/Δt infinite): k = 0 exactly
-        for i in range(ns):
-            u[i] = xs[_P + 6 * i] * h0 + xs[_P + 6 * i + 1] * h1 + xs[_P + 6 * i + 2] * h2
+        # 1. u = P h (h is zero past the δθ block), read from the upper triangle only, P[c][i] for P[i][c]
+        #    (without the lock the lower triangle is stale until the mirror after the last row)
+        u[0] = xs[_P] * h0 + xs[_P + 1] * h1 + xs[_P + 2] * h2
+        u[1] = xs[_P + 1] * h0 + xs[_P + 7] * h1 + xs[_P + 8] * h2
+        u[2] = xs[_P + 2] * h0 + xs[_P + 8] * h1 + xs[_P + 14] * h2
+        for i in range(3, ns):
+            u[i] = xs[_P + i] * h0 + xs[_P + 6 + i] * h1 + xs[_P + 12 + i] * h2
+        # 2. innovation variance s, gain k, innovation v (after the rows applied so far)
         s = h0 * u[0] + h1 * u[1] + h2 * u[2] + r
         v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2])
         for i in range(ns):
             k[i] = u[i] / s
         if lock:
-            # suboptimal gain (bias rows zero) -> Joseph form: M = (I - k h^T) P, P = M (I - k h^T)^T + r k k^T
+            # 3a. suboptimal gain (bias rows zero) -> Joseph form: M = (I - k h^T) P in full (its rows' δθ
+            #     columns give M h), then P = M (I - k h^T)^T + r k k^T on the upper triangle, mirrored at
+            #     once (the next row's h^T P and M read whole rows)
             for i in range(3, ns):
                 k[i] = 0.0
             for j in range(ns):
@@ -460,15 +472,19 @@ def _apply_rows(xs, prm, rows, nrows):
             for i in range(ns):
                 mh = xs[_P + 6 * i] * h0 + xs[_P + 6 * i + 1] * h1 + xs[_P + 6 * i + 2] * h2
                 rk = r * k[i]
-                for j in range(ns):
+                for j in range(i, ns):
                     xs[_P + 6 * i + j] = xs[_P + 6 * i + j] - mh * k[j] + rk * k[j]
+            _mirror(xs, ns)
         else:
+            # 3b. P -= k u^T on the upper triangle
             for i in range(ns):
-                for j in range(ns):
+                for j in range(i, ns):
                     xs[_P + 6 * i + j] = xs[_P + 6 * i + j] - k[i] * u[j]
+        # 4. the correction
         for i in range(ns):
             dx[i] += k[i] * v
-    _symmetrise(xs, ns)
+    # 5. the lower triangle mirrored (with the lock a no-op: done after each row)
+    _mirror(xs, ns)
     bad = False
     for i in range(ns):
         if not xs[_P + 7 * i] > 0.0:

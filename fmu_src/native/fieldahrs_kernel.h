@@ -691,9 +691,9 @@ FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const doub
                                   const double *eprm, int gst, double bx, double by, double bz);
 FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
                                  double by, double bz, void *ctx, double o[3]);
-FA_FUNC void fa__symmetrise(double *xs, int n);
+FA_FUNC void fa__mirror(double *xs, int n);
 /* predict, hold (predict_no_gyro) and gap return dt (the step FMQ's correction does not use) */
-FA_FUNC void fa__symmetrise6(double *P, int n);
+FA_FUNC void fa__mirror6(double *P, int n);
 FA_FUNC double fa_fmq_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
 FA_FUNC double fa_fmq_gap(double *xs, const double *prm, double dt);

@@ -610,23 +610,20 @@ FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, cons
     xs[FA_Q_APPLIED + 2] = o[2];
 }
 
-/* P <- (P + P^T)/2 on the n x n block of a 6 x 6 row-major P (fmq._symmetrise on xs, or on a work copy) */
-FA_FUNC void fa__symmetrise6(double *P, int n)
+/* P's lower triangle <- its upper one on the n x n block of a 6 x 6 row-major P (fmq._mirror on xs, or
+ * on a work copy) */
+FA_FUNC void fa__mirror6(double *P, int n)
 {
     int i, j;
-    for (i = 0; i < n; i++) {
-        for (j = i + 1; j < n; j++) {
-            double w = 0.5 * (P[6 * i + j] + P[6 * j + i]);
-            P[6 * i + j] = w;
-            P[6 * j + i] = w;
-        }
-    }
+    for (i = 0; i < n; i++)
+        for (j = i + 1; j < n; j++)
+            P[6 * j + i] = P[6 * i + j];
 }
 
-/* fmq._symmetrise */
-FA_FUNC void fa__symmetrise(double *xs, int n)
+/* fmq._mirror */
+FA_FUNC void fa__mirror(double *xs, int n)
 {
-    fa__symmetrise6(xs + FA_Q_P, n);
+    fa__mirror6(xs + FA_Q_P, n);
 }
 
 /* q <- q (x) exp(d) normalised (fmq_predict, fmq_rest, _apply_rows) */
@@ -680,7 +677,7 @@ static void fa__fmq_lowpass(double *xs, const double *prm, double fb0, double fb
 /* fmq.fmq_predict on ns = prm[FA_QP_NS] error states: see fa_fmq_predict */
 FA_FUNC double fa__fmq_predict_ns(double *xs, const double *prm, double gx, double gy, double gz, double dt, int ns)
 {
-    double wx, wy, wz, E[9], T[36], P[36], md, qg;
+    double wx, wy, wz, E[9], T[18], P[36], md, qg;
     int i, j;
     xs[FA_Q_HAS_GRAW] = 1.0;
     xs[FA_Q_GRAW] = gx;
@@ -700,8 +697,7 @@ FA_FUNC double fa__fmq_predict_ns(double *xs, const double *prm, double gx, doub
     md = -dt;
     for (i = 0; i < 36; i++) /* a local copy of P (no aliasing with xs) */
         P[i] = xs[FA_Q_P + i];
-    for (i = 0; i < 36; i++)
-        T[i] = 0.0;
+    /* 1. T = Phi P, rows 0-2 only (its rows 3-5 would enter only the lower triangle) */
     for (i = 0; i < 3; i++) {
         for (j = 0; j < ns; j++) {
             double t = E[3 * i] * P[j] + E[3 * i + 1] * P[6 + j] + E[3 * i + 2] * P[12 + j];
@@ -710,11 +706,10 @@ FA_FUNC double fa__fmq_predict_ns(double *xs, const double *prm, double gx, doub
             T[6 * i + j] = t;
         }
     }
-    for (i = 3; i < ns; i++)
-        for (j = 0; j < ns; j++)
-            T[6 * i + j] = P[6 * i + j];
-    for (i = 0; i < ns; i++) {
-        for (j = 0; j < 3; j++) {
+    /* 2. P = T Phi^T on the upper triangle (j >= i): top-left dot products, top-right T's own,
+     * bottom-right P's own (unchanged) */
+    for (i = 0; i < 3; i++) {
+        for (j = i; j < 3; j++) {
             double t = T[6 * i] * E[3 * j] + T[6 * i + 1] * E[3 * j + 1] + T[6 * i + 2] * E[3 * j + 2];
             if (ns > 3)
                 t = t + T[6 * i + j + 3] * md;
@@ -723,6 +718,7 @@ FA_FUNC double fa__fmq_predict_ns(double *xs, const double *prm, double gx, doub
         for (j = 3; j < ns; j++)
             P[6 * i + j] = T[6 * i + j];
     }
+    /* 3. + diag(sigma_g^2 I, sigma_b^2 I) dt */
     qg = prm[FA_QP_GN2] * dt;
     for (i = 0; i < 3; i++)
         P[7 * i] += qg;
@@ -731,7 +727,8 @@ FA_FUNC double fa__fmq_predict_ns(double *xs, const double *prm, double gx, doub
         for (i = 3; i < 6; i++)
             P[7 * i] += qb;
     }
-    fa__symmetrise6(P, ns);
+    /* 4. the lower triangle mirrored */
+    fa__mirror6(P, ns);
     for (i = 0; i < 36; i++)
         xs[FA_Q_P + i] = P[i];
     return dt;
@@ -794,18 +791,18 @@ FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double
     for (i = 0; i < 3; i++) {
         int j = 3 + i;
         double s, nu;
-        for (l = 0; l < 6; l++)
-            u[l] = xs[FA_Q_P + 6 * l + j];
+        for (l = 0; l < 6; l++) /* u = P e_j = column j, from the upper triangle */
+            u[l] = l <= j ? xs[FA_Q_P + 6 * l + j] : xs[FA_Q_P + 6 * j + l];
         s = u[j] + r;
         nu = g[i] - (xs[FA_Q_BG + i] + dx[j]);
         for (l = 0; l < 6; l++) {
             double k = u[l] / s;
             dx[l] += k * nu;
-            for (m = 0; m < 6; m++)
+            for (m = l; m < 6; m++) /* P -= k u^T on the upper triangle */
                 xs[FA_Q_P + 6 * l + m] = xs[FA_Q_P + 6 * l + m] - k * u[m];
         }
     }
-    fa__symmetrise(xs, 6);
+    fa__mirror(xs, 6);
     fa__fmq_turn(xs, dx[0], dx[1], dx[2]);
     xs[FA_Q_BG] = xs[FA_Q_BG] + dx[3];
     xs[FA_Q_BG + 1] = xs[FA_Q_BG + 1] + dx[4];
@@ -837,13 +834,21 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
         double s, v;
         if (!(r < INFINITY))
             continue; /* no information: k = 0 exactly */
-        for (i = 0; i < ns; i++)
-            u[i] = P[6 * i] * h0 + P[6 * i + 1] * h1 + P[6 * i + 2] * h2;
+        /* 1. u = P h from the upper triangle only, P[c][i] for P[i][c] (without the lock the lower
+         * triangle is stale until the mirror after the last row) */
+        u[0] = P[0] * h0 + P[1] * h1 + P[2] * h2;
+        u[1] = P[1] * h0 + P[7] * h1 + P[8] * h2;
+        u[2] = P[2] * h0 + P[8] * h1 + P[14] * h2;
+        for (i = 3; i < ns; i++)
+            u[i] = P[i] * h0 + P[6 + i] * h1 + P[12 + i] * h2;
+        /* 2. innovation variance, gain, innovation */
         s = h0 * u[0] + h1 * u[1] + h2 * u[2] + r;
         v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2]);
         for (i = 0; i < ns; i++)
             k[i] = u[i] / s;
         if (lock) {
+            /* 3a. Joseph form: M = (I - k h^T) P in full, then P = M (I - k h^T)^T + r k k^T on the
+             * upper triangle, mirrored at once (the next row's h^T P and M read whole rows) */
             for (i = 3; i < ns; i++)
                 k[i] = 0.0;
             for (j = 0; j < ns; j++)
@@ -854,18 +859,22 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
             for (i = 0; i < ns; i++) {
                 double mh = P[6 * i] * h0 + P[6 * i + 1] * h1 + P[6 * i + 2] * h2;
                 double rk = r * k[i];
-                for (j = 0; j < ns; j++)
+                for (j = i; j < ns; j++)
                     P[6 * i + j] = P[6 * i + j] - mh * k[j] + rk * k[j];
             }
+            fa__mirror6(P, ns);
         } else {
+            /* 3b. P -= k u^T on the upper triangle */
             for (i = 0; i < ns; i++)
-                for (j = 0; j < ns; j++)
+                for (j = i; j < ns; j++)
                     P[6 * i + j] = P[6 * i + j] - k[i] * u[j];
         }
+        /* 4. the correction */
         for (i = 0; i < ns; i++)
             dx[i] += k[i] * v;
     }
-    fa__symmetrise6(P, ns);
+    /* 5. the lower triangle mirrored (with the lock a no-op: done after each row) */
+    fa__mirror6(P, ns);
     for (i = 0; i < 36; i++)
         xs[FA_Q_P + i] = P[i];
     for (i = 0; i < ns; i++) {
