@@ -80,8 +80,11 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
         FA_SINCOS_POLY(double, r[0], e[0], s[0], c[0]);
     } else if (n == 2) {
         fa_v2 rv, ev, sv, cv;
-        memcpy(&rv, r, sizeof rv); /* whole-vector moves (no lane inserts) */
-        memcpy(&ev, e, sizeof ev);
+        /* the vectors built from the lanes' registers, not loaded from r and e: a vector load of
+         * scalars just stored waits until the stores retire (no store-to-load forwarding for a load
+         * spanning two stores), which cost FM + bias's run() about 7 % of its time */
+        rv = (fa_v2){r[0], r[1]};
+        ev = (fa_v2){e[0], e[1]};
         FA_SINCOS_POLY(fa_v2, rv, ev, sv, cv);
         memcpy(s, &sv, sizeof sv);
         memcpy(c, &cv, sizeof cv);
@@ -89,8 +92,8 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
         fa_v4 rv, ev, sv, cv;
         for (i = n; i < FA_LANES; i++)
             r[i] = e[i] = 0.0;
-        memcpy(&rv, r, sizeof rv);
-        memcpy(&ev, e, sizeof ev);
+        rv = (fa_v4){r[0], r[1], r[2], r[3]};
+        ev = (fa_v4){e[0], e[1], e[2], e[3]};
         FA_SINCOS_POLY(fa_v4, rv, ev, sv, cv);
         memcpy(s, &sv, sizeof sv);
         memcpy(c, &cv, sizeof cv);
