@@ -82,6 +82,16 @@ def test_c_lanes_check_their_arrays():
         native.fm_lanes(b._B[:, :, ::-1], prm, bprm, z, z, z, 0.01, st)
 
 
+def test_batch_blocks_aligned():
+    """_B starts on a 64-byte boundary (whole cache lines per block row, for the lanes' vector
+    loads), C-contiguous, also after reset()."""
+    for M in (1, 16, 37, 1000, 10_000):
+        b = BatchFM(M)
+        assert b._B.ctypes.data % 64 == 0 and b._B.flags["C_CONTIGUOUS"], M
+        b.reset()
+        assert b._B.ctypes.data % 64 == 0, M
+
+
 def test_batch_blocks_layout():
     """Run j's state is the column _B[j // LANE_BLOCK, :, j % LANE_BLOCK]; _W and the outputs read
     it as rows (copies), M = 37 in three blocks, the last partial."""

@@ -37,6 +37,16 @@ ROW = FM_STATE_SIZE + BIAS_STATE_SIZE
 BLOCK = native.LANE_BLOCK
 
 
+def _aligned_empty(shape, align=64) -> np.ndarray:
+    """np.empty(shape) of float64 whose data starts at a multiple of ``align`` bytes: a block's
+    rows (LANE_BLOCK doubles, 128 bytes) then fill whole cache lines, and the lanes' vector loads
+    and stores of them never straddle two (numpy's large arrays start 16 bytes past a page)."""
+    n = int(np.prod(shape))
+    buf = np.empty(n + align // 8)
+    off = (-buf.ctypes.data % align) // 8
+    return buf[off:off + n].reshape(shape)
+
+
 class BatchFM:
     """M FM filters in lock step.
 
@@ -85,7 +95,7 @@ class BatchFM:
         p = self.proto
         p.reset()
         row = np.concatenate([np.asarray(p._xs, dtype=float), np.asarray(p.bias_filter._a, dtype=float)])
-        self._B = np.empty((native.lane_blocks(self.M), ROW, BLOCK))
+        self._B = _aligned_empty((native.lane_blocks(self.M), ROW, BLOCK))
         self._B[...] = row[None, :, None]
         self.status = np.full(self.M, p.status, dtype=np.int64)
 
