@@ -103,7 +103,15 @@ class BatchFM:
         """Numbers a:b of every run's state, as an (M, b - a) array (a copy)."""
         B = self._B
         out = np.empty((B.shape[0] * BLOCK, b - a))
-        out.reshape(B.shape[0], BLOCK, b - a)[...] = B[:, a:b, :].transpose(0, 2, 1)
+        o = out.reshape(B.shape[0], BLOCK, b - a)
+        if b - a <= 8:
+            # a few numbers (x, P, the bias: step's return, the outputs): one copy per number,
+            # whose inner loop runs over a block's row (16 contiguous doubles), not over the 3 or
+            # 6 numbers of a run (x: 17 instead of 38 µs at M = 10 000)
+            for k in range(a, b):
+                o[:, :, k - a] = B[:, k, :]
+        else:
+            o[...] = B[:, a:b, :].transpose(0, 2, 1)
         return out[:self.M]
 
     @property
