@@ -127,7 +127,7 @@ def test_gate_clear_never_passes_what_the_full_test_rejects(rng):
 def test_gate_clear_decides_no_sample_differently(monkeypatch):
     """FM + bias (interpreted reference) through a gyro glitch, with and without the shortcut:
     the same floats and status at every sample, and the shortcut decided most samples."""
-    from fieldahrs import fm, magbias
+    from fieldahrs import fm, gating, magbias
     from fieldahrs.gating import gate_clear
     from fieldahrs.sim.synthetic import tumbling
     m = tumbling(duration=12.0, amplitude=0.2, mag_bias=(6.0, -4.0, 9.0))
@@ -150,10 +150,10 @@ def test_gate_clear_decides_no_sample_differently(monkeypatch):
     def counting(*a):
         calls.append(gate_clear(*a))
         return calls[-1]
-    for mod in (fm, magbias):
+    for mod in (gating, magbias):   # gating's: gate_rejects3's
         monkeypatch.setattr(mod, "gate_clear", counting)
     with_shortcut = run()
-    for mod in (fm, magbias):
+    for mod in (gating, magbias):   # gating's: gate_rejects3's
         monkeypatch.setattr(mod, "gate_clear", lambda *a: False)
     without = run()
     assert np.any(with_shortcut[:, 0].astype(int) & fa.Status.MAG_GATED)     # the glitch was gated

@@ -32,7 +32,7 @@ from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2,
                    _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_clear, innovation_cov3, nis3
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
@@ -137,8 +137,8 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
     the unit reference and unit horizontal reference.  An unusable group gets ν = 0 and r = inf
     (exactly no measurement for :func:`~fieldahrs.euler.information_update`).  With a finite
     ``gate``, a group whose normalised innovation squared ν^T S^-1 ν, S = H P H^T + r I (P the
-    predicted covariance), exceeds it is unusable too (``ACC_GATED``, ``MAG_GATED``; S is formed
-    only for an innovation too long for :func:`~fieldahrs.gating.gate_clear`).  Both
+    predicted covariance), exceeds it is unusable too (``ACC_GATED``, ``MAG_GATED``;
+    :func:`~fieldahrs.gating.gate_rejects3`).  Both
     groups' S add ``vbm`` = tr(B)/|m_g|² to r, B the bias filter's covariance of b_m (µT²; 0
     without it): the compensated field's direction is uncertain by about that variance (rad²),
     and the state, corrected with it, carries an error of that size that P does not know of; so
@@ -153,8 +153,7 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
     ea0, ea1, ea2 = 0.0, 0.0, 0.0
     if a_ok:
         ea0, ea1, ea2 = aux - ha[0], auy - ha[1], auz - ha[2]
-        if (gate < math.inf and not gate_clear(ea0 * ea0 + ea1 * ea1 + ea2 * ea2, ra + vbm, gate)
-                and not nis3(innovation_cov3(P, Ha, ra + vbm), ea0, ea1, ea2) <= gate):
+        if gate_rejects3(P, Ha, ra + vbm, ea0, ea1, ea2, gate):
             st |= _ACC_GATED
             ea0, ea1, ea2 = 0.0, 0.0, 0.0
             ra = math.inf
@@ -178,8 +177,7 @@ def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, 
             hm, Hm = mag_model(sf, cf, s_t, ct, sp, cp, mg[0], mg[1], mg[2])  # (26)-(28), (34)-(42)
             em0, em1, em2 = hx * nn - hm[0], hy * nn - hm[1], hz * nn - hm[2]
             m_used = True
-            if (gate < math.inf and not gate_clear(em0 * em0 + em1 * em1 + em2 * em2, rm + vbm + vsync, gate)
-                    and not nis3(innovation_cov3(P, Hm, rm + vbm + vsync), em0, em1, em2) <= gate):
+            if gate_rejects3(P, Hm, rm + vbm + vsync, em0, em1, em2, gate):
                 st |= _MAG_GATED
                 em0, em1, em2 = 0.0, 0.0, 0.0
                 m_used = False

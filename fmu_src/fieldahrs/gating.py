@@ -45,7 +45,7 @@ import math
 
 
 __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
-           "gate_bound", "gate_clear"]
+           "gate_bound", "gate_clear", "gate_rejects3"]
 
 # status bits (fieldahrs.base.Status)
 _ACC_GATED, _MAG_GATED, _REANCHOR = 16384, 32768, 65536
@@ -214,6 +214,15 @@ def innovation_cov3(P, H, r):
     return (h00 * u00 + h01 * u01 + h02 * u02 + r, h00 * u10 + h01 * u11 + h02 * u12, h00 * u20 + h01 * u21 + h02 * u22,
             h10 * u10 + h11 * u11 + h12 * u12 + r, h10 * u20 + h11 * u21 + h12 * u22,
             h20 * u20 + h21 * u21 + h22 * u22 + r)
+
+
+def gate_rejects3(P, H, r, v0, v1, v2, bound):
+    r"""Whether a finite gate ``bound`` rejects the innovation ν = (v0, v1, v2) of three rows ``H``:
+    :math:`\nu^T S^{-1}\nu` not ≤ bound, :math:`S = HPH^T + rI` (:func:`innovation_cov3`, P as its
+    upper triangle), S formed only where :func:`gate_clear` does not decide."""
+    if not bound < math.inf or gate_clear(v0 * v0 + v1 * v1 + v2 * v2, r, bound):
+        return False
+    return not nis3(innovation_cov3(P, H, r), v0, v1, v2) <= bound
 
 
 def sync_variance(sync2, gx, gy, gz, mx, my, mz, dm2, dt):

@@ -235,6 +235,8 @@ FA_FUNC int fa_gate_clear(double e2, double r, double bound);
 FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6]);
 FA_FUNC double fa_nis3(const double S[6], double v0, double v1, double v2);
 FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double r, double S[6]);
+FA_FUNC int fa_gate_rejects3(const double P[6], const double H[3][3], double r, double v0, double v1, double v2,
+                             double bound);
 FA_FUNC double fa_sync_variance(double sync2, double gx, double gy, double gz, double mx, double my, double mz,
                                 double dm2, double dt);
 

@@ -93,7 +93,7 @@ FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5
 /* fm.correction_rows: the six scalar measurement rows (nu, H_j, r) of eqs. (21)-(42), or
  * (46)-(49) with hor; an unusable group gets nu = 0 and r = inf.  With a finite gate, a group
  * whose nu^T S^-1 nu, S = H P- H^T + (r + vbm [+ vsync]) I, is not <= gate is unusable too
- * (ACC_GATED, MAG_GATED; gating.py; S formed only where fa_gate_clear does not decide).  Returns those bits and MAG_DEGENERATE; the variances used
+ * (ACC_GATED, MAG_GATED; fa_gate_rejects3).  Returns those bits and MAG_DEGENERATE; the variances used
  * into *ra_out, *rm_out (inf: group unused) */
 FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
                        double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
@@ -112,14 +112,10 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
         ea0 = aux - ha[0];
         ea1 = auy - ha[1];
         ea2 = auz - ha[2];
-        if (gate < INFINITY && !fa_gate_clear(ea0 * ea0 + ea1 * ea1 + ea2 * ea2, ra + vbm, gate)) {
-            double S[6];
-            fa_innovation_cov3(P, (const double (*)[3])Ha, ra + vbm, S);
-            if (!(fa_nis3(S, ea0, ea1, ea2) <= gate)) {
-                st |= FA_ACC_GATED;
-                ea0 = ea1 = ea2 = 0.0;
-                ra = INFINITY;
-            }
+        if (fa_gate_rejects3(P, (const double (*)[3])Ha, ra + vbm, ea0, ea1, ea2, gate)) {
+            st |= FA_ACC_GATED;
+            ea0 = ea1 = ea2 = 0.0;
+            ra = INFINITY;
         }
     } else {
         ra = INFINITY;
@@ -154,14 +150,10 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
             em1 = hy * nn - hm[1];
             em2 = hz * nn - hm[2];
             m_used = 1;
-            if (gate < INFINITY && !fa_gate_clear(em0 * em0 + em1 * em1 + em2 * em2, rm + vbm + vsync, gate)) {
-                double S[6];
-                fa_innovation_cov3(P, (const double (*)[3])Hm, rm + vbm + vsync, S);
-                if (!(fa_nis3(S, em0, em1, em2) <= gate)) {
-                    st |= FA_MAG_GATED;
-                    em0 = em1 = em2 = 0.0;
-                    m_used = 0;
-                }
+            if (fa_gate_rejects3(P, (const double (*)[3])Hm, rm + vbm + vsync, em0, em1, em2, gate)) {
+                st |= FA_MAG_GATED;
+                em0 = em1 = em2 = 0.0;
+                m_used = 0;
             }
         } else {
             st |= FA_MAG_DEGENERATE;

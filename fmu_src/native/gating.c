@@ -68,6 +68,18 @@ FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double 
     S[5] = h20 * u20 + h21 * u21 + h22 * u22 + r;
 }
 
+/* gating.gate_rejects3: a finite gate bound rejects the innovation nu = (v0, v1, v2) of three rows H:
+ * nu^T S^-1 nu not <= bound, S = H P H^T + r I, formed only where fa_gate_clear does not decide */
+FA_FUNC int fa_gate_rejects3(const double P[6], const double H[3][3], double r, double v0, double v1, double v2,
+                             double bound)
+{
+    double S[6];
+    if (!(bound < INFINITY) || fa_gate_clear(v0 * v0 + v1 * v1 + v2 * v2, r, bound))
+        return 0;
+    fa_innovation_cov3(P, H, r, S);
+    return !(fa_nis3(S, v0, v1, v2) <= bound);
+}
+
 /* gating.sync_variance: (|w| tau |m|)², the field prediction's variance from a timing uncertainty
  * tau (sync2 = tau²), capped by the raw field's own change since the previous sample, dm2 / dt² */
 FA_FUNC double fa_sync_variance(double sync2, double gx, double gy, double gz, double mx, double my, double mz,
