@@ -51,3 +51,25 @@ def test_cli_error_is_a_message_not_a_traceback(capsys):
     assert cli.main(["geomag", "--lat", "35", "--lon", "130", "--date", "2040-01-01"]) == 2
     err = capsys.readouterr().err
     assert "outside" in err and "Traceback" not in err
+
+
+def test_cli_text_names_its_unit(capsys):
+    """The default output stays in nT, each line saying so, and points to the µT of the FMU."""
+    assert cli.main(["geomag", "--lat", "35", "--lon", "130", "--date", "2019-01-09", "--model", "WMM2015v2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "nT" in lines[0] and "µT" in lines[0] and "--fmu-params" in lines[0]
+    assert lines[1:] == ["north 30776.1 nT", "east  -4306.0 nT", "down  37891.7 nT"]
+
+
+def test_cli_fmu_params_are_the_field_in_uT(capsys):
+    """``--fmu-params``: the FMU's mag_ref_north/east/down, µT = nT / 1000 exactly (the value
+    :func:`geomag.field` gives the estimators), as ``name=value`` lines or one JSON object."""
+    argv = ["geomag", "--lat", "35", "--lon", "130", "--date", "2019-01-09", "--model", "WMM2015v2", "--fmu-params"]
+    ref = geomag.field(35, 130, 0, "2019-01-09", "WMM2015v2")
+    assert cli.main(argv) == 0
+    kv = dict(line.split("=") for line in capsys.readouterr().out.splitlines())
+    assert list(kv) == ["mag_ref_north", "mag_ref_east", "mag_ref_down"]
+    assert [float(v) for v in kv.values()] == ref.tolist()
+    np.testing.assert_allclose(ref * 1000, [30776.06, -4306.0, 37891.66], atol=0.01)
+    assert cli.main(argv + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {k: float(v) for k, v in kv.items()}
