@@ -17,6 +17,9 @@ interpreted, as without the kernel.  Every method being compiled alike, method-t
 (the paper's Table 5) compare algorithms.  The "first use, fresh process" table (``--first-use R``
 processes each, :func:`bench_first_use`) is the time from ``import fieldahrs`` to the first
 estimate in a new interpreter, with the interpreter's own start for reference.
+
+Each row is reported on stderr as it is measured (``bench: FM + bias step() ... 0.820 µs/sample``;
+not with ``--json``); stdout has the table alone.
 """
 from __future__ import annotations
 
@@ -34,8 +37,8 @@ from .. import fm as _fm
 from ..fm import fm_step
 from ..sim.synthetic import tumbling
 
-__all__ = ["make_input", "bench_ours", "bench_run", "bench_peers", "bench_batch", "bench_first_use", "vqf_ratios",
-           "InterpretedFM", "main"]
+__all__ = ["make_input", "progress_to", "bench_ours", "bench_run", "bench_peers", "bench_batch", "bench_first_use",
+           "vqf_ratios", "InterpretedFM", "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -89,6 +92,31 @@ OURS = [
 ]
 
 
+def _quiet(label):
+    """The progress reporter that reports nothing (see :func:`progress_to`)."""
+    return _ignore
+
+
+def _ignore(text):
+    pass
+
+
+def progress_to(stream):
+    """A progress reporter writing ``bench: <row> ... <result>`` lines to ``stream``.
+
+    The benchmark's functions call it with a row's name when the row starts (written at once, so
+    that a slow row shows what is running) and call what it returns with the row's result."""
+    def start(label):
+        stream.write(f"bench: {label} ...")
+        stream.flush()
+
+        def done(text):
+            stream.write(f" {text}\n")
+            stream.flush()
+        return done
+    return start
+
+
 def _time(fn, repeat):
     ts = []
     for _ in range(repeat):
@@ -98,11 +126,15 @@ def _time(fn, repeat):
     return statistics.median(ts)
 
 
-def bench_ours(gyro, acc, mag, dt, repeat=3):
+def bench_ours(gyro, acc, mag, dt, repeat=3, progress=None):
+    """µs per sample of every :data:`OURS` row, one ``step()`` call per sample; ``progress``: a
+    reporter as :func:`progress_to` returns (default none)."""
+    progress = progress or _quiet
     g, a, m = gyro.tolist(), acc.tolist(), mag.tolist()
     n = len(g)
     rows = []
     for label, cls, kw in OURS:
+        done = progress(f"{label} step()")
         cls(**kw).step(g[0], a[0], m[0], dt)          # first use (imports, parameter vectors) before timing
 
         def loop():
@@ -112,21 +144,31 @@ def bench_ours(gyro, acc, mag, dt, repeat=3):
                 step(g[k], a[k], m[k], dt)
         pkg = "fieldahrs" if cls is InterpretedFM else f"fieldahrs ({FM_BACKEND})"
         rows.append((label, pkg, _time(loop, repeat) / n * 1e6))
+        done(f"{rows[-1][2]:.3f} µs/sample")
     return rows
 
 
-def bench_run(gyro, acc, mag, dt, repeat=3):
-    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend."""
+def _row(progress, rows, label, pkg, fn, repeat, n):
+    """Time ``fn`` (median of ``repeat``), append its µs per sample (of ``n``) to ``rows`` as
+    ``(label, pkg, µs)`` and report it."""
+    done = progress(label)
+    rows.append((label, pkg, _time(fn, repeat) / n * 1e6))
+    done(f"{rows[-1][2]:.3f} µs/sample")
+
+
+def bench_run(gyro, acc, mag, dt, repeat=3, progress=None):
+    """:func:`fieldahrs.run` over the whole arrays, µs per sample: FM and FM + bias on FM's backend
+    (and FMQ, and the C loop alone); ``progress`` as in :func:`bench_ours`."""
     from ..base import run
+    progress = progress or _quiet
     n = gyro.shape[0]
     rows = []
     for label, kw in (("FM run()", {}), ("FM + bias run()", {"bias_compensation": True})):
         run(FM(**kw), gyro[:200], acc[:200], mag[:200], dt)
-        t = _time(lambda: run(FM(**kw), gyro, acc, mag, dt), repeat)
-        rows.append((label, f"fieldahrs ({FM_BACKEND})", t / n * 1e6))
+        _row(progress, rows, label, f"fieldahrs ({FM_BACKEND})", lambda: run(FM(**kw), gyro, acc, mag, dt), repeat, n)
     from .. import fmq as _fmq
-    t = _time(lambda: run(FMQ(), gyro, acc, mag, dt), repeat)
-    rows.append(("FMQ run()", f"fieldahrs ({'C' if _fmq.NATIVE else 'interpreted'})", t / n * 1e6))
+    _row(progress, rows, "FMQ run()", f"fieldahrs ({'C' if _fmq.NATIVE else 'interpreted'})",
+         lambda: run(FMQ(), gyro, acc, mag, dt), repeat, n)
     if _fm.NATIVE:       # the C loop alone (fa_fm_run), without run()'s checks and allocations
         from .. import native
         dts = np.full(n, float(dt))
@@ -135,11 +177,14 @@ def bench_run(gyro, acc, mag, dt, repeat=3):
             def c_run():
                 e = FM(**kw)
                 native.fm_run(e._xs, e.bias_filter._a, e._params(), e.bias_filter._p, gyro, acc, mag, dts, *outs)
-            rows.append((label, "fieldahrs (C)", _time(c_run, repeat) / n * 1e6))
+            _row(progress, rows, label, "fieldahrs (C)", c_run, repeat, n)
     return rows
 
 
-def bench_peers(gyro, acc, mag, dt, repeat=1, batch_repeat=5):
+def bench_peers(gyro, acc, mag, dt, repeat=1, batch_repeat=5, progress=None):
+    """µs per sample of the peers (a row "not installed" for each one missing); ``progress`` as in
+    :func:`bench_ours`."""
+    progress = progress or _quiet
     n = gyro.shape[0]
     rows = []
     try:
@@ -168,9 +213,10 @@ def bench_peers(gyro, acc, mag, dt, repeat=1, batch_repeat=5):
                 q = f.updateMARG(q, g_l[k], a_l[k], m_l[k])
 
         for label, fn in (("ahrs EKF", run_ekf), ("ahrs Mahony", run_mahony), ("ahrs Madgwick", run_madgwick)):
-            rows.append((label, ver, _time(fn, repeat) / n * 1e6))
+            _row(progress, rows, label, ver, fn, repeat, n)
     except ImportError:
         rows.append(("ahrs", "not installed", float("nan")))
+        progress("ahrs")("not installed")
     try:
         import imufusion
         ver = f"imufusion {getattr(imufusion, '__version__', '')}".strip()
@@ -186,9 +232,10 @@ def bench_peers(gyro, acc, mag, dt, repeat=1, batch_repeat=5):
             for k in range(n):
                 f.update(gd[k], ag[k], ml[k])
                 f.get_quaternion()
-        rows.append(("imufusion", ver, _time(run_fusion, repeat) / n * 1e6))
+        _row(progress, rows, "imufusion", ver, run_fusion, repeat, n)
     except ImportError:
         rows.append(("imufusion", "not installed", float("nan")))
+        progress("imufusion")("not installed")
     try:
         import vqf
         from vqf import VQF
@@ -204,20 +251,23 @@ def bench_peers(gyro, acc, mag, dt, repeat=1, batch_repeat=5):
 
         def run_vqf_batch():
             VQF(dt).updateBatch(gc, ac, mc)
-        rows.append(("vqf", ver, _time(run_vqf, repeat) / n * 1e6))
+        _row(progress, rows, "vqf", ver, run_vqf, repeat, n)
         # the reference of the run() ratios: timed as our run() rows are (one untimed call first,
         # then the median of batch_repeat calls); one cold call read 10-40 % slow and flattered them
         run_vqf_batch()
-        rows.append(("vqf (compiled batch)", ver, _time(run_vqf_batch, batch_repeat) / n * 1e6))
+        _row(progress, rows, "vqf (compiled batch)", ver, run_vqf_batch, batch_repeat, n)
     except ImportError:
         rows.append(("vqf", "not installed", float("nan")))
+        progress("vqf")("not installed")
     return rows
 
 
-def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
+def bench_batch(M=10_000, steps=100, seed=2, repeat=3, progress=None):
     """Filter steps per second of :class:`fieldahrs.batch.BatchFM` with M runs on one core
-    (median of ``repeat``; initialisation is done before timing)."""
+    (median of ``repeat``; initialisation is done before timing); ``progress`` as in
+    :func:`bench_ours`."""
     from ..batch import BatchFM
+    progress = progress or _quiet
     rng = np.random.default_rng(seed)
     m = tumbling(duration=1.0, amplitude=0.2)
     k = np.arange(steps + 1) % 100
@@ -226,6 +276,7 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
     Mg = m.mag[k][:, None, :] + rng.normal(scale=0.3, size=(steps + 1, M, 3))
     out = {}
     for label, kw in (("FM", {}), ("FM + bias", {"bias_compensation": True})):
+        done = progress(f"{label} BatchFM M={M}")
         ts = []
         for _ in range(repeat):
             b = BatchFM(M, **kw)
@@ -235,6 +286,7 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3):
                 b.step(G[j], A[j], Mg[j], 0.01)
             ts.append(time.perf_counter() - t0)
         out[label] = M * steps / statistics.median(ts)
+        done(f"{out[label] / 1e6:.2f} million filter steps/s")
     return out
 
 
@@ -261,7 +313,7 @@ FIRST_USE = [
 ]
 
 
-def bench_first_use(runs=9):
+def bench_first_use(runs=9, progress=None):
     """Import to first estimate in a fresh process, ms: for each :data:`FIRST_USE` row, ``runs``
     fresh interpreters (the rows interleaved, so that a busy machine slows them alike), each timing
     itself (:data:`_FIRST_USE_CHILD`) from before ``import fieldahrs`` to after its first
@@ -269,7 +321,8 @@ def bench_first_use(runs=9):
     reference: not in the other rows).  Returns ``{row: {"median_ms", "min_ms", "max_ms", "runs",
     "numpy_loaded", "bytecode_cached"}}``; ``bytecode_cached`` false (no ``__pycache__`` of the
     package, as under ``PYTHONDONTWRITEBYTECODE=1`` without an install's compiled files) means each
-    process compiled fieldahrs' sources, several times the import of their bytecode."""
+    process compiled fieldahrs' sources, several times the import of their bytecode.  ``progress``
+    as in :func:`bench_ours` (one row: the whole series)."""
     import importlib.util
     import os
     import pathlib
@@ -280,6 +333,7 @@ def bench_first_use(runs=9):
     src = str(pkg.parent)
     cached = all(os.path.exists(importlib.util.cache_from_source(str(pkg / f"{m}.py"))) for m in ("base", "fm", "native"))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([src] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+    done = (progress or _quiet)(f"first use, fresh process ({runs} × {len(FIRST_USE) + 1} processes)")
     times = {label: [] for label, *_ in FIRST_USE}
     numpy_loaded = {label: False for label in times}
     start = []
@@ -301,6 +355,7 @@ def bench_first_use(runs=9):
                 "runs": len(ts), "numpy_loaded": loaded, "bytecode_cached": cached}
     res = {"python -c pass (interpreter start, from outside)": stats(start, False)}
     res.update({label: stats(ts, numpy_loaded[label]) for label, ts in times.items()})
+    done(f"{FIRST_USE[0][0]} median {res[FIRST_USE[0][0]]['median_ms']:.1f} ms")
     return res
 
 
@@ -350,13 +405,15 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.samples < 100:
         p.error("--samples must be at least 100")
+    # each row on stderr as it is measured (the whole run takes minutes); stdout is the table alone
+    prog = None if args.json else progress_to(sys.stderr)
     gyro, acc, mag, dt = make_input(args.samples)
-    rows = bench_ours(gyro, acc, mag, dt, args.repeat)
-    rows += bench_run(gyro, acc, mag, dt, args.repeat)
+    rows = bench_ours(gyro, acc, mag, dt, args.repeat, progress=prog)
+    rows += bench_run(gyro, acc, mag, dt, args.repeat, progress=prog)
     if not args.no_peers:
-        rows += bench_peers(gyro, acc, mag, dt, batch_repeat=max(args.repeat, 5))
-    batch = bench_batch(args.batch) if args.batch else {}
-    first = bench_first_use(args.first_use) if args.first_use > 0 else {}
+        rows += bench_peers(gyro, acc, mag, dt, batch_repeat=max(args.repeat, 5), progress=prog)
+    batch = bench_batch(args.batch, progress=prog) if args.batch else {}
+    first = bench_first_use(args.first_use, progress=prog) if args.first_use > 0 else {}
     for k, v in batch.items():           # per run and sample, beside the one-run rows
         rows.append((f"{k} BatchFM M={args.batch}", f"fieldahrs ({FM_BACKEND})", 1e6 / v))
     ratios = vqf_ratios(rows)
