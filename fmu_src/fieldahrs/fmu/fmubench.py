@@ -2,7 +2,9 @@
 
 ``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
 
-The targets of issue 16, side by side in one run (printed, not asserted):
+The targets of issue 16, side by side in one run (:data:`TARGETS`; each printed with its verdict,
+``met`` or ``NOT MET``, and the unmet ones named at the end: a benchmark, not a test, so the exit
+status is 0 either way):
 
 * C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
   ``AttitudeEstimator.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of
@@ -37,7 +39,7 @@ from .cosim import CONNECTED, ESTIMATOR_OUTPUTS, CoSimulation, Fmu, _RealPort
 from ..sim.synthetic import tumbling
 
 __all__ = ["build_empty_c", "build_c_host", "time_c_host", "time_estimator", "startup_fmpy",
-           "main"]
+           "TARGETS", "targets", "format_report", "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 C_HOST = ROOT / "tests" / "chost" / "fmi_bench.c"
@@ -180,6 +182,107 @@ def _size_without_win64(path) -> int:
     return path.stat().st_size - win
 
 
+#: the row of the empty C FMU in the fmpy loop's table
+EMPTY_ROW = "empty C FMU (fmi2.c, no-op doStep)"
+#: the FMUs the size target is for (the native estimator FMUs; test_native_fmu's limit)
+SIZED = ("AttitudeEstimator.fmu", "AttitudeEstimator_fmi3.fmu")
+#: the limits: fmpy loop's C FM + bias over the empty C FMU; the C host's median µs of FM + bias
+#: and of FMQ + bias; ms from nothing to the first doStep; bytes of a native FMU less its win64 binary
+TARGETS = {"fmpy_ratio": 1.3, "chost_fm_us": 1.0, "chost_fmq_us": 2.0, "startup_ms": 10.0, "size_bytes": 200_000}
+
+
+def targets(res) -> list:
+    """Each target of :data:`TARGETS` that ``res`` measured, with its verdict.
+
+    ``res`` is what ``--json`` prints: ``estimator_us_per_step``, ``c_host``, ``startup_s`` and
+    ``sizes_bytes`` (as :func:`main` measures them).  Returns a list of dicts ``{"target",
+    "value", "limit", "unit", "met"}`` in the order the report prints them; a target whose
+    measurement is absent (no C host, an FMU not built) is left out.
+    """
+    out = []
+
+    def add(name, value, limit, unit):
+        out.append({"target": name, "value": value, "limit": limit, "unit": unit, "met": value <= limit})
+    rows, chost = res.get("estimator_us_per_step", {}), res.get("c_host", {})
+    if "C FM + bias" in rows and EMPTY_ROW in rows:
+        add("fmpy loop: C FM + bias / empty C FMU", rows["C FM + bias"] / rows[EMPTY_ROW], TARGETS["fmpy_ratio"], "×")
+    for case, key in (("C FM + bias", "chost_fm_us"), ("C FMQ + bias", "chost_fmq_us")):
+        if case in chost:
+            add(f"C host: {case[2:]} median", chost[case]["p50_us"], TARGETS[key], "µs")
+    for k, v in res.get("startup_s", {}).items():
+        add(f"instantiation to the first doStep, {k}", v * 1e3, TARGETS["startup_ms"], "ms")
+    for k, v in res.get("sizes_bytes", {}).items():
+        if k in SIZED:
+            add(f"size less win64, {k}", v[1], TARGETS["size_bytes"], "bytes")
+    return out
+
+
+def _verdict(t) -> str:
+    return "met" if t["met"] else "NOT MET"
+
+
+def _value(t) -> str:
+    v, u = t["value"], t["unit"]
+    if u == "bytes":
+        return f"{v:,.0f} bytes"
+    return f"{v:.2f}×" if u == "×" else f"{v:.3f} {u}" if u == "µs" else f"{v:.2f} {u}"
+
+
+def _limit(t) -> str:
+    v, u = t["limit"], t["unit"]
+    return f"{v:,.0f} bytes" if u == "bytes" else f"{v:g}×" if u == "×" else f"{v:g} {u}"
+
+
+def format_report(res, steps, c_steps, cosim_seconds) -> str:
+    """The text report of ``res`` (what ``--json`` prints; see :func:`targets`): the tables, each
+    target with its verdict beside it, and a last line naming the targets not met.  ``steps``,
+    ``c_steps``, ``cosim_seconds``: the run's options, for the headings."""
+    rows, chost, startup = res["estimator_us_per_step"], res["c_host"], res["startup_s"]
+    sizes, cos = res["sizes_bytes"], res["cosimulation"]
+    tg = {t["target"]: t for t in targets(res)}
+
+    def said(name):              # "value, verdict" of a target, or that it was not measured
+        t = tg.get(name)
+        return "not measured" if t is None else f"{_value(t)}, {_verdict(t)}"
+    base_c = rows[EMPTY_ROW]
+    out = [f"fmpy FMU2Slave loop: macro step (setReal 9 + doStep + getReal 13 + getInteger status), "
+           f"{steps} steps, median of 3",
+           f"{'FMU':<36} {'µs/step':>9} {'× empty C':>10}"]
+    for k, v in rows.items():
+        out.append(f"{k:<36} {v:>9.2f} {v / base_c:>10.2f}")
+    out.append(f"  (target: C FM + bias ≤ {TARGETS['fmpy_ratio']:g}× the empty C FMU: "
+               f"{said('fmpy loop: C FM + bias / empty C FMU')})")
+    if chost:
+        clock = chost.get("C FM", next(iter(chost.values())))["clock_us"]
+        out += ["", f"C host (tests/chost/fmi_bench.c, no Python), AttitudeEstimator.fmu FMI 2.0, {c_steps:,} "
+                f"macro steps each (same four calls, clock read of ~{clock * 1e3:.0f} ns included)",
+                f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}"]
+        for k, v in chost.items():
+            out.append(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
+        out.append(f"  (targets: FM + bias ≤ {TARGETS['chost_fm_us']:g} µs median: {said('C host: FM + bias median')}; "
+                   f"FMQ ≤ {TARGETS['chost_fmq_us']:g} µs: {said('C host: FMQ + bias median')})")
+    out += ["", f"Instantiation to the first completed doStep (target ≤ {TARGETS['startup_ms']:g} ms)"]
+    for k, v in startup.items():
+        out.append(f"{k:<60} {v * 1e3:>10.2f} ms  {_verdict(tg[f'instantiation to the first doStep, {k}'])}")
+    out += ["", f"FMU sizes (target ≤ {TARGETS['size_bytes']:,} bytes without the win64 binary, for "
+            f"{' and '.join(SIZED)})",
+            f"{'FMU':<36} {'all kB':>8} {'less win64 kB':>14}"]
+    for k, (a, b) in sizes.items():
+        t = tg.get(f"size less win64, {k}")
+        out.append(f"{k:<36} {a / 1024:>8.1f} {b / 1024:>14.1f}" + (f"  {_verdict(t)} ({b:,} bytes)" if t else ""))
+    out += ["", f"UUVSensors -> AttitudeEstimator (native, the main job's) co-simulation, exp1_circle, 100 Hz, "
+            f"{cosim_seconds:g} s simulated:",
+            f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
+            f"{cos['real_time_factor']:.0f}x faster than real time"]
+    unmet = [t for t in tg.values() if not t["met"]]
+    if unmet:
+        out += ["", f"targets: {len(tg) - len(unmet)} of {len(tg)} met; NOT MET: " +
+                "; ".join(f"{t['target']} {_value(t)} > {_limit(t)}" for t in unmet)]
+    else:
+        out += ["", f"targets: all {len(tg)} met"]
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m fieldahrs.fmubench", description=__doc__.split("\n")[0])
     p.add_argument("--models", default="models")
@@ -205,7 +308,7 @@ def main(argv=None) -> int:
     rows, chost, startup, sizes = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         empty_c = build_empty_c(tmp)
-        rows["empty C FMU (fmi2.c, no-op doStep)"] = time_estimator(empty_c, steps=args.steps)
+        rows[EMPTY_ROW] = time_estimator(empty_c, steps=args.steps)
         for m in methods:
             rows[f"C {METHOD_NAMES[m]} + bias"] = time_estimator(native, {"method": m}, steps=args.steps)
         rows["C FM"] = time_estimator(native, {"bias_compensation": False}, steps=args.steps)
@@ -229,35 +332,12 @@ def main(argv=None) -> int:
     r = CoSimulation(sens, native).run(stop_time=args.cosim_seconds)
     cos = {"macro_steps_per_s": len(r.data) / r.wall_time, "real_time_factor": r.real_time_factor,
            "us_per_macro_step": r.wall_time / len(r.data) * 1e6}
+    res = {"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup, "sizes_bytes": sizes,
+           "cosimulation": cos}
     if args.json:
-        print(json.dumps({"estimator_us_per_step": rows, "c_host": chost, "startup_s": startup,
-                          "sizes_bytes": sizes, "cosimulation": cos}))
-        return 0
-    base_c = rows["empty C FMU (fmi2.c, no-op doStep)"]
-    print(f"fmpy FMU2Slave loop: macro step (setReal 9 + doStep + getReal 13 + getInteger status), "
-          f"{args.steps} steps, median of 3")
-    print(f"{'FMU':<36} {'µs/step':>9} {'× empty C':>10}")
-    for k, v in rows.items():
-        print(f"{k:<36} {v:>9.2f} {v / base_c:>10.2f}")
-    print("  (target: C FM + bias ≤ 1.3× the empty C FMU)")
-    if chost:
-        print(f"\nC host (tests/chost/fmi_bench.c, no Python), AttitudeEstimator.fmu FMI 2.0, {args.c_steps:,} "
-              f"macro steps each (same four calls, clock read of ~{chost['C FM']['clock_us'] * 1e3:.0f} ns included)")
-        print(f"{'case':<16} {'p50 µs':>8} {'p99.9 µs':>9} {'max µs':>8} {'mean µs':>8}")
-        for k, v in chost.items():
-            print(f"{k:<16} {v['p50_us']:>8.3f} {v['p999_us']:>9.3f} {v['max_us']:>8.1f} {v['mean_us']:>8.3f}")
-        print("  (targets: FM + bias ≤ 1 µs median; FMQ ≤ 2 µs)")
-    print("\nInstantiation to the first completed doStep (target ≤ 10 ms)")
-    for k, v in startup.items():
-        print(f"{k:<60} {v * 1e3:>10.2f} ms")
-    print("\nFMU sizes (target ≤ 200 kB without the win64 binary)")
-    print(f"{'FMU':<36} {'all kB':>8} {'less win64 kB':>14}")
-    for k, (a, b) in sizes.items():
-        print(f"{k:<36} {a / 1024:>8.1f} {b / 1024:>14.1f}")
-    print(f"\nUUVSensors -> AttitudeEstimator (native, the main job's) co-simulation, exp1_circle, 100 Hz, "
-          f"{args.cosim_seconds:g} s simulated:")
-    print(f"{cos['macro_steps_per_s']:,.0f} macro steps/s, {cos['us_per_macro_step']:.1f} µs per macro step, "
-          f"{cos['real_time_factor']:.0f}x faster than real time")
+        print(json.dumps({**res, "targets": targets(res)}))
+    else:
+        print(format_report(res, args.steps, args.c_steps, args.cosim_seconds))
     return 0
 
 
