@@ -34,6 +34,7 @@ HEAVY = ("numpy", "enum", "dataclasses", "typing", "ctypes", "inspect", "importl
 # a short tumble with a hard iron and a NaN gyro sample: initialisation, prediction, correction
 CHILD = r'''
 import math, sys
+preloaded = set(sys.modules)      # what the interpreter's own start-up (site, .pth files) loaded
 import fieldahrs
 samples = []
 for k in range(200):
@@ -46,7 +47,7 @@ out = {}
 for name, (cls, kw) in eval(sys.argv[1]).items():       # a repr of the test's dict (no json: it imports re, enum)
     e = getattr(fieldahrs, cls)(**kw)
     out[name] = [[float(v).hex() for v in e.step(g, a, m, 0.01)] + [e.status] for g, a, m in samples]
-print(repr({"out": out, "loaded": [k for k in %r if k in sys.modules]}))
+print(repr({"out": out, "loaded": [k for k in %r if k in sys.modules and k not in preloaded]}))
 ''' % (HEAVY,)
 
 
@@ -111,11 +112,28 @@ def test_mag_ref_is_an_array_and_setting_it_sets_the_reference():
         e.mag_ref = (0.0, 0.0, 0.0)
 
 
-def test_norm3_is_numpys_norm():
-    from fieldahrs.linalg import norm3
+def _as_written(*v):
+    """The oracle of linalg.norm2/norm3: every product and every partial sum rounded once to the
+    nearest double (exact rationals, then float(), which rounds correctly), summed left to right,
+    then the correctly rounded square root (decimal at 60 digits, rounded to the nearest double)."""
+    import decimal
+    from fractions import Fraction as F
+    s = None
+    for c in v:
+        sq = float(F(c) * F(c))
+        s = sq if s is None else float(F(s) + F(sq))
+    with decimal.localcontext() as ctx:
+        ctx.prec = 60
+        return float(decimal.Decimal(s).sqrt())
+
+
+def test_norms_are_the_sums_of_squares_as_written_whatever_numpy_does():
+    from fieldahrs.linalg import norm2, norm3
     rng = np.random.default_rng(3)
-    v = rng.normal(size=(20000, 3)) * rng.choice([1e-150, 1e-3, 1.0, 40.0, 1e6, 1e150], size=(20000, 1))
-    assert all(norm3(*r) == float(np.linalg.norm(r)) for r in v.tolist())
+    v = rng.normal(size=(5000, 3)) * rng.choice([1e-150, 1e-3, 1.0, 40.0, 1e6, 1e150], size=(5000, 1))
+    for x, y, z in v.tolist():
+        assert norm3(x, y, z) == _as_written(x, y, z)
+        assert norm2(x, y) == _as_written(x, y)
 
 
 @pytest.mark.skipif(not native.AVAILABLE, reason=native.REASON or "C kernel not built")

@@ -440,10 +440,10 @@ fa_status fa_model_exit_init(fa_model *m)
             return FA_ERROR;
         mref[i] = v[FA_V_mag_ref_north + i];
     }
-    if (fa_py_hypot2(fa_py_hypot2(mref[0], mref[1]), mref[2]) < 1e-6)
+    if (fa_norm3(mref) < 1e-9)   /* the kernel's own test (Estimator.set_mag_ref) */
         return fa__refuse(m, "parameter mag_ref_north: the reference field (mag_ref_north, mag_ref_east, "
                              "mag_ref_down) is zero");
-    if (v[FA_V_horizontal_mag] != 0.0 && fa_py_hypot2(mref[0], mref[1]) < 1e-6)
+    if (v[FA_V_horizontal_mag] != 0.0 && fa_norm2(mref[0], mref[1]) < 1e-9)
         return fa__refuse(m, "parameter horizontal_mag: needs a reference field with a horizontal component");
     if (v[FA_V_init_from_fields] == 0.0)
         for (i = 0; i < 3; i++) {

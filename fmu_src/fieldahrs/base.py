@@ -507,7 +507,7 @@ class Estimator:
         self._mgu = tuple(float(c) / n for c in m)
         self.declination = math.atan2(m[1], m[0])
         self._mg_norm = n
-        self._degenerate2 = 1e-6 * n ** 2   # |m|² below this: bias-compensated field degenerate
+        self._degenerate2 = 1e-6 * (n * n)  # |m|² below this: bias-compensated field degenerate
         self._on_mag_ref()
 
     @property
@@ -685,7 +685,7 @@ class FlatEstimator(Estimator):
         p[_DECL], p[_GRAV], p[_ATOL], p[_DTMAX] = self.declination, self.gravity, self.acc_tol, self.dt_max
         p[_RANGES:_RANGES + 3] = self._ranges
         p[_COMP], p[_DEGEN], p[_KEEP] = float(self.bias_compensation), self._degenerate2, 1.0
-        p[_GCHI], p[_GTO], p[_MG2], p[_GSY] = self.gate_chi2, self.gate_timeout, self._mg_norm ** 2, self.gate_sync ** 2
+        p[_GCHI], p[_GTO], p[_MG2], p[_GSY] = self.gate_chi2, self.gate_timeout, self._mg_norm * self._mg_norm, self.gate_sync * self.gate_sync
 
     def _own_params(self, p):
         """The method's own entries of the parameter vector."""

@@ -33,6 +33,7 @@ from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2,
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3
+from .linalg import norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
@@ -93,7 +94,7 @@ def horizontal_component(m, au):
 def horizontal_reference(mag_ref):
     """Eq. (49) normalised: the unit NE-plane reference :math:`{}^h m_g^u`."""
     mgx, mgy = float(mag_ref[0]), float(mag_ref[1])
-    n = math.hypot(mgx, mgy)
+    n = norm2(mgx, mgy)
     if n < 1e-9:
         raise ValueError("horizontal_mag needs a reference field with a horizontal component "
                          f"(mag_ref north/east = {mgx}, {mgy})")

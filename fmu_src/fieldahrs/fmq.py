@@ -57,7 +57,7 @@ from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, 
                    sample_run)
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
-from .linalg import lowpass3, sym3_eigh
+from .linalg import lowpass3, norm2, sym3_eigh
 from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_reopen
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
@@ -887,7 +887,7 @@ class FMQ(Estimator):
         self._mg_h = horizontal_reference(self._mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
             else (0.0, 0.0, 0.0)
         self._dip_ref = math.asin(max(-1.0, min(1.0, self._mgu[2])))
-        self._mgh_norm = math.hypot(self._mag_ref[0], self._mag_ref[1])
+        self._mgh_norm = norm2(self._mag_ref[0], self._mag_ref[1])
 
     def _params(self):
         """The parameter vector of :func:`fmq_step` (rebuilt after a parameter changed)."""

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["sym3_eigh", "sym3_eigvals", "ldlt_pd", "ldlt_solve", "fma", "norm3", "JACOBI_SWEEPS"]
+__all__ = ["sym3_eigh", "sym3_eigvals", "ldlt_pd", "ldlt_solve", "norm2", "norm3", "JACOBI_SWEEPS"]
 
 #: most Jacobi sweeps (a 3x3 converges in 4-6; non-finite input stops here)
 JACOBI_SWEEPS = 50
@@ -177,26 +177,17 @@ def lowpass3(v, o, a, x, y, z):
     v[o + 2] = v[o + 2] + a * (z - v[o + 2])
 
 
-def fma(a, b, c) -> float:
-    """a*b + c rounded once (a fused multiply-add; ``math.fma`` from Python 3.13), exactly: the sum
-    in integers over the floats' power-of-two denominators, divided once (Python's int division is
-    correctly rounded); ``inf`` when it overflows, the unfused a*b + c when an argument is not finite."""
-    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
-        return a * b + c
-    (an, ad), (bn, bd), (cn, cd) = a.as_integer_ratio(), b.as_integer_ratio(), c.as_integer_ratio()
-    d = ad * bd
-    if cd > d:
-        n, d = an * bn * (cd // d) + cn, cd
-    else:
-        n = an * bn + cn * (d // cd)
-    try:
-        return n / d
-    except OverflowError:
-        return math.inf if n > 0 else -math.inf
+def norm2(x, y) -> float:
+    r"""|(x, y)| = :math:`\sqrt{x x + y y}`, rounded as written: two IEEE products, one sum, one
+    square root, no fused multiply-add and no scaling (C twin ``fa_norm2``).  The same float on every
+    machine and with every numpy, BLAS and Python build (``math.hypot``'s algorithm changed between
+    Python releases); it overflows to inf only beyond 1e154, far outside any field in µT."""
+    return math.sqrt(x * x + y * y)
 
 
 def norm3(x, y, z) -> float:
-    """|(x, y, z)| as ``numpy.linalg.norm`` computes it on x86-64 (OpenBLAS's dot accumulates with
-    fused multiply-adds: sqrt(fma(z, z, fma(y, y, x*x)))), and the C kernel's ``fa__np_norm3``: the
-    plain sum of squares differs in the last bit for about 10 % of vectors."""
-    return math.sqrt(fma(z, z, fma(y, y, x * x)))
+    r"""|(x, y, z)| = :math:`\sqrt{(x x + y y) + z z}`, rounded as written, summed left to right, no
+    fused multiply-add (C twin ``fa_norm3``).  Deliberately not ``numpy.linalg.norm``, whose last bit
+    depends on the BLAS it was built with (OpenBLAS's x86-64 dot fuses the multiply-adds, others do
+    not)."""
+    return math.sqrt(x * x + y * y + z * z)

@@ -379,7 +379,7 @@ class _Param:
     def __set__(self, obj, value):
         v = _positive(self.name, value, allow_zero=self.allow_zero)
         obj.__dict__[self.name] = v
-        obj._p[self.index] = v ** 2 if self.square else v
+        obj._p[self.index] = v * v if self.square else v
 
 
 class MagBiasKF:
@@ -472,7 +472,7 @@ class MagBiasKF:
     @gate_sync.setter
     def gate_sync(self, v):
         self._gate_sync = _positive("gate_sync", v, allow_zero=True)
-        self._p[_GSYNC] = self._gate_sync ** 2
+        self._p[_GSYNC] = self._gate_sync * self._gate_sync
 
     @property
     def gate_timeout(self) -> float:

@@ -41,73 +41,18 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s)
     s->bias_std0 = 60.0;
 }
 
-/* Python's float ** 2: libm pow at run time (CPython's float_pow calls pow(x, 2.0), which is
- * not always x*x); the volatile exponent keeps the compiler from folding it into x*x. */
-static double fa__py_square(double x)
+/* linalg.norm2: sqrt(x*x + y*y) rounded as written (no fused multiply-add, no scaling) */
+FA_API double fa_norm2(double x, double y)
 {
-    volatile double two = 2.0;
-    return pow(x, two);
+    double xx = x * x, yy = y * y;
+    return sqrt(xx + yy);
 }
 
-/* np.linalg.norm of a 3-vector as numpy computes it: sqrt(x.dot(x)), and the dot product of
- * OpenBLAS's x86-64 kernels accumulates with fused multiply-adds, ((x0*x0) + x1*x1) + x2*x2 each
- * fused (checked against numpy on 200 000 random vectors: identical; the plain sum differs in
- * 9 % of them).  numpy on a BLAS without FMA would differ in the last bit there. */
-static double fa__np_norm3(const double m[3])
+/* linalg.norm3: sqrt((x*x + y*y) + z*z) rounded as written, left to right */
+FA_API double fa_norm3(const double m[3])
 {
-    return sqrt(fma(m[2], m[2], fma(m[1], m[1], m[0] * m[0])));
-}
-
-/* the exact product x*y as hi + lo (Dekker, with the fused multiply-add) */
-static void fa__two_prod(double x, double y, double *hi, double *lo)
-{
-    *hi = x * y;
-    *lo = fma(x, y, -*hi);
-}
-
-/* Fast2Sum: a + b = hi + lo exactly when |a| >= |b| */
-static void fa__fast_two_sum(double a, double b, double *hi, double *lo)
-{
-    double s = a + b;
-    *lo = (a - s) + b;
-    *hi = s;
-}
-
-FA_API double fa_py_hypot2(double x, double y)
-{
-    double v[2], mx, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, h, t, phi, plo, shi, slo;
-    int e, i;
-    v[0] = fabs(x);
-    v[1] = fabs(y);
-    if (isinf(v[0]) || isinf(v[1]))
-        return HUGE_VAL;
-    if (isnan(v[0]) || isnan(v[1]))
-        return NAN;
-    mx = v[0] > v[1] ? v[0] : v[1];
-    if (mx == 0.0)
-        return 0.0;
-    frexp(mx, &e);
-    if (e < -1023) { /* subnormal maximum: scale up first (as CPython) */
-        return DBL_MIN * fa_py_hypot2(v[0] / DBL_MIN, v[1] / DBL_MIN);
-    }
-    scale = ldexp(1.0, -e);
-    for (i = 0; i < 2; i++) {
-        t = v[i] * scale;
-        fa__two_prod(t, t, &phi, &plo);
-        fa__fast_two_sum(csum, phi, &shi, &slo);
-        csum = shi;
-        frac1 += plo;
-        frac2 += slo;
-    }
-    h = sqrt(csum - 1.0 + (frac1 + frac2));
-    fa__two_prod(-h, h, &phi, &plo);
-    fa__fast_two_sum(csum, phi, &shi, &slo);
-    csum = shi;
-    frac1 += plo;
-    frac2 += slo;
-    t = csum - 1.0 + (frac1 + frac2);
-    h += t / (2.0 * h);
-    return h / scale;
+    double xx = m[0] * m[0], yy = m[1] * m[1], zz = m[2] * m[2];
+    return sqrt((xx + yy) + zz);
 }
 
 static int fa__finite(double v) { return isfinite(v); }
@@ -215,14 +160,14 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
         return FA_PRM_NOT_PROBABILITY;
     }
     /* Estimator.set_mag_ref: unit reference, declination, degenerate threshold */
-    n = fa__np_norm3(s->mag_ref);
+    n = fa_norm3(s->mag_ref);
     if (n < 1e-9) {
         *which = "mag_ref";
         return FA_PRM_MAG_REF_ZERO;
     }
     /* FM._on_mag_ref / fm.horizontal_reference */
     if (s->horizontal_mag) {
-        hn = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+        hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
         if (hn < 1e-9) {
             *which = "horizontal_mag";
             return FA_PRM_NO_HORIZONTAL;
@@ -247,23 +192,23 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     prm[FA_FM_ATOL] = s->acc_tol;
     prm[FA_FM_DTMAX] = s->dt_max;
     prm[FA_FM_COMP] = s->bias_compensation ? 1.0 : 0.0;
-    prm[FA_FM_DEGEN] = 1e-6 * fa__py_square(n);
+    prm[FA_FM_DEGEN] = 1e-6 * (n * n);
     prm[FA_FM_KEEP] = 1.0;
     prm[FA_FM_GCHI] = gb;                            /* Estimator._set_gate: gate_bound(gate, 3) */
     prm[FA_FM_GTO] = s->gate_timeout;
-    prm[FA_FM_MG2] = fa__py_square(n);               /* self._mg_norm ** 2 */
-    prm[FA_FM_GSY] = fa__py_square(s->gate_sync);    /* self.gate_sync ** 2 */
+    prm[FA_FM_MG2] = n * n;                          /* self._mg_norm * self._mg_norm */
+    prm[FA_FM_GSY] = s->gate_sync * s->gate_sync;    /* self.gate_sync * self.gate_sync */
     /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0): bias_std0 stored squared */
     bprm[FA_B_QF] = s->bias_q_field;
     bprm[FA_B_QB] = s->bias_q_bias;
     bprm[FA_B_R] = s->bias_r;
-    bprm[FA_B_VB0] = fa__py_square(s->bias_std0);
+    bprm[FA_B_VB0] = s->bias_std0 * s->bias_std0;
     for (i = 0; i < 3; i++)
         bprm[FA_B_B0 + i] = s->bias0[i];
     /* MagBiasKF.gate, gate_timeout, gate_sync setters */
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
-    bprm[FA_B_GSYNC] = fa__py_square(s->gate_sync);
+    bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
     return FA_PRM_OK;
 }
 

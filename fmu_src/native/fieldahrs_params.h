@@ -92,9 +92,9 @@ FA_API double fa_chi2_sf(double x, int dof);
  * (gating._upper_quantile), bit for bit; alpha 0: no gate, inf; NaN when alpha is not in [0, 1) */
 FA_API double fa_gate_bound(double alpha, int dof);
 
-/* Python's math.hypot(x, y) (CPython >= 3.11's vector_norm: a correctly rounded result in
- * almost every case; libm's hypot differs in about 1 of 600 random pairs) */
-FA_API double fa_py_hypot2(double x, double y);
+/* linalg.norm2 and linalg.norm3: the plain sums of squares, rounded as written */
+FA_API double fa_norm2(double x, double y);
+FA_API double fa_norm3(const double m[3]);
 
 /* ---- EKF, SR, CF, NECF (params_filters.c) */
 /* The settings of the other methods: FM's (the common ones; r_acc, r_mag, horizontal_mag unused,

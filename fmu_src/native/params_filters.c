@@ -110,7 +110,7 @@ FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, 
     if (rc != FA_PRM_OK)
         return rc;
     /* NECF._on_mag_ref: fm.horizontal_reference */
-    hn = fa_py_hypot2(s->base.mag_ref[0], s->base.mag_ref[1]);
+    hn = fa_norm2(s->base.mag_ref[0], s->base.mag_ref[1]);
     if (hn < 1e-9) {
         *which = "mag_ref";
         return FA_PRM_NO_HORIZONTAL;

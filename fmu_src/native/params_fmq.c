@@ -164,7 +164,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
         return FA_PRM_NOT_PROBABILITY;
     }
     /* Estimator.set_mag_ref */
-    n = fa__np_norm3(s->mag_ref);
+    n = fa_norm3(s->mag_ref);
     if (n < 1e-9) {
         *which = "mag_ref";
         return FA_PRM_MAG_REF_ZERO;
@@ -173,10 +173,10 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
         prm[FA_QP_MGU + i] = s->mag_ref[i] / n;
     prm[FA_QP_DECL] = atan2(s->mag_ref[1], s->mag_ref[0]);
     prm[FA_QP_MGN] = n;
-    prm[FA_QP_DEGEN] = 1e-6 * fa__py_square(n);
+    prm[FA_QP_DEGEN] = 1e-6 * (n * n);
     /* FMQ._on_mag_ref */
     if (s->horizontal_mag || s->horizontal_until_confident) {
-        double hn = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+        double hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
         if (hn < 1e-9) {
             *which = "horizontal_mag";
             return FA_PRM_NO_HORIZONTAL;
@@ -189,7 +189,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     mgu2 = mgu2 < 1.0 ? mgu2 : 1.0;          /* min(1.0, x) */
     mgu2 = mgu2 > -1.0 ? mgu2 : -1.0;        /* max(-1.0, x) */
     prm[FA_QP_DIPREF] = asin(mgu2);
-    prm[FA_QP_MGHN] = fa_py_hypot2(s->mag_ref[0], s->mag_ref[1]);
+    prm[FA_QP_MGHN] = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
     /* FMQ._params() */
     prm[FA_QP_GRAV] = s->gravity;
     prm[FA_QP_ATOL] = s->acc_tol;
@@ -248,12 +248,12 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     bprm[FA_B_QF] = s->bias_q_field;
     bprm[FA_B_QB] = s->bias_q_bias;
     bprm[FA_B_R] = s->bias_r;
-    bprm[FA_B_VB0] = fa__py_square(s->bias_filter_std0);
+    bprm[FA_B_VB0] = s->bias_filter_std0 * s->bias_filter_std0;
     for (i = 0; i < 3; i++)
         bprm[FA_B_B0 + i] = s->bias0[i];
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
-    bprm[FA_B_GSYNC] = fa__py_square(s->gate_sync);
+    bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
     return FA_PRM_OK;
 }
 

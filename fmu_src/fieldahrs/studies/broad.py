@@ -27,7 +27,7 @@ from ..metrics import quat_errors, rms
 from ..rotation import quat_multiply_array
 
 __all__ = ["Trial", "load", "trials", "reference_field", "score", "DEFAULT_DIR", "METHOD_KEYS", "benchmark",
-           "format_table", "main_cli"]
+           "format_table", "main_cli", "data_folder", "DATA_ENV"]
 
 DEFAULT_DIR = pathlib.Path(__file__).resolve().parents[4] / "shared" / "data" / "broad"
 _FLU = np.array([1.0, -1.0, -1.0])
@@ -79,14 +79,36 @@ def load(path) -> Trial:
                  d["movement"].ravel().astype(bool), float(np.ravel(d["sampling_rate"])[0]))
 
 
-def trials(data_dir=None):
-    """Paths of the ``.mat`` trials in ``data_dir`` (sorted); a clear error if the folder is absent."""
-    d = pathlib.Path(DEFAULT_DIR if data_dir is None else data_dir)
+#: the environment variable naming the folder of the BROAD ``.mat`` trials
+DATA_ENV = "FIELDAHRS_BROAD_DATA"
+#: where to get the recordings, for the error message
+WHERE = ("BROAD is not part of this repository: download the dataset's .mat trials (Laidig et al., "
+         "Data 6(7):72, 2021, CC BY 4.0; github.com/dlaidig/broad, folder data_mat) into a folder and "
+         f"pass it with --data DIR, or set {DATA_ENV}=DIR")
+
+
+def data_folder(data_dir=None) -> pathlib.Path:
+    """The folder of the BROAD trials: ``data_dir`` if given, else ``$FIELDAHRS_BROAD_DATA``, else
+    ``../shared/data/broad`` beside the clone (:data:`DEFAULT_DIR`).  FileNotFoundError naming the
+    folder, the flag and where the recordings come from when it is absent."""
+    import os
+    if data_dir is not None:
+        d, how = pathlib.Path(data_dir), "--data"
+    elif os.environ.get(DATA_ENV):
+        d, how = pathlib.Path(os.environ[DATA_ENV]), f"${DATA_ENV}"
+    else:
+        d, how = DEFAULT_DIR, "the default folder"
     if not d.is_dir():
-        raise FileNotFoundError(f"BROAD data folder {d} not found")
+        raise FileNotFoundError(f"BROAD data folder {d} ({how}) not found. {WHERE}")
+    return d
+
+
+def trials(data_dir=None):
+    """Paths of the ``.mat`` trials in :func:`data_folder` (sorted); a clear error if there are none."""
+    d = data_folder(data_dir)
     files = sorted(d.glob("*.mat"))
     if not files:
-        raise FileNotFoundError(f"no BROAD .mat trials in {d}")
+        raise FileNotFoundError(f"no BROAD .mat trials in {d}. {WHERE}")
     return files
 
 
