@@ -48,9 +48,36 @@ def test_benchmark_json_on_a_shortened_trial(tmp_path, capsys):
     assert res["01_short"]["FMQ"]["total"] < 10.0
 
 
-def test_absent_folder_is_a_clear_error(tmp_path, capsys):
+def test_absent_folder_is_a_clear_error_that_says_how_to_get_the_data(tmp_path, capsys, monkeypatch):
     assert cli.main(["broad", "--data", str(tmp_path / "nope")]) == 2
-    assert "not found" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not found" in err and "--data" in err and broad.DATA_ENV in err and "dlaidig/broad" in err
+    # no --data: the environment variable, then the default folder
+    monkeypatch.setenv(broad.DATA_ENV, str(tmp_path / "elsewhere"))
+    with pytest.raises(FileNotFoundError, match=r"elsewhere \(\$FIELDAHRS_BROAD_DATA\) not found"):
+        broad.trials()
+    (tmp_path / "elsewhere").mkdir()
+    with pytest.raises(FileNotFoundError, match="no BROAD .mat trials"):
+        broad.trials()
+    monkeypatch.delenv(broad.DATA_ENV)
+    monkeypatch.setattr(broad, "DEFAULT_DIR", tmp_path / "default")
+    with pytest.raises(FileNotFoundError, match=r"default \(the default folder\) not found"):
+        broad.trials()
+
+
+def test_unknown_method_is_refused_by_name(capsys):
+    assert cli.main(["broad", "--methods", "FM,madgwick"]) == 2
+    assert "unknown method madgwick" in capsys.readouterr().err
+
+
+@needs_data
+def test_methods_subset_on_a_shortened_trial(tmp_path, capsys):
+    from scipy.io import loadmat, savemat
+    d = loadmat(str(broad.trials()[0]))
+    savemat(str(tmp_path / "01_short.mat"), {k: (v[:5000] if getattr(v, "ndim", 0) == 2 and v.shape[0] > 5000 else v)
+                                            for k, v in d.items() if not k.startswith("__")})
+    assert cli.main(["broad", "--data", str(tmp_path), "--json", "--methods", "FMQ,FM"]) == 0
+    assert set(json.loads(capsys.readouterr().out)["01_short"]) == {"FM", "FMQ"}
 
 
 def test_corrupted_file_is_a_clear_error(tmp_path):

@@ -129,6 +129,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default=None, help="also write the tables as Markdown, with the commit and machine, "
                    "to this file (e.g. docs/results/broad.md)")
     b.add_argument("--json", action="store_true", help="print {trial: {method: {total, heading, inclination}}}")
+    b.add_argument("--methods", default=None,
+                   help="comma-separated subset of FM,FMQ,vqf,imufusion,ahrs_ekf,ahrs_madgwick,ahrs_mahony "
+                        "(default all; the ahrs peers take most of the ~30 min)")
     b.set_defaults(func=_broad)
     for name, (_, text) in FORWARDED.items():
         # no options of its own (not even -h): every argument after the name goes to the module

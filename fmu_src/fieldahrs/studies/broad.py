@@ -201,8 +201,16 @@ def main_cli(args) -> int:
     import sys
     from ..provenance import provenance
     prov = provenance()
+    methods = METHOD_KEYS
+    if getattr(args, "methods", None):
+        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        bad = [m for m in methods if m not in METHOD_KEYS]
+        if bad or not methods:
+            print(f"fieldahrs broad: error: unknown method {', '.join(bad) or '(none)'}; choose from "
+                  f"{', '.join(METHOD_KEYS)}", file=sys.stderr)
+            return 2
     try:
-        res = benchmark(args.data, progress=None if args.json else
+        res = benchmark(args.data, methods=methods, progress=None if args.json else
                         (lambda t, m, r: print(f"  {t} {m}: {r['total']:.2f}°", file=sys.stderr)))
     except (FileNotFoundError, ValueError) as e:
         print(f"fieldahrs broad: error: {e}", file=sys.stderr)
