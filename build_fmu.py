@@ -1,7 +1,7 @@
 """Build the project's FMUs into models/: the estimator (native C), and the pythonfmu sensor model.
 
     python build_fmu.py [--dest models] [--model native|UUVSensors ...] [--no-native]
-                        [--write-references]
+                        [--if-stale] [--write-references]
 
 ``AttitudeEstimator.fmu`` (FMI 2.0) and ``AttitudeEstimator_fmi3.fmu`` (FMI 3.0) are the
 estimator: the model of ``fmu_src/AttitudeEstimatorNative/`` over the C kernel, compiled with the
@@ -17,6 +17,13 @@ name-to-name connections, the estimator's ``status`` to a system output) as an S
 the standard way to hand it to another tool; the estimator in it is the native
 ``AttitudeEstimator.fmu``.
 
+Every FMU and the SSP is written to a temporary file in ``dest`` and moved into place with
+``os.replace`` (a reader never sees half a file), and carries in its ZIP comment the SHA-256 of
+every input that went into it (:func:`inputs_hash`: its sources, the packed modules, this file,
+``native_fmu.py``, the compilers' identity).  :func:`ensure` (``--if-stale``, the main job, the
+tests' fixture) rebuilds only what is missing or whose inputs changed; a plain ``python
+build_fmu.py`` rebuilds everything, as before.
+
 Each pythonfmu model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md,
 which goes into the FMU's documentation folder).  Each pythonfmu FMU's resources carry the
 ``fieldahrs`` modules its slave runs (:func:`packed_modules`: the core modules and
@@ -28,10 +35,15 @@ needs; install them on another machine with ``pythonfmu deploy -f models/<Model>
 from __future__ import annotations
 
 import argparse
+import contextlib
+import hashlib
+import os
 import pathlib
 import shutil
+import subprocess
 import sys
 import tempfile
+import zipfile
 
 ROOT = pathlib.Path(__file__).resolve().parent
 SRC = ROOT / "fmu_src"
@@ -39,6 +51,10 @@ SRC = ROOT / "fmu_src"
 MODELS = ("UUVSensors",)
 #: the native estimator FMUs: name (the key in the tests' ``fmus`` fixture) -> FMI version
 NATIVE = {"AttitudeEstimator": 2, "AttitudeEstimator_fmi3": 3}
+#: the system package written by :func:`write_ssp`
+SYSTEM = "UUVSystem"
+#: the cross compiler of the win64 binary (looked up on the PATH, as :mod:`fieldahrs.fmu.native_fmu` does)
+MINGW = "x86_64-w64-mingw32-gcc"
 #: where each model's reference.csv (and input.csv) lives: one folder per model
 REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "UUVSensors": "UUVSensors"}
 
@@ -116,8 +132,8 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
     if not script.exists():
         raise FileNotFoundError(f"no slave script {script}")
     dest = pathlib.Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="fieldahrs_build_") as tmp:
+    digest = inputs_hash(model, src=src)          # before the build: a source edited meanwhile reads stale
+    with tempfile.TemporaryDirectory(prefix="fieldahrs_build_") as tmp, _staging(dest) as stage:
         tmp = pathlib.Path(tmp)
         core = tmp / "fieldahrs"
         for f in packed_modules(script, src):
@@ -131,36 +147,257 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
             shutil.copy2(f, doc / ("index.md" if f.name == "README.md" else f.name))
         if str(src) not in sys.path:
             sys.path.insert(0, str(src))   # the slave imports fieldahrs while its description is built
-        out = FmuBuilder.build_FMU(script, dest=dest, project_files=[core, req], documentation_folder=doc,
+        out = FmuBuilder.build_FMU(script, dest=stage, project_files=[core, req], documentation_folder=doc,
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                    canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
-    return pathlib.Path(out)
+        return _place(pathlib.Path(out), dest, digest)
+
+
+def _native():
+    if str(SRC) not in sys.path:
+        sys.path.insert(0, str(SRC))
+    from fieldahrs.fmu import native_fmu
+    return native_fmu
+
+
+def _no_cc(log):
+    log("skipped the native FMUs (" + ", ".join(f"{n}.fmu" for n in NATIVE) + "): no C compiler found "
+        "(set CC or install cc/gcc)")
+
+
+def build_native_one(name: str, dest=ROOT / "models") -> pathlib.Path:
+    """Build the native estimator FMU ``name`` (a key of :data:`NATIVE`) into ``dest``; returns its path."""
+    nf = _native()
+    dest = pathlib.Path(dest)
+    digest = inputs_hash(name)
+    with _staging(dest) as stage:
+        return _place(nf.build(stage, NATIVE[name]), dest, digest)
 
 
 def build_native(dest=ROOT / "models", log=print) -> "dict[str, pathlib.Path]":
     """Build the native estimator FMUs (:data:`NATIVE`) into ``dest``; returns name -> path, empty
-    (after a message through ``log``) when no C compiler is found."""
-    if str(SRC) not in sys.path:
-        sys.path.insert(0, str(SRC))
-    from fieldahrs.fmu import native_fmu
-    if native_fmu.find_cc() is None:
-        log("skipped the native FMUs (" + ", ".join(f"{n}.fmu" for n in NATIVE) + "): no C compiler found "
-            "(set CC or install cc/gcc)")
+    (after a message through ``log``) when no C compiler is found.  Logs whether the win64 binary
+    was built (:func:`win64_note`)."""
+    if _native().find_cc() is None:
+        _no_cc(log)
         return {}
-    return {name: native_fmu.build(dest, fmi) for name, fmi in NATIVE.items()}
+    paths = {name: build_native_one(name, dest) for name in NATIVE}
+    log(win64_note(paths.values()))
+    return paths
+
+
+def has_win64(fmu) -> bool:
+    """Whether the FMU file holds a Windows binary (``binaries/win64/`` or ``binaries/x86_64-windows/``)."""
+    with zipfile.ZipFile(fmu) as z:
+        return any(n.startswith(("binaries/win64/", "binaries/x86_64-windows/")) for n in z.namelist())
+
+
+def win64_note(paths) -> str:
+    """One line: whether the native FMUs ``paths`` hold a win64 binary and, if not, why."""
+    paths = list(paths)
+    if paths and all(has_win64(p) for p in paths):
+        return f"win64: built ({MINGW})"
+    if shutil.which(MINGW) is None:
+        return f"win64: not built ({MINGW} not found; apt-get install mingw-w64)"
+    return f"win64: not built (not in {', '.join(_show(p) for p in paths if not has_win64(p))})"
+
+
+# ------------------------------------------------------------------ staleness
+#: the ZIP comment that carries an FMU's (or the SSP's) inputs hash
+STAMP = b"fieldahrs-inputs-sha256:"
+
+
+def _tool(cmd) -> str:
+    """A compiler's identity: the command, the file it resolves to and its ``--version`` output
+    ("absent" when it is not on the PATH)."""
+    if not cmd:
+        return "absent"
+    argv = cmd.split()
+    path = shutil.which(argv[0])
+    if path is None:
+        return f"{cmd}: absent"
+    try:
+        r = subprocess.run(argv + ["--version"], capture_output=True, text=True, timeout=60)
+        version = r.stdout.strip()
+    except (OSError, subprocess.SubprocessError) as e:
+        version = f"no version ({e})"
+    return f"{cmd}: {os.path.realpath(path)}: {version}"
+
+
+def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
+    """SHA-256 (hex) of every input that goes into ``name``: a pythonfmu model of :data:`MODELS`
+    (its slave script, README, the packed modules of :func:`packed_modules` with the C kernel's
+    extension, this file, the pythonfmu and Python versions), a native FMU of :data:`NATIVE` (the C
+    sources of ``fmu_src/native`` and ``fmu_src/AttitudeEstimatorNative`` with its README, the FMI
+    headers, this file, ``native_fmu.py``, the FMI version, the C compiler's and mingw's identity)
+    or :data:`SYSTEM` (the bytes of the two FMUs of ``dest`` it packs, this file, ``cosim.py``).
+    Each file counts by its name and content, never its mtime."""
+    parts = [("build_fmu.py", pathlib.Path(__file__).read_bytes())]
+    if name in MODELS:
+        import pythonfmu
+        folder = pathlib.Path(src) / name
+        script = folder / f"{name}.py"
+        files = [script, *sorted(folder.glob("*.md")), *packed_modules(script, src)]
+        parts += [(f.relative_to(src).as_posix(), f.read_bytes()) for f in files]
+        parts.append(("tools", f"pythonfmu {pythonfmu.__version__}, python {sys.version_info[0]}.{sys.version_info[1]}"
+                      .encode()))
+    elif name in NATIVE:
+        nf = _native()
+        files = sorted(f for f in nf.KERNEL_DIR.iterdir() if f.suffix in (".c", ".h"))
+        files += sorted(f for f in nf.MODEL_DIR.iterdir() if f.suffix in (".c", ".h", ".md"))
+        parts += [(f"{f.parent.name}/{f.name}", f.read_bytes()) for f in files]
+        hdr = nf._fmi_headers()
+        parts += [(f"fmi/{h}", (hdr / h).read_bytes()) for h in nf.HEADERS[NATIVE[name]]]
+        parts += [("native_fmu.py", pathlib.Path(nf.__file__).read_bytes()), ("fmi", str(NATIVE[name]).encode()),
+                  ("cc", _tool(nf.find_cc()).encode()), ("mingw", _tool(MINGW).encode())]
+    elif name == SYSTEM:
+        from fieldahrs.fmu import cosim
+        parts += [(f, (pathlib.Path(dest) / f).read_bytes()) for f in ("UUVSensors.fmu", cosim.NATIVE_ESTIMATOR)]
+        parts.append(("cosim.py", pathlib.Path(cosim.__file__).read_bytes()))
+    else:
+        raise ValueError(f"unknown model {name!r}: one of {', '.join(MODELS + tuple(NATIVE) + (SYSTEM,))}")
+    h = hashlib.sha256()
+    for label, data in parts:
+        h.update(label.encode() + b"\0" + hashlib.sha256(data).digest())
+    return h.hexdigest()
+
+
+def stamp(path) -> "str | None":
+    """The inputs hash an FMU or SSP written here carries (None: missing, unreadable or unstamped)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            comment = z.comment
+    except (OSError, zipfile.BadZipFile):
+        return None
+    return comment[len(STAMP):].decode(errors="replace") if comment.startswith(STAMP) else None
+
+
+@contextlib.contextmanager
+def _staging(dest: pathlib.Path):
+    """A temporary folder inside ``dest`` (same file system, so that :func:`_place` is atomic)."""
+    dest.mkdir(parents=True, exist_ok=True)
+    stage = pathlib.Path(tempfile.mkdtemp(prefix=".build-", dir=dest))
+    try:
+        yield stage
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _place(built: pathlib.Path, dest: pathlib.Path, digest: str) -> pathlib.Path:
+    """Stamp ``built`` with ``digest`` and move it into ``dest`` in one step (os.replace)."""
+    with zipfile.ZipFile(built, "a") as z:
+        z.comment = STAMP + digest.encode()
+    out = dest / built.name
+    os.replace(built, out)
+    return out
+
+
+@contextlib.contextmanager
+def _lock(dest: pathlib.Path):
+    """Hold an exclusive lock for ``dest`` (a file in the temporary folder, named after ``dest``'s
+    path) so that sessions building into the same folder take turns: the second one finds the
+    first one's FMUs up to date instead of replacing them under its tests.  No lock where fcntl
+    is missing (Windows)."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    key = hashlib.sha256(str(dest.resolve()).encode()).hexdigest()[:16]
+    with open(pathlib.Path(tempfile.gettempdir()) / f"fieldahrs-build-{key}.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _show(path) -> str:
+    """``path`` relative to the working directory when it is under it (as a user typed it)."""
+    path = pathlib.Path(path)
+    try:
+        return str(path.resolve().relative_to(pathlib.Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _built(log, path) -> pathlib.Path:
+    log(f"built {_show(path)}")
+    return path
+
+
+def ensure(dest=ROOT / "models", log=print, models=None) -> "dict[str, pathlib.Path]":
+    """Build into ``dest`` each FMU and the SSP that is missing or stale, keep the others.
+
+    Stale: the inputs hash stamped in the file (:func:`stamp`) differs from :func:`inputs_hash`
+    now (a changed source byte, packed module, builder, compiler), so a checkout that only
+    changes mtimes rebuilds nothing.  Logs one line per file, ``up to date: models/X.fmu`` or
+    ``built models/X.fmu``, and for the native FMUs whether they hold a win64 binary
+    (:func:`win64_note`).  Sessions building into the same ``dest`` at once take turns.
+
+    Parameters
+    ----------
+    dest : path
+        The models folder.
+    log : callable
+        Receives each line.
+    models : iterable of str, optional
+        What to consider, of :data:`MODELS`, the keys of :data:`NATIVE` and :data:`SYSTEM`
+        (default: all).  The SSP is written only where both FMUs it packs exist.
+
+    Returns
+    -------
+    dict
+        name -> path of each FMU there (without a C compiler, the native ones only where already
+        built, kept as they are), and ``"ssp"`` -> the SSP's path when it was considered and
+        written.
+    """
+    dest = pathlib.Path(dest)
+    known = MODELS + tuple(NATIVE) + (SYSTEM,)
+    chosen = known if models is None else tuple(models)
+    unknown = [m for m in chosen if m not in known]
+    if unknown:
+        raise ValueError(f"unknown model(s) {', '.join(unknown)}: choose from {', '.join(known)}")
+    paths = {}
+
+    def fresh(name, file):
+        out = dest / file
+        if out.exists() and stamp(out) == inputs_hash(name, dest):
+            log(f"up to date: {_show(out)}")
+            return out
+        return None
+
+    with _lock(dest):
+        for m in (m for m in MODELS if m in chosen):
+            paths[m] = fresh(m, f"{m}.fmu") or _built(log, build(m, dest))
+        native = [n for n in NATIVE if n in chosen]
+        if native:
+            if _native().find_cc() is None:        # nothing to check them with: keep what is there
+                _no_cc(log)
+                for n in native:
+                    if (dest / f"{n}.fmu").exists():
+                        paths[n] = dest / f"{n}.fmu"
+                        log(f"kept {_show(paths[n])} (not checked against its sources without a C compiler)")
+            else:
+                for n in native:
+                    paths[n] = fresh(n, f"{n}.fmu") or _built(log, build_native_one(n, dest))
+                log(win64_note(paths[n] for n in native))
+        if SYSTEM in chosen and all((dest / f).exists() for f in ("UUVSensors.fmu", "AttitudeEstimator.fmu")):
+            paths["ssp"] = fresh(SYSTEM, f"{SYSTEM}.ssp") or _built(log, write_ssp(dest))
+    return paths
 
 
 SSD_NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
           'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"')
 
 
-def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> pathlib.Path:
-    """Package the built FMUs and their connections as ``<dest>/<name>.ssp``.
+def write_ssp(dest=ROOT / "models", name=SYSTEM, estimator_params=None) -> pathlib.Path:
+    """Package the built FMUs and their connections as ``<dest>/<name>.ssp`` (stamped with
+    :func:`inputs_hash` of :data:`SYSTEM`).
 
     The estimator is the native ``AttitudeEstimator.fmu`` of ``dest``
     (:func:`fieldahrs.fmu.cosim.estimator_fmu`).  Its ``status`` output is connected to the
     system's ``status`` output connector."""
-    import zipfile
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
     from fieldahrs.fmu.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS, estimator_fmu
@@ -202,12 +439,14 @@ def write_ssp(dest=ROOT / "models", name="UUVSystem", estimator_params=None) -> 
   </ssd:System>
 </ssd:SystemStructureDescription>
 """
-    out = dest / f"{name}.ssp"
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", ssd)
-        for f in ("UUVSensors.fmu", est):
-            z.write(dest / f, f"resources/{f}")
-    return out
+    digest = inputs_hash(SYSTEM, dest)
+    with _staging(dest) as stage:
+        out = stage / f"{name}.ssp"
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", ssd)
+            for f in ("UUVSensors.fmu", est):
+                z.write(dest / f, f"resources/{f}")
+        return _place(out, dest, digest)
 
 
 #: reference runs checked by the tests: (model, parameters, inputs, steps)
@@ -287,20 +526,31 @@ def main(argv=None) -> int:
                    help="model to build (default: all; native: the estimator FMUs, C)")
     p.add_argument("--no-native", action="store_true",
                    help="do not build the native (C) estimator FMUs " + ", ".join(f"{n}.fmu" for n in NATIVE))
+    p.add_argument("--if-stale", action="store_true",
+                   help="build only what is missing or whose inputs changed (content hash of the sources, "
+                        "packed modules, builders and compilers; what the main job and the tests do); "
+                        "default: rebuild everything")
     p.add_argument("--write-references", action="store_true",
                    help="rewrite the reference.csv of UUVSensors and of the estimator (fmu_src/AttitudeEstimatorNative/, "
                         "from the native AttitudeEstimator.fmu) from the built FMUs (checked-in references)")
     args = p.parse_args(argv)
     chosen = args.model or MODELS + ("native",)
-    for m in chosen:
-        if m in MODELS:
-            print(f"built {build(m, args.dest)}")
-    if "native" in chosen and not args.no_native:
-        for path in build_native(args.dest).values():
-            print(f"built {path}")
     dest = pathlib.Path(args.dest)
-    if (dest / "UUVSensors.fmu").exists() and (dest / "AttitudeEstimator.fmu").exists():
-        print(f"built {write_ssp(args.dest)}")
+    native = "native" in chosen and not args.no_native
+    if args.if_stale:
+        ensure(dest, models=[m for m in chosen if m in MODELS] + (list(NATIVE) if native else []) + [SYSTEM])
+    else:
+        with _lock(dest):
+            for m in chosen:
+                if m in MODELS:
+                    _built(print, build(m, dest))
+            if native:
+                if _native().find_cc() is None:
+                    _no_cc(print)
+                else:
+                    print(win64_note([_built(print, build_native_one(n, dest)) for n in NATIVE]))
+            if (dest / "UUVSensors.fmu").exists() and (dest / "AttitudeEstimator.fmu").exists():
+                _built(print, write_ssp(dest))
     if args.write_references:
         for m in ("UUVSensors", "AttitudeEstimator"):
             if (dest / f"{m}.fmu").exists():

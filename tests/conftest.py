@@ -18,16 +18,13 @@ def make(cls, **kw):
 
 
 @pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    """The FMUs and the SSP, built once per test session into a temporary folder; the native
-    estimator FMUs under the keys of ``build_fmu.NATIVE`` (absent without a C compiler: their
-    tests skip)."""
-    d = tmp_path_factory.mktemp("models")
-    paths = {m: build_fmu.build(m, d) for m in build_fmu.MODELS}
-    paths.update(build_fmu.build_native(d, log=lambda msg: print(f"\nconftest: {msg}")))
-    if "AttitudeEstimator" in paths:          # the SSP holds the native estimator
-        paths["ssp"] = build_fmu.write_ssp(d)
-    return paths
+def fmus():
+    """The FMUs and the SSP of the repository's ``models/``, built once per test session where
+    missing or stale (:func:`build_fmu.ensure`: reused when their stamped inputs hash matches,
+    written atomically, sessions at once take turns), so that the README's test command leaves
+    ``models/*.fmu`` built; the native estimator FMUs under the keys of ``build_fmu.NATIVE``
+    (absent without a C compiler: their tests skip), the SSP under ``"ssp"``."""
+    return build_fmu.ensure(ROOT / "models", log=lambda msg: print(f"\nconftest: {msg}"))
 
 
 @pytest.fixture

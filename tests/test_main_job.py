@@ -1,0 +1,172 @@
+"""The main job's build step: FMUs rebuilt only when an input changed (build_fmu.ensure), the
+win64 line."""
+import shutil
+import sys
+import zipfile
+
+import pytest
+
+from fieldahrs.fmu import native_fmu
+
+from conftest import ROOT, build_fmu
+
+needs_cc = pytest.mark.skipif(native_fmu.find_cc() is None, reason="no C compiler: no native FMU")
+
+
+def _sources_copy(tmp_path, monkeypatch):
+    """The native FMU's C sources copied into ``tmp_path``, the builder pointed at the copy."""
+    kernel, model = tmp_path / "src" / "native", tmp_path / "src" / "AttitudeEstimatorNative"
+    shutil.copytree(native_fmu.KERNEL_DIR, kernel)
+    shutil.copytree(native_fmu.MODEL_DIR, model)
+    monkeypatch.setattr(native_fmu, "KERNEL_DIR", kernel)
+    monkeypatch.setattr(native_fmu, "MODEL_DIR", model)
+    return kernel, model
+
+
+@needs_cc
+def test_ensure_rebuilds_when_a_source_byte_changes_and_not_otherwise(tmp_path, monkeypatch):
+    """Built when missing; kept (same file) when nothing changed, also after every source's mtime
+    moved (a checkout); rebuilt, from the changed source, when one byte of a kernel file changes."""
+    kernel, _ = _sources_copy(tmp_path, monkeypatch)
+    dest = tmp_path / "models"
+    log = []
+    got = build_fmu.ensure(dest, log.append, models=["AttitudeEstimator"])
+    fmu = dest / "AttitudeEstimator.fmu"
+    assert got == {"AttitudeEstimator": fmu}
+    assert log[0] == f"built {fmu}" and log[-1].startswith("win64: ")
+    first, stamp0 = fmu.read_bytes(), build_fmu.stamp(fmu)
+    assert stamp0 == build_fmu.inputs_hash("AttitudeEstimator")
+    ino = fmu.stat().st_ino
+
+    for f in kernel.iterdir():                    # newer mtimes, same bytes
+        f.touch()
+    log.clear()
+    build_fmu.ensure(dest, log.append, models=["AttitudeEstimator"])
+    assert log[0] == f"up to date: {fmu}"
+    assert fmu.stat().st_ino == ino and fmu.read_bytes() == first
+
+    src = kernel / "fm.c"
+    text = bytearray(src.read_bytes())
+    k = text.index(b"/*") + 3                     # one byte inside the first comment
+    text[k] = ord("X") if text[k] != ord("X") else ord("Y")
+    src.write_bytes(bytes(text))
+    log.clear()
+    build_fmu.ensure(dest, log.append, models=["AttitudeEstimator"])
+    assert log[0] == f"built {fmu}"
+    with zipfile.ZipFile(fmu) as z:
+        assert z.read("sources/fm.c") == bytes(text)           # built from the changed copy
+    assert build_fmu.stamp(fmu) == build_fmu.inputs_hash("AttitudeEstimator") != stamp0
+    assert [p.name for p in dest.iterdir()] == ["AttitudeEstimator.fmu"]   # no staging folder left
+
+
+def test_inputs_hash_of_the_sensor_fmu_follows_its_packed_modules(tmp_path):
+    """The sensor FMU's hash changes with a byte of a module it packs, not with a module it does
+    not pack (fieldahrs.studies) nor with mtimes."""
+    src = tmp_path / "fmu_src"
+    shutil.copytree(build_fmu.SRC / "UUVSensors", src / "UUVSensors")
+    shutil.copytree(build_fmu.SRC / "fieldahrs", src / "fieldahrs", ignore=shutil.ignore_patterns("__pycache__"))
+    h0 = build_fmu.inputs_hash("UUVSensors", src=src)
+    for f in (src / "fieldahrs").rglob("*.py"):
+        f.touch()
+    assert build_fmu.inputs_hash("UUVSensors", src=src) == h0
+    studies = src / "fieldahrs" / "studies" / "plotting.py"
+    studies.write_text(studies.read_text() + "\n# not packed\n")
+    assert build_fmu.inputs_hash("UUVSensors", src=src) == h0
+    packed = src / "fieldahrs" / "sim" / "sensors.py"
+    assert packed in build_fmu.packed_modules(src / "UUVSensors" / "UUVSensors.py", src)
+    packed.write_text(packed.read_text() + "\n# packed\n")
+    assert build_fmu.inputs_hash("UUVSensors", src=src) != h0
+    with pytest.raises(ValueError, match="unknown model"):
+        build_fmu.inputs_hash("NoSuchModel")
+    with pytest.raises(ValueError, match="unknown model"):
+        build_fmu.ensure(tmp_path, models=["NoSuchModel"])
+
+
+FAKE_CC = """#!{python}
+import sys
+if "--version" in sys.argv:
+    print("fake compiler 1.0")
+    sys.exit(0)
+with open(sys.argv[sys.argv.index("-o") + 1], "wb") as fh:
+    fh.write(b"not a real binary")
+"""
+
+
+def test_win64_line_says_whether_it_was_built_and_why_not(tmp_path, monkeypatch, capsys):
+    """With the cross compiler missing (its lookup answers None) the build says so and how to get it;
+    with one on the PATH (a fake compiler, as the host's) the FMUs are rebuilt (the compiler is an
+    input), hold binaries/win64 and the line says built; ``python build_fmu.py`` prints it too."""
+    bin_ = tmp_path / "bin"
+    bin_.mkdir()
+    for name in ("cc", build_fmu.MINGW):
+        (bin_ / name).write_text(FAKE_CC.format(python=sys.executable))
+        (bin_ / name).chmod(0o755)
+    monkeypatch.setenv("CC", str(bin_ / "cc"))
+    monkeypatch.setenv("PATH", str(bin_), prepend=":")
+    which = shutil.which
+    hidden = {build_fmu.MINGW}
+    monkeypatch.setattr(shutil, "which", lambda cmd, *a, **k: None if cmd in hidden else which(cmd, *a, **k))
+    dest = tmp_path / "models"
+
+    log = []
+    build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE))
+    assert log[-1] == f"win64: not built ({build_fmu.MINGW} not found; apt-get install mingw-w64)"
+    assert not build_fmu.has_win64(dest / "AttitudeEstimator.fmu")
+
+    hidden.clear()
+    log.clear()
+    build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE))
+    assert log == [f"built {dest / 'AttitudeEstimator.fmu'}", f"built {dest / 'AttitudeEstimator_fmi3.fmu'}",
+                   f"win64: built ({build_fmu.MINGW})"]
+    with zipfile.ZipFile(dest / "AttitudeEstimator.fmu") as z:
+        assert "binaries/win64/AttitudeEstimator.dll" in z.namelist()
+    with zipfile.ZipFile(dest / "AttitudeEstimator_fmi3.fmu") as z:
+        assert "binaries/x86_64-windows/AttitudeEstimator.dll" in z.namelist()
+
+    hidden.add(build_fmu.MINGW)
+    capsys.readouterr()
+    assert build_fmu.main(["--dest", str(dest), "--model", "native"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == f"win64: not built ({build_fmu.MINGW} not found; apt-get install mingw-w64)", out
+
+
+def test_without_a_c_compiler_native_fmus_are_skipped_or_kept(tmp_path, monkeypatch):
+    """No C compiler: nothing native is built, one line says why, a native FMU already there is
+    kept (and named as not checked) instead of being dropped."""
+    monkeypatch.setattr(native_fmu, "find_cc", lambda: None)
+    dest = tmp_path / "models"
+    log = []
+    assert build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE)) == {}
+    assert log == ["skipped the native FMUs (AttitudeEstimator.fmu, AttitudeEstimator_fmi3.fmu): no C compiler "
+                   "found (set CC or install cc/gcc)"]
+    dest.mkdir()
+    (dest / "AttitudeEstimator.fmu").write_bytes(b"PK\x05\x06" + bytes(18))      # an empty zip
+    log.clear()
+    assert build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE)) == {
+        "AttitudeEstimator": dest / "AttitudeEstimator.fmu"}
+    assert log[1] == f"kept {dest / 'AttitudeEstimator.fmu'} (not checked against its sources without a C compiler)"
+
+
+SLOW_CC = FAKE_CC.replace("import sys", "import sys, time").replace('with open(', 'time.sleep(1.5)\nwith open(')
+
+
+def test_sessions_building_at_once_take_turns(tmp_path):
+    """Two processes ensuring the same folder at once (a compiler slow enough for both to find the
+    FMU missing without the lock): one builds, the other then finds it up to date; the FMU is
+    whole and stamped."""
+    import subprocess
+    cc = tmp_path / "cc"
+    cc.write_text(SLOW_CC.format(python=sys.executable))
+    cc.chmod(0o755)
+    dest = tmp_path / "models"
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import build_fmu; "
+            f"build_fmu.ensure({str(dest)!r}, models=['AttitudeEstimator'])")
+    env = {**__import__("os").environ, "CC": str(cc)}
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env) for _ in range(2)]
+    outs = [pr.communicate(timeout=120) for pr in procs]
+    assert all(pr.returncode == 0 for pr in procs), outs
+    lines = [ln for out, _ in outs for ln in out.splitlines() if "AttitudeEstimator.fmu" in ln]
+    assert sorted(ln.split(":")[0].split(" ")[0] for ln in lines) == ["built", "up"], lines
+    assert build_fmu.stamp(dest / "AttitudeEstimator.fmu") is not None
+    assert [p.name for p in dest.iterdir()] == ["AttitudeEstimator.fmu"]
