@@ -133,3 +133,25 @@ def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
                    for n in names)
     assert 'startElement="estimator" startConnector="status"' in ssd
     assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd
+
+
+def test_result_records_what_was_run_and_writes_every_nth_row(fmus, tmp_path):
+    """The result carries the method and settings the FMUs ran with (their start values where none
+    was set), names them in the report, and writes every n-th macro step as CSV."""
+    cs = CoSimulation(fmus["UUVSensors"], _estimator(fmus), sensor_params=RECT,
+                      estimator_params={"method": 3, "bias_compensation": False})
+    r = cs.run(stop_time=2.0)
+    assert r.settings == {"method": 3, "bias_compensation": False, "scenario": "exp2_rectangle", "seed": 3,
+                          "sensor_preset": "3dm_gx3_25", "dvl_preset": "navquest600_micro"}
+    text = "CF, bias compensation off, exp2_rectangle, sensors 3dm_gx3_25 + navquest600_micro, seed 3"
+    assert r.describe() == text and r.report().splitlines()[0] == text
+    p = r.to_csv(tmp_path / "every10.csv", every=10)
+    rows = list(csv.DictReader(open(p)))
+    assert len(rows) == 20 and [r_["time"] for r_ in rows[:3]] == ["0.0", "0.1", "0.2"]
+    assert [float(r_["yaw"]) for r_ in rows] == r.data["yaw"][::10].tolist()
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match="every"):
+            r.to_csv(tmp_path / "bad.csv", every=bad)
+    r = CoSimulation(fmus["UUVSensors"], _estimator(fmus), sensor_params={"scenario": "static"}).run(stop_time=0.1)
+    assert r.settings["method"] == 1 and r.settings["bias_compensation"] is True
+    assert r.describe().startswith("FM, bias compensation on, static, sensors 3dm_gx4_25")

@@ -1,12 +1,14 @@
 """The main job's build step: FMUs rebuilt only when an input changed (build_fmu.ensure), the
-win64 line."""
+win64 line; the yaw plot."""
 import shutil
 import sys
 import zipfile
 
+import numpy as np
 import pytest
 
 from fieldahrs.fmu import native_fmu
+from fieldahrs.fmu.cosim import CoSimResult
 
 from conftest import ROOT, build_fmu
 
@@ -170,3 +172,62 @@ def test_sessions_building_at_once_take_turns(tmp_path):
     assert sorted(ln.split(":")[0].split(" ")[0] for ln in lines) == ["built", "up"], lines
     assert build_fmu.stamp(dest / "AttitudeEstimator.fmu") is not None
     assert [p.name for p in dest.iterdir()] == ["AttitudeEstimator.fmu"]
+
+
+# ------------------------------------------------------------------ the plot
+def _circling(n=6000, step=0.01):
+    """A result whose yaw turns at 0.9 rad/s (wrapping every ~7 s), estimated with a small error
+    that starts large."""
+    names = ("time", "roll", "pitch", "yaw", "true_roll", "true_pitch", "true_yaw")
+    d = np.zeros(n, dtype=[(nm, np.float64) for nm in names])
+    t = np.arange(n) * step
+    d["time"] = t
+    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi                        # noqa: E731
+    d["true_yaw"] = wrap(0.9 * t)
+    d["yaw"] = wrap(0.9 * t + np.radians(0.5 * np.sin(0.3 * t) + 20 * np.exp(-t)))
+    return CoSimResult(d, step, 1.0, settings={"method": 4, "bias_compensation": False, "scenario": "exp2_circle",
+                                              "seed": 2})
+
+
+def test_plot_breaks_yaw_at_the_wraps_and_names_the_run(tmp_path, monkeypatch):
+    from fieldahrs.studies import plotting
+    figs = []
+    save = plotting.save
+    monkeypatch.setattr(plotting, "save", lambda fig, path, dpi=110: figs.append(fig) or save(fig, path, dpi))
+    r = _circling()
+    png = r.plot(tmp_path / "yaw.png")
+    assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 10_000
+    (fig,) = figs
+    a1, a2 = fig.axes
+    lines = {ln.get_label(): ln for ln in a1.get_lines()}
+    true, est = lines["true"], lines["estimated"]
+    wraps = int(np.sum(np.abs(np.diff(r.data["true_yaw"])) > np.pi))
+    assert wraps >= 5
+    for ln in (true, est):
+        x, y = (np.asarray(v, dtype=float) for v in ln.get_data())
+        both = np.isfinite(y[1:]) & np.isfinite(y[:-1])
+        assert np.all(np.abs(np.diff(y))[both] <= 180.0)                    # no stroke across the panel
+        assert np.sum(np.isfinite(y)) == len(r.data)                       # every sample drawn
+        assert np.sum(np.isnan(y)) >= wraps
+    assert true.get_linewidth() > est.get_linewidth() and true.get_zorder() < est.get_zorder()
+    assert true.get_color() != est.get_color()
+    title = fig._suptitle.get_text()
+    assert "NECF" in title and "bias compensation off" in title and "exp2_circle" in title
+    assert all(ax.xaxis.get_gridlines()[0].get_visible() and ax.yaxis.get_gridlines()[0].get_visible()
+               for ax in (a1, a2))
+    spans = [p for p in a2.patches if "not in statistics" in p.get_label()]
+    assert len(spans) == 1
+    x0, x1 = spans[0].get_x(), spans[0].get_x() + spans[0].get_width()
+    assert (x0, x1) == pytest.approx((0.0, 10.0))
+    # the error panel's range is that of the statistics' part: the 20 deg start runs off it
+    assert a2.get_ylim()[1] < 5.0 and "(off scale)" in spans[0].get_label()
+
+
+def test_break_wraps_inserts_a_gap_per_wrap():
+    from fieldahrs.studies.plotting import break_wraps
+    x, y = break_wraps([0, 1, 2, 3, 4], [170, 179, -179, -170, 170])
+    assert np.array_equal(np.isnan(y), [False, False, True, False, False, True, False])
+    assert np.array_equal(x[~np.isnan(x)], [0, 1, 2, 3, 4]) and np.array_equal(y[~np.isnan(y)],
+                                                                               [170, 179, -179, -170, 170])
+    with pytest.raises(ValueError, match="one length"):
+        break_wraps([0, 1], [0.0])

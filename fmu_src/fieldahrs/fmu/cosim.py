@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Fmu", "CoSimulation", "CoSimResult", "CONNECTED", "ESTIMATOR_OUTPUTS", "SENSOR_OUTPUTS",
+__all__ = ["Fmu", "CoSimulation", "CoSimResult", "SETTINGS", "CONNECTED", "ESTIMATOR_OUTPUTS", "SENSOR_OUTPUTS",
            "estimator_fmu", "NATIVE_ESTIMATOR"]
 
 _AX = "xyz"
@@ -155,6 +155,23 @@ class _RealPort:
         self.fmu.fmi2SetReal(self.fmu.component, self.vr, self.n, values)
 
 
+#: the parameters of each FMU a result records in :attr:`CoSimResult.settings` (those it has)
+SETTINGS = {"estimator": ("method", "bias_compensation"),
+            "sensors": ("scenario", "seed", "sensor_preset", "dvl_preset")}
+
+
+def _settings(sensors: Fmu, estimator: Fmu) -> dict:
+    """The values of :data:`SETTINGS` the two initialised FMUs run with (their start values where
+    the caller set none); Strings as str."""
+    got = {}
+    for fmu, names in ((estimator, SETTINGS["estimator"]), (sensors, SETTINGS["sensors"])):
+        for n in names:
+            if n in fmu.vars:
+                v = fmu.get(n)
+                got[n] = v.decode(errors="replace") if isinstance(v, bytes) else v
+    return got
+
+
 @dataclass
 class CoSimResult:
     data: np.ndarray                 #: structured array: time, sensor outputs, estimator outputs, status
@@ -162,19 +179,30 @@ class CoSimResult:
     wall_time: float                 #: s
     realtime: dict | None = None     #: real-time report
     messages: list = field(default_factory=list)
+    #: what was run: the estimator's ``method`` and ``bias_compensation``, the sensor FMU's
+    #: ``scenario``, ``seed``, ``sensor_preset``, ``dvl_preset`` (:data:`SETTINGS`)
+    settings: dict = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second."""
         return float(len(self.data) * self.step / self.wall_time) if self.wall_time > 0 else float("inf")
 
-    def to_csv(self, path):
+    def to_csv(self, path, every: int = 1):
+        """Write the rows (every ``every``-th macro step, from the first; default all) as CSV:
+        a header of the field names, floats as ``repr`` (they read back to the same double), the
+        time rounded to 1e-9 s (the macro step's multiples, without 0.30000000000000004)."""
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise ValueError(f"every must be a positive integer (every n-th macro step), got {every!r}")
         names = self.data.dtype.names
+        rows = self.data[::int(every)]
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(names)
-            for row in self.data.tolist():
-                w.writerow([repr(v) for v in row])
+            fmt = [(lambda v: repr(round(v, 9))) if n == "time" else repr for n in names]
+            for row in rows.tolist():
+                w.writerow([f(v) for f, v in zip(fmt, row)])
+        return path
 
     def euler(self):
         d = self.data
@@ -184,12 +212,15 @@ class CoSimResult:
         d = self.data
         return np.column_stack([d["true_roll"], d["true_pitch"], d["true_yaw"]])
 
+    def _skipped(self, skip: float) -> int:
+        """Rows left out of the statistics: the first ``skip`` seconds, at most half of the run."""
+        return min(int(round(skip / self.step)), len(self.data) // 2)
+
     def stats(self, skip: float = 10.0) -> dict:
         """The paper's Table 3 statistics (degrees) of estimated vs true attitude, leaving out the
         first ``skip`` seconds (at most half of the run)."""
         from ..metrics import euler_errors, paper_stats
-        k0 = min(int(round(skip / self.step)), len(self.data) // 2)   # short runs: skip at most half
-        return paper_stats(np.degrees(euler_errors(self.euler(), self.true_euler()))[k0:])
+        return paper_stats(np.degrees(euler_errors(self.euler(), self.true_euler()))[self._skipped(skip):])
 
     def dead_reckoning(self):
         """Dead-reckoned end point and its distance to the origin (Table 4)."""
@@ -199,9 +230,30 @@ class CoSimResult:
         dvl[~d["dvl_valid"]] = np.nan
         return end_point_error(dead_reckon(self.euler(), dvl, self.step))
 
+    def describe(self) -> str:
+        """The run in words from :attr:`settings`, e.g. ``FM, bias compensation on, exp1_circle,
+        sensors 3dm_gx3_25 + navquest600_micro, seed 0`` (what is not recorded is left out)."""
+        from .native_fmu import METHOD_NAMES
+        s = self.settings
+        words = []
+        if "method" in s:
+            words.append(METHOD_NAMES.get(int(s["method"]), f"method {s['method']}"))
+        if "bias_compensation" in s:
+            words.append(f"bias compensation {'on' if s['bias_compensation'] else 'off'}")
+        if "scenario" in s:
+            words.append(str(s["scenario"]))
+        sensors = [str(s[k]) for k in ("sensor_preset", "dvl_preset") if k in s]
+        if sensors:
+            words.append("sensors " + " + ".join(sensors))
+        if "seed" in s:
+            words.append(f"seed {s['seed']}")
+        return ", ".join(words)
+
     def report(self, skip: float = 10.0) -> str:
         s = self.stats(skip)
-        lines = [f"{'':<5} {'Mn':>9} {'MnA':>9} {'Std':>9} {'PtP':>9}   (deg, estimate - truth, first {skip:g} s skipped)"]
+        lines = [self.describe()] if self.settings else []
+        lines.append(f"{'':<5} {'Mn':>9} {'MnA':>9} {'Std':>9} {'PtP':>9}   (deg, estimate - truth, first "
+                     f"{self._skipped(skip) * self.step:g} s skipped)")
         for i, a in enumerate(("roll", "pitch", "yaw")):
             lines.append(f"{a:<5} " + " ".join(f"{s[k][i]:>9.4f}" for k in ("Mn", "MnA", "Std", "PtP")))
         end, dist = self.dead_reckoning()
@@ -216,22 +268,51 @@ class CoSimResult:
         return "\n".join(lines)
 
     def plot(self, path, skip: float = 10.0):
-        """True vs estimated yaw and the yaw error (like the paper's Figure 4), saved as PNG."""
-        from ..studies.plotting import pyplot, save
-        plt = pyplot()
+        """True vs estimated yaw and the yaw error (like the paper's Figure 4), saved as PNG.
+
+        The yaw lines break where the angle wraps at ±180° (no vertical strokes across the
+        panel); the truth is drawn wide and light under the thin estimate; the first ``skip``
+        seconds, which :meth:`stats` leaves out, are shaded in the error panel, whose vertical
+        range is that of the rest (the start's transient may run off it).  The title names the
+        method and settings (:meth:`describe`)."""
         from ..metrics import euler_errors
+        from ..studies.plotting import break_wraps, pyplot, save
+        plt = pyplot()
         d = self.data
         t = d["time"]
         err = np.degrees(euler_errors(self.euler(), self.true_euler()))[:, 2]
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
-        a1.plot(t, np.degrees(d["true_yaw"]), lw=0.8, label="true")
-        a1.plot(t, np.degrees(d["yaw"]), lw=0.8, label="estimated")
+        k0 = self._skipped(skip)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=(3, 2))
+        fig.suptitle(f"{self.describe() or 'AttitudeEstimator FMU'}\n"
+                     "AttitudeEstimator FMU co-simulated with the UUVSensors FMU", fontsize=10)
+        above = dict(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3, frameon=False, fontsize=9,
+                     borderaxespad=0.2)                     # over the panel: the lines can be anywhere in it
+        yaw = self.stats(skip)
+        rest = np.abs(err[k0:])
+        rest = rest[np.isfinite(rest)]
+        top = max(1.15 * float(rest.max()), 0.5) if rest.size else 1.0
+        clipped = k0 and np.nanmax(np.abs(err[:k0])) > top
+        for ax in (a1, a2):
+            if k0:
+                ax.axvspan(t[0], t[k0], color="0.5", alpha=0.15, lw=0,
+                           label=f"first {t[k0]:g} s: not in statistics" + (" (off scale)" if clipped else "")
+                           if ax is a2 else None)
+            ax.grid(True, alpha=0.4)
+        a1.plot(*break_wraps(t, np.degrees(d["true_yaw"])), lw=3.5, color="tab:blue", alpha=0.45,
+                solid_capstyle="butt", label="true", zorder=2)
+        a1.plot(*break_wraps(t, np.degrees(d["yaw"])), lw=0.9, color="tab:red", label="estimated", zorder=3)
+        a1.set_ylim(-190, 190)
+        a1.set_yticks(range(-180, 181, 90))
         a1.set_ylabel("yaw (deg)")
-        a1.legend(loc="upper right")
-        a2.plot(t, err, lw=0.8, color="C3")
+        a1.legend(**above)
+        a2.axhline(0.0, color="0.4", lw=0.6)
+        a2.plot(t, err, lw=0.8, color="tab:red",
+                label=f"estimate - truth: MnA {yaw['MnA'][2]:.2f}, Std {yaw['Std'][2]:.2f}, PtP {yaw['PtP'][2]:.2f} deg")
+        a2.set_ylim(-top, top)
         a2.set_ylabel("yaw error (deg)")
         a2.set_xlabel("time (s)")
-        a1.set_title("AttitudeEstimator FMU co-simulated with UUVSensors FMU")
+        a2.set_xlim(t[0], t[-1])
+        a2.legend(**above)
         return save(fig, path, dpi=120)
 
 
@@ -287,6 +368,7 @@ class CoSimulation:
         if errors:
             self.close()
             raise RuntimeError("initialisation failed: " + "; ".join(errors))
+        settings = _settings(self.sensors, self.estimator)
         s_out = _RealPort(self.sensors, SENSOR_OUTPUTS)    # CONNECTED are its first entries
         e_in = _RealPort(self.estimator, CONNECTED)
         e_out = _RealPort(self.estimator, ESTIMATOR_OUTPUTS)
@@ -349,7 +431,7 @@ class CoSimulation:
             rt = {"speed": float(speed), "steps": n, "overruns": int(overruns),
                   "jitter_std_us": float(np.std(lateness) * 1e6), "max_late_us": float(np.max(lateness) * 1e6)}
         self.close()
-        return CoSimResult(data, h, wall, rt, list(self.messages))
+        return CoSimResult(data, h, wall, rt, list(self.messages), settings)
 
     def close(self):
         for f in ("sensors", "estimator"):
