@@ -1,5 +1,7 @@
-"""The main job's build step: FMUs rebuilt only when an input changed (build_fmu.ensure), the
-win64 line; the yaw plot."""
+"""The main job and its build step: FMUs rebuilt only when an input changed (build_fmu.ensure), the
+win64 line, the decimated results CSV of examples/main.py, and the yaw plot."""
+import csv
+import importlib.util
 import shutil
 import sys
 import zipfile
@@ -172,6 +174,70 @@ def test_sessions_building_at_once_take_turns(tmp_path):
     assert sorted(ln.split(":")[0].split(" ")[0] for ln in lines) == ["built", "up"], lines
     assert build_fmu.stamp(dest / "AttitudeEstimator.fmu") is not None
     assert [p.name for p in dest.iterdir()] == ["AttitudeEstimator.fmu"]
+
+
+# ------------------------------------------------------------------ examples/main.py
+def _main_job():
+    spec = importlib.util.spec_from_file_location("main_job", ROOT / "examples" / "main.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@needs_cc
+def test_main_job_reuses_the_fmus_and_writes_a_decimated_csv(fmus, tmp_path, capsys):
+    """After the session's build the main job builds nothing; its CSV holds every 10th macro step
+    (10 Hz) by default, every step with --full-rate, the same numbers at the rows they share."""
+    main = _main_job()
+    capsys.readouterr()
+    main.main(["--stop-time", "20", "--out", str(tmp_path / "a")])
+    out = capsys.readouterr().out
+    assert out.count("up to date: ") == 4, out
+    assert not [ln for ln in out.splitlines() if ln.startswith("built ")], out
+    assert "results (10 Hz, every 10th of 100 Hz steps) saved to" in out
+    low = _rows(tmp_path / "a" / "cosim_exp1_circle.csv")
+    assert len(low) == 200                                 # 2000 macro steps, t = 0, 0.1, ..., 19.9
+    t = np.array([float(r["time"]) for r in low])
+    assert t[0] == 0.0 and np.allclose(np.diff(t), 0.1, atol=1e-9, rtol=0)
+    assert low[7]["time"] == "0.7"                         # no 0.7000000000000001
+
+    main.main(["--stop-time", "20", "--out", str(tmp_path / "b"), "--full-rate"])
+    out = capsys.readouterr().out
+    assert "results (100 Hz, every macro step) saved to" in out
+    full = _rows(tmp_path / "b" / "cosim_exp1_circle.csv")
+    assert len(full) == 2000
+    assert full[::10] == low
+    assert (tmp_path / "b" / "cosim_exp1_circle_yaw.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--csv-rate", "7"], "does not divide the 100 Hz macro rate"),
+    (["--csv-rate", "0"], "--csv-rate must be in (0, 100] Hz"),
+    (["--csv-rate", "200"], "--csv-rate must be in (0, 100] Hz"),
+    (["--csv-rate", "10", "--full-rate"], "not allowed with argument"),
+    (["--stop-time", "0"], "--stop-time must be at least one macro step"),
+    (["--method", "9"], "invalid choice"),
+])
+def test_main_job_refuses_bad_options_with_a_message(args, message, capsys):
+    with pytest.raises(SystemExit) as e:
+        _main_job().main(args)
+    assert e.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_csv_rates_name_their_steps():
+    main = _main_job()
+    assert [main.csv_every(r) for r in (100, 50, 10, 1, 0.5)] == [1, 2, 10, 100, 200]
+    assert main.csv_note(10) == "10 Hz, every 10th of 100 Hz steps"
+    assert main.csv_note(2) == "50 Hz, every 2nd of 100 Hz steps"
+    assert main.csv_note(1) == "100 Hz, every macro step"
+    assert [main.ordinal(n) for n in (1, 2, 3, 4, 11, 12, 13, 21, 22, 101, 111)] == [
+        "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "101st", "111th"]
 
 
 # ------------------------------------------------------------------ the plot
