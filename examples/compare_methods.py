@@ -30,6 +30,28 @@ def scenario(seed=0, duration=600.0, rate=100.0):
     return m, gyro, acc, mag
 
 
+#: the start left out of the statistics and the plot, s (the filters converge)
+SKIP = 10.0
+#: the width of one number of the table
+W = 9
+
+
+def table(rows, duration, rate) -> str:
+    """The statistics table: one row per (method, bias), the four statistics of each axis under
+    the axis and its unit (deg)."""
+    group = 4 * W
+    axes = ("roll", "pitch", "yaw")
+    lines = [f"attitude error, estimate - truth, in deg ({duration:g} s at {rate:g} Hz, the first {SKIP:g} s "
+             "skipped): Mn mean, MnA mean absolute, Std standard deviation, PtP peak to peak",
+             f"{'method':<6} {'mag bias':<16}" + "".join(f" | {a + ' (deg)':^{group}}" for a in axes),
+             f"{'':<6} {'':<16}" + "".join(" | " + "".join(f"{s:>{W}}" for s in STAT_NAMES) for _ in axes)]
+    for name, bc, e in rows:
+        stats = paper_stats(e)
+        lines.append(f"{name:<6} {bc:<16}" + "".join(" | " + "".join(f"{stats[s][i]:>{W}.4f}" for s in STAT_NAMES)
+                                                    for i in range(len(axes))))
+    return "\n".join(line.rstrip() for line in lines)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", default="out")
@@ -37,27 +59,25 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     m, gyro, acc, mag = scenario()
+    k0 = int(round(SKIP / m.dt))
     rows, yaw_err = [], {}
     for cls in (fa.FM, fa.SR, fa.NECF, fa.EKF, fa.CF):
         for bc in (True, False):
             r = fa.run(cls(bias_compensation=bc), gyro, acc, mag, m.dt)
-            e = np.degrees(euler_errors(r.euler, m.euler))[1000:]
+            e = np.degrees(euler_errors(r.euler, m.euler))[k0:]
             rows.append((cls.name, "compensated" if bc else "not compensated", e))
             if bc:
                 yaw_err[cls.name] = e[:, 2]
-    print(f"{'method':<6} {'bias':<16} " + " ".join(f"{s + ' ' + a:>11}" for s in STAT_NAMES
-                                                   for a in ("roll", "pitch", "yaw")))
-    for name, bc, e in rows:
-        stats = paper_stats(e)
-        print(f"{name:<6} {bc:<16} " + " ".join(f"{v:>11.4f}" for s in STAT_NAMES for v in stats[s]))
+    print(table(rows, len(m.t) * m.dt, 1.0 / m.dt))
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 4))
-    t = m.t[1000:]
+    t = m.t[k0:]
     for name, e in yaw_err.items():
         ax.plot(t, e, lw=0.8, label=name)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("yaw error (deg)")
-    ax.set_title("Yaw error, bias compensated (simulated)")
+    ax.set_title(f"Yaw error (estimate - truth), bias compensated, simulated; the first {SKIP:g} s left out")
+    ax.grid(True, alpha=0.4)
     ax.legend()
     path = save(fig, out / "yaw_error.png", dpi=120)
     print(f"plot saved to {path}")
