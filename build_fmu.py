@@ -294,22 +294,22 @@ def _place(built: pathlib.Path, dest: pathlib.Path, digest: str) -> pathlib.Path
 
 @contextlib.contextmanager
 def _lock(dest: pathlib.Path):
-    """Hold an exclusive lock for ``dest`` (a file in the temporary folder, named after ``dest``'s
-    path) so that sessions building into the same folder take turns: the second one finds the
-    first one's FMUs up to date instead of replacing them under its tests.  No lock where fcntl
-    is missing (Windows)."""
+    """Hold an exclusive lock on the folder ``dest`` itself (flock on its descriptor: no lock file
+    left anywhere) so that sessions building into it take turns: the second one finds the first
+    one's FMUs up to date instead of replacing them under its tests.  No lock where fcntl is
+    missing (Windows)."""
     try:
         import fcntl
     except ImportError:
         yield
         return
-    key = hashlib.sha256(str(dest.resolve()).encode()).hexdigest()[:16]
-    with open(pathlib.Path(tempfile.gettempdir()) / f"fieldahrs-build-{key}.lock", "a") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    dest.mkdir(parents=True, exist_ok=True)
+    fd = os.open(dest, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)                    # releases the lock
 
 
 def _show(path) -> str:

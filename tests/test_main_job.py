@@ -143,7 +143,7 @@ def test_without_a_c_compiler_native_fmus_are_skipped_or_kept(tmp_path, monkeypa
     assert build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE)) == {}
     assert log == ["skipped the native FMUs (AttitudeEstimator.fmu, AttitudeEstimator_fmi3.fmu): no C compiler "
                    "found (set CC or install cc/gcc)"]
-    dest.mkdir()
+    dest.mkdir(exist_ok=True)
     (dest / "AttitudeEstimator.fmu").write_bytes(b"PK\x05\x06" + bytes(18))      # an empty zip
     log.clear()
     assert build_fmu.ensure(dest, log.append, models=list(build_fmu.NATIVE)) == {
