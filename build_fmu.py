@@ -501,7 +501,9 @@ def reference_run(model: str, fmu_path) -> "list[dict]":
 def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
     import csv
     folder = SRC / REFERENCE_DIR[model]
-    if model == "AttitudeEstimator":
+    if model == "AttitudeEstimator" and not (folder / "input.csv").exists():
+        # the input is checked in: it is made once, not again (its simulated samples depend on
+        # numpy's build in the last bits, the reference must not)
         from fieldahrs.fmu.cosim import CONNECTED
         h = 0.01
         with open(folder / "input.csv", "w", newline="") as fh:

@@ -295,11 +295,7 @@ def main(argv=None) -> int:
     sens, native = models / "UUVSensors.fmu", models / "AttitudeEstimator.fmu"
     sys.path.insert(0, str(ROOT))
     import build_fmu
-    if not sens.exists():
-        for mdl in build_fmu.MODELS:
-            build_fmu.build(mdl, models)
-    if not native.exists():
-        build_fmu.build_native(models, log=lambda m: print(m, file=sys.stderr))
+    build_fmu.ensure(models, log=lambda m: print(m, file=sys.stderr))
     if not native.exists():
         print("models/AttitudeEstimator.fmu could not be built (no C compiler): nothing to time", file=sys.stderr)
         return 1
