@@ -379,9 +379,10 @@ def caption(result: dict) -> str:
             f"*flagged*: samples with status != 0; *silent*: samples with error > max({NSIGMA:g}σ, "
             f"{THRESHOLD:g}°) and status 0, σ the estimator's total-angle σ = "
             f"√(σ_roll² + σ_pitch² + σ_yaw²) "
-            f"from its std; both as shares of the samples from the fault's start. vqf runs on a perfectly "
-            f"calibrated magnetometer (S⁻¹(m − b), true soft iron and offset; the same faults) and reports "
-            f"no σ or status (-). FM+bias and FMQ see the raw magnetometer with the 11.5 µT hard iron. "
+            f"from its std; both as shares of the samples from the fault's start. "
+            + ("vqf runs on a perfectly calibrated magnetometer (S⁻¹(m − b), true soft iron and offset; the "
+               "same faults) and reports no σ or status (-). " if "vqf" in result["methods"] else "")
+            + "FM+bias and FMQ see the raw magnetometer with the 11.5 µT hard iron. "
             + ("Nominal faults, sensor noise seed 0." if result["seed"] is None else
                f"Faults drawn with seed {result['seed']}, sensor noise seed {result['seed']}."))
 
