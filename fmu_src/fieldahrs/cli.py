@@ -1,7 +1,8 @@
 """Command line: ``fieldahrs <command> ...`` (also ``python -m fieldahrs <command> ...``).
 
-``bench``, ``fmubench`` and ``soak`` hand the rest of the command line to the ``main(argv)`` of
-:mod:`fieldahrs.studies.bench`, :mod:`fieldahrs.fmu.fmubench` and :mod:`fieldahrs.studies.soak`
+``bench``, ``faults``, ``fmubench`` and ``soak`` hand the rest of the command line to the ``main(argv)`` of
+:mod:`fieldahrs.studies.bench`, :mod:`fieldahrs.studies.campaign`, :mod:`fieldahrs.fmu.fmubench` and
+:mod:`fieldahrs.studies.soak`
 (``python -m fieldahrs.bench`` etc.), whose options they take.
 """
 from __future__ import annotations
@@ -18,6 +19,9 @@ FORWARDED = {
               "(python -m fieldahrs.bench, the same options)"),
     "fmubench": ("fieldahrs.fmu.fmubench", "FMU doStep cost, co-simulation rate, each target met or not "
                  "(python -m fieldahrs.fmubench, the same options)"),
+    "faults": ("fieldahrs.studies.campaign", "the fault campaign: realistic sensor faults, max error, "
+               "time back below 3°, flagged and silent shares per method (python -m fieldahrs.studies.campaign, "
+               "the same options)"),
     "soak": ("fieldahrs.studies.soak", "a long survey with faults: errors, P's symmetry and conditioning "
              "per period (python -m fieldahrs.soak, the same options)"),
 }
