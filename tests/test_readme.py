@@ -205,6 +205,12 @@ def _check_soak(r, cwd, t0):
         assert all(0.0 < v < 5.0 for v in rms), row                # degrees, over a simulated hour
 
 
+def _check_faults(r, cwd, t0):
+    for fault in ("mag_frozen", "gyro_stuck", "body_magnet", "hard_iron_ramp", "gyro_glitch"):
+        rows = [ln for ln in r.stdout.splitlines() if ln.split()[:1] == [fault]]
+        assert any("FM+bias" in ln for ln in rows) and any("FMQ" in ln for ln in rows), (fault, r.stdout)
+
+
 def _check_broad(r, cwd, t0):
     for metric in ("total", "heading", "inclination"):
         assert f"BROAD {metric} RMSE (deg)" in r.stdout
@@ -286,6 +292,7 @@ COMMANDS = {
     ".venv/bin/fieldahrs fmubench": {"check": _check_fmubench, "need": _need_cc,
                                      "form": _module_form("fieldahrs.fmubench")},
     ".venv/bin/fieldahrs soak --hours 1": {"check": _check_soak, "form": _module_form("fieldahrs.soak")},
+    ".venv/bin/fieldahrs faults": {"check": _check_faults},
     ".venv/bin/fieldahrs broad": {"check": _check_broad, "need": _need_broad, "short": _short_broad,
                                   "why": "about 13 min on the 11 trials: run on one shortened trial (--data)"},
 }
