@@ -74,7 +74,7 @@ def test_unknown_method_is_refused_by_name(capsys):
 def test_methods_subset_on_a_shortened_trial(tmp_path, capsys):
     from scipy.io import loadmat, savemat
     d = loadmat(str(broad.trials()[0]))
-    savemat(str(tmp_path / "01_short.mat"), {k: (v[:5000] if getattr(v, "ndim", 0) == 2 and v.shape[0] > 5000 else v)
+    savemat(str(tmp_path / "01_short.mat"), {k: (v[:12000] if getattr(v, "ndim", 0) == 2 and v.shape[0] > 12000 else v)
                                             for k, v in d.items() if not k.startswith("__")})
     assert cli.main(["broad", "--data", str(tmp_path), "--json", "--methods", "FMQ,FM"]) == 0
     assert set(json.loads(capsys.readouterr().out)["01_short"]) == {"FM", "FMQ"}
