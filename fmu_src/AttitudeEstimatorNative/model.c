@@ -53,11 +53,24 @@ static const struct {
 static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
 
 /* ------------------------------------------------------------------ logging */
+/* the log categories of the model description, in the order of the FA_LOG_* bits */
+static const char *const FA_LOG_NAMES[FA_NLOG] = {"logStatusError", "logStatusWarning", "logEvents"};
+
+static unsigned int fa__log_bit(const char *category)
+{
+    int i;
+    for (i = 0; i < FA_NLOG; i++)
+        if (strcmp(category, FA_LOG_NAMES[i]) == 0)
+            return 1u << i;
+    return FA_LOG_ERROR;
+}
+
 void fa_model_log(fa_model *m, fa_status status, const char *category, const char *fmt, ...)
 {
     char buf[512];
     va_list ap;
-    if (m->log == NULL || (!m->logging_on && status < FA_ERROR))
+    (void)status;
+    if (m->log == NULL || category == NULL || !(m->log_on & fa__log_bit(category)))
         return;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
@@ -83,7 +96,9 @@ void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *
     int i;
     m->log = log;
     m->log_env = log_env;
-    m->logging_on = logging_on;
+    m->log_on = logging_on ? FA_LOG_ALL : FA_LOG_ERROR;
+    m->stop_defined = 0;
+    m->stop_time = 0.0;
     m->name[0] = '\0';
     if (instance_name != NULL) {
         strncpy(m->name, instance_name, sizeof m->name - 1);
@@ -94,7 +109,12 @@ void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *
     fa__start_values(&m->s);
 }
 
-void fa_model_reset(fa_model *m) { fa__start_values(&m->s); }
+void fa_model_reset(fa_model *m)
+{
+    fa__start_values(&m->s);
+    m->stop_defined = 0;
+    m->stop_time = 0.0;
+}
 
 fa_status fa_model_enter_init(fa_model *m, double start_time)
 {
@@ -337,23 +357,36 @@ static fa_status fa__refuse(fa_model *m, const char *fmt, ...)
     return FA_ERROR;
 }
 
-/* checks.check_finite of the former pythonfmu FMU: 0 = ok, else refused */
+/* checks.check_finite of the former pythonfmu FMU: NULL = ok, else why x is refused */
+static const char *fa__why(double x, int positive, int nonneg)
+{
+    if (!isfinite(x))
+        return "must be a finite number";
+    if (positive && !(x > 0.0))
+        return "must be positive";
+    if (nonneg && x < 0.0)
+        return "must not be negative";
+    return NULL;
+}
+
+/* the check of one parameter at ExitInitializationMode: 0 = ok, else refused */
 static int fa__check(fa_model *m, int vr, int positive, int nonneg)
 {
     double x = m->s.v[vr];
-    if (!isfinite(x)) {
-        fa__refuse(m, "parameter %s: must be a finite number, got %.17g", FA_VARS[vr].name, x);
-        return 1;
-    }
-    if (positive && !(x > 0.0)) {
-        fa__refuse(m, "parameter %s: must be positive, got %.17g", FA_VARS[vr].name, x);
-        return 1;
-    }
-    if (nonneg && x < 0.0) {
-        fa__refuse(m, "parameter %s: must not be negative, got %.17g", FA_VARS[vr].name, x);
+    const char *why = fa__why(x, positive, nonneg);
+    if (why != NULL) {
+        fa__refuse(m, "parameter %s: %s, got %.17g", FA_VARS[vr].name, why, x);
         return 1;
     }
     return 0;
+}
+
+/* what a method's parameter builder refused (its FA_PRM_ code), for the messages */
+static const char *fa__prm_why(int rc)
+{
+    return rc == FA_PRM_TOO_LARGE ? "too large" : rc == FA_PRM_NOT_POSITIVE ? "not positive"
+           : rc == FA_PRM_NOT_FINITE ? "not finite" : rc == FA_PRM_NOT_PROBABILITY ? "not in (0, 1)"
+           : rc == FA_PRM_BELOW_ONE ? "below 1" : "not allowed";
 }
 
 /* the checks of the former pythonfmu FMU's _build, in its order */
@@ -459,10 +492,7 @@ fa_status fa_model_exit_init(fa_model *m)
     memset(s->bprm, 0, sizeof s->bprm);
     rc = me->params(v, mref, s->prm, s->bprm, &which);
     if (rc != FA_PRM_OK)
-        return fa__refuse(m, "parameter %s: refused by the %s estimator (%s)", which, me->name,
-                          rc == FA_PRM_TOO_LARGE ? "too large" : rc == FA_PRM_NOT_POSITIVE ? "not positive"
-                          : rc == FA_PRM_NOT_FINITE ? "not finite" : rc == FA_PRM_NOT_PROBABILITY ? "not in (0, 1)"
-                          : rc == FA_PRM_BELOW_ONE ? "below 1" : "not allowed");
+        return fa__refuse(m, "parameter %s: refused by the %s estimator (%s)", which, me->name, fa__prm_why(rc));
     for (i = 0; i < 3; i++)
         s->applied_mag_ref[i] = mref[i];
     s->method = me;
@@ -474,51 +504,83 @@ fa_status fa_model_exit_init(fa_model *m)
     return FA_OK;
 }
 
-/* the former pythonfmu FMU's _apply_tunables: all-or-nothing for invalid numbers, the reference field
- * refused on its own (then the old one stays), then the parameter vector rebuilt */
+/* The tunable parameters.  In Step Mode a set call that changes one is checked when it is made, as
+ * ExitInitializationMode checks that parameter (fa__check: finite; the q_* and necf_* non-negative,
+ * the r_* and cf_tau positive; the reference field non-zero, with a horizontal component under
+ * horizontal_mag), then by the running method's parameter builder; a refused call changes nothing
+ * (the values in use stay, and read back), an accepted one rebuilds the parameter vector at once. */
 static const int FA_TUNABLES[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_r_acc, FA_V_r_mag, FA_V_r_roll,
                                   FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau, FA_V_necf_kp, FA_V_necf_ki,
                                   FA_V_mag_ref_north, FA_V_mag_ref_east, FA_V_mag_ref_down};
 
-static void fa__apply_tunables(fa_model *m)
+static int fa__in(const int *list, size_t n, int vr)
 {
-    fa_model_state *s = &m->s;
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (list[i] == vr)
+            return 1;
+    return 0;
+}
+
+#define FA__IN(list, vr) fa__in((list), sizeof(list) / sizeof((list)[0]), (vr))
+
+/* the tunable values v (the instance's, with the new ones of the call) checked; the running
+ * method's parameter vector rebuilt from them into prm, the reference field into mref.  1: accepted;
+ * 0: refused, logged naming fn and the parameter */
+static int fa__tunables(fa_model *m, const char *fn, const double *v, double *prm, double mref[3])
+{
+    const fa_model_state *s = &m->s;
     const fa_method *me = s->method;
-    double prm[FA_MAX_VECTOR], bprm[FA_MAX_VECTOR], mref[3];
-    const char *which;
-    int i, ok = 1, vr, mag, rc, horizontal = s->v[FA_V_horizontal_mag] != 0.0;
-    s->tunable_dirty = 0;
+    double bprm[FA_MAX_VECTOR];
+    const char *which, *why;
+    int i, vr, rc;
     for (i = 0; i < (int)(sizeof FA_TUNABLES / sizeof FA_TUNABLES[0]); i++) {
         vr = FA_TUNABLES[i];
-        mag = vr >= FA_V_mag_ref_north && vr <= FA_V_mag_ref_down;
-        if (!isfinite(s->v[vr]) || (!mag && s->v[vr] < 0.0)) {
-            LOG_ERROR(m, "parameter %s: refused new value %.17g (must be finite%s); keeping the old one",
-                      FA_VARS[vr].name, s->v[vr], mag ? "" : " and non-negative");
-            ok = 0;
+        why = fa__why(v[vr], FA__IN(FA_POSITIVE, vr), FA__IN(FA_NONNEG, vr) || FA__IN(FA_NONNEG2, vr));
+        if (why != NULL) {
+            LOG_ERROR(m, "%s: parameter %s: refused new value %.17g (%s); the value in use, %.17g, is kept", fn,
+                      FA_VARS[vr].name, v[vr], why, s->v[vr]);
+            return 0;
         }
     }
-    if (!ok)
-        return;
     for (i = 0; i < 3; i++)
-        mref[i] = s->v[FA_V_mag_ref_north + i];
+        mref[i] = v[FA_V_mag_ref_north + i];
+    if (fa_norm3(mref) < 1e-9 || (v[FA_V_horizontal_mag] != 0.0 && fa_norm2(mref[0], mref[1]) < 1e-9)) {
+        LOG_ERROR(m, "%s: parameter mag_ref_north: refused the new reference field (%.17g, %.17g, %.17g): %s; the "
+                  "field in use is kept", fn, mref[0], mref[1], mref[2],
+                  fa_norm3(mref) < 1e-9 ? "it is zero" : "it has no horizontal component (horizontal_mag)");
+        return 0;
+    }
     /* the method's whole parameter vector again from the variables (as Python re-applies every
      * tunable keyword of the method); a method's adapter reads only what its class takes */
-    rc = me->params(s->v, mref, prm, bprm, &which);
-    if (rc == FA_PRM_MAG_REF_ZERO || rc == FA_PRM_NO_HORIZONTAL) {
-        LOG_ERROR(m, "parameter mag_ref_*: refused (the reference field is zero%s); keeping the old one",
-                  horizontal ? " or has no horizontal component" : "");
-        for (i = 0; i < 3; i++)
-            mref[i] = s->applied_mag_ref[i];
-        rc = me->params(s->v, mref, prm, bprm, &which);
-    }
+    rc = me->params(v, mref, prm, bprm, &which);
     if (rc != FA_PRM_OK) {
-        LOG_ERROR(m, "parameter %s: refused the new tunable values; keeping the old ones", which);
-        return;
+        LOG_ERROR(m, "%s: parameter %s: refused the new value by the %s estimator (%s); the values in use are kept",
+                  fn, which, me->name, fa__prm_why(rc));
+        return 0;
     }
+    return 1;
+}
+
+/* the rebuilt parameter vector and reference field in use (the bias filter's parameters are fixed:
+ * bprm unchanged) */
+static void fa__commit_tunables(fa_model_state *s, const double *prm, const double mref[3])
+{
+    int i;
     for (i = 0; i < 3; i++)
         s->applied_mag_ref[i] = mref[i];
-    /* the bias filter's parameters are fixed: bprm unchanged */
-    memcpy(s->prm, prm, (size_t)me->prm_size * sizeof prm[0]);
+    memcpy(s->prm, prm, (size_t)s->method->prm_size * sizeof prm[0]);
+    s->tunable_dirty = 0;
+}
+
+/* an FMU state image of an earlier build can carry tunable values set but not yet applied
+ * (tunable_dirty): they are applied at its first doStep, or refused there, the old parameters kept */
+static void fa__apply_tunables(fa_model *m)
+{
+    double prm[FA_MAX_VECTOR], mref[3];
+    m->s.tunable_dirty = 0;
+    if (fa__tunables(m, "DoStep", m->s.v, prm, mref))
+        fa__commit_tunables(&m->s, prm, mref);
 }
 
 fa_status fa_model_do_step(fa_model *m, double t, double h)
@@ -571,6 +633,115 @@ fa_status fa_model_terminate(fa_model *m)
     return FA_OK;
 }
 
+/* ------------------------------------------------------------------ the FMI contract
+ * The glue checks every call with these before it acts: a refused call logs an Error naming the
+ * FMI function and changes nothing. */
+static const char *const FA_STATE_NAMES[FA_MODE_FAILED + 1] = {"Instantiated", "Initialization Mode", "Step Mode",
+                                                                "Terminated", "Error"};
+
+const char *fa_model_state_name(const fa_model *m)
+{
+    return m->s.mode >= 0 && m->s.mode <= FA_MODE_FAILED ? FA_STATE_NAMES[m->s.mode] : "?";
+}
+
+fa_status fa_model_allowed(fa_model *m, const char *fn, unsigned int mask)
+{
+    char allowed[128];
+    size_t k = 0;
+    int i;
+    if (mask & (1u << m->s.mode))
+        return FA_OK;
+    allowed[0] = '\0';
+    for (i = 0; i <= FA_MODE_FAILED; i++)
+        if (mask & (1u << i))
+            k += (size_t)snprintf(allowed + k, sizeof allowed - k, "%s%s", k ? ", " : "", FA_STATE_NAMES[i]);
+    LOG_ERROR(m, "%s: not allowed in the state %s%s%s%s (allowed in: %s); nothing was changed", fn,
+              fa_model_state_name(m), m->s.failed[0] ? " (" : "", m->s.failed, m->s.failed[0] ? ")" : "",
+              mask ? allowed : "no state of this FMU");
+    return FA_ERROR;
+}
+
+fa_status fa_model_array(fa_model *m, const char *fn, const char *what, const void *p, size_t n)
+{
+    if (n == 0 || p != NULL)
+        return FA_OK;
+    LOG_ERROR(m, "%s: %s is NULL but %lu values are asked for; nothing was changed", fn, what, (unsigned long)n);
+    return FA_ERROR;
+}
+
+fa_status fa_model_pointer(fa_model *m, const char *fn, const char *what, const void *p)
+{
+    if (p != NULL)
+        return FA_OK;
+    LOG_ERROR(m, "%s: %s must not be NULL; nothing was changed", fn, what);
+    return FA_ERROR;
+}
+
+fa_status fa_model_setup(fa_model *m, const char *fn, double start_time, int stop_defined, double stop_time)
+{
+    if (!isfinite(start_time)) {
+        LOG_ERROR(m, "%s: startTime must be a finite number, got %.17g; nothing was changed", fn, start_time);
+        return FA_ERROR;
+    }
+    if (stop_defined && !(isfinite(stop_time) && stop_time >= start_time)) {
+        LOG_ERROR(m, "%s: stopTime must be a finite number not before startTime %.17g, got %.17g; nothing was "
+                  "changed", fn, start_time, stop_time);
+        return FA_ERROR;
+    }
+    m->s.time = start_time;
+    m->stop_defined = stop_defined != 0;
+    m->stop_time = stop_defined ? stop_time : 0.0;
+    return FA_OK;
+}
+
+fa_status fa_model_check_step(fa_model *m, const char *fn, double t, double h)
+{
+    double now = m->s.time, tol = FA_TIME_TOL(now);
+    if (!(isfinite(h) && h > 0.0)) {
+        LOG_ERROR(m, "%s: communicationStepSize must be a finite number > 0, got %.17g; nothing was computed", fn, h);
+        return FA_ERROR;
+    }
+    if (!(isfinite(t) && fabs(t - now) <= tol)) {
+        LOG_ERROR(m, "%s: currentCommunicationPoint %.17g is not the FMU's time %.17g (tolerance %.3g s); nothing "
+                  "was computed", fn, t, now, tol);
+        return FA_ERROR;
+    }
+    if (!isfinite(t + h) || (m->stop_defined && t + h > m->stop_time + FA_TIME_TOL(m->stop_time))) {
+        LOG_ERROR(m, "%s: a step from %.17g by %.17g goes past the %s %.17g; nothing was computed", fn, t, h,
+                  m->stop_defined ? "stop time" : "largest finite time", m->stop_defined ? m->stop_time : t + h);
+        return FA_ERROR;
+    }
+    return FA_OK;
+}
+
+fa_status fa_model_set_logging(fa_model *m, const char *fn, int on, size_t n, const char *const categories[])
+{
+    unsigned int bits = 0;
+    size_t i;
+    int j;
+    if (fa_model_array(m, fn, "categories", categories, n) != FA_OK)
+        return FA_ERROR;
+    for (i = 0; i < n; i++) {
+        if (categories[i] == NULL) {
+            LOG_ERROR(m, "%s: categories[%lu] is NULL; nothing was changed", fn, (unsigned long)i);
+            return FA_ERROR;
+        }
+        for (j = 0; j < FA_NLOG && strcmp(categories[i], FA_LOG_NAMES[j]) != 0; j++)
+            ;
+        if (j == FA_NLOG) {
+            LOG_ERROR(m, "%s: unknown log category \"%.64s\" (this FMU's: %s, %s, %s); nothing was changed", fn,
+                      categories[i], FA_LOG_NAMES[0], FA_LOG_NAMES[1], FA_LOG_NAMES[2]);
+            return FA_ERROR;
+        }
+        bits |= 1u << j;
+    }
+    if (n == 0)
+        bits = FA_LOG_ALL;
+    /* on: only the categories named (n = 0: all); off: those named are switched off */
+    m->log_on = on ? bits : m->log_on & ~bits;
+    return FA_OK;
+}
+
 /* ------------------------------------------------------------------ values */
 static fa_status fa__check_vr(fa_model *m, fa_type type, unsigned int vr)
 {
@@ -594,9 +765,8 @@ fa_status fa_model_get(fa_model *m, fa_type type, unsigned int vr, double *value
     return FA_OK;
 }
 
-fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
+fa_status fa_model_check_set(fa_model *m, fa_type type, unsigned int vr)
 {
-    fa_model_state *s = &m->s;
     int kind;
     if (fa__check_vr(m, type, vr) != FA_OK)
         return FA_ERROR;
@@ -605,15 +775,20 @@ fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
         LOG_ERROR(m, "variable %s is an output: it cannot be set", FA_VARS[vr].name);
         return FA_ERROR;
     }
-    if (kind == FA_KIND_FIX && s->mode != FA_MODE_INSTANTIATED && s->mode != FA_MODE_INIT) {
+    if (kind == FA_KIND_FIX && m->s.mode != FA_MODE_INSTANTIATED && m->s.mode != FA_MODE_INIT) {
         LOG_ERROR(m, "parameter %s is fixed: it can only be set before ExitInitializationMode", FA_VARS[vr].name);
         return FA_ERROR;
     }
-    if (type == FA_TYPE_B)
-        value = value != 0.0 ? 1.0 : 0.0;
-    s->v[vr] = value;
-    if (kind == FA_KIND_TUN && s->mode == FA_MODE_STEP)
-        s->tunable_dirty = 1;
+    return FA_OK;
+}
+
+fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
+{
+    if (type == FA_TYPE_R)
+        return fa_model_set_reals(m, "SetReal", &vr, 1, &value);
+    if (fa_model_check_set(m, type, vr) != FA_OK)
+        return FA_ERROR;
+    m->s.v[vr] = type == FA_TYPE_B ? (value != 0.0 ? 1.0 : 0.0) : value;
     return FA_OK;
 }
 
@@ -629,12 +804,29 @@ fa_status fa_model_get_reals(fa_model *m, const unsigned int vr[], size_t n, dou
     return FA_OK;
 }
 
-fa_status fa_model_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[])
+fa_status fa_model_set_reals(fa_model *m, const char *fn, const unsigned int vr[], size_t n, const double value[])
 {
+    fa_model_state *s = &m->s;
+    double v[FA_NV], prm[FA_MAX_VECTOR], mref[3];
     size_t i;
-    for (i = 0; i < n; i++)
-        if (fa_model_set(m, FA_TYPE_R, vr[i], value[i]) != FA_OK)
+    int tunable = 0;
+    for (i = 0; i < n; i++) {               /* every value reference first: a refused call sets nothing */
+        if (fa_model_check_set(m, FA_TYPE_R, vr[i]) != FA_OK)
             return FA_ERROR;
+        tunable |= FA_VARS[vr[i]].kind == FA_KIND_TUN;
+    }
+    if (tunable && s->mode == FA_MODE_STEP) {
+        memcpy(v, s->v, sizeof v);
+        for (i = 0; i < n; i++)
+            v[vr[i]] = value[i];
+        if (!fa__tunables(m, fn, v, prm, mref))
+            return FA_ERROR;
+        memcpy(s->v, v, sizeof v);
+        fa__commit_tunables(s, prm, mref);
+        return FA_OK;
+    }
+    for (i = 0; i < n; i++)
+        s->v[vr[i]] = value[i];
     return FA_OK;
 }
 
@@ -653,9 +845,11 @@ fa_status fa_model_get_ints(fa_model *m, const unsigned int vr[], size_t n, int 
 fa_status fa_model_set_ints(fa_model *m, const unsigned int vr[], size_t n, const int value[])
 {
     size_t i;
-    for (i = 0; i < n; i++)
-        if (fa_model_set(m, FA_TYPE_I, vr[i], (double)value[i]) != FA_OK)
+    for (i = 0; i < n; i++)                 /* every value reference first: a refused call sets nothing */
+        if (fa_model_check_set(m, FA_TYPE_I, vr[i]) != FA_OK)
             return FA_ERROR;
+    for (i = 0; i < n; i++)
+        m->s.v[vr[i]] = (double)value[i];
     return FA_OK;
 }
 

@@ -105,6 +105,28 @@ typedef enum { FA_OK = 0, FA_WARNING = 1, FA_DISCARD = 2, FA_ERROR = 3, FA_FATAL
 typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_MODE_TERMINATED = 3,
                FA_MODE_FAILED = 4 } fa_mode;
 
+/* the states of the FMI state machines as bits, for the allowed-state masks of the glue (MASK_fmi2*
+ * in fmi2.c, MASK_fmi3* in fmi3.c: one per FMI function).  FA_S_ERROR is the state after a refused
+ * ExitInitializationMode (FA_MODE_FAILED): the instance cannot run.  Every other Error leaves the
+ * instance as it was. */
+#define FA_S_INSTANTIATED (1u << FA_MODE_INSTANTIATED)
+#define FA_S_INIT (1u << FA_MODE_INIT)
+#define FA_S_STEP (1u << FA_MODE_STEP)
+#define FA_S_TERMINATED (1u << FA_MODE_TERMINATED)
+#define FA_S_ERROR (1u << FA_MODE_FAILED)
+#define FA_S_ANY (FA_S_INSTANTIATED | FA_S_INIT | FA_S_STEP | FA_S_TERMINATED | FA_S_ERROR)
+#define FA_S_NONE 0u
+
+/* doStep: currentCommunicationPoint must be the FMU's time t within FA_TIME_TOL(t) seconds */
+#define FA_TIME_TOL(t) (1e-9 * ((t) > 1.0 ? (t) : (t) < -1.0 ? -(t) : 1.0))
+
+/* the log categories of the model description (LogCategories), as bits of fa_model.log_on */
+#define FA_NLOG 3
+#define FA_LOG_ERROR 1u        /* logStatusError */
+#define FA_LOG_WARNING 2u      /* logStatusWarning */
+#define FA_LOG_EVENTS 4u       /* logEvents */
+#define FA_LOG_ALL 7u
+
 /* the logger the glue gives the model: one finished message (no format string) */
 typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
 
@@ -167,7 +189,9 @@ typedef struct fa_model_state {
 typedef struct fa_model {
     fa_log_fn log;
     void *log_env;
-    int logging_on;
+    unsigned int log_on;                /* FA_LOG_* bits: the categories passed to the logger */
+    int stop_defined;                   /* the experiment's stop time (SetupExperiment / EnterInitializationMode) */
+    double stop_time;
     char name[64];
     fa_model_state s;
     fa_model_state slots[FA_STATE_SLOTS];
@@ -179,7 +203,8 @@ const char *fa_var_name(unsigned int vr);
 int fa_var_type(unsigned int vr);       /* fa_type, or -1 for an unknown value reference */
 int fa_var_kind(unsigned int vr);
 
-/* life cycle */
+/* life cycle; logging_on: every category, else logStatusError only (errors are reported unless
+ * SetDebugLogging switches them off too) */
 void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *log_env, int logging_on);
 void fa_model_reset(fa_model *m);       /* back to the state right after fa_model_init */
 fa_status fa_model_enter_init(fa_model *m, double start_time);
@@ -191,10 +216,12 @@ fa_status fa_model_terminate(fa_model *m);
 fa_status fa_model_get(fa_model *m, fa_type type, unsigned int vr, double *value);
 fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value);
 /* the array calls of both FMI versions (fmi2Real = fmi3Float64 = double, fmi2Integer = fmi3Int32 =
- * int): stop at the first refused value reference; time_vr: a value reference that reads the
+ * int): gets stop at the first refused value reference, sets check every one before setting any; time_vr: a value reference that reads the
  * current time (FMI 3.0's independent variable), or -1 */
 fa_status fa_model_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[], long time_vr);
-fa_status fa_model_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[]);
+/* set_reals: fn names the FMI function in messages; in Step Mode a call with a tunable parameter is
+ * checked as a whole (see FA_TUNABLES in model.c) and applied at once, or refused changing nothing */
+fa_status fa_model_set_reals(fa_model *m, const char *fn, const unsigned int vr[], size_t n, const double value[]);
 fa_status fa_model_get_ints(fa_model *m, const unsigned int vr[], size_t n, int value[]);
 fa_status fa_model_set_ints(fa_model *m, const unsigned int vr[], size_t n, const int value[]);
 
@@ -206,7 +233,28 @@ fa_status fa_model_state_image_size(fa_model *m, const void *state, size_t *size
 fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *bytes, size_t size);
 fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t size, void **state);
 
-/* logging helper for the glue (formats into a bounded buffer) */
+/* logging helper for the glue (formats into a bounded buffer); passed on only when the category is on */
 void fa_model_log(fa_model *m, fa_status status, const char *category, const char *fmt, ...);
+
+/* ------------------------------------------------------------------ the FMI contract, for the glue
+ * Each returns FA_OK, or logs an Error naming the FMI function fn and returns FA_ERROR having
+ * changed nothing. */
+/* the FMI function fn is allowed in the current state (mask: FA_S_* bits) */
+fa_status fa_model_allowed(fa_model *m, const char *fn, unsigned int mask);
+/* an array argument: p must not be NULL when n > 0 (what: its name) */
+fa_status fa_model_array(fa_model *m, const char *fn, const char *what, const void *p, size_t n);
+/* a pointer argument that must not be NULL */
+fa_status fa_model_pointer(fa_model *m, const char *fn, const char *what, const void *p);
+/* the experiment: a finite start time, and a stop time not before it when defined */
+fa_status fa_model_setup(fa_model *m, const char *fn, double start_time, int stop_defined, double stop_time);
+/* doStep's arguments: h finite and > 0, t finite and the FMU's time within FA_TIME_TOL, t + h not
+ * past the stop time (when defined) */
+fa_status fa_model_check_step(fa_model *m, const char *fn, double t, double h);
+/* SetDebugLogging: on/off for the n categories named (n = 0: every category); an unknown name is an Error */
+fa_status fa_model_set_logging(fa_model *m, const char *fn, int on, size_t n, const char *const categories[]);
+/* a value reference settable with this type in the current state (nothing set) */
+fa_status fa_model_check_set(fa_model *m, fa_type type, unsigned int vr);
+/* the name of the current state, for messages */
+const char *fa_model_state_name(const fa_model *m);
 
 #endif
