@@ -39,16 +39,19 @@ def main():
     f.doStep(0.0, 0.01)
     first = time.perf_counter() - t0
     full, bare = [], []
+    n = 1                              # steps done: each doStep starts at the FMU's time, n * 0.01
     for _ in range(5):
         t = time.perf_counter()
-        for k in range(a.steps):
+        for k in range(n, n + a.steps):
             f.setReal(ins, u)
             f.doStep(k * 0.01, 0.01)
             f.getReal(outs)
+        n += a.steps
         full.append((time.perf_counter() - t) / a.steps)
         t = time.perf_counter()
-        for k in range(a.steps):
+        for k in range(n, n + a.steps):
             f.doStep(k * 0.01, 0.01)
+        n += a.steps
         bare.append((time.perf_counter() - t) / a.steps)
     f.terminate()
     f.freeInstance()

@@ -355,7 +355,8 @@ TUNABLE_CASES = {
 def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
     """A tunable set between steps reaches the running filter as the attribute set on the library's
     estimator does (equal outputs from the next step on, and different from the untouched run); a
-    refused value leaves it unchanged, with an error naming the parameter."""
+    refused value is an Error when set and leaves it unchanged, with an error naming the parameter."""
+    from fmpy.fmi1 import FMICallException
     method, name, attr, value, bad = TUNABLE_CASES[case]
     inputs, _ = motion
     f = estimator(est_fmu, {"method": method})
@@ -376,7 +377,9 @@ def test_tunable_parameters_change_between_steps(est_fmu, motion, case):
         assert np.abs(lib.euler - untouched).max() > 1e-9             # the change matters
         got = np.array([step(f, inputs[k], k) for k in range(100, 200)])
         np.testing.assert_allclose(got[:, :3], lib.euler[:100], atol=1e-12, rtol=0)
-        f.set({name: bad})                                   # refused: the estimator keeps the value
+        with pytest.raises(FMICallException) as e:           # refused when set: the estimator keeps the value
+            f.set({name: bad})
+        assert e.value.status == 3 and f.get(name) == value   # and the value in use reads back
         got = np.array([step(f, inputs[k], k) for k in range(200, 250)])
         np.testing.assert_allclose(got[:, :3], lib.euler[100:], atol=1e-12, rtol=0)
         assert any(name in m and "refused" in m for _, m in f.messages)

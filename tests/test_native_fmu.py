@@ -883,16 +883,21 @@ def test_instances_are_independent_and_reset_works(native, reference, fmi):
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_tunable_change_and_refusal(native, reference, fmi):
     """A tunable parameter set between steps applies from the next step; an invalid one is refused
-    with an error message and the old value kept (the former pythonfmu FMU's behaviour)."""
+    when it is set (Error, an error message naming it), the old value kept and read back."""
+    from fmpy.fmi1 import FMICallException
     u, ref = reference
     inst = Inst(native[fmi]).initialise()
+    get = inst.fmu.getReal if fmi == 2 else inst.fmu.getFloat64
     try:
         first = run(inst, u, 0, 100)
         assert first.tobytes() == ref["bias"][:100].tobytes()
-        inst.set("q_yaw", -1.0)
         n = len(inst.messages)
-        assert run(inst, u, 100, 200).tobytes() == ref["bias"][100:200].tobytes()   # refused: unchanged
+        with pytest.raises(FMICallException) as e:
+            inst.set("q_yaw", -1.0)
+        assert e.value.status == 3
         assert any("q_yaw" in m and "refused" in m for st, m in inst.messages[n:] if st == 3)
+        assert get([inst.vars["q_yaw"].valueReference]) == [1e-6]
+        assert run(inst, u, 100, 200).tobytes() == ref["bias"][100:200].tobytes()   # refused: unchanged
         inst.set("q_yaw", 1e-6)
         assert run(inst, u, 200, N).tobytes() == ref["bias"][200:].tobytes()
     finally:
@@ -901,16 +906,19 @@ def test_tunable_change_and_refusal(native, reference, fmi):
 
 @pytest.mark.parametrize("method,name,bad", [(2, "r_yaw", 0.0), (3, "cf_tau", 0.0), (5, "r_pitch", 0.0)])
 def test_a_tunable_refused_by_the_method_keeps_the_running_parameters(native, reference, method, name, bad):
-    """A value that passes the FMU's non-negative check but that the method's parameter builder
-    refuses (a zero variance or time constant) is logged naming the FMU variable; the filter goes
-    on with its old parameters, bit for bit."""
+    """A value the method refuses (a zero variance or time constant) is refused when it is set
+    (Error, the message naming the FMU variable); the filter goes on with its old parameters, bit
+    for bit."""
+    from fmpy.fmi1 import FMICallException
     u, _ = reference
     alone = Inst(native[2], "alone", {"method": method}).initialise()
     inst = Inst(native[2], "tuned", {"method": method}).initialise()
     try:
         want = run(alone, u)
         first = run(inst, u, 0, 100)
-        inst.set(name, bad)
+        with pytest.raises(FMICallException) as e:
+            inst.set(name, bad)
+        assert e.value.status == 3
         rest = run(inst, u, 100, N)
         assert np.vstack([first, rest]).tobytes() == want.tobytes()
         assert any(st == 3 and f"parameter {name}: refused" in m for st, m in inst.messages), inst.messages
