@@ -59,8 +59,8 @@ MINGW = "x86_64-w64-mingw32-gcc"
 REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "UUVSensors": "UUVSensors"}
 
 #: what the packed core imports at run time
-REQUIREMENTS = """numpy>=1.24
-scipy>=1.10
+REQUIREMENTS = """numpy>=2.1.3
+scipy>=1.13
 pygeomag>=1.1
 """
 
