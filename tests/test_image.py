@@ -46,8 +46,8 @@ def test_c_and_python_make_the_same_bytes(kw):
     est, _ = mid_run(fa.FM, kw)
     b = est.get_image()
     assert b == image.pack(1, est.status, [list(v) for v in est._image_vectors()])
-    assert len(b) == image.image_size([fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE]) == 768
-    status, vecs = image.unpack(1, [50, 41], b)
+    assert len(b) == image.image_size([fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE]) == 8 + 16 + 4 * 2 + 8 * (50 + 62) + 8
+    status, vecs = image.unpack(1, [fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE], b)
     assert status == est.status
     assert all(np.array_equal(bits(v), bits(w)) for v, w in zip(vecs, est._image_vectors()))
     assert image.fnv1a(b"") == 14695981039346656037 and image.fnv1a(b"a") == 0xaf63dc4c8601ec8c
@@ -103,7 +103,7 @@ def test_bad_images_are_refused_and_leave_the_instance_unchanged(cls):
     assert len(messages) == 6                       # each check names its reason
     for what, b in bad_images(good):                # the Python reference refuses the same
         with pytest.raises(ValueError):
-            image.unpack(1, [50, 41], b)
+            image.unpack(1, [fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE], b)
     with pytest.raises(TypeError):
         victim.set_image(12)
     victim.set_image(good)                          # and the good one still restores

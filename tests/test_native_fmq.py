@@ -376,7 +376,7 @@ _FMQ_FIELDS = [("mag_ref", _D * 3), ("bias_compensation", _I), ("horizontal_mag"
     ("bias0", _D * 3)] + [(n, _D) for n in ("ell_prior", "ell_min_rate", "ell_warm_time", "ell_max_ratio",
                                             "ell_min_excitation", "ell_residual_gate", "rest_tau", "rest_gyro_th",
                                             "rest_acc_th", "rest_min_time", "rest_bias_clip")] + [
-    ("acc_lowpass_order", _I)]
+    ("acc_lowpass_order", _I), ("stale_time", _D), ("stale_angle", _D)]
 
 
 class _FMQSettings(ctypes.Structure):

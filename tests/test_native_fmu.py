@@ -662,7 +662,8 @@ class _Settings(ctypes.Structure):
                 ("gravity", ctypes.c_double), ("acc_tol", ctypes.c_double), ("dt_max", ctypes.c_double),
                 ("ranges", ctypes.c_double * 3), ("bias_q_field", ctypes.c_double), ("bias_q_bias", ctypes.c_double),
                 ("bias_r", ctypes.c_double), ("bias_std0", ctypes.c_double), ("bias0", ctypes.c_double * 3),
-                ("gate_alpha", ctypes.c_double), ("gate_timeout", ctypes.c_double), ("gate_sync", ctypes.c_double)]
+                ("gate_alpha", ctypes.c_double), ("gate_timeout", ctypes.c_double), ("gate_sync", ctypes.c_double),
+                ("stale_time", ctypes.c_double), ("stale_angle", ctypes.c_double)]
 
 
 @pytest.fixture(scope="module")
@@ -696,12 +697,12 @@ def test_gate_bound_and_chi2_sf_equal_python_bit_for_bit(params_lib):
 
 
 def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
-    """fa_fm_params = FM._params() and FM.bias_filter._p (30 and 10 doubles) on random settings,
-    gates on and off, bit for bit."""
+    """fa_fm_params = FM._params() and FM.bias_filter._p (30 and 13 doubles: the bias filter's and
+    the stale-sensor detector's) on random settings, gates and detector on and off, bit for bit."""
     import fieldahrs as fa
     from fieldahrs.fm import FM_PARAM_SIZE
     from fieldahrs.magbias import BIAS_PARAM_SIZE
-    assert (FM_PARAM_SIZE, BIAS_PARAM_SIZE) == (30, 10)
+    assert (FM_PARAM_SIZE, BIAS_PARAM_SIZE) == (30, 13)
     rng = np.random.default_rng(3)
     s = _Settings()
     params_lib.fa_fm_settings_default(ctypes.byref(s))
@@ -720,7 +721,8 @@ def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
                   gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
                   gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
                   bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
-                                   bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))))
+                                   bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))),
+                  stale_time=0.0 if k % 6 == 0 else rng.uniform(0, 3), stale_angle=rng.uniform(1e-4, 0.78))
         f = fa.FM(**kw)
         s.mag_ref[:] = mref
         s.bias_compensation, s.horizontal_mag = kw["bias_compensation"], kw["horizontal_mag"]
@@ -732,6 +734,7 @@ def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
         s.bias0[:] = b["bias0"]
         s.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
         s.gate_timeout, s.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+        s.stale_time, s.stale_angle = kw["stale_time"], kw["stale_angle"]
         assert params_lib.fa_fm_params(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0, which.value
         assert np.array(prm).tobytes() == f._params().tobytes(), k
         assert np.array(bprm).tobytes() == np.asarray(f.bias_filter._p, dtype=float).tobytes(), k

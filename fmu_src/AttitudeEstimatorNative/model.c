@@ -47,7 +47,17 @@ static const struct {
     {FA_ACC_GATED, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
     {FA_MAG_GATED, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
     {FA_GATE_REANCHOR, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
+    {FA_GYRO_STALE, "GYRO_STALE", "gyro inputs repeat bit for bit while the field turns elsewhere (frozen or stuck): not used"},
+    {FA_ACC_STALE, "ACC_STALE", "accelerometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
+    {FA_MAG_STALE, "MAG_STALE", "magnetometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
 };
+
+/* the stale episodes, logged when each starts and ends (a stale sensor is a fault a HIL bench
+ * injects on purpose: each episode is news, unlike the kinds above after their first) */
+static const struct {
+    int bit;
+    const char *sensor;
+} FA_STALE_LOG[3] = {{FA_GYRO_STALE, "gyro"}, {FA_ACC_STALE, "accelerometer"}, {FA_MAG_STALE, "magnetometer"}};
 
 #define FA_INVALID_PARAMETERS 2048
 static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
@@ -134,6 +144,8 @@ static void fa__common_settings(const double *v, const double mag_ref[3], fa_fm_
     st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: gate=False */
     st->gate_timeout = v[FA_V_gate_timeout];
     st->gate_sync = v[FA_V_gate_sync];
+    st->stale_time = v[FA_V_stale_time];
+    st->stale_angle = v[FA_V_stale_angle];
 }
 
 /* FM (fa_fm_settings): the common keywords and FM's own, Q, r_acc, r_mag, horizontal_mag */
@@ -254,6 +266,8 @@ static int fa__fmq_params(const double *v, const double mag_ref[3], double *prm,
     st.gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;
     st.gate_timeout = v[FA_V_gate_timeout];
     st.gate_sync = v[FA_V_gate_sync];
+    st.stale_time = v[FA_V_stale_time];
+    st.stale_angle = v[FA_V_stale_angle];
     st.bias_q_field = v[FA_V_bias_q_field];
     st.bias_q_bias = v[FA_V_bias_q_bias];
     st.bias_r = v[FA_V_bias_r];
@@ -545,6 +559,15 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
     fa__publish_gyro_bias(s);
+    for (k = 0; k < 3; k++) {
+        int was = ((int)s->v[FA_V_status] & FA_STALE_LOG[k].bit) != 0, is = (st & FA_STALE_LOG[k].bit) != 0;
+        if (is && !was)
+            LOG_WARNING(m, "t=%.6g s: %s stale (its inputs repeat bit for bit while the other sensors show motion): "
+                           "not used until they change", t, FA_STALE_LOG[k].sensor);
+        else if (was && !is)
+            fa_model_log(m, FA_OK, "logEvents", "t=%.6g s: %s live again (its inputs change)", t,
+                         FA_STALE_LOG[k].sensor);
+    }
     s->v[FA_V_status] = st;
     s->time = t + h;
     if (st)

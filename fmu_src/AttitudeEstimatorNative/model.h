@@ -17,7 +17,7 @@
 
 #define FA_MODEL_IDENTIFIER "AttitudeEstimator"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
-#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000005}"
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000006}"
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
@@ -89,7 +89,9 @@
     X(gyro_bias_z, R, OUT, "rad/s", 0.0, "estimated gyro bias along body z; the filter integrates the rate gyro - gyro_bias (FMQ: its gyro-bias state; NECF: its integral term; 0 for FM, EKF, CF, SR, which have none)") \
     X(acc_lowpass, R, FIX, "s", 1.0, "FMQ: time constant of the low-pass of the accelerometer in the inertial frame (0 = off), non-negative") \
     X(acc_lowpass_order, I, FIX, "", 2, "FMQ: first-order stages of the accelerometer low-pass, 1 or 2, each of time constant acc_lowpass/acc_lowpass_order") \
-    X(gyro_bias_std0, R, FIX, "rad/s", 0.008726646259971648, "FMQ: prior standard deviation of each gyro-bias component (default 0.5 deg/s), positive")
+    X(gyro_bias_std0, R, FIX, "rad/s", 0.008726646259971648, "FMQ: prior standard deviation of each gyro-bias component (default 0.5 deg/s), positive") \
+    X(stale_time, R, FIX, "s", 0.5, "a sensor whose inputs repeat bit for bit this long while the others show motion is stale and not used (status GYRO_STALE, ACC_STALE, MAG_STALE); 0 = off") \
+    X(stale_angle, R, FIX, "rad", 0.08726646259971647, "the motion (default 5 deg) the other sensors must show while a sensor repeats for it to be stale, in (0, pi/4)")
 
 /* FA_V_<name>: the value reference of each variable */
 #define FA__ENUM(name, type, kind, unit, start, desc) FA_V_##name,
@@ -108,7 +110,7 @@ typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_
 /* the logger the glue gives the model: one finished message (no format string) */
 typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
 
-#define FA_NFAULT 16        /* kinds of input fault logged once each (the former pythonfmu FMU's _FAULTS) */
+#define FA_NFAULT 19        /* kinds of input fault logged once each (the former pythonfmu FMU's _FAULTS) */
 #define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
 #define FA_MSG_LEN 240
 

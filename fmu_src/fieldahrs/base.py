@@ -62,6 +62,7 @@ from .linalg import norm3
 from .native import vector
 from .magbias import MagBiasKF, bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import euler_to_quat, wrap_angle
+from .stale import STALE_ANGLE, STALE_TIME, stale_fields, stale_gyro, stale_params
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -122,6 +123,9 @@ def _make_status():
         ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
         MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
         GATE_REANCHOR = 65536       #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
+        GYRO_STALE = 131072         #: the gyro repeats bit for bit while the field turns elsewhere: not used
+        ACC_STALE = 262144          #: the accelerometer repeats bit for bit while the gyro turns it: not used
+        MAG_STALE = 524288          #: the magnetometer repeats bit for bit while the gyro turns it: not used
 
     Status.__doc__, Status.__qualname__ = _STATUS_DOC, "Status"
     return Status
@@ -133,6 +137,7 @@ __test__ = {"Status": _STATUS_DOC}
 _GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
 _MAG_INVALID, _MAG_DEGENERATE, _DT_INVALID, _DT_GAP = 8, 16, 32, 64
 _NOT_INIT, _SAT = 256, 1024
+_GYRO_STALE, _ACC_STALE, _MAG_STALE = 131072, 262144, 524288
 
 
 def accel_tilt(au, atan2=math.atan2, sqrt=math.sqrt):
@@ -340,7 +345,12 @@ def sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, 
     the two halves give :func:`sample`'s floats, which the C kernel's one ``fa_sample`` gives too
     (tested bit for bit)."""
     h = front.head
+    stale = 0
+    if stale_gyro(bs, bprm, gx, gy, gz, dt, prm[h + 2]):      # a stale rate is not used
+        gx = gy = gz = math.nan
+        stale = _GYRO_STALE
     st, dt_ok, g_ok = check_rate(gx, gy, gz, dt, prm[h + 2], prm[h + 3])
+    st |= stale
     comp = prm[h + 6] != 0.0
     if not dt_ok:
         if comp:
@@ -373,6 +383,13 @@ def sample_update(xs, bs, prm, bprm, pending, ax, ay, az, mx, my, mz, init, corr
     if not dt_ok:                      # an ignored sample: the fields are not looked at
         return st
     h = front.head
+    a_stale, m_stale = stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[h + 2])
+    if a_stale:                        # a stale field is not used
+        ax = ay = az = math.nan
+        st |= _ACC_STALE
+    if m_stale:
+        mx = my = mz = math.nan
+        st |= _MAG_STALE
     sf, a_ok, aux, auy, auz, an, m_ok = check_fields(ax, ay, az, mx, my, mz, prm[h], prm[h + 1], prm[h + 4],
                                                      prm[h + 5])
     st |= sf
@@ -469,6 +486,10 @@ class Estimator:
     gate_sync : float
         Uncertainty (s) of the magnetometer's sample time against the gyro's, allowed for by the
         gates (:data:`~fieldahrs.gating.GATE_SYNC`, 20 ms).
+    stale_time, stale_angle : float
+        A sensor whose vector repeats bit for bit for ``stale_time`` seconds (default 0.5; 0: off)
+        while the others show a motion of more than ``stale_angle`` (rad, default 5°, below 45°) is
+        stale and not used (:mod:`fieldahrs.stale`: ``GYRO_STALE``, ``ACC_STALE``, ``MAG_STALE``).
     """
 
     #: short name used in tables and the FMU's ``method`` parameter
@@ -478,7 +499,8 @@ class Estimator:
     def __init__(self, mag_ref=MAG_REF_EXP1, *, bias_compensation: bool = False,
                  bias_filter=None, x0=None, gravity: float = GRAVITY, acc_tol: float = 0.5,
                  dt_max: float = 1.0, gyro_range=GYRO_RANGE, acc_range=ACC_RANGE, mag_range=MAG_RANGE,
-                 gate=GATE_ALPHA, gate_timeout=GATE_TIMEOUT, gate_sync=GATE_SYNC):
+                 gate=GATE_ALPHA, gate_timeout=GATE_TIMEOUT, gate_sync=GATE_SYNC, stale_time=STALE_TIME,
+                 stale_angle=STALE_ANGLE):
         self.set_mag_ref(mag_ref)
         self.gravity = _positive("gravity", gravity)
         self.acc_tol = _positive("acc_tol", acc_tol, allow_inf=True)
@@ -493,8 +515,33 @@ class Estimator:
                                             **(bias_filter or {})})
         self._set_gate(gate, gate_timeout)
         self.gate_sync = _positive("gate_sync", gate_sync, allow_zero=True)
+        self._stale = (STALE_TIME, STALE_ANGLE)
+        self.stale_time, self.stale_angle = stale_time, stale_angle
         self._x0 = None if x0 is None else _vec3("x0", x0)
         self.reset()
+
+    @property
+    def stale_time(self) -> float:
+        """Seconds a sensor's vector may repeat bit for bit before it can be stale (0: no detector)."""
+        return self._stale[0]
+
+    @stale_time.setter
+    def stale_time(self, v):
+        self._stale = (_positive("stale_time", v, allow_zero=True), self._stale[1])
+        stale_params(self.bias_filter._p, *self._stale)
+
+    @property
+    def stale_angle(self) -> float:
+        """The motion (rad) the other sensors must show while a sensor repeats for it to be stale."""
+        return self._stale[1]
+
+    @stale_angle.setter
+    def stale_angle(self, v):
+        x = _positive("stale_angle", v)
+        if not x < math.pi / 4:
+            raise ValueError(f"stale_angle must be below pi/4 (45 degrees), got {v!r}")
+        self._stale = (self._stale[0], x)
+        stale_params(self.bias_filter._p, *self._stale)
 
     def set_mag_ref(self, mag_ref):
         """Set the geomagnetic reference m_g (NED, µT); allowed at any time (the paper's §4:

@@ -5,6 +5,7 @@
 #include "trig.c"
 #include "rotation.c"
 #include "base.c"
+#include "stale.c"
 #include "gating.c"
 #include "euler.c"
 #include "magbias.c"

@@ -37,7 +37,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 4
+#define FA_KERNEL_VERSION 5
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -88,6 +88,9 @@ extern "C" {
 #define FA_ACC_GATED 16384
 #define FA_MAG_GATED 32768
 #define FA_GATE_REANCHOR 65536
+#define FA_GYRO_STALE 131072   /* stale.py: the gyro repeats while the field turns elsewhere: not used */
+#define FA_ACC_STALE 262144    /* stale.py: the accelerometer repeats while the gyro turns it: not used */
+#define FA_MAG_STALE 524288    /* stale.py: the magnetometer repeats while the gyro turns it: not used */
 
 /* ------------------------------------------------------- FM state vector (fm.py, 50 doubles)
  * [0..2]   x = (roll, pitch, yaw), rad
@@ -143,13 +146,31 @@ extern "C" {
 /* fm_outputs: roll, pitch, yaw, quaternion (w, x, y, z), bias (3), std of roll/pitch/yaw */
 #define FM_OUTPUT_SIZE 13
 
-/* --------------------------------------------- bias-filter state vector (magbias.py, 41)
+/* --------------------------------------------- bias-filter state vector (magbias.py, 41 + 21)
  * [0..5] s = (m, b) in internal coordinates (m = m~ - b)
  * [6..14] A = P_mm, [15..23] C = P_mb, [24..32] B = P_bb, each 3x3 row major
  * [33] initialised, [34] gain ready, [35] has covariance
  * [36] time (s) the gate has been rejecting, [37..39] previous raw sample, [40] it is the
  * sample just before (1/0)                                                                  */
-#define BIAS_STATE_SIZE 41
+#define FA_BIAS_OWN 41              /* the bias filter's own part; stale.py's state follows */
+#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
+/* stale.py's state, from FA_BIAS_OWN: the last gyro, acc, mag samples (3 each), the time each has
+ * repeated (s), the turn the gyro saw while acc and mag repeated (rad), the field predicted with
+ * the repeating gyro (3), the three stale flags */
+#define FA_STALE_STATE_SIZE 21
+#define FA_ST_LG (FA_BIAS_OWN + 0)
+#define FA_ST_LA (FA_BIAS_OWN + 3)
+#define FA_ST_LM (FA_BIAS_OWN + 6)
+#define FA_ST_TG (FA_BIAS_OWN + 9)
+#define FA_ST_TA (FA_BIAS_OWN + 10)
+#define FA_ST_TM (FA_BIAS_OWN + 11)
+#define FA_ST_RA (FA_BIAS_OWN + 12)
+#define FA_ST_RM (FA_BIAS_OWN + 13)
+#define FA_ST_U (FA_BIAS_OWN + 14)
+#define FA_ST_FG (FA_BIAS_OWN + 17)
+#define FA_ST_FA (FA_BIAS_OWN + 18)
+#define FA_ST_FM (FA_BIAS_OWN + 19)
+#define FA_ST_RU (FA_BIAS_OWN + 20) /* the prediction's turn since its anchor (rad) */
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -161,10 +182,14 @@ extern "C" {
 #define FA_B_MP 37
 #define FA_B_HAS_MP 40
 
-/* ------------------------------------------ bias-filter parameter vector (magbias.py, 10)
+/* ------------------------------------------ bias-filter parameter vector (magbias.py, 10 + 3)
  * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0  [7] gate bound (inf: none)
  * [8] gate_timeout (s)  [9] gate_sync² (s²)                                                 */
-#define BIAS_PARAM_SIZE 10
+#define BIAS_PARAM_SIZE 13
+/* stale.py's parameters, from 10: stale_time (s, 0: off), stale_angle (rad), cos²(2 stale_angle) */
+#define FA_ST_PT 10
+#define FA_ST_PA 11
+#define FA_ST_PC2 12
 #define FA_B_QF 0
 #define FA_B_QB 1
 #define FA_B_R 2
@@ -176,6 +201,23 @@ extern "C" {
 
 /* the bias filter's working tuple (bias_load): s (6), A upper (6), C (9, row major), B upper (6) */
 #define FA_BIAS_TUPLE 27
+
+/* ================================================================== stale.py */
+/* FA_RARE marks functions every method's step calls on every sample that are still not inlined
+ * into each (in the one-unit build), so that the FMU stays small: a call costs a few ns, the
+ * floats are the same either way */
+#if defined(FA_UNITY) && defined(__GNUC__)
+#define FA_RARE static __attribute__((noinline))
+#else
+#define FA_RARE FA_FUNC
+#endif
+/* stale_gyro: whether the rate is stale (bs the bias filter's state, bprm its parameters) */
+FA_RARE int fa_stale_gyro(double *bs, const double *bprm, double gx, double gy, double gz, double dt, double dt_max);
+/* stale_fields: bit 1 the accelerometer is stale, bit 2 the magnetometer; g the rate as used */
+FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy, double gz, double ax, double ay,
+                            double az, double mx, double my, double mz, double dt, double dt_max);
+/* stale_params */
+FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
 
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4

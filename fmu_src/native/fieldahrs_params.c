@@ -1,5 +1,10 @@
 /* fieldahrs_params.c - see fieldahrs_params.h.  This file is a translation unit of its own that
  * contains the whole one-unit kernel: compile it instead of fieldahrs_kernel.c, never both. */
+/* the hosts of this unit (the native FMU, plain C hosts) step one instance at a time: no BatchFM
+ * lanes, no AVX clones, whatever flags it is compiled with (fmpy compile's, say) */
+#ifndef FA_COMPACT
+#define FA_COMPACT 1
+#endif
 #include "fieldahrs_kernel.c"
 
 #include <float.h>
@@ -26,6 +31,8 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s)
     s->gate_alpha = FA_FM_DEFAULT_GATE_ALPHA;
     s->gate_timeout = FA_FM_DEFAULT_GATE_TIMEOUT;
     s->gate_sync = FA_FM_DEFAULT_GATE_SYNC;
+    s->stale_time = FA_DEFAULT_STALE_TIME;
+    s->stale_angle = FA_DEFAULT_STALE_ANGLE;
     s->q_no_gyro = FA_FM_DEFAULT_Q_NO_GYRO;
     s->P0[0] = FA_FM_DEFAULT_P0_ROLL;
     s->P0[1] = FA_FM_DEFAULT_P0_PITCH;
@@ -209,6 +216,14 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
+    /* Estimator.stale_time, stale_angle setters */
+    FA__CHECK(s->stale_time, "stale_time", 1, 0);
+    FA__CHECK(s->stale_angle, "stale_angle", 0, 0);
+    if (!(s->stale_angle < 0.7853981633974483)) { /* math.pi / 4 */
+        *which = "stale_angle";
+        return FA_PRM_NOT_POSITIVE;
+    }
+    fa_stale_params(bprm, s->stale_time, s->stale_angle);
     return FA_PRM_OK;
 }
 

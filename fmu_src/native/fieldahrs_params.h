@@ -49,6 +49,8 @@ typedef struct fa_fm_settings {
     double gate_alpha;        /* level of the chi-square gates, in (0, 1); 0: no gate */
     double gate_timeout;      /* s a gate may keep rejecting before the filter re-anchors (> 0) */
     double gate_sync;         /* s, timing uncertainty of the magnetometer against the gyro (>= 0) */
+    double stale_time;        /* s a vector may repeat before it can be stale (stale.py; >= 0, 0: off) */
+    double stale_angle;       /* rad of motion the others must show meanwhile (0 < . < pi/4) */
 } fa_fm_settings;
 
 /* the Python defaults that have no FM keyword of their own here (base.GYRO_RANGE = radians(2000),
@@ -59,6 +61,8 @@ typedef struct fa_fm_settings {
 #define FA_FM_DEFAULT_GATE_ALPHA 1e-6
 #define FA_FM_DEFAULT_GATE_TIMEOUT 2.0
 #define FA_FM_DEFAULT_GATE_SYNC 0.02
+#define FA_DEFAULT_STALE_TIME 0.5                              /* stale.STALE_TIME */
+#define FA_DEFAULT_STALE_ANGLE (5.0 * (3.141592653589793 / 180.0)) /* stale.STALE_ANGLE, math.radians(5) */
 
 /* the Python constructor's defaults (mag_ref = base.MAG_REF_EXP1, bias compensation on as in the FMU) */
 FA_API void fa_fm_settings_default(fa_fm_settings *s);
@@ -167,6 +171,7 @@ typedef struct fa_fmq_settings {
     /* RestDetector (rest=) */
     double rest_tau, rest_gyro_th, rest_acc_th, rest_min_time, rest_bias_clip;
     int acc_lowpass_order;     /* stages of the accelerometer low-pass, 1 or 2 (FMQ's acc_lowpass_order) */
+    double stale_time, stale_angle;  /* Estimator's: stale.py's detector (as fa_fm_settings) */
 } fa_fmq_settings;
 
 /* the Python constructors' defaults (mag_ref = base.MAG_REF_EXP1, acc_tol = inf) */

@@ -20,10 +20,25 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
                       const fa_front *fe, void *ctx)
 {
     const double *h = prm + fe->head; /* gravity, acc_tol, dt_max, ranges (3), compensation, degenerate |m|^2 */
-    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok;
+    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, stale = 0, sf;
     double au[3], a_norm, cx, cy, cz, dtc, w2;
+    /* stale sensors (base.sample_predict's, then sample_update's first step: the detector's state
+     * is its own, so its two parts may come together here) */
+    if (fa_stale_gyro(bs, bprm, gx, gy, gz, dt, h[2])) {
+        gx = gy = gz = NAN;
+        stale = FA_GYRO_STALE;
+    }
+    sf = fa_stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]);
+    if (sf & 1) {
+        ax = ay = az = NAN;
+        stale |= FA_ACC_STALE;
+    }
+    if (sf & 2) {
+        mx = my = mz = NAN;
+        stale |= FA_MAG_STALE;
+    }
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
-                         &a_ok, au, &a_norm, &m_ok);
+                         &a_ok, au, &a_norm, &m_ok) | stale;
     comp = h[6] != 0.0;
     if (!dt_ok) {
         if (comp)

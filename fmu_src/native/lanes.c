@@ -43,23 +43,33 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
 #define FA_I(k) In[(k) * FA_LANE_BLOCK + l]
 /* (a select, not a branch: the store is made in every lane, of the old number where not ok) */
 #define FA_PUT(k, v) (FA_S(k) = ok ? (v) : FA_S(k))
+#define FA_PUT_ON(k, v) (FA_S(k) = (ok & stale_on) ? (v) : FA_S(k))
     const double *h = prm + FA_FM_GRAV;
     double gx = FA_I(0), gy = FA_I(1), gz = FA_I(2);
     double ax = FA_I(3), ay = FA_I(4), az = FA_I(5);
     double mx = FA_I(6), my = FA_I(7), mz = FA_I(8);
     double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag;
     double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3];
-    int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i;
+    int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
     /* base.sample: the checks */
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
                          &a_ok, au, &a_norm, &m_ok);
     /* (& not &&: every operand evaluated, no branch) */
     ok = (st == 0) & g_ok & a_ok & m_ok & (FA_S(FA_FM_INIT) != 0.0);
+    /* stale.py's common path: off, or every vector differs from the sample before (then each
+     * repetition starts again: stale_on below) */
+    stale_on = bprm[FA_ST_PT] > 0.0;
+    ok &= (!stale_on) | (((gx != FA_S(FM_STATE_SIZE + FA_ST_LG)) | (gy != FA_S(FM_STATE_SIZE + FA_ST_LG + 1)) |
+                        (gz != FA_S(FM_STATE_SIZE + FA_ST_LG + 2))) &
+                       ((ax != FA_S(FM_STATE_SIZE + FA_ST_LA)) | (ay != FA_S(FM_STATE_SIZE + FA_ST_LA + 1)) |
+                        (az != FA_S(FM_STATE_SIZE + FA_ST_LA + 2))) &
+                       ((mx != FA_S(FM_STATE_SIZE + FA_ST_LM)) | (my != FA_S(FM_STATE_SIZE + FA_ST_LM + 1)) |
+                        (mz != FA_S(FM_STATE_SIZE + FA_ST_LM + 2))));
     if (comp) {
         /* bias_step with a usable rate and field: bias_predict, bias_update accepting the sample */
         double f[9], t[FA_BIAS_TUPLE], dm2, ang, r = bprm[FA_B_R], c[3];
 #pragma GCC unroll 64
-        for (i = 0; i < BIAS_STATE_SIZE; i++)
+        for (i = 0; i < FA_BIAS_OWN; i++)
             bsl[i] = FA_S(FM_STATE_SIZE + i);
         ok &= bsl[FA_B_INIT] != 0.0;
         ang = fa__rotvec_exp(-gx * dt, -gy * dt, -gz * dt, 0, f); /* Phi11 */
@@ -109,10 +119,27 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         FA_PUT(FA_FM_PP + i, Po[i]);
     if (comp)
 #pragma GCC unroll 64
-        for (i = 0; i < BIAS_STATE_SIZE; i++)
+        for (i = 0; i < FA_BIAS_OWN; i++)
             FA_PUT(FM_STATE_SIZE + i, bsl[i]);
+    /* stale.py on the common path: the samples kept, every repetition at its start */
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG, gx);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG + 1, gy);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG + 2, gz);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LA, ax);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LA + 1, ay);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LA + 2, az);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LM, mx);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LM + 1, my);
+    FA_PUT_ON(FM_STATE_SIZE + FA_ST_LM + 2, mz);
+#pragma GCC unroll 8
+    for (i = FA_ST_TG; i <= FA_ST_RM; i++)
+        FA_PUT_ON(FM_STATE_SIZE + i, 0.0);
+#pragma GCC unroll 8
+    for (i = FA_ST_FG; i <= FA_ST_FM; i++)
+        FA_PUT_ON(FM_STATE_SIZE + i, 0.0);
     *status = st2;
     return ok;
+#undef FA_PUT_ON
 #undef FA_PUT
 #undef FA_I
 #undef FA_S

@@ -49,6 +49,8 @@ FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
     s->gate_alpha = FA_FM_DEFAULT_GATE_ALPHA;
     s->gate_timeout = FA_FM_DEFAULT_GATE_TIMEOUT;
     s->gate_sync = FA_FM_DEFAULT_GATE_SYNC;
+    s->stale_time = FA_DEFAULT_STALE_TIME;
+    s->stale_angle = FA_DEFAULT_STALE_ANGLE;
     s->bias_q_field = 0.05;
     s->bias_q_bias = 1e-4;
     s->bias_r = 0.25;
@@ -254,6 +256,14 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
+    /* Estimator.stale_time, stale_angle setters */
+    FA__CHECK(s->stale_time, "stale_time", 1, 0);
+    FA__CHECK(s->stale_angle, "stale_angle", 0, 0);
+    if (!(s->stale_angle < 0.7853981633974483)) { /* math.pi / 4 */
+        *which = "stale_angle";
+        return FA_PRM_NOT_POSITIVE;
+    }
+    fa_stale_params(bprm, s->stale_time, s->stale_angle);
     return FA_PRM_OK;
 }
 

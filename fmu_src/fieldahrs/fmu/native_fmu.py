@@ -237,7 +237,8 @@ def _sources(dest: pathlib.Path, fmi: int):
     """Copy what a rebuild needs into ``dest`` (the FMU's sources/)."""
     dest.mkdir(parents=True)
     for f in sorted(KERNEL_DIR.iterdir()):
-        if f.suffix in (".c", ".h") and f.name != "pymodule.c":
+        # (not the extension module's binding, nor BatchFM's lanes: fieldahrs_params.c builds FA_COMPACT)
+        if f.suffix in (".c", ".h") and f.name not in ("pymodule.c", "lanes.c"):
             shutil.copy2(f, dest / f.name)
     for f in ("model.c", "model.h", f"fmi{fmi}.c"):
         shutil.copy2(MODEL_DIR / f, dest / f)

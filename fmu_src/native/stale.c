@@ -1,0 +1,124 @@
+/* stale.c - stale sensors (stale.py): a vector repeated bit for bit while the others say the body
+ * moves; part of the one-unit kernel (fieldahrs_kernel.c).  The state is kept after the bias
+ * filter's own in its state vector (FA_ST_*), the parameters after its own in its parameter vector
+ * (FA_ST_P*).  Every operation as stale.py writes it, in its order. */
+#include <math.h>
+
+#include "fieldahrs_kernel.h"
+
+/* stale.stale_params (the cosine by the kernel's own sincos, as trig.sincos) */
+FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle)
+{
+    double s, c;
+    fa_sincos(2.0 * stale_angle, &s, &c);
+    bprm[FA_ST_PT] = stale_time;
+    bprm[FA_ST_PA] = stale_angle;
+    bprm[FA_ST_PC2] = c * c;
+}
+
+/* stale._apart: the angle between u and v exceeds the one of squared cosine c2 */
+FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double vy, double vz, double c2)
+{
+    double d = ux * vx + uy * vy + uz * vz;
+    return d < 0.0 || d * d < c2 * (ux * ux + uy * uy + uz * uz) * (vx * vx + vy * vy + vz * vz);
+}
+
+/* stale.stale_gyro */
+FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, double gz, double dt, double dt_max)
+{
+    double ux, uy, uz;
+    if (!(p[FA_ST_PT] > 0.0) || !(dt > 0.0))
+        return 0;
+    if (!(dt <= dt_max)) {
+        a[FA_ST_LG] = gx;
+        a[FA_ST_LG + 1] = gy;
+        a[FA_ST_LG + 2] = gz;
+        a[FA_ST_TG] = a[FA_ST_FG] = 0.0;
+        return 0;
+    }
+    if (gx == a[FA_ST_LG] && gy == a[FA_ST_LG + 1] && gz == a[FA_ST_LG + 2]) {
+        if (a[FA_ST_TG] != 0.0 && fa__stale_apart(a[FA_ST_U], a[FA_ST_U + 1], a[FA_ST_U + 2], a[FA_ST_LM],
+                                                  a[FA_ST_LM + 1], a[FA_ST_LM + 2], p[FA_ST_PC2]))
+            a[FA_ST_FG] = 1.0;
+        if (a[FA_ST_TG] == 0.0 || a[FA_ST_RU] >= 8.0 * p[FA_ST_PA]) {
+            a[FA_ST_U] = a[FA_ST_LM];
+            a[FA_ST_U + 1] = a[FA_ST_LM + 1];
+            a[FA_ST_U + 2] = a[FA_ST_LM + 2];
+            a[FA_ST_RU] = 0.0;
+        }
+        a[FA_ST_TG] = a[FA_ST_TG] + dt;
+        a[FA_ST_RU] = a[FA_ST_RU] + sqrt(gx * gx + gy * gy + gz * gz) * dt;
+        ux = a[FA_ST_U];
+        uy = a[FA_ST_U + 1];
+        uz = a[FA_ST_U + 2];
+        a[FA_ST_U] = ux - (gy * uz - gz * uy) * dt;
+        a[FA_ST_U + 1] = uy - (gz * ux - gx * uz) * dt;
+        a[FA_ST_U + 2] = uz - (gx * uy - gy * ux) * dt;
+        if (a[FA_ST_TG] >= p[FA_ST_PT] && a[FA_ST_TA] >= p[FA_ST_PT] && a[FA_ST_TM] >= p[FA_ST_PT])
+            a[FA_ST_FG] = 1.0;
+    } else {
+        a[FA_ST_LG] = gx;
+        a[FA_ST_LG + 1] = gy;
+        a[FA_ST_LG + 2] = gz;
+        a[FA_ST_TG] = a[FA_ST_FG] = 0.0;
+    }
+    return a[FA_ST_FG] != 0.0 && a[FA_ST_TG] >= p[FA_ST_PT];
+}
+
+/* stale._turned */
+FA_FUNC void fa__stale_turned(double *a, int t, int r, int last, double gx, double gy, double gz, double dt)
+{
+    double vx = a[last], vy = a[last + 1], vz = a[last + 2], cx, cy, cz, w, n2;
+    a[t] = a[t] + dt;
+    cx = gy * vz - gz * vy;
+    cy = gz * vx - gx * vz;
+    cz = gx * vy - gy * vx;
+    n2 = vx * vx + vy * vy + vz * vz;
+    if (n2 > 0.0) {
+        w = sqrt((cx * cx + cy * cy + cz * cz) / n2);
+        if (w == w)
+            a[r] = a[r] + w * dt;
+    }
+}
+
+/* stale.stale_fields: bit 1 acc stale, bit 2 mag stale */
+FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, double gz, double ax, double ay,
+                            double az, double mx, double my, double mz, double dt, double dt_max)
+{
+    double T = p[FA_ST_PT];
+    int all3;
+    if (!(T > 0.0) || !(dt > 0.0))
+        return 0;
+    if (!(dt <= dt_max)) {
+        a[FA_ST_LA] = ax;
+        a[FA_ST_LA + 1] = ay;
+        a[FA_ST_LA + 2] = az;
+        a[FA_ST_LM] = mx;
+        a[FA_ST_LM + 1] = my;
+        a[FA_ST_LM + 2] = mz;
+        a[FA_ST_TA] = a[FA_ST_TM] = a[FA_ST_RA] = a[FA_ST_RM] = a[FA_ST_FA] = a[FA_ST_FM] = 0.0;
+        return 0;
+    }
+    all3 = a[FA_ST_TG] >= T;
+    if (ax == a[FA_ST_LA] && ay == a[FA_ST_LA + 1] && az == a[FA_ST_LA + 2]) {
+        fa__stale_turned(a, FA_ST_TA, FA_ST_RA, FA_ST_LA, gx, gy, gz, dt);
+        if (a[FA_ST_TA] >= T && (a[FA_ST_RA] > p[FA_ST_PA] || (all3 && a[FA_ST_TM] >= T)))
+            a[FA_ST_FA] = 1.0;
+    } else {
+        a[FA_ST_LA] = ax;
+        a[FA_ST_LA + 1] = ay;
+        a[FA_ST_LA + 2] = az;
+        a[FA_ST_TA] = a[FA_ST_RA] = a[FA_ST_FA] = 0.0;
+    }
+    if (mx == a[FA_ST_LM] && my == a[FA_ST_LM + 1] && mz == a[FA_ST_LM + 2]) {
+        fa__stale_turned(a, FA_ST_TM, FA_ST_RM, FA_ST_LM, gx, gy, gz, dt);
+        if (a[FA_ST_TM] >= T && (a[FA_ST_RM] > p[FA_ST_PA] || (all3 && a[FA_ST_TA] >= T)))
+            a[FA_ST_FM] = 1.0;
+    } else {
+        a[FA_ST_LM] = mx;
+        a[FA_ST_LM + 1] = my;
+        a[FA_ST_LM + 2] = mz;
+        a[FA_ST_TM] = a[FA_ST_RM] = a[FA_ST_FM] = 0.0;
+    }
+    return (a[FA_ST_FA] != 0.0 ? 1 : 0) | (a[FA_ST_FM] != 0.0 ? 2 : 0);
+}
