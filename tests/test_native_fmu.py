@@ -424,8 +424,22 @@ def test_fmq_defaults_are_fmqs(native):
         assert all(by[n].causality == "output" and by[n].unit == "rad/s" for n in GYRO_BIAS)
         assert all(by[n].variability == "fixed" and by[n].description.startswith("FMQ:")
                    for n in ("acc_lowpass", "acc_lowpass_order", "gyro_bias_std0"))
-    assert [v["name"] for v in native_fmu.variables()][-6:] == GYRO_BIAS + [
-        "acc_lowpass", "acc_lowpass_order", "gyro_bias_std0"]
+    assert [v["name"] for v in native_fmu.variables()][-8:] == GYRO_BIAS + [
+        "acc_lowpass", "acc_lowpass_order", "gyro_bias_std0", "stale_time", "stale_angle"]
+
+
+def test_stale_defaults_are_the_estimators(native):
+    """stale_time and stale_angle: the Estimator's defaults, after every older variable."""
+    import inspect
+    from fmpy import read_model_description
+    from fieldahrs.base import Estimator
+    sig = inspect.signature(Estimator.__init__).parameters
+    for fmi in (2, 3):
+        by = {v.name: v for v in read_model_description(str(native[fmi])).modelVariables}
+        assert float(by["stale_time"].start) == sig["stale_time"].default == 0.25
+        assert float(by["stale_angle"].start) == sig["stale_angle"].default == math.radians(5.0)
+        assert (by["stale_time"].unit, by["stale_angle"].unit) == ("s", "rad")
+        assert by["stale_time"].valueReference == 67 and by["stale_angle"].valueReference == 68
 
 
 #: values FMQ refuses (ValueError) and the FMU with them: FMU parameters, FMQ keywords, the message
@@ -578,7 +592,7 @@ def test_interface_is_the_committed_one(native):
     from fmpy import read_model_description
     with open(INTERFACE, newline="") as fh:
         want = list(csv.DictReader(fh))
-    assert len(want) == 67 and len({r["name"] for r in want}) == 67
+    assert len(want) == 69 and len({r["name"] for r in want}) == 69
     conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
     diffs = []
     for fmi, path in native.items():
@@ -825,7 +839,7 @@ def test_an_image_of_the_layout_before_gyro_bias_is_refused(native, reference, f
         run(inst, u, 0, 40)
         s = _get_state(inst)
         blob = bytearray(_serialize(inst, s))
-        assert blob[:8] == b"FAHRSFMU" and struct.unpack_from("<I", blob, 16)[0] == len(native_fmu.variables()) == 67
+        assert blob[:8] == b"FAHRSFMU" and struct.unpack_from("<I", blob, 16)[0] == len(native_fmu.variables()) == 69
         ref = run(inst, u, 40, 80)
         _set_state(inst, s)
         struct.pack_into("<I", blob, 16, 61)

@@ -55,7 +55,7 @@ def test_frozen_field_while_the_gyro_turns_is_stale_exactly_when_the_rule_says()
         acc = (0.01 * math.sin(k), 0.0, -9.81 + 0.01 * math.cos(k))    # a live accelerometer
         flags.append(_feed(a, p, (0.001 * math.sin(3 * k), 0.0, w), acc, m0))
     m_stale = [f[2] for f in flags]
-    # |w x m^| = w |m_h| / |m|: 0.2236 rad/s; 5 deg after 0.39 s, so the 0.5 s decides
+    # |w x m^| = w |m_h| / |m|: 0.2236 rad/s; 5 deg after 0.39 s (stale_time 0.25 s: the angle decides)
     k1 = _expected_first_flag(w * 20.0 / math.hypot(20.0, 40.0))
     assert m_stale.index(True) == k1 and all(m_stale[k1:]) and not any(m_stale[:k1])
     assert not any(f[0] or f[1] for f in flags)
@@ -108,18 +108,24 @@ def test_a_gyro_stuck_while_the_body_stops_turning_is_stale():
     g_stale = [o[0] for o in out]
     k_first = g_stale.index(True)
     # the predicted field turns at 0.4 rad/s about z, the real one not: its horizontal part
-    # (20 of 44.7 uT) gives 10 deg of the whole field after about 0.9 s; the 0.5 s do not decide
+    # (20 of 44.7 uT) gives 10 deg of the whole field after about 0.9 s; stale_time does not decide
     assert 150 <= k_first <= 250 and all(g_stale[k_first:])
     assert not any(o[1] or o[2] for o in out)
 
 
-def test_three_frozen_sensors_are_all_stale_after_stale_time():
+def test_three_frozen_sensors_at_rest_are_not_stale_but_frozen_in_a_turn_are():
+    """An ideal simulation at rest repeats all three: not stale.  A bus that freezes all three in a
+    turn: the fields repeat while the repeated rate turns them, and the rate turns a field that
+    does not move, so all three are stale."""
+    a, p = _detector()
+    assert not any(any(_feed(a, p, (0.0, 0.0, 0.0), (0.0, 0.0, -9.81), (20.0, 0.0, 40.0))) for _ in range(500))
     a, p = _detector()
     for k in range(10):
-        _feed(a, p, (0.01 * k, 0.0, 0.0), (0.0, 0.01 * k, -9.81), (20.0 + 0.1 * k, 0.0, 40.0))
-    flags = [_feed(a, p, (0.1, 0.0, 0.0), (0.0, 0.1, -9.81), (21.0, 0.0, 40.0)) for _ in range(80)]
-    first = next(i for i, f in enumerate(flags) if all(f))
-    assert 48 <= first <= 52 and all(all(f) for f in flags[first:])
+        _feed(a, p, (0.3 + 0.01 * k, 0.0, 0.3), (0.0, 0.01 * k, -9.81), (20.0 + 0.1 * k, 0.0, 40.0))
+    flags = [_feed(a, p, (0.3, 0.0, 0.3), (0.5, 0.0, -9.81), (21.0, 0.0, 40.0)) for _ in range(300)]
+    firsts = [next(i for i, f in enumerate(flags) if f[j]) for j in range(3)]
+    assert all(round(stale.STALE_TIME / DT) - 1 <= k <= 150 for k in firsts), firsts
+    assert all(all(f) for f in flags[max(firsts):])
 
 
 def test_off_gap_and_ignored_samples():
@@ -136,7 +142,7 @@ def test_off_gap_and_ignored_samples():
     assert a == before                                     # an ignored sample changes nothing
     assert _feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.8), (20.0, 0.0, 40.0), dt=5.0)[2] is False  # a gap
     assert not any(_feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.8 + 1e-3 * k), (20.0, 0.0, 40.0))[2]
-                   for k in range(30))                     # the repetition starts again after it
+                   for k in range(round(stale.STALE_TIME / DT) - 2))   # the repetition starts again after it
 
 
 @pytest.mark.parametrize("kw", [dict(stale_time=-1.0), dict(stale_time=math.nan), dict(stale_angle=0.0),

@@ -482,6 +482,10 @@ fa_status fa_model_exit_init(fa_model *m)
         return FA_ERROR;
     if (v[FA_V_acc_lowpass_order] != 1.0 && v[FA_V_acc_lowpass_order] != 2.0)
         return fa__refuse(m, "parameter acc_lowpass_order: must be 1 or 2, got %.17g", v[FA_V_acc_lowpass_order]);
+    if (fa__check(m, FA_V_stale_time, 0, 1) || fa__check(m, FA_V_stale_angle, 1, 0))
+        return FA_ERROR;
+    if (!(v[FA_V_stale_angle] < 0.7853981633974483))     /* Estimator.stale_angle: below pi/4 */
+        return fa__refuse(m, "parameter stale_angle: must be below pi/4 (45 deg), got %.17g", v[FA_V_stale_angle]);
     for (i = 0; i < 3; i++) {
         if (fa__check(m, FA_V_mag_ref_north + i, 0, 0))
             return FA_ERROR;

@@ -90,7 +90,7 @@
     X(acc_lowpass, R, FIX, "s", 1.0, "FMQ: time constant of the low-pass of the accelerometer in the inertial frame (0 = off), non-negative") \
     X(acc_lowpass_order, I, FIX, "", 2, "FMQ: first-order stages of the accelerometer low-pass, 1 or 2, each of time constant acc_lowpass/acc_lowpass_order") \
     X(gyro_bias_std0, R, FIX, "rad/s", 0.008726646259971648, "FMQ: prior standard deviation of each gyro-bias component (default 0.5 deg/s), positive") \
-    X(stale_time, R, FIX, "s", 0.5, "a sensor whose inputs repeat bit for bit this long while the others show motion is stale and not used (status GYRO_STALE, ACC_STALE, MAG_STALE); 0 = off") \
+    X(stale_time, R, FIX, "s", 0.25, "a sensor whose inputs repeat bit for bit this long while the others show motion is stale and not used (status GYRO_STALE, ACC_STALE, MAG_STALE); 0 = off") \
     X(stale_angle, R, FIX, "rad", 0.08726646259971647, "the motion (default 5 deg) the other sensors must show while a sensor repeats for it to be stale, in (0, pi/4)")
 
 /* FA_V_<name>: the value reference of each variable */

@@ -487,7 +487,7 @@ class Estimator:
         Uncertainty (s) of the magnetometer's sample time against the gyro's, allowed for by the
         gates (:data:`~fieldahrs.gating.GATE_SYNC`, 20 ms).
     stale_time, stale_angle : float
-        A sensor whose vector repeats bit for bit for ``stale_time`` seconds (default 0.5; 0: off)
+        A sensor whose vector repeats bit for bit for ``stale_time`` seconds (default 0.25; 0: off)
         while the others show a motion of more than ``stale_angle`` (rad, default 5°, below 45°) is
         stale and not used (:mod:`fieldahrs.stale`: ``GYRO_STALE``, ``ACC_STALE``, ``MAG_STALE``).
     """

@@ -77,7 +77,7 @@ _S, _A, _C, _B = 0, 6, 15, 24
 _INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
 #: the bias filter's own part; :mod:`fieldahrs.stale` keeps its state after it
 BIAS_OWN = 41
-BIAS_STATE_SIZE = BIAS_OWN + 21
+BIAS_STATE_SIZE = BIAS_OWN + 27
 # parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
 # gate_sync² (s²)
 _QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9

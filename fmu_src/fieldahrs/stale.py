@@ -20,7 +20,10 @@ should have seen:
   while the hard iron is below about a quarter of the field (the raw field is used, not the
   compensated one, so that the bias filter's early, possibly wild, estimate cannot make it so); nor
   is any sensor of a body at rest;
-* all three, when all three repeat for ``stale_time``.
+* a bus that freezes all three while the body turns: the repeated rate then turns the field that
+  no longer moves, and the fields repeat while the rate turns them.  All three repeating at rest
+  are not stale: an ideal simulation at rest does that (a bus frozen at rest is found only once
+  the repeated, nonzero, rate or a live sensor shows motion).
 
 A stale sensor's sample is not used (as a NaN: ``GYRO_INVALID`` etc.), with its own bit
 ``GYRO_STALE``, ``ACC_STALE`` or ``MAG_STALE``, until its value changes.  ``stale_time = 0``
@@ -41,8 +44,8 @@ from .trig import sincos
 __all__ = ["STALE_BASE", "STALE_STATE_SIZE", "STALE_PARAM_BASE", "STALE_PARAM_SIZE", "STALE_TIME", "STALE_ANGLE",
            "stale_gyro", "stale_fields", "stale_params"]
 
-#: defaults: repeated for half a second while the body turned it by 5°
-STALE_TIME = 0.5
+#: defaults: repeated for a quarter of a second while the body turned it by 5°
+STALE_TIME = 0.25
 STALE_ANGLE = math.radians(5.0)
 
 #: where the detector's state starts in the bias filter's state vector (its own part's size)
@@ -50,9 +53,9 @@ STALE_BASE = 41
 # state, from STALE_BASE: the last gyro, accelerometer and magnetometer samples (3 each), the time
 # each has repeated (s), the turn the gyro saw while the accelerometer and the magnetometer
 # repeated (rad), the field predicted with the repeating gyro (3), the three stale flags
-_LG, _LA, _LM, _TG, _TA, _TM, _RA, _RM, _U, _FG, _FA, _FM, _RU = (STALE_BASE + k for k in (0, 3, 6, 9, 10, 11, 12, 13,
-                                                                                             14, 17, 18, 19, 20))
-STALE_STATE_SIZE = 21
+_LG, _LA, _LM, _TG, _TA, _TM, _RA, _RM, _U, _FG, _FA, _FM, _RU, _BG, _BM = (
+    STALE_BASE + k for k in (0, 3, 6, 9, 10, 11, 12, 13, 14, 17, 18, 19, 20, 21, 24))
+STALE_STATE_SIZE = 27
 #: where the detector's parameters start in the bias filter's parameter vector
 STALE_PARAM_BASE = 10
 # parameters: stale_time (s), stale_angle (rad), cos²(2 stale_angle) (the gyro's test)
@@ -85,8 +88,10 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
         a[_TG] = a[_FG] = 0.0
         return False
     if gx == a[_LG] and gy == a[_LG + 1] and gz == a[_LG + 2]:
-        if a[_TG] != 0.0 and _apart(a[_U], a[_U + 1], a[_U + 2], a[_LM], a[_LM + 1], a[_LM + 2], p[_PC2]):
-            a[_FG] = 1.0      # the field of the sample before went elsewhere than this rate turns it
+        if a[_TG] == 0.0:
+            _keep_bias(a, _BG)
+        elif a[_FG] == 0.0 and _apart(a[_U], a[_U + 1], a[_U + 2], a[_LM], a[_LM + 1], a[_LM + 2], p[_PC2]):
+            a[_FG] = 0.5      # the field of the sample before went elsewhere than this rate turns it
         if a[_TG] == 0.0 or a[_RU] >= 8.0 * p[_PA]:
             # anchored on the raw field of the sample before: at the repetition's start, and again
             # after each 8 stale_angle of predicted turn (the hard iron in the raw field turns with
@@ -99,12 +104,25 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
         a[_U] = ux - (gy * uz - gz * uy) * dt
         a[_U + 1] = uy - (gz * ux - gx * uz) * dt
         a[_U + 2] = uz - (gx * uy - gy * ux) * dt
-        if a[_TG] >= p[_PT] and a[_TA] >= p[_PT] and a[_TM] >= p[_PT]:
-            a[_FG] = 1.0      # the three repeat: nothing is live
+        if a[_FG] == 0.5 and a[_TG] >= p[_PT]:
+            a[_FG] = 1.0
+            _restore_bias(a, _BG)
     else:
         a[_LG], a[_LG + 1], a[_LG + 2] = gx, gy, gz
         a[_TG] = a[_FG] = 0.0
-    return a[_FG] != 0.0 and a[_TG] >= p[_PT]
+    return a[_FG] == 1.0
+
+
+def _keep_bias(a, k):
+    """The hard-iron estimate as a repetition begins, kept: what the samples before it taught."""
+    a[k], a[k + 1], a[k + 2] = a[3], a[4], a[5]
+
+
+def _restore_bias(a, k):
+    """A repetition turned out stale: the hard-iron estimate back to what it was when it began
+    (what the stale samples taught the §3.2 filter before they were found out is forgotten; its
+    field state and covariance go on)."""
+    a[3], a[4], a[5] = a[k], a[k + 1], a[k + 2]
 
 
 def _turned(a, t, r, last, gx, gy, gz, dt):
@@ -130,18 +148,20 @@ def stale_fields(a, p, gx, gy, gz, ax, ay, az, mx, my, mz, dt, dt_max):
         a[_TA] = a[_TM] = a[_RA] = a[_RM] = a[_FA] = a[_FM] = 0.0
         return False, False
     T = p[_PT]
-    all3 = a[_TG] >= T
     if ax == a[_LA] and ay == a[_LA + 1] and az == a[_LA + 2]:
         _turned(a, _TA, _RA, _LA, gx, gy, gz, dt)
-        if a[_TA] >= T and (a[_RA] > p[_PA] or (all3 and a[_TM] >= T)):
+        if a[_TA] >= T and a[_RA] > p[_PA]:
             a[_FA] = 1.0
     else:
         a[_LA], a[_LA + 1], a[_LA + 2] = ax, ay, az
         a[_TA] = a[_RA] = a[_FA] = 0.0
     if mx == a[_LM] and my == a[_LM + 1] and mz == a[_LM + 2]:
+        if a[_TM] == 0.0:
+            _keep_bias(a, _BM)
         _turned(a, _TM, _RM, _LM, gx, gy, gz, dt)
-        if a[_TM] >= T and (a[_RM] > p[_PA] or (all3 and a[_TA] >= T)):
+        if a[_FM] == 0.0 and a[_TM] >= T and a[_RM] > p[_PA]:
             a[_FM] = 1.0
+            _restore_bias(a, _BM)
     else:
         a[_LM], a[_LM + 1], a[_LM + 2] = mx, my, mz
         a[_TM] = a[_RM] = a[_FM] = 0.0

@@ -146,7 +146,7 @@ extern "C" {
 /* fm_outputs: roll, pitch, yaw, quaternion (w, x, y, z), bias (3), std of roll/pitch/yaw */
 #define FM_OUTPUT_SIZE 13
 
-/* --------------------------------------------- bias-filter state vector (magbias.py, 41 + 21)
+/* --------------------------------------------- bias-filter state vector (magbias.py, 41 + 27)
  * [0..5] s = (m, b) in internal coordinates (m = m~ - b)
  * [6..14] A = P_mm, [15..23] C = P_mb, [24..32] B = P_bb, each 3x3 row major
  * [33] initialised, [34] gain ready, [35] has covariance
@@ -157,7 +157,7 @@ extern "C" {
 /* stale.py's state, from FA_BIAS_OWN: the last gyro, acc, mag samples (3 each), the time each has
  * repeated (s), the turn the gyro saw while acc and mag repeated (rad), the field predicted with
  * the repeating gyro (3), the three stale flags */
-#define FA_STALE_STATE_SIZE 21
+#define FA_STALE_STATE_SIZE 27
 #define FA_ST_LG (FA_BIAS_OWN + 0)
 #define FA_ST_LA (FA_BIAS_OWN + 3)
 #define FA_ST_LM (FA_BIAS_OWN + 6)
@@ -171,6 +171,8 @@ extern "C" {
 #define FA_ST_FA (FA_BIAS_OWN + 18)
 #define FA_ST_FM (FA_BIAS_OWN + 19)
 #define FA_ST_RU (FA_BIAS_OWN + 20) /* the prediction's turn since its anchor (rad) */
+#define FA_ST_BG (FA_BIAS_OWN + 21) /* the hard-iron estimate as the gyro's repetition began (3) */
+#define FA_ST_BM (FA_BIAS_OWN + 24) /* ... as the magnetometer's began (3) */
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15

@@ -61,7 +61,7 @@ typedef struct fa_fm_settings {
 #define FA_FM_DEFAULT_GATE_ALPHA 1e-6
 #define FA_FM_DEFAULT_GATE_TIMEOUT 2.0
 #define FA_FM_DEFAULT_GATE_SYNC 0.02
-#define FA_DEFAULT_STALE_TIME 0.5                              /* stale.STALE_TIME */
+#define FA_DEFAULT_STALE_TIME 0.25                             /* stale.STALE_TIME */
 #define FA_DEFAULT_STALE_ANGLE (5.0 * (3.141592653589793 / 180.0)) /* stale.STALE_ANGLE, math.radians(5) */
 
 /* the Python constructor's defaults (mag_ref = base.MAG_REF_EXP1, bias compensation on as in the FMU) */

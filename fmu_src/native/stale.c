@@ -23,6 +23,21 @@ FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double v
     return d < 0.0 || d * d < c2 * (ux * ux + uy * uy + uz * uz) * (vx * vx + vy * vy + vz * vz);
 }
 
+/* stale._keep_bias, stale._restore_bias */
+FA_FUNC void fa__stale_keep_bias(double *a, int k)
+{
+    a[k] = a[3];
+    a[k + 1] = a[4];
+    a[k + 2] = a[5];
+}
+
+FA_FUNC void fa__stale_restore_bias(double *a, int k)
+{
+    a[3] = a[k];
+    a[4] = a[k + 1];
+    a[5] = a[k + 2];
+}
+
 /* stale.stale_gyro */
 FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, double gz, double dt, double dt_max)
 {
@@ -37,9 +52,11 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
         return 0;
     }
     if (gx == a[FA_ST_LG] && gy == a[FA_ST_LG + 1] && gz == a[FA_ST_LG + 2]) {
-        if (a[FA_ST_TG] != 0.0 && fa__stale_apart(a[FA_ST_U], a[FA_ST_U + 1], a[FA_ST_U + 2], a[FA_ST_LM],
-                                                  a[FA_ST_LM + 1], a[FA_ST_LM + 2], p[FA_ST_PC2]))
-            a[FA_ST_FG] = 1.0;
+        if (a[FA_ST_TG] == 0.0)
+            fa__stale_keep_bias(a, FA_ST_BG);
+        else if (a[FA_ST_FG] == 0.0 && fa__stale_apart(a[FA_ST_U], a[FA_ST_U + 1], a[FA_ST_U + 2], a[FA_ST_LM],
+                                                       a[FA_ST_LM + 1], a[FA_ST_LM + 2], p[FA_ST_PC2]))
+            a[FA_ST_FG] = 0.5;
         if (a[FA_ST_TG] == 0.0 || a[FA_ST_RU] >= 8.0 * p[FA_ST_PA]) {
             a[FA_ST_U] = a[FA_ST_LM];
             a[FA_ST_U + 1] = a[FA_ST_LM + 1];
@@ -54,15 +71,17 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
         a[FA_ST_U] = ux - (gy * uz - gz * uy) * dt;
         a[FA_ST_U + 1] = uy - (gz * ux - gx * uz) * dt;
         a[FA_ST_U + 2] = uz - (gx * uy - gy * ux) * dt;
-        if (a[FA_ST_TG] >= p[FA_ST_PT] && a[FA_ST_TA] >= p[FA_ST_PT] && a[FA_ST_TM] >= p[FA_ST_PT])
+        if (a[FA_ST_FG] == 0.5 && a[FA_ST_TG] >= p[FA_ST_PT]) {
             a[FA_ST_FG] = 1.0;
+            fa__stale_restore_bias(a, FA_ST_BG);
+        }
     } else {
         a[FA_ST_LG] = gx;
         a[FA_ST_LG + 1] = gy;
         a[FA_ST_LG + 2] = gz;
         a[FA_ST_TG] = a[FA_ST_FG] = 0.0;
     }
-    return a[FA_ST_FG] != 0.0 && a[FA_ST_TG] >= p[FA_ST_PT];
+    return a[FA_ST_FG] == 1.0;
 }
 
 /* stale._turned */
@@ -86,7 +105,6 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
                             double az, double mx, double my, double mz, double dt, double dt_max)
 {
     double T = p[FA_ST_PT];
-    int all3;
     if (!(T > 0.0) || !(dt > 0.0))
         return 0;
     if (!(dt <= dt_max)) {
@@ -99,10 +117,9 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
         a[FA_ST_TA] = a[FA_ST_TM] = a[FA_ST_RA] = a[FA_ST_RM] = a[FA_ST_FA] = a[FA_ST_FM] = 0.0;
         return 0;
     }
-    all3 = a[FA_ST_TG] >= T;
     if (ax == a[FA_ST_LA] && ay == a[FA_ST_LA + 1] && az == a[FA_ST_LA + 2]) {
         fa__stale_turned(a, FA_ST_TA, FA_ST_RA, FA_ST_LA, gx, gy, gz, dt);
-        if (a[FA_ST_TA] >= T && (a[FA_ST_RA] > p[FA_ST_PA] || (all3 && a[FA_ST_TM] >= T)))
+        if (a[FA_ST_TA] >= T && a[FA_ST_RA] > p[FA_ST_PA])
             a[FA_ST_FA] = 1.0;
     } else {
         a[FA_ST_LA] = ax;
@@ -111,9 +128,13 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
         a[FA_ST_TA] = a[FA_ST_RA] = a[FA_ST_FA] = 0.0;
     }
     if (mx == a[FA_ST_LM] && my == a[FA_ST_LM + 1] && mz == a[FA_ST_LM + 2]) {
+        if (a[FA_ST_TM] == 0.0)
+            fa__stale_keep_bias(a, FA_ST_BM);
         fa__stale_turned(a, FA_ST_TM, FA_ST_RM, FA_ST_LM, gx, gy, gz, dt);
-        if (a[FA_ST_TM] >= T && (a[FA_ST_RM] > p[FA_ST_PA] || (all3 && a[FA_ST_TA] >= T)))
+        if (a[FA_ST_FM] == 0.0 && a[FA_ST_TM] >= T && a[FA_ST_RM] > p[FA_ST_PA]) {
             a[FA_ST_FM] = 1.0;
+            fa__stale_restore_bias(a, FA_ST_BM);
+        }
     } else {
         a[FA_ST_LM] = mx;
         a[FA_ST_LM + 1] = my;
