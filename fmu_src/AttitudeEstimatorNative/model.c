@@ -47,7 +47,17 @@ static const struct {
     {FA_ACC_GATED, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
     {FA_MAG_GATED, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
     {FA_GATE_REANCHOR, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
+    {FA_GYRO_STALE, "GYRO_STALE", "gyro inputs repeat bit for bit while the field turns elsewhere (frozen or stuck): not used"},
+    {FA_ACC_STALE, "ACC_STALE", "accelerometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
+    {FA_MAG_STALE, "MAG_STALE", "magnetometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
 };
+
+/* the stale episodes, logged when each starts and ends (a stale sensor is a fault a HIL bench
+ * injects on purpose: each episode is news, unlike the kinds above after their first) */
+static const struct {
+    int bit;
+    const char *sensor;
+} FA_STALE_LOG[3] = {{FA_GYRO_STALE, "gyro"}, {FA_ACC_STALE, "accelerometer"}, {FA_MAG_STALE, "magnetometer"}};
 
 #define FA_INVALID_PARAMETERS 2048
 static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
@@ -154,6 +164,8 @@ static void fa__common_settings(const double *v, const double mag_ref[3], fa_fm_
     st->gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;   /* gate=false: gate=False */
     st->gate_timeout = v[FA_V_gate_timeout];
     st->gate_sync = v[FA_V_gate_sync];
+    st->stale_time = v[FA_V_stale_time];
+    st->stale_angle = v[FA_V_stale_angle];
 }
 
 /* FM (fa_fm_settings): the common keywords and FM's own, Q, r_acc, r_mag, horizontal_mag */
@@ -274,6 +286,8 @@ static int fa__fmq_params(const double *v, const double mag_ref[3], double *prm,
     st.gate_alpha = v[FA_V_gate] != 0.0 ? v[FA_V_gate_alpha] : 0.0;
     st.gate_timeout = v[FA_V_gate_timeout];
     st.gate_sync = v[FA_V_gate_sync];
+    st.stale_time = v[FA_V_stale_time];
+    st.stale_angle = v[FA_V_stale_angle];
     st.bias_q_field = v[FA_V_bias_q_field];
     st.bias_q_bias = v[FA_V_bias_q_bias];
     st.bias_r = v[FA_V_bias_r];
@@ -468,6 +482,10 @@ fa_status fa_model_exit_init(fa_model *m)
         return FA_ERROR;
     if (v[FA_V_acc_lowpass_order] != 1.0 && v[FA_V_acc_lowpass_order] != 2.0)
         return fa__refuse(m, "parameter acc_lowpass_order: must be 1 or 2, got %.17g", v[FA_V_acc_lowpass_order]);
+    if (fa__check(m, FA_V_stale_time, 0, 1) || fa__check(m, FA_V_stale_angle, 1, 0))
+        return FA_ERROR;
+    if (!(v[FA_V_stale_angle] < 0.7853981633974483))     /* Estimator.stale_angle: below pi/4 */
+        return fa__refuse(m, "parameter stale_angle: must be below pi/4 (45 deg), got %.17g", v[FA_V_stale_angle]);
     for (i = 0; i < 3; i++) {
         if (fa__check(m, FA_V_mag_ref_north + i, 0, 0))
             return FA_ERROR;
@@ -607,6 +625,15 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
     fa__publish_gyro_bias(s);
+    for (k = 0; k < 3; k++) {
+        int was = ((int)s->v[FA_V_status] & FA_STALE_LOG[k].bit) != 0, is = (st & FA_STALE_LOG[k].bit) != 0;
+        if (is && !was)
+            LOG_WARNING(m, "t=%.6g s: %s stale (its inputs repeat bit for bit while the other sensors show motion): "
+                           "not used until they change", t, FA_STALE_LOG[k].sensor);
+        else if (was && !is)
+            fa_model_log(m, FA_OK, "logEvents", "t=%.6g s: %s live again (its inputs change)", t,
+                         FA_STALE_LOG[k].sensor);
+    }
     s->v[FA_V_status] = st;
     s->time = t + h;
     if (st)
