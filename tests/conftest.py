@@ -27,6 +27,32 @@ def fmus():
     return build_fmu.ensure(ROOT / "models", log=lambda msg: print(f"\nconftest: {msg}"))
 
 
+@pytest.fixture(scope="session")
+def native(fmus):
+    """The native FMUs of the session fixture, by FMI version (skipped where they were not built)."""
+    got = {fmi: fmus.get(name) for name, fmi in build_fmu.NATIVE.items()}
+    if any(p is None for p in got.values()):
+        pytest.skip("the native FMUs were not built (build_fmu.build_native: no C compiler found)")
+    return got
+
+
+def fmi2_callbacks(log):
+    """fmpy's fmi2CallbackFunctions whose logger calls ``log(status, category, message)`` (str);
+    keep the returned object alive as long as the instance."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
+
+    def logger(env, name, status, cat, msg):
+        log(int(status), cat.decode(), msg.decode())
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.stepFinished = fmi2StepFinishedTYPE()
+    return cb
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

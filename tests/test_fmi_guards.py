@@ -13,8 +13,6 @@ import shutil
 import numpy as np
 import pytest
 
-import build_fmu
-
 H = 0.01
 STATES = ("Instantiated", "Initialization Mode", "Step Mode", "Terminated", "Error")
 I, N, S, T, E = STATES
@@ -24,13 +22,6 @@ INPUTS = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"]
 OUTPUTS = ["roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
            "roll_std", "pitch_std", "yaw_std"]
 
-
-@pytest.fixture(scope="module")
-def native(fmus):
-    got = {fmi: fmus.get(name) for name, fmi in build_fmu.NATIVE.items()}
-    if any(p is None for p in got.values()):
-        pytest.skip("the native FMUs were not built (build_fmu.build_native: no C compiler found)")
-    return got
 
 
 class Lib:
@@ -84,18 +75,8 @@ class Inst:
         self.lib, self.fmi, self.messages = lib, lib.fmi, []
         fmu = lib.fmu
         if self.fmi == 2:
-            from fmpy import calloc, free
-            from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
-
-            def logger(env, name, status, cat, msg):
-                self.messages.append((int(status), cat.decode(), msg.decode()))
-            cb = fmi2CallbackFunctions()
-            cb.logger = fmi2CallbackLoggerTYPE(logger)
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            cb.stepFinished = fmi2StepFinishedTYPE()
-            self._cb = cb
+            from conftest import fmi2_callbacks
+            cb = self._cb = fmi2_callbacks(lambda st, cat, msg: self.messages.append((st, cat, msg)))
             self.c = fmu.fmi2Instantiate(b"guards", 1, lib.md.guid.encode(), b"file:///tmp", ctypes.byref(cb), 0,
                                          int(logging))
         else:

@@ -19,7 +19,6 @@ import zipfile
 import numpy as np
 import pytest
 
-import build_fmu
 from fieldahrs.fmu import native_fmu
 
 H = 0.01
@@ -50,14 +49,6 @@ CASES = {
                       "horizontal_mag": True}, "glitch"),
 }
 
-
-@pytest.fixture(scope="module")
-def native(fmus):
-    """The native FMUs of the session fixture, by FMI version (skipped where they were not built)."""
-    got = {fmi: fmus.get(name) for name, fmi in build_fmu.NATIVE.items()}
-    if any(p is None for p in got.values()):
-        pytest.skip("the native FMUs were not built (build_fmu.build_native: no C compiler found)")
-    return got
 
 REFERENCE = r"""
 import json, sys
@@ -118,19 +109,10 @@ class Inst:
             self.set(k, v)
 
     def _make(self, name):
-        from fmpy import calloc, free
         if self.fmi == 2:
-            from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
-
-            def logger(env, inst, status, cat, msg):
-                self.messages.append((int(status), msg.decode()))
-            cb = fmi2CallbackFunctions()
-            cb.logger = fmi2CallbackLoggerTYPE(logger)
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            cb.stepFinished = fmi2StepFinishedTYPE()
-            self._cb = cb
+            from fmpy.fmi2 import FMU2Slave
+            from conftest import fmi2_callbacks
+            cb = self._cb = fmi2_callbacks(lambda st, cat, msg: self.messages.append((st, msg)))
             self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip,
                                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
             self.fmu.instantiate(loggingOn=True, callbacks=cb)

@@ -123,6 +123,19 @@ static int fa__check(double v, const char *name, int zero_ok, int inf_ok, const 
             return rc_;                                                                                         \
     } while (0)
 
+/* Estimator.stale_time, stale_angle setters: checked, then stale.stale_params into bprm */
+static int fa__stale_settings(double *bprm, double stale_time, double stale_angle, const char **which)
+{
+    FA__CHECK(stale_time, "stale_time", 1, 0);
+    FA__CHECK(stale_angle, "stale_angle", 0, 0);
+    if (!(stale_angle < 0.7853981633974483)) { /* math.pi / 4 */
+        *which = "stale_angle";
+        return FA_PRM_NOT_POSITIVE;
+    }
+    fa_stale_params(bprm, stale_time, stale_angle);
+    return FA_PRM_OK;
+}
+
 FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
 {
     double n, hn, gb;
@@ -216,15 +229,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
-    /* Estimator.stale_time, stale_angle setters */
-    FA__CHECK(s->stale_time, "stale_time", 1, 0);
-    FA__CHECK(s->stale_angle, "stale_angle", 0, 0);
-    if (!(s->stale_angle < 0.7853981633974483)) { /* math.pi / 4 */
-        *which = "stale_angle";
-        return FA_PRM_NOT_POSITIVE;
-    }
-    fa_stale_params(bprm, s->stale_time, s->stale_angle);
-    return FA_PRM_OK;
+    return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 
 FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)

@@ -256,15 +256,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
-    /* Estimator.stale_time, stale_angle setters */
-    FA__CHECK(s->stale_time, "stale_time", 1, 0);
-    FA__CHECK(s->stale_angle, "stale_angle", 0, 0);
-    if (!(s->stale_angle < 0.7853981633974483)) { /* math.pi / 4 */
-        *which = "stale_angle";
-        return FA_PRM_NOT_POSITIVE;
-    }
-    fa_stale_params(bprm, s->stale_time, s->stale_angle);
-    return FA_PRM_OK;
+    return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 
 FA_API int fa_fmq_reset(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,

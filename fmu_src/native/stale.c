@@ -23,19 +23,23 @@ FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double v
     return d < 0.0 || d * d < c2 * (ux * ux + uy * uy + uz * uz) * (vx * vx + vy * vy + vz * vz);
 }
 
+/* a 3-vector into a[k .. k + 2] */
+FA_FUNC void fa__stale_put3(double *a, int k, double x, double y, double z)
+{
+    a[k] = x;
+    a[k + 1] = y;
+    a[k + 2] = z;
+}
+
 /* stale._keep_bias, stale._restore_bias */
 FA_FUNC void fa__stale_keep_bias(double *a, int k)
 {
-    a[k] = a[3];
-    a[k + 1] = a[4];
-    a[k + 2] = a[5];
+    fa__stale_put3(a, k, a[3], a[4], a[5]);
 }
 
 FA_FUNC void fa__stale_restore_bias(double *a, int k)
 {
-    a[3] = a[k];
-    a[4] = a[k + 1];
-    a[5] = a[k + 2];
+    fa__stale_put3(a, 3, a[k], a[k + 1], a[k + 2]);
 }
 
 /* stale.stale_gyro */
@@ -45,9 +49,7 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
     if (!(p[FA_ST_PT] > 0.0) || !(dt > 0.0))
         return 0;
     if (!(dt <= dt_max)) {
-        a[FA_ST_LG] = gx;
-        a[FA_ST_LG + 1] = gy;
-        a[FA_ST_LG + 2] = gz;
+        fa__stale_put3(a, FA_ST_LG, gx, gy, gz);
         a[FA_ST_TG] = a[FA_ST_FG] = 0.0;
         return 0;
     }
@@ -76,9 +78,7 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
             fa__stale_restore_bias(a, FA_ST_BG);
         }
     } else {
-        a[FA_ST_LG] = gx;
-        a[FA_ST_LG + 1] = gy;
-        a[FA_ST_LG + 2] = gz;
+        fa__stale_put3(a, FA_ST_LG, gx, gy, gz);
         a[FA_ST_TG] = a[FA_ST_FG] = 0.0;
     }
     return a[FA_ST_FG] == 1.0;
@@ -108,12 +108,8 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
     if (!(T > 0.0) || !(dt > 0.0))
         return 0;
     if (!(dt <= dt_max)) {
-        a[FA_ST_LA] = ax;
-        a[FA_ST_LA + 1] = ay;
-        a[FA_ST_LA + 2] = az;
-        a[FA_ST_LM] = mx;
-        a[FA_ST_LM + 1] = my;
-        a[FA_ST_LM + 2] = mz;
+        fa__stale_put3(a, FA_ST_LA, ax, ay, az);
+        fa__stale_put3(a, FA_ST_LM, mx, my, mz);
         a[FA_ST_TA] = a[FA_ST_TM] = a[FA_ST_RA] = a[FA_ST_RM] = a[FA_ST_FA] = a[FA_ST_FM] = 0.0;
         return 0;
     }
@@ -122,9 +118,7 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
         if (a[FA_ST_TA] >= T && a[FA_ST_RA] > p[FA_ST_PA])
             a[FA_ST_FA] = 1.0;
     } else {
-        a[FA_ST_LA] = ax;
-        a[FA_ST_LA + 1] = ay;
-        a[FA_ST_LA + 2] = az;
+        fa__stale_put3(a, FA_ST_LA, ax, ay, az);
         a[FA_ST_TA] = a[FA_ST_RA] = a[FA_ST_FA] = 0.0;
     }
     if (mx == a[FA_ST_LM] && my == a[FA_ST_LM + 1] && mz == a[FA_ST_LM + 2]) {
@@ -136,9 +130,7 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
             fa__stale_restore_bias(a, FA_ST_BM);
         }
     } else {
-        a[FA_ST_LM] = mx;
-        a[FA_ST_LM + 1] = my;
-        a[FA_ST_LM + 2] = mz;
+        fa__stale_put3(a, FA_ST_LM, mx, my, mz);
         a[FA_ST_TM] = a[FA_ST_RM] = a[FA_ST_FM] = 0.0;
     }
     return (a[FA_ST_FA] != 0.0 ? 1 : 0) | (a[FA_ST_FM] != 0.0 ? 2 : 0);
