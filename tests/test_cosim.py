@@ -83,22 +83,6 @@ def test_ssp_package_simulates_with_fmpy(fmus):
     assert np.all(np.isfinite(err))
 
 
-def test_the_readme_quick_start_runs(fmus, tmp_path, monkeypatch):
-    """The fmpy quick start of the README, as written (with the FMUs this session built)."""
-    import re
-    from conftest import ROOT
-    text = (ROOT / "README.md").read_text()
-    code = re.search(r"\*\*From an fmpy script\.\*\*\s*```python\n(.*?)```", text, re.S).group(1)
-    code = code.replace('"models/UUVSensors.fmu"', repr(str(fmus["UUVSensors"])))
-    folder = str(_estimator(fmus).parent)                    # every FMU of the session is there
-    code = code.replace('"models",', repr(folder) + ",")
-    assert folder in code
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "out").mkdir()
-    exec(compile(code, "README.md", "exec"), {})
-    assert (tmp_path / "out" / "run.csv").stat().st_size > 10000
-
-
 @pytest.mark.parametrize("method", [2, 3, 4, 5, 6])
 def test_cosim_runs_every_method_on_the_native_estimator(fmus, tmp_path, method):
     """Given the models folder, CoSimulation takes AttitudeEstimator.fmu for every method (there is

@@ -164,7 +164,8 @@ def _check_build_fmu(r, cwd, t0):
 
 def _check_compare(r, cwd, t0):
     for method in ("FM", "SR", "NECF", "EKF", "CF"):
-        assert re.search(rf"^{method}\s+compensated(\s+-?\d+\.\d+){{12}}$", r.stdout, re.M), method
+        assert re.search(rf"^{method}\s+compensated(\s+-?\d+\.\d+){{12}}$", r.stdout.replace(" |", ""), re.M), method
+    assert "roll (deg)" in r.stdout and "yaw (deg)" in r.stdout          # the units
     assert (cwd / "out" / "yaw_error.png").stat().st_size > 0
 
 
@@ -206,9 +207,11 @@ def _check_soak(r, cwd, t0):
 
 
 def _check_faults(r, cwd, t0):
+    rows = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in r.stdout.splitlines()
+            if ln.startswith("| ")]
     for fault in ("mag_frozen", "gyro_stuck", "body_magnet", "hard_iron_ramp", "gyro_glitch"):
-        rows = [ln for ln in r.stdout.splitlines() if ln.split()[:1] == [fault]]
-        assert any("FM+bias" in ln for ln in rows) and any("FMQ" in ln for ln in rows), (fault, r.stdout)
+        methods = {c[1] for c in rows if c[0] == fault and len(c) == 6}
+        assert {"FM+bias", "FMQ"} <= methods, (fault, r.stdout)
 
 
 def _check_broad(r, cwd, t0):
