@@ -359,7 +359,7 @@ SNIPPETS = {
 
 #: every text block of the README, by its first line: output, compared with what prints it
 OUTPUTS = {
-    "scenario exp1_circle, sensors 3dm_gx4_25 + rdi_navigator, method 1, bias compensation on, seed 0":
+    "FM, bias compensation on, exp1_circle, sensors 3dm_gx4_25 + rdi_navigator, seed 0":
         "the main job's output: compared with it in test_main_job",
 }
 

@@ -113,19 +113,12 @@ def test_a_gyro_stuck_while_the_body_stops_turning_is_stale():
     assert not any(o[1] or o[2] for o in out)
 
 
-def test_three_frozen_sensors_at_rest_are_not_stale_but_frozen_in_a_turn_are():
-    """An ideal simulation at rest repeats all three: not stale.  A bus that freezes all three in a
-    turn: the fields repeat while the repeated rate turns them, and the rate turns a field that
-    does not move, so all three are stale."""
-    a, p = _detector()
-    assert not any(any(_feed(a, p, (0.0, 0.0, 0.0), (0.0, 0.0, -9.81), (20.0, 0.0, 40.0))) for _ in range(500))
-    a, p = _detector()
-    for k in range(10):
-        _feed(a, p, (0.3 + 0.01 * k, 0.0, 0.3), (0.0, 0.01 * k, -9.81), (20.0 + 0.1 * k, 0.0, 40.0))
-    flags = [_feed(a, p, (0.3, 0.0, 0.3), (0.5, 0.0, -9.81), (21.0, 0.0, 40.0)) for _ in range(300)]
-    firsts = [next(i for i, f in enumerate(flags) if f[j]) for j in range(3)]
-    assert all(round(stale.STALE_TIME / DT) - 1 <= k <= 150 for k in firsts), firsts
-    assert all(all(f) for f in flags[max(firsts):])
+def test_constant_sensors_are_not_stale_even_with_a_gyro_bias():
+    """Sensors are judged by live witnesses only: an ideal simulation at rest (all three constant),
+    with or without a constant gyro bias, has nothing stale; so has a bus that freezes all three."""
+    for rate in ((0.0, 0.0, 0.0), (0.01, -0.005, 0.02), (0.3, 0.0, 0.3)):
+        a, p = _detector()
+        assert not any(any(_feed(a, p, rate, (0.5, 0.0, -9.81), (20.0, 0.0, 40.0))) for _ in range(1000)), rate
 
 
 def test_off_gap_and_ignored_samples():
@@ -134,14 +127,14 @@ def test_off_gap_and_ignored_samples():
                for _ in range(300))
     assert a == [0.0] * BIAS_STATE_SIZE                    # off: the state is not touched
     a, p = _detector()
-    for _ in range(100):
-        f = _feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.81 + 1e-3 * _), (20.0, 0.0, 40.0))
+    for k in range(100):             # a live gyro, a frozen field
+        f = _feed(a, p, (0.0, 1e-6 * (k % 2), 1.0), (0.0, 0.0, -9.81 + 1e-3 * k), (20.0, 0.0, 40.0))
     assert f[2]
     before = list(a)
     assert _feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.81), (20.0, 0.0, 40.0), dt=math.nan)[2] is False
     assert a == before                                     # an ignored sample changes nothing
     assert _feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.8), (20.0, 0.0, 40.0), dt=5.0)[2] is False  # a gap
-    assert not any(_feed(a, p, (0.0, 0.0, 1.0), (0.0, 0.0, -9.8 + 1e-3 * k), (20.0, 0.0, 40.0))[2]
+    assert not any(_feed(a, p, (0.0, 1e-6 * (k % 2), 1.0), (0.0, 0.0, -9.8 + 1e-3 * k), (20.0, 0.0, 40.0))[2]
                    for k in range(round(stale.STALE_TIME / DT) - 2))   # the repetition starts again after it
 
 

@@ -20,10 +20,11 @@ should have seen:
   while the hard iron is below about a quarter of the field (the raw field is used, not the
   compensated one, so that the bias filter's early, possibly wild, estimate cannot make it so); nor
   is any sensor of a body at rest;
-* a bus that freezes all three while the body turns: the repeated rate then turns the field that
-  no longer moves, and the fields repeat while the rate turns them.  All three repeating at rest
-  are not stale: an ideal simulation at rest does that (a bus frozen at rest is found only once
-  the repeated, nonzero, rate or a live sensor shows motion).
+Each sensor is judged by live witnesses only: the turn of a repeated field counts while the gyro
+itself changes, and a repeated rate is tested against the field only where the field changes.  So
+an ideal simulation whose sensors are all constant (a body at rest, with or without a constant gyro
+bias) has nothing stale, and neither does a bus that freezes all three at once (nothing then says
+which one is right; the innovation gates are what guard that case).
 
 A stale sensor's sample is not used (as a NaN: ``GYRO_INVALID`` etc.), with its own bit
 ``GYRO_STALE``, ``ACC_STALE`` or ``MAG_STALE``, until its value changes.  ``stale_time = 0``
@@ -90,8 +91,10 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
     if gx == a[_LG] and gy == a[_LG + 1] and gz == a[_LG + 2]:
         if a[_TG] == 0.0:
             _keep_bias(a, _BG)
-        elif a[_FG] == 0.0 and _apart(a[_U], a[_U + 1], a[_U + 2], a[_LM], a[_LM + 1], a[_LM + 2], p[_PC2]):
-            a[_FG] = 0.5      # the field of the sample before went elsewhere than this rate turns it
+        elif a[_FG] == 0.0 and a[_TM] == 0.0 and _apart(a[_U], a[_U + 1], a[_U + 2], a[_LM], a[_LM + 1],
+                                                         a[_LM + 2], p[_PC2]):
+            # the field of the sample before, a new one, went elsewhere than this rate turns it
+            a[_FG] = 0.5
         if a[_TG] == 0.0 or a[_RU] >= 8.0 * p[_PA]:
             # anchored on the raw field of the sample before: at the repetition's start, and again
             # after each 8 stale_angle of predicted turn (the hard iron in the raw field turns with
@@ -126,12 +129,13 @@ def _restore_bias(a, k):
 
 
 def _turned(a, t, r, last, gx, gy, gz, dt):
-    """One field's repetition: its time and the turn across it (rad) advanced by this sample."""
+    """One field's repetition: its time and the turn across it (rad) advanced by this sample; the
+    turn counts only while the gyro itself is live (its rate changed on this sample)."""
     vx, vy, vz = a[last], a[last + 1], a[last + 2]
     a[t] = a[t] + dt
     cx, cy, cz = gy * vz - gz * vy, gz * vx - gx * vz, gx * vy - gy * vx
     n2 = vx * vx + vy * vy + vz * vz
-    if n2 > 0.0:               # a zero vector turns with nothing
+    if a[_TG] == 0.0 and n2 > 0.0:     # a live (changing) rate; a zero vector turns with nothing
         w = math.sqrt((cx * cx + cy * cy + cz * cz) / n2)
         if w == w:             # the rate is usable (not NaN)
             a[r] = a[r] + w * dt

@@ -56,8 +56,9 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
     if (gx == a[FA_ST_LG] && gy == a[FA_ST_LG + 1] && gz == a[FA_ST_LG + 2]) {
         if (a[FA_ST_TG] == 0.0)
             fa__stale_keep_bias(a, FA_ST_BG);
-        else if (a[FA_ST_FG] == 0.0 && fa__stale_apart(a[FA_ST_U], a[FA_ST_U + 1], a[FA_ST_U + 2], a[FA_ST_LM],
-                                                       a[FA_ST_LM + 1], a[FA_ST_LM + 2], p[FA_ST_PC2]))
+        else if (a[FA_ST_FG] == 0.0 && a[FA_ST_TM] == 0.0 &&
+                 fa__stale_apart(a[FA_ST_U], a[FA_ST_U + 1], a[FA_ST_U + 2], a[FA_ST_LM], a[FA_ST_LM + 1],
+                                 a[FA_ST_LM + 2], p[FA_ST_PC2]))
             a[FA_ST_FG] = 0.5;
         if (a[FA_ST_TG] == 0.0 || a[FA_ST_RU] >= 8.0 * p[FA_ST_PA]) {
             a[FA_ST_U] = a[FA_ST_LM];
@@ -93,7 +94,7 @@ FA_FUNC void fa__stale_turned(double *a, int t, int r, int last, double gx, doub
     cy = gz * vx - gx * vz;
     cz = gx * vy - gy * vx;
     n2 = vx * vx + vy * vy + vz * vz;
-    if (n2 > 0.0) {
+    if (a[FA_ST_TG] == 0.0 && n2 > 0.0) {
         w = sqrt((cx * cx + cy * cy + cz * cz) / n2);
         if (w == w)
             a[r] = a[r] + w * dt;
