@@ -216,3 +216,122 @@ def test_stale_samples_bit_identical_in_c_and_python():
         if name in CONFIGS:
             ref = assert_identical(CONFIGS[name], g, a, m, dts)
             assert np.bitwise_or.reduce(ref[0]) & int(fa.Status.MAG_STALE | fa.Status.GYRO_STALE)
+
+
+# --- each rule of the detector against its own oracle (the mutants a first suite let through)
+
+def test_apart_is_the_angle_test_of_its_parameter():
+    """_apart(u, v, cos²(2 stale_angle)): beyond 10° (the default's 2 stale_angle), opposite too."""
+    a, p = _detector()
+    c2 = p[stale.STALE_PARAM_BASE + 2]
+    assert c2 == pytest.approx(math.cos(math.radians(10.0)) ** 2, rel=1e-15)
+    for deg, want in ((8.0, False), (9.9, False), (10.1, True), (90.0, True), (150.0, True), (180.0, True)):
+        r = math.radians(deg)
+        assert stale._apart(1.0, 0.0, 0.0, math.cos(r), math.sin(r), 0.0, c2) is want, deg
+    assert stale._apart(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, c2) is False          # the state before any sample
+
+
+def test_prediction_is_the_rotation_of_the_anchored_field():
+    """While a rate repeats, u follows du/dt = -w x u: against the exact rotation by -w t
+    (Rodrigues), to first order in w dt (the error of the Euler steps)."""
+    a, p = _detector(stale_angle=0.7)                  # never re-anchored in this run
+    m0 = np.array([20.0, 15.0, 40.0])
+    w = np.array([0.2, -0.3, 0.1])
+    _feed(a, p, w + 1e-3, (0.0, 0.0, -9.81), m0)       # the sample before: the field at the start
+    n = 100
+    for k in range(n):
+        _feed(a, p, w, (0.0, 0.0, -9.81), m0 + 1e-3 * (k % 2 + 1))   # a changing field, a repeated rate
+    from scipy.spatial.transform import Rotation
+    t = n * DT
+    exact = Rotation.from_rotvec(-w * t).apply(m0 + 1e-3 * 0)   # anchored on the first repeat's field
+    u = np.array(a[stale._U:stale._U + 3])
+    # (the anchor is the field of the sample before the first repetition, m0 + 0.002: within 1e-3)
+    assert np.abs(u - exact).max() < 0.01 * np.linalg.norm(m0) * (np.linalg.norm(w) * DT) * n + 1e-2
+
+
+def test_turn_of_a_frozen_field_is_the_rate_across_it_about_any_axis():
+    """A frozen field with the gyro turning about x: the turn that counts is |w x m^|, here with
+    every component of the cross product (numpy's cross as the oracle)."""
+    a, p = _detector()
+    m0 = (20.0, 15.0, 40.0)
+    w = (0.5, 0.0, 0.0)
+    rate = float(np.linalg.norm(np.cross(w, m0)) / np.linalg.norm(m0))
+    flags = [_feed(a, p, (w[0] + 1e-9 * (k % 2), 0.0, 0.0), (0.0, 1e-3 * (k % 3), -9.81), m0)[2] for k in range(200)]
+    assert flags.index(True) == _expected_first_flag(rate)
+
+
+def test_a_fast_divergence_waits_for_stale_time_exactly():
+    """A gyro stuck at 2 rad/s while the body stops: the field is 10° off within 0.1 s, but the
+    gyro is stale only once it has repeated stale_time."""
+    a, p = _detector()
+    m = (20.0, 0.0, 40.0)
+    _feed(a, p, (0.0, 0.0, 2.0 + 1e-6), (0.0, 0.0, -9.81), m)
+    flags = [_feed(a, p, (0.0, 0.0, 2.0), (0.0, 1e-3 * (k % 2), -9.81), (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[0]
+             for k in range(60)]
+    t = 0.0
+    k_t = 0                # flags[0] is the rate's first sample, flags[k] its k-th repetition
+    while t < stale.STALE_TIME:                       # the repetition's time, as the rule adds it
+        t += DT
+        k_t += 1
+    assert flags.index(True) == k_t and all(flags[k_t:])
+
+
+def test_a_new_repetition_starts_its_turn_from_zero():
+    """A field that repeats, changes once, and repeats again: its turn counts from the new start
+    (not from the old repetition's), so the angle decides again."""
+    a, p = _detector()
+    m0 = (20.0, 0.0, 40.0)
+    w = 0.2                                            # about z: 0.0894 rad/s across the field
+    rate = w * 20.5 / math.hypot(20.5, 40.0)          # across the second repetition's field, m1
+    g = lambda k: (0.0, 1e-9 * (k % 2), w)             # noqa: E731  (a live gyro)
+    acc = lambda k: (0.0, 1e-3 * (k % 3), -9.81)       # noqa: E731
+    for k in range(80):                                # 0.8 s: 0.07 rad, below 5 deg
+        assert not _feed(a, p, g(k), acc(k), m0)[2]
+    m1 = (20.5, 0.0, 40.0)
+    flags = [_feed(a, p, g(k), acc(k), m1)[2] for k in range(200)]
+    assert flags.index(True) == _expected_first_flag(rate)
+
+
+def test_the_accelerometer_repetition_also_starts_from_zero():
+    a, p = _detector()
+    w = 0.2
+    g = lambda k: (1e-9 * (k % 2), 0.0, w)             # noqa: E731
+    a0, a1 = (3.0, 0.0, -9.3), (3.1, 0.0, -9.3)
+    rate = float(np.linalg.norm(np.cross((0.0, 0.0, w), a1)) / np.linalg.norm(a1))
+    for k in range(int(0.9 * stale.STALE_ANGLE / rate / DT)):
+        assert not _feed(a, p, g(k), a0, (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[1]
+    flags = [_feed(a, p, g(k), a1, (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[1] for k in range(300)]
+    assert flags.index(True) == _expected_first_flag(rate)
+
+
+def test_the_hard_iron_goes_back_to_its_value_when_the_repetition_began():
+    """What the bias filter learnt from a repetition before it was found stale is forgotten: the
+    estimate (the bias filter's a[3:6]) returns to its value at the repetition's first sample."""
+    for which in ("mag", "gyro"):
+        a, p = _detector()
+        a[3:6] = [1.0, 2.0, 3.0]
+        m = (20.0, 0.0, 40.0)
+        for k in range(3):
+            _feed(a, p, (0.0, 1e-6 * k, 0.5), (0.0, 0.0, -9.81), (20.0 + 0.1 * k, 0.0, 40.0))
+        for k in range(200):
+            if which == "mag":
+                f = _feed(a, p, (0.0, 1e-6 * (k % 2), 0.5), (0.0, 1e-3 * (k % 2), -9.81), m)[2]
+            else:      # the body stops, the gyro sticks at 0.5 rad/s, the field is live
+                f = _feed(a, p, (0.0, 0.0, 0.5), (0.0, 1e-3 * (k % 2), -9.81), (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[0]
+            if f:
+                break
+            a[3:6] = [1.0 + 0.01 * (k + 1), 2.0, 3.0]      # the bias filter learning from it meanwhile
+        assert f, which
+        assert a[3:6] == [1.0, 2.0, 3.0] or a[3:6] == [1.01, 2.0, 3.0], (which, a[3:6])
+
+
+def test_a_gap_restarts_the_gyro_repetition():
+    a, p = _detector()
+    _feed(a, p, (0.0, 0.0, 2.0 + 1e-6), (0.0, 0.0, -9.81), (20.0, 0.0, 40.0))
+    flags = [_feed(a, p, (0.0, 0.0, 2.0), (0.0, 1e-3 * (k % 2), -9.81), (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[0]
+             for k in range(60)]
+    assert flags[-1]
+    assert not _feed(a, p, (0.0, 0.0, 2.0), (0.0, 0.0, -9.81), (20.0, 0.0, 40.0), dt=5.0)[0]     # a gap
+    after = [_feed(a, p, (0.0, 0.0, 2.0), (0.0, 1e-3 * (k % 2), -9.81), (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[0]
+             for k in range(10)]
+    assert not any(after)
