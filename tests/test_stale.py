@@ -254,10 +254,10 @@ def test_turn_of_a_frozen_field_is_the_rate_across_it_about_any_axis():
     every component of the cross product (numpy's cross as the oracle)."""
     a, p = _detector()
     m0 = (20.0, 15.0, 40.0)
-    w = (0.5, 0.0, 0.0)
+    w = (0.1, 0.0, 0.0)                                # slow: the angle decides, not stale_time
     rate = float(np.linalg.norm(np.cross(w, m0)) / np.linalg.norm(m0))
-    flags = [_feed(a, p, (w[0] + 1e-9 * (k % 2), 0.0, 0.0), (0.0, 1e-3 * (k % 3), -9.81), m0)[2] for k in range(200)]
-    assert flags.index(True) == _expected_first_flag(rate)
+    flags = [_feed(a, p, (w[0] + 1e-9 * (k % 2), 0.0, 0.0), (0.0, 1e-3 * (k % 3), -9.81), m0)[2] for k in range(400)]
+    assert flags.index(True) == _expected_first_flag(rate) > round(2 * stale.STALE_TIME / DT)
 
 
 def test_a_fast_divergence_waits_for_stale_time_exactly():
