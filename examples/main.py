@@ -12,6 +12,7 @@ for the whole exp1 run) unless ``--csv-rate`` or ``--full-rate`` asks otherwise.
 from __future__ import annotations
 
 import argparse
+import os
 import math
 import pathlib
 import sys
@@ -110,4 +111,11 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    code = main() or 0
+    # The sensor FMU is a PythonFMU FMU, which runs inside this interpreter; its library has been
+    # seen to corrupt the heap at interpreter exit now and then (an abort, "corrupted double-linked
+    # list", after all the output was written; PythonFMU issue 228).  Everything is written and
+    # closed here, so the process ends without the interpreter's finalisation.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -133,13 +133,7 @@ class Fmu:
         try:
             self.fmu.terminate()
         finally:
-            if "pythonfmu" in (self.md.generationTool or "").lower():
-                # a PythonFMU library keeps Python state of this very interpreter: unloading it
-                # corrupts the heap now and then, seen as an abort at exit (PythonFMU issue 228);
-                # the instance is freed, the library stays loaded until the process ends
-                self.fmu.fmi2FreeInstance(self.fmu.component)
-            else:
-                self.fmu.freeInstance()
+            self.fmu.freeInstance()
             shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
