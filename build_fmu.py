@@ -13,7 +13,7 @@ They run the six methods registered in the table of ``model.c``
 ``UUVSensors.fmu`` (the simulation model) is a pythonfmu FMU.
 
 Also writes ``models/UUVSystem.ssp``: the two-FMU system (UUVSensors -> the estimator,
-name-to-name connections, the estimator's ``status`` to a system output) as an SSP 1.0 package,
+name-to-name connections, the estimator's ``status`` among its output connectors) as an SSP 1.0 package,
 the standard way to hand it to another tool; the estimator in it is the native
 ``AttitudeEstimator.fmu``.
 
@@ -396,8 +396,9 @@ def write_ssp(dest=ROOT / "models", name=SYSTEM, estimator_params=None) -> pathl
     :func:`inputs_hash` of :data:`SYSTEM`).
 
     The estimator is the native ``AttitudeEstimator.fmu`` of ``dest``
-    (:func:`fieldahrs.fmu.cosim.estimator_fmu`).  Its ``status`` output is connected to the
-    system's ``status`` output connector."""
+    (:func:`fieldahrs.fmu.cosim.estimator_fmu`); its ``status`` is an output connector of the
+    estimator element.  Every connection names both its elements: a connection to the system's own
+    connector (no ``endElement``) is valid SSP, but libcosim refuses it."""
     from xml.sax.saxutils import quoteattr
     sys.path.insert(0, str(SRC))
     from fieldahrs.fmu.cosim import CONNECTED, ESTIMATOR_OUTPUTS, SENSOR_OUTPUTS, estimator_fmu
@@ -411,16 +412,11 @@ def write_ssp(dest=ROOT / "models", name=SYSTEM, estimator_params=None) -> pathl
             rows.append('<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>')
         return "\n          ".join(rows)
 
-    conns = "\n      ".join([f'<ssd:Connection startElement="sensors" startConnector="{n}" '
-                              f'endElement="estimator" endConnector="{n}"/>' for n in CONNECTED]
-                             + ['<ssd:Connection startElement="estimator" startConnector="status" '
-                                'endConnector="status"/>'])
+    conns = "\n      ".join(f'<ssd:Connection startElement="sensors" startConnector="{n}" '
+                             f'endElement="estimator" endConnector="{n}"/>' for n in CONNECTED)
     ssd = f"""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription {SSD_NS} version="1.0" name="{name}">
   <ssd:System name="{name}" description="UUVSensors feeding AttitudeEstimator (fieldahrs)">
-    <ssd:Connectors>
-      <ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>
-    </ssd:Connectors>
     <ssd:Elements>
       <ssd:Component name="sensors" type="application/x-fmu-sharedlibrary" source="resources/UUVSensors.fmu">
         <ssd:Connectors>

@@ -7,7 +7,7 @@ import pytest
 import fieldahrs as fa
 from fieldahrs.sim import sensors as sn
 from fieldahrs.sim import vehicle as vh
-from fieldahrs.fmu.cosim import CoSimulation
+from fieldahrs.fmu.cosim import CONNECTED, CoSimulation
 from fieldahrs.metrics import euler_errors
 
 def _estimator(fmus):
@@ -106,7 +106,8 @@ def test_cosim_runs_every_method_on_the_native_estimator(fmus, tmp_path, method)
     assert np.array_equal(d["status"], lib.status)
 
 
-def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
+def test_ssp_holds_the_native_estimator_and_names_both_ends_of_every_connection(fmus):
+    import re
     import zipfile
     _estimator(fmus)
     with zipfile.ZipFile(fmus["ssp"]) as z:
@@ -115,8 +116,30 @@ def test_ssp_holds_the_native_estimator_and_connects_status(fmus):
     assert "resources/AttitudeEstimator.fmu" in names and "resources/UUVSensors.fmu" in names
     assert not any(n.endswith(".fmu") and n not in ("resources/AttitudeEstimator.fmu", "resources/UUVSensors.fmu")
                    for n in names)
-    assert 'startElement="estimator" startConnector="status"' in ssd
-    assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd
+    conns = re.findall(r"<ssd:Connection [^>]*/>", ssd)
+    assert len(conns) == len(CONNECTED)
+    assert all('startElement="sensors"' in c and 'endElement="estimator"' in c for c in conns)   # libcosim needs both
+    assert '<ssd:Connector name="status" kind="output"><ssc:Integer/></ssd:Connector>' in ssd   # the estimator's
+
+
+def test_ssp_runs_in_libcosim(fmus):
+    """The SSP as another importer reads it: libcosim (libcosimpy) loads it and runs 5 s; the
+    estimator's attitude follows the sensor FMU's truth."""
+    lc = pytest.importorskip("libcosimpy.CosimExecution", reason="libcosimpy is not installed "
+                             "(pip install libcosimpy): the SSP was not tried in libcosim")
+    from libcosimpy.CosimObserver import CosimObserver
+    ex = lc.CosimExecution.from_ssp_file(str(fmus["ssp"]), step_size=10_000_000)   # 10 ms, in ns
+    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    assert ex.simulate_until(target_time=5_000_000_000)
+    e, s = idx["estimator"], idx["sensors"]
+    vr = {v.name.decode(): v.reference for v in ex.slave_variables(e)}
+    vs = {v.name.decode(): v.reference for v in ex.slave_variables(s)}
+    est = np.array(obs.last_real_values(e, [vr["roll"], vr["pitch"], vr["yaw"]]))
+    true = np.array(obs.last_real_values(s, [vs["true_roll"], vs["true_pitch"], vs["true_yaw"]]))
+    assert np.all(np.isfinite(est)) and np.degrees(np.abs(euler_errors(est[None], true[None]))).max() < 3.0
+    assert obs.last_integer_values(e, [vr["status"]]) == [0]
 
 
 def test_result_records_what_was_run_and_writes_every_nth_row(fmus, tmp_path):
