@@ -926,6 +926,24 @@ def test_a_tunable_refused_by_the_method_keeps_the_running_parameters(native, re
         inst.close()
 
 
+def test_stale_episode_logged_when_it_starts_and_when_it_ends(native, reference):
+    """A frozen magnetometer on the tumble: MAG_STALE in status, one warning as the episode starts
+    and one event as it ends, no once-per-kind warning beside them."""
+    u, _ = reference
+    inst = Inst(native[2]).initialise()
+    bad = u.copy()
+    bad[100:160, 6:9] = bad[100, 6:9]                 # frozen for 0.6 s while the body tumbles
+    try:
+        out = run(inst, bad)
+        assert np.isfinite(out).all()
+        msgs = [m for _, m in inst.messages]
+        assert sum("magnetometer stale" in m for m in msgs) == 1, msgs
+        assert sum("magnetometer live again" in m for m in msgs) == 1, msgs
+        assert not any("MAG_STALE" in m for m in msgs), msgs
+    finally:
+        inst.close()
+
+
 def test_bad_inputs_logged_once_per_kind_and_counted(native, reference):
     u, _ = reference
     inst = Inst(native[2]).initialise()

@@ -47,13 +47,10 @@ static const struct {
     {FA_ACC_GATED, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
     {FA_MAG_GATED, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
     {FA_GATE_REANCHOR, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
-    {FA_GYRO_STALE, "GYRO_STALE", "gyro inputs repeat bit for bit while the field turns elsewhere (frozen or stuck): not used"},
-    {FA_ACC_STALE, "ACC_STALE", "accelerometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
-    {FA_MAG_STALE, "MAG_STALE", "magnetometer inputs repeat bit for bit while the gyro turns it (frozen or stuck): not used"},
 };
 
-/* the stale episodes, logged when each starts and ends (a stale sensor is a fault a HIL bench
- * injects on purpose: each episode is news, unlike the kinds above after their first) */
+/* the stale episodes, logged when each starts and ends instead of once per kind (a stale sensor
+ * is a fault a HIL bench injects on purpose: each episode is news) */
 static const struct {
     int bit;
     const char *sensor;

@@ -62,6 +62,7 @@ from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
+from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_SIZE
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -75,14 +76,13 @@ __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", 
 # sample (3) and whether it is the sample just before (1.0)
 _S, _A, _C, _B = 0, 6, 15, 24
 _INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
-#: the bias filter's own part; :mod:`fieldahrs.stale` keeps its state after it
-BIAS_OWN = 41
-BIAS_STATE_SIZE = BIAS_OWN + 27
+# (41 numbers; :mod:`fieldahrs.stale` keeps its state after them, from its STALE_BASE)
+BIAS_STATE_SIZE = STALE_BASE + STALE_STATE_SIZE
 # parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
 # gate_sync² (s²)
 _QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9
-#: the bias filter's own parameters (10), then :mod:`fieldahrs.stale`'s (3)
-BIAS_PARAM_SIZE = 13
+# (10 numbers; then :mod:`fieldahrs.stale`'s, from its STALE_PARAM_BASE)
+BIAS_PARAM_SIZE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 
 
 def bias_reset(a, p):

@@ -19,7 +19,8 @@ should have seen:
   repeats the true rate of a steady turn, as an ideal simulated sensor does, is therefore not stale
   while the hard iron is below about a quarter of the field (the raw field is used, not the
   compensated one, so that the bias filter's early, possibly wild, estimate cannot make it so); nor
-  is any sensor of a body at rest;
+  is any sensor of a body at rest.
+
 Each sensor is judged by live witnesses only: the turn of a repeated field counts while the gyro
 itself changes, and a repeated rate is tested against the field only where the field changes.  So
 an ideal simulation whose sensors are all constant (a body at rest, with or without a constant gyro
@@ -49,15 +50,19 @@ __all__ = ["STALE_BASE", "STALE_STATE_SIZE", "STALE_PARAM_BASE", "STALE_PARAM_SI
 STALE_TIME = 0.25
 STALE_ANGLE = math.radians(5.0)
 
-#: where the detector's state starts in the bias filter's state vector (its own part's size)
+#: where the detector's state starts in the bias filter's state vector: the size of the bias
+#: filter's own part (magbias.BIAS_STATE_SIZE is STALE_BASE + STALE_STATE_SIZE)
 STALE_BASE = 41
 # state, from STALE_BASE: the last gyro, accelerometer and magnetometer samples (3 each), the time
 # each has repeated (s), the turn the gyro saw while the accelerometer and the magnetometer
-# repeated (rad), the field predicted with the repeating gyro (3), the three stale flags
+# repeated (rad), the field predicted with the repeating gyro (3), the three stale flags (1: stale;
+# the gyro's 0.5: its field went astray, stale_time not yet reached), the turn (rad) of that
+# prediction since it was last anchored, the hard-iron estimate when the gyro's and when the
+# magnetometer's repetition began (3 each)
 _LG, _LA, _LM, _TG, _TA, _TM, _RA, _RM, _U, _FG, _FA, _FM, _RU, _BG, _BM = (
     STALE_BASE + k for k in (0, 3, 6, 9, 10, 11, 12, 13, 14, 17, 18, 19, 20, 21, 24))
 STALE_STATE_SIZE = 27
-#: where the detector's parameters start in the bias filter's parameter vector
+#: where the detector's parameters start in the bias filter's parameter vector (its own count)
 STALE_PARAM_BASE = 10
 # parameters: stale_time (s), stale_angle (rad), cos²(2 stale_angle) (the gyro's test)
 _PT, _PA, _PC2 = STALE_PARAM_BASE, STALE_PARAM_BASE + 1, STALE_PARAM_BASE + 2

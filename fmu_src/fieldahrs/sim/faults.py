@@ -77,12 +77,11 @@ def _shock(g, seconds):
 
 
 def _hold(arr, seconds, zero=False):
-    """The sensor stuck at its value at the fault's start (or at zero)."""
+    """The sensor stuck at its value at the fault's start (:func:`_frozen`), or at zero
+    (:func:`_zeroed`)."""
     def f(gyro, acc, mag, k, rate, rng):
         a = {"gyro": gyro, "acc": acc, "mag": mag}[arr]
-        n = _span(seconds, rate)
-        a[k:k + n] = 0.0 if zero else a[k]
-        return n
+        return (_zeroed if zero else _frozen)(a, k, rate, seconds)
     return f
 
 
@@ -208,12 +207,16 @@ def acc_stuck(gyro, acc, mag, k, rate, duration=30.0) -> int:
     return _frozen(acc, k, rate, duration)
 
 
+def _zeroed(a, k, rate, duration):
+    k = _start(a, k)
+    n = _samples("duration", duration, rate)
+    a[k:k + n] = 0.0
+    return n
+
+
 def mag_zero(gyro, acc, mag, k, rate, duration=15.0) -> int:
     """The magnetometer reads (0, 0, 0) for ``duration`` s."""
-    k = _start(mag, k)
-    n = _samples("duration", duration, rate)
-    mag[k:k + n] = 0.0
-    return n
+    return _zeroed(mag, k, rate, duration)
 
 
 def mag_sign_flip(gyro, acc, mag, k, rate, duration=30.0, axis=1) -> int:
