@@ -428,7 +428,10 @@ def test_gate_parameters_bit_identical():
     for name in ("FM", "FM+horizontal+bias"):
         kw = dict(CONFIGS[name], gate=0.01, gate_timeout=0.05, gate_sync=0.0)
         ref = assert_identical(kw, g, a, m, dts)
-        assert np.bitwise_or.reduce(ref[0]) & fa.Status.GATE_REANCHOR
+        # with the bias filter its hard-iron guard keeps the 10x field (far off |m_g|) out: rejected
+        # throughout, never re-anchored on
+        want = fa.Status.MAG_GATED if "bias" in name else fa.Status.GATE_REANCHOR
+        assert np.bitwise_or.reduce(ref[0]) & want
 
 
 # ------------------------------------------------------------------ instances and threads

@@ -179,7 +179,9 @@ def test_regression_set_covers_the_paths():
         seen["steps"] = seen.get("steps", 0) + est.hard_iron_steps
         seen["status"] = seen.get("status", 0) | sts
     assert seen["rest"] and seen["centre"] and seen["delay"]
-    assert seen["steps"] > 0
+    # (the hard-iron step, which follows the guard's learned changes, is compared bit for bit on the
+    # campaign's body magnet in tests/test_guard.py: in this set's fast tumble the guard never
+    # finds the change steady within its 10 s)
     S = fa.base.Status
     # (MAG_DEGENERATE needs a compensated field of ~0 with a plausible norm and dip: not in this set)
     for bit in (S.GYRO_INVALID, S.ACC_INVALID, S.ACC_NORM, S.MAG_INVALID, S.DT_INVALID, S.DT_GAP,

@@ -62,6 +62,7 @@ from .linalg import norm3
 from .native import vector
 from .magbias import MagBiasKF, bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import euler_to_quat, wrap_angle
+from .guard import guard_params
 from .stale import STALE_ANGLE, STALE_TIME, stale_fields, stale_gyro, stale_params
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -126,6 +127,8 @@ def _make_status():
         GYRO_STALE = 131072         #: the gyro repeats bit for bit while the field turns elsewhere: not used
         ACC_STALE = 262144          #: the accelerometer repeats bit for bit while the gyro turns it: not used
         MAG_STALE = 524288          #: the magnetometer repeats bit for bit while the gyro turns it: not used
+        DEGRADED = 1048576          #: the estimate is not trustworthy: coasting or rejecting for long (see guard)
+        HARD_IRON_CHANGED = 2097152  #: the bias filter took a lasting change of the hard iron, or undid one
 
     Status.__doc__, Status.__qualname__ = _STATUS_DOC, "Status"
     return Status
@@ -513,6 +516,7 @@ class Estimator:
         else:
             self.bias_filter = MagBiasKF(**{"gate": gate, "gate_timeout": gate_timeout, "gate_sync": gate_sync,
                                             **(bias_filter or {})})
+        guard_params(self.bias_filter._p, self._mg_norm)
         self._set_gate(gate, gate_timeout)
         self.gate_sync = _positive("gate_sync", gate_sync, allow_zero=True)
         self._stale = (STALE_TIME, STALE_ANGLE)
@@ -555,6 +559,8 @@ class Estimator:
         self.declination = math.atan2(m[1], m[0])
         self._mg_norm = n
         self._degenerate2 = 1e-6 * (n * n)  # |m|² below this: bias-compensated field degenerate
+        if hasattr(self, "bias_filter"):
+            guard_params(self.bias_filter._p, n)
         self._on_mag_ref()
 
     @property

@@ -33,6 +33,7 @@ from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2,
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3
+from .guard import guard_probation
 from .linalg import norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
@@ -223,6 +224,7 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     P0 = (prm[_P0], prm[_P0 + 1], prm[_P0 + 2])
     xs[_TACC], ea = gate_clock(xs[_TACC], st & _ACC_GATED != 0, ra != math.inf, dt, prm[_GTO])
     xs[_TMAG], em = gate_clock(xs[_TMAG], st & _MAG_GATED != 0, rm != math.inf, dt, prm[_GTO])
+    em = em and not guard_probation(bs)   # not on a field the bias filter's re-anchor has not yet vouched for
     if ea or em:
         # the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
         # the prior covariance and take the sample

@@ -53,12 +53,13 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand
-from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, as_dt, lost_nothing, sample,
-                   sample_run)
+from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, accel_tilt, as_dt, lost_nothing,
+                   sample, sample_run, tilt_yaw)
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import lowpass3, norm2, sym3_eigh
-from .magbias import _B as _BB, _HAS_P as _B_HAS_P, bias_reopen
+from .guard import _HI_CHANGED, guard_probation
+from .magbias import _B as _BB, _HAS_P as _B_HAS_P
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
 from .rest import REST_PARAM_SIZE, REST_STATE_SIZE, RestDetector, rest_reset, rest_update
@@ -69,7 +70,7 @@ np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnD
 __all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ_STATE_SIZE", "FMQ_PARAM_SIZE",
            "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
 
-_MAG_DISTURBED, _ACC_DISTURBED, _COV_RESET, _ACC_NORM = 4096, 8192, 512, 4
+_MAG_DISTURBED, _ACC_DISTURBED, _COV_RESET, _ACC_NORM, _DEGRADED = 4096, 8192, 512, 4, 1048576
 
 #: most samples of magnetometer latency the delay line holds (``mag_delay``/dt is clamped to it)
 MAX_LAG = 100
@@ -85,14 +86,18 @@ _ANORM, _DT, _HAS_FN, _FN, _HOLD, _APPLIED = 46, 47, 48, 49, 52, 53
 _HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = 56, 57, 60, 61, 62, 65, 66
 _HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each), oldest at _HHEAD
 _FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
-FMQ_STATE_SIZE = _FN2 + 3
+_TMAG = _FN2 + 3                       # how long (s) the field has disagreed with q by over 30°
+FMQ_STATE_SIZE = _TMAG + 1
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
- _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2) = (
+ _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2, _RANC2, _RGTO) = (
     0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32,
-    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49)
-FMQ_PARAM_SIZE = 50
+    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49, 50, 51)
+FMQ_PARAM_SIZE = 52
+#: the squared chord between the measured and the predicted unit field beyond which the attitude,
+#: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
+REANCHOR_CHORD2 = 0.2679491924311228
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -225,19 +230,12 @@ def fmq_floor_ramp(bs, prm, bx, by, bz):
     return bx * k, by * k, bz * k
 
 
-def fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz):
-    r"""The hard-iron step test: the §3.2 gate re-anchored (``GATE_REANCHOR`` in ``gst``) and
-    the last raw field less the bias is off the geomagnetic norm by more than ``mag_norm_gate``:
-    the hard iron changed, so the bias covariance reopens to its prior and the ellipsoid fit starts
-    afresh.  Returns whether it did."""
-    if not (prm[_HISTEP] != 0.0 and gst & _REANCHOR) or xs[_HAS_MRAW] == 0.0:
+def fmq_hard_iron_step(xs, es, prm, eprm, gst):
+    r"""The hard-iron step: the §3.2 filter's guard (:mod:`fieldahrs.guard`) took a lasting change
+    of the hard iron, or undid one (``HARD_IRON_CHANGED`` in ``gst``): the ellipsoid fit, which
+    averaged the old hard iron, starts afresh.  Returns whether it did."""
+    if not (prm[_HISTEP] != 0.0 and gst & _HI_CHANGED):
         return False
-    mx, my, mz = xs[_MRAW], xs[_MRAW + 1], xs[_MRAW + 2]
-    dx, dy, dz = mx - bx, my - by, mz - bz
-    en = math.sqrt(dx * dx + dy * dy + dz * dz) / prm[_MGN] - 1.0
-    if abs(en) <= prm[_MNGATE]:
-        return False
-    bias_reopen(bs, bprm, mx, my, mz)
     if prm[_HAS_ELL] != 0.0:
         ellipsoid_reset(es, eprm)
     xs[_HI_STEPS] += 1.0
@@ -250,7 +248,7 @@ def fmq_bias_applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx):
     the accepted ellipsoid centre (0 if none), ``ramp`` :func:`fmq_floor_ramp`; at rest (with
     ``rest_hold``) what it was."""
     es, _, eprm, _ = ctx
-    fmq_hard_iron_step(xs, es, bs, prm, bprm, eprm, gst, bx, by, bz)
+    fmq_hard_iron_step(xs, es, prm, eprm, gst)
     if xs[_AT_REST] != 0.0 and xs[_INIT] != 0.0 and prm[_RHOLD] != 0.0:
         return xs[_APPLIED], xs[_APPLIED + 1], xs[_APPLIED + 2]
     if prm[_HAS_ELL] != 0.0 and es[_EHAS_C] != 0.0:
@@ -582,6 +580,19 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
                 r = r * (1.0 + th * th)
                 vm, Hm = measurement_rows(q, ref)
                 z = (hx / hn, hy / hn, hz / hn)
+                d0, d1, d2 = z[0] - vm[0], z[1] - vm[1], z[2] - vm[2]
+                if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:
+                    st |= _DEGRADED            # a plausible field 30° off the attitude: not to be trusted
+                    xs[_TMAG] += dt
+                    if xs[_TMAG] > prm[_RGTO]:
+                        if not guard_probation(bs):
+                            fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz)
+                            return st | _REANCHOR
+                        # the bias filter has just re-anchored and not yet vouched for the field:
+                        # not re-anchored on it, but the attitude covariance opened to its prior
+                        fmq_open_attitude(xs, prm)
+                else:
+                    xs[_TMAG] = 0.0
                 for i in range(3):
                     rows[5 * nrows:5 * nrows + 5] = (z[i] - vm[i], Hm[i][0], Hm[i][1], Hm[i][2], r)
                     nrows += 1
@@ -591,6 +602,33 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
         st |= _apply_rows(xs, prm, rows, nrows)
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
     return st
+
+
+def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
+    r"""The field, a plausible Earth field (it passed the bias filter's guard and FMQ's norm and dip
+    tests), has disagreed with the attitude by over 30° for ``gate_timeout``: the attitude is what
+    is wrong (a gyro glitch turned it).  q from the field attitude of this sample (:func:`accel_tilt`
+    of the low-passed a^u, or q's tilt without one, then :func:`tilt_yaw` of the compensated field
+    m), the attitude block of P back to its prior (no cross terms), the gyro bias and its
+    covariance kept (``GATE_REANCHOR``)."""
+    if a_ok:
+        phi, theta = accel_tilt((aux, auy, auz))
+    else:
+        phi, theta = xs[_E], xs[_E + 1]
+    q = euler_to_quat(phi, theta, tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]))
+    xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q
+    xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler(q)
+    fmq_open_attitude(xs, prm)
+    xs[_TMAG] = 0.0
+
+
+def fmq_open_attitude(xs, prm):
+    """P's attitude block back to its prior ``P0``, its cross terms with the gyro bias zero."""
+    for i in range(3):
+        for j in range(6):
+            xs[_P + 6 * i + j] = 0.0
+            xs[_P + 6 * j + i] = 0.0
+    xs[_P], xs[_P + 7], xs[_P + 14] = prm[_P0], prm[_P0 + 1], prm[_P0 + 2]
 
 
 #: where FMQ's vectors keep what the front-end reads (its own parameter layout), and its hooks
@@ -801,7 +839,7 @@ class FMQ(Estimator):
                          "bias_directions", "horizontal_until_confident", "ellipsoid", "rest", "mag_delay",
                          "hard_iron_step", "rest_hold", "rest_bias_std", "rest_gyro_noise", "acc_lowpass_order",
                          "gravity", "acc_tol", "dt_max", "_ranges", "bias_compensation", "_degenerate2", "_mgu",
-                         "_mg_h", "_dip_ref", "_mgh_norm", "_mg_norm", "declination"))
+                         "_mg_h", "_dip_ref", "_mgh_norm", "_mg_norm", "declination", "gate_chi2", "gate_timeout"))
 
     def __init__(self, mag_ref=None, *, bias_compensation=True, horizontal_mag=False, gyro_bias=True,
                  gyro_noise=0.002, gyro_bias_noise=5e-5, tau_acc=3.0, tau_mag=6.0, acc_gate=0.3, acc_soft=0.05,
@@ -912,6 +950,8 @@ class FMQ(Estimator):
         p[_MGH:_MGH + 3] = self._mg_h
         p[_DIPREF], p[_MGHN], p[_MGN], p[_DECL] = self._dip_ref, self._mgh_norm, self._mg_norm, self.declination
         p[_ALST], p[_AL2] = self.acc_lowpass / self.acc_lowpass_order, float(self.acc_lowpass_order == 2)
+        p[_RANC2] = REANCHOR_CHORD2 if self.gate_chi2 < math.inf else math.inf   # gate=False: never
+        p[_RGTO] = self.gate_timeout
         p = state_vector([float(v) for v in p])
         object.__setattr__(self, "_prm", p)
         return p
@@ -992,7 +1032,7 @@ class FMQ(Estimator):
 
     @property
     def hard_iron_steps(self) -> int:
-        """Times the hard-iron step test re-opened the bias."""
+        """Times the bias filter's guard took or undid a hard-iron change (the ellipsoid fit restarted)."""
         return int(self._xs[_HI_STEPS])
 
     # ------------------------------------------------------------ step
@@ -1003,7 +1043,7 @@ class FMQ(Estimator):
         st = _kernel(xs, es, rs, bs, prm, ep, rp, bp, float(gx), float(gy), float(gz), float(ax), float(ay),
                      float(az), float(mx), float(my), float(mz), as_dt(dt))
         self.status = st
-        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR)
+        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR | _HI_CHANGED)
         return (float(xs[_E]), float(xs[_E + 1]), float(xs[_E + 2]))
 
     def step_outputs(self, u, dt, out) -> int:
@@ -1014,7 +1054,7 @@ class FMQ(Estimator):
                      float(u[4]), float(u[5]), float(u[6]), float(u[7]), float(u[8]), float(dt))
         fmq_outputs(xs, bs, prm, out)
         self.status = st
-        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR)
+        self.bias_filter.gate_status = st & (_MAG_GATED | _REANCHOR | _HI_CHANGED)
         return st
 
     def _run_arrays(self, gyro, acc, mag, dts) -> BatchResult:
@@ -1026,7 +1066,7 @@ class FMQ(Estimator):
             _kernel_run(*self._vectors(), np.ascontiguousarray(gyro, f8), np.ascontiguousarray(acc, f8),
                         np.ascontiguousarray(mag, f8), np.ascontiguousarray(dts, f8), euler, quat, status, bias, std)
             self.status = int(status[-1])
-            self.bias_filter.gate_status = self.status & (_MAG_GATED | _REANCHOR)
+            self.bias_filter.gate_status = self.status & (_MAG_GATED | _REANCHOR | _HI_CHANGED)
         return _batch_result(euler, quat, status, bias, std)
 
     # ------------------------------------------------------------ state I/O

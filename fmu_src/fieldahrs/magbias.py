@@ -62,7 +62,8 @@ from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
-from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_SIZE
+from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
+                    guard_learn, guard_restore, guard_timeout)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -76,13 +77,14 @@ __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", 
 # sample (3) and whether it is the sample just before (1.0)
 _S, _A, _C, _B = 0, 6, 15, 24
 _INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
-# (41 numbers; :mod:`fieldahrs.stale` keeps its state after them, from its STALE_BASE)
-BIAS_STATE_SIZE = STALE_BASE + STALE_STATE_SIZE
+# (41 numbers; :mod:`fieldahrs.stale` keeps its state after them, from its STALE_BASE, and
+# :mod:`fieldahrs.guard` after the detector's, from its GUARD_BASE)
+BIAS_STATE_SIZE = GUARD_BASE + GUARD_STATE_SIZE
 # parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
 # gate_sync² (s²)
 _QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9
-# (10 numbers; then :mod:`fieldahrs.stale`'s, from its STALE_PARAM_BASE)
-BIAS_PARAM_SIZE = STALE_PARAM_BASE + STALE_PARAM_SIZE
+# (10 numbers; then :mod:`fieldahrs.stale`'s, from its STALE_PARAM_BASE, and :mod:`fieldahrs.guard`'s)
+BIAS_PARAM_SIZE = GUARD_PARAM_BASE + GUARD_PARAM_SIZE
 
 
 def bias_reset(a, p):
@@ -130,6 +132,7 @@ def bias_lose_track(a):
         a[_K_READY] = 0.0
     a[_GTIME] = 0.0
     a[_HAS_MP] = 0.0
+    guard_accept(a, 0.0)
 
 
 def bias_load(a):
@@ -305,9 +308,20 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         a[_GTIME] += dt
         if a[_GTIME] <= p[_GTO]:
             return _MAG_GATED
-        bias_init_from(a, p, mx, my, mz)
+        v0, v1, v2 = bias_innovation(t, mx, my, mz)
+        g = guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, gx * gx + gy * gy + gz * gz)
+        if g == 1:                     # suspicious: nothing learned, the magnetometer not used
+            return _MAG_GATED
         a[_GTIME] = 0.0
+        if g == 2:                     # a lasting change of the hard iron, taken at once
+            guard_learn(a, p, r, v0, v1, v2, _A, _B, _C)
+            return _HI_CHANGED
+        if g == 3:                     # the last learned change undone
+            guard_restore(a, _B, _C)
+            return _HI_CHANGED
+        bias_init_from(a, p, mx, my, mz)
         return _REANCHOR
+    guard_accept(a, dt)
     t = _bias_row(t, 0, mx, r)
     t = _bias_row(t, 1, my, r)
     t = _bias_row(t, 2, mz, r)

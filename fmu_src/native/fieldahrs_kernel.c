@@ -6,6 +6,7 @@
 #include "rotation.c"
 #include "base.c"
 #include "stale.c"
+#include "guard.c"
 #include "gating.c"
 #include "euler.c"
 #include "magbias.c"

@@ -37,7 +37,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 5
+#define FA_KERNEL_VERSION 6
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -152,8 +152,8 @@ extern "C" {
  * [33] initialised, [34] gain ready, [35] has covariance
  * [36] time (s) the gate has been rejecting, [37..39] previous raw sample, [40] it is the
  * sample just before (1/0)                                                                  */
-#define FA_BIAS_OWN 41              /* the bias filter's own part; stale.py's state follows */
-#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
+#define FA_BIAS_OWN 41              /* the bias filter's own part; stale.py's state follows, then guard.py's */
+#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE + FA_GUARD_STATE_SIZE)
 /* stale.py's state, from FA_BIAS_OWN: the last gyro, acc, mag samples (3 each), the time each has
  * repeated (s), the turn the gyro saw while acc and mag repeated (rad), the field predicted with
  * the repeating gyro (3), the three stale flags */
@@ -173,6 +173,20 @@ extern "C" {
 #define FA_ST_RU (FA_BIAS_OWN + 20) /* the prediction's turn since its anchor (rad) */
 #define FA_ST_BG (FA_BIAS_OWN + 21) /* the hard-iron estimate as the gyro's repetition began (3) */
 #define FA_ST_BM (FA_BIAS_OWN + 24) /* ... as the magnetometer's began (3) */
+/* guard.py's state, after stale.py's: suspicious (1/0), its time (s), the steady offset's
+ * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
+ * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s) */
+#define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
+#define FA_GUARD_STATE_SIZE 21
+#define FA_GU_SUS (FA_GUARD_BASE + 0)
+#define FA_GU_STIME (FA_GUARD_BASE + 1)
+#define FA_GU_DREF (FA_GUARD_BASE + 2)
+#define FA_GU_TWIN (FA_GUARD_BASE + 5)
+#define FA_GU_WTURN (FA_GUARD_BASE + 6)
+#define FA_GU_HAS_PREV (FA_GUARD_BASE + 7)
+#define FA_GU_BPREV (FA_GUARD_BASE + 8)
+#define FA_GU_BBPREV (FA_GUARD_BASE + 11)
+#define FA_GU_PROB (FA_GUARD_BASE + 20)   /* the probation left after a re-anchor (s) */
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -187,11 +201,13 @@ extern "C" {
 /* ------------------------------------------ bias-filter parameter vector (magbias.py, 10 + 3)
  * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0  [7] gate bound (inf: none)
  * [8] gate_timeout (s)  [9] gate_sync² (s²)                                                 */
-#define BIAS_PARAM_SIZE 13
+#define BIAS_PARAM_SIZE 14
 /* stale.py's parameters, from 10: stale_time (s, 0: off), stale_angle (rad), cos²(2 stale_angle) */
 #define FA_ST_PT 10
 #define FA_ST_PA 11
 #define FA_ST_PC2 12
+/* guard.py's parameter, from 13: the reference norm |m_g| (uT; 0: guard off) */
+#define FA_GU_PMGN 13
 #define FA_B_QF 0
 #define FA_B_QB 1
 #define FA_B_R 2
@@ -220,6 +236,23 @@ FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy
                             double az, double mx, double my, double mz, double dt, double dt_max);
 /* stale_params */
 FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
+
+/* ================================================================== guard.py */
+#define FA_GUARD_NORM 0.1                 /* relative departure of |m~ - b| from |m_g|: a disturbance */
+#define FA_GUARD_STEADY 3.0               /* uT: one steady offset */
+#define FA_GUARD_LEARN 10.0               /* s: a steady offset this long is a new hard iron */
+#define FA_GUARD_TURN 0.5235987755982988  /* rad (30 deg): the turn that tells body from world */
+#define FA_GUARD_MAX 60.0                 /* s: the longest suspicious episode */
+#define FA_GUARD_PROBATION 10.0           /* s: the probation after a re-anchor */
+#define FA_HARD_IRON_CHANGED 2097152
+#define FA_DEGRADED 1048576
+FA_FUNC void fa_guard_params(double *bprm, double mg_norm);
+FA_FUNC void fa_guard_accept(double *a, double dt);
+FA_FUNC int fa_guard_probation(const double *a);
+FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
+                             double mz, double dt, double w2);
+FA_RARE void fa_guard_learn(double *a, double r, double v0, double v1, double v2);
+FA_RARE void fa_guard_restore(double *a);
 
 /* ================================================================== trig.py */
 #define FA_SINCOS_LIMIT 1.0e4
@@ -550,7 +583,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 378)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 379)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -563,10 +596,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [67] delay-line head, [68] its length, [69..374] the ring of FA_FMQ_HCAP bias-corrected rates
  *      (3 each, oldest at the head): mag_delay's lag round(mag_delay/dt) is clamped to
  *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)
- * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)  */
+ * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)
+ * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)      */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 3)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 4)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -588,6 +622,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_HLEN 68
 #define FA_Q_HIST 69
 #define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
+#define FA_Q_TMAG (FA_Q_FN2 + 3)
 
 /* ------------------------------------------------ FMQ parameter vector (fmq.py, 50 doubles)
  * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)
@@ -600,8 +635,9 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [36] rest_gyro_noise² [37] horizontal_mag [38..40] unit reference [41..43] unit horizontal
  * reference (zeros if unused) [44] reference dip asin(m_g,z/|m_g|) [45] hypot(m_g,N, m_g,E)
  * [46] |m_g| [47] declination [48] acc_lowpass/acc_lowpass_order (one stage's time constant)
- * [49] acc_lowpass_order is 2 (1/0)                                                           */
-#define FMQ_PARAM_SIZE 50
+ * [49] acc_lowpass_order is 2 (1/0) [50] the re-anchor's squared chord (inf: gate off)
+ * [51] gate_timeout (s)                                                                       */
+#define FMQ_PARAM_SIZE 52
 #define FA_QP_GRAV 0
 #define FA_QP_ATOL 1
 #define FA_QP_DTMAX 2
@@ -644,6 +680,9 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_QP_DECL 47
 #define FA_QP_ALST 48
 #define FA_QP_AL2 49
+#define FA_QP_RANC2 50
+#define FA_QP_RGTO 51
+#define FA_FMQ_REANCHOR_CHORD2 0.2679491924311228 /* fmq.REANCHOR_CHORD2: 2 - 2 cos 30 deg */
 /* fmq_outputs: roll, pitch, yaw, quaternion (w, x, y, z), the §3.2 bias estimate (zeros without
  * compensation), std of the three attitude error angles from P */
 #define FMQ_OUTPUT_SIZE 13
@@ -735,8 +774,7 @@ FA_FUNC void fa_fmq_mag_sample(double *xs, const double *prm, double gx, double 
 FA_FUNC int fa_fmq_bias_usable(const double *bs, const double *prm);
 FA_FUNC void fa_fmq_confident_part(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
 FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, double by, double bz, double o[3]);
-FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const double *prm, const double *bprm,
-                                  const double *eprm, int gst, double bx, double by, double bz);
+FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, const double *prm, const double *eprm, int gst);
 FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
                                  double by, double bz, void *ctx, double o[3]);
 FA_FUNC void fa__mirror(double *xs, int n);

@@ -228,6 +228,7 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
     P0[2] = prm[FA_FM_P0 + 2];
     xs[FA_FM_TACC] = fa_gate_clock(xs[FA_FM_TACC], (st & FA_ACC_GATED) != 0, ra != INFINITY, dt, prm[FA_FM_GTO], &ea);
     xs[FA_FM_TMAG] = fa_gate_clock(xs[FA_FM_TMAG], (st & FA_MAG_GATED) != 0, rm != INFINITY, dt, prm[FA_FM_GTO], &em);
+    em = em && !fa_guard_probation(bs); /* not on a field the bias filter's re-anchor has not yet vouched for */
     if (ea || em) {
         /* the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
          * the prior covariance and take the sample */

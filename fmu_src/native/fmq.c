@@ -560,23 +560,11 @@ FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, d
     o[2] = c[2] * k;
 }
 
-/* fmq.fmq_hard_iron_step */
-FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const double *prm, const double *bprm,
-                                  const double *eprm, int gst, double bx, double by, double bz)
+/* fmq.fmq_hard_iron_step: the guard took or undid a hard-iron change: the ellipsoid fit afresh */
+FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, const double *prm, const double *eprm, int gst)
 {
-    double mx, my, mz, dx, dy, dz, en;
-    if (!(prm[FA_QP_HISTEP] != 0.0 && (gst & FA_GATE_REANCHOR)) || xs[FA_Q_HAS_MRAW] == 0.0)
+    if (!(prm[FA_QP_HISTEP] != 0.0 && (gst & FA_HARD_IRON_CHANGED)))
         return 0;
-    mx = xs[FA_Q_MRAW];
-    my = xs[FA_Q_MRAW + 1];
-    mz = xs[FA_Q_MRAW + 2];
-    dx = mx - bx;
-    dy = my - by;
-    dz = mz - bz;
-    en = sqrt(dx * dx + dy * dy + dz * dz) / prm[FA_QP_MGN] - 1.0;
-    if (fabs(en) <= prm[FA_QP_MNGATE])
-        return 0;
-    fa_bias_reopen(bs, bprm, mx, my, mz);
     if (prm[FA_QP_HAS_ELL] != 0.0)
         fa_ellipsoid_reset(es, eprm);
     xs[FA_Q_HI_STEPS] += 1.0;
@@ -589,7 +577,7 @@ FA_FUNC void fa_fmq_bias_applied(double *xs, double *bs, const double *prm, cons
 {
     const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
     const double *es = fc->es;
-    fa_fmq_hard_iron_step(xs, fc->es, bs, prm, bprm, fc->eprm, gst, bx, by, bz);
+    fa_fmq_hard_iron_step(xs, fc->es, prm, fc->eprm, gst);
     if (xs[FA_Q_AT_REST] != 0.0 && xs[FA_Q_INIT] != 0.0 && prm[FA_QP_RHOLD] != 0.0) {
         o[0] = xs[FA_Q_APPLIED];
         o[1] = xs[FA_Q_APPLIED + 1];
@@ -927,6 +915,48 @@ FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, in
 }
 
 /* fmq.fmq_correct: returns the status bits */
+/* fmq.fmq_open_attitude: P's attitude block to its prior P0, no cross terms with the gyro bias */
+FA_RARE void fa_fmq_open_attitude(double *xs, const double *prm)
+{
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 6; j++) {
+            xs[FA_Q_P + 6 * i + j] = 0.0;
+            xs[FA_Q_P + 6 * j + i] = 0.0;
+        }
+    xs[FA_Q_P] = prm[FA_QP_P0];
+    xs[FA_Q_P + 7] = prm[FA_QP_P0 + 1];
+    xs[FA_Q_P + 14] = prm[FA_QP_P0 + 2];
+}
+
+/* fmq.fmq_reanchor: the attitude from the field attitude of this sample, P's attitude block to its
+ * prior (no cross terms), the gyro bias and its covariance kept */
+FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, double mx,
+                             double my, double mz)
+{
+    double phi, theta, m[3], q[4];
+    int i;
+    if (a_ok) {
+        double au[3];
+        au[0] = aux;
+        au[1] = auy;
+        au[2] = auz;
+        fa_accel_tilt(au, &phi, &theta);
+    } else {
+        phi = xs[FA_Q_E];
+        theta = xs[FA_Q_E + 1];
+    }
+    m[0] = mx;
+    m[1] = my;
+    m[2] = mz;
+    fa_euler_to_quat(phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]), q);
+    for (i = 0; i < 4; i++)
+        xs[FA_Q_Q + i] = q[i];
+    fa_quat_to_euler(q, xs + FA_Q_E);
+    fa_fmq_open_attitude(xs, prm);
+    xs[FA_Q_TMAG] = 0.0;
+}
+
 FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2, void *ctx)
 {
@@ -1021,6 +1051,24 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
                 z[0] = h[0] / hn;
                 z[1] = h[1] / hn;
                 z[2] = h[2] / hn;
+                {
+                    double d0 = z[0] - vm[0], d1 = z[1] - vm[1], d2 = z[2] - vm[2];
+                    if (d0 * d0 + d1 * d1 + d2 * d2 > prm[FA_QP_RANC2]) {
+                        st |= FA_DEGRADED; /* a plausible field 30 deg off the attitude: not to be trusted */
+                        xs[FA_Q_TMAG] += dt;
+                        if (xs[FA_Q_TMAG] > prm[FA_QP_RGTO]) {
+                            if (!fa_guard_probation(bs)) {
+                                fa_fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz);
+                                return st | FA_GATE_REANCHOR;
+                            }
+                            /* the bias filter has just re-anchored and not yet vouched for the
+                             * field: the attitude covariance opened to its prior instead */
+                            fa_fmq_open_attitude(xs, prm);
+                        }
+                    } else {
+                        xs[FA_Q_TMAG] = 0.0;
+                    }
+                }
                 for (i = 0; i < 3; i++) {
                     double *row = rows + 5 * nrows;
                     row[0] = z[i] - vm[i];

@@ -71,7 +71,8 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
 #pragma GCC unroll 64
         for (i = 0; i < FA_BIAS_OWN; i++)
             bsl[i] = FA_S(FM_STATE_SIZE + i);
-        ok &= bsl[FA_B_INIT] != 0.0;
+        ok &= (bsl[FA_B_INIT] != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_SUS) == 0.0) &
+              (FA_S(FM_STATE_SIZE + FA_GU_PROB) == 0.0); /* the guard idle */
         ang = fa__rotvec_exp(-gx * dt, -gy * dt, -gz * dt, 0, f); /* Phi11 */
         ok &= ang < FA_SINCOS_LIMIT;
         fa__bias_predict_phi(bsl, bprm, f, dt);

@@ -50,6 +50,7 @@ FA_API void fa_bias_lose_track(double *a)
     }
     a[FA_B_GTIME] = 0.0;
     a[FA_B_HAS_MP] = 0.0;
+    fa_guard_accept(a, 0.0);
 }
 
 /* the upper triangle u = (m00 m01 m02 m11 m12 m22) of a symmetric 3x3 M (row major), and M from it */
@@ -394,10 +395,27 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
         a[FA_B_GTIME] += dt;
         if (a[FA_B_GTIME] <= p[FA_B_GTO])
             return FA_MAG_GATED;
+        {
+            double v[3];
+            int g;
+            fa_bias_innovation(t, mx, my, mz, v);
+            g = fa_guard_timeout(a, p, v[0], v[1], v[2], mx, my, mz, dt, gx * gx + gy * gy + gz * gz);
+            if (g == 1) /* suspicious: nothing learned, the magnetometer not used */
+                return FA_MAG_GATED;
+            a[FA_B_GTIME] = 0.0;
+            if (g == 2) { /* a lasting change of the hard iron, taken at once */
+                fa_guard_learn(a, r, v[0], v[1], v[2]);
+                return FA_HARD_IRON_CHANGED;
+            }
+            if (g == 3) { /* the last learned change undone */
+                fa_guard_restore(a);
+                return FA_HARD_IRON_CHANGED;
+            }
+        }
         fa_bias_init_from(a, p, mx, my, mz);
-        a[FA_B_GTIME] = 0.0;
         return FA_GATE_REANCHOR;
     }
+    fa_guard_accept(a, dt);
     fa__bias_accept(a, t, mx, my, mz, r);
     return 0;
 }

@@ -230,6 +230,8 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     prm[FA_QP_RBS2] = s->rest_bias_std * s->rest_bias_std;
     prm[FA_QP_RGN2] = s->rest_gyro_noise * s->rest_gyro_noise;
     prm[FA_QP_HOR] = s->horizontal_mag ? 1.0 : 0.0;
+    prm[FA_QP_RANC2] = gb < INFINITY ? FA_FMQ_REANCHOR_CHORD2 : INFINITY; /* gate=False: never */
+    prm[FA_QP_RGTO] = s->gate_timeout;
     /* EllipsoidFit._params(), RestDetector._params() */
     if (s->ellipsoid) {
         eprm[FA_E_PRIOR2] = s->ell_prior * s->ell_prior;
@@ -256,6 +258,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
+    fa_guard_params(bprm, n); /* Estimator.set_mag_ref: guard.guard_params */
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 

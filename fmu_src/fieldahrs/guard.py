@@ -1,0 +1,168 @@
+r"""The hard-iron guard: the §3.2 bias filter learns only what is consistent.
+
+The bias filter's gate (:func:`fieldahrs.magbias.bias_update`) rejects a raw field sample
+:math:`\tilde m` whose innovation :math:`\nu = \tilde m - (m + b_m)` is implausible.  Once it has
+rejected for ``gate_timeout`` seconds something has lasted, and there are three causes, which need
+three different answers:
+
+1. **The field state is wrong, the sensor is right** (a gyro glitch turned the predicted field
+   away): the raw field less the hard iron is still an Earth field, of the reference's norm
+   :math:`|m_g|`.  The field state is re-anchored on the sample, :math:`m = \tilde m - b_m`, the bias
+   kept (``GATE_REANCHOR``, as without the guard).
+2. **A disturbance** (a magnet fixed to the body or near the path, a wrong sign on one axis): the
+   raw field less the bias is off :math:`|m_g|` by more than ``GUARD_NORM`` of it.  The filter is
+   *suspicious*: nothing is learned and the magnetometer is not used (``MAG_GATED``) while the field
+   state goes on turning with the gyro; the bias estimate and its covariance stay what they were.
+   The first sample the gate accepts again ends the episode with the estimate untouched: a
+   transient disturbance leaves no trace.
+3. **A lasting change of the hard iron** (a magnet attached for good, a re-magnetised part): the
+   innovation stays the same vector *in the body frame* while the body turns (a field of the world,
+   or a wrong sign, turns with the world instead).  Once it has stayed within ``GUARD_STEADY`` µT
+   of one value for ``GUARD_LEARN`` seconds while the body turned by ``GUARD_TURN`` rad, it is taken
+   as the new hard iron at once — a restart of the bias on the propagated field, since the steady
+   innovation *is* the change: :math:`b_m \leftarrow b_m + \nu`, so that
+   :math:`b_m = \tilde m - m`, with :math:`\mathrm{Cov}(b_m) = A + rI`,
+   :math:`\mathrm{Cov}(m, b_m) = -A` (A the field state's covariance, r the sample's noise):
+   ``HARD_IRON_CHANGED``.  Restart rather than inflated process noise: the change is known to the
+   accuracy of the propagated field the moment it is steady, and a process-noise inflation would
+   teach the filter the change at the pace of the inflation (tens of seconds), while the
+   magnetometer could not be used.
+
+A learned change that is undone (the magnet removed again) is recognised at once: when the raw
+field less the estimate *before* the change fits the propagated field within ``GUARD_STEADY`` µT,
+that estimate and its covariance come back (``HARD_IRON_CHANGED``).
+
+A re-anchor is on probation for ``GUARD_PROBATION`` seconds: if the gate rejects for
+``gate_timeout`` again within it, re-anchoring did not help — the sensor itself disagrees with the
+gyro (one axis with the wrong sign turns the wrong way) — and the episode is suspicious whatever
+the norm says.  While the probation lasts the attitude filters do not re-anchor on the field
+either (:func:`guard_probation`).
+
+A suspicious episode that lasts ``GUARD_MAX`` seconds without becoming steady (the vehicle moved to
+another field, or the field state drifted) ends as case 1 does.
+
+Without a reference norm (:class:`~fieldahrs.magbias.MagBiasKF` on its own: ``p[_MGN] = 0``) the
+guard is off and a timeout always re-anchors.  It keeps its state after the stale-sensor
+detector's in the bias filter's state vector (from :data:`GUARD_BASE`) and the reference norm
+after the detector's parameters (at :data:`GUARD_PARAM_BASE`).  C twin: ``guard.c``.
+"""
+from __future__ import annotations
+
+import math
+
+from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_SIZE
+
+__all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
+           "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
+           "guard_learn", "guard_restore", "guard_probation", "GUARD_PROBATION"]
+
+#: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
+GUARD_NORM = 0.1
+#: µT: how far the innovation may wander (in the body frame) and still be one steady offset
+GUARD_STEADY = 3.0
+#: s: how long a steady offset must last to be a new hard iron
+GUARD_LEARN = 10.0
+#: rad: the turn of the body over that time that tells a body-fixed offset from a world-fixed one
+GUARD_TURN = 0.5235987755982988   # 30°
+#: s: the longest suspicious episode; then the field state is re-anchored
+GUARD_MAX = 60.0
+#: s: the probation after a re-anchor, in which another lasting rejection is a disturbance
+GUARD_PROBATION = 10.0
+
+#: where the guard's state starts in the bias filter's state vector
+GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
+# state: suspicious (1.0), its time (s), the steady offset's reference ν (3), how long the offset
+# has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
+# (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s)
+_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20))
+GUARD_STATE_SIZE = 21
+#: where its parameters start in the bias filter's parameter vector
+GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
+# parameters: the reference norm |m_g| (µT; 0: guard off)
+_MGN = GUARD_PARAM_BASE
+GUARD_PARAM_SIZE = 1
+
+# status bits (fieldahrs.base.Status)
+_MAG_GATED, _REANCHOR, _HI_CHANGED = 32768, 65536, 2097152
+
+
+def guard_params(p, mg_norm):
+    """Write the reference norm |m_g| (µT) into the bias filter's parameter vector ``p``."""
+    p[_MGN] = mg_norm
+
+
+def guard_accept(a, dt):
+    """The gate accepted a sample (or the track was lost, ``dt`` 0): a suspicious episode (if any)
+    is over, the estimate untouched; the probation runs on by dt."""
+    a[_SUS] = 0.0
+    if a[_PROB] > 0.0:
+        a[_PROB] = a[_PROB] - dt if a[_PROB] > dt else 0.0
+
+
+def guard_probation(a) -> bool:
+    """Whether a re-anchor of the bias filter is still on probation (:data:`GUARD_PROBATION`)."""
+    return a[_PROB] > 0.0
+
+
+def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2):
+    """The gate has rejected for longer than its timeout; ``(v0, v1, v2)`` the innovation ν of the raw
+    sample (mx, my, mz), ``w2`` the squared rate of the step.  Returns what :func:`bias_update` does:
+    0 re-anchor the field state (case 1 and the episode's end), 1 reject (suspicious), 2 take ν as
+    the new hard iron (case 3, :func:`guard_learn`), 3 go back to the estimate before the last
+    learned change (:func:`guard_restore`)."""
+    if not p[_MGN] > 0.0:
+        return 0
+    if a[_HAS_PREV] != 0.0:
+        e0, e1, e2 = v0 + a[3] - a[_BPREV], v1 + a[4] - a[_BPREV + 1], v2 + a[5] - a[_BPREV + 2]
+        if e0 * e0 + e1 * e1 + e2 * e2 <= GUARD_STEADY * GUARD_STEADY:
+            a[_SUS] = 0.0
+            return 3
+    if a[_SUS] == 0.0:
+        bx, by, bz = mx - a[3], my - a[4], mz - a[5]
+        n = math.sqrt(bx * bx + by * by + bz * bz)
+        if not abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] and a[_PROB] == 0.0:
+            a[_PROB] = GUARD_PROBATION
+            return 0
+        a[_SUS], a[_STIME] = 1.0, 0.0
+        a[_DREF], a[_DREF + 1], a[_DREF + 2] = v0, v1, v2
+        a[_TWIN] = a[_WTURN] = 0.0
+        return 1
+    a[_STIME] += dt
+    d0, d1, d2 = v0 - a[_DREF], v1 - a[_DREF + 1], v2 - a[_DREF + 2]
+    if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:
+        a[_TWIN] += dt
+        a[_WTURN] += math.sqrt(w2) * dt
+    else:
+        a[_DREF], a[_DREF + 1], a[_DREF + 2] = v0, v1, v2
+        a[_TWIN] = a[_WTURN] = 0.0
+    if a[_TWIN] >= GUARD_LEARN and a[_WTURN] >= GUARD_TURN:
+        a[_SUS] = 0.0
+        return 2
+    if a[_STIME] >= GUARD_MAX:
+        a[_SUS] = 0.0
+        return 0
+    return 1
+
+
+def guard_learn(a, p, r, v0, v1, v2, A, B, C):
+    """Case 3: the steady innovation ν becomes part of the hard iron, :math:`b_m \\leftarrow b_m + \\nu`,
+    :math:`B \\leftarrow A + rI`, :math:`C \\leftarrow -A`; the estimate and B before it are kept for
+    :func:`guard_restore`.  ``A``, ``B``, ``C`` the offsets of the field, bias and cross blocks."""
+    a[_HAS_PREV] = 1.0
+    a[_BPREV], a[_BPREV + 1], a[_BPREV + 2] = a[3], a[4], a[5]
+    for i in range(9):
+        a[_BBPREV + i] = a[B + i]
+    a[3], a[4], a[5] = a[3] + v0, a[4] + v1, a[5] + v2
+    for i in range(9):
+        a[B + i] = a[A + i] + (r if i % 4 == 0 else 0.0)
+        a[C + i] = -a[A + i]
+
+
+def guard_restore(a, B, C):
+    """The learned change undone: the estimate and B from before it, no cross-covariance."""
+    a[_HAS_PREV] = 0.0
+    a[3], a[4], a[5] = a[_BPREV], a[_BPREV + 1], a[_BPREV + 2]
+    for i in range(9):
+        a[B + i] = a[_BBPREV + i]
+        a[C + i] = 0.0

@@ -1,0 +1,114 @@
+/* guard.c - the hard-iron guard (guard.py): the bias filter learns only what is consistent; part
+ * of the one-unit kernel (fieldahrs_kernel.c).  The state is kept after the stale-sensor
+ * detector's in the bias filter's state vector (FA_GU_*), the reference norm after the detector's
+ * parameters (FA_GU_PMGN).  Every operation as guard.py writes it, in its order. */
+#include <math.h>
+
+#include "fieldahrs_kernel.h"
+
+/* guard.guard_params */
+FA_FUNC void fa_guard_params(double *bprm, double mg_norm)
+{
+    bprm[FA_GU_PMGN] = mg_norm;
+}
+
+/* guard.guard_accept */
+FA_FUNC void fa_guard_accept(double *a, double dt)
+{
+    a[FA_GU_SUS] = 0.0;
+    if (a[FA_GU_PROB] > 0.0)
+        a[FA_GU_PROB] = a[FA_GU_PROB] > dt ? a[FA_GU_PROB] - dt : 0.0;
+}
+
+/* guard.guard_probation */
+FA_FUNC int fa_guard_probation(const double *a)
+{
+    return a[FA_GU_PROB] > 0.0;
+}
+
+/* guard.guard_timeout: 0 re-anchor, 1 reject (suspicious), 2 learn, 3 restore */
+FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
+                             double mz, double dt, double w2)
+{
+    double d0, d1, d2;
+    if (!(p[FA_GU_PMGN] > 0.0))
+        return 0;
+    if (a[FA_GU_HAS_PREV] != 0.0) {
+        double e0 = v0 + a[3] - a[FA_GU_BPREV], e1 = v1 + a[4] - a[FA_GU_BPREV + 1],
+               e2 = v2 + a[5] - a[FA_GU_BPREV + 2];
+        if (e0 * e0 + e1 * e1 + e2 * e2 <= FA_GUARD_STEADY * FA_GUARD_STEADY) {
+            a[FA_GU_SUS] = 0.0;
+            return 3;
+        }
+    }
+    if (a[FA_GU_SUS] == 0.0) {
+        double bx = mx - a[3], by = my - a[4], bz = mz - a[5];
+        double n = sqrt(bx * bx + by * by + bz * bz);
+        if (!(fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN]) && a[FA_GU_PROB] == 0.0) {
+            a[FA_GU_PROB] = FA_GUARD_PROBATION;
+            return 0;
+        }
+        a[FA_GU_SUS] = 1.0;
+        a[FA_GU_STIME] = 0.0;
+        a[FA_GU_DREF] = v0;
+        a[FA_GU_DREF + 1] = v1;
+        a[FA_GU_DREF + 2] = v2;
+        a[FA_GU_TWIN] = a[FA_GU_WTURN] = 0.0;
+        return 1;
+    }
+    a[FA_GU_STIME] += dt;
+    d0 = v0 - a[FA_GU_DREF];
+    d1 = v1 - a[FA_GU_DREF + 1];
+    d2 = v2 - a[FA_GU_DREF + 2];
+    if (d0 * d0 + d1 * d1 + d2 * d2 <= FA_GUARD_STEADY * FA_GUARD_STEADY) {
+        a[FA_GU_TWIN] += dt;
+        a[FA_GU_WTURN] += sqrt(w2) * dt;
+    } else {
+        a[FA_GU_DREF] = v0;
+        a[FA_GU_DREF + 1] = v1;
+        a[FA_GU_DREF + 2] = v2;
+        a[FA_GU_TWIN] = a[FA_GU_WTURN] = 0.0;
+    }
+    if (a[FA_GU_TWIN] >= FA_GUARD_LEARN && a[FA_GU_WTURN] >= FA_GUARD_TURN) {
+        a[FA_GU_SUS] = 0.0;
+        return 2;
+    }
+    if (a[FA_GU_STIME] >= FA_GUARD_MAX) {
+        a[FA_GU_SUS] = 0.0;
+        return 0;
+    }
+    return 1;
+}
+
+/* guard.guard_learn: b += v, B = A + r I, C = -A; the estimate and B before it kept */
+FA_RARE void fa_guard_learn(double *a, double r, double v0, double v1, double v2)
+{
+    int i;
+    a[FA_GU_HAS_PREV] = 1.0;
+    a[FA_GU_BPREV] = a[3];
+    a[FA_GU_BPREV + 1] = a[4];
+    a[FA_GU_BPREV + 2] = a[5];
+    for (i = 0; i < 9; i++)
+        a[FA_GU_BBPREV + i] = a[FA_B_B + i];
+    a[3] = a[3] + v0;
+    a[4] = a[4] + v1;
+    a[5] = a[5] + v2;
+    for (i = 0; i < 9; i++) {
+        a[FA_B_B + i] = a[FA_B_A + i] + (i % 4 == 0 ? r : 0.0);
+        a[FA_B_C + i] = -a[FA_B_A + i];
+    }
+}
+
+/* guard.guard_restore: the estimate and B from before the learned change, no cross-covariance */
+FA_RARE void fa_guard_restore(double *a)
+{
+    int i;
+    a[FA_GU_HAS_PREV] = 0.0;
+    a[3] = a[FA_GU_BPREV];
+    a[4] = a[FA_GU_BPREV + 1];
+    a[5] = a[FA_GU_BPREV + 2];
+    for (i = 0; i < 9; i++) {
+        a[FA_B_B + i] = a[FA_GU_BBPREV + i];
+        a[FA_B_C + i] = 0.0;
+    }
+}

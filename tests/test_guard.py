@@ -1,0 +1,188 @@
+"""The hard-iron guard (fieldahrs.guard): hand-computed decisions and covariances, the campaign's
+faults it is for (a magnet on the body learned and unlearned, a wrong sign kept out, a gyro glitch
+recovered), the C kernel's floats equal to the interpreted ones on them, and nothing changed where
+it must not act (no reference norm, gate=False)."""
+import math
+import sys
+import pathlib
+
+import numpy as np
+import pytest
+
+import fieldahrs as fa
+from fieldahrs import guard as G
+from fieldahrs.magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _A, _B, _C, MagBiasKF
+from fieldahrs.metrics import quat_errors
+from fieldahrs.studies import campaign as C
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from test_native import assert_identical  # noqa: E402
+from test_native_fmq import assert_identical as assert_identical_fmq  # noqa: E402
+
+HI_CHANGED, MAG_GATED, REANCHOR = 2097152, 32768, 65536
+
+
+def _vectors(mg=50.0):
+    a, p = [0.0] * BIAS_STATE_SIZE, [0.0] * BIAS_PARAM_SIZE
+    a[3], a[4], a[5] = 6.0, -4.0, 9.0                # the bias estimate
+    G.guard_params(p, mg)
+    return a, p
+
+
+def test_timeout_with_an_earth_field_reanchors_and_opens_probation():
+    """|m̃ - b| = 50 µT = |m_g|: the field state is what is wrong (0), and a probation begins."""
+    a, p = _vectors()
+    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0) == 0
+    assert a[G._PROB] == G.GUARD_PROBATION and a[G._SUS] == 0.0
+    # a second lasting rejection within the probation is a disturbance whatever the norm
+    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0) == 1
+    # the probation runs down with accepted samples only, to exactly zero
+    G.guard_accept(a, 4.0)
+    assert a[G._PROB] == G.GUARD_PROBATION - 4.0 and a[G._SUS] == 0.0 and G.guard_probation(a)
+    G.guard_accept(a, 100.0)
+    assert a[G._PROB] == 0.0 and not G.guard_probation(a)
+
+
+@pytest.mark.parametrize("norm,expect", [(50.0 * 1.0999, 0), (50.0 * 1.1001, 1), (50.0 * 0.8, 1)])
+def test_norm_threshold_is_ten_percent_of_the_reference(norm, expect):
+    a, p = _vectors()
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + norm, -4.0, 9.0, 0.01, 0.0) == expect
+
+
+def test_steady_body_offset_is_learned_after_ten_seconds_and_thirty_degrees():
+    """A steady ν while the body turns at 0.1 rad/s: suspicious until 10 s and 0.5236 rad (5.24 s of
+    turn) have both passed, then learned (2); a ν that jumps by more than 3 µT starts again."""
+    a, p = _vectors()
+    nu, raw = (20.0, 0.0, 0.0), (6.0 + 80.0, -4.0, 9.0)           # |raw - b| = 80: far off 50
+    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 1
+    decisions = [G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) for _ in range(999)]
+    assert set(decisions) == {1}                                   # 9.99 s: not yet
+    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 2       # 10.00 s (turn 1.0 rad)
+    a, p = _vectors()
+    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0)
+    for k in range(3000):                                          # no turn: never learned
+        assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0) == (1 if k < 5999 else 0)
+    a, p = _vectors()
+    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01)
+    for k in range(2000):                                          # ν turning: never steady
+        ang = 0.01 * k
+        v = (20.0 * math.cos(ang), 20.0 * math.sin(ang), 0.0)
+        assert G.guard_timeout(a, p, *v, *raw, 0.01, 0.01) == 1
+
+
+def test_learn_then_restore_by_hand():
+    """b ← b + ν, B ← A + rI, C ← -A (b = m̃ - m: Cov(b) = Cov(m) + r I, Cov(m, b) = -Cov(m)), and the
+    restore brings back b and B exactly with C = 0."""
+    a, p = _vectors()
+    rng = np.random.default_rng(4)
+    M = rng.normal(size=(3, 3))
+    A = M @ M.T + np.eye(3)
+    Bold = np.diag([0.1, 0.2, 0.3])
+    a[_A:_A + 9] = A.ravel().tolist()
+    a[_B:_B + 9] = Bold.ravel().tolist()
+    a[_C:_C + 9] = (0.01 * np.ones(9)).tolist()
+    G.guard_learn(a, p, 0.25, 1.5, -2.5, 3.5, _A, _B, _C)
+    assert a[3:6] == [7.5, -6.5, 12.5]
+    np.testing.assert_array_equal(np.reshape(a[_B:_B + 9], (3, 3)), A + 0.25 * np.eye(3))
+    np.testing.assert_array_equal(np.reshape(a[_C:_C + 9], (3, 3)), -A)
+    # a raw field that fits the estimate before the change within 3 µT: restore (3)
+    assert G.guard_timeout(a, p, -1.5 + 1.0, 2.5, -3.5, 0.0, 0.0, 0.0, 0.01, 0.0) == 3
+    G.guard_restore(a, _B, _C)
+    assert a[3:6] == [6.0, -4.0, 9.0]
+    np.testing.assert_array_equal(np.reshape(a[_B:_B + 9], (3, 3)), Bold)
+    assert a[_C:_C + 9] == [0.0] * 9
+
+
+def test_without_a_reference_norm_a_timeout_reanchors_as_before():
+    """MagBiasKF on its own has no |m_g|: the guard is off, the lasting rejection re-anchors."""
+    a, p = _vectors(mg=0.0)
+    assert G.guard_timeout(a, p, 20.0, 0.0, 0.0, 500.0, 0.0, 0.0, 0.01, 1.0) == 0
+    kf = MagBiasKF()
+    sts = 0
+    for k in range(1000):
+        t = 0.01 * k
+        g = (0.0, 0.0, 0.5)
+        m = np.array([30.0 * math.cos(0.5 * t), -30.0 * math.sin(0.5 * t), 40.0]) + (6.0, -4.0, 9.0)
+        if k >= 500:
+            m = m + (60.0, 0.0, 0.0)
+        kf.step(g, m, 0.01)
+        sts |= kf.gate_status
+    assert sts & REANCHOR and not sts & HI_CHANGED
+
+
+# ----------------------------------------------------------------- the campaign's faults, end to end
+def _campaign_run(name, method, start=30.0, after=60.0, **over):
+    c = C.CLASSES[name]
+    p = {**C.nominal(name, start), **over}
+    kw = {k: v for k, v in p.items() if k != "start"}
+    k0 = int(round(p["start"] * C.RATE))
+    dur = p.get("duration", 0.0)
+    traj, data = C.scenario(p["start"] + dur + after + 1.0, 0)
+    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
+    if name == "world_magnet":
+        kw["euler"] = traj.euler
+    ns = c.func(g, a, m, k0, C.RATE, **kw)
+    est = (fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True) if method == "FM+bias"
+           else fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1))
+    r = fa.run(est, g, a, m, data.dt)
+    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
+    sigma = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    return dict(r=r, err=err, sigma=sigma, k0=k0, k_end=k0 + ns, data=data, g=g, a=a, m=m, kw=kw)
+
+
+@pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
+def test_body_magnet_is_learned_and_unlearned(method):
+    """+50 µT along (2,-1,2)/3 for 20 s: the §3.2 estimate moves by the magnet (within 1.5 µT) while
+    it is on and comes back to within 0.5 µT of where it was once it is off; the attitude stays
+    within 5°, nothing silent (before the guard: FM 31.7°, 41 % silent; FMQ 10°, 30 %)."""
+    x = _campaign_run("body_magnet", method)
+    r, k0, k1 = x["r"], x["k0"], x["k_end"]
+    before = r.mag_bias[k0 - 1]
+    magnet = 50.0 * np.array(x["kw"]["direction"])
+    np.testing.assert_allclose(r.mag_bias[k1 - 100], before + magnet, atol=1.5)
+    np.testing.assert_allclose(r.mag_bias[k1 + 1000], before, atol=0.5)
+    assert np.count_nonzero(np.asarray(r.status[k0:]) & HI_CHANGED) == 2     # learned, undone
+    assert x["err"][k0:].max() < 5.0
+    assert C.silent_share(x["err"], x["sigma"], r.status, k0) < 0.01
+
+
+@pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
+def test_wrong_sign_is_kept_out(method):
+    """One magnetometer axis with the wrong sign for 30 s keeps the same norm: the probation after
+    the first re-anchor finds it out; below 15°, at most 1 % silent (before: FM 180°, 35 %)."""
+    x = _campaign_run("mag_sign_flip", method, after=90.0)
+    assert x["err"][x["k0"]:].max() < 15.0
+    assert C.silent_share(x["err"], x["sigma"], x["r"].status, x["k0"]) < 0.01
+    assert C.back_after(x["err"], x["k_end"], C.RATE) is not None
+
+
+def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
+    """20 rad/s on z for 0.1 s turns FMQ by 115°: it re-anchors on the field (before: 34 s back, 10.6 %
+    silent)."""
+    x = _campaign_run("gyro_glitch", "FMQ")
+    assert x["err"][x["k0"]:].max() > 90.0                   # the fault did what it says
+    back = C.back_after(x["err"], x["k_end"], C.RATE)
+    assert back is not None and back <= 20.0
+    assert C.silent_share(x["err"], x["sigma"], x["r"].status, x["k0"]) < 0.01
+    assert np.any(np.asarray(x["r"].status[x["k0"]:]) & fa.Status.DEGRADED)
+
+
+@pytest.mark.skipif(not fa.native.AVAILABLE, reason="the C kernel is not built")
+@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch"])
+def test_c_equals_python_through_the_guard(name):
+    """Every branch of the guard (learn, restore, probation, FMQ's re-anchor and opened covariance)
+    in C and interpreted, sample by sample, bit for bit."""
+    x = _campaign_run(name, "FM+bias", start=20.0, after=25.0)
+    n = len(x["g"])
+    dts = np.full(n, x["data"].dt)
+    assert_identical({"bias_compensation": True, "mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts,
+                     with_arrays=False)
+    assert_identical_fmq({"mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts)
+
+
+def test_gate_false_never_engages_the_guard():
+    """The paper's filter (gate=False) on the body magnet: no gate bit, no hard-iron change."""
+    x = _campaign_run("body_magnet", "FM+bias", after=20.0)
+    est = fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True, gate=False)
+    r = fa.run(est, x["g"], x["a"], x["m"], x["data"].dt)
+    assert not np.bitwise_or.reduce(np.asarray(r.status)) & (MAG_GATED | REANCHOR | HI_CHANGED)
