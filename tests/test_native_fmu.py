@@ -203,6 +203,7 @@ def test_validates_and_follows_the_contract(native, fmi):
     if fmi == 3:
         assert "sources/buildDescription.xml" in names
     assert "documentation/index.md" in names
+    assert not any(n.startswith("sources/fmi") and n.endswith(".h") for n in names)   # the importer's own
     # the 200 kB: the FMU with its sources and the Linux binary; a win64 binary built where
     # mingw-w64 is installed comes on top (about 69 kB compressed), and is reported, not limited
     with zipfile.ZipFile(path) as z:

@@ -11,7 +11,8 @@ reassociation, so that the floats are the Python reference's), its ``sources/`` 
 model description; FMI 3.0 also ``sources/buildDescription.xml``), and a win64 binary where
 ``x86_64-w64-mingw32-gcc`` is installed.  The modelDescription is generated from the variable
 list ``FA_VARIABLES`` of ``model.h`` (one source of truth for names, value references, units,
-start values and descriptions).  The FMI headers are those fmpy ships (``fmpy/c-code``).
+start values and descriptions).  The FMI headers are those fmpy ships (``fmpy/c-code``): compiled
+with, not shipped (an importer compiling ``sources/`` brings its own).
 """
 from __future__ import annotations
 
@@ -42,6 +43,7 @@ CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builti
           "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
+#: the FMI headers the binary is compiled against (fmpy's; left out of the archive's sources/)
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
 #: every value of the parameter ``method``; the native FMU runs those of :func:`registered_methods`
@@ -234,7 +236,9 @@ def build_description() -> str:
 
 
 def _sources(dest: pathlib.Path, fmi: int):
-    """Copy what a rebuild needs into ``dest`` (the FMU's sources/)."""
+    """Write what a build needs into ``dest`` (the FMU's sources/): the kernel, the model, the glue
+    and the FMI headers (fmpy's), which :func:`build` compiles with and then leaves out of the
+    archive (:func:`_drop_headers`)."""
     dest.mkdir(parents=True)
     for f in sorted(KERNEL_DIR.iterdir()):
         # (not the extension module's binding, nor BatchFM's lanes: fieldahrs_params.c builds FA_COMPACT)
@@ -247,6 +251,13 @@ def _sources(dest: pathlib.Path, fmi: int):
         shutil.copy2(hdr / f, dest / f)
 
 
+def _drop_headers(dest: pathlib.Path, fmi: int):
+    """The FMI headers out of ``dest`` once the binaries are built: an importer compiling sources/
+    brings its own (fmpy compile does), and they are a tenth of the archive (9-10 kB)."""
+    for f in HEADERS[fmi]:
+        (dest / f).unlink()
+
+
 def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str = "cc", windows: bool = False):
     """Compile the FMU's shared library from its ``sources/`` folder into ``out``."""
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -254,8 +265,11 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
     if windows:
         cmd = [c for c in cmd if c not in ("-fPIC", "-fvisibility=hidden")] + ["-static-libgcc", "-s"]
     else:
-        # -s: no symbol table beyond the dynamic one the host needs (119 -> ~80 kB with FMQ)
-        cmd += ["-lm", "-Wl,--no-undefined", "-s"] if sys.platform.startswith("linux") else ["-lm"]
+        # -s: no symbol table beyond the dynamic one the host needs (119 -> ~80 kB with FMQ);
+        # sections per function, the unused ones dropped by the linker (the one-unit kernel's
+        # library-only functions: 211 -> 199 kB, 6 kB compressed; the code itself is unchanged)
+        cmd += (["-ffunction-sections", "-fdata-sections", "-Wl,--gc-sections", "-lm", "-Wl,--no-undefined", "-s"]
+                if sys.platform.startswith("linux") else ["-lm"])
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return out
 
@@ -297,6 +311,7 @@ def build(out_dir, fmi_version: int = 2, cc: str | None = None, win64: bool | No
         if win64 and mingw:
             compile_binary(src, root / "binaries" / ("win64" if fmi == 2 else "x86_64-windows") / f"{MODEL}.dll",
                            fmi, mingw, windows=True)
+        _drop_headers(src, fmi)
         doc = root / "documentation"
         doc.mkdir()
         shutil.copy2(MODEL_DIR / "README.md", doc / "index.md")
