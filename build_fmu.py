@@ -25,7 +25,7 @@ tests' fixture) rebuilds only what is missing or whose inputs changed; a plain `
 build_fmu.py`` rebuilds everything, as before.
 
 Each pythonfmu model lives in ``fmu_src/<Model>/`` (slave class ``<Model>.py`` and its README.md,
-which goes into the FMU's documentation folder).  Each pythonfmu FMU's resources carry the
+which goes into the FMU's documentation folder as ``index.md`` and, converted, ``index.html``).  Each pythonfmu FMU's resources carry the
 ``fieldahrs`` modules its slave runs (:func:`packed_modules`: the core modules and
 :mod:`fieldahrs.sim` modules it imports, transitively, the C kernel's shared object when built in
 place, and :mod:`fieldahrs.fmu.fmi`, its slave's base class; nothing of :mod:`fieldahrs.studies`
@@ -145,6 +145,9 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
         doc.mkdir()
         for f in folder.glob("*.md"):
             shutil.copy2(f, doc / ("index.md" if f.name == "README.md" else f.name))
+        if (folder / "README.md").exists():      # FMI's entry point, beside the markdown
+            (doc / "index.html").write_text(_native().markdown_html((folder / "README.md").read_text(),
+                                                                     f"{model} (fieldahrs)"))
         if str(src) not in sys.path:
             sys.path.insert(0, str(src))   # the slave imports fieldahrs while its description is built
         out = FmuBuilder.build_FMU(script, dest=stage, project_files=[core, req], documentation_folder=doc,
@@ -227,9 +230,11 @@ def _tool(cmd) -> str:
 def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
     """SHA-256 (hex) of every input that goes into ``name``: a pythonfmu model of :data:`MODELS`
     (its slave script, README, the packed modules of :func:`packed_modules` with the C kernel's
-    extension, this file, the pythonfmu and Python versions), a native FMU of :data:`NATIVE` (the C
+    extension, this file, ``native_fmu.py`` (which converts the README to HTML), the pythonfmu and
+    Python versions), a native FMU of :data:`NATIVE` (the C
     sources of ``fmu_src/native`` and ``fmu_src/AttitudeEstimatorNative`` with its README, the FMI
-    headers, this file, ``native_fmu.py``, the FMI version, the C compiler's and mingw's identity)
+    headers, this file, ``native_fmu.py``, the parameter bounds ``fieldahrs/bounds.py``, the FMI
+    version, the C compiler's and mingw's identity)
     or :data:`SYSTEM` (the bytes of the two FMUs of ``dest`` it packs, this file, ``cosim.py``).
     Each file counts by its name and content, never its mtime."""
     parts = [("build_fmu.py", pathlib.Path(__file__).read_bytes())]
@@ -239,6 +244,7 @@ def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
         script = folder / f"{name}.py"
         files = [script, *sorted(folder.glob("*.md")), *packed_modules(script, src)]
         parts += [(f.relative_to(src).as_posix(), f.read_bytes()) for f in files]
+        parts.append(("native_fmu.py", pathlib.Path(_native().__file__).read_bytes()))   # its markdown_html
         parts.append(("tools", f"pythonfmu {pythonfmu.__version__}, python {sys.version_info[0]}.{sys.version_info[1]}"
                       .encode()))
     elif name in NATIVE:
@@ -248,7 +254,9 @@ def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
         parts += [(f"{f.parent.name}/{f.name}", f.read_bytes()) for f in files]
         hdr = nf._fmi_headers()
         parts += [(f"fmi/{h}", (hdr / h).read_bytes()) for h in nf.HEADERS[NATIVE[name]]]
-        parts += [("native_fmu.py", pathlib.Path(nf.__file__).read_bytes()), ("fmi", str(NATIVE[name]).encode()),
+        parts += [("native_fmu.py", pathlib.Path(nf.__file__).read_bytes()),
+                  ("bounds.py", (pathlib.Path(nf.__file__).parents[1] / "bounds.py").read_bytes()),
+                  ("fmi", str(NATIVE[name]).encode()),
                   ("cc", _tool(nf.find_cc()).encode()), ("mingw", _tool(MINGW).encode())]
     elif name == SYSTEM:
         from fieldahrs.fmu import cosim

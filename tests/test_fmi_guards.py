@@ -3,7 +3,9 @@ function in every state returns OK where the standard's state machine allows it 
 elsewhere, naming the function and the state, with nothing changed (the serialized FMU state —
 mode, time, every variable, the filter's vectors — byte for byte) and the instance still usable;
 doStep's step size and communication point, the tunable parameters (checked when set, as
-ExitInitializationMode checks them), NULL arrays, SetDebugLogging's categories and FMI 3.0's
+ExitInitializationMode checks them), the parameter bounds of fieldahrs.bounds (every value outside
+refused by name, every value at a bound accepted with finite outputs, dt_max below the first
+step refused there), NULL arrays, SetDebugLogging's categories and FMI 3.0's
 instantiation flags are guarded the same way, and the estimator's floats are those of a run that
 never saw the refused calls."""
 import ctypes
@@ -96,9 +98,13 @@ class Inst:
         t = next(v.type for v in self.lib.md.modelVariables if v.name == name)
         if t in ("Real", "Float64"):
             return self.set_reals({name: value})
-        vr, val = self._arrays([name], ctypes.c_int if t in ("Integer", "Int32") or self.fmi == 2 else ctypes.c_bool)
+        if t == "Enumeration":                  # method: fmi2SetInteger, FMI 3.0's Int64 API
+            t = "Integer" if self.fmi == 2 else "Int64"
+        ctype = {"Integer": ctypes.c_int, "Int32": ctypes.c_int32, "Int64": ctypes.c_int64}.get(
+            t, ctypes.c_int if self.fmi == 2 else ctypes.c_bool)
+        vr, val = self._arrays([name], ctype)
         val[0] = value
-        fn = {"Integer": "SetInteger", "Int32": "SetInt32"}.get(t, "SetBoolean")
+        fn = {"Integer": "SetInteger", "Int32": "SetInt32", "Int64": "SetInt64"}.get(t, "SetBoolean")
         return self.raw(fn, vr, 1, val) if self.fmi == 2 else self.raw(fn, vr, 1, val, 1)
 
     def set_reals(self, values: dict):
@@ -230,9 +236,13 @@ def _probes(inst):
         p["GetBooleanStatus"] = ((3, ctypes.byref(ctypes.c_int())), {S, T})
         p["CancelStep"] = ((), set())
     else:
+        vr_m, val_m = i._arrays(["method"], ctypes.c_int64)          # the Enumeration: the Int64 API
+        val_m[0] = 1
         p["EnterStepMode"] = ((), set())
         p["EnterEventMode"] = ((), set())
         p["GetNumberOfContinuousStates"] = ((ctypes.byref(ctypes.c_size_t()),), ALL)
+        p["GetInt64"] = ((vr_m, 1, val_m, 1), {N, S, T, E})
+        p["SetInt64"] = ((None, 0, None, 0), {I, N, S})
     return p
 
 
@@ -528,3 +538,116 @@ def test_errors_are_logged_by_default_without_debug_logging(lib):
     inst = lib.new(logging=False, state=S)
     assert inst.step(0.0, u=[math.nan] + U[1:])[0] == 0 and inst.step(7.0)[0] == 3
     assert {c for _, c, _ in inst.messages} == {"logStatusError"}
+
+
+# ------------------------------------------------------------------ parameter bounds
+#: the parameters that were accepted and then made an output non-finite or the filter silently
+#: wrong: fixed ones, refused at ExitInitializationMode (instance parameters, the bad values)
+BAD_FIXED = [({}, {"bias_std0": 1e155}), ({}, {"bias_std0": 5e-324}), ({}, {"bias_r": 1e308}),
+             ({}, {"bias_r": 5e-324}), ({}, {"bias_q_field": 1e308}), ({}, {"dt_max": 5e-324}),
+             ({}, {"acc_tol": 5e-324}), ({"method": 6}, {"gyro_bias_std0": 5e-324}), ({}, {"gate_timeout": 5e-324})]
+#: tunable ones, refused by the set call in Step Mode (and at ExitInitializationMode before it)
+BAD_TUNED = [({"method": 4}, {"necf_kp": 1e308}), ({"method": 4}, {"necf_ki": 1e308}), ({}, {"r_acc": 1e308}),
+             ({}, {"r_acc": 5e-324}), ({}, {"r_mag": 2.2e-308}), ({"method": 2}, {"r_yaw": 5e-324}),
+             ({"method": 3}, {"cf_tau": 5e-324}), ({}, {"q_roll": 1e308}), ({}, {"mag_ref_down": 3e4})]
+
+
+def _ids(cases):
+    return ["{}={:g}".format(*next(iter(b.items()))) for _, b in cases]
+
+
+@pytest.mark.parametrize("params,bad", BAD_FIXED + BAD_TUNED, ids=_ids(BAD_FIXED + BAD_TUNED))
+def test_an_out_of_bounds_parameter_is_refused_at_exit_initialisation(lib, params, bad):
+    """Set before initialisation (stored, OK), refused at ExitInitializationMode: Error naming the
+    parameter and its bounds, status 2048, the value read back as set (never clamped), doStep
+    refused."""
+    from fieldahrs.bounds import BOUNDS
+    (name, value), = bad.items()
+    inst = lib.new({**params, **bad}, state=N)
+    assert inst.raw("ExitInitializationMode") == 3
+    b = BOUNDS[name]
+    assert any(f"parameter {name}: must be in [{b.min:g}, {b.max:g}], got " in m for m in inst.errors()), \
+        inst.errors()
+    assert inst.get_reals([name]) == [value]
+    vr, val = inst._arrays(["status"], ctypes.c_int32)
+    assert (inst.raw("GetInteger", vr, 1, val) if lib.fmi == 2 else inst.raw("GetInt32", vr, 1, val, 1)) == 0
+    assert val[0] & 2048
+    assert inst.step(0.0)[0] == 3
+
+
+@pytest.mark.parametrize("params,bad", BAD_TUNED, ids=_ids(BAD_TUNED))
+def test_an_out_of_bounds_tunable_is_refused_when_set(lib, params, bad):
+    """In Step Mode the set call returns Error naming the parameter and its bounds, sets nothing
+    (the value in use reads back, the FMU state byte for byte), and the filter goes on bit for bit
+    as an instance that never saw the call."""
+    from fieldahrs.bounds import BOUNDS
+    (name, value), = bad.items()
+    ref, inst = lib.new(params, state=S), lib.new(params, state=S)
+    u = np.array(U)
+    for k in range(30):
+        if k == 10:
+            old, before, n0 = inst.get_reals([name]), inst.image(), len(inst.messages)
+            assert inst.set_reals(bad) == 3
+            assert inst.get_reals([name]) == old and inst.image() == before
+            b = BOUNDS[name]
+            fn = "fmi2SetReal" if lib.fmi == 2 else "fmi3SetFloat64"
+            assert any(m.startswith(f"{fn}: parameter {name}: refused new value ") and
+                       f"(must be in [{b.min:g}, {b.max:g}])" in m for m in inst.errors(n0)), inst.errors(n0)
+        uk = u + 0.02 * math.sin(0.3 * k)
+        assert ref.step(k * H, u=uk)[0] == 0 and inst.step(k * H, u=uk)[0] == 0
+        assert inst.outputs() == ref.outputs()
+
+
+def _motion(k):
+    """A turning, noisy-looking sample k: every sensor moving."""
+    s, c = math.sin(0.05 * k), math.cos(0.05 * k)
+    return [0.3 * s, 0.2 * c, 0.1, 0.5 * s, -0.4 * c, -9.80665 + 0.1 * s, 30.7198 * c, -4.1355 + 20.0 * s, 39.0659]
+
+
+#: the method each parameter acts in (FM for the rest)
+ACTS_IN = {"necf_kp": 4, "necf_ki": 4, "cf_tau": 3, "r_roll": 2, "r_pitch": 5, "r_yaw": 2, "mag_delay": 6,
+           "acc_lowpass": 6, "acc_lowpass_order": 6, "gyro_bias_std0": 6}
+
+
+@pytest.mark.parametrize("end", ["min", "max"])
+def test_every_parameter_at_its_bounds_is_accepted_and_the_outputs_stay_finite(lib, end):
+    """Each parameter at its min and at its max (the others at their defaults), in the method it
+    acts in: ExitInitializationMode accepts it and 200 steps of a turning vehicle give finite
+    outputs, a unit quaternion and non-negative standard deviations (dt_max at its min with a step
+    of that length)."""
+    from fieldahrs.bounds import BOUNDS
+    for name, b in BOUNDS.items():
+        x = getattr(b, end)
+        params = {"method": ACTS_IN.get(name, 1), name: x}
+        if name.startswith("init_"):
+            params["init_from_fields"] = False
+        if name in ("method", "acc_lowpass_order"):
+            params[name] = int(x)
+        inst = lib.new(params, state=S)
+        h = min(H, params.get("dt_max", H))
+        for k in range(200):
+            assert inst.step(k * h, h, u=_motion(k))[0] == 0, (name, x, inst.errors()[-2:])
+            out = inst.outputs()
+            assert all(math.isfinite(o) for o in out), (name, x, k, out)
+        assert abs(math.hypot(*out[3:7]) - 1.0) < 1e-9 and min(out[10:13]) >= 0.0, (name, x, out)
+        inst.free()
+
+
+def test_dt_max_below_the_first_step_is_refused_there(lib):
+    """dt_max shorter than the first communication step (every step would be a data gap): that
+    doStep returns Error naming dt_max, computes nothing (state and time unchanged, FMI 3.0's
+    lastSuccessfulTime the start); a step within dt_max then runs, and a later longer step is a
+    data gap as before (status DT_GAP), not an Error."""
+    inst = lib.new({"dt_max": 0.005}, state=S)
+    assert inst.set_reals(dict(zip(INPUTS, U))) == 0
+    before, n0 = inst.image(), len(inst.messages)
+    st, last = inst.step(0.0, H)
+    assert st == 3 and inst.image() == before and inst.time() == 0.0 and last in (None, 0.0)
+    errs = inst.errors(n0)
+    assert errs and errs[0].startswith(f"fmi{lib.fmi}DoStep: parameter dt_max: 0.0050000000000000001 s is shorter "
+                                       "than the first communicationStepSize 0.01") and "nothing was computed" in errs[0]
+    assert inst.step(0.0, 0.005)[0] == 0
+    assert inst.step(0.005, H)[0] == 0
+    vr, val = inst._arrays(["status"], ctypes.c_int32)
+    assert (inst.raw("GetInteger", vr, 1, val) if lib.fmi == 2 else inst.raw("GetInt32", vr, 1, val, 1)) == 0
+    assert val[0] & 64                                                    # DT_GAP

@@ -136,6 +136,8 @@ class Inst:
             (f.setReal if self.fmi == 2 else f.setFloat64)([v.valueReference], [float(value)])
         elif v.type in ("Integer", "Int32"):
             (f.setInteger if self.fmi == 2 else f.setInt32)([v.valueReference], [int(value)])
+        elif v.type == "Enumeration":           # method: fmi2SetInteger, FMI 3.0's Int64 API
+            (f.setInteger if self.fmi == 2 else f.setInt64)([v.valueReference], [int(value)])
         else:
             f.setBoolean([v.valueReference], [bool(value)])
 
@@ -202,7 +204,7 @@ def test_validates_and_follows_the_contract(native, fmi):
     assert set(listed) == set(native_fmu.UNITS[fmi]) and all(f"sources/{f}" in names for f in listed)
     if fmi == 3:
         assert "sources/buildDescription.xml" in names
-    assert "documentation/index.md" in names
+    assert "documentation/index.html" in names and "documentation/licenses/license.txt" in names
     assert not any(n.startswith("sources/fmi") and n.endswith(".h") for n in names)   # the importer's own
     # the issue's 200 kB: the FMU with its sources and the Linux binary; a win64 binary built where
     # mingw-w64 is installed comes on top (about 69 kB compressed), and is reported, not limited
@@ -544,21 +546,31 @@ def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
         pytest.skip("no C compiler")
     from fmpy import __file__ as fmpy_file
     hdr = pathlib.Path(fmpy_file).parent / "c-code"
-    cmd = [CC, *native_fmu.CFLAGS, "-c", "-I", str(native_fmu.KERNEL_DIR), "-I", str(hdr), "-o", str(tmp_path / "m.o"),
-           str(native_fmu.MODEL_DIR / "model.c")]
+    (tmp_path / "fa_bounds.h").write_text(native_fmu.bounds_header())      # generated at build time
+    cmd = [CC, *native_fmu.CFLAGS, "-c", "-I", str(native_fmu.KERNEL_DIR), "-I", str(hdr), "-I", str(tmp_path),
+           "-o", str(tmp_path / "m.o"), str(native_fmu.MODEL_DIR / "model.c")]
     assert subprocess.run(cmd, capture_output=True).returncode == 0
     out = subprocess.run(cmd + ["-DFA_MAX_VECTOR=32"], capture_output=True, text=True)
     assert out.returncode != 0 and "FA_FIT" in out.stderr, out.stderr[-2000:]
 
 
-def test_gate_alpha_1_is_accepted_without_gates(native, reference):
-    """gate = false: gate_alpha is only checked to be positive (as the former pythonfmu FMU did)."""
+def test_gate_alpha_is_not_used_without_gates_but_bounded(native, reference):
+    """gate = false: gate_alpha does not act (any value in its bounds gives the ungated run, bit for
+    bit), but a value outside its bounds is refused all the same (the model description declares
+    them: an importer refuses it too; the former pythonfmu FMU took any positive value)."""
+    from fieldahrs.bounds import BOUNDS
     _, ref = reference
-    inst = Inst(native[2], params={"gate": False, "gate_alpha": 5.0}).initialise()
+    inst = Inst(native[2], params={"gate": False, "gate_alpha": BOUNDS["gate_alpha"].max}).initialise()
     try:
         assert run(inst, ref["_inputs"]["clean"]).tobytes() == ref["nogate"].tobytes()
     finally:
         inst.close()
+    bad = Inst(native[2], "bad", {"gate": False, "gate_alpha": 5.0})
+    try:
+        assert _exit_init_refused(bad, 2).status == 3
+        assert any("parameter gate_alpha: must be in [1e-12, 0.1], got 5" in m for _, m in bad.messages), bad.messages
+    finally:
+        bad.fmu.freeInstance()
 
 
 #: the interface of the estimator FMU (name, value reference, causality, variability, type, unit,
@@ -576,7 +588,7 @@ def test_interface_is_the_committed_one(native):
     with open(INTERFACE, newline="") as fh:
         want = list(csv.DictReader(fh))
     assert len(want) == 69 and len({r["name"] for r in want}) == 69
-    conv = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
+    conv = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
     diffs = []
     for fmi, path in native.items():
         nat = {v.name: v for v in read_model_description(str(path)).modelVariables}

@@ -336,7 +336,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     ASSERT_STATE(c, fmi2DoStep);
-    if (fa_model_check_step(M(c), "fmi2DoStep", currentCommunicationPoint, communicationStepSize) != FA_OK)
+    if (fa_model_check_step(M(c), "fmi2DoStep", currentCommunicationPoint, communicationStepSize) != FA_OK ||
+        fa_model_check_dt_max(M(c), "fmi2DoStep", communicationStepSize) != FA_OK)
         return fmi2Error;
     return (fmi2Status)fa_model_do_step(M(c), currentCommunicationPoint, communicationStepSize);
 }

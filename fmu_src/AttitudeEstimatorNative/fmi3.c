@@ -312,6 +312,49 @@ fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     return fmi3OK;
 }
 
+/* the Enumeration variables (the model description's <Enumeration>, FMI 3.0's Int64 API): `method`.
+ * Their values are the model's Integer values; fmi3GetInt32/fmi3SetInt32 take them too, as the
+ * FMI 2.0 glue's fmi2GetInteger does. */
+static fa_status fmi3_enumeration(fa_model *m, const char *fn, fmi3ValueReference vr)
+{
+    if (vr == FA_V_method)
+        return FA_OK;
+    fa_model_log(m, FA_ERROR, "logStatusError", "%s: value reference %u (%s) is not an Enumeration variable (Int64 "
+                 "API: method only); nothing was changed", fn, (unsigned)vr, vr < FA_NV ? fa_var_name(vr) :
+                 vr == FA3_VR_TIME ? "time" : "unknown");
+    return FA_ERROR;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int64 values[], size_t nValues)
+{
+    size_t i;
+    double v;
+    ASSERT_STATE(c, fmi3GetInt64);
+    ASSERT_VALUES(c, fmi3GetInt64, vr, nvr, values, nValues);
+    for (i = 0; i < nvr; i++) {
+        if (fmi3_enumeration(M(c), "fmi3GetInt64", vr[i]) != FA_OK || fa_model_get(M(c), FA_TYPE_I, vr[i], &v) != FA_OK)
+            return fmi3Error;
+        values[i] = (fmi3Int64)v;
+    }
+    return fmi3OK;
+}
+
+/* a value beyond the Int32 range is stored as it is (a double holds every Int64 that could name a
+ * method exactly) and refused at ExitInitializationMode, as every value that is not a method */
+fmi3Status fmi3SetInt64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int64 values[],
+                        size_t nValues)
+{
+    size_t i;
+    ASSERT_STATE(c, fmi3SetInt64);
+    ASSERT_VALUES(c, fmi3SetInt64, vr, nvr, values, nValues);
+    for (i = 0; i < nvr; i++)               /* every value reference first: a refused call sets nothing */
+        if (fmi3_enumeration(M(c), "fmi3SetInt64", vr[i]) != FA_OK || fa_model_check_set(M(c), FA_TYPE_I, vr[i]) != FA_OK)
+            return fmi3Error;
+    for (i = 0; i < nvr; i++)
+        fa_model_set(M(c), FA_TYPE_I, vr[i], (double)values[i]);
+    return fmi3OK;
+}
+
 /* the types this model has no variable of: only empty calls succeed */
 #define NO_SUCH_TYPE(fn, T, CONST)                                                                               \
     fmi3Status fn(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, CONST T values[], size_t nValues)   \
@@ -329,7 +372,6 @@ NO_SUCH_TYPE(fmi3GetUInt8, fmi3UInt8, )
 NO_SUCH_TYPE(fmi3GetInt16, fmi3Int16, )
 NO_SUCH_TYPE(fmi3GetUInt16, fmi3UInt16, )
 NO_SUCH_TYPE(fmi3GetUInt32, fmi3UInt32, )
-NO_SUCH_TYPE(fmi3GetInt64, fmi3Int64, )
 NO_SUCH_TYPE(fmi3GetUInt64, fmi3UInt64, )
 NO_SUCH_TYPE(fmi3GetString, fmi3String, )
 NO_SUCH_TYPE(fmi3SetFloat32, fmi3Float32, const)
@@ -338,7 +380,6 @@ NO_SUCH_TYPE(fmi3SetUInt8, fmi3UInt8, const)
 NO_SUCH_TYPE(fmi3SetInt16, fmi3Int16, const)
 NO_SUCH_TYPE(fmi3SetUInt16, fmi3UInt16, const)
 NO_SUCH_TYPE(fmi3SetUInt32, fmi3UInt32, const)
-NO_SUCH_TYPE(fmi3SetInt64, fmi3Int64, const)
 NO_SUCH_TYPE(fmi3SetUInt64, fmi3UInt64, const)
 NO_SUCH_TYPE(fmi3SetString, fmi3String, const)
 
@@ -554,7 +595,8 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi
     if (c == NULL)
         return fmi3Error;
     if (fa_model_allowed(M(c), "fmi3DoStep", MASK_fmi3DoStep) == FA_OK &&
-        fa_model_check_step(M(c), "fmi3DoStep", currentCommunicationPoint, communicationStepSize) == FA_OK)
+        fa_model_check_step(M(c), "fmi3DoStep", currentCommunicationPoint, communicationStepSize) == FA_OK &&
+        fa_model_check_dt_max(M(c), "fmi3DoStep", communicationStepSize) == FA_OK)
         st = fa_model_do_step(M(c), currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded != NULL)
         *eventHandlingNeeded = fmi3False;

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "model.h"
+#include "fa_bounds.h"
 
 /* ------------------------------------------------------------------ the variable table */
 typedef struct {
@@ -106,6 +107,7 @@ void fa_model_init(fa_model *m, const char *instance_name, fa_log_fn log, void *
     m->log_on = logging_on ? FA_LOG_ALL : FA_LOG_ERROR;
     m->stop_defined = 0;
     m->stop_time = 0.0;
+    m->dt_max_unchecked = 0;
     m->name[0] = '\0';
     if (instance_name != NULL) {
         strncpy(m->name, instance_name, sizeof m->name - 1);
@@ -392,6 +394,39 @@ static int fa__check(fa_model *m, int vr, int positive, int nonneg)
     return 0;
 }
 
+/* the parameter bounds (fa_bounds.h, generated from fieldahrs/bounds.py, where each bound's reason
+ * is): a value outside [lo, hi] is refused, as are NaN and the infinities */
+typedef struct {
+    int vr;
+    double lo, hi;
+} fa_bound;
+
+#define FA__BOUND(name, lo, hi) {FA_V_##name, (lo), (hi)},
+static const fa_bound FA_BOUND[] = {FA_BOUNDS(FA__BOUND)};
+#undef FA__BOUND
+#define FA_NBOUND ((int)(sizeof FA_BOUND / sizeof FA_BOUND[0]))
+
+/* why x is refused for the bound b (into buf), or NULL when it lies in it */
+static const char *fa__bound_why(const fa_bound *b, double x, char *buf, size_t n)
+{
+    if (!isfinite(x))
+        return "must be a finite number";
+    if (x >= b->lo && x <= b->hi)
+        return NULL;
+    snprintf(buf, n, "must be in [%g, %g]", b->lo, b->hi);
+    return buf;
+}
+
+/* the bound of a value reference, NULL without one */
+static const fa_bound *fa__bound_of(int vr)
+{
+    int i;
+    for (i = 0; i < FA_NBOUND; i++)
+        if (FA_BOUND[i].vr == vr)
+            return &FA_BOUND[i];
+    return NULL;
+}
+
 /* what a method's parameter builder refused (its FA_PRM_ code), for the messages */
 static const char *fa__prm_why(int rc)
 {
@@ -444,7 +479,7 @@ fa_status fa_model_exit_init(fa_model *m)
     double *v = s->v, mref[3], x0[3], method = v[FA_V_method];
     const fa_method *me;
     const char *which;
-    char reg[128];
+    char reg[128], buf[64];
     int i, rc;
     if (s->mode != FA_MODE_INIT) {
         LOG_ERROR(m, "ExitInitializationMode is only allowed in initialisation mode");
@@ -499,6 +534,12 @@ fa_status fa_model_exit_init(fa_model *m)
                 return FA_ERROR;
             x0[i] = v[FA_V_init_roll + i];
         }
+    for (i = 0; i < FA_NBOUND; i++) {       /* then every parameter against its bounds */
+        const char *why = fa__bound_why(&FA_BOUND[i], v[FA_BOUND[i].vr], buf, sizeof buf);
+        if (why != NULL)
+            return fa__refuse(m, "parameter %s: %s, got %.17g", FA_VARS[FA_BOUND[i].vr].name, why,
+                              v[FA_BOUND[i].vr]);
+    }
     if (v[FA_V_horizontal_mag] != 0.0 && me->id != 1 && me->id != 6)
         LOG_WARNING(m, "horizontal_mag applies to FM only; ignored for %s", me->name);
     memset(s->xs, 0, sizeof s->xs);
@@ -516,14 +557,33 @@ fa_status fa_model_exit_init(fa_model *m)
     s->failed[0] = '\0';
     s->tunable_dirty = 0;
     s->mode = FA_MODE_STEP;
+    m->dt_max_unchecked = 1;
+    return FA_OK;
+}
+
+/* dt_max against the host's step, which ExitInitializationMode cannot know: a first step longer
+ * than dt_max would be a data gap, and so would every later one of that size (nothing propagated,
+ * the covariance reset each step): refused, nothing computed; a later step within dt_max goes on */
+fa_status fa_model_check_dt_max(fa_model *m, const char *fn, double h)
+{
+    if (!m->dt_max_unchecked)
+        return FA_OK;
+    if (h > m->s.v[FA_V_dt_max]) {
+        LOG_ERROR(m, "%s: parameter dt_max: %.17g s is shorter than the first communicationStepSize %.17g s (every "
+                  "step would be a data gap: DT_GAP, nothing propagated); nothing was computed", fn,
+                  m->s.v[FA_V_dt_max], h);
+        return FA_ERROR;
+    }
+    m->dt_max_unchecked = 0;
     return FA_OK;
 }
 
 /* The tunable parameters.  In Step Mode a set call that changes one is checked when it is made, as
  * ExitInitializationMode checks that parameter (fa__check: finite; the q_* and necf_* non-negative,
- * the r_* and cf_tau positive; the reference field non-zero, with a horizontal component under
- * horizontal_mag), then by the running method's parameter builder; a refused call changes nothing
- * (the values in use stay, and read back), an accepted one rebuilds the parameter vector at once. */
+ * the r_* and cf_tau positive; within its bounds, FA_BOUND; the reference field non-zero, with a
+ * horizontal component under horizontal_mag), then by the running method's parameter builder; a
+ * refused call changes nothing (the values in use stay, and read back), an accepted one rebuilds
+ * the parameter vector at once. */
 static const int FA_TUNABLES[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_r_acc, FA_V_r_mag, FA_V_r_roll,
                                   FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau, FA_V_necf_kp, FA_V_necf_ki,
                                   FA_V_mag_ref_north, FA_V_mag_ref_east, FA_V_mag_ref_down};
@@ -548,10 +608,13 @@ static int fa__tunables(fa_model *m, const char *fn, const double *v, double *pr
     const fa_method *me = s->method;
     double bprm[FA_MAX_VECTOR];
     const char *which, *why;
+    char buf[64];
     int i, vr, rc;
     for (i = 0; i < (int)(sizeof FA_TUNABLES / sizeof FA_TUNABLES[0]); i++) {
         vr = FA_TUNABLES[i];
         why = fa__why(v[vr], FA__IN(FA_POSITIVE, vr), FA__IN(FA_NONNEG, vr) || FA__IN(FA_NONNEG2, vr));
+        if (why == NULL && fa__bound_of(vr) != NULL)
+            why = fa__bound_why(fa__bound_of(vr), v[vr], buf, sizeof buf);
         if (why != NULL) {
             LOG_ERROR(m, "%s: parameter %s: refused new value %.17g (%s); the value in use, %.17g, is kept", fn,
                       FA_VARS[vr].name, v[vr], why, s->v[vr]);

@@ -17,7 +17,7 @@
 
 #define FA_MODEL_IDENTIFIER "AttitudeEstimator"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
-#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000006}"
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000007}"
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
@@ -194,6 +194,7 @@ typedef struct fa_model {
     unsigned int log_on;                /* FA_LOG_* bits: the categories passed to the logger */
     int stop_defined;                   /* the experiment's stop time (SetupExperiment / EnterInitializationMode) */
     double stop_time;
+    int dt_max_unchecked;               /* ExitInitializationMode passed, the first step not yet checked against dt_max */
     char name[64];
     fa_model_state s;
     fa_model_state slots[FA_STATE_SLOTS];
@@ -254,6 +255,9 @@ fa_status fa_model_setup(fa_model *m, const char *fn, double start_time, int sto
 fa_status fa_model_check_step(fa_model *m, const char *fn, double t, double h);
 /* SetDebugLogging: on/off for the n categories named (n = 0: every category); an unknown name is an Error */
 fa_status fa_model_set_logging(fa_model *m, const char *fn, int on, size_t n, const char *const categories[]);
+/* the first doStep after ExitInitializationMode: dt_max must not be shorter than its step h (every
+ * step would be a data gap); Error naming dt_max and fn, nothing changed, else FA_OK */
+fa_status fa_model_check_dt_max(fa_model *m, const char *fn, double h);
 /* a value reference settable with this type in the current state (nothing set) */
 fa_status fa_model_check_set(fa_model *m, fa_type type, unsigned int vr);
 /* the name of the current state, for messages */

@@ -1,0 +1,148 @@
+"""The bounds of the estimator FMU's parameters: one table, each bound with why.
+
+:data:`BOUNDS` maps every Real and Integer parameter of the native estimator FMU
+(``fmu_src/AttitudeEstimatorNative``, FMU variable names) to its closed interval ``[min, max]``
+and the reason for it.  The FMU builder (:mod:`fieldahrs.fmu.native_fmu`) writes the intervals into
+both model descriptions (``min``/``max``) and into the C header ``fa_bounds.h`` of the FMU's
+sources, from which ``model.c`` refuses a value outside them: a fixed parameter at
+ExitInitializationMode, a tunable one when it is set in Step Mode (the value in use kept), each
+with an Error naming it.
+
+The bounds are physical: what a sensor, a vehicle or the filter's own model can have, with a
+margin; a value outside them is a unit mistake, a typo or a number no instrument has (1e308, a
+denormal "positive" variance), which would make an output non-finite (``bias_std0`` >= 1e155
+squares to infinity, ``necf_kp`` = 1e308 turns every output NaN) or the filter silently wrong
+(``r_acc``, ``bias_r`` or ``bias_q_field`` at 1e308: the accelerometer or the bias filter ignored,
+15-20 deg of error with ``status`` 0).  Inside them a filter can still be tuned badly; the
+bounds only keep every value one that some sensor could justify.
+
+The checks the FMU made before (finite; the variances and time constants positive, the process
+noises and gains not negative; ``gate_alpha`` < 1 while ``gate``; ``stale_angle`` < pi/4; a
+non-zero reference field) stay, with their messages; the bounds come on top.  ``dt_max`` has one
+more check the table cannot hold: a first communication step longer than it (every step would be
+a data gap) is refused at that doStep.
+
+>>> from fieldahrs.bounds import BOUNDS, check
+>>> BOUNDS["r_acc"].min, BOUNDS["r_acc"].max
+(1e-10, 1.0)
+>>> check("bias_std0", 60.0) is None
+True
+>>> check("bias_std0", 1e155)
+'must be in [0.01, 10000], got 1e+155'
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+__all__ = ["Bound", "BOUNDS", "check", "markdown_table"]
+
+
+class Bound(NamedTuple):
+    """The closed interval ``[min, max]`` a parameter must lie in, and why."""
+    min: float
+    max: float
+    why: str
+
+
+_PI = math.pi
+#: the largest double below pi/4: stale_angle must be below pi/4 (FMI's max is inclusive)
+_BELOW_QUARTER_PI = math.nextafter(_PI / 4, 0.0)
+
+_MAG_REF = ("each component within +-1000 uT: the geomagnetic field is 22-67 uT, coils on a test bench "
+            "reach a few times that; a field given in nT (30 000) is refused")
+_Q = ("0 (the gyro taken as perfect) to 1 rad2/s (1 rad of drift in 1 s): the worst MEMS gyro's "
+      "noise density is ~3e-4 rad2/s")
+_R_UNIT = ("variance of a component of the unit vector: 1e-10 (std 1e-5: 10 ug, 0.5 nT in the "
+           "Earth's field, below any navigation sensor's noise; denormals and 1/r overflow refused) "
+           "to 1 (noise as large as the unit vector itself)")
+_R_ANGLE = ("1e-10 rad2 (std 2 arcsec, below any measured angle's noise) to pi^2 (std pi: the angle "
+            "unknown)")
+_INIT = "an angle of the ZYX Euler convention"
+
+#: name -> Bound, in the order of the FMU's variables
+BOUNDS: "dict[str, Bound]" = {
+    "method": Bound(1, 6, "the registered methods 1 = FM, 2 = EKF, 3 = CF, 4 = NECF, 5 = SR, 6 = FMQ"),
+    "mag_ref_north": Bound(-1000.0, 1000.0, _MAG_REF),
+    "mag_ref_east": Bound(-1000.0, 1000.0, _MAG_REF),
+    "mag_ref_down": Bound(-1000.0, 1000.0, _MAG_REF),
+    "q_roll": Bound(0.0, 1.0, _Q),
+    "q_pitch": Bound(0.0, 1.0, _Q),
+    "q_yaw": Bound(0.0, 1.0, _Q),
+    "r_acc": Bound(1e-10, 1.0, _R_UNIT),
+    "r_mag": Bound(1e-10, 1.0, _R_UNIT),
+    "r_roll": Bound(1e-10, _PI ** 2, _R_ANGLE),
+    "r_pitch": Bound(1e-10, _PI ** 2, _R_ANGLE),
+    "r_yaw": Bound(1e-10, _PI ** 2, _R_ANGLE),
+    "cf_tau": Bound(1e-3, 1e4, "1 ms (below it the filter is the measured angle at any IMU rate) to "
+                               "1e4 s (2.8 h: no correction within a mission)"),
+    "necf_kp": Bound(0.0, 10.0, "a crossover of at most 10 rad/s (1.6 Hz): above it the filter follows "
+                                "the accelerometer's vibration, and at 10 Hz sampling kp dt reaches 1 "
+                                "(the correction overshoots); 1e308 made every output NaN"),
+    "necf_ki": Bound(0.0, 10.0, "a gyro-bias loop of at most sqrt(10) = 3.2 rad/s, below kp's bound"),
+    "bias_q_field": Bound(0.0, 1e3, "the calibrated field moves only as the vehicle turns: "
+                                    "(67 uT x 2 rad/s)^2 x 0.05 s ~ 900 uT2/s; beyond it the field "
+                                    "state absorbs the bias and the bias is not learned (18 deg at 1e6)"),
+    "bias_q_bias": Bound(0.0, 100.0, "a hard-iron bias drifts slowly: 100 uT2/s is 10 uT in one "
+                                     "second, a disturbance rather than a bias"),
+    "bias_r": Bound(1e-8, 1e4, "std 0.1 nT (the best fluxgate's noise) to 100 uT (noise above the "
+                               "Earth's whole field, 67 uT)"),
+    "bias_std0": Bound(1e-2, 1e4, "10 nT (tighter than any calibration) to 10 mT (mag_range's bound: "
+                                  "a larger bias saturates the sensor); >= 1e155 squared to infinity"),
+    "acc_tol": Bound(1e-3, 100.0, "1 mg (below every accelerometer's noise: never used) to 100 g "
+                                  "(nothing left to exclude)"),
+    "dt_max": Bound(1e-4, 10.0, "100 us (10 kHz, faster than any IMU's output) to 10 s (dead reckoning "
+                                "on a held gyro, not a sample interval); a first step longer than "
+                                "dt_max is refused at doStep"),
+    "gravity": Bound(9.5, 10.5, "the Earth's gravity is 9.76-9.84 m/s2 from trench to summit (10 "
+                                "allowed for simulators that round it); catches g in other units"),
+    "gyro_range": Bound(0.1, 100.0, "5.7 deg/s to 5700 deg/s: every gyro's full scale (MEMS up to "
+                                    "4000 deg/s)"),
+    "acc_range": Bound(9.5, 1e4, "a full scale below gravity's bound saturates at rest; 1e4 m/s2 "
+                                 "(1000 g) is beyond every IMU accelerometer"),
+    "mag_range": Bound(10.0, 1e4, "below the weakest geomagnetic field (22 uT) the sensor saturates "
+                                  "everywhere; 10 mT is wider than every vehicle magnetometer "
+                                  "(4900 uT the widest common)"),
+    "gate_alpha": Bound(1e-12, 0.1, "a false alarm in 1e12 samples (30 years at 1 kHz) to one good "
+                                    "sample in ten rejected (no longer a gate against outliers)"),
+    "gate_timeout": Bound(1e-3, 3600.0, "one sample at 1 kHz to an hour"),
+    "gate_sync": Bound(0.0, 1.0, "a magnetometer's time stamp off by more than 1 s is not synchronised"),
+    "mag_delay": Bound(0.0, 1.0, "FMQ models latencies up to 1 s (FA_FMQ_MAG_DELAY_MAX)"),
+    "init_roll": Bound(-_PI, _PI, _INIT),
+    "init_pitch": Bound(-_PI / 2, _PI / 2, _INIT),
+    "init_yaw": Bound(-_PI, _PI, _INIT),
+    "acc_lowpass": Bound(0.0, 100.0, "0 = off, to 100 s: longer than any manoeuvre's acceleration"),
+    "acc_lowpass_order": Bound(1, 2, "FMQ's low-pass has one or two first-order stages"),
+    "gyro_bias_std0": Bound(1e-9, 1.0, "0.0002 deg/h (below a navigation-grade gyro's bias "
+                                       "stability) to 57 deg/s (beyond any MEMS gyro's bias)"),
+    "stale_time": Bound(0.0, 60.0, "0 = off, to a minute of bit-identical samples"),
+    "stale_angle": Bound(1e-4, _BELOW_QUARTER_PI, "0.006 deg to below pi/4 (45 deg), the detector's "
+                                                  "own limit"),
+}
+
+
+def _g(x) -> str:
+    """A bound as the C side prints it (``%g``)."""
+    return "%g" % x
+
+
+def check(name: str, value) -> "str | None":
+    """Why ``value`` is refused for the parameter ``name``, or None when it lies in its bounds (also
+    for a name without bounds).  The wording is the FMU's; the FMU prints the value with ``%.17g``."""
+    b = BOUNDS.get(name)
+    if b is None:
+        return None
+    x = float(value)
+    if not math.isfinite(x):
+        return f"must be a finite number, got {x!r}"
+    if not b.min <= x <= b.max:
+        return f"must be in [{_g(b.min)}, {_g(b.max)}], got {x!r}"
+    return None
+
+
+def markdown_table() -> str:
+    """The bounds as a markdown table (parameter, min, max, why), one row per parameter (a reason
+    holds no ``|``)."""
+    rows = ["| parameter | min | max | why |", "|---|---|---|---|"]
+    rows += [f"| `{n}` | {b.min!r} | {b.max!r} | {b.why} |" for n, b in BOUNDS.items()]
+    return "\n".join(rows)
