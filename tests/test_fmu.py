@@ -87,7 +87,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
         for n, u in UNITS.items():
             assert by_name[n].unit == u
         assert by_name["status"].type == "Integer"
-        assert by_name["method"].type == "Integer" and by_name["method"].variability == "fixed"
+        assert by_name["method"].type == "Enumeration" and by_name["method"].variability == "fixed"
         assert by_name["bias_compensation"].type == "Boolean"
         assert by_name["q_yaw"].variability == "tunable"
     with zipfile.ZipFile(fmus[model]) as z:
@@ -104,7 +104,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
             assert sorted(n for n in py if n.startswith("resources/fieldahrs/fmu/")) == [
                 "resources/fieldahrs/fmu/__init__.py", "resources/fieldahrs/fmu/fmi.py"], py
             assert not any(n.endswith(("/bench.py", "/cosim.py", "/soak.py", "/cli.py")) for n in py), py
-        assert "documentation/index.md" in names
+        assert "documentation/index.html" in names
 
 
 # ------------------------------------------------------------------ equivalence with the library
