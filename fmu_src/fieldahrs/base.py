@@ -37,6 +37,10 @@ MAG_GATED            (FM, and every filter's §3.2 bias filter) the magnetometer
                      beyond the chi-square gate: not used, by the bias filter nor the attitude
 GATE_REANCHOR        a gate rejected one sensor for longer than ``gate_timeout``: the filter
                      re-anchored on the measurement (P to its prior; bias filter: field state)
+GYRO/ACC/MAG_STALE   the sensor repeats bit for bit while the others move (:mod:`fieldahrs.stale`)
+DEGRADED             (FMQ) a plausible field 30° off the attitude: not to be trusted (re-anchors)
+HARD_IRON_CHANGED    the bias filter's guard learned or undid a hard-iron change
+                     (:mod:`fieldahrs.guard`)
 ===================  ================================================================
 
 Sensor ranges
