@@ -25,6 +25,7 @@ HI_CHANGED, MAG_GATED, REANCHOR = 2097152, 32768, 65536
 def _vectors(mg=50.0):
     a, p = [0.0] * BIAS_STATE_SIZE, [0.0] * BIAS_PARAM_SIZE
     a[3], a[4], a[5] = 6.0, -4.0, 9.0                # the bias estimate
+    a[G._JUMP] = 1.0                                 # the raw field jumped as the rejection began
     G.guard_params(p, mg)
     return a, p
 
@@ -49,19 +50,35 @@ def test_norm_threshold_is_ten_percent_of_the_reference(norm, expect):
     assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + norm, -4.0, 9.0, 0.01, 0.0) == expect
 
 
+def test_onset_jump_by_hand_and_no_jump_reanchors():
+    """The onset test: a raw change beyond 3 µT + 2|ω||m̃|Δt is a jump (50 µT, ω = 1 rad/s, Δt = 0.01 s:
+    bound 4 µT); a field far off |m_g| without a jump (a glitch under a bias not yet learned) is
+    re-anchored."""
+    a, p = _vectors()
+    G.guard_onset(a, 30.0, 40.0, 0.0, 3.99 ** 2, 0.01, 1.0)
+    assert a[G._JUMP] == 0.0
+    G.guard_onset(a, 30.0, 40.0, 0.0, 4.01 ** 2, 0.01, 1.0)
+    assert a[G._JUMP] == 1.0
+    a[G._JUMP] = 0.0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 80.0, -4.0, 9.0, 0.01, 0.0) == 0
+
+
 def test_steady_body_offset_is_learned_after_ten_seconds_and_thirty_degrees():
     """A steady ν while the body turns at 0.1 rad/s: suspicious until 10 s and 0.5236 rad (5.24 s of
     turn) have both passed, then learned (2); a ν that jumps by more than 3 µT starts again."""
     a, p = _vectors()
     nu, raw = (20.0, 0.0, 0.0), (6.0 + 80.0, -4.0, 9.0)           # |raw - b| = 80: far off 50
     assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 1
-    decisions = [G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) for _ in range(999)]
-    assert set(decisions) == {1}                                   # 9.99 s: not yet
-    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 2       # 10.00 s (turn 1.0 rad)
+    t, n = 0.0, 0                      # the steps until the summed 0.01 s reach 10 s (1001 in floats)
+    while not t >= G.GUARD_LEARN:
+        t, n = t + 0.01, n + 1
+    decisions = [G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) for _ in range(n - 1)]
+    assert set(decisions) == {1}                                   # not yet
+    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 2       # 10 s (turn 1.0 rad)
     a, p = _vectors()
     G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0)
     for k in range(3000):                                          # no turn: never learned
-        assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0) == (1 if k < 5999 else 0)
+        assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0) == 1
     a, p = _vectors()
     G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01)
     for k in range(2000):                                          # ν turning: never steady
@@ -150,7 +167,7 @@ def test_body_magnet_is_learned_and_unlearned(method):
 def test_wrong_sign_is_kept_out(method):
     """One magnetometer axis with the wrong sign for 30 s keeps the same norm: the probation after
     the first re-anchor finds it out; below 15°, at most 1 % silent (before: FM 180°, 35 %)."""
-    x = _campaign_run("mag_sign_flip", method, after=90.0)
+    x = _campaign_run("mag_sign_flip", method, start=60.0, after=90.0)
     assert x["err"][x["k0"]:].max() < 15.0
     assert C.silent_share(x["err"], x["sigma"], x["r"].status, x["k0"]) < 0.01
     assert C.back_after(x["err"], x["k_end"], C.RATE) is not None
@@ -186,3 +203,16 @@ def test_gate_false_never_engages_the_guard():
     est = fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True, gate=False)
     r = fa.run(est, x["g"], x["a"], x["m"], x["data"].dt)
     assert not np.bitwise_or.reduce(np.asarray(r.status)) & (MAG_GATED | REANCHOR | HI_CHANGED)
+
+
+def test_guard_reads_the_bias_filters_covariance_block():
+    """guard._BB is magbias._B (the guard cannot import magbias, which imports it), and an uncertain
+    bias widens the norm tolerance by 3 sqrt(tr B): here 5 + 3·√(3·4) = 15.39 µT around 50."""
+    from fieldahrs import magbias
+    assert G._BB == magbias._B
+    a, p = _vectors()
+    for i in (0, 4, 8):
+        a[_B + i] = 4.0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.38, -4.0, 9.0, 0.01, 0.0) == 0
+    a[G._PROB] = 0.0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.40, -4.0, 9.0, 0.01, 0.0) == 1

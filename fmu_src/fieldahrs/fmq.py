@@ -581,19 +581,21 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
                 vm, Hm = measurement_rows(q, ref)
                 z = (hx / hn, hy / hn, hz / hn)
                 d0, d1, d2 = z[0] - vm[0], z[1] - vm[1], z[2] - vm[2]
+                use = True
                 if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:
                     st |= _DEGRADED            # a plausible field 30° off the attitude: not to be trusted
                     xs[_TMAG] += dt
-                    if xs[_TMAG] > prm[_RGTO]:
-                        if not guard_probation(bs):
-                            fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz)
-                            return st | _REANCHOR
-                        # the bias filter has just re-anchored and not yet vouched for the field:
-                        # not re-anchored on it, but the attitude covariance opened to its prior
-                        fmq_open_attitude(xs, prm)
+                    if guard_probation(bs):
+                        # the bias filter has just re-anchored and not yet vouched for the field
+                        # (a wrong sign looks like this for a few seconds): not used
+                        st |= _MAG_GATED
+                        use = False
+                    elif xs[_TMAG] > prm[_RGTO]:
+                        fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz)
+                        return st | _REANCHOR
                 else:
                     xs[_TMAG] = 0.0
-                for i in range(3):
+                for i in range(3 if use else 0):
                     rows[5 * nrows:5 * nrows + 5] = (z[i] - vm[i], Hm[i][0], Hm[i][1], Hm[i][2], r)
                     nrows += 1
             else:
@@ -606,7 +608,8 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
 
 def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
     r"""The field, a plausible Earth field (it passed the bias filter's guard and FMQ's norm and dip
-    tests), has disagreed with the attitude by over 30° for ``gate_timeout``: the attitude is what
+    tests), has disagreed with the attitude by over 30° for ``gate_timeout`` (and the bias filter's
+    last re-anchor is off probation: during it such a field is not used, ``MAG_GATED``): the attitude is what
     is wrong (a gyro glitch turned it).  q from the field attitude of this sample (:func:`accel_tilt`
     of the low-passed a^u, or q's tilt without one, then :func:`tilt_yaw` of the compensated field
     m), the attitude block of P back to its prior (no cross terms), the gyro bias and its

@@ -7,10 +7,15 @@ three different answers:
 
 1. **The field state is wrong, the sensor is right** (a gyro glitch turned the predicted field
    away): the raw field less the hard iron is still an Earth field, of the reference's norm
-   :math:`|m_g|`.  The field state is re-anchored on the sample, :math:`m = \tilde m - b_m`, the bias
+   :math:`|m_g|` (within ``GUARD_NORM`` of it plus three standard deviations of the bias
+   estimate, :math:`3\sqrt{\mathrm{tr}\,B}`).  The field state is re-anchored on the sample, :math:`m = \tilde m - b_m`, the bias
    kept (``GATE_REANCHOR``, as without the guard).
 2. **A disturbance** (a magnet fixed to the body or near the path, a wrong sign on one axis): the
-   raw field less the bias is off :math:`|m_g|` by more than ``GUARD_NORM`` of it.  The filter is
+   raw field less the bias is off :math:`|m_g|` by more than ``GUARD_NORM`` of it, and the raw
+   field itself jumped as the rejection began (by more than ``GUARD_STEADY`` plus twice the turn
+   :math:`|\omega||\tilde m|\Delta t` of the step, :func:`guard_onset`): a glitch turns the
+   prediction, not the measurement, so a field state gone wrong under a bias not yet learned (whose
+   norm test cannot be trusted) is still re-anchored.  The filter is
    *suspicious*: nothing is learned and the magnetometer is not used (``MAG_GATED``) while the field
    state goes on turning with the gyro; the bias estimate and its covariance stay what they were.
    The first sample the gate accepts again ends the episode with the estimate untouched: a
@@ -54,7 +59,7 @@ from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_S
 
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
-           "guard_learn", "guard_restore", "guard_probation", "GUARD_PROBATION"]
+           "guard_learn", "guard_restore", "guard_probation", "guard_onset", "GUARD_PROBATION"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -73,10 +78,11 @@ GUARD_PROBATION = 10.0
 GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # state: suspicious (1.0), its time (s), the steady offset's reference ν (3), how long the offset
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
-# (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s)
-_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20))
-GUARD_STATE_SIZE = 21
+# (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
+# whether the raw field jumped as the rejection began (1.0)
+_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21))
+GUARD_STATE_SIZE = 22
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -85,6 +91,7 @@ GUARD_PARAM_SIZE = 1
 
 # status bits (fieldahrs.base.Status)
 _MAG_GATED, _REANCHOR, _HI_CHANGED = 32768, 65536, 2097152
+_BB = 24   # the bias filter's covariance block B (magbias._B, which imports this module)
 
 
 def guard_params(p, mg_norm):
@@ -98,6 +105,13 @@ def guard_accept(a, dt):
     a[_SUS] = 0.0
     if a[_PROB] > 0.0:
         a[_PROB] = a[_PROB] - dt if a[_PROB] > dt else 0.0
+
+
+def guard_onset(a, mx, my, mz, dm2, dt, w2):
+    """The gate's first rejection of an episode: whether the raw sample jumped from the one before
+    (``dm2`` its squared change, 0 without one) beyond ``GUARD_STEADY`` plus twice its turn."""
+    j = GUARD_STEADY + 2.0 * math.sqrt(w2 * (mx * mx + my * my + mz * mz)) * dt
+    a[_JUMP] = 1.0 if dm2 > j * j else 0.0
 
 
 def guard_probation(a) -> bool:
@@ -121,7 +135,11 @@ def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2):
     if a[_SUS] == 0.0:
         bx, by, bz = mx - a[3], my - a[4], mz - a[5]
         n = math.sqrt(bx * bx + by * by + bz * bz)
-        if not abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] and a[_PROB] == 0.0:
+        # the tolerance allows for the bias estimate's own uncertainty, 3 sqrt(tr B): a bias not
+        # yet learned cannot tell a disturbance from a field state gone wrong
+        vb = a[_BB] + a[_BB + 4] + a[_BB + 8]
+        off = abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] + 3.0 * math.sqrt(vb)
+        if not (off and a[_JUMP] != 0.0) and a[_PROB] == 0.0:
             a[_PROB] = GUARD_PROBATION
             return 0
         a[_SUS], a[_STIME] = 1.0, 0.0

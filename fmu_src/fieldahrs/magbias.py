@@ -63,7 +63,7 @@ from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, 
 from .native import vector
 from .rotation import rotvec_exp_scalar
 from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
-                    guard_learn, guard_restore, guard_timeout)
+                    guard_learn, guard_onset, guard_restore, guard_timeout)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -305,6 +305,8 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
     r = p[_R]
     t = bias_load(a)
     if bias_rejects(t, p, mx, my, mz, r, dt, gx, gy, gz, dm2):
+        if a[_GTIME] == 0.0:
+            guard_onset(a, mx, my, mz, dm2, dt, gx * gx + gy * gy + gz * gz)
         a[_GTIME] += dt
         if a[_GTIME] <= p[_GTO]:
             return _MAG_GATED

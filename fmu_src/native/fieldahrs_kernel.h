@@ -177,7 +177,7 @@ extern "C" {
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
  * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 21
+#define FA_GUARD_STATE_SIZE 22
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -187,6 +187,7 @@ extern "C" {
 #define FA_GU_BPREV (FA_GUARD_BASE + 8)
 #define FA_GU_BBPREV (FA_GUARD_BASE + 11)
 #define FA_GU_PROB (FA_GUARD_BASE + 20)   /* the probation left after a re-anchor (s) */
+#define FA_GU_JUMP (FA_GUARD_BASE + 21)   /* the raw field jumped as the rejection began (1/0) */
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -249,6 +250,7 @@ FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle
 FA_FUNC void fa_guard_params(double *bprm, double mg_norm);
 FA_FUNC void fa_guard_accept(double *a, double dt);
 FA_FUNC int fa_guard_probation(const double *a);
+FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2);
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
                              double mz, double dt, double w2);
 FA_RARE void fa_guard_learn(double *a, double r, double v0, double v1, double v2);

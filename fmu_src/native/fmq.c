@@ -1051,25 +1051,25 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
                 z[0] = h[0] / hn;
                 z[1] = h[1] / hn;
                 z[2] = h[2] / hn;
+                int use = 1;
                 {
                     double d0 = z[0] - vm[0], d1 = z[1] - vm[1], d2 = z[2] - vm[2];
                     if (d0 * d0 + d1 * d1 + d2 * d2 > prm[FA_QP_RANC2]) {
                         st |= FA_DEGRADED; /* a plausible field 30 deg off the attitude: not to be trusted */
                         xs[FA_Q_TMAG] += dt;
-                        if (xs[FA_Q_TMAG] > prm[FA_QP_RGTO]) {
-                            if (!fa_guard_probation(bs)) {
-                                fa_fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz);
-                                return st | FA_GATE_REANCHOR;
-                            }
-                            /* the bias filter has just re-anchored and not yet vouched for the
-                             * field: the attitude covariance opened to its prior instead */
-                            fa_fmq_open_attitude(xs, prm);
+                        if (fa_guard_probation(bs)) {
+                            /* the bias filter has just re-anchored and not yet vouched for it */
+                            st |= FA_MAG_GATED;
+                            use = 0;
+                        } else if (xs[FA_Q_TMAG] > prm[FA_QP_RGTO]) {
+                            fa_fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz);
+                            return st | FA_GATE_REANCHOR;
                         }
                     } else {
                         xs[FA_Q_TMAG] = 0.0;
                     }
                 }
-                for (i = 0; i < 3; i++) {
+                for (i = 0; i < (use ? 3 : 0); i++) {
                     double *row = rows + 5 * nrows;
                     row[0] = z[i] - vm[i];
                     row[1] = Hm[i][0];

@@ -20,6 +20,13 @@ FA_FUNC void fa_guard_accept(double *a, double dt)
         a[FA_GU_PROB] = a[FA_GU_PROB] > dt ? a[FA_GU_PROB] - dt : 0.0;
 }
 
+/* guard.guard_onset: whether the raw field jumped as the gate's rejection began */
+FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2)
+{
+    double j = FA_GUARD_STEADY + 2.0 * sqrt(w2 * (mx * mx + my * my + mz * mz)) * dt;
+    a[FA_GU_JUMP] = dm2 > j * j ? 1.0 : 0.0;
+}
+
 /* guard.guard_probation */
 FA_FUNC int fa_guard_probation(const double *a)
 {
@@ -44,7 +51,9 @@ FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, d
     if (a[FA_GU_SUS] == 0.0) {
         double bx = mx - a[3], by = my - a[4], bz = mz - a[5];
         double n = sqrt(bx * bx + by * by + bz * bz);
-        if (!(fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN]) && a[FA_GU_PROB] == 0.0) {
+        double vb = a[FA_B_B] + a[FA_B_B + 4] + a[FA_B_B + 8]; /* the bias estimate's own uncertainty */
+        int off = fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN] + 3.0 * sqrt(vb);
+        if (!(off && a[FA_GU_JUMP] != 0.0) && a[FA_GU_PROB] == 0.0) {
             a[FA_GU_PROB] = FA_GUARD_PROBATION;
             return 0;
         }

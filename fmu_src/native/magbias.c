@@ -392,6 +392,8 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
     r = p[FA_B_R];
     fa_bias_load(a, t);
     if (fa__bias_rejects(t, p, mx, my, mz, r, dt, gx, gy, gz, dm2)) {
+        if (a[FA_B_GTIME] == 0.0)
+            fa_guard_onset(a, mx, my, mz, dm2, dt, gx * gx + gy * gy + gz * gz);
         a[FA_B_GTIME] += dt;
         if (a[FA_B_GTIME] <= p[FA_B_GTO])
             return FA_MAG_GATED;
