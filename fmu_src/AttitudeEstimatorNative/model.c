@@ -451,7 +451,7 @@ fa_status fa_model_exit_init(fa_model *m)
         return FA_ERROR;
     }
     /* the checks of the former pythonfmu FMU's _build, in its order */
-    if (!(method >= 1 && method <= 6 && method == floor(method)))
+    if (!(method >= 1 && method <= 6 && method == (double)(int)method))
         return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
                              "5=SR, 6=FMQ), got %.17g", method);
     me = fa_method_find((int)method);
@@ -725,7 +725,7 @@ fa_status fa_model_check_step(fa_model *m, const char *fn, double t, double h)
         LOG_ERROR(m, "%s: communicationStepSize must be a finite number > 0, got %.17g; nothing was computed", fn, h);
         return FA_ERROR;
     }
-    if (!(isfinite(t) && fabs(t - now) <= tol)) {
+    if (!(isfinite(t) && t - now <= tol && now - t <= tol)) {
         LOG_ERROR(m, "%s: currentCommunicationPoint %.17g is not the FMU's time %.17g (tolerance %.3g s); nothing "
                   "was computed", fn, t, now, tol);
         return FA_ERROR;

@@ -55,7 +55,7 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-from . import _numpy_on_demand
+from . import _numpy_on_demand, trig
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
 from .linalg import norm3
@@ -140,20 +140,20 @@ _NOT_INIT, _SAT = 256, 1024
 _GYRO_STALE, _ACC_STALE, _MAG_STALE = 131072, 262144, 524288
 
 
-def accel_tilt(au, atan2=math.atan2, sqrt=math.sqrt):
+def accel_tilt(au, atan2=trig.atan2, sqrt=math.sqrt):
     r"""Roll and pitch from the normalised specific force, inverting eq. (22),
     :math:`a^u = (S\theta, -S\phi C\theta, -C\phi C\theta)`.  (Pass numpy's functions for arrays.)"""
     ax, ay, az = au
     return atan2(-ay, -az), atan2(ax, sqrt(ay * ay + az * az))
 
 
-def tilt_yaw(phi, theta, m, declination, sin=math.sin, cos=math.cos, atan2=math.atan2, wrap=wrap_angle):
+def tilt_yaw(phi, theta, m, declination, sincos=trig.sincos, atan2=trig.atan2, wrap=wrap_angle):
     r"""Tilt-compensated yaw: level the field, :math:`m_h = R_y(\theta)R_x(\phi)\, m`, then
     :math:`\psi = \delta - \mathrm{atan2}(m_{h,y}, m_{h,x})` with
     :math:`\delta = \mathrm{atan2}(m_{g,y}, m_{g,x})` the declination of the reference."""
     mx, my, mz = m
-    sf, cf = sin(phi), cos(phi)
-    st, ct = sin(theta), cos(theta)
+    sf, cf = sincos(phi)
+    st, ct = sincos(theta)
     mhx = ct * mx + st * (sf * my + cf * mz)
     mhy = cf * my - sf * mz
     return wrap(declination - atan2(mhy, mhx))
@@ -552,7 +552,7 @@ class Estimator:
             raise ValueError("mag_ref must be a non-zero field vector (µT)")
         self._mag_ref = m
         self._mgu = tuple(float(c) / n for c in m)
-        self.declination = math.atan2(m[1], m[0])
+        self.declination = trig.atan2(m[1], m[0])
         self._mg_norm = n
         self._degenerate2 = 1e-6 * (n * n)  # |m|² below this: bias-compensated field degenerate
         self._on_mag_ref()

@@ -21,7 +21,7 @@ from . import native as _native
 from .base import _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
 from .euler import EulerFilter, attitude_outputs, euler_init, f, finish, measured_attitude
 from .rotation import wrap_angle
-from .trig import sincos_libm
+from .trig import sincos
 
 __all__ = ["CF", "cf_step", "cf_outputs", "cf_step_out", "cf_run", "CF_STATE_SIZE", "CF_PARAM_SIZE"]
 
@@ -38,9 +38,9 @@ def cf_gap(xs, prm, dt):
 
 
 def cf_predict(xs, prm, gx, gy, gz, dt):
-    """Eq. (3) with libm's sine and cosine, eq. (9); α = Δt/(τ + Δt)."""
+    """Eq. (3), eq. (9); α = Δt/(τ + Δt)."""
     phi, theta, psi = xs[0], xs[1], xs[2]
-    d0, d1, d2 = f(phi, theta, gx, gy, gz, sincos_libm)        # eq. (3)
+    d0, d1, d2 = f(phi, theta, gx, gy, gz, sincos)             # eq. (3)
     xs[0], xs[1], xs[2] = phi + d0 * dt, theta + d1 * dt, psi + d2 * dt  # eq. (9)
     xs[_ALPHA] = dt / (prm[_TAU] + dt)
     return dt

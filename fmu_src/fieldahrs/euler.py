@@ -48,7 +48,7 @@ from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, i
 from .magbias import _HAS_P as _BHAS_P, bias_variance
 from .native import vector
 from .rotation import euler_to_quat_trig, wrap_angle
-from .trig import sincos, sincos_libm
+from .trig import sincos
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -78,8 +78,7 @@ def kinematics(sf, cf, st, ct, p, q, r):
 
 
 def f_and_F(phi, theta, p, q, r, sincos=sincos):
-    """:func:`kinematics` at the angles φ, θ (``sincos``: :func:`fieldahrs.trig.sincos`, or
-    :func:`~fieldahrs.trig.sincos_libm` for the filters that are never compiled)."""
+    """:func:`kinematics` at the angles φ, θ (``sincos``: :func:`fieldahrs.trig.sincos`)."""
     sf, cf = sincos(phi)
     st, ct = sincos(theta)
     return kinematics(sf, cf, st, ct, p, q, r)
@@ -452,9 +451,9 @@ def euler_update(xs, bs, prm, dt, w2, tilt_rows, yaw_rows):
 
 
 def libm_predict(xs, prm, gx, gy, gz, dt):
-    """The prediction of EKF and SR: :func:`euler_predict` with libm's sine and cosine
-    (:func:`~fieldahrs.trig.sincos_libm`, as these filters have always run)."""
-    return euler_predict(xs, prm, gx, gy, gz, dt, sincos_libm)
+    """The prediction of EKF and SR: :func:`euler_predict` (with :func:`~fieldahrs.trig.sincos`,
+    as FM's; the C kernel's twin keeps its own name)."""
+    return euler_predict(xs, prm, gx, gy, gz, dt, sincos)
 
 
 class EulerFilter(FlatEstimator):

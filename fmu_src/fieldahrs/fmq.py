@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import math
 
-from . import _numpy_on_demand
+from . import _numpy_on_demand, trig
 from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, as_dt, lost_nothing, sample,
                    sample_run)
 from .fm import horizontal_component, horizontal_reference
@@ -558,7 +558,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
         mn = math.sqrt(mx * mx + my * my + mz * mz)
         en = mn / prm[_MGN] - 1.0
         c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn
-        dip = math.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
+        dip = trig.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
         ed = dip - prm[_DIPREF]
         if abs(en) > prm[_MNGATE] or abs(ed) > prm[_MDGATE]:
             st |= _MAG_DISTURBED
@@ -886,7 +886,7 @@ class FMQ(Estimator):
     def _on_mag_ref(self):
         self._mg_h = horizontal_reference(self._mag_ref) if (self.horizontal_mag or self.horizontal_until_confident) \
             else (0.0, 0.0, 0.0)
-        self._dip_ref = math.asin(max(-1.0, min(1.0, self._mgu[2])))
+        self._dip_ref = trig.asin(max(-1.0, min(1.0, self._mgu[2])))
         self._mgh_norm = norm2(self._mag_ref[0], self._mag_ref[1])
 
     def _params(self):

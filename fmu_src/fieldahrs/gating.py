@@ -43,6 +43,8 @@ from __future__ import annotations
 
 import math
 
+from .trig import erfc, exp
+
 
 __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
            "gate_bound", "gate_clear", "gate_rejects3"]
@@ -78,11 +80,11 @@ def chi2_sf(x: float, dof: int) -> float:
     if x <= 0.0:
         return 1.0
     if dof == 1:
-        return math.erfc(math.sqrt(0.5 * x))
+        return erfc(math.sqrt(0.5 * x))
     if dof == 2:
-        return math.exp(-0.5 * x)
+        return exp(-0.5 * x)
     if dof == 3:
-        return math.erfc(math.sqrt(0.5 * x)) + math.sqrt(2.0 * x / math.pi) * math.exp(-0.5 * x)
+        return erfc(math.sqrt(0.5 * x)) + math.sqrt(2.0 * x / math.pi) * exp(-0.5 * x)
     raise ValueError(f"chi2_sf: dof must be 1, 2 or 3, got {dof}")
 
 

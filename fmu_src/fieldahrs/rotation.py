@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand
-from .trig import sincos
+from .trig import asin, atan2, sincos
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -95,15 +95,13 @@ def dcm_to_euler(R) -> tuple[float, float, float]:
 
 
 def euler_to_quat(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
-    """Quaternion (w, x, y, z) of the ZYX Euler angles, with w >= 0 (libm's sines and cosines)."""
-    return quat_of_half_angles(math.cos(0.5 * phi), math.sin(0.5 * phi), math.cos(0.5 * theta),
-                               math.sin(0.5 * theta), math.cos(0.5 * psi), math.sin(0.5 * psi))
+    """Quaternion (w, x, y, z) of the ZYX Euler angles, with w >= 0 (:func:`euler_to_quat_trig`)."""
+    return euler_to_quat_trig(phi, theta, psi)
 
 
 def euler_to_quat_trig(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
     """:func:`euler_to_quat` with the half angles' sines and cosines from :func:`~fieldahrs.trig.sincos`
-    (the Euler filters' published quaternion: no libm call on the compiled path; within an ulp or
-    so of :func:`euler_to_quat`)."""
+    (the Euler filters' published quaternion)."""
     sr, cr = sincos(0.5 * phi)
     sp, cp = sincos(0.5 * theta)
     sy, cy = sincos(0.5 * psi)
@@ -124,10 +122,10 @@ def quat_of_half_angles(cr, sr, cp, sp, cy, sy) -> tuple[float, float, float, fl
 def quat_to_euler(q) -> tuple[float, float, float]:
     """ZYX Euler angles of a unit quaternion (w, x, y, z)."""
     w, x, y, z = q
-    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    phi = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s = 2.0 * (w * y - z * x)
-    theta = math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    theta = asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
+    psi = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return wrap_angle(phi), theta, wrap_angle(psi)
 
 
@@ -200,8 +198,9 @@ def quat_from_rotvec(vx: float, vy: float, vz: float) -> tuple[float, float, flo
     if a < 1e-12:
         # second-order series keeps unit norm to rounding
         return 1.0 - a * a / 8.0, 0.5 * vx, 0.5 * vy, 0.5 * vz
-    s = math.sin(0.5 * a) / a
-    return math.cos(0.5 * a), vx * s, vy * s, vz * s
+    sh, ch = sincos(0.5 * a)
+    s = sh / a
+    return ch, vx * s, vy * s, vz * s
 
 
 def _rodrigues(vx, vy, vz, a2, s, c):

@@ -36,8 +36,6 @@ only the yaw row.
 """
 from __future__ import annotations
 
-import math
-
 import functools
 
 from . import native as _native
@@ -46,13 +44,14 @@ from .ekf import EKF
 from .euler import (_R, euler_gap, euler_hold, euler_init, euler_lost, euler_outputs, euler_update, kinematics,
                     libm_predict, measured_attitude)
 from .rotation import dcm_entries
+from .trig import sincos
 
 __all__ = ["SR", "sine_rotation_vector", "sr_step", "sr_correct", "sr_outputs", "sr_step_out", "sr_run"]
 
 
 def _dcm(phi, theta, psi):
-    e = dcm_entries(math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta),
-                    math.sin(psi), math.cos(psi))  # eq. (13)
+    (sf, cf), (st, ct), (sp, cp) = sincos(phi), sincos(theta), sincos(psi)
+    e = dcm_entries(sf, cf, st, ct, sp, cp)  # eq. (13)
     return e[0:3], e[3:6], e[6:9]
 
 
@@ -79,7 +78,8 @@ def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     xm = (phi_m if use_tilt else x[0], theta_m if use_tilt else x[1], psi_m if use_yaw else x[2])
     s0, s1, s2 = sine_rotation_vector(x, xm)
     # ν = W(x⁻) s  (W of eq. 3: the kinematics applied to s)
-    nu = kinematics(math.sin(x[0]), math.cos(x[0]), math.sin(x[1]), math.cos(x[1]), s0, s1, s2)[0]
+    (sf, cf), (st, ct) = sincos(x[0]), sincos(x[1])
+    nu = kinematics(sf, cf, st, ct, s0, s1, s2)[0]
     tilt = [(nu[0], 1.0, 0.0, 0.0, prm[_R]), (nu[1], 0.0, 1.0, 0.0, prm[_R + 1])] if use_tilt else []
     yaw = [(nu[2], 0.0, 0.0, 1.0, prm[_R + 2])] if use_yaw else []
     return euler_update(xs, bs, prm, dt, w2, tilt, yaw)

@@ -1,40 +1,54 @@
-r"""Sine and cosine of one angle, in plain arithmetic, for the kernels.
+r"""The kernels' elementary functions in plain IEEE arithmetic: sine and cosine, atan2, asin, exp
+and erfc, with no call to the platform's libm.
 
-The filter kernels (:mod:`fieldahrs.euler`, :mod:`fieldahrs.fm`, :mod:`fieldahrs.magbias`) take
-their sines and cosines from :func:`sincos` instead of libm, so that a loop over runs vectorised
-over several runs at a time (numba's batch lanes did so until issue 15; the C kernel's lanes.c may
-again) computes exactly the floats of the per-run step: a call to libm cannot be vectorised, these
-multiplications and additions can, and they round the same way in a vector register as in a
-scalar one (IEEE arithmetic, no fast-math, no fused multiply-add).
+The filter kernels (:mod:`fieldahrs.euler`, :mod:`fieldahrs.fm`, :mod:`fieldahrs.magbias`,
+:mod:`fieldahrs.rotation`, ...) take every transcendental function from here, and the C kernel
+(``fmu_src/native/trig.c``) computes the same functions operation by operation, so that
 
-Method (fdlibm / FreeBSD ``k_sin.c``, ``k_cos.c``, ``e_rem_pio2.c``):
+* a loop over several runs vectorised over the runs (the C kernel's BatchFM lanes, lanes.c)
+  computes exactly the floats of the per-run step: a call to libm cannot be vectorised, these
+  multiplications and additions can, and they round the same way in a vector register as in a
+  scalar one (IEEE arithmetic, no fast-math, no fused multiply-add);
+* the native FMU gives the same floats whichever compiler, C library and operating system built
+  it, and needs no libm (libm's functions differ in their last bits between platforms; only
+  ``sqrt``, correctly rounded by IEEE 754, is taken as it is, here ``math.sqrt``).
 
-* reduction :math:`x = n\,\pi/2 + r + e`, :math:`|r| \le \pi/4`, with :math:`n` the nearest
-  integer to :math:`2x/\pi` and :math:`\pi/2` split into three parts of 33 bits (Cody-Waite), so
-  that :math:`n\,(\pi/2)_1` and :math:`n\,(\pi/2)_2` are exact for :math:`|n| < 2^{20}`; the
-  rounding error of the second subtraction is kept (two-sum) in the tail :math:`e`;
+The methods are fdlibm's (Sun Microsystems, freely distributable; the FreeBSD msun versions), with
+its coefficients; the comparisons on the high word of a double are comparisons with the double of
+that high word, and the constants are the same decimal literals in both languages.
+
+:func:`sincos` (``k_sin.c``, ``k_cos.c``, ``e_rem_pio2.c``, ``k_rem_pio2.c``):
+
+* for :math:`|x| <` :data:`SINCOS_LIMIT`, the reduction :math:`x = n\,\pi/2 + r + e`,
+  :math:`|r| \le \pi/4`, with :math:`n` the nearest integer to :math:`2x/\pi` and :math:`\pi/2`
+  split into three parts of 33 bits (Cody-Waite), so that :math:`n\,(\pi/2)_1` and
+  :math:`n\,(\pi/2)_2` are exact for :math:`|n| < 2^{20}`; the rounding error of the second
+  subtraction is kept (two-sum) in the tail :math:`e`;
+* beyond it, :math:`2x/\pi` from 24-bit digits of :math:`x` and of :math:`2/\pi` (1344 bits,
+  :data:`TWO_OVER_PI`): exact products and carries, :math:`n \bmod 4` and the fraction to about
+  150 bits whatever :math:`x` (Payne-Hanek), then times :math:`\pi/2` in double-double;
 * :math:`\sin(r + e) = r + r^3 S(r^2) + e(1 - r^2/2)`, :math:`\cos(r + e) = 1 - r^2/2 + r^4 C(r^2) - re`
   with fdlibm's minimax polynomials (degree 13 and 14), the cosine summed as
   :math:`w + ((1 - w) - r^2/2 + \dots)`, :math:`w = 1 - r^2/2`;
 * the quadrant :math:`n \bmod 4` swaps and negates the pair.
 
-Accuracy, measured against numpy's 80-bit long double on 40 000 angles up to 10^4 in magnitude
-(random, and on and around the multiples of π/4): below 0.78 ulp wherever the result exceeds 1e-9
-(86 % correctly rounded; glibc: 0.51 ulp, 99.9 %), and an absolute error below 7e-28 near the zeros
-at the nonzero multiples of π/2, where the 99 bits of π/2 used limit the relative accuracy
-(fdlibm reduces further there; no filter angle is that close to a multiple of π/2 and needs it).
-Beyond :data:`SINCOS_LIMIT`, or for NaN and infinities, :func:`sincos` returns libm's values (the
-attitude kernels never get there with a usable sample: their angles are wrapped to (−π, π] every
-step).  The sign of a zero argument is not kept (``sincos(-0.0)[0]`` is +0.0).
+Accuracy, measured against numpy's 80-bit long double (``tests/test_trig.py``): sine and cosine
+below 0.78 ulp wherever the result exceeds 1e-9 (86 % correctly rounded; glibc: 0.51 ulp, 99.9 %),
+and an absolute error below 7e-28 near the zeros at the nonzero multiples of π/2 below the limit,
+where the 99 bits of π/2 used limit the relative accuracy; beyond the limit below 0.8 ulp
+everywhere.  :func:`atan2` below 1.7 ulp (1e5 pairs over every quadrant and exponent), :func:`asin`
+below 1 ulp, :func:`exp` below 1 ulp, :func:`erfc` below 2 ulp (fdlibm's bounds: 1 ulp each, erfc's
+over the range the gates use).  The sign of a zero argument is not kept by :func:`sincos`
+(``sincos(-0.0)[0]`` is +0.0); NaN and infinities give NaN.
 """
 from __future__ import annotations
 
 import math
+import struct
 
+__all__ = ["sincos", "sincos_reduced", "atan", "atan2", "asin", "exp", "erfc", "SINCOS_LIMIT", "TWO_OVER_PI"]
 
-__all__ = ["sincos", "sincos_reduced", "sincos_libm", "SINCOS_LIMIT"]
-
-#: |x| below which :func:`sincos_reduced` is used (and is at most 1 ulp off)
+#: |x| below which :func:`sincos` uses :func:`sincos_reduced` (and is at most 1 ulp off)
 SINCOS_LIMIT = 1.0e4
 
 _INVPIO2 = 6.36619772367581382433e-01    # 2/pi
@@ -48,29 +62,25 @@ _S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969
 _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
 _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
 
+#: 2/pi in 24-bit digits: 2/pi = sum TWO_OVER_PI[j] 2^(-24 (j + 1)) (enough for every double)
+TWO_OVER_PI = (
+    10680707, 7228996, 1387004, 2578385, 16069853, 12639074, 9804092, 4427841, 16666979, 11263675, 12935607,
+    2387514, 4345298, 14681673, 3074569, 13734428, 16653803, 1880361, 10960616, 8533493, 3062596, 8710556,
+    7349940, 6258241, 3772886, 3769171, 3798172, 8675211, 12450088, 3874808, 9961438, 366607, 15675153, 9132554,
+    7151469, 3571407, 2607881, 12013382, 4155038, 6285869, 7677882, 13102053, 15825725, 473591, 9065106,
+    15363067, 6271263, 9264392, 5636912, 4652155, 7056368, 13614112, 10155062, 1944035, 9527646, 15080200)
+_T2P = tuple(float(d) for d in TWO_OVER_PI)
+_DIGITS = 11                             # digits of 2x/pi kept below its (partial) integer digit
+_PIO2_HI = 1.57079632679489655800e+00    # pi/2 rounded
+_PIO2_LO = 6.12323399573676603587e-17    # pi/2 - _PIO2_HI
+_SPLIT = 134217729.0                     # 2^27 + 1 (Veltkamp's split)
 
-def sincos_reduced(x):
-    """``(sin x, cos x)`` by reduction and polynomials only (no call): valid for
-    ``|x| < SINCOS_LIMIT``; for larger or non-finite x the result is meaningless (callers check)."""
-    if abs(x) < _PIO4_INSIDE:
-        # n = 0: the reduction below gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0, so skip it
-        r, e, q = x + 0.0, 0.0, 0.0
-    else:
-        y = x * _INVPIO2 + 0.5
-        # the float -> integer conversion of floor must not see NaN or a huge value (undefined in
-        # compiled code); no valid argument comes near 1e6
-        fn = float(math.floor(y if abs(y) < 1.0e6 else 0.0))
-        # x - n pi/2 as r + e: the first product and difference are exact, the second difference is
-        # a two-sum (its rounding error kept in e), the third part goes into e
-        r1 = x - fn * _PIO2_1
-        w = fn * _PIO2_2
-        r2 = r1 - w
-        bb = r2 - r1
-        e = ((r1 - (r2 - bb)) - (w + bb)) - fn * _PIO2_3
-        r = r2 + e
-        e = (r2 - r) + e
-        q = fn - 4.0 * float(math.floor(fn * 0.25))      # n mod 4
-    # k_sin.c, k_cos.c with the tail e
+_F64 = struct.Struct("<d")
+_U64 = struct.Struct("<Q")
+
+
+def _poly(r, e, q):
+    """k_sin.c and k_cos.c on r + e, then the quadrant q (0.0 to 3.0)."""
     z = r * r
     v = z * r
     sr = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
@@ -89,14 +99,366 @@ def sincos_reduced(x):
     return -c, s
 
 
+def sincos_reduced(x):
+    """``(sin x, cos x)`` by Cody-Waite reduction and polynomials only: valid for
+    ``|x| < SINCOS_LIMIT``; for larger or non-finite x the result is meaningless (callers check)."""
+    if abs(x) < _PIO4_INSIDE:
+        # n = 0: the reduction below gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0, so skip it
+        return _poly(x + 0.0, 0.0, 0.0)
+    y = x * _INVPIO2 + 0.5
+    # the float -> integer conversion of floor must not see NaN or a huge value (undefined in
+    # compiled code); no valid argument comes near 1e6
+    fn = float(math.floor(y if abs(y) < 1.0e6 else 0.0))
+    # x - n pi/2 as r + e: the first product and difference are exact, the second difference is
+    # a two-sum (its rounding error kept in e), the third part goes into e
+    r1 = x - fn * _PIO2_1
+    w = fn * _PIO2_2
+    r2 = r1 - w
+    bb = r2 - r1
+    e = ((r1 - (r2 - bb)) - (w + bb)) - fn * _PIO2_3
+    r = r2 + e
+    e = (r2 - r) + e
+    return _poly(r, e, fn - 4.0 * float(math.floor(fn * 0.25)))     # n mod 4
+
+
+def _reduce_large(ax):
+    """``(q, r, e)``: ax = (4k + q) pi/2 + r + e, |r| <= pi/4, for a finite ax >= 2^13 (Payne-Hanek:
+    2 ax / pi from 24-bit digits, every product and carry exact)."""
+    m, ex = math.frexp(ax)                  # ax = m 2^ex, 0.5 <= m < 1
+    ex -= 1                                 # 2^ex <= ax < 2^(ex + 1)
+    # ax = x0 2^e0 + x1 2^(e0 - 24) + x2 2^(e0 - 48), integer digits below 2^24; e0 = 24 j + s
+    # with -22 <= s <= 0 (the digits of 2/pi above j weigh multiples of 4: n mod 4 needs none)
+    e0 = max(ex - 23, 2)
+    if e0 % 24 == 1:
+        e0 += 1
+    top = (e0 + 23) // 24 - 1               # the first digit of 2/pi used
+    s = e0 - 24 * (top + 1)
+    v = ax * math.ldexp(1.0, -e0)
+    x0 = float(math.floor(v))
+    v = (v - x0) * 16777216.0
+    x1 = float(math.floor(v))
+    x2 = (v - x1) * 16777216.0
+    # digit t of 2 ax / pi (weight 2^(s - 24 t)): sum of x_i 2/pi[top + t - i], each product < 2^48
+    d = []
+    for t in range(_DIGITS + 1):
+        k = top + t
+        a = x0 * _T2P[k]
+        if k >= 1:
+            a = a + x1 * _T2P[k - 1]
+        if k >= 2:
+            a = a + x2 * _T2P[k - 2]
+        d.append(a)
+    for t in range(_DIGITS, 0, -1):         # carries: every digit below 2^24
+        c = float(math.floor(d[t] * 5.9604644775390625e-08))
+        d[t] = d[t] - c * 16777216.0
+        d[t - 1] = d[t - 1] + c
+    # the integer part n of 2 ax / pi (its last two bits) and the fraction's first digit a0 2^s
+    ps = math.ldexp(1.0, s)
+    big = float(math.floor(d[0] * ps))
+    a0 = d[0] - big * math.ldexp(1.0, -s)
+    n = big - 4.0 * float(math.floor(big * 0.25))
+    neg = a0 * ps + d[1] * math.ldexp(1.0, s - 24) >= 0.5       # exact: the fraction >= 1/2
+    if neg:
+        # round up: the fraction becomes -(1 - f), 1 - f by complementing each digit
+        n = n + 1.0
+        a0 = math.ldexp(1.0, -s) - 1.0 - a0
+        for t in range(1, _DIGITS + 1):
+            d[t] = 16777215.0 - d[t]
+        d[_DIGITS] = d[_DIGITS] + 1.0
+    # the fraction's pieces (exact, each below the last unit of the one before), from the first nonzero
+    p = [a0 * ps] + [d[t] * math.ldexp(1.0, s - 24 * t) for t in range(1, _DIGITS + 1)]
+    f = 0
+    while f < _DIGITS - 5 and p[f] == 0.0:
+        f += 1
+    h = p[f] + p[f + 1]                     # exact (48 bits at most), as the next two sums
+    lo = p[f + 2] + p[f + 3]
+    hi = h + lo
+    lo = ((h - hi) + lo) + (p[f + 4] + p[f + 5])
+    # (hi + lo) pi/2: hi * _PIO2_HI exactly as ph + pe (Dekker), the rest in double
+    ph = hi * _PIO2_HI
+    t = _SPLIT * hi
+    ah = t - (t - hi)
+    al = hi - ah
+    t = _SPLIT * _PIO2_HI
+    bh = t - (t - _PIO2_HI)
+    bl = _PIO2_HI - bh
+    pe = ((ah * bh - ph) + ah * bl + al * bh) + al * bl
+    tail = pe + (hi * _PIO2_LO + lo * _PIO2_HI)
+    r = ph + tail
+    e = (ph - r) + tail
+    if neg:
+        return n - 4.0 * float(math.floor(n * 0.25)), -r, -e
+    return n, r, e
+
+
 def sincos(x):
-    """``(sin x, cos x)``: :func:`sincos_reduced` for ``|x| < SINCOS_LIMIT``, libm otherwise."""
-    if abs(x) < SINCOS_LIMIT:
+    """``(sin x, cos x)`` for every float: :func:`sincos_reduced` for ``|x| < SINCOS_LIMIT``, the
+    exact reduction beyond; NaN and infinities give NaN."""
+    ax = abs(x)
+    if ax < SINCOS_LIMIT:
         return sincos_reduced(x)
-    return math.sin(x), math.cos(x)
+    if not ax < math.inf:
+        return x - x, x - x
+    q, r, e = _reduce_large(ax)
+    if x < 0.0:
+        q, r, e = 4.0 - q if q != 0.0 else 0.0, -r, -e
+    return _poly(r, e, q)
 
 
-def sincos_libm(x):
-    """``(math.sin(x), math.cos(x))``: for the estimators that always run interpreted (EKF, SR, CF),
-    where libm is five times faster than :func:`sincos` in Python and no lane needs their floats."""
-    return math.sin(x), math.cos(x)
+# ------------------------------------------------------------------ atan, atan2 (s_atan.c, e_atan2.c)
+_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01, 9.82793723247329054082e-01,
+           1.57079632679489655800e+00)
+_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17, 1.39033110312309984516e-17,
+           6.12323399573676603587e-17)
+_AT0, _AT1, _AT2, _AT3 = 3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01, \
+    -1.11111104054623557880e-01
+_AT4, _AT5, _AT6, _AT7 = 9.09088713343650656196e-02, -7.69187620504482999495e-02, 6.66107313738753120669e-02, \
+    -5.83357013379057348645e-02
+_AT8, _AT9, _AT10 = 4.97687799461593236017e-02, -3.65315727442169155270e-02, 1.62858201153657823623e-02
+_PI = 3.14159265358979311600e+00
+_PI_LO = 1.22464679914735317720e-16
+_PIO4 = 7.85398163397448278999e-01
+
+
+def atan(x):
+    """arctan x (fdlibm ``s_atan.c``): reduced by atan(x) = atan(c) + atan((x - c)/(1 + cx)), c in
+    {0, 1/2, 1, 3/2, inf}, then an odd polynomial of degree 23."""
+    ax = abs(x)
+    if not ax < 7.378697629483821e+19:           # |x| >= 2^66, NaN
+        if x != x:
+            return x + x
+        return _ATANHI[3] + _ATANLO[3] if x > 0.0 else -_ATANHI[3] - _ATANLO[3]
+    if ax < 0.4375:
+        if ax < 7.450580596923828e-09:           # 2^-27: atan x = x (the zero's sign kept)
+            return x
+        i = -1
+        t = x
+    elif ax < 1.1875:
+        if ax < 0.6875:
+            i = 0
+            t = (2.0 * ax - 1.0) / (2.0 + ax)
+        else:
+            i = 1
+            t = (ax - 1.0) / (ax + 1.0)
+    elif ax < 2.4375:
+        i = 2
+        t = (ax - 1.5) / (1.0 + 1.5 * ax)
+    else:
+        i = 3
+        t = -1.0 / ax
+    z = t * t
+    w = z * z
+    s1 = z * (_AT0 + w * (_AT2 + w * (_AT4 + w * (_AT6 + w * (_AT8 + w * _AT10)))))
+    s2 = w * (_AT1 + w * (_AT3 + w * (_AT5 + w * (_AT7 + w * _AT9))))
+    if i < 0:
+        return t - t * (s1 + s2)
+    z = _ATANHI[i] - ((t * (s1 + s2) - _ATANLO[i]) - t)
+    return -z if x < 0.0 else z
+
+
+def atan2(y, x):
+    """The angle of (x, y) in [-pi, pi] (fdlibm ``e_atan2.c``): atan |y/x| placed in its quadrant,
+    with pi's rounding error added back; atan2(±0, x) is ±0 for x >= +0 and ±pi for x <= -0,
+    ±pi/2 for x = ±0 and y != 0, NaN for a NaN."""
+    if x != x or y != y:
+        return x + y
+    if x == 1.0:
+        return atan(y)
+    ny = math.copysign(1.0, y) < 0.0
+    nx = math.copysign(1.0, x) < 0.0
+    if y == 0.0:
+        if not nx:
+            return y
+        return -_PI if ny else _PI
+    if x == 0.0:
+        return -_ATANHI[3] if ny else _ATANHI[3]
+    ax, ay = abs(x), abs(y)
+    if ax == math.inf:
+        if ay == math.inf:
+            z = 3.0 * _PIO4 if nx else _PIO4
+        else:
+            z = _PI if nx else 0.0
+        return -z if ny else z
+    if ay == math.inf:
+        return -_ATANHI[3] if ny else _ATANHI[3]
+    if ay > ax * 1.152921504606847e+18:          # |y/x| > 2^60: pi/2 (rounded) on either side
+        z = _ATANHI[3] + 0.5 * _PI_LO
+        nx = False
+    elif nx and ax > ay * 1.152921504606847e+18:  # x < 0, |y/x| < 2^-60
+        z = 0.0
+    else:
+        z = atan(ay / ax)
+    if not nx:
+        return -z if ny else z
+    if ny:
+        return (z - _PI_LO) - _PI
+    return _PI - (z - _PI_LO)
+
+
+# ------------------------------------------------------------------ asin (e_asin.c)
+_PS0, _PS1, _PS2 = 1.66666666666666657415e-01, -3.25565818622400915405e-01, 2.01212532134862925881e-01
+_PS3, _PS4, _PS5 = -4.00555345006794114027e-02, 7.91534994289814532176e-04, 3.47933107596021167570e-05
+_QS1, _QS2 = -2.40339491173441421878e+00, 2.02094576023350569471e+00
+_QS3, _QS4 = -6.88283971605453293030e-01, 7.70381505559019352791e-02
+_ASIN_NEAR1 = 0.9749999046325684          # the double of high word 0x3FEF3333 (|x| > 0.975)
+
+
+def _high(x):
+    """x with the low 32 bits of its representation cleared (fdlibm's SET_LOW_WORD(x, 0))."""
+    return _F64.unpack(_U64.pack(_U64.unpack(_F64.pack(x))[0] & 0xFFFFFFFF00000000))[0]
+
+
+def asin(x):
+    """arcsin x in [-pi/2, pi/2] (fdlibm ``e_asin.c``): x + x^3 R(x^2) below 1/2, pi/2 - 2 asin
+    sqrt((1 - x)/2) above; NaN outside [-1, 1]."""
+    ax = abs(x)
+    if not ax < 1.0:
+        if ax == 1.0:
+            return x * _PIO2_HI + x * _PIO2_LO
+        if x != x:
+            return x + x
+        return math.nan
+    if ax < 0.5:
+        if ax < 1.4901161193847656e-08:           # 2^-26: asin x = x (the zero's sign kept)
+            return x
+        t = x * x
+        p = t * (_PS0 + t * (_PS1 + t * (_PS2 + t * (_PS3 + t * (_PS4 + t * _PS5)))))
+        q = 1.0 + t * (_QS1 + t * (_QS2 + t * (_QS3 + t * _QS4)))
+        return x + x * (p / q)
+    w = 1.0 - ax
+    t = w * 0.5
+    p = t * (_PS0 + t * (_PS1 + t * (_PS2 + t * (_PS3 + t * (_PS4 + t * _PS5)))))
+    q = 1.0 + t * (_QS1 + t * (_QS2 + t * (_QS3 + t * _QS4)))
+    s = math.sqrt(t)
+    if ax >= _ASIN_NEAR1:
+        w = p / q
+        t = _PIO2_HI - (2.0 * (s + s * w) - _PIO2_LO)
+    else:
+        w = _high(s)
+        c = (t - w * w) / (s + w)
+        r = p / q
+        p = 2.0 * s * r - (_PIO2_LO - 2.0 * c)
+        q = _PIO4 - 2.0 * w
+        t = _PIO4 - (p - q)
+    return t if x > 0.0 else -t
+
+
+# ------------------------------------------------------------------ exp (e_exp.c), erfc (s_erf.c)
+_O_THRESHOLD = 7.09782712893383973096e+02
+_U_THRESHOLD = -7.45133219101941108420e+02
+_LN2HI = 6.93147180369123816490e-01
+_LN2LO = 1.90821492927058770002e-10
+_INVLN2 = 1.44269504088896338700e+00
+_P1, _P2, _P3 = 1.66666666666666019037e-01, -2.77777777770155933842e-03, 6.61375632143793436117e-05
+_P4, _P5 = -1.65339022054652515390e-06, 4.13813679705723846039e-08
+
+
+def exp(x):
+    """e^x (fdlibm ``e_exp.c``): x = k ln2 + r, |r| <= ln2/2, exp r = 1 + r + r c/(2 - c) with a
+    degree-10 polynomial c, times 2^k; +inf beyond 709.78, 0 below -745.13."""
+    ax = abs(x)
+    if not ax < 709.7822265625:                     # the double of high word 0x40862E42, NaN
+        if x != x:
+            return x + x
+        if x > _O_THRESHOLD:
+            return math.inf
+        if x < _U_THRESHOLD:
+            return 0.0
+    if ax >= 0.3465735912322998:            # high word above 0x3fd62e42 (|x| > ln2/2)
+        if ax < 1.0397205352783203:         # high word below 0x3FF0A2B2 (|x| < 1.5 ln2)
+            if x > 0.0:
+                hi, lo, k = x - _LN2HI, _LN2LO, 1
+            else:
+                hi, lo, k = x + _LN2HI, -_LN2LO, -1
+        else:
+            k = int(_INVLN2 * x + (0.5 if x > 0.0 else -0.5))
+            t = float(k)
+            hi = x - t * _LN2HI
+            lo = t * _LN2LO
+        r = hi - lo
+    elif ax < 3.725290298461914e-09:            # 2^-28
+        return 1.0 + x
+    else:
+        r, hi, lo, k = x, 0.0, 0.0, 0
+    t = r * r
+    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    if k == 0:
+        return 1.0 - ((r * c) / (c - 2.0) - r)
+    y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    if k >= -1021:
+        if k == 1024:
+            return y * 2.0 * 8.98846567431157953865e+307
+        return y * math.ldexp(1.0, k)
+    return y * math.ldexp(1.0, k + 1000) * 9.33263618503218878990e-302
+
+
+_ERX = 8.45062911510467529297e-01
+_PP = (1.28379167095512558561e-01, -3.25042107247001499370e-01, -2.84817495755985104766e-02,
+       -5.77027029648944159157e-03, -2.37630166566501626084e-05)
+_QQ = (3.97917223959155352819e-01, 6.50222499887672944485e-02, 5.08130628187576562776e-03,
+       1.32494738004321644526e-04, -3.96022827877536812320e-06)
+_PA = (-2.36211856075265944077e-03, 4.14856118683748331666e-01, -3.72207876035701323847e-01,
+       3.18346619901161753674e-01, -1.10894694282396677476e-01, 3.54783043256182359371e-02,
+       -2.16637559486879084300e-03)
+_QA = (1.06420880400844228286e-01, 5.40397917702171048937e-01, 7.18286544141962662868e-02,
+       1.26171219808761642112e-01, 1.36370839120290507362e-02, 1.19844998467991074170e-02)
+_RA = (-9.86494403484714822705e-03, -6.93858572707181764372e-01, -1.05586262253232909814e+01,
+       -6.23753324503260060396e+01, -1.62396669462573470355e+02, -1.84605092906711035994e+02,
+       -8.12874355063065934246e+01, -9.81432934416914548592e+00)
+_SA = (1.96512716674392571292e+01, 1.37657754143519042600e+02, 4.34565877475229228821e+02,
+       6.45387271733267880336e+02, 4.29008140027567833386e+02, 1.08635005541779435134e+02,
+       6.57024977031928170135e+00, -6.04244152148580987438e-02)
+_RB = (-9.86494292470009928597e-03, -7.99283237680523006574e-01, -1.77579549177547519889e+01,
+       -1.60636384855821916062e+02, -6.37566443368389627722e+02, -1.02509513161107724954e+03,
+       -4.83519191608651397019e+02)
+_SB = (3.03380607434824582924e+01, 3.25792512996573918826e+02, 1.53672958608443695994e+03,
+       3.19985821950859553908e+03, 2.55305040643316442583e+03, 4.74528541206955367215e+02,
+       -2.24409524465858183362e+01)
+
+
+def erfc(x):
+    """1 - erf x (fdlibm ``s_erf.c``): rational approximations on [0, 0.84375), [0.84375, 1.25),
+    and exp(-x^2 - 0.5625 + R/S)/x up to 28 (0 beyond, 2 below -6)."""
+    ax = abs(x)
+    if not ax < math.inf:
+        if x != x:
+            return x + x
+        return 0.0 if x > 0.0 else 2.0
+    if ax < 0.84375:
+        if ax < 1.3877787807814457e-17:         # 2^-56
+            return 1.0 - x
+        z = x * x
+        r = _PP[0] + z * (_PP[1] + z * (_PP[2] + z * (_PP[3] + z * _PP[4])))
+        s = 1.0 + z * (_QQ[0] + z * (_QQ[1] + z * (_QQ[2] + z * (_QQ[3] + z * _QQ[4]))))
+        y = r / s
+        if x < 0.25:
+            return 1.0 - (x + x * y)
+        r = x * y
+        r = r + (x - 0.5)
+        return 0.5 - r
+    if ax < 1.25:
+        s = ax - 1.0
+        P = _PA[0] + s * (_PA[1] + s * (_PA[2] + s * (_PA[3] + s * (_PA[4] + s * (_PA[5] + s * _PA[6])))))
+        Q = 1.0 + s * (_QA[0] + s * (_QA[1] + s * (_QA[2] + s * (_QA[3] + s * (_QA[4] + s * _QA[5])))))
+        if x > 0.0:
+            return (1.0 - _ERX) - P / Q
+        return 1.0 + (_ERX + P / Q)
+    if ax < 28.0:
+        s = 1.0 / (ax * ax)
+        if ax < 2.8571414947509766:         # the double of high word 0x4006DB6D (1/0.35)
+            R = _RA[0] + s * (_RA[1] + s * (_RA[2] + s * (_RA[3] + s * (_RA[4] + s * (_RA[5] + s * (
+                _RA[6] + s * _RA[7]))))))
+            S = 1.0 + s * (_SA[0] + s * (_SA[1] + s * (_SA[2] + s * (_SA[3] + s * (_SA[4] + s * (
+                _SA[5] + s * (_SA[6] + s * _SA[7])))))))
+        else:
+            if x < 0.0 and ax >= 6.0:
+                return 2.0
+            R = _RB[0] + s * (_RB[1] + s * (_RB[2] + s * (_RB[3] + s * (_RB[4] + s * (_RB[5] + s * _RB[6])))))
+            S = 1.0 + s * (_SB[0] + s * (_SB[1] + s * (_SB[2] + s * (_SB[3] + s * (_SB[4] + s * (
+                _SB[5] + s * _SB[6]))))))
+        z = _high(ax)
+        r = exp(-z * z - 0.5625) * exp((z - ax) * (z + ax) + R / S)
+        if x > 0.0:
+            return r / ax
+        return 2.0 - r / ax
+    return 0.0 if x > 0.0 else 2.0

@@ -7,19 +7,19 @@
 FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta)
 {
     double ax = au[0], ay = au[1], az = au[2];
-    *phi = atan2(-ay, -az);
-    *theta = atan2(ax, sqrt(ay * ay + az * az));
+    *phi = fa_atan2(-ay, -az);
+    *theta = fa_atan2(ax, fa_sqrt(ay * ay + az * az));
 }
 
 /* base.tilt_yaw: level the field, m_h = Ry(theta) Rx(phi) m, psi = delta - atan2(m_hy, m_hx) */
 FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination)
 {
     double mx = m[0], my = m[1], mz = m[2];
-    double sf = sin(phi), cf = cos(phi);
-    double st = sin(theta), ct = cos(theta);
+    double sf, cf, st, ct;
+    fa_sincos2(phi, theta, &sf, &cf, &st, &ct);
     double mhx = ct * mx + st * (sf * my + cf * mz);
     double mhy = cf * my - sf * mz;
-    return fa_wrap_angle(declination - atan2(mhy, mhx));
+    return fa_wrap_angle(declination - fa_atan2(mhy, mhx));
 }
 
 static double fa_max3(double a, double b, double c)
@@ -60,7 +60,7 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     g_ok = isfinite(gx * gx + gy * gy + gz * gz) != 0;
     if (!g_ok) {
         st |= FA_GYRO_INVALID;
-    } else if (fa_max3(fabs(gx), fabs(gy), fabs(gz)) >= gyro_range) {
+    } else if (fa_max3(fa_fabs(gx), fa_fabs(gy), fa_fabs(gz)) >= gyro_range) {
         st |= FA_GYRO_INVALID | FA_SATURATED;
         g_ok = 0;
     }
@@ -70,11 +70,11 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     aux = auy = auz = n = 0.0;
     if (!(isfinite(n2) && n2 > 1e-24)) {
         st |= FA_ACC_INVALID;
-    } else if (fa_max3(fabs(ax), fabs(ay), fabs(az)) >= acc_range) {
+    } else if (fa_max3(fa_fabs(ax), fa_fabs(ay), fa_fabs(az)) >= acc_range) {
         st |= FA_ACC_INVALID | FA_SATURATED;
     } else {
-        n = sqrt(n2);
-        if (fabs(n - gravity) > acc_tol * gravity) {
+        n = fa_sqrt(n2);
+        if (fa_fabs(n - gravity) > acc_tol * gravity) {
             st |= FA_ACC_NORM;
         } else {
             aux = ax / n;
@@ -88,7 +88,7 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     m_ok = isfinite(n2) && n2 > 1e-24;
     if (!m_ok) {
         st |= FA_MAG_INVALID;
-    } else if (fa_max3(fabs(mx), fabs(my), fabs(mz)) >= mag_range) {
+    } else if (fa_max3(fa_fabs(mx), fa_fabs(my), fa_fabs(mz)) >= mag_range) {
         st |= FA_MAG_INVALID | FA_SATURATED;
         m_ok = 0;
     }

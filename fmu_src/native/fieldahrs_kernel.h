@@ -12,16 +12,17 @@
  * ((a*b)+(c*d))+e), so that, compiled with
  *
  *     -O2 -std=c99 -ffp-contract=off -fno-fast-math     (no fused multiply-add, no reassociation)
- *     -fno-builtin-sin -fno-builtin-cos                  (no merging into glibc's sincos)
  *
  * the results are the interpreted Python's floats bit for bit (tests/test_native.py).  A change of
- * a Python kernel function must be made in its C twin too, or that test fails.
+ * a Python kernel function must be made in its C twin too, or that test fails.  The pragmas below
+ * turn contraction off in the code itself for gcc, clang and MSVC, so that a build with other flags
+ * (fmpy compile's CMake defaults, -march=native) gives the same floats.
  *
  * Rules of the kernel: no allocation, no global or static mutable data, no I/O; all state lives
- * in the caller's arrays (reentrant: independent instances may run in different threads).  The
- * only libm functions called are those the Python calls through `math`: sqrt, atan2, sin, cos
- * (tilt_yaw, euler_to_quat, and sincos beyond SINCOS_LIMIT), floor, ceil, fabs; NECF's quaternions also
- * asin (quat_to_euler).
+ * in the caller's arrays (reentrant: independent instances may run in different threads).  No libm
+ * function is called: sine and cosine, atan2, asin, exp and erfc are trig.c's (trig.py's in the
+ * Python), sqrt, fabs, floor and ceil are fa_sqrt, fa_fabs, fa_floor, fa_ceil (exact, and no libm
+ * symbol), so that the floats are the same with every C library and the binary needs no libm.
  *
  * Where the interpreted Python would raise (math.sin(inf) -> ValueError, a float division by an
  * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; since issue 14 the
@@ -33,11 +34,21 @@
 
 #include <stdint.h>
 
+/* no fused multiply-add whatever the flags (gcc ignores the standard pragma, clang and MSVC contract
+ * by default on some targets) */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 5
+#define FA_KERNEL_VERSION 6
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -232,29 +243,41 @@ typedef double fa_v4 __attribute__((vector_size(32)));
 
 /* fa_sincos_lanes: up to FA_LANES arguments at once */
 #define FA_LANES 4
-FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_out, double *c_out);
+FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out);
 FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1);
 FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
                         double *c2);
 /* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
 FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
-/* sincos: sincos_reduced below SINCOS_LIMIT, libm sin/cos otherwise */
+/* sincos: sincos_reduced below SINCOS_LIMIT, the exact reduction beyond, NaN for NaN and inf */
 FA_API void fa_sincos(double x, double *s, double *c);
+/* atan, atan2, asin, exp, erfc: fdlibm's methods in IEEE operations, trig.py's floats */
+FA_API double fa_atan(double x);
+FA_API double fa_atan2(double y, double x);
+FA_API double fa_asin(double x);
+FA_API double fa_exp(double x);
+FA_API double fa_erfc(double x);
+/* the exact operations without libm's symbols: |x|, math.floor and math.ceil as floats (a zero
+ * as +0.0), sqrt correctly rounded */
+FA_FUNC double fa_fabs(double x);
+FA_FUNC double fa_floor(double x);
+FA_FUNC double fa_ceil(double x);
+FA_FUNC double fa_sqrt(double x);
 
 /* ================================================================== rotation.py */
 FA_FUNC double fa_wrap_angle(double a);
-/* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (libm sin/cos as Python) */
+/* euler_to_quat: quaternion (w, x, y, z), w >= 0, of ZYX Euler angles (euler_to_quat_trig) */
 FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4]);
 FA_FUNC void fa_euler_to_quat_trig(double phi, double theta, double psi, double q[4]);
 FA_FUNC void fa_quat_of_half_angles(double cr, double sr, double cp, double sp, double cy, double sy, double q[4]);
 FA_FUNC void fa__rodrigues(double vx, double vy, double vz, double a2, double s, double c, double f[9]);
 FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *s, double *c);
-FA_FUNC double fa__rotvec_exp(double vx, double vy, double vz, int libm_beyond, double f[9]);
+FA_FUNC double fa__rotvec_exp(double vx, double vy, double vz, int full, double f[9]);
 FA_FUNC void fa_rotvec_exp_scalar(double vx, double vy, double vz, double f[9]);
 FA_FUNC void fa_rotvec_exp_trig(double vx, double vy, double vz, double a2, double sa, double ca, double f[9]);
 
 /* quaternions (scalar first, Hamilton, body -> world): rotation.quat_multiply, quat_rotate_inv,
- * quat_from_rotvec (libm sin, cos), quat_to_euler (libm atan2, asin) */
+ * quat_from_rotvec (fa_sincos), quat_to_euler (fa_atan2, fa_asin) */
 FA_FUNC void fa_quat_multiply(const double p[4], const double q[4], double o[4]);
 FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3]);
 FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4]);
@@ -445,7 +468,7 @@ FA_FUNC void fa_sequential_update(const double x[3], const double P[6], const do
 FA_FUNC void fa_euler_lost(double *xs);
 FA_FUNC void fa_euler_init(double *xs, const double *prm, double phi, double theta, double psi);
 FA_FUNC double fa_euler_gap(double *xs, const double *prm, double dt);
-/* euler_predict: sincos libm's (libm != 0, libm_predict) or fa_sincos */
+/* euler_predict: fa_sincos of each angle (libm != 0, libm_predict: the name kept) or fa_sincos2, the same floats */
 FA_FUNC double fa_euler_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt, int libm);
 FA_FUNC double fa_libm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 FA_FUNC double fa_euler_hold(double *xs, const double *prm, double dt);
@@ -506,7 +529,7 @@ FA_API void fa_cf_run(double *xs, double *bs, const double *prm, const double *b
  * [9] initialised, [10..12] gyro bias estimate (rad/s).
  * NECF parameters (NECF_PARAM_SIZE): [0..29] the header (FA_FM_MGH: the unit horizontal
  * reference v0_m; Q, P0 unused), [30] kp, [31] ki, [32] k_acc, [33] k_mag.
- * (quat_to_euler calls libm's asin and atan2, quat_from_rotvec sin and cos, as Python's math.)  */
+ * (quat_to_euler calls fa_asin and fa_atan2, quat_from_rotvec fa_sincos, as the Python trig's.)  */
 #define NECF_STATE_SIZE 13
 #define NECF_PARAM_SIZE 34
 #define FA_NECF_Q 3

@@ -52,14 +52,14 @@ FA_API void fa_fm_settings_default(fa_fm_settings *s)
 FA_API double fa_norm2(double x, double y)
 {
     double xx = x * x, yy = y * y;
-    return sqrt(xx + yy);
+    return fa_sqrt(xx + yy);
 }
 
 /* linalg.norm3: sqrt((x*x + y*y) + z*z) rounded as written, left to right */
 FA_API double fa_norm3(const double m[3])
 {
     double xx = m[0] * m[0], yy = m[1] * m[1], zz = m[2] * m[2];
-    return sqrt((xx + yy) + zz);
+    return fa_sqrt((xx + yy) + zz);
 }
 
 static int fa__finite(double v) { return isfinite(v); }
@@ -69,11 +69,11 @@ FA_API double fa_chi2_sf(double x, int dof)
     if (x <= 0.0)
         return 1.0;
     if (dof == 1)
-        return erfc(sqrt(0.5 * x));
+        return fa_erfc(fa_sqrt(0.5 * x));
     if (dof == 2)
-        return exp(-0.5 * x);
+        return fa_exp(-0.5 * x);
     if (dof == 3)
-        return erfc(sqrt(0.5 * x)) + sqrt(2.0 * x / 3.141592653589793) * exp(-0.5 * x);
+        return fa_erfc(fa_sqrt(0.5 * x)) + fa_sqrt(2.0 * x / 3.141592653589793) * fa_exp(-0.5 * x);
     return NAN;
 }
 
@@ -207,7 +207,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     prm[FA_FM_RA] = s->r_acc;
     prm[FA_FM_RM] = s->r_mag;
     prm[FA_FM_HOR] = s->horizontal_mag ? 1.0 : 0.0;
-    prm[FA_FM_DECL] = atan2(s->mag_ref[1], s->mag_ref[0]);
+    prm[FA_FM_DECL] = fa_atan2(s->mag_ref[1], s->mag_ref[0]);
     prm[FA_FM_GRAV] = s->gravity;
     prm[FA_FM_ATOL] = s->acc_tol;
     prm[FA_FM_DTMAX] = s->dt_max;

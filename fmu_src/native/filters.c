@@ -283,10 +283,8 @@ FA_FUNC double fa_euler_predict(double *xs, const double *prm, double gx, double
     for (i = 0; i < 6; i++)
         P[i] = xs[FA_FM_PP + i];
     if (libm) {
-        sf = sin(x[0]);
-        cf = cos(x[0]);
-        st = sin(x[1]);
-        ct = cos(x[1]);
+        fa_sincos(x[0], &sf, &cf);
+        fa_sincos(x[1], &st, &ct);
     } else {
         fa_sincos2(x[0], x[1], &sf, &cf, &st, &ct);
     }
@@ -341,9 +339,9 @@ FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *
 {
     fa_attitude_outputs(xs, bs, prm, out);
     /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
-    out[10] = sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
-    out[11] = sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
-    out[12] = sqrt(0.0 > xs[8] ? 0.0 : xs[8]);
+    out[10] = fa_sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
+    out[11] = fa_sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
+    out[12] = fa_sqrt(0.0 > xs[8] ? 0.0 : xs[8]);
 }
 
 /* euler.measured_attitude: the field attitude; *has_tilt, *has_yaw tell which angles exist */
@@ -524,7 +522,9 @@ FA_API void fa_ekf_run(double *xs, double *bs, const double *prm, const double *
 /* sr._dcm: R of eq. (13) with libm's sin and cos */
 static void fa__sr_dcm(double phi, double theta, double psi, double e[9])
 {
-    fa_dcm_entries(sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), cos(psi), e);
+    double sf, cf, st, ct, sp, cp;
+    fa_sincos3(phi, theta, psi, &sf, &cf, &st, &ct, &sp, &cp);
+    fa_dcm_entries(sf, cf, st, ct, sp, cp, e);
 }
 
 /* sr.sine_rotation_vector: s = vex((D - D^T)/2), D = R(x_pred)^T R(x_meas) */
@@ -559,7 +559,9 @@ FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, doubl
     xm[2] = hy ? psi : x[2];
     fa_sine_rotation_vector(x, xm, s);
     /* nu = W(x-) s  (W of eq. 3: the kinematics applied to s) */
-    fa_kinematics(sin(x[0]), cos(x[0]), sin(x[1]), cos(x[1]), s[0], s[1], s[2], nu, Fe);
+    double sf, cf, st, ct;
+    fa_sincos2(x[0], x[1], &sf, &cf, &st, &ct);
+    fa_kinematics(sf, cf, st, ct, s[0], s[1], s[2], nu, Fe);
     if (ht) {
         fa__row(tilt[0], nu[0], 1.0, 0.0, 0.0, prm[FA_EKF_R]);
         fa__row(tilt[1], nu[1], 0.0, 1.0, 0.0, prm[FA_EKF_R + 1]);
@@ -611,7 +613,9 @@ FA_FUNC double fa_cf_gap(double *xs, const double *prm, double dt)
 FA_FUNC double fa_cf_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt)
 {
     double phi = xs[0], theta = xs[1], psi = xs[2], d[3], Fe[5];
-    fa_kinematics(sin(phi), cos(phi), sin(theta), cos(theta), gx, gy, gz, d, Fe);
+    double sf, cf, st, ct;
+    fa_sincos2(phi, theta, &sf, &cf, &st, &ct);
+    fa_kinematics(sf, cf, st, ct, gx, gy, gz, d, Fe);
     xs[0] = phi + d[0] * dt;
     xs[1] = theta + d[1] * dt;
     xs[2] = psi + d[2] * dt;

@@ -144,7 +144,7 @@ FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, doub
         }
         n2 = hx * hx + hy * hy + hz * hz;
         if (n2 > 1e-6 * (mx * mx + my * my + mz * mz)) {
-            double nn = 1.0 / sqrt(n2);                                       /* eq. (25) / (47) */
+            double nn = 1.0 / fa_sqrt(n2);                                       /* eq. (25) / (47) */
             fa_mag_model(sf, cf, s_t, ct, sp, cp, mg0, mg1, mg2, hm, Hm); /* (26)-(28), (34)-(42) */
             em0 = hx * nn - hm[0];
             em1 = hy * nn - hm[1];

@@ -34,20 +34,20 @@ FA_FUNC void fa_sym3_eigh(double a00, double a01, double a02, double a11, double
                 continue;
             app = a[4 * p];
             aqq = a[4 * q];
-            g = 100.0 * fabs(apq);
-            if (sweep >= 4 && fabs(app) + g == fabs(app) && fabs(aqq) + g == fabs(aqq)) {
+            g = 100.0 * fa_fabs(apq);
+            if (sweep >= 4 && fa_fabs(app) + g == fa_fabs(app) && fa_fabs(aqq) + g == fa_fabs(aqq)) {
                 a[3 * p + q] = a[3 * q + p] = 0.0;
                 continue;
             }
             theta = (aqq - app) / (2.0 * apq);
-            if (fabs(theta) > 1e150) {
+            if (fa_fabs(theta) > 1e150) {
                 t = 0.5 / theta;
             } else {
-                t = 1.0 / (fabs(theta) + sqrt(theta * theta + 1.0));
+                t = 1.0 / (fa_fabs(theta) + fa_sqrt(theta * theta + 1.0));
                 if (theta < 0.0)
                     t = -t;
             }
-            c = 1.0 / sqrt(t * t + 1.0);
+            c = 1.0 / fa_sqrt(t * t + 1.0);
             s = t * c;
             tau = s / (1.0 + c);
             h = t * apq;
@@ -208,7 +208,7 @@ FA_FUNC void fa__rls_row(double *s, const double h[9], double y)
  * where they decide it, the Jacobi eigenvalues otherwise) */
 FA_FUNC int fa__near_sphere(double q00, double q01, double q02, double q11, double q12, double q22, double ratio2)
 {
-    double a01 = fabs(q01), a02 = fabs(q02), a12 = fabs(q12), w[3];
+    double a01 = fa_fabs(q01), a02 = fa_fabs(q02), a12 = fa_fabs(q12), w[3];
     double l0 = q00 - (a01 + a02), l1 = q11 - (a01 + a12), l2 = q22 - (a02 + a12);
     double h0 = q00 + (a01 + a02), h1 = q11 + (a01 + a12), h2 = q22 + (a02 + a12);
     double lo = l0 < l1 ? l0 : l1, hi = h0 > h1 ? h0 : h1;
@@ -260,8 +260,8 @@ FA_API void fa_ellipsoid_reset(double *s, const double *p)
 FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy, double gz, double mx, double my,
                                double mz, double dt)
 {
-    double n = sqrt(mx * mx + my * my + mz * mz);
-    double w = sqrt(gx * gx + gy * gy + gz * gz);
+    double n = fa_sqrt(mx * mx + my * my + mz * mz);
+    double w = fa_sqrt(gx * gx + gy * gy + gz * gz);
     double sc, h[9];
     int i, j;
     if (!(isfinite(n) && n > 0.0 && isfinite(w) && w > p[FA_E_MINRATE] && isfinite(dt) && dt > 0.0))
@@ -276,7 +276,7 @@ FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy,
         double hx = 0.0;
         for (i = 0; i < 9; i++)
             hx += h[i] * s[FA_E_X + i];
-        if (fabs(1.0 - hx) > p[FA_E_RESGATE]) {
+        if (fa_fabs(1.0 - hx) > p[FA_E_RESGATE]) {
             s[FA_E_REJ] += 1.0;
             return 1;
         }
@@ -355,8 +355,8 @@ FA_API int fa_rest_update(double *s, const double *p, int has_gyro, double gx, d
     d2 = az - s[FA_R_A + 2];
     da = d0 * d0 + d1 * d1 + d2 * d2;
     clip = p[FA_R_CLIP];
-    if (dg >= p[FA_R_GTH2] || da >= p[FA_R_ATH2] || fabs(s[FA_R_G]) > clip || fabs(s[FA_R_G + 1]) > clip ||
-        fabs(s[FA_R_G + 2]) > clip) {
+    if (dg >= p[FA_R_GTH2] || da >= p[FA_R_ATH2] || fa_fabs(s[FA_R_G]) > clip || fa_fabs(s[FA_R_G + 1]) > clip ||
+        fa_fabs(s[FA_R_G + 2]) > clip) {
         s[FA_R_TIME] = 0.0;
         s[FA_R_REST] = 0.0;
     } else {
@@ -439,9 +439,9 @@ FA_API void fa_fmq_init(double *xs, const double *prm, double phi, double theta,
 /* fmq._round_half_even: Python's round() of a finite x >= 0 */
 FA_FUNC double fa__round_half_even(double x)
 {
-    double r = floor(x);
+    double r = fa_floor(x);
     double d = x - r;
-    if (d > 0.5 || (d == 0.5 && r - 2.0 * floor(0.5 * r) != 0.0))
+    if (d > 0.5 || (d == 0.5 && r - 2.0 * fa_floor(0.5 * r) != 0.0))
         r += 1.0;
     return r;
 }
@@ -543,7 +543,7 @@ FA_FUNC void fa_fmq_floor_ramp(const double *bs, const double *prm, double bx, d
     double c[3], fl, n, k;
     fa_fmq_confident_part(bs, prm, bx, by, bz, c);
     fl = prm[FA_QP_FLOOR];
-    n = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    n = fa_sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
     if (n >= 2.0 * fl) {
         o[0] = c[0];
         o[1] = c[1];
@@ -573,8 +573,8 @@ FA_FUNC int fa_fmq_hard_iron_step(double *xs, double *es, double *bs, const doub
     dx = mx - bx;
     dy = my - by;
     dz = mz - bz;
-    en = sqrt(dx * dx + dy * dy + dz * dz) / prm[FA_QP_MGN] - 1.0;
-    if (fabs(en) <= prm[FA_QP_MNGATE])
+    en = fa_sqrt(dx * dx + dy * dy + dz * dz) / prm[FA_QP_MGN] - 1.0;
+    if (fa_fabs(en) <= prm[FA_QP_MNGATE])
         return 0;
     fa_bias_reopen(bs, bprm, mx, my, mz);
     if (prm[FA_QP_HAS_ELL] != 0.0)
@@ -632,7 +632,7 @@ static void fa__fmq_turn(double *xs, double dx, double dy, double dz)
     double r[4], q[4], n;
     fa_quat_from_rotvec(dx, dy, dz, r);
     fa_quat_multiply(xs + FA_Q_Q, r, q);
-    n = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    n = 1.0 / fa_sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     xs[FA_Q_Q] = q[0] * n;
     xs[FA_Q_Q + 1] = q[1] * n;
     xs[FA_Q_Q + 2] = q[2] * n;
@@ -823,7 +823,7 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
     if (ns > 3) {
         double big = 0.0;
         for (a = 0; a < nrows; a++) {
-            double v = fabs(rows[5 * a]);
+            double v = fa_fabs(rows[5 * a]);
             if (v > big)
                 big = v;
         }
@@ -893,7 +893,7 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
         return st | FA_COV_RESET; /* a correction that is not a number is dropped */
     fa_quat_from_rotvec(dx[0], dx[1], dx[2], r4);
     fa_quat_multiply(xs + FA_Q_Q, r4, q);
-    nq = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    nq = 1.0 / fa_sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     q[0] = q[0] * nq;
     q[1] = q[1] * nq;
     q[2] = q[2] * nq;
@@ -948,17 +948,17 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
     grav = prm[FA_QP_GRAV];
     if (a_ok && prm[FA_QP_ALP] > 0.0) {
         double fb0 = aux * an, fb1 = auy * an, fb2 = auz * an, l[3];
-        if (fabs(an - grav) > prm[FA_QP_AGATE] * grav)
+        if (fa_fabs(an - grav) > prm[FA_QP_AGATE] * grav)
             st |= FA_ACC_NORM;
         fa__fmq_lowpass(xs, prm, fb0, fb1, fb2, dt, l);
-        an = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+        an = fa_sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
         aux = l[0] / an;
         auy = l[1] / an;
         auz = l[2] / an;
     }
     if (a_ok) {
         double e = (an - grav) / grav;
-        if (fabs(e) > prm[FA_QP_AGATE]) {
+        if (fa_fabs(e) > prm[FA_QP_AGATE]) {
             st |= FA_ACC_DISTURBED;
             if (xs[FA_Q_HAS_FN] != 0.0)
                 xs[FA_Q_HOLD] = prm[FA_QP_HOLDT];
@@ -984,12 +984,12 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
         }
     }
     if (m_ok) {
-        double mn = sqrt(mx * mx + my * my + mz * mz);
+        double mn = fa_sqrt(mx * mx + my * my + mz * mz);
         double en = mn / prm[FA_QP_MGN] - 1.0;
         double c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn;
-        double dip = asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
+        double dip = fa_asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
         double ed = dip - prm[FA_QP_DIPREF];
-        if (fabs(en) > prm[FA_QP_MNGATE] || fabs(ed) > prm[FA_QP_MDGATE]) {
+        if (fa_fabs(en) > prm[FA_QP_MNGATE] || fa_fabs(ed) > prm[FA_QP_MDGATE]) {
             st |= FA_MAG_DISTURBED;
         } else {
             double tn = en / prm[FA_QP_MNSOFT], td = ed / prm[FA_QP_MDSOFT];
@@ -1010,9 +1010,9 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
                 ref[1] = prm[FA_QP_MGU + 1];
                 ref[2] = prm[FA_QP_MGU + 2];
             }
-            hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+            hn = fa_sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
             eh = hor ? hn / prm[FA_QP_MGHN] - 1.0 : 0.0;
-            if (fabs(eh) > prm[FA_QP_MNGATE]) {
+            if (fa_fabs(eh) > prm[FA_QP_MNGATE]) {
                 st |= FA_MAG_DISTURBED;
             } else if (hn > 1e-3 * mn) {
                 double th = eh / prm[FA_QP_MNSOFT], vm[3], Hm[3][3], z[3];
@@ -1078,7 +1078,7 @@ FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm
         double v = xs[FA_Q_P + 7 * i];
         if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
             v = 0.0;
-        out[10 + i] = sqrt(v);
+        out[10 + i] = fa_sqrt(v);
     }
 }
 

@@ -91,14 +91,14 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         P[i] = FA_S(FA_FM_PP + i);
     fa_sincos_reduced(x[0], &sf, &cf);
     fa_sincos_reduced(x[1], &s_t, &ct);
-    ok &= (fabs(x[0]) < FA_SINCOS_LIMIT) & (fabs(x[1]) < FA_SINCOS_LIMIT);
+    ok &= (fa_fabs(x[0]) < FA_SINCOS_LIMIT) & (fa_fabs(x[1]) < FA_SINCOS_LIMIT);
     fa_predict_trig(x, P, prm + FA_FM_Q, gx, gy, gz, dt, sf, cf, s_t, ct, xp, Pp);
     /* fm_correct */
     vbm = comp ? fa__fm_vbm(bsl, prm) : 0.0; /* (prm's flag is comp) */
     fa_sincos_reduced(xp[0], &sf, &cf);
     fa_sincos_reduced(xp[1], &s_t, &ct);
     fa_sincos_reduced(xp[2], &sp, &cp);
-    ok &= (fabs(xp[0]) < FA_SINCOS_LIMIT) & (fabs(xp[1]) < FA_SINCOS_LIMIT) & (fabs(xp[2]) < FA_SINCOS_LIMIT);
+    ok &= (fa_fabs(xp[0]) < FA_SINCOS_LIMIT) & (fa_fabs(xp[1]) < FA_SINCOS_LIMIT) & (fa_fabs(xp[2]) < FA_SINCOS_LIMIT);
     stc = fa_correction_rows(sf, cf, s_t, ct, sp, cp, 1, au[0], au[1], au[2], 1, cx, cy, cz, prm[FA_FM_RA],
                              prm[FA_FM_RM], prm[FA_FM_HOR] != 0.0, prm + FA_FM_MGU, prm + FA_FM_MGH, Pp,
                              prm[FA_FM_GCHI], vbm, prm[FA_FM_GSY] * fa_rate2(gx, gy, gz), &ra, &rm, rows);

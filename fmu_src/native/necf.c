@@ -20,7 +20,7 @@ FA_FUNC void fa_necf_rotate(double *xs, double vx, double vy, double vz)
     double r[4], q[4], n;
     fa_quat_from_rotvec(vx, vy, vz, r);
     fa_quat_multiply(xs + FA_NECF_Q, r, q);
-    n = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    n = 1.0 / fa_sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     if (q[0] < 0.0)
         n = -n;
     xs[FA_NECF_Q] = q[0] * n;
@@ -98,8 +98,8 @@ FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, dou
     if (m_ok) {
         double h[3], n;
         fa_horizontal_of(mx, my, mz, a_ok, aux, auy, auz, vh, h);
-        n = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-        if (n > 1e-3 * sqrt(mx * mx + my * my + mz * mz)) {
+        n = fa_sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+        if (n > 1e-3 * fa_sqrt(mx * mx + my * my + mz * mz)) {
             double v[3], k = prm[FA_NECF_KMAG], hx = h[0] / n, hy = h[1] / n, hz = h[2] / n;
             fa_quat_rotate_inv(q, prm + FA_FM_MGH, v); /* v^_m = R^T v0_m */
             wx += k * (hy * v[2] - hz * v[1]);

@@ -173,7 +173,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     }
     for (i = 0; i < 3; i++)
         prm[FA_QP_MGU + i] = s->mag_ref[i] / n;
-    prm[FA_QP_DECL] = atan2(s->mag_ref[1], s->mag_ref[0]);
+    prm[FA_QP_DECL] = fa_atan2(s->mag_ref[1], s->mag_ref[0]);
     prm[FA_QP_MGN] = n;
     prm[FA_QP_DEGEN] = 1e-6 * (n * n);
     /* FMQ._on_mag_ref */
@@ -190,7 +190,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     mgu2 = prm[FA_QP_MGU + 2];
     mgu2 = mgu2 < 1.0 ? mgu2 : 1.0;          /* min(1.0, x) */
     mgu2 = mgu2 > -1.0 ? mgu2 : -1.0;        /* max(-1.0, x) */
-    prm[FA_QP_DIPREF] = asin(mgu2);
+    prm[FA_QP_DIPREF] = fa_asin(mgu2);
     prm[FA_QP_MGHN] = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
     /* FMQ._params() */
     prm[FA_QP_GRAV] = s->gravity;

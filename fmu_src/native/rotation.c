@@ -9,16 +9,15 @@
 /* rotation.wrap_angle: into (-pi, pi] (NaN, inf: NaN); from 1e15 rad on a * 0.0 (no phase is left) */
 FA_FUNC double fa_wrap_angle(double a)
 {
-    if (fabs(a) < 1e15)
-        return a - FA_TWO_PI * ceil((a - FA_PI) / FA_TWO_PI);
+    if (fa_fabs(a) < 1e15)
+        return a - FA_TWO_PI * fa_ceil((a - FA_PI) / FA_TWO_PI);
     return a * 0.0;
 }
 
-/* rotation.euler_to_quat: quaternion (w, x, y, z) of the ZYX Euler angles, w >= 0 (libm, as Python) */
+/* rotation.euler_to_quat: quaternion (w, x, y, z) of the ZYX Euler angles, w >= 0 (euler_to_quat_trig) */
 FA_FUNC void fa_euler_to_quat(double phi, double theta, double psi, double q[4])
 {
-    fa_quat_of_half_angles(cos(0.5 * phi), sin(0.5 * phi), cos(0.5 * theta), sin(0.5 * theta), cos(0.5 * psi),
-                           sin(0.5 * psi), q);
+    fa_euler_to_quat_trig(phi, theta, psi, q);
 }
 
 /* rotation.euler_to_quat_trig: euler_to_quat with the half angles' sines and cosines from fa_sincos */
@@ -72,19 +71,19 @@ FA_FUNC void fa_rodrigues_coefficients(double a2, double sa, double ca, double *
         *c = 0.5 - a2 / 24.0;
         return;
     }
-    a = sqrt(a2);
+    a = fa_sqrt(a2);
     *s = sa / a;
     *c = (1.0 - ca) / a2;
 }
 
-/* rotvec_exp_scalar with the sine and cosine of |v| by fa_sincos_lanes: libm's beyond
- * SINCOS_LIMIT when libm_beyond (trig.sincos), else sincos_reduced's (meaningless there: the
- * BatchFM lanes, lanes.c, check |v|, returned) */
-FA_FUNC double fa__rotvec_exp(double vx, double vy, double vz, int libm_beyond, double f[9])
+/* rotvec_exp_scalar with the sine and cosine of |v| by fa_sincos_lanes: the exact reduction beyond
+ * SINCOS_LIMIT when full (trig.sincos), else sincos_reduced's (meaningless there: the BatchFM
+ * lanes, lanes.c, check |v|, returned) */
+FA_FUNC double fa__rotvec_exp(double vx, double vy, double vz, int full, double f[9])
 {
     double a2 = vx * vx + vy * vy + vz * vz;
-    double a = sqrt(a2), sa, ca;
-    fa_sincos_lanes(1, &a, libm_beyond, &sa, &ca);
+    double a = fa_sqrt(a2), sa, ca;
+    fa_sincos_lanes(1, &a, full, &sa, &ca);
     fa_rotvec_exp_trig(vx, vy, vz, a2, sa, ca, f);
     return a;
 }
@@ -126,10 +125,10 @@ FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3
     o[2] = 2 * (x * z + w * y) * vx + 2 * (y * z - w * x) * vy + (1 - 2 * (x * x + y * y)) * vz;
 }
 
-/* rotation.quat_from_rotvec: exp of the rotation vector v (libm sin/cos, as Python's math) */
+/* rotation.quat_from_rotvec: exp of the rotation vector v */
 FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4])
 {
-    double a = sqrt(vx * vx + vy * vy + vz * vz), s;
+    double a = fa_sqrt(vx * vx + vy * vy + vz * vz), s, sh, ch;
     if (a < 1e-12) {
         q[0] = 1.0 - a * a / 8.0;
         q[1] = 0.5 * vx;
@@ -137,8 +136,9 @@ FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4])
         q[3] = 0.5 * vz;
         return;
     }
-    s = sin(0.5 * a) / a;
-    q[0] = cos(0.5 * a);
+    fa_sincos(0.5 * a, &sh, &ch);
+    s = sh / a;
+    q[0] = ch;
     q[1] = vx * s;
     q[2] = vy * s;
     q[3] = vz * s;
@@ -148,10 +148,10 @@ FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4])
 FA_FUNC void fa_quat_to_euler(const double q[4], double e[3])
 {
     double w = q[0], x = q[1], y = q[2], z = q[3];
-    double phi = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    double phi = fa_atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
     double s = 2.0 * (w * y - z * x);
-    double theta = asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
-    double psi = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    double theta = fa_asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+    double psi = fa_atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
     e[0] = fa_wrap_angle(phi);
     e[1] = theta;
     e[2] = fa_wrap_angle(psi);

@@ -67,7 +67,7 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
             a[FA_ST_RU] = 0.0;
         }
         a[FA_ST_TG] = a[FA_ST_TG] + dt;
-        a[FA_ST_RU] = a[FA_ST_RU] + sqrt(gx * gx + gy * gy + gz * gz) * dt;
+        a[FA_ST_RU] = a[FA_ST_RU] + fa_sqrt(gx * gx + gy * gy + gz * gz) * dt;
         ux = a[FA_ST_U];
         uy = a[FA_ST_U + 1];
         uz = a[FA_ST_U + 2];
@@ -95,7 +95,7 @@ FA_FUNC void fa__stale_turned(double *a, int t, int r, int last, double gx, doub
     cz = gx * vy - gy * vx;
     n2 = vx * vx + vy * vy + vz * vz;
     if (a[FA_ST_TG] == 0.0 && n2 > 0.0) {
-        w = sqrt((cx * cx + cy * cy + cz * cz) / n2);
+        w = fa_sqrt((cx * cx + cy * cy + cz * cz) / n2);
         if (w == w)
             a[r] = a[r] + w * dt;
     }

@@ -1,14 +1,159 @@
-/* trig.py: sine and cosine in plain arithmetic (fdlibm k_sin.c, k_cos.c, e_rem_pio2.c). */
+/* trig.py: the kernel's elementary functions in plain IEEE arithmetic, no libm: sine and cosine
+ * (fdlibm k_sin.c, k_cos.c, e_rem_pio2.c, k_rem_pio2.c), atan2 (s_atan.c, e_atan2.c), asin
+ * (e_asin.c), exp (e_exp.c), erfc (s_erf.c), and the exact operations fabs, floor, ceil and sqrt
+ * without their libm symbols.  Each function computes its Python twin's operations in its order
+ * (fdlibm's comparisons on a double's high word are comparisons with the double of that high word),
+ * so the floats are the same bit for bit, whichever compiler, C library and platform. */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "fieldahrs_kernel.h"
+
+/* ------------------------------------------------------------------ the exact operations */
+#if defined(FA_NO_SQRT_INSTRUCTION)
+#elif defined(__GNUC__) && defined(__NO_MATH_ERRNO__)
+#define FA__SQRT_BUILTIN 1
+#elif defined(__SSE2__) || defined(_M_X64) || defined(_M_AMD64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
+#include <emmintrin.h>
+#define FA__SQRT_SSE2 1
+#elif defined(__aarch64__) || defined(_M_ARM64)
+#include <arm_neon.h>
+#define FA__SQRT_NEON 1
+#endif
+
+/* 2^k for -1022 <= k <= 1023 (its bits) */
+static double fa__pow2(int k)
+{
+    uint64_t b = (uint64_t)(k + 1023) << 52;
+    double d;
+    memcpy(&d, &b, sizeof d);
+    return d;
+}
+
+/* whether x's sign bit is set (-0.0 too) */
+static int fa__negative(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return (int)(b >> 63);
+}
+
+/* trig._high: x with the low 32 bits of its representation cleared (fdlibm's SET_LOW_WORD(x, 0)) */
+static double fa__high(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    b &= 0xFFFFFFFF00000000u;
+    memcpy(&x, &b, sizeof b);
+    return x;
+}
+
+/* |x|: the sign bit cleared (gcc and clang: an instruction at every -O) */
+FA_FUNC double fa_fabs(double x)
+{
+#if defined(__GNUC__)
+    return __builtin_fabs(x);
+#else
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    b &= 0x7FFFFFFFFFFFFFFFu;
+    memcpy(&x, &b, sizeof b);
+    return x;
+#endif
+}
+
+/* math.floor(x) as a float: (x + c) - c, c = 2^52 with x's sign, rounds x to an integer (|x| < 2^52),
+ * less one where that rounded up; |x| >= 2^52, NaN, inf: x.  A zero result is +0.0, as Python's
+ * float(math.floor(x)).  Selects only (BatchFM's lanes vectorise it) */
+FA_FUNC double fa_floor(double x)
+{
+    double c = x < 0.0 ? -4503599627370496.0 : 4503599627370496.0;
+    double r = (x + c) - c;
+    r = r > x ? r - 1.0 : r;
+    return fa_fabs(x) < 4503599627370496.0 ? r : x;
+}
+
+/* math.ceil(x) as a float, as fa_floor */
+FA_FUNC double fa_ceil(double x)
+{
+    double c = x < 0.0 ? -4503599627370496.0 : 4503599627370496.0;
+    double r = (x + c) - c;
+    r = r < x ? r + 1.0 : r;
+    return fa_fabs(x) < 4503599627370496.0 ? r : x;
+}
+
+#if !defined(FA__SQRT_BUILTIN) && !defined(FA__SQRT_SSE2) && !defined(FA__SQRT_NEON)
+/* sqrt(x) correctly rounded in integers (digit by digit), for targets with none of the above */
+static double fa__sqrt_digits(double x)
+{
+    uint64_t b, m, q = 0, r = 0, t;
+    int e, i;
+    if (x != x || x == 0.0 || x == (double)INFINITY)
+        return x;
+    if (x < 0.0)
+        return NAN;
+    memcpy(&b, &x, sizeof b);
+    e = (int)(b >> 52);
+    m = b & 0xFFFFFFFFFFFFFu;
+    if (e == 0) { /* subnormal: normalised */
+        e = 1;
+        while (!(m & 0x10000000000000u)) {
+            m <<= 1;
+            e--;
+        }
+    } else {
+        m |= 0x10000000000000u;
+    }
+    e -= 1075; /* x = m 2^e, 2^52 <= m < 2^53 */
+    if (e & 1) {
+        m <<= 1;
+        e--;
+    }
+    /* q = floor(sqrt(m 2^52)), 53 bits, r the remainder: m 2^52 in 53 pairs of bits */
+    for (i = 52; i >= 0; i--) {
+        uint64_t pair = 2 * i >= 52 ? (m >> (2 * i - 52)) & 3u : 0u;
+        r = (r << 2) | pair;
+        t = (q << 2) | 1u;
+        if (r >= t) {
+            r -= t;
+            q = (q << 1) | 1u;
+        } else {
+            q <<= 1;
+        }
+    }
+    if (r > q) /* above q + 1/2: (q + 1/2)^2 = q^2 + q + 1/4, no tie */
+        q++;
+    return (double)q * fa__pow2((e - 52) / 2);
+}
+#endif
+
+/* math.sqrt: IEEE's correctly rounded square root, without libm's symbol (which gcc calls for
+ * errno where the argument is negative unless -fno-math-errno) */
+FA_FUNC double fa_sqrt(double x)
+{
+#if defined(FA__SQRT_BUILTIN)
+    return __builtin_sqrt(x);
+#elif defined(FA__SQRT_SSE2)
+    return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+#elif defined(FA__SQRT_NEON)
+    return vget_lane_f64(vsqrt_f64(vdup_n_f64(x)), 0);
+#else
+    return fa__sqrt_digits(x);
+#endif
+}
+
+/* ------------------------------------------------------------------ sine and cosine */
 
 #define FA_INVPIO2 6.36619772367581382433e-01 /* 2/pi */
 #define FA_PIO2_1 1.57079632673412561417e+00  /* first 33 bits of pi/2 */
 #define FA_PIO2_2 6.07710050630396597660e-11  /* next 33 bits */
 #define FA_PIO2_3 2.02226624871116645580e-21  /* next 33 bits */
 #define FA_PIO4_INSIDE 0.78                   /* |x| below: n = floor(2x/pi + 1/2) = 0 for certain */
+#define FA__PIO2_HI 1.57079632679489655800e+00 /* pi/2 rounded */
+#define FA__PIO2_LO 6.12323399573676603587e-17 /* pi/2 - FA__PIO2_HI */
+#define FA__SPLIT 134217729.0                  /* 2^27 + 1 (Veltkamp's split) */
+#define FA__DIGITS 11                          /* digits of 2x/pi kept below its (partial) integer digit */
 #define FA_S1 -1.66666666666666324348e-01
 #define FA_S2 8.33333333332248946124e-03
 #define FA_S3 -1.98412698298579493134e-04
@@ -36,20 +181,145 @@
         (c_out) = w_ + (((1.0 - w_) - hz_) + (z_ * cr_ - (r) * (e)));                                      \
     } while (0)
 
+/* trig.TWO_OVER_PI: 2/pi = sum fa__two_over_pi[j] 2^(-24 (j + 1)), 24-bit digits (enough for every double) */
+static const double fa__two_over_pi[56] = {
+    10680707.0, 7228996.0, 1387004.0, 2578385.0, 16069853.0, 12639074.0, 9804092.0, 4427841.0, 16666979.0, 11263675.0,
+    12935607.0, 2387514.0, 4345298.0, 14681673.0, 3074569.0, 13734428.0, 16653803.0, 1880361.0, 10960616.0, 8533493.0,
+    3062596.0, 8710556.0, 7349940.0, 6258241.0, 3772886.0, 3769171.0, 3798172.0, 8675211.0, 12450088.0, 3874808.0,
+    9961438.0, 366607.0, 15675153.0, 9132554.0, 7151469.0, 3571407.0, 2607881.0, 12013382.0, 4155038.0, 6285869.0,
+    7677882.0, 13102053.0, 15825725.0, 473591.0, 9065106.0, 15363067.0, 6271263.0, 9264392.0, 5636912.0, 4652155.0,
+    7056368.0, 13614112.0, 10155062.0, 1944035.0, 9527646.0, 15080200.0};
+
+/* trig._reduce_large: ax = (4k + q) pi/2 + r + e, |r| <= pi/4, for a finite ax >= 2^13, returns q
+ * (Payne-Hanek: 2 ax / pi from 24-bit digits, every product and carry exact) */
+static double fa__reduce_large(double ax, double *r_out, double *e_out)
+{
+    double d[FA__DIGITS + 1], p[FA__DIGITS + 1], v, x0, x1, x2, a, c, ps, big, a0, n, h, lo, hi, ph, t, ah, al, bh,
+        bl, pe, tail, r, e;
+    uint64_t b;
+    int ex, e0, top, s, k, i, f, neg;
+    memcpy(&b, &ax, sizeof b);
+    ex = (int)(b >> 52) - 1023; /* 2^ex <= ax < 2^(ex + 1) */
+    /* ax = x0 2^e0 + x1 2^(e0 - 24) + x2 2^(e0 - 48), integer digits below 2^24; e0 = 24 j + s with
+     * -22 <= s <= 0 (the digits of 2/pi above j weigh multiples of 4: n mod 4 needs none) */
+    e0 = ex - 23 > 2 ? ex - 23 : 2;
+    if (e0 % 24 == 1)
+        e0 += 1;
+    top = (e0 + 23) / 24 - 1; /* the first digit of 2/pi used */
+    s = e0 - 24 * (top + 1);
+    v = ax * fa__pow2(-e0);
+    x0 = fa_floor(v);
+    v = (v - x0) * 16777216.0;
+    x1 = fa_floor(v);
+    x2 = (v - x1) * 16777216.0;
+    /* digit i of 2 ax / pi (weight 2^(s - 24 i)): sum of x_j 2/pi[top + i - j], each product < 2^48 */
+    for (i = 0; i <= FA__DIGITS; i++) {
+        k = top + i;
+        a = x0 * fa__two_over_pi[k];
+        if (k >= 1)
+            a = a + x1 * fa__two_over_pi[k - 1];
+        if (k >= 2)
+            a = a + x2 * fa__two_over_pi[k - 2];
+        d[i] = a;
+    }
+    for (i = FA__DIGITS; i > 0; i--) { /* carries: every digit below 2^24 */
+        c = fa_floor(d[i] * 5.9604644775390625e-08);
+        d[i] = d[i] - c * 16777216.0;
+        d[i - 1] = d[i - 1] + c;
+    }
+    /* the integer part n of 2 ax / pi (its last two bits) and the fraction's first digit a0 2^s */
+    ps = fa__pow2(s);
+    big = fa_floor(d[0] * ps);
+    a0 = d[0] - big * fa__pow2(-s);
+    n = big - 4.0 * fa_floor(big * 0.25);
+    neg = a0 * ps + d[1] * fa__pow2(s - 24) >= 0.5; /* exact: the fraction >= 1/2 */
+    if (neg) {
+        /* round up: the fraction becomes -(1 - f), 1 - f by complementing each digit */
+        n = n + 1.0;
+        a0 = fa__pow2(-s) - 1.0 - a0;
+        for (i = 1; i <= FA__DIGITS; i++)
+            d[i] = 16777215.0 - d[i];
+        d[FA__DIGITS] = d[FA__DIGITS] + 1.0;
+    }
+    /* the fraction's pieces (exact, each below the last unit of the one before), from the first nonzero */
+    p[0] = a0 * ps;
+    for (i = 1; i <= FA__DIGITS; i++)
+        p[i] = d[i] * fa__pow2(s - 24 * i);
+    f = 0;
+    while (f < FA__DIGITS - 5 && p[f] == 0.0)
+        f++;
+    h = p[f] + p[f + 1]; /* exact (48 bits at most), as the next two sums */
+    lo = p[f + 2] + p[f + 3];
+    hi = h + lo;
+    lo = ((h - hi) + lo) + (p[f + 4] + p[f + 5]);
+    /* (hi + lo) pi/2: hi * FA__PIO2_HI exactly as ph + pe (Dekker), the rest in double */
+    ph = hi * FA__PIO2_HI;
+    t = FA__SPLIT * hi;
+    ah = t - (t - hi);
+    al = hi - ah;
+    t = FA__SPLIT * FA__PIO2_HI;
+    bh = t - (t - FA__PIO2_HI);
+    bl = FA__PIO2_HI - bh;
+    pe = ((ah * bh - ph) + ah * bl + al * bh) + al * bl;
+    tail = pe + (hi * FA__PIO2_LO + lo * FA__PIO2_HI);
+    r = ph + tail;
+    e = (ph - r) + tail;
+    if (neg) {
+        *r_out = -r;
+        *e_out = -e;
+        return n - 4.0 * fa_floor(n * 0.25);
+    }
+    *r_out = r;
+    *e_out = e;
+    return n;
+}
+
+/* trig.sincos beyond SINCOS_LIMIT: the exact reduction, then sincos_reduced's polynomials; NaN for
+ * NaN and infinities */
+static void fa__sincos_large(double x, double *s_out, double *c_out)
+{
+    double ax = fa_fabs(x), q, r, e, s, c;
+    if (!(ax < (double)INFINITY)) {
+        *s_out = x - x;
+        *c_out = x - x;
+        return;
+    }
+    q = fa__reduce_large(ax, &r, &e);
+    if (x < 0.0) {
+        q = q != 0.0 ? 4.0 - q : 0.0;
+        r = -r;
+        e = -e;
+    }
+    FA_SINCOS_POLY(double, r, e, s, c);
+    if (q == 0.0) {
+        *s_out = s;
+        *c_out = c;
+    } else if (q == 1.0) {
+        *s_out = c;
+        *c_out = -s;
+    } else if (q == 2.0) {
+        *s_out = -s;
+        *c_out = -c;
+    } else {
+        *s_out = -c;
+        *c_out = s;
+    }
+}
+
 /* trig.sincos_reduced on n <= FA_LANES arguments at once (the C kernel's callers with two or three
  * angles: the prediction's, the correction's, the output quaternion's half angles): per lane
  * exactly sincos_reduced's operations, the reduction lane by lane (its branch), the polynomials
  * of all lanes in one straight loop that the compiler pairs into SIMD instructions (IEEE per
  * lane, no reassociation: the same floats as one at a time).  q[i] = -1: lane i beyond
- * FA_SINCOS_LIMIT (libm's sin and cos, trig.sincos) when libm_beyond, else sincos_reduced's
- * meaningless value as for one argument */
-FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_out, double *c_out)
+ * FA_SINCOS_LIMIT (the exact reduction, trig.sincos) when full, else sincos_reduced's meaningless
+ * value as for one argument */
+FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out)
 {
     double r[FA_LANES], e[FA_LANES], s[FA_LANES], c[FA_LANES];
     int q[FA_LANES], i;
     for (i = 0; i < n; i++) {
         double xi = x[i];
-        if (fabs(xi) < FA_PIO4_INSIDE) {
+        if (fa_fabs(xi) < FA_PIO4_INSIDE) {
             /* n = 0: the reduction gives exactly r = x + 0.0 (a zero as +0.0), e = 0.0 */
             r[i] = xi + 0.0;
             e[i] = 0.0;
@@ -57,10 +327,10 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
         } else {
             double y = xi * FA_INVPIO2 + 0.5;
             /* n = floor(y) for |y| < 1e6 (else 0: beyond SINCOS_LIMIT), far inside int (exact); y is
-             * never -0.0 (y = x 2/pi + 0.5).  floor is an instruction from SSE4.1 on (vroundsd; the
-             * BatchFM lanes, lanes.c, vectorise it) */
-            double yy = fabs(y) < 1.0e6 ? y : 0.0;
-            double fn = floor(yy), r1, r2, bb, w, ee, rr;
+             * never -0.0 (y = x 2/pi + 0.5).  fa_floor is selects only (the BatchFM lanes, lanes.c,
+             * vectorise it) */
+            double yy = fa_fabs(y) < 1.0e6 ? y : 0.0;
+            double fn = fa_floor(yy), r1, r2, bb, w, ee, rr;
             int ni = (int)fn;
             r1 = xi - fn * FA_PIO2_1;
             w = fn * FA_PIO2_2;
@@ -71,7 +341,7 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
             r[i] = rr;
             e[i] = (r2 - rr) + ee;
             q[i] = ni & 3; /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
-            if (libm_beyond && !(fabs(xi) < FA_SINCOS_LIMIT))
+            if (full && !(fa_fabs(xi) < FA_SINCOS_LIMIT))
                 q[i] = -1;
         }
     }
@@ -117,8 +387,7 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int libm_beyond, double *s_
             s_out[i] = -ci;
             c_out[i] = si;
         } else {
-            s_out[i] = sin(x[i]);
-            c_out[i] = cos(x[i]);
+            fa__sincos_large(x[i], &s_out[i], &c_out[i]);
         }
     }
 }
@@ -130,7 +399,7 @@ FA_FUNC void fa_sincos_reduced(double x, double *s_out, double *c_out)
     fa_sincos_lanes(1, &x, 0, s_out, c_out);
 }
 
-/* trig.sincos: sincos_reduced for |x| < SINCOS_LIMIT, libm otherwise (NaN, inf, huge) */
+/* trig.sincos: sincos_reduced for |x| < SINCOS_LIMIT, the exact reduction beyond, NaN for NaN and inf */
 FA_API void fa_sincos(double x, double *s, double *c)
 {
     fa_sincos_lanes(1, &x, 1, s, c);
@@ -164,4 +433,310 @@ FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0,
     *c1 = c[1];
     *s2 = s[2];
     *c2 = c[2];
+}
+
+/* ------------------------------------------------------------------ atan, atan2 (s_atan.c, e_atan2.c) */
+static const double fa__atanhi[4] = {4.63647609000806093515e-01, 7.85398163397448278999e-01,
+                                     9.82793723247329054082e-01, 1.57079632679489655800e+00};
+static const double fa__atanlo[4] = {2.26987774529616870924e-17, 3.06161699786838301793e-17,
+                                     1.39033110312309984516e-17, 6.12323399573676603587e-17};
+#define FA__AT0 3.33333333333329318027e-01
+#define FA__AT1 -1.99999999998764832476e-01
+#define FA__AT2 1.42857142725034663711e-01
+#define FA__AT3 -1.11111104054623557880e-01
+#define FA__AT4 9.09088713343650656196e-02
+#define FA__AT5 -7.69187620504482999495e-02
+#define FA__AT6 6.66107313738753120669e-02
+#define FA__AT7 -5.83357013379057348645e-02
+#define FA__AT8 4.97687799461593236017e-02
+#define FA__AT9 -3.65315727442169155270e-02
+#define FA__AT10 1.62858201153657823623e-02
+#define FA__PI 3.14159265358979311600e+00
+#define FA__PI_LO 1.22464679914735317720e-16
+#define FA__PIO4 7.85398163397448278999e-01
+
+/* trig.atan: reduced by atan(x) = atan(c) + atan((x - c)/(1 + cx)), c in {0, 1/2, 1, 3/2, inf}, then
+ * an odd polynomial of degree 23 */
+FA_API double fa_atan(double x)
+{
+    double ax = fa_fabs(x), t, z, w, s1, s2;
+    int i;
+    if (!(ax < 7.378697629483821e+19)) { /* |x| >= 2^66, NaN */
+        if (x != x)
+            return x + x;
+        return x > 0.0 ? fa__atanhi[3] + fa__atanlo[3] : -fa__atanhi[3] - fa__atanlo[3];
+    }
+    if (ax < 0.4375) {
+        if (ax < 7.450580596923828e-09) /* 2^-27: atan x = x (the zero's sign kept) */
+            return x;
+        i = -1;
+        t = x;
+    } else if (ax < 1.1875) {
+        if (ax < 0.6875) {
+            i = 0;
+            t = (2.0 * ax - 1.0) / (2.0 + ax);
+        } else {
+            i = 1;
+            t = (ax - 1.0) / (ax + 1.0);
+        }
+    } else if (ax < 2.4375) {
+        i = 2;
+        t = (ax - 1.5) / (1.0 + 1.5 * ax);
+    } else {
+        i = 3;
+        t = -1.0 / ax;
+    }
+    z = t * t;
+    w = z * z;
+    s1 = z * (FA__AT0 + w * (FA__AT2 + w * (FA__AT4 + w * (FA__AT6 + w * (FA__AT8 + w * FA__AT10)))));
+    s2 = w * (FA__AT1 + w * (FA__AT3 + w * (FA__AT5 + w * (FA__AT7 + w * FA__AT9))));
+    if (i < 0)
+        return t - t * (s1 + s2);
+    z = fa__atanhi[i] - ((t * (s1 + s2) - fa__atanlo[i]) - t);
+    return x < 0.0 ? -z : z;
+}
+
+/* trig.atan2: the angle of (x, y) in [-pi, pi], atan |y/x| placed in its quadrant with pi's rounding
+ * error added back; atan2(+-0, x) is +-0 for x >= +0, +-pi for x <= -0 */
+FA_API double fa_atan2(double y, double x)
+{
+    double ax, ay, z;
+    int nx, ny;
+    if (x != x || y != y)
+        return x + y;
+    if (x == 1.0)
+        return fa_atan(y);
+    ny = fa__negative(y);
+    nx = fa__negative(x);
+    if (y == 0.0) {
+        if (!nx)
+            return y;
+        return ny ? -FA__PI : FA__PI;
+    }
+    if (x == 0.0)
+        return ny ? -fa__atanhi[3] : fa__atanhi[3];
+    ax = fa_fabs(x);
+    ay = fa_fabs(y);
+    if (ax == (double)INFINITY) {
+        if (ay == (double)INFINITY)
+            z = nx ? 3.0 * FA__PIO4 : FA__PIO4;
+        else
+            z = nx ? FA__PI : 0.0;
+        return ny ? -z : z;
+    }
+    if (ay == (double)INFINITY)
+        return ny ? -fa__atanhi[3] : fa__atanhi[3];
+    if (ay > ax * 1.152921504606847e+18) { /* |y/x| > 2^60: pi/2 (rounded) on either side */
+        z = fa__atanhi[3] + 0.5 * FA__PI_LO;
+        nx = 0;
+    } else if (nx && ax > ay * 1.152921504606847e+18) { /* x < 0, |y/x| < 2^-60 */
+        z = 0.0;
+    } else {
+        z = fa_atan(ay / ax);
+    }
+    if (!nx)
+        return ny ? -z : z;
+    if (ny)
+        return (z - FA__PI_LO) - FA__PI;
+    return FA__PI - (z - FA__PI_LO);
+}
+
+/* ------------------------------------------------------------------ asin (e_asin.c) */
+#define FA__PS0 1.66666666666666657415e-01
+#define FA__PS1 -3.25565818622400915405e-01
+#define FA__PS2 2.01212532134862925881e-01
+#define FA__PS3 -4.00555345006794114027e-02
+#define FA__PS4 7.91534994289814532176e-04
+#define FA__PS5 3.47933107596021167570e-05
+#define FA__QS1 -2.40339491173441421878e+00
+#define FA__QS2 2.02094576023350569471e+00
+#define FA__QS3 -6.88283971605453293030e-01
+#define FA__QS4 7.70381505559019352791e-02
+
+/* trig.asin: x + x^3 R(x^2) below 1/2, pi/2 - 2 asin sqrt((1 - x)/2) above; NaN outside [-1, 1] */
+FA_API double fa_asin(double x)
+{
+    double ax = fa_fabs(x), t, w, p, q, s, c, r;
+    if (!(ax < 1.0)) {
+        if (ax == 1.0)
+            return x * FA__PIO2_HI + x * FA__PIO2_LO;
+        if (x != x)
+            return x + x;
+        return NAN;
+    }
+    if (ax < 0.5) {
+        if (ax < 1.4901161193847656e-08) /* 2^-26: asin x = x (the zero's sign kept) */
+            return x;
+        t = x * x;
+        p = t * (FA__PS0 + t * (FA__PS1 + t * (FA__PS2 + t * (FA__PS3 + t * (FA__PS4 + t * FA__PS5)))));
+        q = 1.0 + t * (FA__QS1 + t * (FA__QS2 + t * (FA__QS3 + t * FA__QS4)));
+        return x + x * (p / q);
+    }
+    w = 1.0 - ax;
+    t = w * 0.5;
+    p = t * (FA__PS0 + t * (FA__PS1 + t * (FA__PS2 + t * (FA__PS3 + t * (FA__PS4 + t * FA__PS5)))));
+    q = 1.0 + t * (FA__QS1 + t * (FA__QS2 + t * (FA__QS3 + t * FA__QS4)));
+    s = fa_sqrt(t);
+    if (ax >= 0.9749999046325684) { /* the double of high word 0x3FEF3333 (|x| > 0.975) */
+        w = p / q;
+        t = FA__PIO2_HI - (2.0 * (s + s * w) - FA__PIO2_LO);
+    } else {
+        w = fa__high(s);
+        c = (t - w * w) / (s + w);
+        r = p / q;
+        p = 2.0 * s * r - (FA__PIO2_LO - 2.0 * c);
+        q = FA__PIO4 - 2.0 * w;
+        t = FA__PIO4 - (p - q);
+    }
+    return x > 0.0 ? t : -t;
+}
+
+/* ------------------------------------------------------------------ exp (e_exp.c), erfc (s_erf.c) */
+#define FA__O_THRESHOLD 7.09782712893383973096e+02
+#define FA__U_THRESHOLD -7.45133219101941108420e+02
+#define FA__LN2HI 6.93147180369123816490e-01
+#define FA__LN2LO 1.90821492927058770002e-10
+#define FA__INVLN2 1.44269504088896338700e+00
+#define FA__P1 1.66666666666666019037e-01
+#define FA__P2 -2.77777777770155933842e-03
+#define FA__P3 6.61375632143793436117e-05
+#define FA__P4 -1.65339022054652515390e-06
+#define FA__P5 4.13813679705723846039e-08
+
+/* trig.exp: x = k ln2 + r, |r| <= ln2/2, exp r = 1 + r + r c/(2 - c) with a degree-10 polynomial c,
+ * times 2^k; +inf beyond 709.78, 0 below -745.13 */
+FA_API double fa_exp(double x)
+{
+    double ax = fa_fabs(x), hi, lo, r, t, c, y;
+    int k;
+    if (!(ax < 709.7822265625)) { /* the double of high word 0x40862E42, NaN */
+        if (x != x)
+            return x + x;
+        if (x > FA__O_THRESHOLD)
+            return (double)INFINITY;
+        if (x < FA__U_THRESHOLD)
+            return 0.0;
+    }
+    if (ax >= 0.3465735912322998) {    /* high word above 0x3fd62e42 (|x| > ln2/2) */
+        if (ax < 1.0397205352783203) { /* high word below 0x3FF0A2B2 (|x| < 1.5 ln2) */
+            if (x > 0.0) {
+                hi = x - FA__LN2HI;
+                lo = FA__LN2LO;
+                k = 1;
+            } else {
+                hi = x + FA__LN2HI;
+                lo = -FA__LN2LO;
+                k = -1;
+            }
+        } else {
+            k = (int)(FA__INVLN2 * x + (x > 0.0 ? 0.5 : -0.5));
+            t = (double)k;
+            hi = x - t * FA__LN2HI;
+            lo = t * FA__LN2LO;
+        }
+        r = hi - lo;
+    } else if (ax < 3.725290298461914e-09) { /* 2^-28 */
+        return 1.0 + x;
+    } else {
+        r = x;
+        hi = 0.0;
+        lo = 0.0;
+        k = 0;
+    }
+    t = r * r;
+    c = r - t * (FA__P1 + t * (FA__P2 + t * (FA__P3 + t * (FA__P4 + t * FA__P5))));
+    if (k == 0)
+        return 1.0 - ((r * c) / (c - 2.0) - r);
+    y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+    if (k >= -1021) {
+        if (k == 1024)
+            return y * 2.0 * 8.98846567431157953865e+307;
+        return y * fa__pow2(k);
+    }
+    return y * fa__pow2(k + 1000) * 9.33263618503218878990e-302;
+}
+
+static const double fa__erfc_pp[5] = {1.28379167095512558561e-01, -3.25042107247001499370e-01,
+                                      -2.84817495755985104766e-02, -5.77027029648944159157e-03,
+                                      -2.37630166566501626084e-05};
+static const double fa__erfc_qq[5] = {3.97917223959155352819e-01, 6.50222499887672944485e-02,
+                                      5.08130628187576562776e-03, 1.32494738004321644526e-04,
+                                      -3.96022827877536812320e-06};
+static const double fa__erfc_pa[7] = {-2.36211856075265944077e-03, 4.14856118683748331666e-01,
+                                      -3.72207876035701323847e-01, 3.18346619901161753674e-01,
+                                      -1.10894694282396677476e-01, 3.54783043256182359371e-02,
+                                      -2.16637559486879084300e-03};
+static const double fa__erfc_qa[6] = {1.06420880400844228286e-01, 5.40397917702171048937e-01,
+                                      7.18286544141962662868e-02, 1.26171219808761642112e-01,
+                                      1.36370839120290507362e-02, 1.19844998467991074170e-02};
+static const double fa__erfc_ra[8] = {-9.86494403484714822705e-03, -6.93858572707181764372e-01,
+                                      -1.05586262253232909814e+01, -6.23753324503260060396e+01,
+                                      -1.62396669462573470355e+02, -1.84605092906711035994e+02,
+                                      -8.12874355063065934246e+01, -9.81432934416914548592e+00};
+static const double fa__erfc_sa[8] = {1.96512716674392571292e+01, 1.37657754143519042600e+02,
+                                      4.34565877475229228821e+02, 6.45387271733267880336e+02,
+                                      4.29008140027567833386e+02, 1.08635005541779435134e+02,
+                                      6.57024977031928170135e+00, -6.04244152148580987438e-02};
+static const double fa__erfc_rb[7] = {-9.86494292470009928597e-03, -7.99283237680523006574e-01,
+                                      -1.77579549177547519889e+01, -1.60636384855821916062e+02,
+                                      -6.37566443368389627722e+02, -1.02509513161107724954e+03,
+                                      -4.83519191608651397019e+02};
+static const double fa__erfc_sb[7] = {3.03380607434824582924e+01, 3.25792512996573918826e+02,
+                                      1.53672958608443695994e+03, 3.19985821950859553908e+03,
+                                      2.55305040643316442583e+03, 4.74528541206955367215e+02,
+                                      -2.24409524465858183362e+01};
+#define FA__ERX 8.45062911510467529297e-01
+
+/* trig.erfc: rational approximations on [0, 0.84375), [0.84375, 1.25), and
+ * exp(-x^2 - 0.5625 + R/S)/x up to 28 (0 beyond, 2 below -6) */
+FA_API double fa_erfc(double x)
+{
+    const double *pp = fa__erfc_pp, *qq = fa__erfc_qq, *pa = fa__erfc_pa, *qa = fa__erfc_qa;
+    const double *ra = fa__erfc_ra, *sa = fa__erfc_sa, *rb = fa__erfc_rb, *sb = fa__erfc_sb;
+    double ax = fa_fabs(x), z, r, s, y, P, Q, R, S;
+    if (!(ax < (double)INFINITY)) {
+        if (x != x)
+            return x + x;
+        return x > 0.0 ? 0.0 : 2.0;
+    }
+    if (ax < 0.84375) {
+        if (ax < 1.3877787807814457e-17) /* 2^-56 */
+            return 1.0 - x;
+        z = x * x;
+        r = pp[0] + z * (pp[1] + z * (pp[2] + z * (pp[3] + z * pp[4])));
+        s = 1.0 + z * (qq[0] + z * (qq[1] + z * (qq[2] + z * (qq[3] + z * qq[4]))));
+        y = r / s;
+        if (x < 0.25)
+            return 1.0 - (x + x * y);
+        r = x * y;
+        r = r + (x - 0.5);
+        return 0.5 - r;
+    }
+    if (ax < 1.25) {
+        s = ax - 1.0;
+        P = pa[0] + s * (pa[1] + s * (pa[2] + s * (pa[3] + s * (pa[4] + s * (pa[5] + s * pa[6])))));
+        Q = 1.0 + s * (qa[0] + s * (qa[1] + s * (qa[2] + s * (qa[3] + s * (qa[4] + s * qa[5])))));
+        if (x > 0.0)
+            return (1.0 - FA__ERX) - P / Q;
+        return 1.0 + (FA__ERX + P / Q);
+    }
+    if (ax < 28.0) {
+        s = 1.0 / (ax * ax);
+        if (ax < 2.8571414947509766) { /* the double of high word 0x4006DB6D (1/0.35) */
+            R = ra[0] + s * (ra[1] + s * (ra[2] + s * (ra[3] + s * (ra[4] + s * (ra[5] + s * (ra[6] + s * ra[7]))))));
+            S = 1.0 + s * (sa[0] + s * (sa[1] + s * (sa[2] + s * (sa[3] + s * (sa[4] + s * (sa[5] + s * (sa[6] +
+                                                                                                   s * sa[7])))))));
+        } else {
+            if (x < 0.0 && ax >= 6.0)
+                return 2.0;
+            R = rb[0] + s * (rb[1] + s * (rb[2] + s * (rb[3] + s * (rb[4] + s * (rb[5] + s * rb[6])))));
+            S = 1.0 + s * (sb[0] + s * (sb[1] + s * (sb[2] + s * (sb[3] + s * (sb[4] + s * (sb[5] + s * sb[6]))))));
+        }
+        z = fa__high(ax);
+        r = fa_exp(-z * z - 0.5625) * fa_exp((z - ax) * (z + ax) + R / S);
+        if (x > 0.0)
+            return r / ax;
+        return 2.0 - r / ax;
+    }
+    return x > 0.0 ? 0.0 : 2.0;
 }
