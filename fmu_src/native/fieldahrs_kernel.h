@@ -14,15 +14,12 @@
  *     -O2 -std=c99 -ffp-contract=off -fno-fast-math     (no fused multiply-add, no reassociation)
  *
  * the results are the interpreted Python's floats bit for bit (tests/test_native.py).  A change of
- * a Python kernel function must be made in its C twin too, or that test fails.  The pragmas below
- * turn contraction off in the code itself for gcc, clang and MSVC, so that a build with other flags
- * (fmpy compile's CMake defaults, -march=native) gives the same floats.
+ * a Python kernel function must be made in its C twin too, or that test fails.  (The pragmas below
+ * turn contraction off for gcc, clang and MSVC whatever the flags.)
  *
  * Rules of the kernel: no allocation, no global or static mutable data, no I/O; all state lives
- * in the caller's arrays (reentrant: independent instances may run in different threads).  No libm
- * function is called: sine and cosine, atan2, asin, exp and erfc are trig.c's (trig.py's in the
- * Python), sqrt, fabs, floor and ceil are fa_sqrt, fa_fabs, fa_floor, fa_ceil (exact, and no libm
- * symbol), so that the floats are the same with every C library and the binary needs no libm.
+ * in the caller's arrays (reentrant: independent instances may run in different threads).  No libm:
+ * trig.c's functions (trig.py's), the same floats with every C library.
  *
  * Where the interpreted Python would raise (math.sin(inf) -> ValueError, a float division by an
  * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; since issue 14 the
@@ -34,8 +31,7 @@
 
 #include <stdint.h>
 
-/* no fused multiply-add whatever the flags (gcc ignores the standard pragma, clang and MSVC contract
- * by default on some targets) */
+/* no fused multiply-add (gcc ignores the standard pragma) */
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(__GNUC__)
@@ -233,6 +229,14 @@ FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy
 FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
 
 /* ================================================================== trig.py */
+/* FA_OUTLINE, FA_OUTLINE_FUNC: not inlined in the compact build (FA_COMPACT), as FA_RARE */
+#if defined(FA_UNITY) && defined(__GNUC__) && defined(FA_COMPACT)
+#define FA_OUTLINE __attribute__((noinline))
+#define FA_OUTLINE_FUNC static __attribute__((noinline))
+#else
+#define FA_OUTLINE
+#define FA_OUTLINE_FUNC FA_FUNC
+#endif
 #define FA_SINCOS_LIMIT 1.0e4
 /* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
  * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
@@ -243,22 +247,20 @@ typedef double fa_v4 __attribute__((vector_size(32)));
 
 /* fa_sincos_lanes: up to FA_LANES arguments at once */
 #define FA_LANES 4
-FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out);
+FA_OUTLINE_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out);
 FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1);
 FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
                         double *c2);
 /* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
 FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
 /* sincos: sincos_reduced below SINCOS_LIMIT, the exact reduction beyond, NaN for NaN and inf */
-FA_API void fa_sincos(double x, double *s, double *c);
-/* atan, atan2, asin, exp, erfc: fdlibm's methods in IEEE operations, trig.py's floats */
-FA_API double fa_atan(double x);
-FA_API double fa_atan2(double y, double x);
-FA_API double fa_asin(double x);
-FA_API double fa_exp(double x);
-FA_API double fa_erfc(double x);
-/* the exact operations without libm's symbols: |x|, math.floor and math.ceil as floats (a zero
- * as +0.0), sqrt correctly rounded */
+FA_API FA_OUTLINE void fa_sincos(double x, double *s, double *c);
+FA_API FA_OUTLINE double fa_atan(double x);
+FA_API FA_OUTLINE double fa_atan2(double y, double x);
+FA_API FA_OUTLINE double fa_asin(double x);
+FA_API FA_OUTLINE double fa_exp(double x);
+FA_API FA_OUTLINE double fa_erfc(double x);
+/* |x|, float(math.floor(x)), float(math.ceil(x)), math.sqrt */
 FA_FUNC double fa_fabs(double x);
 FA_FUNC double fa_floor(double x);
 FA_FUNC double fa_ceil(double x);

@@ -1,9 +1,5 @@
-/* trig.py: the kernel's elementary functions in plain IEEE arithmetic, no libm: sine and cosine
- * (fdlibm k_sin.c, k_cos.c, e_rem_pio2.c, k_rem_pio2.c), atan2 (s_atan.c, e_atan2.c), asin
- * (e_asin.c), exp (e_exp.c), erfc (s_erf.c), and the exact operations fabs, floor, ceil and sqrt
- * without their libm symbols.  Each function computes its Python twin's operations in its order
- * (fdlibm's comparisons on a double's high word are comparisons with the double of that high word),
- * so the floats are the same bit for bit, whichever compiler, C library and platform. */
+/* trig.py: sine and cosine, atan2, asin, exp, erfc in IEEE operations (fdlibm's methods), the exact
+ * fabs, floor, ceil, sqrt; no libm.  Each computes its Python twin's operations in its order. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -63,9 +59,8 @@ FA_FUNC double fa_fabs(double x)
 #endif
 }
 
-/* math.floor(x) as a float: (x + c) - c, c = 2^52 with x's sign, rounds x to an integer (|x| < 2^52),
- * less one where that rounded up; |x| >= 2^52, NaN, inf: x.  A zero result is +0.0, as Python's
- * float(math.floor(x)).  Selects only (BatchFM's lanes vectorise it) */
+/* float(math.floor(x)) (a zero +0.0): (x + c) - c, c = +-2^52, rounds |x| < 2^52 to an integer, less
+ * one where that rounded up; selects only (BatchFM's lanes vectorise it) */
 FA_FUNC double fa_floor(double x)
 {
     double c = x < 0.0 ? -4503599627370496.0 : 4503599627370496.0;
@@ -84,7 +79,7 @@ FA_FUNC double fa_ceil(double x)
 }
 
 #if !defined(FA__SQRT_BUILTIN) && !defined(FA__SQRT_SSE2) && !defined(FA__SQRT_NEON)
-/* sqrt(x) correctly rounded in integers (digit by digit), for targets with none of the above */
+/* sqrt(x) correctly rounded, digit by digit (targets with none of the above) */
 static double fa__sqrt_digits(double x)
 {
     uint64_t b, m, q = 0, r = 0, t;
@@ -110,7 +105,7 @@ static double fa__sqrt_digits(double x)
         m <<= 1;
         e--;
     }
-    /* q = floor(sqrt(m 2^52)), 53 bits, r the remainder: m 2^52 in 53 pairs of bits */
+    /* q = floor(sqrt(m 2^52)), r the remainder */
     for (i = 52; i >= 0; i--) {
         uint64_t pair = 2 * i >= 52 ? (m >> (2 * i - 52)) & 3u : 0u;
         r = (r << 2) | pair;
@@ -128,8 +123,7 @@ static double fa__sqrt_digits(double x)
 }
 #endif
 
-/* math.sqrt: IEEE's correctly rounded square root, without libm's symbol (which gcc calls for
- * errno where the argument is negative unless -fno-math-errno) */
+/* math.sqrt without libm's symbol (gcc calls it for errno unless -fno-math-errno) */
 FA_FUNC double fa_sqrt(double x)
 {
 #if defined(FA__SQRT_BUILTIN)
@@ -150,10 +144,10 @@ FA_FUNC double fa_sqrt(double x)
 #define FA_PIO2_2 6.07710050630396597660e-11  /* next 33 bits */
 #define FA_PIO2_3 2.02226624871116645580e-21  /* next 33 bits */
 #define FA_PIO4_INSIDE 0.78                   /* |x| below: n = floor(2x/pi + 1/2) = 0 for certain */
-#define FA__PIO2_HI 1.57079632679489655800e+00 /* pi/2 rounded */
-#define FA__PIO2_LO 6.12323399573676603587e-17 /* pi/2 - FA__PIO2_HI */
-#define FA__SPLIT 134217729.0                  /* 2^27 + 1 (Veltkamp's split) */
-#define FA__DIGITS 11                          /* digits of 2x/pi kept below its (partial) integer digit */
+#define FA__PIO2_HI 1.5707963267948966       /* pi/2 rounded */
+#define FA__PIO2_LO 6.123233995736766e-17    /* pi/2 - FA__PIO2_HI */
+#define FA__SPLIT 134217729.0                 /* 2^27 + 1 (Veltkamp's split) */
+#define FA__DIGITS 11                         /* digits of 2x/pi below its first */
 #define FA_S1 -1.66666666666666324348e-01
 #define FA_S2 8.33333333332248946124e-03
 #define FA_S3 -1.98412698298579493134e-04
@@ -181,17 +175,15 @@ FA_FUNC double fa_sqrt(double x)
         (c_out) = w_ + (((1.0 - w_) - hz_) + (z_ * cr_ - (r) * (e)));                                      \
     } while (0)
 
-/* trig.TWO_OVER_PI: 2/pi = sum fa__two_over_pi[j] 2^(-24 (j + 1)), 24-bit digits (enough for every double) */
+/* trig.TWO_OVER_PI: 2/pi = sum of fa__two_over_pi[j] 2^(-24 (j + 1)) */
 static const double fa__two_over_pi[56] = {
-    10680707.0, 7228996.0, 1387004.0, 2578385.0, 16069853.0, 12639074.0, 9804092.0, 4427841.0, 16666979.0, 11263675.0,
-    12935607.0, 2387514.0, 4345298.0, 14681673.0, 3074569.0, 13734428.0, 16653803.0, 1880361.0, 10960616.0, 8533493.0,
-    3062596.0, 8710556.0, 7349940.0, 6258241.0, 3772886.0, 3769171.0, 3798172.0, 8675211.0, 12450088.0, 3874808.0,
-    9961438.0, 366607.0, 15675153.0, 9132554.0, 7151469.0, 3571407.0, 2607881.0, 12013382.0, 4155038.0, 6285869.0,
-    7677882.0, 13102053.0, 15825725.0, 473591.0, 9065106.0, 15363067.0, 6271263.0, 9264392.0, 5636912.0, 4652155.0,
-    7056368.0, 13614112.0, 10155062.0, 1944035.0, 9527646.0, 15080200.0};
+    10680707, 7228996, 1387004, 2578385, 16069853, 12639074, 9804092, 4427841, 16666979, 11263675, 12935607, 2387514,
+    4345298, 14681673, 3074569, 13734428, 16653803, 1880361, 10960616, 8533493, 3062596, 8710556, 7349940, 6258241,
+    3772886, 3769171, 3798172, 8675211, 12450088, 3874808, 9961438, 366607, 15675153, 9132554, 7151469, 3571407,
+    2607881, 12013382, 4155038, 6285869, 7677882, 13102053, 15825725, 473591, 9065106, 15363067, 6271263, 9264392,
+    5636912, 4652155, 7056368, 13614112, 10155062, 1944035, 9527646, 15080200};
 
-/* trig._reduce_large: ax = (4k + q) pi/2 + r + e, |r| <= pi/4, for a finite ax >= 2^13, returns q
- * (Payne-Hanek: 2 ax / pi from 24-bit digits, every product and carry exact) */
+/* trig._reduce_large: ax = (4k + q) pi/2 + r + e, |r| <= pi/4, finite ax >= 2^13; returns q */
 static double fa__reduce_large(double ax, double *r_out, double *e_out)
 {
     double d[FA__DIGITS + 1], p[FA__DIGITS + 1], v, x0, x1, x2, a, c, ps, big, a0, n, h, lo, hi, ph, t, ah, al, bh,
@@ -200,8 +192,7 @@ static double fa__reduce_large(double ax, double *r_out, double *e_out)
     int ex, e0, top, s, k, i, f, neg;
     memcpy(&b, &ax, sizeof b);
     ex = (int)(b >> 52) - 1023; /* 2^ex <= ax < 2^(ex + 1) */
-    /* ax = x0 2^e0 + x1 2^(e0 - 24) + x2 2^(e0 - 48), integer digits below 2^24; e0 = 24 j + s with
-     * -22 <= s <= 0 (the digits of 2/pi above j weigh multiples of 4: n mod 4 needs none) */
+    /* ax = x0 2^e0 + x1 2^(e0 - 24) + x2 2^(e0 - 48), digits < 2^24; e0 = 24 j + s, -22 <= s <= 0 */
     e0 = ex - 23 > 2 ? ex - 23 : 2;
     if (e0 % 24 == 1)
         e0 += 1;
@@ -212,7 +203,7 @@ static double fa__reduce_large(double ax, double *r_out, double *e_out)
     v = (v - x0) * 16777216.0;
     x1 = fa_floor(v);
     x2 = (v - x1) * 16777216.0;
-    /* digit i of 2 ax / pi (weight 2^(s - 24 i)): sum of x_j 2/pi[top + i - j], each product < 2^48 */
+    /* digit i of 2 ax / pi, weight 2^(s - 24 i) (exact) */
     for (i = 0; i <= FA__DIGITS; i++) {
         k = top + i;
         a = x0 * fa__two_over_pi[k];
@@ -227,32 +218,32 @@ static double fa__reduce_large(double ax, double *r_out, double *e_out)
         d[i] = d[i] - c * 16777216.0;
         d[i - 1] = d[i - 1] + c;
     }
-    /* the integer part n of 2 ax / pi (its last two bits) and the fraction's first digit a0 2^s */
+    /* n mod 4 and the fraction's first digit a0 2^s */
     ps = fa__pow2(s);
     big = fa_floor(d[0] * ps);
     a0 = d[0] - big * fa__pow2(-s);
     n = big - 4.0 * fa_floor(big * 0.25);
     neg = a0 * ps + d[1] * fa__pow2(s - 24) >= 0.5; /* exact: the fraction >= 1/2 */
     if (neg) {
-        /* round up: the fraction becomes -(1 - f), 1 - f by complementing each digit */
+        /* round up: -(1 - f), digits complemented */
         n = n + 1.0;
         a0 = fa__pow2(-s) - 1.0 - a0;
         for (i = 1; i <= FA__DIGITS; i++)
             d[i] = 16777215.0 - d[i];
         d[FA__DIGITS] = d[FA__DIGITS] + 1.0;
     }
-    /* the fraction's pieces (exact, each below the last unit of the one before), from the first nonzero */
+    /* the fraction's pieces, exact, from the first nonzero */
     p[0] = a0 * ps;
     for (i = 1; i <= FA__DIGITS; i++)
         p[i] = d[i] * fa__pow2(s - 24 * i);
     f = 0;
     while (f < FA__DIGITS - 5 && p[f] == 0.0)
         f++;
-    h = p[f] + p[f + 1]; /* exact (48 bits at most), as the next two sums */
+    h = p[f] + p[f + 1]; /* exact, as the next two sums */
     lo = p[f + 2] + p[f + 3];
     hi = h + lo;
     lo = ((h - hi) + lo) + (p[f + 4] + p[f + 5]);
-    /* (hi + lo) pi/2: hi * FA__PIO2_HI exactly as ph + pe (Dekker), the rest in double */
+    /* (hi + lo) pi/2, hi * FA__PIO2_HI exactly (Dekker) */
     ph = hi * FA__PIO2_HI;
     t = FA__SPLIT * hi;
     ah = t - (t - hi);
@@ -274,46 +265,31 @@ static double fa__reduce_large(double ax, double *r_out, double *e_out)
     return n;
 }
 
-/* trig.sincos beyond SINCOS_LIMIT: the exact reduction, then sincos_reduced's polynomials; NaN for
- * NaN and infinities */
-static void fa__sincos_large(double x, double *s_out, double *c_out)
+/* trig.sincos's reduction beyond SINCOS_LIMIT, returns q (NaN, inf: r NaN) */
+static int fa__reduce_beyond(double x, double *r, double *e)
 {
-    double ax = fa_fabs(x), q, r, e, s, c;
-    if (!(ax < (double)INFINITY)) {
-        *s_out = x - x;
-        *c_out = x - x;
-        return;
+    double q;
+    if (!(fa_fabs(x) < (double)INFINITY)) {
+        *r = x - x;
+        *e = 0.0;
+        return 0;
     }
-    q = fa__reduce_large(ax, &r, &e);
+    q = fa__reduce_large(fa_fabs(x), r, e);
     if (x < 0.0) {
+        *r = -*r;
+        *e = -*e;
         q = q != 0.0 ? 4.0 - q : 0.0;
-        r = -r;
-        e = -e;
     }
-    FA_SINCOS_POLY(double, r, e, s, c);
-    if (q == 0.0) {
-        *s_out = s;
-        *c_out = c;
-    } else if (q == 1.0) {
-        *s_out = c;
-        *c_out = -s;
-    } else if (q == 2.0) {
-        *s_out = -s;
-        *c_out = -c;
-    } else {
-        *s_out = -c;
-        *c_out = s;
-    }
+    return (int)q;
 }
 
 /* trig.sincos_reduced on n <= FA_LANES arguments at once (the C kernel's callers with two or three
  * angles: the prediction's, the correction's, the output quaternion's half angles): per lane
  * exactly sincos_reduced's operations, the reduction lane by lane (its branch), the polynomials
  * of all lanes in one straight loop that the compiler pairs into SIMD instructions (IEEE per
- * lane, no reassociation: the same floats as one at a time).  q[i] = -1: lane i beyond
- * FA_SINCOS_LIMIT (the exact reduction, trig.sincos) when full, else sincos_reduced's meaningless
- * value as for one argument */
-FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out)
+ * lane, no reassociation: the same floats as one at a time).  Beyond FA_SINCOS_LIMIT the exact
+ * reduction when full (trig.sincos), else sincos_reduced's meaningless value */
+FA_OUTLINE_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, double *c_out)
 {
     double r[FA_LANES], e[FA_LANES], s[FA_LANES], c[FA_LANES];
     int q[FA_LANES], i;
@@ -341,8 +317,12 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, do
             r[i] = rr;
             e[i] = (r2 - rr) + ee;
             q[i] = ni & 3; /* n mod 4 = fn - 4 floor(fn / 4), two's complement */
-            if (full && !(fa_fabs(xi) < FA_SINCOS_LIMIT))
-                q[i] = -1;
+            if (full && !(fa_fabs(xi) < FA_SINCOS_LIMIT)) {
+                double rb, eb; /* (r and e not address-taken: kept in registers) */
+                q[i] = fa__reduce_beyond(xi, &rb, &eb);
+                r[i] = rb;
+                e[i] = eb;
+            }
         }
     }
 #if defined(__GNUC__) && !defined(FA_NO_VECTOR)
@@ -383,11 +363,9 @@ FA_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s_out, do
         } else if (q[i] == 2) {
             s_out[i] = -si;
             c_out[i] = -ci;
-        } else if (q[i] == 3) {
+        } else {
             s_out[i] = -ci;
             c_out[i] = si;
-        } else {
-            fa__sincos_large(x[i], &s_out[i], &c_out[i]);
         }
     }
 }
@@ -435,28 +413,26 @@ FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0,
     *c2 = c[2];
 }
 
-/* ------------------------------------------------------------------ atan, atan2 (s_atan.c, e_atan2.c) */
-static const double fa__atanhi[4] = {4.63647609000806093515e-01, 7.85398163397448278999e-01,
-                                     9.82793723247329054082e-01, 1.57079632679489655800e+00};
-static const double fa__atanlo[4] = {2.26987774529616870924e-17, 3.06161699786838301793e-17,
-                                     1.39033110312309984516e-17, 6.12323399573676603587e-17};
-#define FA__AT0 3.33333333333329318027e-01
-#define FA__AT1 -1.99999999998764832476e-01
-#define FA__AT2 1.42857142725034663711e-01
-#define FA__AT3 -1.11111104054623557880e-01
-#define FA__AT4 9.09088713343650656196e-02
-#define FA__AT5 -7.69187620504482999495e-02
-#define FA__AT6 6.66107313738753120669e-02
-#define FA__AT7 -5.83357013379057348645e-02
-#define FA__AT8 4.97687799461593236017e-02
-#define FA__AT9 -3.65315727442169155270e-02
-#define FA__AT10 1.62858201153657823623e-02
-#define FA__PI 3.14159265358979311600e+00
-#define FA__PI_LO 1.22464679914735317720e-16
-#define FA__PIO4 7.85398163397448278999e-01
+/* ------------------------------------------------------------------ atan, atan2 */
+static const double fa__atanhi[4] = {0.4636476090008061, 0.7853981633974483, 0.982793723247329, 1.5707963267948966};
+static const double fa__atanlo[4] = {2.2698777452961687e-17, 3.061616997868383e-17, 1.3903311031230998e-17,
+                                     6.123233995736766e-17};
+#define FA__AT0 0.3333333333333293
+#define FA__AT1 -0.19999999999876483
+#define FA__AT2 0.14285714272503466
+#define FA__AT3 -0.11111110405462356
+#define FA__AT4 0.09090887133436507
+#define FA__AT5 -0.0769187620504483
+#define FA__AT6 0.06661073137387531
+#define FA__AT7 -0.058335701337905735
+#define FA__AT8 0.049768779946159324
+#define FA__AT9 -0.036531572744216916
+#define FA__AT10 0.016285820115365782
+#define FA__PI 3.141592653589793
+#define FA__PI_LO 1.2246467991473532e-16
+#define FA__PIO4 0.7853981633974483
 
-/* trig.atan: reduced by atan(x) = atan(c) + atan((x - c)/(1 + cx)), c in {0, 1/2, 1, 3/2, inf}, then
- * an odd polynomial of degree 23 */
+/* trig.atan (s_atan.c) */
 FA_API double fa_atan(double x)
 {
     double ax = fa_fabs(x), t, z, w, s1, s2;
@@ -496,8 +472,7 @@ FA_API double fa_atan(double x)
     return x < 0.0 ? -z : z;
 }
 
-/* trig.atan2: the angle of (x, y) in [-pi, pi], atan |y/x| placed in its quadrant with pi's rounding
- * error added back; atan2(+-0, x) is +-0 for x >= +0, +-pi for x <= -0 */
+/* trig.atan2 (e_atan2.c) */
 FA_API double fa_atan2(double y, double x)
 {
     double ax, ay, z;
@@ -541,19 +516,19 @@ FA_API double fa_atan2(double y, double x)
     return FA__PI - (z - FA__PI_LO);
 }
 
-/* ------------------------------------------------------------------ asin (e_asin.c) */
-#define FA__PS0 1.66666666666666657415e-01
-#define FA__PS1 -3.25565818622400915405e-01
-#define FA__PS2 2.01212532134862925881e-01
-#define FA__PS3 -4.00555345006794114027e-02
-#define FA__PS4 7.91534994289814532176e-04
-#define FA__PS5 3.47933107596021167570e-05
-#define FA__QS1 -2.40339491173441421878e+00
-#define FA__QS2 2.02094576023350569471e+00
-#define FA__QS3 -6.88283971605453293030e-01
-#define FA__QS4 7.70381505559019352791e-02
+/* ------------------------------------------------------------------ asin */
+#define FA__PS0 0.16666666666666666
+#define FA__PS1 -0.3255658186224009
+#define FA__PS2 0.20121253213486293
+#define FA__PS3 -0.04005553450067941
+#define FA__PS4 0.0007915349942898145
+#define FA__PS5 3.479331075960212e-05
+#define FA__QS1 -2.403394911734414
+#define FA__QS2 2.0209457602335057
+#define FA__QS3 -0.6882839716054533
+#define FA__QS4 0.07703815055590194
 
-/* trig.asin: x + x^3 R(x^2) below 1/2, pi/2 - 2 asin sqrt((1 - x)/2) above; NaN outside [-1, 1] */
+/* trig.asin (e_asin.c) */
 FA_API double fa_asin(double x)
 {
     double ax = fa_fabs(x), t, w, p, q, s, c, r;
@@ -591,20 +566,19 @@ FA_API double fa_asin(double x)
     return x > 0.0 ? t : -t;
 }
 
-/* ------------------------------------------------------------------ exp (e_exp.c), erfc (s_erf.c) */
-#define FA__O_THRESHOLD 7.09782712893383973096e+02
-#define FA__U_THRESHOLD -7.45133219101941108420e+02
-#define FA__LN2HI 6.93147180369123816490e-01
-#define FA__LN2LO 1.90821492927058770002e-10
-#define FA__INVLN2 1.44269504088896338700e+00
-#define FA__P1 1.66666666666666019037e-01
-#define FA__P2 -2.77777777770155933842e-03
-#define FA__P3 6.61375632143793436117e-05
-#define FA__P4 -1.65339022054652515390e-06
-#define FA__P5 4.13813679705723846039e-08
+/* ------------------------------------------------------------------ exp, erfc */
+#define FA__O_THRESHOLD 709.782712893384
+#define FA__U_THRESHOLD -745.1332191019411
+#define FA__LN2HI 0.6931471803691238
+#define FA__LN2LO 1.9082149292705877e-10
+#define FA__INVLN2 1.4426950408889634
+#define FA__P1 0.16666666666666602
+#define FA__P2 -0.0027777777777015593
+#define FA__P3 6.613756321437934e-05
+#define FA__P4 -1.6533902205465252e-06
+#define FA__P5 4.1381367970572385e-08
 
-/* trig.exp: x = k ln2 + r, |r| <= ln2/2, exp r = 1 + r + r c/(2 - c) with a degree-10 polynomial c,
- * times 2^k; +inf beyond 709.78, 0 below -745.13 */
+/* trig.exp (e_exp.c) */
 FA_API double fa_exp(double x)
 {
     double ax = fa_fabs(x), hi, lo, r, t, c, y;
@@ -650,45 +624,34 @@ FA_API double fa_exp(double x)
     y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
     if (k >= -1021) {
         if (k == 1024)
-            return y * 2.0 * 8.98846567431157953865e+307;
+            return y * 2.0 * 8.98846567431158e+307;
         return y * fa__pow2(k);
     }
-    return y * fa__pow2(k + 1000) * 9.33263618503218878990e-302;
+    return y * fa__pow2(k + 1000) * 9.332636185032189e-302;
 }
 
-static const double fa__erfc_pp[5] = {1.28379167095512558561e-01, -3.25042107247001499370e-01,
-                                      -2.84817495755985104766e-02, -5.77027029648944159157e-03,
-                                      -2.37630166566501626084e-05};
-static const double fa__erfc_qq[5] = {3.97917223959155352819e-01, 6.50222499887672944485e-02,
-                                      5.08130628187576562776e-03, 1.32494738004321644526e-04,
-                                      -3.96022827877536812320e-06};
-static const double fa__erfc_pa[7] = {-2.36211856075265944077e-03, 4.14856118683748331666e-01,
-                                      -3.72207876035701323847e-01, 3.18346619901161753674e-01,
-                                      -1.10894694282396677476e-01, 3.54783043256182359371e-02,
-                                      -2.16637559486879084300e-03};
-static const double fa__erfc_qa[6] = {1.06420880400844228286e-01, 5.40397917702171048937e-01,
-                                      7.18286544141962662868e-02, 1.26171219808761642112e-01,
-                                      1.36370839120290507362e-02, 1.19844998467991074170e-02};
-static const double fa__erfc_ra[8] = {-9.86494403484714822705e-03, -6.93858572707181764372e-01,
-                                      -1.05586262253232909814e+01, -6.23753324503260060396e+01,
-                                      -1.62396669462573470355e+02, -1.84605092906711035994e+02,
-                                      -8.12874355063065934246e+01, -9.81432934416914548592e+00};
-static const double fa__erfc_sa[8] = {1.96512716674392571292e+01, 1.37657754143519042600e+02,
-                                      4.34565877475229228821e+02, 6.45387271733267880336e+02,
-                                      4.29008140027567833386e+02, 1.08635005541779435134e+02,
-                                      6.57024977031928170135e+00, -6.04244152148580987438e-02};
-static const double fa__erfc_rb[7] = {-9.86494292470009928597e-03, -7.99283237680523006574e-01,
-                                      -1.77579549177547519889e+01, -1.60636384855821916062e+02,
-                                      -6.37566443368389627722e+02, -1.02509513161107724954e+03,
-                                      -4.83519191608651397019e+02};
-static const double fa__erfc_sb[7] = {3.03380607434824582924e+01, 3.25792512996573918826e+02,
-                                      1.53672958608443695994e+03, 3.19985821950859553908e+03,
-                                      2.55305040643316442583e+03, 4.74528541206955367215e+02,
-                                      -2.24409524465858183362e+01};
-#define FA__ERX 8.45062911510467529297e-01
+static const double fa__erfc_pp[5] = {0.12837916709551256, -0.3250421072470015, -0.02848174957559851,
+                                      -0.005770270296489442, -2.3763016656650163e-05};
+static const double fa__erfc_qq[5] = {0.39791722395915535, 0.0650222499887673, 0.005081306281875766,
+                                      0.00013249473800432164, -3.960228278775368e-06};
+static const double fa__erfc_pa[7] = {-0.0023621185607526594, 0.41485611868374833, -0.3722078760357013,
+                                      0.31834661990116175, -0.11089469428239668, 0.035478304325618236,
+                                      -0.002166375594868791};
+static const double fa__erfc_qa[6] = {0.10642088040084423, 0.540397917702171, 0.07182865441419627,
+                                      0.12617121980876164, 0.01363708391202905, 0.011984499846799107};
+static const double fa__erfc_ra[8] = {-0.009864944034847148, -0.6938585727071818, -10.558626225323291,
+                                      -62.375332450326006, -162.39666946257347, -184.60509290671104,
+                                      -81.2874355063066, -9.814329344169145};
+static const double fa__erfc_sa[8] = {19.651271667439257, 137.65775414351904, 434.56587747522923, 645.3872717332679,
+                                      429.00814002756783, 108.63500554177944, 6.570249770319282, -0.0604244152148581};
+static const double fa__erfc_rb[7] = {-0.0098649429247001, -0.799283237680523, -17.757954917754752,
+                                      -160.63638485582192, -637.5664433683896, -1025.0951316110772,
+                                      -483.5191916086514};
+static const double fa__erfc_sb[7] = {30.33806074348246, 325.7925129965739, 1536.729586084437, 3199.8582195085955,
+                                      2553.0504064331644, 474.52854120695537, -22.44095244658582};
+#define FA__ERX 0.8450629115104675
 
-/* trig.erfc: rational approximations on [0, 0.84375), [0.84375, 1.25), and
- * exp(-x^2 - 0.5625 + R/S)/x up to 28 (0 beyond, 2 below -6) */
+/* trig.erfc (s_erf.c) */
 FA_API double fa_erfc(double x)
 {
     const double *pp = fa__erfc_pp, *qq = fa__erfc_qq, *pa = fa__erfc_pa, *qa = fa__erfc_qa;
