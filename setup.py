@@ -6,15 +6,13 @@ kernel as one translation unit) into ``fieldahrs/_kernel.<abi>.so``, which
 compiler the build step only warns and the package installs and runs without it.
 
 The kernel must round exactly like the Python reference, so it is compiled without fused
-multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``, and
-``-fno-builtin-sin -fno-builtin-cos`` so that libm's sin and cos are called as in Python; MSVC:
-``/fp:precise``, which does not contract unless ``/fp:contract`` is given).
+multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``; MSVC:
+``/fp:precise``, which does not contract unless ``/fp:contract`` is given).  It calls no libm
+function (``fmu_src/native/trig.c``).
 """
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-# -fno-builtin-sin/-cos: gcc would merge sin(x) and cos(x) of one argument into glibc's sincos(),
-# a libm function the Python reference never calls (same bits on glibc >= 2.28, not promised elsewhere)
 # -fno-semantic-interposition: the entry points (fa_fm_step, fa_sincos, fa_bias_step, ...) may be
 # inlined into each other and called directly, not through the PLT (the FMU's -fvisibility=hidden
 # does as much there).  -O3 -funroll-loops: about 6 % fewer instructions per FM + bias sample
@@ -27,8 +25,7 @@ from setuptools.command.build_ext import build_ext
 # rounding the same: NaNs honoured, no reassociation); more than 4 paths joining in one select.
 # They are speed flags only: each is left out where the compiler refuses it (clang knows no such
 # --param), and the kernel then runs its lanes unvectorised, with the same floats
-GCC_FLAGS = ["-O3", "-funroll-loops", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos",
-             "-fno-semantic-interposition"]
+GCC_FLAGS = ["-O3", "-funroll-loops", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-semantic-interposition"]
 GCC_LANE_FLAGS = ["-fopenmp-simd", "-fno-math-errno", "-fno-trapping-math", "--param=max-tree-if-conversion-phi-args=16"]
 MSVC_FLAGS = ["/O2", "/fp:precise"]
 
@@ -63,7 +60,6 @@ setup(
     ext_modules=[Extension("fieldahrs._kernel",
                            sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
                            depends=sorted(__import__("glob").glob("fmu_src/native/*.[ch]")),
-                           libraries=[] if __import__("sys").platform == "win32" else ["m"],
                            optional=True)],
     cmdclass={"build_ext": BuildKernel},
 )

@@ -31,11 +31,15 @@
 
 #include <stdint.h>
 
-/* no fused multiply-add (gcc ignores the standard pragma) */
+/* no fused multiply-add (gcc ignores the standard pragma; its vectorisers fuse a*b +- c*d where the
+ * target has FMA, -ffp-contract=off or not: off there) */
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(__GNUC__)
 #pragma GCC optimize("fp-contract=off")
+#if defined(__FP_FAST_FMA)
+#pragma GCC optimize("no-tree-slp-vectorize", "no-tree-loop-vectorize")
+#endif
 #elif defined(_MSC_VER)
 #pragma fp_contract(off)
 #endif
