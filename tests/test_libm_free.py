@@ -1,8 +1,8 @@
 """The native estimator FMUs need nothing from libm: rebuilt from their own ``sources/`` by
-``fmpy compile`` (fmpy's CMake project and default flags; also -O0, -march=native with contraction
-asked for, and clang where installed), the binary names no libm symbol, needs no libm.so, loads
-with RTLD_NOW into a host that has no libm, and gives the prebuilt FMU's floats bit for bit for
-every method.  Where mingw-w64 and wine are installed, the win64 DLLs built from the same sources
+``fmpy compile`` (fmpy's CMake project and default flags; also -O0, gcc's -march=native
+-ffp-contract=fast, and clang -march=native where installed), the binary names no libm symbol,
+needs no libm.so, loads with RTLD_NOW into a host that has no libm, and gives the prebuilt FMU's
+floats bit for bit for every method.  Where mingw-w64 and wine are installed, the win64 DLLs built from the same sources
 import no maths from msvcrt and give the same floats under wine."""
 import os
 import pathlib
@@ -231,7 +231,9 @@ VARIANTS = {
     "default": {},
     "O0": {"configuration": "Debug"},
     "native-fast-contract": {"env": {"CFLAGS": "-march=native -ffp-contract=fast"}},
-    "clang": {"env": {"CC": "clang"}},
+    # (clang contracts within a statement by default; an explicit -ffp-contract=fast overrides the
+    # header's pragma by clang's design, and fast-math is out of bounds for any compiler)
+    "clang": {"env": {"CC": "clang", "CFLAGS": "-march=native"}},
 }
 
 
