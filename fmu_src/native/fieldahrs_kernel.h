@@ -233,7 +233,7 @@ FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy
 FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
 
 /* ================================================================== trig.py */
-/* FA_OUTLINE, FA_OUTLINE_FUNC: not inlined in the compact build (FA_COMPACT), as FA_RARE */
+/* not inlined: FA_OUTLINE(_FUNC) in the compact build (FA_COMPACT), FA_CALLED in any */
 #if defined(FA_UNITY) && defined(__GNUC__) && defined(FA_COMPACT)
 #define FA_OUTLINE __attribute__((noinline))
 #define FA_OUTLINE_FUNC static __attribute__((noinline))
@@ -241,10 +241,15 @@ FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle
 #define FA_OUTLINE
 #define FA_OUTLINE_FUNC FA_FUNC
 #endif
+#if defined(__GNUC__)
+#define FA_CALLED __attribute__((noinline))
+#else
+#define FA_CALLED
+#endif
 #define FA_SINCOS_LIMIT 1.0e4
 /* GCC vector types (element-wise IEEE operations, no FMA under -ffp-contract=off); other compilers,
- * or -DFA_NO_VECTOR (the test of the plain C paths), get the same operations one lane at a time */
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
+ * FA_COMPACT (lanes out of line: faster so) or -DFA_NO_VECTOR get the same operations lane by lane */
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR) && !defined(FA_COMPACT)
 typedef double fa_v2 __attribute__((vector_size(16)));
 typedef double fa_v4 __attribute__((vector_size(32)));
 #endif
@@ -255,16 +260,15 @@ FA_OUTLINE_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s
 FA_FUNC void fa_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1);
 FA_FUNC void fa_sincos3(double x0, double x1, double x2, double *s0, double *c0, double *s1, double *c1, double *s2,
                         double *c2);
-/* sincos_reduced: (sin x, cos x) by fdlibm reduction and polynomials, |x| < SINCOS_LIMIT */
+/* sincos_reduced: |x| < SINCOS_LIMIT only */
 FA_FUNC void fa_sincos_reduced(double x, double *s, double *c);
-/* sincos: sincos_reduced below SINCOS_LIMIT, the exact reduction beyond, NaN for NaN and inf */
+/* sincos: any x */
 FA_API FA_OUTLINE void fa_sincos(double x, double *s, double *c);
-FA_API FA_OUTLINE double fa_atan(double x);
-FA_API FA_OUTLINE double fa_atan2(double y, double x);
-FA_API FA_OUTLINE double fa_asin(double x);
-FA_API FA_OUTLINE double fa_exp(double x);
-FA_API FA_OUTLINE double fa_erfc(double x);
-/* |x|, float(math.floor(x)), float(math.ceil(x)), math.sqrt */
+FA_API FA_CALLED double fa_atan(double x);
+FA_API FA_CALLED double fa_atan2(double y, double x);
+FA_API FA_CALLED double fa_asin(double x);
+FA_API FA_CALLED double fa_exp(double x);
+FA_API FA_CALLED double fa_erfc(double x);
 FA_FUNC double fa_fabs(double x);
 FA_FUNC double fa_floor(double x);
 FA_FUNC double fa_ceil(double x);

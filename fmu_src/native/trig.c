@@ -45,17 +45,13 @@ static double fa__high(double x)
     return x;
 }
 
-/* |x|: the sign bit cleared (gcc and clang: an instruction at every -O) */
+/* |x| (gcc, clang: an instruction at every -O; MSVC's fabs is an intrinsic) */
 FA_FUNC double fa_fabs(double x)
 {
 #if defined(__GNUC__)
     return __builtin_fabs(x);
 #else
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    b &= 0x7FFFFFFFFFFFFFFFu;
-    memcpy(&x, &b, sizeof b);
-    return x;
+    return fabs(x);
 #endif
 }
 
@@ -184,7 +180,7 @@ static const double fa__two_over_pi[56] = {
     5636912, 4652155, 7056368, 13614112, 10155062, 1944035, 9527646, 15080200};
 
 /* trig._reduce_large: ax = (4k + q) pi/2 + r + e, |r| <= pi/4, finite ax >= 2^13; returns q */
-static double fa__reduce_large(double ax, double *r_out, double *e_out)
+static FA_CALLED double fa__reduce_large(double ax, double *r_out, double *e_out)
 {
     double d[FA__DIGITS + 1], p[FA__DIGITS + 1], v, x0, x1, x2, a, c, ps, big, a0, n, h, lo, hi, ph, t, ah, al, bh,
         bl, pe, tail, r, e;
@@ -266,7 +262,7 @@ static double fa__reduce_large(double ax, double *r_out, double *e_out)
 }
 
 /* trig.sincos's reduction beyond SINCOS_LIMIT, returns q (NaN, inf: r NaN) */
-static int fa__reduce_beyond(double x, double *r, double *e)
+static FA_CALLED int fa__reduce_beyond(double x, double *r, double *e)
 {
     double q;
     if (!(fa_fabs(x) < (double)INFINITY)) {
@@ -325,7 +321,7 @@ FA_OUTLINE_FUNC void fa_sincos_lanes(int n, const double *x, int full, double *s
             }
         }
     }
-#if defined(__GNUC__) && !defined(FA_NO_VECTOR)
+#if defined(__GNUC__) && !defined(FA_NO_VECTOR) && !defined(FA_COMPACT)
     if (n == 1) {
         FA_SINCOS_POLY(double, r[0], e[0], s[0], c[0]);
     } else if (n == 2) {
