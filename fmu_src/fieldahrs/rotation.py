@@ -44,7 +44,7 @@ def wrap_angle(a: float) -> float:
     formula's integer would overflow a compiled int64 or put the result outside the interval, it
     is 0 (only a corrupted state gets there; the filters flag and reset it)."""
     if abs(a) < 1e15:
-        return a - _TWO_PI * math.ceil((a - math.pi) / _TWO_PI)
+        return a - _TWO_PI * math.ceil((a - math.pi) / _TWO_PI) + 0.0     # (a zero as +0.0)
     return a * 0.0
 
 

@@ -10,7 +10,7 @@
 FA_FUNC double fa_wrap_angle(double a)
 {
     if (fa_fabs(a) < 1e15)
-        return a - FA_TWO_PI * fa_ceil((a - FA_PI) / FA_TWO_PI);
+        return a - FA_TWO_PI * fa_ceil((a - FA_PI) / FA_TWO_PI) + 0.0; /* (a zero as +0.0) */
     return a * 0.0;
 }
 
