@@ -25,8 +25,9 @@ that high word, and the constants are the same decimal literals in both language
   :math:`n\,(\pi/2)_2` are exact for :math:`|n| < 2^{20}`; the rounding error of the second
   subtraction is kept (two-sum) in the tail :math:`e`;
 * beyond it, :math:`2x/\pi` from 24-bit digits of :math:`x` and of :math:`2/\pi` (1344 bits,
-  :data:`TWO_OVER_PI`): exact products and carries, :math:`n \bmod 4` and the fraction to about
-  150 bits whatever :math:`x` (Payne-Hanek), then times :math:`\pi/2` in double-double;
+  :data:`TWO_OVER_PI`): exact products and carries, :math:`n \bmod 4` and the fraction exact to
+  well beyond 100 bits after its leading zeros whatever :math:`x` (Payne-Hanek), then times
+  :math:`\pi/2` in double-double (:math:`r + e` to about :math:`2^{-100}` relative);
 * :math:`\sin(r + e) = r + r^3 S(r^2) + e(1 - r^2/2)`, :math:`\cos(r + e) = 1 - r^2/2 + r^4 C(r^2) - re`
   with fdlibm's minimax polynomials (degree 13 and 14), the cosine summed as
   :math:`w + ((1 - w) - r^2/2 + \dots)`, :math:`w = 1 - r^2/2`;
@@ -35,11 +36,12 @@ that high word, and the constants are the same decimal literals in both language
 Accuracy, measured against numpy's 80-bit long double (``tests/test_trig.py``): sine and cosine
 below 0.78 ulp wherever the result exceeds 1e-9 (86 % correctly rounded; glibc: 0.51 ulp, 99.9 %),
 and an absolute error below 7e-28 near the zeros at the nonzero multiples of π/2 below the limit,
-where the 99 bits of π/2 used limit the relative accuracy; beyond the limit below 0.8 ulp
-everywhere.  :func:`atan2` below 1.7 ulp (1e5 pairs over every quadrant and exponent), :func:`asin`
-below 1 ulp, :func:`exp` below 1 ulp, :func:`erfc` below 2 ulp (fdlibm's bounds: 1 ulp each, erfc's
-over the range the gates use).  The sign of a zero argument is not kept by :func:`sincos`
-(``sincos(-0.0)[0]`` is +0.0); NaN and infinities give NaN.
+where the 99 bits of π/2 used limit the relative accuracy; beyond the limit below 0.8 ulp up to
+the largest double (the double closest to a multiple of π/2 included).  :func:`atan2` at most
+1.25 ulp (1e5 pairs over every quadrant and exponent, 86 % correctly rounded; glibc: 0.51 ulp),
+:func:`atan`, :func:`asin` and :func:`exp` below 0.9 ulp, :func:`erfc` at most 2.8 ulp (against a
+40-digit reference; glibc's, from the same fdlibm source, is 2.8 ulp off at x = 16.8 too).  The sign of a zero argument is not
+kept by :func:`sincos` (``sincos(-0.0)[0]`` is +0.0); NaN and infinities give NaN.
 """
 from __future__ import annotations
 
