@@ -2,8 +2,9 @@
 ``fmpy compile`` (fmpy's CMake project and default flags; also -O0, gcc's -march=native
 -ffp-contract=fast, and clang -march=native where installed), the binary names no libm symbol,
 needs no libm.so, loads with RTLD_NOW into a host that has no libm, and gives the prebuilt FMU's
-floats bit for bit for every method.  Where mingw-w64 and wine are installed, the win64 DLLs built from the same sources
-import no maths from msvcrt and give the same floats under wine."""
+floats bit for bit for every method.  Where mingw-w64 and wine are installed, the win64 DLLs built
+from the same sources import no maths from msvcrt and give the same floats under wine; where the
+aarch64 cross compiler and qemu are, the aarch64 binary (FMA in its base ISA) gives them too."""
 import os
 import pathlib
 import re
@@ -18,6 +19,7 @@ import pytest
 CC = shutil.which("cc") or shutil.which("gcc")
 HERE = pathlib.Path(__file__).resolve().parent
 MINGW = shutil.which("x86_64-w64-mingw32-gcc")
+ARM = shutil.which("aarch64-linux-gnu-gcc")
 WINE = shutil.which("wine64") or shutil.which("wine") or next(
     (p for p in ("/usr/lib/wine/wine64", "/usr/lib/wine/wine") if os.access(p, os.X_OK)), None)
 STEPS = 500
@@ -350,8 +352,8 @@ def test_rebuilt_fmi3_gives_the_prebuilt_floats(rebuilt, prebuilt, inputs, tmp_p
 
 
 # ------------------------------------------------------------------ win64
-def cross_build(fmu, tmp):
-    """The win64 DLL built from the FMU's sources/ by fmpy's CMake project with mingw-w64."""
+def cross_build(fmu, tmp, system, cc, pattern):
+    """The binary built from the FMU's sources/ by fmpy's CMake project with the cross compiler cc."""
     from fmpy.build import build_platform_binary
     if shutil.which("cmake") is None:
         pytest.skip("cmake is not installed")
@@ -361,11 +363,11 @@ def cross_build(fmu, tmp):
     shutil.rmtree(unzip / "binaries")
     (tmp / "build").mkdir()
     build_platform_binary(unzip, build_dir=tmp / "build", cmake_options={
-        "CMAKE_SYSTEM_NAME:STRING": "Windows", "CMAKE_C_COMPILER:FILEPATH": MINGW,
+        "CMAKE_SYSTEM_NAME:STRING": system, "CMAKE_C_COMPILER:FILEPATH": cc,
         # (fmpy's project enables C++ too, which nothing here compiles)
-        "CMAKE_CXX_COMPILER:FILEPATH": MINGW, "CMAKE_CXX_COMPILER_WORKS:BOOL": "1"})
-    (dll,) = (unzip / "binaries").rglob("*.dll")
-    return dll
+        "CMAKE_CXX_COMPILER:FILEPATH": cc, "CMAKE_CXX_COMPILER_WORKS:BOOL": "1"})
+    (out,) = (unzip / "binaries").rglob(pattern)
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -373,7 +375,8 @@ def win64(prebuilt, tmp_path_factory):
     if MINGW is None or shutil.which("x86_64-w64-mingw32-objdump") is None:
         pytest.skip("mingw-w64 (x86_64-w64-mingw32-gcc) is not installed: no win64 DLL to check "
                     "(apt-get install gcc-mingw-w64-x86-64)")
-    return {fmi: cross_build(prebuilt[fmi][0], tmp_path_factory.mktemp(f"win{fmi}")) for fmi in (2, 3)}
+    return {fmi: cross_build(prebuilt[fmi][0], tmp_path_factory.mktemp(f"win{fmi}"), "Windows", MINGW, "*.dll")
+            for fmi in (2, 3)}
 
 
 def test_win64_dll_imports_no_maths(win64, prebuilt, libm):
@@ -387,8 +390,8 @@ def test_win64_dll_imports_no_maths(win64, prebuilt, libm):
 
 
 def test_win64_dll_under_wine_gives_the_linux_floats(win64, prebuilt, host, inputs, tmp_path):
-    """The win64 DLLs (rebuilt, and the FMU's own where built) under wine: every method's outputs
-    equal the Linux binary's bit for bit."""
+    """The FMI 2.0 win64 DLLs (rebuilt, and the FMU's own where built) under wine: every method's
+    outputs equal the Linux binary's bit for bit."""
     if WINE is None:
         pytest.skip("wine is not installed: the win64 DLL was checked but not run (apt-get install wine64)")
     (tmp_path / "host.c").write_text(HOST)
@@ -406,3 +409,25 @@ def test_win64_dll_under_wine_gives_the_linux_floats(win64, prebuilt, host, inpu
         for k, dll in enumerate(dlls):
             got = run_fmi2([WINE, str(exe)], dll, fmu, inputs, method, tmp_path / f"w{method}_{k}.bin", env, win)
             assert got.tobytes() == ref.tobytes(), f"{dll}, method {method}: {np.sum(got != ref)} numbers differ"
+
+
+# ------------------------------------------------------------------ aarch64
+def test_aarch64_build_under_qemu_gives_the_x86_floats(prebuilt, libm, host, inputs, tmp_path):
+    """gcc for aarch64 (fused multiply-add in the base ISA, contraction on by default) with fmpy's
+    CMake project and its flags: no libm symbol, and under qemu every method's outputs equal the
+    x86-64 binary's bit for bit."""
+    qemu = shutil.which("qemu-aarch64")
+    if ARM is None or qemu is None or not os.path.isdir("/usr/aarch64-linux-gnu"):
+        pytest.skip("needs aarch64-linux-gnu-gcc and qemu-aarch64 (apt-get install gcc-aarch64-linux-gnu "
+                    "libc6-dev-arm64-cross qemu-user)")
+    fmu, pre = prebuilt[2]
+    so = cross_build(fmu, tmp_path / "arm", "Linux", ARM, "*.so")
+    assert not undefined(so) & libm, sorted(undefined(so) & libm)
+    (tmp_path / "host.c").write_text(HOST)
+    exe = tmp_path / "host_aarch64"
+    subprocess.run([ARM, "-O1", "-Wall", "-Werror", "-o", str(exe), str(tmp_path / "host.c"), "-ldl"], check=True)
+    for method in range(1, 7):
+        ref = run_fmi2([str(host)], binary(pre, 2), fmu, inputs, method, tmp_path / f"x{method}.bin")
+        got = run_fmi2([qemu, "-L", "/usr/aarch64-linux-gnu", str(exe)], so, fmu, inputs, method,
+                       tmp_path / f"a{method}.bin")
+        assert got.tobytes() == ref.tobytes(), f"method {method}: {np.sum(got != ref)} numbers differ"
