@@ -310,7 +310,7 @@ def test_compiler_options_in_the_fmi3_build_description_only(native):
     bd = _xml(native[3], "sources/buildDescription.xml")
     sfs = bd.find("BuildConfiguration").find("SourceFileSet")
     opts = sfs.get("compilerOptions").split()
-    assert opts == ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos"]
+    assert opts == ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math"]
     assert set(opts) <= set(native_fmu.CFLAGS)
     assert [f.get("name") for f in sfs.findall("SourceFile")] == native_fmu.UNITS[3]
     assert "-ffp-contract" not in (bd.find("BuildConfiguration").get("description") or "")

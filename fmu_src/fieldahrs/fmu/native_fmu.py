@@ -6,7 +6,7 @@
 (FMI 3.0) into a folder (model identifier ``AttitudeEstimator`` for both): the model of
 ``fmu_src/AttitudeEstimatorNative/`` (``model.c``, its method table, the
 glue ``fmi2.c``/``fmi3.c``) over the C kernel of ``fmu_src/native/``, compiled with the system
-``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math -fno-builtin-sin -fno-builtin-cos``: no fused multiply-add, no
+``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math``: no fused multiply-add, no
 reassociation, so that the floats are the Python reference's), its ``sources/`` (listed in the
 model description; FMI 3.0 also ``sources/buildDescription.xml`` with those flags as its
 ``compilerOptions``), and a win64 binary where ``x86_64-w64-mingw32-gcc`` is installed.
@@ -54,7 +54,7 @@ MODEL = "AttitudeEstimator"
 FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
 #: the floats' flags are setup.py's; its speed flags are not (-O3 -funroll-loops, and FA_FLATTEN /
 #: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past the issue's 200 kB)
-CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fPIC", "-fvisibility=hidden",
+CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden",
           "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
@@ -394,11 +394,10 @@ def build_description() -> str:
     files = "\n".join(f'      <SourceFile name="{f}"/>' for f in UNITS[3])
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier="{MODEL}" description="the floats of the Python reference need the compilerOptions (no fused multiply-add); link libm">
+  <BuildConfiguration modelIdentifier="{MODEL}" description="the floats of the Python reference need the compilerOptions (no fused multiply-add); no libm needed">
     <SourceFileSet language="C99" compilerOptions="{COMPILER_OPTIONS}">
 {files}
     </SourceFileSet>
-    <Library name="m"/>
   </BuildConfiguration>
 </fmiBuildDescription>
 """
@@ -592,8 +591,10 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
         # -s: no symbol table beyond the dynamic one the host needs (119 -> ~80 kB with FMQ);
         # sections per function, the unused ones dropped by the linker (the one-unit kernel's
         # library-only functions: 211 -> 199 kB, 6 kB compressed; the code itself is unchanged)
-        cmd += (["-ffunction-sections", "-fdata-sections", "-Wl,--gc-sections", "-lm", "-Wl,--no-undefined", "-s"]
-                if sys.platform.startswith("linux") else ["-lm"])
+        # no -lm: the kernel calls no libm function, and --no-undefined makes one that came back a
+        # link error
+        cmd += (["-ffunction-sections", "-fdata-sections", "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
+                if sys.platform.startswith("linux") else [])
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return out
 
