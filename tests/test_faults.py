@@ -60,10 +60,9 @@ def recovery(traj, data, out, k_healthy):
     return att, hard_iron
 
 
-#: known to fail: FMQ has no chi-square gate of its own attitude measurements, so after a 0.6 rad
-#: gyro fault (3 rad/s for 0.2 s) its field fails the dip gate and it returns at its slow
-#: magnetometer time constant (5.3° after 20 s); FM re-anchors and is back at once
-KNOWN = {("gyro_glitch_3rads_0.2s", 6)}
+#: known to fail (none: FMQ re-anchors on a plausible field 30° off its attitude, so the 0.6 rad gyro
+#: fault that left it 5.3° off after 20 s is now within the bound)
+KNOWN = set()
 
 
 @pytest.mark.parametrize("method", [1, 6], ids=["FM+bias", "FMQ"])

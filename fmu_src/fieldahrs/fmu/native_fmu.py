@@ -593,7 +593,9 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
         # library-only functions: 211 -> 199 kB, 6 kB compressed; the code itself is unchanged)
         # no -lm: the kernel calls no libm function, and --no-undefined makes one that came back a
         # link error
-        cmd += (["-ffunction-sections", "-fdata-sections", "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
+        # no unwind tables: plain C that nothing unwinds through (.eh_frame, ~6 kB compressed)
+        cmd += (["-ffunction-sections", "-fdata-sections", "-fno-asynchronous-unwind-tables", "-fno-unwind-tables",
+                 "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
                 if sys.platform.startswith("linux") else [])
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return out
