@@ -33,10 +33,10 @@ def _vectors(mg=50.0):
 def test_timeout_with_an_earth_field_reanchors_and_opens_probation():
     """|m̃ - b| = 50 µT = |m_g|: the field state is what is wrong (0), and a probation begins."""
     a, p = _vectors()
-    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0) == 0
+    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0, 0.0) == 0
     assert a[G._PROB] == G.GUARD_PROBATION and a[G._SUS] == 0.0
     # a second lasting rejection within the probation is a disturbance whatever the norm
-    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0) == 1
+    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0, 0.0) == 1
     # the probation runs down with accepted samples only, to exactly zero
     G.guard_accept(a, 4.0)
     assert a[G._PROB] == G.GUARD_PROBATION - 4.0 and a[G._SUS] == 0.0 and G.guard_probation(a)
@@ -47,7 +47,7 @@ def test_timeout_with_an_earth_field_reanchors_and_opens_probation():
 @pytest.mark.parametrize("norm,expect", [(50.0 * 1.0999, 0), (50.0 * 1.1001, 1), (50.0 * 0.8, 1)])
 def test_norm_threshold_is_ten_percent_of_the_reference(norm, expect):
     a, p = _vectors()
-    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + norm, -4.0, 9.0, 0.01, 0.0) == expect
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + norm, -4.0, 9.0, 0.01, 0.0, 0.0) == expect
 
 
 def test_onset_jump_by_hand_and_no_jump_reanchors():
@@ -60,7 +60,7 @@ def test_onset_jump_by_hand_and_no_jump_reanchors():
     G.guard_onset(a, 30.0, 40.0, 0.0, 4.01 ** 2, 0.01, 1.0)
     assert a[G._JUMP] == 1.0
     a[G._JUMP] = 0.0
-    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 80.0, -4.0, 9.0, 0.01, 0.0) == 0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 80.0, -4.0, 9.0, 0.01, 0.0, 0.0) == 0
 
 
 def test_steady_body_offset_is_learned_after_ten_seconds_and_thirty_degrees():
@@ -68,23 +68,23 @@ def test_steady_body_offset_is_learned_after_ten_seconds_and_thirty_degrees():
     turn) have both passed, then learned (2); a ν that jumps by more than 3 µT starts again."""
     a, p = _vectors()
     nu, raw = (20.0, 0.0, 0.0), (6.0 + 80.0, -4.0, 9.0)           # |raw - b| = 80: far off 50
-    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 1
+    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01, 0.0) == 1
     t, n = 0.0, 0                      # the steps until the summed 0.01 s reach 10 s (1001 in floats)
     while not t >= G.GUARD_LEARN:
         t, n = t + 0.01, n + 1
-    decisions = [G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) for _ in range(n - 1)]
+    decisions = [G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01, 0.0) for _ in range(n - 1)]
     assert set(decisions) == {1}                                   # not yet
-    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01) == 2       # 10 s (turn 1.0 rad)
+    assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01, 0.0) == 2       # 10 s (turn 1.0 rad)
     a, p = _vectors()
-    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0)
+    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0, 0.0)
     for k in range(3000):                                          # no turn: never learned
-        assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0) == 1
+        assert G.guard_timeout(a, p, *nu, *raw, 0.01, 0.0, 0.0) == 1
     a, p = _vectors()
-    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01)
+    G.guard_timeout(a, p, *nu, *raw, 0.01, 0.01, 0.0)
     for k in range(2000):                                          # ν turning: never steady
         ang = 0.01 * k
         v = (20.0 * math.cos(ang), 20.0 * math.sin(ang), 0.0)
-        assert G.guard_timeout(a, p, *v, *raw, 0.01, 0.01) == 1
+        assert G.guard_timeout(a, p, *v, *raw, 0.01, 0.01, 0.0) == 1
 
 
 def test_learn_then_restore_by_hand():
@@ -98,12 +98,12 @@ def test_learn_then_restore_by_hand():
     a[_A:_A + 9] = A.ravel().tolist()
     a[_B:_B + 9] = Bold.ravel().tolist()
     a[_C:_C + 9] = (0.01 * np.ones(9)).tolist()
-    G.guard_learn(a, p, 0.25, 1.5, -2.5, 3.5, _A, _B, _C)
+    G.guard_learn(a, 0.25, 1.5, -2.5, 3.5, _A, _B, _C)
     assert a[3:6] == [7.5, -6.5, 12.5]
     np.testing.assert_array_equal(np.reshape(a[_B:_B + 9], (3, 3)), A + 0.25 * np.eye(3))
     np.testing.assert_array_equal(np.reshape(a[_C:_C + 9], (3, 3)), -A)
     # a raw field that fits the estimate before the change within 3 µT: restore (3)
-    assert G.guard_timeout(a, p, -1.5 + 1.0, 2.5, -3.5, 0.0, 0.0, 0.0, 0.01, 0.0) == 3
+    assert G.guard_timeout(a, p, -1.5 + 1.0, 2.5, -3.5, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0) == 3
     G.guard_restore(a, _B, _C)
     assert a[3:6] == [6.0, -4.0, 9.0]
     np.testing.assert_array_equal(np.reshape(a[_B:_B + 9], (3, 3)), Bold)
@@ -113,7 +113,7 @@ def test_learn_then_restore_by_hand():
 def test_without_a_reference_norm_a_timeout_reanchors_as_before():
     """MagBiasKF on its own has no |m_g|: the guard is off, the lasting rejection re-anchors."""
     a, p = _vectors(mg=0.0)
-    assert G.guard_timeout(a, p, 20.0, 0.0, 0.0, 500.0, 0.0, 0.0, 0.01, 1.0) == 0
+    assert G.guard_timeout(a, p, 20.0, 0.0, 0.0, 500.0, 0.0, 0.0, 0.01, 1.0, 0.0) == 0
     kf = MagBiasKF()
     sts = 0
     for k in range(1000):
@@ -205,14 +205,31 @@ def test_gate_false_never_engages_the_guard():
     assert not np.bitwise_or.reduce(np.asarray(r.status)) & (MAG_GATED | REANCHOR | HI_CHANGED)
 
 
-def test_guard_reads_the_bias_filters_covariance_block():
-    """guard._BB is magbias._B (the guard cannot import magbias, which imports it), and an uncertain
-    bias widens the norm tolerance by 3 sqrt(tr B): here 5 + 3·√(3·4) = 15.39 µT around 50."""
-    from fieldahrs import magbias
-    assert G._BB == magbias._B
+def test_an_uncertain_bias_widens_the_norm_tolerance():
+    """An uncertain bias widens the norm tolerance by 3 sqrt(tr B): here 5 + 3·√12 = 15.39 µT around 50."""
     a, p = _vectors()
-    for i in (0, 4, 8):
-        a[_B + i] = 4.0
-    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.38, -4.0, 9.0, 0.01, 0.0) == 0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.38, -4.0, 9.0, 0.01, 0.0, 12.0) == 0
     a[G._PROB] = 0.0
-    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.40, -4.0, 9.0, 0.01, 0.0) == 1
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 65.40, -4.0, 9.0, 0.01, 0.0, 12.0) == 1
+
+
+def test_bias_update_hands_the_guard_the_trace_of_b(monkeypatch):
+    """The interpreted bias_update calls the guard with vb = tr B of its own state."""
+    from fieldahrs import magbias
+    seen = []
+
+    def spy(a, p, *args):
+        seen.append((args[-1], a[_B] + a[_B + 4] + a[_B + 8]))
+        return 1
+    monkeypatch.setattr(magbias, "guard_timeout", spy)
+    a, p = [0.0] * BIAS_STATE_SIZE, [0.0] * BIAS_PARAM_SIZE
+    kf = MagBiasKF(gate_timeout=0.01)
+    p[:] = list(kf._p)
+    magbias.bias_update(a, p, 30.0, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0)          # anchors
+    for i in range(9):                                                        # a confident filter
+        a[_A + i] = a[_C + i] = a[_B + i] = 0.0
+    for i in (0, 4, 8):
+        a[_A + i], a[_B + i] = 0.1, 1.0 + i
+    for _ in range(3):
+        magbias.bias_update(a, p, 300.0, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0)     # rejected, then timed out
+    assert seen and all(vb == tr == 15.0 for vb, tr in seen)

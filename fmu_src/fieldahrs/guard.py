@@ -91,7 +91,6 @@ GUARD_PARAM_SIZE = 1
 
 # status bits (fieldahrs.base.Status)
 _MAG_GATED, _REANCHOR, _HI_CHANGED = 32768, 65536, 2097152
-_BB = 24   # the bias filter's covariance block B (magbias._B, which imports this module)
 
 
 def guard_params(p, mg_norm):
@@ -119,9 +118,10 @@ def guard_probation(a) -> bool:
     return a[_PROB] > 0.0
 
 
-def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2):
+def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2, vb):
     """The gate has rejected for longer than its timeout; ``(v0, v1, v2)`` the innovation ν of the raw
-    sample (mx, my, mz), ``w2`` the squared rate of the step.  Returns what :func:`bias_update` does:
+    sample (mx, my, mz), ``w2`` the squared rate of the step, ``vb`` the trace of the bias
+    covariance B (:func:`~fieldahrs.magbias.bias_variance`).  Returns what :func:`bias_update` does:
     0 re-anchor the field state (case 1 and the episode's end), 1 reject (suspicious), 2 take ν as
     the new hard iron (case 3, :func:`guard_learn`), 3 go back to the estimate before the last
     learned change (:func:`guard_restore`)."""
@@ -137,7 +137,6 @@ def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2):
         n = math.sqrt(bx * bx + by * by + bz * bz)
         # the tolerance allows for the bias estimate's own uncertainty, 3 sqrt(tr B): a bias not
         # yet learned cannot tell a disturbance from a field state gone wrong
-        vb = a[_BB] + a[_BB + 4] + a[_BB + 8]
         off = abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] + 3.0 * math.sqrt(vb)
         if not (off and a[_JUMP] != 0.0) and a[_PROB] == 0.0:
             a[_PROB] = GUARD_PROBATION
@@ -163,7 +162,7 @@ def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2):
     return 1
 
 
-def guard_learn(a, p, r, v0, v1, v2, A, B, C):
+def guard_learn(a, r, v0, v1, v2, A, B, C):
     """Case 3: the steady innovation ν becomes part of the hard iron, :math:`b_m \\leftarrow b_m + \\nu`,
     :math:`B \\leftarrow A + rI`, :math:`C \\leftarrow -A`; the estimate and B before it are kept for
     :func:`guard_restore`.  ``A``, ``B``, ``C`` the offsets of the field, bias and cross blocks."""

@@ -311,12 +311,12 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         if a[_GTIME] <= p[_GTO]:
             return _MAG_GATED
         v0, v1, v2 = bias_innovation(t, mx, my, mz)
-        g = guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, gx * gx + gy * gy + gz * gz)
+        g = guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, gx * gx + gy * gy + gz * gz, bias_variance(a))
         if g == 1:                     # suspicious: nothing learned, the magnetometer not used
             return _MAG_GATED
         a[_GTIME] = 0.0
         if g == 2:                     # a lasting change of the hard iron, taken at once
-            guard_learn(a, p, r, v0, v1, v2, _A, _B, _C)
+            guard_learn(a, r, v0, v1, v2, _A, _B, _C)
             return _HI_CHANGED
         if g == 3:                     # the last learned change undone
             guard_restore(a, _B, _C)

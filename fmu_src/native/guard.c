@@ -33,9 +33,10 @@ FA_FUNC int fa_guard_probation(const double *a)
     return a[FA_GU_PROB] > 0.0;
 }
 
-/* guard.guard_timeout: 0 re-anchor, 1 reject (suspicious), 2 learn, 3 restore */
+/* guard.guard_timeout: 0 re-anchor, 1 reject (suspicious), 2 learn, 3 restore; vb = tr B, the
+ * bias estimate's own uncertainty (fa_bias_variance) */
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
-                             double mz, double dt, double w2)
+                             double mz, double dt, double w2, double vb)
 {
     double d0, d1, d2;
     if (!(p[FA_GU_PMGN] > 0.0))
@@ -51,7 +52,6 @@ FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, d
     if (a[FA_GU_SUS] == 0.0) {
         double bx = mx - a[3], by = my - a[4], bz = mz - a[5];
         double n = fa_sqrt(bx * bx + by * by + bz * bz);
-        double vb = a[FA_B_B] + a[FA_B_B + 4] + a[FA_B_B + 8]; /* the bias estimate's own uncertainty */
         int off = fa_fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN] + 3.0 * fa_sqrt(vb);
         if (!(off && a[FA_GU_JUMP] != 0.0) && a[FA_GU_PROB] == 0.0) {
             a[FA_GU_PROB] = FA_GUARD_PROBATION;

@@ -401,7 +401,8 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
             double v[3];
             int g;
             fa_bias_innovation(t, mx, my, mz, v);
-            g = fa_guard_timeout(a, p, v[0], v[1], v[2], mx, my, mz, dt, gx * gx + gy * gy + gz * gz);
+            g = fa_guard_timeout(a, p, v[0], v[1], v[2], mx, my, mz, dt, gx * gx + gy * gy + gz * gz,
+                                 fa_bias_variance(a));
             if (g == 1) /* suspicious: nothing learned, the magnetometer not used */
                 return FA_MAG_GATED;
             a[FA_B_GTIME] = 0.0;
