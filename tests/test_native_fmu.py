@@ -284,6 +284,37 @@ def test_every_method_equals_its_class_bit_for_bit(native, reference, fmi, metho
         assert (got[:, 7:10] == 0).all()
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("method", sorted(native_fmu.METHOD_NAMES), ids=lambda m: native_fmu.METHOD_NAMES[m])
+def test_acc_valid_and_mag_valid_are_the_librarys_masks(native, biased, fmi, method):
+    """The inputs ``acc_valid`` and ``mag_valid``: a 10 Hz magnetometer (true on every tenth step,
+    garbage in mag_x/y/z between) and an accelerometer that misses every fifth step give
+    ``fieldahrs.run(..., acc_valid, mag_valid)``'s outputs bit for bit, and no INVALID bit."""
+    import fieldahrs as fa
+    u = biased[:1500].copy()
+    n = len(u)
+    mv, av = np.arange(n) % 10 == 0, np.arange(n) % 5 != 4
+    junk = u.copy()
+    junk[~mv, 6:] = 1e30                 # ignored: would be saturated if it were used
+    junk[~av, 3:6] = np.nan
+    inst = Inst(native[fmi], params={"method": method}).initialise()
+    try:
+        rows = []
+        for k in range(n):
+            inst.set("acc_valid", av[k])
+            inst.set("mag_valid", mv[k])
+            rows.append(inst.step(junk[k], k))
+        got = np.array(rows)
+    finally:
+        inst.close()
+    r = fa.run(fa.METHODS[method](bias_compensation=True), u[:, :3], u[:, 3:6], u[:, 6:], H, acc_valid=av,
+               mag_valid=mv)
+    std = r.std if r.std is not None else np.zeros((n, 3))
+    want = np.hstack([r.euler, r.quat, r.mag_bias, std, r.status[:, None]])
+    assert got.tobytes() == want.tobytes(), np.abs(got - want).max(axis=0)
+    assert not (got[:, 13].astype(int) & (2 | 8)).any()          # ACC_INVALID, MAG_INVALID
+
+
 # ------------------------------------------------------------------ gyro bias; FMQ's low-pass and prior
 GYRO_BIAS = ["gyro_bias_x", "gyro_bias_y", "gyro_bias_z"]
 #: the true gyro bias of the biased run, rad/s (0.6-1.1 deg/s, as test_fmq's)
@@ -587,7 +618,7 @@ def test_interface_is_the_committed_one(native):
     from fmpy import read_model_description
     with open(INTERFACE, newline="") as fh:
         want = list(csv.DictReader(fh))
-    assert len(want) == 69 and len({r["name"] for r in want}) == 69
+    assert len(want) == 71 and len({r["name"] for r in want}) == 71
     conv = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}
     diffs = []
     for fmi, path in native.items():

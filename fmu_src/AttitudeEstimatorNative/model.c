@@ -681,7 +681,17 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
         fa__apply_tunables(m);
     for (i = 0; i < 9; i++)
         u[i] = s->v[FA_V_gyro_x + i];
+    /* acc_valid / mag_valid false: no new sample of that sensor in this step, its inputs ignored */
+    if (s->v[FA_V_acc_valid] == 0.0)
+        u[3] = u[4] = u[5] = NAN;
+    if (s->v[FA_V_mag_valid] == 0.0)
+        u[6] = u[7] = u[8] = NAN;
     st = s->method->step(s->xs, s->bs, s->prm, s->bprm, u, h, out);
+    /* base.no_sample: a sensor without a new sample has no INVALID bit (normal operation) */
+    if (s->v[FA_V_acc_valid] == 0.0)
+        st &= ~FA_ACC_INVALID;
+    if (s->v[FA_V_mag_valid] == 0.0)
+        st &= ~FA_MAG_INVALID;
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
     fa__publish_gyro_bias(s);

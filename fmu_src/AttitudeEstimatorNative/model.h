@@ -17,7 +17,7 @@
 
 #define FA_MODEL_IDENTIFIER "AttitudeEstimator"
 /* GUID (FMI 2.0) and instantiation token (FMI 3.0); change it whenever a variable changes */
-#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000007}"
+#define FA_MODEL_GUID "{6b1f3c2e-7d0a-4e55-9c1b-fa0000000008}"
 
 /* X(name, type, kind, unit, start, description): type R (Real/Float64), I (Integer/Int32),
  * B (Boolean); kind IN (input), OUT (output, calculated), FIX (fixed parameter), TUN (tunable
@@ -91,7 +91,9 @@
     X(acc_lowpass_order, I, FIX, "", 2, "FMQ: first-order stages of the accelerometer low-pass, 1 or 2, each of time constant acc_lowpass/acc_lowpass_order") \
     X(gyro_bias_std0, R, FIX, "rad/s", 0.008726646259971648, "FMQ: prior standard deviation of each gyro-bias component (default 0.5 deg/s), positive") \
     X(stale_time, R, FIX, "s", 0.25, "a sensor whose inputs repeat bit for bit this long while the others show motion is stale and not used (status GYRO_STALE, ACC_STALE, MAG_STALE); 0 = off") \
-    X(stale_angle, R, FIX, "rad", 0.08726646259971647, "the motion (default 5 deg) the other sensors must show while a sensor repeats for it to be stale, in (0, pi/4)")
+    X(stale_angle, R, FIX, "rad", 0.08726646259971647, "the motion (default 5 deg) the other sensors must show while a sensor repeats for it to be stale, in (0, pi/4)") \
+    X(acc_valid, B, IN, "", 1, "true: acc_x/y/z carry a new accelerometer sample in this step; false: none (a slower sensor between its samples), acc_x/y/z ignored, no status bit") \
+    X(mag_valid, B, IN, "", 1, "true: mag_x/y/z carry a new magnetometer sample in this step; false: none (e.g. a 10 Hz magnetometer on a 100 Hz IMU), mag_x/y/z ignored, no status bit")
 
 /* FA_V_<name>: the value reference of each variable */
 #define FA__ENUM(name, type, kind, unit, start, desc) FA_V_##name,

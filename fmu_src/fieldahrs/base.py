@@ -72,7 +72,7 @@ from .stale import STALE_ANGLE, STALE_TIME, stale_fields, stale_gyro, stale_para
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["Status", "Estimator", "BatchResult", "run", "field_attitude", "accel_tilt", "tilt_yaw",
-           "check_inputs", "compensate", "sample", "Front", "PLAIN", "LOST",
+           "check_inputs", "compensate", "no_sample", "NO_SAMPLE", "sample", "Front", "PLAIN", "LOST",
            "MAG_REF_EXP1", "MAG_REF_EXP2", "GRAVITY", "PITCH_MARGIN", "GYRO_RANGE", "ACC_RANGE", "MAG_RANGE"]
 
 GRAVITY = 9.80665
@@ -239,6 +239,18 @@ def as_dt(dt) -> float:
         return float(dt)
     except (TypeError, ValueError):
         return math.nan
+
+
+#: the field of a sensor with no new sample in a step: NaN, which the front-end does not use
+NO_SAMPLE = (math.nan, math.nan, math.nan)
+
+
+def no_sample(status, acc_new, mag_new):
+    """The status of steps in which the accelerometer (``acc_new`` false) or the magnetometer had
+    no new sample: they were given :data:`NO_SAMPLE`, whose ``ACC_INVALID`` / ``MAG_INVALID`` bit
+    is cleared, since a slower sensor between its samples is normal operation, not a fault.
+    Scalars or arrays (the masks of :func:`run`)."""
+    return status & ~(np.where(acc_new, 0, _ACC_INVALID) | np.where(mag_new, 0, _MAG_INVALID))
 
 
 def compensate(mx, my, mz, bx, by, bz, degenerate2):
@@ -605,8 +617,17 @@ class Estimator:
     def step(self, gyro, acc, mag, dt):  # pragma: no cover - abstract
         """Process one sample; returns (roll, pitch, yaw) in rad and sets :attr:`status`.  Every
         estimator's step is the front-end :func:`sample` with the method's parts
-        (:meth:`FlatEstimator.step`, :meth:`fieldahrs.fmq.FMQ.step`)."""
+        (:meth:`FlatEstimator.step`, :meth:`fieldahrs.fmq.FMQ.step`).  ``acc`` or ``mag`` None:
+        that sensor has no new sample in this step (a slower magnetometer between its samples;
+        :meth:`_step_without`); the gyro drives every step."""
         raise NotImplementedError
+
+    def _step_without(self, gyro, acc, mag, dt):
+        """:meth:`step` with a sensor that has no new sample (None): it gets :data:`NO_SAMPLE` and
+        the status has no bit for it (:func:`no_sample`)."""
+        att = self.step(gyro, NO_SAMPLE if acc is None else acc, NO_SAMPLE if mag is None else mag, dt)
+        self.status = int(no_sample(self.status, acc is not None, mag is not None))
+        return att
 
     # -------------------------------------------------------------- outputs
     @property
@@ -758,7 +779,10 @@ class FlatEstimator(Estimator):
 
     # ------------------------------------------------------------------ step
     def step(self, gyro, acc, mag, dt):
-        """Process one sample (the method's step function); returns (roll, pitch, yaw) in rad."""
+        """Process one sample (the method's step function); returns (roll, pitch, yaw) in rad.
+        ``acc`` or ``mag`` None: no new sample of that sensor (:meth:`Estimator.step`)."""
+        if acc is None or mag is None:
+            return self._step_without(gyro, acc, mag, dt)
         s = self._stepper
         if s is None:
             s = self._bind_stepper()
@@ -950,7 +974,19 @@ def _as_n3(name, a, n=None):
     return a
 
 
-def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
+def _mask(name, valid, n):
+    """A sensor's mask of new samples as a bool array (N,), or None when every sample is new."""
+    if valid is None:
+        return None
+    v = np.asarray(valid)
+    if v.shape != (n,) or v.dtype.kind not in "biu" or (v.dtype.kind != "b" and not np.isin(v, (0, 1)).all()):
+        raise ValueError(f"{name} must be N={n} booleans (true: a new sample in that step), got "
+                         f"shape {v.shape} of {v.dtype}")
+    v = v.astype(bool)
+    return None if v.all() else v
+
+
+def run(est: Estimator, gyro, acc, mag, dt, *, acc_valid=None, mag_valid=None) -> BatchResult:
     """Run ``est`` over N samples; identical to calling ``est.step`` in a loop.
 
     Parameters
@@ -961,6 +997,10 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
         Body rates (rad/s), specific force (m/s²), raw field (µT).
     dt : float or array_like (N,)
         Step before each sample (the first one is used like any other).
+    acc_valid, mag_valid : array_like (N,) of bool, optional
+        False where that sensor has no new sample in the step (a 10 Hz magnetometer on a 100 Hz
+        IMU: true on every tenth step): its row is ignored, and no status bit says so (the FMU's
+        inputs ``acc_valid`` and ``mag_valid``; ``step`` with None).  Default: every row new.
 
     Returns
     -------
@@ -986,6 +1026,19 @@ def run(est: Estimator, gyro, acc, mag, dt) -> BatchResult:
     n = gyro.shape[0]
     acc = _as_n3("acc", acc, n)
     mag = _as_n3("mag", mag, n)
+    av, mv = _mask("acc_valid", acc_valid, n), _mask("mag_valid", mag_valid, n)
+    if av is not None or mv is not None:
+        if av is not None:
+            acc = acc.copy()
+            acc[~av] = math.nan
+        if mv is not None:
+            mag = mag.copy()
+            mag[~mv] = math.nan
+        r = run(est, gyro, acc, mag, dt)
+        r.status = no_sample(r.status, True if av is None else av, True if mv is None else mv)
+        if n:
+            est.status = int(r.status[-1])
+        return r
     if hasattr(est, "_run_arrays"):       # a compiled loop over the same step function
         return est._run_arrays(gyro, acc, mag, np.broadcast_to(np.asarray(dt, dtype=float), (n,)))
     dts = np.broadcast_to(np.asarray(dt, dtype=float), (n,)).tolist()

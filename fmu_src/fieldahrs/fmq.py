@@ -1040,7 +1040,10 @@ class FMQ(Estimator):
 
     # ------------------------------------------------------------ step
     def step(self, gyro, acc, mag, dt):
-        """Process one sample (:func:`fmq_step`, the C kernel's when built); returns (roll, pitch, yaw)."""
+        """Process one sample (:func:`fmq_step`, the C kernel's when built); returns (roll, pitch, yaw).
+        ``acc`` or ``mag`` None: no new sample of that sensor (:meth:`Estimator.step`)."""
+        if acc is None or mag is None:
+            return self._step_without(gyro, acc, mag, dt)
         (gx, gy, gz), (ax, ay, az), (mx, my, mz) = gyro, acc, mag
         xs, es, rs, bs, prm, ep, rp, bp = self._vectors()
         st = _kernel(xs, es, rs, bs, prm, ep, rp, bp, float(gx), float(gy), float(gz), float(ax), float(ay),

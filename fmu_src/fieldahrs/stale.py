@@ -157,18 +157,23 @@ def stale_fields(a, p, gx, gy, gz, ax, ay, az, mx, my, mz, dt, dt_max):
         a[_TA] = a[_TM] = a[_RA] = a[_RM] = a[_FA] = a[_FM] = 0.0
         return False, False
     T = p[_PT]
-    if ax == a[_LA] and ay == a[_LA + 1] and az == a[_LA + 2]:
+    # a field with a NaN component is no sample (a slower sensor between its samples, a dropout):
+    # the repetition of the last one goes on (its time and turn advance) but is judged only on a
+    # sample, so that a sensor stuck at one value is found whatever its rate
+    a_none = ax != ax or ay != ay or az != az
+    if a_none or (ax == a[_LA] and ay == a[_LA + 1] and az == a[_LA + 2]):
         _turned(a, _TA, _RA, _LA, gx, gy, gz, dt)
-        if a[_TA] >= T and a[_RA] > p[_PA]:
+        if not a_none and a[_TA] >= T and a[_RA] > p[_PA]:
             a[_FA] = 1.0
     else:
         a[_LA], a[_LA + 1], a[_LA + 2] = ax, ay, az
         a[_TA] = a[_RA] = a[_FA] = 0.0
-    if mx == a[_LM] and my == a[_LM + 1] and mz == a[_LM + 2]:
+    m_none = mx != mx or my != my or mz != mz
+    if m_none or (mx == a[_LM] and my == a[_LM + 1] and mz == a[_LM + 2]):
         if a[_TM] == 0.0:
             _keep_bias(a, _BM)
         _turned(a, _TM, _RM, _LM, gx, gy, gz, dt)
-        if a[_FM] == 0.0 and a[_TM] >= T and a[_RM] > p[_PA]:
+        if not m_none and a[_FM] == 0.0 and a[_TM] >= T and a[_RM] > p[_PA]:
             a[_FM] = 1.0
             _restore_bias(a, _BM)
     else:

@@ -106,6 +106,7 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
                             double az, double mx, double my, double mz, double dt, double dt_max)
 {
     double T = p[FA_ST_PT];
+    int a_none, m_none;
     if (!(T > 0.0) || !(dt > 0.0))
         return 0;
     if (!(dt <= dt_max)) {
@@ -114,19 +115,22 @@ FA_RARE int fa_stale_fields(double *a, const double *p, double gx, double gy, do
         a[FA_ST_TA] = a[FA_ST_TM] = a[FA_ST_RA] = a[FA_ST_RM] = a[FA_ST_FA] = a[FA_ST_FM] = 0.0;
         return 0;
     }
-    if (ax == a[FA_ST_LA] && ay == a[FA_ST_LA + 1] && az == a[FA_ST_LA + 2]) {
+    /* a field with a NaN component is no sample: its repetition goes on, judged only on a sample */
+    a_none = ax != ax || ay != ay || az != az;
+    m_none = mx != mx || my != my || mz != mz;
+    if (a_none || (ax == a[FA_ST_LA] && ay == a[FA_ST_LA + 1] && az == a[FA_ST_LA + 2])) {
         fa__stale_turned(a, FA_ST_TA, FA_ST_RA, FA_ST_LA, gx, gy, gz, dt);
-        if (a[FA_ST_TA] >= T && a[FA_ST_RA] > p[FA_ST_PA])
+        if (!a_none && a[FA_ST_TA] >= T && a[FA_ST_RA] > p[FA_ST_PA])
             a[FA_ST_FA] = 1.0;
     } else {
         fa__stale_put3(a, FA_ST_LA, ax, ay, az);
         a[FA_ST_TA] = a[FA_ST_RA] = a[FA_ST_FA] = 0.0;
     }
-    if (mx == a[FA_ST_LM] && my == a[FA_ST_LM + 1] && mz == a[FA_ST_LM + 2]) {
+    if (m_none || (mx == a[FA_ST_LM] && my == a[FA_ST_LM + 1] && mz == a[FA_ST_LM + 2])) {
         if (a[FA_ST_TM] == 0.0)
             fa__stale_keep_bias(a, FA_ST_BM);
         fa__stale_turned(a, FA_ST_TM, FA_ST_RM, FA_ST_LM, gx, gy, gz, dt);
-        if (a[FA_ST_FM] == 0.0 && a[FA_ST_TM] >= T && a[FA_ST_RM] > p[FA_ST_PA]) {
+        if (!m_none && a[FA_ST_FM] == 0.0 && a[FA_ST_TM] >= T && a[FA_ST_RM] > p[FA_ST_PA]) {
             a[FA_ST_FM] = 1.0;
             fa__stale_restore_bias(a, FA_ST_BM);
         }
