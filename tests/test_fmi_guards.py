@@ -489,7 +489,7 @@ def test_fmi3_instantiation_refuses_event_mode_and_intermediate_variables(native
 # ------------------------------------------------------------------ SetDebugLogging
 def test_set_debug_logging_honours_its_categories(lib):
     """Only the categories switched on reach the logger: logStatusWarning (input faults),
-    logStatusError (refused calls), logEvents (fault counts at terminate); an unknown category is an
+    logStatusError (refused calls), logEvents (episode ends, fault counts at terminate); an unknown category is an
     Error that changes nothing; the categories are the model description's."""
     assert [c.name for c in lib.md.logCategories] == ["logStatusError", "logStatusWarning", "logEvents"]
     inst = lib.new(state=S)
@@ -528,7 +528,7 @@ def test_set_debug_logging_honours_its_categories(lib):
     assert log(True, ["logEvents"]) == 0
     assert inst.raw("Terminate") == 0
     assert {c for _, c, _ in inst.messages[n0:]} == {"logEvents"}
-    assert any("MAG_INVALID: 2 occurrences in total" in m for _, _, m in inst.messages[n0:])
+    assert any(m.startswith("MAG_INVALID: 2 samples in 1 episode") for _, _, m in inst.messages[n0:])
     assert log(True, []) == 0                                                    # n = 0: every category
 
 

@@ -242,7 +242,7 @@ BAD_INPUTS = {
 }
 
 
-def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(est_fmu, motion):
+def test_bad_inputs_never_fail_the_step_and_are_logged_per_episode(est_fmu, motion):
     inputs, _ = motion
     f = estimator(est_fmu)
     status_vr = f.vr(["status"])
@@ -268,7 +268,7 @@ def test_bad_inputs_never_fail_the_step_and_are_logged_once_per_kind(est_fmu, mo
             assert sum(word in msg for _, msg in f.messages) == 1, word
     finally:
         f.close()
-    assert any("occurrences in total" in msg for _, msg in f.messages)
+    assert any(" samples in " in msg and "episode" in msg for _, msg in f.messages)
 
 
 def _check_refused(f, name, status_bit=True, native=False):

@@ -440,8 +440,8 @@ def test_fmq_defaults_are_fmqs(native):
         assert all(by[n].causality == "output" and by[n].unit == "rad/s" for n in GYRO_BIAS)
         assert all(by[n].variability == "fixed" and by[n].description.startswith("FMQ:")
                    for n in ("acc_lowpass", "acc_lowpass_order", "gyro_bias_std0"))
-    assert [v["name"] for v in native_fmu.variables()][-8:] == GYRO_BIAS + [
-        "acc_lowpass", "acc_lowpass_order", "gyro_bias_std0", "stale_time", "stale_angle"]
+    assert [v["name"] for v in native_fmu.variables()][-10:] == GYRO_BIAS + [
+        "acc_lowpass", "acc_lowpass_order", "gyro_bias_std0", "stale_time", "stale_angle", "acc_valid", "mag_valid"]
 
 
 def test_stale_defaults_are_the_estimators(native):
@@ -681,15 +681,16 @@ def test_image_of_another_method_is_refused(native, reference, fmi):
         c.close()
 
 
-def test_gates_logged_once_per_kind(native, reference):
+def test_gates_logged_by_episode(native, reference):
+    """The glitch run's gate episodes (a gyro glitch at 1 s, a 10x field at 3.2-3.7 s) fall in the
+    first 10 s after the filter starts, its convergence: not logged, but counted at terminate."""
     _, ref = reference
     inst = Inst(native[2]).initialise()
     try:
         run(inst, ref["_inputs"]["glitch"])
-        for what in ("magnetometer innovation beyond the chi-square gate", "filter re-anchored on it"):
-            assert sum(what in m for _, m in inst.messages) == 1, inst.messages
+        assert not any("MAG_GATED" in m or "GATE_REANCHOR" in m for _, m in inst.messages), inst.messages
         inst.fmu.terminate()
-        assert any("MAG_GATED" in m and "occurrences in total" in m for _, m in inst.messages)
+        assert any(m.startswith("MAG_GATED: ") and "episode" in m for _, m in inst.messages), inst.messages
     finally:
         inst.fmu.freeInstance()
 
@@ -865,7 +866,7 @@ def test_an_image_of_the_layout_before_gyro_bias_is_refused(native, reference, f
         run(inst, u, 0, 40)
         s = _get_state(inst)
         blob = bytearray(_serialize(inst, s))
-        assert blob[:8] == b"FAHRSFMU" and struct.unpack_from("<I", blob, 16)[0] == len(native_fmu.variables()) == 69
+        assert blob[:8] == b"FAHRSFMU" and struct.unpack_from("<I", blob, 16)[0] == len(native_fmu.variables()) == 71
         ref = run(inst, u, 40, 80)
         _set_state(inst, s)
         struct.pack_into("<I", blob, 16, 61)
@@ -972,7 +973,7 @@ def test_a_tunable_refused_by_the_method_keeps_the_running_parameters(native, re
 
 def test_stale_episode_logged_when_it_starts_and_when_it_ends(native, reference):
     """A frozen magnetometer on the tumble: MAG_STALE in status, one warning as the episode starts
-    and one event as it ends, no once-per-kind warning beside them."""
+    and one event as it ends, with their times."""
     u, _ = reference
     inst = Inst(native[2]).initialise()
     bad = u.copy()
@@ -980,27 +981,51 @@ def test_stale_episode_logged_when_it_starts_and_when_it_ends(native, reference)
     try:
         out = run(inst, bad)
         assert np.isfinite(out).all()
+        assert (out[100:160, 13].astype(int) & 524288).any()
         msgs = [m for _, m in inst.messages]
-        assert sum("magnetometer stale" in m for m in msgs) == 1, msgs
-        assert sum("magnetometer live again" in m for m in msgs) == 1, msgs
-        assert not any("MAG_STALE" in m for m in msgs), msgs
+        starts = [m for m in msgs if "MAG_STALE (magnetometer stale" in m]
+        ends = [m for m in msgs if "MAG_STALE ended" in m]
+        assert len(starts) == 1 and len(ends) == 1, msgs
+        assert 1.25 <= float(starts[0].split("t=")[1].split(" s")[0]) < 1.6, starts
+        assert 1.6 <= float(ends[0].split("t=")[1].split(" s")[0]) < 1.7, ends
     finally:
         inst.close()
 
 
-def test_bad_inputs_logged_once_per_kind_and_counted(native, reference):
-    u, _ = reference
+def test_bad_inputs_logged_per_episode_rate_limited_and_counted(native, biased):
+    """A NaN gyro in five episodes: logged when each starts and ends, with its time; flicker
+    within 1 s is one episode; a second start within 10 s of a logged one is counted, not logged,
+    and the next logged start says so; terminate gives the samples and episodes."""
+    x = biased.copy()                                  # 40 s of clean tumbling
+    for a, b in [(2.0, 2.3), (2.5, 2.6), (5.0, 5.5), (20.0, 20.2), (30.0, 30.1)]:
+        x[int(round(a / H)):int(round(b / H)), 0] = np.nan
     inst = Inst(native[2]).initialise()
-    bad = u.copy()
-    bad[100:130, 0] = np.nan
     try:
-        out = run(inst, bad)
+        out = run(inst, x)
         assert np.isfinite(out).all()
-        assert sum("gyro input" in m for _, m in inst.messages) == 1
+        starts = [m for _, m in inst.messages if m.startswith("t=") and "GYRO_INVALID (" in m]
+        ends = [m for _, m in inst.messages if "GYRO_INVALID ended" in m]
+        assert [m.split(" s:")[0] for m in starts] == ["t=2", "t=20", "t=30"], starts
+        assert "1 shorter episode since t=2 s not logged" in starts[1], starts
+        assert [m.split(" s:")[0] for m in ends] == ["t=2.6", "t=20.2", "t=30.1"], ends
         inst.fmu.terminate()
-        assert any("GYRO_INVALID" in m and "occurrences in total" in m for _, m in inst.messages)
+        assert any(m.startswith("GYRO_INVALID: 120 samples in 4 episodes") for _, m in inst.messages), inst.messages
     finally:
         inst.fmu.freeInstance()
+
+
+def test_nothing_logged_for_fmqs_start_up(native, biased):
+    """FMQ on 40 s of clean tumbling with a 0.6-1.1 °/s gyro bias: its start-up disturbances
+    (the field norm while the hard iron is learnt) are not logged; an input fault later is."""
+    x = biased.copy()
+    x[3000:3010, 6:9] = np.nan
+    inst = Inst(native[2], params={"method": 6}).initialise()
+    try:
+        out = run(inst, x)
+        warn = [m for st, m in inst.messages if st == 1]
+        assert warn == [w for w in warn if "MAG_INVALID" in w] and len(warn) == 1, warn
+    finally:
+        inst.close()
 
 
 # ------------------------------------------------------------------ rebuilt from sources/

@@ -26,36 +26,47 @@ int fa_var_kind(unsigned int vr) { return vr < FA_NV ? FA_VARS[vr].kind : -1; }
 
 static const char *const FA_TYPE_NAMES[3] = {"Real", "Integer", "Boolean"};
 
-/* the input faults logged once per kind, in the order of the former pythonfmu FMU's _FAULTS */
+/* the status bits logged by episode (model.h: fa_episode): each kind's bit, name and meaning; startup
+ * 1 for the kinds that are part of a normal start (the gates and disturbance tests while the bias
+ * filter converges), which are not logged in the first FA_STARTUP seconds after the filter starts
+ * (an episode still on after that is logged then, with its start time) */
 static const struct {
-    int bit;
+    int bit, startup;
     const char *kind, *what;
 } FA_FAULTS[FA_NFAULT] = {
-    {FA_GYRO_INVALID, "GYRO_INVALID", "gyro input NaN/Inf or saturated: attitude held, uncertainty grows"},
-    {FA_ACC_INVALID, "ACC_INVALID", "accelerometer input NaN/Inf, zero or saturated: not used"},
-    {FA_ACC_NORM, "ACC_NORM", "|acc| far from g (vehicle accelerating): accelerometer not used"},
-    {FA_MAG_INVALID, "MAG_INVALID", "magnetometer input NaN/Inf, zero or saturated: not used"},
-    {FA_MAG_DEGENERATE, "MAG_DEGENERATE", "bias-compensated or horizontal magnetic field ~ 0: not used"},
-    {FA_DT_INVALID, "DT_INVALID", "communication step <= 0: sample ignored"},
-    {FA_DT_GAP, "DT_GAP", "communication step > dt_max: treated as a data gap, covariance reset"},
-    {FA_PITCH_GUARD, "PITCH_GUARD", "pitch reached the +-90 deg guard of the Euler state: clamped"},
-    {FA_NOT_INITIALISED, "NOT_INITIALISED", "waiting for a valid accelerometer and magnetometer sample to initialise"},
-    {FA_COV_RESET, "COV_RESET", "covariance lost positive definiteness and was reset"},
-    {FA_SATURATED, "SATURATED", "a sensor component reached its range (gyro_range, acc_range, mag_range): that "
-                                "sensor not used"},
-    {4096, "MAG_DISTURBED", "magnetic field norm or dip far from the reference: magnetometer not used"},
-    {8192, "ACC_DISTURBED", "|acc| far from g in the low-pass: accelerometer not used"},
-    {FA_ACC_GATED, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
-    {FA_MAG_GATED, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
-    {FA_GATE_REANCHOR, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
+    {FA_GYRO_INVALID, 0, "GYRO_INVALID", "gyro input NaN/Inf or saturated: attitude held, uncertainty grows"},
+    {FA_ACC_INVALID, 0, "ACC_INVALID", "accelerometer input NaN/Inf, zero or saturated: not used"},
+    {FA_ACC_NORM, 0, "ACC_NORM", "|acc| far from g (vehicle accelerating): accelerometer not used"},
+    {FA_MAG_INVALID, 0, "MAG_INVALID", "magnetometer input NaN/Inf, zero or saturated: not used"},
+    {FA_MAG_DEGENERATE, 0, "MAG_DEGENERATE", "bias-compensated or horizontal magnetic field ~ 0: not used"},
+    {FA_DT_INVALID, 0, "DT_INVALID", "communication step <= 0: sample ignored"},
+    {FA_DT_GAP, 0, "DT_GAP", "communication step > dt_max: treated as a data gap, covariance reset"},
+    {FA_PITCH_GUARD, 0, "PITCH_GUARD", "pitch reached the +-90 deg guard of the Euler state: clamped"},
+    {FA_NOT_INITIALISED, 1, "NOT_INITIALISED", "waiting for a valid accelerometer and magnetometer sample to initialise"},
+    {FA_COV_RESET, 0, "COV_RESET", "covariance lost positive definiteness and was reset"},
+    {FA_SATURATED, 0, "SATURATED", "a sensor component reached its range (gyro_range, acc_range, mag_range): that "
+                                   "sensor not used"},
+    {4096, 1, "MAG_DISTURBED", "magnetic field norm or dip far from the reference: magnetometer not used"},
+    {8192, 1, "ACC_DISTURBED", "|acc| far from g in the low-pass: accelerometer not used"},
+    {FA_ACC_GATED, 1, "ACC_GATED", "accelerometer innovation beyond the chi-square gate: not used"},
+    {FA_MAG_GATED, 1, "MAG_GATED", "magnetometer innovation beyond the chi-square gate: not used"},
+    {FA_GATE_REANCHOR, 1, "GATE_REANCHOR", "a gate rejected one sensor for longer than gate_timeout: filter re-anchored on it"},
+    {FA_GYRO_STALE, 0, "GYRO_STALE", "gyro stale (its inputs repeat bit for bit while the other sensors show motion): "
+                                     "not used until they change"},
+    {FA_ACC_STALE, 0, "ACC_STALE", "accelerometer stale (its inputs repeat bit for bit while the gyro shows motion): "
+                                   "not used until they change"},
+    {FA_MAG_STALE, 0, "MAG_STALE", "magnetometer stale (its inputs repeat bit for bit while the gyro shows motion): "
+                                   "not used until they change"},
+    {FA_DEGRADED, 1, "DEGRADED", "estimate not trustworthy (the field disagrees with the attitude): see the *_std outputs"},
+    {FA_HARD_IRON_CHANGED, 0, "HARD_IRON_CHANGED", "the magnetometer's hard iron changed: the bias estimate took the "
+                                                   "lasting offset"},
 };
 
-/* the stale episodes, logged when each starts and ends instead of once per kind (a stale sensor
- * is a fault a HIL bench injects on purpose: each episode is news) */
-static const struct {
-    int bit;
-    const char *sensor;
-} FA_STALE_LOG[3] = {{FA_GYRO_STALE, "gyro"}, {FA_ACC_STALE, "accelerometer"}, {FA_MAG_STALE, "magnetometer"}};
+/* episodes: a bit clear for FA_EPISODE_HOLD s ends its episode (flicker within is one episode); at
+ * most one logged start per kind in FA_EPISODE_GAP s; the start-up kinds quiet for FA_STARTUP s */
+#define FA_EPISODE_HOLD 1.0
+#define FA_EPISODE_GAP 10.0
+#define FA_STARTUP 10.0
 
 #define FA_INVALID_PARAMETERS 2048
 static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
@@ -661,6 +672,8 @@ static void fa__apply_tunables(fa_model *m)
         fa__commit_tunables(&m->s, prm, mref);
 }
 
+static void fa__episode(fa_model *m, int k, int st, double t, double h);
+
 fa_status fa_model_do_step(fa_model *m, double t, double h)
 {
     fa_model_state *s = &m->s;
@@ -695,22 +708,58 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
     for (i = 0; i < FM_OUTPUT_SIZE; i++)
         s->v[FA_V_roll + i] = out[i];
     fa__publish_gyro_bias(s);
-    for (k = 0; k < 3; k++) {
-        int was = ((int)s->v[FA_V_status] & FA_STALE_LOG[k].bit) != 0, is = (st & FA_STALE_LOG[k].bit) != 0;
-        if (is && !was)
-            LOG_WARNING(m, "t=%.6g s: %s stale (its inputs repeat bit for bit while the other sensors show motion): "
-                           "not used until they change", t, FA_STALE_LOG[k].sensor);
-        else if (was && !is)
-            fa_model_log(m, FA_OK, "logEvents", "t=%.6g s: %s live again (its inputs change)", t,
-                         FA_STALE_LOG[k].sensor);
-    }
     s->v[FA_V_status] = st;
     s->time = t + h;
-    if (st)
-        for (k = 0; k < FA_NFAULT; k++)
-            if (st & FA_FAULTS[k].bit && s->fault_count[k]++ == 0)
-                LOG_WARNING(m, "t=%.6g s: %s (logged once; further occurrences are counted)", t, FA_FAULTS[k].what);
+    if (!s->started && !(st & FA_NOT_INITIALISED)) {
+        s->started = 1;
+        s->t_started = t;
+    }
+    for (k = 0; k < FA_NFAULT; k++)
+        fa__episode(m, k, st, t, h);
     return FA_OK;
+}
+
+/* the episode of kind k after the step from t over h with status st (FA_FAULTS, fa_episode) */
+static void fa__episode(fa_model *m, int k, int st, double t, double h)
+{
+    fa_model_state *s = &m->s;
+    fa_episode *e = &s->episode[k];
+    if (st & FA_FAULTS[k].bit) {
+        s->fault_count[k]++;
+        if (!e->active) {
+            e->active = 1;
+            e->logged = 0;
+            e->samples = 0;
+            e->start = t;
+            e->episodes++;
+        }
+        e->samples++;
+        e->last = t + h;
+        if (!e->logged && (!FA_FAULTS[k].startup || (s->started && t >= s->t_started + FA_STARTUP)) &&
+            (e->episodes == e->quiet + 1 || !(t < e->logged_at + FA_EPISODE_GAP))) {
+            char more[96] = "";
+            if (e->quiet && e->episodes == e->quiet + 1)        /* none logged before */
+                snprintf(more, sizeof more, "; %u earlier episode%s not logged", e->quiet, e->quiet == 1 ? "" : "s");
+            else if (e->quiet)
+                snprintf(more, sizeof more, "; %u shorter episode%s since t=%.6g s not logged", e->quiet,
+                         e->quiet == 1 ? "" : "s", e->logged_at);
+            if (e->start < t)
+                LOG_WARNING(m, "t=%.6g s: %s (%s since t=%.6g s%s)", t, FA_FAULTS[k].kind, FA_FAULTS[k].what, e->start,
+                            more);
+            else
+                LOG_WARNING(m, "t=%.6g s: %s (%s%s)", t, FA_FAULTS[k].kind, FA_FAULTS[k].what, more);
+            e->logged = 1;
+            e->logged_at = t;
+            e->quiet = 0;
+        }
+    } else if (e->active && !(t + h < e->last + FA_EPISODE_HOLD)) {
+        e->active = 0;
+        if (e->logged)
+            fa_model_log(m, FA_OK, "logEvents", "t=%.6g s: %s ended (from t=%.6g s, %u samples)", e->last,
+                         FA_FAULTS[k].kind, e->start, e->samples);
+        else
+            e->quiet++;
+    }
 }
 
 fa_status fa_model_terminate(fa_model *m)
@@ -722,9 +771,10 @@ fa_status fa_model_terminate(fa_model *m)
             if (!done[i] && (k < 0 || strcmp(FA_FAULTS[i].kind, FA_FAULTS[k].kind) < 0))
                 k = i;
         done[k] = 1;
-        if (m->s.fault_count[k] > 1)
-            fa_model_log(m, FA_OK, "logEvents", "%s: %u occurrences in total", FA_FAULTS[k].kind,
-                         m->s.fault_count[k]);
+        if (m->s.fault_count[k] > 0)
+            fa_model_log(m, FA_OK, "logEvents", "%s: %u samples in %u episode%s in total%s", FA_FAULTS[k].kind,
+                         m->s.fault_count[k], m->s.episode[k].episodes, m->s.episode[k].episodes == 1 ? "" : "s",
+                         m->s.episode[k].active ? " (the last still on)" : "");
     }
     m->s.mode = FA_MODE_TERMINATED;
     return FA_OK;
@@ -1013,14 +1063,16 @@ fa_status fa_model_free_state(fa_model *m, void **state)
 
 /* The image: magic "FAHRSFMU", then little-endian u32: image version, kernel version, FA_NV,
  * FA_NFAULT, the method id (0: none running yet) and the sizes of its four vectors (xs, bs, prm,
- * bprm; 0 with no method), mode, tunable_dirty, faults_logged, fault counts; f64 (IEEE bits):
- * time, v, applied_mag_ref, xs, bs, prm, bprm (each of its method's size); the failure message
+ * bprm; 0 with no method), mode, tunable_dirty, faults_logged, started, then for each kind of
+ * FA_FAULTS its sample count and episode (active, logged, samples, episodes, quiet); f64 (IEEE
+ * bits): time, t_started, each episode's start, last and logged_at, v, applied_mag_ref, xs, bs,
+ * prm, bprm (each of its method's size); the failure message
  * (FA_MSG_LEN bytes); then the u64 FNV-1a hash of everything before it.  An image is accepted only
  * by an instance whose parameter `method` is the image's method, with the same sizes. */
-#define FA_IMAGE_VERSION 3
-#define FA_IMAGE_U32 (12 + FA_NFAULT)
+#define FA_IMAGE_VERSION 4
+#define FA_IMAGE_U32 (13 + 6 * FA_NFAULT)
 #define FA_IMAGE_HEAD (8 + 4 * 9)          /* magic and the u32 up to the vector sizes */
-#define FA_IMAGE_SIZE(nvec) ((size_t)(8 + 4 * FA_IMAGE_U32 + 8 * (1 + FA_NV + 3 + (nvec)) + FA_MSG_LEN + 8))
+#define FA_IMAGE_SIZE(nvec) ((size_t)(8 + 4 * FA_IMAGE_U32 + 8 * (2 + 3 * FA_NFAULT + FA_NV + 3 + (nvec)) + FA_MSG_LEN + 8))
 static const unsigned char FA_MAGIC[8] = {'F', 'A', 'H', 'R', 'S', 'F', 'M', 'U'};
 
 /* the four vector sizes of a state (zeros before a method runs) */
@@ -1125,9 +1177,23 @@ fa_status fa_model_serialize(fa_model *m, const void *state, unsigned char *byte
     fa__put(&p, (unsigned)s->mode, 4);
     fa__put(&p, (unsigned)s->tunable_dirty, 4);
     fa__put(&p, (unsigned)s->faults_logged, 4);
-    for (i = 0; i < FA_NFAULT; i++)
+    fa__put(&p, (unsigned)s->started, 4);
+    for (i = 0; i < FA_NFAULT; i++) {
+        const fa_episode *e = &s->episode[i];
         fa__put(&p, s->fault_count[i], 4);
+        fa__put(&p, (unsigned)e->active, 4);
+        fa__put(&p, (unsigned)e->logged, 4);
+        fa__put(&p, e->samples, 4);
+        fa__put(&p, e->episodes, 4);
+        fa__put(&p, e->quiet, 4);
+    }
     fa__put_f64(&p, &s->time, 1);
+    fa__put_f64(&p, &s->t_started, 1);
+    for (i = 0; i < FA_NFAULT; i++) {
+        fa__put_f64(&p, &s->episode[i].start, 1);
+        fa__put_f64(&p, &s->episode[i].last, 1);
+        fa__put_f64(&p, &s->episode[i].logged_at, 1);
+    }
     fa__put_f64(&p, s->v, FA_NV);
     fa__put_f64(&p, s->applied_mag_ref, 3);
     fa__put_f64(&p, s->xs, (int)n[0]);
@@ -1193,9 +1259,23 @@ fa_status fa_model_deserialize(fa_model *m, const unsigned char *bytes, size_t s
         s.method = me;
         s.tunable_dirty = (int)fa__take(&p, 4);
         s.faults_logged = (int)fa__take(&p, 4);
-        for (i = 0; i < FA_NFAULT; i++)
+        s.started = (int)fa__take(&p, 4);
+        for (i = 0; i < FA_NFAULT; i++) {
+            fa_episode *e = &s.episode[i];
             s.fault_count[i] = (unsigned int)fa__take(&p, 4);
+            e->active = (int)fa__take(&p, 4);
+            e->logged = (int)fa__take(&p, 4);
+            e->samples = (unsigned int)fa__take(&p, 4);
+            e->episodes = (unsigned int)fa__take(&p, 4);
+            e->quiet = (unsigned int)fa__take(&p, 4);
+        }
         fa__take_f64(&p, &s.time, 1);
+        fa__take_f64(&p, &s.t_started, 1);
+        for (i = 0; i < FA_NFAULT; i++) {
+            fa__take_f64(&p, &s.episode[i].start, 1);
+            fa__take_f64(&p, &s.episode[i].last, 1);
+            fa__take_f64(&p, &s.episode[i].logged_at, 1);
+        }
         fa__take_f64(&p, s.v, FA_NV);
         fa__take_f64(&p, s.applied_mag_ref, 3);
         fa__take_f64(&p, s.xs, (int)n[0]);

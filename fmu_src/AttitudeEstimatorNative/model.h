@@ -134,7 +134,7 @@ typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_
 /* the logger the glue gives the model: one finished message (no format string) */
 typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
 
-#define FA_NFAULT 16        /* kinds of input fault logged once each (the former pythonfmu FMU's _FAULTS) */
+#define FA_NFAULT 21        /* kinds of status bit logged by episode (FA_FAULTS in model.c) */
 #define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
 #define FA_MSG_LEN 240
 
@@ -173,6 +173,16 @@ typedef struct fa_method {
 /* the table entry of a method id, NULL when it is not registered */
 const fa_method *fa_method_find(int id);
 
+/* one kind of status bit's episode: it starts with the bit and ends when the bit has been clear
+ * for FA_EPISODE_HOLD; logged when it starts and ends, at most one logged start per kind in
+ * FA_EPISODE_GAP (the others counted in quiet) */
+typedef struct fa_episode {
+    int active, logged;                 /* an episode is on; its start was logged */
+    unsigned int samples;               /* samples with the bit in this episode */
+    unsigned int episodes, quiet;       /* episodes so far; episodes not logged since the last logged one */
+    double start, last, logged_at;      /* its first sample, the end of its last sample, the last logged start */
+} fa_episode;
+
 /* everything an FMU state holds: what a doStep depends on */
 typedef struct fa_model_state {
     int mode;                           /* fa_mode */
@@ -186,7 +196,10 @@ typedef struct fa_model_state {
     double bs[FA_MAX_VECTOR];           /* bias-filter state vector (bs_size) */
     double prm[FA_MAX_VECTOR];          /* parameter vector (prm_size) */
     double bprm[FA_MAX_VECTOR];         /* bias-filter parameter vector (bprm_size) */
-    unsigned int fault_count[FA_NFAULT];
+    unsigned int fault_count[FA_NFAULT]; /* samples with each kind's bit */
+    fa_episode episode[FA_NFAULT];      /* each kind's episode (model.c, "episodes") */
+    int started;                        /* the filter has been initialised (status without NOT_INITIALISED) */
+    double t_started;                   /* the time it was */
     char failed[FA_MSG_LEN];            /* why initialisation was refused ("" if not) */
 } fa_model_state;
 

@@ -276,8 +276,8 @@ def model_description(fmi: int) -> str:
     units = "\n".join(_unit_xml(u) for u in _units(vs))
     cats = "\n".join(f'    <Category name="{c}" description="{d}"/>' for c, d in (
         ("logStatusError", "errors: refused parameters, states and calls"),
-        ("logStatusWarning", "input faults, once per kind"),
-        ("logEvents", "fault counts at terminate")))
+        ("logStatusWarning", "the start of each fault, rejection or degradation episode, with its time"),
+        ("logEvents", "the end of each logged episode; samples and episodes per kind at terminate")))
     tool = f"fieldahrs {package_version()} (fieldahrs.fmu.native_fmu)"
     header = (f'description={quoteattr(description())} author="fieldahrs" version="{package_version()}"\n'
               f'  generationTool="{tool}" generationDateAndTime="{generation_time()}"\n'
