@@ -60,6 +60,7 @@ import math
 from collections import namedtuple
 
 from . import _numpy_on_demand, trig
+from .bounds import KEYWORDS, require, require_all
 from .checks import _positive, _vec3  # noqa: F401  (the estimators import them from here)
 from .gating import _MAG_GATED, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT
 from .linalg import norm3
@@ -497,6 +498,10 @@ class Estimator:
         A sensor whose vector repeats bit for bit for ``stale_time`` seconds (default 0.25; 0: off)
         while the others show a motion of more than ``stale_angle`` (rad, default 5°, below 45°) is
         stale and not used (:mod:`fieldahrs.stale`: ``GYRO_STALE``, ``ACC_STALE``, ``MAG_STALE``).
+
+    A setting that the estimator FMU has a parameter for must lie within that parameter's bounds
+    (:mod:`fieldahrs.bounds`), else ``ValueError`` names it, its value, the range and why, as the FMU
+    refuses it; ``inf`` (or None) for a range or ``acc_tol`` stays "off".
     """
 
     #: short name used in tables and the FMU's ``method`` parameter
@@ -509,12 +514,32 @@ class Estimator:
                  gate=GATE_ALPHA, gate_timeout=GATE_TIMEOUT, gate_sync=GATE_SYNC, stale_time=STALE_TIME,
                  stale_angle=STALE_ANGLE):
         self.set_mag_ref(mag_ref)
+        # first the bounds of the FMU's parameters (fieldahrs.bounds: the FMU's decision), then the class's own checks
+        require("gravity", gravity)
+        require("acc_tol", acc_tol, allow_inf=True)
+        require("dt_max", dt_max)
         self.gravity = _positive("gravity", gravity)
         self.acc_tol = _positive("acc_tol", acc_tol, allow_inf=True)
         self.dt_max = _positive("dt_max", dt_max)
+        for nm, r in (("gyro_range", gyro_range), ("acc_range", acc_range), ("mag_range", mag_range)):
+            if r is not None:                                         # None, inf: no range
+                require(nm, r, allow_inf=True)
         self._ranges = tuple(math.inf if r is None else _positive(nm, r, allow_inf=True) for nm, r in
                              (("gyro_range", gyro_range), ("acc_range", acc_range), ("mag_range", mag_range)))
         self.bias_compensation = bool(bias_compensation)
+        if not (gate is None or gate is False or gate == 0):         # gate_bound's "no gate"
+            require("gate", gate)
+        require("gate_timeout", gate_timeout)
+        require("gate_sync", gate_sync)
+        # the bias filter's settings (before its own checks): the FMU's bias_*, and its gate's,
+        # which the FMU sets with the estimator's gate_alpha, gate_timeout and gate_sync
+        given = ({k: getattr(bias_filter, k) for k in ("q_field", "q_bias", "r", "bias_std0", "gate", "gate_timeout",
+                                                         "gate_sync")}
+                 if isinstance(bias_filter, MagBiasKF) else dict(bias_filter or {}))
+        for k, v in given.items():
+            fmu = {"gate": "gate_alpha", "gate_timeout": "gate_timeout", "gate_sync": "gate_sync"}.get(k)
+            if (fmu or KEYWORDS.get("bias_filter." + k)) and not (k == "gate" and (v is None or v is False or v == 0)):
+                require("bias_filter." + k, v, name=fmu)
         if isinstance(bias_filter, MagBiasKF):
             self.bias_filter = bias_filter
         else:
@@ -526,6 +551,8 @@ class Estimator:
         self._stale = (STALE_TIME, STALE_ANGLE)
         self.stale_time, self.stale_angle = stale_time, stale_angle
         self._x0 = None if x0 is None else _vec3("x0", x0)
+        if self._x0 is not None:
+            require_all("x0", self._x0)
         self.reset()
 
     @property
@@ -535,6 +562,7 @@ class Estimator:
 
     @stale_time.setter
     def stale_time(self, v):
+        require("stale_time", v)
         self._stale = (_positive("stale_time", v, allow_zero=True), self._stale[1])
         stale_params(self.bias_filter._p, *self._stale)
 
@@ -545,6 +573,7 @@ class Estimator:
 
     @stale_angle.setter
     def stale_angle(self, v):
+        require("stale_angle", v)
         x = _positive("stale_angle", v)
         if not x < math.pi / 4:
             raise ValueError(f"stale_angle must be below pi/4 (45 degrees), got {v!r}")
@@ -555,6 +584,7 @@ class Estimator:
         """Set the geomagnetic reference m_g (NED, µT); allowed at any time (the paper's §4:
         update it as the vehicle travels)."""
         m = _vec3("mag_ref", mag_ref)
+        require_all("mag_ref", m)
         n = norm3(*m)
         if n < 1e-9:
             raise ValueError("mag_ref must be a non-zero field vector (µT)")

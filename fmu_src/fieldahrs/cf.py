@@ -19,6 +19,7 @@ import functools
 
 from . import native as _native
 from .base import _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
+from .bounds import Bounded, require, require_all
 from .euler import EulerFilter, attitude_outputs, euler_init, f, finish, measured_attitude
 from .rotation import wrap_angle
 from .trig import sincos
@@ -123,7 +124,13 @@ class CF(EulerFilter):
         _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, cf_outputs))
         _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, cf_outputs))
 
+    #: the FMU's tunable cf_tau, and Q as FM's: within their bounds whenever set (fieldahrs.bounds)
+    tau, Q = Bounded(), Bounded()
+
     def __init__(self, mag_ref=None, *, tau: float = 2.0, **kw):
+        require("tau", tau)
+        if "Q" in kw:
+            require_all("Q", kw["Q"])
         self.tau = _positive("tau", tau)
         super().__init__(mag_ref, **kw)
 

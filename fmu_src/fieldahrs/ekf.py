@@ -16,6 +16,7 @@ import functools
 
 from . import native as _native
 from .base import _DECL, _positive, sample, sample_run, sample_step_out
+from .bounds import Bounded, require, require_all
 from .euler import (_GB1, _GB2, _R, EKF_PARAM_SIZE, EulerFilter, euler_gap, euler_hold, euler_init, euler_lost,
                     euler_outputs, euler_update, libm_predict, measured_attitude)
 from .rotation import wrap_angle
@@ -87,11 +88,20 @@ class EKF(EulerFilter):
         _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, ekf_outputs))
         _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, ekf_outputs))
 
+    #: the FMU's tunables q_*: within their bounds whenever set (fieldahrs.bounds)
+    Q = Bounded()
+
     def __init__(self, mag_ref=None, *, r_roll=4e-4, r_pitch=4e-4, r_yaw=1e-3, **kw):
+        require("r_roll", r_roll)
+        require("r_pitch", r_pitch)
+        require("r_yaw", r_yaw)
+        if "Q" in kw:
+            require_all("Q", kw["Q"])
         self.r = (_positive("r_roll", r_roll), _positive("r_pitch", r_pitch), _positive("r_yaw", r_yaw))
         super().__init__(mag_ref, **kw)
 
     def _set_r(self, i, name, v):
+        require(name, v)
         r = list(self.r)
         r[i] = _positive(name, v)
         self.r = tuple(r)          # (r is a parameter: the vector is rebuilt before the next step)

@@ -30,6 +30,7 @@ import math
 from . import _numpy_on_demand
 from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
                    _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
+from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3
@@ -381,10 +382,16 @@ class FM(EulerFilter):
     _METHOD_ID = 1
 
     _PARAMS = EulerFilter._PARAMS | {"r_acc", "r_mag", "horizontal_mag", "_mg_h"}
+    #: the FMU's tunables q_*, r_acc, r_mag: within their bounds whenever set (fieldahrs.bounds)
+    Q, r_acc, r_mag = Bounded(), Bounded(), Bounded()
 
     def __init__(self, mag_ref=None, *, horizontal_mag: bool = False, r_acc: float = 4e-4,
                  r_mag: float = 4e-4, **kw):
         from .base import _positive
+        require("r_acc", r_acc)
+        require("r_mag", r_mag)
+        if "Q" in kw:
+            require_all("Q", kw["Q"])
         self.r_acc = _positive("r_acc", r_acc)
         self.r_mag = _positive("r_mag", r_mag)
         self.horizontal_mag = bool(horizontal_mag)

@@ -55,6 +55,7 @@ import math
 from . import _numpy_on_demand, trig
 from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, accel_tilt, as_dt, lost_nothing,
                    sample, sample_run, tilt_yaw)
+from .bounds import require
 from .fm import horizontal_component, horizontal_reference
 from .gating import _MAG_GATED, _REANCHOR
 from .linalg import lowpass3, norm2, sym3_eigh
@@ -869,9 +870,12 @@ class FMQ(Estimator):
         self.P0 = tuple(_positive(f"P0[{i}]", v) for i, v in enumerate(P0))
         if len(self.P0) != 3:
             raise ValueError(f"P0 must have 3 components, got {len(self.P0)}")
+        require("bias_std0", bias_std0)                   # the FMU's gyro_bias_std0
         self.bias_std0 = _positive("bias_std0", bias_std0)
         self.bias_confidence = _positive("bias_confidence", bias_confidence)
+        require("acc_lowpass", acc_lowpass)
         self.acc_lowpass = _positive("acc_lowpass", acc_lowpass, allow_zero=True)
+        require("acc_lowpass_order", acc_lowpass_order)
         if acc_lowpass_order not in (1, 2) or isinstance(acc_lowpass_order, bool):
             raise ValueError(f"acc_lowpass_order must be 1 or 2, got {acc_lowpass_order!r}")
         self.acc_lowpass_order = int(acc_lowpass_order)
@@ -899,6 +903,7 @@ class FMQ(Estimator):
             self.rest = RestDetector() if rest and self.gyro_bias else None
         else:
             raise ValueError(f"rest must be a bool, a dict of RestDetector arguments or a RestDetector, got {rest!r}")
+        require("mag_delay", mag_delay)
         self.mag_delay = _positive("mag_delay", mag_delay, allow_zero=True)
         if self.mag_delay > MAG_DELAY_MAX:
             raise ValueError(f"mag_delay must be at most {MAG_DELAY_MAX} s (the delay line holds {MAX_LAG} "

@@ -32,6 +32,7 @@ from .native import vector
 from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, lost_nothing, sample,
                    sample_run,
                    sample_step_out, tilt_yaw)
+from .bounds import Bounded, require
 from .fm import horizontal_component, horizontal_reference
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
 
@@ -189,9 +190,14 @@ class NECF(FlatEstimator):
         _kernel_out = staticmethod(functools.partial(sample_step_out, _kernel.__func__, necf_outputs))
         _kernel_run = staticmethod(functools.partial(sample_run, _kernel.__func__, necf_outputs))
 
+    #: the FMU's tunables necf_kp, necf_ki: within their bounds whenever set (fieldahrs.bounds)
+    kp, ki = Bounded(), Bounded()
+
     def __init__(self, mag_ref=None, *, kp: float = 0.5, ki: float = 0.02, k_acc: float = 1.0,
                  k_mag: float = 1.0, **kw):
         self._xs = vector([0.0] * NECF_STATE_SIZE)
+        require("kp", kp)
+        require("ki", ki)
         self.kp = _positive("kp", kp, allow_zero=True)
         self.ki = _positive("ki", ki, allow_zero=True)
         self.k_acc = _positive("k_acc", k_acc, allow_zero=True)
