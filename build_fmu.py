@@ -478,8 +478,28 @@ def _tumbling_inputs(steps, h):
     return np.hstack([m.gyro, m.acc, m.mag]).tolist()
 
 
+def fmpy_replay(fmu_path) -> "list[dict]":
+    """The estimator's reference run: ``fmpy.simulate_fmu`` replaying the checked-in ``input.csv``
+    (FMI 2.0 or 3.0 FMU, its start values, 0.01 s output interval), what any FMI tool can do with
+    the two files alone; the rows after time 0, every Real output as a float.  fmpy's
+    communication points are k x 0.01 and its steps their differences (not exactly 0.01), and it
+    interpolates input.csv at those points: the floats are those of that run, bit for bit (the same
+    for both FMI versions), up to 1e-11 from a run with steps of exactly 0.01 s."""
+    import numpy as np
+    from fmpy import read_model_description, simulate_fmu
+    md = read_model_description(str(fmu_path))
+    outs = [v.name for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
+    inp = np.genfromtxt(SRC / REFERENCE_DIR["AttitudeEstimator"] / "input.csv", delimiter=",", names=True)
+    h = 0.01
+    res = simulate_fmu(str(fmu_path), input=inp, output=outs, stop_time=REFERENCE_STEPS * h, output_interval=h)
+    return [{"time": float(r["time"]), **{n: float(r[n]) for n in outs}} for r in res[1:]]
+
+
 def reference_run(model: str, fmu_path) -> "list[dict]":
-    """Outputs of a fixed run of the built FMU (the content of the model folder's ``reference.csv``)."""
+    """Outputs of a fixed run of the built FMU (the content of the model folder's ``reference.csv``):
+    the estimator's is :func:`fmpy_replay`, UUVSensors' 200 steps of the co-simulation driver."""
+    if model == "AttitudeEstimator":
+        return fmpy_replay(fmu_path)
     sys.path.insert(0, str(SRC))
     from fieldahrs.fmu.cosim import Fmu
     f = Fmu(fmu_path, "reference", {"scenario": "exp2_rectangle", "seed": 0} if model == "UUVSensors" else {})
@@ -520,8 +540,8 @@ def write_reference(model: str, dest=ROOT / "models") -> pathlib.Path:
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
-        for r in rows:
-            w.writerow({k: repr(v) for k, v in r.items()})
+        for r in rows:                  # repr: the shortest string that reads back as the same double
+            w.writerow({k: repr(float(v)) for k, v in r.items()})
     return path
 
 
@@ -538,7 +558,8 @@ def main(argv=None) -> int:
                         "default: rebuild everything")
     p.add_argument("--write-references", action="store_true",
                    help="rewrite the reference.csv of UUVSensors and of the estimator (fmu_src/AttitudeEstimatorNative/, "
-                        "from the native AttitudeEstimator.fmu) from the built FMUs (checked-in references)")
+                        "fmpy replaying its input.csv on the native AttitudeEstimator.fmu) from the built FMUs "
+                        "(checked-in references); with --model, only those models' (native: the estimator's)")
     args = p.parse_args(argv)
     chosen = args.model or MODELS + ("native",)
     dest = pathlib.Path(args.dest)
@@ -559,6 +580,8 @@ def main(argv=None) -> int:
                 _built(print, write_ssp(dest))
     if args.write_references:
         for m in ("UUVSensors", "AttitudeEstimator"):
+            if args.model and ("native" if m == "AttitudeEstimator" else m) not in args.model:
+                continue
             if (dest / f"{m}.fmu").exists():
                 print(f"wrote {write_reference(m, args.dest)}")
     return 0

@@ -137,28 +137,55 @@ def _read_reference(model):
 @pytest.mark.parametrize("model", ["AttitudeEstimator", "UUVSensors"])
 def test_reference_output(fmus, model):
     """The built FMU reproduces the checked-in reference output of its folder's reference.csv
-    (the estimator's: fmu_src/AttitudeEstimatorNative/)."""
+    (the estimator's, fmu_src/AttitudeEstimatorNative/: bit for bit, its generator
+    build_fmu.reference_run; the pythonfmu UUVSensors' within 1e-9, its numpy's last bits)."""
     if fmus.get(model) is None:
         pytest.skip(f"{model}.fmu was not built (no C compiler)")
     names, ref = _read_reference(model)
     rows = build_fmu.reference_run(model, fmus[model])
     got = np.array([[r[n] for n in names] for r in rows])
-    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
+    if model == "AttitudeEstimator":
+        assert got.shape == ref.shape and got.tobytes() == ref.tobytes(), np.abs(got - ref).max()
+    else:
+        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("model", ["AttitudeEstimator", "AttitudeEstimator_fmi3"])
 def test_reference_replays_in_fmpy_from_the_checked_in_input_csv(fmus, model):
     """Any FMI tool can reproduce reference.csv from input.csv alone: fmpy's own simulate_fmu, no
-    fieldahrs code in the loop (FMI 2.0 and 3.0)."""
-    from fmpy import simulate_fmu
+    fieldahrs code in the loop, gives every float of it bit for bit (FMI 2.0 and 3.0), and every
+    Real output of the FMU is in it (gyro_bias_x/y/z too)."""
+    from fmpy import read_model_description, simulate_fmu
     if fmus.get(model) is None:
         pytest.skip(f"{model}.fmu was not built (no C compiler)")
     names, ref = _read_reference("AttitudeEstimator")
+    md = read_model_description(str(fmus[model]))
+    assert names[1:] == [v.name for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
+    assert {"gyro_bias_x", "gyro_bias_y", "gyro_bias_z"} <= set(names)
     inp = np.genfromtxt(ROOT / "fmu_src" / build_fmu.REFERENCE_DIR["AttitudeEstimator"] / "input.csv",
                         delimiter=",", names=True)
     res = simulate_fmu(str(fmus[model]), input=inp, output=names[1:], stop_time=2.0, output_interval=H)
     got = np.array([[r[n] for n in names] for r in res[1:]])
-    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
+    assert got.shape == ref.shape == (build_fmu.REFERENCE_STEPS, len(names))
+    assert got.tobytes() == ref.tobytes(), (np.count_nonzero(got != ref), np.abs(got - ref).max())
+    assert np.abs(ref[:, 1:]).max() > 0 and len({r.tobytes() for r in ref}) == len(ref)    # a run, not a blank
+
+
+def test_reference_csv_is_written_repr_exact():
+    """Each number of the estimator's reference.csv is the shortest string of its double (repr):
+    read back, every value is the double that was written; written again, the file is the same."""
+    import io
+    path = ROOT / "fmu_src" / build_fmu.REFERENCE_DIR["AttitudeEstimator"] / "reference.csv"
+    text = path.read_bytes().decode()              # the csv module's \r\n kept
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert all(repr(float(v)) == v for r in rows for v in r.values())
+    out = io.StringIO(newline="")
+    w = csv.DictWriter(out, fieldnames=list(rows[0]))
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: repr(float(v)) for k, v in r.items()})
+    assert out.getvalue() == text
 
 
 # ------------------------------------------------------------------ FMU state
