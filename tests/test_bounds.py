@@ -220,13 +220,16 @@ def test_tunables_set_on_a_running_class_decide_as_the_fmu_in_step_mode(lib):
 
 # ------------------------------------------------------------------ the keywords are the FMU's
 def fmu_vectors(image):
-    """(xs, bs, prm, bprm) of a serialized FMU state (model.c's image: magic, the u32 header with
-    FA_NV, FA_NFAULT and the four sizes, then time, the variables, the applied reference field
-    and the vectors as little-endian doubles)."""
+    """(xs, bs, prm, bprm) of a serialized FMU state (model.c's image, version 4: magic, the u32
+    header with FA_NV, FA_NFAULT and the four sizes, 13 + 6 FA_NFAULT u32 in all, then time,
+    t_started, three doubles per fault kind, the variables, the applied reference field and the
+    vectors as little-endian doubles)."""
     u = struct.unpack_from("<12I", image, 8)
+    assert u[0] == 4, "another image version: update this reader with model.c's"
     nv, nfault, sizes = u[2], u[3], u[5:9]
-    f = np.frombuffer(image, dtype="<f8", count=1 + nv + 3 + sum(sizes), offset=8 + 4 * (12 + nfault))
-    out, k = [], 1 + nv + 3
+    head = 2 + 3 * nfault
+    f = np.frombuffer(image, dtype="<f8", count=head + nv + 3 + sum(sizes), offset=8 + 4 * (13 + 6 * nfault))
+    out, k = [], head + nv + 3
     for n in sizes:
         out.append(f[k:k + n].copy())
         k += n

@@ -386,14 +386,14 @@ def _random_kw(rng, k, method):
     kw = dict(mag_ref=tuple(mref), bias_compensation=bool(k % 2), gravity=rng.uniform(9.7, 9.9),
               acc_tol=rng.uniform(0.05, 1), dt_max=rng.uniform(0.05, 2), gyro_range=rng.uniform(1, 40),
               acc_range=rng.uniform(20, 200), mag_range=math.inf if k % 5 == 0 else rng.uniform(100, 2000),
-              gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
+              gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -1)),
               gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
               bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
                                bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))))
     if method != "NECF":
         kw.update(Q=tuple(10.0 ** rng.uniform(-9, -2, 3)), P0=tuple(rng.uniform(0.001, 1, 3)),
                   q_no_gyro=rng.uniform(0, 0.1))
-    kw.update({name: (rng.uniform(0.0, 1.0) if method == "NECF" and k % 3 else 10.0 ** rng.uniform(-6, 1))
+    kw.update({name: (rng.uniform(0.0, 1.0) if method == "NECF" and k % 3 else 10.0 ** rng.uniform(-3, 0.99))
                for name in OWN[method]})
     return kw
 

@@ -759,7 +759,7 @@ def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
                   r_mag=10.0 ** rng.uniform(-6, -1), gravity=rng.uniform(9.7, 9.9), acc_tol=rng.uniform(0.05, 1),
                   dt_max=rng.uniform(0.05, 2), gyro_range=rng.uniform(1, 40), acc_range=rng.uniform(20, 200),
                   mag_range=math.inf if k % 5 == 0 else rng.uniform(100, 2000),
-                  gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -0.5)),
+                  gate=False if k % 4 == 0 else float(10.0 ** rng.uniform(-12, -1)),
                   gate_timeout=rng.uniform(0.01, 5), gate_sync=0.0 if k % 7 == 0 else rng.uniform(0, 0.05),
                   bias_filter=dict(q_field=rng.uniform(0, 1), q_bias=rng.uniform(0, 1e-2), r=rng.uniform(0.01, 2),
                                    bias_std0=rng.uniform(1, 100), bias0=tuple(rng.normal(size=3))),

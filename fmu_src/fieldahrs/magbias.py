@@ -58,6 +58,7 @@ from . import _numpy_on_demand
 
 import math
 
+from . import bounds as _bounds
 from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
@@ -396,6 +397,9 @@ class _Param:
         return obj.__dict__[self.name]
 
     def __set__(self, obj, value):
+        key = "bias_filter." + self.name
+        if key in _bounds.KEYWORDS:      # the bound of the FMU parameter it is (fieldahrs.bounds)
+            _bounds.require(key, value)
         v = _positive(self.name, value, allow_zero=self.allow_zero)
         obj.__dict__[self.name] = v
         obj._p[self.index] = v * v if self.square else v
