@@ -1,5 +1,7 @@
-"""BROAD loader, frames and benchmark CLI (skipped where the recordings are not available)."""
+"""BROAD loader, frames, leave-one-out protocol and benchmark CLI (skipped where the recordings are
+not available)."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -40,7 +42,9 @@ def test_benchmark_json_on_a_shortened_trial(tmp_path, capsys):
     savemat(str(tmp_path / "01_short.mat"), {k: (v[:n] if getattr(v, "ndim", 0) == 2 and v.shape[0] > n else v)
                                             for k, v in d.items() if not k.startswith("__")})
     assert cli.main(["broad", "--data", str(tmp_path), "--json"]) == 0
-    res = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)
+    assert out["fmq_loo"] == {"skipped": "needs at least 2 trials, 1 found"}
+    res = out["trials"]
     assert list(res) == ["01_short"]
     assert set(res["01_short"]) == set(broad.METHOD_KEYS)
     for m, v in res["01_short"].items():
@@ -77,7 +81,100 @@ def test_methods_subset_on_a_shortened_trial(tmp_path, capsys):
     savemat(str(tmp_path / "01_short.mat"), {k: (v[:12000] if getattr(v, "ndim", 0) == 2 and v.shape[0] > 12000 else v)
                                             for k, v in d.items() if not k.startswith("__")})
     assert cli.main(["broad", "--data", str(tmp_path), "--json", "--methods", "FMQ,FM"]) == 0
-    assert set(json.loads(capsys.readouterr().out)["01_short"]) == {"FM", "FMQ"}
+    assert set(json.loads(capsys.readouterr().out)["trials"]["01_short"]) == {"FM", "FMQ"}
+
+
+def test_loo_select_against_an_oracle():
+    """Leave one out on a matrix whose answer is worked out by hand.  Point 1 is the best on the
+    mean over all four trials (1.25) because of trial 3 alone; without trial 3 point 0 is (1.0
+    against 1.33), so trial 3 is scored with point 0 (4.0), not with its own best (0.0)."""
+    s = np.array([[1.0, 1.0, 1.0, 4.0],      # point 0
+                  [2.0, 1.0, 1.0, 1.0],      # point 1 (mean 1.25, the lowest)
+                  [3.0, 3.0, 0.5, 3.0]])     # point 2
+    choice, loo = broad.loo_select(s)
+    # without trial 0: sums 6, 3, 6.5 -> 1; trial 1: 6, 4, 6.5 -> 1; trial 2: 6, 4, 9 -> 1;
+    # trial 3: 3, 4, 6.5 -> 0
+    assert choice.tolist() == [1, 1, 1, 0]
+    assert loo.tolist() == [2.0, 1.0, 1.0, 4.0]
+    assert loo.mean() == 2.0 > s.mean(axis=1).min()          # selection costs: 2.0 against 1.25
+
+
+def test_loo_select_ties_go_to_the_earlier_point_and_a_failed_run_never_wins():
+    s = np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, np.nan, 0.0]])
+    choice, loo = broad.loo_select(s)
+    # the NaN point is infinite wherever trial 1 counts; without trial 1 it is the best (0)
+    assert choice.tolist() == [0, 2, 0] and np.isfinite(loo[[0, 2]]).all() and np.isnan(s[2, 1])
+    assert loo[1] == np.inf
+
+
+def test_loo_select_needs_two_trials():
+    with pytest.raises(ValueError, match="at least 2 trials"):
+        broad.loo_select(np.ones((3, 1)))
+    with pytest.raises(ValueError, match="matrix"):
+        broad.loo_select(np.ones(3))
+
+
+def test_fmq_loo_reports_choices_scores_and_both_means():
+    grid = (("g0", "a", {}), ("g1", "b", {"tau_mag": 9.0}))
+    def sc(v):
+        return {"total": v, "heading": v / 2, "inclination": v / 4}
+    g = {"01_x": [sc(1.0), sc(3.0)], "04_y": [sc(2.0), sc(1.0)], "06_z": [sc(2.0), sc(0.5)]}
+    r = broad.fmq_loo(g, grid)
+    # without 01: g0 4.0, g1 1.5 -> g1 (3.0); without 04: 3.0, 3.5 -> g0 (2.0); without 06: 3.0, 4.0 -> g0
+    assert {t: v["choice"] for t, v in r["trials"].items()} == {"01_x": "g1", "04_y": "g0", "06_z": "g0"}
+    assert r["trials"]["01_x"] == {"choice": "g1", "total": 3.0, "heading": 1.5, "inclination": 0.75}
+    assert r["mean"] == pytest.approx(7.0 / 3) and r["default_mean"] == pytest.approx(5.0 / 3)
+    assert r["all_choice"] == "g1" and r["grid"][1]["mean"] == pytest.approx(1.5)
+    res = {t: {"vqf": sc(2.0), "ahrs_ekf": sc(2.5)} for t in g}
+    text = broad.format_loo(res, r)
+    assert "means: FMQ defaults 1.67, FMQ LOO 2.33, vqf 2.00" in text
+    assert "FMQ LOO below: vqf 0/3, ahrs_ekf 2/3" in text
+    md = broad.markdown_loo(res, r)
+    assert "| FMQ LOO | 3.00 | 2.00 | 2.00 | 2.33 |" in md and "| chosen | g1 | g0 | g0 |  |" in md
+    assert "| FMQ LOO / vqf | 1.50 | 1.00 | 1.00 |  |" in md
+
+
+def test_the_grid_starts_at_fmq_s_defaults():
+    """``g0`` is FMQ as constructed without arguments, so the LOO table's defaults row is FMQ's
+    (a changed default must move the grid's first values with it)."""
+    import inspect
+    from fieldahrs.fmq import FMQ
+    sig = inspect.signature(FMQ.__init__).parameters
+    gid, _, kw = broad.FMQ_GRID[0]
+    assert gid == "g0" and kw and all(sig[k].default == v for k, v in kw.items()), kw
+    ids = [g[0] for g in broad.FMQ_GRID]
+    assert len(ids) == len(set(ids)) == 24
+    assert len({repr(sorted(g[2].items())) for g in broad.FMQ_GRID}) == 24     # no point twice
+
+
+@needs_data
+def test_cli_prints_the_loo_row_and_both_means(tmp_path, capsys):
+    from scipy.io import loadmat, savemat
+    for src in broad.trials()[:2]:
+        d = loadmat(str(src))
+        savemat(str(tmp_path / (src.stem[:2] + "_short.mat")),
+                {k: (v[:12000] if getattr(v, "ndim", 0) == 2 and v.shape[0] > 12000 else v)
+                 for k, v in d.items() if not k.startswith("__")})
+    out = tmp_path / "broad.md"
+    assert cli.main(["broad", "--data", str(tmp_path), "--methods", "FMQ", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    row = [ln for ln in text.splitlines() if ln.startswith("FMQ LOO ")]
+    assert len(row) == 1 and len(row[0].split()[2:]) == 3, text          # two trials and the mean
+    means = re.search(r"^means: FMQ defaults (\d+\.\d\d), FMQ LOO (\d+\.\d\d);", text, re.M)
+    assert means, text
+    assert cli.main(["broad", "--data", str(tmp_path), "--methods", "FMQ", "--json"]) == 0
+    loo = json.loads(capsys.readouterr().out)["fmq_loo"]
+    assert set(loo["trials"]) == {"01_short", "04_short"}
+    assert loo["mean"] == pytest.approx(np.mean([v["total"] for v in loo["trials"].values()]))
+    assert f"{loo['mean']:.2f}" == means.group(2) and f"{loo['default_mean']:.2f}" == means.group(1)
+    for t, v in loo["trials"].items():            # each trial scored with the point best on the other
+        other = next(o for o in loo["trials"] if o != t)
+        chosen = next(e for e in loo["grid"] if e["id"] == v["choice"])
+        assert chosen["scores"][other] == min(e["scores"][other] for e in loo["grid"])
+        assert v["total"] == chosen["scores"][t]
+    md = out.read_text()
+    assert "## FMQ leave-one-out (total RMSE, deg)" in md and "## total RMSE (deg)" in md
+    assert len(re.findall(r"^\| g\d+ \| rest=", md, re.M)) == 24                     # every candidate's row
 
 
 def test_corrupted_file_is_a_clear_error(tmp_path):

@@ -132,10 +132,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--data", default=None, help="folder with the BROAD .mat trials (default ../shared/data/broad)")
     b.add_argument("--out", default=None, help="also write the tables as Markdown, with the commit and machine, "
                    "to this file (e.g. docs/results/broad.md)")
-    b.add_argument("--json", action="store_true", help="print {trial: {method: {total, heading, inclination}}}")
+    b.add_argument("--json", action="store_true",
+                   help="print {\"trials\": {trial: {method: {total, heading, inclination}}}, \"fmq_loo\": FMQ's "
+                        "leave-one-out result (or {\"skipped\": why})}")
     b.add_argument("--methods", default=None,
                    help="comma-separated subset of FM,FMQ,vqf,imufusion,ahrs_ekf,ahrs_madgwick,ahrs_mahony "
-                        "(default all; the ahrs peers take most of the ~30 min)")
+                        "(default all; the ahrs peers take most of the time); FMQ's leave-one-out over its "
+                        "candidate settings runs with FMQ and at least 2 trials")
     b.set_defaults(func=_broad)
     for name, (_, text) in FORWARDED.items():
         # no options of its own (not even -h): every argument after the name goes to the module
