@@ -762,13 +762,12 @@ class FMQ(Estimator):
     bias_lock : float
         A sample with any scalar innovation larger than this (a unit-vector component, ~ rad)
         does not update the gyro bias: far from convergence the error is attitude, not bias.
-        Known limitation (issue 18): the per-sample test also censors noise.  With the
+        Known limitation: the per-sample test also censors noise.  With the
         horizontal field (``horizontal_until_confident``, at rest before the hard iron is
         observable) the unit vector's noise is :math:`|m_g|/|m_{g,h}|` times the whole field's,
         on BROAD about 0.045 rad: a quarter of the samples lock, those left to the bias are the
         ones whose noise opposed its drift, and the vertical gyro bias stays off by up to 65 % of
-        itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32.  The
-        fixes tried, and why none is in, are in ``docs/fmq-broad.md`` (issue 18).
+        itself after 40 s at rest (``tests/test_fmq.py``, xfail), by 0.15 °/s on BROAD 32.
     bias_confidence : float
         The magnetometer-bias estimate is applied only in the directions in which its standard
         deviation is below this (µT; the eigenvectors of its covariance), whole once it is below on
