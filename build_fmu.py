@@ -58,10 +58,9 @@ MINGW = "x86_64-w64-mingw32-gcc"
 #: where each model's reference.csv (and input.csv) lives: one folder per model
 REFERENCE_DIR = {"AttitudeEstimator": "AttitudeEstimatorNative", "UUVSensors": "UUVSensors"}
 
-#: what the packed core imports at run time
+#: what the packed core imports at run time: numpy alone (scipy only for the scenario "csv",
+#: whose splines need it; the FMU then says so)
 REQUIREMENTS = """numpy>=2.1.3
-scipy>=1.13
-pygeomag>=1.1
 """
 
 

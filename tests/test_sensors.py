@@ -137,3 +137,35 @@ def test_field_from_world_magnetic_model():
     np.testing.assert_allclose(cfg.mag_ref, [30.776, -4.306, 37.892], atol=1e-3)
     d = sn.simulate(vh.static(duration=1.0, sway=vh.NO_SWAY), cfg)
     np.testing.assert_allclose(d.mag[0], cfg.mag_ref, atol=1e-12)
+
+
+def test_gauss_markov_is_scipys_first_order_filter_bit_for_bit():
+    """The recursion written out gives ``scipy.signal.lfilter([1], [1, -a], w)``'s floats."""
+    signal = pytest.importorskip("scipy.signal")
+    for seed, (sigma, tau) in enumerate([(0.3, 100.0), (1e-4, 0.5), (2.0, 3600.0)]):
+        got = sn.gauss_markov(np.random.default_rng(seed), 5000, 0.01, sigma, tau)
+        rng, a = np.random.default_rng(seed), math.exp(-0.01 / tau)
+        w = rng.normal(size=(5000, 3)) * sigma * math.sqrt(1 - a * a)
+        w[0] = rng.normal(size=3) * sigma
+        assert got.tobytes() == signal.lfilter([1.0], [1.0, -a], w, axis=0).tobytes()
+
+
+def test_the_sensor_models_need_numpy_only(tmp_path):
+    """The sensor FMU's simulation (a built-in scenario, the AHRS and the DVL) runs with scipy and
+    pygeomag unimportable; only a CSV trajectory asks for scipy, by name."""
+    import subprocess
+    import sys
+    code = ("import sys\nsys.modules['scipy'] = None\nsys.modules['pygeomag'] = None\n"
+            "from fieldahrs.sim import sensors, vehicle\n"
+            "t = vehicle.scenario('exp1_circle', rate=100.0)\n"
+            "d = sensors.simulate(t, sensors.SensorConfig(), seed=0, dvl='rdi_navigator')\n"
+            "assert d.gyro.shape == (len(t), 3)\n"
+            f"open({str(tmp_path / 't.csv')!r}, 'w').write('t,roll,pitch,yaw,vn,ve,vd\\n0,0,0,0,0,0,0\\n1,0,0,0,0,0,0\\n')\n"
+            "try:\n"
+            f"    vehicle.from_csv({str(tmp_path / 't.csv')!r})\n"
+            "except ValueError as e:\n"
+            "    assert 'needs scipy' in str(e), e\n"
+            "else:\n"
+            "    raise SystemExit('no error')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr

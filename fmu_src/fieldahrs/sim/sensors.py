@@ -246,14 +246,19 @@ class SensorData:
 
 
 def gauss_markov(rng, n, dt, sigma, tau, dims=3):
-    """First-order Gauss–Markov samples (n, dims), stationary start."""
+    r"""First-order Gauss–Markov samples (n, dims), stationary start: :math:`x_k = a x_{k-1} + w_k`,
+    :math:`a = e^{-\Delta t/\tau}` (the recursion written out, numpy only: the sensor FMU needs no
+    scipy; the floats of ``scipy.signal.lfilter([1], [1, -a], w)``, tested)."""
     if sigma == 0:
         return np.zeros((n, dims))
-    from scipy.signal import lfilter
     a = math.exp(-dt / tau)
     w = rng.normal(size=(n, dims)) * sigma * math.sqrt(1 - a * a)
     w[0] = rng.normal(size=dims) * sigma
-    return lfilter([1.0], [1.0, -a], w, axis=0)
+    x = w.T.tolist()                   # one list per component: the recursion on Python floats
+    for c in x:
+        for k in range(1, n):
+            c[k] = c[k] + a * c[k - 1]
+    return np.array(x).T.copy()
 
 
 def _white(rng, n, density, rate, dims=3):

@@ -322,7 +322,11 @@ def from_csv(path, rate=100.0) -> Trajectory:
     ``rate``; body rates come from the spline derivatives (ω = E(x)ẋ), accelerations from the
     velocity spline, positions from its integral (starting at the origin).
     """
-    from scipy.interpolate import CubicSpline
+    try:
+        from scipy.interpolate import CubicSpline
+    except ImportError:
+        raise ValueError("a trajectory from a CSV file needs scipy (pip install scipy) for its splines; "
+                         "the built-in scenarios need numpy only") from None
     rate = _check("rate", rate)
     try:
         with open(path, newline="") as fh:
