@@ -233,3 +233,81 @@ def test_bias_update_hands_the_guard_the_trace_of_b(monkeypatch):
     for _ in range(3):
         magbias.bias_update(a, p, 300.0, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0)     # rejected, then timed out
     assert seen and all(vb == tr == 15.0 for vb, tr in seen)
+
+
+# ------------------------------------------------------------------ the norm test (guard_norm)
+DISTURBED = 4096
+
+
+def test_norm_is_learned_once_the_bias_is_known_and_then_follows_slowly():
+    """N is the first norm with 3 sqrt(tr B) below 5 % of it (here 49 µT: not |m_g| = 50, so a wrong
+    reference does not matter); within the tolerance it moves by (n - N) dt / 60 s."""
+    a, p = _vectors()
+    m = (6.0 + 49.0, -4.0, 9.0)                        # |m̃ - b| = 49
+    assert G.guard_norm(a, p, *m, 0.01, (49.0 * 0.05 / 3.0) ** 2 * 1.0001, _B) == 0 and a[G._NORM] == 0.0
+    assert G.guard_norm(a, p, *m, 0.01, 0.01, _B) == 0 and a[G._NORM] == 49.0
+    assert G.guard_norm(a, p, 6.0 + 51.0, -4.0, 9.0, 0.6, 0.01, _B) == 0
+    assert a[G._NORM] == 49.0 + 2.0 * (0.6 / 60.0) and a[G._TDEV] == 0.0
+
+
+def test_a_lasting_departure_opens_b_and_ends_back_in_the_band():
+    """N = 50: a norm of 54 (d = 4 > 6 % of 50 + 3 sqrt(0.01) = 3.3) for 1 s begins an episode:
+    MAG_DISTURBED and B's diagonal at d²/3 = 16/3 (its off-diagonal untouched); it lasts while d is
+    above 6 % of N = 3 and ends at d = 2.9, N not moved by it."""
+    a, p = _vectors()
+    a[G._NORM] = 50.0
+    a[_B + 1] = 0.5
+    far = (6.0 + 54.0, -4.0, 9.0)
+    for _ in range(99):                                 # 0.99 s: not yet
+        assert G.guard_norm(a, p, *far, 0.01, 0.01, _B) == 0
+    assert G.guard_norm(a, p, *far, 0.01, 0.01, _B) == DISTURBED
+    assert [a[_B + i] for i in (0, 4, 8)] == [16.0 / 3.0] * 3 and a[_B + 1] == 0.5
+    # within B's widened tolerance but off the band: still disturbed
+    assert G.guard_norm(a, p, 6.0 + 53.1, -4.0, 9.0, 0.01, 30.0, _B) == DISTURBED
+    assert G.guard_norm(a, p, 6.0 + 52.9, -4.0, 9.0, 0.01, 30.0, _B) == 0
+    assert a[G._TDEV] == 0.0 and a[G._NORM] == 50.0
+
+
+def test_a_departure_past_the_longest_episode_becomes_the_norm():
+    """The vehicle moved to another field: after GUARD_MAX s off the band, N is the norm found."""
+    a, p = _vectors()
+    a[G._NORM], a[G._TDEV] = 50.0, G.GUARD_MAX
+    assert G.guard_norm(a, p, 6.0 + 58.0, -4.0, 9.0, 0.01, 0.01, _B) == 0
+    assert a[G._NORM] == 58.0 and a[G._TDEV] == 0.0
+
+
+def test_without_a_reference_norm_the_norm_test_is_off():
+    a, p = _vectors(mg=0.0)
+    a[G._NORM] = 50.0
+    for _ in range(300):
+        assert G.guard_norm(a, p, 6.0 + 80.0, -4.0, 9.0, 0.01, 0.01, _B) == 0
+    assert a[G._TDEV] == 0.0
+
+
+@pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
+def test_a_slow_hard_iron_ramp_is_flagged_and_learned(method):
+    """20 µT over 60 s, then constant: the gate never trips (the field state follows the ramp), the
+    norm test does.  Back within 3° at most 60 s after the ramp ends, hard iron within 3 µT of the
+    new one by then; silent on at most 5 % (FM) / 1 % (FMQ) of the 150 s from the ramp's start
+    (FM: about 5 s of it, where the bias is still being learned and its error just above 3°; in
+    ``fieldahrs faults``, whose runs are longer, FM 50.2 s back and 1.42 % silent, FMQ 19.1 s and
+    0.49 %; before the norm test FM 289 s and 63 %, FMQ 229 s and 43 %)."""
+    x = _campaign_run("hard_iron_ramp", method, start=60.0, after=90.0)
+    r, k0, k1 = x["r"], x["k0"], x["k_end"]
+    assert np.any(np.asarray(r.status[k0:k1]) & DISTURBED)
+    back = C.back_after(x["err"], k1, C.RATE)
+    assert back is not None and back <= 60.0
+    true_b = x["data"].mag_bias + 20.0 * np.array(x["kw"]["direction"]) / np.linalg.norm(x["kw"]["direction"])
+    assert np.linalg.norm(r.mag_bias[k1 + 6000:] - true_b, axis=1).max() < 3.0
+    assert C.silent_share(x["err"], x["sigma"], r.status, k0) < (0.05 if method == "FM+bias" else 0.01)
+
+
+@pytest.mark.skipif(not fa.native.AVAILABLE, reason="the C kernel is not built")
+def test_c_equals_python_through_the_norm_test():
+    """The ramp's departure episode in C (the lanes' common path too) and interpreted, bit for bit."""
+    x = _campaign_run("hard_iron_ramp", "FM+bias", start=20.0, after=20.0)
+    n = len(x["g"])
+    dts = np.full(n, x["data"].dt)
+    assert_identical({"bias_compensation": True, "mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts,
+                     with_arrays=False)
+    assert_identical_fmq({"mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts)

@@ -144,6 +144,7 @@ __test__ = {"Status": _STATUS_DOC}
 
 _GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
 _MAG_INVALID, _MAG_DEGENERATE, _DT_INVALID, _DT_GAP = 8, 16, 32, 64
+_MAG_DISTURBED = 4096
 _NOT_INIT, _SAT = 256, 1024
 _GYRO_STALE, _ACC_STALE, _MAG_STALE = 131072, 262144, 524288
 
@@ -423,7 +424,7 @@ def sample_update(xs, bs, prm, bprm, pending, ax, ay, az, mx, my, mz, init, corr
             front.raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx)
         bx, by, bz, gst = bias_step_update(bs, bprm, m_ok, mx, my, mz, dt, wx, wy, wz)
         st |= gst
-        if gst & _MAG_GATED:           # the bias filter found the sample implausible: not used at all
+        if gst & (_MAG_GATED | _MAG_DISTURBED):   # implausible to the bias filter: not used at all
             mc_ok = m_ok = False
         if m_ok:
             if front.applied is not None:

@@ -41,13 +41,13 @@ import math
 
 from . import _numpy_on_demand
 from .checks import _is_scalar
-from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
+from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
                    _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
                    tilt_yaw)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, inverse_sym3, rows_nis
-from .magbias import _HAS_P as _BHAS_P, bias_variance
+from .magbias import _B as _BB, _HAS_P as _BHAS_P, bias_variance
 from .native import vector
-from .rotation import euler_to_quat_trig, wrap_angle
+from .rotation import dcm_entries, euler_to_quat_trig, wrap_angle
 from .trig import sincos
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -360,12 +360,48 @@ def attitude_outputs(xs, bs, prm, out):
         out[7] = out[8] = out[9] = 0.0
 
 
+def bias_yaw_variance(xs, bs, prm):
+    r"""The yaw variance (rad²) that the hard-iron estimate's uncertainty adds to P's.
+
+    The paper's filters take the compensated field :math:`m = \tilde m - b_m` (eq. 20) as exact,
+    but :math:`b_m` is known to within B, the §3.2 filter's covariance.  A bias error
+    :math:`\delta b` (body frame) turns the horizontal field in the world frame by
+    :math:`e_\perp^T R\,\delta b / |m_h|` rad, :math:`e_\perp` the horizontal unit vector 90° east
+    of the reference's horizontal field (NED), R the attitude's (eq. 13), :math:`|m_h|` the
+    reference's horizontal intensity; so the yaw variance it adds is :math:`w^T B w / |m_h|^2`,
+    :math:`w = R^T e_\perp`.  0 without bias compensation, before the bias filter has a
+    covariance, or at a magnetic pole."""
+    if prm[_COMP] == 0.0 or bs[_BHAS_P] == 0.0:
+        return 0.0
+    hn, he = prm[_MGU], prm[_MGU + 1]
+    h2 = hn * hn + he * he
+    if not h2 > 0.0:
+        return 0.0
+    h = math.sqrt(h2)
+    en, ee = -he / h, hn / h
+    sf, cf = sincos(xs[0])
+    st, ct = sincos(xs[1])
+    sp, cp = sincos(xs[2])
+    r = dcm_entries(sf, cf, st, ct, sp, cp)
+    w0, w1, w2 = r[0] * en + r[3] * ee, r[1] * en + r[4] * ee, r[2] * en + r[5] * ee
+    b = _BB
+    q = (w0 * (bs[b] * w0 + bs[b + 1] * w1 + bs[b + 2] * w2) + w1 * (bs[b + 3] * w0 + bs[b + 4] * w1 + bs[b + 5] * w2)
+         + w2 * (bs[b + 6] * w0 + bs[b + 7] * w1 + bs[b + 8] * w2))
+    return q / (prm[_MG2] * h2)
+
+
+def euler_std(xs, bs, prm):
+    """The roll, pitch and yaw standard deviations (rad) a filter reports: P's diagonal, the yaw's
+    with :func:`bias_yaw_variance` added (``max(v, 0.0)``: a NaN stays NaN)."""
+    return (math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)),
+            math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0)))
+
+
 def euler_outputs(xs, bs, prm, out):
     """Everything a host publishes after a step of an Euler filter with a covariance (FM, EKF, SR),
-    into ``out`` (13 floats): :func:`attitude_outputs`, then the roll/pitch/yaw standard deviations
-    from P."""
+    into ``out`` (13 floats): :func:`attitude_outputs`, then :func:`euler_std`."""
     attitude_outputs(xs, bs, prm, out)
-    out[10], out[11], out[12] = math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)), math.sqrt(max(xs[8], 0.0))
+    out[10], out[11], out[12] = euler_std(xs, bs, prm)
 
 
 # ------------------------------------------------ the Euler-difference filters (EKF, SR): layouts
@@ -520,8 +556,8 @@ class EulerFilter(FlatEstimator):
         return euler_to_quat_trig(*self.attitude)
 
     def _std(self):
-        xs = self._xs
-        return math.sqrt(max(float(xs[3]), 0.0)), math.sqrt(max(float(xs[6]), 0.0)), math.sqrt(max(float(xs[8]), 0.0))
+        prm = self._prm if self._prm is not None else self._params()
+        return tuple(float(v) for v in euler_std(self._xs, self.bias_filter._a, prm))
 
     @property
     def _x(self):

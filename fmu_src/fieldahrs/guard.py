@@ -59,7 +59,8 @@ from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_S
 
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
-           "guard_learn", "guard_restore", "guard_probation", "guard_onset", "GUARD_PROBATION"]
+           "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
+           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -73,6 +74,12 @@ GUARD_TURN = 0.5235987755982988   # 30°
 GUARD_MAX = 60.0
 #: s: the probation after a re-anchor, in which another lasting rejection is a disturbance
 GUARD_PROBATION = 10.0
+#: relative departure of |m̃ - b_m| from its learned norm (plus 3 sqrt(tr B)) that is not an Earth field
+GUARD_DEPART = 0.06
+#: s: how long the departure must last to be one (a sample's noise is not)
+GUARD_DEPART_HOLD = 1.0
+#: s: time constant of the learned norm (the Earth's field changes over kilometres, not seconds)
+GUARD_NORM_TAU = 60.0
 
 #: where the guard's state starts in the bias filter's state vector
 GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
@@ -80,9 +87,9 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
 # whether the raw field jumped as the rejection began (1.0)
-_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21))
-GUARD_STATE_SIZE = 22
+_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23))
+GUARD_STATE_SIZE = 24
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -90,7 +97,7 @@ _MGN = GUARD_PARAM_BASE
 GUARD_PARAM_SIZE = 1
 
 # status bits (fieldahrs.base.Status)
-_MAG_GATED, _REANCHOR, _HI_CHANGED = 32768, 65536, 2097152
+_MAG_GATED, _REANCHOR, _HI_CHANGED, _MAG_DISTURBED, _DEGRADED = 32768, 65536, 2097152, 4096, 1048576
 
 
 def guard_params(p, mg_norm):
@@ -104,6 +111,54 @@ def guard_accept(a, dt):
     a[_SUS] = 0.0
     if a[_PROB] > 0.0:
         a[_PROB] = a[_PROB] - dt if a[_PROB] > dt else 0.0
+
+
+def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
+    r"""A sample the gate accepted, with the bias estimate after it: the norm test of
+    :math:`|\tilde m - b_m|` against the learned norm N of the Earth field; returns status bits.
+
+    N is the first norm once 3 sqrt(tr B) is below 5 % of it (so a reference field with a wrong
+    norm does not matter), then follows the norm while it is within the tolerance, with
+    ``GUARD_NORM_TAU``.  A departure d = |n - N| beyond ``GUARD_DEPART`` N + 3 sqrt(tr B) that lasts
+    ``GUARD_DEPART_HOLD`` s begins an episode: the hard iron has moved (or a field of the world is
+    near), so B is opened to the departure, :math:`B_{ii} \ge d^2/3`, and the bias filter learns
+    the change from the turns.  While d is beyond the tolerance the sample is not used
+    (``MAG_DISTURBED``); while it is beyond ``GUARD_DEPART`` N only, it is used but the estimate is
+    not to be trusted (``DEGRADED``).  The episode ends when the norm is back within
+    ``GUARD_DEPART`` N, or after ``GUARD_MAX`` s, when N becomes the norm (the vehicle moved to
+    another field).  ``B`` the offset of the bias block."""
+    if not p[_MGN] > 0.0:
+        return 0
+    bx, by, bz = mx - a[3], my - a[4], mz - a[5]
+    n = math.sqrt(bx * bx + by * by + bz * bz)
+    s3 = 3.0 * math.sqrt(vb)
+    N = a[_NORM]
+    if N == 0.0:
+        if s3 < 0.05 * n:
+            a[_NORM] = n
+        return 0
+    d = abs(n - N)
+    band = GUARD_DEPART * N
+    if a[_TDEV] < GUARD_DEPART_HOLD:
+        if d <= band + s3:
+            a[_TDEV] = 0.0
+            a[_NORM] = N + (n - N) * (dt / GUARD_NORM_TAU if dt < GUARD_NORM_TAU else 1.0)
+            return 0
+        a[_TDEV] += dt
+        if a[_TDEV] < GUARD_DEPART_HOLD:
+            return 0
+    elif d <= band or a[_TDEV] >= GUARD_MAX:
+        if d > band:
+            a[_NORM] = n
+        a[_TDEV] = 0.0
+        return 0
+    else:
+        a[_TDEV] += dt
+    v = d * d / 3.0
+    for i in (0, 4, 8):
+        if a[B + i] < v:
+            a[B + i] = v
+    return _MAG_DISTURBED
 
 
 def guard_onset(a, mx, my, mz, dm2, dt, w2):

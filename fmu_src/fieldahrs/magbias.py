@@ -64,7 +64,7 @@ from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, 
 from .native import vector
 from .rotation import rotvec_exp_scalar
 from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
-                    guard_learn, guard_onset, guard_restore, guard_timeout)
+                    guard_learn, guard_norm, guard_onset, guard_restore, guard_timeout)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -331,7 +331,7 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
     bias_store(a, t)
     a[_K_READY] = 1.0
     a[_GTIME] = 0.0
-    return 0
+    return guard_norm(a, p, mx, my, mz, dt, bias_variance(a), _B)
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):

@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 7
+#define FA_KERNEL_VERSION 8
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -188,7 +188,7 @@ extern "C" {
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
  * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 22
+#define FA_GUARD_STATE_SIZE 24
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -199,6 +199,8 @@ extern "C" {
 #define FA_GU_BBPREV (FA_GUARD_BASE + 11)
 #define FA_GU_PROB (FA_GUARD_BASE + 20)   /* the probation left after a re-anchor (s) */
 #define FA_GU_JUMP (FA_GUARD_BASE + 21)   /* the raw field jumped as the rejection began (1/0) */
+#define FA_GU_NORM (FA_GUARD_BASE + 22)   /* the learned norm N of |m~ - b| (uT; 0: none yet) */
+#define FA_GU_TDEV (FA_GUARD_BASE + 23)   /* how long |m~ - b| has departed from N (s) */
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -256,10 +258,15 @@ FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle
 #define FA_GUARD_TURN 0.5235987755982988  /* rad (30 deg): the turn that tells body from world */
 #define FA_GUARD_MAX 60.0                 /* s: the longest suspicious episode */
 #define FA_GUARD_PROBATION 10.0           /* s: the probation after a re-anchor */
+#define FA_GUARD_DEPART 0.06               /* relative departure of |m~ - b| from N: not an Earth field */
+#define FA_GUARD_DEPART_HOLD 1.0           /* s: how long it must last */
+#define FA_GUARD_NORM_TAU 60.0             /* s: time constant of the learned norm */
 #define FA_HARD_IRON_CHANGED 2097152
 #define FA_DEGRADED 1048576
+#define FA_MAG_DISTURBED 4096
 FA_FUNC void fa_guard_params(double *bprm, double mg_norm);
 FA_FUNC void fa_guard_accept(double *a, double dt);
+FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, double mz, double dt, double vb);
 FA_FUNC int fa_guard_probation(const double *a);
 FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2);
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
@@ -507,6 +514,7 @@ FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, d
                            const double *bprm, int64_t n, const double *gyro, const double *acc, const double *mag,
                            const double *dts, double *euler, double *quat, int64_t *status, double *bias, double *std);
 FA_FUNC void fa_dcm_entries(double sf, double cf, double st, double ct, double sp, double cp, double e[9]);
+FA_FUNC double fa_bias_yaw_variance(const double *xs, const double *bs, const double *prm);
 FA_FUNC double fa_rows_nis(const double P[6], const double (*rows)[5], int n, double extra);
 FA_FUNC void fa_sequential_update(const double x[3], const double P[6], const double (*rows)[5], int nrows,
                                   double xo[3], double Po[6]);
@@ -607,9 +615,6 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 /* FMQ (fmq.py): the field measurements in a multiplicative quaternion EKF, with its ellipsoid fit
  * (magcal.py), rest detector (rest.py), magnetometer delay line and the plain-arithmetic linear
  * algebra they need (linalg.py).  Status bits of FMQ (base.Status): */
-#ifndef FA_MAG_DISTURBED
-#define FA_MAG_DISTURBED 4096
-#endif
 #ifndef FA_ACC_DISTURBED
 #define FA_ACC_DISTURBED 8192
 #endif

@@ -68,7 +68,7 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
             fe->raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx);
         gst = fa_bias_step(bs, bprm, use_g, w[0], w[1], w[2], m_ok, mx, my, mz, dt, b);
         st |= gst;
-        if (gst & FA_MAG_GATED) /* the bias filter found the sample implausible: not used at all */
+        if (gst & (FA_MAG_GATED | FA_MAG_DISTURBED)) /* implausible to the bias filter: not used at all */
             mc_ok = m_ok = 0;
         if (m_ok) {
             double c[3];
@@ -335,13 +335,41 @@ FA_FUNC void fa_attitude_outputs(const double *xs, const double *bs, const doubl
     }
 }
 
+/* euler.bias_yaw_variance: w^T B w / |m_h|^2, w = R^T e_perp, the yaw variance the bias estimate's
+ * uncertainty B adds (0 without compensation, before B exists, at a magnetic pole) */
+FA_FUNC double fa_bias_yaw_variance(const double *xs, const double *bs, const double *prm)
+{
+    const double *B = bs + FA_B_B;
+    double hn = prm[FA_FM_MGU], he = prm[FA_FM_MGU + 1], h2, h, en, ee, sf, cf, st, ct, sp, cp, r[9], w0, w1, w2, q;
+    if (prm[FA_FM_COMP] == 0.0 || bs[FA_B_HAS_P] == 0.0)
+        return 0.0;
+    h2 = hn * hn + he * he;
+    if (!(h2 > 0.0))
+        return 0.0;
+    h = fa_sqrt(h2);
+    en = -he / h;
+    ee = hn / h;
+    fa_sincos(xs[0], &sf, &cf);
+    fa_sincos(xs[1], &st, &ct);
+    fa_sincos(xs[2], &sp, &cp);
+    fa_dcm_entries(sf, cf, st, ct, sp, cp, r);
+    w0 = r[0] * en + r[3] * ee;
+    w1 = r[1] * en + r[4] * ee;
+    w2 = r[2] * en + r[5] * ee;
+    q = w0 * (B[0] * w0 + B[1] * w1 + B[2] * w2) + w1 * (B[3] * w0 + B[4] * w1 + B[5] * w2) +
+        w2 * (B[6] * w0 + B[7] * w1 + B[8] * w2);
+    return q / (prm[FA_FM_MG2] * h2);
+}
+
+/* euler.euler_std, then euler.euler_outputs */
 FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
+    double vy = xs[8] + fa_bias_yaw_variance(xs, bs, prm);
     fa_attitude_outputs(xs, bs, prm, out);
     /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
     out[10] = fa_sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
     out[11] = fa_sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
-    out[12] = fa_sqrt(0.0 > xs[8] ? 0.0 : xs[8]);
+    out[12] = fa_sqrt(0.0 > vy ? 0.0 : vy);
 }
 
 /* euler.measured_attitude: the field attitude; *has_tilt, *has_yaw tell which angles exist */

@@ -20,6 +20,48 @@ FA_FUNC void fa_guard_accept(double *a, double dt)
         a[FA_GU_PROB] = a[FA_GU_PROB] > dt ? a[FA_GU_PROB] - dt : 0.0;
 }
 
+/* guard.guard_norm: the norm test of |m~ - b| against the learned norm N on a sample the gate
+ * accepted (the bias after it); MAG_DISTURBED in a departure episode, B opened to it, else 0 */
+FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, double mz, double dt, double vb)
+{
+    double bx = mx - a[3], by = my - a[4], bz = mz - a[5], n, s3, N, d, band, v;
+    int i;
+    if (!(p[FA_GU_PMGN] > 0.0))
+        return 0;
+    n = fa_sqrt(bx * bx + by * by + bz * bz);
+    s3 = 3.0 * fa_sqrt(vb);
+    N = a[FA_GU_NORM];
+    if (N == 0.0) {
+        if (s3 < 0.05 * n)
+            a[FA_GU_NORM] = n;
+        return 0;
+    }
+    d = fa_fabs(n - N);
+    band = FA_GUARD_DEPART * N;
+    if (a[FA_GU_TDEV] < FA_GUARD_DEPART_HOLD) {
+        if (d <= band + s3) {
+            a[FA_GU_TDEV] = 0.0;
+            a[FA_GU_NORM] = N + (n - N) * (dt < FA_GUARD_NORM_TAU ? dt / FA_GUARD_NORM_TAU : 1.0);
+            return 0;
+        }
+        a[FA_GU_TDEV] += dt;
+        if (a[FA_GU_TDEV] < FA_GUARD_DEPART_HOLD)
+            return 0;
+    } else if (d <= band || a[FA_GU_TDEV] >= FA_GUARD_MAX) {
+        if (d > band)
+            a[FA_GU_NORM] = n;
+        a[FA_GU_TDEV] = 0.0;
+        return 0;
+    } else {
+        a[FA_GU_TDEV] += dt;
+    }
+    v = d * d / 3.0;
+    for (i = 0; i < 9; i += 4)
+        if (a[FA_B_B + i] < v)
+            a[FA_B_B + i] = v;
+    return FA_MAG_DISTURBED;
+}
+
 /* guard.guard_onset: whether the raw field jumped as the gate's rejection began */
 FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2)
 {

@@ -48,7 +48,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     double gx = FA_I(0), gy = FA_I(1), gz = FA_I(2);
     double ax = FA_I(3), ay = FA_I(4), az = FA_I(5);
     double mx = FA_I(6), my = FA_I(7), mz = FA_I(8);
-    double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag;
+    double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag, gnorm = 0.0, gtdev = 0.0;
     double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3];
     int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
     /* base.sample: the checks */
@@ -80,6 +80,16 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         fa_bias_load(bsl, t);
         ok &= !fa__bias_rejects(t, bprm, mx, my, mz, r, dt, gx, gy, gz, dm2);
         fa__bias_accept(bsl, t, mx, my, mz, r);
+        {   /* guard.guard_norm's common path: a learned norm, no departure episode, the norm within
+             * the tolerance; N follows it (the guard off: nothing) */
+            double nrm = FA_S(FM_STATE_SIZE + FA_GU_NORM), bx = mx - bsl[3], by = my - bsl[4], bz = mz - bsl[5];
+            double nb = fa_sqrt(bx * bx + by * by + bz * bz), s3 = 3.0 * fa_sqrt(fa_bias_variance(bsl));
+            int on = bprm[FA_GU_PMGN] > 0.0;
+            ok &= (!on) | ((nrm != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_TDEV) < FA_GUARD_DEPART_HOLD) &
+                           (fa_fabs(nb - nrm) <= FA_GUARD_DEPART * nrm + s3));
+            gnorm = on ? nrm + (nb - nrm) * (dt < FA_GUARD_NORM_TAU ? dt / FA_GUARD_NORM_TAU : 1.0) : nrm;
+            gtdev = on ? 0.0 : FA_S(FM_STATE_SIZE + FA_GU_TDEV);
+        }
         ok &= fa_compensate(mx, my, mz, bsl[3], bsl[4], bsl[5], h[7], c); /* eq. (20) */
         cx = c[0];
         cy = c[1];
@@ -118,10 +128,13 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         FA_PUT(i, xo[i]);
     for (i = 0; i < 6; i++)
         FA_PUT(FA_FM_PP + i, Po[i]);
-    if (comp)
+    if (comp) {
 #pragma GCC unroll 64
         for (i = 0; i < FA_BIAS_OWN; i++)
             FA_PUT(FM_STATE_SIZE + i, bsl[i]);
+        FA_PUT(FM_STATE_SIZE + FA_GU_NORM, gnorm);
+        FA_PUT(FM_STATE_SIZE + FA_GU_TDEV, gtdev);
+    }
     /* stale.py on the common path: the samples kept, every repetition at its start */
     FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG, gx);
     FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG + 1, gy);

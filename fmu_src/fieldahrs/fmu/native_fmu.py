@@ -594,8 +594,11 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
         # no -lm: the kernel calls no libm function, and --no-undefined makes one that came back a
         # link error
         # no unwind tables: plain C that nothing unwinds through (.eh_frame, ~6 kB compressed)
+        # no padding to align code and small functions called rather than inlined (~3.5 kB
+        # compressed; the C host's median step within 3 %: CHANGELOG.md)
         cmd += (["-ffunction-sections", "-fdata-sections", "-fno-asynchronous-unwind-tables", "-fno-unwind-tables",
-                 "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
+                 "-fno-inline-small-functions", "-falign-functions=1", "-falign-jumps=1", "-falign-loops=1",
+                 "-falign-labels=1", "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
                 if sys.platform.startswith("linux") else [])
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return out
