@@ -239,13 +239,23 @@ def test_bias_update_hands_the_guard_the_trace_of_b(monkeypatch):
 DISTURBED = 4096
 
 
-def test_norm_is_learned_once_the_bias_is_known_and_then_follows_slowly():
-    """N is the first norm with 3 sqrt(tr B) below 5 % of it (here 49 µT: not |m_g| = 50, so a wrong
-    reference does not matter); within the tolerance it moves by (n - N) dt / 60 s."""
+def test_norm_is_learned_once_it_has_held_and_then_follows_slowly():
+    """N is learned from the data (49 µT here, not |m_g| = 50: a wrong reference does not matter):
+    a candidate, counted only while 3 sqrt(tr B) is below 5 % of the norm and restarted when the
+    norm leaves 6 % of it, becomes N after 10 s; then N moves by (n - N) dt / 60 s."""
     a, p = _vectors()
     m = (6.0 + 49.0, -4.0, 9.0)                        # |m̃ - b| = 49
-    assert G.guard_norm(a, p, *m, 0.01, (49.0 * 0.05 / 3.0) ** 2 * 1.0001, _B) == 0 and a[G._NORM] == 0.0
-    assert G.guard_norm(a, p, *m, 0.01, 0.01, _B) == 0 and a[G._NORM] == 49.0
+    assert G.guard_norm(a, p, *m, 0.01, (49.0 * 0.05 / 3.0) ** 2 * 1.0001, _B) == 0 and a[G._NCAND] == 0.0
+    assert G.guard_norm(a, p, *m, 0.01, 0.01, _B) == 0 and a[G._NCAND] == 49.0 and a[G._TCAND] == 0.0
+    for _ in range(5):
+        G.guard_norm(a, p, *m, 1.0, 0.01, _B)
+    assert a[G._TCAND] == 5.0 and a[G._NORM] == 0.0
+    G.guard_norm(a, p, 6.0 + 53.0, -4.0, 9.0, 1.0, 0.01, _B)          # 8 % off: starts again at 53
+    assert a[G._NCAND] == 53.0 and a[G._TCAND] == 0.0
+    a[G._NCAND] = 49.0
+    for _ in range(10):
+        G.guard_norm(a, p, *m, 1.0, 0.01, _B)
+    assert a[G._NORM] == 49.0
     assert G.guard_norm(a, p, 6.0 + 51.0, -4.0, 9.0, 0.6, 0.01, _B) == 0
     assert a[G._NORM] == 49.0 + 2.0 * (0.6 / 60.0) and a[G._TDEV] == 0.0
 
@@ -256,12 +266,12 @@ def test_a_lasting_departure_opens_b_and_ends_back_in_the_band():
     above 6 % of N = 3 and ends at d = 2.9, N not moved by it."""
     a, p = _vectors()
     a[G._NORM] = 50.0
-    a[_B + 1] = 0.5
+    a[_B + 1], a[_B + 8] = 0.5, 7.0                     # a variance above d²/3 stays
     far = (6.0 + 54.0, -4.0, 9.0)
     for _ in range(99):                                 # 0.99 s: not yet
         assert G.guard_norm(a, p, *far, 0.01, 0.01, _B) == 0
     assert G.guard_norm(a, p, *far, 0.01, 0.01, _B) == DISTURBED
-    assert [a[_B + i] for i in (0, 4, 8)] == [16.0 / 3.0] * 3 and a[_B + 1] == 0.5
+    assert [a[_B + i] for i in (0, 4, 8)] == [16.0 / 3.0, 16.0 / 3.0, 7.0] and a[_B + 1] == 0.5
     # within B's widened tolerance but off the band: still disturbed
     assert G.guard_norm(a, p, 6.0 + 53.1, -4.0, 9.0, 0.01, 30.0, _B) == DISTURBED
     assert G.guard_norm(a, p, 6.0 + 52.9, -4.0, 9.0, 0.01, 30.0, _B) == 0

@@ -60,7 +60,16 @@ static const struct {
     {FA_DEGRADED, 1, "DEGRADED", "estimate not trustworthy (the field disagrees with the attitude): see the *_std outputs"},
     {FA_HARD_IRON_CHANGED, 0, "HARD_IRON_CHANGED", "the magnetometer's hard iron changed: the bias estimate took the "
                                                    "lasting offset"},
+    {FA_IMPLAUSIBLE, 0, "IMPLAUSIBLE", "the first 2 s of inputs look like a unit or wiring error"},
 };
+
+/* plausible.CAUSES: the likely cause of IMPLAUSIBLE, by the code the kernel keeps (FA_PL_CAUSE) */
+static const char *const FA_CAUSES[6] = {
+    "", "magnetometer in Gauss? its field is about 1/100 of mag_ref's norm (1 G = 100 uT)",
+    "magnetometer in nT? its field is about 1000 times mag_ref's norm",
+    "gyro in deg/s? in rad/s it turns the accelerometer far from where it is measured, in deg/s it fits",
+    "gyro scale or wiring? it turns the accelerometer by more than 20 deg while it stays put",
+    "magnetometer axis of the wrong sign? the field's dip has the other sign than mag_ref's"};
 
 /* episodes: a bit clear for FA_EPISODE_HOLD s ends its episode (flicker within is one episode); at
  * most one logged start per kind in FA_EPISODE_GAP s; the start-up kinds quiet for FA_STARTUP s */
@@ -743,11 +752,15 @@ static void fa__episode(fa_model *m, int k, int st, double t, double h)
             else if (e->quiet)
                 snprintf(more, sizeof more, "; %u shorter episode%s since t=%.6g s not logged", e->quiet,
                          e->quiet == 1 ? "" : "s", e->logged_at);
+            const char *what = FA_FAULTS[k].what;
+            if (FA_FAULTS[k].bit == FA_IMPLAUSIBLE) {
+                double c = s->bs[FA_PL_CAUSE];
+                what = c >= 1.0 && c <= 5.0 ? FA_CAUSES[(int)c] : what;
+            }
             if (e->start < t)
-                LOG_WARNING(m, "t=%.6g s: %s (%s since t=%.6g s%s)", t, FA_FAULTS[k].kind, FA_FAULTS[k].what, e->start,
-                            more);
+                LOG_WARNING(m, "t=%.6g s: %s (%s since t=%.6g s%s)", t, FA_FAULTS[k].kind, what, e->start, more);
             else
-                LOG_WARNING(m, "t=%.6g s: %s (%s%s)", t, FA_FAULTS[k].kind, FA_FAULTS[k].what, more);
+                LOG_WARNING(m, "t=%.6g s: %s (%s%s)", t, FA_FAULTS[k].kind, what, more);
             e->logged = 1;
             e->logged_at = t;
             e->quiet = 0;

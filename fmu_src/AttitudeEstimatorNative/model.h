@@ -134,7 +134,7 @@ typedef enum { FA_MODE_INSTANTIATED = 0, FA_MODE_INIT = 1, FA_MODE_STEP = 2, FA_
 /* the logger the glue gives the model: one finished message (no format string) */
 typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, const char *message);
 
-#define FA_NFAULT 21        /* kinds of status bit logged by episode (FA_FAULTS in model.c) */
+#define FA_NFAULT 22        /* kinds of status bit logged by episode (FA_FAULTS in model.c) */
 #define FA_STATE_SLOTS 8    /* FMU states an instance can hold at once */
 #define FA_MSG_LEN 240
 

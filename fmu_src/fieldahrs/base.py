@@ -41,6 +41,9 @@ GYRO/ACC/MAG_STALE   the sensor repeats bit for bit while the others move (:mod:
 DEGRADED             (FMQ) a plausible field 30° off the attitude: not to be trusted (re-anchors)
 HARD_IRON_CHANGED    the bias filter's guard learned or undid a hard-iron change
                      (:mod:`fieldahrs.guard`)
+IMPLAUSIBLE          the first 2 s of inputs look like a unit or wiring error (a field in Gauss
+                     or nT, a gyro in deg/s, an inverted magnetometer axis): kept for the run,
+                     its likely cause in :attr:`Estimator.plausibility` (:mod:`fieldahrs.plausible`)
 ===================  ================================================================
 
 Sensor ranges
@@ -68,6 +71,7 @@ from .native import vector
 from .magbias import MagBiasKF, bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import euler_to_quat, wrap_angle
 from .guard import guard_params
+from .plausible import plausible, plausible_cause, plausible_params
 from .stale import STALE_ANGLE, STALE_TIME, stale_fields, stale_gyro, stale_params
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -134,6 +138,7 @@ def _make_status():
         MAG_STALE = 524288          #: the magnetometer repeats bit for bit while the gyro turns it: not used
         DEGRADED = 1048576          #: the estimate is not trustworthy: coasting or rejecting for long (see guard)
         HARD_IRON_CHANGED = 2097152  #: the bias filter took a lasting change of the hard iron, or undid one
+        IMPLAUSIBLE = 4194304       #: the first 2 s look like a unit or wiring error (fieldahrs.plausible)
 
     Status.__doc__, Status.__qualname__ = _STATUS_DOC, "Status"
     return Status
@@ -404,6 +409,7 @@ def sample_update(xs, bs, prm, bprm, pending, ax, ay, az, mx, my, mz, init, corr
     if not dt_ok:                      # an ignored sample: the fields are not looked at
         return st
     h = front.head
+    st |= plausible(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[h + 2])   # units and wiring
     a_stale, m_stale = stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, prm[h + 2])
     if a_stale:                        # a stale field is not used
         ax = ay = az = math.nan
@@ -559,6 +565,7 @@ class Estimator:
             self.bias_filter = MagBiasKF(**{"gate": gate, "gate_timeout": gate_timeout, "gate_sync": gate_sync,
                                             **(bias_filter or {})})
         guard_params(self.bias_filter._p, self._mg_norm)
+        plausible_params(self.bias_filter._p, self._mgu[2])
         self._set_gate(gate, gate_timeout)
         self.gate_sync = _positive("gate_sync", gate_sync, allow_zero=True)
         self._stale = (STALE_TIME, STALE_ANGLE)
@@ -608,6 +615,7 @@ class Estimator:
         self._degenerate2 = 1e-6 * (n * n)  # |m|² below this: bias-compensated field degenerate
         if hasattr(self, "bias_filter"):
             guard_params(self.bias_filter._p, n)
+            plausible_params(self.bias_filter._p, self._mgu[2])
         self._on_mag_ref()
 
     @property
@@ -661,6 +669,12 @@ class Estimator:
         return att
 
     # -------------------------------------------------------------- outputs
+    @property
+    def plausibility(self) -> str:
+        """The likely unit or wiring error found in the first 2 s of inputs (``IMPLAUSIBLE``), ""
+        if none was found or the test has not decided yet (:mod:`fieldahrs.plausible`)."""
+        return plausible_cause(self.bias_filter._a)
+
     @property
     def attitude(self):
         """(roll, pitch, yaw) as a tuple of floats, rad."""

@@ -60,7 +60,7 @@ from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_S
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
            "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
-           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU"]
+           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -80,6 +80,8 @@ GUARD_DEPART = 0.06
 GUARD_DEPART_HOLD = 1.0
 #: s: time constant of the learned norm (the Earth's field changes over kilometres, not seconds)
 GUARD_NORM_TAU = 60.0
+#: s: how long the norm must stay within GUARD_DEPART of a candidate before it is the learned norm
+GUARD_NORM_SETTLE = 10.0
 
 #: where the guard's state starts in the bias filter's state vector
 GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
@@ -87,9 +89,9 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
 # whether the raw field jumped as the rejection began (1.0)
-_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23))
-GUARD_STATE_SIZE = 24
+_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25))
+GUARD_STATE_SIZE = 26
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -117,9 +119,11 @@ def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
     r"""A sample the gate accepted, with the bias estimate after it: the norm test of
     :math:`|\tilde m - b_m|` against the learned norm N of the Earth field; returns status bits.
 
-    N is the first norm once 3 sqrt(tr B) is below 5 % of it (so a reference field with a wrong
-    norm does not matter), then follows the norm while it is within the tolerance, with
-    ``GUARD_NORM_TAU``.  A departure d = |n - N| beyond ``GUARD_DEPART`` N + 3 sqrt(tr B) that lasts
+    N is learned from the data, so a reference field with a wrong norm does not matter: a
+    candidate follows the norm (with ``GUARD_NORM_TAU``) while 3 sqrt(tr B) is below 5 % of it,
+    and starts again whenever the norm leaves ``GUARD_DEPART`` of it; once it has stayed within
+    for ``GUARD_NORM_SETTLE`` s it is N (a bias filter that is confident before it has converged,
+    at rest, does not teach a wrong N).  N then follows the norm within the tolerance.  A departure d = |n - N| beyond ``GUARD_DEPART`` N + 3 sqrt(tr B) that lasts
     ``GUARD_DEPART_HOLD`` s begins an episode: the hard iron has moved (or a field of the world is
     near), so B is opened to the departure, :math:`B_{ii} \ge d^2/3`, and the bias filter learns
     the change from the turns.  While d is beyond the tolerance the sample is not used
@@ -134,8 +138,16 @@ def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
     s3 = 3.0 * math.sqrt(vb)
     N = a[_NORM]
     if N == 0.0:
-        if s3 < 0.05 * n:
-            a[_NORM] = n
+        c = a[_NCAND]
+        if not s3 < 0.05 * n:
+            a[_NCAND] = a[_TCAND] = 0.0
+        elif c == 0.0 or abs(n - c) > GUARD_DEPART * c:
+            a[_NCAND], a[_TCAND] = n, 0.0
+        else:
+            a[_NCAND] = c + (n - c) * (dt / GUARD_NORM_TAU if dt < GUARD_NORM_TAU else 1.0)
+            a[_TCAND] += dt
+            if a[_TCAND] >= GUARD_NORM_SETTLE:
+                a[_NORM] = a[_NCAND]
         return 0
     d = abs(n - N)
     band = GUARD_DEPART * N

@@ -63,6 +63,7 @@ from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
+from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
 from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
                     guard_learn, guard_norm, guard_onset, guard_restore, guard_timeout)
 
@@ -80,12 +81,12 @@ _S, _A, _C, _B = 0, 6, 15, 24
 _INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
 # (41 numbers; :mod:`fieldahrs.stale` keeps its state after them, from its STALE_BASE, and
 # :mod:`fieldahrs.guard` after the detector's, from its GUARD_BASE)
-BIAS_STATE_SIZE = GUARD_BASE + GUARD_STATE_SIZE
+BIAS_STATE_SIZE = PLAUSIBLE_BASE + PLAUSIBLE_STATE_SIZE
 # parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
 # gate_sync² (s²)
 _QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9
 # (10 numbers; then :mod:`fieldahrs.stale`'s, from its STALE_PARAM_BASE, and :mod:`fieldahrs.guard`'s)
-BIAS_PARAM_SIZE = GUARD_PARAM_BASE + GUARD_PARAM_SIZE
+BIAS_PARAM_SIZE = PLAUSIBLE_PARAM_BASE + PLAUSIBLE_PARAM_SIZE
 
 
 def bias_reset(a, p):
@@ -331,7 +332,8 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
     bias_store(a, t)
     a[_K_READY] = 1.0
     a[_GTIME] = 0.0
-    return guard_norm(a, p, mx, my, mz, dt, bias_variance(a), _B)
+    # (the norm test belongs to the gated filter: gate off, the paper's filter)
+    return guard_norm(a, p, mx, my, mz, dt, bias_variance(a), _B) if p[_GATE] < math.inf else 0
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):

@@ -7,6 +7,7 @@
 #include "base.c"
 #include "stale.c"
 #include "guard.c"
+#include "plausible.c"
 #include "gating.c"
 #include "euler.c"
 #include "magbias.c"
@@ -15,8 +16,9 @@
 #include "filters.c"
 #include "necf.c"
 #include "fmq.c"
-#include "image.c"
-/* BatchFM's lanes: the library's batch engine; the native FMU (FA_COMPACT) steps one instance */
+/* the library's state images and BatchFM's lanes; the native FMU (FA_COMPACT) has its own image
+ * (model.c) and steps one instance */
 #ifndef FA_COMPACT
+#include "image.c"
 #include "lanes.c"
 #endif

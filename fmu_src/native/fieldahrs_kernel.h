@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 8
+#define FA_KERNEL_VERSION 9
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -164,7 +164,7 @@ extern "C" {
  * [36] time (s) the gate has been rejecting, [37..39] previous raw sample, [40] it is the
  * sample just before (1/0)                                                                  */
 #define FA_BIAS_OWN 41              /* the bias filter's own part; stale.py's state follows, then guard.py's */
-#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE + FA_GUARD_STATE_SIZE)
+#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE + FA_GUARD_STATE_SIZE + FA_PLAUSIBLE_STATE_SIZE)
 /* stale.py's state, from FA_BIAS_OWN: the last gyro, acc, mag samples (3 each), the time each has
  * repeated (s), the turn the gyro saw while acc and mag repeated (rad), the field predicted with
  * the repeating gyro (3), the three stale flags */
@@ -188,7 +188,7 @@ extern "C" {
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
  * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 24
+#define FA_GUARD_STATE_SIZE 26
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -201,6 +201,22 @@ extern "C" {
 #define FA_GU_JUMP (FA_GUARD_BASE + 21)   /* the raw field jumped as the rejection began (1/0) */
 #define FA_GU_NORM (FA_GUARD_BASE + 22)   /* the learned norm N of |m~ - b| (uT; 0: none yet) */
 #define FA_GU_TDEV (FA_GUARD_BASE + 23)   /* how long |m~ - b| has departed from N (s) */
+#define FA_GU_NCAND (FA_GUARD_BASE + 24)  /* the candidate for N (uT; 0: none) */
+#define FA_GU_TCAND (FA_GUARD_BASE + 25)  /* how long the norm has stayed near it (s) */
+/* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
+ * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
+ * direction (3), done (1/0), the cause found */
+#define FA_PLAUSIBLE_BASE (FA_GUARD_BASE + FA_GUARD_STATE_SIZE)
+#define FA_PLAUSIBLE_STATE_SIZE 15
+#define FA_PL_T (FA_PLAUSIBLE_BASE + 0)
+#define FA_PL_N (FA_PLAUSIBLE_BASE + 1)
+#define FA_PL_M (FA_PLAUSIBLE_BASE + 2)
+#define FA_PL_D (FA_PLAUSIBLE_BASE + 3)
+#define FA_PL_UA (FA_PLAUSIBLE_BASE + 4)
+#define FA_PL_UD (FA_PLAUSIBLE_BASE + 7)
+#define FA_PL_A0 (FA_PLAUSIBLE_BASE + 10)
+#define FA_PL_DONE (FA_PLAUSIBLE_BASE + 13)
+#define FA_PL_CAUSE (FA_PLAUSIBLE_BASE + 14)
 #define FA_B_S 0
 #define FA_B_A 6
 #define FA_B_C 15
@@ -215,13 +231,15 @@ extern "C" {
 /* ------------------------------------------ bias-filter parameter vector (magbias.py, 10 + 3)
  * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0  [7] gate bound (inf: none)
  * [8] gate_timeout (s)  [9] gate_sync² (s²)                                                 */
-#define BIAS_PARAM_SIZE 14
+#define BIAS_PARAM_SIZE 15
 /* stale.py's parameters, from 10: stale_time (s, 0: off), stale_angle (rad), cos²(2 stale_angle) */
 #define FA_ST_PT 10
 #define FA_ST_PA 11
 #define FA_ST_PC2 12
 /* guard.py's parameter, from 13: the reference norm |m_g| (uT; 0: guard off) */
 #define FA_GU_PMGN 13
+/* plausible.py's parameter, from 14: the sine of the reference field's dip */
+#define FA_PL_PSD 14
 #define FA_B_QF 0
 #define FA_B_QB 1
 #define FA_B_R 2
@@ -250,6 +268,16 @@ FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy
                             double az, double mx, double my, double mz, double dt, double dt_max);
 /* stale_params */
 FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
+/* stale._apart: the angle between u and v exceeds the one of squared cosine c2 */
+FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double vy, double vz, double c2);
+
+/* ================================================================== plausible.py */
+#define FA_IMPLAUSIBLE 4194304            /* a likely unit or wiring error found at start-up */
+#define FA_PLAUSIBLE_TIME 2.0             /* s of usable samples looked at */
+#define FA_PLAUSIBLE_SAMPLES 20           /* ... and at least this many */
+FA_FUNC void fa_plausible_params(double *bprm, double sin_dip);
+FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, double gz, double ax, double ay, double az,
+                         double mx, double my, double mz, double dt, double dt_max);
 
 /* ================================================================== guard.py */
 #define FA_GUARD_NORM 0.1                 /* relative departure of |m~ - b| from |m_g|: a disturbance */
@@ -261,6 +289,7 @@ FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle
 #define FA_GUARD_DEPART 0.06               /* relative departure of |m~ - b| from N: not an Earth field */
 #define FA_GUARD_DEPART_HOLD 1.0           /* s: how long it must last */
 #define FA_GUARD_NORM_TAU 60.0             /* s: time constant of the learned norm */
+#define FA_GUARD_NORM_SETTLE 10.0          /* s: a candidate held this long is the learned norm */
 #define FA_HARD_IRON_CHANGED 2097152
 #define FA_DEGRADED 1048576
 #define FA_MAG_DISTURBED 4096
@@ -504,6 +533,10 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
                       fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
                       const fa_front *fe, void *ctx);
+FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
+                                     double gz, double ax, double ay, double az, double mx, double my, double mz,
+                                     double dt, fa_lost_fn lost, fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict,
+                                     fa_hold_fn hold, fa_correct_fn correct, const fa_front *fe, void *ctx);
 FA_FUNC void fa_lost_nothing(double *xs);
 FA_FUNC double fa_rate2(double gx, double gy, double gz);
 FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,

@@ -28,6 +28,7 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
         gx = gy = gz = NAN;
         stale = FA_GYRO_STALE;
     }
+    stale |= fa_plausible(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]); /* units and wiring */
     sf = fa_stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]);
     if (sf & 1) {
         ax = ay = az = NAN;
@@ -103,6 +104,18 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
         dtc = hold(xs, prm, dt);
     w2 = g_ok ? fa_rate2(gx, gy, gz) : 0.0;
     return st | correct(xs, bs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, w2, ctx);
+}
+
+/* base.sample for EKF, SR, CF and NECF: in the compact build (the native FMU, whose binary must stay
+ * small) one out-of-line copy of the front-end serves the four, FM and FMQ keep theirs inlined
+ * (their speed is measured); elsewhere it is fa_sample inlined */
+FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
+                                     double gz, double ax, double ay, double az, double mx, double my, double mz,
+                                     double dt, fa_lost_fn lost, fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict,
+                                     fa_hold_fn hold, fa_correct_fn correct, const fa_front *fe, void *ctx)
+{
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct,
+                     fe, ctx);
 }
 
 /* base.sample's |w|² of a usable rate (the correction's timing variance) */
@@ -521,7 +534,7 @@ FA_FUNC int fa_ekf_correct(double *xs, const double *bs, const double *prm, doub
 FA_API int fa_ekf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                        double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
                      fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_ekf_correct,
                      &fa_plain_front, 0);
 }
@@ -603,7 +616,7 @@ FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, doubl
 FA_API int fa_sr_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
                      fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_sr_correct,
                      &fa_plain_front, 0);
 }
@@ -700,7 +713,7 @@ FA_FUNC int fa_cf_correct(double *xs, const double *bs, const double *prm, doubl
 FA_API int fa_cf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_euler_init,
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_euler_init,
                      fa_cf_gap, fa_cf_predict, fa_cf_hold, fa_cf_correct,
                      &fa_plain_front, 0);
 }

@@ -31,9 +31,19 @@ FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, doub
     n = fa_sqrt(bx * bx + by * by + bz * bz);
     s3 = 3.0 * fa_sqrt(vb);
     N = a[FA_GU_NORM];
-    if (N == 0.0) {
-        if (s3 < 0.05 * n)
-            a[FA_GU_NORM] = n;
+    if (N == 0.0) { /* a candidate, N once it has held for FA_GUARD_NORM_SETTLE s */
+        double c = a[FA_GU_NCAND];
+        if (!(s3 < 0.05 * n)) {
+            a[FA_GU_NCAND] = a[FA_GU_TCAND] = 0.0;
+        } else if (c == 0.0 || fa_fabs(n - c) > FA_GUARD_DEPART * c) {
+            a[FA_GU_NCAND] = n;
+            a[FA_GU_TCAND] = 0.0;
+        } else {
+            a[FA_GU_NCAND] = c + (n - c) * (dt < FA_GUARD_NORM_TAU ? dt / FA_GUARD_NORM_TAU : 1.0);
+            a[FA_GU_TCAND] += dt;
+            if (a[FA_GU_TCAND] >= FA_GUARD_NORM_SETTLE)
+                a[FA_GU_NORM] = a[FA_GU_NCAND];
+        }
         return 0;
     }
     d = fa_fabs(n - N);

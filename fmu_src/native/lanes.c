@@ -65,6 +65,9 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
                         (az != FA_S(FM_STATE_SIZE + FA_ST_LA + 2))) &
                        ((mx != FA_S(FM_STATE_SIZE + FA_ST_LM)) | (my != FA_S(FM_STATE_SIZE + FA_ST_LM + 1)) |
                         (mz != FA_S(FM_STATE_SIZE + FA_ST_LM + 2))));
+    /* plausible.py done with nothing found (or off), with or without bias compensation */
+    ok &= (!(bprm[FA_GU_PMGN] > 0.0)) |
+          ((FA_S(FM_STATE_SIZE + FA_PL_DONE) != 0.0) & (FA_S(FM_STATE_SIZE + FA_PL_CAUSE) == 0.0));
     if (comp) {
         /* bias_step with a usable rate and field: bias_predict, bias_update accepting the sample */
         double f[9], t[FA_BIAS_TUPLE], dm2, ang, r = bprm[FA_B_R], c[3];
@@ -84,7 +87,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
              * the tolerance; N follows it (the guard off: nothing) */
             double nrm = FA_S(FM_STATE_SIZE + FA_GU_NORM), bx = mx - bsl[3], by = my - bsl[4], bz = mz - bsl[5];
             double nb = fa_sqrt(bx * bx + by * by + bz * bz), s3 = 3.0 * fa_sqrt(fa_bias_variance(bsl));
-            int on = bprm[FA_GU_PMGN] > 0.0;
+            int on = (bprm[FA_GU_PMGN] > 0.0) & (bprm[FA_B_GATE] < INFINITY);
             ok &= (!on) | ((nrm != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_TDEV) < FA_GUARD_DEPART_HOLD) &
                            (fa_fabs(nb - nrm) <= FA_GUARD_DEPART * nrm + s3));
             gnorm = on ? nrm + (nb - nrm) * (dt < FA_GUARD_NORM_TAU ? dt / FA_GUARD_NORM_TAU : 1.0) : nrm;

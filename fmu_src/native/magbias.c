@@ -420,7 +420,8 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
     }
     fa_guard_accept(a, dt);
     fa__bias_accept(a, t, mx, my, mz, r);
-    return fa_guard_norm(a, p, mx, my, mz, dt, fa_bias_variance(a));
+    /* (the norm test belongs to the gated filter: gate off, the paper's filter) */
+    return p[FA_B_GATE] < INFINITY ? fa_guard_norm(a, p, mx, my, mz, dt, fa_bias_variance(a)) : 0;
 }
 
 /* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b

@@ -258,7 +258,8 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     bprm[FA_B_GATE] = gb;
     bprm[FA_B_GTO] = s->gate_timeout;
     bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
-    fa_guard_params(bprm, n); /* Estimator.set_mag_ref: guard.guard_params */
+    fa_guard_params(bprm, n); /* Estimator.set_mag_ref: guard.guard_params, plausible.plausible_params */
+    fa_plausible_params(bprm, s->mag_ref[2] / n);
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 

@@ -563,8 +563,9 @@ def _sources(dest: pathlib.Path, fmi: int):
     and then leaves out of the archive (:func:`_drop_headers`)."""
     dest.mkdir(parents=True)
     for f in sorted(KERNEL_DIR.iterdir()):
-        # (not the extension module's binding, nor BatchFM's lanes: fieldahrs_params.c builds FA_COMPACT)
-        if f.suffix in (".c", ".h") and f.name not in ("pymodule.c", "lanes.c"):
+        # (not the extension module's binding, nor the library's images and BatchFM's lanes:
+        # fieldahrs_params.c builds FA_COMPACT)
+        if f.suffix in (".c", ".h") and f.name not in ("pymodule.c", "lanes.c", "image.c"):
             shutil.copy2(f, dest / f.name)
     for f in ("model.c", "model.h", f"fmi{fmi}.c"):
         shutil.copy2(MODEL_DIR / f, dest / f)
