@@ -1014,6 +1014,22 @@ def test_bad_inputs_logged_per_episode_rate_limited_and_counted(native, biased):
         inst.fmu.freeInstance()
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_a_magnetometer_in_gauss_is_logged_with_its_likely_cause(native, biased, fmi):
+    """The field 100 times small (Gauss): IMPLAUSIBLE from 2 s on and one warning naming Gauss."""
+    x = biased[:400].copy()
+    x[:, 6:9] /= 100.0
+    inst = Inst(native[fmi], params={"method": 6}).initialise()
+    try:
+        out = run(inst, x)
+        st = out[:, 13].astype(int)
+        assert not (st[:199] & 4194304).any() and (st[205:] & 4194304).all()
+        warn = [m for lv, m in inst.messages if lv == 1 and "IMPLAUSIBLE" in m]
+        assert len(warn) == 1 and "Gauss" in warn[0], inst.messages
+    finally:
+        inst.close()
+
+
 def test_nothing_logged_for_fmqs_start_up(native, biased):
     """FMQ on 40 s of clean tumbling with a 0.6-1.1 °/s gyro bias: its start-up disturbances
     (the field norm while the hard iron is learnt) are not logged; an input fault later is."""
