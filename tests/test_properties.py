@@ -1,4 +1,5 @@
-"""Property-based fault tests: random sequences of faulty samples through every estimator.
+"""Property-based fault tests: random sequences of faulty samples through every estimator, and the
+fault campaign's classes with random parameters.
 
 Whatever the sequence (NaN, ±Inf, 1e30, zero vectors, frozen sensors; dt of 0, NaN, 1e-9 and 100 s):
 no output is ever non-finite, P stays symmetric positive definite, every invalid sample sets a bit
@@ -94,3 +95,51 @@ def test_random_faults(cls, kw, seq, cut):
         out, status = after[j - mid]
         assert np.array_equal(outputs(twin).view(np.int64), out.view(np.int64)), j
         assert twin.status == status
+
+
+# ------------------------------------------------------------------ the fault campaign's classes
+from fieldahrs.studies import campaign as C  # noqa: E402
+
+_TRAJ, _DATA = C.scenario(90.0, 0)
+#: the classes whose every episode must show in ``status`` (a bit while it lasts or within 2.5 s:
+#: the stale test's 0.25 s, the gates' 2 s timeout)
+FLAGGED = {"mag_frozen", "gyro_stuck", "acc_stuck", "mag_zero", "body_magnet", "mag_sign_flip", "gyro_glitch"}
+
+
+@settings(max_examples=80, deadline=None)
+@given(name=st.sampled_from(sorted(C.CLASSES)), method=st.sampled_from(["FM+bias", "FMQ"]),
+       start=st.floats(15.0, 30.0), scale=st.floats(0.5, 1.5), length=st.floats(0.5, 2.0),
+       sign=st.sampled_from([-1.0, 1.0]), direction=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(
+           lambda d: sum(c * c for c in d) > 0.01), axis=st.integers(0, 2), mask=st.booleans())
+def test_every_fault_class_keeps_the_outputs_finite_and_is_seen(name, method, start, scale, length, sign, direction,
+                                                                 axis, mask):
+    """Any fault of the campaign's classes, with its magnitude, duration, start, direction and
+    axis drawn (the ranges of ``fieldahrs faults --seed``), with a 10 Hz or a 100 Hz magnetometer:
+    every output and its std is finite, the std positive, and the sensor faults that make the
+    data inconsistent (stale, zero, a magnet, a wrong sign, a glitch) show in ``status`` while
+    they last."""
+    c = C.CLASSES[name]
+    p = dict(c.nominal)
+    for k in p:
+        if k == "duration":
+            p[k] = p[k] * length * (0.5 if name in ("hard_iron_ramp", "mag_sign_flip", "mag_frozen") else 1.0)
+        elif k == "magnitude":
+            p[k] = p[k] * scale * (sign if c.signed else 1.0)
+        elif k == "direction":
+            p[k] = direction
+        elif k == "axis":
+            p[k] = axis
+    if name == "world_magnet":
+        p["euler"] = _TRAJ.euler
+    g, a, m = _DATA.gyro.copy(), _DATA.acc.copy(), _DATA.mag.copy()
+    k0 = int(start * C.RATE)
+    n = c.func(g, a, m, k0, C.RATE, **p)
+    est = (fa.FM(mag_ref=_DATA.mag_ref, bias_compensation=True) if method == "FM+bias"
+           else fa.FMQ(mag_ref=_DATA.mag_ref))
+    mv = (np.arange(len(g)) % 10 == 0) if mask else None
+    r = fa.run(est, g, a, m, _DATA.dt, mag_valid=mv)
+    for v in (r.euler, r.quat, r.mag_bias, r.std):
+        assert np.all(np.isfinite(v))
+    assert np.all(r.std > 0.0)
+    if name in FLAGGED and n > 0:
+        assert np.any(r.status[k0:k0 + n + int(2.5 * C.RATE)] != 0), (name, p)
