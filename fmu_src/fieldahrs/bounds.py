@@ -48,20 +48,18 @@ ValueError: tau (the FMU's cf_tau) must be in [0.001, 10000], got 1e-05: 1 ms (b
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections import namedtuple
 
 from .checks import _is_scalar
 
 __all__ = ["Bound", "BOUNDS", "KEYWORDS", "check", "require", "require_all", "Bounded", "markdown_table"]
 
 
-class Bound(NamedTuple):
+class Bound(namedtuple("Bound", ("min", "max", "why", "keyword"), defaults=(None,))):
     """The closed interval ``[min, max]`` a parameter must lie in, why, and the estimator classes'
-    keyword the parameter reaches (None: the parameter's own name)."""
-    min: float
-    max: float
-    why: str
-    keyword: "str | None" = None
+    keyword the parameter reaches (None: the parameter's own name).  (A ``collections.namedtuple``:
+    ``typing`` costs more to import than FM's first step.)"""
+    __slots__ = ()
 
 
 _PI = math.pi
