@@ -738,12 +738,13 @@ def test_gate_bound_and_chi2_sf_equal_python_bit_for_bit(params_lib):
 
 
 def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
-    """fa_fm_params = FM._params() and FM.bias_filter._p (30 and 14 doubles: the bias filter's,
-    the stale-sensor detector's and the guard's) on random settings, gates and detector on and off, bit for bit."""
+    """fa_fm_params = FM._params() and FM.bias_filter._p (30 and 15 doubles: the bias filter's,
+    the stale-sensor detector's, the guard's and the plausibility test's) on random settings,
+    gates and detector on and off, bit for bit."""
     import fieldahrs as fa
     from fieldahrs.fm import FM_PARAM_SIZE
     from fieldahrs.magbias import BIAS_PARAM_SIZE
-    assert (FM_PARAM_SIZE, BIAS_PARAM_SIZE) == (30, 14)
+    assert (FM_PARAM_SIZE, BIAS_PARAM_SIZE) == (30, 15)
     rng = np.random.default_rng(3)
     s = _Settings()
     params_lib.fa_fm_settings_default(ctypes.byref(s))
