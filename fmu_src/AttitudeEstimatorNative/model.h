@@ -45,7 +45,7 @@
     X(roll_std, R, OUT, "rad", 0.0, "standard deviation of roll from the covariance P (0 for CF/NECF, which have none)") \
     X(pitch_std, R, OUT, "rad", 0.0, "standard deviation of pitch from the covariance P (0 for CF/NECF, which have none)") \
     X(yaw_std, R, OUT, "rad", 0.0, "standard deviation of yaw from the covariance P (0 for CF/NECF, which have none)") \
-    X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED; 16384=ACC_GATED; 32768=MAG_GATED; 65536=GATE_REANCHOR") \
+    X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED; 16384=ACC_GATED; 32768=MAG_GATED; 65536=GATE_REANCHOR; 131072=GYRO_STALE; 262144=ACC_STALE; 524288=MAG_STALE; 1048576=DEGRADED; 2097152=HARD_IRON_CHANGED; 4194304=IMPLAUSIBLE") \
     X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating)") \
     X(bias_compensation, B, FIX, "", 1, "estimate and remove the magnetometer bias (paper sec. 3.2)")           \
     X(horizontal_mag, B, FIX, "", 0, "FM: use only the horizontal magnetic component (paper eqs. 46-49)")       \
