@@ -10,6 +10,7 @@ import fieldahrs as fa
 from fieldahrs import plausible as P
 from fieldahrs.magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE
 from fieldahrs.guard import guard_params
+from fieldahrs.stale import turn_seen
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from test_native import assert_identical  # noqa: E402
@@ -56,14 +57,14 @@ def test_a_y_axis_of_the_wrong_sign_is_a_known_limit(circle):
 
 
 def test_the_prediction_turns_as_the_closed_form_rotation():
-    """Oracle for ``_turn``: a direction seen from a body turning at a constant ω for 2 s is
+    """Oracle for ``stale.turn_seen`` as the plausibility test uses it: a direction seen from a body turning at a constant ω for 2 s is
     exp(-[ω]× t) u (Rodrigues); the first-order steps of 0.01 s are within 0.3° of it."""
     from scipy.spatial.transform import Rotation
     w = np.array([0.3, -0.2, 0.5])
     a = [0.0] * BIAS_STATE_SIZE
     a[P._UA:P._UA + 3] = [0.0, 0.6, 0.8]
     for _ in range(200):
-        P._turn(a, P._UA, *w, 0.01)
+        turn_seen(a, P._UA, *w, 0.01)
     want = Rotation.from_rotvec(-w * 2.0).apply([0.0, 0.6, 0.8])
     got = np.array(a[P._UA:P._UA + 3])
     ang = math.degrees(math.acos(got @ want / np.linalg.norm(got)))

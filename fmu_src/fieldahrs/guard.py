@@ -88,7 +88,8 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # state: suspicious (1.0), its time (s), the steady offset's reference ν (3), how long the offset
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
-# whether the raw field jumped as the rejection began (1.0)
+# whether the raw field jumped as the rejection began (1.0); the norm test's learned norm N (µT; 0:
+# none yet), how long the norm has departed from it (s), N's candidate (µT) and how long it has held (s)
 _SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND = (
     GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25))
 GUARD_STATE_SIZE = 26
@@ -99,7 +100,7 @@ _MGN = GUARD_PARAM_BASE
 GUARD_PARAM_SIZE = 1
 
 # status bits (fieldahrs.base.Status)
-_MAG_GATED, _REANCHOR, _HI_CHANGED, _MAG_DISTURBED, _DEGRADED = 32768, 65536, 2097152, 4096, 1048576
+_MAG_GATED, _REANCHOR, _HI_CHANGED, _MAG_DISTURBED = 32768, 65536, 2097152, 4096
 
 
 def guard_params(p, mg_norm):

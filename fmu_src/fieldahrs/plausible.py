@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 
 from .guard import _MGN, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE
-from .stale import _apart
+from .stale import _apart, turn_seen
 
 __all__ = ["PLAUSIBLE_BASE", "PLAUSIBLE_STATE_SIZE", "PLAUSIBLE_PARAM_BASE", "PLAUSIBLE_PARAM_SIZE",
            "PLAUSIBLE_TIME", "CAUSES", "plausible", "plausible_params", "plausible_cause"]
@@ -75,14 +75,6 @@ def plausible_cause(a) -> str:
     return CAUSES[int(a[_CAUSE])]
 
 
-def _turn(a, k, wx, wy, wz, dt):
-    """The world-fixed direction at a[k..k+2] seen from the body over dt: u <- u - (ω × u) dt."""
-    ux, uy, uz = a[k], a[k + 1], a[k + 2]
-    a[k] = ux - (wy * uz - wz * uy) * dt
-    a[k + 1] = uy - (wz * ux - wx * uz) * dt
-    a[k + 2] = uz - (wx * uy - wy * ux) * dt
-
-
 def plausible(a, p, gx, gy, gz, ax, ay, az, mx, my, mz, dt, dt_max) -> int:
     """One sample (the rate as the prediction uses it, the raw fields): ``IMPLAUSIBLE`` once a cause
     was found, else 0.  Samples with a non-finite or zero vector, or a step that is not in
@@ -101,8 +93,8 @@ def plausible(a, p, gx, gy, gz, ax, ay, az, mx, my, mz, dt, dt_max) -> int:
         for k in (_UA, _UD, _A0):
             a[k], a[k + 1], a[k + 2] = ax / na, ay / na, az / na
     else:
-        _turn(a, _UA, gx, gy, gz, dt)
-        _turn(a, _UD, gx * _DEG, gy * _DEG, gz * _DEG, dt)
+        turn_seen(a, _UA, gx, gy, gz, dt)
+        turn_seen(a, _UD, gx * _DEG, gy * _DEG, gz * _DEG, dt)
         a[_PT] += dt
     a[_PN] += 1.0
     a[_PM] += nm

@@ -108,10 +108,7 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
             a[_RU] = 0.0
         a[_TG] = a[_TG] + dt
         a[_RU] = a[_RU] + math.sqrt(gx * gx + gy * gy + gz * gz) * dt
-        ux, uy, uz = a[_U], a[_U + 1], a[_U + 2]
-        a[_U] = ux - (gy * uz - gz * uy) * dt
-        a[_U + 1] = uy - (gz * ux - gx * uz) * dt
-        a[_U + 2] = uz - (gx * uy - gy * ux) * dt
+        turn_seen(a, _U, gx, gy, gz, dt)
         if a[_FG] == 0.5 and a[_TG] >= p[_PT]:
             a[_FG] = 1.0
             _restore_bias(a, _BG)
@@ -119,6 +116,15 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
         a[_LG], a[_LG + 1], a[_LG + 2] = gx, gy, gz
         a[_TG] = a[_FG] = 0.0
     return a[_FG] == 1.0
+
+
+def turn_seen(a, k, wx, wy, wz, dt):
+    """A world-fixed direction at ``a[k..k+2]`` as the body sees it after turning at ω (rad/s) for
+    dt: :math:`u \leftarrow u - (\omega \times u)\,\Delta t` (first order)."""
+    ux, uy, uz = a[k], a[k + 1], a[k + 2]
+    a[k] = ux - (wy * uz - wz * uy) * dt
+    a[k + 1] = uy - (wz * ux - wx * uz) * dt
+    a[k + 2] = uz - (wx * uy - wy * ux) * dt
 
 
 def _keep_bias(a, k):

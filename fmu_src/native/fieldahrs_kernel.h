@@ -268,6 +268,8 @@ FA_RARE int fa_stale_fields(double *bs, const double *bprm, double gx, double gy
                             double az, double mx, double my, double mz, double dt, double dt_max);
 /* stale_params */
 FA_FUNC void fa_stale_params(double *bprm, double stale_time, double stale_angle);
+/* stale.turn_seen: a world-fixed direction at a[k .. k + 2] as the body sees it after dt at w */
+FA_FUNC void fa__stale_turn_seen(double *a, int k, double wx, double wy, double wz, double dt);
 /* stale._apart: the angle between u and v exceeds the one of squared cosine c2 */
 FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double vy, double vz, double c2);
 

@@ -16,15 +16,6 @@ FA_FUNC void fa_plausible_params(double *bprm, double sin_dip)
     bprm[FA_PL_PSD] = sin_dip;
 }
 
-/* plausible._turn: u <- u - (w x u) dt for the direction at a[k .. k + 2] */
-FA_FUNC void fa__plausible_turn(double *a, int k, double wx, double wy, double wz, double dt)
-{
-    double ux = a[k], uy = a[k + 1], uz = a[k + 2];
-    a[k] = ux - (wy * uz - wz * uy) * dt;
-    a[k + 1] = uy - (wz * ux - wx * uz) * dt;
-    a[k + 2] = uz - (wx * uy - wy * ux) * dt;
-}
-
 /* plausible.plausible: FA_IMPLAUSIBLE once a cause was found, else 0 */
 FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, double gz, double ax, double ay, double az,
                          double mx, double my, double mz, double dt, double dt_max)
@@ -50,8 +41,8 @@ FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, doubl
             a[k + 2] = az / na;
         }
     } else {
-        fa__plausible_turn(a, FA_PL_UA, gx, gy, gz, dt);
-        fa__plausible_turn(a, FA_PL_UD, gx * FA_PL_DEG, gy * FA_PL_DEG, gz * FA_PL_DEG, dt);
+        fa__stale_turn_seen(a, FA_PL_UA, gx, gy, gz, dt);
+        fa__stale_turn_seen(a, FA_PL_UD, gx * FA_PL_DEG, gy * FA_PL_DEG, gz * FA_PL_DEG, dt);
         a[FA_PL_T] += dt;
     }
     a[FA_PL_N] += 1.0;

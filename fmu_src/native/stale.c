@@ -23,6 +23,15 @@ FA_FUNC int fa__stale_apart(double ux, double uy, double uz, double vx, double v
     return d < 0.0 || d * d < c2 * (ux * ux + uy * uy + uz * uz) * (vx * vx + vy * vy + vz * vz);
 }
 
+/* stale.turn_seen: u <- u - (w x u) dt for the direction at a[k .. k + 2] */
+FA_FUNC void fa__stale_turn_seen(double *a, int k, double wx, double wy, double wz, double dt)
+{
+    double ux = a[k], uy = a[k + 1], uz = a[k + 2];
+    a[k] = ux - (wy * uz - wz * uy) * dt;
+    a[k + 1] = uy - (wz * ux - wx * uz) * dt;
+    a[k + 2] = uz - (wx * uy - wy * ux) * dt;
+}
+
 /* a 3-vector into a[k .. k + 2] */
 FA_FUNC void fa__stale_put3(double *a, int k, double x, double y, double z)
 {
@@ -45,7 +54,6 @@ FA_FUNC void fa__stale_restore_bias(double *a, int k)
 /* stale.stale_gyro */
 FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, double gz, double dt, double dt_max)
 {
-    double ux, uy, uz;
     if (!(p[FA_ST_PT] > 0.0) || !(dt > 0.0))
         return 0;
     if (!(dt <= dt_max)) {
@@ -68,12 +76,7 @@ FA_RARE int fa_stale_gyro(double *a, const double *p, double gx, double gy, doub
         }
         a[FA_ST_TG] = a[FA_ST_TG] + dt;
         a[FA_ST_RU] = a[FA_ST_RU] + fa_sqrt(gx * gx + gy * gy + gz * gz) * dt;
-        ux = a[FA_ST_U];
-        uy = a[FA_ST_U + 1];
-        uz = a[FA_ST_U + 2];
-        a[FA_ST_U] = ux - (gy * uz - gz * uy) * dt;
-        a[FA_ST_U + 1] = uy - (gz * ux - gx * uz) * dt;
-        a[FA_ST_U + 2] = uz - (gx * uy - gy * ux) * dt;
+        fa__stale_turn_seen(a, FA_ST_U, gx, gy, gz, dt);
         if (a[FA_ST_FG] == 0.5 && a[FA_ST_TG] >= p[FA_ST_PT]) {
             a[FA_ST_FG] = 1.0;
             fa__stale_restore_bias(a, FA_ST_BG);
