@@ -119,7 +119,7 @@ def stale_gyro(a, p, gx, gy, gz, dt, dt_max) -> bool:
 
 
 def turn_seen(a, k, wx, wy, wz, dt):
-    """A world-fixed direction at ``a[k..k+2]`` as the body sees it after turning at ω (rad/s) for
+    r"""A world-fixed direction at ``a[k..k+2]`` as the body sees it after turning at ω (rad/s) for
     dt: :math:`u \leftarrow u - (\omega \times u)\,\Delta t` (first order)."""
     ux, uy, uz = a[k], a[k + 1], a[k + 2]
     a[k] = ux - (wy * uz - wz * uy) * dt
