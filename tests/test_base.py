@@ -133,3 +133,52 @@ def test_a_mask_of_the_wrong_shape_or_type_is_refused(bad):
     m = tumbling(duration=20.0)
     with pytest.raises(ValueError, match="mag_valid must be N=2000 booleans"):
         fa.run(fa.FM(), m.gyro, m.acc, m.mag, m.dt, mag_valid=bad)
+
+
+def test_run_with_masks_leaves_the_estimator_with_the_last_rows_status():
+    """The estimator after a masked run has the status of its last row, which has no MAG_INVALID
+    for a masked field (the status the next step starts from; what the FMU publishes)."""
+    from fieldahrs.sim.synthetic import tumbling
+    m = tumbling(duration=2.0, mag_bias=(6.0, -4.0, 9.0))
+    n = len(m.gyro)
+    mv = np.arange(n) % 10 == 0                        # the last row (199) has no sample
+    est = fa.FM(bias_compensation=True)
+    r = fa.run(est, m.gyro, m.acc, m.mag, m.dt, mag_valid=mv)
+    assert not mv[-1] and est.status == int(r.status[-1]) and not est.status & MAG_INVALID
+
+
+@pytest.mark.parametrize("cls", [fa.FM, fa.EKF, fa.FMQ], ids=lambda c: c.__name__)
+def test_a_field_the_norm_test_flags_is_not_used(circle, cls):
+    """A sample the bias filter accepts but whose norm test is in a departure episode
+    (MAG_DISTURBED: here the learned norm set 20 % low, the episode begun) gives the attitude a
+    step without a magnetometer sample gives, bit for bit; without the episode the field is used."""
+    import copy
+    from fieldahrs import guard as G
+    traj, d = circle
+    k = 3000
+    est = cls(bias_compensation=True, mag_ref=d.mag_ref)
+    fa.run(est, d.gyro[:k], d.acc[:k], d.mag[:k], d.dt)
+    used, unused = copy.deepcopy(est), copy.deepcopy(est)
+    assert used.step(d.gyro[k], d.acc[k], d.mag[k], d.dt) != unused.step(d.gyro[k], d.acc[k], None, d.dt)
+    a = est.bias_filter._a
+    assert a[G._NORM] > 0.0
+    a[G._NORM], a[G._TDEV] = 0.8 * a[G._NORM], G.GUARD_DEPART_HOLD
+    twin = copy.deepcopy(est)
+    att = est.step(d.gyro[k], d.acc[k], d.mag[k], d.dt)
+    assert est.status & int(fa.Status.MAG_DISTURBED)
+    assert att == twin.step(d.gyro[k], d.acc[k], None, d.dt)
+
+
+def test_a_frozen_accelerometer_at_a_lower_rate_is_stale():
+    """An accelerometer given on every 4th step (acc_valid) that repeats its value is stale as a
+    frozen magnetometer is: the masked steps are no sample (NaN), not some value, so they do not
+    restart its repetition."""
+    from fieldahrs.sim.synthetic import tumbling
+    m = tumbling(duration=20.0)
+    n = len(m.gyro)
+    av = np.arange(n) % 4 == 0
+    acc = m.acc.copy()
+    acc[1000:1500] = acc[1000]
+    r = fa.run(fa.FM(bias_compensation=True), m.gyro, acc, m.mag, m.dt, acc_valid=av)
+    stale = np.flatnonzero(r.status & int(fa.Status.ACC_STALE))
+    assert len(stale) and 1000 < stale[0] < 1000 + 60 and not (r.status[1600:] & int(fa.Status.ACC_STALE)).any()

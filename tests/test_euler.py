@@ -69,3 +69,26 @@ def test_fm_yaw_std_covers_its_yaw_error_on_clean_runs():
         e = wrap_angle_array(r.euler[6000:, 2] - traj.euler[6000:, 2])
         nees.append(np.mean((e / r.std[6000:, 2]) ** 2))
     assert np.mean(nees) < 20.0, nees
+
+
+def test_bias_yaw_variance_by_hand_and_at_a_magnetic_pole():
+    """Level, heading north, a reference field (30, 0, 40) µT: the yaw error of a bias error is its
+    east (body y) component over |m_h| = 30 µT, so the variance is B_yy/900; with an east
+    reference (0, 30, 40) it is B_xx/900.  A vertical reference (a magnetic pole) has no horizontal
+    field and no yaw from it: 0, not a division by zero."""
+    B = [[4.0, 0.5, 0.2], [0.5, 9.0, 0.3], [0.2, 0.3, 16.0]]
+    for ref, want in (((30.0, 0.0, 40.0), 9.0 / 900.0), ((0.0, 30.0, 40.0), 4.0 / 900.0)):
+        xs, bs, prm, est = _state((0.0, 0.0, 0.0), B)
+        est.mag_ref = ref
+        prm = list(est._params())
+        assert E.bias_yaw_variance(xs, bs, prm) == pytest.approx(want, rel=1e-12), ref
+    prm[fa.base._MGU], prm[fa.base._MGU + 1], prm[fa.base._MGU + 2] = 0.0, 0.0, 1.0
+    assert E.bias_yaw_variance(xs, bs, prm) == 0.0
+
+
+def test_a_nan_variance_is_reported_as_nan():
+    """A NaN in P (a filter gone wrong) stays NaN in the reported std, yaw included."""
+    xs, bs, prm, _ = _state((0.1, -0.2, 1.0), np.diag([4.0, 1.0, 9.0]))
+    xs[3], xs[6], xs[8] = math.nan, 2e-4, math.nan
+    roll, pitch, yaw = E.euler_std(xs, bs, prm)
+    assert math.isnan(roll) and pitch == math.sqrt(2e-4) and math.isnan(yaw)

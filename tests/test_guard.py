@@ -321,3 +321,119 @@ def test_c_equals_python_through_the_norm_test():
     assert_identical({"bias_compensation": True, "mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts,
                      with_arrays=False)
     assert_identical_fmq({"mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts)
+
+
+# --- each rule of the norm test against hand-derived values (the mutants a first suite let through)
+
+def test_the_candidate_follows_the_norm_and_settles_on_itself():
+    """A candidate of 49 µT fed a norm of 50 with steps of 1 s moves by (50 - c)/60 a step, so
+    after k steps it is 50 - (59/60)^k; it becomes N at the 10th step (not the 9th) as it is then,
+    not the last norm.  A step of 60 s or more moves it all the way."""
+    a, p = _vectors()
+    G.guard_norm(a, p, 6.0 + 49.0, -4.0, 9.0, 0.01, 0.01, _B)
+    assert a[G._NCAND] == 49.0
+    for k in range(1, 11):
+        assert G.guard_norm(a, p, 6.0 + 50.0, -4.0, 9.0, 1.0, 0.01, _B) == 0
+        assert a[G._NCAND] == pytest.approx(50.0 - (59.0 / 60.0) ** k, rel=1e-14) and a[G._TCAND] == k
+        assert a[G._NORM] == (0.0 if k < 10 else a[G._NCAND])
+    assert a[G._NORM] != 50.0
+    b, _ = _vectors()
+    b[G._NCAND] = 49.0
+    G.guard_norm(b, p, 6.0 + 50.0, -4.0, 9.0, 120.0, 0.01, _B)
+    assert b[G._NCAND] == 50.0
+
+
+def test_an_unconfident_sample_drops_the_candidate():
+    """While 3 sqrt(tr B) is not below 5 % of the norm the candidate is forgotten, not kept: the
+    next confident sample starts a new one at its own norm, its time at 0."""
+    a, p = _vectors()
+    G.guard_norm(a, p, 6.0 + 49.0, -4.0, 9.0, 1.0, 0.01, _B)
+    for _ in range(3):
+        G.guard_norm(a, p, 6.0 + 49.0, -4.0, 9.0, 1.0, 0.01, _B)
+    assert a[G._NCAND] == 49.0 and a[G._TCAND] == 3.0
+    G.guard_norm(a, p, 6.0 + 49.0, -4.0, 9.0, 1.0, 100.0, _B)             # 3 sqrt(100) = 30 > 2.45
+    assert a[G._NCAND] == 0.0 and a[G._TCAND] == 0.0
+    G.guard_norm(a, p, 6.0 + 50.0, -4.0, 9.0, 1.0, 0.01, _B)
+    assert a[G._NCAND] == 50.0 and a[G._TCAND] == 0.0
+
+
+def test_the_learned_norm_follows_within_the_band_and_a_long_step_moves_it_all_the_way():
+    """N = 50, a norm of 52 (within 6 % of 50 = 3): N moves by 2 dt/60, and by all of 2 for a step
+    of 60 s or more (never past the norm)."""
+    for dt, want in ((0.6, 50.0 + 2.0 * 0.6 / 60.0), (60.0, 52.0), (120.0, 52.0)):
+        a, p = _vectors()
+        a[G._NORM] = 50.0
+        assert G.guard_norm(a, p, 6.0 + 52.0, -4.0, 9.0, dt, 0.01, _B) == 0
+        assert a[G._NORM] == pytest.approx(want, rel=1e-15, abs=0.0), dt
+
+
+def test_a_norm_that_drops_is_a_departure_too():
+    """N = 50, a norm of 46 (d = 4 below, beyond 3 + 3 sqrt(0.01)): disturbed after 1 s, as above."""
+    a, p = _vectors()
+    a[G._NORM] = 50.0
+    sts = [G.guard_norm(a, p, 6.0 + 46.0, -4.0, 9.0, 0.25, 0.01, _B) for _ in range(5)]
+    assert sts == [0, 0, 0, DISTURBED, DISTURBED]
+    assert [a[_B + i] for i in (0, 4, 8)] == [16.0 / 3.0] * 3
+
+
+def test_a_sample_back_in_the_tolerance_restarts_the_hold():
+    """0.5 s off, one sample back within the tolerance, 0.75 s off again: no episode (the hold
+    counts from the return; together they would exceed 1 s); 0.25 s more and there is one."""
+    a, p = _vectors()
+    a[G._NORM] = 50.0
+    far, near = (6.0 + 54.0, -4.0, 9.0), (6.0 + 50.5, -4.0, 9.0)
+    sts = [G.guard_norm(a, p, *far, 0.25, 0.01, _B) for _ in range(2)]
+    sts.append(G.guard_norm(a, p, *near, 0.25, 0.01, _B))
+    assert a[G._TDEV] == 0.0
+    sts += [G.guard_norm(a, p, *far, 0.25, 0.01, _B) for _ in range(4)]
+    assert sts == [0] * 6 + [DISTURBED]
+
+
+def test_an_episode_runs_its_course_in_exact_steps():
+    """Steps of 0.5 s (exact sums), N = 50, B = 0.25 µT² a variance (3 sqrt(tr B) = 2.6): a norm
+    of 57 (d = 7 beyond 3 + 2.6) begins the episode at exactly 1 s (the 2nd sample) and opens
+    every diagonal variance of B to 49/3; a norm of 54.5 (d = 4.5: within 3 + 2.6 but not within
+    3) keeps it on; it ends after exactly GUARD_MAX s of it (the 121st sample, TDEV = 60), when N
+    becomes the norm; the next sample at that norm is not a departure."""
+    a, p = _vectors()
+    a[G._NORM] = 50.0
+    for i in (0, 4, 8):
+        a[_B + i] = 0.25
+    far, mid = (6.0 + 57.0, -4.0, 9.0), (6.0 + 54.5, -4.0, 9.0)
+    assert G.guard_norm(a, p, *far, 0.5, 0.75, _B) == 0
+    assert G.guard_norm(a, p, *far, 0.5, 0.75, _B) == DISTURBED and a[G._TDEV] == 1.0
+    assert [a[_B + i] for i in (0, 4, 8)] == [49.0 / 3.0] * 3
+    assert G.guard_norm(a, p, *mid, 0.5, 0.75, _B) == DISTURBED and a[G._TDEV] == 1.5
+    sts = [G.guard_norm(a, p, *far, 0.5, 0.75, _B) for _ in range(117)]
+    assert set(sts) == {DISTURBED} and a[G._TDEV] == G.GUARD_MAX and a[G._NORM] == 50.0
+    assert G.guard_norm(a, p, *far, 0.5, 0.75, _B) == 0
+    assert a[G._NORM] == 57.0 and a[G._TDEV] == 0.0
+    assert G.guard_norm(a, p, *far, 0.5, 0.75, _B) == 0 and a[G._TDEV] == 0.0
+
+
+def test_bias_update_hands_the_norm_test_the_trace_of_b_after_the_update(monkeypatch):
+    """An accepted sample: the norm test sees the raw sample, the step and tr B of the updated
+    filter (its uncertainty widens the tolerance); its bits are bias_update's."""
+    from fieldahrs import magbias
+    seen = []
+
+    def spy(a, p, mx, my, mz, dt, vb, b):
+        seen.append(((mx, my, mz, dt, vb, b), a[_B] + a[_B + 4] + a[_B + 8]))
+        return DISTURBED
+    monkeypatch.setattr(magbias, "guard_norm", spy)
+    kf = MagBiasKF()
+    a, p = [0.0] * BIAS_STATE_SIZE, list(kf._p)
+    assert magbias.bias_update(a, p, 30.0, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0) == 0         # anchors
+    assert magbias.bias_update(a, p, 30.1, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0) == DISTURBED
+    (args, tr), = seen
+    assert args[:4] == (30.1, 0.0, 40.0, 0.01) and args[5] == _B and args[4] == tr > 0.0
+
+
+def test_gate_false_has_no_norm_test():
+    """The paper's filter (gate=False) on the slow hard-iron ramp, which the gated one flags
+    (test_a_slow_hard_iron_ramp_is_flagged_and_learned): never MAG_DISTURBED."""
+    x = _campaign_run("hard_iron_ramp", "FM+bias", start=20.0, after=10.0)
+    assert np.any(np.asarray(x["r"].status) & DISTURBED)
+    est = fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True, gate=False)
+    r = fa.run(est, x["g"], x["a"], x["m"], x["data"].dt)
+    assert not np.bitwise_or.reduce(np.asarray(r.status)) & DISTURBED

@@ -335,3 +335,34 @@ def test_a_gap_restarts_the_gyro_repetition():
     after = [_feed(a, p, (0.0, 0.0, 2.0), (0.0, 1e-3 * (k % 2), -9.81), (20.0 + 1e-3 * (k % 2), 0.0, 40.0))[0]
              for k in range(10)]
     assert not any(after)
+
+
+def test_a_field_without_a_sample_is_judged_on_the_next_sample():
+    """A field given once, then no sample (NaN) for 0.4 s while the live gyro turns it by more
+    than 5° (0.5 rad/s about x): the repetition goes on, but neither field is stale on a step
+    without a sample; the next sample of the same value is stale at once."""
+    a, p = _detector()
+    acc, mag, none = (0.0, 0.0, -9.81), (20.0, 0.0, 40.0), (math.nan,) * 3
+    g = lambda k: (0.5 + 1e-6 * (k % 2), 0.0, 0.0)      # noqa: E731  (a live gyro)
+    assert _feed(a, p, g(0), acc, mag)[1:] == (False, False)
+    flags = [_feed(a, p, g(k), none, none)[1:] for k in range(1, 41)]
+    assert not any(f[0] or f[1] for f in flags)
+    assert a[stale._TA] >= stale.STALE_TIME and a[stale._TM] >= stale.STALE_TIME
+    assert _feed(a, p, g(41), acc, mag)[1:] == (True, True)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_one_nan_component_is_no_sample(axis):
+    """A field with one NaN component (any axis) is no sample either: between samples of the same
+    value it does not restart the repetition, which is found stale (on a sample) within 0.3 s."""
+    a, p = _detector()
+    acc, mag = (0.0, 0.0, -9.81), (20.0, 0.0, 40.0)
+    part = lambda v: tuple(math.nan if i == axis else c for i, c in enumerate(v))   # noqa: E731
+    flags = []
+    for k in range(40):
+        full = k % 2 == 0
+        flags.append((full, _feed(a, p, (0.5 + 1e-6 * (k % 2), 0.0, 0.0), acc if full else part(acc),
+                                  mag if full else part(mag))[1:]))
+    for which in (0, 1):
+        first = next(k for k, (full, f) in enumerate(flags) if f[which])
+        assert flags[first][0] and first <= 30, (which, first)
