@@ -203,7 +203,8 @@ def test_stuck_gyro_is_flagged(cls):
 
 
 def test_stale_samples_bit_identical_in_c_and_python():
-    pytest.importorskip("fieldahrs._kernel")
+    if not fa.native.AVAILABLE:
+        pytest.skip("the C kernel is not built or FIELDAHRS_NATIVE=0")
     from test_native import CONFIGS, assert_identical
     g, a, m, _ = _circle(n=4000)
     m[1000:1200] = m[1000]                           # frozen field

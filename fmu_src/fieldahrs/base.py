@@ -30,7 +30,8 @@ NOT_INITIALISED      no valid accelerometer + magnetometer sample seen yet (outp
 COV_RESET            covariance lost positive definiteness and was reset
 SATURATED            at least one component reached its sensor range
 INVALID_PARAMETERS   (FMU only) the parameters were refused at initialisation
-MAG_DISTURBED        (FMQ) the field's norm or dip departs from the reference: not used
+MAG_DISTURBED        the field's norm departs from the learned norm (every method with a gate),
+                     or FMQ's norm or dip from its reference: not used
 ACC_DISTURBED        (FMQ) \|acc\| departs from g beyond FMQ's gate: not used
 ACC_GATED            (FM) the accelerometer's innovation is beyond the chi-square gate: not used
 MAG_GATED            (FM, and every filter's §3.2 bias filter) the magnetometer's innovation is
@@ -128,7 +129,7 @@ def _make_status():
         COV_RESET = 512
         SATURATED = 1024
         INVALID_PARAMETERS = 2048   #: FMU only: parameters refused at initialisation, nothing computed
-        MAG_DISTURBED = 4096        #: FMQ: field norm or dip departs from the reference, magnetometer not used
+        MAG_DISTURBED = 4096        #: field norm (any gated method) or FMQ's dip departs, magnetometer not used
         ACC_DISTURBED = 8192        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
         ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
         MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
