@@ -56,15 +56,40 @@ def test_centre_is_the_hard_iron_whatever_the_soft_iron():
     assert np.linalg.norm(c_sphere - BIAS) > 2 * np.linalg.norm(f.centre - BIAS)
 
 
-def test_no_centre_before_warm_time():
-    m, mag = _tumbling_field(duration=30.0)
-    f = EllipsoidFit(warm_time=10.0, min_excitation=0.0)
+def _first_accepted(f, m, mag):
     seen = []
     for g, b in zip(m.gyro, mag):
         seen.append((f.update(g, b, m.dt) is not None, f.time))
-    first = next(t for ok, t in seen if ok)
+    return next((t for ok, t in seen if ok), None), seen
+
+
+def test_no_centre_before_warm_time():
+    m, mag = _tumbling_field(duration=30.0)
+    first, seen = _first_accepted(EllipsoidFit(warm_time=10.0, min_excitation=0.0, max_drift=math.inf), m, mag)
     assert first == pytest.approx(10.0, abs=2 * m.dt)
     assert not any(ok for ok, t in seen if t < 10.0 - 1e-9)
+
+
+def test_the_centre_is_accepted_once_it_has_settled():
+    """Tumbling with the excitation test off: the first centre, at warm_time, is pulled by the
+    prior and more than 1 µT off; the drift test waits until two centres warm_time apart agree to
+    1 % of the norm, and what it then accepts is within 0.3 µT of the hard iron."""
+    m, mag = _tumbling_field(duration=90.0)
+    f = EllipsoidFit(warm_time=10.0, min_excitation=0.0, max_drift=math.inf)
+    for g, b in zip(m.gyro, mag):
+        if f.update(g, b, m.dt) is not None:
+            break
+    assert f.time == pytest.approx(10.0, abs=2 * m.dt) and np.linalg.norm(f.centre - BIAS) > 1.0
+    g = EllipsoidFit(warm_time=10.0, min_excitation=0.0)
+    first, seen = _first_accepted(g, m, mag)
+    assert first is not None and first > 2 * 10.0 and g.settled
+    k = next(i for i, (ok, _) in enumerate(seen) if ok)
+    h = EllipsoidFit(warm_time=10.0, min_excitation=0.0)
+    for gy, b in zip(m.gyro[:k + 1], mag[:k + 1]):
+        h.update(gy, b, m.dt)
+    assert np.linalg.norm(h.centre - BIAS) < 0.3
+    st = h.get_state()
+    assert np.linalg.norm(np.subtract(h.centre, st["checkpoint"])) == 0.0      # the check that settled it
 
 
 @pytest.mark.parametrize("gyro, mag, dt", [

@@ -149,6 +149,8 @@ CONFIGS = [dict(bias_compensation=b, horizontal_mag=h, gyro_bias=gb, rest=r, mag
                                                        (0.0, 0.03), (True, False))
            if not (r and not gb)]       # rest needs gyro_bias (refused otherwise)
 CONFIGS += [dict(acc_lowpass_order=1), dict(acc_lowpass_order=1, rest=True, mag_delay=0.03)]   # one-stage low-pass
+# the ellipsoid fit's drift test settles within the set only with a shorter warm_time
+CONFIGS += [dict(ellipsoid=magcal.EllipsoidFit(warm_time=5.0), rest=True, mag_delay=0.03)]
 
 
 def _id(kw):
@@ -166,7 +168,8 @@ def test_regression_set_covers_the_paths():
     ellipsoid centre, the hard-iron step test, the bias lock, a delay line at its lag."""
     g, a, m, dts = data()
     seen = {}
-    for kw in (dict(rest=True, mag_delay=0.03), dict(horizontal_mag=True, gyro_bias=False)):
+    for kw in (dict(rest=True, mag_delay=0.03, ellipsoid=magcal.EllipsoidFit(warm_time=5.0)),
+               dict(horizontal_mag=True, gyro_bias=False)):
         est = fa.FMQ(**kw)
         xs, es, rs, bs, prm, ep, rp, bp = est._vectors()
         sts = 0
@@ -376,7 +379,7 @@ _FMQ_FIELDS = [("mag_ref", _D * 3), ("bias_compensation", _I), ("horizontal_mag"
     ("gravity", _D), ("acc_tol", _D), ("dt_max", _D), ("ranges", _D * 3), ("gate_alpha", _D), ("gate_timeout", _D),
     ("gate_sync", _D), ("bias_q_field", _D), ("bias_q_bias", _D), ("bias_r", _D), ("bias_filter_std0", _D),
     ("bias0", _D * 3)] + [(n, _D) for n in ("ell_prior", "ell_min_rate", "ell_warm_time", "ell_max_ratio",
-                                            "ell_min_excitation", "ell_residual_gate", "rest_tau", "rest_gyro_th",
+                                            "ell_min_excitation", "ell_residual_gate", "ell_max_drift", "rest_tau", "rest_gyro_th",
                                             "rest_acc_th", "rest_min_time", "rest_bias_clip")] + [
     ("acc_lowpass_order", _I), ("stale_time", _D), ("stale_angle", _D)]
 

@@ -31,7 +31,16 @@ centre is used only after ``warm_time`` seconds of such samples, once the sample
 direction of the coefficients — the smallest eigenvalue of their mean information
 :math:`\frac1N\sum h h^T` above ``min_excitation`` (checked until it first holds; information
 only grows) — and only while the quadric is an ellipsoid that is nearly a sphere (Q positive
-definite, its largest over its smallest eigenvalue below ``max_ratio``²).
+definite, its largest over its smallest eigenvalue below ``max_ratio``²) — and only once it has
+settled: from then on the fit's centre is compared, every ``warm_time`` seconds of samples, with
+the one of ``warm_time`` earlier, and it is accepted (latched) the first time the two differ by at
+most ``max_drift`` times the field's norm (1 %: about 0.4 µT in 44 µT, half a degree of heading).
+
+* A laboratory's or a hull's field is not quite uniform, nor a magnetometer's norm quite constant
+  while it turns fast, so the residuals are correlated over seconds: the RLS covariance then says
+  the centre is known to 0.1 µT while it is 2 µT off, and still moving.  The centre's own drift
+  is the measure of its uncertainty that does not assume white residuals; until it is small the
+  §3.2 filter alone gives the hard iron.
 
 * Turning about one body axis only traces a circle, which many quadrics fit: the prior then
   decides the centre, and it is wrong by a good part of the bias.  There the smallest eigenvalue
@@ -41,7 +50,7 @@ definite, its largest over its smallest eigenvalue below ``max_ratio``²).
   sensor) fail the near-sphere test.
 
 In both cases the fit reports no centre (the degraded mode: FMQ then relies on the §3.2 filter
-alone).  Once a centre is accepted, samples far off its ellipsoid (``residual_gate``; the
+alone).  Once the fit has a centre, samples far off its ellipsoid (``residual_gate``; the
 residual :math:`1 - h^Tx` is about twice the relative departure of the norm) are left out, so a
 magnet passing by does not move the centre for good; a hard iron that changes for good (a
 magnet fixed to the vehicle later) is then left to the §3.2 filter, which FMQ lets override the
@@ -65,12 +74,16 @@ __all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellip
 _SPHERE = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # state vector (fieldahrs_kernel.h, fmq section): x (9), P (9x9 row major), has-scale flag, scale,
-# time, has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count
-_EX, _EP, _EHAS_SCALE, _ESCALE, _ETIME, _EHAS_C, _EC, _ES, _EN, _EEXC, _EREJ = 0, 9, 90, 91, 92, 93, 94, 97, 178, 179, 180
-ELLIPSOID_STATE_SIZE = 181
-# parameter vector: prior², min_rate, warm_time, max_ratio², min_excitation, residual_gate
-_EPRIOR2, _EMINRATE, _EWARM, _ERATIO2, _EMINEXC, _ERESGATE = 0, 1, 2, 3, 4, 5
-ELLIPSOID_PARAM_SIZE = 6
+# has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count
+# time, has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count, the fit's
+# own centre flag, its centre at the last drift check (µT, 3), that check's time (0: none yet; a
+# sample's time is > 0), settled flag (latched)
+(_EX, _EP, _EHAS_SCALE, _ESCALE, _ETIME, _EHAS_C, _EC, _ES, _EN, _EEXC, _EREJ, _EFIT, _ECK, _ETCK,
+ _ESETTLED) = 0, 9, 90, 91, 92, 93, 94, 97, 178, 179, 180, 181, 182, 185, 186
+ELLIPSOID_STATE_SIZE = 187
+# parameter vector: prior², min_rate, warm_time, max_ratio², min_excitation, residual_gate, max_drift²
+_EPRIOR2, _EMINRATE, _EWARM, _ERATIO2, _EMINEXC, _ERESGATE, _EDRIFT2 = 0, 1, 2, 3, 4, 5, 6
+ELLIPSOID_PARAM_SIZE = 7
 
 
 def quadric_row(ux, uy, uz):
@@ -173,8 +186,9 @@ def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt):
     is accepted (``s[_EC:_EC + 3]``, µT).
 
     Non-finite or zero vectors, and samples taken while the sensor does not turn (
-    :math:`|\omega| \le` ``min_rate``), are left out; once a centre is accepted, so is a sample
-    whose residual :math:`|1 - h^Tx|` exceeds ``residual_gate`` (counted).  Until ``excited``
+    :math:`|\omega| \le` ``min_rate``), are left out; once the fit has a centre (settled or not),
+    so is a sample whose residual :math:`|1 - h^Tx|` exceeds ``residual_gate`` (counted).  The
+    centre is accepted while the fit has one and it has settled (:func:`ellipsoid_settle`).  Until ``excited``
     latches, :math:`S \mathrel{+}= hh^T` and, after ``warm_time``, the excitation test: the smallest
     eigenvalue of S/n above ``min_excitation``, decided exactly by the :math:`LDL^T` of
     :math:`S/n - t I` (:func:`~fieldahrs.linalg.ldlt_pd`)."""
@@ -187,13 +201,13 @@ def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt):
         s[_EHAS_SCALE], s[_ESCALE] = 1.0, n
     sc = s[_ESCALE]
     h = quadric_row(mx / sc, my / sc, mz / sc)
-    if s[_EHAS_C] != 0.0:
+    if s[_EFIT] != 0.0:
         hx = 0.0
         for i in range(9):
             hx += h[i] * s[_EX + i]
         if abs(1.0 - hx) > p[_ERESGATE]:
-            s[_EREJ] += 1.0          # off the accepted ellipsoid: a disturbance, not shape
-            return True
+            s[_EREJ] += 1.0          # off the fitted ellipsoid: a disturbance, not shape
+            return s[_EHAS_C] != 0.0
     _rls_row(s, h, 1.0)
     s[_ETIME] += dt
     if s[_EEXC] == 0.0:              # S is needed only until the test first holds
@@ -211,10 +225,33 @@ def ellipsoid_update(s, p, gx, gy, gz, mx, my, mz, dt):
                                  p[_ERATIO2])
         cx, cy, cz = cx * sc, cy * sc, cz * sc
         if ok and math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz):
-            s[_EHAS_C], s[_EC], s[_EC + 1], s[_EC + 2] = 1.0, cx, cy, cz
+            s[_EFIT], s[_EC], s[_EC + 1], s[_EC + 2] = 1.0, cx, cy, cz
+            ellipsoid_settle(s, p, cx, cy, cz)
         else:
-            s[_EHAS_C] = 0.0
+            s[_EFIT] = 0.0
+        s[_EHAS_C] = s[_EFIT] if s[_ESETTLED] != 0.0 else 0.0
     return s[_EHAS_C] != 0.0
+
+
+def ellipsoid_settle(s, p, cx, cy, cz):
+    r"""The drift test on the fit's centre c (µT): the first centre is the first checkpoint; once
+    ``warm_time`` seconds of samples have passed since the last one, c is compared with it and
+    becomes the next; a drift :math:`|c - c_k| \le` ``max_drift``·scale latches "settled"
+    (``s[_ESETTLED]``).  ``max_drift`` = inf settles at the first centre (no test)."""
+    if s[_ESETTLED] != 0.0:
+        return
+    if s[_ETCK] == 0.0:
+        s[_ECK], s[_ECK + 1], s[_ECK + 2], s[_ETCK] = cx, cy, cz, s[_ETIME]
+        if p[_EDRIFT2] == math.inf:      # no drift test: the first centre is accepted
+            s[_ESETTLED] = 1.0
+        return
+    if s[_ETIME] - s[_ETCK] < p[_EWARM]:
+        return
+    dx, dy, dz = cx - s[_ECK], cy - s[_ECK + 1], cz - s[_ECK + 2]
+    sc = s[_ESCALE]
+    if dx * dx + dy * dy + dz * dz <= p[_EDRIFT2] * (sc * sc):
+        s[_ESETTLED] = 1.0
+    s[_ECK], s[_ECK + 1], s[_ECK + 2], s[_ETCK] = cx, cy, cz, s[_ETIME]
 
 
 # the compiled path of EllipsoidFit.update: the C kernel where it is built (the same floats)
@@ -245,6 +282,10 @@ class EllipsoidFit:
         out (0.1: the field's norm about 5 % off the ellipsoid, as a magnet passing by makes it).
         It assumes a near-sphere: with ``max_ratio`` raised for a sensor far from one, the early,
         prior-pulled fit would refuse good data; ``math.inf`` switches it off.
+    max_drift : float
+        The centre is accepted once it moved by at most this times the field's norm over
+        ``warm_time`` seconds of samples (0.01), so not before twice ``warm_time``; ``math.inf``
+        accepts the first centre (after ``warm_time``, without the test).
 
     Attributes
     ----------
@@ -260,16 +301,22 @@ class EllipsoidFit:
         Whether the information has covered every direction (latched).
     rejected : int
         Samples left out by ``residual_gate``.
+    fitted : tuple or None
+        The fit's centre (µT), settled or not; None while the quadric is no near-sphere.
+    settled : bool
+        Whether the centre's drift test has held (latched).
 
     The state lives in one float vector (:data:`ELLIPSOID_STATE_SIZE`, layout in
     ``fieldahrs_kernel.h``), the parameters in another (:meth:`_params`), on which
     :func:`ellipsoid_update` (and its C twin inside FMQ's step) work.
     """
 
-    _PARAMS = frozenset(("prior", "min_rate", "warm_time", "max_ratio", "min_excitation", "residual_gate"))
+    _PARAMS = frozenset(("prior", "min_rate", "warm_time", "max_ratio", "min_excitation", "residual_gate",
+                         "max_drift"))
 
     def __init__(self, prior: float = 0.1, min_rate: float = 0.05, warm_time: float = 10.0,
-                 max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1):
+                 max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1,
+                 max_drift: float = 0.01):
         self._p = None
         self.prior = _positive("prior", prior)
         self.min_rate = _positive("min_rate", min_rate, allow_zero=True)
@@ -277,6 +324,7 @@ class EllipsoidFit:
         self.max_ratio = _positive("max_ratio", max_ratio)
         self.min_excitation = _positive("min_excitation", min_excitation, allow_zero=True)
         self.residual_gate = _positive("residual_gate", residual_gate, allow_inf=True)
+        self.max_drift = _positive("max_drift", max_drift, allow_inf=True)
         if self.max_ratio < 1.0:
             raise ValueError(f"max_ratio must be >= 1, got {max_ratio!r}")
         self._s = state_vector([0.0] * ELLIPSOID_STATE_SIZE)
@@ -292,7 +340,7 @@ class EllipsoidFit:
         p = self._p
         if p is None:
             p = state_vector([self.prior * self.prior, self.min_rate, self.warm_time, self.max_ratio * self.max_ratio,
-                        self.min_excitation, self.residual_gate])
+                        self.min_excitation, self.residual_gate, self.max_drift * self.max_drift])
             object.__setattr__(self, "_p", p)
         return p
 
@@ -333,6 +381,15 @@ class EllipsoidFit:
         return int(self._s[_EREJ])
 
     @property
+    def fitted(self):
+        s = self._s
+        return (float(s[_EC]), float(s[_EC + 1]), float(s[_EC + 2])) if s[_EFIT] != 0.0 else None
+
+    @property
+    def settled(self) -> bool:
+        return bool(self._s[_ESETTLED] != 0.0)
+
+    @property
     def _c(self):
         s = self._s
         return (float(s[_EC]), float(s[_EC + 1]), float(s[_EC + 2])) if s[_EHAS_C] != 0.0 else None
@@ -357,7 +414,10 @@ class EllipsoidFit:
     def get_state(self) -> dict:
         return {"x": self.x.tolist(), "P": self.P.tolist(), "scale": self.scale, "time": self.time,
                 "c": None if self._c is None else list(self._c), "S": self.S.tolist(), "n": self.n,
-                "excited": self.excited, "rejected": self.rejected}
+                "excited": self.excited, "rejected": self.rejected,
+                "fitted": None if self.fitted is None else list(self.fitted),
+                "checkpoint": list(self._s[_ECK:_ECK + 3]), "checkpoint_time": float(self._s[_ETCK]),
+                "settled": self.settled}
 
     def set_state(self, st: dict):
         x = np.array(st["x"], dtype=float)
@@ -366,8 +426,12 @@ class EllipsoidFit:
         if x.shape != (9,) or P.shape != (9, 9) or S.shape != (9, 9):
             raise ValueError("ellipsoid-fit state has the wrong shape")
         c = None if st["c"] is None else tuple(float(v) for v in st["c"])
-        if c is not None and len(c) != 3:
+        f = None if st["fitted"] is None else tuple(float(v) for v in st["fitted"])
+        ck = tuple(float(v) for v in st["checkpoint"])
+        if (c is not None and len(c) != 3) or (f is not None and len(f) != 3) or len(ck) != 3:
             raise ValueError("ellipsoid-fit centre must have 3 components")
+        if c is not None and (f is None or f != c or not st["settled"]):
+            raise ValueError("ellipsoid-fit state: an accepted centre is the settled fit's centre")
         v = [0.0] * ELLIPSOID_STATE_SIZE
         v[_EX:_EX + 9] = x.tolist()
         v[_EP:_EP + 81] = P.ravel().tolist()
@@ -378,6 +442,10 @@ class EllipsoidFit:
         if st["scale"] is not None:
             v[_EHAS_SCALE], v[_ESCALE] = 1.0, float(st["scale"])
         v[_ETIME] = float(st["time"])
-        if c is not None:
-            v[_EHAS_C], v[_EC], v[_EC + 1], v[_EC + 2] = 1.0, c[0], c[1], c[2]
+        if f is not None:
+            v[_EFIT], v[_EC], v[_EC + 1], v[_EC + 2] = 1.0, f[0], f[1], f[2]
+        v[_EHAS_C] = 1.0 if c is not None else 0.0
+        v[_ECK:_ECK + 3] = list(ck)
+        v[_ETCK] = float(st["checkpoint_time"])
+        v[_ESETTLED] = 1.0 if st["settled"] else 0.0
         self._s[:] = v

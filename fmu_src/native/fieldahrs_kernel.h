@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 9
+#define FA_KERNEL_VERSION 10
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -762,12 +762,14 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * compensation), std of the three attitude error angles from P */
 #define FMQ_OUTPUT_SIZE 13
 
-/* ----------------------------------- ellipsoid-fit state vector (magcal.py, 181 doubles)
+/* ----------------------------------- ellipsoid-fit state vector (magcal.py, 187 doubles)
  * [0..8] quadric coefficients x  [9..89] their RLS covariance P (9x9 row major)
  * [90] has scale [91] scale (µT: the first sample's norm) [92] time (s) of samples taken
- * [93] has centre [94..96] accepted centre (µT) [97..177] S = sum h h^T (9x9 row major)
- * [178] n [179] excited (1/0, latched) [180] samples rejected by the residual gate           */
-#define ELLIPSOID_STATE_SIZE 181
+ * [93] centre accepted [94..96] the fit's centre (µT) [97..177] S = sum h h^T (9x9 row major)
+ * [178] n [179] excited (1/0, latched) [180] samples rejected by the residual gate
+ * [181] the fit has a centre [182..184] its centre at the last drift check (µT)
+ * [185] that check's time (s; 0 before the first) [186] settled (1/0, latched)              */
+#define ELLIPSOID_STATE_SIZE 187
 #define FA_E_X 0
 #define FA_E_P 9
 #define FA_E_HAS_SCALE 90
@@ -779,15 +781,20 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_E_N 178
 #define FA_E_EXC 179
 #define FA_E_REJ 180
+#define FA_E_FIT 181
+#define FA_E_CK 182
+#define FA_E_TCK 185
+#define FA_E_SETTLED 186
 /* ellipsoid-fit parameters: [0] prior² [1] min_rate [2] warm_time [3] max_ratio²
- * [4] min_excitation [5] residual_gate */
-#define ELLIPSOID_PARAM_SIZE 6
+ * [4] min_excitation [5] residual_gate [6] max_drift² */
+#define ELLIPSOID_PARAM_SIZE 7
 #define FA_E_PRIOR2 0
 #define FA_E_MINRATE 1
 #define FA_E_WARM 2
 #define FA_E_RATIO2 3
 #define FA_E_MINEXC 4
 #define FA_E_RESGATE 5
+#define FA_E_DRIFT2 6
 
 /* ---------------- rest-detector state vector (rest.py, 9): [0] has low-pass [1..3] gyro low-pass
  * [4..6] specific-force low-pass [7] time (s) the thresholds held [8] rest (1/0);

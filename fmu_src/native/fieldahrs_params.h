@@ -167,7 +167,8 @@ typedef struct fa_fmq_settings {
     /* MagBiasKF (bias_filter=) */
     double bias_q_field, bias_q_bias, bias_r, bias_filter_std0, bias0[3];
     /* EllipsoidFit (ellipsoid=) */
-    double ell_prior, ell_min_rate, ell_warm_time, ell_max_ratio, ell_min_excitation, ell_residual_gate;
+    double ell_prior, ell_min_rate, ell_warm_time, ell_max_ratio, ell_min_excitation, ell_residual_gate,
+        ell_max_drift;
     /* RestDetector (rest=) */
     double rest_tau, rest_gyro_th, rest_acc_th, rest_min_time, rest_bias_clip;
     int acc_lowpass_order;     /* stages of the accelerometer low-pass, 1 or 2 (FMQ's acc_lowpass_order) */

@@ -256,6 +256,35 @@ FA_API void fa_ellipsoid_reset(double *s, const double *p)
     }
 }
 
+/* magcal.ellipsoid_settle: the drift test on the fit's centre c (µT) */
+static void fa__ellipsoid_settle(double *s, const double *p, const double c[3])
+{
+    double dx, dy, dz, sc;
+    if (s[FA_E_SETTLED] != 0.0)
+        return;
+    if (s[FA_E_TCK] == 0.0) {
+        s[FA_E_CK] = c[0];
+        s[FA_E_CK + 1] = c[1];
+        s[FA_E_CK + 2] = c[2];
+        s[FA_E_TCK] = s[FA_E_TIME];
+        if (p[FA_E_DRIFT2] == INFINITY) /* no drift test: the first centre is accepted */
+            s[FA_E_SETTLED] = 1.0;
+        return;
+    }
+    if (s[FA_E_TIME] - s[FA_E_TCK] < p[FA_E_WARM])
+        return;
+    dx = c[0] - s[FA_E_CK];
+    dy = c[1] - s[FA_E_CK + 1];
+    dz = c[2] - s[FA_E_CK + 2];
+    sc = s[FA_E_SCALE];
+    if (dx * dx + dy * dy + dz * dz <= p[FA_E_DRIFT2] * (sc * sc))
+        s[FA_E_SETTLED] = 1.0;
+    s[FA_E_CK] = c[0];
+    s[FA_E_CK + 1] = c[1];
+    s[FA_E_CK + 2] = c[2];
+    s[FA_E_TCK] = s[FA_E_TIME];
+}
+
 /* magcal.ellipsoid_update: one sample into the fit; returns whether a centre is accepted */
 FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy, double gz, double mx, double my,
                                double mz, double dt)
@@ -272,13 +301,13 @@ FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy,
     }
     sc = s[FA_E_SCALE];
     fa_quadric_row(mx / sc, my / sc, mz / sc, h);
-    if (s[FA_E_HAS_C] != 0.0) {
+    if (s[FA_E_FIT] != 0.0) {
         double hx = 0.0;
         for (i = 0; i < 9; i++)
             hx += h[i] * s[FA_E_X + i];
         if (fa_fabs(1.0 - hx) > p[FA_E_RESGATE]) {
             s[FA_E_REJ] += 1.0;
-            return 1;
+            return s[FA_E_HAS_C] != 0.0;
         }
     }
     fa__rls_row(s, h, 1.0);
@@ -302,13 +331,15 @@ FA_API int fa_ellipsoid_update(double *s, const double *p, double gx, double gy,
         c[1] = c[1] * sc;
         c[2] = c[2] * sc;
         if (ok && isfinite(c[0]) && isfinite(c[1]) && isfinite(c[2])) {
-            s[FA_E_HAS_C] = 1.0;
+            s[FA_E_FIT] = 1.0;
             s[FA_E_C] = c[0];
             s[FA_E_C + 1] = c[1];
             s[FA_E_C + 2] = c[2];
+            fa__ellipsoid_settle(s, p, c);
         } else {
-            s[FA_E_HAS_C] = 0.0;
+            s[FA_E_FIT] = 0.0;
         }
+        s[FA_E_HAS_C] = s[FA_E_SETTLED] != 0.0 ? s[FA_E_FIT] : 0.0;
     }
     return s[FA_E_HAS_C] != 0.0;
 }

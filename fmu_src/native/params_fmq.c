@@ -63,6 +63,7 @@ FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
     s->ell_max_ratio = 1.2;
     s->ell_min_excitation = 1e-3;
     s->ell_residual_gate = 0.1;
+    s->ell_max_drift = 0.01;
     s->rest_tau = 0.5;
     s->rest_gyro_th = 2.0 * (3.141592653589793 / 180.0);
     s->rest_acc_th = 0.5;
@@ -118,6 +119,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
         FA__CHECK(s->ell_max_ratio, "max_ratio", 0, 0);
         FA__CHECK(s->ell_min_excitation, "min_excitation", 1, 0);
         FA__CHECK(s->ell_residual_gate, "residual_gate", 0, 1);
+        FA__CHECK(s->ell_max_drift, "max_drift", 0, 1);
         if (s->ell_max_ratio < 1.0) {
             *which = "max_ratio";
             return FA_PRM_BELOW_ONE;
@@ -240,6 +242,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
         eprm[FA_E_RATIO2] = s->ell_max_ratio * s->ell_max_ratio;
         eprm[FA_E_MINEXC] = s->ell_min_excitation;
         eprm[FA_E_RESGATE] = s->ell_residual_gate;
+        eprm[FA_E_DRIFT2] = s->ell_max_drift * s->ell_max_drift;
     }
     if (has_rest) {
         rprm[FA_R_TAU] = s->rest_tau;
