@@ -4,6 +4,7 @@ import pytest
 from scipy.linalg import expm
 
 import fieldahrs as fa
+from fieldahrs import magbias, native
 from fieldahrs.rotation import skew
 from fieldahrs.sim.synthetic import constant_rotation, tumbling
 
@@ -25,6 +26,45 @@ def test_prediction_is_exact_discretisation_of_eq18(rng):
     Phi = expm(A_eq18(w) * dt)
     np.testing.assert_allclose(kf.x, Phi @ x0, atol=1e-12)
     np.testing.assert_allclose(kf.P, Phi @ P0 @ Phi.T, atol=1e-10)
+
+
+#: the bias filter's prediction on both paths: the interpreted reference (magbias.bias_predict)
+#: and the C kernel's (fa_bias_predict, what MagBiasKF calls where it is built)
+PATHS = [pytest.param("python", id="python"),
+         pytest.param("c", id="c",
+                      marks=pytest.mark.skipif(not native.AVAILABLE, reason=f"no C kernel: {native.REASON}"))]
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_prediction_with_process_noise_is_phi_p_phi_t_plus_q_dt(rng, monkeypatch, path):
+    """Oracle: the module docstring's discretisation of eq. (18), built here in numpy: Φ = expm(A Δt)
+    with A of eq. (18) (the rate held over the step), Q_d = Q Δt.  The noise densities are given on
+    m = m̃ - b_m (q_field) and b_m (q_bias), independent, so in the paper's coordinates (m̃, b_m),
+    m̃ = m + b_m, Q = [[(q_f + q_b) I, q_b I], [q_b I, q_b I]].  A rate about all three axes and
+    q_f ≠ q_b, both non-zero, so that a wrong scale of either density shows (the existing test
+    above has q = 0)."""
+    if path == "python":
+        monkeypatch.setattr(magbias, "_c_predict", magbias.bias_predict)
+    else:
+        assert magbias._c_predict is native.bias_predict_fast
+    qf, qb, w, dt = 0.3, 0.02, np.array([0.4, -0.7, 1.1]), 0.05
+    kf = fa.MagBiasKF(q_field=qf, q_bias=qb)
+    kf.update([20.0, -5.0, 40.0])
+    kf.x = [20.0, -5.0, 40.0, 3.0, -2.0, 1.0]
+    L = rng.normal(size=(6, 6))
+    kf.P = L @ L.T + np.eye(6)
+    x0, P0 = kf.x, kf.P
+    kf.predict(w, dt)
+    Phi = expm(A_eq18(w) * dt)
+    I3 = np.eye(3)
+    Q = np.block([[(qf + qb) * I3, qb * I3], [qb * I3, qb * I3]])
+    np.testing.assert_allclose(kf.x, Phi @ x0, atol=1e-12)
+    np.testing.assert_allclose(kf.P, Phi @ P0 @ Phi.T + Q * dt, atol=1e-10)
+    # without a rate (gyro=None) the state stays and P grows by Q dt alone
+    x1, P1 = kf.x, kf.P
+    kf.predict(None, dt)
+    np.testing.assert_array_equal(kf.x, x1)
+    np.testing.assert_allclose(kf.P, P1 + Q * dt, atol=1e-12)
 
 
 def test_update_is_batch_kalman_update(rng):
