@@ -4,7 +4,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import euler as eu
-from fieldahrs import fm
+from fieldahrs import fm, native
 from fieldahrs.rotation import euler_to_dcm
 from fieldahrs.metrics import quat_errors
 from fieldahrs.sim.synthetic import from_rates, tumbling
@@ -152,3 +152,38 @@ def test_innovation_and_its_covariance_are_exposed():
     assert np.all(np.linalg.eigvalsh(S) > 0)
     np.testing.assert_allclose(est.x, np.array(xp) + K @ y, atol=1e-12)
     np.testing.assert_allclose(H, fm.H(xp, est._mgu), atol=1e-12)
+
+
+#: FM's whole sample on both paths: the interpreted reference (fm.fm_step) and the C kernel's
+#: (native.fm_step, what FM.step calls where it is built), on an instance's own vectors
+PATHS = [pytest.param("python", id="python"),
+         pytest.param("c", id="c",
+                      marks=pytest.mark.skipif(not native.AVAILABLE, reason=f"no C kernel: {native.REASON}"))]
+
+
+def _fm_sample(path, est, gyro, acc, mag, dt):
+    step = fm.fm_step if path == "python" else native.fm_step
+    bf = est.bias_filter
+    return step(est._xs, bf._a, est._params(), bf._p, *gyro, *acc, *mag, dt)
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_eq46_projects_on_the_measured_gravity(path):
+    """Eq. (46) by hand.  Predicted level, heading north (R = I), so h(x⁻) has a^u = (0, 0, -1) and,
+    with m_g = (30, 0, 40) µT, the horizontal reference (eq. 49) (1, 0, 0).  The accelerometer
+    measures a^u = (0, -0.6, -0.8), a tilt the prediction does not have; the field is
+    m = (36, 27, -9) µT, m·a^u = -9, so ʰm = m + 9 a^u = (36, 21.6, -16.2), |ʰm| = 45, and
+    ʰm^u = (0.8, 0.48, -0.36) (eq. 47): the magnetometer's innovation is (-0.2, 0.48, -0.36).
+    Projected on the predicted gravity instead it would be (36, 27, 0)/45 - (1, 0, 0) =
+    (-0.2, 0.6, 0), which is right only when the accelerometer sample is unusable (NaN): then the
+    predicted gravity is the one there is."""
+    g = 9.80665
+    au = (0.0, -0.6, -0.8)
+    m = (36.0, 27.0, -9.0)
+    assert fm.horizontal_component(m, au) == pytest.approx((36.0, 21.6, -16.2), abs=1e-12)
+    for acc, status, want in (((g * au[0], g * au[1], g * au[2]), 0, [0.0, -0.6, 0.2, -0.2, 0.48, -0.36]),
+                              ((float("nan"),) * 3, fa.Status.ACC_INVALID, [-0.2, 0.6, 0.0])):
+        est = fa.FM(mag_ref=(30.0, 0.0, 40.0), horizontal_mag=True, bias_compensation=False, gate=False)
+        est.x = (0.0, 0.0, 0.0)
+        assert _fm_sample(path, est, (0.0, 0.0, 0.0), acc, m, 0.01) == status
+        np.testing.assert_allclose(est.y, want, atol=1e-12)
