@@ -6,6 +6,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import euler as E
+from fieldahrs import fm, native
 from fieldahrs.base import tilt_yaw
 from fieldahrs.magbias import _B, _HAS_P
 from fieldahrs.rotation import euler_to_dcm
@@ -92,3 +93,33 @@ def test_a_nan_variance_is_reported_as_nan():
     xs[3], xs[6], xs[8] = math.nan, 2e-4, math.nan
     roll, pitch, yaw = E.euler_std(xs, bs, prm)
     assert math.isnan(roll) and pitch == math.sqrt(2e-4) and math.isnan(yaw)
+
+
+#: FM's whole sample on both paths: the interpreted reference (fm.fm_step) and the C kernel's
+#: (native.fm_step, what FM.step calls where it is built)
+PATHS = [pytest.param("python", id="python"),
+         pytest.param("c", id="c",
+                      marks=pytest.mark.skipif(not native.AVAILABLE, reason=f"no C kernel: {native.REASON}"))]
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_no_gyro_hold_grows_the_diagonal_by_q_plus_q_no_gyro_dt(path):
+    """The hold of a sample without a usable gyro, by hand: the attitude is kept and P's diagonal
+    grows by (Q_i + q_no_gyro) dt, its off-diagonal entries stay.  Q = (1e-4, 2e-4, 3e-4) rad²/s,
+    q_no_gyro = 0.01 rad²/s, dt = 0.02 s: + 2.02e-4, 2.04e-4, 2.06e-4.  No field either, so no
+    correction follows and the held P is what the sample leaves."""
+    P = [[0.04, 0.01, -0.002], [0.01, 0.03, 0.005], [-0.002, 0.005, 0.2]]
+    want = [[0.040202, 0.01, -0.002], [0.01, 0.030204, 0.005], [-0.002, 0.005, 0.200206]]
+    Q, qn, dt = (1e-4, 2e-4, 3e-4), 0.01, 0.02
+    assert E.P6_to_matrix(E.hold_covariance(E.matrix_to_P6(P), Q, qn, dt)) == pytest.approx(np.array(want),
+                                                                                            abs=1e-15)
+    est = fa.FM(Q=Q, q_no_gyro=qn, bias_compensation=False)
+    est.x = (0.1, -0.2, 0.3)
+    est.P = P
+    nan3 = (math.nan,) * 3
+    step = fm.fm_step if path == "python" else native.fm_step
+    bf = est.bias_filter
+    st = step(est._xs, bf._a, est._params(), bf._p, *nan3, *nan3, *nan3, dt)
+    assert st == fa.Status.GYRO_INVALID | fa.Status.ACC_INVALID | fa.Status.MAG_INVALID
+    assert tuple(est.x) == (0.1, -0.2, 0.3)
+    np.testing.assert_allclose(est.P, want, rtol=0, atol=1e-15)
