@@ -120,15 +120,6 @@ FA_FUNC void fa_predict_trig(const double x[3], const double P[6], const double 
     xo[2] = psi + d[2] * dt;
 }
 
-/* euler.predict: the whole prediction stage, eqs. (3)-(10) */
-FA_FUNC void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
-                double dt, double xo[3], double Po[6])
-{
-    double sf, cf, st, ct;
-    fa_sincos2(x[0], x[1], &sf, &cf, &st, &ct);
-    fa_predict_trig(x, P, Q, gx, gy, gz, dt, sf, cf, st, ct, xo, Po);
-}
-
 /* euler.hold_covariance: no usable gyro, attitude held, variance grows by (Q + q_no_gyro) dt */
 FA_FUNC void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6])
 {

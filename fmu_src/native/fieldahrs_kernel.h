@@ -398,8 +398,6 @@ FA_FUNC void fa_information_update(const double x[3], const double P[6], const d
                            double xn[3], double Pn[6]);
 FA_FUNC void fa_predict_trig(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
                      double dt, double sf, double cf, double st, double ct, double xo[3], double Po[6]);
-FA_FUNC void fa_predict(const double x[3], const double P[6], const double Q[3], double gx, double gy, double gz,
-                double dt, double xo[3], double Po[6]);
 FA_FUNC void fa_hold_covariance(const double P[6], const double Q[3], double q_no_gyro, double dt, double Po[6]);
 FA_FUNC void fa_prior_covariance(const double P0[3], double P[6]);
 FA_FUNC void fa_initial_state(double phi, double theta, double psi, double x[3]);
@@ -413,8 +411,6 @@ FA_API void fa_bias_init_from(double *a, const double *p, double mx, double my, 
 FA_API void fa_bias_lose_track(double *a);
 FA_FUNC void fa_bias_load(const double *a, double t[FA_BIAS_TUPLE]);
 FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE]);
-FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE]);
-FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE]);
 FA_FUNC void fa__bias_predict_phi(double *a, const double *p, const double *f, double dt);
 FA_API void fa_bias_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
 FA_FUNC double fa__bias_take_sample(double *a, double mx, double my, double mz);

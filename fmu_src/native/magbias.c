@@ -98,9 +98,9 @@ FA_FUNC void fa_bias_store(double *a, const double t[FA_BIAS_TUPLE])
     fa__sym3_full(a + FA_B_B, t + 21);
 }
 
-/* bias_rotate's equations on the parts of a state, in place: m (3), A's upper triangle
- * A6 = (a00 a01 a02 a11 a12 a22), C (9, row major); for the working tuple (bias_rotate) and the
- * state vector (bias_predict) alike */
+/* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
+ * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major; in place on
+ * the parts of a state: m (3), A's upper triangle A6 = (a00 a01 a02 a11 a12 a22), C (9, row major) */
 FA_FUNC void fa__bias_rotate_parts(const double f[9], double *m, double A6[6], double *C)
 {
     double m0 = m[0], m1 = m[1], m2 = m[2];
@@ -140,18 +140,8 @@ FA_FUNC void fa__bias_rotate_parts(const double f[9], double *m, double A6[6], d
     C[8] = f6 * c02 + f7 * c12 + f8 * c22;
 }
 
-/* magbias.bias_rotate: the rotation part of the time update, Phi = diag(Phi11, I) (eq. 18, exact):
- * m <- Phi11 m, A <- Phi11 A Phi11^T, C <- Phi11 C, B unchanged; f = Phi11 row major; out may be t */
-FA_FUNC void fa_bias_rotate(const double t[FA_BIAS_TUPLE], const double f[9], double out[FA_BIAS_TUPLE])
-{
-    int i;
-    if (out != t)
-        for (i = 0; i < FA_BIAS_TUPLE; i++)
-            out[i] = t[i];
-    fa__bias_rotate_parts(f, out, out + 6, out + 12);
-}
-
-/* bias_noise's equations on the diagonals of A and B (pointers to a00 a11 a22, b00 b11 b22) */
+/* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
+ * (qf, qb already multiplied by dt), on the diagonals of A and B (pointers to a00 a11 a22, b00 b11 b22) */
 FA_FUNC void fa__bias_noise_parts(double *a00, double *a11, double *a22, double *b00, double *b11, double *b22,
                                   double qf, double qb)
 {
@@ -161,17 +151,6 @@ FA_FUNC void fa__bias_noise_parts(double *a00, double *a11, double *a22, double 
     *b00 = *b00 + qb;
     *b11 = *b11 + qb;
     *b22 = *b22 + qb;
-}
-
-/* magbias.bias_noise: the process noise of the time update, A += q_field dt I, B += q_bias dt I
- * (qf, qb already multiplied by dt); out may be t */
-FA_FUNC void fa_bias_noise(const double t[FA_BIAS_TUPLE], double qf, double qb, double out[FA_BIAS_TUPLE])
-{
-    int i;
-    if (out != t)
-        for (i = 0; i < 27; i++)
-            out[i] = t[i];
-    fa__bias_noise_parts(out + 6, out + 9, out + 11, out + 21, out + 24, out + 26, qf, qb);
 }
 
 /* bias_predict's time update on an initialised state, Phi11 given (f; NULL: noise only, no rate):
