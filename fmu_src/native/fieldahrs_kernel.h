@@ -452,6 +452,8 @@ FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double ti
 FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
                           void *ctx);
+/* trace B / |m_g|²: the §3.2 estimate's variance in the field's units (0 without compensation) */
+FA_FUNC double fa__fm_vbm(const double *bs, const double *prm);
 FA_FUNC double fa_fm_gap(double *xs, const double *prm, double dt);
 FA_FUNC double fa_fm_predict(double *xs, const double *prm, double gx, double gy, double gz, double dt);
 /* fm_step: one sample of FM on xs (FM_STATE_SIZE) and bs (BIAS_STATE_SIZE), the front-end fa_sample
