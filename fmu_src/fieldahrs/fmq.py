@@ -712,16 +712,13 @@ class FMQ(Estimator):
     bias_std0 : float
         Prior standard deviation of each gyro-bias component, rad/s: how far the turn-on bias of
         the gyro may be from zero.  Default 0.5 °/s (vqf's ``biasSigmaInit``; vqf measures
-        about 0.1, 0.1 and 0.45 °/s on BROAD's IMU at rest).  The prior decides how much of the first seconds' disagreements the bias
-        takes: with 0.02 rad/s (1.15 °/s, the former default) a vehicle that accelerates away
-        from rest (0.25 m/s² for 4 s reads as 1.5° of pitch) and whose hard iron is not yet
-        resolved (a heading that moves as the §3.2 estimate converges, then locked by
-        ``bias_lock``) wrote 0.8-1.0 °/s into the z bias in simulation and kept it; the
-        §3.2 filter, turning its field with that rate on a straight leg, then absorbed the
-        horizontal field into its hard-iron estimate: the 37-55° yaw errors of the survey's
-        (:mod:`fieldahrs.studies.soak`) first turns with ``acc_lowpass`` 2 s.  With 0.5 °/s
-        the z bias error stays below 0.03 °/s and the survey's first quarter below 4° of yaw
-        with either low-pass.  BROAD: the seven trials' mean 2.42 -> 2.20°.
+        about 0.1, 0.1 and 0.45 °/s on BROAD's IMU at rest).  The prior decides how much of the
+        first seconds' disagreements the bias takes: with a prior of 1.15 °/s, a vehicle that
+        accelerates away from rest (0.25 m/s² for 4 s reads as 1.5° of pitch) while its hard iron
+        is not yet resolved writes about 1 °/s into the z bias and keeps it (``bias_lock``); the
+        §3.2 filter, turning its field with that rate on a straight leg, then absorbs the
+        horizontal field into its hard-iron estimate (tens of degrees of yaw in the survey of
+        :mod:`fieldahrs.studies.soak`).  With 0.5 °/s the z bias error stays below 0.03 °/s there.
     acc_lowpass : float
         Time constant (s) of a low-pass of the specific force held fixed in the inertial frame
         (its state is turned with the body by the gyro each step), where gravity is constant and
