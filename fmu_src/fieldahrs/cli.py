@@ -2,8 +2,8 @@
 
 ``bench``, ``faults``, ``fmubench`` and ``soak`` hand the rest of the command line to the ``main(argv)`` of
 :mod:`fieldahrs.studies.bench`, :mod:`fieldahrs.studies.campaign`, :mod:`fieldahrs.fmu.fmubench` and
-:mod:`fieldahrs.studies.soak`
-(``python -m fieldahrs.bench`` etc.), whose options they take.
+:mod:`fieldahrs.studies.soak` (:data:`FORWARDED`), whose options they take: ``fieldahrs soak --hours 1``
+is ``python -m fieldahrs.studies.soak --hours 1``.
 """
 from __future__ import annotations
 
@@ -16,14 +16,14 @@ __all__ = ["main", "build_parser", "FORWARDED"]
 #: commands whose arguments are parsed by another module's ``main(argv)``: name -> (module, help)
 FORWARDED = {
     "bench": ("fieldahrs.studies.bench", "µs per sample of every estimator and the peers "
-              "(python -m fieldahrs.bench, the same options)"),
+              "(python -m fieldahrs.studies.bench, the same options)"),
     "fmubench": ("fieldahrs.fmu.fmubench", "FMU doStep cost, co-simulation rate, each target met or not "
-                 "(python -m fieldahrs.fmubench, the same options)"),
+                 "(python -m fieldahrs.fmu.fmubench, the same options)"),
     "faults": ("fieldahrs.studies.campaign", "the fault campaign: realistic sensor faults, max error, "
                "time back below 3°, flagged and silent shares per method (python -m fieldahrs.studies.campaign, "
                "the same options)"),
     "soak": ("fieldahrs.studies.soak", "a long survey with faults: errors, P's symmetry and conditioning "
-             "per period (python -m fieldahrs.soak, the same options)"),
+             "per period (python -m fieldahrs.studies.soak, the same options)"),
 }
 
 #: the FMU parameters of the reference field, NED, µT, from field_nT's keys

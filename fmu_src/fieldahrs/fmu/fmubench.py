@@ -1,6 +1,6 @@
 """Speed of the FMUs: estimator doStep cost and the two-FMU co-simulation rate.
 
-``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
+``fieldahrs fmubench [--models DIR] [--steps N] [--c-steps N] [--json]`` (or ``python -m fieldahrs.fmu.fmubench``)
 
 The targets of issue 16, side by side in one run (:data:`TARGETS`; each printed with its verdict,
 ``met`` or ``NOT MET``, and the unmet ones named at the end: a benchmark, not a test, so the exit
@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import statistics
 import sys
@@ -284,13 +285,19 @@ def format_report(res, steps, c_steps, cosim_seconds) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.fmubench", description=__doc__.split("\n")[0])
-    p.add_argument("--models", default="models")
-    p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat")
-    p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case")
-    p.add_argument("--cosim-seconds", type=float, default=600.0)
-    p.add_argument("--json", action="store_true")
+    p = argparse.ArgumentParser(prog="fieldahrs fmubench", description=__doc__.split("\n")[0])
+    p.add_argument("--models", default="models", help="folder of the FMUs, built there where missing (default models)")
+    p.add_argument("--steps", type=int, default=20000, help="fmpy loop steps per repeat (default 20000)")
+    p.add_argument("--c-steps", type=int, default=1_000_000, help="C host steps per case (default 1000000)")
+    p.add_argument("--cosim-seconds", type=float, default=600.0,
+                   help="simulated seconds of the co-simulation (default 600)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (with the targets) instead of the report")
     args = p.parse_args(argv)
+    for opt in ("steps", "c_steps"):
+        if getattr(args, opt) < 1:
+            p.error(f"--{opt.replace('_', '-')} must be at least 1, got {getattr(args, opt)}")
+    if not (math.isfinite(args.cosim_seconds) and args.cosim_seconds >= 0.01):
+        p.error(f"--cosim-seconds must be at least one macro step (0.01 s), got {args.cosim_seconds:g}")
     models = pathlib.Path(args.models)
     sens, native = models / "UUVSensors.fmu", models / "AttitudeEstimator.fmu"
     sys.path.insert(0, str(ROOT))

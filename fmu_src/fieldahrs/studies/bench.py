@@ -1,6 +1,6 @@
 """Speed benchmark of the estimators, next to the peers run in the same process.
 
-``python -m fieldahrs.bench [--samples N] [--json] [--first-use R]``
+``fieldahrs bench [--samples N] [--json] [--first-use R]`` (or ``python -m fieldahrs.studies.bench``)
 
 Every method gets the same N-sample, 100 Hz input (a noisy tumbling motion with a
 hard-iron bias) and is timed per sample, one Python call per sample, as a user's loop
@@ -393,11 +393,11 @@ def format_table(rows, n) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.bench", description=__doc__.split("\n")[0])
-    p.add_argument("--samples", type=int, default=100_000)
+    p = argparse.ArgumentParser(prog="fieldahrs bench", description=__doc__.split("\n")[0])
+    p.add_argument("--samples", type=int, default=100_000, help="samples of the input (default 100000, at least 100)")
     p.add_argument("--repeat", type=int, default=3, help="runs of each of our methods (median)")
-    p.add_argument("--no-peers", action="store_true")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--no-peers", action="store_true", help="leave out the peers (ahrs, imufusion, vqf)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--batch", type=int, default=10_000, metavar="M",
                    help="BatchFM's rows with M runs (default 10000; 0: leave them out)")
     p.add_argument("--first-use", type=int, default=9, metavar="R",
@@ -405,6 +405,11 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.samples < 100:
         p.error("--samples must be at least 100")
+    if args.repeat < 1:
+        p.error(f"--repeat must be at least 1, got {args.repeat}")
+    for opt in ("batch", "first_use"):
+        if getattr(args, opt) < 0:
+            p.error(f"--{opt.replace('_', '-')} must be 0 or more, got {getattr(args, opt)}")
     # each row on stderr as it is measured (the whole run takes minutes); stdout is the table alone
     prog = None if args.json else progress_to(sys.stderr)
     gyro, acc, mag, dt = make_input(args.samples)

@@ -1,6 +1,6 @@
 """A day-long run: does anything grow, drift or lose definiteness over 8.64 million samples?
 
-``python -m fieldahrs.soak [--hours H] [--period S] [--seed N] [--methods FM+bias,FMQ]``
+``fieldahrs soak [--hours H] [--period S] [--seed N] [--methods FM+bias,FMQ]``
 
 A survey mission repeated for H simulated hours at 100 Hz (default 24: 8.64 million samples):
 190 m lawnmower legs at 1 m/s with 180° turns in place and an 80 s rest each hour, the exp1 sway, the
@@ -68,6 +68,10 @@ def survey_hour(hour: int, rate: float = RATE, seed: int = 0, faults_per_hour: i
         name = names[rng.integers(len(names))]
         faults.append((name, int(k), inject(name, data.gyro, data.acc, data.mag, int(k), rate, rng)))
     return traj, data, faults
+
+
+#: the estimators a soak runs, by their label in the table
+METHODS = ("FM+bias", "FMQ")
 
 
 def _estimator(label):
@@ -146,23 +150,37 @@ def format_rows(rows, header=True) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fieldahrs.soak", description=__doc__.splitlines()[0])
-    p.add_argument("--hours", type=float, default=24.0)
-    p.add_argument("--period", type=float, default=3600.0, help="seconds per printed row")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--methods", default="FM+bias,FMQ")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    p = argparse.ArgumentParser(prog="fieldahrs soak", description=__doc__.splitlines()[0])
+    p.add_argument("--hours", type=float, default=24.0,
+                   help="simulated hours at 100 Hz (default 24; a fraction runs part of the first hour)")
+    p.add_argument("--period", type=float, default=3600.0,
+                   help="seconds per printed row, a divisor of 3600 (default 3600)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and the faults (default 0)")
+    p.add_argument("--methods", default="FM+bias,FMQ", help="comma-separated, of FM+bias and FMQ (default both)")
     p.add_argument("--out", default=None, help="also write the table, with the commit and machine, to this "
                    "Markdown file (e.g. docs/results/soak.md)")
     a = p.parse_args(argv)
+    if not (math.isfinite(a.hours) and a.hours > 0):
+        p.error(f"--hours must be a positive number, got {a.hours:g}")
+    if not (0 < a.period <= 3600.0 and abs(3600.0 / a.period - round(3600.0 / a.period)) <= 1e-9):
+        p.error(f"--period must divide 3600 s (60, 900, 3600 ...), got {a.period:g}")
+    methods = tuple(m.strip() for m in a.methods.split(",") if m.strip())
+    bad = [m for m in methods if m not in METHODS]
+    if bad or not methods:
+        p.error(f"unknown method(s) {', '.join(map(repr, bad)) or '(none given)'}; choose from {', '.join(METHODS)}")
     from ..provenance import provenance
     prov = provenance()            # of the code that runs, taken before the hours it takes
     print(HEADER, flush=True)
-    rows = soak(a.hours, a.period, a.seed, tuple(a.methods.split(",")), out=sys.stdout)
+    rows = soak(a.hours, a.period, a.seed, methods, out=sys.stdout)
     if a.out:
         from ..provenance import write_markdown
-        cmd = "python -m fieldahrs.soak " + " ".join(argv if argv is not None else sys.argv[1:])
-        write_markdown(a.out, f"Soak: {a.hours:g} simulated hours at 100 Hz", cmd,
-                       "```\n" + format_rows(rows) + "\n```\n\n" + (__doc__ or "").split("\n\n", 1)[1], prov)
+        try:
+            write_markdown(a.out, f"Soak: {a.hours:g} simulated hours at 100 Hz", "fieldahrs soak " + " ".join(argv),
+                           "```\n" + format_rows(rows) + "\n```\n\n" + (__doc__ or "").split("\n\n", 1)[1], prov)
+        except OSError as e:
+            print(f"fieldahrs soak: error: cannot write {a.out}: {e}", file=sys.stderr)
+            return 2
     return 0
 
 
