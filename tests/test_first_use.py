@@ -3,7 +3,7 @@ no numpy (nor enum, dataclasses, typing, ctypes), with the C kernel and without 
 floats of a process where numpy is loaded, bit for bit; the kernel's state vectors
 (``fieldahrs.native.vector``: ``_kernel.Vector``) behave as the numpy arrays they replace where the
 library uses them, and the kernel's entries still refuse a wrong vector with a clear error.  (The
-time itself is the benchmark's: ``python -m fieldahrs.bench``, "first use, fresh process".)"""
+time itself is the benchmark's: ``fieldahrs bench``, "first use, fresh process".)"""
 import ast
 import copy
 import os

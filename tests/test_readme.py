@@ -13,8 +13,7 @@ after the last ``&&`` runs.  The main job runs in the clone, as printed; every o
 snippet runs in a temporary folder that links the clone's ``models``, ``fmu_src``, ``examples``,
 ``tests`` and ``build_fmu.py``, so that what it writes relative to the current folder (``out/``)
 lands there and a tracked file cannot be overwritten through a relative path (``docs`` is not
-linked).  A command using an option the program does not have skips until it has it (a
-``fieldahrs`` subcommand runs meanwhile as the ``python -m`` module it is documented to equal); a
+linked).  A command using an option the program does not have skips until it has it; a
 command needing the C compiler or the BROAD data skips without them; one that takes minutes runs
 in the shorter form its entry gives, with the reason.  Total: about 2 min on 2 cores, most of it
 the main job (30-50 s), fmubench, reproduce, analyse, bench and build_fmu.py.
@@ -248,17 +247,6 @@ def _need_broad():
         pytest.skip(f"BROAD recordings not found in {broad.DEFAULT_DIR}")
 
 
-def _module_form(module):
-    """Until ``fieldahrs NAME`` exists, the README's ``fieldahrs NAME ARGS`` runs as
-    ``python -m MODULE ARGS``, the form it is documented to be the same as."""
-    def form(argv):
-        name = argv[len(fieldahrs_argv())]
-        if name in subcommands():
-            return argv
-        return [sys.executable, "-m", module] + argv[len(fieldahrs_argv()) + 1:]
-    return form
-
-
 def _short_broad(argv, cwd):
     """The first BROAD trial cut to its rest phase and the first 2300 samples of movement
     (12 000 of its 56 940): every method, every table, seconds instead of 13 minutes."""
@@ -278,8 +266,8 @@ MAIN_JOB = ("python3 -m venv .venv && .venv/bin/pip install -q -e '.[all,peers]'
 CI_COMMAND = "python3 -m venv .venv && .venv/bin/pip install -q -e '.[test]' && .venv/bin/python -m pytest -q"
 
 #: every sh command of the README: how it runs and what it must show.  ``check(result, cwd, t0)``;
-#: ``need()`` skips while the program lacks what the command uses; ``form(argv)`` the argv that
-#: runs (default: as printed); ``short(argv, cwd)`` a shorter run, with ``why``
+#: ``need()`` skips while the program lacks what the command uses; ``short(argv, cwd)`` a shorter
+#: run, with ``why``
 COMMANDS = {
     MAIN_JOB: {"setup": "main job: its install has .ci/run's shape; examples/main.py runs (test_main_job)"},
     CI_COMMAND: {"setup": "the test command: character for character .ci/run's (this suite is its last part)"},
@@ -291,10 +279,9 @@ COMMANDS = {
     ".venv/bin/python examples/compare_methods.py": {"check": _check_compare},
     ".venv/bin/fieldahrs analyse --scenario exp1_circle --out out/analysis": {"check": _check_analyse},
     ".venv/bin/fieldahrs reproduce exp1 --runs 1": {"check": _check_reproduce},
-    ".venv/bin/fieldahrs bench --samples 10000": {"check": _check_bench, "form": _module_form("fieldahrs.bench")},
-    ".venv/bin/fieldahrs fmubench": {"check": _check_fmubench, "need": _need_cc,
-                                     "form": _module_form("fieldahrs.fmubench")},
-    ".venv/bin/fieldahrs soak --hours 1": {"check": _check_soak, "form": _module_form("fieldahrs.soak")},
+    ".venv/bin/fieldahrs bench --samples 10000": {"check": _check_bench},
+    ".venv/bin/fieldahrs fmubench": {"check": _check_fmubench, "need": _need_cc},
+    ".venv/bin/fieldahrs soak --hours 1": {"check": _check_soak},
     ".venv/bin/fieldahrs faults": {"check": _check_faults},
     ".venv/bin/fieldahrs broad": {"check": _check_broad, "need": _need_broad, "short": _short_broad,
                                   "why": "about 13 min on the 11 trials: run on one shortened trial (--data)"},
@@ -452,8 +439,6 @@ def test_command(cmd, view):
     if "need" in spec:
         spec["need"]()
     argv = argv_of(cmd)
-    if "form" in spec:
-        argv = spec["form"](argv)
     if "short" in spec:
         argv = spec["short"](argv, view)
     t0 = time.time()

@@ -1,4 +1,4 @@
-"""The one-hour version of the day-long run (``python -m fieldahrs.soak``)."""
+"""The one-hour version of the day-long run (``fieldahrs soak``)."""
 import numpy as np
 
 from fieldahrs.studies.soak import format_rows, soak, survey_hour

@@ -45,25 +45,40 @@ def test_numba_is_no_dependency():
         assert not re.search(r"^\s*(import|from)\s+numba", path.read_text(), re.M), path
 
 
-#: the thin modules kept where the README (and the core's doctests) document a moved module's old path
-SHIMS = {"bench", "soak", "fmubench", "cosim", "synthetic"}
 #: each layer may import, at import time, only the layers before it (issue 17)
 LAYERS = ["", "sim", "fmu", "studies"]
 
 
+def _import_time_statements(body):
+    """The statements of ``body`` that run when the module is imported: those of the module and
+    of its ``if`` / ``try`` / ``with`` / loop / class blocks, not of functions, nor of an
+    ``if __name__ == "__main__":`` block."""
+    import ast
+    for node in body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        if isinstance(node, ast.If) and "__main__" in ast.unparse(node.test):
+            yield from _import_time_statements(node.orelse)
+            continue
+        yield node
+        for field in ("body", "orelse", "finalbody"):
+            yield from _import_time_statements(getattr(node, field, []))
+        for handler in getattr(node, "handlers", []):
+            yield from _import_time_statements(handler.body)
+
+
 def test_each_layer_imports_only_the_layers_before_it_at_import_time():
-    """Module-level imports: the core (flat ``fieldahrs``) none of the subpackages, ``sim`` not
-    ``fmu`` nor ``studies``, ``fmu`` not ``studies`` (imports inside functions are free)."""
+    """Import-time imports (:func:`_import_time_statements`), in every module: the core (flat
+    ``fieldahrs``) none of the subpackages, ``sim`` not ``fmu`` nor ``studies``, ``fmu`` not
+    ``studies`` (imports inside functions are free)."""
     import ast
     pkg = ROOT / "fmu_src" / "fieldahrs"
     for path in sorted(pkg.rglob("*.py")):
         rel = path.relative_to(pkg)
         layer = rel.parts[0] if len(rel.parts) > 1 else ""
-        if not layer and path.stem in SHIMS:
-            continue
         allowed = LAYERS[:LAYERS.index(layer) + 1]
         package = ["fieldahrs"] + ([layer] if layer else [])
-        for node in ast.parse(path.read_text()).body:
+        for node in _import_time_statements(ast.parse(path.read_text()).body):
             if isinstance(node, ast.ImportFrom):
                 mod = node.module or ""
                 name = ".".join(package[:len(package) - node.level + 1] + [mod]) if node.level else mod
@@ -76,3 +91,20 @@ def test_each_layer_imports_only_the_layers_before_it_at_import_time():
                 parts = n.split(".")
                 if parts[0] == "fieldahrs" and len(parts) > 1 and parts[1] in LAYERS[1:]:
                     assert parts[1] in allowed, f"{rel} imports {n} at import time"
+
+
+def test_the_moved_modules_have_no_flat_names():
+    """A module of ``sim``, ``fmu`` or ``studies`` is reached by its full name only: its old flat
+    name is no attribute of ``fieldahrs`` and no module (no redirect, no re-exporting module)."""
+    import importlib.util
+    import subprocess
+    import sys
+    pkg = ROOT / "fmu_src" / "fieldahrs"
+    moved = sorted({p.stem for sub in LAYERS[1:] for p in (pkg / sub).glob("*.py") if p.stem != "__init__"})
+    assert {"sensors", "cosim", "fmubench", "bench", "soak"} <= set(moved)
+    assert not [m for m in moved if (pkg / f"{m}.py").exists()]
+    assert not [m for m in moved if importlib.util.find_spec(f"fieldahrs.{m}") is not None]
+    code = ("import fieldahrs\n"
+            f"print(','.join(m for m in {moved!r} if hasattr(fieldahrs, m)))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "", r.stdout + r.stderr

@@ -11,9 +11,7 @@ imported at its first use, so that a process needing FM does not pay for every e
 Layout: this package is the core (the estimators and their equations, numpy alone and the
 optional C kernel); :mod:`fieldahrs.sim` is the simulated vehicle and sensors,
 :mod:`fieldahrs.fmu` the FMUs' building and co-simulation, :mod:`fieldahrs.studies` the
-experiments, benchmarks and analysis.  The core imports none of them at import time.  The old
-flat names of the moved modules (``from fieldahrs import sensors``) still resolve, lazily, to
-their new places (:data:`_MOVED`).
+experiments, benchmarks and analysis.  The core imports none of them at import time.
 """
 import sys
 
@@ -22,15 +20,6 @@ _NAMES = {
     "GRAVITY": "base", "MAG_REF_EXP1": "base", "MAG_REF_EXP2": "base", "BatchResult": "base",
     "Estimator": "base", "Status": "base", "field_attitude": "base", "run": "base",
     "MagBiasKF": "magbias", "FM": "fm", "EKF": "ekf", "CF": "cf", "SR": "sr", "NECF": "necf", "FMQ": "fmq",
-}
-
-#: the modules that left the flat package (issue 17): old name -> new module, resolved lazily by
-#: ``from fieldahrs import <old name>`` and ``fieldahrs.<old name>``
-_MOVED = {
-    **{m: "sim." + m for m in ("vehicle", "sensors", "navigation", "synthetic", "geomag", "faults")},
-    **{m: "fmu." + m for m in ("fmi", "cosim", "native_fmu", "fmubench")},
-    **{m: "studies." + m for m in ("experiments", "study", "broad", "peers", "bench", "soak", "plotting",
-                                   "analysis")},
 }
 
 __version__ = "0.1.0"
@@ -84,8 +73,6 @@ def __getattr__(name):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     if name in _NAMES:
         value = getattr(_submodule(_NAMES[name]), name)
-    elif name in _MOVED:
-        value = _submodule(_MOVED[name])
     elif name == "METHODS":
         #: the estimators by the FMU's ``method`` number
         value = _methods()
