@@ -161,8 +161,8 @@ fa_status fa_model_enter_init(fa_model *m, double start_time)
  * the kernel's fa_<m>_params.  FA_FIT(n) is n, and does not compile when n > FA_MAX_VECTOR. */
 #define FA_FIT(n) ((int)(sizeof(char[(n) <= FA_MAX_VECTOR ? 1 : -1]) - 1 + (n)))
 
-/* the keywords the former pythonfmu FMU's _build gave every method (mag_ref, bias_compensation, x0 apart,
- * x0 going to the reset): the other settings keep the class's defaults */
+/* the settings every method takes from the FMU variables (x0 goes to the reset instead): the other
+ * settings keep the class's defaults */
 static void fa__common_settings(const double *v, const double mag_ref[3], fa_fm_settings *st)
 {
     fa_fm_settings_default(st);
@@ -272,7 +272,7 @@ static void fa__necf_gyro_bias(const double *xs, const double *prm, double b[3])
     b[2] = xs[FA_NECF_B + 2];
 }
 
-/* FMQ (fa_fmq_settings): the keywords the former pythonfmu FMU gave FMQ(...) (FMQ's own defaults for
+/* FMQ (fa_fmq_settings): the settings FMQ takes from the FMU variables (FMQ's own defaults for
  * the rest).  FMQ has four state vectors (FMQ, ellipsoid fit, rest detector; bias filter) and four
  * parameter vectors: the first three of each kind lie one after the other in the method's xs and
  * prm (FA_FMQ_XS, FA_FMQ_PRM), the bias filter's in bs and bprm as for every method. */
@@ -390,7 +390,7 @@ static fa_status fa__refuse(fa_model *m, const char *fmt, ...)
     return FA_ERROR;
 }
 
-/* checks.check_finite of the former pythonfmu FMU: NULL = ok, else why x is refused */
+/* why x is refused, in the words of Fmi2Slave.check_finite (fieldahrs/fmu/fmi.py): NULL = ok */
 static const char *fa__why(double x, int positive, int nonneg)
 {
     if (!isfinite(x))
@@ -455,7 +455,8 @@ static const char *fa__prm_why(int rc)
            : rc == FA_PRM_BELOW_ONE ? "below 1" : "not allowed";
 }
 
-/* the checks of the former pythonfmu FMU's _build, in its order */
+/* the parameters that must be non-negative or positive: checked at ExitInitializationMode in this order
+ * (the first refused one is reported) and at every tunable change */
 static const int FA_NONNEG[] = {FA_V_q_roll, FA_V_q_pitch, FA_V_q_yaw, FA_V_bias_q_field, FA_V_bias_q_bias};
 static const int FA_POSITIVE[] = {FA_V_r_acc, FA_V_r_mag, FA_V_r_roll, FA_V_r_pitch, FA_V_r_yaw, FA_V_cf_tau,
                                   FA_V_bias_r, FA_V_bias_std0, FA_V_dt_max, FA_V_gravity, FA_V_acc_tol,
@@ -505,7 +506,7 @@ fa_status fa_model_exit_init(fa_model *m)
         LOG_ERROR(m, "ExitInitializationMode is only allowed in initialisation mode");
         return FA_ERROR;
     }
-    /* the checks of the former pythonfmu FMU's _build, in its order */
+    /* the checks, in order: the first refused parameter is the one reported */
     if (!(method >= 1 && method <= 6 && method == (double)(int)method))
         return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
                              "5=SR, 6=FMQ), got %.17g", method);
@@ -778,7 +779,7 @@ static void fa__episode(fa_model *m, int k, int st, double t, double h)
 fa_status fa_model_terminate(fa_model *m)
 {
     int i, j, k, done[FA_NFAULT] = {0};
-    for (j = 0; j < FA_NFAULT; j++) {       /* in alphabetical order of the kind, as the former pythonfmu FMU */
+    for (j = 0; j < FA_NFAULT; j++) {       /* in alphabetical order of the kind */
         k = -1;
         for (i = 0; i < FA_NFAULT; i++)
             if (!done[i] && (k < 0 || strcmp(FA_FAULTS[i].kind, FA_FAULTS[k].kind) < 0))

@@ -12,7 +12,7 @@
 #include "euler.c"
 #include "magbias.c"
 #include "fm.c"
-/* the other estimators (issue 15); each file may be empty while its method is not ported */
+/* the other estimators, one file per method family */
 #include "filters.c"
 #include "necf.c"
 #include "fmq.c"

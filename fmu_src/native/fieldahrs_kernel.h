@@ -22,9 +22,9 @@
  * trig.c's functions (trig.py's), the same floats with every C library.
  *
  * Where the interpreted Python would raise (math.sin(inf) -> ValueError, a float division by an
- * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; since issue 14 the
- * reference guards those cases itself (|w|² finite for a usable gyro, inverse_sym3 of a singular
- * matrix, sync_variance for dt² = 0), so the regression set reaches none.
+ * exact zero -> ZeroDivisionError), the C code carries on with IEEE inf/NaN; the reference guards
+ * those cases itself (|w|² finite for a usable gyro, inverse_sym3 of a singular matrix,
+ * sync_variance for dt² = 0), so the regression set reaches none.
  */
 #ifndef FIELDAHRS_KERNEL_H
 #define FIELDAHRS_KERNEL_H
@@ -68,9 +68,8 @@ extern "C" {
  * is inlined into it, the entry points fa_sincos and fa_bias_* included.  FA_HOT marks the loops
  * (FM's run, step_out and lanes, FMQ's run and step_out): flattened too (fa_fm_step inlined), and with gcc on x86-64 glibc
  * compiled twice, for the baseline ISA and for AVX (target_clones: the loader picks one).  The AVX
- * clone's 3-operand scalar instructions save register copies (FM + bias: about 2900 instructions per
- * sample instead of 3500); they round alike (IEEE per operation; no FMA: AVX has none and
- * -ffp-contract=off), so both clones give the Python reference's floats.  FA_COMPACT turns both off
+ * clone's 3-operand scalar instructions save register copies; they round alike (IEEE per operation;
+ * no FMA: AVX has none and -ffp-contract=off), so both clones give the Python reference's floats.  FA_COMPACT turns both off
  * (the native FMU, whose binary must stay small). */
 #if defined(FA_UNITY) && defined(__GNUC__) && !defined(FA_COMPACT)
 #define FA_FLATTEN __attribute__((flatten))

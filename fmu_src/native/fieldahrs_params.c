@@ -251,6 +251,6 @@ FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *
     return FA_NOT_INITIALISED;
 }
 
-/* the other methods' parameter vectors (issue 15/16), one file per method family */
+/* the other methods' parameter vectors, one file per method family */
 #include "params_filters.c"
 #include "params_fmq.c"

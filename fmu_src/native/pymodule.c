@@ -18,7 +18,7 @@
  * bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None
  * bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status
  *     the bias filter's entries (MagBiasKF), a and p checked.
- * None releases the GIL (a step takes about 0.1 µs). */
+ * None releases the GIL: a step is too short for releasing it to pay. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stddef.h>
@@ -986,7 +986,7 @@ static PyMethodDef fa_methods[] = {
      "bias_predict(a, p, has_gyro, gx, gy, gz, dt) -> None"},
     {"bias_update", (PyCFunction)(void (*)(void))fa_py_bias_update, METH_FASTCALL,
      "bias_update(a, p, mx, my, mz, dt, gx, gy, gz) -> gate status"},
-    /* the other estimators' entries (issue 15) below, one block per method */
+    /* the other estimators' entries below, one block per method */
     /* (filters) */
     {"ekf_step", (PyCFunction)(void (*)(void))fa_py_ekf_step, METH_FASTCALL,
      "ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status: fa_ekf_step, arrays checked"},
