@@ -876,7 +876,7 @@ class FlatEstimator(Estimator):
 
     def _bind_stepper(self):
         """The C kernel's ``Stepper`` bound to this filter's four vectors (it sets :attr:`status`
-        itself, without a Python frame: about 0.3 µs of the 0.4-0.5 µs a step takes), or
+        itself, without a Python frame, which would cost more than the step), or
         :meth:`_step_kernel` (a subclass's own ``_kernel``, or no C kernel)."""
         from . import native
         prm = self._prm if self._prm is not None else self._params()

@@ -15,8 +15,7 @@ multiple of 16).  The outputs (:attr:`~BatchFM.x`, :attr:`~BatchFM.P`, :attr:`~B
 ``_W``: the states as rows, (M, 91)) are copies.
 
 Without the C kernel every run goes through the interpreted :func:`~fieldahrs.fm.fm_step` on its
-own list vectors: identical results, at interpreted speed (tens of µs per run and step instead of
-about 0.07 µs for FM and 0.12 µs with the bias filter at M = 10 000; ``python -m
+own list vectors: identical results, at interpreted speed (orders of magnitude slower; ``python -m
 fieldahrs.studies.bench --batch 10000`` measures it).
 """
 from __future__ import annotations
@@ -107,7 +106,7 @@ class BatchFM:
         if b - a <= 8:
             # a few numbers (x, P, the bias: step's return, the outputs): one copy per number,
             # whose inner loop runs over a block's row (16 contiguous doubles), not over the 3 or
-            # 6 numbers of a run (x: 17 instead of 38 µs at M = 10 000)
+            # 6 numbers of a run (the faster order)
             for k in range(a, b):
                 o[:, :, k - a] = B[:, k, :]
         else:

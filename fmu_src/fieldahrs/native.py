@@ -31,16 +31,16 @@ library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outp
   whose ``step`` passes the remembered addresses (the per-sample path; it keeps the arrays alive,
   and is stale if the owner replaces an array, e.g. ``FM.set_state``).
 
-Per-call cost: a ctypes call with 14 arguments costs about 1.5 µs here whatever the argtypes
-(``python -m fieldahrs.native`` measures the variants), more than the step itself (~0.1 µs), so
-the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension module's own
-``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
-buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
-:func:`bias_step`), its functions declared at their first use (:class:`_CLib`), so that the import
-loads neither ctypes nor numpy: the kernel is the extension module, its ``abi()`` checked.
+Per-call cost: a ctypes call with 14 arguments costs more than the step itself, whatever the
+argtypes (``python -m fieldahrs.native`` measures the variants), so the per-sample :func:`fm_step`
+and :meth:`Bound.step` go through the extension module's own ``METH_FASTCALL`` entries
+(``fmu_src/native/pymodule.c``: the arrays checked there through the buffer protocol, or bound
+addresses); ctypes calls everything else (:func:`fm_run`, :func:`bias_step`), its functions
+declared at their first use (:class:`_CLib`), so that the import loads neither ctypes nor numpy:
+the kernel is the extension module, its ``abi()`` checked.
 ``FM.step`` itself calls a :data:`Stepper` (the extension type ``_kernel.Stepper``: ``fa_fm_step``
 bound to the filter's four vectors, called with the sample's three 3-sequences and dt, writing
-the status into the instance), about 0.4 µs per call for FM + bias instead of 1.6-2.0 µs.
+the status into the instance), a fraction of a ctypes call's cost.
 :func:`fm_lanes` steps M runs in one call (``fieldahrs.batch.BatchFM``), and
 :func:`image_pack`/:func:`image_unpack` make and read state images (:mod:`fieldahrs.image`).
 """
@@ -114,7 +114,7 @@ _SIGNATURES = {
     "fa_bias_predict": "-:ppidddd",
     "fa_bias_update": "i:ppddddddd",
     "fa_sincos": "-:dpp",
-    # the other estimators (issue 15)
+    # the other estimators
     **{f"fa_{m}_{what}": sig for m in ("ekf", "sr", "cf", "necf") for what, sig in (
         ("step", "i:pppp" + "d" * 10), ("step_out", "i:pppppdp"), ("outputs", "-:pppp"), ("run", "-:ppppq" + "p" * 9))},
     # (fmq)

@@ -2,9 +2,9 @@
 
 ``python -m fieldahrs.fmubench [--models DIR] [--steps N] [--c-steps N] [--json]``
 
-The targets of issue 16, side by side in one run (:data:`TARGETS`; each printed with its verdict,
-``met`` or ``NOT MET``, and the unmet ones named at the end: a benchmark, not a test, so the exit
-status is 0 either way):
+The targets (speed, start-up, size), side by side in one run (:data:`TARGETS`; each printed with
+its verdict, ``met`` or ``NOT MET``, and the unmet ones named at the end: a benchmark, not a test,
+so the exit status is 0 either way):
 
 * C host (``tests/chost/fmi_bench.c``, compiled here; no Python in it) on the native
   ``AttitudeEstimator.fmu`` (FMI 2.0): p50, p99.9 and max per macro step (one ``fmi2SetReal`` of

@@ -53,7 +53,7 @@ MODEL = "AttitudeEstimator"
 #: the FMU files, by FMI version
 FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
 #: the floats' flags are setup.py's; its speed flags are not (-O3 -funroll-loops, and FA_FLATTEN /
-#: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past the issue's 200 kB)
+#: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past its 200 kB limit)
 CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden",
           "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)

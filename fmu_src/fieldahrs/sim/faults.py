@@ -89,7 +89,7 @@ def _nan(arr, seconds):
     return _set(arr, slice(None), np.nan, seconds)
 
 
-#: name -> fault (the issue's list first, then further cases)
+#: name -> fault
 FAULTS = {
     "mag_axis_1e30_3s": _set("mag", 0, 1e30, 3.0),
     "gyro_axis_1e30_1s": _set("gyro", 1, 1e30, 1.0),
@@ -100,7 +100,8 @@ FAULTS = {
     "acc_shock_5g_50ms": _shock(5.0, 0.05),
     "gyro_glitch_20rads": _set("gyro", 2, 20.0, 0.0),
     "mag_frozen_5s": _hold("mag", 5.0),
-    # beyond the list
+    # further cases: another axis, weaker and longer faults, a zero field, a frozen accelerometer,
+    # every sensor NaN at once
     "gyro_glitch_x_20rads": _set("gyro", 0, 20.0, 0.0),
     "gyro_glitch_3rads_0.2s": _set("gyro", 2, 3.0, 0.2),
     "mag_3x_2s": _mag_scaled(3.0, 2.0),

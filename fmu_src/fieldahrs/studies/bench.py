@@ -290,7 +290,7 @@ def bench_batch(M=10_000, steps=100, seed=2, repeat=3, progress=None):
     return out
 
 
-# ----------------------------------------------------------------------------- first use (issue 15)
+# ----------------------------------------------------------------------------- first use
 #: the child of :func:`bench_first_use`: perf_counter from before ``import fieldahrs`` to after the
 #: first ``step()`` returns; prints that time and whether numpy was loaded
 _FIRST_USE_CHILD = """import time
@@ -372,7 +372,7 @@ def format_first_use(res) -> str:
 
 
 def vqf_ratios(rows) -> dict:
-    """µs per sample of each ``run()`` row over vqf's compiled batch call's (same run): issue 15's
+    """µs per sample of each ``run()`` row over vqf's compiled batch call's (same run): the
     figure of merit for the array paths; empty without vqf."""
     ref = next((us for label, _, us in rows if label == "vqf (compiled batch)"), None)
     if not ref or ref != ref:

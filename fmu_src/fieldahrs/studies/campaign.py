@@ -112,7 +112,7 @@ def _none(gyro, acc, mag, k, rate):
 
 _D = math.degrees(1.0)
 
-#: name -> fault class: the issue's seven, then further realistic cases
+#: name -> fault class: the control (no fault), then the eleven realistic fault classes
 CLASSES = {c.name: c for c in (
     FaultClass("none", _none, "no fault (control)"),
     FaultClass("mag_frozen", _f.mag_frozen, "magnetometer frozen", {"duration": 30.0}),
