@@ -1,4 +1,4 @@
-"""fieldahrs.base: the per-sample front-end's two halves as public predict()/update() (issue 17):
+"""fieldahrs.base: the per-sample front-end's two halves as public predict()/update():
 predict then update is step, bit for bit, for every flat method; predict gives the prior."""
 import numpy as np
 import pytest

@@ -213,14 +213,13 @@ def test_fmq_beats_vqf_with_a_magnet_on_the_imu():
     fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
     assert fmq["total"] < 0.5 * vqf["total"] and fmq["heading"] < 2.0
     # the magnet is on the board for the first half of the motion only (hard iron -58 µT in z,
-    # then about 0): the hard-iron step test re-opens the bias (1.87° without it, 1.60° with;
-    # 1.32° with issue 18's gyro-bias prior and low-pass)
+    # then about 0): the hard-iron step test re-opens the bias
     assert fmq["total"] < 1.5
 
 
 @needs_data
 def test_fmq_close_to_vqf_undisturbed():
-    """Trial 01 (slow rotation, undisturbed field): within 1.2x of vqf (the issue's target)."""
+    """Trial 01 (slow rotation, undisturbed field): within 1.2x of vqf."""
     pytest.importorskip("vqf")
     t = _trial("01_")
     fmq, vqf = (broad.score(broad.run_method(m, t), t) for m in ("FMQ", "vqf"))
@@ -241,6 +240,6 @@ def test_fmq_beats_vqf_in_fast_translation():
 
 @needs_data
 def test_fmq_with_breaks_no_worse():
-    """Trial 04 (slow rotation with rest phases): 1.37° (vqf 1.07°), 1.36° before issue 18's changes."""
+    """Trial 04 (slow rotation with rest phases): 1.37° (vqf 1.07°)."""
     t = _trial("04_")
     assert broad.score(broad.run_method("FMQ", t), t)["total"] < 1.45

@@ -87,7 +87,7 @@ def test_recovers_after_fault(fmus, circle, method, fault, request):
 
 def test_ranges_refuse_finite_absurd_values_without_a_gate():
     """The ranges alone (gate off) keep 1e30 out of the filters; with infinite ranges and no gate,
-    the same value destroys the estimate (what the issue measured)."""
+    the same value destroys the estimate."""
     import fieldahrs as fa
     from fieldahrs.sim.synthetic import tumbling
     mo = tumbling(duration=20.0, mag_bias=(6.0, -4.0, 9.0))

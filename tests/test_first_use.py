@@ -1,4 +1,4 @@
-"""Issue 15, first use in a fresh process: ``import fieldahrs`` and an estimator's first steps load
+"""First use in a fresh process: ``import fieldahrs`` and an estimator's first steps load
 no numpy (nor enum, dataclasses, typing, ctypes), with the C kernel and without it, and give the
 floats of a process where numpy is loaded, bit for bit; the kernel's state vectors
 (``fieldahrs.native.vector``: ``_kernel.Vector``) behave as the numpy arrays they replace where the

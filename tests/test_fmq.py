@@ -165,7 +165,7 @@ def _rest_with_gyro_bias(seed, b, ref=(15.0, 0.0, 37.0), duration=40.0, **kw):
     return est.gyro_bias_estimate
 
 
-@pytest.mark.xfail(strict=True, reason="issue 18: the bias lock censors the horizontal field's noise at rest")
+@pytest.mark.xfail(strict=True, reason="the bias lock censors the horizontal field's noise at rest")
 def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
     """At rest the §3.2 hard iron is unobservable, so FMQ uses the horizontal field only
     (horizontal_until_confident) and the heading holds the vertical gyro bias.  The horizontal

@@ -1,4 +1,4 @@
-"""FMQ issue 18: rest detection with gyro-bias estimation at rest, translation, magnetometer lag."""
+"""FMQ: rest detection with gyro-bias estimation at rest, translation, magnetometer lag."""
 import numpy as np
 
 import fieldahrs as fa

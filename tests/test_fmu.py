@@ -97,7 +97,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
         else:                                    # the pythonfmu sensor model: its packed core
             assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
             assert "numpy" in z.read("resources/requirements.txt").decode()
-            # issue 17: the core and fieldahrs.sim, no tool around the FMUs but the slave's base class
+            # the core and fieldahrs.sim, no tool around the FMUs but the slave's base class
             py = [n for n in names if n.startswith("resources/fieldahrs/") and n.endswith(".py")]
             assert "resources/fieldahrs/sim/sensors.py" in py and "resources/fieldahrs/fmu/fmi.py" in py
             assert not [n for n in py if n.startswith("resources/fieldahrs/studies/")], py

@@ -151,7 +151,7 @@ def _campaign_run(name, method, start=30.0, after=60.0, **over):
 def test_body_magnet_is_learned_and_unlearned(method):
     """+50 µT along (2,-1,2)/3 for 20 s: the §3.2 estimate moves by the magnet (within 1.5 µT) while
     it is on and comes back to within 0.5 µT of where it was once it is off; the attitude stays
-    within 5°, nothing silent (before the guard: FM 31.7°, 41 % silent; FMQ 10°, 30 %)."""
+    within 5°, nothing silent."""
     x = _campaign_run("body_magnet", method)
     r, k0, k1 = x["r"], x["k0"], x["k_end"]
     before = r.mag_bias[k0 - 1]
@@ -299,9 +299,7 @@ def test_a_slow_hard_iron_ramp_is_flagged_and_learned(method):
     """20 µT over 60 s, then constant: the gate never trips (the field state follows the ramp), the
     norm test does.  Back within 3° at most 60 s after the ramp ends, hard iron within 3 µT of the
     new one by then; silent on at most 5 % (FM) / 1 % (FMQ) of the 150 s from the ramp's start
-    (FM: about 5 s of it, where the bias is still being learned and its error just above 3°; in
-    ``fieldahrs faults``, whose runs are longer, FM 50.2 s back and 1.42 % silent, FMQ 19.1 s and
-    0.49 %; before the norm test FM 289 s and 63 %, FMQ 229 s and 43 %)."""
+    (FM: about 5 s of it, where the bias is still being learned and its error just above 3°)."""
     x = _campaign_run("hard_iron_ramp", method, start=60.0, after=90.0)
     r, k0, k1 = x["r"], x["k0"], x["k_end"]
     assert np.any(np.asarray(r.status[k0:k1]) & DISTURBED)

@@ -305,7 +305,7 @@ def test_generation_time_follows_source_date_epoch(monkeypatch):
 
 def test_compiler_options_in_the_fmi3_build_description_only(native):
     """FMI 3.0: the SourceFileSet carries compilerOptions, the float flags the binary is built with
-    (no FMA contraction), no longer in a description; FMI 2.0's schema has no such attribute: its
+    (no FMA contraction), for a tool to read; FMI 2.0's schema has no such attribute: its
     SourceFiles list the units only."""
     bd = _xml(native[3], "sources/buildDescription.xml")
     sfs = bd.find("BuildConfiguration").find("SourceFileSet")

@@ -206,7 +206,7 @@ def test_validates_and_follows_the_contract(native, fmi):
         assert "sources/buildDescription.xml" in names
     assert "documentation/index.html" in names and "documentation/licenses/license.txt" in names
     assert not any(n.startswith("sources/fmi") and n.endswith(".h") for n in names)   # the importer's own
-    # the issue's 200 kB: the FMU with its sources and the Linux binary; a win64 binary built where
+    # the 200 kB limit: the FMU with its sources and the Linux binary; a win64 binary built where
     # mingw-w64 is installed comes on top (about 69 kB compressed), and is reported, not limited
     with zipfile.ZipFile(path) as z:
         other = sum(i.compress_size for i in z.infolist()
@@ -588,7 +588,7 @@ def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
 def test_gate_alpha_is_not_used_without_gates_but_bounded(native, reference):
     """gate = false: gate_alpha does not act (any value in its bounds gives the ungated run, bit for
     bit), but a value outside its bounds is refused all the same (the model description declares
-    them: an importer refuses it too; the former pythonfmu FMU took any positive value)."""
+    them: an importer refuses it too)."""
     from fieldahrs.bounds import BOUNDS
     _, ref = reference
     inst = Inst(native[2], params={"gate": False, "gate_alpha": BOUNDS["gate_alpha"].max}).initialise()

@@ -16,8 +16,8 @@ lands there and a tracked file cannot be overwritten through a relative path (``
 linked).  A command using an option the program does not have skips until it has it (a
 ``fieldahrs`` subcommand runs meanwhile as the ``python -m`` module it is documented to equal); a
 command needing the C compiler or the BROAD data skips without them; one that takes minutes runs
-in the shorter form its entry gives, with the reason.  Total: about 2 min on 2 cores, most of it
-the main job (30-50 s), fmubench, reproduce, analyse, bench and build_fmu.py.
+in the shorter form its entry gives, with the reason.  Most of the time goes to the main job,
+fmubench, reproduce, analyse, bench and build_fmu.py.
 """
 import functools
 import importlib.util
@@ -261,7 +261,7 @@ def _module_form(module):
 
 def _short_broad(argv, cwd):
     """The first BROAD trial cut to its rest phase and the first 2300 samples of movement
-    (12 000 of its 56 940): every method, every table, seconds instead of 13 minutes."""
+    (12 000 of its 56 940): every method, every table, at a fraction of the whole trial's time."""
     from scipy.io import loadmat, savemat
     from fieldahrs.studies import broad
     d = loadmat(str(broad.trials()[0]))

@@ -36,7 +36,7 @@ def test_the_estimators_import_nothing_but_numpy():
 
 
 def test_numba_is_no_dependency():
-    """Issue 15: numba left the dependencies (every extra) and nothing imports it."""
+    """numba is in no dependency list (nor any extra) and nothing imports it."""
     import pathlib
     import re
     root = pathlib.Path(__file__).resolve().parents[1]
@@ -47,7 +47,7 @@ def test_numba_is_no_dependency():
 
 #: the thin modules kept where the README (and the core's doctests) document a moved module's old path
 SHIMS = {"bench", "soak", "fmubench", "cosim", "synthetic"}
-#: each layer may import, at import time, only the layers before it (issue 17)
+#: each layer may import, at import time, only the layers before it
 LAYERS = ["", "sim", "fmu", "studies"]
 
 

@@ -20,7 +20,7 @@ PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
          "stale.py": "tests/test_stale.py", "plausible.py": "tests/test_plausible.py",
          "magbias.py": "tests/test_magbias.py"}
-# C against Python is not an oracle; the 200 s BROAD false-alarm run of the stale detector is left
+# C against Python is not an oracle; the long BROAD false-alarm run of the stale detector is left
 # out of the loop (run it by hand on a stale.py survivor: FULL=1)
 DESELECT = "not c_equals and not identical and not bit_for_bit and not native and not real_recordings"
 # the end-to-end runs (a second or more each, interpreted) come after the quick rules: a mutant the
