@@ -36,7 +36,7 @@ def test_the_estimators_import_nothing_but_numpy():
 
 
 def test_numba_is_no_dependency():
-    """Issue 15: numba left the dependencies (every extra) and nothing imports it."""
+    """numba is in no dependency list (nor any extra) and nothing imports it."""
     import pathlib
     import re
     root = pathlib.Path(__file__).resolve().parents[1]
@@ -45,7 +45,7 @@ def test_numba_is_no_dependency():
         assert not re.search(r"^\s*(import|from)\s+numba", path.read_text(), re.M), path
 
 
-#: each layer may import, at import time, only the layers before it (issue 17)
+#: each layer may import, at import time, only the layers before it
 LAYERS = ["", "sim", "fmu", "studies"]
 
 
