@@ -92,6 +92,52 @@ def test_the_centre_is_accepted_once_it_has_settled():
     assert np.linalg.norm(np.subtract(h.centre, st["checkpoint"])) == 0.0      # the check that settled it
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_the_drift_test_measures_every_axis(axis):
+    """ellipsoid_settle on its vectors: the first centre is the checkpoint; warm_time later a
+    centre 2 % of the norm away along one axis is refused (and the next checkpoint), warm_time
+    after that one 0.4 % away settles it."""
+    f = EllipsoidFit(warm_time=10.0)
+    p, s = f._params(), [0.0] * magcal.ELLIPSOID_STATE_SIZE
+    s[magcal._EHAS_SCALE], s[magcal._ESCALE] = 1.0, 50.0
+    c = [3.0, -2.0, 1.5]
+    for t, step in ((10.0, 0.0), (15.0, 0.0), (20.0, 1.0), (30.0, 0.2)):
+        c[axis] += step
+        s[magcal._ETIME] = t
+        magcal.ellipsoid_settle(s, p, *c)
+        assert s[magcal._ESETTLED] == (1.0 if t == 30.0 else 0.0), t
+        assert s[magcal._ETCK] == (10.0 if t < 20.0 else t)
+
+
+def test_samples_off_the_fit_are_left_out_before_it_settles():
+    """The residual gate works from the fit's first centre, settled or not: a sample 30 % off the
+    norm is counted as rejected, teaches nothing, and no centre is accepted yet."""
+    m, mag = _tumbling_field(duration=15.0)
+    f = EllipsoidFit(warm_time=10.0, min_excitation=0.0)
+    k = 0
+    while f.fitted is None:
+        f.update(m.gyro[k], mag[k], m.dt)
+        k += 1
+    assert not f.settled and f.centre is None
+    x, n = f.x, f.rejected
+    g, b = m.gyro[k], 1.3 * mag[k]
+    assert magcal.ellipsoid_update(f._s, f._params(), *map(float, g), *map(float, b), m.dt) is False
+    assert f.rejected == n + 1 and np.array_equal(f.x, x)
+
+
+def test_set_state_refuses_an_accepted_centre_that_has_not_settled():
+    m, mag = _tumbling_field(duration=90.0)
+    f = _fit(m, mag, min_excitation=0.0)
+    st = f.get_state()
+    assert st["c"] is not None and st["settled"]
+    g = EllipsoidFit()
+    g.set_state(st)
+    assert g.get_state() == st
+    for bad in ({"settled": False}, {"fitted": None}, {"fitted": [0.0, 0.0, 0.0]}):
+        with pytest.raises(ValueError, match="settled"):
+            g.set_state({**st, **bad})
+
+
 @pytest.mark.parametrize("gyro, mag, dt", [
     ((0.5, 0.2, 0.1), (math.nan, 1.0, 2.0), 0.01),
     ((0.5, 0.2, 0.1), (math.inf, 1.0, 2.0), 0.01),

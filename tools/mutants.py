@@ -19,7 +19,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
          "stale.py": "tests/test_stale.py", "plausible.py": "tests/test_plausible.py",
-         "magbias.py": "tests/test_magbias.py"}
+         "magbias.py": "tests/test_magbias.py", "magcal.py": "tests/test_magcal.py"}
 # C against Python is not an oracle; the long BROAD false-alarm run of the stale detector is left
 # out of the loop (run it by hand on a stale.py survivor: FULL=1)
 DESELECT = "not c_equals and not identical and not bit_for_bit and not native and not real_recordings"
@@ -131,6 +131,20 @@ M = [
     ("plausible.py", "and math.isfinite(w2) and na2 > 0.0", "and na2 > 0.0"),
     ("plausible.py", "        a[_PT] += dt\n    a[_PN] += 1.0", "    a[_PT] += dt\n    a[_PN] += 1.0"),
     ("plausible.py", "r = a[_PM] / a[_PN] / p[_MGN]", "r = a[_PM] / (a[_PN] - 1.0) / p[_MGN]"),
+    # ------------------------------------------------------------- magcal.py: the drift test
+    ("magcal.py", "<= p[_EDRIFT2] * (sc * sc)", ">= p[_EDRIFT2] * (sc * sc)"),
+    ("magcal.py", "<= p[_EDRIFT2] * (sc * sc)", "<= p[_EDRIFT2] * sc"),
+    ("magcal.py", "if s[_ETIME] - s[_ETCK] < p[_EWARM]:", "if s[_ETIME] - s[_ETCK] < 0.5 * p[_EWARM]:"),
+    ("magcal.py", "dx * dx + dy * dy + dz * dz <=", "dx * dx + dy * dy <="),
+    ("magcal.py", "        s[_ESETTLED] = 1.0\n    s[_ECK], s[_ECK + 1], s[_ECK + 2], s[_ETCK] = cx, cy, cz, s[_ETIME]",
+     "        s[_ESETTLED] = 1.0"),
+    ("magcal.py", "if p[_EDRIFT2] == math.inf:", "if False:"),
+    ("magcal.py", "s[_EHAS_C] = s[_EFIT] if s[_ESETTLED] != 0.0 else 0.0", "s[_EHAS_C] = s[_EFIT]"),
+    ("magcal.py", "    if s[_EFIT] != 0.0:\n        hx = 0.0", "    if s[_EHAS_C] != 0.0:\n        hx = 0.0"),
+    ("magcal.py", "            s[_EREJ] += 1.0          # off the fitted ellipsoid: a disturbance, not shape\n"
+     "            return s[_EHAS_C] != 0.0", "            s[_EREJ] += 1.0          # off the fitted ellipsoid: a disturbance, not shape\n"
+     "            return True"),
+    ("magcal.py", "        if c is not None and (f is None or f != c or not st[\"settled\"]):", "        if False:"),
 ]
 
 
