@@ -32,7 +32,7 @@ library's classes call these when :data:`AVAILABLE`: ``FM.step``, ``FM.step_outp
   and is stale if the owner replaces an array, e.g. ``FM.set_state``).
 
 Per-call cost: a ctypes call with 14 arguments costs about 1.5 µs here whatever the argtypes
-(``python -m fieldahrs.native`` measures the variants), more than the step itself (~0.1 µs), so
+(``fieldahrs bench --native`` measures the variants), more than the step itself (~0.1 µs), so
 the per-sample :func:`fm_step` and :meth:`Bound.step` go through the extension module's own
 ``METH_FASTCALL`` entries (``fmu_src/native/pymodule.c``: the arrays checked there through the
 buffer protocol, or bound addresses); ctypes calls everything else (:func:`fm_run`,
@@ -555,78 +555,6 @@ def bind(xs, bs, prm, bprm) -> Bound:
     return Bound(xs, bs, prm, bprm)
 
 
-def benchmark(n_run=100_000, n_step=20_000, repeat=7):
-    """Per-call cost of one C step from Python by each calling convention (``FM.step`` on it
-    included), and of fm_run per sample.
-    Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
-    import ctypes
-    import timeit
-
-    import fieldahrs as fa
-    from fieldahrs.sim.synthetic import tumbling
-
-    _need()
-    mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
-    rng = np.random.default_rng(0)
-    g, a, m = (v + rng.normal(scale=s, size=v.shape) for v, s in ((mo.gyro, 0.003), (mo.acc, 0.03), (mo.mag, 0.3)))
-    dts = np.full(len(g), 0.01)
-    rows = {}
-
-    def best(fn, number):
-        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
-
-    for label, kw in (("FM", {}), ("FM+bias", {"bias_compensation": True})):
-        est = fa.FM(**kw)
-        fa.run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised
-        xs, bs = np.array(est._xs, dtype=float), np.array(est.bias_filter._a, dtype=float)
-        prm, bprm = np.array(est._params(), dtype=float), np.array(est.bias_filter._p, dtype=float)
-        u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
-        gx, gy, gz, ax, ay, az, mx, my, mz, dt = u
-        pa, pb, pc, pd = xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data
-        f = _lib.fa_fm_step
-        step = bind(xs, bs, prm, bprm).step
-        cases = {}
-        cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
-        if Stepper is not None:
-            stp = Stepper(xs, bs, prm, bprm)
-            gt, at, mt = (gx, gy, gz), (ax, ay, az), (mx, my, mz)
-            cases["C Stepper(gyro, acc, mag, dt) direct"] = lambda: stp(gt, at, mt, dt)
-        cases["C fm_step (fastcall, arrays checked)"] = lambda: fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx,
-                                                                          my, mz, dt)
-        cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
-        if _ext is not None:
-            s_at = _ext._fm_step_at
-            cases["C _fm_step_at direct (fastcall)"] = lambda: s_at(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz,
-                                                                    dt)
-        cases["C ctypes, argtypes, int addresses"] = lambda: f(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
-        cases["C ctypes, arrays checked in Python"] = lambda: fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az,
-                                                                             mx, my, mz, dt)
-        lib2 = ctypes.CDLL(LIBRARY)
-        f2, D, vp = lib2.fa_fm_step, ctypes.c_double, ctypes.c_void_p
-        f2.restype = ctypes.c_int
-        cases["C ctypes, no argtypes, c_double()"] = lambda: f2(vp(pa), vp(pb), vp(pc), vp(pd), D(gx), D(gy), D(gz),
-                                                                D(ax), D(ay), D(az), D(mx), D(my), D(mz), D(dt))
-        lib3 = ctypes.CDLL(LIBRARY)
-        f3 = lib3.fa_fm_step
-        nd = np.ctypeslib.ndpointer(dtype=np.float64, ndim=1, flags="C_CONTIGUOUS")
-        f3.argtypes, f3.restype = [nd] * 4 + [ctypes.c_double] * 10, ctypes.c_int
-        cases["C ctypes, ndpointer argtypes"] = lambda: f3(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
-        for name, fn in cases.items():
-            # each call steps the filter on (the same sample again): the cost of a normal step
-            rows.setdefault(name, {})[label] = best(fn, n_step)
-        n = len(g)
-        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
-        rows.setdefault(f"C: fieldahrs.run, per sample (N={n})", {})[label] = best(
-            lambda: fa.run(fa.FM(**kw), g, a, m, dts), 1) / n
-
-        def c_run():
-            e = fa.FM(**kw)
-            fm_run(np.array(e._xs, dtype=float), np.array(e.bias_filter._a, dtype=float),
-                   np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts, *outs)
-        rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
-    return rows
-
-
 # ---- (filters) the other methods' kernels (ekf.py, sr.py, cf.py, necf.py): for each method m,
 # <m>_step, <m>_step_out, <m>_outputs, <m>_run with the signatures of fm_step, fm_step_out,
 # fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
@@ -689,50 +617,9 @@ def _method_kernels(m):
 (necf_step, necf_step_out, necf_outputs, necf_run, necf_step_fast, necf_step_out_fast) = _method_kernels("necf")
 
 
-def benchmark_methods(n=100_000, repeat=3):
-    """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
-    noisy tumbling (:func:`fieldahrs.studies.bench.make_input`): ``fieldahrs.run`` on the C kernel, and the
-    interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
-    lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
-    import timeit
-    import fieldahrs as fa
-    from fieldahrs import cf, ekf, fm, necf, sr
-    from fieldahrs.studies.bench import make_input
-    _need()
-    g, a, m, dt = make_input(n)
-    dts = np.full(n, dt)
-    outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
-    interpreted = {"FM": fm.fm_run, "EKF": ekf.ekf_run, "SR": sr.sr_run, "CF": cf.cf_run, "NECF": necf.necf_run}
-    rows = {}
-    for name, ref in interpreted.items():
-        cls = getattr(fa, name)
-        for comp in (False, True):
-            c = min(timeit.repeat(lambda: fa.run(cls(bias_compensation=comp), g, a, m, dts), number=1,
-                                  repeat=repeat)) / n
-
-            def interp():
-                e = cls(bias_compensation=comp)
-                vs = [[float(v) for v in x] for x in (e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)]
-                ref(*vs, g, a, m, dts, *outs)
-            rows[name + (" + bias" if comp else "")] = (c, min(timeit.repeat(interp, number=1, repeat=1)) / n)
-    return rows
 # ---- (end of filters)
 
 
 if not FASTCALL:
     fm_step_fast, fm_step_out_fast = fm_step, fm_step_out
     bias_step_fast, bias_predict_fast, bias_update_fast = bias_step, bias_predict, bias_update
-
-
-if __name__ == "__main__":       # python -m fieldahrs.native
-    if not AVAILABLE:
-        raise SystemExit(f"C kernel not available: {REASON}")
-    print(f"C kernel {LIBRARY} (fastcall entries: {FASTCALL})")
-    res = benchmark()
-    w = max(len(k) for k in res)
-    print(f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)")
-    for k, v in res.items():
-        print(f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}")
-    print(f"\nfieldahrs.run, µs per sample (N=100000): {'C':>9s}  {'interpreted':>11s}")
-    for k, (c, t) in benchmark_methods().items():
-        print(f"{k:40s}  {c * 1e6:9.3f}  {t * 1e6:11.3f}")

@@ -1,6 +1,6 @@
 """Speed benchmark of the estimators, next to the peers run in the same process.
 
-``python -m fieldahrs.bench [--samples N] [--json] [--first-use R]``
+``python -m fieldahrs.bench [--samples N] [--json] [--first-use R] [--native]``
 
 Every method gets the same N-sample, 100 Hz input (a noisy tumbling motion with a
 hard-iron bias) and is timed per sample, one Python call per sample, as a user's loop
@@ -17,6 +17,10 @@ interpreted, as without the kernel.  Every method being compiled alike, method-t
 (the paper's Table 5) compare algorithms.  The "first use, fresh process" table (``--first-use R``
 processes each, :func:`bench_first_use`) is the time from ``import fieldahrs`` to the first
 estimate in a new interpreter, with the interpreter's own start for reference.
+
+``--native`` times the C kernel alone instead (:func:`bench_native_calls`: one FM step from Python
+by each calling convention of :mod:`fieldahrs.native`; :func:`bench_native_methods`: ``fieldahrs.run``
+of every paper method on the kernel against its interpreted reference; no progress lines).
 
 Each row is reported on stderr as it is measured (``bench: FM + bias step() ... 0.820 µs/sample``;
 not with ``--json``); stdout has the table alone.
@@ -38,7 +42,7 @@ from ..fm import fm_step
 from ..sim.synthetic import tumbling
 
 __all__ = ["make_input", "progress_to", "bench_ours", "bench_run", "bench_peers", "bench_batch", "bench_first_use",
-           "vqf_ratios", "InterpretedFM", "main"]
+           "bench_native_calls", "bench_native_methods", "vqf_ratios", "InterpretedFM", "main"]
 
 
 def make_input(n: int = 100_000, rate: float = 100.0, seed: int = 1):
@@ -392,6 +396,121 @@ def format_table(rows, n) -> str:
     return "\n".join(out)
 
 
+# ----------------------------------------------------------------------------- the C kernel's calls
+def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
+    """Per-call cost of one C step from Python by each calling convention of :mod:`fieldahrs.native`
+    (``FM.step`` on it included), and of fm_run per sample.
+    Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
+    import ctypes
+    import timeit
+
+    from .. import native
+    from ..base import run
+
+    native._need()
+    mo = tumbling(duration=n_run / 100.0, mag_bias=(5.0, -3.0, 8.0))
+    rng = np.random.default_rng(0)
+    g, a, m = (v + rng.normal(scale=s, size=v.shape) for v, s in ((mo.gyro, 0.003), (mo.acc, 0.03), (mo.mag, 0.3)))
+    dts = np.full(len(g), 0.01)
+    rows = {}
+
+    def best(fn, number):
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+    for label, kw in (("FM", {}), ("FM+bias", {"bias_compensation": True})):
+        est = FM(**kw)
+        run(est, g[:2000], a[:2000], m[:2000], 0.01)              # initialised
+        xs, bs = np.array(est._xs, dtype=float), np.array(est.bias_filter._a, dtype=float)
+        prm, bprm = np.array(est._params(), dtype=float), np.array(est.bias_filter._p, dtype=float)
+        u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
+        gx, gy, gz, ax, ay, az, mx, my, mz, dt = u
+        pa, pb, pc, pd = xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data
+        f = native._lib.fa_fm_step
+        step = native.bind(xs, bs, prm, bprm).step
+        cases = {}
+        cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
+        if native.Stepper is not None:
+            stp = native.Stepper(xs, bs, prm, bprm)
+            gt, at, mt = (gx, gy, gz), (ax, ay, az), (mx, my, mz)
+            cases["C Stepper(gyro, acc, mag, dt) direct"] = lambda: stp(gt, at, mt, dt)
+        cases["C fm_step (fastcall, arrays checked)"] = lambda: native.fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay,
+                                                                                 az, mx, my, mz, dt)
+        cases["C Bound.step (fastcall, bound addresses)"] = lambda: step(gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        if native._ext is not None:
+            s_at = native._ext._fm_step_at
+            cases["C _fm_step_at direct (fastcall)"] = lambda: s_at(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz,
+                                                                    dt)
+        cases["C ctypes, argtypes, int addresses"] = lambda: f(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        cases["C ctypes, arrays checked in Python"] = lambda: native.fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax,
+                                                                                    ay, az, mx, my, mz, dt)
+        lib2 = ctypes.CDLL(native.LIBRARY)
+        f2, D, vp = lib2.fa_fm_step, ctypes.c_double, ctypes.c_void_p
+        f2.restype = ctypes.c_int
+        cases["C ctypes, no argtypes, c_double()"] = lambda: f2(vp(pa), vp(pb), vp(pc), vp(pd), D(gx), D(gy), D(gz),
+                                                                D(ax), D(ay), D(az), D(mx), D(my), D(mz), D(dt))
+        lib3 = ctypes.CDLL(native.LIBRARY)
+        f3 = lib3.fa_fm_step
+        nd = np.ctypeslib.ndpointer(dtype=np.float64, ndim=1, flags="C_CONTIGUOUS")
+        f3.argtypes, f3.restype = [nd] * 4 + [ctypes.c_double] * 10, ctypes.c_int
+        cases["C ctypes, ndpointer argtypes"] = lambda: f3(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        for name, fn in cases.items():
+            # each call steps the filter on (the same sample again): the cost of a normal step
+            rows.setdefault(name, {})[label] = best(fn, n_step)
+        n = len(g)
+        outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+        rows.setdefault(f"C: fieldahrs.run, per sample (N={n})", {})[label] = best(
+            lambda: run(FM(**kw), g, a, m, dts), 1) / n
+
+        def c_run():
+            e = FM(**kw)
+            native.fm_run(np.array(e._xs, dtype=float), np.array(e.bias_filter._a, dtype=float),
+                          np.array(e._params(), dtype=float), np.array(e.bias_filter._p, dtype=float), g, a, m, dts,
+                          *outs)
+        rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
+    return rows
+
+
+def bench_native_methods(n=100_000, repeat=3):
+    """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
+    noisy tumbling (:func:`make_input`): ``fieldahrs.run`` on the C kernel, and the
+    interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
+    lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
+    import timeit
+
+    from .. import cf, ekf, fm, native, necf, sr
+    from ..base import run
+    native._need()
+    g, a, m, dt = make_input(n)
+    dts = np.full(n, dt)
+    outs = (np.empty((n, 3)), np.empty((n, 4)), np.empty(n, np.int64), np.empty((n, 3)), np.empty((n, 3)))
+    interpreted = {"FM": (FM, fm.fm_run), "EKF": (EKF, ekf.ekf_run), "SR": (SR, sr.sr_run), "CF": (CF, cf.cf_run),
+                   "NECF": (NECF, necf.necf_run)}
+    rows = {}
+    for name, (cls, ref) in interpreted.items():
+        for comp in (False, True):
+            c = min(timeit.repeat(lambda: run(cls(bias_compensation=comp), g, a, m, dts), number=1,
+                                  repeat=repeat)) / n
+
+            def interp():
+                e = cls(bias_compensation=comp)
+                vs = [[float(v) for v in x] for x in (e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)]
+                ref(*vs, g, a, m, dts, *outs)
+            rows[name + (" + bias" if comp else "")] = (c, min(timeit.repeat(interp, number=1, repeat=1)) / n)
+    return rows
+
+
+def format_native(calls, methods, n) -> str:
+    """The tables of :func:`bench_native_calls` and of :func:`bench_native_methods` over ``n`` samples, µs."""
+    from .. import native
+    w = max(len(k) for k in calls)
+    out = [f"C kernel {native.LIBRARY} (fastcall entries: {native.FASTCALL})",
+           f"{'':{w}s}  {'FM':>9s}  {'FM+bias':>9s}   (µs per call or per sample, best of 7)"]
+    out += [f"{k:{w}s}  {v['FM'] * 1e6:9.3f}  {v['FM+bias'] * 1e6:9.3f}" for k, v in calls.items()]
+    out += ["", f"fieldahrs.run, µs per sample (N={n}): {'C':>9s}  {'interpreted':>11s}"]
+    out += [f"{k:40s}  {c * 1e6:9.3f}  {t * 1e6:11.3f}" for k, (c, t) in methods.items()]
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m fieldahrs.bench", description=__doc__.split("\n")[0])
     p.add_argument("--samples", type=int, default=100_000)
@@ -402,9 +521,14 @@ def main(argv=None) -> int:
                    help="BatchFM's rows with M runs (default 10000; 0: leave them out)")
     p.add_argument("--first-use", type=int, default=9, metavar="R",
                    help="the first-use rows over R fresh processes each (default 9; 0: leave them out)")
+    p.add_argument("--native", action="store_true",
+                   help="instead: the C kernel's own timings, one FM step by each calling convention and "
+                        "fieldahrs.run of every method on the kernel against its interpreted reference")
     args = p.parse_args(argv)
     if args.samples < 100:
         p.error("--samples must be at least 100")
+    if args.native:
+        return _main_native(p, args)
     # each row on stderr as it is measured (the whole run takes minutes); stdout is the table alone
     prog = None if args.json else progress_to(sys.stderr)
     gyro, acc, mag, dt = make_input(args.samples)
@@ -435,6 +559,26 @@ def main(argv=None) -> int:
             print(f"BatchFM {k:<10} M = {args.batch}: {v / 1e6:.2f} million filter steps/s (one core)")
         if first:
             print(format_first_use(first))
+    return 0
+
+
+def _main_native(p, args) -> int:
+    """``--native``: :func:`bench_native_calls` (``--samples`` long) and :func:`bench_native_methods`
+    (``--samples`` samples), as a table or ``--json``."""
+    from .. import native
+    if args.samples < 10_000:       # the step rows time sample 5000 of a run initialised on 2000
+        p.error("--native needs --samples of at least 10000")
+    if not native.AVAILABLE:
+        print(f"{p.prog}: the C kernel is not available: {native.REASON}", file=sys.stderr)
+        return 1
+    calls = bench_native_calls(n_run=args.samples)
+    methods = bench_native_methods(n=args.samples)
+    if args.json:
+        print(json.dumps({"calls_us": {k: {m: t * 1e6 for m, t in v.items()} for k, v in calls.items()},
+                          "methods_us": {k: {"C": c * 1e6, "interpreted": t * 1e6} for k, (c, t) in methods.items()},
+                          "samples": args.samples}))
+    else:
+        print(format_native(calls, methods, args.samples))
     return 0
 
 
