@@ -76,3 +76,82 @@ def test_each_layer_imports_only_the_layers_before_it_at_import_time():
                 parts = n.split(".")
                 if parts[0] == "fieldahrs" and len(parts) > 1 and parts[1] in LAYERS[1:]:
                     assert parts[1] in allowed, f"{rel} imports {n} at import time"
+
+
+#: the flat modules of ``fieldahrs`` that are not the core: the package's namespace (its lazy old
+#: names resolve to the subpackages), the command line, and the compatibility modules of moved paths
+NOT_CORE = {"__init__", "__main__", "cli", "bench", "soak", "fmubench", "cosim"}
+#: the subpackages the core must not import, at import time or later
+OUTER = ("sim", "fmu", "studies")
+
+
+def _imports_anywhere(tree, moved):
+    """``(line, module)`` of every import in a core module's ``tree`` (every node, functions
+    included): ``import``/``from ... import``, absolute or relative to ``fieldahrs``,
+    ``importlib.import_module``/``__import__`` of a string, and ``fieldahrs.<name>`` on the package
+    imported as a name; the package's lazy old names (``moved``, e.g. ``synthetic``) resolved to
+    the modules they load.  A relative import above ``fieldahrs`` gives ``"..<module>"``, a dynamic
+    import of anything but a string ``"<not a string>"``."""
+    import ast
+
+    def resolved(name):
+        parts = name.split(".")
+        if parts[0] == "fieldahrs" and len(parts) > 1 and parts[1] in moved:
+            parts[1:2] = moved[parts[1]].split(".")
+        return ".".join(parts)
+
+    def relative(level, module):
+        if level > 1:            # a core module is fieldahrs.<name>: one dot is the package
+            return "." * level + (module or "")
+        return "fieldahrs" + (f".{module}" if module else "")
+
+    package_names = set()        # the names the package itself is bound to (import fieldahrs as fa)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                found.append((node.lineno, a.name))
+                if a.name == "fieldahrs" or (a.asname is None and a.name.startswith("fieldahrs.")):
+                    package_names.add(a.asname or "fieldahrs")
+        elif isinstance(node, ast.ImportFrom):
+            base = relative(node.level, node.module) if node.level else node.module
+            found.append((node.lineno, base))
+            if base == "fieldahrs":          # from fieldahrs import sim / from . import synthetic
+                found += [(node.lineno, f"{base}.{a.name}") for a in node.names]
+        elif isinstance(node, ast.Call):
+            f = node.func
+            if (f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None) in (
+                    "import_module", "__import__"):
+                arg = node.args[0] if node.args else None
+                if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                    name = arg.value
+                    dots = len(name) - len(name.lstrip("."))
+                    found.append((node.lineno, relative(dots, name[dots:]) if dots else name))
+                else:
+                    found.append((node.lineno, "<not a string>"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in package_names:
+            found.append((node.lineno, f"fieldahrs.{node.attr}"))
+    return [(line, resolved(name)) for line, name in found]
+
+
+def test_the_core_imports_no_subpackage_anywhere():
+    """No core module (the flat ``fieldahrs`` modules but :data:`NOT_CORE`) imports
+    ``fieldahrs.sim``, ``fieldahrs.fmu`` or ``fieldahrs.studies``, not even inside a function nor
+    through ``importlib`` or the package's lazy old names: the core runs without them.  Every
+    offending import is listed with its module and line."""
+    import ast
+    import fieldahrs
+    moved = vars(fieldahrs).get("_MOVED", {})
+    pkg = ROOT / "fmu_src" / "fieldahrs"
+    core = [p for p in sorted(pkg.glob("*.py")) if p.stem not in NOT_CORE]
+    assert {"base", "fm", "fmq", "native", "magbias"} <= {p.stem for p in core}
+    bad = []
+    for path in core:
+        for line, name in _imports_anywhere(ast.parse(path.read_text(), str(path)), moved):
+            parts = name.split(".")
+            if name.startswith(".") or name == "<not a string>" or (
+                    parts[0] == "fieldahrs" and len(parts) > 1 and parts[1] in OUTER):
+                why = " (relative, above fieldahrs)" if name.startswith(".") else ""
+                bad.append(f"fieldahrs/{path.name}:{line} imports {name}{why}")
+    assert not bad, "the core imports a subpackage:\n" + "\n".join(bad)
