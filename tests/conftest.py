@@ -1,4 +1,7 @@
+import json
+import os
 import pathlib
+import subprocess
 import sys
 
 import numpy as np
@@ -56,3 +59,32 @@ def fmi2_callbacks(log):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# ------------------------------------------------------------------ the native estimator FMUs' tests
+# (test_native_fmu*.py; computed once a session for all of them; test_chost.py has its own reference)
+@pytest.fixture(scope="session")
+def reference(tmp_path_factory):
+    """Inputs and the interpreted library's outputs (FIELDAHRS_NATIVE=0, in a fresh process)."""
+    from _fmu_helpers import CASES, REFERENCE
+    d = tmp_path_factory.mktemp("reference")
+    env = dict(os.environ, FIELDAHRS_NATIVE="0")
+    out = subprocess.run([sys.executable, "-c", REFERENCE, str(d),
+                          json.dumps({k: (v[1], v[2]) for k, v in CASES.items()})],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert out.returncode == 0, out.stderr
+    refs = {k: np.load(d / f"{k}.npy") for k in CASES}
+    refs["_inputs"] = {"clean": np.load(d / "inputs.npy"), "glitch": np.load(d / "inputs_glitch.npy")}
+    return refs["_inputs"]["clean"], refs
+
+
+@pytest.fixture(scope="session")
+def biased():
+    """40 s of tumbling at 100 Hz with the gyro biased by TRUE_GYRO_BIAS and a little noise."""
+    from _fmu_helpers import H, TRUE_GYRO_BIAS
+    from fieldahrs.sim.synthetic import tumbling
+    m = tumbling(duration=40.0, amplitude=0.3)
+    assert m.dt == H
+    rng = np.random.default_rng(18)
+    return np.hstack([m.gyro + TRUE_GYRO_BIAS + rng.normal(scale=0.002, size=m.gyro.shape),
+                      m.acc + rng.normal(scale=0.02, size=m.acc.shape), m.mag + rng.normal(scale=0.2, size=m.mag.shape)])

@@ -362,7 +362,7 @@ def params_lib(tmp_path_factory):
 
 
 def _settings_types():
-    from test_native_fmu import _Settings
+    from _fmu_helpers import _Settings
 
     class EKFSettings(ctypes.Structure):
         _fields_ = [("base", _Settings), ("r_roll", ctypes.c_double), ("r_pitch", ctypes.c_double),
