@@ -95,8 +95,8 @@ def _imports(path: pathlib.Path, module: str) -> "set[str]":
 def packed_modules(script, src=SRC) -> "list[pathlib.Path]":
     """The files of ``src/fieldahrs`` that the slave ``script`` runs: every ``fieldahrs`` module it
     imports, transitively, with the ``__init__.py`` of their packages, but no module of
-    :data:`NOT_PACKED` except :data:`SLAVE_BASE` (an import of one there sits in a function the FMU
-    never calls, e.g. the C kernel's self-timing in :mod:`fieldahrs.native`); plus the C kernel's
+    :data:`NOT_PACKED` except :data:`SLAVE_BASE` (an import of one there would sit in a function the
+    FMU never calls); plus the C kernel's
     compiled extension when it is built in place."""
     src = pathlib.Path(src)
 

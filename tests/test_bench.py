@@ -1,6 +1,7 @@
 """The benchmark script runs and reports every method (its numbers are not asserted)."""
 import json
 import math
+import pytest
 
 from fieldahrs.studies import bench
 def test_bench_reports_all_methods(capsys):
@@ -41,3 +42,20 @@ def test_progress_names_a_row_before_it_runs():
     assert buf.getvalue() == "bench: FM + bias step() ..."
     done("0.820 µs/sample")
     assert buf.getvalue() == "bench: FM + bias step() ... 0.820 µs/sample\n"
+
+
+def test_native_times_every_calling_convention_and_method(capsys):
+    """--native: the C step by each calling convention and every method's run, C and interpreted."""
+    from fieldahrs import native
+    if not native.AVAILABLE:
+        pytest.skip(native.REASON)
+    assert bench.main(["--native", "--samples", "10000", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["samples"] == 10000 and all(v["FM"] > 0 and v["FM+bias"] > 0 for v in d["calls_us"].values())
+    assert set(d["methods_us"]) == {m + b for m in ("FM", "EKF", "SR", "CF", "NECF") for b in ("", " + bias")}
+
+
+def test_native_refuses_too_few_samples():
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--native", "--samples", "500"])
+    assert e.value.code == 2
