@@ -1,6 +1,7 @@
 """The benchmark script runs and reports every method (its numbers are not asserted)."""
 import json
 import math
+
 import pytest
 
 from fieldahrs.studies import bench
