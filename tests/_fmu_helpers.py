@@ -14,6 +14,19 @@ INPUTS = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"]
 OUTPUTS = ["roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "mag_bias_y", "mag_bias_z",
            "roll_std", "pitch_std", "yaw_std"]
 CC = native_fmu.find_cc()
+
+
+def params_library(directory):
+    """fieldahrs_params.c compiled alone into ``directory`` and loaded (ctypes); skips without a
+    compiler.  The caller declares the functions it calls."""
+    import subprocess
+    import pytest
+    if CC is None:
+        pytest.skip("no C compiler")
+    so = directory / "libfaparams.so"
+    subprocess.run([CC, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
+                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
+    return ctypes.CDLL(str(so))
 SO = native_fmu.MODEL + ".so"
 
 

@@ -367,7 +367,6 @@ def test_wrong_arrays_are_refused():
 
 # ----------------------------------------------------------------------------- params_fmq.c
 import ctypes  # noqa: E402
-import subprocess  # noqa: E402
 
 _D, _I = ctypes.c_double, ctypes.c_int
 _FMQ_FIELDS = [("mag_ref", _D * 3), ("bias_compensation", _I), ("horizontal_mag", _I), ("gyro_bias", _I)] + [
@@ -390,14 +389,8 @@ class _FMQSettings(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def fmq_params_lib(tmp_path_factory):
-    from fieldahrs.fmu import native_fmu
-    cc = native_fmu.find_cc()
-    if cc is None:
-        pytest.skip("no C compiler")
-    so = tmp_path_factory.mktemp("prmq") / "libfaparams.so"
-    subprocess.run([cc, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
-                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
-    lib = ctypes.CDLL(str(so))
+    from _fmu_helpers import params_library
+    lib = params_library(tmp_path_factory.mktemp("prmq"))
     P = ctypes.POINTER(_D)
     lib.fa_fmq_settings_default.argtypes = [ctypes.POINTER(_FMQSettings)]
     lib.fa_fmq_params.argtypes = [ctypes.POINTER(_FMQSettings), P, P, P, P, ctypes.POINTER(ctypes.c_char_p)]

@@ -6,14 +6,13 @@ fa_fm_params and fa_gate_bound (fieldahrs_params.c) equal to FM._params(), MagBi
 gating.gate_bound."""
 import ctypes
 import math
-import subprocess
 
 import numpy as np
 import pytest
 
 from fieldahrs.fmu import native_fmu
 
-from _fmu_helpers import CC, H, N, Inst, _Settings, run
+from _fmu_helpers import H, N, Inst, _Settings, params_library, run
 
 
 # ------------------------------------------------------------------ refused at initialisation
@@ -198,12 +197,7 @@ def test_a_tunable_refused_by_the_method_keeps_the_running_parameters(native, re
 # ------------------------------------------------------------------ fa_fm_params, fa_gate_bound
 @pytest.fixture(scope="module")
 def params_lib(tmp_path_factory):
-    if CC is None:
-        pytest.skip("no C compiler")
-    so = tmp_path_factory.mktemp("prm") / "libfaparams.so"
-    subprocess.run([CC, *native_fmu.CFLAGS, "-fvisibility=default", "-shared", "-I", str(native_fmu.KERNEL_DIR),
-                    "-o", str(so), str(native_fmu.KERNEL_DIR / "fieldahrs_params.c"), "-lm"], check=True)
-    lib = ctypes.CDLL(str(so))
+    lib = params_library(tmp_path_factory.mktemp("prm"))
     lib.fa_gate_bound.restype = lib.fa_chi2_sf.restype = ctypes.c_double
     lib.fa_gate_bound.argtypes = lib.fa_chi2_sf.argtypes = [ctypes.c_double, ctypes.c_int]
     lib.fa_fm_settings_default.argtypes = [ctypes.POINTER(_Settings)]
