@@ -1,4 +1,6 @@
 """FMQ: the quaternion field-measurement filter."""
+import math
+
 import numpy as np
 import pytest
 
@@ -181,3 +183,29 @@ def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
             e = np.degrees(_rest_with_gyro_bias(seed, b) - b)
             assert abs(e[2]) < 0.12 * 0.12, (seed, bz, e)
             assert np.abs(e[:2]).max() < 0.01, (seed, bz, e)
+
+
+def test_innovations_low_pass_and_the_std_they_add():
+    """fmq_innovations against the closed form of a first-order low-pass, ν(1 - (1 - α)^n) from 0
+    after n equal samples, the accelerometer's and the field's rows apart (a sensor without rows
+    keeps its value); fmq_std = sqrt(P_ii + max(|ε_a|², |ε_m|²)) by hand."""
+    from fieldahrs import fmq as q
+    xs = [0.0] * q.FMQ_STATE_SIZE
+    dt, n = 0.01, 150
+    rows = [0.0] * 30
+    for a, nu in enumerate((0.01, -0.02, 0.03, 0.04, 0.0, -0.05)):
+        rows[5 * a] = nu
+    for _ in range(n):
+        q.fmq_innovations(xs, rows, 3, 6, dt)
+    al = dt / (q.INNOV_TAU + dt)
+    want = [nu * (1.0 - (1.0 - al) ** n) for nu in (0.01, -0.02, 0.03, 0.04, 0.0, -0.05)]
+    np.testing.assert_allclose(xs[q._INNOV:q._INNOV + 6], want, rtol=1e-12, atol=1e-15)
+    held = list(xs[q._INNOV:q._INNOV + 6])
+    q.fmq_innovations(xs, rows, 0, 3, dt)              # three rows, the field's: the accelerometer's kept
+    assert xs[q._INNOV:q._INNOV + 3] == held[:3] and xs[q._INNOV + 3:q._INNOV + 6] != held[3:]
+    q.fmq_innovations(xs, rows, 0, 0, dt)              # no rows: both kept
+    xs[q._P], xs[q._P + 7], xs[q._P + 14] = 4e-6, 9e-6, -1.0
+    ea = sum(v * v for v in xs[q._INNOV:q._INNOV + 3])
+    em = sum(v * v for v in xs[q._INNOV + 3:q._INNOV + 6])
+    assert em > ea
+    assert [q.fmq_std(xs, i) for i in range(3)] == [math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em)]

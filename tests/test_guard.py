@@ -173,6 +173,19 @@ def test_wrong_sign_is_kept_out(method):
     assert C.back_after(x["err"], x["k_end"], C.RATE) is not None
 
 
+def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():
+    """+1 °/s on z from 30 s: FMQ is up to 7° off for a minute while it learns it.  Its std covers
+    that (the low-passed innovations, fmq.fmq_std): nothing silent, σ four times its clean value
+    where the error is over 5°, and back within twice it once the bias is learned."""
+    x = _campaign_run("gyro_bias_step", "FMQ", after=150.0)
+    err, sig, k0 = x["err"], x["sigma"], x["k0"]
+    assert err[k0:].max() > 5.0                                  # the fault did what it says
+    assert C.silent_share(err, sig, x["r"].status, k0) < 0.01
+    clean = np.median(sig[k0 - 1000:k0])
+    assert np.median(sig[err > 5.0]) > 4.0 * clean
+    assert np.median(sig[-2000:]) < 2.0 * clean
+
+
 def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
     """20 rad/s on z for 0.1 s turns FMQ by 115°: it re-anchors on the field (before: 34 s back, 10.6 %
     silent)."""

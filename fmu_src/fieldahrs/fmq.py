@@ -88,7 +88,8 @@ _HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = 56, 57, 60, 61,
 _HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each), oldest at _HHEAD
 _FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
 _TMAG = _FN2 + 3                       # how long (s) the field has disagreed with q by over 30°
-FMQ_STATE_SIZE = _TMAG + 1
+_INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
+FMQ_STATE_SIZE = _INNOV + 6
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
@@ -99,6 +100,10 @@ FMQ_PARAM_SIZE = 52
 #: the squared chord between the measured and the predicted unit field beyond which the attitude,
 #: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
 REANCHOR_CHORD2 = 0.2679491924311228
+#: time constant (s) of the low-pass of the innovations whose size the reported std covers
+#: (:func:`fmq_innovations`): long enough to average the sensors' noise out, short against the
+#: time a persistent error (a gyro bias step, a field the filter follows) takes to build up
+INNOV_TAU = 2.0
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -553,6 +558,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
             for i in range(3):
                 rows[5 * nrows:5 * nrows + 5] = (au[i] - va[i], Ha[i][0], Ha[i][1], Ha[i][2], r)
                 nrows += 1
+    na = nrows
     if m_ok:
         mn = math.sqrt(mx * mx + my * my + mz * mz)
         en = mn / prm[_MGN] - 1.0
@@ -602,9 +608,37 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
             else:
                 st |= _MAG_DEGENERATE
     if nrows:
+        fmq_innovations(xs, rows, na, nrows, dt)
         st |= _apply_rows(xs, prm, rows, nrows)
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
     return st
+
+
+def fmq_innovations(xs, rows, na, nrows, dt):
+    r"""The low-pass (:data:`INNOV_TAU`, :math:`\alpha = \Delta t/(\tau + \Delta t)`) of this sample's
+    innovations ν (unit-vector components, ~ rad), the accelerometer's (the first ``na`` rows, 0 or
+    3) and the field's (the others, 0 or 3) apart; a sensor without rows in the sample keeps its
+    low-pass.  Noise averages out of it; what stays is an attitude error the filter has not
+    explained (a gyro bias it has not learned yet, a field it follows): :func:`fmq_std` adds its
+    size to the reported standard deviations."""
+    al = dt / (INNOV_TAU + dt)
+    for o, a0, a1 in ((_INNOV, 0, na), (_INNOV + 3, na, nrows)):
+        if a1 - a0 == 3:
+            for i in range(3):
+                v = xs[o + i]
+                xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)
+
+
+def fmq_std(xs, i):
+    r"""The reported standard deviation of attitude error angle i: :math:`\sqrt{P_{ii} + e^2}`, e² the
+    larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`).  P alone
+    says how well the filter would know the attitude if its model held; e says by how much the
+    sensors have disagreed with it of late, so the std covers an error P does not see, and shrinks
+    only as the sensors agree again."""
+    o = _INNOV
+    ea = xs[o] * xs[o] + xs[o + 1] * xs[o + 1] + xs[o + 2] * xs[o + 2]
+    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]
+    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))
 
 
 def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
@@ -658,16 +692,14 @@ def fmq_outputs(xs, bs, prm, out):
     """Everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw,
     quaternion (w, x, y, z), the §3.2 filter's bias estimate (3, zeros without compensation: what
     :attr:`~fieldahrs.base.Estimator.mag_bias` and ``run()`` report), and the standard deviations
-    of the three attitude error angles from P."""
+    of the three attitude error angles (:func:`fmq_std`)."""
     out[0], out[1], out[2] = xs[_E], xs[_E + 1], xs[_E + 2]
     out[3], out[4], out[5], out[6] = xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]
     if prm[_COMP] != 0.0:
         out[7], out[8], out[9] = bs[3], bs[4], bs[5]
     else:
         out[7] = out[8] = out[9] = 0.0
-    out[10] = math.sqrt(max(xs[_P], 0.0))
-    out[11] = math.sqrt(max(xs[_P + 7], 0.0))
-    out[12] = math.sqrt(max(xs[_P + 14], 0.0))
+    out[10], out[11], out[12] = fmq_std(xs, 0), fmq_std(xs, 1), fmq_std(xs, 2)
 
 
 def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
@@ -1008,7 +1040,7 @@ class FMQ(Estimator):
 
     def _std(self):
         xs = self._xs
-        return tuple(math.sqrt(max(float(xs[_P + 7 * i]), 0.0)) for i in range(3))
+        return tuple(float(fmq_std(xs, i)) for i in range(3))
 
     @property
     def P(self) -> np.ndarray:

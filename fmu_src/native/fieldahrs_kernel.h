@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 10
+#define FA_KERNEL_VERSION 11
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -655,7 +655,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 379)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 385)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -669,10 +669,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  *      (3 each, oldest at the head): mag_delay's lag round(mag_delay/dt) is clamped to
  *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)
  * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)
- * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)      */
+ * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)
+ * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3) */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 4)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 10)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -695,6 +696,9 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_HIST 69
 #define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
 #define FA_Q_TMAG (FA_Q_FN2 + 3)
+#define FA_Q_INNOV (FA_Q_TMAG + 1)
+/* fmq.INNOV_TAU: time constant (s) of the innovations' low-pass */
+#define FA_FMQ_INNOV_TAU 2.0
 
 /* ------------------------------------------------ FMQ parameter vector (fmq.py, 50 doubles)
  * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)

@@ -988,11 +988,26 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
     xs[FA_Q_TMAG] = 0.0;
 }
 
+/* fmq.fmq_innovations: the low-pass of the accelerometer's and the field's innovations apart */
+static void fa__fmq_innovations(double *xs, const double *rows, int na, int nrows, double dt)
+{
+    double al = dt / (FA_FMQ_INNOV_TAU + dt);
+    int k, i;
+    for (k = 0; k < 2; k++) {
+        int a0 = k ? na : 0, a1 = k ? nrows : na;
+        if (a1 - a0 == 3)
+            for (i = 0; i < 3; i++) {
+                double v = xs[FA_Q_INNOV + 3 * k + i];
+                xs[FA_Q_INNOV + 3 * k + i] = v + al * (rows[5 * (a0 + i)] - v);
+            }
+    }
+}
+
 FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2, void *ctx)
 {
     const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
-    int st = 0, nrows = 0, i;
+    int st = 0, nrows = 0, na, i;
     double an = xs[FA_Q_ANORM], q[4], dt, rows[30], g2, va[3], Ha[3][3], grav, down[3];
     (void)dtc;
     (void)w2;
@@ -1044,6 +1059,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
             }
         }
     }
+    na = nrows;
     if (m_ok) {
         double mn = fa_sqrt(mx * mx + my * my + mz * mz);
         double en = mn / prm[FA_QP_MGN] - 1.0;
@@ -1114,8 +1130,10 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
             }
         }
     }
-    if (nrows)
+    if (nrows) {
+        fa__fmq_innovations(xs, rows, na, nrows, dt);
         st |= fa__apply_rows(xs, prm, rows, nrows);
+    }
     fa_quat_to_euler(xs + FA_Q_Q, xs + FA_Q_E);
     return st;
 }
@@ -1139,6 +1157,18 @@ FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs
 }
 
 /* fmq.fmq_outputs: the 13 published numbers */
+/* fmq.fmq_std: sqrt(P_ii + e²), e² the larger squared norm of the two low-passed innovations */
+static double fa__fmq_std(const double *xs, int i)
+{
+    const double *o = xs + FA_Q_INNOV;
+    double ea = o[0] * o[0] + o[1] * o[1] + o[2] * o[2];
+    double em = o[3] * o[3] + o[4] * o[4] + o[5] * o[5];
+    double v = xs[FA_Q_P + 7 * i];
+    if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
+        v = 0.0;
+    return fa_sqrt(v + (ea > em ? ea : em));
+}
+
 FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
     int i;
@@ -1153,12 +1183,8 @@ FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm
     } else {
         out[7] = out[8] = out[9] = 0.0;
     }
-    for (i = 0; i < 3; i++) {
-        double v = xs[FA_Q_P + 7 * i];
-        if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
-            v = 0.0;
-        out[10 + i] = fa_sqrt(v);
-    }
+    for (i = 0; i < 3; i++)
+        out[10 + i] = fa__fmq_std(xs, i);
 }
 
 /* fmq_step then fmq_outputs on the 9 inputs u (the FMU's per-step call) */
