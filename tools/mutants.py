@@ -19,7 +19,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
          "stale.py": "tests/test_stale.py", "plausible.py": "tests/test_plausible.py",
-         "magbias.py": "tests/test_magbias.py", "magcal.py": "tests/test_magcal.py"}
+         "magbias.py": "tests/test_magbias.py", "magcal.py": "tests/test_magcal.py",
+         "fmq.py": "tests/test_fmq.py"}
 # C against Python is not an oracle; the long BROAD false-alarm run of the stale detector is left
 # out of the loop (run it by hand on a stale.py survivor: FULL=1)
 DESELECT = "not c_equals and not identical and not bit_for_bit and not native and not real_recordings"
@@ -145,6 +146,16 @@ M = [
      "            return s[_EHAS_C] != 0.0", "            s[_EREJ] += 1.0          # off the fitted ellipsoid: a disturbance, not shape\n"
      "            return True"),
     ("magcal.py", "        if c is not None and (f is None or f != c or not st[\"settled\"]):", "        if False:"),
+    # ------------------------------------------------------------- fmq.py: the std and the innovations
+    ("fmq.py", "al = dt / (INNOV_TAU + dt)", "al = dt / INNOV_TAU"),
+    ("fmq.py", "xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)", "xs[o + i] = v + al * (rows[5 * i] - v)"),
+    ("fmq.py", "        fmq_innovations(xs, rows, na, nrows, dt)", "        fmq_innovations(xs, rows, 0, nrows, dt)"),
+    ("fmq.py", "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))",
+     "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + ea)"),
+    ("fmq.py", "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))",
+     "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em) / 3.0)"),
+    ("fmq.py", "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]",
+     "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4]"),
 ]
 
 
