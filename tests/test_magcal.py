@@ -231,3 +231,20 @@ def test_state_round_trip_is_bit_exact():
 def test_bad_parameters_are_refused(kw):
     with pytest.raises(ValueError):
         EllipsoidFit(**kw)
+
+
+@pytest.mark.parametrize("name, bad", [("max_drift", math.nan), ("max_drift", -1.0), ("max_drift", "x"),
+                                       ("max_drift", 1e-300), ("max_drift", 0.0), ("max_ratio", 0.9),
+                                       ("warm_time", -1.0), ("prior", math.inf)])
+def test_a_parameter_is_checked_whenever_it_is_set(name, bad):
+    """In the constructor and as an attribute: a ValueError naming it, and the value in use kept."""
+    with pytest.raises(ValueError, match=name):
+        EllipsoidFit(**{name: bad})
+    f = EllipsoidFit()
+    before = getattr(f, name)
+    p = list(f._params())
+    with pytest.raises(ValueError, match=name):
+        setattr(f, name, bad)
+    assert getattr(f, name) == before and list(f._params()) == p
+    f.max_drift = 0.02                                # a good value goes through to the vector
+    assert f._params()[magcal._EDRIFT2] == 0.02 * 0.02

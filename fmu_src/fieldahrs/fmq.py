@@ -634,7 +634,9 @@ def fmq_std(xs, i):
     larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`).  P alone
     says how well the filter would know the attitude if its model held; e says by how much the
     sensors have disagreed with it of late, so the std covers an error P does not see, and shrinks
-    only as the sensors agree again."""
+    only as the sensors agree again.  It cannot cover an error the sensors do not reveal: a world
+    field that turns slowly (a heading anomaly, a wrong declination) is followed, its innovations
+    stay small, and the heading error it leaves is in neither term."""
     o = _INNOV
     ea = xs[o] * xs[o] + xs[o + 1] * xs[o + 1] + xs[o + 2] * xs[o + 2]
     em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]

@@ -311,26 +311,30 @@ class EllipsoidFit:
     :func:`ellipsoid_update` (and its C twin inside FMQ's step) work.
     """
 
-    _PARAMS = frozenset(("prior", "min_rate", "warm_time", "max_ratio", "min_excitation", "residual_gate",
-                         "max_drift"))
+    #: each parameter and what :func:`~fieldahrs.checks._positive` allows of it (zero, infinity)
+    _CHECKS = {"prior": {}, "min_rate": {"allow_zero": True}, "warm_time": {"allow_zero": True},
+               "max_ratio": {}, "min_excitation": {"allow_zero": True}, "residual_gate": {"allow_inf": True},
+               "max_drift": {"allow_inf": True}}
+    _PARAMS = frozenset(_CHECKS)
 
     def __init__(self, prior: float = 0.1, min_rate: float = 0.05, warm_time: float = 10.0,
                  max_ratio: float = 1.2, min_excitation: float = 1e-3, residual_gate: float = 0.1,
                  max_drift: float = 0.01):
         self._p = None
-        self.prior = _positive("prior", prior)
-        self.min_rate = _positive("min_rate", min_rate, allow_zero=True)
-        self.warm_time = _positive("warm_time", warm_time, allow_zero=True)
-        self.max_ratio = _positive("max_ratio", max_ratio)
-        self.min_excitation = _positive("min_excitation", min_excitation, allow_zero=True)
-        self.residual_gate = _positive("residual_gate", residual_gate, allow_inf=True)
-        self.max_drift = _positive("max_drift", max_drift, allow_inf=True)
-        if self.max_ratio < 1.0:
-            raise ValueError(f"max_ratio must be >= 1, got {max_ratio!r}")
+        self.prior, self.min_rate, self.warm_time, self.max_ratio = prior, min_rate, warm_time, max_ratio
+        self.min_excitation, self.residual_gate, self.max_drift = min_excitation, residual_gate, max_drift
         self._s = state_vector([0.0] * ELLIPSOID_STATE_SIZE)
         self.reset()
 
     def __setattr__(self, name, value):
+        """A parameter is checked whenever it is set (a refused value is a ValueError and the one in
+        use is kept); the parameter vector is rebuilt at its next use."""
+        if name in EllipsoidFit._CHECKS:
+            value = _positive(name, value, **EllipsoidFit._CHECKS[name])
+            if name == "max_ratio" and value < 1.0:
+                raise ValueError(f"max_ratio must be >= 1, got {value!r}")
+            if name == "max_drift" and not value * value > 0.0:
+                raise ValueError(f"max_drift is too small to square, got {value!r}")
         object.__setattr__(self, name, value)
         if name in EllipsoidFit._PARAMS:
             object.__setattr__(self, "_p", None)
