@@ -16,6 +16,19 @@ OUTPUTS = ["roll", "pitch", "yaw", "q_w", "q_x", "q_y", "q_z", "mag_bias_x", "ma
 CC = native_fmu.find_cc()
 
 
+def fill_common_settings(b, kw):
+    """The settings every method's C settings struct shares (``b``: fa_fm_settings or a
+    fa_*_settings' ``base``), from an estimator's keywords ``kw``: ranges, gravity, acc_tol, dt_max,
+    the gates and the bias filter's."""
+    b.gravity, b.acc_tol, b.dt_max = kw["gravity"], kw["acc_tol"], kw["dt_max"]
+    b.ranges[:] = (kw["gyro_range"], kw["acc_range"], kw["mag_range"])
+    f = kw["bias_filter"]
+    b.bias_q_field, b.bias_q_bias, b.bias_r, b.bias_std0 = f["q_field"], f["q_bias"], f["r"], f["bias_std0"]
+    b.bias0[:] = f["bias0"]
+    b.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
+    b.gate_timeout, b.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+
+
 def params_library(directory):
     """fieldahrs_params.c compiled alone into ``directory`` and loaded (ctypes); skips without a
     compiler.  The caller declares the functions it calls."""

@@ -399,18 +399,13 @@ def _random_kw(rng, k, method):
 
 
 def _fill(s, kw, method):
+    from _fmu_helpers import fill_common_settings
     b = s.base
     b.mag_ref[:] = kw["mag_ref"]
     b.bias_compensation = kw["bias_compensation"]
     if "Q" in kw:
         b.Q[:], b.P0[:], b.q_no_gyro = kw["Q"], kw["P0"], kw["q_no_gyro"]
-    b.gravity, b.acc_tol, b.dt_max = kw["gravity"], kw["acc_tol"], kw["dt_max"]
-    b.ranges[:] = (kw["gyro_range"], kw["acc_range"], kw["mag_range"])
-    f = kw["bias_filter"]
-    b.bias_q_field, b.bias_q_bias, b.bias_r, b.bias_std0 = f["q_field"], f["q_bias"], f["r"], f["bias_std0"]
-    b.bias0[:] = f["bias0"]
-    b.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
-    b.gate_timeout, b.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+    fill_common_settings(b, kw)
     for name in OWN[method]:
         setattr(s, name, kw[name])
 

@@ -12,7 +12,7 @@ import pytest
 
 from fieldahrs.fmu import native_fmu
 
-from _fmu_helpers import H, N, Inst, _Settings, params_library, run
+from _fmu_helpers import H, N, Inst, _Settings, fill_common_settings, params_library, run
 
 
 # ------------------------------------------------------------------ refused at initialisation
@@ -252,13 +252,8 @@ def test_fa_fm_params_equal_fm_params_and_magbiaskf(params_lib):
         s.mag_ref[:] = mref
         s.bias_compensation, s.horizontal_mag = kw["bias_compensation"], kw["horizontal_mag"]
         s.Q[:] = kw["Q"]
-        s.r_acc, s.r_mag, s.gravity, s.acc_tol, s.dt_max = kw["r_acc"], kw["r_mag"], kw["gravity"], kw["acc_tol"], kw["dt_max"]
-        s.ranges[:] = (kw["gyro_range"], kw["acc_range"], kw["mag_range"])
-        b = kw["bias_filter"]
-        s.bias_q_field, s.bias_q_bias, s.bias_r, s.bias_std0 = b["q_field"], b["q_bias"], b["r"], b["bias_std0"]
-        s.bias0[:] = b["bias0"]
-        s.gate_alpha = 0.0 if kw["gate"] is False else kw["gate"]
-        s.gate_timeout, s.gate_sync = kw["gate_timeout"], kw["gate_sync"]
+        s.r_acc, s.r_mag = kw["r_acc"], kw["r_mag"]
+        fill_common_settings(s, kw)
         s.stale_time, s.stale_angle = kw["stale_time"], kw["stale_angle"]
         assert params_lib.fa_fm_params(ctypes.byref(s), prm, bprm, ctypes.byref(which)) == 0, which.value
         assert np.array(prm).tobytes() == f._params().tobytes(), k
