@@ -188,7 +188,7 @@ def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
 def test_innovations_low_pass_and_the_std_they_add():
     """fmq_innovations against the closed form of a first-order low-pass, ν(1 - (1 - α)^n) from 0
     after n equal samples, the accelerometer's and the field's rows apart (a sensor without rows
-    keeps its value); fmq_std = sqrt(P_ii + max(|ε_a|², |ε_m|²)) by hand."""
+    keeps its value); fmq_stds = sqrt(P_ii + max(|ε_a|², |ε_m|²)) by hand."""
     from fieldahrs import fmq as q
     xs = [0.0] * q.FMQ_STATE_SIZE
     dt, n = 0.01, 150
@@ -208,4 +208,4 @@ def test_innovations_low_pass_and_the_std_they_add():
     ea = sum(v * v for v in xs[q._INNOV:q._INNOV + 3])
     em = sum(v * v for v in xs[q._INNOV + 3:q._INNOV + 6])
     assert em > ea
-    assert [q.fmq_std(xs, i) for i in range(3)] == [math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em)]
+    assert q.fmq_stds(xs) == (math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em))

@@ -175,7 +175,7 @@ def test_wrong_sign_is_kept_out(method):
 
 def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():
     """+1 °/s on z from 30 s: FMQ is up to 7° off for a minute while it learns it.  Its std covers
-    that (the low-passed innovations, fmq.fmq_std): nothing silent, σ four times its clean value
+    that (the low-passed innovations, fmq.fmq_stds): nothing silent, σ four times its clean value
     where the error is over 5°, and back within twice it once the bias is learned."""
     x = _campaign_run("gyro_bias_step", "FMQ", after=150.0)
     err, sig, k0 = x["err"], x["sigma"], x["k0"]

@@ -150,10 +150,8 @@ M = [
     ("fmq.py", "al = dt / (INNOV_TAU + dt)", "al = dt / INNOV_TAU"),
     ("fmq.py", "xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)", "xs[o + i] = v + al * (rows[5 * i] - v)"),
     ("fmq.py", "        fmq_innovations(xs, rows, na, nrows, dt)", "        fmq_innovations(xs, rows, 0, nrows, dt)"),
-    ("fmq.py", "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))",
-     "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + ea)"),
-    ("fmq.py", "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))",
-     "    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em) / 3.0)"),
+    ("fmq.py", "    e2 = ea if ea > em else em", "    e2 = ea"),
+    ("fmq.py", "    e2 = ea if ea > em else em", "    e2 = (ea if ea > em else em) / 3.0"),
     ("fmq.py", "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]",
      "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4]"),
 ]

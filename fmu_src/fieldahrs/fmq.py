@@ -619,7 +619,7 @@ def fmq_innovations(xs, rows, na, nrows, dt):
     innovations ν (unit-vector components, ~ rad), the accelerometer's (the first ``na`` rows, 0 or
     3) and the field's (the others, 0 or 3) apart; a sensor without rows in the sample keeps its
     low-pass.  Noise averages out of it; what stays is an attitude error the filter has not
-    explained (a gyro bias it has not learned yet, a field it follows): :func:`fmq_std` adds its
+    explained (a gyro bias it has not learned yet, a field it follows): :func:`fmq_stds` adds its
     size to the reported standard deviations."""
     al = dt / (INNOV_TAU + dt)
     for o, a0, a1 in ((_INNOV, 0, na), (_INNOV + 3, na, nrows)):
@@ -629,8 +629,8 @@ def fmq_innovations(xs, rows, na, nrows, dt):
                 xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)
 
 
-def fmq_std(xs, i):
-    r"""The reported standard deviation of attitude error angle i: :math:`\sqrt{P_{ii} + e^2}`, e² the
+def fmq_stds(xs):
+    r"""The reported standard deviations of the three attitude error angles: :math:`\sqrt{P_{ii} + e^2}`, e² the
     larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`).  P alone
     says how well the filter would know the attitude if its model held; e says by how much the
     sensors have disagreed with it of late, so the std covers an error P does not see, and shrinks
@@ -640,7 +640,8 @@ def fmq_std(xs, i):
     o = _INNOV
     ea = xs[o] * xs[o] + xs[o + 1] * xs[o + 1] + xs[o + 2] * xs[o + 2]
     em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]
-    return math.sqrt(max(xs[_P + 7 * i], 0.0) + (ea if ea > em else em))
+    e2 = ea if ea > em else em
+    return tuple(math.sqrt(max(xs[_P + 7 * i], 0.0) + e2) for i in range(3))
 
 
 def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
@@ -694,14 +695,14 @@ def fmq_outputs(xs, bs, prm, out):
     """Everything the FMU publishes after a step, into ``out`` (13 floats): roll, pitch, yaw,
     quaternion (w, x, y, z), the §3.2 filter's bias estimate (3, zeros without compensation: what
     :attr:`~fieldahrs.base.Estimator.mag_bias` and ``run()`` report), and the standard deviations
-    of the three attitude error angles (:func:`fmq_std`)."""
+    of the three attitude error angles (:func:`fmq_stds`)."""
     out[0], out[1], out[2] = xs[_E], xs[_E + 1], xs[_E + 2]
     out[3], out[4], out[5], out[6] = xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]
     if prm[_COMP] != 0.0:
         out[7], out[8], out[9] = bs[3], bs[4], bs[5]
     else:
         out[7] = out[8] = out[9] = 0.0
-    out[10], out[11], out[12] = fmq_std(xs, 0), fmq_std(xs, 1), fmq_std(xs, 2)
+    out[10], out[11], out[12] = fmq_stds(xs)
 
 
 def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
@@ -1042,7 +1043,7 @@ class FMQ(Estimator):
 
     def _std(self):
         xs = self._xs
-        return tuple(float(fmq_std(xs, i)) for i in range(3))
+        return tuple(float(v) for v in fmq_stds(xs))
 
     @property
     def P(self) -> np.ndarray:

@@ -74,9 +74,8 @@ __all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellip
 _SPHERE = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # state vector (fieldahrs_kernel.h, fmq section): x (9), P (9x9 row major), has-scale flag, scale,
-# has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count
-# time, has-centre flag, centre (µT, 3), S (9x9 row major), n, excited flag, rejected count, the fit's
-# own centre flag, its centre at the last drift check (µT, 3), that check's time (0: none yet; a
+# time, centre-accepted flag, the fit's centre (µT, 3), S (9x9 row major), n, excited flag, rejected
+# count, the fit's own centre flag, its centre at the last drift check (µT, 3), that check's time (0: none yet; a
 # sample's time is > 0), settled flag (latched)
 (_EX, _EP, _EHAS_SCALE, _ESCALE, _ETIME, _EHAS_C, _EC, _ES, _EN, _EEXC, _EREJ, _EFIT, _ECK, _ETCK,
  _ESETTLED) = 0, 9, 90, 91, 92, 93, 94, 97, 178, 179, 180, 181, 182, 185, 186

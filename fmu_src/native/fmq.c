@@ -1156,19 +1156,23 @@ FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs
                      fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro, fa_fmq_correct, &fa_fmq_front, &ctx);
 }
 
-/* fmq.fmq_outputs: the 13 published numbers */
-/* fmq.fmq_std: sqrt(P_ii + e²), e² the larger squared norm of the two low-passed innovations */
-static double fa__fmq_std(const double *xs, int i)
+/* fmq.fmq_stds: sqrt(P_ii + e²), e² the larger squared norm of the two low-passed innovations */
+static void fa__fmq_stds(const double *xs, double std[3])
 {
     const double *o = xs + FA_Q_INNOV;
     double ea = o[0] * o[0] + o[1] * o[1] + o[2] * o[2];
     double em = o[3] * o[3] + o[4] * o[4] + o[5] * o[5];
-    double v = xs[FA_Q_P + 7 * i];
-    if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
-        v = 0.0;
-    return fa_sqrt(v + (ea > em ? ea : em));
+    double e2 = ea > em ? ea : em;
+    int i;
+    for (i = 0; i < 3; i++) {
+        double v = xs[FA_Q_P + 7 * i];
+        if (0.0 > v) /* Python's max(v, 0.0): v unless 0.0 > v (NaN and -0.0 kept) */
+            v = 0.0;
+        std[i] = fa_sqrt(v + e2);
+    }
 }
 
+/* fmq.fmq_outputs: the 13 published numbers */
 FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
     int i;
@@ -1183,8 +1187,7 @@ FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm
     } else {
         out[7] = out[8] = out[9] = 0.0;
     }
-    for (i = 0; i < 3; i++)
-        out[10 + i] = fa__fmq_std(xs, i);
+    fa__fmq_stds(xs, out + 10);
 }
 
 /* fmq_step then fmq_outputs on the 9 inputs u (the FMU's per-step call) */
