@@ -58,6 +58,10 @@ CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-f
           "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
+#: the FMI glue, optimised for size in the shipped binaries: it runs once per call around the kernel
+#: (which keeps -O2) and holds no float arithmetic whose rounding -Os could change (no fast-math,
+#: no contraction either way); about 0.9 kB of the compressed FMU
+SIZE_UNITS = ("model.c", "fmi2.c", "fmi3.c")
 #: the FMI headers the binary is compiled against (fmpy's; left out of the archive's sources/)
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
@@ -583,12 +587,14 @@ def _drop_headers(dest: pathlib.Path, fmi: int):
 
 
 def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str = "cc", windows: bool = False):
-    """Compile the FMU's shared library from its ``sources/`` folder into ``out``."""
+    """Compile the FMU's shared library from its ``sources/`` folder into ``out``: each unit of
+    :data:`UNITS` to an object (those of :data:`SIZE_UNITS` with -Os), then linked."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, *CFLAGS, "-shared", "-I", str(sources), "-o", str(out), *[str(sources / u) for u in UNITS[fmi]]]
+    cflags, lflags = list(CFLAGS), ["-shared"]
     if windows:
-        cmd = [c for c in cmd if c not in ("-fPIC", "-fvisibility=hidden")] + ["-static-libgcc", "-s"]
-    else:
+        cflags = [c for c in cflags if c not in ("-fPIC", "-fvisibility=hidden")]
+        lflags += ["-static-libgcc", "-s"]
+    elif sys.platform.startswith("linux"):
         # -s: no symbol table beyond the dynamic one the host needs (119 -> ~80 kB with FMQ);
         # sections per function, the unused ones dropped by the linker (the one-unit kernel's
         # library-only functions: 211 -> 199 kB, 6 kB compressed; the code itself is unchanged)
@@ -597,11 +603,19 @@ def compile_binary(sources: pathlib.Path, out: pathlib.Path, fmi: int, cc: str =
         # no unwind tables: plain C that nothing unwinds through (.eh_frame, ~6 kB compressed)
         # no padding to align code and small functions called rather than inlined (~3.5 kB
         # compressed; the C host's median step within 3 %: CHANGELOG.md)
-        cmd += (["-ffunction-sections", "-fdata-sections", "-fno-asynchronous-unwind-tables", "-fno-unwind-tables",
-                 "-fno-inline-small-functions", "-falign-functions=1", "-falign-jumps=1", "-falign-loops=1",
-                 "-falign-labels=1", "-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
-                if sys.platform.startswith("linux") else [])
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
+        cflags += ["-ffunction-sections", "-fdata-sections", "-fno-asynchronous-unwind-tables", "-fno-unwind-tables",
+                   "-fno-inline-small-functions", "-falign-functions=1", "-falign-jumps=1", "-falign-loops=1",
+                   "-falign-labels=1"]
+        lflags += ["-Wl,--gc-sections", "-Wl,--no-undefined", "-s"]
+    with tempfile.TemporaryDirectory() as tmp:
+        objs = []
+        for u in UNITS[fmi]:
+            obj = str(pathlib.Path(tmp) / (pathlib.Path(u).stem + ".o"))
+            opt = ["-Os"] if u in SIZE_UNITS else []
+            subprocess.run([cc, *cflags, *opt, "-I", str(sources), "-c", "-o", obj, str(sources / u)], check=True,
+                           capture_output=True, text=True)
+            objs.append(obj)
+        subprocess.run([cc, *cflags, *lflags, "-o", str(out), *objs], check=True, capture_output=True, text=True)
     return out
 
 
