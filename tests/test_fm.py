@@ -187,3 +187,71 @@ def test_eq46_projects_on_the_measured_gravity(path):
         est.x = (0.0, 0.0, 0.0)
         assert _fm_sample(path, est, (0.0, 0.0, 0.0), acc, m, 0.01) == status
         np.testing.assert_allclose(est.y, want, atol=1e-12)
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_std_adds_the_low_passed_innovations(path):
+    """The sample of :func:`test_eq46_projects_on_the_measured_gravity` from zero low-passed
+    innovations: each sensor's becomes α ν, α = Δt/(2 s + Δt) (gating.INNOV_TAU), the accelerometer's
+    only on a sample it corrects with (NaN: kept); the std is √(P_ii + e²), e² the larger squared
+    norm of the two, by hand.  Then ten thousand samples of the same: ν(1 - (1 - α)^n)."""
+    g, al = 9.80665, 0.01 / 2.01
+    m = (36.0, 27.0, -9.0)
+    for acc, nu in (((0.0, -0.6 * g, -0.8 * g), [0.0, -0.6, 0.2, -0.2, 0.48, -0.36]),
+                    ((float("nan"),) * 3, [0.0, 0.0, 0.0, -0.2, 0.6, 0.0])):
+        est = fa.FM(mag_ref=(30.0, 0.0, 40.0), horizontal_mag=True, bias_compensation=False, gate=False)
+        est.x = (0.0, 0.0, 0.0)
+        _fm_sample(path, est, (0.0, 0.0, 0.0), acc, m, 0.01)
+        e = np.asarray(est._xs[eu._INNOV:eu._INNOV + 6])
+        np.testing.assert_allclose(e, al * np.array(nu), rtol=1e-12, atol=1e-15)
+        e2 = max(np.sum(e[:3] ** 2), np.sum(e[3:] ** 2))
+        P = est.P
+        want = np.sqrt(np.diag(P) + e2)
+        np.testing.assert_allclose(est.euler_std, want, rtol=1e-12)
+        assert np.all(est.euler_std > np.sqrt(np.diag(P)))
+    est = fa.FM(mag_ref=(30.0, 0.0, 40.0), horizontal_mag=True, bias_compensation=False, gate=False)
+    est.x = (0.0, 0.0, 0.0)
+    xs0 = list(est._xs)
+    n = 300
+    for _ in range(n):
+        est._xs[:] = xs0[:eu._INNOV] + list(est._xs[eu._INNOV:])   # the same predicted state each time
+        _fm_sample(path, est, (0.0, 0.0, 0.0), (0.0, -0.6 * g, -0.8 * g), m, 0.01)
+    want = np.array([0.0, -0.6, 0.2, -0.2, 0.48, -0.36]) * (1.0 - (1.0 - al) ** n)
+    np.testing.assert_allclose(est._xs[eu._INNOV:eu._INNOV + 6], want, rtol=1e-9, atol=1e-15)
+
+
+def test_fm_says_how_wrong_it_is_under_a_gyro_bias_step():
+    """FM has no gyro-bias state: +1 °/s on z from 30 s (the fault campaign's) leaves its heading
+    several degrees behind for as long as it lasts.  Its std covers that (the field's low-passed
+    innovation, :func:`fieldahrs.gating.innovation_variance`): at most 1 % of the samples silent
+    (before: 98 %), σ over three times its clean value where the error is over 5°."""
+    from fieldahrs.studies import campaign as C
+    p = C.nominal("gyro_bias_step", 30.0)
+    k0 = int(round(30.0 * C.RATE))
+    traj, data = C.scenario(120.0, 0)
+    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
+    C.CLASSES["gyro_bias_step"].func(g, a, m, k0, C.RATE, **{k: v for k, v in p.items() if k != "start"})
+    r = fa.run(fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True), g, a, m, data.dt)
+    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
+    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    assert err[k0:].max() > 5.0 and err[-1000:].min() > 3.0          # the fault did what it says: it lasts
+    assert C.silent_share(err, sig, r.status, k0) < 0.01
+    assert np.median(sig[err > 5.0]) > 3.0 * np.median(sig[k0 - 1000:k0])
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_std_reads_the_fields_innovation_as_a_heading(path):
+    """With the whole field (no ``horizontal_mag``), m_g = (30, 0, 40): a heading error δ turns the
+    unit field by 0.6 δ, so the field's low-passed innovation counts as |ε_m|²/0.36 in the std
+    (the accelerometer's as it is), by hand; the C outputs the same floats."""
+    est = fa.FM(mag_ref=(30.0, 0.0, 40.0), bias_compensation=False)
+    est.x = (0.1, -0.2, 0.3)
+    est._xs[eu._INNOV:eu._INNOV + 6] = [0.01, 0.0, 0.0, 0.0, 0.012, 0.0]
+    P = np.diag(est.P)
+    np.testing.assert_allclose(est.euler_std, np.sqrt(P + 0.012 ** 2 / 0.36), rtol=1e-14)
+    est._xs[eu._INNOV] = 0.03                                   # now the accelerometer's is the larger
+    np.testing.assert_allclose(est.euler_std, np.sqrt(P + 0.03 ** 2), rtol=1e-14)
+    if path == "c":
+        out = np.empty(fm.FM_OUTPUT_SIZE)
+        native.fm_outputs(est._xs, est.bias_filter._a, est._params(), out)
+        assert tuple(out[10:13]) == tuple(eu.euler_std(est._xs, est.bias_filter._a, est._params()))

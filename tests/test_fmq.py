@@ -188,7 +188,9 @@ def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
 def test_innovations_low_pass_and_the_std_they_add():
     """fmq_innovations against the closed form of a first-order low-pass, ν(1 - (1 - α)^n) from 0
     after n equal samples, the accelerometer's and the field's rows apart (a sensor without rows
-    keeps its value); fmq_stds = sqrt(P_ii + max(|ε_a|², |ε_m|²)) by hand."""
+    keeps its value); fmq_stds = sqrt(P_ii + max(|ε_a|², |ε_m|²/h²)) by hand, h = |m_g,h|/|m_g| = 0.6
+    (a heading error δ turns the unit field by hδ); and without a horizontal field (h = 0: no
+    heading from the field) the field's term is left as it is."""
     from fieldahrs import fmq as q
     xs = [0.0] * q.FMQ_STATE_SIZE
     dt, n = 0.01, 150
@@ -197,7 +199,7 @@ def test_innovations_low_pass_and_the_std_they_add():
         rows[5 * a] = nu
     for _ in range(n):
         q.fmq_innovations(xs, rows, 3, 6, dt)
-    al = dt / (q.INNOV_TAU + dt)
+    al = dt / (2.0 + dt)                                # INNOV_TAU = 2 s
     want = [nu * (1.0 - (1.0 - al) ** n) for nu in (0.01, -0.02, 0.03, 0.04, 0.0, -0.05)]
     np.testing.assert_allclose(xs[q._INNOV:q._INNOV + 6], want, rtol=1e-12, atol=1e-15)
     held = list(xs[q._INNOV:q._INNOV + 6])
@@ -208,4 +210,10 @@ def test_innovations_low_pass_and_the_std_they_add():
     ea = sum(v * v for v in xs[q._INNOV:q._INNOV + 3])
     em = sum(v * v for v in xs[q._INNOV + 3:q._INNOV + 6])
     assert em > ea
-    assert q.fmq_stds(xs) == (math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em))
+    prm = [0.0] * q.FMQ_PARAM_SIZE
+    prm[q._MGHN], prm[q._MGN] = 30.0, 50.0
+    e2 = em / 0.36
+    assert q.fmq_stds(xs, prm) == pytest.approx((math.sqrt(4e-6 + e2), math.sqrt(9e-6 + e2), math.sqrt(e2)),
+                                                rel=1e-14)
+    prm[q._MGHN] = 0.0
+    assert q.fmq_stds(xs, prm) == (math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em))

@@ -20,7 +20,7 @@ PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
          "stale.py": "tests/test_stale.py", "plausible.py": "tests/test_plausible.py",
          "magbias.py": "tests/test_magbias.py", "magcal.py": "tests/test_magcal.py",
-         "fmq.py": "tests/test_fmq.py"}
+         "fmq.py": "tests/test_fmq.py", "gating.py": "tests/test_gating.py", "fm.py": "tests/test_fm.py"}
 # C against Python is not an oracle; the long BROAD false-alarm run of the stale detector is left
 # out of the loop (run it by hand on a stale.py survivor: FULL=1)
 DESELECT = "not c_equals and not identical and not bit_for_bit and not native and not real_recordings"
@@ -147,13 +147,20 @@ M = [
      "            return True"),
     ("magcal.py", "        if c is not None and (f is None or f != c or not st[\"settled\"]):", "        if False:"),
     # ------------------------------------------------------------- fmq.py: the std and the innovations
-    ("fmq.py", "al = dt / (INNOV_TAU + dt)", "al = dt / INNOV_TAU"),
-    ("fmq.py", "xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)", "xs[o + i] = v + al * (rows[5 * i] - v)"),
+    ("gating.py", "return dt / (INNOV_TAU + dt)", "return dt / INNOV_TAU"),
+    ("fmq.py", "lowpass3(xs, o, al, rows[5 * a0], rows[5 * a0 + 5], rows[5 * a0 + 10])",
+     "lowpass3(xs, o, al, rows[0], rows[5], rows[10])"),
     ("fmq.py", "        fmq_innovations(xs, rows, na, nrows, dt)", "        fmq_innovations(xs, rows, 0, nrows, dt)"),
-    ("fmq.py", "    e2 = ea if ea > em else em", "    e2 = ea"),
-    ("fmq.py", "    e2 = ea if ea > em else em", "    e2 = (ea if ea > em else em) / 3.0"),
-    ("fmq.py", "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]",
+    ("gating.py", "    return ea if ea > em else em", "    return ea"),
+    ("gating.py", "    return ea if ea > em else em", "    return (ea if ea > em else em) / 3.0"),
+    ("gating.py", "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]",
      "    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4]"),
+    # ------------------------------------------------------------- FM's innovations for the std
+    ("fm.py", "        lowpass3(xs, _INNOV, al, rows[0][0], rows[1][0], rows[2][0])", "        pass"),
+    ("fm.py", "    if rm != math.inf:\n        lowpass3(xs, _INNOV + 3,", "    if True:\n        lowpass3(xs, _INNOV + 3,"),
+    ("euler.py", "    e2 = innovation_variance(xs, _INNOV)", "    e2 = 0.0"),
+    ("euler.py", "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0) + e2)",
+     "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0))"),
 ]
 
 

@@ -273,9 +273,10 @@ def compensate(mx, my, mz, bx, by, bz, degenerate2):
 # own layout: fieldahrs_kernel.h documents each method's vectors).  State: x at 0, upper triangle
 # of P (Euler filters), initialised, then FM's, EKF's and SR's last correction for K: has-last
 # flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
-# accelerometer's (tilt's) and the magnetometer's (yaw's) gates have been rejecting.
-_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG = 3, 9, 10, 11, 17, 18, 48, 49   # x is at 0
-FM_STATE_SIZE = 50
+# accelerometer's (tilt's) and the magnetometer's (yaw's) gates have been rejecting, then the
+# low-passed innovations of the accelerometer (3) and of the field (3) that the std adds.
+_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG, _INNOV = 3, 9, 10, 11, 17, 18, 48, 49, 50   # x is at 0
+FM_STATE_SIZE = 56
 #: a gate clock past any timeout (after an ignored sample)
 LOST = 1e300
 # parameter header (FM_PARAM_SIZE): Q, q_no_gyro, P0, FM's r_acc, r_mag, horizontal, unit reference,

@@ -41,10 +41,11 @@ import math
 
 from . import _numpy_on_demand
 from .checks import _is_scalar
-from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _INIT, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
+from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _HOR, _INIT, _INNOV, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
                    _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
                    tilt_yaw)
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, inverse_sym3, rows_nis
+from .gating import (_ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, innovation_variance, inverse_sym3,
+                     rows_nis)
 from .magbias import _B as _BB, _HAS_P as _BHAS_P, bias_variance
 from .native import vector
 from .rotation import dcm_entries, euler_to_quat_trig, wrap_angle
@@ -391,10 +392,15 @@ def bias_yaw_variance(xs, bs, prm):
 
 
 def euler_std(xs, bs, prm):
-    """The roll, pitch and yaw standard deviations (rad) a filter reports: P's diagonal, the yaw's
-    with :func:`bias_yaw_variance` added (``max(v, 0.0)``: a NaN stays NaN)."""
-    return (math.sqrt(max(xs[3], 0.0)), math.sqrt(max(xs[6], 0.0)),
-            math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0)))
+    r"""The roll, pitch and yaw standard deviations (rad) a filter reports,
+    :math:`\sqrt{P_{ii} + e^2}`: P's diagonal, the yaw's with :func:`bias_yaw_variance` added, and
+    e² the size of the low-passed innovations (:func:`~fieldahrs.gating.innovation_variance`, the
+    field's as a heading: h2 the unit reference's horizontal part squared, 1 with ``horizontal_mag``;
+    FM keeps them, 0 for EKF and SR) (``max(v, 0.0)``: a NaN stays NaN)."""
+    h2 = 1.0 if prm[_HOR] != 0.0 else prm[_MGU] * prm[_MGU] + prm[_MGU + 1] * prm[_MGU + 1]
+    e2 = innovation_variance(xs, _INNOV, h2)
+    return (math.sqrt(max(xs[3], 0.0) + e2), math.sqrt(max(xs[6], 0.0) + e2),
+            math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0) + e2))
 
 
 def euler_outputs(xs, bs, prm, out):

@@ -29,13 +29,13 @@ import math
 
 from . import _numpy_on_demand
 from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
-                   _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
+                   _INNOV, _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
 from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
-from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3
+from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3, innovation_alpha
 from .guard import guard_probation
-from .linalg import norm2
+from .linalg import lowpass3, norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
 from .trig import sincos
@@ -210,7 +210,9 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     The gates allow for the bias filter's uncertainty, vbm = tr(B)/|m_g|² (0 without compensation),
     and the timing term vsync = gate_sync² |ω|² (:func:`correction_rows`).  A gate that has
     rejected its sensor for longer than ``gate_timeout`` re-anchors the filter: P back to its
-    prior, and the sample is taken (``GATE_REANCHOR``)."""
+    prior, and the sample is taken (``GATE_REANCHOR``).  The innovations of the rows used are
+    low-passed for the std (:func:`~fieldahrs.gating.innovation_variance`), a sensor's only on the
+    samples it corrects with."""
     vbm = bias_variance(bs) / prm[_MG2] if prm[_COMP] != 0.0 else 0.0
     vsync = prm[_GSY] * w2
     x = (xs[0], xs[1], xs[2])
@@ -234,6 +236,11 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
         st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
                                            prm[_RA], prm[_RM], hor, mgu, mgh, P, math.inf, vbm, vsync)
         st |= _REANCHOR
+    al = innovation_alpha(dt)
+    if ra != math.inf:
+        lowpass3(xs, _INNOV, al, rows[0][0], rows[1][0], rows[2][0])
+    if rm != math.inf:
+        lowpass3(xs, _INNOV + 3, al, rows[3][0], rows[4][0], rows[5][0])
     if ra == math.inf and rm == math.inf:
         st2, x, P = finish(x, P, x, False, P0)
     else:

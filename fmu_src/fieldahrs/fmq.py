@@ -57,7 +57,7 @@ from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, 
                    sample, sample_run, tilt_yaw)
 from .bounds import require
 from .fm import horizontal_component, horizontal_reference
-from .gating import _MAG_GATED, _REANCHOR
+from .gating import _MAG_GATED, _REANCHOR, innovation_alpha, innovation_variance
 from .linalg import lowpass3, norm2, sym3_eigh
 from .guard import _HI_CHANGED, guard_probation
 from .magbias import _B as _BB, _HAS_P as _B_HAS_P
@@ -100,10 +100,6 @@ FMQ_PARAM_SIZE = 52
 #: the squared chord between the measured and the predicted unit field beyond which the attitude,
 #: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
 REANCHOR_CHORD2 = 0.2679491924311228
-#: time constant (s) of the low-pass of the innovations whose size the reported std covers
-#: (:func:`fmq_innovations`): long enough to average the sensors' noise out, short against the
-#: time a persistent error (a gyro bias step, a field the filter follows) takes to build up
-INNOV_TAU = 2.0
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -615,32 +611,25 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
 
 
 def fmq_innovations(xs, rows, na, nrows, dt):
-    r"""The low-pass (:data:`INNOV_TAU`, :math:`\alpha = \Delta t/(\tau + \Delta t)`) of this sample's
+    r"""The low-pass (:func:`~fieldahrs.gating.innovation_alpha`) of this sample's
     innovations ν (unit-vector components, ~ rad), the accelerometer's (the first ``na`` rows, 0 or
     3) and the field's (the others, 0 or 3) apart; a sensor without rows in the sample keeps its
     low-pass.  Noise averages out of it; what stays is an attitude error the filter has not
     explained (a gyro bias it has not learned yet, a field it follows): :func:`fmq_stds` adds its
     size to the reported standard deviations."""
-    al = dt / (INNOV_TAU + dt)
+    al = innovation_alpha(dt)
     for o, a0, a1 in ((_INNOV, 0, na), (_INNOV + 3, na, nrows)):
         if a1 - a0 == 3:
-            for i in range(3):
-                v = xs[o + i]
-                xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)
+            lowpass3(xs, o, al, rows[5 * a0], rows[5 * a0 + 5], rows[5 * a0 + 10])
 
 
-def fmq_stds(xs):
+def fmq_stds(xs, prm):
     r"""The reported standard deviations of the three attitude error angles: :math:`\sqrt{P_{ii} + e^2}`, e² the
-    larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`).  P alone
-    says how well the filter would know the attitude if its model held; e says by how much the
-    sensors have disagreed with it of late, so the std covers an error P does not see, and shrinks
-    only as the sensors agree again.  It cannot cover an error the sensors do not reveal: a world
-    field that turns slowly (a heading anomaly, a wrong declination) is followed, its innovations
-    stay small, and the heading error it leaves is in neither term."""
-    o = _INNOV
-    ea = xs[o] * xs[o] + xs[o + 1] * xs[o + 1] + xs[o + 2] * xs[o + 2]
-    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]
-    e2 = ea if ea > em else em
+    larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`,
+    :func:`~fieldahrs.gating.innovation_variance`).  P alone says how well the filter would know
+    the attitude if its model held; e says by how much the sensors have disagreed with it of late."""
+    h = prm[_MGHN] / prm[_MGN]
+    e2 = innovation_variance(xs, _INNOV, h * h)
     return tuple(math.sqrt(max(xs[_P + 7 * i], 0.0) + e2) for i in range(3))
 
 
@@ -702,7 +691,7 @@ def fmq_outputs(xs, bs, prm, out):
         out[7], out[8], out[9] = bs[3], bs[4], bs[5]
     else:
         out[7] = out[8] = out[9] = 0.0
-    out[10], out[11], out[12] = fmq_stds(xs)
+    out[10], out[11], out[12] = fmq_stds(xs, prm)
 
 
 def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
@@ -1043,7 +1032,7 @@ class FMQ(Estimator):
 
     def _std(self):
         xs = self._xs
-        return tuple(float(v) for v in fmq_stds(xs))
+        return tuple(float(v) for v in fmq_stds(xs, self._params()))
 
     @property
     def P(self) -> np.ndarray:

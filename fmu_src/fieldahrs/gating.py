@@ -47,7 +47,7 @@ from .trig import erfc, exp
 
 
 __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis", "chi2_cdf", "chi2_sf", "chi2_quantile", "inverse_sym3", "nis3", "innovation_cov3",
-           "gate_bound", "gate_clear", "gate_rejects3"]
+           "gate_bound", "gate_clear", "gate_rejects3", "INNOV_TAU", "innovation_alpha", "innovation_variance"]
 
 # status bits (fieldahrs.base.Status)
 _ACC_GATED, _MAG_GATED, _REANCHOR = 16384, 32768, 65536
@@ -58,6 +58,41 @@ GATE_ALPHA = 1e-6
 GATE_TIMEOUT = 2.0
 #: default uncertainty (s) of the magnetometer's sample time against the gyro's
 GATE_SYNC = 0.02
+#: time constant (s) of the low-pass of the innovations whose size the reported std adds
+INNOV_TAU = 2.0
+
+
+def innovation_alpha(dt):
+    r"""The gain :math:`\alpha = \Delta t/(\tau + \Delta t)`, τ = :data:`INNOV_TAU`, of the
+    innovations' low-pass: a filter low-passes each sensor's innovation ν (unit-vector components
+    or angles, ~ rad) with :func:`~fieldahrs.linalg.lowpass3` on the samples that sensor corrects
+    it with, and keeps it on the others."""
+    return dt / (INNOV_TAU + dt)
+
+
+def innovation_variance(xs, o, h2):
+    r"""e², the larger of the squared norms of the two low-passed innovations, ``xs[o:o+3]`` (the
+    accelerometer's) and ``xs[o+3:o+6]`` (the field's) divided by ``h2``: what the filters add to
+    P's diagonal in the std they report, :math:`\sqrt{P_{ii} + e^2}`.
+
+    Each is an angle: a tilt error δ turns the unit specific force by δ, but a heading error δ
+    turns the unit field only by :math:`\delta\,|m_{g,h}|/|m_g|`, its horizontal part (0.62 δ in
+    the paper's field, 0.45 δ at a dip of 63°), so ``h2`` is :math:`(|m_{g,h}|/|m_g|)^2` for
+    rows of the whole field's direction and 1 for those of its horizontal direction (eqs. 46-49).
+    (A tilt error about the horizontal axis across the field is then overstated by that factor;
+    the accelerometer sees it as it is.)  At a magnetic pole (``h2`` = 0) the heading is not
+    observable from the field: e² is then the field's innovation unscaled, and P alone speaks.
+
+    Noise averages out of the low-pass; what stays is an attitude error the filter has not
+    explained — a gyro bias it has not learned (FM has no gyro-bias state: its heading then lags
+    by bias × its correction time), a field it is pulled by — so the std covers an error P does not
+    see, and shrinks only as the sensors agree again.  It cannot cover an error the sensors do not
+    reveal: a world field that turns slowly is followed, its innovations stay small."""
+    ea = xs[o] * xs[o] + xs[o + 1] * xs[o + 1] + xs[o + 2] * xs[o + 2]
+    em = xs[o + 3] * xs[o + 3] + xs[o + 4] * xs[o + 4] + xs[o + 5] * xs[o + 5]
+    if h2 > 0.0:
+        em = em / h2
+    return ea if ea > em else em
 
 
 def chi2_cdf(x: float, dof: int) -> float:

@@ -54,8 +54,8 @@ from . import _numpy_on_demand
 __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "LANE_BLOCK", "lane_blocks", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
-FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 50, 30, 109, 15, 13
-KERNEL_VERSION = 11
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 56, 30, 109, 15, 13
+KERNEL_VERSION = 12
 #: runs per block of :func:`fm_lanes`'s state array (the kernel's FA_LANE_BLOCK, checked at load)
 LANE_BLOCK = 16
 
@@ -560,7 +560,7 @@ def bind(xs, bs, prm, bprm) -> Bound:
 # fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
 # <m>_step_out_fast (the extension module's entries when there are)
 #: (state size, parameter size) of each method's vectors (fieldahrs_kernel.h)
-METHOD_SIZES = {"ekf": (50, 35), "sr": (50, 35), "cf": (11, 31), "necf": (13, 34)}
+METHOD_SIZES = {"ekf": (FM_STATE_SIZE, 35), "sr": (FM_STATE_SIZE, 35), "cf": (11, 31), "necf": (13, 34)}
 
 
 def _method_states(m, xs, bs, prm, bprm):

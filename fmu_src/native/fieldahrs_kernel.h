@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 11
+#define FA_KERNEL_VERSION 12
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -102,7 +102,7 @@ extern "C" {
 #define FA_ACC_STALE 262144    /* stale.py: the accelerometer repeats while the gyro turns it: not used */
 #define FA_MAG_STALE 524288    /* stale.py: the magnetometer repeats while the gyro turns it: not used */
 
-/* ------------------------------------------------------- FM state vector (fm.py, 50 doubles)
+/* ------------------------------------------------------- FM state vector (fm.py, 56 doubles)
  * [0..2]   x = (roll, pitch, yaw), rad
  * [3..8]   P, upper triangle (P00, P01, P02, P11, P12, P22)
  * [9]      initialised (1.0 / 0.0)
@@ -111,8 +111,10 @@ extern "C" {
  * [17]     number n of rows of the last correction
  * [18..47] the rows (6 x 5: nu, H0, H1, H2, r)
  * [48] [49] time (s) the accelerometer's / magnetometer's gate has been rejecting (FA_LOST:
- *          after an ignored sample, past any timeout)                                       */
-#define FM_STATE_SIZE 50
+ *          after an ignored sample, past any timeout)
+ * [50..55] the low-passed innovations, the accelerometer's (3) and the field's (3), for the std
+ *          (gating.innovation_variance; FM's, zero in EKF's and SR's)                         */
+#define FM_STATE_SIZE 56
 #define FA_FM_PP 3
 #define FA_FM_INIT 9
 #define FA_FM_HAS_LAST 10
@@ -121,6 +123,7 @@ extern "C" {
 #define FA_FM_ROWS 18
 #define FA_FM_TACC 48
 #define FA_FM_TMAG 49
+#define FA_FM_INNOV 50
 /* base.LOST: a gate clock past any timeout */
 #define FA_LOST 1e300
 
@@ -381,6 +384,10 @@ FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by,
 
 /* ================================================================== gating.py */
 FA_FUNC int fa_gate_clear(double e2, double r, double bound);
+/* gating.INNOV_TAU: time constant (s) of the innovations' low-pass that the std adds */
+#define FA_INNOV_TAU 2.0
+FA_FUNC double fa_innovation_alpha(double dt);
+FA_FUNC double fa_innovation_variance(const double *e, double h2);
 FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6]);
 FA_FUNC double fa_nis3(const double S[6], double v0, double v1, double v2);
 FA_FUNC void fa_innovation_cov3(const double P[6], const double H[3][3], double r, double S[6]);
@@ -697,8 +704,6 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
 #define FA_Q_TMAG (FA_Q_FN2 + 3)
 #define FA_Q_INNOV (FA_Q_TMAG + 1)
-/* fmq.INNOV_TAU: time constant (s) of the innovations' low-pass */
-#define FA_FMQ_INNOV_TAU 2.0
 
 /* ------------------------------------------------ FMQ parameter vector (fmq.py, 50 doubles)
  * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)

@@ -377,12 +377,14 @@ FA_FUNC double fa_bias_yaw_variance(const double *xs, const double *bs, const do
 /* euler.euler_std, then euler.euler_outputs */
 FA_FUNC void fa_euler_outputs(const double *xs, const double *bs, const double *prm, double *out)
 {
+    const double *u = prm + FA_FM_MGU;
     double vy = xs[8] + fa_bias_yaw_variance(xs, bs, prm);
+    double e2 = fa_innovation_variance(xs + FA_FM_INNOV, prm[FA_FM_HOR] != 0.0 ? 1.0 : u[0] * u[0] + u[1] * u[1]);
     fa_attitude_outputs(xs, bs, prm, out);
     /* Python's max(v, 0.0): v unless 0.0 > v (NaN stays NaN, -0.0 stays -0.0) */
-    out[10] = fa_sqrt(0.0 > xs[3] ? 0.0 : xs[3]);
-    out[11] = fa_sqrt(0.0 > xs[6] ? 0.0 : xs[6]);
-    out[12] = fa_sqrt(0.0 > vy ? 0.0 : vy);
+    out[10] = fa_sqrt((0.0 > xs[3] ? 0.0 : xs[3]) + e2);
+    out[11] = fa_sqrt((0.0 > xs[6] ? 0.0 : xs[6]) + e2);
+    out[12] = fa_sqrt((0.0 > vy ? 0.0 : vy) + e2);
 }
 
 /* euler.measured_attitude: the field attitude; *has_tilt, *has_yaw tell which angles exist */

@@ -238,6 +238,10 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
                                 prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
         st |= FA_GATE_REANCHOR;
     }
+    if (ra != INFINITY)
+        fa_lowpass3(xs + FA_FM_INNOV, fa_innovation_alpha(dt), rows[0][0], rows[1][0], rows[2][0]);
+    if (rm != INFINITY)
+        fa_lowpass3(xs + FA_FM_INNOV + 3, fa_innovation_alpha(dt), rows[3][0], rows[4][0], rows[5][0]);
     if (ra == INFINITY && rm == INFINITY) {
         st2 = fa_finish(x, P, x, 0, P0, xo, Po);
     } else {

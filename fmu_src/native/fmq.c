@@ -991,15 +991,12 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
 /* fmq.fmq_innovations: the low-pass of the accelerometer's and the field's innovations apart */
 static void fa__fmq_innovations(double *xs, const double *rows, int na, int nrows, double dt)
 {
-    double al = dt / (FA_FMQ_INNOV_TAU + dt);
-    int k, i;
+    double al = fa_innovation_alpha(dt);
+    int k;
     for (k = 0; k < 2; k++) {
         int a0 = k ? na : 0, a1 = k ? nrows : na;
         if (a1 - a0 == 3)
-            for (i = 0; i < 3; i++) {
-                double v = xs[FA_Q_INNOV + 3 * k + i];
-                xs[FA_Q_INNOV + 3 * k + i] = v + al * (rows[5 * (a0 + i)] - v);
-            }
+            fa_lowpass3(xs + FA_Q_INNOV + 3 * k, al, rows[5 * a0], rows[5 * a0 + 5], rows[5 * a0 + 10]);
     }
 }
 
@@ -1156,13 +1153,12 @@ FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs
                      fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro, fa_fmq_correct, &fa_fmq_front, &ctx);
 }
 
-/* fmq.fmq_stds: sqrt(P_ii + e²), e² the larger squared norm of the two low-passed innovations */
-static void fa__fmq_stds(const double *xs, double std[3])
+/* fmq.fmq_stds: sqrt(P_ii + e²), e² the larger of the two low-passed innovations' squared norms
+ * (the field's as a heading) */
+static void fa__fmq_stds(const double *xs, const double *prm, double std[3])
 {
-    const double *o = xs + FA_Q_INNOV;
-    double ea = o[0] * o[0] + o[1] * o[1] + o[2] * o[2];
-    double em = o[3] * o[3] + o[4] * o[4] + o[5] * o[5];
-    double e2 = ea > em ? ea : em;
+    double h = prm[FA_QP_MGHN] / prm[FA_QP_MGN];
+    double e2 = fa_innovation_variance(xs + FA_Q_INNOV, h * h);
     int i;
     for (i = 0; i < 3; i++) {
         double v = xs[FA_Q_P + 7 * i];
@@ -1187,7 +1183,7 @@ FA_API void fa_fmq_outputs(const double *xs, const double *bs, const double *prm
     } else {
         out[7] = out[8] = out[9] = 0.0;
     }
-    fa__fmq_stds(xs, out + 10);
+    fa__fmq_stds(xs, prm, out + 10);
 }
 
 /* fmq_step then fmq_outputs on the 9 inputs u (the FMU's per-step call) */

@@ -14,6 +14,23 @@ FA_FUNC int fa_gate_clear(double e2, double r, double bound)
     return e2 <= bound * r;
 }
 
+
+/* gating.innovation_alpha: the gain dt / (INNOV_TAU + dt) of the innovations' low-pass */
+FA_FUNC double fa_innovation_alpha(double dt)
+{
+    return dt / (FA_INNOV_TAU + dt);
+}
+
+/* gating.innovation_variance: e², the larger of the squared norms of the low-passed innovations
+ * e[0..2] (the accelerometer's) and e[3..5] (the field's) / h2 (the heading they mean) */
+FA_FUNC double fa_innovation_variance(const double *e, double h2)
+{
+    double ea = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    double em = e[3] * e[3] + e[4] * e[4] + e[5] * e[5];
+    if (h2 > 0.0)
+        em = em / h2;
+    return ea > em ? ea : em;
+}
 /* gating.inverse_sym3: inverse of a symmetric 3x3 matrix (upper triangle) by cofactors; a zero
  * determinant gives inf/NaN (the callers' guards catch it) instead of a division by zero */
 FA_FUNC void fa_inverse_sym3(const double P[6], double Y[6])
