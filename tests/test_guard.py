@@ -186,6 +186,26 @@ def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():
     assert np.median(sig[-2000:]) < 2.0 * clean
 
 
+def test_fmq_learns_a_gyro_bias_step_within_a_minute():
+    """+1 °/s on z from 60 s: the heading lags by about 6° (bias x tau_mag), over the bias lock on
+    most samples, so the bias is learned only from the samples whose noise dips under it.  The
+    field's heading disagreement lasting 3 tau_mag opens the bias variances (fmq_bias_clock): back
+    below 3° 42 s after the step (67 s with the clock off), nothing silent; C and Python agree
+    through the opening, bit for bit."""
+    x = _campaign_run("gyro_bias_step", "FMQ", start=60.0, after=150.0)
+    err, k0 = x["err"], x["k0"]
+    assert err[k0:].max() > 5.0                                  # the fault did what it says
+    back = C.back_after(err, x["k_end"], C.RATE)
+    assert back is not None and back <= 60.0
+    assert C.silent_share(err, x["sigma"], x["r"].status, k0) < 0.01
+    if fa.native.AVAILABLE:
+        n = k0 + 4500                                            # past the opening (about 40 s after the step)
+        cv, _ = assert_identical_fmq({"mag_ref": fa.base.MAG_REF_EXP1}, x["g"][:n], x["a"][:n], x["m"][:n],
+                                     np.full(n, x["data"].dt))
+        # the z bias variance was opened (it is about 0.023 °/s squared before the step)
+        assert cv[0][fa.fmq._P + 35] > math.radians(0.1) ** 2
+
+
 def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
     """20 rad/s on z for 0.1 s turns FMQ by 115°: it re-anchors on the field (before: 34 s back, 10.6 %
     silent)."""

@@ -89,14 +89,16 @@ _HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each
 _FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
 _TMAG = _FN2 + 3                       # how long (s) the field has disagreed with q by over 30°
 _INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
-FMQ_STATE_SIZE = _INNOV + 6
+_BCLK = _INNOV + 6                     # how long (s) the field's heading disagreement has exceeded bias_lock
+FMQ_STATE_SIZE = _BCLK + 1
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
- _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2, _RANC2, _RGTO) = (
+ _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2, _RANC2, _RGTO,
+ _BOPEN) = (
     0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32,
-    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49, 50, 51)
-FMQ_PARAM_SIZE = 52
+    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49, 50, 51, 52)
+FMQ_PARAM_SIZE = 53
 #: the squared chord between the measured and the predicted unit field beyond which the attitude,
 #: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
 REANCHOR_CHORD2 = 0.2679491924311228
@@ -104,6 +106,11 @@ REANCHOR_CHORD2 = 0.2679491924311228
 #: (:func:`fmq_innovations`): long enough to average the sensors' noise out, short against the
 #: time a persistent error (a gyro bias step, a field the filter follows) takes to build up
 INNOV_TAU = 2.0
+#: tau_mag times this: how long the field's heading disagreement must exceed ``bias_lock`` before
+#: it is taken for a gyro bias (:func:`fmq_bias_clock`).  An attitude error the re-anchor leaves to
+#: the correction (under 30°, 0.52 rad) decays below the lock's 0.05 within tau_mag ln(10.5) =
+#: 2.35 tau_mag, plus the innovations' low-pass (INNOV_TAU)
+BIAS_OPEN_TAUS = 3.0
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -609,6 +616,11 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
                 st |= _MAG_DEGENERATE
     if nrows:
         fmq_innovations(xs, rows, na, nrows, dt)
+    if nrows > na and prm[_NS] > 3.0:
+        fmq_bias_clock(xs, prm, vm, va, dt)
+    else:
+        xs[_BCLK] = 0.0
+    if nrows:
         st |= _apply_rows(xs, prm, rows, nrows)
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
     return st
@@ -627,6 +639,37 @@ def fmq_innovations(xs, rows, na, nrows, dt):
             for i in range(3):
                 v = xs[o + i]
                 xs[o + i] = v + al * (rows[5 * (a0 + i)] - v)
+
+
+def fmq_bias_clock(xs, prm, vm, va, dt):
+    r"""The bias lock's expiry, on a sample whose field rows are applied (gyro bias on), after
+    :func:`fmq_innovations`: the heading part of the field's low-passed innovation ε, the rotation
+    :math:`\hat v_m\times\varepsilon` about the vertical :math:`\hat v_a` (q's, in the body frame)
+    scaled to an innovation, :math:`|(\hat v_m\times\varepsilon)\cdot\hat v_a|/h` with
+    :math:`h = \sqrt{1 - (\hat v_m\cdot\hat v_a)^2}` (for a heading error ψ both are ψh), compared
+    with ``bias_lock``.  While it is over, a clock runs; once it has run for
+    :data:`BIAS_OPEN_TAUS` tau_mag, a disagreement the attitude correction has not removed is a
+    gyro bias the lock kept out: the bias variances are opened to at least their prior
+    ``bias_std0``² (the cross terms kept, P stays positive definite) and the clock starts again.
+
+    Only the heading part: a tilt error the low-passed accelerometer carries (a translation) also
+    turns the field, but the accelerometer, not the gyro bias, is what is wrong then."""
+    o = _INNOV + 3
+    e0, e1, e2 = xs[o], xs[o + 1], xs[o + 2]
+    x = (vm[1] * e2 - vm[2] * e1) * va[0] + (vm[2] * e0 - vm[0] * e2) * va[1] + (vm[0] * e1 - vm[1] * e0) * va[2]
+    d = vm[0] * va[0] + vm[1] * va[1] + vm[2] * va[2]
+    hh = 1.0 - d * d
+    c = prm[_BLOCK]
+    if not (hh > 0.0 and x * x > c * c * hh):
+        xs[_BCLK] = 0.0
+        return
+    xs[_BCLK] += dt
+    if xs[_BCLK] > prm[_BOPEN]:
+        xs[_BCLK] = 0.0
+        v = prm[_VB0]
+        for j in range(3, 6):
+            if xs[_P + 7 * j] < v:
+                xs[_P + 7 * j] = v
 
 
 def fmq_stds(xs):
@@ -991,6 +1034,7 @@ class FMQ(Estimator):
         p[_ALST], p[_AL2] = self.acc_lowpass / self.acc_lowpass_order, float(self.acc_lowpass_order == 2)
         p[_RANC2] = REANCHOR_CHORD2 if self.gate_chi2 < math.inf else math.inf   # gate=False: never
         p[_RGTO] = self.gate_timeout
+        p[_BOPEN] = BIAS_OPEN_TAUS * self.tau_mag
         p = state_vector([float(v) for v in p])
         object.__setattr__(self, "_prm", p)
         return p

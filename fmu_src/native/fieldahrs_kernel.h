@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 11
+#define FA_KERNEL_VERSION 12
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -655,7 +655,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 385)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 386)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -670,10 +670,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)
  * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)
  * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)
- * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3) */
+ * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3)
+ * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock) */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 10)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 11)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -697,10 +698,13 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
 #define FA_Q_TMAG (FA_Q_FN2 + 3)
 #define FA_Q_INNOV (FA_Q_TMAG + 1)
+#define FA_Q_BCLK (FA_Q_INNOV + 6)
 /* fmq.INNOV_TAU: time constant (s) of the innovations' low-pass */
 #define FA_FMQ_INNOV_TAU 2.0
+/* fmq.BIAS_OPEN_TAUS: the bias clock's limit in tau_mag */
+#define FA_FMQ_BIAS_OPEN_TAUS 3.0
 
-/* ------------------------------------------------ FMQ parameter vector (fmq.py, 50 doubles)
+/* ------------------------------------------------ FMQ parameter vector (fmq.py, 53 doubles)
  * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)
  * [7] degenerate |m|² [8] number of error states (6 or 3) [9] gyro_noise² [10] gyro_bias_noise²
  * [11] tau_acc² [12] tau_mag² [13] acc_gate [14] acc_soft [15] mag_norm_gate [16] mag_dip_gate
@@ -712,8 +716,8 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * reference (zeros if unused) [44] reference dip asin(m_g,z/|m_g|) [45] hypot(m_g,N, m_g,E)
  * [46] |m_g| [47] declination [48] acc_lowpass/acc_lowpass_order (one stage's time constant)
  * [49] acc_lowpass_order is 2 (1/0) [50] the re-anchor's squared chord (inf: gate off)
- * [51] gate_timeout (s)                                                                       */
-#define FMQ_PARAM_SIZE 52
+ * [51] gate_timeout (s) [52] BIAS_OPEN_TAUS tau_mag (s; fmq_bias_clock)                    */
+#define FMQ_PARAM_SIZE 53
 #define FA_QP_GRAV 0
 #define FA_QP_ATOL 1
 #define FA_QP_DTMAX 2
@@ -758,6 +762,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_QP_AL2 49
 #define FA_QP_RANC2 50
 #define FA_QP_RGTO 51
+#define FA_QP_BOPEN 52
 #define FA_FMQ_REANCHOR_CHORD2 0.2679491924311228 /* fmq.REANCHOR_CHORD2: 2 - 2 cos 30 deg */
 /* fmq_outputs: roll, pitch, yaw, quaternion (w, x, y, z), the §3.2 bias estimate (zeros without
  * compensation), std of the three attitude error angles from P */

@@ -989,6 +989,28 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
 }
 
 /* fmq.fmq_innovations: the low-pass of the accelerometer's and the field's innovations apart */
+/* fmq.fmq_bias_clock: the heading part of the field's low-passed innovation over bias_lock for
+ * BIAS_OPEN_TAUS tau_mag opens the bias variances to at least bias_std0^2 */
+static void fa__fmq_bias_clock(double *xs, const double *prm, const double *vm, const double *va, double dt)
+{
+    const double *e = xs + FA_Q_INNOV + 3;
+    double x = (vm[1] * e[2] - vm[2] * e[1]) * va[0] + (vm[2] * e[0] - vm[0] * e[2]) * va[1] +
+               (vm[0] * e[1] - vm[1] * e[0]) * va[2];
+    double d = vm[0] * va[0] + vm[1] * va[1] + vm[2] * va[2], hh = 1.0 - d * d, c = prm[FA_QP_BLOCK];
+    int j;
+    if (!(hh > 0.0 && x * x > c * c * hh)) {
+        xs[FA_Q_BCLK] = 0.0;
+        return;
+    }
+    xs[FA_Q_BCLK] += dt;
+    if (xs[FA_Q_BCLK] > prm[FA_QP_BOPEN]) {
+        xs[FA_Q_BCLK] = 0.0;
+        for (j = 3; j < 6; j++)
+            if (xs[FA_Q_P + 7 * j] < prm[FA_QP_VB0])
+                xs[FA_Q_P + 7 * j] = prm[FA_QP_VB0];
+    }
+}
+
 static void fa__fmq_innovations(double *xs, const double *rows, int na, int nrows, double dt)
 {
     double al = dt / (FA_FMQ_INNOV_TAU + dt);
@@ -1008,7 +1030,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
 {
     const fa_fmq_ctx *fc = (const fa_fmq_ctx *)ctx;
     int st = 0, nrows = 0, na, i;
-    double an = xs[FA_Q_ANORM], q[4], dt, rows[30], g2, va[3], Ha[3][3], grav, down[3];
+    double an = xs[FA_Q_ANORM], q[4], dt, rows[30], g2, va[3], Ha[3][3], grav, down[3], vm[3];
     (void)dtc;
     (void)w2;
     if (prm[FA_QP_HAS_REST] != 0.0)
@@ -1092,7 +1114,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
             if (fa_fabs(eh) > prm[FA_QP_MNGATE]) {
                 st |= FA_MAG_DISTURBED;
             } else if (hn > 1e-3 * mn) {
-                double th = eh / prm[FA_QP_MNSOFT], vm[3], Hm[3][3], z[3];
+                double th = eh / prm[FA_QP_MNSOFT], Hm[3][3], z[3];
                 r = r * (1.0 + th * th);
                 fa_measurement_rows(q, ref, vm, Hm);
                 z[0] = h[0] / hn;
@@ -1130,10 +1152,14 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
             }
         }
     }
-    if (nrows) {
+    if (nrows)
         fa__fmq_innovations(xs, rows, na, nrows, dt);
+    if (nrows > na && prm[FA_QP_NS] > 3.0)
+        fa__fmq_bias_clock(xs, prm, vm, va, dt);
+    else
+        xs[FA_Q_BCLK] = 0.0;
+    if (nrows)
         st |= fa__apply_rows(xs, prm, rows, nrows);
-    }
     fa_quat_to_euler(xs + FA_Q_Q, xs + FA_Q_E);
     return st;
 }

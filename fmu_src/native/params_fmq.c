@@ -234,6 +234,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     prm[FA_QP_HOR] = s->horizontal_mag ? 1.0 : 0.0;
     prm[FA_QP_RANC2] = gb < INFINITY ? FA_FMQ_REANCHOR_CHORD2 : INFINITY; /* gate=False: never */
     prm[FA_QP_RGTO] = s->gate_timeout;
+    prm[FA_QP_BOPEN] = FA_FMQ_BIAS_OPEN_TAUS * s->tau_mag;
     /* EllipsoidFit._params(), RestDetector._params() */
     if (s->ellipsoid) {
         eprm[FA_E_PRIOR2] = s->ell_prior * s->ell_prior;
