@@ -837,6 +837,8 @@ class FMQ(Estimator):
     bias_lock : float
         A sample with any scalar innovation larger than this (a unit-vector component, ~ rad)
         does not update the gyro bias: far from convergence the error is attitude, not bias.
+        A heading disagreement of the field that outlasts the attitude correction (3 tau_mag) is
+        a bias after all: it opens the bias variances (:func:`fmq_bias_clock`).
         Known limitation: the per-sample test also censors noise.  With the
         horizontal field (``horizontal_until_confident``, at rest before the hard iron is
         observable) the unit vector's noise is :math:`|m_g|/|m_{g,h}|` times the whole field's,
