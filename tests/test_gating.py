@@ -159,3 +159,14 @@ def test_gate_clear_decides_no_sample_differently(monkeypatch):
     assert np.any(with_shortcut[:, 0].astype(int) & fa.Status.MAG_GATED)     # the glitch was gated
     np.testing.assert_array_equal(with_shortcut.view(np.int64), without.view(np.int64))
     assert sum(calls) > 0.9 * len(calls) > 2000
+
+
+def test_innovation_low_pass_gain_and_variance_by_hand():
+    """α = Δt/(2 s + Δt); e² = max(|ε_a|², |ε_m|²/h²), h² = 0 leaving the field's term as it is."""
+    from fieldahrs.gating import innovation_alpha, innovation_variance
+    assert innovation_alpha(0.01) == 0.01 / 2.01 and innovation_alpha(2.0) == 0.5
+    e = [0.0, 0.03, 0.04, 0.02, 0.0, 0.0]                       # |ε_a|² = 0.0025, |ε_m|² = 0.0004
+    assert innovation_variance(e, 0, 1.0) == pytest.approx(0.0025, rel=1e-15)
+    assert innovation_variance(e, 0, 0.1) == pytest.approx(0.004, rel=1e-14)     # the field's, as a heading
+    assert innovation_variance(e, 0, 0.0) == pytest.approx(0.0025, rel=1e-15)
+    assert innovation_variance([9.0] + e, 1, 0.1) == pytest.approx(0.004, rel=1e-14)   # from offset o

@@ -13,7 +13,7 @@
 
 #include "fieldahrs_params.h"
 
-FA_API void fa_fm_settings_default(fa_fm_settings *s)
+FA_SETUP FA_API void fa_fm_settings_default(fa_fm_settings *s)
 {
     int i;
     s->mag_ref[0] = 30.7198;
@@ -77,7 +77,7 @@ FA_API double fa_chi2_sf(double x, int dof)
     return NAN;
 }
 
-FA_API double fa_gate_bound(double alpha, int dof)
+FA_SETUP FA_API double fa_gate_bound(double alpha, int dof)
 {
     double lo = 0.0, hi = 1.0, mid;
     int k;
@@ -136,7 +136,7 @@ static int fa__stale_settings(double *bprm, double stale_time, double stale_angl
     return FA_PRM_OK;
 }
 
-FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
+FA_SETUP FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which)
 {
     double n, hn, gb;
     int i;
@@ -234,7 +234,7 @@ FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *bprm, cons
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 
-FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+FA_SETUP FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
     int i;
     double P0[3];

@@ -33,7 +33,7 @@ static int fa__header_params(const fa_fm_settings *s, int euler, double *prm, do
     return FA_PRM_OK;
 }
 
-FA_API void fa_ekf_settings_default(fa_ekf_settings *s)
+FA_SETUP FA_API void fa_ekf_settings_default(fa_ekf_settings *s)
 {
     fa_fm_settings_default(&s->base);
     s->r_roll = 4e-4;
@@ -41,7 +41,7 @@ FA_API void fa_ekf_settings_default(fa_ekf_settings *s)
     s->r_yaw = 1e-3;
 }
 
-FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which)
+FA_SETUP FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which)
 {
     int rc, i;
     *which = "";
@@ -62,18 +62,18 @@ FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, co
     return FA_PRM_OK;
 }
 
-FA_API int fa_sr_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which)
+FA_SETUP FA_API int fa_sr_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which)
 {
     return fa_ekf_params(s, prm, bprm, which);
 }
 
-FA_API void fa_cf_settings_default(fa_cf_settings *s)
+FA_SETUP FA_API void fa_cf_settings_default(fa_cf_settings *s)
 {
     fa_fm_settings_default(&s->base);
     s->tau = 2.0;
 }
 
-FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *bprm, const char **which)
+FA_SETUP FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *bprm, const char **which)
 {
     int rc;
     *which = "";
@@ -87,7 +87,7 @@ FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *bprm, cons
     return FA_PRM_OK;
 }
 
-FA_API void fa_necf_settings_default(fa_necf_settings *s)
+FA_SETUP FA_API void fa_necf_settings_default(fa_necf_settings *s)
 {
     fa_fm_settings_default(&s->base);
     s->kp = 0.5;
@@ -96,7 +96,7 @@ FA_API void fa_necf_settings_default(fa_necf_settings *s)
     s->k_mag = 1.0;
 }
 
-FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, const char **which)
+FA_SETUP FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, const char **which)
 {
     int rc, i;
     double hn;
@@ -125,17 +125,17 @@ FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, 
     return FA_PRM_OK;
 }
 
-FA_API int fa_ekf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+FA_SETUP FA_API int fa_ekf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
     return fa_fm_reset(xs, bs, prm, bprm, x0); /* FM's layout; euler.euler_init */
 }
 
-FA_API int fa_sr_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+FA_SETUP FA_API int fa_sr_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
     return fa_fm_reset(xs, bs, prm, bprm, x0);
 }
 
-FA_API int fa_cf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+FA_SETUP FA_API int fa_cf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
     int i;
     fa_bias_reset(bs, bprm);
@@ -147,7 +147,7 @@ FA_API int fa_cf_reset(double *xs, double *bs, const double *prm, const double *
     return FA_NOT_INITIALISED;
 }
 
-FA_API int fa_necf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
+FA_SETUP FA_API int fa_necf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
     int i;
     fa_bias_reset(bs, bprm);

@@ -3,7 +3,7 @@
  * MagBiasKF constructor), and the reset of an FMQ estimator; included by fieldahrs_params.c. */
 #include "fieldahrs_params.h"
 
-FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
+FA_SETUP FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
 {
     int i;
     s->mag_ref[0] = 30.7198;
@@ -72,7 +72,7 @@ FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
     s->acc_lowpass_order = 2;
 }
 
-FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
+FA_SETUP FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
                          const char **which)
 {
     double n, gb, mgu2;
@@ -234,6 +234,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     prm[FA_QP_HOR] = s->horizontal_mag ? 1.0 : 0.0;
     prm[FA_QP_RANC2] = gb < INFINITY ? FA_FMQ_REANCHOR_CHORD2 : INFINITY; /* gate=False: never */
     prm[FA_QP_RGTO] = s->gate_timeout;
+    prm[FA_QP_BOPEN] = FA_FMQ_BIAS_OPEN_TAUS * s->tau_mag;
     /* EllipsoidFit._params(), RestDetector._params() */
     if (s->ellipsoid) {
         eprm[FA_E_PRIOR2] = s->ell_prior * s->ell_prior;
@@ -266,7 +267,7 @@ FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, do
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
 }
 
-FA_API int fa_fmq_reset(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
+FA_SETUP FA_API int fa_fmq_reset(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
                         const double *bprm, const double *x0)
 {
     fa_bias_reset(bs, bprm);

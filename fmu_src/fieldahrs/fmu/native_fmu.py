@@ -58,10 +58,11 @@ CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-f
           "-DFA_COMPACT"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
 UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
-#: the FMI glue, optimised for size in the shipped binaries: it runs once per call around the kernel
-#: (which keeps -O2) and holds no float arithmetic whose rounding -Os could change (no fast-math,
-#: no contraction either way); about 0.9 kB of the compressed FMU
-SIZE_UNITS = ("model.c", "fmi2.c", "fmi3.c")
+#: the units optimised for size in the shipped binaries: the model's FMI logic (the variables, the
+#: state machine, the log), which runs once per call around the kernel (which keeps -O2) and holds
+#: no float arithmetic whose rounding -Os could change (no fast-math, no contraction either way):
+#: about 0.8 kB of the compressed FMU (fmi2.c / fmi3.c, thin wrappers, come out larger with -Os)
+SIZE_UNITS = ("model.c",)
 #: the FMI headers the binary is compiled against (fmpy's; left out of the archive's sources/)
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
