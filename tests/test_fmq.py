@@ -242,4 +242,49 @@ def test_innovations_low_pass_and_the_std_they_add():
     ea = sum(v * v for v in xs[q._INNOV:q._INNOV + 3])
     em = sum(v * v for v in xs[q._INNOV + 3:q._INNOV + 6])
     assert em > ea
+    prm = fa.FMQ()._params()                           # tau_mag 6 s
+    q.fmq_error_memory(xs, prm, dt)
+    assert xs[q._EMEM] == em
     assert q.fmq_stds(xs) == (math.sqrt(4e-6 + em), math.sqrt(9e-6 + em), math.sqrt(em))
+
+
+def test_the_std_term_decays_at_the_corrections_pace():
+    """fmq_error_memory by hand: e² follows the low-passed innovations' size while that grows, and
+    when they vanish (an innovation passing through zero while the error it revealed is still
+    there) it decays as e τ/(τ + Δt), τ = tau_mag: after n samples e² (τ/(τ + Δt))^(2n); a larger
+    innovation takes over at once."""
+    from fieldahrs import fmq as q
+    prm = fa.FMQ(tau_mag=6.0)._params()
+    xs = [0.0] * q.FMQ_STATE_SIZE
+    dt = 0.01
+    xs[q._INNOV + 3] = 0.1
+    q.fmq_error_memory(xs, prm, dt)
+    assert xs[q._EMEM] == pytest.approx(0.01, rel=1e-15)
+    xs[q._INNOV + 3] = 0.0
+    n = 600                                            # 6 s = tau_mag
+    for _ in range(n):
+        q.fmq_error_memory(xs, prm, dt)
+    assert xs[q._EMEM] == pytest.approx(0.01 * (6.0 / 6.01) ** (2 * n), rel=1e-12)
+    assert xs[q._EMEM] == pytest.approx(0.01 * math.exp(-2.0), rel=2e-3)
+    xs[q._INNOV] = 0.2                                 # the accelerometer's, larger
+    q.fmq_error_memory(xs, prm, dt)
+    assert xs[q._EMEM] == pytest.approx(0.04, rel=1e-15)
+
+
+def test_a_magnet_near_the_path_is_never_silent():
+    """The campaign's world-frame magnet (20 µT east, a sin² peak over 20 s, from 60 s) pulls FMQ's
+    heading by up to 21°; the innovation passes through zero as the magnet recedes while the
+    attitude it pulled still lags, so the std keeps e² decaying at tau_mag's pace: at most 1 % of
+    the samples silent (0.2 %; 2.3 % with the low-passed innovation alone)."""
+    from fieldahrs.studies import campaign as C
+    p = C.nominal("world_magnet", 60.0)
+    k0 = int(round(60.0 * C.RATE))
+    traj, data = C.scenario(160.0, 0)
+    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
+    kw = {k: v for k, v in p.items() if k != "start"}
+    C.CLASSES["world_magnet"].func(g, a, m, k0, C.RATE, euler=traj.euler, **kw)
+    r = fa.run(fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1), g, a, m, data.dt)
+    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
+    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    assert err[k0:].max() > 15.0                                     # the fault did what it says
+    assert C.silent_share(err, sig, r.status, k0) < 0.01

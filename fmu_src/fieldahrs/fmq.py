@@ -90,7 +90,8 @@ _FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
 _TMAG = _FN2 + 3                       # how long (s) the field has disagreed with q by over 30°
 _INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
 _BCLK = _INNOV + 6                     # how long (s) the field's heading disagreement has exceeded bias_lock
-FMQ_STATE_SIZE = _BCLK + 1
+_EMEM = _BCLK + 1                      # e², the innovations' size, decaying at the correction's pace
+FMQ_STATE_SIZE = _EMEM + 1
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
@@ -617,6 +618,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
         fmq_bias_clock(xs, prm, vm, va, dt)
     else:
         xs[_BCLK] = 0.0
+    fmq_error_memory(xs, prm, dt)
     if nrows:
         st |= _apply_rows(xs, prm, rows, nrows)
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
@@ -667,6 +669,21 @@ def fmq_bias_clock(xs, prm, vm, va, dt):
                 xs[_P + 7 * j] = v
 
 
+def fmq_error_memory(xs, prm, dt):
+    r"""e², what the std adds to P: the size of the low-passed innovations
+    (:func:`~fieldahrs.gating.innovation_variance`), or the e² of earlier samples decayed at the
+    pace the field corrects the attitude, :math:`e \leftarrow e\,\tau/(\tau + \Delta t)`,
+    τ = ``tau_mag``, where that is larger.  An error the innovations revealed is corrected at that
+    pace, not at the low-pass's; the innovation itself can pass through zero while the error is
+    largest (a disturbance that recedes while the attitude it pulled lags), and the std must not
+    fall with it."""
+    e2 = innovation_variance(xs, _INNOV, 1.0)
+    tau = math.sqrt(prm[_TM2])
+    d = tau / (tau + dt)
+    m = xs[_EMEM] * d * d
+    xs[_EMEM] = e2 if e2 > m else m
+
+
 def fmq_stds(xs):
     r"""The reported standard deviations of the three attitude error angles: :math:`\sqrt{P_{ii} + e^2}`, e² the
     larger of the two low-passed innovations' squared norms (:func:`fmq_innovations`,
@@ -676,7 +693,7 @@ def fmq_stds(xs):
     on BROAD a good part of it is the lab field's non-uniformity, a dip FMQ cannot and need not
     follow, and read as heading it makes σ three times the error (median σ 6.6° at 1.3° RMSE on
     trial 01; error > max(3σ, 3°) on 0.3 % of the samples instead of 0.7 %)."""
-    e2 = innovation_variance(xs, _INNOV, 1.0)
+    e2 = xs[_EMEM]
     return tuple(math.sqrt(max(xs[_P + 7 * i], 0.0) + e2) for i in range(3))
 
 

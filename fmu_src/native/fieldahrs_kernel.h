@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 13
+#define FA_KERNEL_VERSION 14
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -670,7 +670,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 386)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 387)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -686,10 +686,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)
  * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)
  * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3)
- * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock) */
+ * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock)
+ * [386] e², the innovations' size decaying at tau_mag's pace (fmq_error_memory): the std's term */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 11)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 12)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -714,6 +715,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_TMAG (FA_Q_FN2 + 3)
 #define FA_Q_INNOV (FA_Q_TMAG + 1)
 #define FA_Q_BCLK (FA_Q_INNOV + 6)
+#define FA_Q_EMEM (FA_Q_BCLK + 1)
 /* fmq.BIAS_OPEN_TAUS: the bias clock's limit in tau_mag */
 #define FA_FMQ_BIAS_OPEN_TAUS 3.0
 

@@ -1010,6 +1010,14 @@ static void fa__fmq_bias_clock(double *xs, const double *prm, const double *vm, 
     }
 }
 
+/* fmq.fmq_error_memory: e², the innovations' size or the earlier e² decayed at tau_mag's pace */
+static void fa__fmq_error_memory(double *xs, const double *prm, double dt)
+{
+    double e2 = fa_innovation_variance(xs + FA_Q_INNOV, 1.0), tau = fa_sqrt(prm[FA_QP_TM2]);
+    double d = tau / (tau + dt), m = xs[FA_Q_EMEM] * d * d;
+    xs[FA_Q_EMEM] = e2 > m ? e2 : m;
+}
+
 /* fmq.fmq_innovations: the low-pass of the accelerometer's and the field's innovations apart */
 static void fa__fmq_innovations(double *xs, const double *rows, int na, int nrows, double dt)
 {
@@ -1155,6 +1163,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
         fa__fmq_bias_clock(xs, prm, vm, va, dt);
     else
         xs[FA_Q_BCLK] = 0.0;
+    fa__fmq_error_memory(xs, prm, dt);
     if (nrows)
         st |= fa__apply_rows(xs, prm, rows, nrows);
     fa_quat_to_euler(xs + FA_Q_Q, xs + FA_Q_E);
@@ -1179,10 +1188,10 @@ FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs
                      fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro, fa_fmq_correct, &fa_fmq_front, &ctx);
 }
 
-/* fmq.fmq_stds: sqrt(P_ii + e²), e² the larger of the two low-passed innovations' squared norms */
+/* fmq.fmq_stds: sqrt(P_ii + e²), e² fmq_error_memory's */
 static void fa__fmq_stds(const double *xs, double std[3])
 {
-    double e2 = fa_innovation_variance(xs + FA_Q_INNOV, 1.0);
+    double e2 = xs[FA_Q_EMEM];
     int i;
     for (i = 0; i < 3; i++) {
         double v = xs[FA_Q_P + 7 * i];
