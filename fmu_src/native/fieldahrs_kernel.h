@@ -53,7 +53,10 @@ extern "C" {
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
  * (fieldahrs_kernel.c defines FA_UNITY), so that the compiler inlines them into the entry points
- * (about a quarter fewer instructions per sample).  Either way the floats are the same. */
+ * (about a quarter fewer instructions per sample); always, except in the native FMU's compact
+ * build (FA_COMPACT), where gcc decides: each shared function once rather than in every entry
+ * point, 18 kB less of the compressed FMU, the C host's median step within its noise.  Either
+ * way the floats are the same. */
 #ifndef FA_API
 #define FA_API
 #endif
@@ -65,7 +68,7 @@ extern "C" {
 #else
 #define FA_SETUP
 #endif
-#if defined(FA_UNITY) && defined(__GNUC__)
+#if defined(FA_UNITY) && defined(__GNUC__) && !defined(FA_COMPACT)
 #define FA_FUNC static inline __attribute__((always_inline))
 #elif defined(FA_UNITY)
 #define FA_FUNC static
