@@ -110,6 +110,51 @@ def test_learn_then_restore_by_hand():
     assert a[_C:_C + 9] == [0.0] * 9
 
 
+def test_a_failed_probation_forgets_its_bias_and_ends_back_on_the_kept_field():
+    """The re-anchor that opens a probation keeps the field state it replaces and the bias; a
+    second lasting rejection within the probation restores that bias (what the probation learned,
+    here (1, 2, 1) µT, is forgotten; ν shifted by it) and is suspicious; the episode ends with a
+    re-anchor and a new probation on the first sample within 3 µT of the kept field, turned."""
+    a, p = _vectors()
+    a[0], a[1], a[2] = 30.0, 0.0, 40.0                             # the field state before
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 30.0, -4.0 + 40.0, 9.0, 0.01, 0.0, 0.0) == 0
+    assert a[G._MOLD:G._MOLD + 3] == [30.0, 0.0, 40.0] and a[G._BOLD:G._BOLD + 3] == [6.0, -4.0, 9.0]
+    a[3], a[4], a[5] = 7.0, -2.0, 10.0                             # learned on probation
+    assert G.guard_timeout(a, p, 1.0, 2.0, 3.0, 6.0 + 30.0, -4.0, 9.0 - 40.0, 0.01, 0.0, 0.0) == 1
+    assert a[3:6] == [6.0, -4.0, 9.0] and a[G._DREF:G._DREF + 3] == [2.0, 4.0, 4.0]
+    G.guard_turn(a, (0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0))    # 90° about z
+    assert a[G._MOLD:G._MOLD + 3] == [0.0, 30.0, 40.0]
+    # 3.1 µT off the kept field: still suspicious; 2.9 µT: back, a new probation
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0, -4.0 + 33.1, 9.0 + 40.0, 0.01, 0.0, 0.0) == 1
+    a[G._PROB] = 4.0
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0, -4.0 + 32.9, 9.0 + 40.0, 0.01, 0.0, 0.0) == 0
+    assert a[G._SUS] == 0.0 and a[G._PROB] == G.GUARD_PROBATION
+
+
+def test_a_suspicious_episode_without_probation_does_not_look_at_the_kept_field():
+    """A disturbance that was never re-anchored (a norm off and a jump) ends by the gate or after
+    GUARD_MAX only: a sample on the (stale) kept field does not end it."""
+    a, p = _vectors()
+    a[G._MOLD], a[G._MOLD + 1], a[G._MOLD + 2] = 30.0, 0.0, 40.0
+    raw = (6.0 + 30.0, -4.0, 9.0 + 40.0)
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, 6.0 + 80.0, -4.0, 9.0, 0.01, 0.0, 0.0) == 1
+    assert G.guard_timeout(a, p, 0.0, 0.0, 0.0, *raw, 0.01, 0.0, 0.0) == 1
+
+
+def test_the_kept_field_turns_as_the_field_state_does():
+    """bias_predict turns the kept field by the same Φ11 as the field state, bit for bit."""
+    from fieldahrs import magbias
+    kf = MagBiasKF()
+    a, p = kf._a, kf._p
+    magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)             # anchors
+    a[G._MOLD], a[G._MOLD + 1], a[G._MOLD + 2] = a[0], a[1], a[2]
+    m0 = list(a[0:3])
+    for k in range(300):
+        magbias.bias_predict(a, p, True, 0.3, -0.2, 0.5 + 0.001 * k, 0.01)
+    assert list(a[G._MOLD:G._MOLD + 3]) == list(a[0:3])
+    assert np.linalg.norm(np.subtract(a[0:3], m0)) > 20.0                        # it did turn
+
+
 def test_without_a_reference_norm_a_timeout_reanchors_as_before():
     """MagBiasKF on its own has no |m_g|: the guard is off, the lasting rejection re-anchors."""
     a, p = _vectors(mg=0.0)
@@ -166,11 +211,18 @@ def test_body_magnet_is_learned_and_unlearned(method):
 @pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
 def test_wrong_sign_is_kept_out(method):
     """One magnetometer axis with the wrong sign for 30 s keeps the same norm: the probation after
-    the first re-anchor finds it out; below 15°, at most 1 % silent (before: FM 180°, 35 %)."""
+    the first re-anchor finds it out; below 15°, at most 1 % silent (before: FM 180°, 35 %).  The
+    bias the probation learned from the wrong sign is forgotten (within 1 µT of the one before the
+    fault 1 s after it, 1.8 µT off without), and the episode ends when the field is back on the one
+    from before the fault, turned with the gyro: back below 3° within 20 s (before: 39 s, 38 s,
+    GUARD_MAX)."""
     x = _campaign_run("mag_sign_flip", method, start=60.0, after=90.0)
     assert x["err"][x["k0"]:].max() < 15.0
     assert C.silent_share(x["err"], x["sigma"], x["r"].status, x["k0"]) < 0.01
-    assert C.back_after(x["err"], x["k_end"], C.RATE) is not None
+    back = C.back_after(x["err"], x["k_end"], C.RATE)
+    assert back is not None and back <= 20.0
+    b = np.asarray(x["r"].mag_bias)
+    assert np.abs(b[x["k_end"] + 100] - b[x["k0"] - 1]).max() < 1.0
 
 
 def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():

@@ -41,7 +41,11 @@ A re-anchor is on probation for ``GUARD_PROBATION`` seconds: if the gate rejects
 ``gate_timeout`` again within it, re-anchoring did not help — the sensor itself disagrees with the
 gyro (one axis with the wrong sign turns the wrong way) — and the episode is suspicious whatever
 the norm says.  While the probation lasts the attitude filters do not re-anchor on the field
-either (:func:`guard_probation`).
+either (:func:`guard_probation`).  The field state that re-anchor replaced is kept and turned with
+the gyro as the field state is (:func:`guard_turn`): it is the field before the disagreement began.
+Such an episode ends as soon as a raw sample less the bias fits it again within ``GUARD_STEADY``
+µT — the sensor agrees with the gyro again (the wrong sign is gone) — with a re-anchor on that sample
+and a new probation; a disagreement that goes on goes back to suspicious at its next timeout.
 
 A suspicious episode that lasts ``GUARD_MAX`` seconds without becoming steady (the vehicle moved to
 another field, or the field state drifted) ends as case 1 does.
@@ -60,7 +64,7 @@ from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_S
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
            "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
-           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE"]
+           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE", "guard_turn"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -89,10 +93,12 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
 # whether the raw field jumped as the rejection began (1.0); the norm test's learned norm N (µT; 0:
-# none yet), how long the norm has departed from it (s), N's candidate (µT) and how long it has held (s)
-_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25))
-GUARD_STATE_SIZE = 26
+# none yet), how long the norm has departed from it (s), N's candidate (µT) and how long it has held (s),
+# the field state the last probation's re-anchor replaced, turned with the gyro since, and the bias
+# estimate then (3 each, µT)
+(_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND, _MOLD,
+ _BOLD) = (GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29))
+GUARD_STATE_SIZE = 32
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -181,6 +187,15 @@ def guard_onset(a, mx, my, mz, dm2, dt, w2):
     a[_JUMP] = 1.0 if dm2 > j * j else 0.0
 
 
+def guard_turn(a, f):
+    """The field state a probation's re-anchor replaced, turned as the field state is by the
+    prediction: by Φ11 = ``f`` (row-major 9-tuple)."""
+    m0, m1, m2 = a[_MOLD], a[_MOLD + 1], a[_MOLD + 2]
+    a[_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2
+    a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2
+    a[_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2
+
+
 def guard_probation(a) -> bool:
     """Whether a re-anchor of the bias filter is still on probation (:data:`GUARD_PROBATION`)."""
     return a[_PROB] > 0.0
@@ -208,11 +223,25 @@ def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2, vb):
         off = abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] + 3.0 * math.sqrt(vb)
         if not (off and a[_JUMP] != 0.0) and a[_PROB] == 0.0:
             a[_PROB] = GUARD_PROBATION
+            for i in range(3):
+                a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]
             return 0
+        if a[_PROB] > 0.0:
+            # the re-anchor did not help: what the bias filter learned since is forgotten (its
+            # samples disagreed with the gyro), the bias estimate back to the one of then
+            d0, d1, d2 = a[3] - a[_BOLD], a[4] - a[_BOLD + 1], a[5] - a[_BOLD + 2]
+            a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]
+            v0, v1, v2 = v0 + d0, v1 + d1, v2 + d2
         a[_SUS], a[_STIME] = 1.0, 0.0
         a[_DREF], a[_DREF + 1], a[_DREF + 2] = v0, v1, v2
         a[_TWIN] = a[_WTURN] = 0.0
         return 1
+    if a[_PROB] > 0.0:
+        # an episode within a probation: the sample back on the field from before the re-anchor
+        d0, d1, d2 = mx - a[3] - a[_MOLD], my - a[4] - a[_MOLD + 1], mz - a[5] - a[_MOLD + 2]
+        if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:
+            a[_SUS], a[_PROB] = 0.0, GUARD_PROBATION
+            return 0
     a[_STIME] += dt
     d0, d1, d2 = v0 - a[_DREF], v1 - a[_DREF + 1], v2 - a[_DREF + 2]
     if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:

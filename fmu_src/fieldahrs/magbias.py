@@ -65,7 +65,7 @@ from .native import vector
 from .rotation import rotvec_exp_scalar
 from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
 from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
-                    guard_learn, guard_norm, guard_onset, guard_restore, guard_timeout)
+                    guard_learn, guard_norm, guard_onset, guard_restore, guard_timeout, guard_turn)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -204,7 +204,9 @@ def bias_predict(a, p, has_gyro, gx, gy, gz, dt):
     a[_K_READY] = 0.0
     t = bias_load(a)
     if has_gyro:
-        t = bias_rotate(t, rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt))     # Φ11
+        f = rotvec_exp_scalar(-gx * dt, -gy * dt, -gz * dt)     # Φ11
+        t = bias_rotate(t, f)
+        guard_turn(a, f)
     bias_store(a, bias_noise(t, p[_QF] * dt, p[_QB] * dt))
 
 
