@@ -40,7 +40,8 @@ that estimate and its covariance come back (``HARD_IRON_CHANGED``).
 A re-anchor is on probation for ``GUARD_PROBATION`` seconds: if the gate rejects for
 ``gate_timeout`` again within it, re-anchoring did not help — the sensor itself disagrees with the
 gyro (one axis with the wrong sign turns the wrong way) — and the episode is suspicious whatever
-the norm says.  While the probation lasts the attitude filters do not re-anchor on the field
+the norm says, with the bias estimate back to the one before the re-anchor (what the filter learned
+from the samples it accepted since is forgotten).  While the probation lasts the attitude filters do not re-anchor on the field
 either (:func:`guard_probation`).  The field state that re-anchor replaced is kept and turned with
 the gyro as the field state is (:func:`guard_turn`): it is the field before the disagreement began.
 Such an episode ends as soon as a raw sample less the bias fits it again within ``GUARD_STEADY``
