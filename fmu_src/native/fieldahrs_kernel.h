@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 14
+#define FA_KERNEL_VERSION 15
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -196,9 +196,11 @@ extern "C" {
 #define FA_ST_BM (FA_BIAS_OWN + 24) /* ... as the magnetometer's began (3) */
 /* guard.py's state, after stale.py's: suspicious (1/0), its time (s), the steady offset's
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
- * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s) */
+ * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s), the
+ * slots after it as commented below; last the field state the last probation's re-anchor
+ * replaced, turned with the gyro since, and the bias estimate then (3 each, uT) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 26
+#define FA_GUARD_STATE_SIZE 32
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -213,6 +215,8 @@ extern "C" {
 #define FA_GU_TDEV (FA_GUARD_BASE + 23)   /* how long |m~ - b| has departed from N (s) */
 #define FA_GU_NCAND (FA_GUARD_BASE + 24)  /* the candidate for N (uT; 0: none) */
 #define FA_GU_TCAND (FA_GUARD_BASE + 25)  /* how long the norm has stayed near it (s) */
+#define FA_GU_MOLD (FA_GUARD_BASE + 26)   /* the field state a probation's re-anchor replaced, turned (3, uT) */
+#define FA_GU_BOLD (FA_GUARD_BASE + 29)   /* the bias estimate then (3, uT) */
 /* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
  * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
  * direction (3), done (1/0), the cause found */

@@ -106,8 +106,26 @@ FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, d
         double n = fa_sqrt(bx * bx + by * by + bz * bz);
         int off = fa_fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN] + 3.0 * fa_sqrt(vb);
         if (!(off && a[FA_GU_JUMP] != 0.0) && a[FA_GU_PROB] == 0.0) {
+            int i;
             a[FA_GU_PROB] = FA_GUARD_PROBATION;
+            for (i = 0; i < 3; i++) {
+                a[FA_GU_MOLD + i] = a[i];
+                a[FA_GU_BOLD + i] = a[3 + i];
+            }
             return 0;
+        }
+        if (a[FA_GU_PROB] > 0.0) {
+            /* the re-anchor did not help: what the bias filter learned since is forgotten (its
+             * samples disagreed with the gyro), the bias estimate back to the one of then */
+            d0 = a[3] - a[FA_GU_BOLD];
+            d1 = a[4] - a[FA_GU_BOLD + 1];
+            d2 = a[5] - a[FA_GU_BOLD + 2];
+            a[3] = a[FA_GU_BOLD];
+            a[4] = a[FA_GU_BOLD + 1];
+            a[5] = a[FA_GU_BOLD + 2];
+            v0 = v0 + d0;
+            v1 = v1 + d1;
+            v2 = v2 + d2;
         }
         a[FA_GU_SUS] = 1.0;
         a[FA_GU_STIME] = 0.0;
@@ -116,6 +134,17 @@ FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, d
         a[FA_GU_DREF + 2] = v2;
         a[FA_GU_TWIN] = a[FA_GU_WTURN] = 0.0;
         return 1;
+    }
+    if (a[FA_GU_PROB] > 0.0) {
+        /* an episode within a probation: the sample back on the field from before the re-anchor */
+        d0 = mx - a[3] - a[FA_GU_MOLD];
+        d1 = my - a[4] - a[FA_GU_MOLD + 1];
+        d2 = mz - a[5] - a[FA_GU_MOLD + 2];
+        if (d0 * d0 + d1 * d1 + d2 * d2 <= FA_GUARD_STEADY * FA_GUARD_STEADY) {
+            a[FA_GU_SUS] = 0.0;
+            a[FA_GU_PROB] = FA_GUARD_PROBATION;
+            return 0;
+        }
     }
     a[FA_GU_STIME] += dt;
     d0 = v0 - a[FA_GU_DREF];
