@@ -158,7 +158,23 @@ M = [
     # ------------------------------------------------------------- FM's innovations for the std
     ("fm.py", "        lowpass3(xs, _INNOV, al, rows[0][0], rows[1][0], rows[2][0])", "        pass"),
     ("fm.py", "    if rm != math.inf:\n        lowpass3(xs, _INNOV + 3,", "    if True:\n        lowpass3(xs, _INNOV + 3,"),
-    ("euler.py", "    e2 = innovation_variance(xs, _INNOV)", "    e2 = 0.0"),
+    ("euler.py", "    e2 = innovation_variance(xs, _INNOV, h2)", "    e2 = 0.0"),
+    ("euler.py", "    h2 = 1.0 if prm[_HOR] != 0.0 else", "    h2 = 1.0 if True else"),
+    ("gating.py", "    if h2 > 0.0:\n        em = em / h2", "    if h2 > 0.0:\n        em = em"),
+    ("gating.py", "    if h2 > 0.0:\n        em = em / h2", "    if True:\n        em = em / h2"),
+    # ------------------------------------------------------------- FMQ's error memory, bias clock
+    ("fmq.py", "    m = xs[_EMEM] * d * d", "    m = xs[_EMEM] * d"),
+    ("fmq.py", "    xs[_EMEM] = e2 if e2 > m else m", "    xs[_EMEM] = e2"),
+    ("fmq.py", "    e2 = xs[_EMEM]\n", "    e2 = innovation_variance(xs, _INNOV, 1.0)\n"),
+    ("fmq.py", "    if xs[_BCLK] > prm[_BOPEN]:", "    if xs[_BCLK] > 2.0 * prm[_BOPEN]:"),
+    ("fmq.py", "    if not (hh > 0.0 and x * x > c * c * hh):", "    if not (hh > 0.0 and x * x > c * c):"),
+    ("fmq.py", "            if xs[_P + 7 * j] < v:\n                xs[_P + 7 * j] = v", "            if xs[_P + 7 * j] < v:\n                pass"),
+    # ------------------------------------------------------------- guard.py: the kept field and bias
+    ("guard.py", "                a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]", "                a[_MOLD + i], a[_BOLD + i] = a[i], a[i]"),
+    ("guard.py", "            a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]", "            pass"),
+    ("guard.py", "        if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:",
+     "        if d0 * d0 + d1 * d1 + d2 * d2 <= 4.0 * GUARD_STEADY * GUARD_STEADY:"),
+    ("guard.py", "    a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2", "    a[_MOLD + 1] = f[1] * m0 + f[4] * m1 + f[5] * m2"),
     ("euler.py", "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0) + e2)",
      "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0))"),
 ]
