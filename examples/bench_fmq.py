@@ -67,7 +67,7 @@ def main():
         print(f"{k:{w}s}  {min(v):9.3f}")
     if vqf is not None:
         r = min(rows[cases[0][0]]) / min(rows["vqf VQF.updateBatch"])
-        print(f"FMQ / vqf updateBatch: {r:.2f}  (issue 15's target: <= 2)")
+        print(f"FMQ / vqf updateBatch: {r:.2f}  (target: <= 2)")
 
 
 if __name__ == "__main__":

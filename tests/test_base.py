@@ -182,3 +182,13 @@ def test_a_frozen_accelerometer_at_a_lower_rate_is_stale():
     r = fa.run(fa.FM(bias_compensation=True), m.gyro, acc, m.mag, m.dt, acc_valid=av)
     stale = np.flatnonzero(r.status & int(fa.Status.ACC_STALE))
     assert len(stale) and 1000 < stale[0] < 1000 + 60 and not (r.status[1600:] & int(fa.Status.ACC_STALE)).any()
+
+
+def test_positive_says_whether_inf_is_allowed():
+    """checks._positive's message names what it takes: "finite" only where inf is refused."""
+    from fieldahrs.checks import _positive
+    with pytest.raises(ValueError, match=r"^t must be a positive \(or inf\) number, got -1$"):
+        _positive("t", -1, allow_inf=True)
+    with pytest.raises(ValueError, match=r"^t must be a non-negative finite number, got inf$"):
+        _positive("t", float("inf"), allow_zero=True)
+    assert _positive("t", float("inf"), allow_inf=True) == float("inf")

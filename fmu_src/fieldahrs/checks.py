@@ -31,5 +31,6 @@ def _positive(name, v, allow_zero=False, allow_inf=False):
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {v!r}") from None
     if math.isnan(x) or x < 0 or (x == 0 and not allow_zero) or (math.isinf(x) and not allow_inf):
-        raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} finite number, got {v!r}")
+        raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'}"
+                         f"{' (or inf)' if allow_inf else ' finite'} number, got {v!r}")
     return x
