@@ -182,8 +182,8 @@ class TestVector:
         e = fa.FM(bias_compensation=True)
         xs, bs, prm, bprm = e._xs, e.bias_filter._a, e._params(), e.bias_filter._p
         u = (0.0, 0.0, 0.0, 0.0, 0.0, -9.81, 20.0, 0.0, 40.0, 0.01)
-        for bad, exc, what in ((native.vector([0.0] * 55), ValueError, "xs"), ([0.0] * 56, TypeError, "xs"),
-                               (np.zeros(56, dtype=np.float32), TypeError, "xs")):
+        for bad, exc, what in ((native.vector([0.0] * 56), ValueError, "xs"), ([0.0] * 57, TypeError, "xs"),
+                               (np.zeros(57, dtype=np.float32), TypeError, "xs")):
             for f in (native.fm_step, native.fm_step_ctypes):
                 with pytest.raises(exc, match=what):
                     f(bad, bs, prm, bprm, *u)

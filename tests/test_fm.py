@@ -255,3 +255,31 @@ def test_std_reads_the_fields_innovation_as_a_heading(path):
         out = np.empty(fm.FM_OUTPUT_SIZE)
         native.fm_outputs(est._xs, est.bias_filter._a, est._params(), out)
         assert tuple(out[10:13]) == tuple(eu.euler_std(est._xs, est.bias_filter._a, est._params()))
+
+
+def test_a_reanchor_is_on_probation_and_says_so():
+    """The campaign's magnet near the path (20 µT east, a sin² peak over 20 s from 60 s) turns the
+    field 30° within seconds while the gyro says nothing: FM's yaw gate rejects, times out, and
+    re-anchors on the disturbed field (34° off).  Its covariance, back to the prior and shrunk
+    again by that field, cannot say so, so the re-anchored attitude is on probation: ``DEGRADED``
+    from each ``GATE_REANCHOR`` for GUARD_PROBATION = 10 s (1000 samples at 100 Hz, to within one
+    of the clock's sum of 0.01 s steps); nothing silent (before: 2.3 %)."""
+    from fieldahrs.studies import campaign as C
+    p = C.nominal("world_magnet", 60.0)
+    k0 = int(round(60.0 * C.RATE))
+    traj, data = C.scenario(160.0, 0)
+    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
+    kw = {k: v for k, v in p.items() if k != "start"}
+    C.CLASSES["world_magnet"].func(g, a, m, k0, C.RATE, euler=traj.euler, **kw)
+    r = fa.run(fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True), g, a, m, data.dt)
+    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
+    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    st = np.asarray(r.status)
+    assert err[k0:].max() > 30.0                                     # the fault did what it says
+    assert C.silent_share(err, sig, st, k0) < 0.01
+    re = np.flatnonzero(st & fa.Status.GATE_REANCHOR)
+    assert len(re) >= 2 and not np.any(st[:re[0]] & fa.Status.DEGRADED)
+    for k in re:
+        run = np.argmax((st[k:] & fa.Status.DEGRADED) == 0)          # the samples flagged from k on
+        nxt = re[re > k]
+        assert run >= 999 and (run <= 1001 or (len(nxt) and nxt[0] < k + 1001)), (k, run)

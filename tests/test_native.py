@@ -476,7 +476,7 @@ def test_wrong_arrays_raise_and_never_reach_c(fm_step):
         "int64": (xs.astype(np.int64), TypeError),
         "short": (xs[:-1].copy(), ValueError),
         "long": (np.zeros(fm.FM_STATE_SIZE + 1), ValueError),
-        "2-D": (xs.reshape(2, -1), ValueError),
+        "2-D": (xs.reshape(1, -1), ValueError),
         "strided": (np.zeros(2 * fm.FM_STATE_SIZE)[::2], ValueError),
         "read-only": (np.frombuffer(xs.tobytes(), dtype=float), ValueError),
         "big-endian": (xs.astype(">f8"), TypeError),

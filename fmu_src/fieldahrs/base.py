@@ -39,7 +39,8 @@ MAG_GATED            (FM, and every filter's §3.2 bias filter) the magnetometer
 GATE_REANCHOR        a gate rejected one sensor for longer than ``gate_timeout``: the filter
                      re-anchored on the measurement (P to its prior; bias filter: field state)
 GYRO/ACC/MAG_STALE   the sensor repeats bit for bit while the others move (:mod:`fieldahrs.stale`)
-DEGRADED             (FMQ) a plausible field 30° off the attitude: not to be trusted (re-anchors)
+DEGRADED             a plausible field 30° off the attitude (FMQ, which re-anchors on it), or the
+                     GUARD_PROBATION (10 s) after a gate's re-anchor (FM): not to be trusted
 HARD_IRON_CHANGED    the bias filter's guard learned or undid a hard-iron change
                      (:mod:`fieldahrs.guard`)
 IMPLAUSIBLE          the first 2 s of inputs look like a unit or wiring error (a field in Gauss
@@ -152,7 +153,7 @@ _GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
 _MAG_INVALID, _MAG_DEGENERATE, _DT_INVALID, _DT_GAP = 8, 16, 32, 64
 _MAG_DISTURBED = 4096
 _NOT_INIT, _SAT = 256, 1024
-_GYRO_STALE, _ACC_STALE, _MAG_STALE = 131072, 262144, 524288
+_GYRO_STALE, _ACC_STALE, _MAG_STALE, _DEGRADED = 131072, 262144, 524288, 1048576
 
 
 def accel_tilt(au, atan2=trig.atan2, sqrt=math.sqrt):
@@ -274,9 +275,10 @@ def compensate(mx, my, mz, bx, by, bz, degenerate2):
 # of P (Euler filters), initialised, then FM's, EKF's and SR's last correction for K: has-last
 # flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
 # accelerometer's (tilt's) and the magnetometer's (yaw's) gates have been rejecting, then the
-# low-passed innovations of the accelerometer (3) and of the field (3) that the std adds.
-_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG, _INNOV = 3, 9, 10, 11, 17, 18, 48, 49, 50   # x is at 0
-FM_STATE_SIZE = 56
+# low-passed innovations of the accelerometer (3) and of the field (3) that the std adds, then the
+# time (s) left of the probation after a gate's re-anchor (FM: DEGRADED while it lasts).
+_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG, _INNOV, _TPROB = 3, 9, 10, 11, 17, 18, 48, 49, 50, 56  # x at 0
+FM_STATE_SIZE = 57
 #: a gate clock past any timeout (after an ignored sample)
 LOST = 1e300
 # parameter header (FM_PARAM_SIZE): Q, q_no_gyro, P0, FM's r_acc, r_mag, horizontal, unit reference,

@@ -28,13 +28,13 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand
-from .base import (_MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
-                   _INNOV, _TACC, _TMAG, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
+from .base import (_DEGRADED, _MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
+                   _INNOV, _TACC, _TMAG, _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
 from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3, innovation_alpha
-from .guard import guard_probation
+from .guard import GUARD_PROBATION, guard_probation
 from .linalg import lowpass3, norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
@@ -210,7 +210,11 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     The gates allow for the bias filter's uncertainty, vbm = tr(B)/|m_g|² (0 without compensation),
     and the timing term vsync = gate_sync² |ω|² (:func:`correction_rows`).  A gate that has
     rejected its sensor for longer than ``gate_timeout`` re-anchors the filter: P back to its
-    prior, and the sample is taken (``GATE_REANCHOR``).  The innovations of the rows used are
+    prior, and the sample is taken (``GATE_REANCHOR``); the attitude, now the field's against the
+    gyro's, is then on probation for ``GUARD_PROBATION`` seconds, flagged ``DEGRADED``: whether
+    the gyro or the field was wrong (a glitch, or a magnet near the path) only time tells, and its
+    covariance, back to the prior and shrunk again by the very field it re-anchored on, cannot
+    say it.  The innovations of the rows used are
     low-passed for the std (:func:`~fieldahrs.gating.innovation_variance`), a sensor's only on the
     samples it corrects with."""
     vbm = bias_variance(bs) / prm[_MG2] if prm[_COMP] != 0.0 else 0.0
@@ -236,6 +240,11 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
         st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
                                            prm[_RA], prm[_RM], hor, mgu, mgh, P, math.inf, vbm, vsync)
         st |= _REANCHOR
+        xs[_TPROB] = GUARD_PROBATION
+    else:
+        xs[_TPROB] = max(xs[_TPROB] - dt, 0.0)
+    if xs[_TPROB] > 0.0:
+        st |= _DEGRADED
     al = innovation_alpha(dt)
     if ra != math.inf:
         lowpass3(xs, _INNOV, al, rows[0][0], rows[1][0], rows[2][0])

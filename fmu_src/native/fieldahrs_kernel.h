@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 15
+#define FA_KERNEL_VERSION 16
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -113,7 +113,7 @@ extern "C" {
 #define FA_ACC_STALE 262144    /* stale.py: the accelerometer repeats while the gyro turns it: not used */
 #define FA_MAG_STALE 524288    /* stale.py: the magnetometer repeats while the gyro turns it: not used */
 
-/* ------------------------------------------------------- FM state vector (fm.py, 56 doubles)
+/* ------------------------------------------------------- FM state vector (fm.py, 57 doubles)
  * [0..2]   x = (roll, pitch, yaw), rad
  * [3..8]   P, upper triangle (P00, P01, P02, P11, P12, P22)
  * [9]      initialised (1.0 / 0.0)
@@ -124,8 +124,9 @@ extern "C" {
  * [48] [49] time (s) the accelerometer's / magnetometer's gate has been rejecting (FA_LOST:
  *          after an ignored sample, past any timeout)
  * [50..55] the low-passed innovations, the accelerometer's (3) and the field's (3), for the std
- *          (gating.innovation_variance; FM's, zero in EKF's and SR's)                         */
-#define FM_STATE_SIZE 56
+ *          (gating.innovation_variance; FM's, zero in EKF's and SR's)
+ * [56]     time (s) left of the probation after a gate's re-anchor (FM: DEGRADED meanwhile)  */
+#define FM_STATE_SIZE 57
 #define FA_FM_PP 3
 #define FA_FM_INIT 9
 #define FA_FM_HAS_LAST 10
@@ -135,6 +136,7 @@ extern "C" {
 #define FA_FM_TACC 48
 #define FA_FM_TMAG 49
 #define FA_FM_INNOV 50
+#define FA_FM_TPROB 56
 /* base.LOST: a gate clock past any timeout */
 #define FA_LOST 1e300
 

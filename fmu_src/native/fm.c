@@ -237,7 +237,13 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
         st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
                                 prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
         st |= FA_GATE_REANCHOR;
+        xs[FA_FM_TPROB] = FA_GUARD_PROBATION; /* the field's attitude against the gyro's: on probation */
+    } else {
+        double t = xs[FA_FM_TPROB] - dt; /* Python's max(t, 0.0) */
+        xs[FA_FM_TPROB] = 0.0 > t ? 0.0 : t;
     }
+    if (xs[FA_FM_TPROB] > 0.0)
+        st |= FA_DEGRADED;
     if (ra != INFINITY)
         fa_lowpass3(xs + FA_FM_INNOV, fa_innovation_alpha(dt), rows[0][0], rows[1][0], rows[2][0]);
     if (rm != INFINITY)

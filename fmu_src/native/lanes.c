@@ -116,7 +116,8 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     stc = fa_correction_rows(sf, cf, s_t, ct, sp, cp, 1, au[0], au[1], au[2], 1, cx, cy, cz, prm[FA_FM_RA],
                              prm[FA_FM_RM], prm[FA_FM_HOR] != 0.0, prm + FA_FM_MGU, prm + FA_FM_MGH, Pp,
                              prm[FA_FM_GCHI], vbm, prm[FA_FM_GSY] * fa_rate2(gx, gy, gz), &ra, &rm, rows);
-    ok &= (stc == 0) & (ra != INFINITY) & (rm != INFINITY); /* (both rows used: both innovations low-passed) */
+    /* (both rows used: both innovations low-passed; no re-anchor's probation running) */
+    ok &= (stc == 0) & (ra != INFINITY) & (rm != INFINITY) & (FA_S(FA_FM_TPROB) == 0.0);
     /* (ok final from here on: the stores) */
     P0[0] = prm[FA_FM_P0];
     P0[1] = prm[FA_FM_P0 + 1];
