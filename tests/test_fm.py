@@ -209,6 +209,9 @@ def test_std_adds_the_low_passed_innovations(path):
         want = np.sqrt(np.diag(P) + e2)
         np.testing.assert_allclose(est.euler_std, want, rtol=1e-12)
         assert np.all(est.euler_std > np.sqrt(np.diag(P)))
+        held = list(est._xs[eu._INNOV:eu._INNOV + 6])
+        _fm_sample(path, est, (0.0, 0.0, 0.0), acc, (float("nan"),) * 3, 0.01)   # no field: its low-pass kept
+        assert list(est._xs[eu._INNOV + 3:eu._INNOV + 6]) == held[3:]
     est = fa.FM(mag_ref=(30.0, 0.0, 40.0), horizontal_mag=True, bias_compensation=False, gate=False)
     est.x = (0.0, 0.0, 0.0)
     xs0 = list(est._xs)

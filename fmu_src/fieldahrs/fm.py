@@ -29,7 +29,7 @@ import math
 
 from . import _numpy_on_demand
 from .base import (_DEGRADED, _MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
-                   _INNOV, _TACC, _TMAG, _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, sample)
+                   _INNOV, _TACC, _TMAG, _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, sample)
 from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
@@ -234,13 +234,15 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     em = em and not guard_probation(bs)   # not on a field the bias filter's re-anchor has not yet vouched for
     if ea or em:
         # the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
-        # the prior covariance and take the sample
+        # the prior covariance and take the sample; on probation after a rejection that lasted (a
+        # clock at LOST is the restart after an ignored sample, which nothing contradicted)
+        lasted = (ea and xs[_TACC] < LOST) or (em and xs[_TMAG] < LOST)
         P = prior_covariance(P0)
         xs[_TACC] = xs[_TMAG] = 0.0
         st, ra, rm, rows = correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz,
                                            prm[_RA], prm[_RM], hor, mgu, mgh, P, math.inf, vbm, vsync)
         st |= _REANCHOR
-        xs[_TPROB] = GUARD_PROBATION
+        xs[_TPROB] = GUARD_PROBATION if lasted else 0.0
     else:
         xs[_TPROB] = max(xs[_TPROB] - dt, 0.0)
     if xs[_TPROB] > 0.0:

@@ -231,13 +231,15 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
     em = em && !fa_guard_probation(bs); /* not on a field the bias filter's re-anchor has not yet vouched for */
     if (ea || em) {
         /* the filter, not the sensor, is wrong (a gyro glitch, a real change): start again from
-         * the prior covariance and take the sample */
+         * the prior covariance and take the sample; on probation after a rejection that lasted (a
+         * clock at FA_LOST is the restart after an ignored sample) */
+        int lasted = (ea && xs[FA_FM_TACC] < FA_LOST) || (em && xs[FA_FM_TMAG] < FA_LOST);
         fa_prior_covariance(P0, P);
         xs[FA_FM_TACC] = xs[FA_FM_TMAG] = 0.0;
         st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
                                 prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
         st |= FA_GATE_REANCHOR;
-        xs[FA_FM_TPROB] = FA_GUARD_PROBATION; /* the field's attitude against the gyro's: on probation */
+        xs[FA_FM_TPROB] = lasted ? FA_GUARD_PROBATION : 0.0; /* the field's attitude against the gyro's */
     } else {
         double t = xs[FA_FM_TPROB] - dt; /* Python's max(t, 0.0) */
         xs[FA_FM_TPROB] = 0.0 > t ? 0.0 : t;
