@@ -318,6 +318,7 @@ FA_FUNC void fa_guard_params(double *bprm, double mg_norm);
 FA_FUNC void fa_guard_accept(double *a, double dt);
 FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, double mz, double dt, double vb);
 FA_FUNC int fa_guard_probation(const double *a);
+FA_FUNC void fa_guard_turn(double *a, const double f[9]);
 FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2);
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
                              double mz, double dt, double w2, double vb);

@@ -209,7 +209,7 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
                           void *ctx)
 {
     (void)ctx;
-    double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6];
+    double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6], al;
     int st, st2, i, hor, ea, em;
     const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
     double vbm = fa__fm_vbm(bs, prm);
@@ -246,10 +246,11 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
     }
     if (xs[FA_FM_TPROB] > 0.0)
         st |= FA_DEGRADED;
+    al = fa_innovation_alpha(dt);
     if (ra != INFINITY)
-        fa_lowpass3(xs + FA_FM_INNOV, fa_innovation_alpha(dt), rows[0][0], rows[1][0], rows[2][0]);
+        fa_lowpass3(xs + FA_FM_INNOV, al, rows[0][0], rows[1][0], rows[2][0]);
     if (rm != INFINITY)
-        fa_lowpass3(xs + FA_FM_INNOV + 3, fa_innovation_alpha(dt), rows[3][0], rows[4][0], rows[5][0]);
+        fa_lowpass3(xs + FA_FM_INNOV + 3, al, rows[3][0], rows[4][0], rows[5][0]);
     if (ra == INFINITY && rm == INFINITY) {
         st2 = fa_finish(x, P, x, 0, P0, xo, Po);
     } else {

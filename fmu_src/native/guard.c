@@ -80,6 +80,16 @@ FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double d
 }
 
 /* guard.guard_probation */
+/* guard.guard_turn: the field state a probation's re-anchor replaced, turned as the field state
+ * is by the prediction (Phi11 = f, row major) */
+FA_FUNC void fa_guard_turn(double *a, const double f[9])
+{
+    double m0 = a[FA_GU_MOLD], m1 = a[FA_GU_MOLD + 1], m2 = a[FA_GU_MOLD + 2];
+    a[FA_GU_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2;
+    a[FA_GU_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2;
+    a[FA_GU_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
+}
+
 FA_FUNC int fa_guard_probation(const double *a)
 {
     return a[FA_GU_PROB] > 0.0;

@@ -49,7 +49,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     double ax = FA_I(3), ay = FA_I(4), az = FA_I(5);
     double mx = FA_I(6), my = FA_I(7), mz = FA_I(8);
     double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag, gnorm = 0.0, gtdev = 0.0;
-    double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3], e[6];
+    double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3], e[6], al;
     int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
     /* base.sample: the checks */
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
@@ -126,10 +126,11 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     tmag = fa_gate_clock(FA_S(FA_FM_TMAG), 0, rm != INFINITY, dt, prm[FA_FM_GTO], &em);
     FA_PUT(FA_FM_TACC, tacc);
     FA_PUT(FA_FM_TMAG, tmag);
+    al = fa_innovation_alpha(dt);
     for (i = 0; i < 6; i++)
         e[i] = FA_S(FA_FM_INNOV + i);
-    fa_lowpass3(e, fa_innovation_alpha(dt), rows[0][0], rows[1][0], rows[2][0]);
-    fa_lowpass3(e + 3, fa_innovation_alpha(dt), rows[3][0], rows[4][0], rows[5][0]);
+    fa_lowpass3(e, al, rows[0][0], rows[1][0], rows[2][0]);
+    fa_lowpass3(e + 3, al, rows[3][0], rows[4][0], rows[5][0]);
     for (i = 0; i < 6; i++)
         FA_PUT(FA_FM_INNOV + i, e[i]);
     fa_information_update(xp, Pp, (const double (*)[5])rows, 6, xn, Pn); /* eqs. (43)-(45) */

@@ -163,12 +163,8 @@ FA_FUNC void fa__bias_predict_phi(double *a, const double *p, const double *f, d
     a[FA_B_K_READY] = 0.0;
     fa__sym3_upper(a + FA_B_A, A6);
     if (f) {
-        double m0 = a[FA_GU_MOLD], m1 = a[FA_GU_MOLD + 1], m2 = a[FA_GU_MOLD + 2];
         fa__bias_rotate_parts(f, a, A6, a + FA_B_C);
-        /* guard.guard_turn: the field state a probation's re-anchor replaced, turned as m is */
-        a[FA_GU_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2;
-        a[FA_GU_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2;
-        a[FA_GU_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
+        fa_guard_turn(a, f);
     }
     fa__bias_noise_parts(&A6[0], &A6[3], &A6[5], &a[FA_B_B], &a[FA_B_B + 4], &a[FA_B_B + 8], p[FA_B_QF] * dt,
                          p[FA_B_QB] * dt);
