@@ -229,14 +229,9 @@ def test_fm_says_how_wrong_it_is_under_a_gyro_bias_step():
     innovation, :func:`fieldahrs.gating.innovation_variance`): at most 1 % of the samples silent
     (before: 98 %), σ over three times its clean value where the error is over 5°."""
     from fieldahrs.studies import campaign as C
-    p = C.nominal("gyro_bias_step", 30.0)
-    k0 = int(round(30.0 * C.RATE))
-    traj, data = C.scenario(120.0, 0)
-    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
-    C.CLASSES["gyro_bias_step"].func(g, a, m, k0, C.RATE, **{k: v for k, v in p.items() if k != "start"})
-    r = fa.run(fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True), g, a, m, data.dt)
-    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
-    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    from _campaign import campaign_run
+    x = campaign_run("gyro_bias_step", "FM+bias", start=30.0, after=89.0)
+    r, err, sig, k0 = x["r"], x["err"], x["sigma"], x["k0"]
     assert err[k0:].max() > 5.0 and err[-1000:].min() > 3.0          # the fault did what it says: it lasts
     assert C.silent_share(err, sig, r.status, k0) < 0.01
     assert np.median(sig[err > 5.0]) > 3.0 * np.median(sig[k0 - 1000:k0])
@@ -268,16 +263,10 @@ def test_a_reanchor_is_on_probation_and_says_so():
     from each ``GATE_REANCHOR`` for GUARD_PROBATION = 10 s (1000 samples at 100 Hz, to within one
     of the clock's sum of 0.01 s steps); nothing silent (before: 2.3 %)."""
     from fieldahrs.studies import campaign as C
-    p = C.nominal("world_magnet", 60.0)
-    k0 = int(round(60.0 * C.RATE))
-    traj, data = C.scenario(160.0, 0)
-    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
-    kw = {k: v for k, v in p.items() if k != "start"}
-    C.CLASSES["world_magnet"].func(g, a, m, k0, C.RATE, euler=traj.euler, **kw)
-    r = fa.run(fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True), g, a, m, data.dt)
-    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
-    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
-    st = np.asarray(r.status)
+    from _campaign import campaign_run
+    x = campaign_run("world_magnet", "FM+bias", start=60.0, after=79.0)
+    err, sig, k0 = x["err"], x["sigma"], x["k0"]
+    st = np.asarray(x["r"].status)
     assert err[k0:].max() > 30.0                                     # the fault did what it says
     assert C.silent_share(err, sig, st, k0) < 0.01
     re = np.flatnonzero(st & fa.Status.GATE_REANCHOR)

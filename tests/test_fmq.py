@@ -277,14 +277,8 @@ def test_a_magnet_near_the_path_is_never_silent():
     attitude it pulled still lags, so the std keeps e² decaying at tau_mag's pace: at most 1 % of
     the samples silent (0.2 %; 2.3 % with the low-passed innovation alone)."""
     from fieldahrs.studies import campaign as C
-    p = C.nominal("world_magnet", 60.0)
-    k0 = int(round(60.0 * C.RATE))
-    traj, data = C.scenario(160.0, 0)
-    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
-    kw = {k: v for k, v in p.items() if k != "start"}
-    C.CLASSES["world_magnet"].func(g, a, m, k0, C.RATE, euler=traj.euler, **kw)
-    r = fa.run(fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1), g, a, m, data.dt)
-    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
-    sig = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
+    from _campaign import campaign_run
+    x = campaign_run("world_magnet", "FMQ", start=60.0, after=79.0)
+    r, err, sig, k0 = x["r"], x["err"], x["sigma"], x["k0"]
     assert err[k0:].max() > 15.0                                     # the fault did what it says
     assert C.silent_share(err, sig, r.status, k0) < 0.01

@@ -12,12 +12,12 @@ import pytest
 import fieldahrs as fa
 from fieldahrs import guard as G
 from fieldahrs.magbias import BIAS_PARAM_SIZE, BIAS_STATE_SIZE, _A, _B, _C, MagBiasKF
-from fieldahrs.metrics import quat_errors
 from fieldahrs.studies import campaign as C
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from test_native import assert_identical  # noqa: E402
 from test_native_fmq import assert_identical as assert_identical_fmq  # noqa: E402
+from _campaign import campaign_run as _campaign_run  # noqa: E402
 
 HI_CHANGED, MAG_GATED, REANCHOR = 2097152, 32768, 65536
 
@@ -173,23 +173,7 @@ def test_without_a_reference_norm_a_timeout_reanchors_as_before():
 
 
 # ----------------------------------------------------------------- the campaign's faults, end to end
-def _campaign_run(name, method, start=30.0, after=60.0, **over):
-    c = C.CLASSES[name]
-    p = {**C.nominal(name, start), **over}
-    kw = {k: v for k, v in p.items() if k != "start"}
-    k0 = int(round(p["start"] * C.RATE))
-    dur = p.get("duration", 0.0)
-    traj, data = C.scenario(p["start"] + dur + after + 1.0, 0)
-    g, a, m = data.gyro.copy(), data.acc.copy(), data.mag.copy()
-    if name == "world_magnet":
-        kw["euler"] = traj.euler
-    ns = c.func(g, a, m, k0, C.RATE, **kw)
-    est = (fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True) if method == "FM+bias"
-           else fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1))
-    r = fa.run(est, g, a, m, data.dt)
-    err = np.degrees(quat_errors(r.quat, traj.quat[:len(g)])[0])
-    sigma = np.degrees(np.sqrt(np.sum(np.asarray(r.std) ** 2, axis=1)))
-    return dict(r=r, err=err, sigma=sigma, k0=k0, k_end=k0 + ns, data=data, g=g, a=a, m=m, kw=kw)
+
 
 
 @pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
