@@ -45,7 +45,8 @@ the rest detector's, the §3.2 filter's, and their parameter vectors; layouts in
 ``fmu_src/native/fieldahrs_kernel.h``), in plain arithmetic (floats and :mod:`math`, the linear
 algebra of :mod:`fieldahrs.linalg`, every sum in a fixed order): the per-sample front-end of every
 method, :func:`fieldahrs.base.sample`, with FMQ's parts and hooks (:data:`FMQ_FRONT`).  Its C twin
-``fa_fmq_step`` (``fmu_src/native/fmq.c``) gives the same floats bit for bit
+``fa_fmq_step`` (``fmu_src/native/fmq.c``; the ellipsoid fit in ``magcal.c``, the rest detector in
+``rest.c``, the linear algebra in ``linalg.c``) gives the same floats bit for bit
 (``tests/test_native_fmq.py``); :class:`FMQ` steps on it when the kernel is built (:data:`NATIVE`).
 """
 from __future__ import annotations

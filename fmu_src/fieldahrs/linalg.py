@@ -2,8 +2,8 @@ r"""Small dense linear algebra in plain arithmetic: floats and :mod:`math` only,
 
 The reference kernels cannot use numpy's ``eigh``/``eigvalsh``/``solve`` (LAPACK, BLAS, fused
 multiply-adds: not the rounding of a plain C loop).  These are what FMQ and its ellipsoid fit need,
-written so that their C twins (``fmu_src/native/fmq.c``, prefix ``fa_``) give the same floats bit for
-bit: every sum in index order, every matrix a flat row-major list.
+written so that their C twins (``fmu_src/native/linalg.c``, prefix ``fa_``) give the same floats bit
+for bit: every sum in index order, every matrix a flat row-major list.
 
 * :func:`sym3_eigh` -- eigenvalues (ascending) and eigenvectors of a symmetric 3x3 matrix by the
   cyclic Jacobi method;

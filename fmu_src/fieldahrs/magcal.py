@@ -307,7 +307,7 @@ class EllipsoidFit:
 
     The state lives in one float vector (:data:`ELLIPSOID_STATE_SIZE`, layout in
     ``fieldahrs_kernel.h``), the parameters in another (:meth:`_params`), on which
-    :func:`ellipsoid_update` (and its C twin inside FMQ's step) work.
+    :func:`ellipsoid_update` (and its C twin inside FMQ's step, ``fmu_src/native/magcal.c``) work.
     """
 
     #: each parameter and what :func:`~fieldahrs.checks._positive` allows of it (zero, infinity)

@@ -107,7 +107,8 @@ class RestDetector:
         Seconds the thresholds have held.
 
     The state lives in one float vector (:data:`REST_STATE_SIZE`), the parameters in another
-    (:meth:`_params`), on which :func:`rest_update` (and its C twin inside FMQ's step) work.
+    (:meth:`_params`), on which :func:`rest_update` (and its C twin inside FMQ's step,
+    ``fmu_src/native/rest.c``) work.
     """
 
     _PARAMS = frozenset(("tau", "gyro_th", "acc_th", "min_time", "bias_clip"))

@@ -15,6 +15,10 @@
 /* the other estimators, one file per method family */
 #include "filters.c"
 #include "necf.c"
+/* FMQ with its linear algebra, ellipsoid fit and rest detector */
+#include "linalg.c"
+#include "magcal.c"
+#include "rest.c"
 #include "fmq.c"
 /* the library's state images and BatchFM's lanes; the native FMU (FA_COMPACT) has its own image
  * (model.c) and steps one instance */
