@@ -142,17 +142,94 @@ def test_a_suspicious_episode_without_probation_does_not_look_at_the_kept_field(
 
 
 def test_the_kept_field_turns_as_the_field_state_does():
-    """bias_predict turns the kept field by the same Φ11 as the field state, bit for bit."""
+    """bias_predict turns the kept field by the same Φ11 as the field state, bit for bit, while it
+    is kept; with nothing kept and no probation it is left alone (nobody reads it)."""
     from fieldahrs import magbias
     kf = MagBiasKF()
     a, p = kf._a, kf._p
     magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)             # anchors
-    a[G._MOLD], a[G._MOLD + 1], a[G._MOLD + 2] = a[0], a[1], a[2]
+    G.guard_keep(a, 0.5)
+    assert a[G._KEEP] == G.GUARD_MAX and a[G._VBOLD] == 0.5
     m0 = list(a[0:3])
     for k in range(300):
         magbias.bias_predict(a, p, True, 0.3, -0.2, 0.5 + 0.001 * k, 0.01)
     assert list(a[G._MOLD:G._MOLD + 3]) == list(a[0:3])
     assert np.linalg.norm(np.subtract(a[0:3], m0)) > 20.0                        # it did turn
+    a[G._KEEP] = a[G._PROB] = 0.0
+    kept = list(a[G._MOLD:G._MOLD + 3])
+    magbias.bias_predict(a, p, True, 0.3, -0.2, 0.5, 0.01)
+    assert list(a[G._MOLD:G._MOLD + 3]) == kept
+
+
+def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estimate():
+    """guard_return by hand: kept field (30, 0, 40), kept bias (6, -4, 9), tr B then 0.3; the
+    estimate moved to b = (16, 6, -1) with m = (30, -10, 50), m + b = (46, -4, 49).  A sample that fits the estimate is
+    no return (a filter tracking a slow change); nor a bias within 3 µT of the kept one; nor a
+    sample 3.1 µT off the kept pair at age 0.  A sample 2.9 µT off it is: the kept bias, B = 0.1 I
+    with no off-diagonal, every episode over."""
+    a, p = _vectors()
+    a[0], a[1], a[2] = 30.0, 0.0, 40.0
+    G.guard_keep(a, 0.3)
+    a[G._KEEP] = G.GUARD_MAX + 0.01                                  # age 0 after this sample's dt
+    a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
+    for i in range(9):
+        a[_B + i] = 40.0
+    a[G._SUS], a[G._TDEV], a[G._PROB] = 1.0, 3.0, 2.0
+    assert not G.guard_return(a, 46.0 + 2.0, -4.0, 49.0, 0.01, _B)   # fits the estimate within 3
+    assert a[G._KEEP] == G.GUARD_MAX
+    assert not G.guard_return(a, 36.0 + 3.1, 0.0 - 4.0, 49.0, 0.0, _B)
+    a[3], a[4], a[5] = 8.0, -2.0, 9.0                                # |b - b_kept| = 2.83 <= 3
+    a[0], a[1], a[2] = 38.0, -2.0, 40.0
+    assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.0, _B)
+    a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
+    assert a[3:6] == [16.0, 6.0, -1.0] and a[_B] == 40.0
+    assert G.guard_return(a, 36.0 + 2.9, -4.0, 49.0, 0.0, _B)
+    assert a[3:6] == [6.0, -4.0, 9.0]
+    v = 0.3 / 3.0
+    assert [a[_B + i] for i in range(9)] == [v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v]
+    assert a[G._SUS] == a[G._TDEV] == a[G._PROB] == a[G._KEEP] == 0.0
+
+
+def test_the_tolerance_grows_with_the_kept_fields_age_by_the_gyros_drift():
+    """GUARD_STEADY + GUARD_DRIFT · age · |m_kept|: 3 µT at once, 3 + 8.7266e-4 · 40 · 50 = 4.745 µT
+    after 40 s (0.05 °/s over 40 s turns a 50 µT field by 1.745 µT)."""
+    a, p = _vectors()
+    a[0], a[1], a[2] = 30.0, 0.0, 40.0
+    G.guard_keep(a, 0.0)
+    assert G.guard_tolerance(a) == G.GUARD_STEADY
+    a[G._KEEP] = G.GUARD_MAX - 40.0
+    assert G.guard_tolerance(a) == pytest.approx(3.0 + math.radians(0.05) * 40.0 * 50.0, rel=1e-12)
+    assert G.GUARD_DRIFT == pytest.approx(math.radians(0.05), rel=1e-15)
+
+
+def test_a_departure_episode_keeps_the_pair_it_began_from_unless_one_is_kept():
+    """The norm test's episode keeps (m, b, tr B) as it begins, for GUARD_MAX s; a pair kept
+    already (a re-anchor's, older and from before the disagreement) is not overwritten."""
+    a, p = _vectors()
+    a[G._NORM] = 50.0
+    a[0], a[1], a[2] = 30.0, 0.0, 40.0
+    far = (6.0 + 54.0, -4.0, 9.0)
+    for _ in range(100):
+        G.guard_norm(a, p, *far, 0.01, 0.01, _B)
+    assert a[G._KEEP] == G.GUARD_MAX and a[G._VBOLD] == 0.01
+    assert a[G._MOLD:G._MOLD + 3] == [30.0, 0.0, 40.0] and a[G._BOLD:G._BOLD + 3] == [6.0, -4.0, 9.0]
+    b, _ = _vectors()
+    b[G._NORM] = 50.0
+    b[G._MOLD:G._MOLD + 3] = [1.0, 2.0, 3.0]
+    b[G._KEEP] = 12.0
+    for _ in range(100):
+        G.guard_norm(b, p, *far, 0.01, 0.01, _B)
+    assert b[G._KEEP] == 12.0 and b[G._MOLD:G._MOLD + 3] == [1.0, 2.0, 3.0]
+
+
+def test_losing_track_drops_the_kept_pair_and_the_probation():
+    """A gap: the kept field cannot be turned through it, so it is no longer one to return to."""
+    from fieldahrs import magbias
+    kf = MagBiasKF()
+    a = kf._a
+    a[G._KEEP], a[G._PROB], a[G._SUS] = 30.0, 5.0, 1.0
+    magbias.bias_lose_track(a)
+    assert a[G._KEEP] == a[G._PROB] == a[G._SUS] == 0.0
 
 
 def test_without_a_reference_norm_a_timeout_reanchors_as_before():
@@ -189,6 +266,30 @@ def test_body_magnet_is_learned_and_unlearned(method):
     np.testing.assert_allclose(r.mag_bias[k1 + 1000], before, atol=0.5)
     assert np.count_nonzero(np.asarray(r.status[k0:]) & HI_CHANGED) == 2     # learned, undone
     assert x["err"][k0:].max() < 5.0
+    assert C.silent_share(x["err"], x["sigma"], r.status, k0) < 0.01
+
+
+#: a body magnet (33.7 µT, 25.6 s) whose norm at the gate's timeout is within 10 % of |m_g|: the
+#: timeout re-anchors and the norm test then opens B (the campaign's draw with seed 3)
+LONG_MAGNET = dict(start=60.0, seed=3)
+
+
+@pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
+def test_a_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method):
+    """33.7 µT for 25.6 s (seed 3's draw): the re-anchor keeps the pair from before; while the magnet is on, the
+    opened bias filter chases it (more than 5 µT away from the kept bias); the first samples
+    after it is removed fit the kept pair, not the estimate: the kept bias is back (within 0.5 µT
+    of the one before the fault, 1 s after), no episode left, back below 3° within 20 s (before:
+    FM 102 s, FMQ 105 s, with the bias 10-20 µT off for 100 s), nothing silent."""
+    x = _campaign_run("body_magnet", method, **LONG_MAGNET)
+    r, k0, k1 = x["r"], x["k0"], x["k_end"]
+    b = np.asarray(r.mag_bias)
+    assert np.abs(b[k0:k1] - b[k0 - 1]).max(axis=1).max() > 5.0
+    np.testing.assert_allclose(b[k1 + 100], b[k0 - 1], atol=0.5)
+    returned = np.flatnonzero(np.asarray(r.status[k1:k1 + 100]) & HI_CHANGED)
+    assert len(returned) == 1
+    back = C.back_after(x["err"], k1, C.RATE)
+    assert back is not None and back <= 20.0
     assert C.silent_share(x["err"], x["sigma"], r.status, k0) < 0.01
 
 
@@ -254,11 +355,14 @@ def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
 
 
 @pytest.mark.skipif(not fa.native.AVAILABLE, reason="the C kernel is not built")
-@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch"])
+@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch", "long_magnet"])
 def test_c_equals_python_through_the_guard(name):
-    """Every branch of the guard (learn, restore, probation, FMQ's re-anchor and opened covariance)
-    in C and interpreted, sample by sample, bit for bit."""
-    x = _campaign_run(name, "FM+bias", start=20.0, after=25.0)
+    """Every branch of the guard (learn, restore, probation, the return to a kept pair, FMQ's
+    re-anchor and opened covariance) in C and interpreted, sample by sample, bit for bit."""
+    if name == "long_magnet":
+        x = _campaign_run("body_magnet", "FM+bias", after=5.0, **LONG_MAGNET)
+    else:
+        x = _campaign_run(name, "FM+bias", start=20.0, after=25.0)
     n = len(x["g"])
     dts = np.full(n, x["data"].dt)
     assert_identical({"bias_compensation": True, "mag_ref": fa.base.MAG_REF_EXP1}, x["g"], x["a"], x["m"], dts,

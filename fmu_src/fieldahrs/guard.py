@@ -65,7 +65,8 @@ from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_S
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
            "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
-           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE", "guard_turn"]
+           "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE", "guard_turn", "guard_keep",
+           "guard_tolerance", "guard_return", "guard_lose_track", "GUARD_DRIFT"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -83,6 +84,8 @@ GUARD_PROBATION = 10.0
 GUARD_DEPART = 0.06
 #: s: how long the departure must last to be one (a sample's noise is not)
 GUARD_DEPART_HOLD = 1.0
+#: rad/s: the gyro's drift allowed for the kept field, which is turned with the gyro alone
+GUARD_DRIFT = 8.726646259971648e-4   # 0.05 °/s
 #: s: time constant of the learned norm (the Earth's field changes over kilometres, not seconds)
 GUARD_NORM_TAU = 60.0
 #: s: how long the norm must stay within GUARD_DEPART of a candidate before it is the learned norm
@@ -95,11 +98,12 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
 # whether the raw field jumped as the rejection began (1.0); the norm test's learned norm N (µT; 0:
 # none yet), how long the norm has departed from it (s), N's candidate (µT) and how long it has held (s),
-# the field state the last probation's re-anchor replaced, turned with the gyro since, and the bias
-# estimate then (3 each, µT)
+# the kept field (the field state before the disagreement or departure began, turned with the gyro
+# since) and the kept bias estimate then (3 each, µT), how long the kept pair is still one to return
+# to (s), and the trace of B then (µT²)
 (_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND, _MOLD,
- _BOLD) = (GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29))
-GUARD_STATE_SIZE = 32
+ _BOLD, _KEEP, _VBOLD) = (GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33))
+GUARD_STATE_SIZE = 34
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -116,11 +120,18 @@ def guard_params(p, mg_norm):
 
 
 def guard_accept(a, dt):
-    """The gate accepted a sample (or the track was lost, ``dt`` 0): a suspicious episode (if any)
+    """The gate accepted a sample: a suspicious episode (if any)
     is over, the estimate untouched; the probation runs on by dt."""
     a[_SUS] = 0.0
     if a[_PROB] > 0.0:
         a[_PROB] = a[_PROB] - dt if a[_PROB] > dt else 0.0
+
+
+def guard_lose_track(a):
+    """The rotation since the last sample is unknown: any suspicious episode is over (the
+    estimate untouched), and the kept field, which can no longer be turned, is dropped with the
+    probation that reads it."""
+    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0
 
 
 def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
@@ -167,6 +178,8 @@ def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
         a[_TDEV] += dt
         if a[_TDEV] < GUARD_DEPART_HOLD:
             return 0
+        if not a[_KEEP] > 0.0:         # the episode begins: the pair to return to
+            guard_keep(a, vb)
     elif d <= band or a[_TDEV] >= GUARD_MAX:
         if d > band:
             a[_NORM] = n
@@ -188,9 +201,55 @@ def guard_onset(a, mx, my, mz, dm2, dt, w2):
     a[_JUMP] = 1.0 if dm2 > j * j else 0.0
 
 
+def guard_keep(a, vb):
+    """Keep the field state and the bias estimate (and ``vb`` = tr B) as the pair to return to
+    for :data:`GUARD_MAX` s (:func:`guard_return`)."""
+    for i in range(3):
+        a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]
+    a[_VBOLD], a[_KEEP] = vb, GUARD_MAX
+
+
+def guard_tolerance(a) -> float:
+    """µT: how far a raw sample less the kept bias may be from the kept field and still fit it:
+    ``GUARD_STEADY`` plus the turn :data:`GUARD_DRIFT` × its age could have given the kept field."""
+    m0, m1, m2 = a[_MOLD], a[_MOLD + 1], a[_MOLD + 2]
+    return GUARD_STEADY + GUARD_DRIFT * (GUARD_MAX - a[_KEEP]) * math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+
+
+def guard_return(a, mx, my, mz, dt, B) -> bool:
+    r"""While a kept pair (:func:`guard_keep`) is young enough: whether the raw sample m̃ fits it,
+    :math:`|\tilde m - b_{kept} - m_{kept}| \le` :func:`guard_tolerance`, while it does not fit
+    the estimate, :math:`|\tilde m - m - b_m| >` ``GUARD_STEADY``, and the bias estimate has moved
+    from the kept one by more than ``GUARD_STEADY``: the disturbance is gone at once (a filter that
+    tracks a slow change fits every sample), and what the bias filter learned during it was the
+    disturbance.  Then the bias estimate and B (as ``tr B``/3 I, no cross-covariance) are the kept
+    ones again and every episode is over; the caller re-anchors the field state on the sample.
+    ``B`` the offset of the bias block."""
+    k = a[_KEEP]
+    a[_KEEP] = k - dt if k > dt else 0.0
+    v0, v1, v2 = mx - a[0] - a[3], my - a[1] - a[4], mz - a[2] - a[5]
+    if v0 * v0 + v1 * v1 + v2 * v2 <= GUARD_STEADY * GUARD_STEADY:
+        return False                   # the estimate fits the sample: nothing to return from
+    e0, e1, e2 = a[3] - a[_BOLD], a[4] - a[_BOLD + 1], a[5] - a[_BOLD + 2]
+    if e0 * e0 + e1 * e1 + e2 * e2 <= GUARD_STEADY * GUARD_STEADY:
+        return False
+    d0, d1, d2 = mx - a[_BOLD] - a[_MOLD], my - a[_BOLD + 1] - a[_MOLD + 1], mz - a[_BOLD + 2] - a[_MOLD + 2]
+    tol = guard_tolerance(a)
+    if d0 * d0 + d1 * d1 + d2 * d2 > tol * tol:
+        return False
+    a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]
+    v = a[_VBOLD] / 3.0
+    for i in range(9):
+        a[B + i] = v if i % 4 == 0 else 0.0
+    a[_SUS] = a[_TDEV] = a[_PROB] = a[_KEEP] = 0.0
+    return True
+
+
 def guard_turn(a, f):
-    """The field state a probation's re-anchor replaced, turned as the field state is by the
-    prediction: by Φ11 = ``f`` (row-major 9-tuple)."""
+    """The kept field (:func:`guard_keep`), turned as the field state is by the prediction: by
+    Φ11 = ``f`` (row-major 9-tuple); only while it is kept or a probation reads it."""
+    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):
+        return
     m0, m1, m2 = a[_MOLD], a[_MOLD + 1], a[_MOLD + 2]
     a[_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2
     a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2
@@ -224,8 +283,7 @@ def guard_timeout(a, p, v0, v1, v2, mx, my, mz, dt, w2, vb):
         off = abs(n - p[_MGN]) > GUARD_NORM * p[_MGN] + 3.0 * math.sqrt(vb)
         if not (off and a[_JUMP] != 0.0) and a[_PROB] == 0.0:
             a[_PROB] = GUARD_PROBATION
-            for i in range(3):
-                a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]
+            guard_keep(a, vb)
             return 0
         if a[_PROB] > 0.0:
             # the re-anchor did not help: what the bias filter learned since is forgotten (its

@@ -64,8 +64,9 @@ from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, 
 from .native import vector
 from .rotation import rotvec_exp_scalar
 from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
-from .guard import (_HI_CHANGED, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE, guard_accept,
-                    guard_learn, guard_norm, guard_onset, guard_restore, guard_timeout, guard_turn)
+from .guard import (_HI_CHANGED, _KEEP, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE,
+                    guard_accept, guard_learn, guard_lose_track, guard_norm, guard_onset, guard_restore,
+                    guard_return, guard_timeout, guard_turn)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -134,7 +135,7 @@ def bias_lose_track(a):
         a[_K_READY] = 0.0
     a[_GTIME] = 0.0
     a[_HAS_MP] = 0.0
-    guard_accept(a, 0.0)
+    guard_lose_track(a)
 
 
 def bias_load(a):
@@ -306,6 +307,10 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         bias_init_from(a, p, mx, my, mz)
         a[_GTIME] = 0.0
         return 0
+    if a[_KEEP] > 0.0 and guard_return(a, mx, my, mz, dt, _B):
+        bias_init_from(a, p, mx, my, mz)   # the disturbance gone: back on the kept bias
+        a[_GTIME] = 0.0
+        return _HI_CHANGED
     r = p[_R]
     t = bias_load(a)
     if bias_rejects(t, p, mx, my, mz, r, dt, gx, gy, gz, dm2):

@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 16
+#define FA_KERNEL_VERSION 17
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -202,10 +202,10 @@ extern "C" {
 /* guard.py's state, after stale.py's: suspicious (1/0), its time (s), the steady offset's
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
  * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s), the
- * slots after it as commented below; last the field state the last probation's re-anchor
- * replaced, turned with the gyro since, and the bias estimate then (3 each, uT) */
+ * slots after it as commented below; last the kept pair to return to (guard_keep): the field
+ * state, turned with the gyro since, and the bias estimate (3 each, uT), its time left, tr B */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 32
+#define FA_GUARD_STATE_SIZE 34
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -220,8 +220,10 @@ extern "C" {
 #define FA_GU_TDEV (FA_GUARD_BASE + 23)   /* how long |m~ - b| has departed from N (s) */
 #define FA_GU_NCAND (FA_GUARD_BASE + 24)  /* the candidate for N (uT; 0: none) */
 #define FA_GU_TCAND (FA_GUARD_BASE + 25)  /* how long the norm has stayed near it (s) */
-#define FA_GU_MOLD (FA_GUARD_BASE + 26)   /* the field state a probation's re-anchor replaced, turned (3, uT) */
-#define FA_GU_BOLD (FA_GUARD_BASE + 29)   /* the bias estimate then (3, uT) */
+#define FA_GU_MOLD (FA_GUARD_BASE + 26)   /* the kept field, turned with the gyro since (3, uT) */
+#define FA_GU_BOLD (FA_GUARD_BASE + 29)   /* the kept bias estimate (3, uT) */
+#define FA_GU_KEEP (FA_GUARD_BASE + 32)   /* how long the kept pair is still one to return to (s) */
+#define FA_GU_VBOLD (FA_GUARD_BASE + 33)  /* tr B when it was kept (uT^2) */
 /* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
  * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
  * direction (3), done (1/0), the cause found */
@@ -309,6 +311,7 @@ FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, doubl
 #define FA_GUARD_PROBATION 10.0           /* s: the probation after a re-anchor */
 #define FA_GUARD_DEPART 0.06               /* relative departure of |m~ - b| from N: not an Earth field */
 #define FA_GUARD_DEPART_HOLD 1.0           /* s: how long it must last */
+#define FA_GUARD_DRIFT 8.726646259971648e-4 /* rad/s (0.05 deg/s): the gyro drift allowed for the kept field */
 #define FA_GUARD_NORM_TAU 60.0             /* s: time constant of the learned norm */
 #define FA_GUARD_NORM_SETTLE 10.0          /* s: a candidate held this long is the learned norm */
 #define FA_HARD_IRON_CHANGED 2097152
@@ -319,6 +322,10 @@ FA_FUNC void fa_guard_accept(double *a, double dt);
 FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, double mz, double dt, double vb);
 FA_FUNC int fa_guard_probation(const double *a);
 FA_FUNC void fa_guard_turn(double *a, const double f[9]);
+FA_RARE void fa_guard_keep(double *a, double vb);
+FA_FUNC double fa_guard_tolerance(const double *a);
+FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt);
+FA_FUNC void fa_guard_lose_track(double *a);
 FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2);
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
                              double mz, double dt, double w2, double vb);

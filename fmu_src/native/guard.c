@@ -20,6 +20,12 @@ FA_FUNC void fa_guard_accept(double *a, double dt)
         a[FA_GU_PROB] = a[FA_GU_PROB] > dt ? a[FA_GU_PROB] - dt : 0.0;
 }
 
+/* guard.guard_lose_track: the rotation since is unknown; no episode, no kept field, no probation */
+FA_FUNC void fa_guard_lose_track(double *a)
+{
+    a[FA_GU_SUS] = a[FA_GU_PROB] = a[FA_GU_KEEP] = 0.0;
+}
+
 /* guard.guard_norm: the norm test of |m~ - b| against the learned norm N on a sample the gate
  * accepted (the bias after it); MAG_DISTURBED in a departure episode, B opened to it, else 0 */
 FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, double mz, double dt, double vb)
@@ -57,6 +63,8 @@ FA_FUNC int fa_guard_norm(double *a, const double *p, double mx, double my, doub
         a[FA_GU_TDEV] += dt;
         if (a[FA_GU_TDEV] < FA_GUARD_DEPART_HOLD)
             return 0;
+        if (!(a[FA_GU_KEEP] > 0.0)) /* the episode begins: the pair to return to */
+            fa_guard_keep(a, vb);
     } else if (d <= band || a[FA_GU_TDEV] >= FA_GUARD_MAX) {
         if (d > band)
             a[FA_GU_NORM] = n;
@@ -79,12 +87,66 @@ FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double d
     a[FA_GU_JUMP] = dm2 > j * j ? 1.0 : 0.0;
 }
 
+/* guard.guard_keep: the field state and the bias estimate (and tr B) kept for FA_GUARD_MAX s */
+FA_RARE void fa_guard_keep(double *a, double vb)
+{
+    int i;
+    for (i = 0; i < 3; i++) {
+        a[FA_GU_MOLD + i] = a[i];
+        a[FA_GU_BOLD + i] = a[3 + i];
+    }
+    a[FA_GU_VBOLD] = vb;
+    a[FA_GU_KEEP] = FA_GUARD_MAX;
+}
+
+/* guard.guard_tolerance: FA_GUARD_STEADY plus the turn FA_GUARD_DRIFT x its age gives the kept field */
+FA_FUNC double fa_guard_tolerance(const double *a)
+{
+    double m0 = a[FA_GU_MOLD], m1 = a[FA_GU_MOLD + 1], m2 = a[FA_GU_MOLD + 2];
+    return FA_GUARD_STEADY + FA_GUARD_DRIFT * (FA_GUARD_MAX - a[FA_GU_KEEP]) * fa_sqrt(m0 * m0 + m1 * m1 + m2 * m2);
+}
+
+/* guard.guard_return: 1 when the raw sample fits the kept pair, not the estimate, and the bias
+ * estimate has moved from the kept one: the kept bias (and B = tr B / 3 I) back, no episode */
+FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt)
+{
+    double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, d0, d1, d2, tol, v;
+    int i;
+    a[FA_GU_KEEP] = k > dt ? k - dt : 0.0;
+    v0 = mx - a[0] - a[3];
+    v1 = my - a[1] - a[4];
+    v2 = mz - a[2] - a[5];
+    if (v0 * v0 + v1 * v1 + v2 * v2 <= FA_GUARD_STEADY * FA_GUARD_STEADY)
+        return 0;
+    e0 = a[3] - a[FA_GU_BOLD];
+    e1 = a[4] - a[FA_GU_BOLD + 1];
+    e2 = a[5] - a[FA_GU_BOLD + 2];
+    if (e0 * e0 + e1 * e1 + e2 * e2 <= FA_GUARD_STEADY * FA_GUARD_STEADY)
+        return 0;
+    d0 = mx - a[FA_GU_BOLD] - a[FA_GU_MOLD];
+    d1 = my - a[FA_GU_BOLD + 1] - a[FA_GU_MOLD + 1];
+    d2 = mz - a[FA_GU_BOLD + 2] - a[FA_GU_MOLD + 2];
+    tol = fa_guard_tolerance(a);
+    if (d0 * d0 + d1 * d1 + d2 * d2 > tol * tol)
+        return 0;
+    a[3] = a[FA_GU_BOLD];
+    a[4] = a[FA_GU_BOLD + 1];
+    a[5] = a[FA_GU_BOLD + 2];
+    v = a[FA_GU_VBOLD] / 3.0;
+    for (i = 0; i < 9; i++)
+        a[FA_B_B + i] = i % 4 == 0 ? v : 0.0;
+    a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_PROB] = a[FA_GU_KEEP] = 0.0;
+    return 1;
+}
+
 /* guard.guard_probation */
-/* guard.guard_turn: the field state a probation's re-anchor replaced, turned as the field state
- * is by the prediction (Phi11 = f, row major) */
+/* guard.guard_turn: the kept field, turned as the field state is by the prediction (Phi11 = f,
+ * row major), while it is kept or a probation reads it */
 FA_FUNC void fa_guard_turn(double *a, const double f[9])
 {
     double m0 = a[FA_GU_MOLD], m1 = a[FA_GU_MOLD + 1], m2 = a[FA_GU_MOLD + 2];
+    if (!(a[FA_GU_KEEP] > 0.0 || a[FA_GU_PROB] > 0.0))
+        return; /* nothing kept: nobody reads it */
     a[FA_GU_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2;
     a[FA_GU_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2;
     a[FA_GU_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
@@ -116,12 +178,8 @@ FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, d
         double n = fa_sqrt(bx * bx + by * by + bz * bz);
         int off = fa_fabs(n - p[FA_GU_PMGN]) > FA_GUARD_NORM * p[FA_GU_PMGN] + 3.0 * fa_sqrt(vb);
         if (!(off && a[FA_GU_JUMP] != 0.0) && a[FA_GU_PROB] == 0.0) {
-            int i;
             a[FA_GU_PROB] = FA_GUARD_PROBATION;
-            for (i = 0; i < 3; i++) {
-                a[FA_GU_MOLD + i] = a[i];
-                a[FA_GU_BOLD + i] = a[3 + i];
-            }
+            fa_guard_keep(a, vb);
             return 0;
         }
         if (a[FA_GU_PROB] > 0.0) {

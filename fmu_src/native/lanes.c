@@ -75,7 +75,8 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         for (i = 0; i < FA_BIAS_OWN; i++)
             bsl[i] = FA_S(FM_STATE_SIZE + i);
         ok &= (bsl[FA_B_INIT] != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_SUS) == 0.0) &
-              (FA_S(FM_STATE_SIZE + FA_GU_PROB) == 0.0); /* the guard idle */
+              (FA_S(FM_STATE_SIZE + FA_GU_PROB) == 0.0) &
+              (FA_S(FM_STATE_SIZE + FA_GU_KEEP) == 0.0); /* the guard idle: no episode, nothing kept */
         ang = fa__rotvec_exp(-gx * dt, -gy * dt, -gz * dt, 0, f); /* Phi11 */
         ok &= ang < FA_SINCOS_LIMIT;
         fa__bias_predict_phi(bsl, bprm, f, dt);

@@ -50,7 +50,7 @@ FA_API void fa_bias_lose_track(double *a)
     }
     a[FA_B_GTIME] = 0.0;
     a[FA_B_HAS_MP] = 0.0;
-    fa_guard_accept(a, 0.0);
+    fa_guard_lose_track(a);
 }
 
 /* the upper triangle u = (m00 m01 m02 m11 m12 m22) of a symmetric 3x3 M (row major), and M from it */
@@ -369,6 +369,11 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
         fa_bias_init_from(a, p, mx, my, mz);
         a[FA_B_GTIME] = 0.0;
         return 0;
+    }
+    if (a[FA_GU_KEEP] > 0.0 && fa_guard_return(a, mx, my, mz, dt)) {
+        fa_bias_init_from(a, p, mx, my, mz); /* the disturbance gone: back on the kept bias */
+        a[FA_B_GTIME] = 0.0;
+        return FA_HARD_IRON_CHANGED;
     }
     r = p[FA_B_R];
     fa_bias_load(a, t);
