@@ -7,7 +7,7 @@
 estimator: the model of ``fmu_src/AttitudeEstimatorNative/`` over the C kernel, compiled with the
 system C compiler (:mod:`fieldahrs.fmu.native_fmu`), no Python inside; a ``win64`` binary too where
 ``x86_64-w64-mingw32-gcc`` is installed.  Without a C compiler they are skipped with a message.
-They run the six methods registered in the table of ``model.c``
+They run the six methods registered in the table of ``methods.c``
 (:func:`fieldahrs.fmu.native_fmu.registered_methods`).
 
 ``UUVSensors.fmu`` (the simulation model) is a pythonfmu FMU.

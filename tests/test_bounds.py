@@ -43,7 +43,7 @@ def _keyword(name):
 
 def class_kwargs(name, value):
     """The class keywords that give FMU parameter ``name`` the value, the others at the FMU's
-    start values: a vector keyword's other components, and FMQ's acc_tol (model.c passes the FMU's;
+    start values: a vector keyword's other components, and FMQ's acc_tol (methods.c passes the FMU's;
     FMQ's own default is inf)."""
     base, i = _keyword(name)
     kw = {"bias_compensation": True}
@@ -220,12 +220,12 @@ def test_tunables_set_on_a_running_class_decide_as_the_fmu_in_step_mode(lib):
 
 # ------------------------------------------------------------------ the keywords are the FMU's
 def fmu_vectors(image):
-    """(xs, bs, prm, bprm) of a serialized FMU state (model.c's image, version 4: magic, the u32
+    """(xs, bs, prm, bprm) of a serialized FMU state (fmustate.c's image, version 4: magic, the u32
     header with FA_NV, FA_NFAULT and the four sizes, 13 + 6 FA_NFAULT u32 in all, then time,
     t_started, three doubles per fault kind, the variables, the applied reference field and the
     vectors as little-endian doubles)."""
     u = struct.unpack_from("<12I", image, 8)
-    assert u[0] == 4, "another image version: update this reader with model.c's"
+    assert u[0] == 4, "another image version: update this reader with fmustate.c's"
     nv, nfault, sizes = u[2], u[3], u[5:9]
     head = 2 + 3 * nfault
     f = np.frombuffer(image, dtype="<f8", count=head + nv + 3 + sum(sizes), offset=8 + 4 * (13 + 6 * nfault))

@@ -340,7 +340,7 @@ def test_documentation_is_html_from_the_readme_with_the_bounds(fmu):
     assert "<table>" in html and "<h2>Parameter bounds</h2>" in html
     for name in BOUNDS:
         assert f"<td><code>{name}</code></td>" in html, name
-    assert "<code>fieldahrs_params.c model.c fmi2.c</code>" in html   # inline code, not markdown
+    assert "<code>fieldahrs_params.c model.c methods.c values.c fmustate.c fmi2.c</code>" in html   # inline code, not markdown
     prose = re.sub(r"<code>.*?</code>", "", html)
     assert "**" not in prose and "```" not in prose and "<strong>Error</strong>" in html
 

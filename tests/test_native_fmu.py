@@ -305,7 +305,7 @@ def test_interface_is_the_committed_one(native):
 
 
 def test_method_table_is_in_the_model_description(native):
-    """The table of model.c (FA_METHODS) registers all six methods under their names, and the builder
+    """The table of methods.c (FA_METHODS) registers all six methods under their names, and the builder
     writes it into both model descriptions."""
     reg = native_fmu.registered_methods()
     assert reg == native_fmu.METHOD_NAMES == {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}

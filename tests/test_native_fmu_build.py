@@ -1,4 +1,4 @@
-"""The native estimator FMUs' binaries and their building: no Python in the Linux binary; model.c
+"""The native estimator FMUs' binaries and their building: no Python in the Linux binary; methods.c
 not compiling a method larger than its buffers; the FMU rebuilt from its sources/ giving the same
 outputs; a C host under valgrind; the win64 binary (where mingw-w64 is installed) a PE32+ DLL
 exporting the FMI functions and importing only the C runtime."""
@@ -32,17 +32,17 @@ def test_no_python_in_the_binary(native, tmp_path):
             assert lib.startswith(("linux-vdso", "libc.so", "libm.so", "/lib64/ld-linux", "ld-linux")), out
 
 
-# ------------------------------------------------------------------ compiled from model.c
+# ------------------------------------------------------------------ compiled from methods.c
 def test_a_method_larger_than_the_buffers_does_not_compile(tmp_path):
-    """FA_FIT: model.c does not compile when a registered method's vector exceeds FA_MAX_VECTOR
-    (here FM's 50-double state against a maximum of 32)."""
+    """FA_FIT: methods.c (the method table) does not compile when a registered method's vector
+    exceeds FA_MAX_VECTOR (here FM's 50-double state against a maximum of 32)."""
     if CC is None:
         pytest.skip("no C compiler")
     from fmpy import __file__ as fmpy_file
     hdr = pathlib.Path(fmpy_file).parent / "c-code"
     (tmp_path / "fa_bounds.h").write_text(native_fmu.bounds_header())      # generated at build time
     cmd = [CC, *native_fmu.CFLAGS, "-c", "-I", str(native_fmu.KERNEL_DIR), "-I", str(hdr), "-I", str(tmp_path),
-           "-o", str(tmp_path / "m.o"), str(native_fmu.MODEL_DIR / "model.c")]
+           "-o", str(tmp_path / "m.o"), str(native_fmu.MODEL_DIR / "methods.c")]
     assert subprocess.run(cmd, capture_output=True).returncode == 0
     out = subprocess.run(cmd + ["-DFA_MAX_VECTOR=32"], capture_output=True, text=True)
     assert out.returncode != 0 and "FA_FIT" in out.stderr, out.stderr[-2000:]

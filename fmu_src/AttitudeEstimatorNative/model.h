@@ -2,7 +2,9 @@
  * model.h - the AttitudeEstimator model behind the native FMUs (FMI 2.0 glue: fmi2.c, FMI 3.0
  * glue: fmi3.c).  The model knows nothing of FMI: its variables (value reference = position
  * in FA_VARIABLES), parameter checks, life cycle, doStep on the C kernel (fmu_src/native/) and
- * its state image are here; the glue only maps FMI calls and types onto these functions.
+ * its state image are here; the glue only maps FMI calls and types onto these functions.  Its
+ * units: model.c (life cycle, doStep, the FMI contract), methods.c (the method table), values.c
+ * (the variables, get/set, the parameter checks), fmustate.c (the FMU states).
  *
  * Rules: no allocation (the glue allocates the fa_model struct once, at instantiation, and
  * frees it), no global mutable data, no I/O but the logger callback.  FMU states are kept in
@@ -139,11 +141,11 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
 #define FA_MSG_LEN 240
 
 /* ------------------------------------------------------------------ the method table
- * A method (FMU parameter `method`) is one entry of the static const table FA_METHODS in model.c:
+ * A method (FMU parameter `method`) is one entry of the static const table FA_METHODS in methods.c:
  * its id, name, the sizes of its four kernel vectors and four functions over them (a fifth, the
  * gyro-bias estimate, NULL for a method without one).  The instance
  * keeps every vector in a buffer of FA_MAX_VECTOR doubles (each entry's sizes are checked against
- * it at compile time, FA_FIT in model.c), so adding a method allocates nothing and changes no
+ * it at compile time, FA_FIT in methods.c), so adding a method allocates nothing and changes no
  * struct here.  See README.md, "Adding a method". */
 #ifndef FA_MAX_VECTOR
 #define FA_MAX_VECTOR 640   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method
@@ -238,7 +240,7 @@ fa_status fa_model_set(fa_model *m, fa_type type, unsigned int vr, double value)
  * current time (FMI 3.0's independent variable), or -1 */
 fa_status fa_model_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[], long time_vr);
 /* set_reals: fn names the FMI function in messages; in Step Mode a call with a tunable parameter is
- * checked as a whole (see FA_TUNABLES in model.c) and applied at once, or refused changing nothing */
+ * checked as a whole (see FA_TUNABLES in values.c) and applied at once, or refused changing nothing */
 fa_status fa_model_set_reals(fa_model *m, const char *fn, const unsigned int vr[], size_t n, const double value[]);
 fa_status fa_model_get_ints(fa_model *m, const unsigned int vr[], size_t n, int value[]);
 fa_status fa_model_set_ints(fa_model *m, const unsigned int vr[], size_t n, const int value[]);
@@ -277,5 +279,20 @@ fa_status fa_model_check_dt_max(fa_model *m, const char *fn, double h);
 fa_status fa_model_check_set(fa_model *m, fa_type type, unsigned int vr);
 /* the name of the current state, for messages */
 const char *fa_model_state_name(const fa_model *m);
+
+/* ------------------------------------------------------------------ between the model's units
+ * (not for the glue) */
+#define LOG_ERROR(m, ...) fa_model_log((m), FA_ERROR, "logStatusError", __VA_ARGS__)
+
+/* model.c: ExitInitializationMode refused, the message (naming the parameter) logged and kept */
+fa_status fa__refuse(fa_model *m, const char *fmt, ...);
+/* methods.c: the text of a parameter builder's FA_PRM_ code; the registered methods "1 = FM, ..." */
+const char *fa__prm_why(int rc);
+void fa__registered(char *buf, size_t n);
+/* values.c: the start values; ExitInitializationMode's parameter checks (FA_OK: the method in
+ * *me, the reference field in mref, x0 unless init_from_fields); an FMU state image's tunables */
+void fa__start_values(fa_model_state *s);
+fa_status fa__check_parameters(fa_model *m, const fa_method **me, double mref[3], double x0[3]);
+void fa__apply_tunables(fa_model *m);
 
 #endif

@@ -11,7 +11,7 @@ so the exit status is 0 either way):
   the 9 inputs, ``fmi2DoStep``, one ``fmi2GetReal`` of the 13 outputs, one ``fmi2GetInteger`` of
   ``status``) over ``--c-steps`` (default 1 million) steps, each method with bias compensation
   and FM without, next to an *empty* C FMU with the same interface: the same FMI 2.0 glue (``fmi2.c``) and model
-  (``model.c``: variables, sets, gets) with a no-op ``fa_model_do_step`` (:func:`build_empty_c`);
+  (``model.c``, ``values.c`` ...: variables, sets, gets) with a no-op ``fa_model_do_step`` (:func:`build_empty_c`);
 * the same macro step from an fmpy ``FMU2Slave`` loop (estimator vs the empty C FMU, same run);
 * instantiation to the first completed doStep (C host: dlopen included; fmpy: extract and
   modelDescription parse included) and FMU sizes (with and without the win64 binary);
@@ -46,7 +46,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[3]
 C_HOST = ROOT / "tests" / "chost" / "fmi_bench.c"
 
 #: the empty C model: model.c compiled with its fa_model_do_step renamed away, this one linked instead
-_EMPTY_STEP_C = """/* the benchmark's empty model step: model.c's variables, sets and gets, no computation */
+_EMPTY_STEP_C = """/* the benchmark's empty model step: the model's variables, sets and gets, no computation */
 #include "model.h"
 fa_status fa_model_do_step(fa_model *m, double t, double h)
 {
@@ -58,9 +58,9 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
 def build_empty_c(dest, cc=None) -> pathlib.Path:
     """An FMI 2.0 FMU with AttitudeEstimator's modelDescription and glue whose doStep does nothing.
 
-    Compiled from the same ``fmi2.c`` and ``model.c`` as the native FMU (so sets, gets and the
-    life cycle are the real ones), with ``-Dfa_model_do_step=...`` on ``model.c`` only and a stub
-    ``fa_model_do_step`` in its place: the cost of the FMI interface alone.
+    Compiled from the same units as the native FMU (``fmi2.c``, ``model.c``, ``values.c`` ...: so
+    sets, gets and the life cycle are the real ones), with ``-Dfa_model_do_step=...`` on ``model.c``
+    only and a stub ``fa_model_do_step`` in its place: the cost of the FMI interface alone.
     """
     import subprocess
     import zipfile
@@ -75,8 +75,8 @@ def build_empty_c(dest, cc=None) -> pathlib.Path:
         nf._sources(src, 2)
         (src / "empty_step.c").write_text(_EMPTY_STEP_C)
         objs = []
-        for unit, extra in (("fieldahrs_params.c", []), ("model.c", ["-Dfa_model_do_step=fa__unused_do_step"]),
-                            ("fmi2.c", []), ("empty_step.c", [])):
+        units = [(u, ["-Dfa_model_do_step=fa__unused_do_step"] if u == "model.c" else []) for u in nf.UNITS[2]]
+        for unit, extra in (*units, ("empty_step.c", [])):
             o = tmp / (unit[:-2] + ".o")
             subprocess.run([cc, *nf.CFLAGS, *extra, "-I", str(src), "-c", "-o", str(o), str(src / unit)],
                            check=True, capture_output=True, text=True)

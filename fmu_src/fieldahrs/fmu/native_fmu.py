@@ -4,17 +4,17 @@
 
 :func:`build` writes ``AttitudeEstimator.fmu`` (FMI 2.0) or ``AttitudeEstimator_fmi3.fmu``
 (FMI 3.0) into a folder (model identifier ``AttitudeEstimator`` for both): the model of
-``fmu_src/AttitudeEstimatorNative/`` (``model.c``, its method table, the
-glue ``fmi2.c``/``fmi3.c``) over the C kernel of ``fmu_src/native/``, compiled with the system
-``cc`` (``-O2 -std=c99 -ffp-contract=off -fno-fast-math``: no fused multiply-add, no
-reassociation, so that the floats are the Python reference's), its ``sources/`` (listed in the
-model description; FMI 3.0 also ``sources/buildDescription.xml`` with those flags as its
+``fmu_src/AttitudeEstimatorNative/`` (:data:`MODEL_UNITS`: ``model.c``, ``methods.c`` with the
+method table, ``values.c``, ``fmustate.c``; the glue ``fmi2.c``/``fmi3.c``) over the C kernel of
+``fmu_src/native/``, compiled with the system ``cc`` (``-O2 -std=c99 -ffp-contract=off
+-fno-fast-math``: no fused multiply-add, no reassociation, so that the floats are the Python
+reference's), its ``sources/`` (listed in the model description; FMI 3.0 also ``sources/buildDescription.xml`` with those flags as its
 ``compilerOptions``), and a win64 binary where ``x86_64-w64-mingw32-gcc`` is installed.
 
 The model description is generated from the variable list ``FA_VARIABLES`` of ``model.h`` (one
 source of truth for names, value references, units, start values and descriptions) and the
 parameter bounds of :mod:`fieldahrs.bounds` (``min``/``max``; the same table becomes the C header
-``fa_bounds.h`` of ``sources/``, from which ``model.c`` refuses a value outside them): units with
+``fa_bounds.h`` of ``sources/``, from which ``values.c`` refuses a value outside them): units with
 their SI ``BaseUnit`` (:data:`UNIT_DEFINITIONS`) and the display units deg and deg/s on angles and
 rates, ``method`` an Enumeration (:data:`ENUMERATIONS`; FMI 3.0: the Int64 API), the outputs and
 initial unknowns with ``dependencies=""`` (they change only in doStep: no direct feedthrough),
@@ -56,13 +56,18 @@ FILES = {2: f"{MODEL}.fmu", 3: f"{MODEL}_fmi3.fmu"}
 #: FA_HOT's inlining and AVX clones, off with FA_COMPACT, would take the FMU past its 200 kB limit)
 CFLAGS = ["-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden",
           "-DFA_COMPACT"]
+#: the model's units, one concern each (their declarations in model.h): the life cycle, doStep and
+#: the FMI contract; the method table and its adapters; the variables, get/set and the parameter
+#: checks; the FMU states and their image
+MODEL_UNITS = ["model.c", "methods.c", "values.c", "fmustate.c"]
 #: the translation units (fieldahrs_params.c includes the one-unit kernel)
-UNITS = {2: ["fieldahrs_params.c", "model.c", "fmi2.c"], 3: ["fieldahrs_params.c", "model.c", "fmi3.c"]}
+UNITS = {fmi: ["fieldahrs_params.c", *MODEL_UNITS, f"fmi{fmi}.c"] for fmi in (2, 3)}
 #: the units optimised for size in the shipped binaries: the model's FMI logic (the variables, the
-#: state machine, the log), which runs once per call around the kernel (which keeps -O2) and holds
-#: no float arithmetic whose rounding -Os could change (no fast-math, no contraction either way):
-#: about 0.8 kB of the compressed FMU (fmi2.c / fmi3.c, thin wrappers, come out larger with -Os)
-SIZE_UNITS = ("model.c",)
+#: state machine, the log, the parameter checks, the state image), which runs once per call around
+#: the kernel (which keeps -O2) and holds no float arithmetic whose rounding -Os could change (no
+#: fast-math, no contraction either way): about 0.7 kB of the compressed FMU (fmi2.c / fmi3.c, thin
+#: wrappers, come out larger with -Os)
+SIZE_UNITS = tuple(MODEL_UNITS)
 #: the FMI headers the binary is compiled against (fmpy's; left out of the archive's sources/)
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
@@ -93,14 +98,14 @@ def variables():
 
 
 def registered_methods() -> "dict[int, str]":
-    """The methods of the table ``FA_METHODS`` in ``model.c``: id -> name (the ones the native
+    """The methods of the table ``FA_METHODS`` in ``methods.c``: id -> name (the ones the native
     FMU runs; the others are refused at ExitInitializationMode, naming the parameter ``method``)."""
-    text = (MODEL_DIR / "model.c").read_text()
+    text = (MODEL_DIR / "methods.c").read_text()
     block = text[text.index("static const fa_method FA_METHODS[] = {"):]
     block = block[:block.index("\n};")]
     got = {int(i): n for i, n in _METHOD_ROW.findall(block)}
     if not got or any(METHOD_NAMES.get(i) != n for i, n in got.items()):
-        raise RuntimeError(f"unexpected method table in model.c: {got}")
+        raise RuntimeError(f"unexpected method table in methods.c: {got}")
     return got
 
 
@@ -410,7 +415,7 @@ def build_description() -> str:
 
 def bounds_header() -> str:
     """``fa_bounds.h``: the parameter bounds of :mod:`fieldahrs.bounds` as the X-macro
-    ``FA_BOUNDS(X)``, ``X(name, min, max)`` (model.c refuses a value outside them)."""
+    ``FA_BOUNDS(X)``, ``X(name, min, max)`` (values.c refuses a value outside them)."""
     rows = [f"    X({n}, {float(b.min)!r}, {float(b.max)!r})" for n, b in _bounds().items()]
     body = " \\\n".join(rows)
     return ("/* fa_bounds.h - generated by fieldahrs.fmu.native_fmu from fieldahrs/bounds.py (the table of\n"
@@ -572,7 +577,7 @@ def _sources(dest: pathlib.Path, fmi: int):
         # fieldahrs_params.c builds FA_COMPACT)
         if f.suffix in (".c", ".h") and f.name not in ("pymodule.c", "lanes.c", "image.c"):
             shutil.copy2(f, dest / f.name)
-    for f in ("model.c", "model.h", f"fmi{fmi}.c"):
+    for f in (*MODEL_UNITS, "model.h", f"fmi{fmi}.c"):
         shutil.copy2(MODEL_DIR / f, dest / f)
     (dest / "fa_bounds.h").write_text(bounds_header())
     hdr = _fmi_headers()
