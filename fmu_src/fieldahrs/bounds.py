@@ -4,7 +4,7 @@
 (``fmu_src/AttitudeEstimatorNative``, FMU variable names) to its closed interval ``[min, max]``
 and the reason for it.  The FMU builder (:mod:`fieldahrs.fmu.native_fmu`) writes the intervals into
 both model descriptions (``min``/``max``) and into the C header ``fa_bounds.h`` of the FMU's
-sources, from which ``model.c`` refuses a value outside them: a fixed parameter at
+sources, from which ``values.c`` refuses a value outside them: a fixed parameter at
 ExitInitializationMode, a tunable one when it is set in Step Mode (the value in use kept), each
 with an Error naming it.
 
@@ -23,7 +23,7 @@ more check the table cannot hold: a first communication step longer than it (eve
 a data gap) is refused at that doStep.
 
 The estimator classes take their checks from the same table: each bound's ``keyword`` is the
-class keyword the FMU parameter reaches (the FMU's adapters in ``model.c`` fill the classes'
+class keyword the FMU parameter reaches (the FMU's adapters in ``methods.c`` fill the classes'
 settings from the variables this way; ``"Q[2]"`` is a component of a vector keyword,
 ``"bias_filter.r"`` a setting of the magnetometer-bias filter; None: the same name), and
 :func:`require` refuses a keyword's value outside its parameter's bounds with a ``ValueError``

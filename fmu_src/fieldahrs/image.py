@@ -3,7 +3,7 @@
 ``est.get_image() -> bytes`` and ``est.set_image(b)`` save and restore everything an estimator
 needs to continue bit for bit (its state vectors and the last status), for checkpoints, for
 moving a run to another process, or next to an FMU state.  The layout is the native FMU's image
-idea (``fmu_src/AttitudeEstimatorNative/model.c``) for the estimator alone; every integer
+idea (``fmu_src/AttitudeEstimatorNative/fmustate.c``) for the estimator alone; every integer
 little-endian:
 
 ==========  ==============================================================================

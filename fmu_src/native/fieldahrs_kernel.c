@@ -21,7 +21,7 @@
 #include "rest.c"
 #include "fmq.c"
 /* the library's state images and BatchFM's lanes; the native FMU (FA_COMPACT) has its own image
- * (model.c) and steps one instance */
+ * (fmustate.c) and steps one instance */
 #ifndef FA_COMPACT
 #include "image.c"
 #include "lanes.c"

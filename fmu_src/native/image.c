@@ -1,7 +1,7 @@
 /* image.c - versioned state images with a checksum; part of the one-unit kernel (fieldahrs_kernel.c).
  *
  * The library's state image of an estimator (fieldahrs/image.py is the Python reference, which
- * makes the same bytes): the native FMU's image idea (fmu_src/AttitudeEstimatorNative/model.c)
+ * makes the same bytes): the native FMU's image idea (fmu_src/AttitudeEstimatorNative/fmustate.c)
  * for the estimator alone.  Layout, every integer little-endian:
  *
  *     8 bytes  magic "FAHRSLIB"
