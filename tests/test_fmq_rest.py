@@ -212,3 +212,93 @@ def test_accelerating_away_with_an_unresolved_hard_iron_writes_no_gyro_bias():
             errs[b0] = np.degrees(abs(est.gyro_bias_estimate[2] - data.gyro_bias[-1, 2]))
         assert errs[np.radians(0.5)] < 0.03 and errs[0.02] > 0.3, (seed, errs)
     assert fa.FMQ().bias_std0 == np.radians(0.5)
+
+
+def _interpreted(monkeypatch):
+    """FMQ on the interpreted kernel (the floor of fmq.REST_FIELD_FLOOR2 is the Python reference's)."""
+    from fieldahrs import fmq
+    monkeypatch.setattr(fmq, "_kernel", fmq.fmq_step)
+    monkeypatch.setattr(fmq, "_kernel_run", fmq.fmq_run)
+    return fmq
+
+
+def _rest_then_turning_field():
+    """20 s at rest, then 60 s of tumbling while the world field turns by 4° about the vertical (a
+    heading anomaly crossed in a minute, the BROAD lab's 2-4°); a constant gyro bias of 0.1, -0.1
+    and 0.3 °/s.  Returns (gyro, acc, mag, dt, bias)."""
+    from fieldahrs.rotation import quat_to_dcm
+    rate = 100.0
+    m = tumbling(duration=60.0, rate=rate, amplitude=0.3)
+    w = np.vstack([np.zeros((2000, 3)), m.gyro])
+    mo = from_rates(w, 1.0 / rate)
+    rng = np.random.default_rng(5)
+    bias = np.radians([0.1, -0.1, 0.3])
+    gyro = w + bias + rng.normal(scale=1e-4 * np.sqrt(rate), size=w.shape)
+    acc = mo.acc + rng.normal(scale=0.02, size=w.shape)
+    ref = np.array(fa.base.MAG_REF_EXP1)
+    psi = np.radians(4.0) * np.clip((np.arange(len(w)) - 2000) / 6000.0, 0.0, 1.0)
+    mag = np.empty_like(acc)
+    for k in range(len(w)):
+        c, s = np.cos(psi[k]), np.sin(psi[k])
+        mw = np.array([c * ref[0] - s * ref[1], s * ref[0] + c * ref[1], ref[2]])
+        mag[k] = quat_to_dcm(mo.quat[k]).T @ mw
+    mag += rng.normal(scale=0.2, size=mag.shape)
+    return gyro, acc, mag, mo.dt, bias
+
+
+def test_a_turning_field_leaves_the_bias_measured_at_rest_alone(monkeypatch):
+    """After 20 s at rest (bias std ~0.002 °/s, reopened to rest_bias_std 0.03 °/s on leaving), a
+    field that turns 4° in a minute of motion reads as a 0.07 °/s vertical gyro bias.  With the
+    floor (fmq.REST_FIELD_FLOOR2, 0.1 °/s: the field cannot resolve the bias more finely) the field
+    rows do not update the bias, which stays within 0.004 °/s of the rest's measurement (0.003:
+    the accelerometer's rows and the gyro-bias random walk); without it (floor 0, what FMQ did
+    before) the field pulls it off by over 0.01 °/s (0.017)."""
+    fmq = _interpreted(monkeypatch)
+    gyro, acc, mag, dt, bias = _rest_then_turning_field()
+    err = {}
+    for floor in (fmq.REST_FIELD_FLOOR2, 0.0):
+        monkeypatch.setattr(fmq, "REST_FIELD_FLOOR2", floor)
+        est = fa.FMQ(bias_compensation=False, rest=True)
+        fa.run(est, gyro[:2000], acc[:2000], mag[:2000], dt)
+        at_rest = est.gyro_bias_estimate.copy()
+        assert np.degrees(abs(at_rest[2] - bias[2])) < 0.01         # rest measured it
+        fa.run(est, gyro[2000:], acc[2000:], mag[2000:], dt)
+        err[floor] = np.degrees(abs(est.gyro_bias_estimate[2] - at_rest[2]))
+    floor_err, free_err = err.values()
+    assert floor_err < 0.004 and free_err > 0.01, err
+
+
+def test_field_rows_keep_out_of_a_bias_finer_than_the_floor():
+    """_apply_rows with rest on: a bias whose vertical std is below the floor (0.05 °/s) is moved by
+    the accelerometer's rows only (the field's three rows after them change the attitude, not the
+    bias: the same bias as with the accelerometer's rows alone, bit for bit), P stays symmetric and
+    positive definite; above the floor (0.5 °/s) or without rest the field moves it too."""
+    from fieldahrs import fmq
+
+    def vectors(rest, bias_std):
+        est = fa.FMQ(rest=rest)
+        xs, prm = est._xs, est._params()
+        P = np.diag([1e-4, 1e-4, 4e-4] + [np.radians(bias_std) ** 2] * 3)
+        c = 0.3 * np.sqrt(P[0, 0] * P[3, 3])
+        P[0, 4] = P[4, 0] = P[1, 3] = P[3, 1] = c
+        P[2, 5] = P[5, 2] = 0.3 * np.sqrt(P[2, 2] * P[5, 5])
+        xs[fmq._P:fmq._P + 36] = P.ravel()
+        return xs, prm
+
+    r = 1e-3
+    rows = [0.004, 0.0, 0.5, 0.0, r, -0.003, -0.5, 0.0, 0.0, r, 0.0, 0.0, 0.0, 0.0, r,      # accelerometer
+            0.006, 0.0, 0.3, 0.4, r, -0.002, -0.3, 0.0, 0.2, r, 0.005, -0.4, -0.2, 0.0, r]  # field
+    b = {}
+    for rest, std in ((True, 0.05), (True, 0.5), (False, 0.05)):
+        xs, prm = vectors(rest, std)
+        fmq._apply_rows(xs, prm, rows, 6, 3)
+        P = np.array(xs[fmq._P:fmq._P + 36]).reshape(6, 6)
+        assert np.array_equal(P, P.T) and np.linalg.eigvalsh(P).min() > 0.0
+        xa, pa = vectors(rest, std)
+        fmq._apply_rows(xa, pa, rows[:15], 3, 3)
+        b[rest, std] = (np.array(xs[fmq._BG:fmq._BG + 3]), np.array(xa[fmq._BG:fmq._BG + 3]))
+    full, acc_only = b[True, 0.05]
+    assert np.array_equal(full, acc_only) and np.abs(full).max() > 0.0
+    for key in ((True, 0.5), (False, 0.05)):
+        full, acc_only = b[key]
+        assert np.abs(full - acc_only).max() > 1e-3 * np.abs(acc_only).max()

@@ -110,6 +110,15 @@ REANCHOR_CHORD2 = 0.2679491924311228
 #: 2.35 tau_mag, plus the innovations' low-pass
 #: (:data:`~fieldahrs.gating.INNOV_TAU`)
 BIAS_OPEN_TAUS = 3.0
+#: with ``rest``, the field's rows leave the gyro bias alone while its standard deviation (the
+#: vertical component's) is below this, rad/s (0.1 °/s): a field whose direction varies by a few
+#: degrees across the space the sensor moves through (BROAD: 2-4° between the rest place and the
+#: motion volume) looks, over the tens of seconds of a crossing, like a gyro bias of that order, so
+#: the field cannot resolve the bias more finely than this and must not undo what rest measured
+#: more finely (:func:`_apply_rows`).  After a rest the bias std is about 0.002 °/s and the random
+#: walk ``gyro_bias_noise`` (5e-5) brings it to 0.1 °/s in about 20 min; the field alone does not
+#: bring it below 0.02 °/s on BROAD, so before any rest it learns the bias as without ``rest``
+REST_FIELD_FLOOR2 = math.radians(0.1) ** 2
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
 FMQ_OUTPUT_SIZE = 13
 
@@ -424,9 +433,10 @@ def fmq_rest(xs, rs, prm, rprm, a_ok, aux, auy, auz, an):
     xs[_BG], xs[_BG + 1], xs[_BG + 2] = xs[_BG] + dx[3], xs[_BG + 1] + dx[4], xs[_BG + 2] + dx[5]
 
 
-def _apply_rows(xs, prm, rows, nrows):
+def _apply_rows(xs, prm, rows, nrows, na=None):
     r"""The sequential scalar updates of :func:`fmq_correct` (rows of 5: ν, H (3, the δθ block), r),
-    then the correction folded into q and b; returns ``COV_RESET`` or 0.
+    then the correction folded into q and b; returns ``COV_RESET`` or 0.  Rows from ``na`` on are
+    the field's (None: none are).
 
     A row with an infinite r is skipped (it carries no information; the Joseph form's
     :math:`r\,kk^T` would be ∞·0).  If P is no longer finite with a positive diagonal it goes back
@@ -435,8 +445,11 @@ def _apply_rows(xs, prm, rows, nrows):
     Per row: :math:`u = Ph`, :math:`s = h^Tu + r`, :math:`k = u/s`, :math:`v = \nu - h^T\delta x`,
     :math:`P \leftarrow P - ku^T`, :math:`\delta x \mathrel{+}= kv`.  With the bias lock (some
     :math:`|\nu|` > ``bias_lock``, gyro bias on) the bias rows of k are zero, a suboptimal gain, so
-    the Joseph form :math:`P \leftarrow (I - kh^T)P(I - kh^T)^T + r\,kk^T`.  The new P is computed on its
-    upper triangle only (diagonal included) and the lower one mirrored (:func:`_mirror`): P is
+    the Joseph form :math:`P \leftarrow (I - kh^T)P(I - kh^T)^T + r\,kk^T`.  The same for a field row
+    with ``rest`` while the vertical bias variance :math:`P_{b_zb_z}` is below
+    :data:`REST_FIELD_FLOOR2` (the bias measured at rest is finer than the field can tell; the lower
+    triangle mirrored first, the accelerometer's rows having updated only the upper one).  The new
+    P is computed on its upper triangle only (diagonal included) and the lower one mirrored (:func:`_mirror`): P is
     exactly symmetric by construction."""
     ns = int(prm[_NS])
     st = 0
@@ -448,6 +461,8 @@ def _apply_rows(xs, prm, rows, nrows):
             if v > big:
                 big = v
         lock = big > prm[_BLOCK]
+    floor = ns > 3 and prm[_HAS_REST] != 0.0 and na is not None
+    whole = False                      # the lower triangle mirrored before a field row's Joseph form
     dx = [0.0] * 6
     u = [0.0] * 6
     k = [0.0] * 6
@@ -468,7 +483,13 @@ def _apply_rows(xs, prm, rows, nrows):
         v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2])
         for i in range(ns):
             k[i] = u[i] / s
-        if lock:
+        joseph = lock
+        if not lock and floor and a >= na and xs[_P + 35] < REST_FIELD_FLOOR2:
+            joseph = True
+            if not whole:
+                _mirror(xs, ns)
+                whole = True
+        if joseph:
             # 3a. suboptimal gain (bias rows zero) -> Joseph form: M = (I - k h^T) P in full (its rows' δθ
             #     columns give M h), then P = M (I - k h^T)^T + r k k^T on the upper triangle, mirrored at
             #     once (the next row's h^T P and M read whole rows)
@@ -621,7 +642,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
         xs[_BCLK] = 0.0
     fmq_error_memory(xs, prm, dt)
     if nrows:
-        st |= _apply_rows(xs, prm, rows, nrows)
+        st |= _apply_rows(xs, prm, rows, nrows, na)
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler((xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3]))
     return st
 
