@@ -898,7 +898,7 @@ FA_FUNC double fa_fmq_predict_no_gyro(double *xs, const double *prm, double dt);
 FA_FUNC double fa_fmq_gap(double *xs, const double *prm, double dt);
 FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double *rprm, int a_ok, double aux,
                          double auy, double auz, double an);
-FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows);
+FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows, int na);
 /* fmq_correct: the correction part (its dt and w2 unused: FMQ keeps its step in xs) */
 FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, double dtc, int a_ok, double aux,
                            double auy, double auz, int m_ok, double mx, double my, double mz, double w2, void *ctx);

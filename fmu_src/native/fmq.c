@@ -20,6 +20,10 @@ FA_API void fa_bias_reopen(double *a, const double *p, double mx, double my, dou
 
 /* ------------------------------------------------------------------ fmq.py */
 
+/* fmq.REST_FIELD_FLOOR2: radians(0.1)**2 (rad/s)^2; with rest the field's rows leave a gyro bias
+ * whose vertical variance is below this alone (fa__apply_rows_ns) */
+#define FA_FMQ_REST_FIELD_FLOOR2 3.046174197867086e-06
+
 /* fmq.measurement_rows: v = R(q)^T r and the rows of H = [v]x */
 FA_FUNC void fa_measurement_rows(const double q[4], const double r[3], double v[3], double H[3][3])
 {
@@ -440,9 +444,9 @@ FA_FUNC void fa_fmq_rest(double *xs, double *rs, const double *prm, const double
 }
 
 /* fmq._apply_rows on ns = prm[FA_QP_NS] error states (3, or 6 with the gyro bias): see fa__apply_rows */
-FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows, int nrows, int ns)
+FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows, int nrows, int na, int ns)
 {
-    int st = 0, lock = 0, a, i, j, bad = 0;
+    int st = 0, lock = 0, fl, whole = 0, a, i, j, bad = 0;
     double dx[6], u[6], k[6], hP[6], r4[4], q[4], nq, P[36];
     /* P is worked on in a local copy (no aliasing with xs: the compiler keeps it in registers and
      * may use packed SSE2 arithmetic, which rounds like the scalar one; no contraction) */
@@ -459,9 +463,11 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
         }
         lock = big > prm[FA_QP_BLOCK];
     }
+    fl = ns > 3 && prm[FA_QP_HAS_REST] != 0.0;
     for (a = 0; a < nrows; a++) {
         double nu = rows[5 * a], h0 = rows[5 * a + 1], h1 = rows[5 * a + 2], h2 = rows[5 * a + 3], r = rows[5 * a + 4];
         double s, v;
+        int joseph;
         if (!(r < INFINITY))
             continue; /* no information: k = 0 exactly */
         /* 1. u = P h from the upper triangle only, P[c][i] for P[i][c] (without the lock the lower
@@ -476,7 +482,17 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
         v = nu - (h0 * dx[0] + h1 * dx[1] + h2 * dx[2]);
         for (i = 0; i < ns; i++)
             k[i] = u[i] / s;
-        if (lock) {
+        joseph = lock;
+        if (!lock && fl && a >= na && P[35] < FA_FMQ_REST_FIELD_FLOOR2) {
+            /* a field row with rest and a bias finer than the field can tell: zero bias gain too, the
+             * lower triangle mirrored first (the accelerometer's rows updated only the upper one) */
+            joseph = 1;
+            if (!whole) {
+                fa__mirror6(P, ns);
+                whole = 1;
+            }
+        }
+        if (joseph) {
             /* 3a. Joseph form: M = (I - k h^T) P in full, then P = M (I - k h^T)^T + r k k^T on the
              * upper triangle, mirrored at once (the next row's h^T P and M read whole rows) */
             for (i = 3; i < ns; i++)
@@ -546,14 +562,15 @@ FA_FUNC int fa__apply_rows_ns(double *xs, const double *prm, const double *rows,
     return st;
 }
 
-/* fmq._apply_rows: the sequential scalar updates; returns COV_RESET or 0.  The body is called
- * with the state's size as a constant (6 or 3), so that in the one-unit build gcc unrolls and
- * vectorises its loops for that size: the same operations in the same order, the same floats. */
-FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows)
+/* fmq._apply_rows: the sequential scalar updates; returns COV_RESET or 0.  Rows from na on are the
+ * field's (na = nrows: none are).  The body is called with the state's size as a constant (6 or 3),
+ * so that in the one-unit build gcc unrolls and vectorises its loops for that size: the same
+ * operations in the same order, the same floats. */
+FA_FUNC int fa__apply_rows(double *xs, const double *prm, const double *rows, int nrows, int na)
 {
     if (prm[FA_QP_NS] > 3.0)
-        return fa__apply_rows_ns(xs, prm, rows, nrows, 6);
-    return fa__apply_rows_ns(xs, prm, rows, nrows, 3);
+        return fa__apply_rows_ns(xs, prm, rows, nrows, na, 6);
+    return fa__apply_rows_ns(xs, prm, rows, nrows, na, 3);
 }
 
 /* fmq.fmq_correct: returns the status bits */
@@ -776,7 +793,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
         xs[FA_Q_BCLK] = 0.0;
     fa__fmq_error_memory(xs, prm, dt);
     if (nrows)
-        st |= fa__apply_rows(xs, prm, rows, nrows);
+        st |= fa__apply_rows(xs, prm, rows, nrows, na);
     fa_quat_to_euler(xs + FA_Q_Q, xs + FA_Q_E);
     return st;
 }
