@@ -282,3 +282,67 @@ def test_a_magnet_near_the_path_is_never_silent():
     r, err, sig, k0 = x["r"], x["err"], x["sigma"], x["k0"]
     assert err[k0:].max() > 15.0                                     # the fault did what it says
     assert C.silent_share(err, sig, r.status, k0) < 0.01
+
+
+def test_the_tilt_reanchor_takes_roll_and_pitch_from_gravity_and_yaw_from_a_plausible_field():
+    """fmq_tilt_reanchor by hand: a^u of a body rolled by 20° and pitched by -10° gives those
+    angles; the field of the reference seen at yaw 40° gives yaw 40° (to 1e-9 rad); a field of
+    twice the norm (not an Earth field) or m_ok False keeps q's yaw; P's attitude block is its
+    prior with no cross terms, the 30° clocks are 0."""
+    from fieldahrs import fmq as q
+    from fieldahrs.rotation import euler_to_dcm
+    est = fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1)
+    prm = est._params()
+    phi, theta, psi = math.radians(20.0), math.radians(-10.0), math.radians(40.0)
+    R = np.asarray(euler_to_dcm(phi, theta, psi))
+    au = R.T @ np.array([0.0, 0.0, -1.0])
+    m = R.T @ np.asarray(fa.base.MAG_REF_EXP1, dtype=float)
+
+    def fresh():
+        xs = [0.0] * q.FMQ_STATE_SIZE
+        xs[q._E + 2] = 1.0                                     # q's yaw, rad
+        for i in range(36):
+            xs[q._P + i] = 0.3
+        xs[q._TMAG], xs[q._TACC] = 1.5, 2.5
+        return xs
+
+    xs = fresh()
+    q.fmq_tilt_reanchor(xs, prm, *au, True, *m)
+    np.testing.assert_allclose(xs[q._E:q._E + 3], (phi, theta, psi), atol=1e-9)
+    P = np.reshape(xs[q._P:q._P + 36], (6, 6))
+    assert np.all(np.diag(P)[:3] == np.asarray(prm[q._P0:q._P0 + 3]))
+    assert np.all(P[:3, 3:] == 0.0) and np.all(P[3:, :3] == 0.0) and P[0, 1] == 0.0
+    assert np.all(P[3:, 3:] == 0.3)                            # the gyro bias's block kept
+    assert xs[q._TMAG] == xs[q._TACC] == 0.0
+    for ok, field in ((True, 2.0 * m), (False, m)):
+        xs = fresh()
+        q.fmq_tilt_reanchor(xs, prm, *au, ok, *field)
+        np.testing.assert_allclose(xs[q._E:q._E + 3], (phi, theta, 1.0), atol=1e-9)
+
+
+def test_gravity_thirty_degrees_off_the_attitude_for_the_timeout_reanchors_the_tilt():
+    """fmq_correct, level attitude (tau_acc long: q stays put): a^u 40° off it (of g's norm) flags
+    DEGRADED and runs the clock;
+    the first sample past gate_timeout re-anchors (GATE_REANCHOR) at a^u's tilt; 25° off (chord²
+    0.19 < 2 - 2 cos 30° = 0.268) never does."""
+    from fieldahrs import fmq as q
+    for deg, expect in ((40.0, True), (25.0, False)):
+        est = fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1, acc_lowpass=0.0, tau_acc=1e4)   # rows that barely pull
+        xs, es, rs, bs, prm, eprm, rprm, bprm = est._vectors()
+        q.fmq_init(xs, prm, 0.0, 0.0, 0.0)
+        xs[q._DT] = 0.01
+        a = math.radians(deg)
+        au = (0.0, math.sin(a), -math.cos(a))                # rolled by -deg
+        hits = []
+        for k in range(int(prm[q._RGTO] / 0.01) + 20):
+            xs[q._DT] = 0.01
+            st = q.fmq_correct(xs, bs, prm, 0.01, True, *au, False, 0.0, 0.0, 0.0, 0.0, (es, rs, eprm, rprm))
+            if st & fa.Status.GATE_REANCHOR:
+                hits.append(k)
+                break
+            assert bool(st & fa.Status.DEGRADED) == expect
+        if expect:
+            assert len(hits) == 1 and abs((hits[0] + 1) * 0.01 - prm[q._RGTO]) <= 0.011
+            assert xs[q._E] == pytest.approx(-a, abs=1e-12) and abs(xs[q._E + 1]) < 1e-12
+        else:
+            assert hits == []

@@ -343,10 +343,17 @@ def test_fmq_learns_a_gyro_bias_step_within_a_minute():
         assert cv[0][fa.fmq._P + 35] > math.radians(0.1) ** 2
 
 
-def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
+#: a glitch about a horizontal axis: -17.4 rad/s on x for 0.134 s rolls the body by 134°
+TILT_GLITCH = dict(axis=0, magnitude=-17.4, duration=0.134)
+
+
+@pytest.mark.parametrize("kw", [{}, TILT_GLITCH], ids=["yaw", "roll"])
+def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch(kw):
     """20 rad/s on z for 0.1 s turns FMQ by 115°: it re-anchors on the field (before: 34 s back, 10.6 %
-    silent)."""
-    x = _campaign_run("gyro_glitch", "FMQ")
+    silent).  -17.4 rad/s on x for 0.134 s rolls it by 134°: the field's dip, tested against the
+    attitude's gravity, is implausible, so the accelerometer re-anchors the tilt (before: 53 s back
+    on the campaign's seed 4, the field out until the accelerometer's rows had pulled the tilt back)."""
+    x = _campaign_run("gyro_glitch", "FMQ", **kw)
     assert x["err"][x["k0"]:].max() > 90.0                   # the fault did what it says
     back = C.back_after(x["err"], x["k_end"], C.RATE)
     assert back is not None and back <= 20.0
@@ -355,12 +362,14 @@ def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch():
 
 
 @pytest.mark.skipif(not fa.native.AVAILABLE, reason="the C kernel is not built")
-@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch", "long_magnet"])
+@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch", "long_magnet", "tilt_glitch"])
 def test_c_equals_python_through_the_guard(name):
     """Every branch of the guard (learn, restore, probation, the return to a kept pair, FMQ's
     re-anchor and opened covariance) in C and interpreted, sample by sample, bit for bit."""
     if name == "long_magnet":
         x = _campaign_run("body_magnet", "FM+bias", after=5.0, **LONG_MAGNET)
+    elif name == "tilt_glitch":
+        x = _campaign_run("gyro_glitch", "FM+bias", start=20.0, after=10.0, **TILT_GLITCH)
     else:
         x = _campaign_run(name, "FM+bias", start=20.0, after=25.0)
     n = len(x["g"])

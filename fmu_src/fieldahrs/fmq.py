@@ -92,7 +92,8 @@ _TMAG = _FN2 + 3                       # how long (s) the field has disagreed wi
 _INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
 _BCLK = _INNOV + 6                     # how long (s) the field's heading disagreement has exceeded bias_lock
 _EMEM = _BCLK + 1                      # e², the innovations' size, decaying at the correction's pace
-FMQ_STATE_SIZE = _EMEM + 1
+_TACC = _EMEM + 1                      # how long (s) the accelerometer has disagreed with q by over 30°
+FMQ_STATE_SIZE = _TACC + 1
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
@@ -582,6 +583,15 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
             t = e / prm[_ASOFT]
             r = prm[_TA2] * g2 * (1.0 + t * t)
             au = (aux, auy, auz)
+            d0, d1, d2 = aux - va[0], auy - va[1], auz - va[2]
+            if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:
+                st |= _DEGRADED                # gravity of g's norm 30° off the attitude: tilt not to be trusted
+                xs[_TACC] += dt
+                if xs[_TACC] > prm[_RGTO]:
+                    fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz)
+                    return st | _REANCHOR
+            else:
+                xs[_TACC] = 0.0
             for i in range(3):
                 rows[5 * nrows:5 * nrows + 5] = (au[i] - va[i], Ha[i][0], Ha[i][1], Ha[i][2], r)
                 nrows += 1
@@ -731,11 +741,36 @@ def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
         phi, theta = accel_tilt((aux, auy, auz))
     else:
         phi, theta = xs[_E], xs[_E + 1]
-    q = euler_to_quat(phi, theta, tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]))
+    fmq_anchor(xs, prm, phi, theta, tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]))
+
+
+def fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz):
+    r"""The low-passed specific force, of g's norm, has disagreed with the attitude's gravity by
+    over 30° for ``gate_timeout``: the tilt is what is wrong (a gyro glitch about a horizontal axis
+    turned it; the field cannot say so, since its dip is tested against that gravity).  Roll and
+    pitch from a^u (:func:`accel_tilt`); yaw from the compensated field m where it is a plausible
+    Earth field against the *measured* gravity (the bias filter passed it, ``m_ok``, and its norm
+    and its dip with a^u are within ``mag_norm_gate`` and ``mag_dip_gate``), else q's yaw
+    (:func:`fmq_anchor`, ``GATE_REANCHOR``)."""
+    phi, theta = accel_tilt((aux, auy, auz))
+    psi = xs[_E + 2]
+    if m_ok:
+        mn = math.sqrt(mx * mx + my * my + mz * mz)
+        c = -(mx * aux + my * auy + mz * auz) / mn
+        dip = trig.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
+        if abs(mn / prm[_MGN] - 1.0) <= prm[_MNGATE] and abs(dip - prm[_DIPREF]) <= prm[_MDGATE]:
+            psi = tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL])
+    fmq_anchor(xs, prm, phi, theta, psi)
+
+
+def fmq_anchor(xs, prm, phi, theta, psi):
+    """q at the Euler angles (φ, θ, ψ), P's attitude block back to its prior
+    (:func:`fmq_open_attitude`), the gyro bias and its covariance kept, both 30° clocks at 0."""
+    q = euler_to_quat(phi, theta, psi)
     xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler(q)
     fmq_open_attitude(xs, prm)
-    xs[_TMAG] = 0.0
+    xs[_TMAG] = xs[_TACC] = 0.0
 
 
 def fmq_open_attitude(xs, prm):

@@ -55,7 +55,7 @@ __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 57, 30, 117, 15, 13
-KERNEL_VERSION = 17
+KERNEL_VERSION = 18
 #: runs per block of :func:`fm_lanes`'s state array (the kernel's FA_LANE_BLOCK, checked at load)
 LANE_BLOCK = 16
 
@@ -409,7 +409,7 @@ def fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status):
     _lib.fa_fm_lanes(ptrs[0], M, *ptrs[1:6], float(dt), ptrs[6])
 
 # ----------------------------------------------------------------------------- (fmq) FMQ's kernel
-FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 387, 53, 13
+FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 388, 53, 13
 ELLIPSOID_STATE_SIZE, ELLIPSOID_PARAM_SIZE, REST_STATE_SIZE, REST_PARAM_SIZE = 187, 7, 9, 5
 _FMQ_VECTORS = (("xs", FMQ_STATE_SIZE, True), ("es", ELLIPSOID_STATE_SIZE, True), ("rs", REST_STATE_SIZE, True),
                 ("bs", BIAS_STATE_SIZE, True), ("prm", FMQ_PARAM_SIZE, False), ("eprm", ELLIPSOID_PARAM_SIZE, False),

@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 17
+#define FA_KERNEL_VERSION 18
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -687,7 +687,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 387)
+/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 388)
  * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
  * [7..9]   gyro bias b (rad/s)
  * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
@@ -704,10 +704,11 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)
  * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3)
  * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock)
- * [386] e², the innovations' size decaying at tau_mag's pace (fmq_error_memory): the std's term */
+ * [386] e², the innovations' size decaying at tau_mag's pace (fmq_error_memory): the std's term
+ * [387] how long (s) the accelerometer has disagreed with q by over 30 deg (the tilt re-anchor's clock) */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 12)
+#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 13)
 #define FA_Q_Q 0
 #define FA_Q_E 4
 #define FA_Q_BG 7
@@ -733,6 +734,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_INNOV (FA_Q_TMAG + 1)
 #define FA_Q_BCLK (FA_Q_INNOV + 6)
 #define FA_Q_EMEM (FA_Q_BCLK + 1)
+#define FA_Q_TACC (FA_Q_EMEM + 1)
 /* fmq.BIAS_OPEN_TAUS: the bias clock's limit in tau_mag */
 #define FA_FMQ_BIAS_OPEN_TAUS 3.0
 

@@ -588,13 +588,26 @@ FA_RARE void fa_fmq_open_attitude(double *xs, const double *prm)
     xs[FA_Q_P + 14] = prm[FA_QP_P0 + 2];
 }
 
+/* fmq.fmq_anchor: q at (phi, theta, psi), P's attitude block to its prior, both 30 deg clocks at 0 */
+static void fa__fmq_anchor(double *xs, const double *prm, double phi, double theta, double psi)
+{
+    double q[4];
+    int i;
+    fa_euler_to_quat(phi, theta, psi, q);
+    for (i = 0; i < 4; i++)
+        xs[FA_Q_Q + i] = q[i];
+    fa_quat_to_euler(q, xs + FA_Q_E);
+    fa_fmq_open_attitude(xs, prm);
+    xs[FA_Q_TMAG] = 0.0;
+    xs[FA_Q_TACC] = 0.0;
+}
+
 /* fmq.fmq_reanchor: the attitude from the field attitude of this sample, P's attitude block to its
  * prior (no cross terms), the gyro bias and its covariance kept */
 FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux, double auy, double auz, double mx,
                              double my, double mz)
 {
-    double phi, theta, m[3], q[4];
-    int i;
+    double phi, theta, m[3];
     if (a_ok) {
         double au[3];
         au[0] = aux;
@@ -608,12 +621,34 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
     m[0] = mx;
     m[1] = my;
     m[2] = mz;
-    fa_euler_to_quat(phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]), q);
-    for (i = 0; i < 4; i++)
-        xs[FA_Q_Q + i] = q[i];
-    fa_quat_to_euler(q, xs + FA_Q_E);
-    fa_fmq_open_attitude(xs, prm);
-    xs[FA_Q_TMAG] = 0.0;
+    fa__fmq_anchor(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]));
+}
+
+/* fmq.fmq_tilt_reanchor: the low-passed specific force 30 deg off the attitude's gravity for
+ * gate_timeout: roll and pitch from it, yaw from the field where it is a plausible Earth field
+ * against the measured gravity, else q's yaw */
+static void fa__fmq_tilt_reanchor(double *xs, const double *prm, double aux, double auy, double auz, int m_ok,
+                                  double mx, double my, double mz)
+{
+    double phi, theta, psi = xs[FA_Q_E + 2], au[3];
+    au[0] = aux;
+    au[1] = auy;
+    au[2] = auz;
+    fa_accel_tilt(au, &phi, &theta);
+    if (m_ok) {
+        double mn = fa_sqrt(mx * mx + my * my + mz * mz);
+        double c = -(mx * aux + my * auy + mz * auz) / mn;
+        double dip = fa_asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
+        if (fa_fabs(mn / prm[FA_QP_MGN] - 1.0) <= prm[FA_QP_MNGATE] &&
+            fa_fabs(dip - prm[FA_QP_DIPREF]) <= prm[FA_QP_MDGATE]) {
+            double m[3];
+            m[0] = mx;
+            m[1] = my;
+            m[2] = mz;
+            psi = fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]);
+        }
+    }
+    fa__fmq_anchor(xs, prm, phi, theta, psi);
 }
 
 /* fmq.fmq_bias_clock: the heading part of the field's low-passed innovation over bias_lock for
@@ -699,10 +734,20 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
         } else {
             double t = e / prm[FA_QP_ASOFT];
             double r = prm[FA_QP_TA2] * g2 * (1.0 + t * t);
-            double au[3];
+            double au[3], d0 = aux - va[0], d1 = auy - va[1], d2 = auz - va[2];
             au[0] = aux;
             au[1] = auy;
             au[2] = auz;
+            if (d0 * d0 + d1 * d1 + d2 * d2 > prm[FA_QP_RANC2]) {
+                st |= FA_DEGRADED; /* gravity of g's norm 30 deg off the attitude: tilt not to be trusted */
+                xs[FA_Q_TACC] += dt;
+                if (xs[FA_Q_TACC] > prm[FA_QP_RGTO]) {
+                    fa__fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz);
+                    return st | FA_GATE_REANCHOR;
+                }
+            } else {
+                xs[FA_Q_TACC] = 0.0;
+            }
             for (i = 0; i < 3; i++) {
                 double *row = rows + 5 * nrows;
                 row[0] = au[i] - va[i];
