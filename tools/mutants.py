@@ -28,7 +28,8 @@ DESELECT = "not c_equals and not identical and not bit_for_bit and not native an
 # quick tests kill costs seconds
 SLOW = ("broad or covers_its_yaw_error or body_magnet or wrong_sign_is_kept or back_within_twenty or gate_false"
         " or hard_iron_ramp or 10hz or frozen_magnetometer_is_flagged or stuck_gyro_is_flagged"
-        " or each_cause_is_named or norm_test_flags or predict_then_update or run_with_masks_is_step")
+        " or each_cause_is_named or norm_test_flags or predict_then_update or run_with_masks_is_step"
+        " or chased or gyro_glitch")
 
 TAU = "(dt / GUARD_NORM_TAU if dt < GUARD_NORM_TAU else 1.0)"
 M = [
@@ -170,13 +171,37 @@ M = [
     ("fmq.py", "    if not (hh > 0.0 and x * x > c * c * hh):", "    if not (hh > 0.0 and x * x > c * c):"),
     ("fmq.py", "            if xs[_P + 7 * j] < v:\n                xs[_P + 7 * j] = v", "            if xs[_P + 7 * j] < v:\n                pass"),
     # ------------------------------------------------------------- guard.py: the kept field and bias
-    ("guard.py", "                a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]", "                a[_MOLD + i], a[_BOLD + i] = a[i], a[i]"),
+    ("guard.py", "        a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]", "        a[_MOLD + i], a[_BOLD + i] = a[i], a[i]"),
     ("guard.py", "            a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]", "            pass"),
-    ("guard.py", "        if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:",
-     "        if d0 * d0 + d1 * d1 + d2 * d2 <= 4.0 * GUARD_STEADY * GUARD_STEADY:"),
+    ("guard.py", "        if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:\n            a[_SUS], a[_PROB]",
+     "        if d0 * d0 + d1 * d1 + d2 * d2 <= 4.0 * GUARD_STEADY * GUARD_STEADY:\n            a[_SUS], a[_PROB]"),
     ("guard.py", "    a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2", "    a[_MOLD + 1] = f[1] * m0 + f[4] * m1 + f[5] * m2"),
     ("euler.py", "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0) + e2)",
      "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0))"),
+    # ------------------------------------------------------------- guard.py: the return to a kept pair
+    ("guard.py", "if v0 * v0 + v1 * v1 + v2 * v2 <= GUARD_STEADY * GUARD_STEADY:\n        return False",
+     "if False:\n        return False"),
+    ("guard.py", "if e0 * e0 + e1 * e1 + e2 * e2 <= GUARD_STEADY * GUARD_STEADY:\n        return False",
+     "if False:\n        return False"),
+    ("guard.py", "return GUARD_STEADY + GUARD_DRIFT * (GUARD_MAX - a[_KEEP])", "return GUARD_STEADY + GUARD_DRIFT * a[_KEEP]"),
+    ("guard.py", "    v = a[_VBOLD] / 3.0", "    v = a[_VBOLD]"),
+    ("guard.py", "    a[_SUS] = a[_TDEV] = a[_PROB] = a[_KEEP] = 0.0\n    return True", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n    return True"),
+    ("guard.py", "        if not a[_KEEP] > 0.0:         # the episode begins", "        if True:         # the episode begins"),
+    ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_norm", "    a[_SUS] = a[_PROB] = 0.0\n\n\ndef guard_norm"),
+    ("guard.py", "    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):\n        return\n    m0", "    if not a[_KEEP] > 0.0:\n        return\n    m0"),
+    ("guard.py", "    if d0 * d0 + d1 * d1 + d2 * d2 > tol * tol:\n        return False", "    if d0 * d0 + d1 * d1 + d2 * d2 > 9.0 * tol * tol:\n        return False"),
+    ("magbias.py", "guard_return(a, mx, my, mz, dt, _B):\n        bias_init_from(a, p, mx, my, mz)",
+     "guard_return(a, mx, my, mz, dt, _B):\n        pass"),
+    # ------------------------------------------------------------- fmq.py: the tilt re-anchor
+    ("fmq.py", "if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:\n                st |= _DEGRADED                # gravity",
+     "if d0 * d0 + d1 * d1 + d2 * d2 > 4.0 * prm[_RANC2]:\n                st |= _DEGRADED                # gravity"),
+    ("fmq.py", "if xs[_TACC] > prm[_RGTO]:", "if xs[_TACC] > 2.0 * prm[_RGTO]:"),
+    ("fmq.py", "            else:\n                xs[_TACC] = 0.0", "            else:\n                pass"),
+    ("fmq.py", "            psi = tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL])\n    fmq_anchor", "            pass\n    fmq_anchor"),
+    ("fmq.py", "abs(dip - prm[_DIPREF]) <= prm[_MDGATE]:\n            psi", "True:\n            psi"),
+    ("fmq.py", "c = -(mx * aux + my * auy + mz * auz) / mn", "c = (mx * aux + my * auy + mz * auz) / mn"),
+    ("fmq.py", "    xs[_TMAG] = xs[_TACC] = 0.0", "    xs[_TMAG] = 0.0"),
+    ("fmq.py", "    phi, theta = accel_tilt((aux, auy, auz))\n    psi = xs[_E + 2]", "    phi, theta = xs[_E], xs[_E + 1]\n    psi = xs[_E + 2]"),
 ]
 
 
