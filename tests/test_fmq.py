@@ -320,21 +320,21 @@ def test_the_tilt_reanchor_takes_roll_and_pitch_from_gravity_and_yaw_from_a_plau
         np.testing.assert_allclose(xs[q._E:q._E + 3], (phi, theta, 1.0), atol=1e-9)
 
 
-def test_gravity_thirty_degrees_off_the_attitude_for_the_timeout_reanchors_the_tilt():
-    """fmq_correct, level attitude (tau_acc long: q stays put): a^u 40° off it (of g's norm) flags
-    DEGRADED and runs the clock;
-    the first sample past gate_timeout re-anchors (GATE_REANCHOR) at a^u's tilt; 25° off (chord²
-    0.19 < 2 - 2 cos 30° = 0.268) never does."""
+def test_gravity_sixty_degrees_off_the_attitude_for_the_timeout_reanchors_the_tilt():
+    """fmq_correct, level attitude (tau_acc long: q stays put): a^u 65° off it (of g's norm) flags
+    DEGRADED and starts the clock, which runs on while a^u stays over 30° off (here 40°, as the
+    accelerometer's rows pull the tilt back); the first sample past gate_timeout re-anchors
+    (GATE_REANCHOR) at a^u's tilt.  55° (chord² 0.85 < 2 - 2 cos 60° = 1) or 40° from the start
+    never do: a vehicle's acceleration leans the specific force so far."""
     from fieldahrs import fmq as q
-    for deg, expect in ((40.0, True), (25.0, False)):
+    for first, then, expect in ((65.0, 40.0, True), (55.0, 55.0, False), (40.0, 40.0, False)):
         est = fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1, acc_lowpass=0.0, tau_acc=1e4)   # rows that barely pull
         xs, es, rs, bs, prm, eprm, rprm, bprm = est._vectors()
         q.fmq_init(xs, prm, 0.0, 0.0, 0.0)
-        xs[q._DT] = 0.01
-        a = math.radians(deg)
-        au = (0.0, math.sin(a), -math.cos(a))                # rolled by -deg
         hits = []
         for k in range(int(prm[q._RGTO] / 0.01) + 20):
+            a = math.radians(first if k == 0 else then)
+            au = (0.0, math.sin(a), -math.cos(a))            # rolled by -a
             xs[q._DT] = 0.01
             st = q.fmq_correct(xs, bs, prm, 0.01, True, *au, False, 0.0, 0.0, 0.0, 0.0, (es, rs, eprm, rprm))
             if st & fa.Status.GATE_REANCHOR:
@@ -346,3 +346,36 @@ def test_gravity_thirty_degrees_off_the_attitude_for_the_timeout_reanchors_the_t
             assert xs[q._E] == pytest.approx(-a, abs=1e-12) and abs(xs[q._E + 1]) < 1e-12
         else:
             assert hits == []
+
+
+def test_a_sustained_surge_does_not_reanchor_the_tilt():
+    """A 0.72 g forward surge held 6 s leans the specific force by 36° within acc_gate: a vehicle's
+    acceleration, not a wrong tilt.  FMQ does not re-anchor on it and stays within 12° (a 30° tilt
+    threshold re-anchored once and put the attitude 36° off)."""
+    from fieldahrs.sim.vehicle import Trajectory
+    from fieldahrs.sim.sensors import simulate, SensorConfig
+    from fieldahrs.rotation import euler_to_quat_array
+    g, rate = 9.80665, 100.0
+    t = np.arange(int(140 * rate) + 1) / rate
+
+    def ss(t0, t1):
+        u = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+        return u * u * (3.0 - 2.0 * u)
+
+    a = 0.72 * g * (ss(119.5, 120.0) - ss(126.0, 126.5))
+    v = 1.0 + np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) / rate)])
+    phi = np.radians(3.0) * np.sin(2 * np.pi * 0.11 * t + 0.3)
+    th = np.radians(3.0) * np.sin(2 * np.pi * 0.07 * t + 2.0)
+    dphi, dth = np.gradient(phi, 1 / rate), np.gradient(th, 1 / rate)
+    euler = np.column_stack([phi, th, np.zeros_like(t)])
+    omega = np.column_stack([dphi, np.cos(phi) * dth, -np.sin(phi) * dth])
+    z = np.zeros_like(t)
+    vel, acc = np.column_stack([v, z, z]), np.column_stack([a, z, z])
+    tr = Trajectory(t, euler, euler_to_quat_array(euler), omega, np.cumsum(vel, 0) / rate, vel, acc, rate, "surge")
+    d = simulate(tr, SensorConfig(hard_iron=(6.0, -4.0, 9.0)), seed=0)
+    r = fa.run(fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1), d.gyro, d.acc, d.mag, d.dt)
+    e = np.degrees(quat_errors(r.quat, tr.quat)[0])
+    k = int(118 * rate)
+    assert np.degrees(np.arctan(0.72)) > 35.0                        # the lean the surge gives
+    assert not np.any(np.asarray(r.status[k:]) & fa.Status.GATE_REANCHOR)
+    assert e[k:].max() < 12.0

@@ -165,8 +165,9 @@ def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estima
     """guard_return by hand: kept field (30, 0, 40), kept bias (6, -4, 9), tr B then 0.3; the
     estimate moved to b = (16, 6, -1) with m = (30, -10, 50), m + b = (46, -4, 49).  A sample that fits the estimate is
     no return (a filter tracking a slow change); nor a bias within 3 µT of the kept one; nor a
-    sample 3.1 µT off the kept pair at age 0.  A sample 2.9 µT off it is: the kept bias, B = 0.1 I
-    with no off-diagonal, every episode over."""
+    sample 3.1 µT off the kept pair at age 0.  A sample 2.9 µT off it is: the kept bias, B = 3 I
+    (the fit's 3 µT tolerance squared over three axes, not the kept tr B / 3 = 0.1) with no
+    off-diagonal, every episode over; a kept tr B of 30 gives B = 10 I."""
     a, p = _vectors()
     a[0], a[1], a[2] = 30.0, 0.0, 40.0
     G.guard_keep(a, 0.3)
@@ -185,9 +186,14 @@ def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estima
     assert a[3:6] == [16.0, 6.0, -1.0] and a[_B] == 40.0
     assert G.guard_return(a, 36.0 + 2.9, -4.0, 49.0, 0.0, _B)
     assert a[3:6] == [6.0, -4.0, 9.0]
-    v = 0.3 / 3.0
+    v = 3.0 * 3.0 / 3.0                 # the fit's tolerance at age 0 (3 µT), above tr B kept = 0.3
     assert [a[_B + i] for i in range(9)] == [v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v]
     assert a[G._SUS] == a[G._TDEV] == a[G._PROB] == a[G._KEEP] == 0.0
+    # a kept tr B above the tolerance's square is kept
+    a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
+    a[G._KEEP], a[G._VBOLD] = G.GUARD_MAX, 30.0
+    assert G.guard_return(a, 36.0, -4.0, 49.0, 0.0, _B)
+    assert [a[_B + i] for i in (0, 4, 8)] == [10.0, 10.0, 10.0]
 
 
 def test_the_tolerance_grows_with_the_kept_fields_age_by_the_gyros_drift():

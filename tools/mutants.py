@@ -193,8 +193,11 @@ M = [
     ("magbias.py", "guard_return(a, mx, my, mz, dt, _B):\n        bias_init_from(a, p, mx, my, mz)",
      "guard_return(a, mx, my, mz, dt, _B):\n        pass"),
     # ------------------------------------------------------------- fmq.py: the tilt re-anchor
-    ("fmq.py", "if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:\n                st |= _DEGRADED                # gravity",
-     "if d0 * d0 + d1 * d1 + d2 * d2 > 4.0 * prm[_RANC2]:\n                st |= _DEGRADED                # gravity"),
+    ("fmq.py", "(c2 > TILT_REANCHOR_CHORD2 or (xs[_TACC] > 0.0 and c2 > prm[_RANC2]))",
+     "(c2 > 2.0 or (xs[_TACC] > 0.0 and c2 > prm[_RANC2]))"),
+    ("fmq.py", "(c2 > TILT_REANCHOR_CHORD2 or (xs[_TACC] > 0.0 and c2 > prm[_RANC2]))", "c2 > TILT_REANCHOR_CHORD2"),
+    ("fmq.py", "TILT_REANCHOR_CHORD2 = 1.0", "TILT_REANCHOR_CHORD2 = 0.2679491924311228"),
+    ("guard.py", "    if v < tol * tol / 3.0:", "    if False:"),
     ("fmq.py", "if xs[_TACC] > prm[_RGTO]:", "if xs[_TACC] > 2.0 * prm[_RGTO]:"),
     ("fmq.py", "            else:\n                xs[_TACC] = 0.0", "            else:\n                pass"),
     ("fmq.py", "            psi = tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL])\n    fmq_anchor", "            pass\n    fmq_anchor"),

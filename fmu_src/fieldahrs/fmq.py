@@ -70,7 +70,7 @@ from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotat
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
 __all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ_STATE_SIZE", "FMQ_PARAM_SIZE",
-           "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
+           "TILT_REANCHOR_CHORD2", "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
 
 _MAG_DISTURBED, _ACC_DISTURBED, _COV_RESET, _ACC_NORM, _DEGRADED = 4096, 8192, 512, 4, 1048576
 
@@ -92,7 +92,7 @@ _TMAG = _FN2 + 3                       # how long (s) the field has disagreed wi
 _INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
 _BCLK = _INNOV + 6                     # how long (s) the field's heading disagreement has exceeded bias_lock
 _EMEM = _BCLK + 1                      # e², the innovations' size, decaying at the correction's pace
-_TACC = _EMEM + 1                      # how long (s) the accelerometer has disagreed with q by over 30°
+_TACC = _EMEM + 1                      # how long (s) the accelerometer has disagreed with q by over 60°
 FMQ_STATE_SIZE = _TACC + 1
 # parameter vector
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
@@ -105,6 +105,11 @@ FMQ_PARAM_SIZE = 53
 #: the squared chord between the measured and the predicted unit field beyond which the attitude,
 #: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
 REANCHOR_CHORD2 = 0.2679491924311228
+#: the squared chord between the low-passed unit specific force and the attitude's gravity beyond
+#: which the tilt, not the accelerometer, is taken to be wrong once it lasts ``gate_timeout``:
+#: 2 - 2 cos 60°.  A specific force within ``acc_gate`` (30 %) of g leans from gravity by at most
+#: 40° under a horizontal acceleration (0.83 g); 60° of lean needs 1 g held for seconds
+TILT_REANCHOR_CHORD2 = 1.0
 #: tau_mag times this: how long the field's heading disagreement must exceed ``bias_lock`` before
 #: it is taken for a gyro bias (:func:`fmq_bias_clock`).  An attitude error the re-anchor leaves to
 #: the correction (under 30°, 0.52 rad) decays below the lock's 0.05 within tau_mag ln(10.5) =
@@ -584,8 +589,11 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
             r = prm[_TA2] * g2 * (1.0 + t * t)
             au = (aux, auy, auz)
             d0, d1, d2 = aux - va[0], auy - va[1], auz - va[2]
-            if d0 * d0 + d1 * d1 + d2 * d2 > prm[_RANC2]:
-                st |= _DEGRADED                # gravity of g's norm 30° off the attitude: tilt not to be trusted
+            c2 = d0 * d0 + d1 * d1 + d2 * d2
+            # gravity of g's norm 60° off the attitude (and, once so, still 30° off): the tilt is
+            # not to be trusted
+            if prm[_RANC2] < math.inf and (c2 > TILT_REANCHOR_CHORD2 or (xs[_TACC] > 0.0 and c2 > prm[_RANC2])):
+                st |= _DEGRADED
                 xs[_TACC] += dt
                 if xs[_TACC] > prm[_RGTO]:
                     fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz)
@@ -746,8 +754,11 @@ def fmq_reanchor(xs, prm, a_ok, aux, auy, auz, mx, my, mz):
 
 def fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz):
     r"""The low-passed specific force, of g's norm, has disagreed with the attitude's gravity by
-    over 30° for ``gate_timeout``: the tilt is what is wrong (a gyro glitch about a horizontal axis
-    turned it; the field cannot say so, since its dip is tested against that gravity).  Roll and
+    over 60° (:data:`TILT_REANCHOR_CHORD2`), and since then by over 30° (the accelerometer's rows
+    pull the tilt back meanwhile), for ``gate_timeout``: the tilt is what is wrong (a gyro
+    glitch about a horizontal axis turned it; the field cannot say so, since its dip is tested
+    against that gravity; an acceleration that leans the specific force so far for so long is not
+    a vehicle's).  Roll and
     pitch from a^u (:func:`accel_tilt`); yaw from the compensated field m where it is a plausible
     Earth field against the *measured* gravity (the bias filter passed it, ``m_ok``, and its norm
     and its dip with a^u are within ``mag_norm_gate`` and ``mag_dip_gate``), else q's yaw
@@ -765,7 +776,7 @@ def fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz):
 
 def fmq_anchor(xs, prm, phi, theta, psi):
     """q at the Euler angles (φ, θ, ψ), P's attitude block back to its prior
-    (:func:`fmq_open_attitude`), the gyro bias and its covariance kept, both 30° clocks at 0."""
+    (:func:`fmq_open_attitude`), the gyro bias and its covariance kept, both re-anchor clocks at 0."""
     q = euler_to_quat(phi, theta, psi)
     xs[_Q], xs[_Q + 1], xs[_Q + 2], xs[_Q + 3] = q
     xs[_E], xs[_E + 1], xs[_E + 2] = quat_to_euler(q)

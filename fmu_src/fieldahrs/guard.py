@@ -222,8 +222,10 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
     the estimate, :math:`|\tilde m - m - b_m| >` ``GUARD_STEADY``, and the bias estimate has moved
     from the kept one by more than ``GUARD_STEADY``: the disturbance is gone at once (a filter that
     tracks a slow change fits every sample), and what the bias filter learned during it was the
-    disturbance.  Then the bias estimate and B (as ``tr B``/3 I, no cross-covariance) are the kept
-    ones again and every episode is over; the caller re-anchors the field state on the sample.
+    disturbance.  Then the bias estimate is the kept one again, B = max(tr B_kept, tol²)/3 I (the
+    fit vouches for it only within its tolerance: a residual of the disturbance is learned, not
+    hidden), no cross-covariance, and every episode is over; the caller re-anchors the field state
+    on the sample.
     ``B`` the offset of the bias block."""
     k = a[_KEEP]
     a[_KEEP] = k - dt if k > dt else 0.0
@@ -239,6 +241,8 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
         return False
     a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]
     v = a[_VBOLD] / 3.0
+    if v < tol * tol / 3.0:            # the fit vouches for the kept bias only within its tolerance
+        v = tol * tol / 3.0
     for i in range(9):
         a[B + i] = v if i % 4 == 0 else 0.0
     a[_SUS] = a[_TDEV] = a[_PROB] = a[_KEEP] = 0.0

@@ -705,7 +705,7 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
  * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3)
  * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock)
  * [386] e², the innovations' size decaying at tau_mag's pace (fmq_error_memory): the std's term
- * [387] how long (s) the accelerometer has disagreed with q by over 30 deg (the tilt re-anchor's clock) */
+ * [387] how long (s) the accelerometer has disagreed with q by over 60 deg (the tilt re-anchor's clock) */
 #define FA_FMQ_MAX_LAG 100
 #define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
 #define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 13)
@@ -735,6 +735,8 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_Q_BCLK (FA_Q_INNOV + 6)
 #define FA_Q_EMEM (FA_Q_BCLK + 1)
 #define FA_Q_TACC (FA_Q_EMEM + 1)
+/* fmq.TILT_REANCHOR_CHORD2: 2 - 2 cos 60 deg, the tilt re-anchor's squared chord */
+#define FA_FMQ_TILT_REANCHOR_CHORD2 1.0
 /* fmq.BIAS_OPEN_TAUS: the bias clock's limit in tau_mag */
 #define FA_FMQ_BIAS_OPEN_TAUS 3.0
 

@@ -624,7 +624,7 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
     fa__fmq_anchor(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]));
 }
 
-/* fmq.fmq_tilt_reanchor: the low-passed specific force 30 deg off the attitude's gravity for
+/* fmq.fmq_tilt_reanchor: the low-passed specific force 60 deg off the attitude's gravity for
  * gate_timeout: roll and pitch from it, yaw from the field where it is a plausible Earth field
  * against the measured gravity, else q's yaw */
 static void fa__fmq_tilt_reanchor(double *xs, const double *prm, double aux, double auy, double auz, int m_ok,
@@ -735,11 +735,15 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
             double t = e / prm[FA_QP_ASOFT];
             double r = prm[FA_QP_TA2] * g2 * (1.0 + t * t);
             double au[3], d0 = aux - va[0], d1 = auy - va[1], d2 = auz - va[2];
+            double c2 = d0 * d0 + d1 * d1 + d2 * d2;
             au[0] = aux;
             au[1] = auy;
             au[2] = auz;
-            if (d0 * d0 + d1 * d1 + d2 * d2 > prm[FA_QP_RANC2]) {
-                st |= FA_DEGRADED; /* gravity of g's norm 30 deg off the attitude: tilt not to be trusted */
+            /* gravity of g's norm 60 deg off the attitude (and, once so, still 30 deg off): the tilt
+             * is not to be trusted */
+            if (prm[FA_QP_RANC2] < INFINITY &&
+                (c2 > FA_FMQ_TILT_REANCHOR_CHORD2 || (xs[FA_Q_TACC] > 0.0 && c2 > prm[FA_QP_RANC2]))) {
+                st |= FA_DEGRADED;
                 xs[FA_Q_TACC] += dt;
                 if (xs[FA_Q_TACC] > prm[FA_QP_RGTO]) {
                     fa__fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz);

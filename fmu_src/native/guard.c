@@ -107,7 +107,7 @@ FA_FUNC double fa_guard_tolerance(const double *a)
 }
 
 /* guard.guard_return: 1 when the raw sample fits the kept pair, not the estimate, and the bias
- * estimate has moved from the kept one: the kept bias (and B = tr B / 3 I) back, no episode */
+ * estimate has moved from the kept one: the kept bias back, B = max(tr B, tol^2) / 3 I, no episode */
 FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt)
 {
     double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, d0, d1, d2, tol, v;
@@ -133,6 +133,8 @@ FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double d
     a[4] = a[FA_GU_BOLD + 1];
     a[5] = a[FA_GU_BOLD + 2];
     v = a[FA_GU_VBOLD] / 3.0;
+    if (v < tol * tol / 3.0) /* the fit vouches for the kept bias only within its tolerance */
+        v = tol * tol / 3.0;
     for (i = 0; i < 9; i++)
         a[FA_B_B + i] = i % 4 == 0 ? v : 0.0;
     a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_PROB] = a[FA_GU_KEEP] = 0.0;
