@@ -163,8 +163,9 @@ def test_the_kept_field_turns_as_the_field_state_does():
 
 def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estimate():
     """guard_return by hand: kept field (30, 0, 40), kept bias (6, -4, 9), tr B then 0.3; the
-    estimate moved to b = (16, 6, -1) with m = (30, -10, 50), m + b = (46, -4, 49).  A sample that fits the estimate is
-    no return (a filter tracking a slow change); nor a bias within 3 µT of the kept one; nor a
+    estimate moved to b = (16, 6, -1) with m = (30, -10, 50), m + b = (46, -4, 49).  A sample that
+    fits the estimate is no return (a filter tracking a slow change), even where it fits the kept
+    pair too (m = (20, -10, 50)); nor a bias within 3 µT of the kept one; nor a
     sample 3.1 µT off the kept pair at age 0.  A sample 2.9 µT off it is: the kept bias, B = 3 I
     (the fit's 3 µT tolerance squared over three axes, not the kept tr B / 3 = 0.1) with no
     off-diagonal, every episode over; a kept tr B of 30 gives B = 10 I."""
@@ -182,6 +183,8 @@ def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estima
     a[3], a[4], a[5] = 8.0, -2.0, 9.0                                # |b - b_kept| = 2.83 <= 3
     a[0], a[1], a[2] = 38.0, -2.0, 40.0
     assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.0, _B)
+    a[0], a[1], a[2], a[3], a[4], a[5] = 20.0, -10.0, 50.0, 16.0, 6.0, -1.0   # m + b = the kept sum:
+    assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.0, _B)        # the estimate fits, no return
     a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
     assert a[3:6] == [16.0, 6.0, -1.0] and a[_B] == 40.0
     assert G.guard_return(a, 36.0 + 2.9, -4.0, 49.0, 0.0, _B)
