@@ -626,3 +626,23 @@ def test_gate_false_has_no_norm_test():
     est = fa.FM(mag_ref=fa.base.MAG_REF_EXP1, bias_compensation=True, gate=False)
     r = fa.run(est, x["g"], x["a"], x["m"], x["data"].dt)
     assert not np.bitwise_or.reduce(np.asarray(r.status)) & DISTURBED
+
+
+def test_no_return_while_a_probation_runs():
+    """bias_update: a sample that fits the kept pair, not the estimate, with the estimate 10 µT
+    from the kept bias, returns (HARD_IRON_CHANGED, the kept bias back) only once no probation
+    runs: during one, a wrong sign on one axis fits the kept field as that axis crosses zero, and
+    the probation itself puts the bias back when it fails."""
+    from fieldahrs import magbias
+    for prob, expect in ((5.0, False), (0.0, True)):
+        kf = MagBiasKF()
+        a, p = kf._a, kf._p
+        G.guard_params(p, 50.0)
+        magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)       # anchors: m = raw - b0
+        a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, 0.0, 40.0, 6.0, -4.0, 9.0
+        G.guard_keep(a, 0.3)
+        a[3] = 16.0                                    # the estimate moved: m + b = (46, -4, 49)
+        a[G._PROB] = prob
+        st = magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)
+        assert bool(st & HI_CHANGED) == expect
+        assert (list(a[3:6]) == [6.0, -4.0, 9.0]) == expect
