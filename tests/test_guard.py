@@ -176,7 +176,7 @@ def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estima
     a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
     for i in range(9):
         a[_B + i] = 40.0
-    a[G._SUS], a[G._TDEV], a[G._PROB] = 1.0, 3.0, 2.0
+    a[G._SUS], a[G._TDEV] = 1.0, 3.0
     assert not G.guard_return(a, 46.0 + 2.0, -4.0, 49.0, 0.01, _B)   # fits the estimate within 3
     assert a[G._KEEP] == G.GUARD_MAX
     assert not G.guard_return(a, 36.0 + 3.1, 0.0 - 4.0, 49.0, 0.0, _B)

@@ -190,7 +190,7 @@ M = [
     ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_norm", "    a[_SUS] = a[_PROB] = 0.0\n\n\ndef guard_norm"),
     ("guard.py", "    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):\n        return\n    m0", "    if not a[_KEEP] > 0.0:\n        return\n    m0"),
     ("guard.py", "    if d0 * d0 + d1 * d1 + d2 * d2 > tol * tol:\n        return False", "    if d0 * d0 + d1 * d1 + d2 * d2 > 9.0 * tol * tol:\n        return False"),
-    ("magbias.py", "if a[_KEEP] > 0.0 and not guard_probation(a) and", "if a[_KEEP] > 0.0 and"),
+    ("guard.py", "    if a[_PROB] > 0.0:\n        return False                   # a wrong sign", "    if False:\n        return False                   # a wrong sign"),
     ("magbias.py", "guard_return(a, mx, my, mz, dt, _B):\n        bias_init_from(a, p, mx, my, mz)",
      "guard_return(a, mx, my, mz, dt, _B):\n        pass"),
     # ------------------------------------------------------------- fmq.py: the tilt re-anchor

@@ -217,7 +217,8 @@ def guard_tolerance(a) -> float:
 
 
 def guard_return(a, mx, my, mz, dt, B) -> bool:
-    r"""While a kept pair (:func:`guard_keep`) is young enough: whether the raw sample m̃ fits it,
+    r"""While a kept pair (:func:`guard_keep`) is young enough and no probation runs (a failed one
+    puts the bias back itself): whether the raw sample m̃ fits it,
     :math:`|\tilde m - b_{kept} - m_{kept}| \le` :func:`guard_tolerance`, while it does not fit
     the estimate, :math:`|\tilde m - m - b_m| >` ``GUARD_STEADY``, and the bias estimate has moved
     from the kept one by more than ``GUARD_STEADY``: the disturbance is gone at once (a filter that
@@ -229,6 +230,8 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
     ``B`` the offset of the bias block."""
     k = a[_KEEP]
     a[_KEEP] = k - dt if k > dt else 0.0
+    if a[_PROB] > 0.0:
+        return False                   # a wrong sign fits the kept field as its axis crosses zero
     v0, v1, v2 = mx - a[0] - a[3], my - a[1] - a[4], mz - a[2] - a[5]
     if v0 * v0 + v1 * v1 + v2 * v2 <= GUARD_STEADY * GUARD_STEADY:
         return False                   # the estimate fits the sample: nothing to return from

@@ -65,8 +65,8 @@ from .native import vector
 from .rotation import rotvec_exp_scalar
 from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
 from .guard import (_HI_CHANGED, _KEEP, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE,
-                    guard_accept, guard_learn, guard_lose_track, guard_norm, guard_onset, guard_probation,
-                    guard_restore, guard_return, guard_timeout, guard_turn)
+                    guard_accept, guard_learn, guard_lose_track, guard_norm, guard_onset, guard_restore,
+                    guard_return, guard_timeout, guard_turn)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -307,7 +307,7 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         bias_init_from(a, p, mx, my, mz)
         a[_GTIME] = 0.0
         return 0
-    if a[_KEEP] > 0.0 and not guard_probation(a) and guard_return(a, mx, my, mz, dt, _B):
+    if a[_KEEP] > 0.0 and guard_return(a, mx, my, mz, dt, _B):
         bias_init_from(a, p, mx, my, mz)   # the disturbance gone: back on the kept bias
         a[_GTIME] = 0.0
         return _HI_CHANGED

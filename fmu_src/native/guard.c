@@ -106,13 +106,16 @@ FA_FUNC double fa_guard_tolerance(const double *a)
     return FA_GUARD_STEADY + FA_GUARD_DRIFT * (FA_GUARD_MAX - a[FA_GU_KEEP]) * fa_sqrt(m0 * m0 + m1 * m1 + m2 * m2);
 }
 
-/* guard.guard_return: 1 when the raw sample fits the kept pair, not the estimate, and the bias
- * estimate has moved from the kept one: the kept bias back, B = max(tr B, tol^2) / 3 I, no episode */
+/* guard.guard_return: 1 when, no probation running, the raw sample fits the kept pair, not the
+ * estimate, and the bias estimate has moved from the kept one: the kept bias back,
+ * B = max(tr B, tol^2) / 3 I, no episode */
 FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt)
 {
     double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, d0, d1, d2, tol, v;
     int i;
     a[FA_GU_KEEP] = k > dt ? k - dt : 0.0;
+    if (a[FA_GU_PROB] > 0.0)
+        return 0; /* a wrong sign fits the kept field as its axis crosses zero */
     v0 = mx - a[0] - a[3];
     v1 = my - a[1] - a[4];
     v2 = mz - a[2] - a[5];

@@ -370,7 +370,7 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
         a[FA_B_GTIME] = 0.0;
         return 0;
     }
-    if (a[FA_GU_KEEP] > 0.0 && !fa_guard_probation(a) && fa_guard_return(a, mx, my, mz, dt)) {
+    if (a[FA_GU_KEEP] > 0.0 && fa_guard_return(a, mx, my, mz, dt)) {
         fa_bias_init_from(a, p, mx, my, mz); /* the disturbance gone: back on the kept bias */
         a[FA_B_GTIME] = 0.0;
         return FA_HARD_IRON_CHANGED;
