@@ -159,6 +159,10 @@ def test_the_kept_field_turns_as_the_field_state_does():
     kept = list(a[G._MOLD:G._MOLD + 3])
     magbias.bias_predict(a, p, True, 0.3, -0.2, 0.5, 0.01)
     assert list(a[G._MOLD:G._MOLD + 3]) == kept
+    a[G._PROB] = 1.0                                  # a probation reads it, kept or not
+    a[G._MOLD:G._MOLD + 3] = list(a[0:3])
+    magbias.bias_predict(a, p, True, 0.3, -0.2, 0.5, 0.01)
+    assert list(a[G._MOLD:G._MOLD + 3]) == list(a[0:3])
 
 
 def test_the_kept_pair_is_returned_to_when_the_sample_fits_it_and_not_the_estimate():
