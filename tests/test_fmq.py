@@ -287,7 +287,8 @@ def test_a_magnet_near_the_path_is_never_silent():
 def test_the_tilt_reanchor_takes_roll_and_pitch_from_gravity_and_yaw_from_a_plausible_field():
     """fmq_tilt_reanchor by hand: a^u of a body rolled by 20° and pitched by -10° gives those
     angles; the field of the reference seen at yaw 40° gives yaw 40° (to 1e-9 rad); a field of
-    twice the norm (not an Earth field) or m_ok False keeps q's yaw; P's attitude block is its
+    twice the norm or of the dip's opposite sign (not an Earth field against that gravity) or
+    m_ok False keeps q's yaw; P's attitude block is its
     prior with no cross terms, the 30° clocks are 0."""
     from fieldahrs import fmq as q
     from fieldahrs.rotation import euler_to_dcm
@@ -314,7 +315,9 @@ def test_the_tilt_reanchor_takes_roll_and_pitch_from_gravity_and_yaw_from_a_plau
     assert np.all(P[:3, 3:] == 0.0) and np.all(P[3:, :3] == 0.0) and P[0, 1] == 0.0
     assert np.all(P[3:, 3:] == 0.3)                            # the gyro bias's block kept
     assert xs[q._TMAG] == xs[q._TACC] == 0.0
-    for ok, field in ((True, 2.0 * m), (False, m)):
+    R_level = np.asarray(euler_to_dcm(0.0, 0.0, psi))
+    m_dip = R.T @ (R_level @ (np.array([1.0, 1.0, -1.0]) * (R_level.T @ np.asarray(fa.base.MAG_REF_EXP1))))
+    for ok, field in ((True, 2.0 * m), (False, m), (True, m_dip)):     # m_dip: the dip's sign wrong
         xs = fresh()
         q.fmq_tilt_reanchor(xs, prm, *au, ok, *field)
         np.testing.assert_allclose(xs[q._E:q._E + 3], (phi, theta, 1.0), atol=1e-9)
@@ -325,22 +328,23 @@ def test_gravity_sixty_degrees_off_the_attitude_for_the_timeout_reanchors_the_ti
     DEGRADED and starts the clock, which runs on while a^u stays over 30° off (here 40°, as the
     accelerometer's rows pull the tilt back); the first sample past gate_timeout re-anchors
     (GATE_REANCHOR) at a^u's tilt.  55° (chord² 0.85 < 2 - 2 cos 60° = 1) or 40° from the start
-    never do: a vehicle's acceleration leans the specific force so far."""
+    never do: a vehicle's acceleration leans the specific force so far; nor 65° once, then 20°
+    (the clock back at 0), then 40°."""
     from fieldahrs import fmq as q
-    for first, then, expect in ((65.0, 40.0, True), (55.0, 55.0, False), (40.0, 40.0, False)):
+    for first, then, expect in ((65.0, 40.0, True), (55.0, 55.0, False), (40.0, 40.0, False), (65.0, 20.0, False)):
         est = fa.FMQ(mag_ref=fa.base.MAG_REF_EXP1, acc_lowpass=0.0, tau_acc=1e4)   # rows that barely pull
         xs, es, rs, bs, prm, eprm, rprm, bprm = est._vectors()
         q.fmq_init(xs, prm, 0.0, 0.0, 0.0)
         hits = []
         for k in range(int(prm[q._RGTO] / 0.01) + 20):
-            a = math.radians(first if k == 0 else then)
+            a = math.radians(first if k == 0 else (then if k < 20 or then != 20.0 else 40.0))
             au = (0.0, math.sin(a), -math.cos(a))            # rolled by -a
             xs[q._DT] = 0.01
             st = q.fmq_correct(xs, bs, prm, 0.01, True, *au, False, 0.0, 0.0, 0.0, 0.0, (es, rs, eprm, rprm))
             if st & fa.Status.GATE_REANCHOR:
                 hits.append(k)
                 break
-            assert bool(st & fa.Status.DEGRADED) == expect
+            assert bool(st & fa.Status.DEGRADED) == (expect or k == 0 and first > 60.0)
         if expect:
             assert len(hits) == 1 and abs((hits[0] + 1) * 0.01 - prm[q._RGTO]) <= 0.011
             assert xs[q._E] == pytest.approx(-a, abs=1e-12) and abs(xs[q._E + 1]) < 1e-12

@@ -645,8 +645,10 @@ def test_no_return_while_a_probation_runs():
         magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)       # anchors: m = raw - b0
         a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, 0.0, 40.0, 6.0, -4.0, 9.0
         G.guard_keep(a, 0.3)
-        a[3] = 16.0                                    # the estimate moved: m + b = (46, -4, 49)
+        a[0], a[1], a[2], a[3] = 25.0, 1.0, 41.0, 16.0   # the estimate moved: m + b = (41, -3, 50)
         a[G._PROB] = prob
         st = magbias.bias_update(a, p, 36.0, -4.0, 49.0, 0.01, 0.0, 0.0, 0.0)
         assert bool(st & HI_CHANGED) == expect
         assert (list(a[3:6]) == [6.0, -4.0, 9.0]) == expect
+        if expect:                                     # the field state re-anchored on the sample
+            assert list(a[0:3]) == [36.0 - 6.0, -4.0 + 4.0, 49.0 - 9.0]
