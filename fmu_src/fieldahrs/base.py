@@ -116,31 +116,45 @@ def _make_status():
     more to import than the rest of FM's first step."""
     import enum
 
+    from . import status as S
+
     class Status(enum.IntFlag):
         OK = 0
-        GYRO_INVALID = 1
-        ACC_INVALID = 2
-        ACC_NORM = 4
-        MAG_INVALID = 8
-        MAG_DEGENERATE = 16
-        DT_INVALID = 32
-        DT_GAP = 64
-        PITCH_GUARD = 128
-        NOT_INITIALISED = 256
-        COV_RESET = 512
-        SATURATED = 1024
-        INVALID_PARAMETERS = 2048   #: FMU only: parameters refused at initialisation, nothing computed
-        MAG_DISTURBED = 4096        #: field norm (any gated method) or FMQ's dip departs, magnetometer not used
-        ACC_DISTURBED = 8192        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
-        ACC_GATED = 16384           #: FM: accelerometer innovation beyond the chi-square gate, not used
-        MAG_GATED = 32768           #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
-        GATE_REANCHOR = 65536       #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
-        GYRO_STALE = 131072         #: the gyro repeats bit for bit while the field turns elsewhere: not used
-        ACC_STALE = 262144          #: the accelerometer repeats bit for bit while the gyro turns it: not used
-        MAG_STALE = 524288          #: the magnetometer repeats bit for bit while the gyro turns it: not used
-        DEGRADED = 1048576          #: the estimate is not trustworthy: coasting or rejecting for long (see guard)
-        HARD_IRON_CHANGED = 2097152  #: the bias filter took a lasting change of the hard iron, or undid one
-        IMPLAUSIBLE = 4194304       #: the first 2 s look like a unit or wiring error (fieldahrs.plausible)
+        GYRO_INVALID = S.GYRO_INVALID
+        ACC_INVALID = S.ACC_INVALID
+        ACC_NORM = S.ACC_NORM
+        MAG_INVALID = S.MAG_INVALID
+        MAG_DEGENERATE = S.MAG_DEGENERATE
+        DT_INVALID = S.DT_INVALID
+        DT_GAP = S.DT_GAP
+        PITCH_GUARD = S.PITCH_GUARD
+        NOT_INITIALISED = S.NOT_INITIALISED
+        COV_RESET = S.COV_RESET
+        SATURATED = S.SATURATED
+        #: FMU only: parameters refused at initialisation, nothing computed
+        INVALID_PARAMETERS = S.INVALID_PARAMETERS
+        #: field norm (any gated method) or FMQ's dip departs, magnetometer not used
+        MAG_DISTURBED = S.MAG_DISTURBED
+        #: FMQ: |acc| departs from g beyond the gate, accelerometer not used
+        ACC_DISTURBED = S.ACC_DISTURBED
+        #: FM: accelerometer innovation beyond the chi-square gate, not used
+        ACC_GATED = S.ACC_GATED
+        #: magnetometer innovation beyond the chi-square gate (FM or bias filter), not used
+        MAG_GATED = S.MAG_GATED
+        #: a gate rejected longer than gate_timeout: filter re-anchored on the sample
+        GATE_REANCHOR = S.GATE_REANCHOR
+        #: the gyro repeats bit for bit while the field turns elsewhere: not used
+        GYRO_STALE = S.GYRO_STALE
+        #: the accelerometer repeats bit for bit while the gyro turns it: not used
+        ACC_STALE = S.ACC_STALE
+        #: the magnetometer repeats bit for bit while the gyro turns it: not used
+        MAG_STALE = S.MAG_STALE
+        #: the estimate is not trustworthy: coasting or rejecting for long (see guard)
+        DEGRADED = S.DEGRADED
+        #: the bias filter took a lasting change of the hard iron, or undid one
+        HARD_IRON_CHANGED = S.HARD_IRON_CHANGED
+        #: the first 2 s look like a unit or wiring error (fieldahrs.plausible)
+        IMPLAUSIBLE = S.IMPLAUSIBLE
 
     Status.__doc__, Status.__qualname__ = _STATUS_DOC, "Status"
     return Status
@@ -149,11 +163,11 @@ def _make_status():
 __test__ = {"Status": _STATUS_DOC}
 
 
-_GYRO_INVALID, _ACC_INVALID, _ACC_NORM = 1, 2, 4
-_MAG_INVALID, _MAG_DEGENERATE, _DT_INVALID, _DT_GAP = 8, 16, 32, 64
-_MAG_DISTURBED = 4096
-_NOT_INIT, _SAT = 256, 1024
-_GYRO_STALE, _ACC_STALE, _MAG_STALE, _DEGRADED = 131072, 262144, 524288, 1048576
+from .status import (ACC_INVALID as _ACC_INVALID, ACC_NORM as _ACC_NORM, ACC_STALE as _ACC_STALE,  # noqa: E402
+                     DEGRADED as _DEGRADED, DT_GAP as _DT_GAP, DT_INVALID as _DT_INVALID,
+                     GYRO_INVALID as _GYRO_INVALID, GYRO_STALE as _GYRO_STALE, MAG_DEGENERATE as _MAG_DEGENERATE,
+                     MAG_DISTURBED as _MAG_DISTURBED, MAG_INVALID as _MAG_INVALID, MAG_STALE as _MAG_STALE,
+                     NOT_INITIALISED as _NOT_INIT, SATURATED as _SAT)
 
 
 def accel_tilt(au, atan2=trig.atan2, sqrt=math.sqrt):

@@ -62,7 +62,7 @@ __all__ = ["f", "jacobian_F", "kinematics", "euler_rates_matrix", "f_and_F", "pr
 
 _PI = math.pi
 _PITCH_LIMIT = 0.5 * math.pi - PITCH_MARGIN
-_PITCH_GUARD, _COV_RESET = 128, 512
+from .status import COV_RESET as _COV_RESET, PITCH_GUARD as _PITCH_GUARD  # noqa: E402
 
 
 def kinematics(sf, cf, st, ct, p, q, r):

@@ -72,7 +72,8 @@ np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnD
 __all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ_STATE_SIZE", "FMQ_PARAM_SIZE",
            "TILT_REANCHOR_CHORD2", "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
 
-_MAG_DISTURBED, _ACC_DISTURBED, _COV_RESET, _ACC_NORM, _DEGRADED = 4096, 8192, 512, 4, 1048576
+from .status import (ACC_DISTURBED as _ACC_DISTURBED, ACC_NORM as _ACC_NORM, COV_RESET as _COV_RESET,  # noqa: E402
+                     DEGRADED as _DEGRADED, MAG_DISTURBED as _MAG_DISTURBED)
 
 #: most samples of magnetometer latency the delay line holds (``mag_delay``/dt is clamped to it)
 MAX_LAG = 100

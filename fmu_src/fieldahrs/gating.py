@@ -50,7 +50,7 @@ __all__ = ["GATE_ALPHA", "GATE_TIMEOUT", "GATE_SYNC", "sync_variance", "rows_nis
            "gate_bound", "gate_clear", "gate_rejects3", "INNOV_TAU", "innovation_alpha", "innovation_variance"]
 
 # status bits (fieldahrs.base.Status)
-_ACC_GATED, _MAG_GATED, _REANCHOR = 16384, 32768, 65536
+from .status import ACC_GATED as _ACC_GATED, GATE_REANCHOR as _REANCHOR, MAG_GATED as _MAG_GATED  # noqa: E402
 
 #: default false-alarm probability per sample of the chi-square gates
 GATE_ALPHA = 1e-6

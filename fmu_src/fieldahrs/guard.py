@@ -111,7 +111,8 @@ _MGN = GUARD_PARAM_BASE
 GUARD_PARAM_SIZE = 1
 
 # status bits (fieldahrs.base.Status)
-_MAG_GATED, _REANCHOR, _HI_CHANGED, _MAG_DISTURBED = 32768, 65536, 2097152, 4096
+from .status import (GATE_REANCHOR as _REANCHOR, HARD_IRON_CHANGED as _HI_CHANGED,  # noqa: E402
+                     MAG_DISTURBED as _MAG_DISTURBED, MAG_GATED as _MAG_GATED)
 
 
 def guard_params(p, mg_norm):

@@ -46,7 +46,7 @@ CAUSES = ("", "magnetometer in Gauss? its field is about 1/100 of mag_ref's norm
           "gyro scale or wiring? it turns the accelerometer by more than 20 deg while it stays put",
           "magnetometer axis of the wrong sign? the field's dip has the other sign than mag_ref's")
 #: status bit (fieldahrs.base.Status)
-_IMPLAUSIBLE = 4194304
+from .status import IMPLAUSIBLE as _IMPLAUSIBLE  # noqa: E402
 
 #: where the test's state starts in the bias filter's state vector
 PLAUSIBLE_BASE = GUARD_BASE + GUARD_STATE_SIZE
