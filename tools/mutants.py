@@ -185,7 +185,7 @@ M = [
      "if False:\n        return False"),
     ("guard.py", "return GUARD_STEADY + GUARD_DRIFT * (GUARD_MAX - a[_KEEP])", "return GUARD_STEADY + GUARD_DRIFT * a[_KEEP]"),
     ("guard.py", "    v = a[_VBOLD] / 3.0", "    v = a[_VBOLD]"),
-    ("guard.py", "    a[_SUS] = a[_TDEV] = a[_PROB] = a[_KEEP] = 0.0\n    return True", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n    return True"),
+    ("guard.py", "    a[_SUS] = a[_TDEV] = a[_KEEP] = 0.0\n    return True", "    a[_SUS] = a[_KEEP] = 0.0\n    return True"),
     ("guard.py", "        if not a[_KEEP] > 0.0:         # the episode begins", "        if True:         # the episode begins"),
     ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_norm", "    a[_SUS] = a[_PROB] = 0.0\n\n\ndef guard_norm"),
     ("guard.py", "    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):\n        return\n    m0", "    if not a[_KEEP] > 0.0:\n        return\n    m0"),

@@ -121,8 +121,8 @@ def guard_params(p, mg_norm):
 
 
 def guard_accept(a, dt):
-    """The gate accepted a sample: a suspicious episode (if any)
-    is over, the estimate untouched; the probation runs on by dt."""
+    """The gate accepted a sample: a suspicious episode (if any) is over, the estimate untouched;
+    the probation runs on by dt."""
     a[_SUS] = 0.0
     if a[_PROB] > 0.0:
         a[_PROB] = a[_PROB] - dt if a[_PROB] > dt else 0.0
@@ -249,7 +249,7 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
         v = tol * tol / 3.0
     for i in range(9):
         a[B + i] = v if i % 4 == 0 else 0.0
-    a[_SUS] = a[_TDEV] = a[_PROB] = a[_KEEP] = 0.0
+    a[_SUS] = a[_TDEV] = a[_KEEP] = 0.0
     return True
 
 

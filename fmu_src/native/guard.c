@@ -140,11 +140,10 @@ FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double d
         v = tol * tol / 3.0;
     for (i = 0; i < 9; i++)
         a[FA_B_B + i] = i % 4 == 0 ? v : 0.0;
-    a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_PROB] = a[FA_GU_KEEP] = 0.0;
+    a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_KEEP] = 0.0;
     return 1;
 }
 
-/* guard.guard_probation */
 /* guard.guard_turn: the kept field, turned as the field state is by the prediction (Phi11 = f,
  * row major), while it is kept or a probation reads it */
 FA_FUNC void fa_guard_turn(double *a, const double f[9])
@@ -157,6 +156,7 @@ FA_FUNC void fa_guard_turn(double *a, const double f[9])
     a[FA_GU_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
 }
 
+/* guard.guard_probation */
 FA_FUNC int fa_guard_probation(const double *a)
 {
     return a[FA_GU_PROB] > 0.0;
