@@ -202,8 +202,8 @@ M = [
     ("fmq.py", "if xs[_TACC] > prm[_RGTO]:", "if xs[_TACC] > 2.0 * prm[_RGTO]:"),
     ("fmq.py", "            else:\n                xs[_TACC] = 0.0", "            else:\n                pass"),
     ("fmq.py", "            psi = tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL])\n    fmq_anchor", "            pass\n    fmq_anchor"),
-    ("fmq.py", "abs(dip - prm[_DIPREF]) <= prm[_MDGATE]:\n            psi", "True:\n            psi"),
-    ("fmq.py", "c = -(mx * aux + my * auy + mz * auz) / mn", "c = (mx * aux + my * auy + mz * auz) / mn"),
+    ("fmq.py", "if abs(en) <= prm[_MNGATE] and abs(ed) <= prm[_MDGATE]:", "if abs(en) <= prm[_MNGATE]:"),
+    ("fmq.py", "c = (mx * -up[0] + my * -up[1] + mz * -up[2]) / mn", "c = (mx * up[0] + my * up[1] + mz * up[2]) / mn"),
     ("fmq.py", "    xs[_TMAG] = xs[_TACC] = 0.0", "    xs[_TMAG] = 0.0"),
     ("fmq.py", "    phi, theta = accel_tilt((aux, auy, auz))\n    psi = xs[_E + 2]", "    phi, theta = xs[_E], xs[_E + 1]\n    psi = xs[_E + 2]"),
 ]

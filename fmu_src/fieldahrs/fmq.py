@@ -606,11 +606,7 @@ def fmq_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx
                 nrows += 1
     na = nrows
     if m_ok:
-        mn = math.sqrt(mx * mx + my * my + mz * mz)
-        en = mn / prm[_MGN] - 1.0
-        c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn
-        dip = trig.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
-        ed = dip - prm[_DIPREF]
+        mn, en, ed = fmq_field_departures(prm, mx, my, mz, va)
         if abs(en) > prm[_MNGATE] or abs(ed) > prm[_MDGATE]:
             st |= _MAG_DISTURBED
         else:
@@ -767,12 +763,21 @@ def fmq_tilt_reanchor(xs, prm, aux, auy, auz, m_ok, mx, my, mz):
     phi, theta = accel_tilt((aux, auy, auz))
     psi = xs[_E + 2]
     if m_ok:
-        mn = math.sqrt(mx * mx + my * my + mz * mz)
-        c = -(mx * aux + my * auy + mz * auz) / mn
-        dip = trig.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
-        if abs(mn / prm[_MGN] - 1.0) <= prm[_MNGATE] and abs(dip - prm[_DIPREF]) <= prm[_MDGATE]:
+        _, en, ed = fmq_field_departures(prm, mx, my, mz, (aux, auy, auz))
+        if abs(en) <= prm[_MNGATE] and abs(ed) <= prm[_MDGATE]:
             psi = tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL])
     fmq_anchor(xs, prm, phi, theta, psi)
+
+
+def fmq_field_departures(prm, mx, my, mz, up):
+    """``(|m|, e_n, e_d)`` of the compensated field m: its norm, the norm's relative departure
+    from the reference's, :math:`|m|/|m_g| - 1`, and its dip's, :math:`\\arcsin(m \\cdot (-u)/|m|) -
+    \\delta_g` (rad), against the gravity of the unit specific force ``up`` (u: the attitude's
+    prediction or a measurement)."""
+    mn = math.sqrt(mx * mx + my * my + mz * mz)
+    c = (mx * -up[0] + my * -up[1] + mz * -up[2]) / mn
+    dip = trig.asin(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c))
+    return mn, mn / prm[_MGN] - 1.0, dip - prm[_DIPREF]
 
 
 def fmq_anchor(xs, prm, phi, theta, psi):

@@ -624,6 +624,19 @@ FA_RARE void fa_fmq_reanchor(double *xs, const double *prm, int a_ok, double aux
     fa__fmq_anchor(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_QP_DECL]));
 }
 
+/* fmq.fmq_field_departures: |m|, and (en, ed) the norm's relative departure from the reference's
+ * and the dip's against the gravity of the unit specific force up (rad) */
+static double fa__fmq_field_departures(const double *prm, double mx, double my, double mz, const double up[3],
+                                       double *en, double *ed)
+{
+    double mn = fa_sqrt(mx * mx + my * my + mz * mz);
+    double c = (mx * -up[0] + my * -up[1] + mz * -up[2]) / mn;
+    double dip = fa_asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
+    *en = mn / prm[FA_QP_MGN] - 1.0;
+    *ed = dip - prm[FA_QP_DIPREF];
+    return mn;
+}
+
 /* fmq.fmq_tilt_reanchor: the low-passed specific force 60 deg off the attitude's gravity for
  * gate_timeout: roll and pitch from it, yaw from the field where it is a plausible Earth field
  * against the measured gravity, else q's yaw */
@@ -636,11 +649,9 @@ static void fa__fmq_tilt_reanchor(double *xs, const double *prm, double aux, dou
     au[2] = auz;
     fa_accel_tilt(au, &phi, &theta);
     if (m_ok) {
-        double mn = fa_sqrt(mx * mx + my * my + mz * mz);
-        double c = -(mx * aux + my * auy + mz * auz) / mn;
-        double dip = fa_asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
-        if (fa_fabs(mn / prm[FA_QP_MGN] - 1.0) <= prm[FA_QP_MNGATE] &&
-            fa_fabs(dip - prm[FA_QP_DIPREF]) <= prm[FA_QP_MDGATE]) {
+        double en, ed;
+        fa__fmq_field_departures(prm, mx, my, mz, au, &en, &ed);
+        if (fa_fabs(en) <= prm[FA_QP_MNGATE] && fa_fabs(ed) <= prm[FA_QP_MDGATE]) {
             double m[3];
             m[0] = mx;
             m[1] = my;
@@ -765,11 +776,7 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
     }
     na = nrows;
     if (m_ok) {
-        double mn = fa_sqrt(mx * mx + my * my + mz * mz);
-        double en = mn / prm[FA_QP_MGN] - 1.0;
-        double c = (mx * -va[0] + my * -va[1] + mz * -va[2]) / mn;
-        double dip = fa_asin(c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c));
-        double ed = dip - prm[FA_QP_DIPREF];
+        double en, ed, mn = fa__fmq_field_departures(prm, mx, my, mz, va, &en, &ed);
         if (fa_fabs(en) > prm[FA_QP_MNGATE] || fa_fabs(ed) > prm[FA_QP_MDGATE]) {
             st |= FA_MAG_DISTURBED;
         } else {
