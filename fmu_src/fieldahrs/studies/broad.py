@@ -163,15 +163,16 @@ def run_method(name, trial: Trial) -> np.ndarray:
 #: * ``rest``: the gyro bias measured at rest (``rest``, vqf's rest detector and thresholds), the
 #:   bias variances opened to ``rest_bias_std`` = 0.03 °/s on leaving rest (``on``) or not at all
 #:   (``on,0``: the bias learnt at rest kept as it is);
-#: * ``gbn``: the gyro-bias random walk ``gyro_bias_noise``, FMQ's 5e-5 or the 1.75e-4 rad/s²/√Hz
-#:   of vqf's ``biasForgettingTime`` (0.1 °/s in 100 s);
+#: * ``hm``: the magnetometer's full vector (FMQ's default) or its horizontal part only (eqs. 46-49,
+#:   ``horizontal_mag``; vqf's magnetometer corrects the heading alone), i.e. whether the field's
+#:   dip is trusted to inform the inclination;
 #: * ``alp``: the accelerometer's low-pass ``acc_lowpass``, 1 s or 2 s (the longer one averages
 #:   more of a translation out and more of the gyro's errors in);
 #: * ``tm``: the magnetometer's correction time constant ``tau_mag``, FMQ's 6 s or vqf's 9 s.
 GRID_AXES = (
     ("rest", (("off", {"rest": False}), ("on", {"rest": True, "rest_bias_std": math.radians(0.03)}),
               ("on,0", {"rest": True, "rest_bias_std": 0.0}))),
-    ("gbn", (("5e-5", {"gyro_bias_noise": 5e-5}), ("1.75e-4", {"gyro_bias_noise": 1.75e-4}))),
+    ("hm", (("off", {"horizontal_mag": False}), ("on", {"horizontal_mag": True}))),
     ("alp", (("1", {"acc_lowpass": 1.0}), ("2", {"acc_lowpass": 2.0}))),
     ("tm", (("6", {"tau_mag": 6.0}), ("9", {"tau_mag": 9.0}))),
 )
