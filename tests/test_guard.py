@@ -306,6 +306,156 @@ def test_a_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method):
     assert C.silent_share(x["err"], x["sigma"], r.status, k0) < 0.01
 
 
+#: a magnet near the path that the norm test sees, 27.7 µT for 11.4 s from 47.0 s (the campaign's
+#: draw with seed 4): the departure opens B and the bias filter chases the field of the world
+WORLD_MAGNET = dict(start=60.0, seed=4)
+
+
+@pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
+def test_a_world_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method):
+    """While the magnet is near, the opened bias filter follows it around the body (more than
+    10 µT from the bias before); within 5 s of its end the raw field less the last consistent
+    bias is an Earth field again and that bias is back (within 1 µT of the one before the
+    fault, 1 s after; 0.1-0.6 µT), once; back below 3° within 20 s, nothing silent.  Before: the open
+    filter fitted every sample, the episode ran its 60 s and FMQ was back after 127 s."""
+    x = _campaign_run("world_magnet", method, **WORLD_MAGNET)
+    r, k0, k1 = x["r"], x["k0"], x["k_end"]
+    b = np.asarray(r.mag_bias)
+    assert np.abs(b[k0:k1] - b[k0 - 1]).max(axis=1).max() > 10.0
+    returned = np.flatnonzero(np.asarray(r.status[k0:]) & HI_CHANGED)
+    assert len(returned) == 1 and k1 <= k0 + returned[0] <= k1 + 500, returned
+    np.testing.assert_allclose(b[k0 + returned[0] + 100], b[k0 - 1], atol=1.0)
+    back = C.back_after(x["err"], k1, C.RATE)
+    assert back is not None and back <= 20.0
+    assert C.silent_share(x["err"], x["sigma"], r.status, k0) < 0.01
+
+
+def _earth_state():
+    """A departure episode with a kept pair, the learned norm 50 µT, the last consistent bias
+    (6, -4, 9) with tr B 0.3, the estimate (16, 6, -1): e = (10, 10, -10) from it, B = 40 I."""
+    a, p = _vectors()
+    G.guard_keep(a, 0.3)
+    a[G._NORM], a[G._TDEV] = 50.0, 2.0
+    a[G._BCON], a[G._BCON + 1], a[G._BCON + 2], a[G._VBCON] = 6.0, -4.0, 9.0, 0.3
+    a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
+    for i in range(9):
+        a[_B + i] = 40.0 if i % 4 == 0 else 0.0
+    return a
+
+
+def _rz(t):
+    c, s_ = math.cos(t), math.sin(t)
+    return (c, -s_, 0.0, s_, c, 0.0, 0.0, 0.0, 1.0)
+
+
+def _earth_run(a, u0, alpha, n, dt=0.1):
+    """n samples of a body turning by ``alpha`` rad about z a sample (guard_turn, then
+    guard_return with m̃ = b_con + u, u the world-fixed u0 turned with the body); the sample at
+    which it returned (None)."""
+    f = _rz(alpha)
+    u = list(u0)
+    for k in range(n):
+        if k:
+            G.guard_turn(a, f)
+            u = [f[0] * u[0] + f[1] * u[1], f[3] * u[0] + f[4] * u[1], u[2]]
+        if G.guard_return(a, 6.0 + u[0], -4.0 + u[1], 9.0 + u[2], dt, _B):
+            return k
+    return None
+
+
+def test_the_consistent_bias_is_returned_to_once_the_field_less_it_is_an_earth_field():
+    """u = m̃ - b_c = (30, 0, 40), |u| = 50 = N, fixed in the world while the body turns 0.01 rad
+    a sample about z.  The change the estimate claims, e = (10, 10, -10), turned by θ is
+    2 |e_xy| sin(θ/2) = 28.28 sin(θ/2) from itself: 6 µT at θ = 0.4275 rad, after 43 turns (the
+    3 s hold is over after 30): back at the 44th sample, not before, with the consistent bias,
+    B = max(0.3, 3²)/3 I = 3 I, every episode over.  Turning 0.05 rad a sample, the 3 s hold
+    decides: back at the 30th or 31st sample (0.1 s steps summed to 3 s)."""
+    a = _earth_state()
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 43) is None and a[3:6] == [16.0, 6.0, -1.0]
+    a = _earth_state()
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 60) == 43
+    assert a[3:6] == [6.0, -4.0, 9.0]
+    assert [a[_B + i] for i in range(9)] == [3.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 3.0]
+    assert a[G._TDEV] == a[G._KEEP] == a[G._TRET] == a[G._SUS] == 0.0
+    a = _earth_state()
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.05, 60) in (29, 30)
+
+
+def test_no_return_without_the_earth_norm_a_turn_or_a_world_fixed_field():
+    """Never back: u 53.2 µT long (3.2 µT, more than 6 % of N, off); a body that does not turn,
+    however long u holds; a u that turns with the body (a hard iron changed by e: u = R^T h + e
+    stays the same in the body frame), whose turned reference leaves it by more than 3 µT."""
+    a = _earth_state()
+    assert _earth_run(a, (31.92, 0.0, 42.56), 0.02, 100) is None and a[G._TRET] == 0.0
+    a = _earth_state()
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.0, 100) is None and a[G._TRET] > 9.0
+    a = _earth_state()
+    for _ in range(100):
+        G.guard_turn(a, _rz(0.02))
+        assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.1, _B)
+    assert a[3:6] == [16.0, 6.0, -1.0] and a[G._TRET] < 3.0
+
+
+def test_a_field_less_the_consistent_bias_that_moves_in_the_world_starts_the_hold_again():
+    """u must stay within 3 µT of where it was when the hold began (turned with the gyro, here
+    not at all): a step of u by 4.1 µT, still of the norm, restarts the hold, its references
+    taken again; by 2.7 µT it does not."""
+    a = _earth_state()
+    for _ in range(20):
+        assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.1, _B)
+    assert a[G._TRET] == pytest.approx(2.0)
+    assert not G.guard_return(a, 6.0 + 32.0, -4.0 + 1.0, 9.0 + 38.4, 0.1, _B)   # |u| 50.0, 2.7 µT away
+    assert a[G._TRET] == pytest.approx(2.1)
+    u = (26.74, 0.0, 42.68)                                   # |u| = 50.36, 4.1 µT from (30, 0, 40)
+    G.guard_turn(a, _rz(0.5))
+    assert a[G._ETURN:G._ETURN + 3] != a[G._EREF:G._EREF + 3]
+    assert not G.guard_return(a, 6.0 + u[0], -4.0, 9.0 + u[2], 0.1, _B)
+    assert a[G._TRET] == pytest.approx(0.1) and a[G._UREF:G._UREF + 3] == pytest.approx([u[0], 0.0, u[2]])
+    assert a[G._ETURN:G._ETURN + 3] == a[G._EREF:G._EREF + 3] == [10.0, 10.0, -10.0]
+
+
+def test_no_earth_field_return_outside_a_departure_or_near_the_consistent_bias():
+    a = _earth_state()
+    a[G._TDEV] = 0.5                                          # not (yet) a departure episode
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.05, 100) is None and a[G._TRET] == 0.0
+    a = _earth_state()
+    a[3], a[4], a[5] = 8.0, -2.0, 9.0                           # 2.8 µT from the consistent bias
+    a[0], a[1], a[2] = 28.0, -2.0, 40.0
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.05, 100) is None and a[3:6] == [8.0, -2.0, 9.0]
+
+
+def test_the_consistent_pair_is_taken_only_from_a_consistent_sample_outside_every_episode():
+    """|ν|² ≤ 4 r (r = 0.25: 1 µT²) with no departure, suspicion or probation: the bias and tr B;
+    otherwise what was there stays."""
+    a, _ = _vectors()
+    G.guard_consistent(a, 1.0, 0.25, 0.3)
+    assert a[G._BCON:G._BCON + 3] == [6.0, -4.0, 9.0] and a[G._VBCON] == 0.3
+    a[3] = 7.0
+    for slot, v, nu2 in ((None, 0.0, 1.01), (G._TDEV, 0.01, 0.5), (G._SUS, 1.0, 0.5), (G._PROB, 1.0, 0.5)):
+        if slot is not None:
+            a[slot] = v
+        G.guard_consistent(a, nu2, 0.25, 9.0)
+        assert a[G._BCON] == 6.0 and a[G._VBCON] == 0.3, slot
+        if slot is not None:
+            a[slot] = 0.0
+    G.guard_consistent(a, 0.5, 0.25, 9.0)
+    assert a[G._BCON] == 7.0 and a[G._VBCON] == 9.0
+
+
+def test_the_earth_field_references_turn_only_while_its_hold_runs():
+    a, _ = _vectors()
+    a[G._UREF], a[G._UREF + 1], a[G._UREF + 2] = 1.0, 2.0, 3.0
+    a[G._ETURN], a[G._ETURN + 1], a[G._ETURN + 2] = 4.0, 5.0, 6.0
+    a[G._EREF] = 7.0
+    f = (0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)           # 90° about z
+    G.guard_turn(a, f)
+    assert a[G._UREF:G._UREF + 3] == [1.0, 2.0, 3.0] and a[G._ETURN:G._ETURN + 3] == [4.0, 5.0, 6.0]
+    a[G._TRET] = 0.5
+    G.guard_turn(a, f)
+    assert a[G._UREF:G._UREF + 3] == [-2.0, 1.0, 3.0] and a[G._ETURN:G._ETURN + 3] == [-5.0, 4.0, 6.0]
+    assert a[G._EREF] == 7.0
+
+
 @pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
 def test_wrong_sign_is_kept_out(method):
     """One magnetometer axis with the wrong sign for 30 s keeps the same norm: the probation after
@@ -375,14 +525,18 @@ def test_fmq_is_back_within_twenty_seconds_of_a_gyro_glitch(kw):
 
 
 @pytest.mark.skipif(not fa.native.AVAILABLE, reason="the C kernel is not built")
-@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch", "long_magnet", "tilt_glitch"])
+@pytest.mark.parametrize("name", ["body_magnet", "mag_sign_flip", "gyro_glitch", "long_magnet", "tilt_glitch",
+                                  "world_magnet"])
 def test_c_equals_python_through_the_guard(name):
-    """Every branch of the guard (learn, restore, probation, the return to a kept pair, FMQ's
-    re-anchor and opened covariance) in C and interpreted, sample by sample, bit for bit."""
+    """Every branch of the guard (learn, restore, probation, the return to a kept pair or to the
+    consistent bias, FMQ's re-anchor and opened covariance) in C and interpreted, sample by
+    sample, bit for bit."""
     if name == "long_magnet":
         x = _campaign_run("body_magnet", "FM+bias", after=5.0, **LONG_MAGNET)
     elif name == "tilt_glitch":
         x = _campaign_run("gyro_glitch", "FM+bias", start=20.0, after=10.0, **TILT_GLITCH)
+    elif name == "world_magnet":
+        x = _campaign_run("world_magnet", "FM+bias", after=5.0, **WORLD_MAGNET)
     else:
         x = _campaign_run(name, "FM+bias", start=20.0, after=25.0)
     n = len(x["g"])

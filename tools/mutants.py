@@ -60,8 +60,8 @@ M = [
     ("guard.py", "    if a[_TDEV] < GUARD_DEPART_HOLD:\n        if d", "    if a[_TDEV] <= GUARD_DEPART_HOLD:\n        if d"),
     ("guard.py", "    if not p[_MGN] > 0.0:\n        return 0\n    bx", "    if False:\n        return 0\n    bx"),
     # ------------------------------------------------------------- magbias.py: the call of guard_norm
-    ("magbias.py", "_B) if p[_GATE] < math.inf else 0", "_B)"),
-    ("magbias.py", "guard_norm(a, p, mx, my, mz, dt, bias_variance(a), _B)", "guard_norm(a, p, mx, my, mz, dt, 0.0, _B)"),
+    ("magbias.py", "    if not p[_GATE] < math.inf:        # the norm test", "    if False:        # the norm test"),
+    ("magbias.py", "st = guard_norm(a, p, mx, my, mz, dt, vb, _B)", "st = guard_norm(a, p, mx, my, mz, dt, 0.0, _B)"),
     # ------------------------------------------------------------- euler.py
     ("euler.py", "en, ee = -he / h, hn / h", "en, ee = he / h, hn / h"),
     ("euler.py", "en, ee = -he / h, hn / h", "en, ee = he / h, -hn / h"),
@@ -175,7 +175,7 @@ M = [
     ("guard.py", "            a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]", "            pass"),
     ("guard.py", "        if d0 * d0 + d1 * d1 + d2 * d2 <= GUARD_STEADY * GUARD_STEADY:\n            a[_SUS], a[_PROB]",
      "        if d0 * d0 + d1 * d1 + d2 * d2 <= 4.0 * GUARD_STEADY * GUARD_STEADY:\n            a[_SUS], a[_PROB]"),
-    ("guard.py", "    a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2", "    a[_MOLD + 1] = f[1] * m0 + f[4] * m1 + f[5] * m2"),
+    ("guard.py", "    a[o + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2", "    a[o + 1] = f[1] * m0 + f[4] * m1 + f[5] * m2"),
     ("euler.py", "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0) + e2)",
      "math.sqrt(max(xs[8] + bias_yaw_variance(xs, bs, prm), 0.0))"),
     # ------------------------------------------------------------- guard.py: the return to a kept pair
@@ -184,11 +184,11 @@ M = [
     ("guard.py", "if e0 * e0 + e1 * e1 + e2 * e2 <= GUARD_STEADY * GUARD_STEADY:\n        return False",
      "if False:\n        return False"),
     ("guard.py", "return GUARD_STEADY + GUARD_DRIFT * (GUARD_MAX - a[_KEEP])", "return GUARD_STEADY + GUARD_DRIFT * a[_KEEP]"),
-    ("guard.py", "    v = a[_VBOLD] / 3.0", "    v = a[_VBOLD]"),
-    ("guard.py", "    a[_SUS] = a[_TDEV] = a[_KEEP] = 0.0\n    return True", "    a[_SUS] = a[_KEEP] = 0.0\n    return True"),
+    ("guard.py", "    v = vb / 3.0", "    v = vb"),
+    ("guard.py", "    a[_SUS] = a[_TDEV] = a[_KEEP] = a[_TRET] = 0.0\n\n\ndef guard_turn", "    a[_SUS] = a[_KEEP] = a[_TRET] = 0.0\n\n\ndef guard_turn"),
     ("guard.py", "        if not a[_KEEP] > 0.0:         # the episode begins", "        if True:         # the episode begins"),
-    ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_norm", "    a[_SUS] = a[_PROB] = 0.0\n\n\ndef guard_norm"),
-    ("guard.py", "    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):\n        return\n    m0", "    if not a[_KEEP] > 0.0:\n        return\n    m0"),
+    ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = a[_TRET] = 0.0\n\n\ndef guard_consistent", "    a[_SUS] = a[_PROB] = a[_TRET] = 0.0\n\n\ndef guard_consistent"),
+    ("guard.py", "    if a[_KEEP] > 0.0 or a[_PROB] > 0.0:\n        _turn(a, _MOLD, f)", "    if a[_KEEP] > 0.0:\n        _turn(a, _MOLD, f)"),
     ("guard.py", "    if d0 * d0 + d1 * d1 + d2 * d2 > tol * tol:\n        return False", "    if d0 * d0 + d1 * d1 + d2 * d2 > 9.0 * tol * tol:\n        return False"),
     ("guard.py", "    if a[_PROB] > 0.0:\n        return False                   # a wrong sign", "    if False:\n        return False                   # a wrong sign"),
     ("magbias.py", "guard_return(a, mx, my, mz, dt, _B):\n        bias_init_from(a, p, mx, my, mz)",
@@ -206,6 +206,22 @@ M = [
     ("fmq.py", "c = (mx * -up[0] + my * -up[1] + mz * -up[2]) / mn", "c = (mx * up[0] + my * up[1] + mz * up[2]) / mn"),
     ("fmq.py", "    xs[_TMAG] = xs[_TACC] = 0.0", "    xs[_TMAG] = 0.0"),
     ("fmq.py", "    phi, theta = accel_tilt((aux, auy, auz))\n    psi = xs[_E + 2]", "    phi, theta = xs[_E], xs[_E + 1]\n    psi = xs[_E + 2]"),
+    # ------------------------------------------------------------- guard.py: the consistent bias and the Earth-field return
+    ("guard.py", "if nu2 <= GUARD_CONSISTENT * r and a[_TDEV] == 0.0", "if nu2 <= 10.0 * GUARD_CONSISTENT * r and a[_TDEV] == 0.0"),
+    ("guard.py", "if nu2 <= GUARD_CONSISTENT * r and a[_TDEV] == 0.0 and", "if nu2 <= GUARD_CONSISTENT * r and"),
+    ("guard.py", "and a[_SUS] == 0.0 and a[_PROB] == 0.0:\n        a[_BCON]", "and a[_PROB] == 0.0:\n        a[_BCON]"),
+    ("guard.py", "a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON] = a[3], a[4], a[5], vb", "a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON] = a[3], a[4], a[5], 0.0"),
+    ("guard.py", "if (a[_TDEV] >= GUARD_DEPART_HOLD and N > 0.0 and e0", "if (N > 0.0 and e0"),
+    ("guard.py", "and abs(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - N) <= GUARD_DEPART * N):", "and abs(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - N) <= GUARD_NORM * N):"),
+    ("guard.py", "        if a[_TRET] == 0.0 or d0 * d0 + d1 * d1 + d2 * d2 > GUARD_STEADY * GUARD_STEADY:", "        if a[_TRET] == 0.0:"),
+    ("guard.py", "if a[_TRET] >= GUARD_RETURN_HOLD and s0 * s0", "if s0 * s0"),
+    ("guard.py", "and s0 * s0 + s1 * s1 + s2 * s2 >= 4.0 * GUARD_STEADY * GUARD_STEADY:", "and s0 * s0 + s1 * s1 + s2 * s2 >= 0.0:"),
+    ("guard.py", "        _turn(a, _ETURN, f)\n", ""),
+    ("guard.py", "        _turn(a, _UREF, f)\n", ""),
+    ("guard.py", "            _guard_back(a, a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON], tol, B)", "            _guard_back(a, a[_BOLD], a[_BOLD + 1], a[_BOLD + 2], a[_VBCON], tol, B)"),
+    ("guard.py", "    else:\n        a[_TRET] = 0.0\n    v0, v1, v2", "    v0, v1, v2"),
+    ("guard.py", "    a[_VBOLD], a[_KEEP], a[_TRET] = vb, GUARD_MAX, 0.0", "    a[_VBOLD], a[_KEEP] = vb, GUARD_MAX"),
+    ("magbias.py", "guard_consistent(a, v0 * v0 + v1 * v1 + v2 * v2, r, vb)", "guard_consistent(a, 0.0, r, vb)"),
 ]
 
 

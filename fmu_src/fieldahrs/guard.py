@@ -66,7 +66,8 @@ __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SI
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
            "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
            "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE", "guard_turn", "guard_keep",
-           "guard_tolerance", "guard_return", "guard_lose_track", "GUARD_DRIFT"]
+           "guard_tolerance", "guard_return", "guard_lose_track", "GUARD_DRIFT", "guard_consistent",
+           "GUARD_CONSISTENT", "GUARD_RETURN_HOLD"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -86,6 +87,11 @@ GUARD_DEPART = 0.06
 GUARD_DEPART_HOLD = 1.0
 #: rad/s: the gyro's drift allowed for the kept field, which is turned with the gyro alone
 GUARD_DRIFT = 8.726646259971648e-4   # 0.05 °/s
+#: a sample is consistent when the squared norm of its innovation is at most this many times r (the
+#: raw field's variance per axis): the last such sample's bias is the one a departure returns to
+GUARD_CONSISTENT = 4.0
+#: s: how long the last consistent bias must give the learned norm before a departure returns to it
+GUARD_RETURN_HOLD = 3.0
 #: s: time constant of the learned norm (the Earth's field changes over kilometres, not seconds)
 GUARD_NORM_TAU = 60.0
 #: s: how long the norm must stay within GUARD_DEPART of a candidate before it is the learned norm
@@ -100,10 +106,14 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # none yet), how long the norm has departed from it (s), N's candidate (µT) and how long it has held (s),
 # the kept field (the field state before the disagreement or departure began, turned with the gyro
 # since) and the kept bias estimate then (3 each, µT), how long the kept pair is still one to return
-# to (s), and the trace of B then (µT²)
+# to (s), and the trace of B then (µT²); how long the last consistent bias has given the learned
+# norm in a departure episode (s), that bias (3, µT) and the trace of B then (µT²); when that
+# began, the raw field less it and the estimate less it (3 each, µT; turned with the gyro since),
+# and the latter as it was then (3, µT)
 (_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND, _MOLD,
- _BOLD, _KEEP, _VBOLD) = (GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33))
-GUARD_STATE_SIZE = 34
+ _BOLD, _KEEP, _VBOLD, _TRET, _BCON, _VBCON, _UREF, _ETURN, _EREF) = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33, 34, 35, 38, 39, 42, 45))
+GUARD_STATE_SIZE = 48
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -132,7 +142,18 @@ def guard_lose_track(a):
     """The rotation since the last sample is unknown: any suspicious episode is over (the
     estimate untouched), and the kept field, which can no longer be turned, is dropped with the
     probation that reads it."""
-    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0
+    a[_SUS] = a[_PROB] = a[_KEEP] = a[_TRET] = 0.0
+
+
+def guard_consistent(a, nu2, r, vb):
+    """A sample the gate accepted and the norm test found no departure in (``guard_norm`` done),
+    ``nu2`` the squared norm of its innovation before the update, ``r`` the raw field's variance
+    per axis: if it is consistent (``nu2`` at most :data:`GUARD_CONSISTENT` r) and no suspicious
+    episode or probation runs, the bias estimate after it and ``vb`` = tr B are the last
+    consistent pair (:func:`guard_return`'s norm path).  A disturbance that builds up slowly is
+    partly learned before the norm test sees it; the innovation shows it earlier."""
+    if nu2 <= GUARD_CONSISTENT * r and a[_TDEV] == 0.0 and a[_SUS] == 0.0 and a[_PROB] == 0.0:
+        a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON] = a[3], a[4], a[5], vb
 
 
 def guard_norm(a, p, mx, my, mz, dt, vb, B) -> int:
@@ -207,7 +228,7 @@ def guard_keep(a, vb):
     for :data:`GUARD_MAX` s (:func:`guard_return`)."""
     for i in range(3):
         a[_MOLD + i], a[_BOLD + i] = a[i], a[3 + i]
-    a[_VBOLD], a[_KEEP] = vb, GUARD_MAX
+    a[_VBOLD], a[_KEEP], a[_TRET] = vb, GUARD_MAX, 0.0
 
 
 def guard_tolerance(a) -> float:
@@ -219,20 +240,53 @@ def guard_tolerance(a) -> float:
 
 def guard_return(a, mx, my, mz, dt, B) -> bool:
     r"""While a kept pair (:func:`guard_keep`) is young enough and no probation runs (a failed one
-    puts the bias back itself): whether the raw sample m̃ fits it,
-    :math:`|\tilde m - b_{kept} - m_{kept}| \le` :func:`guard_tolerance`, while it does not fit
-    the estimate, :math:`|\tilde m - m - b_m| >` ``GUARD_STEADY``, and the bias estimate has moved
-    from the kept one by more than ``GUARD_STEADY``: the disturbance is gone at once (a filter that
-    tracks a slow change fits every sample), and what the bias filter learned during it was the
-    disturbance.  Then the bias estimate is the kept one again, B = max(tr B_kept, tol²)/3 I (the
-    fit vouches for it only within its tolerance: a residual of the disturbance is learned, not
-    hidden), no cross-covariance, and every episode is over; the caller re-anchors the field state
-    on the sample.
-    ``B`` the offset of the bias block."""
+    puts the bias back itself): whether the disturbance is gone and what the bias filter learned
+    during it was the disturbance.  Two tests, either suffices:
+
+    * **the Earth field** (in a departure episode, :func:`guard_norm`): with the last consistent
+      bias :math:`b_c` (:func:`guard_consistent`), :math:`u = \tilde m - b_c` is an Earth field:
+      of the learned norm N, :math:`||u| - N| \le` ``GUARD_DEPART`` N, and fixed in the world,
+      within ``GUARD_STEADY`` µT of where it was when that began (turned with the gyro since), for
+      :data:`GUARD_RETURN_HOLD` s and until the body has turned enough to tell: until
+      :math:`e = b_m - b_c` of then, turned with the gyro, is 2 ``GUARD_STEADY`` from itself
+      unturned.  Had the hard iron changed by e (the estimate right), u would have stayed e
+      turned minus e away from the world-fixed field: twice what the test allows.  The estimate
+      must be more than ``GUARD_STEADY`` from :math:`b_c`.  An open B fits every sample (the
+      estimate follows a field of the world around the body), so the norm test of the estimate
+      cannot end such an episode; :math:`b_c` is the bias from before the disturbance began to be
+      learned;
+    * **the kept field**: the raw sample m̃ fits the kept pair,
+      :math:`|\tilde m - b_{kept} - m_{kept}| \le` :func:`guard_tolerance`, while it does not fit
+      the estimate, :math:`|\tilde m - m - b_m| >` ``GUARD_STEADY``, and the bias estimate has
+      moved from the kept one by more than ``GUARD_STEADY`` (a filter that tracks a slow change
+      fits every sample).
+
+    Then the bias estimate is that bias again, B = max(tr B then, tol²)/3 I (tol
+    :func:`guard_tolerance`: the test vouches for it only within it; a residual of the
+    disturbance is learned, not hidden), no cross-covariance, and every episode is over; the
+    caller re-anchors the field state on the sample.  ``B`` the offset of the bias block."""
     k = a[_KEEP]
     a[_KEEP] = k - dt if k > dt else 0.0
     if a[_PROB] > 0.0:
         return False                   # a wrong sign fits the kept field as its axis crosses zero
+    tol = guard_tolerance(a)
+    N = a[_NORM]
+    e0, e1, e2 = a[3] - a[_BCON], a[4] - a[_BCON + 1], a[5] - a[_BCON + 2]
+    c0, c1, c2 = mx - a[_BCON], my - a[_BCON + 1], mz - a[_BCON + 2]
+    if (a[_TDEV] >= GUARD_DEPART_HOLD and N > 0.0 and e0 * e0 + e1 * e1 + e2 * e2 > GUARD_STEADY * GUARD_STEADY
+            and abs(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - N) <= GUARD_DEPART * N):
+        d0, d1, d2 = c0 - a[_UREF], c1 - a[_UREF + 1], c2 - a[_UREF + 2]
+        if a[_TRET] == 0.0 or d0 * d0 + d1 * d1 + d2 * d2 > GUARD_STEADY * GUARD_STEADY:
+            a[_UREF], a[_UREF + 1], a[_UREF + 2], a[_TRET] = c0, c1, c2, 0.0
+            a[_ETURN], a[_ETURN + 1], a[_ETURN + 2] = e0, e1, e2
+            a[_EREF], a[_EREF + 1], a[_EREF + 2] = e0, e1, e2
+        a[_TRET] += dt
+        s0, s1, s2 = a[_ETURN] - a[_EREF], a[_ETURN + 1] - a[_EREF + 1], a[_ETURN + 2] - a[_EREF + 2]
+        if a[_TRET] >= GUARD_RETURN_HOLD and s0 * s0 + s1 * s1 + s2 * s2 >= 4.0 * GUARD_STEADY * GUARD_STEADY:
+            _guard_back(a, a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON], tol, B)
+            return True
+    else:
+        a[_TRET] = 0.0
     v0, v1, v2 = mx - a[0] - a[3], my - a[1] - a[4], mz - a[2] - a[5]
     if v0 * v0 + v1 * v1 + v2 * v2 <= GUARD_STEADY * GUARD_STEADY:
         return False                   # the estimate fits the sample: nothing to return from
@@ -240,28 +294,40 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
     if e0 * e0 + e1 * e1 + e2 * e2 <= GUARD_STEADY * GUARD_STEADY:
         return False
     d0, d1, d2 = mx - a[_BOLD] - a[_MOLD], my - a[_BOLD + 1] - a[_MOLD + 1], mz - a[_BOLD + 2] - a[_MOLD + 2]
-    tol = guard_tolerance(a)
     if d0 * d0 + d1 * d1 + d2 * d2 > tol * tol:
         return False
-    a[3], a[4], a[5] = a[_BOLD], a[_BOLD + 1], a[_BOLD + 2]
-    v = a[_VBOLD] / 3.0
-    if v < tol * tol / 3.0:            # the fit vouches for the kept bias only within its tolerance
+    _guard_back(a, a[_BOLD], a[_BOLD + 1], a[_BOLD + 2], a[_VBOLD], tol, B)
+    return True
+
+
+def _guard_back(a, bx, by, bz, vb, tol, B):
+    """:func:`guard_return`'s return to the bias (bx, by, bz) with tr B = ``vb`` then."""
+    a[3], a[4], a[5] = bx, by, bz
+    v = vb / 3.0
+    if v < tol * tol / 3.0:            # the test vouches for the bias only within its tolerance
         v = tol * tol / 3.0
     for i in range(9):
         a[B + i] = v if i % 4 == 0 else 0.0
-    a[_SUS] = a[_TDEV] = a[_KEEP] = 0.0
-    return True
+    a[_SUS] = a[_TDEV] = a[_KEEP] = a[_TRET] = 0.0
 
 
 def guard_turn(a, f):
     """The kept field (:func:`guard_keep`), turned as the field state is by the prediction: by
-    Φ11 = ``f`` (row-major 9-tuple); only while it is kept or a probation reads it."""
-    if not (a[_KEEP] > 0.0 or a[_PROB] > 0.0):
-        return
-    m0, m1, m2 = a[_MOLD], a[_MOLD + 1], a[_MOLD + 2]
-    a[_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2
-    a[_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2
-    a[_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2
+    Φ11 = ``f`` (row-major 9-tuple); only while it is kept or a probation reads it.  So is the
+    references of :func:`guard_return`'s Earth-field test while that runs."""
+    if a[_TRET] > 0.0:
+        _turn(a, _UREF, f)
+        _turn(a, _ETURN, f)
+    if a[_KEEP] > 0.0 or a[_PROB] > 0.0:
+        _turn(a, _MOLD, f)
+
+
+def _turn(a, o, f):
+    """a[o:o+3] <- f a[o:o+3] (``f`` row-major 9-tuple)."""
+    m0, m1, m2 = a[o], a[o + 1], a[o + 2]
+    a[o] = f[0] * m0 + f[1] * m1 + f[2] * m2
+    a[o + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2
+    a[o + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2
 
 
 def guard_probation(a) -> bool:

@@ -66,7 +66,7 @@ from .rotation import rotvec_exp_scalar
 from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
 from .guard import (_HI_CHANGED, _KEEP, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE,
                     guard_accept, guard_learn, guard_lose_track, guard_norm, guard_onset, guard_restore,
-                    guard_return, guard_timeout, guard_turn)
+                    guard_return, guard_timeout, guard_turn, guard_consistent)
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
 
@@ -333,14 +333,19 @@ def bias_update(a, p, mx, my, mz, dt, gx, gy, gz):
         bias_init_from(a, p, mx, my, mz)
         return _REANCHOR
     guard_accept(a, dt)
+    v0, v1, v2 = bias_innovation(t, mx, my, mz)
     t = _bias_row(t, 0, mx, r)
     t = _bias_row(t, 1, my, r)
     t = _bias_row(t, 2, mz, r)
     bias_store(a, t)
     a[_K_READY] = 1.0
     a[_GTIME] = 0.0
-    # (the norm test belongs to the gated filter: gate off, the paper's filter)
-    return guard_norm(a, p, mx, my, mz, dt, bias_variance(a), _B) if p[_GATE] < math.inf else 0
+    if not p[_GATE] < math.inf:        # the norm test belongs to the gated filter: the paper's filter
+        return 0
+    vb = bias_variance(a)
+    st = guard_norm(a, p, mx, my, mz, dt, vb, _B)
+    guard_consistent(a, v0 * v0 + v1 * v1 + v2 * v2, r, vb)   # (B unchanged unless it departs)
+    return st
 
 
 def bias_step(a, p, has_gyro, gx, gy, gz, has_mag, mx, my, mz, dt):

@@ -48,7 +48,7 @@
 extern "C" {
 #endif
 
-#define FA_KERNEL_VERSION 18
+#define FA_KERNEL_VERSION 19
 
 /* FA_API marks the entry points (always external).  FA_FUNC marks the other kernel functions:
  * external too when each .c file is compiled on its own, static in the one-translation-unit build
@@ -203,9 +203,10 @@ extern "C" {
  * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
  * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s), the
  * slots after it as commented below; last the kept pair to return to (guard_keep): the field
- * state, turned with the gyro since, and the bias estimate (3 each, uT), its time left, tr B */
+ * state, turned with the gyro since, and the bias estimate (3 each, uT), its time left, tr B; then
+ * the last consistent bias (guard_consistent) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 34
+#define FA_GUARD_STATE_SIZE 48
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -224,6 +225,12 @@ extern "C" {
 #define FA_GU_BOLD (FA_GUARD_BASE + 29)   /* the kept bias estimate (3, uT) */
 #define FA_GU_KEEP (FA_GUARD_BASE + 32)   /* how long the kept pair is still one to return to (s) */
 #define FA_GU_VBOLD (FA_GUARD_BASE + 33)  /* tr B when it was kept (uT^2) */
+#define FA_GU_TRET (FA_GUARD_BASE + 34)   /* how long the consistent bias has given N in a departure (s) */
+#define FA_GU_BCON (FA_GUARD_BASE + 35)   /* the last consistent bias estimate (3, uT) */
+#define FA_GU_VBCON (FA_GUARD_BASE + 38)  /* tr B then (uT^2) */
+#define FA_GU_UREF (FA_GUARD_BASE + 39)   /* m~ less it when the Earth-field test began, turned since (3, uT) */
+#define FA_GU_ETURN (FA_GUARD_BASE + 42)  /* the estimate less it then, turned since (3, uT) */
+#define FA_GU_EREF (FA_GUARD_BASE + 45)   /* ... as it was then (3, uT) */
 /* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
  * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
  * direction (3), done (1/0), the cause found */
@@ -314,6 +321,8 @@ FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, doubl
 #define FA_GUARD_DRIFT 8.726646259971648e-4 /* rad/s (0.05 deg/s): the gyro drift allowed for the kept field */
 #define FA_GUARD_NORM_TAU 60.0             /* s: time constant of the learned norm */
 #define FA_GUARD_NORM_SETTLE 10.0          /* s: a candidate held this long is the learned norm */
+#define FA_GUARD_CONSISTENT 4.0            /* |nu|^2 <= this x r: a consistent sample */
+#define FA_GUARD_RETURN_HOLD 3.0           /* s: the consistent bias gives N this long: back to it */
 #define FA_HARD_IRON_CHANGED 2097152
 #define FA_DEGRADED 1048576
 #define FA_MAG_DISTURBED 4096
@@ -326,6 +335,7 @@ FA_RARE void fa_guard_keep(double *a, double vb);
 FA_FUNC double fa_guard_tolerance(const double *a);
 FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt);
 FA_FUNC void fa_guard_lose_track(double *a);
+FA_FUNC void fa_guard_consistent(double *a, double nu2, double r, double vb);
 FA_RARE void fa_guard_onset(double *a, double mx, double my, double mz, double dm2, double dt, double w2);
 FA_RARE int fa_guard_timeout(double *a, const double *p, double v0, double v1, double v2, double mx, double my,
                              double mz, double dt, double w2, double vb);

@@ -23,7 +23,20 @@ FA_FUNC void fa_guard_accept(double *a, double dt)
 /* guard.guard_lose_track: the rotation since is unknown; no episode, no kept field, no probation */
 FA_FUNC void fa_guard_lose_track(double *a)
 {
-    a[FA_GU_SUS] = a[FA_GU_PROB] = a[FA_GU_KEEP] = 0.0;
+    a[FA_GU_SUS] = a[FA_GU_PROB] = a[FA_GU_KEEP] = a[FA_GU_TRET] = 0.0;
+}
+
+/* guard.guard_consistent: after the norm test, a sample with |nu|^2 <= FA_GUARD_CONSISTENT r, no
+ * departure, no suspicious episode, no probation: its bias estimate and tr B = vb are the last
+ * consistent pair */
+FA_FUNC void fa_guard_consistent(double *a, double nu2, double r, double vb)
+{
+    if (nu2 <= FA_GUARD_CONSISTENT * r && a[FA_GU_TDEV] == 0.0 && a[FA_GU_SUS] == 0.0 && a[FA_GU_PROB] == 0.0) {
+        a[FA_GU_BCON] = a[3];
+        a[FA_GU_BCON + 1] = a[4];
+        a[FA_GU_BCON + 2] = a[5];
+        a[FA_GU_VBCON] = vb;
+    }
 }
 
 /* guard.guard_norm: the norm test of |m~ - b| against the learned norm N on a sample the gate
@@ -97,6 +110,7 @@ FA_RARE void fa_guard_keep(double *a, double vb)
     }
     a[FA_GU_VBOLD] = vb;
     a[FA_GU_KEEP] = FA_GUARD_MAX;
+    a[FA_GU_TRET] = 0.0;
 }
 
 /* guard.guard_tolerance: FA_GUARD_STEADY plus the turn FA_GUARD_DRIFT x its age gives the kept field */
@@ -106,21 +120,73 @@ FA_FUNC double fa_guard_tolerance(const double *a)
     return FA_GUARD_STEADY + FA_GUARD_DRIFT * (FA_GUARD_MAX - a[FA_GU_KEEP]) * fa_sqrt(m0 * m0 + m1 * m1 + m2 * m2);
 }
 
-/* guard.guard_return: 1 when, no probation running, the raw sample fits the kept pair, not the
- * estimate, and the bias estimate has moved from the kept one: the kept bias back,
- * B = max(tr B, tol^2) / 3 I, no episode */
+/* guard._guard_back: guard_return's return to the bias (bx, by, bz) with tr B = vb then:
+ * B = max(vb, tol^2) / 3 I, no episode */
+FA_RARE void fa__guard_back(double *a, double bx, double by, double bz, double vb, double tol)
+{
+    double v = vb / 3.0;
+    int i;
+    a[3] = bx;
+    a[4] = by;
+    a[5] = bz;
+    if (v < tol * tol / 3.0) /* the test vouches for the bias only within its tolerance */
+        v = tol * tol / 3.0;
+    for (i = 0; i < 9; i++)
+        a[FA_B_B + i] = i % 4 == 0 ? v : 0.0;
+    a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_KEEP] = a[FA_GU_TRET] = 0.0;
+}
+
+/* guard.guard_return: 1 when, no probation running, the disturbance is gone: in a departure
+ * m~ less the last consistent bias has been an Earth field (the learned norm, fixed in the world)
+ * for FA_GUARD_RETURN_HOLD s and until the estimate less it of then, turned with the gyro, is
+ * 2 FA_GUARD_STEADY from itself, while the estimate is away from it (the Earth field), or the raw
+ * sample fits the kept pair, not the estimate, and the bias estimate has moved from the kept one
+ * (the kept field); then back to that bias (fa__guard_back) */
 FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt)
 {
-    double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, d0, d1, d2, tol, v;
-    int i;
+    double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, c0, c1, c2, d0, d1, d2, tol, N = a[FA_GU_NORM];
     a[FA_GU_KEEP] = k > dt ? k - dt : 0.0;
     if (a[FA_GU_PROB] > 0.0)
         return 0; /* a wrong sign fits the kept field as its axis crosses zero */
+    tol = fa_guard_tolerance(a);
+    e0 = a[3] - a[FA_GU_BCON];
+    e1 = a[4] - a[FA_GU_BCON + 1];
+    e2 = a[5] - a[FA_GU_BCON + 2];
+    c0 = mx - a[FA_GU_BCON];
+    c1 = my - a[FA_GU_BCON + 1];
+    c2 = mz - a[FA_GU_BCON + 2];
+    if (a[FA_GU_TDEV] >= FA_GUARD_DEPART_HOLD && N > 0.0 &&
+        e0 * e0 + e1 * e1 + e2 * e2 > FA_GUARD_STEADY * FA_GUARD_STEADY &&
+        fa_fabs(fa_sqrt(c0 * c0 + c1 * c1 + c2 * c2) - N) <= FA_GUARD_DEPART * N) {
+        d0 = c0 - a[FA_GU_UREF];
+        d1 = c1 - a[FA_GU_UREF + 1];
+        d2 = c2 - a[FA_GU_UREF + 2];
+        if (a[FA_GU_TRET] == 0.0 || d0 * d0 + d1 * d1 + d2 * d2 > FA_GUARD_STEADY * FA_GUARD_STEADY) {
+            a[FA_GU_UREF] = c0;
+            a[FA_GU_UREF + 1] = c1;
+            a[FA_GU_UREF + 2] = c2;
+            a[FA_GU_TRET] = 0.0;
+            a[FA_GU_ETURN] = a[FA_GU_EREF] = e0;
+            a[FA_GU_ETURN + 1] = a[FA_GU_EREF + 1] = e1;
+            a[FA_GU_ETURN + 2] = a[FA_GU_EREF + 2] = e2;
+        }
+        a[FA_GU_TRET] += dt;
+        d0 = a[FA_GU_ETURN] - a[FA_GU_EREF];
+        d1 = a[FA_GU_ETURN + 1] - a[FA_GU_EREF + 1];
+        d2 = a[FA_GU_ETURN + 2] - a[FA_GU_EREF + 2];
+        if (a[FA_GU_TRET] >= FA_GUARD_RETURN_HOLD &&
+            d0 * d0 + d1 * d1 + d2 * d2 >= 4.0 * FA_GUARD_STEADY * FA_GUARD_STEADY) {
+            fa__guard_back(a, a[FA_GU_BCON], a[FA_GU_BCON + 1], a[FA_GU_BCON + 2], a[FA_GU_VBCON], tol);
+            return 1;
+        }
+    } else {
+        a[FA_GU_TRET] = 0.0;
+    }
     v0 = mx - a[0] - a[3];
     v1 = my - a[1] - a[4];
     v2 = mz - a[2] - a[5];
     if (v0 * v0 + v1 * v1 + v2 * v2 <= FA_GUARD_STEADY * FA_GUARD_STEADY)
-        return 0;
+        return 0; /* the estimate fits the sample: nothing to return from */
     e0 = a[3] - a[FA_GU_BOLD];
     e1 = a[4] - a[FA_GU_BOLD + 1];
     e2 = a[5] - a[FA_GU_BOLD + 2];
@@ -129,31 +195,32 @@ FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double d
     d0 = mx - a[FA_GU_BOLD] - a[FA_GU_MOLD];
     d1 = my - a[FA_GU_BOLD + 1] - a[FA_GU_MOLD + 1];
     d2 = mz - a[FA_GU_BOLD + 2] - a[FA_GU_MOLD + 2];
-    tol = fa_guard_tolerance(a);
     if (d0 * d0 + d1 * d1 + d2 * d2 > tol * tol)
         return 0;
-    a[3] = a[FA_GU_BOLD];
-    a[4] = a[FA_GU_BOLD + 1];
-    a[5] = a[FA_GU_BOLD + 2];
-    v = a[FA_GU_VBOLD] / 3.0;
-    if (v < tol * tol / 3.0) /* the fit vouches for the kept bias only within its tolerance */
-        v = tol * tol / 3.0;
-    for (i = 0; i < 9; i++)
-        a[FA_B_B + i] = i % 4 == 0 ? v : 0.0;
-    a[FA_GU_SUS] = a[FA_GU_TDEV] = a[FA_GU_KEEP] = 0.0;
+    fa__guard_back(a, a[FA_GU_BOLD], a[FA_GU_BOLD + 1], a[FA_GU_BOLD + 2], a[FA_GU_VBOLD], tol);
     return 1;
 }
 
+/* guard._turn: a[o..o+2] <- f a[o..o+2] (f row major) */
+FA_FUNC void fa__guard_turn3(double *a, int o, const double f[9])
+{
+    double m0 = a[o], m1 = a[o + 1], m2 = a[o + 2];
+    a[o] = f[0] * m0 + f[1] * m1 + f[2] * m2;
+    a[o + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2;
+    a[o + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
+}
+
 /* guard.guard_turn: the kept field, turned as the field state is by the prediction (Phi11 = f,
- * row major), while it is kept or a probation reads it */
+ * row major), while it is kept or a probation reads it; the Earth-field test's references while
+ * that runs */
 FA_FUNC void fa_guard_turn(double *a, const double f[9])
 {
-    double m0 = a[FA_GU_MOLD], m1 = a[FA_GU_MOLD + 1], m2 = a[FA_GU_MOLD + 2];
-    if (!(a[FA_GU_KEEP] > 0.0 || a[FA_GU_PROB] > 0.0))
-        return; /* nothing kept: nobody reads it */
-    a[FA_GU_MOLD] = f[0] * m0 + f[1] * m1 + f[2] * m2;
-    a[FA_GU_MOLD + 1] = f[3] * m0 + f[4] * m1 + f[5] * m2;
-    a[FA_GU_MOLD + 2] = f[6] * m0 + f[7] * m1 + f[8] * m2;
+    if (a[FA_GU_TRET] > 0.0) {
+        fa__guard_turn3(a, FA_GU_UREF, f);
+        fa__guard_turn3(a, FA_GU_ETURN, f);
+    }
+    if (a[FA_GU_KEEP] > 0.0 || a[FA_GU_PROB] > 0.0)
+        fa__guard_turn3(a, FA_GU_MOLD, f);
 }
 
 /* guard.guard_probation */

@@ -48,7 +48,8 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     double gx = FA_I(0), gy = FA_I(1), gz = FA_I(2);
     double ax = FA_I(3), ay = FA_I(4), az = FA_I(5);
     double mx = FA_I(6), my = FA_I(7), mz = FA_I(8);
-    double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag, gnorm = 0.0, gtdev = 0.0;
+    double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag, gnorm = 0.0, gtdev = 0.0,
+           nu2 = 0.0, vbc = 0.0;
     double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3], e[6], al;
     int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
     /* base.sample: the checks */
@@ -83,11 +84,15 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         dm2 = fa__bias_take_sample(bsl, mx, my, mz);
         fa_bias_load(bsl, t);
         ok &= !fa__bias_rejects(t, bprm, mx, my, mz, r, dt, gx, gy, gz, dm2);
+        fa_bias_innovation(t, mx, my, mz, c); /* (c: the innovation before the update, for now) */
+        nu2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
         fa__bias_accept(bsl, t, mx, my, mz, r);
         {   /* guard.guard_norm's common path: a learned norm, no departure episode, the norm within
              * the tolerance; N follows it (the guard off: nothing) */
             double nrm = FA_S(FM_STATE_SIZE + FA_GU_NORM), bx = mx - bsl[3], by = my - bsl[4], bz = mz - bsl[5];
-            double nb = fa_sqrt(bx * bx + by * by + bz * bz), s3 = 3.0 * fa_sqrt(fa_bias_variance(bsl));
+            double nb = fa_sqrt(bx * bx + by * by + bz * bz), s3;
+            vbc = fa_bias_variance(bsl);
+            s3 = 3.0 * fa_sqrt(vbc);
             int on = (bprm[FA_GU_PMGN] > 0.0) & (bprm[FA_B_GATE] < INFINITY);
             ok &= (!on) | ((nrm != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_TDEV) < FA_GUARD_DEPART_HOLD) &
                            (fa_fabs(nb - nrm) <= FA_GUARD_DEPART * nrm + s3));
@@ -146,6 +151,12 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
             FA_PUT(FM_STATE_SIZE + i, bsl[i]);
         FA_PUT(FM_STATE_SIZE + FA_GU_NORM, gnorm);
         FA_PUT(FM_STATE_SIZE + FA_GU_TDEV, gtdev);
+        {   /* guard.guard_consistent: no suspicious episode or probation on this path */
+            int con = ok & (bprm[FA_B_GATE] < INFINITY) & (nu2 <= FA_GUARD_CONSISTENT * bprm[FA_B_R]) & (gtdev == 0.0);
+            for (i = 0; i < 3; i++)
+                FA_S(FM_STATE_SIZE + FA_GU_BCON + i) = con ? bsl[3 + i] : FA_S(FM_STATE_SIZE + FA_GU_BCON + i);
+            FA_S(FM_STATE_SIZE + FA_GU_VBCON) = con ? vbc : FA_S(FM_STATE_SIZE + FA_GU_VBCON);
+        }
     }
     /* stale.py on the common path: the samples kept, every repetition at its start */
     FA_PUT_ON(FM_STATE_SIZE + FA_ST_LG, gx);

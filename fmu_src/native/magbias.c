@@ -405,9 +405,18 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
         return FA_GATE_REANCHOR;
     }
     fa_guard_accept(a, dt);
-    fa__bias_accept(a, t, mx, my, mz, r);
-    /* (the norm test belongs to the gated filter: gate off, the paper's filter) */
-    return p[FA_B_GATE] < INFINITY ? fa_guard_norm(a, p, mx, my, mz, dt, fa_bias_variance(a)) : 0;
+    {
+        double v[3], vb;
+        int st;
+        fa_bias_innovation(t, mx, my, mz, v);
+        fa__bias_accept(a, t, mx, my, mz, r);
+        if (!(p[FA_B_GATE] < INFINITY)) /* the norm test belongs to the gated filter: the paper's filter */
+            return 0;
+        vb = fa_bias_variance(a);
+        st = fa_guard_norm(a, p, mx, my, mz, dt, vb);
+        fa_guard_consistent(a, v[0] * v[0] + v[1] * v[1] + v[2] * v[2], r, vb); /* (B unchanged unless it departs) */
+        return st;
+    }
 }
 
 /* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
