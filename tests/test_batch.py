@@ -4,7 +4,7 @@ import pytest
 
 import fieldahrs as fa
 from fieldahrs import native
-from fieldahrs.base import _HAS_LAST, _TACC
+from fieldahrs.front import _HAS_LAST, _TACC
 from fieldahrs.batch import BatchFM
 from fieldahrs.sim.synthetic import from_rates
 

@@ -4,9 +4,9 @@ import importlib
 
 import pytest
 
-MODULES = ["fieldahrs.base", "fieldahrs.gating", "fieldahrs.metrics", "fieldahrs.sim.faults", "fieldahrs.magbias",
-           "fieldahrs.fm", "fieldahrs.ekf", "fieldahrs.sr", "fieldahrs.cf", "fieldahrs.necf", "fieldahrs.fmq",
-           "fieldahrs.batch"]
+MODULES = ["fieldahrs.base", "fieldahrs.front", "fieldahrs.gating", "fieldahrs.metrics", "fieldahrs.sim.faults",
+           "fieldahrs.magbias", "fieldahrs.fm", "fieldahrs.ekf", "fieldahrs.sr", "fieldahrs.cf", "fieldahrs.necf",
+           "fieldahrs.fmq", "fieldahrs.batch"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -7,7 +7,7 @@ import pytest
 import fieldahrs as fa
 from fieldahrs import euler as E
 from fieldahrs import fm, native
-from fieldahrs.base import tilt_yaw
+from fieldahrs.front import tilt_yaw
 from fieldahrs.magbias import _B, _HAS_P
 from fieldahrs.rotation import euler_to_dcm
 
@@ -51,7 +51,7 @@ def test_the_reported_yaw_std_adds_it_and_nothing_else_changes():
     assert E.bias_yaw_variance(xs, bs, prm) == 0.0
     bs[_HAS_P] = 1.0
     prm_off = list(prm)
-    prm_off[fa.base._COMP] = 0.0
+    prm_off[fa.front._COMP] = 0.0
     assert E.bias_yaw_variance(xs, bs, prm_off) == 0.0
 
 
@@ -83,7 +83,7 @@ def test_bias_yaw_variance_by_hand_and_at_a_magnetic_pole():
         est.mag_ref = ref
         prm = list(est._params())
         assert E.bias_yaw_variance(xs, bs, prm) == pytest.approx(want, rel=1e-12), ref
-    prm[fa.base._MGU], prm[fa.base._MGU + 1], prm[fa.base._MGU + 2] = 0.0, 0.0, 1.0
+    prm[fa.front._MGU], prm[fa.front._MGU + 1], prm[fa.front._MGU + 2] = 0.0, 0.0, 1.0
     assert E.bias_yaw_variance(xs, bs, prm) == 0.0
 
 

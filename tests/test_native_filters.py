@@ -7,7 +7,7 @@ through ±90°, the gates firing and re-anchoring), a long run, ``run`` over arr
 ``step``/``run`` against their interpreted reference, state save/restore mid-run and threads.
 
 The reference is the plain Python functions (``ekf.ekf_step``, ``sr.sr_step``, ``cf.cf_step``,
-``necf.necf_step`` with ``fieldahrs.base.sample``), run on lists of Python floats exactly as with
+``necf.necf_step`` with ``fieldahrs.front.sample``), run on lists of Python floats exactly as with
 ``FIELDAHRS_NATIVE=0``."""
 import ctypes
 import json

@@ -21,7 +21,7 @@ def _detector(stale_time=stale.STALE_TIME, stale_angle=stale.STALE_ANGLE):
 
 
 def _feed(a, p, g, acc, mag, dt=DT, dt_max=1.0):
-    """The detector on one sample: (gyro, acc, mag) stale flags, as base.sample calls it."""
+    """The detector on one sample: (gyro, acc, mag) stale flags, as front.sample calls it."""
     sg = stale.stale_gyro(a, p, *g, dt, dt_max)
     gu = (math.nan,) * 3 if sg else tuple(g)
     sa, sm = stale.stale_fields(a, p, *gu, *acc, *mag, dt, dt_max)

@@ -18,8 +18,9 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
-         "stale.py": "tests/test_stale.py", "plausible.py": "tests/test_plausible.py",
-         "magbias.py": "tests/test_magbias.py", "magcal.py": "tests/test_magcal.py",
+         "front.py": "tests/test_base.py", "stale.py": "tests/test_stale.py",
+         "plausible.py": "tests/test_plausible.py", "magbias.py": "tests/test_magbias.py",
+         "magcal.py": "tests/test_magcal.py",
          "fmq.py": "tests/test_fmq.py", "gating.py": "tests/test_gating.py", "fm.py": "tests/test_fm.py"}
 # C against Python is not an oracle; the long BROAD false-alarm run of the stale detector is left
 # out of the loop (run it by hand on a stale.py survivor: FULL=1)
@@ -86,13 +87,14 @@ M = [
     ("stale.py", "m_none = mx != mx or my != my or mz != mz", "m_none = mx != mx or my != my"),
     ("stale.py", "if a[_TG] == 0.0 and n2 > 0.0:", "if n2 > 0.0:"),
     ("stale.py", "        if a[_TM] == 0.0:\n            _keep_bias(a, _BM)\n", ""),
-    # ------------------------------------------------------------- base.py
-    ("base.py", "np.where(acc_new, 0, _ACC_INVALID)", "np.where(acc_new, 0, 0)"),
-    ("base.py", "np.where(mag_new, 0, _MAG_INVALID)", "np.where(mag_new, 0, 0)"),
-    ("base.py", "np.where(acc_new, 0, _ACC_INVALID) | np.where(mag_new, 0, _MAG_INVALID)",
+    # ------------------------------------------------------------- front.py
+    ("front.py", "np.where(acc_new, 0, _ACC_INVALID)", "np.where(acc_new, 0, 0)"),
+    ("front.py", "np.where(mag_new, 0, _MAG_INVALID)", "np.where(mag_new, 0, 0)"),
+    ("front.py", "np.where(acc_new, 0, _ACC_INVALID) | np.where(mag_new, 0, _MAG_INVALID)",
      "np.where(mag_new, 0, _ACC_INVALID) | np.where(acc_new, 0, _MAG_INVALID)"),
-    ("base.py", "if gst & (_MAG_GATED | _MAG_DISTURBED):", "if gst & _MAG_GATED:"),
-    ("base.py", "            mc_ok = m_ok = False\n        if m_ok:", "            m_ok = False\n        if m_ok:"),
+    ("front.py", "if gst & (_MAG_GATED | _MAG_DISTURBED):", "if gst & _MAG_GATED:"),
+    ("front.py", "            mc_ok = m_ok = False\n        if m_ok:", "            m_ok = False\n        if m_ok:"),
+    # ------------------------------------------------------------- base.py
     ("base.py", "        if n:\n            est.status = int(r.status[-1])\n", ""),
     ("base.py", "    return None if v.all() else v", "    return v"),
     ("base.py", "            acc[~av] = math.nan", "            acc[~av] = 0.0"),

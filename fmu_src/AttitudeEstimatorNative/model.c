@@ -243,7 +243,7 @@ fa_status fa_model_do_step(fa_model *m, double t, double h)
     if (s->v[FA_V_mag_valid] == 0.0)
         u[6] = u[7] = u[8] = NAN;
     st = s->method->step(s->xs, s->bs, s->prm, s->bprm, u, h, out);
-    /* base.no_sample: a sensor without a new sample has no INVALID bit (normal operation) */
+    /* front.no_sample: a sensor without a new sample has no INVALID bit (normal operation) */
     if (s->v[FA_V_acc_valid] == 0.0)
         st &= ~FA_ACC_INVALID;
     if (s->v[FA_V_mag_valid] == 0.0)

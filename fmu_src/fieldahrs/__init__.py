@@ -18,7 +18,7 @@ import sys
 #: where each public name lives
 _NAMES = {
     "GRAVITY": "base", "MAG_REF_EXP1": "base", "MAG_REF_EXP2": "base", "BatchResult": "base",
-    "Estimator": "base", "Status": "base", "field_attitude": "base", "run": "base",
+    "Estimator": "base", "Status": "base", "field_attitude": "front", "run": "base",
     "MagBiasKF": "magbias", "FM": "fm", "EKF": "ekf", "CF": "cf", "SR": "sr", "NECF": "necf", "FMQ": "fmq",
 }
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import native
-from .base import MAG_REF_EXP1, as_dt
-from .base import _KEEP, _PP
+from .base import MAG_REF_EXP1
 from .fm import FM, FM_STATE_SIZE, fm_step
+from .front import _KEEP, _PP, as_dt
 from .magbias import BIAS_STATE_SIZE
 
 __all__ = ["BatchFM", "ROW"]

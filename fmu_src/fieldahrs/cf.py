@@ -9,7 +9,7 @@ The gyro-propagated attitude (eq. 9) is high-passed and the field attitude
 the discrete form of :math:`\\hat X(s) = \\frac{\\tau s}{\\tau s + 1}\\frac{\\Omega(s)}{s}
 + \\frac{1}{\\tau s + 1}X_m(s)`: the crossover frequency is 1/τ rad/s.
 
-One sample is :func:`cf_step` (:func:`fieldahrs.base.sample` with CF's parts) on the state vector
+One sample is :func:`cf_step` (:func:`fieldahrs.front.sample` with CF's parts) on the state vector
 x (3), P (6, held at its prior: CF has no covariance), initialised, α, and the parameter vector
 header then τ (``fieldahrs_kernel.h``).
 """
@@ -18,9 +18,10 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _DECL, _P0, _positive, lost_nothing, sample, sample_run, sample_step_out
+from .base import _positive
 from .bounds import Bounded, require, require_all
 from .euler import EulerFilter, attitude_outputs, euler_init, f, finish, measured_attitude
+from .front import _DECL, _P0, lost_nothing, sample, sample_run, sample_step_out
 from .rotation import wrap_angle
 from .trig import sincos
 
@@ -76,7 +77,7 @@ def cf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *CF_PARTS)
 
 
-#: CF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+#: CF's parts of :func:`~fieldahrs.front.sample` (lost, init, gap, predict, hold, correct)
 CF_PARTS = (lost_nothing, euler_init, cf_gap, cf_predict, cf_hold, cf_correct)
 
 

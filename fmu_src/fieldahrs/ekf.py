@@ -6,7 +6,7 @@ magnetometer (:func:`fieldahrs.euler.measured_attitude`), so h(x) = x and H = I.
 innovations are wrapped into (-π, π].  Because yaw is computed with the measured roll and
 pitch, accelerometer errors propagate into the yaw measurement (the weakness FM removes).
 
-One sample is :func:`ekf_step`: the front-end :func:`fieldahrs.base.sample` with the EKF's parts,
+One sample is :func:`ekf_step`: the front-end :func:`fieldahrs.front.sample` with the EKF's parts,
 on FM's state layout and a parameter vector of ``EKF_PARAM_SIZE`` (``fieldahrs_kernel.h``); the
 class runs its C twin when :data:`fieldahrs.native.AVAILABLE`.
 """
@@ -15,17 +15,18 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _DECL, _positive, sample, sample_run, sample_step_out
+from .base import _positive
 from .bounds import Bounded, require, require_all
 from .euler import (_GB1, _GB2, _R, EKF_PARAM_SIZE, EulerFilter, euler_gap, euler_hold, euler_init, euler_lost,
                     euler_outputs, euler_update, libm_predict, measured_attitude)
+from .front import _DECL, sample, sample_run, sample_step_out
 from .rotation import wrap_angle
 
 __all__ = ["EKF", "ekf_step", "ekf_correct", "ekf_outputs", "ekf_step_out", "ekf_run"]
 
 
 def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
-    """The EKF's correction part of :func:`~fieldahrs.base.sample`: the rows (ν, H = I, r) of the
+    """The EKF's correction part of :func:`~fieldahrs.front.sample`: the rows (ν, H = I, r) of the
     measured roll, pitch and yaw (roll and yaw innovations wrapped), gated and applied by
     :func:`~fieldahrs.euler.euler_update`; returns status bits."""
     x = (xs[0], xs[1], xs[2])
@@ -39,12 +40,12 @@ def ekf_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=
 
 
 def ekf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
-    """One sample of the EKF on its state vectors (:func:`fieldahrs.base.sample` with the EKF's
+    """One sample of the EKF on its state vectors (:func:`fieldahrs.front.sample` with the EKF's
     parts); returns the status bits."""
     return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *EKF_PARTS)
 
 
-#: EKF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+#: EKF's parts of :func:`~fieldahrs.front.sample` (lost, init, gap, predict, hold, correct)
 EKF_PARTS = (euler_lost, euler_init, euler_gap, libm_predict, euler_hold, ekf_correct)
 
 

@@ -41,9 +41,9 @@ import math
 
 from . import _numpy_on_demand
 from .checks import _is_scalar
-from .base import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _HOR, _INIT, _INNOV, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q, _ROWS,
-                   _TACC, _TMAG, FM_STATE_SIZE, LOST, PITCH_MARGIN, FlatEstimator, _positive, _vec3, accel_tilt,
-                   tilt_yaw)
+from .base import PITCH_MARGIN, FlatEstimator, _positive, _vec3
+from .front import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _HOR, _INIT, _INNOV, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q,
+                    _ROWS, _TACC, _TMAG, FM_STATE_SIZE, LOST, accel_tilt, tilt_yaw)
 from .gating import (_ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, innovation_variance, inverse_sym3,
                      rows_nis)
 from .magbias import _B as _BB, _HAS_P as _BHAS_P, bias_variance
@@ -276,7 +276,7 @@ def finish(x, P, x_prior, corrected, P0):
     return st, (phi, theta, psi), P
 
 
-# ------------------------------------------- the Euler filters' parts of fieldahrs.base.sample
+# ------------------------------------------- the Euler filters' parts of fieldahrs.front.sample
 # (on the common state layout: x at 0, P at _PP, initialised at _INIT, gate clocks at _TACC, _TMAG)
 def euler_lost(xs):
     """A sample was ignored (bad dt): the motion since is unknown; until a measurement is accepted
@@ -502,7 +502,7 @@ class EulerFilter(FlatEstimator):
     """Base of the Euler-angle filters: state x = (φ, θ, ψ), prediction eqs. (3)-(10).
 
     The state lives in the flat vector ``_xs`` (FM's layout, ``fieldahrs_kernel.h``) that the
-    method's step function (:func:`fieldahrs.base.sample` with its parts) advances.
+    method's step function (:func:`fieldahrs.front.sample` with its parts) advances.
 
     Parameters
     ----------

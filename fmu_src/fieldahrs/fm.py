@@ -28,16 +28,17 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand
-from .base import (_DEGRADED, _MAG_DEGENERATE, _COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM,
-                   _INNOV, _TACC, _TMAG, _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, sample)
 from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, prior_covariance)
+from .front import (_COMP, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM, _INNOV, _TACC, _TMAG, _TPROB,
+                    FM_PARAM_SIZE, FM_STATE_SIZE, LOST, sample)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3, innovation_alpha
 from .guard import GUARD_PROBATION, guard_probation
 from .linalg import lowpass3, norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
+from .status import DEGRADED as _DEGRADED, MAG_DEGENERATE as _MAG_DEGENERATE
 from .trig import sincos
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -126,7 +127,7 @@ def H(x, mag_ref_unit) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the kernel
-# the state and parameter vectors: FM's layout is the common one (fieldahrs.base, fieldahrs_kernel.h)
+# the state and parameter vectors: FM's layout is the common one (fieldahrs.front, fieldahrs_kernel.h)
 #: outputs written by fm_outputs: roll, pitch, yaw, quaternion (4), bias (3), std (3)
 FM_OUTPUT_SIZE = 13
 
@@ -204,7 +205,7 @@ def gate_clock(t, gated, used, dt, timeout):
 
 
 def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
-    """FM's correction part of :func:`~fieldahrs.base.sample`: the predicted state in ``xs`` with
+    """FM's correction part of :func:`~fieldahrs.front.sample`: the predicted state in ``xs`` with
     a^u and m (eqs. 21-49); returns status bits.
 
     The gates allow for the bias filter's uncertainty, vbm = tr(B)/|m_g|² (0 without compensation),
@@ -268,7 +269,7 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
 
 
 def fm_gap(xs, prm, dt):
-    """FM's part of :func:`~fieldahrs.base.sample` after a data gap: P to its prior, the gates start
+    """FM's part of :func:`~fieldahrs.front.sample` after a data gap: P to its prior, the gates start
     afresh (their clocks do not advance over the gap)."""
     euler_gap(xs, prm, dt)
     return 0.0
@@ -284,13 +285,13 @@ def fm_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
 
     ``xs`` is the filter's state vector (layout above), ``bs`` the bias filter's
     (:mod:`fieldahrs.magbias`), ``prm``/``bprm`` their parameter vectors.  This is the front-end
-    :func:`fieldahrs.base.sample` with FM's parts: :func:`~fieldahrs.euler.euler_init`,
+    :func:`fieldahrs.front.sample` with FM's parts: :func:`~fieldahrs.euler.euler_init`,
     :func:`fm_gap`, :func:`fm_predict`, :func:`~fieldahrs.euler.euler_hold`, :func:`fm_correct`.
     """
     return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *FM_PARTS)
 
 
-#: FM's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+#: FM's parts of :func:`~fieldahrs.front.sample` (lost, init, gap, predict, hold, correct)
 FM_PARTS = (euler_lost, euler_init, fm_gap, fm_predict, euler_hold, fm_correct)
 
 

@@ -44,7 +44,7 @@ One sample is :func:`fmq_step`, a function of flat float vectors (FMQ's state, t
 the rest detector's, the §3.2 filter's, and their parameter vectors; layouts in
 ``fmu_src/native/fieldahrs_kernel.h``), in plain arithmetic (floats and :mod:`math`, the linear
 algebra of :mod:`fieldahrs.linalg`, every sum in a fixed order): the per-sample front-end of every
-method, :func:`fieldahrs.base.sample`, with FMQ's parts and hooks (:data:`FMQ_FRONT`).  Its C twin
+method, :func:`fieldahrs.front.sample`, with FMQ's parts and hooks (:data:`FMQ_FRONT`).  Its C twin
 ``fa_fmq_step`` (``fmu_src/native/fmq.c``; the ellipsoid fit in ``magcal.c``, the rest detector in
 ``rest.c``, the linear algebra in ``linalg.c``) gives the same floats bit for bit
 (``tests/test_native_fmq.py``); :class:`FMQ` steps on it when the kernel is built (:data:`NATIVE`).
@@ -54,10 +54,10 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand, trig
-from .base import (_MAG_DEGENERATE, Estimator, Front, _batch_result, _positive, accel_tilt, as_dt, lost_nothing,
-                   sample, sample_run, tilt_yaw)
+from .base import Estimator, _batch_result, _positive
 from .bounds import require
 from .fm import horizontal_component, horizontal_reference
+from .front import Front, accel_tilt, as_dt, lost_nothing, sample, sample_run, tilt_yaw
 from .gating import _MAG_GATED, _REANCHOR, innovation_alpha, innovation_variance
 from .linalg import lowpass3, norm2, sym3_eigh
 from .guard import _HI_CHANGED, guard_probation
@@ -73,7 +73,7 @@ __all__ = ["FMQ", "measurement_rows", "fmq_step", "fmq_outputs", "fmq_run", "FMQ
            "TILT_REANCHOR_CHORD2", "FMQ_OUTPUT_SIZE", "MAX_LAG", "MAG_DELAY_MAX"]
 
 from .status import (ACC_DISTURBED as _ACC_DISTURBED, ACC_NORM as _ACC_NORM, COV_RESET as _COV_RESET,  # noqa: E402
-                     DEGRADED as _DEGRADED, MAG_DISTURBED as _MAG_DISTURBED)
+                     DEGRADED as _DEGRADED, MAG_DEGENERATE as _MAG_DEGENERATE, MAG_DISTURBED as _MAG_DISTURBED)
 
 #: most samples of magnetometer latency the delay line holds (``mag_delay``/dt is clamped to it)
 MAX_LAG = 100
@@ -178,7 +178,7 @@ def _round_half_even(x):
 
 
 def fmq_gyro_for_bias(xs, prm, gx, gy, gz):
-    r"""FMQ's ``bias_rate`` (:class:`~fieldahrs.base.Front`): the bias-corrected rate :math:`\omega - b` the §3.2 filter turns
+    r"""FMQ's ``bias_rate`` (:class:`~fieldahrs.front.Front`): the bias-corrected rate :math:`\omega - b` the §3.2 filter turns
     its field with; with ``mag_delay`` the rate of ``round(mag_delay/Δt)`` samples earlier (Δt of
     the last prediction), from a delay line of at most :data:`MAX_LAG` + 1 rates (the lag clamped
     to MAX_LAG): the magnetometer measured the field as it was then."""
@@ -205,7 +205,7 @@ def fmq_gyro_for_bias(xs, prm, gx, gy, gz):
 
 
 def fmq_mag_sample(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx):
-    """FMQ's ``raw_field`` (:class:`~fieldahrs.base.Front`): a valid raw field with a valid rate:
+    """FMQ's ``raw_field`` (:class:`~fieldahrs.front.Front`): a valid raw field with a valid rate:
     remembered for the hard-iron step test, and taken by the ellipsoid fit (raw gyro)."""
     xs[_HAS_MRAW], xs[_MRAW], xs[_MRAW + 1], xs[_MRAW + 2] = 1.0, mx, my, mz
     if prm[_HAS_ELL] != 0.0:
@@ -271,7 +271,7 @@ def fmq_hard_iron_step(xs, es, prm, eprm, gst):
 
 
 def fmq_bias_applied(xs, bs, prm, bprm, gst, bx, by, bz, ctx):
-    r"""FMQ's ``applied`` (:class:`~fieldahrs.base.Front`): after the hard-iron step test
+    r"""FMQ's ``applied`` (:class:`~fieldahrs.front.Front`): after the hard-iron step test
     (:func:`fmq_hard_iron_step`), the hard iron subtracted, :math:`c + \mathrm{ramp}(b - c)` with c
     the accepted ellipsoid centre (0 if none), ``ramp`` :func:`fmq_floor_ramp`; at rest (with
     ``rest_hold``) what it was."""
@@ -808,7 +808,7 @@ def fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, 
 
     ``xs`` FMQ's state, ``es`` the ellipsoid fit's (:mod:`fieldahrs.magcal`), ``rs`` the rest
     detector's (:mod:`fieldahrs.rest`), ``bs`` the §3.2 bias filter's (:mod:`fieldahrs.magbias`),
-    and their parameter vectors.  The front-end :func:`fieldahrs.base.sample` (the sequence is
+    and their parameter vectors.  The front-end :func:`fieldahrs.front.sample` (the sequence is
     described there) with FMQ's parts (:func:`fmq_init`, :func:`fmq_gap`, :func:`fmq_predict`,
     :func:`fmq_predict_no_gyro`, :func:`fmq_correct`) and front (:data:`FMQ_FRONT`: |a| kept in
     the state, :func:`fmq_gyro_for_bias`, :func:`fmq_mag_sample`, :func:`fmq_bias_applied`);
@@ -834,7 +834,7 @@ def fmq_outputs(xs, bs, prm, out):
 
 def fmq_run(xs, es, rs, bs, prm, eprm, rprm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std):
     """:func:`fmq_step` over N samples (arrays (N, 3) and dts (N,)), filling the output arrays
-    (:func:`~fieldahrs.base.sample_run`)."""
+    (:func:`~fieldahrs.front.sample_run`)."""
     def step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
         return fmq_step(xs, es, rs, bs, prm, eprm, rprm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
     sample_run(step, fmq_outputs, xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std)

@@ -16,7 +16,7 @@ up); magnetic :math:`v_m` = the unit horizontal part of m (eq. 46, perpendicular
 :math:`a^u`), :math:`v_{0,m}` = the unit NE part of :math:`m_g` (eq. 49).  The attitude is a
 unit quaternion advanced by the exact exponential of the corrected rate over each step.
 
-One sample is :func:`necf_step` (:func:`fieldahrs.base.sample` with NECF's parts) on the state
+One sample is :func:`necf_step` (:func:`fieldahrs.front.sample` with NECF's parts) on the state
 vector: Euler angles of q (3), q (4), the step of the pending feedback, the snap flag (re-initialise
 at the next usable fields, after a gap), initialised, b̂ (3); parameters: the header (the unit
 horizontal reference at ``_MGH``), then kp, ki, k_acc, k_mag (``fieldahrs_kernel.h``).
@@ -29,11 +29,10 @@ import math
 from . import _numpy_on_demand
 from . import native as _native
 from .native import vector
-from .base import (_COMP, _DECL, _INIT, _MGH, FlatEstimator, _positive, _vec3, accel_tilt, lost_nothing, sample,
-                   sample_run,
-                   sample_step_out, tilt_yaw)
+from .base import FlatEstimator, _positive, _vec3
 from .bounds import Bounded, require
 from .fm import horizontal_component, horizontal_reference
+from .front import _COMP, _DECL, _INIT, _MGH, accel_tilt, lost_nothing, sample, sample_run, sample_step_out, tilt_yaw
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -129,7 +128,7 @@ def necf_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
     return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *NECF_PARTS)
 
 
-#: NECF's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+#: NECF's parts of :func:`~fieldahrs.front.sample` (lost, init, gap, predict, hold, correct)
 NECF_PARTS = (lost_nothing, necf_init, necf_gap, necf_predict, necf_hold, necf_correct)
 
 

@@ -39,10 +39,10 @@ from __future__ import annotations
 import functools
 
 from . import native as _native
-from .base import _DECL, sample, sample_run, sample_step_out
 from .ekf import EKF
 from .euler import (_R, euler_gap, euler_hold, euler_init, euler_lost, euler_outputs, euler_update, kinematics,
                     libm_predict, measured_attitude)
+from .front import _DECL, sample, sample_run, sample_step_out
 from .rotation import dcm_entries
 from .trig import sincos
 
@@ -66,7 +66,7 @@ def sine_rotation_vector(x_pred, x_meas):
 
 
 def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=None):
-    """SR's correction part of :func:`~fieldahrs.base.sample`: the innovation ν = W(x⁻) s of the
+    """SR's correction part of :func:`~fieldahrs.front.sample`: the innovation ν = W(x⁻) s of the
     sine rotation vector s between the predicted and the measured attitude (the predicted angles
     where a field is unusable), H = I, gated and applied by :func:`~fieldahrs.euler.euler_update`;
     returns status bits."""
@@ -86,12 +86,12 @@ def sr_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
 
 
 def sr_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt):
-    """One sample of SR on its state vectors (the EKF's layout; :func:`fieldahrs.base.sample` with
+    """One sample of SR on its state vectors (the EKF's layout; :func:`fieldahrs.front.sample` with
     SR's parts); returns the status bits."""
     return sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, *SR_PARTS)
 
 
-#: SR's parts of :func:`~fieldahrs.base.sample` (lost, init, gap, predict, hold, correct)
+#: SR's parts of :func:`~fieldahrs.front.sample` (lost, init, gap, predict, hold, correct)
 SR_PARTS = (euler_lost, euler_init, euler_gap, libm_predict, euler_hold, sr_correct)
 
 

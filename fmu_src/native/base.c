@@ -1,9 +1,9 @@
-/* base.py: input checks, bias compensation, attitude from the fields. */
+/* front.py: input checks, bias compensation, attitude from the fields. */
 #include <math.h>
 
 #include "fieldahrs_kernel.h"
 
-/* base.accel_tilt: roll and pitch from the normalised specific force, inverting eq. (22) */
+/* front.accel_tilt: roll and pitch from the normalised specific force, inverting eq. (22) */
 FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta)
 {
     double ax = au[0], ay = au[1], az = au[2];
@@ -11,7 +11,7 @@ FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta)
     *theta = fa_atan2(ax, fa_sqrt(ay * ay + az * az));
 }
 
-/* base.tilt_yaw: level the field, m_h = Ry(theta) Rx(phi) m, psi = delta - atan2(m_hy, m_hx) */
+/* front.tilt_yaw: level the field, m_h = Ry(theta) Rx(phi) m, psi = delta - atan2(m_hy, m_hx) */
 FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination)
 {
     double mx = m[0], my = m[1], mz = m[2];
@@ -33,7 +33,7 @@ static double fa_max3(double a, double b, double c)
     return m;
 }
 
-/* base.check_inputs: validate one sample (status table of base.py); no side effects */
+/* front.check_inputs: validate one sample (status table of base.py); no side effects */
 FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
                     double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
                     double acc_range, double mag_range, int *dt_ok, int *g_ok_out, int *a_ok_out, double au[3],
@@ -103,7 +103,7 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     return st;
 }
 
-/* base.compensate: eq. (20), m = m~ - b_m; ok when |m|² >= degenerate2 */
+/* front.compensate: eq. (20), m = m~ - b_m; ok when |m|² >= degenerate2 */
 FA_FUNC int fa_compensate(double mx, double my, double mz, double bx, double by, double bz, double degenerate2,
                   double c[3])
 {

@@ -2,7 +2,7 @@
  * fieldahrs_kernel.h - the FM method (Ko, Jeong, Hwang & Pyun, Sensors 19(2):330, 2019) and its
  * §3.2 magnetometer-bias filter, one sample at a time, in C99.
  *
- * This is a port of the Python reference in fmu_src/fieldahrs/ (fm.py, base.py, euler.py,
+ * This is a port of the Python reference in fmu_src/fieldahrs/ (fm.py, front.py, base.py, euler.py,
  * magbias.py, gating.py, rotation.py, trig.py), which stays the executable specification.  Every Python
  * kernel function has exactly one C function here, named like it with the prefix "fa_" (a
  * leading underscore kept: _bias_row -> fa__bias_row), with the same arguments in the same
@@ -137,7 +137,7 @@ extern "C" {
 #define FA_FM_TMAG 49
 #define FA_FM_INNOV 50
 #define FA_FM_TPROB 56
-/* base.LOST: a gate clock past any timeout */
+/* front.LOST: a gate clock past any timeout */
 #define FA_LOST 1e300
 
 /* -------------------------------------------------- FM parameter vector (fm.py, 30 doubles)
@@ -393,7 +393,7 @@ FA_FUNC void fa_quat_rotate_inv(const double q[4], const double v[3], double o[3
 FA_FUNC void fa_quat_from_rotvec(double vx, double vy, double vz, double q[4]);
 FA_FUNC void fa_quat_to_euler(const double q[4], double e[3]);
 
-/* ================================================================== base.py */
+/* ================================================================== front.py */
 /* accel_tilt: roll, pitch from a^u (inverse of eq. 22) */
 FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta);
 /* tilt_yaw: tilt-compensated yaw from the field m */
@@ -500,7 +500,7 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
                const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                int64_t *status, double *bias, double *std);
 
-/* ================================================================== the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py) */
+/* ================================================================== the per-sample front-end and the Euler filters (front.py, euler.py, ekf.py, sr.py, cf.py) */
 /* Every method's state vector starts with roll, pitch, yaw (rad) and keeps its initialised flag
  * at FA_FM_INIT (9); every parameter vector starts with FM's 30 (the common header: the front-end
  * reads FA_FM_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _DECL; the parts what they need), then
@@ -523,7 +523,7 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
 #define FA_CF_ALPHA 10
 #define FA_CF_TAU 30
 
-/* the parts of a method (base.sample's arguments); ctx is passed through to the parts that take it
+/* the parts of a method (front.sample's arguments); ctx is passed through to the parts that take it
  * (FMQ's: a struct fa_fmq_ctx of its other vectors; NULL for the other methods) */
 typedef void (*fa_lost_fn)(double *xs);
 typedef void (*fa_init_fn)(double *xs, const double *prm, double phi, double theta, double psi);
@@ -533,13 +533,13 @@ typedef double (*fa_hold_fn)(double *xs, const double *prm, double dt);
 typedef int (*fa_correct_fn)(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
                              double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
                              void *ctx);
-/* the optional hooks of the front-end (base.Front; NULL: the plain behaviour) */
+/* the optional hooks of the front-end (front.Front; NULL: the plain behaviour) */
 typedef void (*fa_bias_rate_fn)(double *xs, const double *prm, double gx, double gy, double gz, double w[3]);
 typedef void (*fa_raw_field_fn)(double *xs, const double *prm, double gx, double gy, double gz, double mx, double my,
                                 double mz, double dt, void *ctx);
 typedef void (*fa_applied_fn)(double *xs, double *bs, const double *prm, const double *bprm, int gst, double bx,
                               double by, double bz, void *ctx, double o[3]);
-/* base.Front: where a method's vectors keep what the front-end reads, and its optional hooks.
+/* front.Front: where a method's vectors keep what the front-end reads, and its optional hooks.
  * prm[head .. head + 7] are gravity, acc_tol, dt_max, the three ranges, bias compensation and the
  * degenerate |m|^2, in this order (FA_FM_GRAV .. FA_FM_DEGEN less FA_FM_GRAV).  The front-end is
  * inlined with a constant fa_front, so that these are constants and NULL hooks cost nothing. */
@@ -558,8 +558,8 @@ typedef int (*fa_step_fn)(double *xs, double *bs, const double *prm, const doubl
                           double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
 typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *prm, double *out);
 
-/* base.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction (the
- * sequence of every method, FMQ's too; described once, in base.sample's docstring) */
+/* front.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction (the
+ * sequence of every method, FMQ's too; described once, in front.sample's docstring) */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
                       fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
@@ -638,7 +638,7 @@ FA_API int fa_cf_step_out(double *xs, double *bs, const double *prm, const doubl
 FA_API void fa_cf_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n, const double *gyro,
                       const double *acc, const double *mag, const double *dts, double *euler, double *quat,
                       int64_t *status, double *bias, double *std);
-/* (end of the per-sample front-end and the Euler filters (base.py, euler.py, ekf.py, sr.py, cf.py)) */
+/* (end of the per-sample front-end and the Euler filters (front.py, euler.py, ekf.py, sr.py, cf.py)) */
 
 /* ================================================================== necf.py */
 /* NECF state (NECF_STATE_SIZE): [0..2] Euler angles of q, [3..6] q (w, x, y, z), [7] step of the

@@ -1,16 +1,16 @@
-/* filters.c - the per-sample front-end and the Euler filters EKF, SR, CF (base.py, euler.py, ekf.py, sr.py, cf.py); part of the one-unit kernel (fieldahrs_kernel.c). */
+/* filters.c - the per-sample front-end and the Euler filters EKF, SR, CF (front.py, euler.py, ekf.py, sr.py, cf.py); part of the one-unit kernel (fieldahrs_kernel.c). */
 #include <math.h>
 
 #include "fieldahrs_kernel.h"
 
-/* ------------------------------------------------------------------ base.py: the front-end */
+/* ------------------------------------------------------------------ front.py: the front-end */
 
-/* base.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
+/* front.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
  * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
  * through to the parts that take it; returns the status bits.  In the one-unit build it is inlined
  * (always_inline) into each method's step with its parts and fe as constants, so that gcc calls
  * (and inlines) them directly and drops the branches of the hooks a method has not.  The Python
- * writes the sequence as its two halves, base.sample_predict and base.sample_update (public as
+ * writes the sequence as its two halves, front.sample_predict and front.sample_update (public as
  * predict() and update()), which run the bias filter's prediction before the method's and its
  * update after; here both come in bias_step before the method's prediction.  The two filters
  * share no state there, so the floats are the same (tests/test_native*.py, tests/test_base.py). */
@@ -22,7 +22,7 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
     const double *h = prm + fe->head; /* gravity, acc_tol, dt_max, ranges (3), compensation, degenerate |m|^2 */
     int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, stale = 0, sf;
     double au[3], a_norm, cx, cy, cz, dtc, w2;
-    /* stale sensors (base.sample_predict's, then sample_update's first step: the detector's state
+    /* stale sensors (front.sample_predict's, then sample_update's first step: the detector's state
      * is its own, so its two parts may come together here) */
     if (fa_stale_gyro(bs, bprm, gx, gy, gz, dt, h[2])) {
         gx = gy = gz = NAN;
@@ -106,7 +106,7 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
     return st | correct(xs, bs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, w2, ctx);
 }
 
-/* base.sample for EKF, SR, CF and NECF: in the compact build (the native FMU, whose binary must stay
+/* front.sample for EKF, SR, CF and NECF: in the compact build (the native FMU, whose binary must stay
  * small) one out-of-line copy of the front-end serves the four, FM and FMQ keep theirs inlined
  * (their speed is measured); elsewhere it is fa_sample inlined */
 FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
@@ -118,19 +118,19 @@ FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, 
                      fe, ctx);
 }
 
-/* base.sample's |w|² of a usable rate (the correction's timing variance) */
+/* front.sample's |w|² of a usable rate (the correction's timing variance) */
 FA_FUNC double fa_rate2(double gx, double gy, double gz)
 {
     return gx * gx + gy * gy + gz * gz;
 }
 
-/* base.lost_nothing */
+/* front.lost_nothing */
 FA_FUNC void fa_lost_nothing(double *xs)
 {
     (void)xs;
 }
 
-/* base.sample_step_out: step on the 9 inputs u, then outputs */
+/* front.sample_step_out: step on the 9 inputs u, then outputs */
 FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                                const double *bprm, const double *u, double dt, double *out)
 {
@@ -157,7 +157,7 @@ FA_FUNC void fa_store_outputs(const double *out, int64_t k, double *euler, doubl
     std[3 * k + 2] = out[12];
 }
 
-/* base.sample_run: step over n samples, the 13 outputs of each into the arrays */
+/* front.sample_run: step over n samples, the 13 outputs of each into the arrays */
 FA_FUNC void fa_sample_run(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,
                            const double *bprm, int64_t n, const double *gyro, const double *acc, const double *mag,
                            const double *dts, double *euler, double *quat, int64_t *status, double *bias, double *std)

@@ -51,7 +51,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     double au[3], a_norm, cx = mx, cy = my, cz = mz, bsl[BIAS_STATE_SIZE], vbm, tacc, tmag, gnorm = 0.0, gtdev = 0.0;
     double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3], e[6], al;
     int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
-    /* base.sample: the checks */
+    /* front.sample: the checks */
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
                          &a_ok, au, &a_norm, &m_ok);
     /* (& not &&: every operand evaluated, no branch) */

@@ -298,7 +298,7 @@ static PyObject *fa_py_bias_update(PyObject *self, PyObject *const *args, Py_ssi
  * fa_cf_step, fa_necf_step, fa_sr_step by the FMU's method number) bound to four checked buffers (held while
  * the Stepper lives).  stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw) unpacks the three
  * 3-sequences (any sequence of numbers, as FM.step's tuple unpacking and float()), takes dt as
- * base.as_dt (NaN if it is not a number), steps, and stores the status as owner_dict["status"]
+ * front.as_dt (NaN if it is not a number), steps, and stores the status as owner_dict["status"]
  * (FM.step's self.status, without a Python frame) and in the attribute .status. */
 typedef struct {
     PyObject_HEAD

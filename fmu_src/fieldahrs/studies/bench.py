@@ -335,7 +335,8 @@ def bench_first_use(runs=9, progress=None):
     import fieldahrs
     pkg = pathlib.Path(fieldahrs.__file__).resolve().parent
     src = str(pkg.parent)
-    cached = all(os.path.exists(importlib.util.cache_from_source(str(pkg / f"{m}.py"))) for m in ("base", "fm", "native"))
+    cached = all(os.path.exists(importlib.util.cache_from_source(str(pkg / f"{m}.py")))
+                 for m in ("base", "front", "fm", "native"))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([src] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
     done = (progress or _quiet)(f"first use, fresh process ({runs} × {len(FIRST_USE) + 1} processes)")
     times = {label: [] for label, *_ in FIRST_USE}
@@ -473,7 +474,7 @@ def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
 def bench_native_methods(n=100_000, repeat=3):
     """µs per sample of FM, EKF, SR, CF, NECF (with and without the bias filter) over ``n`` samples of
     noisy tumbling (:func:`make_input`): ``fieldahrs.run`` on the C kernel, and the
-    interpreted reference ``<m>_run`` (:func:`fieldahrs.base.sample` and the method's parts, on
+    interpreted reference ``<m>_run`` (:func:`fieldahrs.front.sample` and the method's parts, on
     lists of floats; the same floats).  Returns ``{row: (C, interpreted)}``."""
     import timeit
 

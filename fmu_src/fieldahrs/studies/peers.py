@@ -25,7 +25,7 @@ What each peer gets (the same data, the same start, its authors' documented sett
 Every peer is started from the first sample, like FMQ: the ahrs filters, which in their
 sample-by-sample use start wherever the caller's quaternion is, get :func:`initial_attitude`,
 the attitude of the first accelerometer and magnetometer sample (roll and pitch from the specific
-force, the tilt-compensated heading of the raw field, :func:`fieldahrs.base.field_attitude`,
+force, the tilt-compensated heading of the raw field, :func:`fieldahrs.front.field_attitude`,
 as FMQ initialises itself), turned into the peer's own frames; vqf and imufusion initialise
 themselves from their first samples (vqf: tilt from the first accelerometer sample, heading from
 the first magnetometer one; imufusion: its start-up, the gain ramped from 10 down to its own over
@@ -53,7 +53,8 @@ import math
 
 import numpy as np
 
-from ..base import GRAVITY, MAG_REF_EXP1, field_attitude
+from ..base import GRAVITY, MAG_REF_EXP1
+from ..front import field_attitude
 from ..rotation import dcm_to_quat, euler_to_quat, quat_to_dcm
 
 __all__ = ["PEERS", "run_peer", "available", "initial_attitude"]
@@ -92,7 +93,7 @@ def _to_ned(quats, left, right):
 def initial_attitude(acc, mag, mag_ref=MAG_REF_EXP1) -> np.ndarray:
     """The body -> NED quaternion of the first sample whose specific force and field are finite and
     non-zero: roll and pitch from the specific force, the tilt-compensated heading of the raw field
-    against the reference's declination (:func:`~fieldahrs.base.field_attitude`); FMQ starts from the
+    against the reference's declination (:func:`~fieldahrs.front.field_attitude`); FMQ starts from the
     same.  ValueError when no sample has both."""
     acc, mag = np.asarray(acc, dtype=float), np.asarray(mag, dtype=float)
     ok = np.all(np.isfinite(acc), axis=1) & np.all(np.isfinite(mag), axis=1)
