@@ -18,7 +18,7 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / "fmu_src" / "fieldahrs"
 TESTS = {"guard.py": "tests/test_guard.py", "euler.py": "tests/test_euler.py", "base.py": "tests/test_base.py",
-         "front.py": "tests/test_base.py", "stale.py": "tests/test_stale.py",
+         "front.py": "tests/test_front.py", "stale.py": "tests/test_stale.py",
          "plausible.py": "tests/test_plausible.py", "magbias.py": "tests/test_magbias.py",
          "magcal.py": "tests/test_magcal.py",
          "fmq.py": "tests/test_fmq.py", "gating.py": "tests/test_gating.py", "fm.py": "tests/test_fm.py"}

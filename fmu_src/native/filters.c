@@ -13,7 +13,7 @@
  * writes the sequence as its two halves, front.sample_predict and front.sample_update (public as
  * predict() and update()), which run the bias filter's prediction before the method's and its
  * update after; here both come in bias_step before the method's prediction.  The two filters
- * share no state there, so the floats are the same (tests/test_native*.py, tests/test_base.py). */
+ * share no state there, so the floats are the same (tests/test_native*.py, tests/test_front.py). */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
                       fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
