@@ -1,4 +1,6 @@
 """FM: measurement model, Jacobians, correction form and the horizontal option."""
+import math
+
 import numpy as np
 import pytest
 
@@ -253,6 +255,51 @@ def test_std_reads_the_fields_innovation_as_a_heading(path):
         out = np.empty(fm.FM_OUTPUT_SIZE)
         native.fm_outputs(est._xs, est.bias_filter._a, est._params(), out)
         assert tuple(out[10:13]) == tuple(eu.euler_std(est._xs, est.bias_filter._a, est._params()))
+
+
+def test_a_reanchor_starts_from_the_field_attitude_of_its_sample():
+    """A state left near pitch +87° (as a pitch glitch leaves it) whose accelerometer gate has run
+    past its timeout: the re-anchor puts the state on the sample's field attitude (the init's:
+    roll and pitch of a^u, the tilt-compensated yaw of m), P on its prior, then takes the sample,
+    whose innovations there are zero for a^u and the horizontal field: the state is within 0.5° of
+    the field attitude (10°, -5°, 30°) and ``GATE_REANCHOR`` is set (the update linearised at the
+    old state, as the re-anchor was before, left it at (-66°, 40°, 98°)); with the clock short of
+    its timeout the sample is rejected and the state stays where it was."""
+    from fieldahrs import fm as F
+    from fieldahrs.front import _TACC, _GTO
+    from fieldahrs.rotation import euler_to_dcm
+    truth = np.radians([10.0, -5.0, 30.0])
+    R = euler_to_dcm(*truth)                                   # body -> world
+    g = fa.base.GRAVITY
+    au = R.T @ np.array([0.0, 0.0, -1.0])                      # specific force, normalised
+    m = R.T @ np.array(fa.base.MAG_REF_EXP1)
+    for anchor in (True, False):
+        est = fa.FM(mag_ref=fa.base.MAG_REF_EXP1)
+        est.step((0.0, 0.0, 0.0), au * g, m, 0.01)             # initialised at the truth
+        est._xs[0], est._xs[1], est._xs[2] = math.radians(40.0), math.radians(87.0), math.radians(-120.0)
+        prm = est._params()
+        est._xs[_TACC] = est._xs[F._TMAG] = prm[_GTO] + (1.0 if anchor else -1.0)
+        st = F.fm_correct(est._xs, est.bias_filter._a, prm, 0.01, True, *au, True, *m, 0.0)
+        x = np.degrees(est._xs[:3])
+        if anchor:
+            assert st & fa.Status.GATE_REANCHOR
+            np.testing.assert_allclose(x, np.degrees(truth), atol=0.5)
+        else:
+            assert not st & fa.Status.GATE_REANCHOR and abs(x[1] - (-5.0)) > 50.0
+
+
+@pytest.mark.parametrize("seed", [6, 3])
+def test_fm_is_back_within_twenty_seconds_of_a_drawn_gyro_glitch(seed):
+    """The campaign's drawn glitches of seeds 6 (24 rad/s on y for 0.16 s: FM left near pitch 87°)
+    and 3: back within 20 s (before the re-anchor from the field attitude: 48.1 and 17.9 s, the
+    filter stuck near pitch ±90° with both sensors gated), nothing silent."""
+    from fieldahrs.studies import campaign as C
+    from _campaign import campaign_run
+    x = campaign_run("gyro_glitch", "FM+bias", start=60.0, after=60.0, seed=seed)
+    assert x["err"][x["k0"]:].max() > 80.0                     # the fault did what it says
+    back = C.back_after(x["err"], x["k_end"], C.RATE)
+    assert back is not None and back <= 20.0
+    assert C.silent_share(x["err"], x["sigma"], x["r"].status, x["k0"]) < 0.01
 
 
 def test_a_reanchor_is_on_probation_and_says_so():

@@ -203,7 +203,8 @@ FA_FUNC double fa__fm_vbm(const double *bs, const double *prm)
 }
 
 /* fm.fm_correct: correction of the predicted state in xs with a^u and m (eqs. 21-49), gated; a
- * gate rejecting longer than gate_timeout re-anchors (P to its prior, the sample taken) */
+ * gate rejecting longer than gate_timeout re-anchors (the state to the sample's field attitude
+ * with a usable a^u, P to its prior, the sample taken) */
 FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, double dt, int a_ok, double aux,
                           double auy, double auz, int m_ok, double mx, double my, double mz, double w2,
                           void *ctx)
@@ -236,6 +237,18 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
         int lasted = (ea && xs[FA_FM_TACC] < FA_LOST) || (em && xs[FA_FM_TMAG] < FA_LOST);
         fa_prior_covariance(P0, P);
         xs[FA_FM_TACC] = xs[FA_FM_TMAG] = 0.0;
+        if (a_ok) { /* from the sample's field attitude (fm.fm_correct says why) */
+            double au[3], m[3], phi, theta;
+            au[0] = aux;
+            au[1] = auy;
+            au[2] = auz;
+            m[0] = mx;
+            m[1] = my;
+            m[2] = mz;
+            fa_accel_tilt(au, &phi, &theta);
+            fa_initial_state(phi, theta, m_ok ? fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]) : x[2], x);
+            fa_sincos3(x[0], x[1], x[2], &sf, &cf, &s_t, &ct, &sp, &cp);
+        }
         st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
                                 prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
         st |= FA_GATE_REANCHOR;
