@@ -414,6 +414,29 @@ def test_a_field_less_the_consistent_bias_that_moves_in_the_world_starts_the_hol
     assert a[G._ETURN:G._ETURN + 3] == a[G._EREF:G._EREF + 3] == [10.0, 10.0, -10.0]
 
 
+def test_a_sample_that_is_not_an_earth_field_ends_the_hold():
+    """2 s into the hold, one sample 3.2 µT longer than N: the hold is over (its clock at 0), and
+    the next Earth-field sample starts it again from one step."""
+    a = _earth_state()
+    for _ in range(20):
+        assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.1, _B)
+    assert a[G._TRET] == pytest.approx(2.0)
+    assert not G.guard_return(a, 6.0 + 31.92, -4.0, 9.0 + 42.56, 0.1, _B)
+    assert a[G._TRET] == 0.0
+    assert not G.guard_return(a, 36.0, -4.0, 49.0, 0.1, _B)
+    assert a[G._TRET] == pytest.approx(0.1)
+
+
+def test_a_new_kept_pair_and_a_lost_track_start_the_hold_afresh():
+    """A hold left over from an earlier episode (2.5 s) does not count toward the next one: a new
+    kept pair (guard_keep) and a lost track (guard_lose_track) both set its clock to 0."""
+    for reset in (lambda a: G.guard_keep(a, 0.3), G.guard_lose_track):
+        a = _earth_state()
+        a[G._TRET] = 2.5
+        reset(a)
+        assert a[G._TRET] == 0.0
+
+
 def test_no_earth_field_return_outside_a_departure_or_near_the_consistent_bias():
     a = _earth_state()
     a[G._TDEV] = 0.5                                          # not (yet) a departure episode
@@ -774,6 +797,27 @@ def test_bias_update_hands_the_norm_test_the_trace_of_b_after_the_update(monkeyp
     assert magbias.bias_update(a, p, 30.1, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0) == DISTURBED
     (args, tr), = seen
     assert args[:4] == (30.1, 0.0, 40.0, 0.01) and args[5] == _B and args[4] == tr > 0.0
+
+
+def test_bias_update_hands_the_consistency_test_the_innovation_before_the_update(monkeypatch):
+    """After the norm test, the consistency test sees |ν|² of the sample against the state before
+    its update (anchored on (30, 0, 40), then predicted without a rotation: ν = (0.3, -0.2, 0.1),
+    0.14 µT²), r and the tr B the norm test saw; nothing with gate=False."""
+    from fieldahrs import magbias
+    seen = []
+    monkeypatch.setattr(magbias, "guard_consistent", lambda a, nu2, r, vb: seen.append((nu2, r, vb)))
+    for gate, calls in ((magbias.GATE_ALPHA, 1), (False, 0)):
+        seen.clear()
+        kf = MagBiasKF(gate=gate)
+        a, p = [0.0] * BIAS_STATE_SIZE, list(kf._p)
+        magbias.bias_update(a, p, 30.0, 0.0, 40.0, 0.01, 0.0, 0.0, 0.0)
+        magbias.bias_predict(a, p, True, 0.0, 0.0, 0.0, 0.01)
+        magbias.bias_update(a, p, 30.3, -0.2, 40.1, 0.01, 0.0, 0.0, 0.0)
+        assert len(seen) == calls
+        if calls:
+            nu2, r, vb = seen[0]
+            assert nu2 == pytest.approx(0.3 ** 2 + 0.2 ** 2 + 0.1 ** 2, rel=1e-12)
+            assert r == p[2] and vb == pytest.approx(a[_B] + a[_B + 4] + a[_B + 8], rel=1e-15)
 
 
 def test_gate_false_has_no_norm_test():

@@ -224,6 +224,11 @@ M = [
     ("guard.py", "    else:\n        a[_TRET] = 0.0\n    v0, v1, v2", "    v0, v1, v2"),
     ("guard.py", "    a[_VBOLD], a[_KEEP], a[_TRET] = vb, GUARD_MAX, 0.0", "    a[_VBOLD], a[_KEEP] = vb, GUARD_MAX"),
     ("magbias.py", "guard_consistent(a, v0 * v0 + v1 * v1 + v2 * v2, r, vb)", "guard_consistent(a, 0.0, r, vb)"),
+    ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = a[_TRET] = 0.0\n\n\ndef guard_consistent", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_consistent"),
+    # ------------------------------------------------------------- fm.py: the re-anchor from the field attitude
+    ("fm.py", "        if a_ok:\n            # from the field attitude", "        if False:\n            # from the field attitude"),
+    ("fm.py", "tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]) if m_ok else x[2])", "x[2])"),
+    ("fm.py", "            sp, cp = sincos(x[2])\n        st, ra, rm, rows", "        st, ra, rm, rows"),
 ]
 
 
