@@ -331,10 +331,12 @@ def test_a_world_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method)
 
 
 def _earth_state():
-    """A departure episode with a kept pair, the learned norm 50 µT, the last consistent bias
+    """A departure episode with a kept pair (its bias (7, -3, 8): taken as the departure began,
+    after part of the disturbance was learned), the learned norm 50 µT, the last consistent bias
     (6, -4, 9) with tr B 0.3, the estimate (16, 6, -1): e = (10, 10, -10) from it, B = 40 I."""
     a, p = _vectors()
     G.guard_keep(a, 0.3)
+    a[G._BOLD], a[G._BOLD + 1], a[G._BOLD + 2] = 7.0, -3.0, 8.0
     a[G._NORM], a[G._TDEV] = 50.0, 2.0
     a[G._BCON], a[G._BCON + 1], a[G._BCON + 2], a[G._VBCON] = 6.0, -4.0, 9.0, 0.3
     a[0], a[1], a[2], a[3], a[4], a[5] = 30.0, -10.0, 50.0, 16.0, 6.0, -1.0
@@ -367,8 +369,8 @@ def test_the_consistent_bias_is_returned_to_once_the_field_less_it_is_an_earth_f
     """u = m̃ - b_c = (30, 0, 40), |u| = 50 = N, fixed in the world while the body turns 0.01 rad
     a sample about z.  The change the estimate claims, e = (10, 10, -10), turned by θ is
     2 |e_xy| sin(θ/2) = 28.28 sin(θ/2) from itself: 6 µT at θ = 0.4275 rad, after 43 turns (the
-    3 s hold is over after 30): back at the 44th sample, not before, with the consistent bias,
-    B = max(0.3, 3²)/3 I = 3 I, every episode over.  Turning 0.05 rad a sample, the 3 s hold
+    3 s hold is over after 30): back at the 44th sample, not before, with the consistent bias
+    (not the kept one), B = max(0.3, 3²)/3 I = 3 I, every episode over.  Turning 0.05 rad a sample, the 3 s hold
     decides: back at the 30th or 31st sample (0.1 s steps summed to 3 s)."""
     a = _earth_state()
     assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 43) is None and a[3:6] == [16.0, 6.0, -1.0]
