@@ -314,8 +314,8 @@ WORLD_MAGNET = dict(start=60.0, seed=4)
 @pytest.mark.parametrize("method", ["FM+bias", "FMQ"])
 def test_a_world_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method):
     """While the magnet is near, the opened bias filter follows it around the body (more than
-    10 µT from the bias before); within 5 s of its end the raw field less the last consistent
-    bias is an Earth field again and that bias is back (within 1 µT of the one before the
+    10 µT from the bias before); within 12 s of its end (8.7 s: the body must turn by 60°) the raw
+    field less the last consistent bias is an Earth field again and that bias is back (within 1 µT of the one before the
     fault, 1 s after; 0.1-0.6 µT), once; back below 3° within 20 s, nothing silent.  Before: the open
     filter fitted every sample, the episode ran its 60 s and FMQ was back after 127 s."""
     x = _campaign_run("world_magnet", method, **WORLD_MAGNET)
@@ -323,7 +323,7 @@ def test_a_world_magnet_the_bias_filter_chased_is_forgotten_when_it_goes(method)
     b = np.asarray(r.mag_bias)
     assert np.abs(b[k0:k1] - b[k0 - 1]).max(axis=1).max() > 10.0
     returned = np.flatnonzero(np.asarray(r.status[k0:]) & HI_CHANGED)
-    assert len(returned) == 1 and k1 <= k0 + returned[0] <= k1 + 500, returned
+    assert len(returned) == 1 and k1 <= k0 + returned[0] <= k1 + 1200, returned
     np.testing.assert_allclose(b[k0 + returned[0] + 100], b[k0 - 1], atol=1.0)
     back = C.back_after(x["err"], k1, C.RATE)
     assert back is not None and back <= 20.0
@@ -368,14 +368,15 @@ def _earth_run(a, u0, alpha, n, dt=0.1):
 def test_the_consistent_bias_is_returned_to_once_the_field_less_it_is_an_earth_field():
     """u = m̃ - b_c = (30, 0, 40), |u| = 50 = N, fixed in the world while the body turns 0.01 rad
     a sample about z.  The change the estimate claims, e = (10, 10, -10), turned by θ is
-    2 |e_xy| sin(θ/2) = 28.28 sin(θ/2) from itself: 6 µT at θ = 0.4275 rad, after 43 turns (the
-    3 s hold is over after 30): back at the 44th sample, not before, with the consistent bias
-    (not the kept one), B = max(0.3, 3²)/3 I = 3 I, every episode over.  Turning 0.05 rad a sample, the 3 s hold
-    decides: back at the 30th or 31st sample (0.1 s steps summed to 3 s)."""
+    2 |e_xy| sin(θ/2) = 28.28 sin(θ/2) from itself: 6 µT at θ = 0.4275 rad, after 43 turns; the
+    3 s hold is over after 30 samples; the body has turned by 60° (1.0472 rad) after 105 turns:
+    back at the 106th sample, not before, with the consistent bias (not the kept one),
+    B = max(0.3, 3²)/3 I = 3 I, every episode over.  Turning 0.05 rad a sample (60° after 21
+    turns), the 3 s hold decides: back at the 30th or 31st sample (0.1 s steps summed to 3 s)."""
     a = _earth_state()
-    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 43) is None and a[3:6] == [16.0, 6.0, -1.0]
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 105) is None and a[3:6] == [16.0, 6.0, -1.0]
     a = _earth_state()
-    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 60) == 43
+    assert _earth_run(a, (30.0, 0.0, 40.0), 0.01, 150) == 105
     assert a[3:6] == [6.0, -4.0, 9.0]
     assert [a[_B + i] for i in range(9)] == [3.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 3.0]
     assert a[G._TDEV] == a[G._KEEP] == a[G._TRET] == a[G._SUS] == 0.0

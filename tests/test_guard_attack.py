@@ -2,11 +2,12 @@
 its Earth-field test): lasting hard-iron changes it must not pull back.
 
 The Earth-field test takes a departure episode for a field of the world when the raw field less the
-last consistent bias b_c has the learned norm and stays fixed in the world while the estimate's
-claimed change e = b - b_c, turned with the gyro, moves 6 µT.  It assumes e is the change the hard
-iron would have made; an open bias filter that overshoots (e larger than the part of the change b_c
-does not hold) passes it on a change that is real and lasting, and the return then re-anchors the
-field state on the wrong bias with ``HARD_IRON_CHANGED`` on that one sample only.
+last consistent bias b_c has the learned norm and stays fixed in the world while the body turns.
+Measured by the estimate's claimed change e = b - b_c alone (e turned with the gyro 6 µT from
+itself), a short turn was enough: an open bias filter that overshoots (e larger than the part of
+the change b_c does not hold) passed it on a change that is real and lasting, and the return
+re-anchored the field state on the wrong bias.  The body must now also have turned by 60° (the
+angle of the gyro's rotation since the test began).
 """
 import numpy as np
 import pytest
@@ -38,16 +39,14 @@ def _hard_iron_run(method, seed, start, magnitude, duration, direction, after=30
                 true=data.mag_bias + body, k0=k0, k_end=k0 + ns)
 
 
-@pytest.mark.xfail(strict=True, reason="the Earth-field return pulls back part of a lasting 8.9 uT hard-iron "
-                   "ramp (the open filter's estimate overshot) and re-anchors on it: FMQ 0.2 -> 23.9 deg, "
-                   "status 0; silent 0.48 % before the rule, 2.42 % with it")
 def test_lasting_ramp_is_not_pulled_back_into_a_silent_error():
     """An 8.9 µT hard-iron ramp over 60 s along (0.74, -0.35, -0.58) (noise seed 989), FMQ: the
     slow ramp is only partly learned (b_c follows the estimate, 5.6 µT short of the truth), the
     norm departs 80 s later and the open filter overshoots (e ~ 8 µT, mostly horizontal) until the
     Earth-field test fires at 198.2 s.  Back on b_c the field state is re-anchored on a bias 6.3 µT
-    off (5.8 µT before the return): the error jumps from 0.2° to 23.9° within 2 s with status 0 (3σ 19°).  Without the rule
-    the episode runs on flagged (MAG_DISTURBED) and the largest silent error is 8.3°."""
+    off (5.8 µT before the return): the error jumped from 0.2° to 23.9° within 2 s with status 0
+    (3σ 19°) before the 60° rotation was asked for.  Without a return the episode runs on flagged
+    (MAG_DISTURBED) and the largest silent error is 8.3°."""
     o = _hard_iron_run("FMQ", 989, 73.4759136845205, 8.903136005044669, 60.0,
                        (0.7381509386304681, -0.34588940581969274, -0.5792181892349884))
     err, sigma, st, k0 = o["err"], o["sigma"], o["status"], o["k0"]

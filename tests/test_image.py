@@ -46,7 +46,7 @@ def test_c_and_python_make_the_same_bytes(kw):
     est, _ = mid_run(fa.FM, kw)
     b = est.get_image()
     assert b == image.pack(1, est.status, [list(v) for v in est._image_vectors()])
-    assert len(b) == image.image_size([fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE]) == 8 + 16 + 4 * 2 + 8 * (57 + 131) + 8
+    assert len(b) == image.image_size([fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE]) == 8 + 16 + 4 * 2 + 8 * (57 + 140) + 8
     status, vecs = image.unpack(1, [fa.fm.FM_STATE_SIZE, fa.magbias.BIAS_STATE_SIZE], b)
     assert status == est.status
     assert all(np.array_equal(bits(v), bits(w)) for v, w in zip(vecs, est._image_vectors()))

@@ -67,7 +67,7 @@ __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SI
            "guard_learn", "guard_restore", "guard_probation", "guard_onset", "guard_norm", "GUARD_PROBATION",
            "GUARD_DEPART", "GUARD_DEPART_HOLD", "GUARD_NORM_TAU", "GUARD_NORM_SETTLE", "guard_turn", "guard_keep",
            "guard_tolerance", "guard_return", "guard_lose_track", "GUARD_DRIFT", "guard_consistent",
-           "GUARD_CONSISTENT", "GUARD_RETURN_HOLD"]
+           "GUARD_CONSISTENT", "GUARD_RETURN_HOLD", "GUARD_RETURN_COS"]
 
 #: relative departure of |m̃ - b_m| from |m_g| beyond which a lasting rejection is a disturbance
 GUARD_NORM = 0.1
@@ -92,6 +92,11 @@ GUARD_DRIFT = 8.726646259971648e-4   # 0.05 °/s
 GUARD_CONSISTENT = 4.0
 #: s: how long the last consistent bias must give the learned norm before a departure returns to it
 GUARD_RETURN_HOLD = 3.0
+#: the cosine of the body's rotation (the angle of the gyro's rotation since, not ∫|ω|dt, which a sway
+#: adds to without a turn) over which the field less the consistent bias must stay fixed in the world
+#: before the departure returns to it: 60°, over which a hard iron left changed by 3 µT across the
+#: rotation's axis would have left the world-fixed field by 3 µT
+GUARD_RETURN_COS = 0.5
 #: s: time constant of the learned norm (the Earth's field changes over kilometres, not seconds)
 GUARD_NORM_TAU = 60.0
 #: s: how long the norm must stay within GUARD_DEPART of a candidate before it is the learned norm
@@ -109,11 +114,12 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # to (s), and the trace of B then (µT²); how long the last consistent bias has given the learned
 # norm in a departure episode (s), that bias (3, µT) and the trace of B then (µT²); when that
 # began, the raw field less it and the estimate less it (3 each, µT; turned with the gyro since),
-# and the latter as it was then (3, µT)
+# the latter as it was then (3, µT) and the body's rotation since (Φ11's product, its columns: 9)
 (_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND, _MOLD,
- _BOLD, _KEEP, _VBOLD, _TRET, _BCON, _VBCON, _UREF, _ETURN, _EREF) = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33, 34, 35, 38, 39, 42, 45))
-GUARD_STATE_SIZE = 48
+ _BOLD, _KEEP, _VBOLD, _TRET, _BCON, _VBCON, _UREF, _ETURN, _EREF, _CROT) = (
+    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33, 34, 35, 38, 39, 42, 45,
+                             48))
+GUARD_STATE_SIZE = 57
 #: where its parameters start in the bias filter's parameter vector
 GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
 # parameters: the reference norm |m_g| (µT; 0: guard off)
@@ -247,7 +253,8 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
       bias :math:`b_c` (:func:`guard_consistent`), :math:`u = \tilde m - b_c` is an Earth field:
       of the learned norm N, :math:`||u| - N| \le` ``GUARD_DEPART`` N, and fixed in the world,
       within ``GUARD_STEADY`` µT of where it was when that began (turned with the gyro since), for
-      :data:`GUARD_RETURN_HOLD` s and until the body has turned enough to tell: until
+      :data:`GUARD_RETURN_HOLD` s and until the body has turned enough to tell: by 60°
+      (:data:`GUARD_RETURN_COS`, the angle of the gyro's rotation since) and until
       :math:`e = b_m - b_c` of then, turned with the gyro, is 2 ``GUARD_STEADY`` from itself
       unturned.  Had the hard iron changed by e (the estimate right), u would have stayed e
       turned minus e away from the world-fixed field: twice what the test allows.  The estimate
@@ -280,9 +287,12 @@ def guard_return(a, mx, my, mz, dt, B) -> bool:
             a[_UREF], a[_UREF + 1], a[_UREF + 2], a[_TRET] = c0, c1, c2, 0.0
             a[_ETURN], a[_ETURN + 1], a[_ETURN + 2] = e0, e1, e2
             a[_EREF], a[_EREF + 1], a[_EREF + 2] = e0, e1, e2
+            for i in range(9):
+                a[_CROT + i] = 1.0 if i % 4 == 0 else 0.0
         a[_TRET] += dt
         s0, s1, s2 = a[_ETURN] - a[_EREF], a[_ETURN + 1] - a[_EREF + 1], a[_ETURN + 2] - a[_EREF + 2]
-        if a[_TRET] >= GUARD_RETURN_HOLD and s0 * s0 + s1 * s1 + s2 * s2 >= 4.0 * GUARD_STEADY * GUARD_STEADY:
+        if (a[_TRET] >= GUARD_RETURN_HOLD and s0 * s0 + s1 * s1 + s2 * s2 >= 4.0 * GUARD_STEADY * GUARD_STEADY
+                and a[_CROT] + a[_CROT + 4] + a[_CROT + 8] <= 1.0 + 2.0 * GUARD_RETURN_COS):
             _guard_back(a, a[_BCON], a[_BCON + 1], a[_BCON + 2], a[_VBCON], tol, B)
             return True
     else:
@@ -318,6 +328,8 @@ def guard_turn(a, f):
     if a[_TRET] > 0.0:
         _turn(a, _UREF, f)
         _turn(a, _ETURN, f)
+        for j in range(3):             # the rotation since: f times it, a column at a time
+            _turn(a, _CROT + 3 * j, f)
     if a[_KEEP] > 0.0 or a[_PROB] > 0.0:
         _turn(a, _MOLD, f)
 

@@ -54,7 +54,7 @@ from . import _numpy_on_demand
 __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "LANE_BLOCK", "lane_blocks", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
-FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 57, 30, 131, 15, 13
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 57, 30, 140, 15, 13
 KERNEL_VERSION = 19
 #: runs per block of :func:`fm_lanes`'s state array (the kernel's FA_LANE_BLOCK, checked at load)
 LANE_BLOCK = 16

@@ -206,7 +206,7 @@ extern "C" {
  * state, turned with the gyro since, and the bias estimate (3 each, uT), its time left, tr B; then
  * the last consistent bias (guard_consistent) */
 #define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 48
+#define FA_GUARD_STATE_SIZE 57
 #define FA_GU_SUS (FA_GUARD_BASE + 0)
 #define FA_GU_STIME (FA_GUARD_BASE + 1)
 #define FA_GU_DREF (FA_GUARD_BASE + 2)
@@ -231,6 +231,7 @@ extern "C" {
 #define FA_GU_UREF (FA_GUARD_BASE + 39)   /* m~ less it when the Earth-field test began, turned since (3, uT) */
 #define FA_GU_ETURN (FA_GUARD_BASE + 42)  /* the estimate less it then, turned since (3, uT) */
 #define FA_GU_EREF (FA_GUARD_BASE + 45)   /* ... as it was then (3, uT) */
+#define FA_GU_CROT (FA_GUARD_BASE + 48)   /* the body's rotation since (Phi11's product, its columns: 9) */
 /* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
  * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
  * direction (3), done (1/0), the cause found */
@@ -323,6 +324,7 @@ FA_RARE int fa_plausible(double *a, const double *p, double gx, double gy, doubl
 #define FA_GUARD_NORM_SETTLE 10.0          /* s: a candidate held this long is the learned norm */
 #define FA_GUARD_CONSISTENT 4.0            /* |nu|^2 <= this x r: a consistent sample */
 #define FA_GUARD_RETURN_HOLD 3.0           /* s: the consistent bias gives N this long: back to it */
+#define FA_GUARD_RETURN_COS 0.5            /* cos 60 deg: the body's rotation over that hold, at least */
 #define FA_HARD_IRON_CHANGED 2097152
 #define FA_DEGRADED 1048576
 #define FA_MAG_DISTURBED 4096

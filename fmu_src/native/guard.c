@@ -138,13 +138,14 @@ FA_RARE void fa__guard_back(double *a, double bx, double by, double bz, double v
 
 /* guard.guard_return: 1 when, no probation running, the disturbance is gone: in a departure
  * m~ less the last consistent bias has been an Earth field (the learned norm, fixed in the world)
- * for FA_GUARD_RETURN_HOLD s and until the estimate less it of then, turned with the gyro, is
- * 2 FA_GUARD_STEADY from itself, while the estimate is away from it (the Earth field), or the raw
+ * for FA_GUARD_RETURN_HOLD s, a rotation of the body by 60 deg (FA_GUARD_RETURN_COS) and until the
+ * estimate less it of then, turned with the gyro, is 2 FA_GUARD_STEADY from itself, while the estimate is away from it (the Earth field), or the raw
  * sample fits the kept pair, not the estimate, and the bias estimate has moved from the kept one
  * (the kept field); then back to that bias (fa__guard_back) */
 FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double dt)
 {
     double k = a[FA_GU_KEEP], v0, v1, v2, e0, e1, e2, c0, c1, c2, d0, d1, d2, tol, N = a[FA_GU_NORM];
+    int i;
     a[FA_GU_KEEP] = k > dt ? k - dt : 0.0;
     if (a[FA_GU_PROB] > 0.0)
         return 0; /* a wrong sign fits the kept field as its axis crosses zero */
@@ -169,13 +170,16 @@ FA_FUNC int fa_guard_return(double *a, double mx, double my, double mz, double d
             a[FA_GU_ETURN] = a[FA_GU_EREF] = e0;
             a[FA_GU_ETURN + 1] = a[FA_GU_EREF + 1] = e1;
             a[FA_GU_ETURN + 2] = a[FA_GU_EREF + 2] = e2;
+            for (i = 0; i < 9; i++)
+                a[FA_GU_CROT + i] = i % 4 == 0 ? 1.0 : 0.0;
         }
         a[FA_GU_TRET] += dt;
         d0 = a[FA_GU_ETURN] - a[FA_GU_EREF];
         d1 = a[FA_GU_ETURN + 1] - a[FA_GU_EREF + 1];
         d2 = a[FA_GU_ETURN + 2] - a[FA_GU_EREF + 2];
         if (a[FA_GU_TRET] >= FA_GUARD_RETURN_HOLD &&
-            d0 * d0 + d1 * d1 + d2 * d2 >= 4.0 * FA_GUARD_STEADY * FA_GUARD_STEADY) {
+            d0 * d0 + d1 * d1 + d2 * d2 >= 4.0 * FA_GUARD_STEADY * FA_GUARD_STEADY &&
+            a[FA_GU_CROT] + a[FA_GU_CROT + 4] + a[FA_GU_CROT + 8] <= 1.0 + 2.0 * FA_GUARD_RETURN_COS) {
             fa__guard_back(a, a[FA_GU_BCON], a[FA_GU_BCON + 1], a[FA_GU_BCON + 2], a[FA_GU_VBCON], tol);
             return 1;
         }
@@ -216,8 +220,11 @@ FA_FUNC void fa__guard_turn3(double *a, int o, const double f[9])
 FA_FUNC void fa_guard_turn(double *a, const double f[9])
 {
     if (a[FA_GU_TRET] > 0.0) {
+        int j;
         fa__guard_turn3(a, FA_GU_UREF, f);
         fa__guard_turn3(a, FA_GU_ETURN, f);
+        for (j = 0; j < 3; j++) /* the rotation since: f times it, a column at a time */
+            fa__guard_turn3(a, FA_GU_CROT + 3 * j, f);
     }
     if (a[FA_GU_KEEP] > 0.0 || a[FA_GU_PROB] > 0.0)
         fa__guard_turn3(a, FA_GU_MOLD, f);
