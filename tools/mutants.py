@@ -225,6 +225,9 @@ M = [
     ("guard.py", "    a[_VBOLD], a[_KEEP], a[_TRET] = vb, GUARD_MAX, 0.0", "    a[_VBOLD], a[_KEEP] = vb, GUARD_MAX"),
     ("magbias.py", "guard_consistent(a, v0 * v0 + v1 * v1 + v2 * v2, r, vb)", "guard_consistent(a, 0.0, r, vb)"),
     ("guard.py", "    a[_SUS] = a[_PROB] = a[_KEEP] = a[_TRET] = 0.0\n\n\ndef guard_consistent", "    a[_SUS] = a[_PROB] = a[_KEEP] = 0.0\n\n\ndef guard_consistent"),
+    ("guard.py", "\n                and a[_CROT] + a[_CROT + 4] + a[_CROT + 8] <= 1.0 + 2.0 * GUARD_RETURN_COS):", "):"),
+    ("guard.py", "        for j in range(3):             # the rotation since: f times it, a column at a time\n            _turn(a, _CROT + 3 * j, f)\n", ""),
+    ("guard.py", "                a[_CROT + i] = 1.0 if i % 4 == 0 else 0.0", "                a[_CROT + i] = 0.0"),
     # ------------------------------------------------------------- fm.py: the re-anchor from the field attitude
     ("fm.py", "        if a_ok:\n            # from the field attitude", "        if False:\n            # from the field attitude"),
     ("fm.py", "tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]) if m_ok else x[2])", "x[2])"),
