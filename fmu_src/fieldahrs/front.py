@@ -222,16 +222,18 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
 
     Notes
     -----
-    The sequence, written here once (the C kernel's ``fa_sample`` in filters.c is its twin):
+    The sequence, written here once (the C kernel's ``fa_sample`` in filters.c is its twin, in the
+    same order and split the same way, ``fa_sample_predict`` then ``fa_sample_update``):
 
     1. :func:`check_inputs` (ranges, |a| against g, dt); a sample with an unusable dt is ignored:
        the bias filter loses track (the rotation since is unknown) and ``lost(xs)``; else, with a
        usable accelerometer, ``xs[front.anorm] = |a|`` where the method keeps it;
-    2. with bias compensation, the bias filter's step (:func:`~fieldahrs.magbias.bias_step`) on the
-       rate ``front.bias_rate`` gives (the gyro's without it), after ``front.raw_field`` has seen
-       the raw field, and eq. (20), :math:`m = \tilde m - b_m` (:func:`compensate`) with
-       :math:`b_m` the estimate, or what ``front.applied`` makes of it; a sample the bias filter's
-       gate rejects is not used at all;
+    2. with bias compensation, the bias filter's step on the rate ``front.bias_rate`` gives (the
+       gyro's without it): its prediction (:func:`~fieldahrs.magbias.bias_step_predict`), then,
+       after ``front.raw_field`` has seen the raw field, its update
+       (:func:`~fieldahrs.magbias.bias_step_update`) and eq. (20), :math:`m = \tilde m - b_m`
+       (:func:`compensate`) with :math:`b_m` the estimate, or what ``front.applied`` makes of it; a
+       sample the bias filter's gate rejects is not used at all;
     3. not initialised: ``init(xs, prm, φ, θ, ψ)`` at the field attitude (:func:`accel_tilt`,
        :func:`tilt_yaw`) of the first sample with a usable a^u and m; nothing else;
     4. ``dtc = gap(xs, prm, dt)`` after a data gap (dt > dt_max), else ``predict(xs, prm, gx, gy, gz,
@@ -240,6 +242,11 @@ def sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init
     5. ``correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx)`` with the usable
        a^u and field m (flags and values) and :math:`|\omega|^2` (0 without a usable gyro); returns
        its status bits.
+
+    Steps 1 and 2 each come in two parts, one in each half; the order is :func:`sample_predict`'s
+    step 1 for the rate and dt (after the stale-gyro test), step 2's prediction and step 4 (the
+    method predicts only once initialised), then :func:`sample_update`'s step 1 for the fields
+    (after the plausibility and stale-field tests), step 2's update and eq. (20), and step 3 or 5.
 
     The method's parts are passed as functions (each method's ``<m>_step`` passes its own), so that
     the sequence stands here once.

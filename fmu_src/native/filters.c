@@ -5,69 +5,224 @@
 
 /* ------------------------------------------------------------------ front.py: the front-end */
 
-/* front.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
- * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
- * through to the parts that take it; returns the status bits.  In the one-unit build it is inlined
- * (always_inline) into each method's step with its parts and fe as constants, so that gcc calls
- * (and inlines) them directly and drops the branches of the hooks a method has not.  The Python
- * writes the sequence as its two halves, front.sample_predict and front.sample_update (public as
- * predict() and update()), which run the bias filter's prediction before the method's and its
- * update after; here both come in bias_step before the method's prediction.  The two filters
- * share no state there, so the floats are the same (tests/test_native*.py, tests/test_front.py). */
-FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
-                      double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
-                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
-                      const fa_front *fe, void *ctx)
+/* Python's max(a, b, c) in front.check_rate and front.check_fields, as base.c's fa_max3: the first,
+ * replaced by a later one only if strictly greater */
+static double fa__max3(double a, double b, double c)
+{
+    double m = a;
+    if (b > m)
+        m = b;
+    if (c > m)
+        m = c;
+    return m;
+}
+
+/* front.check_rate: the step and the gyro of check_inputs (base.c's fa_check_inputs, the same
+ * operations); returns st, outputs dt_ok (the sample is processed at all) and g_ok */
+FA_FUNC int fa_check_rate(double gx, double gy, double gz, double dt, double dt_max, double gyro_range, int *dt_ok,
+                          int *g_ok_out)
+{
+    int st = 0, g_ok;
+    if (!(dt > 0.0) || dt == INFINITY) {
+        if (dt == INFINITY) {
+            st = FA_DT_GAP;
+        } else {
+            *dt_ok = 0;
+            *g_ok_out = 0;
+            return FA_DT_INVALID;
+        }
+    } else if (dt > dt_max) {
+        st = FA_DT_GAP;
+    }
+    /* the squared norm, not the sum: (1e300, -1e300, 0) is no rate either */
+    g_ok = isfinite(gx * gx + gy * gy + gz * gz) != 0;
+    if (!g_ok) {
+        st |= FA_GYRO_INVALID;
+    } else if (fa__max3(fa_fabs(gx), fa_fabs(gy), fa_fabs(gz)) >= gyro_range) {
+        st |= FA_GYRO_INVALID | FA_SATURATED;
+        g_ok = 0;
+    }
+    *dt_ok = 1;
+    *g_ok_out = g_ok;
+    return st;
+}
+
+/* front.check_fields: the accelerometer and the magnetometer of check_inputs (fa_check_inputs's
+ * operations); returns st, outputs a_ok, a^u, |a| (zeros when unusable) and m_ok */
+FA_FUNC int fa_check_fields(double ax, double ay, double az, double mx, double my, double mz, double gravity,
+                            double acc_tol, double acc_range, double mag_range, int *a_ok_out, double au[3],
+                            double *a_norm, int *m_ok_out)
+{
+    int st = 0, a_ok, m_ok;
+    double n2, aux, auy, auz, n;
+    /* accelerometer: normalised specific force a^u */
+    n2 = ax * ax + ay * ay + az * az;
+    a_ok = 0;
+    aux = auy = auz = n = 0.0;
+    if (!(isfinite(n2) && n2 > 1e-24)) {
+        st |= FA_ACC_INVALID;
+    } else if (fa__max3(fa_fabs(ax), fa_fabs(ay), fa_fabs(az)) >= acc_range) {
+        st |= FA_ACC_INVALID | FA_SATURATED;
+    } else {
+        n = fa_sqrt(n2);
+        if (fa_fabs(n - gravity) > acc_tol * gravity) {
+            st |= FA_ACC_NORM;
+        } else {
+            aux = ax / n;
+            auy = ay / n;
+            auz = az / n;
+            a_ok = 1;
+        }
+    }
+    /* magnetometer (raw) */
+    n2 = mx * mx + my * my + mz * mz;
+    m_ok = isfinite(n2) && n2 > 1e-24;
+    if (!m_ok) {
+        st |= FA_MAG_INVALID;
+    } else if (fa__max3(fa_fabs(mx), fa_fabs(my), fa_fabs(mz)) >= mag_range) {
+        st |= FA_MAG_INVALID | FA_SATURATED;
+        m_ok = 0;
+    }
+    *a_ok_out = a_ok;
+    au[0] = aux;
+    au[1] = auy;
+    au[2] = auz;
+    *a_norm = n;
+    *m_ok_out = m_ok;
+    return st;
+}
+
+/* magbias.bias_step_predict: the first half of fa_bias_step (magbias.c), the prediction with the
+ * rate over dt, or the track lost (has_gyro = 0: the rotation over the step is unknown) */
+FA_FUNC void fa_bias_step_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
+{
+    if (!has_gyro)
+        fa_bias_lose_track(a);
+    else if (a[FA_B_INIT] != 0.0 && dt > 0.0)
+        fa_bias_predict(a, p, 1, gx, gy, gz, dt);
+}
+
+/* magbias.bias_step_update: the second half of fa_bias_step, the update with the raw field (g: the
+ * step's rate, for the gate's timing allowance); returns the gate's status bits, the bias into b */
+FA_FUNC int fa_bias_step_update(double *a, const double *p, int has_mag, double mx, double my, double mz, double dt,
+                                double gx, double gy, double gz, double b[3])
+{
+    int gst = 0;
+    if (has_mag)
+        gst = fa_bias_update(a, p, mx, my, mz, dt, gx, gy, gz);
+    else
+        a[FA_B_HAS_MP] = 0.0;
+    b[0] = a[3];
+    b[1] = a[4];
+    b[2] = a[5];
+    return gst;
+}
+
+/* front.sample_predict's result, what fa_sample_update needs of it (the Python's tuple, in its
+ * order): the status, whether the sample is processed at all, whether the bias filter had a usable
+ * rate, the gyro as used (NaN when stale), the bias filter's rate, dt, the step the method's gate
+ * clocks advance by, |w|^2 of a usable gyro (else 0) */
+typedef struct {
+    int st, dt_ok, use_g;
+    double g[3], w[3], dt, dtc, w2;
+} fa_pending;
+
+/* front.sample_predict: the prediction half of fa_sample: the stale-gyro test, the rate and dt
+ * checks (an unusable dt: the sample ignored), the bias filter's prediction, the method's gap,
+ * predict or hold; what fa_sample_update needs of it into *pd */
+FA_FUNC void fa_sample_predict(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
+                               double gz, double dt, fa_lost_fn lost, fa_gap_fn gap, fa_predict_fn predict,
+                               fa_hold_fn hold, const fa_front *fe, fa_pending *pd)
 {
     const double *h = prm + fe->head; /* gravity, acc_tol, dt_max, ranges (3), compensation, degenerate |m|^2 */
-    int st, dt_ok, g_ok, a_ok, m_ok, comp, mc_ok, stale = 0, sf;
-    double au[3], a_norm, cx, cy, cz, dtc, w2;
-    /* stale sensors (front.sample_predict's, then sample_update's first step: the detector's state
-     * is its own, so its two parts may come together here) */
-    if (fa_stale_gyro(bs, bprm, gx, gy, gz, dt, h[2])) {
+    int st, dt_ok, g_ok, use_g, comp, stale = 0;
+    double w[3], dtc;
+    if (fa_stale_gyro(bs, bprm, gx, gy, gz, dt, h[2])) { /* a stale rate is not used */
         gx = gy = gz = NAN;
         stale = FA_GYRO_STALE;
     }
-    stale |= fa_plausible(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]); /* units and wiring */
-    sf = fa_stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]);
-    if (sf & 1) {
-        ax = ay = az = NAN;
-        stale |= FA_ACC_STALE;
-    }
-    if (sf & 2) {
-        mx = my = mz = NAN;
-        stale |= FA_MAG_STALE;
-    }
-    st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
-                         &a_ok, au, &a_norm, &m_ok) | stale;
+    st = fa_check_rate(gx, gy, gz, dt, h[2], h[3], &dt_ok, &g_ok) | stale;
     comp = h[6] != 0.0;
+    pd->dt = dt;
     if (!dt_ok) {
         if (comp)
             fa_bias_lose_track(bs);
         lost(xs);
-        return st | (xs[fe->init] != 0.0 ? 0 : FA_NOT_INITIALISED);
+        pd->st = st | (xs[fe->init] != 0.0 ? 0 : FA_NOT_INITIALISED);
+        pd->dt_ok = pd->use_g = 0;
+        pd->g[0] = pd->g[1] = pd->g[2] = pd->w[0] = pd->w[1] = pd->w[2] = pd->dtc = pd->w2 = 0.0;
+        return;
     }
-    if (fe->anorm >= 0 && a_ok)
+    use_g = g_ok && !(st & FA_DT_GAP);
+    w[0] = gx;
+    w[1] = gy;
+    w[2] = gz;
+    if (comp) {
+        if (fe->bias_rate) {
+            w[0] = w[1] = w[2] = 0.0;
+            if (use_g)
+                fe->bias_rate(xs, prm, gx, gy, gz, w);
+        }
+        fa_bias_step_predict(bs, bprm, use_g, w[0], w[1], w[2], dt);
+    }
+    dtc = 0.0;
+    if (xs[fe->init] != 0.0) {
+        if (st & FA_DT_GAP)
+            dtc = gap(xs, prm, dt);
+        else if (g_ok)
+            dtc = predict(xs, prm, gx, gy, gz, dt);
+        else
+            dtc = hold(xs, prm, dt);
+    }
+    pd->st = st;
+    pd->dt_ok = 1;
+    pd->use_g = use_g;
+    pd->g[0] = gx;
+    pd->g[1] = gy;
+    pd->g[2] = gz;
+    pd->w[0] = w[0];
+    pd->w[1] = w[1];
+    pd->w[2] = w[2];
+    pd->dtc = dtc;
+    pd->w2 = g_ok ? fa_rate2(gx, gy, gz) : 0.0;
+}
+
+/* front.sample_update: the correction half of fa_sample after fa_sample_predict, whose result is
+ * *pd: the plausibility test, the stale-field test, the field checks, the bias filter's update and
+ * eq. (20), then the initialisation or the method's correct; returns the status bits */
+FA_FUNC int fa_sample_update(double *xs, double *bs, const double *prm, const double *bprm, const fa_pending *pd,
+                             double ax, double ay, double az, double mx, double my, double mz, fa_init_fn init,
+                             fa_correct_fn correct, const fa_front *fe, void *ctx)
+{
+    const double *h = prm + fe->head;
+    double gx = pd->g[0], gy = pd->g[1], gz = pd->g[2], dt = pd->dt, au[3], a_norm, cx, cy, cz;
+    int st = pd->st, a_ok, m_ok, mc_ok, sf;
+    if (!pd->dt_ok) /* an ignored sample: the fields are not looked at */
+        return st;
+    st |= fa_plausible(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]); /* units and wiring */
+    sf = fa_stale_fields(bs, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[2]);
+    if (sf & 1) { /* a stale field is not used */
+        ax = ay = az = NAN;
+        st |= FA_ACC_STALE;
+    }
+    if (sf & 2) {
+        mx = my = mz = NAN;
+        st |= FA_MAG_STALE;
+    }
+    st |= fa_check_fields(ax, ay, az, mx, my, mz, h[0], h[1], h[4], h[5], &a_ok, au, &a_norm, &m_ok);
+    if (a_ok && fe->anorm >= 0)
         xs[fe->anorm] = a_norm;
     /* magnetometer, bias compensated m = m~ - b_m (eq. 20) */
     mc_ok = m_ok;
     cx = mx;
     cy = my;
     cz = mz;
-    if (comp) {
-        int use_g = g_ok && !(st & FA_DT_GAP), gst;
-        double w[3], b[3];
-        w[0] = gx;
-        w[1] = gy;
-        w[2] = gz;
-        if (fe->bias_rate) {
-            w[0] = w[1] = w[2] = 0.0;
-            if (use_g)
-                fe->bias_rate(xs, prm, gx, gy, gz, w);
-        }
-        if (fe->raw_field && use_g && m_ok)
+    if (h[6] != 0.0) {
+        int gst;
+        double b[3];
+        if (fe->raw_field && pd->use_g && m_ok)
             fe->raw_field(xs, prm, gx, gy, gz, mx, my, mz, dt, ctx);
-        gst = fa_bias_step(bs, bprm, use_g, w[0], w[1], w[2], m_ok, mx, my, mz, dt, b);
+        gst = fa_bias_step_update(bs, bprm, m_ok, mx, my, mz, dt, pd->w[0], pd->w[1], pd->w[2], b);
         st |= gst;
         if (gst & (FA_MAG_GATED | FA_MAG_DISTURBED)) /* implausible to the bias filter: not used at all */
             mc_ok = m_ok = 0;
@@ -96,14 +251,24 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
         }
         return st;
     }
-    if (st & FA_DT_GAP)
-        dtc = gap(xs, prm, dt);
-    else if (g_ok)
-        dtc = predict(xs, prm, gx, gy, gz, dt);
-    else
-        dtc = hold(xs, prm, dt);
-    w2 = g_ok ? fa_rate2(gx, gy, gz) : 0.0;
-    return st | correct(xs, bs, prm, dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, w2, ctx);
+    return st | correct(xs, bs, prm, pd->dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, pd->w2, ctx);
+}
+
+/* front.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
+ * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
+ * through to the parts that take it; returns the status bits.  As the Python, its two halves in
+ * turn: fa_sample_predict (the bias filter's prediction, then the method's) and fa_sample_update
+ * (the bias filter's update and eq. 20, then the method's correction).  In the one-unit build the
+ * three are inlined (always_inline) into each method's step with its parts and fe as constants, so
+ * that gcc calls (and inlines) them directly and drops the branches of the hooks a method has not. */
+FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
+                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
+                      const fa_front *fe, void *ctx)
+{
+    fa_pending pending;
+    fa_sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, fe, &pending);
+    return fa_sample_update(xs, bs, prm, bprm, &pending, ax, ay, az, mx, my, mz, init, correct, fe, ctx);
 }
 
 /* front.sample for EKF, SR, CF and NECF: in the compact build (the native FMU, whose binary must stay

@@ -7,8 +7,11 @@
  * padded with runs nobody reads), so that the lanes read and write W itself, each number of a
  * block's runs in one contiguous vector.  The runs go a block at a time through fa__fm_lane,
  * fm_step's common path only (every sensor usable, no gap, both filters initialised, no gate
- * rejecting: the path of nearly every sample), computed by the same functions as fa_fm_step in the same order, with no branch
- * the compiler cannot turn into a select, so that gcc vectorises the loop over the block's runs
+ * rejecting: the path of nearly every sample), computed by the same functions as fa_fm_step but
+ * not all in its order: here every check and the bias filter's whole step (prediction, update,
+ * eq. 20) come before FM's prediction, which fa_sample runs between the bias filter's prediction
+ * and the field checks (the filters share no state: the same floats), with no branch the compiler
+ * cannot turn into a select, so that gcc vectorises the loop over the block's runs
  * (one run per SIMD lane; IEEE per lane, no FMA, no reassociation: the same floats).  A lane
  * stores its results only where that path holds (ok: a select per number, W keeps the old state
  * elsewhere); every other run is then stepped by fa_fm_step itself on its state gathered into a
