@@ -506,3 +506,19 @@ def test_wrong_arrays_raise_and_never_reach_c(fm_step):
                    ("gyro", np.zeros(3 * n)), ("euler", np.frombuffer(np.zeros(3 * n).tobytes()).reshape(n, 3))):
         with pytest.raises((TypeError, ValueError)):
             native.fm_run(xs, bs, prm, bprm, **dict(good, **{key: v}))
+
+
+@pytest.mark.parametrize("comp", [False, True], ids=["FM", "FM+bias"])
+def test_ignored_step_after_an_implausible_field_bit_identical(comp):
+    """Steps with dt 0, < 0 or NaN after the plausibility test found its cause (a field in Gauss):
+    the C gives the Python's status, DT_INVALID alone (an ignored sample's fields are not looked
+    at, the plausibility test's verdict included), and the same states."""
+    from fieldahrs.status import DT_INVALID, IMPLAUSIBLE
+    n = 400
+    t = np.arange(n) * DT
+    w = np.column_stack([0.4 * np.sin(0.5 * t), 0.3 * np.cos(0.3 * t), np.full(n, 0.25)])
+    g, a, m = noisy(from_rates(w, DT, x0=(0.1, -0.1, 0.5)), 3)
+    dts = np.full(n, DT)
+    dts[[350, 360, 370]] = 0.0, -1.0, np.nan
+    st = assert_identical({"bias_compensation": comp}, g, a, m / 100.0, dts)[0]
+    assert st[349] & IMPLAUSIBLE and (st[[350, 360, 370]] == DT_INVALID).all()

@@ -6,7 +6,8 @@ dt; the status bits they set are the table of :mod:`fieldahrs.base`), the §3.2 
 and eq. (20) (:func:`compensate`), the initialisation at the field attitude (:func:`accel_tilt`,
 :func:`tilt_yaw`, :func:`field_attitude`), then the method's prediction and correction, or its
 halves :func:`sample_predict` and :func:`sample_update`.  It is the twin of the C kernel's front
-end (``fa_sample`` in ``fmu_src/native/filters.c``, the checks in ``base.c``), float for float.
+end (``fa_sample`` in ``fmu_src/native/filters.c``, the checks ``fa_check_rate`` and
+``fa_check_fields`` in ``base.c``), float for float.
 
 Here too: the layout the kernels' flat vectors share (the state offsets, :data:`FM_STATE_SIZE`,
 the common parameter header, :data:`FM_PARAM_SIZE`), :data:`LOST`, a sensor without a new sample
@@ -259,10 +260,9 @@ def sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, 
     """The prediction half of :func:`sample` (steps 1 for the rate and dt, 2's bias-filter
     prediction, 4): returns what :func:`sample_update` needs of it, ``(st, dt_ok, use_g, gyro (3),
     the bias filter's rate (3), dt, dtc, |ω|²)``.  Split from the correction so that a user can
-    call them apart (:meth:`~fieldahrs.base.FlatEstimator.predict`); the state vectors each half
-    touches do not depend on the other's order (the bias filter and the attitude filter are
-    independent here), so the two halves give :func:`sample`'s floats, which the C kernel's one
-    ``fa_sample`` gives too (tested bit for bit)."""
+    call them apart (:meth:`~fieldahrs.base.FlatEstimator.predict`); :func:`sample` is the two
+    in turn, as the C kernel's ``fa_sample`` is ``fa_sample_predict`` then ``fa_sample_update``
+    (tested bit for bit)."""
     h = front.head
     stale = 0
     if stale_gyro(bs, bprm, gx, gy, gz, dt, prm[h + 2]):      # a stale rate is not used

@@ -33,24 +33,17 @@ static double fa_max3(double a, double b, double c)
     return m;
 }
 
-/* front.check_inputs: validate one sample (status table of base.py); no side effects */
-FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
-                    double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
-                    double acc_range, double mag_range, int *dt_ok, int *g_ok_out, int *a_ok_out, double au[3],
-                    double *a_norm, int *m_ok_out)
+/* front.check_rate: the step and the gyro of check_inputs ; returns st, outputs dt_ok (the sample is processed at all) and g_ok */
+FA_FUNC int fa_check_rate(double gx, double gy, double gz, double dt, double dt_max, double gyro_range, int *dt_ok,
+                          int *g_ok_out)
 {
-    int st = 0, g_ok, a_ok, m_ok;
-    double n2, aux, auy, auz, n;
+    int st = 0, g_ok;
     if (!(dt > 0.0) || dt == INFINITY) {
         if (dt == INFINITY) {
             st = FA_DT_GAP;
         } else {
             *dt_ok = 0;
             *g_ok_out = 0;
-            *a_ok_out = 0;
-            au[0] = au[1] = au[2] = 0.0;
-            *a_norm = 0.0;
-            *m_ok_out = 0;
             return FA_DT_INVALID;
         }
     } else if (dt > dt_max) {
@@ -64,6 +57,18 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
         st |= FA_GYRO_INVALID | FA_SATURATED;
         g_ok = 0;
     }
+    *dt_ok = 1;
+    *g_ok_out = g_ok;
+    return st;
+}
+
+/* front.check_fields: the accelerometer and the magnetometer of check_inputs ; returns st, outputs a_ok, a^u, |a| (zeros when unusable) and m_ok */
+FA_FUNC int fa_check_fields(double ax, double ay, double az, double mx, double my, double mz, double gravity,
+                            double acc_tol, double acc_range, double mag_range, int *a_ok_out, double au[3],
+                            double *a_norm, int *m_ok_out)
+{
+    int st = 0, a_ok, m_ok;
+    double n2, aux, auy, auz, n;
     /* accelerometer: normalised specific force a^u */
     n2 = ax * ax + ay * ay + az * az;
     a_ok = 0;
@@ -92,8 +97,6 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
         st |= FA_MAG_INVALID | FA_SATURATED;
         m_ok = 0;
     }
-    *dt_ok = 1;
-    *g_ok_out = g_ok;
     *a_ok_out = a_ok;
     au[0] = aux;
     au[1] = auy;
@@ -101,6 +104,25 @@ FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double a
     *a_norm = n;
     *m_ok_out = m_ok;
     return st;
+}
+
+/* front.check_inputs: validate one sample (status table of base.py), fa_check_rate then, for a
+ * sample that is processed at all, fa_check_fields; no side effects */
+FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
+                    double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
+                    double acc_range, double mag_range, int *dt_ok, int *g_ok_out, int *a_ok_out, double au[3],
+                    double *a_norm, int *m_ok_out)
+{
+    int st = fa_check_rate(gx, gy, gz, dt, dt_max, gyro_range, dt_ok, g_ok_out);
+    if (!*dt_ok) {
+        *a_ok_out = 0;
+        au[0] = au[1] = au[2] = 0.0;
+        *a_norm = 0.0;
+        *m_ok_out = 0;
+        return st;
+    }
+    return st | fa_check_fields(ax, ay, az, mx, my, mz, gravity, acc_tol, acc_range, mag_range, a_ok_out, au, a_norm,
+                                m_ok_out);
 }
 
 /* front.compensate: eq. (20), m = m~ - b_m; ok when |m|² >= degenerate2 */

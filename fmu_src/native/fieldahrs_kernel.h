@@ -410,7 +410,14 @@ FA_FUNC void fa_quat_to_euler(const double q[4], double e[3]);
 FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta);
 /* tilt_yaw: tilt-compensated yaw from the field m */
 FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination);
-/* check_inputs: returns st; outputs dt_ok, g_ok, a_ok, a^u, |a|, m_ok */
+/* check_rate: the step and the gyro; returns st, outputs dt_ok, g_ok */
+FA_FUNC int fa_check_rate(double gx, double gy, double gz, double dt, double dt_max, double gyro_range, int *dt_ok,
+                          int *g_ok);
+/* check_fields: the accelerometer and the magnetometer; returns st, outputs a_ok, a^u, |a|, m_ok */
+FA_FUNC int fa_check_fields(double ax, double ay, double az, double mx, double my, double mz, double gravity,
+                            double acc_tol, double acc_range, double mag_range, int *a_ok, double au[3],
+                            double *a_norm, int *m_ok);
+/* check_inputs: check_rate, then check_fields; returns st; outputs dt_ok, g_ok, a_ok, a^u, |a|, m_ok */
 FA_FUNC int fa_check_inputs(double gx, double gy, double gz, double ax, double ay, double az, double mx, double my,
                     double mz, double dt, double gravity, double acc_tol, double dt_max, double gyro_range,
                     double acc_range, double mag_range, int *dt_ok, int *g_ok, int *a_ok, double au[3],
@@ -468,6 +475,10 @@ FA_FUNC double fa_bias_nis(const double t[FA_BIAS_TUPLE], double mx, double my, 
 /* bias_update: gated update; returns the gate's status bits (MAG_GATED, GATE_REANCHOR or 0) */
 FA_API int fa_bias_update(double *a, const double *p, double mx, double my, double mz, double dt, double gx,
                           double gy, double gz);
+/* bias_step_predict, bias_step_update: the two halves of fa_bias_step (b may be NULL) */
+FA_FUNC void fa_bias_step_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt);
+FA_FUNC int fa_bias_step_update(double *a, const double *p, int has_mag, double mx, double my, double mz, double dt,
+                                double gx, double gy, double gz, double b[3]);
 /* bias_step: predict with the gyro, update with the raw field; the bias estimate into b[3] (or
  * NULL); returns the gate's status bits */
 FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
@@ -570,8 +581,10 @@ typedef int (*fa_step_fn)(double *xs, double *bs, const double *prm, const doubl
                           double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
 typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *prm, double *out);
 
-/* front.sample: checks, bias filter, compensation, initialisation, gap/predict/hold, correction (the
- * sequence of every method, FMQ's too; described once, in front.sample's docstring) */
+/* front.sample: fa_sample_predict (the rate checks, the bias filter's prediction, gap/predict/hold)
+ * then fa_sample_update (the field checks, the bias filter's update, compensation, initialisation or
+ * correction), in filters.c (the sequence of every method, FMQ's too; described once, in
+ * front.sample's docstring) */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
                       fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,

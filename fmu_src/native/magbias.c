@@ -419,16 +419,22 @@ FA_API int fa_bias_update(double *a, const double *p, double mx, double my, doub
     }
 }
 
-/* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
- * (b may be NULL: it is a[3..5]); returns the gate's status bits (bias_update) */
-FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
-                  double mx, double my, double mz, double dt, double b[3])
+/* magbias.bias_step_predict: the first half of fa_bias_step, the prediction with the
+ * rate over dt, or the track lost (has_gyro = 0: the rotation over the step is unknown) */
+FA_FUNC void fa_bias_step_predict(double *a, const double *p, int has_gyro, double gx, double gy, double gz, double dt)
 {
-    int gst = 0;
     if (!has_gyro)
         fa_bias_lose_track(a);
     else if (a[FA_B_INIT] != 0.0 && dt > 0.0)
         fa_bias_predict(a, p, 1, gx, gy, gz, dt);
+}
+
+/* magbias.bias_step_update: the second half of fa_bias_step, the update with the raw field (g: the
+ * step's rate, for the gate's timing allowance); returns the gate's status bits, the bias into b (may be NULL) */
+FA_FUNC int fa_bias_step_update(double *a, const double *p, int has_mag, double mx, double my, double mz, double dt,
+                                double gx, double gy, double gz, double b[3])
+{
+    int gst = 0;
     if (has_mag)
         gst = fa_bias_update(a, p, mx, my, mz, dt, gx, gy, gz);
     else
@@ -439,4 +445,13 @@ FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, dou
         b[2] = a[5];
     }
     return gst;
+}
+
+/* magbias.bias_step: predict with the gyro over dt, update with the raw field; the bias into b
+ * (b may be NULL: it is a[3..5]); returns the gate's status bits (bias_update) */
+FA_API int fa_bias_step(double *a, const double *p, int has_gyro, double gx, double gy, double gz, int has_mag,
+                  double mx, double my, double mz, double dt, double b[3])
+{
+    fa_bias_step_predict(a, p, has_gyro, gx, gy, gz, dt);
+    return fa_bias_step_update(a, p, has_mag, mx, my, mz, dt, gx, gy, gz, b);
 }
