@@ -32,7 +32,7 @@ from .bounds import Bounded, require, require_all
 from .euler import (EulerFilter, euler_gap, euler_outputs, keep_rows as _keep_rows, euler_hold, euler_init, euler_lost,
                     euler_predict, finish, information_update, initial_state, prior_covariance)
 from .front import (_COMP, _DECL, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _MGU, _P0, _RA, _RM, _INNOV, _TACC, _TMAG,
-                    _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, accel_tilt, sample, tilt_yaw)
+                    _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, field_attitude, sample)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3, innovation_alpha
 from .guard import GUARD_PROBATION, guard_probation
 from .linalg import lowpass3, norm2
@@ -211,8 +211,8 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
     The gates allow for the bias filter's uncertainty, vbm = tr(B)/|m_g|² (0 without compensation),
     and the timing term vsync = gate_sync² |ω|² (:func:`correction_rows`).  A gate that has
     rejected its sensor for longer than ``gate_timeout`` re-anchors the filter: with a usable
-    a^u the state goes to the sample's field attitude (:func:`~fieldahrs.front.accel_tilt`, and
-    :func:`~fieldahrs.front.tilt_yaw` with a usable m, else the yaw kept), P back to its prior,
+    a^u the state goes to the sample's field attitude (:func:`~fieldahrs.front.field_attitude`,
+    with the yaw kept without a usable m), P back to its prior,
     and the sample is taken (``GATE_REANCHOR``); the attitude, now the field's against the
     gyro's, is then on probation for ``GUARD_PROBATION`` seconds, flagged ``DEGRADED``: whether
     the gyro or the field was wrong (a glitch, or a magnet near the path) only time tells, and its
@@ -246,8 +246,8 @@ def fm_correct(xs, bs, prm, dt, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ctx=N
             # from the field attitude of the sample (the init's): an update linearised at a state
             # far off (a glitch that left the pitch near ±90°) does not reach it, and the gates
             # then reject again
-            phi, theta = accel_tilt((aux, auy, auz))
-            x = initial_state(phi, theta, tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]) if m_ok else x[2])
+            phi, theta, psi = field_attitude((aux, auy, auz), (mx, my, mz) if m_ok else None, prm[_DECL])
+            x = initial_state(phi, theta, x[2] if psi is None else psi)
             sf, cf = sincos(x[0])
             s_t, ct = sincos(x[1])
             sp, cp = sincos(x[2])

@@ -32,7 +32,7 @@ from .native import vector
 from .base import FlatEstimator, _positive, _vec3
 from .bounds import Bounded, require
 from .fm import horizontal_component, horizontal_reference
-from .front import _COMP, _DECL, _INIT, _MGH, accel_tilt, lost_nothing, sample, sample_run, sample_step_out, tilt_yaw
+from .front import _COMP, _DECL, _INIT, _MGH, field_attitude, lost_nothing, sample, sample_run, sample_step_out
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
 
 np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnDemand)
@@ -89,8 +89,7 @@ def necf_correct(xs, bs, prm, dtc, a_ok, aux, auy, auz, m_ok, mx, my, mz, w2, ct
     k_P ω_mes part of the attitude ODE over the pending step; returns status bits (0)."""
     if xs[_SNAP] != 0.0 and a_ok and m_ok:
         xs[_SNAP] = 0.0
-        phi, theta = accel_tilt((aux, auy, auz))
-        necf_init(xs, prm, phi, theta, tilt_yaw(phi, theta, (mx, my, mz), prm[_DECL]))
+        necf_init(xs, prm, *field_attitude((aux, auy, auz), (mx, my, mz), prm[_DECL]))
         return 0
     dt = xs[_DT]
     xs[_DT] = 0.0

@@ -22,6 +22,20 @@ FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double d
     return fa_wrap_angle(declination - fa_atan2(mhy, mhx));
 }
 
+/* front.field_attitude: roll and pitch of a^u (fa_accel_tilt), then the yaw of m (fa_tilt_yaw);
+ * m NULL: *psi untouched */
+FA_FUNC void fa_field_attitude(double aux, double auy, double auz, const double *m, double declination, double *phi,
+                               double *theta, double *psi)
+{
+    double au[3];
+    au[0] = aux;
+    au[1] = auy;
+    au[2] = auz;
+    fa_accel_tilt(au, phi, theta);
+    if (m)
+        *psi = fa_tilt_yaw(*phi, *theta, m, declination);
+}
+
 static double fa_max3(double a, double b, double c)
 {
     /* Python's max(a, b, c): the first, replaced by a later one only if strictly greater */

@@ -410,6 +410,9 @@ FA_FUNC void fa_quat_to_euler(const double q[4], double e[3]);
 FA_FUNC void fa_accel_tilt(const double au[3], double *phi, double *theta);
 /* tilt_yaw: tilt-compensated yaw from the field m */
 FA_FUNC double fa_tilt_yaw(double phi, double theta, const double m[3], double declination);
+/* field_attitude: fa_accel_tilt of a^u, then fa_tilt_yaw of m (NULL: psi untouched) */
+FA_FUNC void fa_field_attitude(double aux, double auy, double auz, const double *m, double declination, double *phi,
+                               double *theta, double *psi);
 /* check_rate: the step and the gyro; returns st, outputs dt_ok, g_ok */
 FA_FUNC int fa_check_rate(double gx, double gy, double gz, double dt, double dt_max, double gyro_range, int *dt_ok,
                           int *g_ok);

@@ -238,15 +238,12 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
         fa_prior_covariance(P0, P);
         xs[FA_FM_TACC] = xs[FA_FM_TMAG] = 0.0;
         if (a_ok) { /* from the sample's field attitude (fm.fm_correct says why) */
-            double au[3], m[3], phi, theta;
-            au[0] = aux;
-            au[1] = auy;
-            au[2] = auz;
+            double m[3], phi, theta, psi = x[2];
             m[0] = mx;
             m[1] = my;
             m[2] = mz;
-            fa_accel_tilt(au, &phi, &theta);
-            fa_initial_state(phi, theta, m_ok ? fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]) : x[2], x);
+            fa_field_attitude(aux, auy, auz, m_ok ? m : 0, prm[FA_FM_DECL], &phi, &theta, &psi);
+            fa_initial_state(phi, theta, psi, x);
             fa_sincos3(x[0], x[1], x[2], &sf, &cf, &s_t, &ct, &sp, &cp);
         }
         st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],

@@ -68,16 +68,13 @@ FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, dou
     (void)dtc;
     (void)w2;
     if (xs[FA_NECF_SNAP] != 0.0 && a_ok && m_ok) {
-        double au[3], m[3], phi, theta;
+        double m[3], phi, theta, psi;
         xs[FA_NECF_SNAP] = 0.0;
-        au[0] = aux;
-        au[1] = auy;
-        au[2] = auz;
         m[0] = mx;
         m[1] = my;
         m[2] = mz;
-        fa_accel_tilt(au, &phi, &theta);
-        fa_necf_init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[FA_FM_DECL]));
+        fa_field_attitude(aux, auy, auz, m, prm[FA_FM_DECL], &phi, &theta, &psi);
+        fa_necf_init(xs, prm, phi, theta, psi);
         return 0;
     }
     dt = xs[FA_NECF_DT];
