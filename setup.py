@@ -12,6 +12,7 @@ function (``fmu_src/native/trig.c``).
 """
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+from setuptools.command.build_py import build_py
 
 # -fno-semantic-interposition: the entry points (fa_fm_step, fa_sincos, fa_bias_step, ...) may be
 # inlined into each other and called directly, not through the PLT (the FMU's -fvisibility=hidden
@@ -56,10 +57,21 @@ class BuildKernel(build_ext):
         super().build_extensions()
 
 
+class BuildPackage(build_py):
+    """The package, and with it the kernel's layout list (fmu_src/native/fieldahrs_layout.h), which
+    fieldahrs.layout reads: next to it once installed, from fmu_src/native in a source checkout or
+    an editable install."""
+
+    def run(self):
+        super().run()
+        if not getattr(self, "editable_mode", False):
+            self.copy_file("fmu_src/native/fieldahrs_layout.h", self.build_lib + "/fieldahrs/fieldahrs_layout.h")
+
+
 setup(
     ext_modules=[Extension("fieldahrs._kernel",
                            sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
                            depends=sorted(__import__("glob").glob("fmu_src/native/*.[ch]")),
                            optional=True)],
-    cmdclass={"build_ext": BuildKernel},
+    cmdclass={"build_ext": BuildKernel, "build_py": BuildPackage},
 )

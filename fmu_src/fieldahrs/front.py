@@ -23,6 +23,7 @@ from collections import namedtuple
 
 from . import _numpy_on_demand, trig
 from .gating import _MAG_GATED
+from .layout import FM_PARAM as _FP, FM_STATE as _FS, SIZES
 from .magbias import bias_lose_track, bias_step_predict, bias_step_update
 from .rotation import wrap_angle
 from .plausible import plausible
@@ -153,23 +154,21 @@ def compensate(mx, my, mz, bx, by, bz, degenerate2):
 
 # ------------------------------------------------------------ the flat vectors of the kernels
 # Every kernel's state vector starts with the attitude (roll, pitch, yaw; rad) and keeps its
-# "initialised" flag at _INIT; every parameter vector starts with the common header below (FM's
-# own layout: fieldahrs_kernel.h documents each method's vectors).  State: x at 0, upper triangle
-# of P (Euler filters), initialised, then FM's, EKF's and SR's last correction for K: has-last
-# flag, P⁻ (6), number of rows n, rows (6 x 5: ν, H0, H1, H2, r), then the time (s) the
-# accelerometer's (tilt's) and the magnetometer's (yaw's) gates have been rejecting, then the
-# low-passed innovations of the accelerometer (3) and of the field (3) that the std adds, then the
-# time (s) left of the probation after a gate's re-anchor (FM: DEGRADED while it lasts).
-_PP, _INIT, _HAS_LAST, _PM, _NROWS, _ROWS, _TACC, _TMAG, _INNOV, _TPROB = 3, 9, 10, 11, 17, 18, 48, 49, 50, 56  # x at 0
-FM_STATE_SIZE = 57
+# "initialised" flag at _INIT; every parameter vector starts with the common header (FM's own
+# layout).  The slots are listed, with what each holds, in the kernel's fieldahrs_layout.h
+# (fieldahrs.layout reads it): FM_STATE (x, P's upper triangle, initialised, then FM's, EKF's and
+# SR's last correction for K, the gates' clocks, the low-passed innovations the std adds, the
+# probation after a gate's re-anchor) and FM_PARAM.
+_PP, _INIT, _HAS_LAST, _PM, _NROWS = _FS.PP, _FS.INIT, _FS.HAS_LAST, _FS.PM, _FS.NROWS
+_ROWS, _TACC, _TMAG, _INNOV, _TPROB = _FS.ROWS, _FS.TACC, _FS.TMAG, _FS.INNOV, _FS.TPROB
+FM_STATE_SIZE = SIZES["FM_STATE_SIZE"]
 #: a gate clock past any timeout (after an ignored sample)
 LOST = 1e300
-# parameter header (FM_PARAM_SIZE): Q, q_no_gyro, P0, FM's r_acc, r_mag, horizontal, unit reference,
-# unit horizontal reference; declination, gravity, acc_tol, dt_max, ranges, bias compensation,
-# degenerate |m|², K bookkeeping, chi-square bound of 3 rows, gate_timeout, |m_g|², gate_sync²
-_Q, _QN, _P0, _RA, _RM, _HOR, _MGU, _MGH, _DECL = 0, 3, 4, 7, 8, 9, 10, 13, 16
-_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _KEEP, _GCHI, _GTO, _MG2, _GSY = 17, 18, 19, 20, 23, 24, 25, 26, 27, 28, 29
-FM_PARAM_SIZE = 30
+_Q, _QN, _P0, _RA, _RM, _HOR = _FP.Q, _FP.QN, _FP.P0, _FP.RA, _FP.RM, _FP.HOR
+_MGU, _MGH, _DECL = _FP.MGU, _FP.MGH, _FP.DECL
+_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN = _FP.GRAV, _FP.ATOL, _FP.DTMAX, _FP.RANGES, _FP.COMP, _FP.DEGEN
+_KEEP, _GCHI, _GTO, _MG2, _GSY = _FP.KEEP, _FP.GCHI, _FP.GTO, _FP.MG2, _FP.GSY
+FM_PARAM_SIZE = SIZES["FM_PARAM_SIZE"]
 
 
 def lost_nothing(xs):

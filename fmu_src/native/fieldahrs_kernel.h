@@ -113,170 +113,45 @@ extern "C" {
 #define FA_ACC_STALE 262144    /* stale.py: the accelerometer repeats while the gyro turns it: not used */
 #define FA_MAG_STALE 524288    /* stale.py: the magnetometer repeats while the gyro turns it: not used */
 
-/* ------------------------------------------------------- FM state vector (fm.py, 57 doubles)
- * [0..2]   x = (roll, pitch, yaw), rad
- * [3..8]   P, upper triangle (P00, P01, P02, P11, P12, P22)
- * [9]      initialised (1.0 / 0.0)
- * [10]     has-last flag (K bookkeeping)
- * [11..16] P- of the last correction (upper triangle)
- * [17]     number n of rows of the last correction
- * [18..47] the rows (6 x 5: nu, H0, H1, H2, r)
- * [48] [49] time (s) the accelerometer's / magnetometer's gate has been rejecting (FA_LOST:
- *          after an ignored sample, past any timeout)
- * [50..55] the low-passed innovations, the accelerometer's (3) and the field's (3), for the std
- *          (gating.innovation_variance; FM's, zero in EKF's and SR's)
- * [56]     time (s) left of the probation after a gate's re-anchor (FM: DEGRADED meanwhile)  */
-#define FM_STATE_SIZE 57
-#define FA_FM_PP 3
-#define FA_FM_INIT 9
-#define FA_FM_HAS_LAST 10
-#define FA_FM_PM 11
-#define FA_FM_NROWS 17
-#define FA_FM_ROWS 18
-#define FA_FM_TACC 48
-#define FA_FM_TMAG 49
-#define FA_FM_INNOV 50
-#define FA_FM_TPROB 56
+/* ------------------------------------------------------------------ the flat vectors' layout
+ * Every state, parameter and output vector's slots are listed once, in fieldahrs_layout.h; from
+ * that list come here, for each slot VEC(prefix, NAME, n, field, ...) or ONE(prefix, NAME, field,
+ * ...) of a block, its offset FA_<prefix>_<NAME> in the vector (an enum constant: offsets run on
+ * cumulatively, from where the block's `after` ends), the block's FA_<block>_BASE, _SIZE and _END,
+ * a struct of the block's doubles (`type`, member `field`) to read a vector through, and each
+ * vector's size (FM_STATE_SIZE, ...).  The struct has no padding (checked: its size is the
+ * block's doubles), so its members lie at the offsets less FA_<block>_BASE; tests/test_layout.py
+ * compares the lot with fieldahrs/layout.py's reading of the same list. */
+#include "fieldahrs_layout.h"
+enum { FA_NONE_END = 0 };
+#define FA__OFFSET_V(p, N, n, f, d) FA_##p##_##N, FA__##p##_##N##_LAST = FA_##p##_##N + (n) - 1,
+#define FA__OFFSET_S(p, N, f, d) FA_##p##_##N,
+#define FA__OFFSETS(blk, after, type)                                                                 \
+    enum {                                                                                            \
+        FA_##blk##_BASE = FA_##after##_END,                                                           \
+        FA__##blk##_BEFORE = FA_##blk##_BASE - 1,                                                     \
+        FA_LAYOUT_##blk(FA__OFFSET_V, FA__OFFSET_S) FA_##blk##_END,                                   \
+        FA_##blk##_SIZE = FA_##blk##_END - FA_##blk##_BASE                                            \
+    };
+FA_LAYOUT_BLOCKS(FA__OFFSETS)
+#define FA__MEMBER_V(p, N, n, f, d) double f[n];
+#define FA__MEMBER_S(p, N, f, d) double f;
+#define FA__STRUCT(blk, after, type)                                                                  \
+    typedef struct {                                                                                  \
+        FA_LAYOUT_##blk(FA__MEMBER_V, FA__MEMBER_S)                                                   \
+    } type;                                                                                           \
+    typedef char fa__##type##_unpadded[(sizeof(type) == FA_##blk##_SIZE * sizeof(double)) ? 1 : -1];
+FA_LAYOUT_BLOCKS(FA__STRUCT)
+#define FA__VECTOR(size, last) size = FA_##last##_END,
+enum { FA_LAYOUT_VECTORS(FA__VECTOR) FA__VECTORS_END };
+/* the parts appended to the bias filter's vectors, by their older names */
+#define FA_BIAS_OWN FA_BIAS_OWN_SIZE
+#define FA_GUARD_BASE FA_GUARD_STATE_BASE
+#define FA_PLAUSIBLE_BASE FA_PLAUSIBLE_STATE_BASE
+/* the front-end reads every method's initialised flag at FA_FM_INIT but FMQ's (fa_front.init) */
+typedef char fa__init_shared[((int)FA_CF_INIT == (int)FA_FM_INIT && (int)FA_NECF_INIT == (int)FA_FM_INIT) ? 1 : -1];
 /* front.LOST: a gate clock past any timeout */
 #define FA_LOST 1e300
-
-/* -------------------------------------------------- FM parameter vector (fm.py, 30 doubles)
- * [0..2] Q (rad²/s)  [3] q_no_gyro  [4..6] P0  [7] r_acc  [8] r_mag  [9] horizontal (1/0)
- * [10..12] unit reference field  [13..15] unit horizontal reference  [16] declination
- * [17] gravity  [18] acc_tol  [19] dt_max  [20..22] gyro/acc/mag range (inf: none)
- * [23] bias compensation (1/0)  [24] degenerate |m|² threshold  [25] keep K rows (1/0)
- * [26] chi-square gate bound (inf: no gate)  [27] gate_timeout (s)  [28] |m_g|²
- * [29] gate_sync² (s²)                                                                        */
-#define FM_PARAM_SIZE 30
-#define FA_FM_Q 0
-#define FA_FM_QN 3
-#define FA_FM_P0 4
-#define FA_FM_RA 7
-#define FA_FM_RM 8
-#define FA_FM_HOR 9
-#define FA_FM_MGU 10
-#define FA_FM_MGH 13
-#define FA_FM_DECL 16
-#define FA_FM_GRAV 17
-#define FA_FM_ATOL 18
-#define FA_FM_DTMAX 19
-#define FA_FM_RANGES 20
-#define FA_FM_COMP 23
-#define FA_FM_DEGEN 24
-#define FA_FM_KEEP 25
-#define FA_FM_GCHI 26
-#define FA_FM_GTO 27
-#define FA_FM_MG2 28
-#define FA_FM_GSY 29
-
-/* fm_outputs: roll, pitch, yaw, quaternion (w, x, y, z), bias (3), std of roll/pitch/yaw */
-#define FM_OUTPUT_SIZE 13
-
-/* --------------------------------------------- bias-filter state vector (magbias.py, 41 + 27)
- * [0..5] s = (m, b) in internal coordinates (m = m~ - b)
- * [6..14] A = P_mm, [15..23] C = P_mb, [24..32] B = P_bb, each 3x3 row major
- * [33] initialised, [34] gain ready, [35] has covariance
- * [36] time (s) the gate has been rejecting, [37..39] previous raw sample, [40] it is the
- * sample just before (1/0)                                                                  */
-#define FA_BIAS_OWN 41              /* the bias filter's own part; stale.py's state follows, then guard.py's */
-#define BIAS_STATE_SIZE (FA_BIAS_OWN + FA_STALE_STATE_SIZE + FA_GUARD_STATE_SIZE + FA_PLAUSIBLE_STATE_SIZE)
-/* stale.py's state, from FA_BIAS_OWN: the last gyro, acc, mag samples (3 each), the time each has
- * repeated (s), the turn the gyro saw while acc and mag repeated (rad), the field predicted with
- * the repeating gyro (3), the three stale flags */
-#define FA_STALE_STATE_SIZE 27
-#define FA_ST_LG (FA_BIAS_OWN + 0)
-#define FA_ST_LA (FA_BIAS_OWN + 3)
-#define FA_ST_LM (FA_BIAS_OWN + 6)
-#define FA_ST_TG (FA_BIAS_OWN + 9)
-#define FA_ST_TA (FA_BIAS_OWN + 10)
-#define FA_ST_TM (FA_BIAS_OWN + 11)
-#define FA_ST_RA (FA_BIAS_OWN + 12)
-#define FA_ST_RM (FA_BIAS_OWN + 13)
-#define FA_ST_U (FA_BIAS_OWN + 14)
-#define FA_ST_FG (FA_BIAS_OWN + 17)
-#define FA_ST_FA (FA_BIAS_OWN + 18)
-#define FA_ST_FM (FA_BIAS_OWN + 19)
-#define FA_ST_RU (FA_BIAS_OWN + 20) /* the prediction's turn since its anchor (rad) */
-#define FA_ST_BG (FA_BIAS_OWN + 21) /* the hard-iron estimate as the gyro's repetition began (3) */
-#define FA_ST_BM (FA_BIAS_OWN + 24) /* ... as the magnetometer's began (3) */
-/* guard.py's state, after stale.py's: suspicious (1/0), its time (s), the steady offset's
- * reference (3), how long the offset stayed near it (s), the body's turn over it (rad), whether a
- * hard iron was learned, the estimate (3) and B (9) before it, the probation left (s), the
- * slots after it as commented below; last the kept pair to return to (guard_keep): the field
- * state, turned with the gyro since, and the bias estimate (3 each, uT), its time left, tr B; then
- * the last consistent bias (guard_consistent) */
-#define FA_GUARD_BASE (FA_BIAS_OWN + FA_STALE_STATE_SIZE)
-#define FA_GUARD_STATE_SIZE 57
-#define FA_GU_SUS (FA_GUARD_BASE + 0)
-#define FA_GU_STIME (FA_GUARD_BASE + 1)
-#define FA_GU_DREF (FA_GUARD_BASE + 2)
-#define FA_GU_TWIN (FA_GUARD_BASE + 5)
-#define FA_GU_WTURN (FA_GUARD_BASE + 6)
-#define FA_GU_HAS_PREV (FA_GUARD_BASE + 7)
-#define FA_GU_BPREV (FA_GUARD_BASE + 8)
-#define FA_GU_BBPREV (FA_GUARD_BASE + 11)
-#define FA_GU_PROB (FA_GUARD_BASE + 20)   /* the probation left after a re-anchor (s) */
-#define FA_GU_JUMP (FA_GUARD_BASE + 21)   /* the raw field jumped as the rejection began (1/0) */
-#define FA_GU_NORM (FA_GUARD_BASE + 22)   /* the learned norm N of |m~ - b| (uT; 0: none yet) */
-#define FA_GU_TDEV (FA_GUARD_BASE + 23)   /* how long |m~ - b| has departed from N (s) */
-#define FA_GU_NCAND (FA_GUARD_BASE + 24)  /* the candidate for N (uT; 0: none) */
-#define FA_GU_TCAND (FA_GUARD_BASE + 25)  /* how long the norm has stayed near it (s) */
-#define FA_GU_MOLD (FA_GUARD_BASE + 26)   /* the kept field, turned with the gyro since (3, uT) */
-#define FA_GU_BOLD (FA_GUARD_BASE + 29)   /* the kept bias estimate (3, uT) */
-#define FA_GU_KEEP (FA_GUARD_BASE + 32)   /* how long the kept pair is still one to return to (s) */
-#define FA_GU_VBOLD (FA_GUARD_BASE + 33)  /* tr B when it was kept (uT^2) */
-#define FA_GU_TRET (FA_GUARD_BASE + 34)   /* how long the consistent bias has given N in a departure (s) */
-#define FA_GU_BCON (FA_GUARD_BASE + 35)   /* the last consistent bias estimate (3, uT) */
-#define FA_GU_VBCON (FA_GUARD_BASE + 38)  /* tr B then (uT^2) */
-#define FA_GU_UREF (FA_GUARD_BASE + 39)   /* m~ less it when the Earth-field test began, turned since (3, uT) */
-#define FA_GU_ETURN (FA_GUARD_BASE + 42)  /* the estimate less it then, turned since (3, uT) */
-#define FA_GU_EREF (FA_GUARD_BASE + 45)   /* ... as it was then (3, uT) */
-#define FA_GU_CROT (FA_GUARD_BASE + 48)   /* the body's rotation since (Phi11's product, its columns: 9) */
-/* plausible.py's state, after guard.py's: time (s) and samples counted, sums of |m~| and of the
- * dip's sine, the accelerometer's direction predicted in rad/s and in deg/s (3 each), its first
- * direction (3), done (1/0), the cause found */
-#define FA_PLAUSIBLE_BASE (FA_GUARD_BASE + FA_GUARD_STATE_SIZE)
-#define FA_PLAUSIBLE_STATE_SIZE 15
-#define FA_PL_T (FA_PLAUSIBLE_BASE + 0)
-#define FA_PL_N (FA_PLAUSIBLE_BASE + 1)
-#define FA_PL_M (FA_PLAUSIBLE_BASE + 2)
-#define FA_PL_D (FA_PLAUSIBLE_BASE + 3)
-#define FA_PL_UA (FA_PLAUSIBLE_BASE + 4)
-#define FA_PL_UD (FA_PLAUSIBLE_BASE + 7)
-#define FA_PL_A0 (FA_PLAUSIBLE_BASE + 10)
-#define FA_PL_DONE (FA_PLAUSIBLE_BASE + 13)
-#define FA_PL_CAUSE (FA_PLAUSIBLE_BASE + 14)
-#define FA_B_S 0
-#define FA_B_A 6
-#define FA_B_C 15
-#define FA_B_B 24
-#define FA_B_INIT 33
-#define FA_B_K_READY 34
-#define FA_B_HAS_P 35
-#define FA_B_GTIME 36
-#define FA_B_MP 37
-#define FA_B_HAS_MP 40
-
-/* ------------------------------------------ bias-filter parameter vector (magbias.py, 10 + 3)
- * [0] q_field  [1] q_bias  [2] r  [3] bias_std0²  [4..6] bias0  [7] gate bound (inf: none)
- * [8] gate_timeout (s)  [9] gate_sync² (s²)                                                 */
-#define BIAS_PARAM_SIZE 15
-/* stale.py's parameters, from 10: stale_time (s, 0: off), stale_angle (rad), cos²(2 stale_angle) */
-#define FA_ST_PT 10
-#define FA_ST_PA 11
-#define FA_ST_PC2 12
-/* guard.py's parameter, from 13: the reference norm |m_g| (uT; 0: guard off) */
-#define FA_GU_PMGN 13
-/* plausible.py's parameter, from 14: the sine of the reference field's dip */
-#define FA_PL_PSD 14
-#define FA_B_QF 0
-#define FA_B_QB 1
-#define FA_B_R 2
-#define FA_B_VB0 3
-#define FA_B_B0 4
-#define FA_B_GATE 7
-#define FA_B_GTO 8
-#define FA_B_GSYNC 9
 
 /* the bias filter's working tuple (bias_load): s (6), A upper (6), C (9, row major), B upper (6) */
 #define FA_BIAS_TUPLE 27
@@ -528,26 +403,12 @@ FA_API void fa_fm_run(double *xs, double *bs, const double *prm, const double *b
 
 /* ================================================================== the per-sample front-end and the Euler filters (front.py, euler.py, ekf.py, sr.py, cf.py) */
 /* Every method's state vector starts with roll, pitch, yaw (rad) and keeps its initialised flag
- * at FA_FM_INIT (9); every parameter vector starts with FM's 30 (the common header: the front-end
- * reads FA_FM_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _DECL; the parts what they need), then
- * the method's own entries.
- *
- * EKF and SR state: FM's layout (FM_STATE_SIZE); the last correction keeps at most 3 rows;
- * [48] the tilt gate's clock, [49] the yaw gate's.
- * EKF and SR parameters (EKF_PARAM_SIZE): [0..29] the header (FA_FM_RA, _RM, _HOR, _MGH unused;
- * FA_FM_GCHI the bound of 3 rows), [30..32] r_roll, r_pitch, r_yaw (rad²), [33] [34] the
- * chi-square bounds of 1 and 2 rows (inf: no gate).                                             */
-#define EKF_PARAM_SIZE 35
-#define FA_EKF_R 30
-#define FA_EKF_GB1 33
-#define FA_EKF_GB2 34
-/* CF state (CF_STATE_SIZE): [0..2] x, [3..8] P (held at its prior: CF has no covariance; finish
- * needs one), [9] initialised, [10] alpha of the pending blend.
- * CF parameters (CF_PARAM_SIZE): [0..29] the header, [30] tau (s).                              */
-#define CF_STATE_SIZE 11
-#define CF_PARAM_SIZE 31
-#define FA_CF_ALPHA 10
-#define FA_CF_TAU 30
+ * at FA_FM_INIT; every parameter vector starts with FM's (the common header FA_LAYOUT_FM_PARAM: the
+ * front-end reads FA_FM_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _DECL; the parts what they
+ * need), then the method's own entries (fieldahrs_layout.h).  EKF and SR keep FM's state layout
+ * (at most 3 rows in the last correction; FA_FM_TACC the tilt gate's clock, FA_FM_TMAG the yaw
+ * gate's) and leave the header's FA_FM_RA, _RM, _HOR, _MGH unused (FA_FM_GCHI: the bound of 3
+ * rows).  CF holds P at its prior (it has no covariance; finish needs one). */
 
 /* the parts of a method (front.sample's arguments); ctx is passed through to the parts that take it
  * (FMQ's: a struct fa_fmq_ctx of its other vectors; NULL for the other methods) */
@@ -669,22 +530,8 @@ FA_API void fa_cf_run(double *xs, double *bs, const double *prm, const double *b
 /* (end of the per-sample front-end and the Euler filters (front.py, euler.py, ekf.py, sr.py, cf.py)) */
 
 /* ================================================================== necf.py */
-/* NECF state (NECF_STATE_SIZE): [0..2] Euler angles of q, [3..6] q (w, x, y, z), [7] step of the
- * pending feedback (s), [8] snap (1: re-initialise at the next usable fields, after a gap),
- * [9] initialised, [10..12] gyro bias estimate (rad/s).
- * NECF parameters (NECF_PARAM_SIZE): [0..29] the header (FA_FM_MGH: the unit horizontal
- * reference v0_m; Q, P0 unused), [30] kp, [31] ki, [32] k_acc, [33] k_mag.
- * (quat_to_euler calls fa_asin and fa_atan2, quat_from_rotvec fa_sincos, as the Python trig's.)  */
-#define NECF_STATE_SIZE 13
-#define NECF_PARAM_SIZE 34
-#define FA_NECF_Q 3
-#define FA_NECF_DT 7
-#define FA_NECF_SNAP 8
-#define FA_NECF_B 10
-#define FA_NECF_KP 30
-#define FA_NECF_KI 31
-#define FA_NECF_KACC 32
-#define FA_NECF_KMAG 33
+/* NECF's vectors: FA_LAYOUT_NECF_STATE and _PARAM (fieldahrs_layout.h).  (quat_to_euler calls
+ * fa_asin and fa_atan2, quat_from_rotvec fa_sincos, as the Python trig's.) */
 FA_FUNC void fa_necf_init(double *xs, const double *prm, double phi, double theta, double psi);
 FA_FUNC void fa_necf_rotate(double *xs, double vx, double vy, double vz);
 FA_FUNC double fa_necf_gap(double *xs, const double *prm, double dt);
@@ -715,172 +562,17 @@ FA_API void fa_necf_run(double *xs, double *bs, const double *prm, const double 
 #define FA_JACOBI_SWEEPS 50
 #define FA_LDLT_MAX 9
 
-/* ---------------------------------------------- FMQ state vector (fmq.py, FMQ_STATE_SIZE = 388)
- * [0..3]   q = (w, x, y, z), body -> NED        [4..6]  Euler angles of q (roll, pitch, yaw)
- * [7..9]   gyro bias b (rad/s)
- * [10..45] P, 6x6 row major (error state dtheta, db); without gyro bias only the 3x3 block is used
- * [46] last valid |a| (m/s²)   [47] dt of the last prediction (s; 0.01 before the first)
- * [48] has low-pass  [49..51] low-passed specific force (body frame, m/s²)
- * [52] accelerometer hold time left (s)   [53..55] hard iron applied at the last sample (µT)
- * [56] has raw gyro of this step's prediction  [57..59] that raw gyro (rad/s; rest detection)
- * [60] at rest (1/0)   [61] has raw field  [62..64] last raw field taken (µT; hard-iron step test)
- * [65] hard-iron steps counted   [66] initialised (1/0)
- * [67] delay-line head, [68] its length, [69..374] the ring of FA_FMQ_HCAP bias-corrected rates
- *      (3 each, oldest at the head): mag_delay's lag round(mag_delay/dt) is clamped to
- *      FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s)
- * [375..377] the accelerometer low-pass's second stage (body frame, m/s²; acc_lowpass_order 2)
- * [378] how long (s) the field has disagreed with q by over 30 deg (the re-anchor's clock)
- * [379..384] low-passed innovations (fmq_innovations): the accelerometer's (3), the field's (3)
- * [385] how long (s) the field's heading disagreement has exceeded bias_lock (fmq_bias_clock)
- * [386] e², the innovations' size decaying at tau_mag's pace (fmq_error_memory): the std's term
- * [387] how long (s) the accelerometer has disagreed with q by over 60 deg (the tilt re-anchor's clock) */
-#define FA_FMQ_MAX_LAG 100
-#define FA_FMQ_HCAP (FA_FMQ_MAX_LAG + 2)
-#define FMQ_STATE_SIZE (69 + 3 * FA_FMQ_HCAP + 13)
-#define FA_Q_Q 0
-#define FA_Q_E 4
-#define FA_Q_BG 7
-#define FA_Q_P 10
-#define FA_Q_ANORM 46
-#define FA_Q_DT 47
-#define FA_Q_HAS_FN 48
-#define FA_Q_FN 49
-#define FA_Q_HOLD 52
-#define FA_Q_APPLIED 53
-#define FA_Q_HAS_GRAW 56
-#define FA_Q_GRAW 57
-#define FA_Q_AT_REST 60
-#define FA_Q_HAS_MRAW 61
-#define FA_Q_MRAW 62
-#define FA_Q_HI_STEPS 65
-#define FA_Q_INIT 66
-#define FA_Q_HHEAD 67
-#define FA_Q_HLEN 68
-#define FA_Q_HIST 69
-#define FA_Q_FN2 (69 + 3 * FA_FMQ_HCAP)
-#define FA_Q_TMAG (FA_Q_FN2 + 3)
-#define FA_Q_INNOV (FA_Q_TMAG + 1)
-#define FA_Q_BCLK (FA_Q_INNOV + 6)
-#define FA_Q_EMEM (FA_Q_BCLK + 1)
-#define FA_Q_TACC (FA_Q_EMEM + 1)
+/* FMQ's vectors: FA_LAYOUT_FMQ_STATE and _PARAM, the ellipsoid fit's FA_LAYOUT_ELLIPSOID_*, the
+ * rest detector's FA_LAYOUT_REST_* (fieldahrs_layout.h).  mag_delay's lag round(mag_delay/dt) is
+ * clamped to FA_FMQ_MAX_LAG samples (FMQ refuses mag_delay > MAG_DELAY_MAX = 1 s). */
 /* fmq.TILT_REANCHOR_CHORD2: 2 - 2 cos 60 deg, the tilt re-anchor's squared chord */
 #define FA_FMQ_TILT_REANCHOR_CHORD2 1.0
 /* fmq.BIAS_OPEN_TAUS: the bias clock's limit in tau_mag */
 #define FA_FMQ_BIAS_OPEN_TAUS 3.0
 
-/* ------------------------------------------------ FMQ parameter vector (fmq.py, 53 doubles)
- * [0] gravity [1] acc_tol [2] dt_max [3..5] gyro/acc/mag range [6] bias compensation (1/0)
- * [7] degenerate |m|² [8] number of error states (6 or 3) [9] gyro_noise² [10] gyro_bias_noise²
- * [11] tau_acc² [12] tau_mag² [13] acc_gate [14] acc_soft [15] mag_norm_gate [16] mag_dip_gate
- * [17] mag_norm_soft [18] mag_dip_soft [19..21] P0 [22] bias_std0² [23] bias_confidence²
- * [24] acc_lowpass [25] bias_lock [26] bias_floor |m_g| [27] acc_hold acc_lowpass
- * [28] bias_directions [29] horizontal_until_confident [30] has ellipsoid fit [31] has rest
- * detector [32] mag_delay (s) [33] hard_iron_step [34] rest_hold [35] rest_bias_std²
- * [36] rest_gyro_noise² [37] horizontal_mag [38..40] unit reference [41..43] unit horizontal
- * reference (zeros if unused) [44] reference dip asin(m_g,z/|m_g|) [45] hypot(m_g,N, m_g,E)
- * [46] |m_g| [47] declination [48] acc_lowpass/acc_lowpass_order (one stage's time constant)
- * [49] acc_lowpass_order is 2 (1/0) [50] the re-anchor's squared chord (inf: gate off)
- * [51] gate_timeout (s) [52] BIAS_OPEN_TAUS tau_mag (s; fmq_bias_clock)                    */
-#define FMQ_PARAM_SIZE 53
-#define FA_QP_GRAV 0
-#define FA_QP_ATOL 1
-#define FA_QP_DTMAX 2
-#define FA_QP_RANGES 3
-#define FA_QP_COMP 6
-#define FA_QP_DEGEN 7
-#define FA_QP_NS 8
-#define FA_QP_GN2 9
-#define FA_QP_GBN2 10
-#define FA_QP_TA2 11
-#define FA_QP_TM2 12
-#define FA_QP_AGATE 13
-#define FA_QP_ASOFT 14
-#define FA_QP_MNGATE 15
-#define FA_QP_MDGATE 16
-#define FA_QP_MNSOFT 17
-#define FA_QP_MDSOFT 18
-#define FA_QP_P0 19
-#define FA_QP_VB0 22
-#define FA_QP_CONF2 23
-#define FA_QP_ALP 24
-#define FA_QP_BLOCK 25
-#define FA_QP_FLOOR 26
-#define FA_QP_HOLDT 27
-#define FA_QP_BDIR 28
-#define FA_QP_HUC 29
-#define FA_QP_HAS_ELL 30
-#define FA_QP_HAS_REST 31
-#define FA_QP_MDELAY 32
-#define FA_QP_HISTEP 33
-#define FA_QP_RHOLD 34
-#define FA_QP_RBS2 35
-#define FA_QP_RGN2 36
-#define FA_QP_HOR 37
-#define FA_QP_MGU 38
-#define FA_QP_MGH 41
-#define FA_QP_DIPREF 44
-#define FA_QP_MGHN 45
-#define FA_QP_MGN 46
-#define FA_QP_DECL 47
-#define FA_QP_ALST 48
-#define FA_QP_AL2 49
-#define FA_QP_RANC2 50
-#define FA_QP_RGTO 51
-#define FA_QP_BOPEN 52
 #define FA_FMQ_REANCHOR_CHORD2 0.2679491924311228 /* fmq.REANCHOR_CHORD2: 2 - 2 cos 30 deg */
-/* fmq_outputs: roll, pitch, yaw, quaternion (w, x, y, z), the §3.2 bias estimate (zeros without
- * compensation), std of the three attitude error angles from P */
-#define FMQ_OUTPUT_SIZE 13
-
-/* ----------------------------------- ellipsoid-fit state vector (magcal.py, 187 doubles)
- * [0..8] quadric coefficients x  [9..89] their RLS covariance P (9x9 row major)
- * [90] has scale [91] scale (µT: the first sample's norm) [92] time (s) of samples taken
- * [93] centre accepted [94..96] the fit's centre (µT) [97..177] S = sum h h^T (9x9 row major)
- * [178] n [179] excited (1/0, latched) [180] samples rejected by the residual gate
- * [181] the fit has a centre [182..184] its centre at the last drift check (µT)
- * [185] that check's time (s; 0 before the first) [186] settled (1/0, latched)              */
-#define ELLIPSOID_STATE_SIZE 187
-#define FA_E_X 0
-#define FA_E_P 9
-#define FA_E_HAS_SCALE 90
-#define FA_E_SCALE 91
-#define FA_E_TIME 92
-#define FA_E_HAS_C 93
-#define FA_E_C 94
-#define FA_E_S 97
-#define FA_E_N 178
-#define FA_E_EXC 179
-#define FA_E_REJ 180
-#define FA_E_FIT 181
-#define FA_E_CK 182
-#define FA_E_TCK 185
-#define FA_E_SETTLED 186
-/* ellipsoid-fit parameters: [0] prior² [1] min_rate [2] warm_time [3] max_ratio²
- * [4] min_excitation [5] residual_gate [6] max_drift² */
-#define ELLIPSOID_PARAM_SIZE 7
-#define FA_E_PRIOR2 0
-#define FA_E_MINRATE 1
-#define FA_E_WARM 2
-#define FA_E_RATIO2 3
-#define FA_E_MINEXC 4
-#define FA_E_RESGATE 5
-#define FA_E_DRIFT2 6
-
-/* ---------------- rest-detector state vector (rest.py, 9): [0] has low-pass [1..3] gyro low-pass
- * [4..6] specific-force low-pass [7] time (s) the thresholds held [8] rest (1/0);
- * parameters (5): [0] tau [1] gyro_th² [2] acc_th² [3] min_time [4] bias_clip                */
-#define REST_STATE_SIZE 9
-#define FA_R_HAS 0
-#define FA_R_G 1
-#define FA_R_A 4
-#define FA_R_TIME 7
-#define FA_R_REST 8
-#define REST_PARAM_SIZE 5
-#define FA_R_TAU 0
-#define FA_R_GTH2 1
-#define FA_R_ATH2 2
-#define FA_R_MINT 3
-#define FA_R_CLIP 4
+/* fmq_outputs: FA_LAYOUT_OUTPUTS, the bias the §3.2 estimate (zeros without compensation), the std
+ * of the three attitude error angles from P */
 
 /* rotation.py (the quaternion functions FMQ uses) */
 /* linalg.py */
