@@ -133,7 +133,7 @@ def test_a_bad_list_is_refused_with_its_line(tmp_path):
 
 # ------------------------------------------------------------------ no offsets of their own
 #: the modules whose vectors the list lays out
-MODULES = ["front"]
+MODULES = ["front", "magbias", "guard", "plausible", "stale"]
 #: module-level names that are integers but no offsets
 NOT_OFFSETS = {"MAX_LAG", "LANE_BLOCK", "KERNEL_VERSION", "PLAUSIBLE_SAMPLES", "MAG_DELAY_MAX", "_IMAGE_METHOD",
                "_METHOD_ID", "STALE_TIME"}

@@ -60,7 +60,7 @@ from __future__ import annotations
 
 import math
 
-from .stale import STALE_BASE, STALE_PARAM_BASE, STALE_PARAM_SIZE, STALE_STATE_SIZE
+from .layout import GUARD_PARAM as _GP, GUARD_STATE as _GS
 
 __all__ = ["GUARD_BASE", "GUARD_STATE_SIZE", "GUARD_PARAM_BASE", "GUARD_PARAM_SIZE", "GUARD_NORM", "GUARD_STEADY",
            "GUARD_LEARN", "GUARD_TURN", "GUARD_MAX", "guard_params", "guard_timeout", "guard_accept",
@@ -102,9 +102,9 @@ GUARD_NORM_TAU = 60.0
 #: s: how long the norm must stay within GUARD_DEPART of a candidate before it is the learned norm
 GUARD_NORM_SETTLE = 10.0
 
-#: where the guard's state starts in the bias filter's state vector
-GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
-# state: suspicious (1.0), its time (s), the steady offset's reference ν (3), how long the offset
+#: where the guard's state starts in the bias filter's state vector (after the stale detector's)
+GUARD_BASE = _GS.base
+# state (fieldahrs_layout.h's GUARD_STATE): suspicious (1.0), its time (s), the steady offset's reference ν (3), how long the offset
 # has stayed near it (s), the body's turn over that time (rad), whether a hard iron was learned
 # (1.0) and the estimate and covariance block B (9) before it, the probation left after a re-anchor (s),
 # whether the raw field jumped as the rejection began (1.0); the norm test's learned norm N (µT; 0:
@@ -117,14 +117,15 @@ GUARD_BASE = STALE_BASE + STALE_STATE_SIZE
 # the latter as it was then (3, µT) and the body's rotation since (Φ11's product, its columns: 9)
 (_SUS, _STIME, _DREF, _TWIN, _WTURN, _HAS_PREV, _BPREV, _BBPREV, _PROB, _JUMP, _NORM, _TDEV, _NCAND, _TCAND, _MOLD,
  _BOLD, _KEEP, _VBOLD, _TRET, _BCON, _VBCON, _UREF, _ETURN, _EREF, _CROT) = (
-    GUARD_BASE + k for k in (0, 1, 2, 5, 6, 7, 8, 11, 20, 21, 22, 23, 24, 25, 26, 29, 32, 33, 34, 35, 38, 39, 42, 45,
-                             48))
-GUARD_STATE_SIZE = 57
+    getattr(_GS, n) for n in ("SUS", "STIME", "DREF", "TWIN", "WTURN", "HAS_PREV", "BPREV", "BBPREV", "PROB", "JUMP",
+                              "NORM", "TDEV", "NCAND", "TCAND", "MOLD", "BOLD", "KEEP", "VBOLD", "TRET", "BCON",
+                              "VBCON", "UREF", "ETURN", "EREF", "CROT"))
+GUARD_STATE_SIZE = _GS.size
 #: where its parameters start in the bias filter's parameter vector
-GUARD_PARAM_BASE = STALE_PARAM_BASE + STALE_PARAM_SIZE
+GUARD_PARAM_BASE = _GP.base
 # parameters: the reference norm |m_g| (µT; 0: guard off)
-_MGN = GUARD_PARAM_BASE
-GUARD_PARAM_SIZE = 1
+_MGN = _GP.PMGN
+GUARD_PARAM_SIZE = _GP.size
 
 # status bits (fieldahrs.base.Status)
 from .status import (GATE_REANCHOR as _REANCHOR, HARD_IRON_CHANGED as _HI_CHANGED,  # noqa: E402

@@ -63,7 +63,7 @@ from .checks import _positive, _vec3
 from .gating import _MAG_GATED, _REANCHOR, GATE_ALPHA, GATE_SYNC, GATE_TIMEOUT, gate_bound, gate_clear, nis3, sync_variance
 from .native import vector
 from .rotation import rotvec_exp_scalar
-from .plausible import PLAUSIBLE_BASE, PLAUSIBLE_PARAM_BASE, PLAUSIBLE_PARAM_SIZE, PLAUSIBLE_STATE_SIZE
+from .layout import BIAS_OWN as _BO, BIAS_PARAM as _BP, SIZES
 from .guard import (_HI_CHANGED, _KEEP, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE,
                     guard_accept, guard_learn, guard_lose_track, guard_norm, guard_onset, guard_restore,
                     guard_return, guard_timeout, guard_turn, guard_consistent)
@@ -78,16 +78,16 @@ __all__ = ["MagBiasKF", "bias_step", "bias_predict", "bias_update", "bias_nis", 
 # three full 3x3 blocks, row major, P = [[A, C], [C^T, B]] (A = P_mm, C = P_mb, B = P_bb),
 # then three flags (1.0 = true), then the time (s) the gate has been rejecting, the previous raw
 # sample (3) and whether it is the sample just before (1.0)
-_S, _A, _C, _B = 0, 6, 15, 24
-_INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = 33, 34, 35, 36, 37, 40
-# (41 numbers; :mod:`fieldahrs.stale` keeps its state after them, from its STALE_BASE, and
-# :mod:`fieldahrs.guard` after the detector's, from its GUARD_BASE)
-BIAS_STATE_SIZE = PLAUSIBLE_BASE + PLAUSIBLE_STATE_SIZE
+# (fieldahrs_layout.h's BIAS_OWN; :mod:`fieldahrs.stale` keeps its state after them, from its
+# STALE_BASE, :mod:`fieldahrs.guard` after the detector's, :mod:`fieldahrs.plausible` last)
+_S, _A, _C, _B = _BO.S, _BO.A, _BO.C, _BO.B
+_INIT, _K_READY, _HAS_P, _GTIME, _MP, _HAS_MP = _BO.INIT, _BO.K_READY, _BO.HAS_P, _BO.GTIME, _BO.MP, _BO.HAS_MP
+BIAS_STATE_SIZE = SIZES["BIAS_STATE_SIZE"]
 # parameter vector: q_field, q_bias, r, bias_std0², bias0 (3), gate bound, gate timeout (s),
 # gate_sync² (s²)
-_QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = 0, 1, 2, 3, 4, 7, 8, 9
-# (10 numbers; then :mod:`fieldahrs.stale`'s, from its STALE_PARAM_BASE, and :mod:`fieldahrs.guard`'s)
-BIAS_PARAM_SIZE = PLAUSIBLE_PARAM_BASE + PLAUSIBLE_PARAM_SIZE
+# (BIAS_PARAM; then :mod:`fieldahrs.stale`'s, :mod:`fieldahrs.guard`'s, :mod:`fieldahrs.plausible`'s)
+_QF, _QB, _R, _VB0, _B0, _GATE, _GTO, _GSYNC = _BP.QF, _BP.QB, _BP.R, _BP.VB0, _BP.B0, _BP.GATE, _BP.GTO, _BP.GSYNC
+BIAS_PARAM_SIZE = SIZES["BIAS_PARAM_SIZE"]
 
 
 def bias_reset(a, p):

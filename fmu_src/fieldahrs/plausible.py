@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 
-from .guard import _MGN, GUARD_BASE, GUARD_PARAM_BASE, GUARD_PARAM_SIZE, GUARD_STATE_SIZE
+from .guard import _MGN
+from .layout import PLAUSIBLE_PARAM as _PP, PLAUSIBLE_STATE as _PS
 from .stale import _apart, turn_seen
 
 __all__ = ["PLAUSIBLE_BASE", "PLAUSIBLE_STATE_SIZE", "PLAUSIBLE_PARAM_BASE", "PLAUSIBLE_PARAM_SIZE",
@@ -48,17 +49,17 @@ CAUSES = ("", "magnetometer in Gauss? its field is about 1/100 of mag_ref's norm
 #: status bit (fieldahrs.base.Status)
 from .status import IMPLAUSIBLE as _IMPLAUSIBLE  # noqa: E402
 
-#: where the test's state starts in the bias filter's state vector
-PLAUSIBLE_BASE = GUARD_BASE + GUARD_STATE_SIZE
-# state: the time (s) and samples counted, the sums of |m̃| and of the dip's sine, the accelerometer's
-# direction predicted with the rate in rad/s and in deg/s (3 each), its first direction (3), done
-# (1.0), the cause found
-_PT, _PN, _PM, _PD, _UA, _UD, _A0, _DONE, _CAUSE = (PLAUSIBLE_BASE + k for k in (0, 1, 2, 3, 4, 7, 10, 13, 14))
-PLAUSIBLE_STATE_SIZE = 15
+#: where the test's state starts in the bias filter's state vector (after the guard's)
+PLAUSIBLE_BASE = _PS.base
+# state (fieldahrs_layout.h's PLAUSIBLE_STATE): the time (s) and samples counted, the sums of |m̃|
+# and of the dip's sine, the accelerometer's direction predicted with the rate in rad/s and in
+# deg/s (3 each), its first direction (3), done (1.0), the cause found
+_PT, _PN, _PM, _PD, _UA, _UD, _A0, _DONE, _CAUSE = _PS.T, _PS.N, _PS.M, _PS.D, _PS.UA, _PS.UD, _PS.A0, _PS.DONE, _PS.CAUSE
+PLAUSIBLE_STATE_SIZE = _PS.size
 #: where its parameter starts in the bias filter's parameter vector: the sine of the reference's dip
-PLAUSIBLE_PARAM_BASE = GUARD_PARAM_BASE + GUARD_PARAM_SIZE
-_PSD = PLAUSIBLE_PARAM_BASE
-PLAUSIBLE_PARAM_SIZE = 1
+PLAUSIBLE_PARAM_BASE = _PP.base
+_PSD = _PP.PSD
+PLAUSIBLE_PARAM_SIZE = _PP.size
 
 _DEG = math.pi / 180.0
 _COS2_20 = 0.8830222215594891    # cos²(20°)

@@ -41,6 +41,8 @@ from __future__ import annotations
 
 import math
 
+from .layout import STALE_PARAM as _STP, STALE_STATE as _ST
+
 from .trig import sincos
 
 __all__ = ["STALE_BASE", "STALE_STATE_SIZE", "STALE_PARAM_BASE", "STALE_PARAM_SIZE", "STALE_TIME", "STALE_ANGLE",
@@ -51,22 +53,21 @@ STALE_TIME = 0.25
 STALE_ANGLE = math.radians(5.0)
 
 #: where the detector's state starts in the bias filter's state vector: the size of the bias
-#: filter's own part (magbias.BIAS_STATE_SIZE is STALE_BASE + STALE_STATE_SIZE)
-STALE_BASE = 41
-# state, from STALE_BASE: the last gyro, accelerometer and magnetometer samples (3 each), the time
-# each has repeated (s), the turn the gyro saw while the accelerometer and the magnetometer
-# repeated (rad), the field predicted with the repeating gyro (3), the three stale flags (1: stale;
-# the gyro's 0.5: its field went astray, stale_time not yet reached), the turn (rad) of that
-# prediction since it was last anchored, the hard-iron estimate when the gyro's and when the
-# magnetometer's repetition began (3 each)
-_LG, _LA, _LM, _TG, _TA, _TM, _RA, _RM, _U, _FG, _FA, _FM, _RU, _BG, _BM = (
-    STALE_BASE + k for k in (0, 3, 6, 9, 10, 11, 12, 13, 14, 17, 18, 19, 20, 21, 24))
-STALE_STATE_SIZE = 27
-#: where the detector's parameters start in the bias filter's parameter vector (its own count)
-STALE_PARAM_BASE = 10
-# parameters: stale_time (s), stale_angle (rad), cos²(2 stale_angle) (the gyro's test)
-_PT, _PA, _PC2 = STALE_PARAM_BASE, STALE_PARAM_BASE + 1, STALE_PARAM_BASE + 2
-STALE_PARAM_SIZE = 3
+#: filter's own part.  Its state (fieldahrs_layout.h's STALE_STATE): the last gyro, accelerometer
+#: and magnetometer samples (3 each), the time each has repeated (s), the turn the gyro saw while
+#: the accelerometer and the magnetometer repeated (rad), the field predicted with the repeating
+#: gyro (3), the three stale flags (1: stale; the gyro's 0.5: its field went astray, stale_time
+#: not yet reached), the turn (rad) of that prediction since it was last anchored, the hard-iron
+#: estimate when the gyro's and when the magnetometer's repetition began (3 each)
+STALE_BASE = _ST.base
+_LG, _LA, _LM, _TG, _TA, _TM, _RA, _RM = _ST.LG, _ST.LA, _ST.LM, _ST.TG, _ST.TA, _ST.TM, _ST.RA, _ST.RM
+_U, _FG, _FA, _FM, _RU, _BG, _BM = _ST.U, _ST.FG, _ST.FA, _ST.FM, _ST.RU, _ST.BG, _ST.BM
+STALE_STATE_SIZE = _ST.size
+#: where the detector's parameters start in the bias filter's parameter vector (its own count):
+#: stale_time (s), stale_angle (rad), cos²(2 stale_angle) (the gyro's test)
+STALE_PARAM_BASE = _STP.base
+_PT, _PA, _PC2 = _STP.PT, _STP.PA, _STP.PC2
+STALE_PARAM_SIZE = _STP.size
 
 
 def stale_params(p, stale_time, stale_angle):
