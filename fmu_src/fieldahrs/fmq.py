@@ -61,6 +61,7 @@ from .front import Front, accel_tilt, as_dt, lost_nothing, sample, sample_run, t
 from .gating import _MAG_GATED, _REANCHOR, innovation_alpha, innovation_variance
 from .linalg import lowpass3, norm2, sym3_eigh
 from .guard import _HI_CHANGED, guard_probation
+from .layout import CONSTANTS, FMQ_PARAM as _QP, FMQ_STATE as _QS, SIZES
 from .magbias import _B as _BB, _HAS_P as _B_HAS_P
 from .magcal import (_EC, _EHAS_C, ELLIPSOID_PARAM_SIZE, ELLIPSOID_STATE_SIZE, EllipsoidFit, ellipsoid_reset,
                      ellipsoid_update, state_vector)
@@ -76,33 +77,32 @@ from .status import (ACC_DISTURBED as _ACC_DISTURBED, ACC_NORM as _ACC_NORM, COV
                      DEGRADED as _DEGRADED, MAG_DEGENERATE as _MAG_DEGENERATE, MAG_DISTURBED as _MAG_DISTURBED)
 
 #: most samples of magnetometer latency the delay line holds (``mag_delay``/dt is clamped to it)
-MAX_LAG = 100
+MAX_LAG = CONSTANTS["FA_FMQ_MAX_LAG"]
 #: longest ``mag_delay`` accepted, s (MAX_LAG samples at 100 Hz)
 MAG_DELAY_MAX = 1.0
-_HCAP = MAX_LAG + 2          # ring capacity: the new entry is written before the oldest is dropped
+_HCAP = CONSTANTS["FA_FMQ_HCAP"]   # ring capacity: the new entry is written before the oldest is dropped
 
 # ----------------------------------------------------------------------------- the kernel
-# state vector (fieldahrs_kernel.h, fmq section)
-_Q, _E, _BG, _P = 0, 4, 7, 10          # q (4), Euler (3), gyro bias (3), P (6x6 row major; 3x3 block used
-                                       # without gyro bias)
-_ANORM, _DT, _HAS_FN, _FN, _HOLD, _APPLIED = 46, 47, 48, 49, 52, 53
-_HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = 56, 57, 60, 61, 62, 65, 66
-_HHEAD, _HLEN, _HIST = 67, 68, 69      # delay line: ring of _HCAP rates (3 each), oldest at _HHEAD
-_FN2 = _HIST + 3 * _HCAP               # the low-pass's second stage (3)
-_TMAG = _FN2 + 3                       # how long (s) the field has disagreed with q by over 30°
-_INNOV = _TMAG + 1                     # low-passed innovations: the accelerometer's (3), the field's (3)
-_BCLK = _INNOV + 6                     # how long (s) the field's heading disagreement has exceeded bias_lock
-_EMEM = _BCLK + 1                      # e², the innovations' size, decaying at the correction's pace
-_TACC = _EMEM + 1                      # how long (s) the accelerometer has disagreed with q by over 60°
-FMQ_STATE_SIZE = _TACC + 1
-# parameter vector
+# state vector (fieldahrs_layout.h's FMQ_STATE): q (4), Euler (3), gyro bias (3), P (6x6 row major;
+# 3x3 block used without gyro bias), ...; the delay line: a ring of _HCAP rates (3 each), oldest at
+# _HHEAD; then the low-pass's second stage (3), the clocks, the low-passed innovations
+_Q, _E, _BG, _P = _QS.offsets("Q", "E", "BG", "P")
+_ANORM, _DT, _HAS_FN, _FN, _HOLD, _APPLIED = _QS.offsets("ANORM", "DT", "HAS_FN", "FN", "HOLD", "APPLIED")
+_HAS_GRAW, _GRAW, _AT_REST, _HAS_MRAW, _MRAW, _HI_STEPS, _INIT = _QS.offsets(
+    "HAS_GRAW", "GRAW", "AT_REST", "HAS_MRAW", "MRAW", "HI_STEPS", "INIT")
+_HHEAD, _HLEN, _HIST = _QS.offsets("HHEAD", "HLEN", "HIST")
+_FN2, _TMAG, _INNOV, _BCLK, _EMEM, _TACC = _QS.offsets("FN2", "TMAG", "INNOV", "BCLK", "EMEM", "TACC")
+FMQ_STATE_SIZE = SIZES["FMQ_STATE_SIZE"]
+# parameter vector (FMQ_PARAM)
 (_GRAV, _ATOL, _DTMAX, _RANGES, _COMP, _DEGEN, _NS, _GN2, _GBN2, _TA2, _TM2, _AGATE, _ASOFT, _MNGATE, _MDGATE,
  _MNSOFT, _MDSOFT, _P0, _VB0, _CONF2, _ALP, _BLOCK, _FLOOR, _HOLDT, _BDIR, _HUC, _HAS_ELL, _HAS_REST, _MDELAY,
  _HISTEP, _RHOLD, _RBS2, _RGN2, _HOR, _MGU, _MGH, _DIPREF, _MGHN, _MGN, _DECL, _ALST, _AL2, _RANC2, _RGTO,
- _BOPEN) = (
-    0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32,
-    33, 34, 35, 36, 37, 38, 41, 44, 45, 46, 47, 48, 49, 50, 51, 52)
-FMQ_PARAM_SIZE = 53
+ _BOPEN) = _QP.offsets(
+    "GRAV", "ATOL", "DTMAX", "RANGES", "COMP", "DEGEN", "NS", "GN2", "GBN2", "TA2", "TM2", "AGATE", "ASOFT", "MNGATE",
+    "MDGATE", "MNSOFT", "MDSOFT", "P0", "VB0", "CONF2", "ALP", "BLOCK", "FLOOR", "HOLDT", "BDIR", "HUC", "HAS_ELL",
+    "HAS_REST", "MDELAY", "HISTEP", "RHOLD", "RBS2", "RGN2", "HOR", "MGU", "MGH", "DIPREF", "MGHN", "MGN", "DECL",
+    "ALST", "AL2", "RANC2", "RGTO", "BOPEN")
+FMQ_PARAM_SIZE = SIZES["FMQ_PARAM_SIZE"]
 #: the squared chord between the measured and the predicted unit field beyond which the attitude,
 #: not the field, is taken to be wrong once it lasts ``gate_timeout``: 2 - 2 cos 30°
 REANCHOR_CHORD2 = 0.2679491924311228
@@ -127,7 +127,7 @@ BIAS_OPEN_TAUS = 3.0
 #: bring it below 0.02 °/s on BROAD, so before any rest it learns the bias as without ``rest``
 REST_FIELD_FLOOR2 = math.radians(0.1) ** 2
 #: outputs of fmq_outputs: roll, pitch, yaw, quaternion (4), bias filter's estimate (3), std (3)
-FMQ_OUTPUT_SIZE = 13
+FMQ_OUTPUT_SIZE = SIZES["FMQ_OUTPUT_SIZE"]
 
 
 def measurement_rows(q, r):

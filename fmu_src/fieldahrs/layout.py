@@ -65,6 +65,10 @@ class Block:
         self.end = k
         self.size = k - base
 
+    def offsets(self, *names):
+        """The offsets of the slots ``names``, as a tuple (``_Q, _E = FMQ_STATE.offsets("Q", "E")``)."""
+        return tuple(self.slots[n][0] for n in names)
+
     def length(self, name):
         """The numbers of slot ``name``."""
         return self.slots[name][1]

@@ -61,6 +61,7 @@ from __future__ import annotations
 import math
 
 from . import _numpy_on_demand
+from .layout import ELLIPSOID_PARAM as _EPB, ELLIPSOID_STATE as _ESB, SIZES
 from .base import _positive
 from .linalg import ldlt_pd, ldlt_solve, sym3_eigvals
 from .native import vector as state_vector
@@ -73,16 +74,18 @@ __all__ = ["EllipsoidFit", "quadric_row", "rls_update", "quadric_centre", "ellip
 
 _SPHERE = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
-# state vector (fieldahrs_kernel.h, fmq section): x (9), P (9x9 row major), has-scale flag, scale,
+# state vector (fieldahrs_layout.h's ELLIPSOID_STATE): x (9), P (9x9 row major), has-scale flag, scale,
 # time, centre-accepted flag, the fit's centre (µT, 3), S (9x9 row major), n, excited flag, rejected
 # count, the fit's own centre flag, its centre at the last drift check (µT, 3), that check's time (0: none yet; a
 # sample's time is > 0), settled flag (latched)
 (_EX, _EP, _EHAS_SCALE, _ESCALE, _ETIME, _EHAS_C, _EC, _ES, _EN, _EEXC, _EREJ, _EFIT, _ECK, _ETCK,
- _ESETTLED) = 0, 9, 90, 91, 92, 93, 94, 97, 178, 179, 180, 181, 182, 185, 186
-ELLIPSOID_STATE_SIZE = 187
+ _ESETTLED) = _ESB.offsets("X", "P", "HAS_SCALE", "SCALE", "TIME", "HAS_C", "C", "S", "N", "EXC", "REJ", "FIT", "CK",
+                           "TCK", "SETTLED")
+ELLIPSOID_STATE_SIZE = SIZES["ELLIPSOID_STATE_SIZE"]
 # parameter vector: prior², min_rate, warm_time, max_ratio², min_excitation, residual_gate, max_drift²
-_EPRIOR2, _EMINRATE, _EWARM, _ERATIO2, _EMINEXC, _ERESGATE, _EDRIFT2 = 0, 1, 2, 3, 4, 5, 6
-ELLIPSOID_PARAM_SIZE = 7
+_EPRIOR2, _EMINRATE, _EWARM, _ERATIO2, _EMINEXC, _ERESGATE, _EDRIFT2 = _EPB.offsets(
+    "PRIOR2", "MINRATE", "WARM", "RATIO2", "MINEXC", "RESGATE", "DRIFT2")
+ELLIPSOID_PARAM_SIZE = SIZES["ELLIPSOID_PARAM_SIZE"]
 
 
 def quadric_row(ux, uy, uz):

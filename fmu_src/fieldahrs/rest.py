@@ -19,18 +19,19 @@ from __future__ import annotations
 import math
 
 from .checks import _positive
+from .layout import REST_PARAM as _RPB, REST_STATE as _RSB, SIZES
 from .linalg import lowpass3
 from .magcal import state_vector
 
 __all__ = ["RestDetector", "rest_reset", "rest_update", "REST_STATE_SIZE", "REST_PARAM_SIZE"]
 
-# state vector (fieldahrs_kernel.h, fmq section): has-low-pass flag, gyro low-pass (3), specific
+# state vector (fieldahrs_layout.h's REST_STATE): has-low-pass flag, gyro low-pass (3), specific
 # force low-pass (3), time (s) the thresholds have held, rest flag
-_RHAS, _RG, _RA, _RTIME, _RREST = 0, 1, 4, 7, 8
-REST_STATE_SIZE = 9
+_RHAS, _RG, _RA, _RTIME, _RREST = _RSB.offsets("HAS", "G", "A", "TIME", "REST")
+REST_STATE_SIZE = SIZES["REST_STATE_SIZE"]
 # parameter vector: tau, gyro_th², acc_th², min_time, bias_clip
-_RTAU, _RGTH2, _RATH2, _RMINT, _RCLIP = 0, 1, 2, 3, 4
-REST_PARAM_SIZE = 5
+_RTAU, _RGTH2, _RATH2, _RMINT, _RCLIP = _RPB.offsets("TAU", "GTH2", "ATH2", "MINT", "CLIP")
+REST_PARAM_SIZE = SIZES["REST_PARAM_SIZE"]
 
 
 def rest_reset(s):
