@@ -133,10 +133,11 @@ def test_a_bad_list_is_refused_with_its_line(tmp_path):
 
 # ------------------------------------------------------------------ no offsets of their own
 #: the modules whose vectors the list lays out
-MODULES = ["front", "magbias", "guard", "plausible", "stale"]
+MODULES = ["front", "magbias", "guard", "plausible", "stale", "fmq", "magcal", "rest", "cf", "necf", "euler", "fm",
+           "native"]
 #: module-level names that are integers but no offsets
 NOT_OFFSETS = {"MAX_LAG", "LANE_BLOCK", "KERNEL_VERSION", "PLAUSIBLE_SAMPLES", "MAG_DELAY_MAX", "_IMAGE_METHOD",
-               "_METHOD_ID", "STALE_TIME"}
+               "_METHOD_ID", "STALE_TIME", "_SIGNATURES"}
 
 
 def _int_assignments(tree):
@@ -149,14 +150,15 @@ def _int_assignments(tree):
             return any(literal(e) for e in v.elts)
         if isinstance(v, ast.GeneratorExp):
             return any(literal(g.iter) for g in v.generators)
-        if isinstance(v, ast.BinOp):
+        if isinstance(v, ast.BinOp) and isinstance(v.op, (ast.Add, ast.Sub, ast.Mult)):
             return literal(v.left) or literal(v.right)
         if isinstance(v, ast.Dict):
             return any(literal(e) for e in v.values)
         return False
 
     found = []
-    for node in ast.walk(tree):
+    level = list(tree.body) + [s for c in tree.body if isinstance(c, ast.ClassDef) for s in c.body]
+    for node in level:
         if isinstance(node, ast.Assign) and literal(node.value):
             for t in node.targets:
                 for n in (t.elts if isinstance(t, ast.Tuple) else [t]):

@@ -22,15 +22,16 @@ from .base import _positive
 from .bounds import Bounded, require, require_all
 from .euler import EulerFilter, attitude_outputs, euler_init, f, finish, measured_attitude
 from .front import _DECL, _P0, lost_nothing, sample, sample_run, sample_step_out
+from .layout import CF_PARAM, CF_STATE, SIZES
 from .rotation import wrap_angle
 from .trig import sincos
 
 __all__ = ["CF", "cf_step", "cf_outputs", "cf_step_out", "cf_run", "CF_STATE_SIZE", "CF_PARAM_SIZE"]
 
-_ALPHA = 10          # state: x, P, initialised (the common layout), then α
-CF_STATE_SIZE = 11
-_TAU = 30            # parameters: the header, then τ
-CF_PARAM_SIZE = 31
+_ALPHA = CF_STATE.ALPHA      # state: x, P, initialised (the common layout), then α
+CF_STATE_SIZE = SIZES["CF_STATE_SIZE"]
+_TAU = CF_PARAM.TAU          # parameters: the header, then τ
+CF_PARAM_SIZE = SIZES["CF_PARAM_SIZE"]
 
 
 def cf_gap(xs, prm, dt):

@@ -44,6 +44,7 @@ from .checks import _is_scalar
 from .base import PITCH_MARGIN, FlatEstimator, _positive, _vec3
 from .front import (_COMP, _GCHI, _GSY, _GTO, _HAS_LAST, _HOR, _INIT, _INNOV, _MG2, _MGU, _NROWS, _P0, _PM, _PP, _QN, _Q,
                     _ROWS, _TACC, _TMAG, FM_STATE_SIZE, LOST, accel_tilt, tilt_yaw)
+from .layout import EKF_PARAM, SIZES
 from .gating import (_ACC_GATED, _MAG_GATED, _REANCHOR, gate_bound, gate_clear, innovation_variance, inverse_sym3,
                      rows_nis)
 from .magbias import _B as _BB, _HAS_P as _BHAS_P, bias_variance
@@ -414,8 +415,8 @@ def euler_outputs(xs, bs, prm, out):
 # state: FM's (FM_STATE_SIZE; at most 3 rows in the last-correction block; _TACC the tilt gate's
 # clock, _TMAG the yaw gate's); parameters: the header, then the variances of the measured roll,
 # pitch, yaw (rad²) and the chi-square bounds of 1 and 2 rows (3 rows: _GCHI)
-_R, _GB1, _GB2 = 30, 33, 34
-EKF_PARAM_SIZE = 35
+_R, _GB1, _GB2 = EKF_PARAM.offsets("R", "GB1", "GB2")
+EKF_PARAM_SIZE = SIZES["EKF_PARAM_SIZE"]
 
 
 def measured_attitude(x, a_ok, aux, auy, auz, m_ok, mx, my, mz, declination):

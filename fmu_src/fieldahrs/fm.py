@@ -35,6 +35,7 @@ from .front import (_COMP, _DECL, _GCHI, _GSY, _GTO, _HOR, _KEEP, _MG2, _MGH, _M
                     _TPROB, FM_PARAM_SIZE, FM_STATE_SIZE, LOST, field_attitude, sample)
 from .gating import _ACC_GATED, _MAG_GATED, _REANCHOR, gate_rejects3, innovation_alpha
 from .guard import GUARD_PROBATION, guard_probation
+from .layout import SIZES
 from .linalg import lowpass3, norm2
 from .magbias import bias_variance
 from .rotation import dcm_entries
@@ -127,9 +128,9 @@ def H(x, mag_ref_unit) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the kernel
-# the state and parameter vectors: FM's layout is the common one (fieldahrs.front, fieldahrs_kernel.h)
+# the state and parameter vectors: FM's layout is the common one (fieldahrs.front, fieldahrs_layout.h)
 #: outputs written by fm_outputs: roll, pitch, yaw, quaternion (4), bias (3), std (3)
-FM_OUTPUT_SIZE = 13
+FM_OUTPUT_SIZE = SIZES["FM_OUTPUT_SIZE"]
 
 
 def correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, ra, rm, hor, mgu, mgh, P, gate,

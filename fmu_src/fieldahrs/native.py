@@ -54,7 +54,9 @@ from . import _numpy_on_demand
 __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "Stepper", "fm_lanes", "LANE_ROW", "LANE_BLOCK", "lane_blocks", "fm_step", "fm_step_ctypes", "fm_step_out", "fm_step_out_ctypes", "fm_run", "bias_step", "bias_predict", "bias_update", "fm_outputs", "bind", "Bound",
            "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE", "vector"]
 
-FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = 57, 30, 140, 15, 13
+from .layout import SIZES as _SIZES  # noqa: E402
+FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = (
+    _SIZES[k] for k in ("FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"))
 KERNEL_VERSION = 19
 #: runs per block of :func:`fm_lanes`'s state array (the kernel's FA_LANE_BLOCK, checked at load)
 LANE_BLOCK = 16
@@ -409,8 +411,9 @@ def fm_lanes(W, prm, bprm, gyro, acc, mag, dt, status):
     _lib.fa_fm_lanes(ptrs[0], M, *ptrs[1:6], float(dt), ptrs[6])
 
 # ----------------------------------------------------------------------------- (fmq) FMQ's kernel
-FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = 388, 53, 13
-ELLIPSOID_STATE_SIZE, ELLIPSOID_PARAM_SIZE, REST_STATE_SIZE, REST_PARAM_SIZE = 187, 7, 9, 5
+FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FMQ_OUTPUT_SIZE = (_SIZES[k] for k in ("FMQ_STATE_SIZE", "FMQ_PARAM_SIZE", "FMQ_OUTPUT_SIZE"))
+ELLIPSOID_STATE_SIZE, ELLIPSOID_PARAM_SIZE, REST_STATE_SIZE, REST_PARAM_SIZE = (
+    _SIZES[k] for k in ("ELLIPSOID_STATE_SIZE", "ELLIPSOID_PARAM_SIZE", "REST_STATE_SIZE", "REST_PARAM_SIZE"))
 _FMQ_VECTORS = (("xs", FMQ_STATE_SIZE, True), ("es", ELLIPSOID_STATE_SIZE, True), ("rs", REST_STATE_SIZE, True),
                 ("bs", BIAS_STATE_SIZE, True), ("prm", FMQ_PARAM_SIZE, False), ("eprm", ELLIPSOID_PARAM_SIZE, False),
                 ("rprm", REST_PARAM_SIZE, False), ("bprm", BIAS_PARAM_SIZE, False))
@@ -560,7 +563,8 @@ def bind(xs, bs, prm, bprm) -> Bound:
 # fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
 # <m>_step_out_fast (the extension module's entries when there are)
 #: (state size, parameter size) of each method's vectors (fieldahrs_kernel.h)
-METHOD_SIZES = {"ekf": (FM_STATE_SIZE, 35), "sr": (FM_STATE_SIZE, 35), "cf": (11, 31), "necf": (13, 34)}
+METHOD_SIZES = {m: (_SIZES[f"{s}_STATE_SIZE"], _SIZES[f"{p}_PARAM_SIZE"])
+                for m, s, p in (("ekf", "FM", "EKF"), ("sr", "FM", "EKF"), ("cf", "CF", "CF"), ("necf", "NECF", "NECF"))}
 
 
 def _method_states(m, xs, bs, prm, bprm):

@@ -32,6 +32,7 @@ from .native import vector
 from .base import FlatEstimator, _positive, _vec3
 from .bounds import Bounded, require
 from .fm import horizontal_component, horizontal_reference
+from .layout import NECF_PARAM, NECF_STATE, SIZES
 from .front import _COMP, _DECL, _INIT, _MGH, field_attitude, lost_nothing, sample, sample_run, sample_step_out
 from .rotation import euler_to_quat, quat_from_rotvec, quat_multiply, quat_rotate_inv, quat_to_euler
 
@@ -40,11 +41,11 @@ np = _numpy_on_demand(globals())   # numpy at its first use (fieldahrs._NumpyOnD
 __all__ = ["NECF", "necf_step", "necf_outputs", "necf_step_out", "necf_run", "NECF_STATE_SIZE", "NECF_PARAM_SIZE"]
 
 # state: e (Euler angles of q) at 0, q at _QQ, pending step, snap flag, initialised (_INIT), b̂
-_QQ, _DT, _SNAP, _GB = 3, 7, 8, 10
-NECF_STATE_SIZE = 13
+_QQ, _DT, _SNAP, _GB = NECF_STATE.offsets("Q", "DT", "SNAP", "B")
+NECF_STATE_SIZE = SIZES["NECF_STATE_SIZE"]
 # parameters: the header, then the gains
-_KP, _KI, _KACC, _KMAG = 30, 31, 32, 33
-NECF_PARAM_SIZE = 34
+_KP, _KI, _KACC, _KMAG = NECF_PARAM.offsets("KP", "KI", "KACC", "KMAG")
+NECF_PARAM_SIZE = SIZES["NECF_PARAM_SIZE"]
 
 
 def necf_init(xs, prm, phi, theta, psi):
