@@ -191,3 +191,11 @@ def test_the_installed_list_is_the_kernels():
     """fieldahrs.layout reads the kernel's list (a source checkout), or a byte-identical copy."""
     assert layout.FILE.read_bytes() == (KERNEL / "fieldahrs_layout.h").read_bytes()
     assert re.search(r"#include \"fieldahrs_layout.h\"", (KERNEL / "fieldahrs_kernel.h").read_text())
+
+
+def test_the_fmu_sources_carry_the_list(tmp_path):
+    """The native FMU's sources/ (which an importer compiles) hold the list the kernel includes."""
+    pytest.importorskip("fmpy")
+    from fieldahrs.fmu import native_fmu
+    native_fmu._sources(tmp_path / "sources", 2)
+    assert (tmp_path / "sources" / "fieldahrs_layout.h").read_bytes() == (KERNEL / "fieldahrs_layout.h").read_bytes()

@@ -372,12 +372,21 @@ FA_FUNC void fa_horizontal_component(const double m[3], const double au[3], doub
 FA_FUNC void fa_horizontal_of(double mx, double my, double mz, int a_ok, double aux, double auy, double auz,
                               const double g[3], double h[3]);
 FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5], int n);
+/* what correction_rows builds FM's six measurement rows from (fm.correction_rows's arguments) */
+typedef struct {
+    double sf, cf, st, ct, sp, cp; /* sin and cos of the predicted roll, pitch, yaw */
+    int a_ok, m_ok;                /* the accelerometer's a^u, the compensated field m usable */
+    double au[3], m[3];            /* a^u (unit), m (uT) */
+    double ra, rm;                 /* r_acc, r_mag */
+    int hor;                       /* eq. (49)'s horizontal reference rather than eq. (25)'s */
+    const double *mgu, *mgh;       /* the unit reference, the unit horizontal reference (3 each) */
+    const double *P;               /* P-, upper triangle (6) */
+    double gate;                   /* the chi-square bound of 3 rows (inf: no gate) */
+    double vbm, vsync;             /* added to both groups' variance (the bias estimate's), to the field's (timing) */
+} fa_rows_in;
 /* correction_rows: returns st (ACC_GATED, MAG_GATED, MAG_DEGENERATE); outputs the variances used
  * and the rows */
-FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
-                       double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
-                       int hor, const double mgu[3], const double mgh[3], const double P[6], double gate,
-                       double vbm, double vsync, double *ra_out, double *rm_out, double rows[6][5]);
+FA_FUNC int fa_correction_rows(const fa_rows_in *in, double *ra_out, double *rm_out, double rows[6][5]);
 /* gate_clock: returns the new clock; *expired set */
 FA_FUNC double fa_gate_clock(double t, int gated, int used, double dt, double timeout, int *expired);
 /* fm_correct: FM's correction part of the front-end (vbm = tr(B)/|m_g|^2, vsync = gate_sync^2 w2) */

@@ -95,17 +95,19 @@ FA_FUNC void fa__keep_rows(double *xs, const double P[6], const double (*rows)[5
  * whose nu^T S^-1 nu, S = H P- H^T + (r + vbm [+ vsync]) I, is not <= gate is unusable too
  * (ACC_GATED, MAG_GATED; fa_gate_rejects3).  Returns those bits and MAG_DEGENERATE; the variances used
  * into *ra_out, *rm_out (inf: group unused) */
-FA_FUNC int fa_correction_rows(double sf, double cf, double s_t, double ct, double sp, double cp, int a_ok, double aux,
-                       double auy, double auz, int m_ok, double mx, double my, double mz, double ra, double rm,
-                       int hor, const double mgu[3], const double mgh[3], const double P[6], double gate,
-                       double vbm, double vsync, double *ra_out, double *rm_out, double rows[6][5])
+FA_FUNC int fa_correction_rows(const fa_rows_in *in, double *ra_out, double *rm_out, double rows[6][5])
 {
     int st = 0, m_used = 0, i;
     double ha[3], Ha[3][3], hm[3], Hm[3][3];
     double ea0 = 0.0, ea1 = 0.0, ea2 = 0.0, em0 = 0.0, em1 = 0.0, em2 = 0.0;
+    double sf = in->sf, cf = in->cf, s_t = in->st, ct = in->ct, sp = in->sp, cp = in->cp;
+    int a_ok = in->a_ok, m_ok = in->m_ok, hor = in->hor;
+    double aux = in->au[0], auy = in->au[1], auz = in->au[2], mx = in->m[0], my = in->m[1], mz = in->m[2];
+    double ra = in->ra, rm = in->rm, gate = in->gate, vbm = in->vbm, vsync = in->vsync;
+    const double *P = in->P;
     /* the reference field: eq. (49)'s horizontal one with hor, else eq. (25)'s (read here, not
      * under the conditions below, so that the BatchFM lanes can if-convert them, lanes.c) */
-    const double *mg = hor ? mgh : mgu;
+    const double *mg = hor ? in->mgh : in->mgu;
     double mg0 = mg[0], mg1 = mg[1], mg2 = mg[2];
     fa_acc_model(sf, cf, s_t, ct, ha, Ha); /* eqs. (22), (31)-(33) */
     if (a_ok) {
@@ -210,8 +212,9 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
                           void *ctx)
 {
     (void)ctx;
-    double x[3], P[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], P0[3], xo[3], Po[6], al;
-    int st, st2, i, hor, ea, em;
+    double x[3], P[6], ra, rm, rows[6][5], P0[3], xo[3], Po[6], al;
+    int st, st2, i, ea, em;
+    fa_rows_in rin;
     const double *mgu = prm + FA_FM_MGU, *mgh = prm + FA_FM_MGH;
     double vbm = fa__fm_vbm(bs, prm);
     double vsync = prm[FA_FM_GSY] * w2;
@@ -220,10 +223,25 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
     x[2] = xs[2];
     for (i = 0; i < 6; i++)
         P[i] = xs[3 + i];
-    fa_sincos3(x[0], x[1], x[2], &sf, &cf, &s_t, &ct, &sp, &cp);
-    hor = prm[FA_FM_HOR] != 0.0;
-    st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
-                            prm[FA_FM_RM], hor, mgu, mgh, P, prm[FA_FM_GCHI], vbm, vsync, &ra, &rm, rows);
+    fa_sincos3(x[0], x[1], x[2], &rin.sf, &rin.cf, &rin.st, &rin.ct, &rin.sp, &rin.cp);
+    rin.a_ok = a_ok;
+    rin.m_ok = m_ok;
+    rin.au[0] = aux;
+    rin.au[1] = auy;
+    rin.au[2] = auz;
+    rin.m[0] = mx;
+    rin.m[1] = my;
+    rin.m[2] = mz;
+    rin.ra = prm[FA_FM_RA];
+    rin.rm = prm[FA_FM_RM];
+    rin.hor = prm[FA_FM_HOR] != 0.0;
+    rin.mgu = mgu;
+    rin.mgh = mgh;
+    rin.P = P;
+    rin.gate = prm[FA_FM_GCHI];
+    rin.vbm = vbm;
+    rin.vsync = vsync;
+    st = fa_correction_rows(&rin, &ra, &rm, rows);
     P0[0] = prm[FA_FM_P0];
     P0[1] = prm[FA_FM_P0 + 1];
     P0[2] = prm[FA_FM_P0 + 2];
@@ -244,10 +262,10 @@ FA_FUNC int fa_fm_correct(double *xs, const double *bs, const double *prm, doubl
             m[2] = mz;
             fa_field_attitude(aux, auy, auz, m_ok ? m : 0, prm[FA_FM_DECL], &phi, &theta, &psi);
             fa_initial_state(phi, theta, psi, x);
-            fa_sincos3(x[0], x[1], x[2], &sf, &cf, &s_t, &ct, &sp, &cp);
+            fa_sincos3(x[0], x[1], x[2], &rin.sf, &rin.cf, &rin.st, &rin.ct, &rin.sp, &rin.cp);
         }
-        st = fa_correction_rows(sf, cf, s_t, ct, sp, cp, a_ok, aux, auy, auz, m_ok, mx, my, mz, prm[FA_FM_RA],
-                                prm[FA_FM_RM], hor, mgu, mgh, P, INFINITY, vbm, vsync, &ra, &rm, rows);
+        rin.gate = INFINITY; /* (rin.P is P, now the prior) */
+        st = fa_correction_rows(&rin, &ra, &rm, rows);
         st |= FA_GATE_REANCHOR;
         xs[FA_FM_TPROB] = lasted ? FA_GUARD_PROBATION : 0.0; /* the field's attitude against the gyro's */
     } else {

@@ -55,6 +55,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
            nu2 = 0.0, vbc = 0.0;
     double x[3], P[6], xp[3], Pp[6], sf, cf, s_t, ct, sp, cp, ra, rm, rows[6][5], xn[3], Pn[6], xo[3], Po[6], P0[3], e[6], al;
     int st, dt_ok, g_ok, a_ok, m_ok, ok, stc, st2, ea, em, i, stale_on;
+    fa_rows_in rin;
     /* front.sample: the checks */
     st = fa_check_inputs(gx, gy, gz, ax, ay, az, mx, my, mz, dt, h[0], h[1], h[2], h[3], h[4], h[5], &dt_ok, &g_ok,
                          &a_ok, au, &a_norm, &m_ok);
@@ -122,9 +123,29 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
     fa_sincos_reduced(xp[1], &s_t, &ct);
     fa_sincos_reduced(xp[2], &sp, &cp);
     ok &= (fa_fabs(xp[0]) < FA_SINCOS_LIMIT) & (fa_fabs(xp[1]) < FA_SINCOS_LIMIT) & (fa_fabs(xp[2]) < FA_SINCOS_LIMIT);
-    stc = fa_correction_rows(sf, cf, s_t, ct, sp, cp, 1, au[0], au[1], au[2], 1, cx, cy, cz, prm[FA_FM_RA],
-                             prm[FA_FM_RM], prm[FA_FM_HOR] != 0.0, prm + FA_FM_MGU, prm + FA_FM_MGH, Pp,
-                             prm[FA_FM_GCHI], vbm, prm[FA_FM_GSY] * fa_rate2(gx, gy, gz), &ra, &rm, rows);
+    rin.sf = sf;
+    rin.cf = cf;
+    rin.st = s_t;
+    rin.ct = ct;
+    rin.sp = sp;
+    rin.cp = cp;
+    rin.a_ok = rin.m_ok = 1;
+    rin.au[0] = au[0];
+    rin.au[1] = au[1];
+    rin.au[2] = au[2];
+    rin.m[0] = cx;
+    rin.m[1] = cy;
+    rin.m[2] = cz;
+    rin.ra = prm[FA_FM_RA];
+    rin.rm = prm[FA_FM_RM];
+    rin.hor = prm[FA_FM_HOR] != 0.0;
+    rin.mgu = prm + FA_FM_MGU;
+    rin.mgh = prm + FA_FM_MGH;
+    rin.P = Pp;
+    rin.gate = prm[FA_FM_GCHI];
+    rin.vbm = vbm;
+    rin.vsync = prm[FA_FM_GSY] * fa_rate2(gx, gy, gz);
+    stc = fa_correction_rows(&rin, &ra, &rm, rows);
     /* (both rows used: both innovations low-passed; no re-anchor's probation running) */
     ok &= (stc == 0) & (ra != INFINITY) & (rm != INFINITY) & (FA_S(FA_FM_TPROB) == 0.0);
     /* (ok final from here on: the stores) */
