@@ -1,9 +1,10 @@
 """Build configuration beyond pyproject.toml: the optional C kernel (fmu_src/native/).
 
 ``pip install .`` or ``pip install -e .`` compiles ``fmu_src/native/fieldahrs_kernel.c`` (the whole
-kernel as one translation unit) into ``fieldahrs/_kernel.<abi>.so``, which
-:mod:`fieldahrs.native` loads with ctypes.  The extension is optional: without a working C
-compiler the build step only warns and the package installs and runs without it.
+kernel as one translation unit) and its Python binding ``fmu_src/native/python/`` (the extension
+module's argument checks and entries) into ``fieldahrs/_kernel.<abi>.so``, which
+:mod:`fieldahrs.native` imports.  The extension is optional: without a working C compiler the
+build step only warns and the package installs and runs without it.
 
 The kernel must round exactly like the Python reference, so it is compiled without fused
 multiply-add contraction and without fast-math (``-ffp-contract=off -fno-fast-math``; MSVC:
@@ -58,8 +59,11 @@ class BuildKernel(build_ext):
 
 setup(
     ext_modules=[Extension("fieldahrs._kernel",
-                           sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/pymodule.c"],
-                           depends=sorted(__import__("glob").glob("fmu_src/native/*.[ch]")),
+                           sources=["fmu_src/native/fieldahrs_kernel.c", "fmu_src/native/python/pymodule.c",
+                                    "fmu_src/native/python/pyentries.c"],
+                           include_dirs=["fmu_src/native"],
+                           depends=sorted(__import__("glob").glob("fmu_src/native/*.[ch]") +
+                                          __import__("glob").glob("fmu_src/native/python/*.[ch]")),
                            optional=True)],
     cmdclass={"build_ext": BuildKernel},
 )

@@ -184,9 +184,11 @@ class TestVector:
         u = (0.0, 0.0, 0.0, 0.0, 0.0, -9.81, 20.0, 0.0, 40.0, 0.01)
         for bad, exc, what in ((native.vector([0.0] * 56), ValueError, "xs"), ([0.0] * 57, TypeError, "xs"),
                                (np.zeros(57, dtype=np.float32), TypeError, "xs")):
-            for f in (native.fm_step, native.fm_step_ctypes):
+            for f in (native.fm_step, native.fm_step_fast):
                 with pytest.raises(exc, match=what):
                     f(bad, bs, prm, bprm, *u)
+            with pytest.raises(exc, match=what):
+                native.bind(bad, bs, prm, bprm)
             with pytest.raises(exc, match=what):
                 native.Stepper(bad, bs, prm, bprm)
         with pytest.raises(ValueError, match="xs"):
@@ -194,13 +196,13 @@ class TestVector:
         with pytest.raises(TypeError, match="out"):
             native.fm_outputs(xs, bs, prm, [0.0] * 13)
 
-    def test_ctypes_and_extension_entries_agree_on_vectors(self):
+    def test_checked_and_bound_entries_agree_on_vectors(self):
         e1, e2 = fa.FM(bias_compensation=True), fa.FM(bias_compensation=True)
         u = [(0.01 * k, -0.02, 0.03, 0.1, -0.2, -9.8, 30.0 + k * 0.1, -4.0, 39.0, 0.01) for k in range(50)]
+        step = native.bind(e2._xs, e2.bias_filter._a, e2._params(), e2.bias_filter._p).step
         for s in u:
             a = native.fm_step(e1._xs, e1.bias_filter._a, e1._params(), e1.bias_filter._p, *s)
-            b = native.fm_step_ctypes(e2._xs, e2.bias_filter._a, e2._params(), e2.bias_filter._p, *s)
-            assert a == b
+            assert a == step(*s)
         assert e1._xs.tobytes() == e2._xs.tobytes() and e1.bias_filter._a.tobytes() == e2.bias_filter._a.tobytes()
 
 
@@ -212,3 +214,75 @@ def test_the_benchmark_reports_first_use():
         assert r["runs"] == 1 and 0 < r["min_ms"] <= r["median_ms"] <= r["max_ms"], label
     assert not res["FM + bias"]["numpy_loaded"] and not res["FM"]["numpy_loaded"]
     assert "first use, fresh process" in bench.format_first_use(res)
+
+
+# every family of the kernel's entries, in a process where ctypes cannot be imported at all
+NO_CTYPES = r'''
+import sys
+sys.modules["ctypes"] = None          # from here "import ctypes" raises ImportError
+import numpy as np
+import fieldahrs as fa
+from fieldahrs import native
+from fieldahrs.batch import BatchFM
+from fieldahrs.magcal import EllipsoidFit
+from fieldahrs.rest import RestDetector
+assert native.AVAILABLE, native.REASON
+n = 60
+t = 0.01 * np.arange(n)[:, None]
+g = np.hstack([0.3 * np.sin(t), 0.2 * np.cos(t), 0.1 + 0 * t])
+a = np.hstack([0.5 * np.sin(t), -0.4 * np.cos(t), -9.7 + 0 * t])
+m = np.hstack([30.0 + 8.0 * np.cos(t), -4.0 + 5.0 * np.sin(t), 39.0 + 0 * t])
+for cls, kw in ((fa.FM, {"bias_compensation": True}), (fa.EKF, {"bias_compensation": True}),
+                (fa.SR, {"bias_compensation": True}), (fa.CF, {"bias_compensation": True}),
+                (fa.NECF, {"bias_compensation": True}), (fa.FMQ, {"rest": True})):
+    e = cls(**kw)
+    r = fa.run(e, g, a, m, 0.01)                          # <m>_run
+    e.step(g[0], a[0], m[0], 0.01)                        # the Stepper or <m>_step
+    out = np.zeros(13)
+    e.step_outputs(np.concatenate([g[1], a[1], m[1]]), 0.01, out)     # <m>_step_out
+    cls(**kw).set_image(e.get_image())                    # image_pack, image_unpack
+    assert np.isfinite(r.euler).all() and np.isfinite(out).all()
+b = BatchFM(3, bias_compensation=True)
+b.step(g[:3], a[:3], m[:3], 0.01)                         # fm_lanes
+assert EllipsoidFit().update(g[0], m[0], 0.01) is None    # ellipsoid_update
+RestDetector().update(g[0], a[0], 0.01)                   # rest_update
+e = fa.FM(bias_compensation=True)
+bound = native.bind(e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)
+bound.step(*g[0], *a[0], *m[0], 0.01)                     # _fm_bind, _fm_step_at
+native.fm_outputs(e._xs, e.bias_filter._a, e._params(), out)
+native.sym3_eigh(2.0, 0.1, 0.3, 1.5, -0.2, 0.7)
+assert native.ldlt_solve(np.eye(3), 3, [1.0, 2.0, 3.0]) == [1.0, 2.0, 3.0] and native.ldlt_pd(np.eye(3), 3)
+print("ok")
+'''
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason=native.REASON or "C kernel not built")
+def test_the_kernel_needs_no_ctypes():
+    """The one binding is the extension module: every family of the kernel's entries (each
+    method's run, step, step_out, outputs; the images, BatchFM's lanes, the ellipsoid fit, the rest
+    detector, bind, the linear algebra) runs in a process where ``import ctypes`` fails (numpy
+    itself imports ctypes where it can, so its absence from sys.modules proves nothing there); and
+    no core module imports ctypes, not even inside a function."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([SRC] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+    r = subprocess.run([sys.executable, "-W", "ignore", "-c", NO_CTYPES], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+    pkg = pathlib.Path(SRC) / "fieldahrs"
+    bad = []
+    for path in sorted(pkg.glob("*.py")):        # the core: the flat modules (not sim/, fmu/, studies/)
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            bad += [f"{path.name}:{node.lineno} imports {n}" for n in names if n.split(".")[0] == "ctypes"]
+    assert not bad, bad
+
+
+def test_the_import_loads_no_ctypes():
+    """``import fieldahrs, fieldahrs.native`` (numpy not loaded) loads no ctypes, with the kernel and without."""
+    code = ("import sys, fieldahrs, fieldahrs.native\n"
+            "assert 'ctypes' not in sys.modules and 'numpy' not in sys.modules\n")
+    for flag in ("1", "0"):
+        env = {**os.environ, "PYTHONPATH": SRC, "FIELDAHRS_NATIVE": flag}
+        r = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, env=env,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr

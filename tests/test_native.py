@@ -270,10 +270,14 @@ def test_sincos_bit_identical():
 
 
 def ctypes_sincos(xs):
+    """fa_sincos of the shared object, an exported kernel function but no entry of the binding:
+    loaded here with ctypes (as test_trig.py loads the other trigonometric twins)."""
+    f = ctypes.CDLL(native.LIBRARY).fa_sincos
+    f.restype, f.argtypes = None, [ctypes.c_double, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
     s, c = ctypes.c_double(), ctypes.c_double()
     out = np.empty((len(xs), 2))
     for k, x in enumerate(xs.tolist()):
-        native._lib.fa_sincos(x, ctypes.byref(s), ctypes.byref(c))
+        f(x, ctypes.byref(s), ctypes.byref(c))
         out[k] = s.value, c.value
     return out[:, 0], out[:, 1]
 
@@ -320,14 +324,15 @@ def test_bias_predict_and_update_bit_identical():
         assert np.array_equal(bits(a_c), bits(a_py)), k
 
 
-def test_fastcall_and_ctypes_entries_agree():
+def test_checked_and_bound_entries_agree():
+    """fm_step (the vectors checked on every call) and Bound.step (their addresses, checked once)."""
     g, a, m, dts = faulty(n=3000, seed=8)
     (xs1, bs1, prm, bprm), _ = vectors(fa.FM(bias_compensation=True, horizontal_mag=True))
     xs2, bs2 = xs1.copy(), bs1.copy()
     step = native.bind(xs2, bs2, prm, bprm).step
     for k in range(len(g)):
         u = (*g[k].tolist(), *a[k].tolist(), *m[k].tolist(), float(dts[k]))
-        assert native.fm_step_ctypes(xs1, bs1, prm, bprm, *u) == step(*u)
+        assert native.fm_step(xs1, bs1, prm, bprm, *u) == step(*u)
         assert np.array_equal(bits(xs1), bits(xs2)) and np.array_equal(bits(bs1), bits(bs2))
 
 
@@ -465,8 +470,8 @@ def test_two_threads_equal_two_sequential_runs():
 
 
 # --------------------------------------------------------------------- argument checks
-@pytest.mark.parametrize("fm_step", [native.fm_step, native.fm_step_ctypes], ids=["fastcall", "ctypes"])
-def test_wrong_arrays_raise_and_never_reach_c(fm_step):
+def test_wrong_arrays_raise_and_never_reach_c():
+    fm_step = native.fm_step
     arrays, _ = vectors(fa.FM(bias_compensation=True))
     xs, bs, prm, bprm = arrays
     u = (0.0, 0.0, 0.0, 0.0, 0.0, -9.8, 30.0, -4.0, 39.0, DT)
@@ -492,10 +497,10 @@ def test_wrong_arrays_raise_and_never_reach_c(fm_step):
         fm_step(xs, bs, bprm, prm, *u)              # parameters swapped
     with pytest.raises(ValueError):
         native.bias_step(bs[:10].copy(), bprm, True, 0.0, 0.0, 0.0, True, 1.0, 2.0, 3.0, DT)
-    with pytest.raises((TypeError, ctypes.ArgumentError)):
+    with pytest.raises(TypeError):
         fm_step(xs, bs, prm, bprm, "a", *u[1:])            # not a number
     bs2 = bs.copy()
-    assert fm_step(xs.copy(), bs2, prm, bprm, *u) == native.fm_step_ctypes(xs.copy(), bs.copy(), prm, bprm, *u)
+    assert fm_step(xs.copy(), bs2, prm, bprm, *u) == native.bind(xs.copy(), bs.copy(), prm, bprm).step(*u)
     n = 10
     good = dict(gyro=np.zeros((n, 3)), acc=np.zeros((n, 3)), mag=np.zeros((n, 3)), dts=np.zeros(n),
                 euler=np.empty((n, 3)), quat=np.empty((n, 4)), status=np.empty(n, np.int64), bias=np.empty((n, 3)),
@@ -522,3 +527,46 @@ def test_ignored_step_after_an_implausible_field_bit_identical(comp):
     dts[[350, 360, 370]] = 0.0, -1.0, np.nan
     st = assert_identical({"bias_compensation": comp}, g, a, m / 100.0, dts)[0]
     assert st[349] & IMPLAUSIBLE and (st[[350, 360, 370]] == DT_INVALID).all()
+
+
+def test_every_entry_names_its_wrong_argument():
+    """The extension module's entries other than the steps check their arrays in C as the steps
+    do (one checker): the wrong argument is named with what it must be, and the exception is
+    TypeError for another type or dtype, ValueError for another shape or layout."""
+    n = 4
+    ok = dict(gyro=np.zeros((n, 3)), acc=np.zeros((n, 3)), mag=np.zeros((n, 3)), dts=np.zeros(n),
+              euler=np.empty((n, 3)), quat=np.empty((n, 4)), status=np.empty(n, np.int64), bias=np.empty((n, 3)),
+              std=np.empty((n, 3)))
+    est = {m: c(bias_compensation=True) for m, c in (("ekf", fa.EKF), ("cf", fa.CF), ("necf", fa.NECF))}
+    v = {m: [np.array(x, dtype=float) for x in (e._xs, e.bias_filter._a, e._params(), e.bias_filter._p)]
+         for m, e in est.items()}
+    fmq = fa.FMQ(rest=True)
+    q = [np.array(x, dtype=float) for x in fmq._vectors()]
+    bad = [
+        (lambda: native.ekf_run(*v["ekf"], **dict(ok, quat=np.empty((n, 3)))), ValueError,
+         "quat must have shape (4, 4), got (4, 3)"),
+        (lambda: native.cf_run(*v["cf"], **dict(ok, status=np.empty(n, np.int32))), TypeError,
+         "status must have dtype int64"),
+        (lambda: native.necf_run(*v["necf"], **dict(ok, gyro=np.zeros(3 * n))), ValueError,
+         "gyro must have shape (N, 3), got (12,)"),
+        (lambda: native.cf_outputs(*v["cf"][:3], np.zeros(12)), ValueError, "out must have shape (13,)"),
+        (lambda: native.necf_outputs(v["necf"][0][:-1].copy(), *v["necf"][1:3], np.zeros(13)), ValueError, "xs"),
+        (lambda: native.fmq_outputs(q[0], q[3], q[4], [0.0] * 13), TypeError, "out must be a float64 vector"),
+        (lambda: native.fmq_run(*q, **dict(ok, std=np.empty((3, n)).T)), ValueError, "std must be a C-contiguous"),
+        (lambda: native.fmq_reset_state(q[0], q[1][:-1].copy(), q[2], q[4], q[5]), ValueError, "es must have shape"),
+        (lambda: native.ellipsoid_update(q[1].astype(np.float32), q[5], 0, 0, 0, 1, 2, 3, 0.01), TypeError,
+         "s must have dtype float64"),
+        (lambda: native.rest_update(q[2], q[6][:-1].copy(), True, 0, 0, 0, True, 0, 0, -9.8, 0.01), ValueError,
+         "p must have shape"),
+        (lambda: native.image_pack(6, 0, [q[0], [0.0, 1.0]]), TypeError, "state vector 1"),
+        (lambda: native.image_unpack(6, [np.frombuffer(q[0].tobytes())], fmq.get_image()), ValueError,
+         "state vector 0 must be a C-contiguous, writeable"),
+        (lambda: native.ldlt_solve(np.eye(3), 3, [1.0, 2.0]), ValueError, "y n"),
+        (lambda: native.bias_predict(v["ekf"][1], v["ekf"][3], True, 0, 0, 0, "x"), TypeError, "must be real number"),
+    ]
+    for call, exc, text in bad:
+        with pytest.raises(exc) as e:
+            call()
+        assert text in str(e.value), (text, str(e.value))
+    with pytest.raises(TypeError, match="13 arguments"):
+        native.fm_run_fast(*v["ekf"])

@@ -399,8 +399,10 @@ def format_table(rows, n) -> str:
 
 # ----------------------------------------------------------------------------- the C kernel's calls
 def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
-    """Per-call cost of one C step from Python by each calling convention of :mod:`fieldahrs.native`
-    (``FM.step`` on it included), and of fm_run per sample.
+    """Per-call cost of one C step from Python by each calling convention: the extension module's
+    entries (:mod:`fieldahrs.native`, ``FM.step`` on it included) and, for comparison, ctypes on the
+    same shared object (loaded here: the library itself has no ctypes binding); per call of fm_run
+    on one sample by both; and fm_run per sample.
     Returns ``{row: {"FM": seconds, "FM+bias": seconds}}`` (best of ``repeat``)."""
     import ctypes
     import timeit
@@ -426,7 +428,9 @@ def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
         u = (*g[5000].tolist(), *a[5000].tolist(), *m[5000].tolist(), 0.01)
         gx, gy, gz, ax, ay, az, mx, my, mz, dt = u
         pa, pb, pc, pd = xs.ctypes.data, bs.ctypes.data, prm.ctypes.data, bprm.ctypes.data
-        f = native._lib.fa_fm_step
+        lib = ctypes.CDLL(native.LIBRARY)
+        f, D, vp = lib.fa_fm_step, ctypes.c_double, ctypes.c_void_p
+        f.argtypes, f.restype = [vp] * 4 + [D] * 10, ctypes.c_int
         step = native.bind(xs, bs, prm, bprm).step
         cases = {}
         cases["C: FM.step(gyro, acc, mag, dt)"] = lambda: est.step((gx, gy, gz), (ax, ay, az), (mx, my, mz), dt)
@@ -442,10 +446,10 @@ def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
             cases["C _fm_step_at direct (fastcall)"] = lambda: s_at(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz,
                                                                     dt)
         cases["C ctypes, argtypes, int addresses"] = lambda: f(pa, pb, pc, pd, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
-        cases["C ctypes, arrays checked in Python"] = lambda: native.fm_step_ctypes(xs, bs, prm, bprm, gx, gy, gz, ax,
-                                                                                    ay, az, mx, my, mz, dt)
+        cases["C ctypes, arrays checked in Python"] = lambda: f(*_checked_addresses((xs, bs, prm, bprm)), gx, gy,
+                                                                 gz, ax, ay, az, mx, my, mz, dt)
         lib2 = ctypes.CDLL(native.LIBRARY)
-        f2, D, vp = lib2.fa_fm_step, ctypes.c_double, ctypes.c_void_p
+        f2 = lib2.fa_fm_step
         f2.restype = ctypes.c_int
         cases["C ctypes, no argtypes, c_double()"] = lambda: f2(vp(pa), vp(pb), vp(pc), vp(pd), D(gx), D(gy), D(gz),
                                                                 D(ax), D(ay), D(az), D(mx), D(my), D(mz), D(dt))
@@ -454,6 +458,16 @@ def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
         nd = np.ctypeslib.ndpointer(dtype=np.float64, ndim=1, flags="C_CONTIGUOUS")
         f3.argtypes, f3.restype = [nd] * 4 + [ctypes.c_double] * 10, ctypes.c_int
         cases["C ctypes, ndpointer argtypes"] = lambda: f3(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt)
+        # fm_run on one sample: the cost of a call with 13 array arguments
+        one = (np.array([g[5000]]), np.array([a[5000]]), np.array([m[5000]]), np.full(1, 0.01), np.empty((1, 3)),
+               np.empty((1, 4)), np.empty(1, np.int64), np.empty((1, 3)), np.empty((1, 3)))
+        r = lib.fa_fm_run
+        r.argtypes, r.restype = [vp] * 4 + [ctypes.c_int64] + [vp] * 9, None
+        cases["C fm_run, 1 sample (arrays checked)"] = lambda: native.fm_run_fast(xs, bs, prm, bprm, *one)
+        ones = [v.ctypes.data for v in one]
+        cases["C fm_run, 1 sample (ctypes, int addresses)"] = lambda: r(pa, pb, pc, pd, 1, *ones)
+        cases["C fm_run, 1 sample (ctypes, checked in Python)"] = lambda: r(*_checked_addresses((xs, bs, prm, bprm)),
+                                                                            1, *_checked_addresses(one))
         for name, fn in cases.items():
             # each call steps the filter on (the same sample again): the cost of a normal step
             rows.setdefault(name, {})[label] = best(fn, n_step)
@@ -469,6 +483,20 @@ def bench_native_calls(n_run=100_000, n_step=20_000, repeat=7):
                           *outs)
         rows.setdefault(f"C fm_run, per sample (N={n})", {})[label] = best(c_run, 1) / n
     return rows
+
+
+def _checked_addresses(arrays):
+    """The addresses of C-contiguous, aligned float64 or int64 numpy arrays, checked in Python as a
+    ctypes binding must (dtype, layout; the shapes left to the caller): the comparison rows of
+    :func:`bench_native_calls`."""
+    out = []
+    for v in arrays:
+        if type(v) is not np.ndarray or v.dtype not in (np.float64, np.int64):
+            raise TypeError("a float64 or int64 numpy array is needed")
+        if not (v.flags.c_contiguous and v.flags.aligned):
+            raise ValueError("the array must be C-contiguous and aligned")
+        out.append(v.ctypes.data)
+    return out
 
 
 def bench_native_methods(n=100_000, repeat=3):
