@@ -42,7 +42,7 @@ def _aligned_empty(shape, align=64) -> np.ndarray:
     and stores of them never straddle two (numpy's large arrays start 16 bytes past a page)."""
     n = int(np.prod(shape))
     buf = np.empty(n + align // 8)
-    off = (-buf.ctypes.data % align) // 8
+    off = (-buf.__array_interface__["data"][0] % align) // 8
     return buf[off:off + n].reshape(shape)
 
 
