@@ -189,7 +189,7 @@ def test_the_scan_sees_the_old_offsets():
 
 def test_the_installed_list_is_the_kernels():
     """fieldahrs.layout reads the kernel's list (a source checkout), or a byte-identical copy."""
-    assert layout.FILE.read_bytes() == (KERNEL / "fieldahrs_layout.h").read_bytes()
+    assert pathlib.Path(layout.FILE).read_bytes() == (KERNEL / "fieldahrs_layout.h").read_bytes()
     assert re.search(r"#include \"fieldahrs_layout.h\"", (KERNEL / "fieldahrs_kernel.h").read_text())
 
 

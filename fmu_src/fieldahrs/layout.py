@@ -15,27 +15,17 @@ of slots; it starts its vector at 0, or follows another block (its ``after``) in
 (``FM_STATE_SIZE``, ...; also attributes of this module) to its size, :data:`OFFSETS` each C name
 (``FA_FM_PP``) to its offset, :data:`CONSTANTS` the constants the list defines (``FA_FMQ_HCAP``).
 """
-import ast
-import operator
-import pathlib
-import re
+import os
 
 __all__ = ["Block", "BLOCKS", "SIZES", "OFFSETS", "CONSTANTS", "FILE", "read"]
 
 _NAME = "fieldahrs_layout.h"
-_HERE = pathlib.Path(__file__).resolve().parent
+_HERE = os.path.dirname(os.path.realpath(__file__))
 #: where the list is looked for: next to this module (an installed package), then the kernel's
 #: sources (a source checkout, an editable install)
-_PLACES = (_HERE / _NAME, _HERE.parent / "native" / _NAME)
-
-_CONST = re.compile(r"^#define (FA_\w+) (.+?)\s*$")
-_LIST = re.compile(r"^#define FA_LAYOUT_(\w+)\(VEC, ONE\)")
-_VEC = re.compile(r'^\s*VEC\((\w+), (\w+), ([^,]+), (\w+), "([^"]*)"\)\s*\\?$')
-_ONE = re.compile(r'^\s*ONE\((\w+), (\w+), (\w+), "([^"]*)"\)\s*\\?$')
-_BLOCK = re.compile(r"^\s*BLOCK\((\w+), (\w+), (\w+)\)\s*\\?$")
-_VECTOR = re.compile(r"^\s*VECTOR\((\w+), (\w+)\)\s*\\?$")
-_ARITH = re.compile(r"[0-9\s()+*-]+")
-_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul}
+_PLACES = (os.path.join(_HERE, _NAME), os.path.join(os.path.dirname(_HERE), "native", _NAME))
+# (parsed with str methods alone: ``re``, ``ast`` and ``pathlib`` import enum, which the first use
+# must not pay for, tests/test_first_use.py)
 
 
 class Block:
@@ -77,59 +67,141 @@ class Block:
         return f"<Block {self.name}: {self.base}..{self.end - 1}, {len(self.slots)} slots>"
 
 
+def _ident(c):
+    return c.isalnum() or c == "_"
+
+
+def _tokens(text, where):
+    """The tokens of an integer expression: ints, names (FA_...), and the characters + - * ( )."""
+    out, i = [], 0
+    while i < len(text):
+        c = text[i]
+        if c.isspace():
+            i += 1
+        elif c.isdigit() or _ident(c):
+            j = i
+            while j < len(text) and _ident(text[j]):
+                j += 1
+            w = text[i:j]
+            out.append(int(w) if w.isdigit() else w)
+            i = j
+        elif c in "+-*()":
+            out.append(c)
+            i += 1
+        else:
+            raise RuntimeError(f"{where}: {text!r} is not an integer expression of the list's constants")
+    return out
+
+
 def _value(text, known, where):
-    expr = re.sub(r"\bFA_\w+\b", lambda m: str(known[m.group(0)]) if m.group(0) in known else m.group(0), text)
-    if not _ARITH.fullmatch(expr):
+    """An integer expression of +, -, * and parentheses over ints and the list's constants, by a
+    small recursive descent."""
+    tokens = [known.get(t, t) if isinstance(t, str) and t.startswith("FA_") else t for t in _tokens(text, where)]
+    pos = [0]
+
+    def peek():
+        return tokens[pos[0]] if pos[0] < len(tokens) else None
+
+    def take():
+        pos[0] += 1
+        return tokens[pos[0] - 1]
+
+    def atom():
+        t = take() if peek() is not None else None
+        if type(t) is int:
+            return t
+        if t == "-":
+            return -atom()
+        if t == "(":
+            v = expression()
+            if peek() != ")":
+                raise RuntimeError(f"{where}: {text!r}: unbalanced parentheses")
+            take()
+            return v
         raise RuntimeError(f"{where}: {text!r} is not an integer expression of the list's constants")
-    return _arith(ast.parse(expr.strip(), mode="eval").body)
+
+    def term():
+        v = atom()
+        while peek() == "*":
+            take()
+            v *= atom()
+        return v
+
+    def expression():
+        v = term()
+        while peek() in ("+", "-"):
+            v = v + term() if take() == "+" else v - term()
+        return v
+
+    v = expression()
+    if pos[0] != len(tokens):
+        raise RuntimeError(f"{where}: {text!r} is not an integer expression of the list's constants")
+    return v
 
 
-def _arith(node):
-    """An integer expression of +, - and * (the list's sizes), evaluated."""
-    if isinstance(node, ast.Constant) and type(node.value) is int:
-        return node.value
-    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
-        return _OPS[type(node.op)](_arith(node.left), _arith(node.right))
-    raise RuntimeError(f"{_NAME}: {ast.unparse(node)!r} is not an integer expression")
+def _call(text, macro):
+    """The arguments of ``MACRO(a, b, "text")`` (a list line, its trailing backslash stripped), the
+    quoted last one without its quotes; None if the line is not that macro's."""
+    t = text.strip()
+    if t.endswith("\\"):
+        t = t[:-1].rstrip()
+    if not (t.startswith(macro + "(") and t.endswith(")")):
+        return None
+    body = t[len(macro) + 1:-1]
+    doc = None
+    if body.endswith('"'):
+        q = body.find('"')
+        if q == len(body) - 1:
+            return None
+        body, doc = body[:q].rstrip(), body[q + 1:-1]
+        if not body.endswith(","):
+            return None
+        body = body[:-1]
+    args = [x.strip() for x in body.split(",")]
+    if any(not x for x in args):
+        return None
+    return args + ([doc] if doc is not None else [])
+
+
+def _is_name(w):
+    return bool(w) and all(_ident(c) for c in w) and not w[0].isdigit()
 
 
 def read(path):
     """Parse a layout list: ``(blocks, sizes, constants)`` (see the module's docstring)."""
-    lines = pathlib.Path(path).read_text().splitlines()
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().splitlines()
     constants, lists, table, vectors = {}, {}, [], []
     i = 0
     while i < len(lines):
         line = lines[i]
-        m = _LIST.match(line) or re.match(r"^#define FA_LAYOUT_(BLOCKS|VECTORS)\(\w+\)", line)
-        if m:
+        head = line.split("(", 1)[0] if line.startswith("#define FA_LAYOUT_") else ""
+        kind = head[len("#define FA_LAYOUT_"):] if head else ""
+        if kind and line.rstrip().endswith("\\"):
             body = []
             while lines[i].endswith("\\"):
                 i += 1
                 body.append((i + 1, lines[i]))
-            if m.re is _LIST:
-                slots = []
-                for no, text in body:
-                    v, o = _VEC.match(text), _ONE.match(text)
-                    if v:
-                        p, n, size, f, d = v.groups()
-                        slots.append((p, n, _value(size, constants, f"{_NAME}:{no}"), f, d))
-                    elif o:
-                        p, n, f, d = o.groups()
-                        slots.append((p, n, 1, f, d))
-                    else:
-                        raise RuntimeError(f"{_NAME}:{no}: not a slot line: {text.strip()!r}")
-                lists[m.group(1)] = slots
-            else:
-                pat = _BLOCK if m.group(1) == "BLOCKS" else _VECTOR
-                for no, text in body:
-                    row = pat.match(text)
-                    if not row:
-                        raise RuntimeError(f"{_NAME}:{no}: not a {m.group(1)[:-1].lower()} line: {text.strip()!r}")
-                    (table if pat is _BLOCK else vectors).append(row.groups())
-        else:
-            c = _CONST.match(line)
-            if c and not c.group(1).startswith("FA_LAYOUT") and c.group(2).strip():
-                constants[c.group(1)] = _value(c.group(2), constants, f"{_NAME}:{i + 1}")
+            for no, text in body:
+                where = f"{_NAME}:{no}"
+                if kind == "BLOCKS" or kind == "VECTORS":
+                    macro = "BLOCK" if kind == "BLOCKS" else "VECTOR"
+                    row = _call(text, macro)
+                    if row is None or len(row) != (3 if kind == "BLOCKS" else 2) or not all(map(_is_name, row)):
+                        raise RuntimeError(f"{where}: not a {macro.lower()} line: {text.strip()!r}")
+                    (table if kind == "BLOCKS" else vectors).append(tuple(row))
+                    continue
+                v, o = _call(text, "VEC"), _call(text, "ONE")
+                if v is not None and len(v) == 5 and _is_name(v[0]) and _is_name(v[1]) and _is_name(v[3]):
+                    lists.setdefault(kind, []).append((v[0], v[1], _value(v[2], constants, where), v[3], v[4]))
+                elif o is not None and len(o) == 4 and all(map(_is_name, o[:3])):
+                    lists.setdefault(kind, []).append((o[0], o[1], 1, o[2], o[3]))
+                else:
+                    raise RuntimeError(f"{where}: not a slot line: {text.strip()!r}")
+        elif line.startswith("#define FA_") and not line.startswith("#define FA_LAYOUT"):
+            parts = line[len("#define "):].split(None, 1)
+            if len(parts) == 2 and _is_name(parts[0]) and parts[1].strip():
+                constants[parts[0]] = _value(parts[1].strip(), constants, f"{_NAME}:{i + 1}")
         i += 1
     blocks = {}
     for name, after, ctype in table:
@@ -153,7 +225,7 @@ _VECTORS = []
 
 def _find():
     for p in _PLACES:
-        if p.is_file():
+        if os.path.isfile(p):
             return p
     raise RuntimeError(f"the kernels' layout list {_NAME} is missing: looked for "
                        + " and ".join(str(p) for p in _PLACES) + " (a broken install: reinstall fieldahrs)")
