@@ -185,37 +185,43 @@ def test_the_gyro_bias_is_learned_at_rest_with_the_horizontal_field():
             assert np.abs(e[:2]).max() < 0.01, (seed, bz, e)
 
 
-def test_the_bias_clock_opens_the_bias_on_a_lasting_heading_disagreement_only():
+def test_the_bias_clock_opens_the_bias_on_a_lasting_heading_or_tilt_disagreement_only():
     """fmq_bias_clock by hand, level (up (0, 0, -1) in the body) with a unit field (0.5, 0, 0.866):
-    a heading disagreement ε = (0, 0.06, 0) (0.06 > bias_lock) runs the clock, and the bias
-    variances open to bias_std0² on the first sample past 3 tau_mag, not before, the clock then
-    starting again; (0, 0.04, 0) or a tilt disagreement of 0.08 (in the field's vertical plane) do
-    not run it."""
+    a heading disagreement ε = (0, 0.06, 0) (ψ = |(v_m × ε)·v_a|/h = 0.03/0.5 = 0.06 > bias_lock)
+    runs the clock, and on the first sample past 3 tau_mag, not before, the bias variances open to
+    bias_std0², the attitude variances untouched, the clock then starting again; an accelerometer
+    disagreement ε_a = (0.048, 0.036, 0) (θ = 0.06) does the same; (0, 0.04, 0), ε_a of norm 0.04,
+    or a tilt disagreement of the field of 0.08 (in its vertical plane) do not run it."""
     from fieldahrs import fmq as q
     prm = fa.FMQ()._params()
     dt, vm, va = 0.01, (0.5, 0.0, math.sqrt(0.75)), (0.0, 0.0, -1.0)
 
-    def run(eps, n):
+    def run(eps, n, eps_a=(0.0, 0.0, 0.0)):
         xs = [0.0] * q.FMQ_STATE_SIZE
-        for j in (3, 4, 5):
+        for j in range(6):
             xs[q._P + 7 * j] = 1e-8
         xs[q._INNOV + 3:q._INNOV + 6] = eps
-        opened = []
+        xs[q._INNOV:q._INNOV + 3] = eps_a
+        opened, att = [], []
         for k in range(n):
             q.fmq_bias_clock(xs, prm, vm, va, dt)
             if xs[q._P + 35] > 1e-8:
                 opened.append(k)
+                att.append([xs[q._P + 7 * j] for j in range(3)])
                 for j in (3, 4, 5):
                     assert xs[q._P + 7 * j] == prm[q._VB0]
                     xs[q._P + 7 * j] = 1e-8
-        return opened, xs[q._BCLK]
+        return opened, att, xs[q._BCLK]
 
     limit = q.BIAS_OPEN_TAUS * 6.0
-    opened, clock = run((0.0, 0.06, 0.0), 2 * int(limit / dt) + 10)
-    assert len(opened) == 2 and abs((opened[0] + 1) * dt - limit) <= dt
-    assert abs((opened[1] - opened[0]) * dt - limit) <= dt
-    for eps in ((0.0, 0.04, 0.0), (-0.08 * math.sqrt(0.75), 0.0, 0.04)):
-        opened, clock = run(eps, int(limit / dt) + 10)
+    for eps, eps_a in (((0.0, 0.06, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (0.048, 0.036, 0.0))):
+        opened, att, clock = run(eps, 2 * int(limit / dt) + 10, eps_a)
+        assert len(opened) == 2 and abs((opened[0] + 1) * dt - limit) <= dt
+        assert abs((opened[1] - opened[0]) * dt - limit) <= dt
+        assert att[0] == [1e-8] * 3
+    for eps, eps_a in (((0.0, 0.04, 0.0), (0.0, 0.0, 0.0)), ((-0.08 * math.sqrt(0.75), 0.0, 0.04), (0.0, 0.0, 0.0)),
+                       ((0.0, 0.0, 0.0), (0.032, 0.024, 0.0))):
+        opened, att, clock = run(eps, int(limit / dt) + 10, eps_a)
         assert opened == [] and clock == 0.0
 
 

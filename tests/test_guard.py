@@ -515,8 +515,8 @@ def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():
 def test_fmq_learns_a_gyro_bias_step_within_a_minute():
     """+1 °/s on z from 60 s: the heading lags by about 6° (bias x tau_mag), over the bias lock on
     most samples, so the bias is learned only from the samples whose noise dips under it.  The
-    field's heading disagreement lasting 3 tau_mag opens the bias variances (fmq_bias_clock): back
-    below 3° 42 s after the step (67 s with the clock off), nothing silent; C and Python agree
+    field's heading disagreement lasting 3 tau_mag opens the bias and attitude variances
+    (fmq_bias_clock): back below 3° within a minute of the step, nothing silent; C and Python agree
     through the opening, bit for bit."""
     x = _campaign_run("gyro_bias_step", "FMQ", start=60.0, after=150.0)
     err, k0 = x["err"], x["k0"]
@@ -530,6 +530,21 @@ def test_fmq_learns_a_gyro_bias_step_within_a_minute():
                                      np.full(n, x["data"].dt))
         # the z bias variance was opened (it is about 0.023 °/s squared before the step)
         assert cv[0][fa.fmq._P + 35] > math.radians(0.1) ** 2
+
+
+@pytest.mark.parametrize("seed", [21, 24])
+def test_fmq_learns_a_drawn_tilt_axis_gyro_bias_step_within_a_minute(seed):
+    """The campaign's drawn steps of seeds 21 (1.43 °/s on y) and 24 (1.32 °/s on y): the
+    accelerometer's low-passed tilt disagreement stays over the bias lock, so no sample updated the
+    bias, and the clock, watching only the field's heading, never opened it (back after 249 and
+    72 s).  It counts the tilt too: both back within 60 s, nothing silent (the campaign's own runs,
+    300 s after: the noise depends on the length)."""
+    x = _campaign_run("gyro_bias_step", "FMQ", start=60.0, after=300.0, seed=seed)
+    err, k0 = x["err"], x["k0"]
+    assert err[k0:].max() > 4.0                                  # the fault did what it says
+    back = C.back_after(err, x["k_end"], C.RATE)
+    assert back is not None and back <= 60.0, back
+    assert C.silent_share(err, x["sigma"], x["r"].status, k0) < 0.01
 
 
 #: a glitch about a horizontal axis: -17.4 rad/s on x for 0.134 s rolls the body by 134°

@@ -170,6 +170,8 @@ M = [
     ("fmq.py", "    xs[_EMEM] = e2 if e2 > m else m", "    xs[_EMEM] = e2"),
     ("fmq.py", "    e2 = xs[_EMEM]\n", "    e2 = innovation_variance(xs, _INNOV, 1.0)\n"),
     ("fmq.py", "    if xs[_BCLK] > prm[_BOPEN]:", "    if xs[_BCLK] > 2.0 * prm[_BOPEN]:"),
+    ("fmq.py", "    if not (head or t2 > c * c):", "    if not head:"),
+    ("fmq.py", "    t2 = a0 * a0 + a1 * a1 + a2 * a2", "    t2 = a1 * a1 + a2 * a2"),
     ("fmq.py", "    if not (hh > 0.0 and x * x > c * c * hh):", "    if not (hh > 0.0 and x * x > c * c):"),
     ("fmq.py", "            if xs[_P + 7 * j] < v:\n                xs[_P + 7 * j] = v", "            if xs[_P + 7 * j] < v:\n                pass"),
     # ------------------------------------------------------------- guard.py: the kept field and bias

@@ -111,11 +111,10 @@ REANCHOR_CHORD2 = 0.2679491924311228
 #: 2 - 2 cos 60°.  A specific force within ``acc_gate`` (30 %) of g leans from gravity by at most
 #: 40° under a horizontal acceleration (0.83 g); 60° of lean needs 1 g held for seconds
 TILT_REANCHOR_CHORD2 = 1.0
-#: tau_mag times this: how long the field's heading disagreement must exceed ``bias_lock`` before
-#: it is taken for a gyro bias (:func:`fmq_bias_clock`).  An attitude error the re-anchor leaves to
-#: the correction (under 30°, 0.52 rad) decays below the lock's 0.05 within tau_mag ln(10.5) =
-#: 2.35 tau_mag, plus the innovations' low-pass
-#: (:data:`~fieldahrs.gating.INNOV_TAU`)
+#: tau_mag times this: how long the field's heading disagreement or the accelerometer's must exceed
+#: ``bias_lock`` before it is taken for a gyro bias (:func:`fmq_bias_clock`).  An attitude error the
+#: re-anchor leaves to the correction (under 30°, 0.52 rad) decays below the lock's 0.05 within
+#: tau_mag ln(10.5) = 2.35 tau_mag, plus the innovations' low-pass (:data:`~fieldahrs.gating.INNOV_TAU`)
 BIAS_OPEN_TAUS = 3.0
 #: with ``rest``, the field's rows leave the gyro bias alone while its standard deviation (the
 #: vertical component's) is below this, rad/s (0.1 °/s): a field whose direction varies by a few
@@ -680,21 +679,30 @@ def fmq_bias_clock(xs, prm, vm, va, dt):
     :func:`fmq_innovations`: the heading part of the field's low-passed innovation ε, the rotation
     :math:`\hat v_m\times\varepsilon` about the vertical :math:`\hat v_a` (q's, in the body frame)
     scaled to an innovation, :math:`|(\hat v_m\times\varepsilon)\cdot\hat v_a|/h` with
-    :math:`h = \sqrt{1 - (\hat v_m\cdot\hat v_a)^2}` (for a heading error ψ both are ψh), compared
-    with ``bias_lock``.  While it is over, a clock runs; once it has run for
-    :data:`BIAS_OPEN_TAUS` tau_mag, a disagreement the attitude correction has not removed is a
-    gyro bias the lock kept out: the bias variances are opened to at least their prior
-    ``bias_std0``² (the cross terms kept, P stays positive definite) and the clock starts again.
+    :math:`h = \sqrt{1 - (\hat v_m\cdot\hat v_a)^2}` (for a heading error ψ both are ψh), and the
+    accelerometer's low-passed innovation :math:`\varepsilon_a` (for a tilt error θ,
+    :math:`|\varepsilon_a|` = θ), each compared with ``bias_lock``.  While either is over, a clock
+    runs; once it has run for :data:`BIAS_OPEN_TAUS` tau_mag, a disagreement the attitude
+    correction has not removed is a gyro bias the lock kept out: the bias variances are opened to
+    at least their prior ``bias_std0``² (the cross terms kept, P stays positive definite) and the
+    clock starts again.
 
-    Only the heading part: a tilt error the low-passed accelerometer carries (a translation) also
-    turns the field, but the accelerometer, not the gyro bias, is what is wrong then."""
+    Only the heading part of the field's innovation: a tilt error the low-passed accelerometer
+    carries (a translation) also turns the field, but the accelerometer, not the gyro bias, is what
+    is wrong then.  The accelerometer's own disagreement is a translation only while the vehicle
+    accelerates one way, which on a vehicle that turns and surges back and forth does not last
+    3 tau_mag; a gyro bias about a horizontal axis does (it tilts the attitude by about the bias
+    times tau_acc, over the lock for a bias above about 1 °/s)."""
     o = _INNOV + 3
     e0, e1, e2 = xs[o], xs[o + 1], xs[o + 2]
     x = (vm[1] * e2 - vm[2] * e1) * va[0] + (vm[2] * e0 - vm[0] * e2) * va[1] + (vm[0] * e1 - vm[1] * e0) * va[2]
     d = vm[0] * va[0] + vm[1] * va[1] + vm[2] * va[2]
     hh = 1.0 - d * d
+    a0, a1, a2 = xs[_INNOV], xs[_INNOV + 1], xs[_INNOV + 2]
+    t2 = a0 * a0 + a1 * a1 + a2 * a2            # theta^2, the tilt disagreement squared
     c = prm[_BLOCK]
-    if not (hh > 0.0 and x * x > c * c * hh):
+    head = hh > 0.0 and x * x > c * c * hh
+    if not (head or t2 > c * c):
         xs[_BCLK] = 0.0
         return
     xs[_BCLK] += dt

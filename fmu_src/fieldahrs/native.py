@@ -54,7 +54,7 @@ __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "
 from .layout import SIZES as _SIZES  # noqa: E402
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = (
     _SIZES[k] for k in ("FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"))
-KERNEL_VERSION = 19
+KERNEL_VERSION = 20
 #: runs per block of :func:`fm_lanes`'s state array (the kernel's FA_LANE_BLOCK, checked at load)
 LANE_BLOCK = 16
 

@@ -662,16 +662,18 @@ static void fa__fmq_tilt_reanchor(double *xs, const double *prm, double aux, dou
     fa__fmq_anchor(xs, prm, phi, theta, psi);
 }
 
-/* fmq.fmq_bias_clock: the heading part of the field's low-passed innovation over bias_lock for
- * BIAS_OPEN_TAUS tau_mag opens the bias variances to at least bias_std0^2 */
+/* fmq.fmq_bias_clock: the heading part of the field's low-passed innovation or the accelerometer's
+ * low-passed innovation over bias_lock for BIAS_OPEN_TAUS tau_mag opens the bias variances to at
+ * least bias_std0^2 */
 static void fa__fmq_bias_clock(double *xs, const double *prm, const double *vm, const double *va, double dt)
 {
-    const double *e = xs + FA_Q_INNOV + 3;
+    const double *e = xs + FA_Q_INNOV + 3, *ea = xs + FA_Q_INNOV;
     double x = (vm[1] * e[2] - vm[2] * e[1]) * va[0] + (vm[2] * e[0] - vm[0] * e[2]) * va[1] +
                (vm[0] * e[1] - vm[1] * e[0]) * va[2];
-    double d = vm[0] * va[0] + vm[1] * va[1] + vm[2] * va[2], hh = 1.0 - d * d, c = prm[FA_QP_BLOCK];
-    int j;
-    if (!(hh > 0.0 && x * x > c * c * hh)) {
+    double d = vm[0] * va[0] + vm[1] * va[1] + vm[2] * va[2], hh = 1.0 - d * d,
+           t2 = ea[0] * ea[0] + ea[1] * ea[1] + ea[2] * ea[2], c = prm[FA_QP_BLOCK];
+    int j, head = hh > 0.0 && x * x > c * c * hh;
+    if (!(head || t2 > c * c)) {
         xs[FA_Q_BCLK] = 0.0;
         return;
     }
