@@ -123,6 +123,11 @@ extern "C" {
  * block's doubles), so its members lie at the offsets less FA_<block>_BASE; tests/test_layout.py
  * compares the lot with fieldahrs/layout.py's reading of the same list. */
 #include "fieldahrs_layout.h"
+#if defined(_MSC_VER) && !defined(__cplusplus)
+#define FA__INLINE __inline
+#else
+#define FA__INLINE inline
+#endif
 enum { FA_NONE_END = 0 };
 #define FA__OFFSET_V(p, N, n, f, d) FA_##p##_##N, FA__##p##_##N##_LAST = FA_##p##_##N + (n) - 1,
 #define FA__OFFSET_S(p, N, f, d) FA_##p##_##N,
@@ -140,8 +145,29 @@ FA_LAYOUT_BLOCKS(FA__OFFSETS)
     typedef struct {                                                                                  \
         FA_LAYOUT_##blk(FA__MEMBER_V, FA__MEMBER_S)                                                   \
     } type;                                                                                           \
-    typedef char fa__##type##_unpadded[(sizeof(type) == FA_##blk##_SIZE * sizeof(double)) ? 1 : -1];
+    typedef char fa__##type##_unpadded[(sizeof(type) == FA_##blk##_SIZE * sizeof(double)) ? 1 : -1]; \
+    static FA__INLINE type *fa__block_##blk(double *v)                                                \
+    {                                                                                                 \
+        void *b = v + FA_##blk##_BASE;                                                                \
+        return (type *)b;                                                                             \
+    }                                                                                                 \
+    static FA__INLINE const type *fa__cblock_##blk(const double *v)                                   \
+    {                                                                                                 \
+        const void *b = v + FA_##blk##_BASE;                                                          \
+        return (const type *)b;                                                                       \
+    }
 FA_LAYOUT_BLOCKS(FA__STRUCT)
+/* FA_BLOCK(blk, v): the block blk of the vector v (double *) as its struct, FA_CBLOCK of a const
+ * vector: FA_BLOCK(FMQ_PARAM, prm)->tm2 is prm[FA_QP_TM2].  Valid C: each member is a double at the
+ * double the vector holds there, and an access by a struct lvalue to doubles is one by "an aggregate
+ * type that includes [double] among its members" (C99 6.5p7); gcc's type-based alias analysis
+ * agrees (a struct's alias set contains its members'), so mixing v[k] with the struct is safe under
+ * -fstrict-aliasing.  The pointer passes through a void * variable rather than one cast, which
+ * -Wstrict-aliasing=1 (any cast between unlike pointer types, "least accurate") would flag.  One
+ * rule: a vector is read through one block type at a place, never two overlaying the same doubles
+ * (FM's, CF's and NECF's states all start at 0): to gcc two structs of doubles do not alias. */
+#define FA_BLOCK(blk, v) fa__block_##blk(v)
+#define FA_CBLOCK(blk, v) fa__cblock_##blk(v)
 #define FA__VECTOR(size, last) size = FA_##last##_END,
 enum { FA_LAYOUT_VECTORS(FA__VECTOR) FA__VECTORS_END };
 /* the parts appended to the bias filter's vectors, by their older names */

@@ -144,10 +144,6 @@ FA_SETUP FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *b
     static const char *const pn[3] = {"P0[0]", "P0[1]", "P0[2]"};
     static const char *const rn[3] = {"gyro_range", "acc_range", "mag_range"};
     *which = "";
-    for (i = 0; i < FM_PARAM_SIZE; i++)
-        prm[i] = 0.0;
-    for (i = 0; i < BIAS_PARAM_SIZE; i++)
-        bprm[i] = 0.0;
     /* the checks of the Python constructors (checks._positive, _vec3; FA__CHECK above) */
     for (i = 0; i < 3; i++) {
         FA__CHECK(s->Q[i], qn[i], 1, 0);
@@ -186,49 +182,47 @@ FA_SETUP FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *b
         return FA_PRM_MAG_REF_ZERO;
     }
     /* FM._on_mag_ref / fm.horizontal_reference */
-    if (s->horizontal_mag) {
-        hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
-        if (hn < 1e-9) {
-            *which = "horizontal_mag";
-            return FA_PRM_NO_HORIZONTAL;
-        }
-        prm[FA_FM_MGH] = s->mag_ref[0] / hn;
-        prm[FA_FM_MGH + 1] = s->mag_ref[1] / hn;
-        prm[FA_FM_MGH + 2] = 0.0;
+    hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
+    if (s->horizontal_mag && hn < 1e-9) {
+        *which = "horizontal_mag";
+        return FA_PRM_NO_HORIZONTAL;
     }
-    /* FM._params() */
-    for (i = 0; i < 3; i++) {
-        prm[FA_FM_Q + i] = s->Q[i];
-        prm[FA_FM_P0 + i] = s->P0[i];
-        prm[FA_FM_MGU + i] = s->mag_ref[i] / n;
-        prm[FA_FM_RANGES + i] = s->ranges[i];
-    }
-    prm[FA_FM_QN] = s->q_no_gyro;
-    prm[FA_FM_RA] = s->r_acc;
-    prm[FA_FM_RM] = s->r_mag;
-    prm[FA_FM_HOR] = s->horizontal_mag ? 1.0 : 0.0;
-    prm[FA_FM_DECL] = fa_atan2(s->mag_ref[1], s->mag_ref[0]);
-    prm[FA_FM_GRAV] = s->gravity;
-    prm[FA_FM_ATOL] = s->acc_tol;
-    prm[FA_FM_DTMAX] = s->dt_max;
-    prm[FA_FM_COMP] = s->bias_compensation ? 1.0 : 0.0;
-    prm[FA_FM_DEGEN] = 1e-6 * (n * n);
-    prm[FA_FM_KEEP] = 1.0;
-    prm[FA_FM_GCHI] = gb;                            /* Estimator._set_gate: gate_bound(gate, 3) */
-    prm[FA_FM_GTO] = s->gate_timeout;
-    prm[FA_FM_MG2] = n * n;                          /* self._mg_norm * self._mg_norm */
-    prm[FA_FM_GSY] = s->gate_sync * s->gate_sync;    /* self.gate_sync * self.gate_sync */
-    /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0): bias_std0 stored squared */
-    bprm[FA_B_QF] = s->bias_q_field;
-    bprm[FA_B_QB] = s->bias_q_bias;
-    bprm[FA_B_R] = s->bias_r;
-    bprm[FA_B_VB0] = s->bias_std0 * s->bias_std0;
-    for (i = 0; i < 3; i++)
-        bprm[FA_B_B0 + i] = s->bias0[i];
-    /* MagBiasKF.gate, gate_timeout, gate_sync setters */
-    bprm[FA_B_GATE] = gb;
-    bprm[FA_B_GTO] = s->gate_timeout;
-    bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
+    /* FM._params(), written whole (its slots not named here zero; the structs overlaying the
+     * vectors: fieldahrs_kernel.h) */
+    *FA_BLOCK(FM_PARAM, prm) = (fa_fm_param){
+        .q = {s->Q[0], s->Q[1], s->Q[2]},
+        .qn = s->q_no_gyro,
+        .p0 = {s->P0[0], s->P0[1], s->P0[2]},
+        .ra = s->r_acc,
+        .rm = s->r_mag,
+        .hor = s->horizontal_mag ? 1.0 : 0.0,
+        .mgu = {s->mag_ref[0] / n, s->mag_ref[1] / n, s->mag_ref[2] / n},
+        .mgh = {s->horizontal_mag ? s->mag_ref[0] / hn : 0.0, s->horizontal_mag ? s->mag_ref[1] / hn : 0.0, 0.0},
+        .decl = fa_atan2(s->mag_ref[1], s->mag_ref[0]),
+        .grav = s->gravity,
+        .atol = s->acc_tol,
+        .dtmax = s->dt_max,
+        .ranges = {s->ranges[0], s->ranges[1], s->ranges[2]},
+        .comp = s->bias_compensation ? 1.0 : 0.0,
+        .degen = 1e-6 * (n * n),
+        .keep = 1.0,
+        .gchi = gb,                         /* Estimator._set_gate: gate_bound(gate, 3) */
+        .gto = s->gate_timeout,
+        .mg2 = n * n,                       /* self._mg_norm * self._mg_norm */
+        .gsy = s->gate_sync * s->gate_sync, /* self.gate_sync * self.gate_sync */
+    };
+    /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0), bias_std0 stored squared; its gate,
+     * gate_timeout, gate_sync setters */
+    *FA_BLOCK(BIAS_PARAM, bprm) = (fa_bias_param){
+        .qf = s->bias_q_field,
+        .qb = s->bias_q_bias,
+        .r = s->bias_r,
+        .vb0 = s->bias_std0 * s->bias_std0,
+        .b0 = {s->bias0[0], s->bias0[1], s->bias0[2]},
+        .gate = gb,
+        .gto = s->gate_timeout,
+        .gsync = s->gate_sync * s->gate_sync,
+    };
     fa_guard_params(bprm, n); /* Estimator.set_mag_ref: guard.guard_params, plausible.plausible_params */
     fa_plausible_params(bprm, s->mag_ref[2] / n);
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
@@ -236,17 +230,13 @@ FA_SETUP FA_API int fa_fm_params(const fa_fm_settings *s, double *prm, double *b
 
 FA_SETUP FA_API int fa_fm_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0)
 {
-    int i;
-    double P0[3];
+    fa_fm_state *x = FA_BLOCK(FM_STATE, xs);
     fa_bias_reset(bs, bprm);
-    for (i = 0; i < FM_STATE_SIZE; i++)
-        xs[i] = 0.0;
-    for (i = 0; i < 3; i++)
-        P0[i] = prm[FA_FM_P0 + i];
-    fa_prior_covariance(P0, xs + FA_FM_PP);
+    *x = (fa_fm_state){0};
+    fa_prior_covariance(FA_CBLOCK(FM_PARAM, prm)->p0, x->pp);
     if (x0 != NULL) {
-        fa_initial_state(x0[0], x0[1], x0[2], xs);
-        xs[FA_FM_INIT] = 1.0;
+        fa_initial_state(x0[0], x0[1], x0[2], x->x);
+        x->init = 1.0;
     }
     return FA_NOT_INITIALISED;
 }

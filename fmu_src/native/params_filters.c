@@ -9,6 +9,7 @@
 static int fa__header_params(const fa_fm_settings *s, int euler, double *prm, double *bprm, const char **which)
 {
     fa_fm_settings c = *s;
+    fa_fm_param *h = FA_BLOCK(FM_PARAM, prm);
     int rc, i;
     c.r_acc = c.r_mag = 1.0;
     c.horizontal_mag = 0;
@@ -22,14 +23,12 @@ static int fa__header_params(const fa_fm_settings *s, int euler, double *prm, do
     rc = fa_fm_params(&c, prm, bprm, which);
     if (rc != FA_PRM_OK)
         return rc;
-    prm[FA_FM_RA] = prm[FA_FM_RM] = prm[FA_FM_HOR] = 0.0;
-    for (i = 0; i < 3; i++) {
-        prm[FA_FM_MGH + i] = 0.0;
-        if (!euler)
-            prm[FA_FM_Q + i] = prm[FA_FM_P0 + i] = 0.0;
+    h->ra = h->rm = h->hor = 0.0; /* fa_fm_params gave mgh zeros (horizontal_mag 0) */
+    if (!euler) {
+        for (i = 0; i < 3; i++)
+            h->q[i] = h->p0[i] = 0.0;
+        h->qn = 0.0;
     }
-    if (!euler)
-        prm[FA_FM_QN] = 0.0;
     return FA_PRM_OK;
 }
 
@@ -43,10 +42,8 @@ FA_SETUP FA_API void fa_ekf_settings_default(fa_ekf_settings *s)
 
 FA_SETUP FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double *bprm, const char **which)
 {
-    int rc, i;
+    int rc;
     *which = "";
-    for (i = FM_PARAM_SIZE; i < EKF_PARAM_SIZE; i++)
-        prm[i] = 0.0;
     /* EKF.__init__ checks its variances first */
     if ((rc = fa__check(s->r_roll, "r_roll", 0, 0, which)) || (rc = fa__check(s->r_pitch, "r_pitch", 0, 0, which)) ||
         (rc = fa__check(s->r_yaw, "r_yaw", 0, 0, which)))
@@ -54,11 +51,11 @@ FA_SETUP FA_API int fa_ekf_params(const fa_ekf_settings *s, double *prm, double 
     rc = fa__header_params(&s->base, 1, prm, bprm, which);
     if (rc != FA_PRM_OK)
         return rc;
-    prm[FA_EKF_R] = s->r_roll;
-    prm[FA_EKF_R + 1] = s->r_pitch;
-    prm[FA_EKF_R + 2] = s->r_yaw;
-    prm[FA_EKF_GB1] = fa_gate_bound(s->base.gate_alpha, 1); /* EulerFilter._set_gate */
-    prm[FA_EKF_GB2] = fa_gate_bound(s->base.gate_alpha, 2);
+    *FA_BLOCK(EKF_PARAM, prm) = (fa_ekf_param){
+        .r = {s->r_roll, s->r_pitch, s->r_yaw},
+        .gb1 = fa_gate_bound(s->base.gate_alpha, 1), /* EulerFilter._set_gate */
+        .gb2 = fa_gate_bound(s->base.gate_alpha, 2),
+    };
     return FA_PRM_OK;
 }
 
@@ -77,13 +74,12 @@ FA_SETUP FA_API int fa_cf_params(const fa_cf_settings *s, double *prm, double *b
 {
     int rc;
     *which = "";
-    prm[FA_CF_TAU] = 0.0;
     if ((rc = fa__check(s->tau, "tau", 0, 0, which)))
         return rc;
     rc = fa__header_params(&s->base, 1, prm, bprm, which);
     if (rc != FA_PRM_OK)
         return rc;
-    prm[FA_CF_TAU] = s->tau;
+    FA_BLOCK(CF_PARAM, prm)->tau = s->tau;
     return FA_PRM_OK;
 }
 
@@ -98,11 +94,10 @@ FA_SETUP FA_API void fa_necf_settings_default(fa_necf_settings *s)
 
 FA_SETUP FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, double *bprm, const char **which)
 {
-    int rc, i;
+    int rc;
     double hn;
+    fa_fm_param *h = FA_BLOCK(FM_PARAM, prm);
     *which = "";
-    for (i = FM_PARAM_SIZE; i < NECF_PARAM_SIZE; i++)
-        prm[i] = 0.0;
     if ((rc = fa__check(s->kp, "kp", 1, 0, which)) || (rc = fa__check(s->ki, "ki", 1, 0, which)) ||
         (rc = fa__check(s->k_acc, "k_acc", 1, 0, which)) || (rc = fa__check(s->k_mag, "k_mag", 1, 0, which)))
         return rc;
@@ -115,13 +110,15 @@ FA_SETUP FA_API int fa_necf_params(const fa_necf_settings *s, double *prm, doubl
         *which = "mag_ref";
         return FA_PRM_NO_HORIZONTAL;
     }
-    prm[FA_FM_MGH] = s->base.mag_ref[0] / hn;
-    prm[FA_FM_MGH + 1] = s->base.mag_ref[1] / hn;
-    prm[FA_FM_MGH + 2] = 0.0;
-    prm[FA_NECF_KP] = s->kp;
-    prm[FA_NECF_KI] = s->ki;
-    prm[FA_NECF_KACC] = s->k_acc;
-    prm[FA_NECF_KMAG] = s->k_mag;
+    h->mgh[0] = s->base.mag_ref[0] / hn;
+    h->mgh[1] = s->base.mag_ref[1] / hn;
+    h->mgh[2] = 0.0;
+    *FA_BLOCK(NECF_PARAM, prm) = (fa_necf_param){
+        .kp = s->kp,
+        .ki = s->ki,
+        .kacc = s->k_acc,
+        .kmag = s->k_mag,
+    };
     return FA_PRM_OK;
 }
 

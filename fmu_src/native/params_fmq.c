@@ -75,19 +75,11 @@ FA_SETUP FA_API void fa_fmq_settings_default(fa_fmq_settings *s)
 FA_SETUP FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double *eprm, double *rprm, double *bprm,
                          const char **which)
 {
-    double n, gb, mgu2;
-    int i, has_rest = s->rest && s->gyro_bias;
+    double n, hn, gb, dip;
+    int i, has_rest = s->rest && s->gyro_bias, hor = s->horizontal_mag || s->horizontal_until_confident;
     static const char *const pn[3] = {"P0[0]", "P0[1]", "P0[2]"};
     static const char *const rn[3] = {"gyro_range", "acc_range", "mag_range"};
     *which = "";
-    for (i = 0; i < FMQ_PARAM_SIZE; i++)
-        prm[i] = 0.0;
-    for (i = 0; i < ELLIPSOID_PARAM_SIZE; i++)
-        eprm[i] = 0.0;
-    for (i = 0; i < REST_PARAM_SIZE; i++)
-        rprm[i] = 0.0;
-    for (i = 0; i < BIAS_PARAM_SIZE; i++)
-        bprm[i] = 0.0;
     /* checks._positive, in the order of the Python constructors (FMQ's own, the ellipsoid fit's,
      * the rest detector's, then Estimator's and the bias filter's) */
     FA__CHECK(s->gyro_noise, "gyro_noise", 0, 0);
@@ -167,101 +159,97 @@ FA_SETUP FA_API int fa_fmq_params(const fa_fmq_settings *s, double *prm, double 
         *which = "gate";
         return FA_PRM_NOT_PROBABILITY;
     }
-    /* Estimator.set_mag_ref */
+    /* Estimator.set_mag_ref, FMQ._on_mag_ref (the unit horizontal reference with either horizontal
+     * setting) */
     n = fa_norm3(s->mag_ref);
     if (n < 1e-9) {
         *which = "mag_ref";
         return FA_PRM_MAG_REF_ZERO;
     }
-    for (i = 0; i < 3; i++)
-        prm[FA_QP_MGU + i] = s->mag_ref[i] / n;
-    prm[FA_QP_DECL] = fa_atan2(s->mag_ref[1], s->mag_ref[0]);
-    prm[FA_QP_MGN] = n;
-    prm[FA_QP_DEGEN] = 1e-6 * (n * n);
-    /* FMQ._on_mag_ref */
-    if (s->horizontal_mag || s->horizontal_until_confident) {
-        double hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
-        if (hn < 1e-9) {
-            *which = "horizontal_mag";
-            return FA_PRM_NO_HORIZONTAL;
-        }
-        prm[FA_QP_MGH] = s->mag_ref[0] / hn;
-        prm[FA_QP_MGH + 1] = s->mag_ref[1] / hn;
-        prm[FA_QP_MGH + 2] = 0.0;
+    hn = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
+    if (hor && hn < 1e-9) {
+        *which = "horizontal_mag";
+        return FA_PRM_NO_HORIZONTAL;
     }
-    mgu2 = prm[FA_QP_MGU + 2];
-    mgu2 = mgu2 < 1.0 ? mgu2 : 1.0;          /* min(1.0, x) */
-    mgu2 = mgu2 > -1.0 ? mgu2 : -1.0;        /* max(-1.0, x) */
-    prm[FA_QP_DIPREF] = fa_asin(mgu2);
-    prm[FA_QP_MGHN] = fa_norm2(s->mag_ref[0], s->mag_ref[1]);
-    /* FMQ._params() */
-    prm[FA_QP_GRAV] = s->gravity;
-    prm[FA_QP_ATOL] = s->acc_tol;
-    prm[FA_QP_DTMAX] = s->dt_max;
-    for (i = 0; i < 3; i++) {
-        prm[FA_QP_RANGES + i] = s->ranges[i];
-        prm[FA_QP_P0 + i] = s->P0[i];
-    }
-    prm[FA_QP_COMP] = s->bias_compensation ? 1.0 : 0.0;
-    prm[FA_QP_NS] = s->gyro_bias ? 6.0 : 3.0;
-    prm[FA_QP_GN2] = s->gyro_noise * s->gyro_noise;
-    prm[FA_QP_GBN2] = s->gyro_bias_noise * s->gyro_bias_noise;
-    prm[FA_QP_TA2] = s->tau_acc * s->tau_acc;
-    prm[FA_QP_TM2] = s->tau_mag * s->tau_mag;
-    prm[FA_QP_AGATE] = s->acc_gate;
-    prm[FA_QP_ASOFT] = s->acc_soft;
-    prm[FA_QP_MNGATE] = s->mag_norm_gate;
-    prm[FA_QP_MDGATE] = s->mag_dip_gate;
-    prm[FA_QP_MNSOFT] = s->mag_norm_soft;
-    prm[FA_QP_MDSOFT] = s->mag_dip_soft;
-    prm[FA_QP_VB0] = s->bias_std0 * s->bias_std0;
-    prm[FA_QP_CONF2] = s->bias_confidence * s->bias_confidence;
-    prm[FA_QP_ALP] = s->acc_lowpass;
-    prm[FA_QP_BLOCK] = s->bias_lock;
-    prm[FA_QP_FLOOR] = s->bias_floor * n;
-    prm[FA_QP_HOLDT] = s->acc_hold * s->acc_lowpass;
-    prm[FA_QP_ALST] = s->acc_lowpass / (double)s->acc_lowpass_order;
-    prm[FA_QP_AL2] = s->acc_lowpass_order == 2 ? 1.0 : 0.0;
-    prm[FA_QP_BDIR] = s->bias_directions ? 1.0 : 0.0;
-    prm[FA_QP_HUC] = s->horizontal_until_confident ? 1.0 : 0.0;
-    prm[FA_QP_HAS_ELL] = s->ellipsoid ? 1.0 : 0.0;
-    prm[FA_QP_HAS_REST] = has_rest ? 1.0 : 0.0;
-    prm[FA_QP_MDELAY] = s->mag_delay;
-    prm[FA_QP_HISTEP] = s->hard_iron_step ? 1.0 : 0.0;
-    prm[FA_QP_RHOLD] = s->rest_hold ? 1.0 : 0.0;
-    prm[FA_QP_RBS2] = s->rest_bias_std * s->rest_bias_std;
-    prm[FA_QP_RGN2] = s->rest_gyro_noise * s->rest_gyro_noise;
-    prm[FA_QP_HOR] = s->horizontal_mag ? 1.0 : 0.0;
-    prm[FA_QP_RANC2] = gb < INFINITY ? FA_FMQ_REANCHOR_CHORD2 : INFINITY; /* gate=False: never */
-    prm[FA_QP_RGTO] = s->gate_timeout;
-    prm[FA_QP_BOPEN] = FA_FMQ_BIAS_OPEN_TAUS * s->tau_mag;
-    /* EllipsoidFit._params(), RestDetector._params() */
-    if (s->ellipsoid) {
-        eprm[FA_E_PRIOR2] = s->ell_prior * s->ell_prior;
-        eprm[FA_E_MINRATE] = s->ell_min_rate;
-        eprm[FA_E_WARM] = s->ell_warm_time;
-        eprm[FA_E_RATIO2] = s->ell_max_ratio * s->ell_max_ratio;
-        eprm[FA_E_MINEXC] = s->ell_min_excitation;
-        eprm[FA_E_RESGATE] = s->ell_residual_gate;
-        eprm[FA_E_DRIFT2] = s->ell_max_drift * s->ell_max_drift;
-    }
-    if (has_rest) {
-        rprm[FA_R_TAU] = s->rest_tau;
-        rprm[FA_R_GTH2] = s->rest_gyro_th * s->rest_gyro_th;
-        rprm[FA_R_ATH2] = s->rest_acc_th * s->rest_acc_th;
-        rprm[FA_R_MINT] = s->rest_min_time;
-        rprm[FA_R_CLIP] = s->rest_bias_clip;
-    }
+    dip = s->mag_ref[2] / n;
+    dip = dip < 1.0 ? dip : 1.0;    /* min(1.0, x) */
+    dip = dip > -1.0 ? dip : -1.0;  /* max(-1.0, x) */
+    /* FMQ._params(); each vector is written whole, its slots not named here zero (FA_BLOCK: fieldahrs_kernel.h) */
+    *FA_BLOCK(FMQ_PARAM, prm) = (fa_fmq_param){
+        .grav = s->gravity,
+        .atol = s->acc_tol,
+        .dtmax = s->dt_max,
+        .ranges = {s->ranges[0], s->ranges[1], s->ranges[2]},
+        .comp = s->bias_compensation ? 1.0 : 0.0,
+        .degen = 1e-6 * (n * n),
+        .ns = s->gyro_bias ? 6.0 : 3.0,
+        .gn2 = s->gyro_noise * s->gyro_noise,
+        .gbn2 = s->gyro_bias_noise * s->gyro_bias_noise,
+        .ta2 = s->tau_acc * s->tau_acc,
+        .tm2 = s->tau_mag * s->tau_mag,
+        .agate = s->acc_gate,
+        .asoft = s->acc_soft,
+        .mngate = s->mag_norm_gate,
+        .mdgate = s->mag_dip_gate,
+        .mnsoft = s->mag_norm_soft,
+        .mdsoft = s->mag_dip_soft,
+        .p0 = {s->P0[0], s->P0[1], s->P0[2]},
+        .vb0 = s->bias_std0 * s->bias_std0,
+        .conf2 = s->bias_confidence * s->bias_confidence,
+        .alp = s->acc_lowpass,
+        .block = s->bias_lock,
+        .floor = s->bias_floor * n,
+        .holdt = s->acc_hold * s->acc_lowpass,
+        .bdir = s->bias_directions ? 1.0 : 0.0,
+        .huc = s->horizontal_until_confident ? 1.0 : 0.0,
+        .has_ell = s->ellipsoid ? 1.0 : 0.0,
+        .has_rest = has_rest ? 1.0 : 0.0,
+        .mdelay = s->mag_delay,
+        .histep = s->hard_iron_step ? 1.0 : 0.0,
+        .rhold = s->rest_hold ? 1.0 : 0.0,
+        .rbs2 = s->rest_bias_std * s->rest_bias_std,
+        .rgn2 = s->rest_gyro_noise * s->rest_gyro_noise,
+        .hor = s->horizontal_mag ? 1.0 : 0.0,
+        .mgu = {s->mag_ref[0] / n, s->mag_ref[1] / n, s->mag_ref[2] / n},
+        .mgh = {hor ? s->mag_ref[0] / hn : 0.0, hor ? s->mag_ref[1] / hn : 0.0, 0.0},
+        .dipref = fa_asin(dip),
+        .mghn = hn,
+        .mgn = n,
+        .decl = fa_atan2(s->mag_ref[1], s->mag_ref[0]),
+        .alst = s->acc_lowpass / (double)s->acc_lowpass_order,
+        .al2 = s->acc_lowpass_order == 2 ? 1.0 : 0.0,
+        .ranc2 = gb < INFINITY ? FA_FMQ_REANCHOR_CHORD2 : INFINITY, /* gate=False: never */
+        .rgto = s->gate_timeout,
+        .bopen = FA_FMQ_BIAS_OPEN_TAUS * s->tau_mag,
+    };
+    /* EllipsoidFit._params(), RestDetector._params(): zeros without them */
+    *FA_BLOCK(ELLIPSOID_PARAM, eprm) = s->ellipsoid ? (fa_ellipsoid_param){
+        .prior2 = s->ell_prior * s->ell_prior,
+        .minrate = s->ell_min_rate,
+        .warm = s->ell_warm_time,
+        .ratio2 = s->ell_max_ratio * s->ell_max_ratio,
+        .minexc = s->ell_min_excitation,
+        .resgate = s->ell_residual_gate,
+        .drift2 = s->ell_max_drift * s->ell_max_drift,
+    } : (fa_ellipsoid_param){0};
+    *FA_BLOCK(REST_PARAM, rprm) = has_rest ? (fa_rest_param){
+        .tau = s->rest_tau,
+        .gth2 = s->rest_gyro_th * s->rest_gyro_th,
+        .ath2 = s->rest_acc_th * s->rest_acc_th,
+        .mint = s->rest_min_time,
+        .clip = s->rest_bias_clip,
+    } : (fa_rest_param){0};
     /* MagBiasKF(q_field, q_bias, r, bias0, bias_std0, gate, gate_timeout, gate_sync) */
-    bprm[FA_B_QF] = s->bias_q_field;
-    bprm[FA_B_QB] = s->bias_q_bias;
-    bprm[FA_B_R] = s->bias_r;
-    bprm[FA_B_VB0] = s->bias_filter_std0 * s->bias_filter_std0;
-    for (i = 0; i < 3; i++)
-        bprm[FA_B_B0 + i] = s->bias0[i];
-    bprm[FA_B_GATE] = gb;
-    bprm[FA_B_GTO] = s->gate_timeout;
-    bprm[FA_B_GSYNC] = s->gate_sync * s->gate_sync;
+    *FA_BLOCK(BIAS_PARAM, bprm) = (fa_bias_param){
+        .qf = s->bias_q_field,
+        .qb = s->bias_q_bias,
+        .r = s->bias_r,
+        .vb0 = s->bias_filter_std0 * s->bias_filter_std0,
+        .b0 = {s->bias0[0], s->bias0[1], s->bias0[2]},
+        .gate = gb,
+        .gto = s->gate_timeout,
+        .gsync = s->gate_sync * s->gate_sync,
+    };
     fa_guard_params(bprm, n); /* Estimator.set_mag_ref: guard.guard_params, plausible.plausible_params */
     fa_plausible_params(bprm, s->mag_ref[2] / n);
     return fa__stale_settings(bprm, s->stale_time, s->stale_angle, which);
