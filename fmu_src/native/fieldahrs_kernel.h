@@ -476,6 +476,15 @@ typedef struct {
 } fa_front;
 /* the front of FM, EKF, SR, CF and NECF: the common header, no hooks */
 static const fa_front fa_plain_front = {FA_FM_INIT, FA_FM_GRAV, FA_FM_DECL, -1, 0, 0, 0};
+/* a method's parts (front.sample's lost .. correct arguments), one constant struct per method */
+typedef struct {
+    fa_lost_fn lost;       /* an unusable dt: what the method forgets (fa_lost_nothing: nothing) */
+    fa_init_fn init;       /* the first usable fields: initialise at their attitude */
+    fa_gap_fn gap;         /* a step over dt_max: the method's gap */
+    fa_predict_fn predict; /* a usable rate: the prediction */
+    fa_hold_fn hold;       /* no usable rate: the hold */
+    fa_correct_fn correct; /* the correction with the checked, compensated fields */
+} fa_parts;
 typedef int (*fa_step_fn)(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                           double gz, double ax, double ay, double az, double mx, double my, double mz, double dt);
 typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *prm, double *out);
@@ -485,13 +494,11 @@ typedef void (*fa_outputs_fn)(const double *xs, const double *bs, const double *
  * correction), in filters.c (the sequence of every method, FMQ's too; described once, in
  * front.sample's docstring) */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
-                      double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
-                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt, const fa_parts *pt,
                       const fa_front *fe, void *ctx);
 FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                                      double gz, double ax, double ay, double az, double mx, double my, double mz,
-                                     double dt, fa_lost_fn lost, fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict,
-                                     fa_hold_fn hold, fa_correct_fn correct, const fa_front *fe, void *ctx);
+                                     double dt, const fa_parts *pt, const fa_front *fe, void *ctx);
 FA_FUNC void fa_lost_nothing(double *xs);
 FA_FUNC double fa_rate2(double gx, double gy, double gz);
 FA_FUNC int fa_sample_step_out(fa_step_fn step, fa_outputs_fn outputs, double *xs, double *bs, const double *prm,

@@ -18,8 +18,7 @@ typedef struct {
  * checks (an unusable dt: the sample ignored), the bias filter's prediction, the method's gap,
  * predict or hold; what fa_sample_update needs of it into *pd */
 FA_FUNC void fa_sample_predict(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
-                               double gz, double dt, fa_lost_fn lost, fa_gap_fn gap, fa_predict_fn predict,
-                               fa_hold_fn hold, const fa_front *fe, fa_pending *pd)
+                               double gz, double dt, const fa_parts *pt, const fa_front *fe, fa_pending *pd)
 {
     const double *h = prm + fe->head; /* gravity, acc_tol, dt_max, ranges (3), compensation, degenerate |m|^2 */
     int st, dt_ok, g_ok, use_g, comp, stale = 0;
@@ -34,7 +33,7 @@ FA_FUNC void fa_sample_predict(double *xs, double *bs, const double *prm, const 
     if (!dt_ok) {
         if (comp)
             fa_bias_lose_track(bs);
-        lost(xs);
+        pt->lost(xs);
         pd->st = st | (xs[fe->init] != 0.0 ? 0 : FA_NOT_INITIALISED);
         pd->dt_ok = pd->use_g = 0;
         pd->g[0] = pd->g[1] = pd->g[2] = pd->w[0] = pd->w[1] = pd->w[2] = pd->dtc = pd->w2 = 0.0;
@@ -55,11 +54,11 @@ FA_FUNC void fa_sample_predict(double *xs, double *bs, const double *prm, const 
     dtc = 0.0;
     if (xs[fe->init] != 0.0) {
         if (st & FA_DT_GAP)
-            dtc = gap(xs, prm, dt);
+            dtc = pt->gap(xs, prm, dt);
         else if (g_ok)
-            dtc = predict(xs, prm, gx, gy, gz, dt);
+            dtc = pt->predict(xs, prm, gx, gy, gz, dt);
         else
-            dtc = hold(xs, prm, dt);
+            dtc = pt->hold(xs, prm, dt);
     }
     pd->st = st;
     pd->dt_ok = 1;
@@ -78,8 +77,8 @@ FA_FUNC void fa_sample_predict(double *xs, double *bs, const double *prm, const 
  * *pd: the plausibility test, the stale-field test, the field checks, the bias filter's update and
  * eq. (20), then the initialisation or the method's correct; returns the status bits */
 FA_FUNC int fa_sample_update(double *xs, double *bs, const double *prm, const double *bprm, const fa_pending *pd,
-                             double ax, double ay, double az, double mx, double my, double mz, fa_init_fn init,
-                             fa_correct_fn correct, const fa_front *fe, void *ctx)
+                             double ax, double ay, double az, double mx, double my, double mz, const fa_parts *pt,
+                             const fa_front *fe, void *ctx)
 {
     const double *h = prm + fe->head;
     double gx = pd->g[0], gy = pd->g[1], gz = pd->g[2], dt = pd->dt, au[3], a_norm, cx, cy, cz;
@@ -132,30 +131,28 @@ FA_FUNC int fa_sample_update(double *xs, double *bs, const double *prm, const do
             m[0] = cx;
             m[1] = cy;
             m[2] = cz;
-            init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[fe->decl]));
+            pt->init(xs, prm, phi, theta, fa_tilt_yaw(phi, theta, m, prm[fe->decl]));
         } else {
             st |= FA_NOT_INITIALISED;
         }
         return st;
     }
-    return st | correct(xs, bs, prm, pd->dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, pd->w2, ctx);
+    return st | pt->correct(xs, bs, prm, pd->dtc, a_ok, au[0], au[1], au[2], mc_ok, cx, cy, cz, pd->w2, ctx);
 }
 
-/* front.sample: one sample of a method on its flat vectors, the method's parts passed as functions,
- * where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
+/* front.sample: one sample of a method on its flat vectors, the method's parts in pt, where its vectors keep what the front-end reads (and its optional hooks) in fe, and ctx passed
  * through to the parts that take it; returns the status bits.  As the Python, its two halves in
  * turn: fa_sample_predict (the bias filter's prediction, then the method's) and fa_sample_update
  * (the bias filter's update and eq. 20, then the method's correction).  In the one-unit build the
  * three are inlined (always_inline) into each method's step with its parts and fe as constants, so
  * that gcc calls (and inlines) them directly and drops the branches of the hooks a method has not. */
 FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
-                      double ax, double ay, double az, double mx, double my, double mz, double dt, fa_lost_fn lost,
-                      fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict, fa_hold_fn hold, fa_correct_fn correct,
+                      double ax, double ay, double az, double mx, double my, double mz, double dt, const fa_parts *pt,
                       const fa_front *fe, void *ctx)
 {
     fa_pending pending;
-    fa_sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, lost, gap, predict, hold, fe, &pending);
-    return fa_sample_update(xs, bs, prm, bprm, &pending, ax, ay, az, mx, my, mz, init, correct, fe, ctx);
+    fa_sample_predict(xs, bs, prm, bprm, gx, gy, gz, dt, pt, fe, &pending);
+    return fa_sample_update(xs, bs, prm, bprm, &pending, ax, ay, az, mx, my, mz, pt, fe, ctx);
 }
 
 /* front.sample for EKF, SR, CF and NECF: in the compact build (the native FMU, whose binary must stay
@@ -163,11 +160,9 @@ FA_FUNC int fa_sample(double *xs, double *bs, const double *prm, const double *b
  * (their speed is measured); elsewhere it is fa_sample inlined */
 FA_OUTLINE_FUNC int fa_sample_shared(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                                      double gz, double ax, double ay, double az, double mx, double my, double mz,
-                                     double dt, fa_lost_fn lost, fa_init_fn init, fa_gap_fn gap, fa_predict_fn predict,
-                                     fa_hold_fn hold, fa_correct_fn correct, const fa_front *fe, void *ctx)
+                                     double dt, const fa_parts *pt, const fa_front *fe, void *ctx)
 {
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, lost, init, gap, predict, hold, correct,
-                     fe, ctx);
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, pt, fe, ctx);
 }
 
 /* front.sample's |w|² of a usable rate (the correction's timing variance) */
@@ -585,12 +580,14 @@ FA_FUNC int fa_ekf_correct(double *xs, const double *bs, const double *prm, doub
                            hy ? 1 : 0);
 }
 
+static const fa_parts fa_ekf_parts = {fa_euler_lost, fa_euler_init, fa_euler_gap, fa_libm_predict, fa_euler_hold,
+                                      fa_ekf_correct};
+
 FA_API int fa_ekf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                        double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_ekf_correct,
-                     &fa_plain_front, 0);
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_ekf_parts, &fa_plain_front,
+                            0);
 }
 
 FA_API void fa_ekf_outputs(const double *xs, const double *bs, const double *prm, double *out)
@@ -667,12 +664,14 @@ FA_FUNC int fa_sr_correct(double *xs, const double *bs, const double *prm, doubl
                            hy ? 1 : 0);
 }
 
+static const fa_parts fa_sr_parts = {fa_euler_lost, fa_euler_init, fa_euler_gap, fa_libm_predict, fa_euler_hold,
+                                     fa_sr_correct};
+
 FA_API int fa_sr_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_euler_gap, fa_libm_predict, fa_euler_hold, fa_sr_correct,
-                     &fa_plain_front, 0);
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_sr_parts, &fa_plain_front,
+                            0);
 }
 
 FA_API void fa_sr_outputs(const double *xs, const double *bs, const double *prm, double *out)
@@ -764,12 +763,14 @@ FA_FUNC int fa_cf_correct(double *xs, const double *bs, const double *prm, doubl
     return st;
 }
 
+static const fa_parts fa_cf_parts = {fa_lost_nothing, fa_euler_init, fa_cf_gap, fa_cf_predict, fa_cf_hold,
+                                     fa_cf_correct};
+
 FA_API int fa_cf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                       double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_euler_init,
-                     fa_cf_gap, fa_cf_predict, fa_cf_hold, fa_cf_correct,
-                     &fa_plain_front, 0);
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_cf_parts, &fa_plain_front,
+                            0);
 }
 
 /* cf.cf_outputs: the standard deviations 0 (no covariance) */

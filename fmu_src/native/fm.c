@@ -313,13 +313,15 @@ FA_FUNC double fa_fm_predict(double *xs, const double *prm, double gx, double gy
     return fa_euler_predict(xs, prm, gx, gy, gz, dt, 0);
 }
 
+/* FM's parts of the front-end */
+static const fa_parts fa_fm_parts = {fa_euler_lost, fa_euler_init, fa_fm_gap, fa_fm_predict, fa_euler_hold,
+                                     fa_fm_correct};
+
 /* fm.fm_step: the front-end (fa_sample, filters.c) with FM's parts; returns the status bits */
 FA_API FA_FLATTEN int fa_fm_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy, double gz,
                double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_euler_lost, fa_euler_init,
-                     fa_fm_gap, fa_fm_predict, fa_euler_hold, fa_fm_correct,
-                     &fa_plain_front, 0);
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_fm_parts, &fa_plain_front, 0);
 }
 
 /* fm.fm_outputs (= euler.euler_outputs): roll, pitch, yaw, quaternion, bias (zeros without compensation), std from P */

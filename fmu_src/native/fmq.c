@@ -857,6 +857,8 @@ FA_FUNC int fa_fmq_correct(double *xs, const double *bs, const double *prm, doub
 /* fmq.FMQ_FRONT: where FMQ's vectors keep what the front-end reads, and its hooks */
 static const fa_front fa_fmq_front = {FA_Q_INIT, FA_QP_GRAV, FA_QP_DECL, FA_Q_ANORM, fa_fmq_gyro_for_bias,
                                       fa_fmq_mag_sample, fa_fmq_bias_applied};
+static const fa_parts fa_fmq_parts = {fa_lost_nothing, fa_fmq_init, fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro,
+                                      fa_fmq_correct};
 
 /* fmq.fmq_step: the front-end (fa_sample, filters.c) with FMQ's parts; returns the status bits */
 FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs, const double *prm, const double *eprm,
@@ -868,8 +870,7 @@ FA_API FA_FLATTEN int fa_fmq_step(double *xs, double *es, double *rs, double *bs
     ctx.rs = rs;
     ctx.eprm = eprm;
     ctx.rprm = rprm;
-    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_fmq_init,
-                     fa_fmq_gap, fa_fmq_predict, fa_fmq_predict_no_gyro, fa_fmq_correct, &fa_fmq_front, &ctx);
+    return fa_sample(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_fmq_parts, &fa_fmq_front, &ctx);
 }
 
 /* fmq.fmq_stds: sqrt(P_ii + e²), e² fmq_error_memory's */

@@ -115,12 +115,14 @@ FA_FUNC int fa_necf_correct(double *xs, const double *bs, const double *prm, dou
     return 0;
 }
 
+static const fa_parts fa_necf_parts = {fa_lost_nothing, fa_necf_init, fa_necf_gap, fa_necf_predict, fa_necf_hold,
+                                       fa_necf_correct};
+
 FA_API int fa_necf_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,
                         double gz, double ax, double ay, double az, double mx, double my, double mz, double dt)
 {
-    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, fa_lost_nothing, fa_necf_init,
-                     fa_necf_gap, fa_necf_predict, fa_necf_hold, fa_necf_correct,
-                     &fa_plain_front, 0);
+    return fa_sample_shared(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt, &fa_necf_parts,
+                            &fa_plain_front, 0);
 }
 
 /* necf.necf_outputs: the standard deviations 0 (no covariance) */
