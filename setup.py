@@ -59,14 +59,15 @@ class BuildKernel(build_ext):
 
 
 class BuildPackage(build_py):
-    """The package, and with it the kernel's layout list (fmu_src/native/fieldahrs_layout.h), which
-    fieldahrs.layout reads: next to it once installed, from fmu_src/native in a source checkout or
-    an editable install."""
+    """The package, and with it the kernel's layout list and method list (fmu_src/native/
+    fieldahrs_layout.h, fieldahrs_methods.h), which fieldahrs.layout and fieldahrs.registry read:
+    next to them once installed, from fmu_src/native in a source checkout or an editable install."""
 
     def run(self):
         super().run()
         if not getattr(self, "editable_mode", False):
-            self.copy_file("fmu_src/native/fieldahrs_layout.h", self.build_lib + "/fieldahrs/fieldahrs_layout.h")
+            for name in ("fieldahrs_layout.h", "fieldahrs_methods.h"):
+                self.copy_file(f"fmu_src/native/{name}", f"{self.build_lib}/fieldahrs/{name}")
 
 
 setup(

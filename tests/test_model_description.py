@@ -20,6 +20,7 @@ import zlib
 import pytest
 
 from fieldahrs.bounds import BOUNDS, check, markdown_table
+from fieldahrs import registry
 from fieldahrs.fmu import native_fmu
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -136,7 +137,8 @@ def test_method_is_an_enumeration_of_the_six_methods(fmu):
         t = tdef.find("EnumerationType[@name='Method']")
         items = t.findall("Item")
     assert {int(i.get("value")): i.get("name") for i in items} == native_fmu.METHOD_NAMES == {
-        1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}
+        i: m.name for i, m in registry.METHODS.items()}
+    assert {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}.items() <= native_fmu.METHOD_NAMES.items()
     assert all(i.get("description") for i in items)
     var, typed, tag = _variables(root, fmi)["method"]
     assert tag == "Enumeration" and typed.get("declaredType") == "Method" and typed.get("start") == "1"

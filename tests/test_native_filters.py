@@ -10,6 +10,7 @@ The reference is the plain Python functions (``ekf.ekf_step``, ``sr.sr_step``, `
 ``necf.necf_step`` with ``fieldahrs.front.sample``), run on lists of Python floats exactly as with
 ``FIELDAHRS_NATIVE=0``."""
 import ctypes
+import importlib
 import json
 import math
 import os
@@ -21,7 +22,7 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
-from fieldahrs import cf, ekf, magbias, native, necf, sr
+from fieldahrs import magbias, native, registry
 from fieldahrs.sim import faults
 from fieldahrs.base import PITCH_MARGIN
 from fieldahrs.sim.synthetic import from_rates, tumbling
@@ -30,13 +31,17 @@ from test_native import DT, bits, faulty, first_difference, gate_faults, mission
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"C kernel not built: {native.REASON}")
 
-#: method -> (class, Python step, Python outputs, C step, C outputs, C run)
-METHODS = {
-    "EKF": (fa.EKF, ekf.ekf_step, ekf.ekf_outputs, native.ekf_step, native.ekf_outputs, native.ekf_run),
-    "SR": (fa.SR, sr.sr_step, sr.sr_outputs, native.sr_step, native.sr_outputs, native.sr_run),
-    "CF": (fa.CF, cf.cf_step, cf.cf_outputs, native.cf_step, native.cf_outputs, native.cf_run),
-    "NECF": (fa.NECF, necf.necf_step, necf.necf_outputs, native.necf_step, native.necf_outputs, native.necf_run),
-}
+def _kernels(m):
+    """(class, Python step, Python outputs, C step, C outputs, C run) of the list's method m."""
+    mod = importlib.import_module(f"fieldahrs.{m.module}")
+    return (m.cls(), getattr(mod, f"{m.module}_step"), getattr(mod, f"{m.module}_outputs"),
+            *(getattr(native, f"{m.module}_{w}", None) for w in ("step", "outputs", "run")))
+
+
+#: method -> (class, Python step, Python outputs, C step, C outputs, C run): every method of the
+#: list with the four vectors but FM (tests/test_native.py's), EKF, SR, CF, NECF among them
+METHODS = {m.name: _kernels(m) for m in registry.flat().values() if m.module != "fm"}
+assert {"EKF", "SR", "CF", "NECF"} <= set(METHODS)
 CONFIGS = [(m, comp, gate) for m in METHODS for comp in (False, True) for gate in (True, False)]
 IDS = [f"{m}{'+bias' if comp else ''}{'' if gate else '-nogate'}" for m, comp, gate in CONFIGS]
 

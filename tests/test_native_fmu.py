@@ -11,6 +11,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from fieldahrs import registry
 from fieldahrs.fmu import native_fmu
 
 from _fmu_helpers import (CASES, GYRO_BIAS, H, INPUTS, N, OUTPUTS, SO, TRUE_GYRO_BIAS, Inst, _run_with_gyro_bias,
@@ -305,10 +306,11 @@ def test_interface_is_the_committed_one(native):
 
 
 def test_method_table_is_in_the_model_description(native):
-    """The table of methods.c (FA_METHODS) registers all six methods under their names, and the builder
-    writes it into both model descriptions."""
+    """The table of methods.c (FA_METHODS) registers every method of the list (the six built in among
+    them) under its name, and the builder writes it into both model descriptions."""
     reg = native_fmu.registered_methods()
-    assert reg == native_fmu.METHOD_NAMES == {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}
+    assert reg == native_fmu.METHOD_NAMES == {i: m.name for i, m in registry.METHODS.items()}
+    assert {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}.items() <= reg.items()
     for path in native.values():
         assert native_fmu.fmu_methods(path) == frozenset(reg)
 

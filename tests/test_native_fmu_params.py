@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from fieldahrs import registry
 from fieldahrs.fmu import native_fmu
 
 from _fmu_helpers import H, N, Inst, _Settings, fill_common_settings, params_library, run
@@ -97,7 +98,8 @@ def test_refused_parameter_gives_error_at_exit_initialisation(native, fmi, param
         errors = [m for st, m in inst.messages if st == 3]
         assert any(f"parameter {name}" in m for m in errors), inst.messages
         if name == "method":
-            assert any("must be one of [1, 2, 3, 4, 5, 6]" in m for m in errors)
+            ids = ", ".join(map(str, registry.METHODS))      # every method of the list
+            assert any(f"must be one of [{ids}] (1=FM, 2=EKF" in m for m in errors)
         assert inst.status() & 2048
         with pytest.raises(FMICallException):
             inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)

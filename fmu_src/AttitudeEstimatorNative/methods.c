@@ -1,6 +1,7 @@
 /* methods.c - the methods of the AttitudeEstimator model (see model.h and README.md): the table
- * FA_METHODS, whose entry the parameter `method` selects, and each method's adapter from the FMU
- * variables to the kernel's settings and parameter vectors (docs/adding-a-method.md). */
+ * FA_METHODS, whose entry the parameter `method` selects, made from the method list
+ * (fieldahrs_methods.h), and each method's adapter from the FMU variables to the kernel's settings
+ * and parameter vectors (docs/adding-a-method.md). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -195,25 +196,40 @@ static void fa__fmq_gyro_bias(const double *xs, const double *prm, double b[3])
     b[2] = on ? xs[FA_Q_BG + 2] : 0.0;
 }
 
-/* THE TABLE: a method is registered by its line here (and its adapter above); until then its id
- * is refused at ExitInitializationMode, naming the parameter `method`.  The builder
- * (fieldahrs.fmu.native_fmu.registered_methods) reads the ids and names of this table. */
-static const fa_method FA_METHODS[] = {
-    {1, "FM", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FM_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
-     fa__fm_params, fa_fm_reset, fa_fm_step_out, fa_fm_outputs, NULL},
-    {2, "EKF", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(EKF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
-     fa__ekf_params, fa_ekf_reset, fa_ekf_step_out, fa_ekf_outputs, NULL},
-    {3, "CF", FA_FIT(CF_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(CF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
-     fa__cf_params, fa_cf_reset, fa_cf_step_out, fa_cf_outputs, NULL},
-    {4, "NECF", FA_FIT(NECF_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(NECF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
-     fa__necf_params, fa_necf_reset, fa_necf_step_out, fa_necf_outputs,
-     fa__necf_gyro_bias},
-    {5, "SR", FA_FIT(FM_STATE_SIZE), FA_FIT(BIAS_STATE_SIZE), FA_FIT(EKF_PARAM_SIZE), FA_FIT(BIAS_PARAM_SIZE),
-     fa__sr_params, fa_sr_reset, fa_sr_step_out, fa_sr_outputs, NULL},
-    {6, "FMQ", FA_FIT(FA_FMQ_XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FA_FMQ_PRM), FA_FIT(BIAS_PARAM_SIZE),
-     fa__fmq_params, fa__fmq_reset, fa__fmq_step, fa_fmq_outputs,
-     fa__fmq_gyro_bias},
-};
+/* the adapter of each FA_PLAIN method of the list (no FMU parameter of its own): the common
+ * settings, then its fa_<m>_params */
+#define FA__ADAPTER(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__ADAPTER_##kind(m)
+#define FA__ADAPTER_FA_PLAIN(m)                                                                                    \
+    static int fa__##m##_params(const double *v, const double mag_ref[3], double *prm, double *bprm,              \
+                                const char **which)                                                               \
+    {                                                                                                             \
+        fa_fm_settings st;                                                                                        \
+        fa__common_settings(v, mag_ref, &st);                                                                     \
+        return fa_##m##_params(&st, prm, bprm, which);                                                            \
+    }
+#define FA__ADAPTER_FA_FLAT(m)
+#define FA__ADAPTER_FA_OWN(m)
+FA_METHODS(FA__ADAPTER)
+#undef FA__ADAPTER
+
+/* THE TABLE, one entry per method of the list (fieldahrs_methods.h): an FA_FLAT method's adapter
+ * fa__<m>_params is above, an FA_PLAIN one's generated; an FA_OWN method (FMQ) has its sizes
+ * FA_<NAME>_XS, FA_<NAME>_PRM and its wrappers fa__<m>_params, _reset, _step above.  An id not in
+ * it is refused at ExitInitializationMode, naming the parameter `method`. */
+#define FA__GYRO_BIAS_0(f) NULL
+#define FA__GYRO_BIAS_1(f) f
+#define FA__ROW(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__ROW_##kind(id, #NAME, m, NAME, XS, PRM, gyro_bias)
+#define FA__ROW_FA_FLAT(id, name, m, NAME, XS, PRM, gb)                                                            \
+    {id, name, FA_FIT(XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(PRM), FA_FIT(BIAS_PARAM_SIZE), fa__##m##_params,          \
+     fa_##m##_reset, fa_##m##_step_out, fa_##m##_outputs, FA__GYRO_BIAS_##gb(fa__##m##_gyro_bias)},
+#define FA__ROW_FA_PLAIN(id, name, m, NAME, XS, PRM, gb)                                                           \
+    {id, name, FA_FIT(XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(PRM), FA_FIT(BIAS_PARAM_SIZE), fa__##m##_params,          \
+     fa_##m##_reset, fa_##m##_step_out, fa_##m##_outputs, FA__GYRO_BIAS_##gb(fa_##m##_gyro_bias)},
+#define FA__ROW_FA_OWN(id, name, m, NAME, XS, PRM, gb)                                                             \
+    {id, name, FA_FIT(FA_##NAME##_XS), FA_FIT(BIAS_STATE_SIZE), FA_FIT(FA_##NAME##_PRM), FA_FIT(BIAS_PARAM_SIZE),    \
+     fa__##m##_params, fa__##m##_reset, fa__##m##_step, fa_##m##_outputs, FA__GYRO_BIAS_##gb(fa__##m##_gyro_bias)},
+static const fa_method FA_METHODS[] = {FA_METHODS(FA__ROW)};
+#undef FA__ROW
 #define FA_NREGISTERED ((int)(sizeof FA_METHODS / sizeof FA_METHODS[0]))
 
 /* the 13 outputs of every method are those of FM (roll .. yaw_std) */
@@ -236,12 +252,16 @@ const char *fa__prm_why(int rc)
            : rc == FA_PRM_BELOW_ONE ? "below 1" : "not allowed";
 }
 
-/* the registered methods, for the refusal message: "1 = FM, ..." */
+/* the registered methods, for the refusal message: "[1, 2, ...] (1=FM, 2=EKF, ...)" */
 void fa__registered(char *buf, size_t n)
 {
     size_t k = 0;
     int i;
     buf[0] = '\0';
     for (i = 0; i < FA_NREGISTERED && k < n; i++)
-        k += (size_t)snprintf(buf + k, n - k, "%s%d = %s", i ? ", " : "", FA_METHODS[i].id, FA_METHODS[i].name);
+        k += (size_t)snprintf(buf + k, n - k, "%s%d%s", i ? ", " : "[", FA_METHODS[i].id,
+                              i == FA_NREGISTERED - 1 ? "] (" : "");
+    for (i = 0; i < FA_NREGISTERED && k < n; i++)
+        k += (size_t)snprintf(buf + k, n - k, "%s%d=%s%s", i ? ", " : "", FA_METHODS[i].id, FA_METHODS[i].name,
+                              i == FA_NREGISTERED - 1 ? ")" : "");
 }

@@ -48,7 +48,7 @@
     X(pitch_std, R, OUT, "rad", 0.0, "standard deviation of pitch from the covariance P (0 for CF/NECF, which have none)") \
     X(yaw_std, R, OUT, "rad", 0.0, "standard deviation of yaw from the covariance P (0 for CF/NECF, which have none)") \
     X(status, I, OUT, "", 0, "bit flags, 0 = all inputs used: 1=GYRO_INVALID; 2=ACC_INVALID; 4=ACC_NORM; 8=MAG_INVALID; 16=MAG_DEGENERATE; 32=DT_INVALID; 64=DT_GAP; 128=PITCH_GUARD; 256=NOT_INITIALISED; 512=COV_RESET; 1024=SATURATED; 2048=INVALID_PARAMETERS; 4096=MAG_DISTURBED; 8192=ACC_DISTURBED; 16384=ACC_GATED; 32768=MAG_GATED; 65536=GATE_REANCHOR; 131072=GYRO_STALE; 262144=ACC_STALE; 524288=MAG_STALE; 1048576=DEGRADED; 2097152=HARD_IRON_CHANGED; 4194304=IMPLAUSIBLE") \
-    X(method, I, FIX, "", 1, "estimator: 1=FM, 2=EKF, 3=CF, 4=NECF, 5=SR, 6=FMQ (quaternion FM with gyro-bias states and gating)") \
+    X(method, I, FIX, "", 1, "estimator: the value of one of the items of the Enumeration Method, the registered methods") \
     X(bias_compensation, B, FIX, "", 1, "estimate and remove the magnetometer bias (paper sec. 3.2)")           \
     X(horizontal_mag, B, FIX, "", 0, "FM: use only the horizontal magnetic component (paper eqs. 46-49)")       \
     X(mag_ref_north, R, TUN, "uT", 30.7198, "geomagnetic reference field, north component (NED)")              \
@@ -141,12 +141,13 @@ typedef void (*fa_log_fn)(void *env, fa_status status, const char *category, con
 #define FA_MSG_LEN 240
 
 /* ------------------------------------------------------------------ the method table
- * A method (FMU parameter `method`) is one entry of the static const table FA_METHODS in methods.c:
+ * A method (FMU parameter `method`) is one entry of the static const table FA_METHODS in methods.c,
+ * one per line of the method list (fieldahrs_methods.h):
  * its id, name, the sizes of its four kernel vectors and four functions over them (a fifth, the
  * gyro-bias estimate, NULL for a method without one).  The instance
  * keeps every vector in a buffer of FA_MAX_VECTOR doubles (each entry's sizes are checked against
  * it at compile time, FA_FIT in methods.c), so adding a method allocates nothing and changes no
- * struct here.  See README.md, "Adding a method". */
+ * struct here.  See docs/adding-a-method.md. */
 #ifndef FA_MAX_VECTOR
 #define FA_MAX_VECTOR 640   /* doubles per kernel vector (xs, bs, prm, bprm), for the largest method
                                * (FMQ: its state, ellipsoid-fit and rest-detector vectors, 565) */
@@ -286,7 +287,7 @@ const char *fa_model_state_name(const fa_model *m);
 
 /* model.c: ExitInitializationMode refused, the message (naming the parameter) logged and kept */
 fa_status fa__refuse(fa_model *m, const char *fmt, ...);
-/* methods.c: the text of a parameter builder's FA_PRM_ code; the registered methods "1 = FM, ..." */
+/* methods.c: the text of a parameter builder's FA_PRM_ code; the registered methods "[1, 2, ...] (1=FM, ...)" */
 const char *fa__prm_why(int rc);
 void fa__registered(char *buf, size_t n);
 /* values.c: the start values; ExitInitializationMode's parameter checks (FA_OK: the method in

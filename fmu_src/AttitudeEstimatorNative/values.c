@@ -36,8 +36,6 @@ void fa__start_values(fa_model_state *s)
 }
 
 /* ------------------------------------------------------------------ the parameter checks */
-static const char *const FA_METHOD_NAMES[7] = {"", "FM", "EKF", "CF", "NECF", "SR", "FMQ"};
-
 /* why x is refused, in the words of Fmi2Slave.check_finite (fieldahrs/fmu/fmi.py): NULL = ok */
 static const char *fa__why(double x, int positive, int nonneg)
 {
@@ -109,16 +107,13 @@ fa_status fa__check_parameters(fa_model *m, const fa_method **method_entry, doub
 {
     double *v = m->s.v, method = v[FA_V_method];
     const fa_method *me;
-    char reg[128], buf[64];
+    char reg[256], buf[64];
     int i;
-    if (!(method >= 1 && method <= 6 && method == (double)(int)method))
-        return fa__refuse(m, "parameter method: must be one of [1, 2, 3, 4, 5, 6] (1=FM, 2=EKF, 3=CF, 4=NECF, "
-                             "5=SR, 6=FMQ), got %.17g", method);
-    me = fa_method_find((int)method);
+    /* one of the method table's ids (fa__registered lists them) */
+    me = method >= -1e6 && method <= 1e6 && method == (double)(int)method ? fa_method_find((int)method) : NULL;
     if (me == NULL) {
         fa__registered(reg, sizeof reg);
-        return fa__refuse(m, "parameter method: %d (%s) is not registered in this FMU (registered: %s)", (int)method,
-                          FA_METHOD_NAMES[(int)method], reg);
+        return fa__refuse(m, "parameter method: must be one of %s, got %.17g", reg, method);
     }
     for (i = 0; i < (int)(sizeof FA_NONNEG / sizeof FA_NONNEG[0]); i++)
         if (fa__check(m, FA_NONNEG[i], 0, 1))

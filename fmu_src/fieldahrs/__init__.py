@@ -53,13 +53,16 @@ def _numpy_on_demand(namespace):
 
 
 def _methods():
-    from .cf import CF
-    from .ekf import EKF
-    from .fm import FM
-    from .fmq import FMQ
-    from .necf import NECF
-    from .sr import SR
-    return {1: FM, 2: EKF, 3: CF, 4: NECF, 5: SR, 6: FMQ}
+    """The estimators by the FMU's ``method`` number: every method of the C kernel's method list
+    (:mod:`fieldahrs.registry`), its class ``fieldahrs.<module>.<NAME>``."""
+    from .registry import classes
+    return classes()
+
+
+def _registered(name):
+    """The module of a method class ``name`` of the list that :data:`_NAMES` does not name, or None."""
+    from .registry import METHODS
+    return next((m.module for m in METHODS.values() if m.name == name), None)
 
 
 def _submodule(name):
@@ -76,6 +79,8 @@ def __getattr__(name):
     elif name == "METHODS":
         #: the estimators by the FMU's ``method`` number
         value = _methods()
+    elif name.isupper() and _registered(name):
+        value = getattr(_submodule(_registered(name)), name)
     else:
         try:
             value = _submodule(name)

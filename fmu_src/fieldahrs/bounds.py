@@ -51,6 +51,7 @@ import math
 from collections import namedtuple
 
 from .checks import _is_scalar
+from .registry import METHODS as _METHODS
 
 __all__ = ["Bound", "BOUNDS", "KEYWORDS", "check", "require", "require_all", "Bounded", "markdown_table"]
 
@@ -80,7 +81,9 @@ _INIT = "an angle of the ZYX Euler convention"
 #: name -> Bound, in the order of the FMU's variables (FMQ's ``bias_std0`` is the FMU's
 #: ``gyro_bias_std0``; the bias filter's, ``bias_filter.bias_std0``, the FMU's ``bias_std0``)
 BOUNDS: "dict[str, Bound]" = {
-    "method": Bound(1, 6, "the registered methods 1 = FM, 2 = EKF, 3 = CF, 4 = NECF, 5 = SR, 6 = FMQ"),
+    # the methods of the list fieldahrs_methods.h (fieldahrs.registry)
+    "method": Bound(min(_METHODS), max(_METHODS),
+                    "the registered methods " + ", ".join(f"{i} = {m.name}" for i, m in _METHODS.items())),
     "mag_ref_north": Bound(-1000.0, 1000.0, _MAG_REF, "mag_ref[0]"),
     "mag_ref_east": Bound(-1000.0, 1000.0, _MAG_REF, "mag_ref[1]"),
     "mag_ref_down": Bound(-1000.0, 1000.0, _MAG_REF, "mag_ref[2]"),

@@ -51,6 +51,7 @@ __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "
            "fm_outputs", "bind", "Bound", "FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE",
            "FM_OUTPUT_SIZE", "vector"]
 
+from . import registry as _registry  # noqa: E402
 from .layout import SIZES as _SIZES  # noqa: E402
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = (
     _SIZES[k] for k in ("FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"))
@@ -85,7 +86,9 @@ def _load():
     expect = (FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE)
     try:
         version, sizes = ext.abi()
-        missing = next((n for n in ("Stepper", "Vector", "_fm_bind") if not hasattr(ext, n)), None)
+        # (and the entries of every method of the list: a kernel built before a method was added lacks them)
+        missing = next((n for n in ("Stepper", "Vector", "_fm_bind", *(f"{m.module}_run" for m in _registry.flat().values()))
+                        if not hasattr(ext, n)), None)
         if missing is None and getattr(ext, "LANE_BLOCK", None) != LANE_BLOCK:
             missing = f"LANE_BLOCK = {LANE_BLOCK}"    # (fm_lanes's layout, kept out of KERNEL_VERSION)
     except AttributeError:      # built from sources older than abi()
@@ -350,9 +353,9 @@ def bind(xs, bs, prm, bprm) -> Bound:
 # <m>_step, <m>_step_out, <m>_outputs, <m>_run with the signatures of fm_step, fm_step_out,
 # fm_outputs, fm_run on the method's vectors (every array checked), and <m>_step_fast,
 # <m>_step_out_fast (the same functions)
-#: (state size, parameter size) of each method's vectors (fieldahrs_kernel.h)
-METHOD_SIZES = {m: (_SIZES[f"{s}_STATE_SIZE"], _SIZES[f"{p}_PARAM_SIZE"])
-                for m, s, p in (("ekf", "FM", "EKF"), ("sr", "FM", "EKF"), ("cf", "CF", "CF"), ("necf", "NECF", "NECF"))}
+#: (state size, parameter size) of each method's vectors, every method of the list with the four
+#: vectors but FM (fieldahrs_methods.h, through :mod:`fieldahrs.registry`)
+METHOD_SIZES = {m.module: m.sizes for m in _registry.flat().values() if m.module != "fm"}
 
 
 def _method_kernels(m):
@@ -377,10 +380,10 @@ def _method_kernels(m):
     return (step, step_out, outputs, run) + fast
 
 
-(ekf_step, ekf_step_out, ekf_outputs, ekf_run, ekf_step_fast, ekf_step_out_fast) = _method_kernels("ekf")
-(sr_step, sr_step_out, sr_outputs, sr_run, sr_step_fast, sr_step_out_fast) = _method_kernels("sr")
-(cf_step, cf_step_out, cf_outputs, cf_run, cf_step_fast, cf_step_out_fast) = _method_kernels("cf")
-(necf_step, necf_step_out, necf_outputs, necf_run, necf_step_fast, necf_step_out_fast) = _method_kernels("necf")
+for _m in METHOD_SIZES:     # ekf_step, ekf_step_out, ..., necf_run_fast, and every other method's of the list
+    globals().update(zip((f"{_m}_{w}" for w in ("step", "step_out", "outputs", "run", "step_fast", "step_out_fast")),
+                         _method_kernels(_m)))
+del _m
 
 
 # ---- (end of filters)

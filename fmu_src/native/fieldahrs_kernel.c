@@ -26,3 +26,7 @@
 #include "image.c"
 #include "lanes.c"
 #endif
+/* the methods whose kernel is a unit of its own: their per-sample part (fieldahrs_methods.h) */
+#define FA_METHOD_PART FA_PART_KERNEL
+#include "fieldahrs_methods.h"
+#undef FA_METHOD_PART

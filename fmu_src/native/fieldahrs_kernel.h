@@ -697,6 +697,28 @@ FA_API void fa_fm_lanes(double *W, int64_t M, const double *prm, const double *b
                         const double *acc, const double *mag, double dt, int64_t *status);
 /* (end of BatchFM lanes (lanes.c)) */
 
+/* ================================================================== the methods (fieldahrs_methods.h) */
+/* the entries of every method of the list with the four vectors (FA_FLAT, FA_PLAIN; those above
+ * declared again, the same), and an FA_PLAIN method's gyro-bias estimate (methods.c's outputs
+ * gyro_bias_*, when its line says so) */
+#include "fieldahrs_methods.h"
+#define FA__ENTRY_PROTOTYPES(m)                                                                                    \
+    FA_API int fa_##m##_step(double *xs, double *bs, const double *prm, const double *bprm, double gx, double gy,  \
+                             double gz, double ax, double ay, double az, double mx, double my, double mz, double dt); \
+    FA_API void fa_##m##_outputs(const double *xs, const double *bs, const double *prm, double *out);              \
+    FA_API int fa_##m##_step_out(double *xs, double *bs, const double *prm, const double *bprm, const double *u,   \
+                                 double dt, double *out);                                                          \
+    FA_API void fa_##m##_run(double *xs, double *bs, const double *prm, const double *bprm, int64_t n,             \
+                             const double *gyro, const double *acc, const double *mag, const double *dts,          \
+                             double *euler, double *quat, int64_t *status, double *bias, double *std);
+#define FA__PROTOTYPES(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__PROTOTYPES_##kind(m)
+#define FA__PROTOTYPES_FA_FLAT(m) FA__ENTRY_PROTOTYPES(m)
+#define FA__PROTOTYPES_FA_PLAIN(m)                                                                                 \
+    FA__ENTRY_PROTOTYPES(m) FA_API void fa_##m##_gyro_bias(const double *xs, const double *prm, double b[3]);
+#define FA__PROTOTYPES_FA_OWN(m)
+FA_METHODS(FA__PROTOTYPES)
+#undef FA__PROTOTYPES
+
 /* the kernel's version (returned) and layout, for a loader to check: sizes[0..4] = FM_STATE_SIZE,
  * FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE */
 FA_API int fa_kernel_abi(int sizes[5]);

@@ -138,6 +138,16 @@ FA_API int fa_ekf_reset(double *xs, double *bs, const double *prm, const double 
 FA_API int fa_sr_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
 FA_API int fa_cf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
 FA_API int fa_necf_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+/* an FA_PLAIN method of the list (fieldahrs_methods.h; no FMU parameter of its own): its
+ * parameter vectors from the common settings, and its reset, as the ones above */
+#define FA__PARAMS_PROTOTYPES(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__PARAMS_PROTOTYPES_##kind(m)
+#define FA__PARAMS_PROTOTYPES_FA_PLAIN(m)                                                                          \
+    FA_API int fa_##m##_params(const fa_fm_settings *s, double *prm, double *bprm, const char **which);            \
+    FA_API int fa_##m##_reset(double *xs, double *bs, const double *prm, const double *bprm, const double *x0);
+#define FA__PARAMS_PROTOTYPES_FA_FLAT(m)
+#define FA__PARAMS_PROTOTYPES_FA_OWN(m)
+FA_METHODS(FA__PARAMS_PROTOTYPES)
+#undef FA__PARAMS_PROTOTYPES
 /* (end of params_filters.c) */
 
 /* ---- FMQ (params_fmq.c) */

@@ -158,3 +158,9 @@ FA_SETUP FA_API int fa_necf_reset(double *xs, double *bs, const double *prm, con
         fa_necf_init(xs, prm, x0[0], x0[1], x0[2]);
     return FA_NOT_INITIALISED;
 }
+
+/* the methods whose kernel is a unit of its own: their fa_<m>_params and fa_<m>_reset, after the
+ * builders above (fa__header_params) (fieldahrs_methods.h) */
+#define FA_METHOD_PART FA_PART_PARAMS
+#include "fieldahrs_methods.h"
+#undef FA_METHOD_PART

@@ -40,6 +40,8 @@ import tempfile
 import zipfile
 from xml.sax.saxutils import quoteattr
 
+from .. import registry as _registry
+
 __all__ = ["build", "variables", "guid", "registered_methods", "fmu_methods", "model_description",
            "build_description", "bounds_header", "terminals_xml", "icon_png", "markdown_html", "documentation",
            "MODEL", "FILES", "CFLAGS", "COMPILER_OPTIONS", "UNIT_DEFINITIONS", "DISPLAY_UNITS", "ENUMERATIONS",
@@ -71,9 +73,9 @@ SIZE_UNITS = tuple(MODEL_UNITS)
 #: the FMI headers the binary is compiled against (fmpy's; left out of the archive's sources/)
 HEADERS = {2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
            3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"]}
-#: every value of the parameter ``method``; the native FMU runs those of :func:`registered_methods`
-METHOD_NAMES = {1: "FM", 2: "EKF", 3: "CF", 4: "NECF", 5: "SR", 6: "FMQ"}
-_METHOD_ROW = re.compile(r'^\s*\{(\d+),\s*"(\w+)",', re.M)
+#: every value of the parameter ``method``: the methods of the list ``fieldahrs_methods.h``
+#: (:mod:`fieldahrs.registry`), from which methods.c makes its table
+METHOD_NAMES = {i: m.name for i, m in _registry.METHODS.items()}
 _KINDS = {"IN": "input", "OUT": "output", "FIX": "parameter", "TUN": "parameter"}
 _ROW = re.compile(r'X\((\w+),\s*([RIB]),\s*(IN|OUT|FIX|TUN),\s*"([^"]*)",\s*([^,]+),\s*"((?:[^"\\]|\\.)*)"\)')
 
@@ -98,15 +100,10 @@ def variables():
 
 
 def registered_methods() -> "dict[int, str]":
-    """The methods of the table ``FA_METHODS`` in ``methods.c``: id -> name (the ones the native
-    FMU runs; the others are refused at ExitInitializationMode, naming the parameter ``method``)."""
-    text = (MODEL_DIR / "methods.c").read_text()
-    block = text[text.index("static const fa_method FA_METHODS[] = {"):]
-    block = block[:block.index("\n};")]
-    got = {int(i): n for i, n in _METHOD_ROW.findall(block)}
-    if not got or any(METHOD_NAMES.get(i) != n for i, n in got.items()):
-        raise RuntimeError(f"unexpected method table in methods.c: {got}")
-    return got
+    """The methods of the table ``FA_METHODS`` in ``methods.c``, one per line of the method list
+    ``fieldahrs_methods.h``: id -> name (the ones the native FMU runs; any other value is refused
+    at ExitInitializationMode, naming the parameter ``method``)."""
+    return dict(METHOD_NAMES)
 
 
 def fmu_methods(fmu) -> "frozenset[int]":
@@ -164,15 +161,8 @@ UNIT_DEFINITIONS = {
 DISPLAY_UNITS = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi)}
 #: variables whose unit has a display unit but which are not an angle or a rate (a gain)
 NO_DISPLAY = frozenset({"necf_kp"})
-#: the items of the Enumeration ``Method``: value -> description
-METHOD_ITEMS = {
-    1: "FM: the field-measurement EKF of Ko et al. (Sensors 2019) on Euler angles",
-    2: "EKF: the paper's Euler-angle EKF with the field attitude as measurement",
-    3: "CF: Euler-angle complementary filter of time constant cf_tau",
-    4: "NECF: Mahony's nonlinear explicit complementary filter with a gyro-bias integral (necf_kp, necf_ki)",
-    5: "SR: Euler-angle EKF with the sine-rotation-vector innovation (Ko, Jeong & Bae, Sensors 2016)",
-    6: "FMQ: the field measurements in a multiplicative quaternion EKF with gyro-bias states and gating",
-}
+#: the items of the Enumeration ``Method``: value -> description (the method list's)
+METHOD_ITEMS = {i: m.description for i, m in _registry.METHODS.items()}
 #: the Enumeration types of the model description: variable -> (type name, description, items)
 ENUMERATIONS = {"method": ("Method", "the estimator method", METHOD_ITEMS)}
 #: the FMI 3.0 terminals (terminalsAndIcons/terminalsAndIcons.xml): name -> (description, kind,

@@ -2,7 +2,8 @@
  * calls: every array argument checked through the buffer protocol (fa_py_array, pymodule.c;
  * TypeError or ValueError naming it), the states written in place.
  *
- * For each method m in fm, ekf, sr, cf, necf, on its four vectors xs, bs, prm, bprm:
+ * For each method m of the list with four vectors (fieldahrs_methods.h: fm, ekf, sr, cf, necf, ...),
+ * on its four vectors xs, bs, prm, bprm:
  *   <m>_step(xs, bs, prm, bprm, gx, gy, gz, ax, ay, az, mx, my, mz, dt) -> status
  *   <m>_step_out(xs, bs, prm, bprm, u, dt, out) -> status      u: 9 inputs, out: 13 outputs
  *   <m>_outputs(xs, bs, prm, out) -> None
@@ -35,7 +36,7 @@ typedef void (*fa_run_fn)(double *xs, double *bs, const double *prm, const doubl
                           const double *gyro, const double *acc, const double *mag, const double *dts, double *euler,
                           double *quat, int64_t *status, double *bias, double *std);
 
-/* ------------------------------------------------------------------ (methods) fm, ekf, sr, cf, necf */
+/* ------------------------------------------------------------------ (methods) the list's, fm, ekf, sr, cf, necf, ... */
 /* a method's xs, bs (written, different), prm, bprm from args[0..3] */
 static int fa_method_vectors(PyObject *const *args, Py_ssize_t xsize, Py_ssize_t psize, Py_buffer b[4])
 {
@@ -159,11 +160,13 @@ static PyObject *fa_py_run(PyObject *const *args, Py_ssize_t nargs, const char *
         (void)self;                                                                                             \
         return fa_py_run(args, nargs, #m "_run", XS, PS, fa_##m##_run);                                         \
     }
-FA_METHOD_ENTRIES(fm, FM_STATE_SIZE, FM_PARAM_SIZE)
-FA_METHOD_ENTRIES(ekf, FM_STATE_SIZE, EKF_PARAM_SIZE)
-FA_METHOD_ENTRIES(sr, FM_STATE_SIZE, EKF_PARAM_SIZE)
-FA_METHOD_ENTRIES(cf, CF_STATE_SIZE, CF_PARAM_SIZE)
-FA_METHOD_ENTRIES(necf, NECF_STATE_SIZE, NECF_PARAM_SIZE)
+/* the entries of every method of the list with the four vectors (fieldahrs_methods.h) */
+#define FA__ENTRIES(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__ENTRIES_##kind(m, XS, PRM)
+#define FA__ENTRIES_FA_FLAT(m, XS, PRM) FA_METHOD_ENTRIES(m, XS, PRM)
+#define FA__ENTRIES_FA_PLAIN(m, XS, PRM) FA_METHOD_ENTRIES(m, XS, PRM)
+#define FA__ENTRIES_FA_OWN(m, XS, PRM)
+FA_METHODS(FA__ENTRIES)
+#undef FA__ENTRIES
 #undef FA_METHOD_ENTRIES
 
 static PyObject *fa_py_fm_bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -582,12 +585,12 @@ static PyObject *fa_py_fm_lanes(PyObject *self, PyObject *const *args, Py_ssize_
         FA_ENTRY(m##_outputs, "(xs, bs, prm, out) -> None: fa_" #m "_outputs"),                                   \
         FA_ENTRY(m##_run, "(xs, bs, prm, bprm, gyro, acc, mag, dts, euler, quat, status, bias, std) -> None: fa_" #m \
                           "_run")
+#define FA__ROWS(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__ROWS_##kind(m)
+#define FA__ROWS_FA_FLAT(m) FA_METHOD_ROWS(m),
+#define FA__ROWS_FA_PLAIN(m) FA_METHOD_ROWS(m),
+#define FA__ROWS_FA_OWN(m)
 PyMethodDef fa_entries[] = {
-    FA_METHOD_ROWS(fm),
-    FA_METHOD_ROWS(ekf),
-    FA_METHOD_ROWS(sr),
-    FA_METHOD_ROWS(cf),
-    FA_METHOD_ROWS(necf),
+    FA_METHODS(FA__ROWS)
     {"_fm_bind", (PyCFunction)(void (*)(void))fa_py_fm_bind, METH_FASTCALL,
      "_fm_bind(xs, bs, prm, bprm) -> the four addresses, checked as fm_step's vectors"},
     {"_fm_step_at", (PyCFunction)(void (*)(void))fa_py_fm_step_at, METH_FASTCALL,

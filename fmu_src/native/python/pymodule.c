@@ -158,7 +158,7 @@ int fa_py_nargs(const char *name, Py_ssize_t nargs, Py_ssize_t want)
 
 /* ------------------------------------------------------------------ (stepper) FM.step */
 /* Stepper(xs, bs, prm, bprm, owner_dict, method=1): the method's step entry (fa_fm_step, fa_ekf_step,
- * fa_cf_step, fa_necf_step, fa_sr_step by the FMU's method number) bound to four checked buffers (held while
+ * fa_cf_step, fa_necf_step, fa_sr_step, ...: the list's, by the FMU's method number) bound to four checked buffers (held while
  * the Stepper lives).  stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw) unpacks the three
  * 3-sequences (any sequence of numbers, as FM.step's tuple unpacking and float()), takes dt as
  * front.as_dt (NaN if it is not a number), steps, and stores the status as owner_dict["status"]
@@ -173,17 +173,23 @@ typedef struct {
     fa_step_fn step;
 } fa_Stepper;
 
-/* the methods a Stepper steps, by the FMU's method number: the step entry and the sizes of the
- * state and parameter vectors (FMQ, 6, has more vectors: not here) */
+/* the methods a Stepper steps, by the FMU's method number: every method of the list with the four
+ * vectors (fieldahrs_methods.h; FMQ has more vectors: not here), its step entry and the sizes of
+ * its state and parameter vectors */
 static const struct {
+    int id;
+    const char *name;
     fa_step_fn step;
     Py_ssize_t xs, prm;
-} fa_stepper_methods[6] = {{NULL, 0, 0},
-                           {fa_fm_step, FM_STATE_SIZE, FM_PARAM_SIZE},
-                           {fa_ekf_step, FM_STATE_SIZE, EKF_PARAM_SIZE},
-                           {fa_cf_step, CF_STATE_SIZE, CF_PARAM_SIZE},
-                           {fa_necf_step, NECF_STATE_SIZE, NECF_PARAM_SIZE},
-                           {fa_sr_step, FM_STATE_SIZE, EKF_PARAM_SIZE}};
+} fa_stepper_methods[] = {
+#define FA__STEPPER(id, NAME, m, XS, PRM, kind, gyro_bias, doc) FA__STEPPER_##kind(id, #NAME, m, XS, PRM)
+#define FA__STEPPER_FA_FLAT(id, name, m, XS, PRM) {id, name, fa_##m##_step, XS, PRM},
+#define FA__STEPPER_FA_PLAIN(id, name, m, XS, PRM) {id, name, fa_##m##_step, XS, PRM},
+#define FA__STEPPER_FA_OWN(id, name, m, XS, PRM)
+    FA_METHODS(FA__STEPPER)
+#undef FA__STEPPER
+};
+#define FA_NSTEPPER ((int)(sizeof fa_stepper_methods / sizeof fa_stepper_methods[0]))
 
 static PyObject *fa_status_key = NULL;
 
@@ -297,7 +303,7 @@ static PyObject *fa_stepper_new(PyTypeObject *type, PyObject *args, PyObject *kw
     static const char *names[4] = {"xs", "bs", "prm", "bprm"};
     PyObject *o[4], *dict = Py_None;
     fa_Stepper *self;
-    int i, method = 1;
+    int i, k, method = 1;
     if (kw && PyDict_GET_SIZE(kw)) {
         PyErr_SetString(PyExc_TypeError, "Stepper takes positional arguments only");
         return NULL;
@@ -308,17 +314,24 @@ static PyObject *fa_stepper_new(PyTypeObject *type, PyObject *args, PyObject *kw
         PyErr_SetString(PyExc_TypeError, "owner_dict must be a dict or None");
         return NULL;
     }
-    if (method < 1 || method > 5) {
-        PyErr_Format(PyExc_ValueError, "method must be 1 (FM), 2 (EKF), 3 (CF), 4 (NECF) or 5 (SR), got %d", method);
+    for (k = 0; k < FA_NSTEPPER && fa_stepper_methods[k].id != method; k++)
+        ;
+    if (k == FA_NSTEPPER) {
+        char ids[256];
+        size_t n = 0;
+        for (i = 0; i < FA_NSTEPPER && n < sizeof ids; i++)
+            n += (size_t)snprintf(ids + n, sizeof ids - n, "%s%d (%s)", i ? ", " : "", fa_stepper_methods[i].id,
+                                  fa_stepper_methods[i].name);
+        PyErr_Format(PyExc_ValueError, "method must be one of %s, got %d", ids, method);
         return NULL;
     }
-    sizes[0] = fa_stepper_methods[method].xs;
-    sizes[2] = fa_stepper_methods[method].prm;
+    sizes[0] = fa_stepper_methods[k].xs;
+    sizes[2] = fa_stepper_methods[k].prm;
     self = (fa_Stepper *)type->tp_alloc(type, 0);
     if (self == NULL)
         return NULL;
     self->vectorcall = fa_stepper_call;
-    self->step = fa_stepper_methods[method].step;
+    self->step = fa_stepper_methods[k].step;
     for (i = 0; i < 4; i++) {
         if (fa_py_vector(o[i], &self->b[i], sizes[i], i < 2, names[i]) < 0) {
             Py_DECREF(self);
@@ -360,7 +373,7 @@ static PyTypeObject fa_StepperType = {
     .tp_basicsize = sizeof(fa_Stepper),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC | Py_TPFLAGS_HAVE_VECTORCALL,
     .tp_doc = "Stepper(xs, bs, prm, bprm, owner_dict=None, method=1): the method's step (1 FM, 2 EKF, 3 CF, 4 NECF, "
-              "5 SR) bound to four checked vectors; "
+              "5 SR, and every other method of fieldahrs_methods.h with four vectors) bound to four checked vectors; "
               "stepper(gyro, acc, mag, dt) -> (roll, pitch, yaw), the status into owner_dict['status']",
     .tp_new = fa_stepper_new,
     .tp_dealloc = (destructor)fa_stepper_dealloc,
