@@ -86,6 +86,8 @@ def read(path):
         where, text = f"{_NAME}:{i + 1}", lines[i].strip()
         if text.endswith("\\"):
             text = text[:-1].rstrip()
+        if text.startswith("/*") and text.endswith("*/"):
+            continue
         q = text.find('"')
         if not (text.startswith("X(") and text.endswith('")') and 0 < q < len(text) - 2):
             raise RuntimeError(f"{where}: not a method line: {text!r}")

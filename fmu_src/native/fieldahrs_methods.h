@@ -34,7 +34,8 @@
     X(3, CF, cf, CF_STATE_SIZE, CF_PARAM_SIZE, FA_FLAT, 0, "CF: Euler-angle complementary filter of time constant cf_tau") \
     X(4, NECF, necf, NECF_STATE_SIZE, NECF_PARAM_SIZE, FA_FLAT, 1, "NECF: Mahony's nonlinear explicit complementary filter with a gyro-bias integral (necf_kp, necf_ki)") \
     X(5, SR, sr, FM_STATE_SIZE, EKF_PARAM_SIZE, FA_FLAT, 0, "SR: Euler-angle EKF with the sine-rotation-vector innovation (Ko, Jeong & Bae, Sensors 2016)") \
-    X(6, FMQ, fmq, FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FA_OWN, 1, "FMQ: the field measurements in a multiplicative quaternion EKF with gyro-bias states and gating")
+    X(6, FMQ, fmq, FMQ_STATE_SIZE, FMQ_PARAM_SIZE, FA_OWN, 1, "FMQ: the field measurements in a multiplicative quaternion EKF with gyro-bias states and gating") \
+    /* (a new method's line goes above this one) */
 
 /* the parts of a method's own unit, FA_METHOD_PART when the list is included for them */
 #define FA_PART_KERNEL 1 /* its per-sample functions and entries: by the one-unit kernel, fieldahrs_kernel.c */
@@ -45,4 +46,4 @@
 /* the units of the methods whose kernel is a file of its own (not one of the kernel's files that
  * fieldahrs_kernel.c includes): one #include each.  Outside the guard: included once per part. */
 #ifdef FA_METHOD_PART
-#endif
+#endif /* FA_METHOD_PART (a new unit's #include goes above this line) */
