@@ -61,9 +61,8 @@ class Method:
 
     def cls(self):
         """The method's class, ``fieldahrs.<module>.<name>`` (imported)."""
-        __import__(f"{__package__}.{self.module}")
-        import sys
-        return getattr(sys.modules[f"{__package__}.{self.module}"], self.name)
+        from . import _submodule
+        return getattr(_submodule(self.module), self.name)
 
     def __repr__(self):
         return f"<Method {self.id} {self.name} (fieldahrs.{self.module}, {self.kind})>"
