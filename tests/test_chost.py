@@ -10,6 +10,8 @@ import zipfile
 import numpy as np
 import pytest
 
+from fieldahrs import registry
+
 HERE = os.path.dirname(__file__)
 CC = shutil.which("cc") or shutil.which("gcc")
 
@@ -47,7 +49,7 @@ def reference(tmp_path_factory):
     out = subprocess.run([sys.executable, "-c", REFERENCE, str(d)], capture_output=True, text=True, env=env,
                          timeout=600)
     assert out.returncode == 0, out.stderr
-    return d, {(m, k): np.load(d / f"{m}_{k}.npy") for m in range(1, 7) for k in ("bias", "nobias")}
+    return d, {(m, k): np.load(d / f"{m}_{k}.npy") for m in registry.METHODS for k in ("bias", "nobias")}
 
 
 def _native(fmus, fmi):
@@ -94,7 +96,7 @@ def _parse(stdout):
 @pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("bias", [True, False], ids=["bias", "nobias"])
-@pytest.mark.parametrize("method", [1, 2, 3, 4, 5, 6], ids=["FM", "EKF", "CF", "NECF", "SR", "FMQ"])
+@pytest.mark.parametrize("method", sorted(registry.METHODS), ids=[m.name for _, m in sorted(registry.METHODS.items())])
 def test_c_host_runs_the_native_fmu_bit_for_bit(fmus, reference, fmi, method, bias, tmp_path):
     """Every method, bias compensation on and off, FMI 2.0 and 3.0: the host's roll, pitch, yaw and
     status (all 600 steps, every bit) are the interpreted library class's."""
@@ -113,7 +115,7 @@ def test_c_host_runs_the_native_fmu_bit_for_bit(fmus, reference, fmi, method, bi
     assert got.tobytes() == exp.tobytes()
     if method in (1, 6) or bias:             # gates (FM, FMQ; the bias filter's) fired: the comparison covers them
         assert (exp[:, 3] != 0).any()
-    others = [ref[m, "bias" if bias else "nobias"] for m in range(1, 7) if m != method]
+    others = [ref[m, "bias" if bias else "nobias"] for m in registry.METHODS if m != method]
     assert all(o.tobytes() != exp.tobytes() for o in others)     # the method parameter reached the FMU
 
 

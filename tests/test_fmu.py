@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
+from fieldahrs import registry
 from fieldahrs.fmu.cosim import CONNECTED, ESTIMATOR_OUTPUTS, Fmu
 from fieldahrs.sim.synthetic import tumbling
 
@@ -108,7 +109,7 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
 
 
 # ------------------------------------------------------------------ equivalence with the library
-@pytest.mark.parametrize("method", [1, 2, 3, 4, 5, 6])
+@pytest.mark.parametrize("method", sorted(registry.METHODS))
 @pytest.mark.parametrize("bias", [True, False])
 def test_fmu_outputs_equal_the_library(est_fmu, motion, method, bias):
     inputs, m = motion

@@ -16,6 +16,8 @@ import zipfile
 import numpy as np
 import pytest
 
+from fieldahrs import registry
+
 CC = shutil.which("cc") or shutil.which("gcc")
 HERE = pathlib.Path(__file__).resolve().parent
 MINGW = shutil.which("x86_64-w64-mingw32-gcc")
@@ -316,7 +318,7 @@ def test_rebuilt_fmi2_gives_the_prebuilt_floats(rebuilt, prebuilt, host, inputs,
     fmu, pre = prebuilt[2]
     re_ = rebuilt(2, variant)
     runs = []
-    for method in range(1, 7):
+    for method in registry.METHODS:
         a = run_fmi2([str(host)], binary(pre, 2), fmu, inputs, method, tmp_path / f"a{method}.bin")
         b = run_fmi2([str(host)], binary(re_, 2), fmu, inputs, method, tmp_path / f"b{method}.bin")
         assert a.tobytes() == b.tobytes(), f"method {method}: {np.sum(a != b)} numbers differ"
@@ -338,7 +340,7 @@ def test_rebuilt_fmi3_gives_the_prebuilt_floats(rebuilt, prebuilt, inputs, tmp_p
     vr = {v.name: v.valueReference for v in md.modelVariables}
     names = [f"{s}_{a}" for s in ("gyro", "acc", "mag") for a in "xyz"] + ["roll", "pitch", "yaw", "status"]
     outs = []
-    for method in range(1, 7):
+    for method in registry.METHODS:
         got = []
         for unzip in (pre, rebuilt(3, "default")):
             res = subprocess.run([str(exe), str(binary(unzip, 3)), str(unzip), md.instantiationToken, str(STEPS),
@@ -404,7 +406,7 @@ def test_win64_dll_under_wine_gives_the_linux_floats(win64, prebuilt, host, inpu
         return "Z:" + str(p).replace("/", "\\")
     fmu, pre = prebuilt[2]
     dlls = [win64[2]] + list((pre / "binaries").rglob("*.dll"))
-    for method in range(1, 7):
+    for method in registry.METHODS:
         ref = run_fmi2([str(host)], binary(pre, 2), fmu, inputs, method, tmp_path / f"l{method}.bin")
         for k, dll in enumerate(dlls):
             got = run_fmi2([WINE, str(exe)], dll, fmu, inputs, method, tmp_path / f"w{method}_{k}.bin", env, win)
@@ -426,7 +428,7 @@ def test_aarch64_build_under_qemu_gives_the_x86_floats(prebuilt, libm, host, inp
     (tmp_path / "host.c").write_text(HOST)
     exe = tmp_path / "host_aarch64"
     subprocess.run([ARM, "-O1", "-Wall", "-Werror", "-o", str(exe), str(tmp_path / "host.c"), "-ldl"], check=True)
-    for method in range(1, 7):
+    for method in registry.METHODS:
         ref = run_fmi2([str(host)], binary(pre, 2), fmu, inputs, method, tmp_path / f"x{method}.bin")
         got = run_fmi2([qemu, "-L", "/usr/aarch64-linux-gnu", str(exe)], so, fmu, inputs, method,
                        tmp_path / f"a{method}.bin")
