@@ -13,7 +13,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 import build_fmu  # noqa: E402
 
-ALL = [fa.FM, fa.EKF, fa.CF, fa.SR, fa.NECF, fa.FMQ]
+#: every method of the list (fieldahrs_methods.h): FM, EKF, CF, NECF, SR, FMQ and any added since
+ALL = list(fa.METHODS.values())
 
 
 def make(cls, **kw):

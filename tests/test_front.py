@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 import fieldahrs as fa
+from fieldahrs import registry
 from test_native import faulty
 
-FLAT = [fa.FM, fa.EKF, fa.SR, fa.CF, fa.NECF]
+#: every method of the list with the four vectors (FM, EKF, SR, CF, NECF among them)
+FLAT = [m.cls() for m in registry.flat().values()]
 
 
 def bits(v):

@@ -21,9 +21,9 @@ Every function here calls one of the extension module's ``METH_FASTCALL`` entrie
 (``fmu_src/native/python/pyentries.c``) with the signature of its Python twin; the entry checks
 every array argument in C through the buffer protocol on every call (dtype, C-contiguity,
 alignment, shape, writeable; the states distinct): a wrong array raises ``TypeError`` or
-``ValueError`` naming it and never reaches the kernel.  For FM, EKF, SR, CF and NECF (m):
-``<m>_step``, ``<m>_step_out``, ``<m>_outputs``, ``<m>_run`` on the method's vectors
-(:data:`METHOD_SIZES`), and ``fmq_step``, ``fmq_step_out``, ``fmq_outputs``, ``fmq_run`` on FMQ's
+``ValueError`` naming it and never reaches the kernel.  For FM, EKF, SR, CF, NECF and every other
+method of the method list with four vectors (m; :mod:`fieldahrs.registry`): ``<m>_step``,
+``<m>_step_out``, ``<m>_outputs``, ``<m>_run`` on the method's vectors (:data:`METHOD_SIZES`), and ``fmq_step``, ``fmq_step_out``, ``fmq_outputs``, ``fmq_run`` on FMQ's
 eight; :func:`bias_step`, :func:`bias_predict`, :func:`bias_update`; :func:`fmq_reset_state`,
 :func:`ellipsoid_update`, :func:`rest_update`; :func:`fm_lanes` (M runs in one call,
 ``fieldahrs.batch.BatchFM``); :func:`image_pack` and :func:`image_unpack` (:mod:`fieldahrs.image`);
