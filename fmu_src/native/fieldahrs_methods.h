@@ -1,29 +1,17 @@
 /*
- * fieldahrs_methods.h - the one list of the estimator methods: a method is registered by its line
- * in FA_METHODS and, when its kernel is a unit of its own, that unit's #include below (see
- * docs/adding-a-method.md).  From the list come the extension module's entries and its Stepper's
- * table (python/pyentries.c, python/pymodule.c), the prototypes of a method's entries
- * (fieldahrs_kernel.h, fieldahrs_params.h), the native FMU's method table FA_METHODS, its check of
- * the parameter `method` and the adapter of a method without FMU parameters of its own
- * (AttitudeEstimatorNative/methods.c, values.c); fieldahrs/registry.py reads the same lines for the
- * Python side (fieldahrs.METHODS, fieldahrs.native.METHOD_SIZES, the FMU's Enumeration items and
- * the bound of `method`).  Keep each line's form: registry.py parses it (one method per line, the
- * description without double quotes).
+ * fieldahrs_methods.h - the one list of the estimator methods (docs/adding-a-method.md): a method is
+ * its line in FA_METHODS and, when its kernel is a unit of its own, that unit's #include below.
+ * The extension's entries and Stepper (python/), the entries' prototypes, the native FMU's method
+ * table, its check of `method` and an FA_PLAIN method's adapter (methods.c) come from it;
+ * fieldahrs/registry.py parses the same lines (keep their form; no double quote in a description).
  *
- * X(id, NAME, m, XS, PRM, kind, gyro_bias, "description"):
- *   id          the value of the FMU parameter `method` (and the state images' method id);
- *   NAME        the FMU Enumeration item's name and the Python class, fieldahrs.<m>.<NAME>;
- *   m           the C prefix of its entries, fa_<m>_step, fa_<m>_step_out, fa_<m>_outputs,
- *               fa_<m>_run, fa_<m>_reset, fa_<m>_params, and its Python module fieldahrs/<m>.py;
- *   XS, PRM     the sizes of its state and parameter vectors (fieldahrs_layout.h's VECTOR names);
- *   kind        FA_FLAT: the four vectors xs, bs, prm, bprm, the generic entries, its FMU adapter
- *               fa__<m>_params written in methods.c (it has FMU parameters of its own);
- *               FA_PLAIN: as FA_FLAT, and no FMU parameter of its own: fa_<m>_params takes the
- *               common settings (fa_fm_settings), and methods.c's adapter is generated;
- *               FA_OWN: entries, sizes and FMU adapters of its own (FMQ's eight vectors);
- *   gyro_bias   1: the FMU's outputs gyro_bias_* are the method's fa__<m>_gyro_bias (methods.c; an
- *               FA_PLAIN method's fa_<m>_gyro_bias, in its unit), 0: none (zeros);
- *   description the Enumeration item's description.
+ * X(id, NAME, m, XS, PRM, kind, gyro_bias, "description"): id, the value of `method`; NAME, the
+ * Enumeration item and the class fieldahrs.<m>.<NAME>; m, the prefix of fa_<m>_step, _step_out,
+ * _outputs, _run, _reset, _params and the module fieldahrs/<m>.py; XS, PRM, its state and parameter
+ * vectors' sizes (fieldahrs_layout.h); kind FA_FLAT (four vectors; FMU adapter fa__<m>_params in
+ * methods.c), FA_PLAIN (the same without FMU parameters of its own: fa_<m>_params takes an
+ * fa_fm_settings, the adapter is generated) or FA_OWN (FMQ: entries and adapters of its own);
+ * gyro_bias 1: the outputs gyro_bias_* are fa__<m>_gyro_bias's (FA_PLAIN: fa_<m>_gyro_bias's).
  */
 #ifndef FIELDAHRS_METHODS_H
 #define FIELDAHRS_METHODS_H
