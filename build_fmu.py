@@ -232,7 +232,8 @@ def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
     extension, this file, ``native_fmu.py`` (which converts the README to HTML), the pythonfmu and
     Python versions), a native FMU of :data:`NATIVE` (the C
     sources of ``fmu_src/native`` and ``fmu_src/AttitudeEstimatorNative`` with its README, the FMI
-    headers, this file, ``native_fmu.py``, the parameter bounds ``fieldahrs/bounds.py``, the FMI
+    headers, this file, ``native_fmu.py``, the parameter bounds ``fieldahrs/bounds.py``, the method
+    registry ``fieldahrs/registry.py`` (the Enumeration's items), the FMI
     version, the C compiler's and mingw's identity)
     or :data:`SYSTEM` (the bytes of the two FMUs of ``dest`` it packs, this file, ``cosim.py``).
     Each file counts by its name and content, never its mtime."""
@@ -255,6 +256,7 @@ def inputs_hash(name: str, dest=ROOT / "models", src=SRC) -> str:
         parts += [(f"fmi/{h}", (hdr / h).read_bytes()) for h in nf.HEADERS[NATIVE[name]]]
         parts += [("native_fmu.py", pathlib.Path(nf.__file__).read_bytes()),
                   ("bounds.py", (pathlib.Path(nf.__file__).parents[1] / "bounds.py").read_bytes()),
+                  ("registry.py", (pathlib.Path(nf.__file__).parents[1] / "registry.py").read_bytes()),
                   ("fmi", str(NATIVE[name]).encode()),
                   ("cc", _tool(nf.find_cc()).encode()), ("mingw", _tool(MINGW).encode())]
     elif name == SYSTEM:
