@@ -121,7 +121,7 @@ def test_a_method_added_by_the_recipe_is_registered_everywhere(tmp_path):
     pytest.importorskip("fmpy", reason="fmpy builds and runs the toy method's FMU")
     for t in TREES:
         shutil.copytree(ROOT / t, tmp_path / t, ignore=shutil.ignore_patterns(
-            "__pycache__", "*.so", "*.pyd", "*.egg-info", "fieldahrs_layout.h.bak"))
+            "__pycache__", "*.so", "*.pyd", "*.egg-info"))
     before = digests(tmp_path)
     apply(tmp_path, recipe())
     after = digests(tmp_path)

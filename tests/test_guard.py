@@ -515,9 +515,9 @@ def test_fmq_says_how_wrong_it_is_while_it_learns_a_gyro_bias_step():
 def test_fmq_learns_a_gyro_bias_step_within_a_minute():
     """+1 °/s on z from 60 s: the heading lags by about 6° (bias x tau_mag), over the bias lock on
     most samples, so the bias is learned only from the samples whose noise dips under it.  The
-    field's heading disagreement lasting 3 tau_mag opens the bias and attitude variances
-    (fmq_bias_clock): back below 3° within a minute of the step, nothing silent; C and Python agree
-    through the opening, bit for bit."""
+    field's heading disagreement lasting 3 tau_mag opens the bias variances (fmq_bias_clock): back
+    below 3° within a minute of the step, nothing silent; C and Python agree through the opening,
+    bit for bit."""
     x = _campaign_run("gyro_bias_step", "FMQ", start=60.0, after=150.0)
     err, k0 = x["err"], x["k0"]
     assert err[k0:].max() > 5.0                                  # the fault did what it says
@@ -535,16 +535,22 @@ def test_fmq_learns_a_gyro_bias_step_within_a_minute():
 @pytest.mark.parametrize("seed", [21, 24])
 def test_fmq_learns_a_drawn_tilt_axis_gyro_bias_step_within_a_minute(seed):
     """The campaign's drawn steps of seeds 21 (1.43 °/s on y) and 24 (1.32 °/s on y): the
-    accelerometer's low-passed tilt disagreement stays over the bias lock, so no sample updated the
-    bias, and the clock, watching only the field's heading, never opened it (back after 249 and
-    72 s).  It counts the tilt too: both back within 60 s, nothing silent (the campaign's own runs,
-    300 s after: the noise depends on the length)."""
+    accelerometer's low-passed tilt disagreement stays over the bias lock, so no sample updates the
+    bias; the clock, counting the tilt disagreement as well as the field's heading, opens it: back
+    within 60 s, nothing silent (the campaign's own runs, 300 s after: the noise depends on the
+    length); C and Python agree through the opening, bit for bit."""
     x = _campaign_run("gyro_bias_step", "FMQ", start=60.0, after=300.0, seed=seed)
     err, k0 = x["err"], x["k0"]
     assert err[k0:].max() > 4.0                                  # the fault did what it says
     back = C.back_after(err, x["k_end"], C.RATE)
     assert back is not None and back <= 60.0, back
     assert C.silent_share(err, x["sigma"], x["r"].status, k0) < 0.01
+    if fa.native.AVAILABLE:
+        n = k0 + 2900                                            # just past the opening (26-28 s after the step)
+        cv, _ = assert_identical_fmq({"mag_ref": fa.base.MAG_REF_EXP1}, x["g"][:n], x["a"][:n], x["m"][:n],
+                                     np.full(n, x["data"].dt))
+        # a horizontal bias variance was opened (about 0.023 °/s squared before the step)
+        assert max(cv[0][fa.fmq._P + 7 * j] for j in (3, 4)) > math.radians(0.1) ** 2
 
 
 #: a glitch about a horizontal axis: -17.4 rad/s on x for 0.134 s rolls the body by 134°

@@ -120,7 +120,8 @@ def test_the_blocks_tile_their_vectors():
 
 
 def test_a_bad_list_is_refused_with_its_line(tmp_path):
-    """A list line out of form names its line; a block following one not listed before it is refused."""
+    """A list line out of form names its line; a block following one not listed before it, a quote in a
+    description, a list defined twice and a list line cut off from its list are refused."""
     text = (KERNEL / "fieldahrs_layout.h").read_text()
     bad = tmp_path / "a.h"
     bad.write_text(text.replace('ONE(FM, HAS_LAST, has_last,', 'ONE(FM, HAS_LAST has_last,', 1))
@@ -129,6 +130,17 @@ def test_a_bad_list_is_refused_with_its_line(tmp_path):
     bad.write_text(text.replace("BLOCK(STALE_STATE, BIAS_OWN,", "BLOCK(STALE_STATE, GUARD_STATE,", 1))
     with pytest.raises(RuntimeError, match="follows GUARD_STATE"):
         layout.read(bad)
+    bad.write_text(text.replace('ONE(FM, HAS_LAST, has_last, "', 'ONE(FM, HAS_LAST, has_last, "a", "', 1))
+    with pytest.raises(RuntimeError, match=r"fieldahrs_layout.h:\d+: not a slot line"):
+        layout.read(bad)                                  # a quote in a description
+    k = text.index("#define FA_LAYOUT_CF_PARAM")
+    bad.write_text(text + "\n" + text[k:text.index("\n\n", k)] + "\n")
+    with pytest.raises(RuntimeError, match="FA_LAYOUT_CF_PARAM defined twice"):
+        layout.read(bad)                                  # C would keep the second alone
+    k = text.rindex("\\\n", 0, text.index("ONE(FM, HAS_LAST"))
+    bad.write_text(text[:k] + text[k + 1:])                  # the line before it without its backslash
+    with pytest.raises(RuntimeError, match="a list line outside a list"):
+        layout.read(bad)                                  # a list cut short: its tail not dropped
 
 
 # ------------------------------------------------------------------ no offsets of their own
@@ -137,7 +149,7 @@ MODULES = ["front", "magbias", "guard", "plausible", "stale", "fmq", "magcal", "
            "native"]
 #: module-level names that are integers but no offsets
 NOT_OFFSETS = {"MAX_LAG", "LANE_BLOCK", "KERNEL_VERSION", "PLAUSIBLE_SAMPLES", "MAG_DELAY_MAX", "_IMAGE_METHOD",
-               "_METHOD_ID", "STALE_TIME", "_SIGNATURES"}
+               "_METHOD_ID", "STALE_TIME"}
 
 
 def _int_assignments(tree):
@@ -198,4 +210,5 @@ def test_the_fmu_sources_carry_the_list(tmp_path):
     pytest.importorskip("fmpy")
     from fieldahrs.fmu import native_fmu
     native_fmu._sources(tmp_path / "sources", 2)
-    assert (tmp_path / "sources" / "fieldahrs_layout.h").read_bytes() == (KERNEL / "fieldahrs_layout.h").read_bytes()
+    for name in ("fieldahrs_layout.h", "fieldahrs_methods.h"):
+        assert (tmp_path / "sources" / name).read_bytes() == (KERNEL / name).read_bytes()

@@ -570,3 +570,23 @@ def test_every_entry_names_its_wrong_argument():
         assert text in str(e.value), (text, str(e.value))
     with pytest.raises(TypeError, match="13 arguments"):
         native.fm_run_fast(*v["ekf"])
+
+
+@pytest.mark.skipif(not fa.native.AVAILABLE, reason="needs the C kernel")
+def test_a_kernel_built_from_another_layout_list_is_stale():
+    """The kernel reports every slot's offset (``_kernel.LAYOUT``, in the list's order); a list that
+    moved one slot within its block (the vectors' sizes the same) makes the import run
+    interpreted with a reason that says so, instead of the kernel reading the vectors at its old
+    offsets."""
+    import subprocess
+    import sys
+    assert tuple(fa.native._ext.LAYOUT) == tuple(fa.layout.OFFSETS.values())
+    code = ("import warnings; warnings.simplefilter('ignore')\n"
+            "from fieldahrs import layout\n"
+            "k = list(layout.OFFSETS)\n"
+            "layout.OFFSETS[k[3]], layout.OFFSETS[k[4]] = layout.OFFSETS[k[4]], layout.OFFSETS[k[3]]\n"
+            "from fieldahrs import native\n"
+            "print(native.AVAILABLE, native.REASON)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("False ") and "stale" in out.stdout and "layout list" in out.stdout, out.stdout

@@ -154,6 +154,8 @@ def _call(text, macro):
         if q == len(body) - 1:
             return None
         body, doc = body[:q].rstrip(), body[q + 1:-1]
+        if '"' in doc:
+            return None
         if not body.endswith(","):
             return None
         body = body[:-1]
@@ -178,10 +180,16 @@ def read(path):
         head = line.split("(", 1)[0] if line.startswith("#define FA_LAYOUT_") else ""
         kind = head[len("#define FA_LAYOUT_"):] if head else ""
         if kind and line.rstrip().endswith("\\"):
+            if kind in lists or (kind == "BLOCKS" and table) or (kind == "VECTORS" and vectors):
+                raise RuntimeError(f"{_NAME}:{i + 1}: FA_LAYOUT_{kind} defined twice")
             body = []
-            while lines[i].endswith("\\"):
+            while lines[i].rstrip().endswith("\\"):
                 i += 1
+                if i == len(lines):
+                    raise RuntimeError(f"{_NAME}:{i}: the file ends inside FA_LAYOUT_{kind}")
                 body.append((i + 1, lines[i]))
+            if kind not in ("BLOCKS", "VECTORS"):
+                lists[kind] = []
             for no, text in body:
                 where = f"{_NAME}:{no}"
                 if kind == "BLOCKS" or kind == "VECTORS":
@@ -193,11 +201,14 @@ def read(path):
                     continue
                 v, o = _call(text, "VEC"), _call(text, "ONE")
                 if v is not None and len(v) == 5 and _is_name(v[0]) and _is_name(v[1]) and _is_name(v[3]):
-                    lists.setdefault(kind, []).append((v[0], v[1], _value(v[2], constants, where), v[3], v[4]))
+                    lists[kind].append((v[0], v[1], _value(v[2], constants, where), v[3], v[4]))
                 elif o is not None and len(o) == 4 and all(map(_is_name, o[:3])):
-                    lists.setdefault(kind, []).append((o[0], o[1], 1, o[2], o[3]))
+                    lists[kind].append((o[0], o[1], 1, o[2], o[3]))
                 else:
                     raise RuntimeError(f"{where}: not a slot line: {text.strip()!r}")
+        elif line.strip().startswith(("VEC(", "ONE(", "BLOCK(", "VECTOR(")):
+            raise RuntimeError(f"{_NAME}:{i + 1}: a list line outside a list (a blank after the backslash "
+                               f"before it?): {line.strip()!r}")
         elif line.startswith("#define FA_") and not line.startswith("#define FA_LAYOUT"):
             parts = line[len("#define "):].split(None, 1)
             if len(parts) == 2 and _is_name(parts[0]) and parts[1].strip():

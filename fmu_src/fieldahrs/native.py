@@ -52,7 +52,7 @@ __all__ = ["AVAILABLE", "REASON", "LIBRARY", "FASTCALL", "InterpretedWarning", "
            "FM_OUTPUT_SIZE", "vector"]
 
 from . import registry as _registry  # noqa: E402
-from .layout import SIZES as _SIZES  # noqa: E402
+from .layout import OFFSETS as _OFFSETS, SIZES as _SIZES  # noqa: E402
 FM_STATE_SIZE, FM_PARAM_SIZE, BIAS_STATE_SIZE, BIAS_PARAM_SIZE, FM_OUTPUT_SIZE = (
     _SIZES[k] for k in ("FM_STATE_SIZE", "FM_PARAM_SIZE", "BIAS_STATE_SIZE", "BIAS_PARAM_SIZE", "FM_OUTPUT_SIZE"))
 KERNEL_VERSION = 20
@@ -91,6 +91,8 @@ def _load():
                         if not hasattr(ext, n)), None)
         if missing is None and getattr(ext, "LANE_BLOCK", None) != LANE_BLOCK:
             missing = f"LANE_BLOCK = {LANE_BLOCK}"    # (fm_lanes's layout, kept out of KERNEL_VERSION)
+        if missing is None and tuple(getattr(ext, "LAYOUT", ())) != tuple(_OFFSETS.values()):
+            missing = "the layout list's offsets"   # (the list read at import, the kernel built from another)
     except AttributeError:      # built from sources older than abi()
         version, sizes, missing = None, None, "abi"
     if version != KERNEL_VERSION or tuple(sizes) != expect or missing:

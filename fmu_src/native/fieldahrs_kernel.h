@@ -170,10 +170,6 @@ FA_LAYOUT_BLOCKS(FA__STRUCT)
 #define FA_CBLOCK(blk, v) fa__cblock_##blk(v)
 #define FA__VECTOR(size, last) size = FA_##last##_END,
 enum { FA_LAYOUT_VECTORS(FA__VECTOR) FA__VECTORS_END };
-/* the parts appended to the bias filter's vectors, by their older names */
-#define FA_BIAS_OWN FA_BIAS_OWN_SIZE
-#define FA_GUARD_BASE FA_GUARD_STATE_BASE
-#define FA_PLAUSIBLE_BASE FA_PLAUSIBLE_STATE_BASE
 /* the front-end reads every method's initialised flag at FA_FM_INIT but FMQ's (fa_front.init) */
 typedef char fa__init_shared[((int)FA_CF_INIT == (int)FA_FM_INIT && (int)FA_NECF_INIT == (int)FA_FM_INIT) ? 1 : -1];
 /* front.LOST: a gate clock past any timeout */

@@ -77,7 +77,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         /* bias_step with a usable rate and field: bias_predict, bias_update accepting the sample */
         double f[9], t[FA_BIAS_TUPLE], dm2, ang, r = bprm[FA_B_R], c[3];
 #pragma GCC unroll 64
-        for (i = 0; i < FA_BIAS_OWN; i++)
+        for (i = 0; i < FA_BIAS_OWN_SIZE; i++)
             bsl[i] = FA_S(FM_STATE_SIZE + i);
         ok &= (bsl[FA_B_INIT] != 0.0) & (FA_S(FM_STATE_SIZE + FA_GU_SUS) == 0.0) &
               (FA_S(FM_STATE_SIZE + FA_GU_PROB) == 0.0) &
@@ -171,7 +171,7 @@ FA_FUNC int fa__fm_lane(double *B, const double *In, int l, const double *prm, c
         FA_PUT(FA_FM_PP + i, Po[i]);
     if (comp) {
 #pragma GCC unroll 64
-        for (i = 0; i < FA_BIAS_OWN; i++)
+        for (i = 0; i < FA_BIAS_OWN_SIZE; i++)
             FA_PUT(FM_STATE_SIZE + i, bsl[i]);
         FA_PUT(FM_STATE_SIZE + FA_GU_NORM, gnorm);
         FA_PUT(FM_STATE_SIZE + FA_GU_TDEV, gtdev);

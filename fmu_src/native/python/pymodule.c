@@ -669,6 +669,30 @@ static PyObject *fa_py_abi(PyObject *self, PyObject *unused)
     return Py_BuildValue("(i(iiiii))", version, sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]);
 }
 
+/* every slot's offset, in the layout list's order (fieldahrs_layout.h): fieldahrs.native compares
+ * them with fieldahrs.layout's, which reads the list at import, so that a kernel built before the
+ * list changed is reported stale even where the vectors' sizes did not move */
+#define FA__LAYOUT_V(p, N, n, f, d) FA_##p##_##N,
+#define FA__LAYOUT_S(p, N, f, d) FA_##p##_##N,
+#define FA__LAYOUT_BLOCK(blk, after, type) FA_LAYOUT_##blk(FA__LAYOUT_V, FA__LAYOUT_S)
+static const int fa_layout_offsets[] = {FA_LAYOUT_BLOCKS(FA__LAYOUT_BLOCK)};
+
+/* the tuple of fa_layout_offsets, or NULL (an exception set) */
+static PyObject *fa_layout_tuple(void)
+{
+    Py_ssize_t i, n = (Py_ssize_t)(sizeof fa_layout_offsets / sizeof fa_layout_offsets[0]);
+    PyObject *t = PyTuple_New(n);
+    for (i = 0; t != NULL && i < n; i++) {
+        PyObject *v = PyLong_FromLong(fa_layout_offsets[i]);
+        if (v == NULL) {
+            Py_DECREF(t);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(t, i, v);
+    }
+    return t;
+}
+
 static PyMethodDef fa_methods[] = {
     {"abi", (PyCFunction)fa_py_abi, METH_NOARGS, "abi() -> (kernel version, (the five vector sizes))"},
     {NULL, NULL, 0, NULL}};
@@ -691,7 +715,7 @@ static int fa_add_type(PyObject *m, const char *name, PyTypeObject *type)
 
 PyMODINIT_FUNC PyInit__kernel(void)
 {
-    PyObject *m;
+    PyObject *m, *layout = NULL;
     if (PyType_Ready(&fa_StepperType) < 0 || PyType_Ready(&fa_VectorType) < 0)
         return NULL;
     fa_status_key = PyUnicode_InternFromString("status");
@@ -700,9 +724,12 @@ PyMODINIT_FUNC PyInit__kernel(void)
     m = PyModule_Create(&fa_module);
     if (m == NULL)
         return NULL;
-    /* LANE_BLOCK: fm_lanes's layout (BatchFM's blocks), for fieldahrs.native's staleness check */
+    /* LANE_BLOCK: fm_lanes's layout (BatchFM's blocks), LAYOUT the list's offsets, for
+     * fieldahrs.native's staleness check */
     if (PyModule_AddFunctions(m, fa_entries) < 0 || fa_add_type(m, "Stepper", &fa_StepperType) < 0 ||
-        fa_add_type(m, "Vector", &fa_VectorType) < 0 || PyModule_AddIntConstant(m, "LANE_BLOCK", FA_LANE_BLOCK) < 0) {
+        fa_add_type(m, "Vector", &fa_VectorType) < 0 || PyModule_AddIntConstant(m, "LANE_BLOCK", FA_LANE_BLOCK) < 0 ||
+        (layout = fa_layout_tuple()) == NULL || PyModule_AddObject(m, "LAYOUT", layout) < 0) {
+        Py_XDECREF(layout);
         Py_DECREF(m);
         return NULL;
     }
