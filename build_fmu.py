@@ -96,8 +96,9 @@ def packed_modules(script, src=SRC) -> "list[pathlib.Path]":
     """The files of ``src/fieldahrs`` that the slave ``script`` runs: every ``fieldahrs`` module it
     imports, transitively, with the ``__init__.py`` of their packages, but no module of
     :data:`NOT_PACKED` except :data:`SLAVE_BASE` (an import of one there would sit in a function the
-    FMU never calls); plus the C kernel's
-    compiled extension when it is built in place."""
+    FMU never calls); the C kernel's lists that :data:`LISTS`' modules read at import, with the
+    method modules the method list names; plus the C kernel's compiled extension when it is built
+    in place."""
     src = pathlib.Path(src)
 
     def file_of(name):
@@ -119,8 +120,27 @@ def packed_modules(script, src=SRC) -> "list[pathlib.Path]":
         files.update(file_of(".".join(parts[:i])) for i in range(1, len(parts)))   # its packages
         files.add(path)
         todo.extend(_imports(path, name))
+        if name in LISTS:
+            # the C kernel's list the module reads at import (next to it in the FMU: the first
+            # place it looks), and for the method list the method modules it imports by name
+            lst = src / "native" / LISTS[name]
+            files.add(lst)
+            if name == "fieldahrs.registry":
+                todo.extend(f"fieldahrs.{m.module}" for m in _native_registry().read(lst).values())
     files.update(p for p in (src / "fieldahrs").iterdir() if p.suffix in (".so", ".pyd"))
     return sorted(files)
+
+
+#: the modules that read a list of the C kernel at import, and the list
+LISTS = {"fieldahrs.layout": "fieldahrs_layout.h", "fieldahrs.registry": "fieldahrs_methods.h"}
+
+
+def _native_registry():
+    """fieldahrs.registry (its ``read``), from :data:`SRC`."""
+    if str(SRC) not in sys.path:
+        sys.path.insert(0, str(SRC))
+    from fieldahrs import registry
+    return registry
 
 
 def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
@@ -136,8 +156,9 @@ def build(model: str, dest=ROOT / "models", src=SRC) -> pathlib.Path:
         tmp = pathlib.Path(tmp)
         core = tmp / "fieldahrs"
         for f in packed_modules(script, src):
-            (tmp / f.relative_to(src)).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(f, tmp / f.relative_to(src))
+            to = core / f.name if f.suffix == ".h" else tmp / f.relative_to(src)   # a list beside its reader
+            to.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, to)
         req = tmp / "requirements.txt"
         req.write_text(REQUIREMENTS)
         doc = tmp / "documentation"

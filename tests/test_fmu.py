@@ -97,6 +97,9 @@ def test_model_description_is_valid_and_follows_the_contract(fmus, model, contra
             assert "sources/model.c" in names and not any(n.endswith(".py") for n in names)
         else:                                    # the pythonfmu sensor model: its packed core
             assert "resources/fieldahrs/fm.py" in names and "resources/requirements.txt" in names
+            # the kernel's lists that fieldahrs.layout and fieldahrs.registry read at import,
+            # beside them (a host without the repository has no fmu_src/native)
+            assert {"resources/fieldahrs/fieldahrs_layout.h", "resources/fieldahrs/fieldahrs_methods.h"} <= set(names)
             assert "numpy" in z.read("resources/requirements.txt").decode()
             # the core and fieldahrs.sim, no tool around the FMUs but the slave's base class
             py = [n for n in names if n.startswith("resources/fieldahrs/") and n.endswith(".py")]

@@ -64,11 +64,14 @@ def test_ensure_rebuilds_when_a_source_byte_changes_and_not_otherwise(tmp_path, 
 
 
 def test_inputs_hash_of_the_sensor_fmu_follows_its_packed_modules(tmp_path):
-    """The sensor FMU's hash changes with a byte of a module it packs, not with a module it does
-    not pack (fieldahrs.studies) nor with mtimes."""
+    """The sensor FMU's hash changes with a byte of a module it packs or of a kernel list one of them
+    reads, not with a module it does not pack (fieldahrs.studies) nor with mtimes."""
     src = tmp_path / "fmu_src"
     shutil.copytree(build_fmu.SRC / "UUVSensors", src / "UUVSensors")
     shutil.copytree(build_fmu.SRC / "fieldahrs", src / "fieldahrs", ignore=shutil.ignore_patterns("__pycache__"))
+    (src / "native").mkdir()
+    for name in build_fmu.LISTS.values():          # the kernel's lists its packed modules read
+        shutil.copy2(build_fmu.SRC / "native" / name, src / "native" / name)
     h0 = build_fmu.inputs_hash("UUVSensors", src=src)
     for f in (src / "fieldahrs").rglob("*.py"):
         f.touch()
@@ -79,7 +82,11 @@ def test_inputs_hash_of_the_sensor_fmu_follows_its_packed_modules(tmp_path):
     packed = src / "fieldahrs" / "sim" / "sensors.py"
     assert packed in build_fmu.packed_modules(src / "UUVSensors" / "UUVSensors.py", src)
     packed.write_text(packed.read_text() + "\n# packed\n")
-    assert build_fmu.inputs_hash("UUVSensors", src=src) != h0
+    h1 = build_fmu.inputs_hash("UUVSensors", src=src)
+    assert h1 != h0
+    lst = src / "native" / "fieldahrs_layout.h"
+    lst.write_text(lst.read_text() + "\n")
+    assert build_fmu.inputs_hash("UUVSensors", src=src) != h1
     with pytest.raises(ValueError, match="unknown model"):
         build_fmu.inputs_hash("NoSuchModel")
     with pytest.raises(ValueError, match="unknown model"):
