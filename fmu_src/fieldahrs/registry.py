@@ -17,7 +17,7 @@ the classes.  (Parsed with str methods alone, as :mod:`fieldahrs.layout`.)
 """
 import os
 
-from .layout import SIZES
+from .layout import SIZES, _call, _is_name   # the list's line form, read as the layout list's is
 
 __all__ = ["Method", "METHODS", "FILE", "KINDS", "read", "classes", "flat"]
 
@@ -68,10 +68,6 @@ class Method:
         return f"<Method {self.id} {self.name} (fieldahrs.{self.module}, {self.kind})>"
 
 
-def _is_name(w):
-    return bool(w) and all(c.isalnum() or c == "_" for c in w) and not w[0].isdigit()
-
-
 def read(path):
     """Parse a method list: id -> :class:`Method`, in order."""
     with open(path, encoding="utf-8") as f:
@@ -87,13 +83,12 @@ def read(path):
             text = text[:-1].rstrip()
         if text.startswith("/*") and text.endswith("*/"):
             continue
-        q = text.find('"')
-        if not (text.startswith("X(") and text.endswith('")') and 0 < q < len(text) - 2):
+        call = _call(text, "X")
+        if call is None or not text.endswith('")'):
             raise RuntimeError(f"{where}: not a method line: {text!r}")
-        head, doc = text[2:q].rstrip(), text[q + 1:-2]
-        args = [a.strip() for a in head.rstrip(",").split(",")] if head.endswith(",") else []
+        args, doc = call[:-1], call[-1]
         if (len(args) != 7 or not args[0].isdigit() or not all(map(_is_name, args[1:6])) or args[5] not in KINDS
-                or args[6] not in ("0", "1") or '"' in doc):
+                or args[6] not in ("0", "1")):
             raise RuntimeError(f"{where}: not a method line X(id, NAME, m, XS, PRM, kind, gyro_bias, \"...\"): "
                                f"{text!r}")
         mid = int(args[0])
